@@ -1,0 +1,36 @@
+"""The paper's two training simulators as Gymnasium environments.
+
+Importing this package (installed as ``mac_envs``) registers ``CameraGrid-v0`` and
+``NavigationGrid-v0``, so ``gym.make("mac_envs:CameraGrid-v0")`` works in a fresh
+interpreter without any import first.
+"""
+
+from gymnasium.envs.registration import register, registry
+
+from mac_envs.camera_grid import CameraGridEnv
+from mac_envs.grid_env import GridLandmarkEnv, check_grid, default_max_episode_steps
+from mac_envs.navigation_grid import NavigationGridEnv
+
+#: The paper's camera-network sizes (Table 3).
+CAMERA_GRIDS = ((5, 5), (9, 7), (10, 10), (17, 13), (20, 20), (33, 25))
+#: The paper's navigation-network sizes (Table 4).
+NAVIGATION_GRIDS = ((5, 5), (9, 7), (11, 11), (17, 13), (21, 21), (33, 25))
+
+# Time limits are enforced inside the envs (their default depends on the grid), so no
+# TimeLimit wrapper is registered. gym.make(..., max_episode_steps=N) still adds one.
+for _env_id, _entry_point in (
+    ("CameraGrid-v0", "mac_envs.camera_grid:CameraGridEnv"),
+    ("NavigationGrid-v0", "mac_envs.navigation_grid:NavigationGridEnv"),
+):
+    if _env_id not in registry:
+        register(id=_env_id, entry_point=_entry_point)
+
+__all__ = [
+    "CAMERA_GRIDS",
+    "NAVIGATION_GRIDS",
+    "CameraGridEnv",
+    "GridLandmarkEnv",
+    "NavigationGridEnv",
+    "check_grid",
+    "default_max_episode_steps",
+]
