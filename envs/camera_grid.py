@@ -87,9 +87,16 @@ class CameraGridEnv(GridLandmarkEnv):
 
     | Argument            | Default        | Meaning                                          |
     |---------------------|----------------|--------------------------------------------------|
-    | `grid`              | `(20, 20)`     | `(nx, ny)`, integers >= 3; the paper uses 5x5, 9x7, 10x10, 17x13, 20x20, 33x25 |
-    | `max_episode_steps` | `4 * (nx + ny)`| truncation limit                                 |
+    | `grid`              | `(20, 20)`     | `(nx, ny)`, integers >= 3 (paper: 5x5 ... 33x25) |
+    | `max_episode_steps` | `4 * (nx + ny)`| truncation limit (see the note below)            |
     | `render_mode`       | `None`         | `"rgb_array"` (grid picture) or `"ansi"` (text)  |
+
+    The paper's camera sizes are 5x5, 9x7, 10x10, 17x13, 20x20 and 33x25.
+
+    Note: ``gym.make(id, max_episode_steps=N)`` is gymnasium's own argument: it adds a
+    ``TimeLimit(N)`` wrapper and does not reach the env, so it can shorten episodes
+    but not lengthen them past the env's limit. To lengthen them, construct the class
+    (``CameraGridEnv(max_episode_steps=N)``, or ``make_vec_env(CameraGridEnv, env_kwargs=...)``).
 
     ```python
     import gymnasium as gym

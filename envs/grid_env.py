@@ -167,14 +167,14 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
 
     def _check_start(self, start: Any) -> Node:
         nx, ny = self.grid
-        valid = f"a node (x, y) with 0 <= x <= {nx - 1}, 0 <= y <= {ny - 1}, other than the goal {self.goal}"
+        ax, ay = self.axis_names
+        valid = f"a node ({ax}, {ay}) with 0 <= {ax} <= {nx - 1}, 0 <= {ay} <= {ny - 1}, other than the goal {self.goal}"
         try:
-            values = tuple(np.asarray(start).tolist())
+            # Not np.asarray(start): it would coerce (True, 1) to int (1, 1) and defeat the bool check.
+            values = tuple(start.tolist() if isinstance(start, np.ndarray) else start)
         except TypeError:
             raise ValueError(f"options['start'] must be {valid}, got {start!r}") from None
-        if len(values) != 2 or not all(
-            isinstance(v, numbers.Integral) and not isinstance(v, bool) for v in values
-        ):
+        if len(values) != 2 or not all(isinstance(v, numbers.Integral) and not isinstance(v, bool) for v in values):
             raise ValueError(f"options['start'] must be {valid}, got {start!r}")
         node = (int(values[0]), int(values[1]))
         if not self.in_grid(node):

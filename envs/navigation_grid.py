@@ -101,10 +101,13 @@ class NavigationGridEnv(GridLandmarkEnv):
 
     | Argument            | Default        | Meaning                                          |
     |---------------------|----------------|--------------------------------------------------|
-    | `grid`              | `(21, 21)`     | `(nx, ny)` pan x tilt nodes, integers >= 3; the paper uses 5x5, 9x7, 11x11, 17x13, 21x21, 33x25 |
+    | `grid`              | `(21, 21)`     | `(nx, ny)` pan x tilt nodes, integers >= 3       |
     | `goal_tilt`         | `ny - 1`       | the tilt row of the goal, in `0..ny-1`           |
     | `max_episode_steps` | `4 * (nx + ny)`| truncation limit                                 |
     | `render_mode`       | `None`         | `"rgb_array"` or `"ansi"`                        |
+
+    The paper's navigation sizes are 5x5, 9x7, 11x11, 17x13, 21x21 and 33x25.
+    ``max_episode_steps`` behaves as in ``CameraGrid-v0`` (see its note on ``gym.make``).
     """
 
     action_names: ClassVar[tuple[str, ...]] = ("forward", "backward", "rotate left", "rotate right")

@@ -1,6 +1,6 @@
 """Run one random-policy episode of each of the paper's simulators and print it.
 
-    python scripts/random_rollout.py [--seed 0]
+python scripts/random_rollout.py [--seed 0]
 """
 
 from __future__ import annotations
@@ -24,8 +24,10 @@ def main() -> None:
         while not done:
             _, reward, terminated, truncated, info = env.step(env.action_space.sample())
             steps, lost, done = steps + 1, lost + info["landmark_lost"], terminated or truncated
-        print(f"{env_id} {grid}: start {start} -> {info['node']} after {steps} steps, "
-              f"{'reached the goal' if terminated else 'truncated'}, {lost} actions not executed, reward {reward}")
+        print(
+            f"{env_id} {grid}: start {start} -> {info['node']} after {steps} steps, "
+            f"{'reached the goal' if terminated else 'truncated'}, {lost} actions not executed, reward {reward}"
+        )
         print(env.render())
 
 
