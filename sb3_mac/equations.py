@@ -1,0 +1,149 @@
+"""The learning rule of Muse & Wermter (2009), Eq. 1-7, as small pure functions.
+
+Each function is one equation of the paper's "Training of the Control Networks"
+section (after Foster, Morris & Dayan, 2000), so the code can be held against the
+paper line by line. All of them work on numpy arrays and are batched over a leading
+``n_envs`` axis where the paper has one agent:
+
+=========  ==========================================  =======================================
+Eq.        paper                                        here
+=========  ==========================================  =======================================
+1          f_i(p) = exp(-||p - s_i||^2 / 2 sigma^2)     :func:`place_cell_firing`
+2          C(p) = sum_i w_i f_i(p)                      :func:`critic`
+3          delta_t = R_t + gamma C(p_t+1) - C(p_t)      :func:`td_error`
+4          Delta w_i ∝ delta f_i(p_t)                   :func:`critic_update`
+5          a_j(p) = sum_i z_ji f_i(p)                   :func:`actor_activations`
+6          P_j = exp(2 a_j) / sum_k exp(2 a_k)          :func:`action_probabilities`
+7          Delta z_ji ∝ delta f_i(p_t) g_j(t)           :func:`actor_update`
+=========  ==========================================  =======================================
+
+Shapes: ``p`` is ``(n_envs, obs_dim)``, the place-cell centres ``s`` are
+``(n_cells, obs_dim)``, firing rates ``f`` are ``(n_envs, n_cells)``, the critic
+weights ``w`` are ``(n_cells,)`` and the actor weights ``z`` are
+``(n_actions, n_cells)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: The paper's softmax inverse temperature: exp(2 a_j) in Eq. 6.
+PAPER_BETA = 2.0
+
+
+def place_cell_firing(p: np.ndarray, centres: np.ndarray, sigma: np.ndarray | float) -> np.ndarray:
+    """Eq. 1: the firing rate of every place cell, ``f_i(p) = exp(-||p - s_i||^2 / (2 sigma^2))``.
+
+    :param p: perceived positions, ``(n_envs, obs_dim)``.
+    :param centres: the centres ``s_i``, ``(n_cells, obs_dim)``.
+    :param sigma: the Gaussian's standard deviation, a scalar (as in the paper) or one
+        value per observation dimension, ``(obs_dim,)``.
+    :return: ``f``, ``(n_envs, n_cells)``.
+    """
+    scaled = (p[:, None, :] - centres[None, :, :]) / sigma
+    return np.exp(-0.5 * np.einsum("ncd,ncd->nc", scaled, scaled))
+
+
+def winner_take_all(f: np.ndarray) -> np.ndarray:
+    """Table 1, "find the State Space unit with the highest activation": a one-hot of ``argmax_i f_i``.
+
+    :param f: firing rates, ``(n_envs, n_cells)``.
+    :return: ``(n_envs, n_cells)``, 1 at each row's most active cell, 0 elsewhere.
+    """
+    one_hot = np.zeros_like(f)
+    one_hot[np.arange(f.shape[0]), np.argmax(f, axis=1)] = 1.0
+    return one_hot
+
+
+def critic(w: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Eq. 2: the critic's firing rate, ``C(p) = sum_i w_i f_i(p)``.
+
+    :param w: critic weights, ``(n_cells,)``.
+    :param f: firing rates, ``(n_envs, n_cells)``.
+    :return: ``C(p)``, ``(n_envs,)``.
+    """
+    return f @ w
+
+
+def td_error(
+    reward: np.ndarray, gamma: float, critic_next: np.ndarray, critic_now: np.ndarray, terminated: np.ndarray
+) -> np.ndarray:
+    """Eq. 3: the TD error, ``delta_t = R_t + gamma C(p_t+1) - C(p_t)``.
+
+    ``C(p_t+1)`` is taken as 0 where the episode terminated at the goal ("no more
+    moves are made"). A truncated episode did not terminate: the caller passes the
+    critic of the true final observation and ``terminated=False``.
+
+    :param reward: ``R_t``, ``(n_envs,)``.
+    :param gamma: the discount factor.
+    :param critic_next: ``C(p_t+1)``, ``(n_envs,)``.
+    :param critic_now: ``C(p_t)``, ``(n_envs,)``.
+    :param terminated: whether ``p_t+1`` is terminal, ``(n_envs,)`` bool.
+    :return: ``delta``, ``(n_envs,)``.
+    """
+    return reward + gamma * np.where(terminated, 0.0, critic_next) - critic_now
+
+
+def critic_update(w: np.ndarray, learning_rate: float, delta: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Eq. 4: ``w_i <- w_i + eta_c delta f_i(p_t)``, summed over the batch. Updates ``w`` in place.
+
+    :param w: critic weights, ``(n_cells,)``; modified in place and returned.
+    :param learning_rate: ``eta_c``, the proportionality constant of Eq. 4.
+    :param delta: TD errors, ``(n_envs,)``.
+    :param f: firing rates at ``p_t``, ``(n_envs, n_cells)``.
+    :return: ``w``.
+    """
+    w += learning_rate * (delta @ f)
+    return w
+
+
+def actor_activations(z: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Eq. 5: the actor units' activations, ``a_j(p) = sum_i z_ji f_i(p)``.
+
+    :param z: actor weights, ``(n_actions, n_cells)``.
+    :param f: firing rates, ``(n_envs, n_cells)``.
+    :return: ``a``, ``(n_envs, n_actions)``.
+    """
+    return f @ z.T
+
+
+def action_probabilities(a: np.ndarray, beta: float = PAPER_BETA) -> np.ndarray:
+    """Eq. 6: the softmax, ``P_j = exp(beta a_j) / sum_k exp(beta a_k)``, with the paper's ``beta = 2``.
+
+    Computed stably (the row maximum is subtracted first, which leaves ``P`` unchanged).
+
+    :param a: actor activations, ``(n_envs, n_actions)``.
+    :param beta: the inverse temperature.
+    :return: ``P``, ``(n_envs, n_actions)``, rows summing to 1.
+    """
+    e = np.exp(beta * (a - a.max(axis=1, keepdims=True)))
+    return e / e.sum(axis=1, keepdims=True)
+
+
+def actor_update(z: np.ndarray, learning_rate: float, delta: np.ndarray, f: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """Eq. 7: ``z_ji <- z_ji + eta_a delta f_i(p_t) g_j(t)``, summed over the batch. Updates ``z`` in place.
+
+    ``g_j(t)`` is 1 for the action taken and 0 for the others, so only the chosen
+    action's weights change.
+
+    :param z: actor weights, ``(n_actions, n_cells)``; modified in place and returned.
+    :param learning_rate: ``eta_a``, the proportionality constant of Eq. 7.
+    :param delta: TD errors, ``(n_envs,)``.
+    :param f: firing rates at ``p_t``, ``(n_envs, n_cells)``.
+    :param g: one-hot of the chosen actions, ``(n_envs, n_actions)``.
+    :return: ``z``.
+    """
+    z += learning_rate * ((g * delta[:, None]).T @ f)
+    return z
+
+
+def sample_action(probabilities: np.ndarray, uniform: np.ndarray) -> np.ndarray:
+    """Table 1's roulette wheel: the first action whose cumulative probability passes a uniform number.
+
+    :param probabilities: ``P`` from Eq. 6, ``(n_envs, n_actions)``.
+    :param uniform: one number in ``[0, 1)`` per env, ``(n_envs,)``.
+    :return: action indices, ``(n_envs,)``.
+    """
+    cumulative = np.cumsum(probabilities, axis=1)
+    actions = (cumulative <= uniform[:, None]).sum(axis=1)
+    return np.minimum(actions, probabilities.shape[1] - 1)

@@ -1,0 +1,307 @@
+"""FosterAC: the online actor-critic of Muse & Wermter (2009), Table 1, after Foster et al. (2000)."""
+
+from __future__ import annotations
+
+import sys
+import time
+import warnings
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import Image, TensorBoardOutputFormat
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import FloatSchedule, safe_mean
+
+from sb3_mac.equations import (
+    PAPER_BETA,
+    action_probabilities,
+    actor_activations,
+    actor_update,
+    critic,
+    critic_update,
+    sample_action,
+    td_error,
+)
+from sb3_mac.policies import PlaceCellPolicy
+from sb3_mac.value_maps import value_and_policy_image
+
+SelfFosterAC = TypeVar("SelfFosterAC", bound="FosterAC")
+
+
+class FosterAC(BaseAlgorithm):
+    """
+    The Foster-style actor-critic of Muse & Wermter (2009): online TD(0) over a layer of
+    Gaussian place cells, one update per environment step, exactly as in their Table 1.
+
+    At every step, for the place-cell activity ``f(p)`` (Eq. 1):
+
+    1. ``C(p) = w . f(p)`` (Eq. 2) and ``a_j(p) = z_j . f(p)`` (Eq. 5);
+    2. an action is drawn from ``P_j ∝ exp(beta a_j)`` (Eq. 6) by Table 1's roulette wheel;
+    3. ``delta = R + gamma C(p') - C(p)`` (Eq. 3), with ``C(p') = 0`` when the episode
+       terminated at the goal, and ``p'`` the true final observation
+       (``infos[i]["terminal_observation"]``) when it was truncated;
+    4. ``w += eta_c delta f(p)`` (Eq. 4) and, for the chosen action only,
+       ``z_j += eta_a delta f(p)`` (Eq. 7);
+    5. the lost-landmark rule: if the env reports the action as not executed
+       (``info["landmark_lost"]``), ``z_j -= lost_penalty * f(p)`` as well (the paper's 0.1).
+
+    With ``n_envs > 1`` the updates of all envs at one step are summed.
+
+    The weights live in a :class:`~sb3_mac.policies.PlaceCellPolicy` as torch parameters
+    (so save/load work as in SB3); the per-step update runs on numpy views of them.
+    Everything runs on the CPU.
+
+    :param policy: the policy model to use; ``"PlaceCellPolicy"``.
+    :param env: the environment to learn from (a Box observation space with finite
+        bounds and a Discrete action space); a registered env id works too.
+    :param learning_rate: the actor's learning rate ``eta_a`` (Eq. 7); a float or a
+        schedule of the remaining progress (from 1 to 0).
+    :param critic_learning_rate: the critic's learning rate ``eta_c`` (Eq. 4); a float or a schedule.
+    :param gamma: the discount factor (the paper uses 0.6, 0.7 and 0.9).
+    :param beta: the softmax inverse temperature of Eq. 6 (the paper's 2).
+    :param lost_penalty: how much a not-executed action's weight is lowered (the paper's 0.1).
+    :param stats_window_size: window size for the rollout logging (episodes).
+    :param tensorboard_log: the log location for TensorBoard (if None, no logging).
+    :param policy_kwargs: ``grid``, ``sigma`` and ``mode`` of the place cells (see
+        :class:`~sb3_mac.place_cells.PlaceCells`). ``grid`` defaults to the env's ``grid``
+        attribute when the env has one, else 10 cells per observation dimension.
+    :param verbose: 0 no output, 1 info messages, 2 debug messages.
+    :param seed: seed for the pseudo random generators.
+    :param device: accepted for SB3's signature; the learner always runs on the CPU.
+    :param _init_setup_model: whether or not to build the network at the creation of the instance.
+    """
+
+    policy_aliases: ClassVar[dict[str, type[PlaceCellPolicy]]] = {"PlaceCellPolicy": PlaceCellPolicy}
+    policy: PlaceCellPolicy
+
+    def __init__(
+        self,
+        policy: str | type[PlaceCellPolicy],
+        env: GymEnv | str | None,
+        learning_rate: float | Schedule = 0.5,
+        critic_learning_rate: float | Schedule = 0.5,
+        gamma: float = 0.9,
+        beta: float = PAPER_BETA,
+        lost_penalty: float = 0.1,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "cpu",
+        _init_setup_model: bool = True,
+    ) -> None:
+        if th.device(device if device != "auto" else "cpu").type != "cpu":
+            warnings.warn(f"FosterAC runs on the CPU; device={device!r} is ignored", stacklevel=2)
+        super().__init__(
+            policy=policy,
+            env=env,
+            learning_rate=learning_rate,
+            policy_kwargs=policy_kwargs,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            verbose=verbose,
+            device="cpu",
+            support_multi_env=True,
+            seed=seed,
+        )
+        if self.env is not None and not isinstance(self.action_space, spaces.Discrete):
+            raise ValueError(f"FosterAC supports Discrete action spaces only, got {self.action_space}")
+        if not 0.0 <= gamma <= 1.0:
+            raise ValueError(f"gamma must be in [0, 1], got {gamma}")
+        if not np.isfinite(beta):
+            raise ValueError(f"beta must be a finite number, got {beta}")
+        if not lost_penalty >= 0.0:
+            raise ValueError(f"lost_penalty must be >= 0, got {lost_penalty}")
+        self.critic_learning_rate = critic_learning_rate
+        self.gamma = float(gamma)
+        self.beta = float(beta)
+        self.lost_penalty = float(lost_penalty)
+        if _init_setup_model:
+            self._setup_model()
+
+    # ------------------------------------------------------------------ set-up
+    def _setup_model(self) -> None:
+        self._setup_lr_schedule()
+        self.critic_lr_schedule = FloatSchedule(self.critic_learning_rate)
+        self.set_random_seed(self.seed)
+        self._rng = np.random.default_rng(self.seed)
+        policy_kwargs = dict(self.policy_kwargs)
+        if "grid" not in policy_kwargs:
+            policy_kwargs["grid"] = self._default_grid()
+        self.policy_kwargs = policy_kwargs  # saved with the model, so load() rebuilds the same cells
+        self.policy = self.policy_class(
+            self.observation_space, self.action_space, self.lr_schedule, beta=self.beta, **self.policy_kwargs
+        )
+        self.policy = self.policy.to(self.device)
+        self._reset_stats()
+
+    def _default_grid(self) -> tuple[int, ...]:
+        """The env's ``grid`` attribute when it has a usable one, else 10 cells per dimension."""
+        obs_dim = int(np.prod(self.observation_space.shape))
+        if self.env is not None:
+            try:
+                grid = tuple(int(g) for g in self.env.get_attr("grid")[0])
+            except (AttributeError, TypeError, ValueError):
+                grid = ()
+            if len(grid) == obs_dim and all(g >= 2 for g in grid):
+                return grid
+        return (10,) * obs_dim
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "_features", "_weights", "_one_hot_actions", "_stats"]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        return ["policy"], []
+
+    def set_parameters(
+        self,
+        load_path_or_dict: str | dict[str, Any],
+        exact_match: bool = True,
+        device: th.device | str = "auto",
+    ) -> None:
+        """Load parameters like SB3 does, but say clearly when the place-cell grid does not match."""
+        params = load_path_or_dict
+        if not isinstance(params, dict):
+            from stable_baselines3.common.save_util import load_from_zip_file
+
+            _, params, _ = load_from_zip_file(load_path_or_dict, device=device)
+        state = params.get("policy", {}) if isinstance(params, dict) else {}
+        mine = self.policy.state_dict()
+        for name in ("critic_weights", "actor_weights"):
+            if name in state and tuple(state[name].shape) != tuple(mine[name].shape):
+                raise ValueError(
+                    f"the loaded {name} have shape {tuple(state[name].shape)} but this model's place-cell grid "
+                    f"{self.policy.grid} needs {tuple(mine[name].shape)}; build the model with the loaded model's "
+                    f"grid (policy_kwargs=dict(grid=...)) or use FosterAC.load()"
+                )
+        super().set_parameters(params, exact_match=exact_match, device=device)
+
+    # ---------------------------------------------------------------- learning
+    def learn(
+        self: SelfFosterAC,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int | None = 100,
+        tb_log_name: str = "FosterAC",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfFosterAC:
+        """
+        Return a trained model.
+
+        :param total_timesteps: the total number of env steps to train on (summed over envs).
+        :param callback: callback(s) called at every step with the state of the algorithm.
+        :param log_interval: dump the logs every this many finished episodes (None: never).
+        :param tb_log_name: the name of the run for TensorBoard logging.
+        :param reset_num_timesteps: whether or not to reset the current timestep number (used in logging).
+        :param progress_bar: display a progress bar using tqdm and rich.
+        :return: the trained model.
+        """
+        total_timesteps, callback = self._setup_learn(
+            total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar
+        )
+        callback.on_training_start(locals(), globals())
+        assert self.env is not None and self._last_obs is not None
+        self._features = self.policy.place_cells(self._last_obs)
+        self._weights = self.policy.numpy_weights()
+        self._one_hot_actions = np.eye(self.action_space.n)
+        episodes_at_dump = self._episode_num
+        callback.on_rollout_start()
+        while self.num_timesteps < total_timesteps:
+            self._update_current_progress_remaining(self.num_timesteps, total_timesteps)
+            if not self.train_step(callback):
+                break
+            if log_interval is not None and self._episode_num - episodes_at_dump >= log_interval:
+                self.dump_logs()
+                episodes_at_dump = self._episode_num
+        callback.on_rollout_end()
+        callback.on_training_end()
+        return self
+
+    def train_step(self, callback: BaseCallback) -> bool:
+        """One step of Table 1 in every env: act, observe, and update critic and actor.
+
+        :param callback: called after the update (``on_step``).
+        :return: False if a callback asked to stop training.
+        """
+        assert self.env is not None
+        w, z = self._weights
+        f = self._features  # Eq. 1 at p_t, computed when p_t was observed
+        critic_now = critic(w, f)  # Eq. 2
+        probabilities = action_probabilities(actor_activations(z, f), self.beta)  # Eq. 5, 6
+        actions = sample_action(probabilities, self._rng.random(len(f)))
+
+        new_obs, rewards, dones, infos = self.env.step(actions)
+        self.num_timesteps += self.env.num_envs
+
+        next_features = self.policy.place_cells(new_obs)
+        critic_next = critic(w, next_features)  # Eq. 2 at p_t+1, before the update
+        terminated = dones
+        if dones.any():
+            terminated = dones.copy()
+            for i in np.flatnonzero(dones):
+                self._episode_num += 1
+                if infos[i].get("TimeLimit.truncated", False):
+                    # Truncated, not terminated: bootstrap from the true final observation.
+                    terminated[i] = False
+                    final = self.policy.place_cells(infos[i]["terminal_observation"][None])
+                    critic_next[i] = critic(w, final)[0]
+        delta = td_error(rewards, self.gamma, critic_next, critic_now, terminated)  # Eq. 3
+
+        progress = self._current_progress_remaining
+        critic_update(w, self.critic_lr_schedule(progress), delta, f)  # Eq. 4
+        actor_update(z, self.lr_schedule(progress), delta, f, self._one_hot_actions[actions])  # Eq. 7, g_j(t)
+        lost = [i for i, info in enumerate(infos) if info.get("landmark_lost", False)]
+        if lost:  # the lost-landmark rule
+            np.subtract.at(z, actions[lost], self.lost_penalty * f[lost])
+
+        self._features = next_features
+        self._last_obs = new_obs
+        self._last_episode_starts = dones
+        self._update_info_buffer(infos, dones)
+        self._stats.append((delta, critic_now, probabilities, len(lost)))
+
+        callback.update_locals(locals())
+        return callback.on_step()
+
+    # ----------------------------------------------------------------- logging
+    def _reset_stats(self) -> None:
+        # One (delta, C(p), P, number of lost actions) per step since the last dump.
+        self._stats: list[tuple[np.ndarray, np.ndarray, np.ndarray, int]] = []
+
+    def dump_logs(self) -> None:
+        """Write the rollout, time and train statistics since the last dump, and the value/policy maps."""
+        assert self.ep_info_buffer is not None and self.ep_success_buffer is not None
+        time_elapsed = max((time.time_ns() - self.start_time) / 1e9, sys.float_info.epsilon)
+        fps = int((self.num_timesteps - self._num_timesteps_at_start) / time_elapsed)
+        if len(self.ep_info_buffer) > 0 and len(self.ep_info_buffer[0]) > 0:
+            self.logger.record("rollout/ep_rew_mean", safe_mean([ep_info["r"] for ep_info in self.ep_info_buffer]))
+            self.logger.record("rollout/ep_len_mean", safe_mean([ep_info["l"] for ep_info in self.ep_info_buffer]))
+        if len(self.ep_success_buffer) > 0:
+            self.logger.record("rollout/success_rate", safe_mean(self.ep_success_buffer))
+        self.logger.record("time/episodes", self._episode_num, exclude="tensorboard")
+        self.logger.record("time/fps", fps)
+        self.logger.record("time/time_elapsed", int(time_elapsed), exclude="tensorboard")
+        self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
+        if self._stats:
+            deltas, values, probabilities, lost = zip(*self._stats)
+            p = np.concatenate(probabilities)
+            self.logger.record("train/td_error", float(np.abs(np.concatenate(deltas)).mean()))
+            self.logger.record("train/critic_value", float(np.concatenate(values).mean()))
+            self.logger.record("train/entropy", float(-(p * np.log(np.maximum(p, 1e-300))).sum(axis=1).mean()))
+            self.logger.record("train/lost_actions", sum(lost) / len(p))
+        self.logger.record("train/learning_rate", self.lr_schedule(self._current_progress_remaining))
+        self.logger.record("train/critic_learning_rate", self.critic_lr_schedule(self._current_progress_remaining))
+        if len(self.policy.grid) == 2 and any(
+            isinstance(fmt, TensorBoardOutputFormat) for fmt in self.logger.output_formats
+        ):
+            w, z = self.policy.numpy_weights()
+            image = value_and_policy_image(w, z, self.policy.grid)
+            self.logger.record("train/value_and_policy", Image(image, "HWC"), exclude=("stdout", "log", "json", "csv"))
+        self.logger.dump(step=self.num_timesteps)
+        self._reset_stats()
