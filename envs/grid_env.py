@@ -168,7 +168,7 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
     def _check_start(self, start: Any) -> Node:
         nx, ny = self.grid
         ax, ay = self.axis_names
-        valid = f"a node ({ax}, {ay}) with 0 <= {ax} <= {nx - 1}, 0 <= {ay} <= {ny - 1}, other than the goal {self.goal}"
+        valid = f"a node ({ax}, {ay}) with 0 <= {ax} <= {nx - 1}, 0 <= {ay} <= {ny - 1}, not the goal {self.goal}"
         try:
             # Not np.asarray(start): it would coerce (True, 1) to int (1, 1) and defeat the bool check.
             values = tuple(start.tolist() if isinstance(start, np.ndarray) else start)
