@@ -492,7 +492,7 @@ def test_numpy_actions_accepted(env_id, action):
     assert info["node"] == expected["node"]
 
 
-VALID_RANGE_5X5 = re.escape("0 <= x <= 4, 0 <= y <= 4")
+VALID_RANGE_5X5 = r"0 <= (x|pan) <= 4, 0 <= (y|tilt) <= 4"
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
