@@ -84,7 +84,7 @@ class FosterAC(BaseAlgorithm):
         env: GymEnv | str | None,
         learning_rate: float | Schedule = 0.5,
         critic_learning_rate: float | Schedule = 0.5,
-        gamma: float = 0.9,
+        gamma: float = 0.7,
         beta: float = PAPER_BETA,
         lost_penalty: float = 0.1,
         stats_window_size: int = 100,

@@ -1,0 +1,69 @@
+"""SB3 callbacks built on the exhaustive evaluation."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+from stable_baselines3.common.callbacks import BaseCallback
+
+from sb3_mac.evaluation import ExhaustiveResult, evaluate_exhaustive
+
+
+class ExhaustiveEvalCallback(BaseCallback):
+    """Every ``eval_freq`` env steps, compute the paper's error over every start node and log it.
+
+    It logs ``eval/exhaustive_error``, ``eval/exhaustive_success_rate`` and
+    ``eval/exhaustive_excess_steps``, keeps the whole curve in :attr:`history`, and
+    records the first step at which the model solved the grid in :attr:`solved_at`.
+
+    :param env: the grid env to evaluate on (an instance or an id).
+    :param env_kwargs: ``gym.make`` keyword arguments when ``env`` is an id.
+    :param eval_freq: evaluate every this many env steps (summed over envs).
+    :param max_error: the error at or below which (with every start succeeding) the grid counts as solved.
+    :param stop_when_solved: stop training at the first solved evaluation.
+    :param verbose: 1 to print each evaluation.
+    """
+
+    def __init__(
+        self,
+        env: gym.Env | str,
+        env_kwargs: dict[str, Any] | None = None,
+        eval_freq: int = 1000,
+        max_error: float = 0.05,
+        stop_when_solved: bool = False,
+        verbose: int = 0,
+    ) -> None:
+        super().__init__(verbose)
+        if eval_freq < 1:
+            raise ValueError(f"eval_freq must be a positive number of env steps, got {eval_freq}")
+        self.eval_env = gym.make(env, **(env_kwargs or {})) if isinstance(env, str) else env
+        self.eval_freq = int(eval_freq)
+        self.max_error = max_error
+        self.stop_when_solved = stop_when_solved
+        self.history: list[tuple[int, ExhaustiveResult]] = []
+        self.solved_at: int | None = None
+        self._next_eval = 0
+
+    def _on_training_start(self) -> None:
+        self._next_eval = self.num_timesteps + self.eval_freq
+
+    def evaluate(self) -> ExhaustiveResult:
+        """Evaluate now, log and record the result."""
+        result = evaluate_exhaustive(self.model, self.eval_env)
+        self.history.append((self.num_timesteps, result))
+        self.logger.record("eval/exhaustive_error", result.error)
+        self.logger.record("eval/exhaustive_success_rate", result.success_rate)
+        self.logger.record("eval/exhaustive_excess_steps", result.mean_excess_steps)
+        if self.solved_at is None and result.solved(self.max_error):
+            self.solved_at = self.num_timesteps
+        if self.verbose >= 1:
+            print(f"step {self.num_timesteps}: exhaustive error {result.error:.4f}, success {result.success_rate:.3f}")
+        return result
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps < self._next_eval:
+            return True
+        self._next_eval += self.eval_freq
+        self.evaluate()
+        return not (self.stop_when_solved and self.solved_at is not None)

@@ -1,0 +1,112 @@
+"""The paper's "Error" (Tables 3-4), computed exhaustively over every start node.
+
+Muse & Wermter report each trained network's *wrong moves per test sample*. Here a
+test sample is one greedy episode from one non-goal start node, and every non-goal
+node is a sample, so the figure has no sampling noise. A move is *wrong* when it does
+not bring the landmark closer to the goal in Manhattan distance on the grid; a move
+that the env did not execute (``info["landmark_lost"]``) leaves the distance as it
+was and is therefore wrong too.
+
+It works with any model that has SB3's ``predict`` (FosterAC, PPO, A2C, DQN, ...) and
+any env with the ``mac_envs`` grid interface (``grid``, ``goal``, ``non_goal_nodes()``
+and ``reset(options={"start": node})``).
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import asdict, dataclass
+from typing import Any, Protocol
+
+import gymnasium as gym
+import numpy as np
+
+
+class Predictor(Protocol):
+    def predict(
+        self, observation: np.ndarray, state: Any = None, episode_start: Any = None, deterministic: bool = False
+    ): ...
+
+
+@dataclass(frozen=True)
+class ExhaustiveResult:
+    """The outcome of :func:`evaluate_exhaustive`.
+
+    :param error: wrong moves per sample, the paper's "Error" (0 is optimal).
+    :param success_rate: the fraction of starts whose greedy episode reached the goal.
+    :param mean_excess_steps: mean of (steps taken - shortest path) over the successful
+        episodes; NaN if none succeeded.
+    :param n_samples: the number of start nodes (every non-goal node).
+    :param wrong_moves: the total number of wrong moves.
+    """
+
+    error: float
+    success_rate: float
+    mean_excess_steps: float
+    n_samples: int
+    wrong_moves: int
+
+    def solved(self, max_error: float = 0.05) -> bool:
+        """Whether the policy counts as solving the grid: ``error <= max_error`` and every start succeeds."""
+        return self.error <= max_error and self.success_rate == 1.0
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+def manhattan(a: tuple[int, int], b: tuple[int, int]) -> int:
+    """Manhattan distance between two grid nodes."""
+    return abs(a[0] - b[0]) + abs(a[1] - b[1])
+
+
+def evaluate_exhaustive(
+    model: Predictor,
+    env: gym.Env | str,
+    env_kwargs: dict[str, Any] | None = None,
+    max_episode_steps: int | None = None,
+) -> ExhaustiveResult:
+    """Run the greedy policy from every non-goal start node and count wrong moves.
+
+    All starts run side by side, with one batched ``model.predict`` per step.
+
+    :param model: anything with SB3's ``predict(obs, deterministic=True)``.
+    :param env: a ``mac_envs`` grid env (wrapped or not), or its id.
+    :param env_kwargs: keyword arguments for ``gym.make`` when ``env`` is an id.
+    :param max_episode_steps: the step limit per episode; default the env's own.
+    :return: the paper's error, the success rate and the mean excess steps.
+    """
+    template = (gym.make(env, **(env_kwargs or {})) if isinstance(env, str) else env).unwrapped
+    for attribute in ("grid", "goal", "non_goal_nodes"):
+        if not hasattr(template, attribute):
+            raise ValueError(f"evaluate_exhaustive needs a mac_envs grid env with `{attribute}`, got {template!r}")
+    starts = template.non_goal_nodes()
+    goal = template.goal
+    limit = int(max_episode_steps or template.max_episode_steps)
+    envs = [copy.deepcopy(template) for _ in starts]
+    obs = np.stack([e.reset(options={"start": s})[0] for e, s in zip(envs, starts)])
+    nodes = list(starts)
+    active = np.ones(len(envs), dtype=bool)
+    reached = np.zeros(len(envs), dtype=bool)
+    steps = np.zeros(len(envs), dtype=np.int64)
+    wrong = 0
+    for _ in range(limit):
+        index = np.flatnonzero(active)
+        if len(index) == 0:
+            break
+        actions, _ = model.predict(obs[index], deterministic=True)
+        for k, action in zip(index, np.asarray(actions).reshape(len(index), -1)[:, 0]):
+            new_obs, _, terminated, truncated, info = envs[k].step(int(action))
+            wrong += manhattan(info["node"], goal) >= manhattan(nodes[k], goal)
+            nodes[k], obs[k] = info["node"], new_obs
+            steps[k] += 1
+            if terminated or truncated or steps[k] >= limit:
+                active[k], reached[k] = False, terminated
+    shortest = np.array([manhattan(s, goal) for s in starts])
+    excess = (steps - shortest)[reached]
+    return ExhaustiveResult(
+        error=wrong / len(starts),
+        success_rate=float(reached.mean()),
+        mean_excess_steps=float(excess.mean()) if len(excess) else float("nan"),
+        n_samples=len(starts),
+        wrong_moves=int(wrong),
+    )
