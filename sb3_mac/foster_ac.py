@@ -131,6 +131,10 @@ class FosterAC(BaseAlgorithm):
         self.set_random_seed(self.seed)
         self._rng = np.random.default_rng(self.seed)
         policy_kwargs = dict(self.policy_kwargs)
+        if "beta" in policy_kwargs:
+            raise ValueError(
+                f"beta is a FosterAC argument (FosterAC(..., beta={policy_kwargs['beta']!r})), not a policy_kwargs key"
+            )
         if "grid" not in policy_kwargs:
             policy_kwargs["grid"] = self._default_grid()
         self.policy_kwargs = policy_kwargs  # saved with the model, so load() rebuilds the same cells

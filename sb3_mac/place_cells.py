@@ -103,8 +103,15 @@ class PlaceCells:
         self._rows = np.arange(1)
 
     def __call__(self, observations: np.ndarray) -> np.ndarray:
-        """The layer's output for a batch, ``(n_envs, n_cells)``: Eq. 1, then winner-take-all in ``"winner"`` mode."""
-        observations = np.asarray(observations, dtype=np.float64).reshape(len(observations), -1)
+        """The layer's output for a batch, ``(n_envs, n_cells)``: Eq. 1, then winner-take-all in ``"winner"`` mode.
+
+        :param observations: ``(n_envs, obs_dim)`` (or one observation, ``(obs_dim,)``).
+        """
+        observations = np.asarray(observations, dtype=np.float64)
+        obs_dim = len(self.grid)
+        if observations.shape[-1:] != (obs_dim,):
+            raise ValueError(f"observations must have shape (n, {obs_dim}), got {observations.shape}")
+        observations = observations.reshape(-1, obs_dim)
         if not math.isfinite(observations.sum()):
             raise ValueError(f"observations must be finite, got {observations.tolist()}")
         if self.mode == "population":
@@ -121,9 +128,10 @@ class PlaceCells:
         The same as ``argmax_i f_i(p)`` of Eq. 1 (Table 1's "unit with the highest
         activation"), computed in O(1) per observation: on a regular grid with one
         sigma per axis the Gaussian is separable, so its peak is the nearest centre
-        along each axis.
+        along each axis. A point exactly midway between two centres goes to the lower
+        one, as ``argmax`` (first maximum) does.
         """
-        nearest = np.clip(np.rint((observations - self._low) * self._inv_spacing), 0, self._max_index)
+        nearest = np.clip(np.ceil((observations - self._low) * self._inv_spacing - 0.5), 0, self._max_index)
         return nearest.astype(np.intp) @ self._strides
 
 
@@ -152,10 +160,19 @@ class PlaceCellExtractor(BaseFeaturesExtractor):
         self.mode = cells.mode
         self.register_buffer("centres", th.as_tensor(cells.centres, dtype=th.float32))
         self.register_buffer("sigma", th.as_tensor(cells.sigma, dtype=th.float32))
+        # For "winner" mode: the same nearest-centre rule as PlaceCells.winner, in float64,
+        # so that the torch and numpy layers pick the same cell, ties included.
+        self.register_buffer("low", th.as_tensor(cells._low, dtype=th.float64), persistent=False)
+        self.register_buffer("inv_spacing", th.as_tensor(cells._inv_spacing, dtype=th.float64), persistent=False)
+        self.register_buffer("max_index", th.as_tensor(cells._max_index, dtype=th.float64), persistent=False)
+        self.register_buffer("strides", th.as_tensor(cells._strides, dtype=th.int64), persistent=False)
 
     def forward(self, observations: th.Tensor) -> th.Tensor:
-        scaled = (observations.float().flatten(1)[:, None, :] - self.centres[None]) / self.sigma
-        f = th.exp(-0.5 * (scaled * scaled).sum(dim=-1))  # Eq. 1
+        observations = observations.flatten(1)
         if self.mode == "winner":
-            return th.nn.functional.one_hot(f.argmax(dim=1), self.features_dim).to(f.dtype)
-        return f
+            scaled = (observations.double() - self.low) * self.inv_spacing
+            nearest = th.minimum(th.clamp(th.ceil(scaled - 0.5), min=0), self.max_index).long()
+            winner = nearest @ self.strides
+            return th.nn.functional.one_hot(winner, self.features_dim).to(th.float32)
+        scaled = (observations.float()[:, None, :] - self.centres[None]) / self.sigma
+        return th.exp(-0.5 * (scaled * scaled).sum(dim=-1))  # Eq. 1

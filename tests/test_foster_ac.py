@@ -1,0 +1,649 @@
+"""FosterAC: one update step against hand-computed weights, bootstrapping, the lost-landmark rule,
+save/load, determinism, learning, callbacks, logging and bad input."""
+
+from __future__ import annotations
+
+import glob
+import math
+import os
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.callbacks import (
+    CallbackList,
+    CheckpointCallback,
+    EvalCallback,
+    StopTrainingOnRewardThreshold,
+)
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+import sb3_mac  # noqa: F401  (registers the envs)
+from mac_envs import CameraGridEnv
+from sb3_mac.callbacks import ExhaustiveEvalCallback
+from sb3_mac.evaluation import evaluate_exhaustive
+from sb3_mac.foster_ac import FosterAC
+from sb3_mac.policies import PlaceCellPolicy
+
+# CameraGrid actions (Fig. 9): 0 tilt up (y+1), 1 tilt down (y-1), 2 pan left (x+1), 3 pan right (x-1).
+TILT_UP, TILT_DOWN, PAN_LEFT, PAN_RIGHT = 0, 1, 2, 3
+# 5x5: goal (2, 2); cell of node (x, y) is y * 5 + x.
+START_NEXT_TO_GOAL, CELL_NEXT_TO_GOAL, GOAL_CELL = (1, 2), 11, 12
+CORNER, CORNER_CELL, BELOW_CORNER_CELL = (0, 0), 0, 5
+# A large actor weight makes the chosen action certain: P(other) ~ exp(-2 * 20) each.
+SURE = 20.0
+
+ACTOR_LR, CRITIC_LR, GAMMA = 0.3, 0.5, 0.9
+
+
+def camera_vec_env(n_envs=1, grid=(5, 5), **env_kwargs):
+    return DummyVecEnv([lambda: CameraGridEnv(grid=grid, **env_kwargs) for _ in range(n_envs)])
+
+
+def hand_model(env=None, **kwargs):
+    kwargs = dict(learning_rate=ACTOR_LR, critic_learning_rate=CRITIC_LR, gamma=GAMMA, seed=0) | kwargs
+    return FosterAC("PlaceCellPolicy", camera_vec_env() if env is None else env, **kwargs)
+
+
+def weights(model):
+    return (model.policy.critic_weights.detach().numpy().copy(), model.policy.actor_weights.detach().numpy().copy())
+
+
+def set_weights(model, w, z):
+    w_view, z_view = model.policy.numpy_weights()
+    w_view[:] = w
+    z_view[:] = z
+
+
+def step_from(model, start):
+    """Reset every env to ``start`` (one per env if a list) and run exactly one FosterAC step."""
+    model.env.set_options([{"start": s} for s in start] if isinstance(start, list) else {"start": start})
+    model.learn(total_timesteps=1)
+
+
+def node_firing_5x5(node):
+    """Eq. 1 by hand on the 5x5 grid with sigma = node spacing: exp(-((x-x0)^2 + (y-y0)^2) / 2), x fastest."""
+    x0, y0 = node
+    return np.array([math.exp(-((x - x0) ** 2 + (y - y0) ** 2) / 2) for y in range(5) for x in range(5)])
+
+
+def assert_weights(model, w_expected, z_expected):
+    w, z = weights(model)
+    np.testing.assert_allclose(w, w_expected, rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(z, z_expected, rtol=1e-6, atol=1e-6)
+
+
+# ----------------------------------------------------------- one update by hand
+
+
+def test_one_step_winner_non_terminal():
+    model = hand_model()
+    w = np.zeros(25)
+    w[CORNER_CELL], w[BELOW_CORNER_CELL] = 0.2, 0.5
+    z = np.zeros((4, 25))
+    z[TILT_UP, CORNER_CELL] = SURE
+    set_weights(model, w, z)
+    step_from(model, CORNER)  # tilt up: (0, 0) -> (0, 1), reward 0
+    # delta = 0 + 0.9 * 0.5 - 0.2 = 0.25
+    w_expected, z_expected = w.copy(), z.copy()
+    w_expected[CORNER_CELL] = 0.2 + CRITIC_LR * 0.25
+    z_expected[TILT_UP, CORNER_CELL] = SURE + ACTOR_LR * 0.25
+    assert_weights(model, w_expected, z_expected)
+    assert model.num_timesteps == 1
+    np.testing.assert_allclose(model._last_obs, [[0.0, 0.25]])
+
+
+def test_one_step_winner_reaching_goal_does_not_bootstrap():
+    model = hand_model()
+    # C(goal) must be ignored, and so must C of the observation the env was reset to (-1 everywhere else).
+    w = -np.ones(25)
+    w[CELL_NEXT_TO_GOAL], w[GOAL_CELL] = 0.3, 0.7
+    z = np.zeros((4, 25))
+    z[PAN_LEFT, CELL_NEXT_TO_GOAL] = SURE
+    set_weights(model, w, z)
+    step_from(model, START_NEXT_TO_GOAL)  # pan left: (1, 2) -> (2, 2), the goal, reward 1
+    # delta = 1 + 0.9 * 0 - 0.3 = 0.7
+    w_expected, z_expected = w.copy(), z.copy()
+    w_expected[CELL_NEXT_TO_GOAL] = 0.3 + CRITIC_LR * 0.7
+    z_expected[PAN_LEFT, CELL_NEXT_TO_GOAL] = SURE + ACTOR_LR * 0.7
+    assert_weights(model, w_expected, z_expected)
+    assert model._episode_num == 1
+
+
+def test_one_step_population_mode():
+    model = hand_model(policy_kwargs=dict(mode="population"))
+    rng = np.random.default_rng(0)
+    w = rng.uniform(-0.5, 0.5, 25)
+    z = np.zeros((4, 25))
+    z[TILT_UP] = SURE
+    set_weights(model, w, z)
+    step_from(model, CORNER)  # tilt up: (0, 0) -> (0, 1)
+    f_now, f_next = node_firing_5x5((0, 0)), node_firing_5x5((0, 1))
+    delta = 0.0 + GAMMA * np.dot(w, f_next) - np.dot(w, f_now)
+    z_expected = z.copy()
+    z_expected[TILT_UP] += ACTOR_LR * delta * f_now
+    assert abs(delta) > 0.01
+    assert_weights(model, w + CRITIC_LR * delta * f_now, z_expected)
+
+
+def test_one_step_population_mode_goal():
+    model = hand_model(policy_kwargs=dict(mode="population"))
+    w = np.random.default_rng(1).uniform(-0.5, 0.5, 25)
+    z = np.zeros((4, 25))
+    z[PAN_LEFT] = SURE
+    set_weights(model, w, z)
+    step_from(model, START_NEXT_TO_GOAL)
+    f_now = node_firing_5x5(START_NEXT_TO_GOAL)
+    delta = 1.0 - np.dot(w, f_now)
+    z_expected = z.copy()
+    z_expected[PAN_LEFT] += ACTOR_LR * delta * f_now
+    assert_weights(model, w + CRITIC_LR * delta * f_now, z_expected)
+
+
+def test_one_step_three_envs_sum_their_updates():
+    model = hand_model(env=camera_vec_env(n_envs=3))
+    w = np.zeros(25)
+    w[CORNER_CELL], w[BELOW_CORNER_CELL] = 0.2, 0.5
+    w[CELL_NEXT_TO_GOAL], w[GOAL_CELL] = 0.3, 0.7
+    z = np.zeros((4, 25))
+    z[TILT_UP, CORNER_CELL] = SURE
+    z[PAN_LEFT, CELL_NEXT_TO_GOAL] = SURE
+    set_weights(model, w, z)
+    step_from(model, [CORNER, CORNER, START_NEXT_TO_GOAL])
+    # envs 0 and 1: delta = 0.25 each (summed); env 2: delta = 0.7 (goal)
+    w_expected, z_expected = w.copy(), z.copy()
+    w_expected[CORNER_CELL] += CRITIC_LR * (0.25 + 0.25)
+    w_expected[CELL_NEXT_TO_GOAL] += CRITIC_LR * 0.7
+    z_expected[TILT_UP, CORNER_CELL] += ACTOR_LR * (0.25 + 0.25)
+    z_expected[PAN_LEFT, CELL_NEXT_TO_GOAL] += ACTOR_LR * 0.7
+    assert_weights(model, w_expected, z_expected)
+    assert model.num_timesteps == 3
+
+
+def test_learning_rate_schedules_follow_progress():
+    # Two steps of learn(2): progress remaining is 1.0 at the first step and 0.5 at the second.
+    model = hand_model(learning_rate=lambda p: ACTOR_LR * p, critic_learning_rate=lambda p: CRITIC_LR * p)
+    w = np.zeros(25)
+    w[CORNER_CELL], w[BELOW_CORNER_CELL], w[10] = 0.2, 0.5, 1.0  # cell 10 = node (0, 2)
+    z = np.zeros((4, 25))
+    z[TILT_UP, CORNER_CELL] = z[TILT_UP, BELOW_CORNER_CELL] = SURE
+    set_weights(model, w, z)
+    model.env.set_options({"start": CORNER})
+    model.learn(total_timesteps=2)  # (0, 0) -> (0, 1) -> (0, 2)
+    delta1 = GAMMA * 0.5 - 0.2
+    delta2 = GAMMA * 1.0 - 0.5
+    w_expected, z_expected = w.copy(), z.copy()
+    w_expected[CORNER_CELL] += CRITIC_LR * 1.0 * delta1
+    w_expected[BELOW_CORNER_CELL] += CRITIC_LR * 0.5 * delta2
+    z_expected[TILT_UP, CORNER_CELL] += ACTOR_LR * 1.0 * delta1
+    z_expected[TILT_UP, BELOW_CORNER_CELL] += ACTOR_LR * 0.5 * delta2
+    assert_weights(model, w_expected, z_expected)
+
+
+# ------------------------------------------------- truncation versus termination
+
+
+@pytest.mark.parametrize("time_limit", ["env", "gym_wrapper"])
+def test_truncation_bootstraps_from_terminal_observation(time_limit):
+    if time_limit == "env":
+        env = camera_vec_env(max_episode_steps=1)
+    else:
+        env = gym.make("CameraGrid-v0", grid=(5, 5), max_episode_steps=1)  # a TimeLimit wrapper
+    model = hand_model(env=env)
+    # Every cell but the start and the true next node has -1, so bootstrapping from the
+    # reset observation (or not at all) gives a different delta.
+    w = -np.ones(25)
+    w[CORNER_CELL], w[BELOW_CORNER_CELL] = 0.2, 0.5
+    z = np.zeros((4, 25))
+    z[TILT_UP, CORNER_CELL] = SURE
+    set_weights(model, w, z)
+    step_from(model, CORNER)  # (0, 0) -> (0, 1), then the time limit truncates
+    assert model._episode_num == 1
+    assert not np.allclose(model._last_obs, [[0.0, 0.25]])  # the env was reset elsewhere
+    # delta = 0 + 0.9 * C((0, 1)) - 0.2 = 0.25 (not -0.2 as if terminated, not -1.1 from the reset obs)
+    w_expected, z_expected = w.copy(), z.copy()
+    w_expected[CORNER_CELL] = 0.2 + CRITIC_LR * 0.25
+    z_expected[TILT_UP, CORNER_CELL] = SURE + ACTOR_LR * 0.25
+    assert_weights(model, w_expected, z_expected)
+
+
+def test_truncation_population_mode_uses_terminal_observation():
+    model = hand_model(env=camera_vec_env(max_episode_steps=1), policy_kwargs=dict(mode="population"))
+    w = np.random.default_rng(2).uniform(-1.0, 1.0, 25)
+    z = np.zeros((4, 25))
+    z[TILT_UP] = SURE
+    set_weights(model, w, z)
+    step_from(model, CORNER)
+    f_now, f_next = node_firing_5x5((0, 0)), node_firing_5x5((0, 1))
+    delta = GAMMA * np.dot(w, f_next) - np.dot(w, f_now)
+    z_expected = z.copy()
+    z_expected[TILT_UP] += ACTOR_LR * delta * f_now
+    assert_weights(model, w + CRITIC_LR * delta * f_now, z_expected)
+
+
+def test_termination_on_the_last_allowed_step_does_not_bootstrap():
+    model = hand_model(env=camera_vec_env(max_episode_steps=1))
+    w = -np.ones(25)
+    w[CELL_NEXT_TO_GOAL], w[GOAL_CELL] = 0.3, 0.7
+    z = np.zeros((4, 25))
+    z[PAN_LEFT, CELL_NEXT_TO_GOAL] = SURE
+    set_weights(model, w, z)
+    step_from(model, START_NEXT_TO_GOAL)  # reaches the goal on step 1: terminated, not truncated
+    w_expected, z_expected = w.copy(), z.copy()
+    w_expected[CELL_NEXT_TO_GOAL] = 0.3 + CRITIC_LR * 0.7  # delta = 1 - 0.3
+    z_expected[PAN_LEFT, CELL_NEXT_TO_GOAL] = SURE + ACTOR_LR * 0.7
+    assert_weights(model, w_expected, z_expected)
+
+
+# ------------------------------------------------------- lost-landmark penalty
+
+
+@pytest.mark.parametrize("lost_penalty", [None, 0.0, 0.25])
+def test_lost_landmark_penalty(lost_penalty):
+    kwargs = {} if lost_penalty is None else dict(lost_penalty=lost_penalty)
+    penalty = 0.1 if lost_penalty is None else lost_penalty  # the paper's 0.1 by default
+    model = hand_model(**kwargs)
+    w = np.zeros(25)
+    w[CORNER_CELL] = 0.5
+    z = np.zeros((4, 25))
+    z[PAN_RIGHT, CORNER_CELL] = SURE
+    set_weights(model, w, z)
+    step_from(model, CORNER)  # pan right: x - 1 = -1, off the grid: not executed, stays at (0, 0)
+    np.testing.assert_allclose(model._last_obs, [[0.0, 0.0]])
+    # delta = 0 + 0.9 * 0.5 - 0.5 = -0.05
+    w_expected, z_expected = w.copy(), z.copy()
+    w_expected[CORNER_CELL] = 0.5 + CRITIC_LR * -0.05
+    z_expected[PAN_RIGHT, CORNER_CELL] = SURE + ACTOR_LR * -0.05 - penalty
+    assert_weights(model, w_expected, z_expected)
+
+
+def test_lost_landmark_penalty_population_mode():
+    model = hand_model(policy_kwargs=dict(mode="population"))
+    w = np.random.default_rng(3).uniform(-0.5, 0.5, 25)
+    z = np.zeros((4, 25))
+    z[PAN_RIGHT] = SURE
+    set_weights(model, w, z)
+    step_from(model, CORNER)
+    f = node_firing_5x5((0, 0))
+    delta = GAMMA * np.dot(w, f) - np.dot(w, f)
+    z_expected = z.copy()
+    z_expected[PAN_RIGHT] += ACTOR_LR * delta * f - 0.1 * f
+    assert_weights(model, w + CRITIC_LR * delta * f, z_expected)
+
+
+def test_lost_actions_are_learned_away():
+    model = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), seed=0).learn(3000)
+    _, z = weights(model)
+    # From the top-left corner (cell 0) pan right and tilt down leave the grid.
+    assert z[PAN_RIGHT, 0] < 0 and z[TILT_DOWN, 0] < 0
+
+
+def test_predict_uses_the_cell_the_learner_updates():
+    env = gym.make("CameraGrid-v0", grid=(9, 7))
+    model = FosterAC("PlaceCellPolicy", env, seed=0, policy_kwargs=dict(grid=(5, 4)))
+    z = np.zeros((4, model.policy.place_cells.n_cells))
+    z[np.arange(z.shape[1]) % 4, np.arange(z.shape[1])] = 1.0  # cell i prefers action i % 4
+    set_weights(model, np.zeros(z.shape[1]), z)
+    nodes = [(x, y) for y in range(7) for x in range(9)]
+    obs = np.stack([env.unwrapped.normalise(n) for n in nodes])
+    learner_cells = np.argmax(model.policy.place_cells(obs), axis=1)  # what train_step updates
+    actions, _ = model.predict(obs, deterministic=True)
+    np.testing.assert_array_equal(actions, learner_cells % 4)
+
+
+# ------------------------------------------------------------- save and load
+
+
+def random_obs(n=500, seed=0):
+    return np.random.default_rng(seed).uniform(0.0, 1.0, size=(n, 2)).astype(np.float32)
+
+
+def assert_same_parameters(a, b):
+    pa, pb = a.get_parameters(), b.get_parameters()
+    assert pa.keys() == pb.keys()
+    for name in pa:
+        assert pa[name].keys() == pb[name].keys()
+        for key in pa[name]:
+            assert th.equal(pa[name][key], pb[name][key]), key
+
+
+@pytest.mark.parametrize("policy_kwargs", [{}, dict(mode="population", sigma=0.2, grid=(6, 6))])
+def test_save_load_round_trip(tmp_path, policy_kwargs):
+    env = gym.make("CameraGrid-v0", grid=(5, 5))
+    model = FosterAC("PlaceCellPolicy", env, gamma=0.7, lost_penalty=0.2, seed=0, policy_kwargs=policy_kwargs)
+    model.learn(1500)
+    obs = random_obs()
+    actions, _ = model.predict(obs, deterministic=True)
+    path = tmp_path / "foster.zip"
+    model.save(path)
+    assert path.exists()
+
+    loaded = FosterAC.load(path, env=gym.make("CameraGrid-v0", grid=(5, 5)))
+    assert_same_parameters(model, loaded)
+    assert loaded.policy.grid == model.policy.grid
+    assert loaded.policy.mode == model.policy.mode
+    assert (loaded.gamma, loaded.beta, loaded.lost_penalty) == (0.7, 2.0, 0.2)
+    np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], actions)
+    np.testing.assert_allclose(
+        loaded.policy.critic_value(th.as_tensor(obs)).numpy(), model.policy.critic_value(th.as_tensor(obs)).numpy()
+    )
+
+    # Further learning works and changes the loaded weights.
+    before = weights(loaded)
+    loaded.learn(500, reset_num_timesteps=False)
+    assert loaded.num_timesteps == 2000
+    after = weights(loaded)
+    assert not np.array_equal(before[0], after[0]) or not np.array_equal(before[1], after[1])
+
+
+def test_load_without_env_then_set_env(tmp_path):
+    model = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), seed=0).learn(500)
+    model.save(tmp_path / "m")
+    loaded = FosterAC.load(tmp_path / "m.zip")
+    assert loaded.get_env() is None
+    np.testing.assert_array_equal(
+        loaded.predict(random_obs(), deterministic=True)[0], model.predict(random_obs(), deterministic=True)[0]
+    )
+    loaded.set_env(gym.make("CameraGrid-v0", grid=(5, 5)))
+    loaded.learn(200)
+    assert loaded.num_timesteps == 200
+    # load() also accepts an env with another number of envs.
+    two = FosterAC.load(tmp_path / "m.zip", env=make_vec_env("CameraGrid-v0", n_envs=2, env_kwargs=dict(grid=(5, 5))))
+    two.learn(200)
+    assert two.num_timesteps == 200 and two.n_envs == 2
+
+
+def test_set_env_on_trained_model():
+    model = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), seed=0).learn(300)
+    model.set_env(gym.make("CameraGrid-v0", grid=(5, 5)))
+    model.learn(300)
+    assert model.num_timesteps == 300
+
+
+def test_get_set_parameters_between_models(tmp_path):
+    a = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), seed=0).learn(1500)
+    b = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), seed=1)
+    b.set_parameters(a.get_parameters())
+    assert_same_parameters(a, b)
+    obs = random_obs()
+    np.testing.assert_array_equal(b.predict(obs, deterministic=True)[0], a.predict(obs, deterministic=True)[0])
+    # The learner still writes to the parameters that were loaded (the numpy views share their memory).
+    b.learn(300)
+    w_view, _ = b.policy.numpy_weights()
+    np.testing.assert_array_equal(w_view, b.get_parameters()["policy"]["critic_weights"].numpy())
+    assert not np.array_equal(w_view, a.get_parameters()["policy"]["critic_weights"].numpy())
+    # From a file as well.
+    a.save(tmp_path / "a.zip")
+    c = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), seed=2)
+    c.set_parameters(str(tmp_path / "a.zip"))
+    assert_same_parameters(a, c)
+
+
+def test_set_parameters_with_other_grid_names_both_shapes(tmp_path):
+    a = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), seed=0)  # 25 cells
+    b = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), policy_kwargs=dict(grid=(4, 4)))
+    with pytest.raises(ValueError, match=r"(?s)critic_weights.*\(25,\).*\(4, 4\).*\(16,\)"):
+        b.set_parameters(a.get_parameters())
+    a.save(tmp_path / "a.zip")
+    with pytest.raises(ValueError, match=r"(?s)\(25,\).*\(16,\)"):
+        b.set_parameters(str(tmp_path / "a.zip"))
+
+
+# ------------------------------------------------------------------ determinism
+
+
+def train_weights(seed, n=2000, env_id="CameraGrid-v0"):
+    model = FosterAC("PlaceCellPolicy", gym.make(env_id, grid=(5, 5)), seed=seed).learn(n)
+    return weights(model)
+
+
+def test_same_seed_same_weights_different_seed_differs():
+    w1, z1 = train_weights(3)
+    w2, z2 = train_weights(3)
+    assert np.array_equal(w1, w2) and np.array_equal(z1, z2)
+    w3, z3 = train_weights(4)
+    assert not (np.array_equal(w1, w3) and np.array_equal(z1, z3))
+
+
+def test_four_envs_train_and_update():
+    env = make_vec_env("CameraGrid-v0", n_envs=4, seed=0, env_kwargs=dict(grid=(5, 5)))
+    model = FosterAC("PlaceCellPolicy", env, seed=0)
+    assert model.n_envs == 4
+    model.learn(4000)
+    assert model.num_timesteps == 4000
+    w, z = weights(model)
+    assert np.count_nonzero(w) > 20 and np.count_nonzero(z) > 20
+    assert model._episode_num > 50
+    result = evaluate_exhaustive(model, gym.make("CameraGrid-v0", grid=(5, 5)))
+    assert result.solved()
+
+
+def test_four_envs_deterministic():
+    def run():
+        env = make_vec_env("CameraGrid-v0", n_envs=4, env_kwargs=dict(grid=(5, 5)))
+        return weights(FosterAC("PlaceCellPolicy", env, seed=7).learn(800))
+
+    (w1, z1), (w2, z2) = run(), run()
+    assert np.array_equal(w1, w2) and np.array_equal(z1, z2)
+
+
+# ------------------------------------------------------------------- learning
+
+
+@pytest.mark.parametrize("env_id", ["CameraGrid-v0", "NavigationGrid-v0"])
+def test_solves_9x7_with_defaults(env_id):
+    model = FosterAC("PlaceCellPolicy", gym.make(env_id, grid=(9, 7)), seed=0)
+    assert model.policy.grid == (9, 7)  # the env's grid by default
+    assert model.policy.mode == "winner"
+    untrained = evaluate_exhaustive(model, gym.make(env_id, grid=(9, 7)))
+    assert not untrained.solved()
+    model.learn(10_000)
+    result = evaluate_exhaustive(model, gym.make(env_id, grid=(9, 7)))
+    assert result.error <= 0.05
+    assert result.success_rate == 1.0
+
+
+# ------------------------------------------------------------------ callbacks
+
+
+def test_eval_callback_stops_on_reward_threshold(tmp_path):
+    stop = StopTrainingOnRewardThreshold(reward_threshold=0.99)
+    eval_cb = EvalCallback(
+        Monitor(gym.make("CameraGrid-v0", grid=(5, 5))),
+        n_eval_episodes=5,
+        eval_freq=250,
+        callback_on_new_best=stop,
+        best_model_save_path=str(tmp_path),
+        log_path=str(tmp_path),
+        verbose=0,
+    )
+    model = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), seed=0)
+    model.learn(30_000, callback=eval_cb)
+    assert model.num_timesteps < 30_000  # stopped early
+    assert eval_cb.best_mean_reward >= 0.99
+    assert (tmp_path / "best_model.zip").exists()
+    assert (tmp_path / "evaluations.npz").exists()
+    best = FosterAC.load(tmp_path / "best_model.zip")
+    assert best.policy.grid == (5, 5)
+
+
+def test_checkpoint_callback(tmp_path):
+    checkpoint = CheckpointCallback(save_freq=200, save_path=str(tmp_path), name_prefix="foster")
+    model = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), seed=0)
+    model.learn(600, callback=checkpoint)
+    files = sorted(os.path.basename(p) for p in glob.glob(str(tmp_path / "foster_*.zip")))
+    assert files == ["foster_200_steps.zip", "foster_400_steps.zip", "foster_600_steps.zip"]
+    assert FosterAC.load(tmp_path / "foster_600_steps.zip").policy.grid == (5, 5)
+
+
+def test_progress_bar():
+    model = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), seed=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # tqdm's experimental-rich warning
+        model.learn(200, progress_bar=True)
+    assert model.num_timesteps == 200
+
+
+def test_exhaustive_eval_callback_stops_when_solved():
+    callback = ExhaustiveEvalCallback(
+        "CameraGrid-v0", env_kwargs=dict(grid=(5, 5)), eval_freq=250, stop_when_solved=True
+    )
+    model = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), seed=0)
+    model.learn(30_000, callback=CallbackList([callback]))
+    assert callback.solved_at is not None
+    assert model.num_timesteps == callback.solved_at < 30_000
+    steps = [s for s, _ in callback.history]
+    assert steps == list(range(250, callback.solved_at + 1, 250))
+    assert callback.history[-1][1].solved()
+    assert all(not r.solved() for _, r in callback.history[:-1])
+
+
+def test_exhaustive_eval_callback_bad_freq():
+    with pytest.raises(ValueError, match="eval_freq"):
+        ExhaustiveEvalCallback("CameraGrid-v0", eval_freq=0)
+
+
+# -------------------------------------------------------------------- logging
+
+
+def test_tensorboard_logging(tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    model = FosterAC(
+        "PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), seed=0, tensorboard_log=str(tmp_path), verbose=0
+    )
+    model.learn(1500, log_interval=10)
+    runs = glob.glob(str(tmp_path / "FosterAC_*"))
+    assert len(runs) == 1
+    accumulator = EventAccumulator(runs[0], size_guidance={"scalars": 0, "images": 0})
+    accumulator.Reload()
+    tags = accumulator.Tags()
+    for tag in (
+        "rollout/ep_rew_mean",
+        "rollout/ep_len_mean",
+        "time/fps",
+        "train/td_error",
+        "train/critic_value",
+        "train/entropy",
+        "train/lost_actions",
+    ):
+        assert tag in tags["scalars"], tag
+    assert "train/value_and_policy" in tags["images"]
+    entropy = [e.value for e in accumulator.Scalars("train/entropy")]
+    assert all(0.0 <= v <= math.log(4) + 1e-6 for v in entropy)
+    assert entropy[-1] < entropy[0]  # the policy sharpens
+    lost = [e.value for e in accumulator.Scalars("train/lost_actions")]
+    assert all(0.0 <= v <= 1.0 for v in lost)
+    image = accumulator.Images("train/value_and_policy")[-1]
+    assert image.width > 0 and image.height > 0
+
+
+# ------------------------------------------------------------------ bad input
+
+
+class TinyEnv(gym.Env):
+    """A two-step env with a configurable action space and observations (NaN on demand)."""
+
+    def __init__(self, action_space=None, nan_at_reset=False, nan_at_step=False, observation_space=None):
+        self.observation_space = observation_space or spaces.Box(0.0, 1.0, (2,), np.float32)
+        self.action_space = action_space or spaces.Discrete(4)
+        self.nan_at_reset, self.nan_at_step = nan_at_reset, nan_at_step
+
+    def _obs(self, nan):
+        if isinstance(self.observation_space, spaces.Discrete):
+            return 0
+        return np.array([np.nan if nan else 0.5, 0.5], dtype=np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        return self._obs(self.nan_at_reset), {}
+
+    def step(self, action):
+        return self._obs(self.nan_at_step), 0.0, False, False, {}
+
+
+def test_box_action_space_rejected_pendulum():
+    with pytest.raises(ValueError, match=r"Discrete.*Box"):
+        FosterAC("PlaceCellPolicy", "Pendulum-v1")
+
+
+def test_box_action_space_rejected_tiny_env():
+    box = spaces.Box(-1.0, 1.0, (2,), np.float32)
+    with pytest.raises(ValueError, match=r"Discrete.*Box\(-1\.0, 1\.0, \(2,\)"):
+        FosterAC("PlaceCellPolicy", TinyEnv(action_space=box))
+    with pytest.raises(ValueError, match=r"Discrete.*Box"):
+        PlaceCellPolicy(spaces.Box(0.0, 1.0, (2,), np.float32), box)
+
+
+def test_non_box_observation_space_rejected():
+    with pytest.raises(ValueError, match="Box"):
+        FosterAC("PlaceCellPolicy", TinyEnv(observation_space=spaces.Discrete(5)))
+
+
+def test_nan_observation_during_learn():
+    model = FosterAC("PlaceCellPolicy", TinyEnv(nan_at_step=True), policy_kwargs=dict(grid=(3, 3)))
+    with pytest.raises(ValueError, match="finite"):
+        model.learn(10)
+
+
+def test_nan_observation_at_reset():
+    model = FosterAC("PlaceCellPolicy", TinyEnv(nan_at_reset=True), policy_kwargs=dict(grid=(3, 3)))
+    with pytest.raises(ValueError, match="finite"):
+        model.learn(10)
+
+
+def test_nan_observation_in_predict():
+    model = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)))
+    with pytest.raises(ValueError, match="finite"):
+        model.predict(np.array([np.nan, 0.5], dtype=np.float32))
+    with pytest.raises(ValueError, match="finite"):
+        model.predict(np.array([[0.5, 0.5], [0.5, np.inf]], dtype=np.float32), deterministic=True)
+
+
+def test_default_grid_without_env_grid_attribute():
+    model = FosterAC("PlaceCellPolicy", TinyEnv())
+    assert model.policy.grid == (10, 10)
+    assert model.policy.critic_weights.shape == (100,)
+
+
+@pytest.mark.parametrize("sigma", [0.0, -0.5, [0.1, 0.0]])
+def test_bad_sigma(sigma):
+    with pytest.raises(ValueError, match="sigma"):
+        FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), policy_kwargs=dict(sigma=sigma))
+
+
+def test_unknown_mode():
+    with pytest.raises(ValueError, match=r"mode.*'gaussian'"):
+        FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), policy_kwargs=dict(mode="gaussian"))
+
+
+@pytest.mark.parametrize("grid", [(5,), (1, 5), (5, 5, 5)])
+def test_bad_grid(grid):
+    with pytest.raises(ValueError, match="grid"):
+        FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), policy_kwargs=dict(grid=grid))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        (dict(gamma=1.5), "gamma"),
+        (dict(gamma=-0.1), "gamma"),
+        (dict(beta=float("nan")), "beta"),
+        (dict(lost_penalty=-0.1), "lost_penalty"),
+        (dict(lost_penalty=float("nan")), "lost_penalty"),
+    ],
+)
+def test_bad_hyperparameters(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), **kwargs)
+
+
+def test_non_cpu_device_warns():
+    with pytest.warns(UserWarning, match="CPU"):
+        model = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), device="cuda")
+    assert model.device.type == "cpu"
