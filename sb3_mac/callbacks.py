@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_mac.evaluation import ExhaustiveResult, evaluate_exhaustive
@@ -22,6 +24,9 @@ class ExhaustiveEvalCallback(BaseCallback):
     :param eval_freq: evaluate every this many env steps (summed over envs).
     :param max_error: the error at or below which (with every start succeeding) the grid counts as solved.
     :param stop_when_solved: stop training at the first solved evaluation.
+    :param log_path: if given, the curve is (re)written after every evaluation to
+        ``<log_path>/exhaustive_evaluations.npz`` (arrays ``timesteps``, ``error``,
+        ``success_rate``, ``excess_steps``), like ``EvalCallback``'s ``evaluations.npz``.
     :param verbose: 1 to print each evaluation.
     """
 
@@ -32,6 +37,7 @@ class ExhaustiveEvalCallback(BaseCallback):
         eval_freq: int = 1000,
         max_error: float = 0.05,
         stop_when_solved: bool = False,
+        log_path: str | None = None,
         verbose: int = 0,
     ) -> None:
         super().__init__(verbose)
@@ -41,6 +47,7 @@ class ExhaustiveEvalCallback(BaseCallback):
         self.eval_freq = int(eval_freq)
         self.max_error = max_error
         self.stop_when_solved = stop_when_solved
+        self.log_path = log_path
         self.history: list[tuple[int, ExhaustiveResult]] = []
         self.solved_at: int | None = None
         self._next_eval = 0
@@ -57,9 +64,25 @@ class ExhaustiveEvalCallback(BaseCallback):
         self.logger.record("eval/exhaustive_excess_steps", result.mean_excess_steps)
         if self.solved_at is None and result.solved(self.max_error):
             self.solved_at = self.num_timesteps
+        if self.log_path is not None:
+            self.save(os.path.join(self.log_path, "exhaustive_evaluations.npz"))
         if self.verbose >= 1:
             print(f"step {self.num_timesteps}: exhaustive error {result.error:.4f}, success {result.success_rate:.3f}")
         return result
+
+    def save(self, path: str) -> None:
+        """Write the curve so far to an ``.npz`` file (written to a temporary file first, then renamed)."""
+        os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
+        results = [r for _, r in self.history]
+        tmp = path + ".tmp.npz"
+        np.savez(
+            tmp,
+            timesteps=np.array([t for t, _ in self.history], dtype=np.int64),
+            error=np.array([r.error for r in results]),
+            success_rate=np.array([r.success_rate for r in results]),
+            excess_steps=np.array([r.mean_excess_steps for r in results]),
+        )
+        os.replace(tmp, path)
 
     def _on_step(self) -> bool:
         if self.num_timesteps < self._next_eval:

@@ -111,6 +111,9 @@ class FosterAC(BaseAlgorithm):
         )
         if self.env is not None and not isinstance(self.action_space, spaces.Discrete):
             raise ValueError(f"FosterAC supports Discrete action spaces only, got {self.action_space}")
+        for name, rate in (("learning_rate", learning_rate), ("critic_learning_rate", critic_learning_rate)):
+            if not callable(rate) and not rate > 0.0:
+                raise ValueError(f"{name} must be > 0 (a float or a schedule), got {rate!r}")
         if not 0.0 <= gamma <= 1.0:
             raise ValueError(f"gamma must be in [0, 1], got {gamma}")
         if not np.isfinite(beta):

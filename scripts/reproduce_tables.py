@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import argparse
 import os
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import gymnasium as gym
@@ -50,7 +50,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", type=int, default=1, help="runs per size and gamma (the paper made 5)")
     parser.add_argument("--budget", type=int, default=300_000)
-    parser.add_argument("--eval-freq", type=int, default=5_000)
+    parser.add_argument("--eval-freq", type=int, default=10_000)
     parser.add_argument("--target", type=float, default=0.02)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--output", type=Path, default=Path(__file__).resolve().parents[1] / "docs" / "reproduction.md")
@@ -67,8 +67,17 @@ def main() -> None:
         for gamma in PAPER_GAMMAS
         for seed in range(args.seeds)
     ]
+    results = {}
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        results = dict(zip(jobs, pool.map(train_one, jobs)))
+        futures = {pool.submit(train_one, job): job for job in jobs}
+        for done, future in enumerate(as_completed(futures), 1):
+            job, (error, success, steps) = futures[future], future.result()
+            results[job] = (error, success, steps)
+            print(
+                f"[{done}/{len(jobs)}] {job[0]} {job[1]} gamma {job[2]} seed {job[3]}: "
+                f"error {error:.4f}, success {success:.3f}, {steps:,} steps",
+                flush=True,
+            )
 
     sections = []
     worst_best = 0.0

@@ -636,6 +636,9 @@ def test_bad_grid(grid):
         (dict(beta=float("nan")), "beta"),
         (dict(lost_penalty=-0.1), "lost_penalty"),
         (dict(lost_penalty=float("nan")), "lost_penalty"),
+        (dict(learning_rate=0.0), r"learning_rate must be > 0.*got 0\.0"),
+        (dict(critic_learning_rate=-1.0), r"critic_learning_rate must be > 0.*got -1\.0"),
+        (dict(policy_kwargs=dict(beta=1.0)), r"beta is a FosterAC argument"),
     ],
 )
 def test_bad_hyperparameters(kwargs, name):
