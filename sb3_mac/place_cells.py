@@ -98,6 +98,7 @@ class PlaceCells:
         self.centres = np.stack([m.ravel() for m in mesh[::-1]], axis=1)
         self.n_cells = int(np.prod(self.grid))
         self._low, self._inv_spacing = low, 1.0 / spacing
+        self._offset = low * self._inv_spacing + 0.5
         self._max_index = np.array(self.grid) - 1
         self._strides = np.cumprod([1, *self.grid[:-1]])
         self._rows = np.arange(1)
@@ -131,8 +132,8 @@ class PlaceCells:
         along each axis. A point exactly midway between two centres goes to the lower
         one, as ``argmax`` (first maximum) does.
         """
-        nearest = np.clip(np.ceil((observations - self._low) * self._inv_spacing - 0.5), 0, self._max_index)
-        return nearest.astype(np.intp) @ self._strides
+        nearest = np.ceil(observations * self._inv_spacing - self._offset)  # ceil(x - 0.5): ties go down
+        return np.minimum(np.maximum(nearest, 0), self._max_index).astype(np.intp) @ self._strides
 
 
 class PlaceCellExtractor(BaseFeaturesExtractor):
