@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 import warnings
@@ -259,6 +260,12 @@ class FosterAC(BaseAlgorithm):
                     final = self.policy.place_cells(infos[i]["terminal_observation"][None])
                     critic_next[i] = critic(w, final)[0]
         delta = td_error(rewards, self.gamma, critic_next, critic_now, terminated)  # Eq. 3
+        if not math.isfinite(delta.sum()):
+            raise ValueError(
+                f"FosterAC diverged at step {self.num_timesteps}: the TD error is {delta.tolist()}. Lower "
+                f"learning_rate ({self.learning_rate}) or critic_learning_rate ({self.critic_learning_rate}), "
+                f"or use winner mode or a smaller sigma (policy_kwargs={self.policy_kwargs})"
+            )
 
         progress = self._current_progress_remaining
         critic_update(w, self.critic_lr_schedule(progress), delta, f)  # Eq. 4

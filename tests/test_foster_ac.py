@@ -650,3 +650,17 @@ def test_non_cpu_device_warns():
     with pytest.warns(UserWarning, match="CPU"):
         model = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), device="cuda")
     assert model.device.type == "cpu"
+
+
+def test_divergence_raises_a_clear_error():
+    # Population cells far wider than the grid with learning rates of 1 make the linear critic blow up.
+    model = FosterAC(
+        "PlaceCellPolicy",
+        gym.make("CameraGrid-v0", grid=(20, 20)),
+        learning_rate=1.0,
+        critic_learning_rate=1.0,
+        policy_kwargs=dict(mode="population", sigma=0.5),
+        seed=0,
+    )
+    with np.errstate(over="ignore", invalid="ignore"), pytest.raises(ValueError, match=r"diverged.*learning_rate"):
+        model.learn(20_000)

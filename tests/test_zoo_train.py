@@ -1,0 +1,291 @@
+"""``python -m sb3_mac.train`` / ``sb3_mac.enjoy`` / ``sb3_mac.plots`` are the RL Zoo's own scripts.
+
+Every test here runs the real command line in a subprocess on a 5x5 grid with a
+small ``-n``, and checks the zoo's log layout, our default configs and the errors.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+CONFIGS = ROOT / "zoo_configs"
+TINY = ["--env-kwargs", "grid:(5,5)"]
+RUN = "tmp/foster_ac/CameraGrid-v0_1"
+
+
+def run(args: list[str], cwd: Path, timeout: float = 120, check: bool = True) -> subprocess.CompletedProcess:
+    """Run ``python -m <args>`` in ``cwd``; fail with its output if ``check`` and it exits non-zero."""
+    env = dict(os.environ, PYTHONUNBUFFERED="1", MPLBACKEND="Agg")
+    proc = subprocess.run(
+        [sys.executable, "-m", *args], cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env
+    )
+    if check and proc.returncode != 0:
+        raise AssertionError(
+            f"python -m {' '.join(args)} exited {proc.returncode}\n--- stdout\n{proc.stdout[-4000:]}"
+            f"\n--- stderr\n{proc.stderr[-4000:]}"
+        )
+    return proc
+
+
+def load_yaml(path: Path):
+    with open(path) as f:
+        return yaml.load(f, Loader=yaml.UnsafeLoader)  # the zoo writes OrderedDicts and tuples
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    """The issue's command: 2000 steps of FosterAC on a 5x5 CameraGrid with evaluations and checkpoints."""
+    cwd = tmp_path_factory.mktemp("zoo")
+    proc = run(
+        [
+            "sb3_mac.train", "--algo", "foster_ac", "--env", "CameraGrid-v0", "-n", "2000", "-f", "tmp",
+            *TINY, "--seed", "1", "--eval-freq", "500", "--eval-episodes", "2", "--save-freq", "1000",
+        ],
+        cwd,
+    )  # fmt: skip
+    return cwd, proc
+
+
+def test_train_writes_the_zoo_log_layout(trained):
+    cwd, _ = trained
+    run_dir = cwd / RUN
+    for name in (
+        "CameraGrid-v0.zip",  # final model
+        "best_model.zip",  # EvalCallback's best
+        "evaluations.npz",
+        "rl_model_1000_steps.zip",  # CheckpointCallback
+        "rl_model_2000_steps.zip",
+        "0.monitor.csv",
+        "CameraGrid-v0/config.yml",
+        "CameraGrid-v0/args.yml",
+        "CameraGrid-v0/command.txt",
+    ):
+        assert (run_dir / name).is_file(), f"{name} missing; run folder has {sorted(os.listdir(run_dir))}"
+    evaluations = np.load(run_dir / "evaluations.npz")
+    np.testing.assert_array_equal(evaluations["timesteps"], [500, 1000, 1500, 2000])
+    assert evaluations["results"].shape == (4, 2)  # 4 evaluations of --eval-episodes 2
+
+
+def test_default_config_is_ours_when_conf_is_omitted(trained):
+    cwd, proc = trained
+    config_file = CONFIGS / "foster_ac.yml"
+    assert f"Loading hyperparameters from: {config_file}" in proc.stdout
+    args = load_yaml(cwd / RUN / "CameraGrid-v0/args.yml")
+    assert args["conf_file"] == str(config_file)
+    config = load_yaml(cwd / RUN / "CameraGrid-v0/config.yml")
+    assert config["policy"] == "PlaceCellPolicy"
+    assert config["n_envs"] == 1
+    assert config["env_kwargs"] == {"grid": (5, 5)}  # --env-kwargs replaces the file's 20x20
+
+
+def test_saved_models_load_with_fosterac(trained):
+    from sb3_mac.evaluation import evaluate_exhaustive
+    from sb3_mac.foster_ac import FosterAC
+
+    cwd, _ = trained
+    model = FosterAC.load(cwd / RUN / "CameraGrid-v0.zip")
+    assert model.num_timesteps == 2000
+    assert model.policy.grid == (5, 5)
+    result = evaluate_exhaustive(model, "CameraGrid-v0", {"grid": (5, 5)})
+    assert 0.0 <= result.error < 10 and result.n_samples == 24
+    checkpoint = FosterAC.load(cwd / RUN / "rl_model_1000_steps.zip")
+    assert checkpoint.num_timesteps == 1000
+
+
+def test_enjoy_replays_last_and_best_model(trained, monkeypatch, capsys):
+    cwd, _ = trained
+    base = ["--algo", "foster_ac", "--env", "CameraGrid-v0", "-f", "tmp", *TINY, "-n", "50", "--no-render"]
+    last = run(["sb3_mac.enjoy", *base], cwd)
+    assert f"Loading {RUN}/CameraGrid-v0.zip" in last.stdout
+    assert "Mean reward" in last.stdout
+    # The same entry point in-process (one interpreter start less): --load-best picks EvalCallback's model.
+    from sb3_mac.enjoy import main
+
+    monkeypatch.chdir(cwd)
+    monkeypatch.setattr(sys, "argv", ["enjoy.py"])
+    main([*base, "--load-best"])
+    assert f"Loading {RUN}/best_model.zip" in capsys.readouterr().out
+
+
+def test_zoo_plots_read_our_logs(trained, monkeypatch, capsys):
+    """The zoo's plot_train (monitor files) and all_plots (evaluations.npz), in-process to keep it fast."""
+    from sb3_mac.plots import main
+
+    cwd, _ = trained
+    monkeypatch.chdir(cwd)
+    monkeypatch.setattr(sys, "argv", ["plots.py"])
+    main(["plot_train", "-a", "foster_ac", "-e", "CameraGrid-v0", "-f", "tmp", "-y", "length", "-w", "10",
+          "--save-figures", "plots"])  # fmt: skip
+    main(["all_plots", "-a", "foster_ac", "-e", "CameraGrid-v0", "-f", "tmp", "--no-million",
+          "--save-figures", "plots"])  # fmt: skip
+    assert "FOSTER_AC" in capsys.readouterr().out  # the zoo's markdown results table
+    figures = sorted(p.name for p in (cwd / "plots").glob("*.png"))
+    assert figures == ["all_plots-Results_CameraGrid-v0.png", "plot_train-Training_Episode_Length.png"]
+    assert all((cwd / "plots" / name).stat().st_size > 1000 for name in figures)
+
+
+def test_ppo_runs_through_our_entry_point_on_our_env(tmp_path):
+    from stable_baselines3 import PPO
+
+    proc = run(
+        ["sb3_mac.train", "--algo", "ppo", "--env", "CameraGrid-v0", "-n", "512", "-f", "tmp", *TINY, "--seed", "1",
+         "--eval-freq", "-1", "--num-threads", "1", "-params", "n_steps:64", "n_epochs:1"],
+        tmp_path,
+    )  # fmt: skip
+    assert f"Loading hyperparameters from: {CONFIGS / 'ppo.yml'}" in proc.stdout
+    model = PPO.load(tmp_path / "tmp/ppo/CameraGrid-v0_1/CameraGrid-v0.zip")
+    assert model.n_envs == 8 and model.num_timesteps == 512
+
+
+def test_unknown_algo_gets_the_zoo_message(tmp_path):
+    proc = run(["sb3_mac.train", "--algo", "not_an_algo", "--env", "CameraGrid-v0"], tmp_path, check=False)
+    assert proc.returncode != 0
+    assert "argument --algo: invalid choice: 'not_an_algo'" in proc.stderr
+    assert "'foster_ac'" in proc.stderr  # listed among the choices
+
+
+def test_unknown_env_gets_the_zoo_message(tmp_path, monkeypatch):
+    """In-process: the zoo's ValueError (a non-zero exit from the command line) suggests the closest id."""
+    from sb3_mac.train import main
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "argv", ["train.py"])
+    with pytest.raises(ValueError, match=r"CamraGrid-v0 not found in gym registry, you maybe meant CameraGrid-v0\?"):
+        main(["--algo", "foster_ac", "--env", "CamraGrid-v0"])
+
+
+def test_config_with_an_unknown_key_names_the_file_and_the_key(tmp_path):
+    (tmp_path / "bad.yml").write_text(
+        "CameraGrid-v0:\n  n_timesteps: 1000\n  policy: 'PlaceCellPolicy'\n  learning_rat: 0.3\n"
+    )
+    proc = run(
+        ["sb3_mac.train", "--algo", "foster_ac", "--env", "CameraGrid-v0", "-conf", "bad.yml", *TINY,
+         "--eval-freq", "-1", "-f", "tmp"],
+        tmp_path,
+        check=False,
+    )  # fmt: skip
+    assert proc.returncode != 0
+    message = proc.stderr.strip().splitlines()[-1]  # our message is the last line printed
+    assert message.startswith("ZooConfigError: unknown hyperparameter 'learning_rat' for --algo foster_ac")
+    assert "from bad.yml (entry 'CameraGrid-v0' or 'default')" in message
+    assert "learning_rate" in message  # the accepted names are listed
+    assert not (tmp_path / "tmp/foster_ac/CameraGrid-v0_1/CameraGrid-v0.zip").exists()
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("CameraGrid-v0:\n  n_timesteps: 1000\n   policy: [PlaceCellPolicy\n", ["is not valid YAML", "line 3"]),
+        ("CameraGrid-v0:\n  policy: 'PlaceCellPolicy'\n", ["lack the required key 'n_timesteps'"]),
+        (
+            "CameraGrid-v0:\n  n_timesteps: 1000\n  policy: 'PlaceCellPolicy'\n  gamma: 3.0\n",
+            ["were rejected by FosterAC", "gamma must be in [0, 1], got 3.0"],
+        ),
+    ],
+    ids=["broken-yaml", "missing-n_timesteps", "rejected-value"],
+)
+def test_malformed_config_errors_name_the_file(tmp_path, monkeypatch, text, expected):
+    """In-process (the same ``main`` as ``python -m sb3_mac.train``), to keep the suite fast."""
+    from sb3_mac.train import ZooConfigError, main
+
+    (tmp_path / "bad.yml").write_text(text)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "argv", ["train.py"])
+    with pytest.raises(ZooConfigError) as error:
+        main(["--algo", "foster_ac", "--env", "CameraGrid-v0", "-conf", "bad.yml", *TINY, "--eval-freq", "-1",
+              "-f", "tmp", "--verbose", "0"])  # fmt: skip
+    for word in ["bad.yml", *expected]:
+        assert word in str(error.value), f"{word!r} not in {error.value}"
+
+
+def test_missing_config_folder_is_a_clear_error(monkeypatch):
+    from sb3_mac.train import ZooConfigError, with_default_config
+
+    monkeypatch.setenv("SB3_MAC_ZOO_CONFIGS", "/nonexistent/zoo_configs")
+    with pytest.raises(ZooConfigError, match=r"zoo_configs folder was not found.*pass -conf FILE"):
+        with_default_config(["--algo", "foster_ac", "--env", "CameraGrid-v0"])
+    # with -conf, or for an env that is not ours, the folder is not needed
+    assert with_default_config(["--env", "CameraGrid-v0", "-conf", "x.yml"]) == [
+        "--env",
+        "CameraGrid-v0",
+        "-conf",
+        "x.yml",
+    ]
+    assert with_default_config(["--env", "CartPole-v1"]) == ["--env", "CartPole-v1"]
+
+
+# ---------------------------------------------------------------- in-process units
+def test_register_shares_one_algos_dict_across_the_zoo():
+    import rl_zoo3
+    import rl_zoo3.enjoy
+    import rl_zoo3.exp_manager
+    import rl_zoo3.hyperparams_opt
+    import rl_zoo3.train
+    import rl_zoo3.utils
+
+    from sb3_mac.foster_ac import FosterAC
+    from sb3_mac.hyperparams_opt import sample_foster_ac_params
+    from sb3_mac.zoo import register
+
+    register()
+    register()  # idempotent
+    algos = rl_zoo3.utils.ALGOS
+    for module in (rl_zoo3, rl_zoo3.train, rl_zoo3.exp_manager, rl_zoo3.enjoy):
+        assert module.ALGOS is algos, module.__name__
+    assert algos["foster_ac"] is FosterAC
+    assert algos["ppo"].__name__ == "PPO"  # the zoo's own entries are untouched
+    assert rl_zoo3.exp_manager.HYPERPARAMS_SAMPLER["foster_ac"] is sample_foster_ac_params
+    assert rl_zoo3.exp_manager.HYPERPARAMS_SAMPLER is rl_zoo3.hyperparams_opt.HYPERPARAMS_SAMPLER
+
+
+@pytest.mark.parametrize(
+    ("argv", "injected"),
+    [
+        (["--algo", "foster_ac", "--env", "CameraGrid-v0"], "foster_ac.yml"),
+        (["--algo=dqn", "--env=NavigationGrid-v0"], "dqn.yml"),
+        (["--alg", "a2c", "--env", "CameraGrid-v0"], "a2c.yml"),  # argparse abbreviation
+        (["--env", "CameraGrid-v0"], "ppo.yml"),  # the zoo's default --algo
+        (["--algo", "foster_ac", "--env", "CameraGrid-v0", "-conf", "mine.yml"], None),
+        (["--algo", "foster_ac", "--env", "CameraGrid-v0", "--conf-file=mine.yml"], None),
+        (["--algo", "foster_ac", "--env", "CameraGrid-v0", "--conf", "mine.yml"], None),
+        (["--algo", "ppo", "--env", "CartPole-v1"], None),  # not our env: the zoo's own file
+        (["--algo", "sac", "--env", "CameraGrid-v0"], None),  # we ship no sac.yml
+        (["--algo", "ppo"], None),  # the zoo's default env, CartPole-v1
+    ],
+)
+def test_default_config_injection(argv, injected):
+    from sb3_mac.train import with_default_config
+
+    result = with_default_config(argv)
+    if injected is None:
+        assert result == argv
+    else:
+        assert result == ["-conf", str(CONFIGS / injected), *argv]
+
+
+def test_shipped_configs_cover_both_envs():
+    import inspect
+
+    from stable_baselines3 import A2C, DQN, PPO
+
+    from sb3_mac.foster_ac import FosterAC
+
+    zoo_keys = {"n_timesteps", "n_envs", "policy", "env_kwargs", "normalize", "env_wrapper", "callback", "frame_stack"}
+    for algo, cls in {"foster_ac": FosterAC, "ppo": PPO, "a2c": A2C, "dqn": DQN}.items():
+        config = yaml.safe_load((CONFIGS / f"{algo}.yml").read_text())
+        assert set(config) == {"CameraGrid-v0", "NavigationGrid-v0"}, algo
+        accepted = set(inspect.signature(cls.__init__).parameters) | zoo_keys
+        for env_id, entry in config.items():
+            assert set(entry) <= accepted, (algo, env_id, set(entry) - accepted)
+            assert entry["policy"] == ("PlaceCellPolicy" if algo == "foster_ac" else "MlpPolicy")
+            assert entry["env_kwargs"]["grid"] == ([20, 20] if env_id == "CameraGrid-v0" else [21, 21])
+        if algo == "foster_ac":
+            assert all(entry["n_envs"] == 1 for entry in config.values())
