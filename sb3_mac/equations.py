@@ -93,7 +93,7 @@ def critic_update(w: np.ndarray, learning_rate: float, delta: np.ndarray, f: np.
     :param f: firing rates at ``p_t``, ``(n_envs, n_cells)``.
     :return: ``w``.
     """
-    w += learning_rate * (delta @ f)
+    w += (learning_rate * delta) @ f
     return w
 
 
@@ -133,7 +133,7 @@ def actor_update(z: np.ndarray, learning_rate: float, delta: np.ndarray, f: np.n
     :param g: one-hot of the chosen actions, ``(n_envs, n_actions)``.
     :return: ``z``.
     """
-    z += learning_rate * ((g * delta[:, None]).T @ f)
+    z += (g * (learning_rate * delta)[:, None]).T @ f
     return z
 
 
@@ -144,6 +144,8 @@ def sample_action(probabilities: np.ndarray, uniform: np.ndarray) -> np.ndarray:
     :param uniform: one number in ``[0, 1)`` per env, ``(n_envs,)``.
     :return: action indices, ``(n_envs,)``.
     """
-    cumulative = np.cumsum(probabilities, axis=1)
-    actions = (cumulative <= uniform[:, None]).sum(axis=1)
-    return np.minimum(actions, probabilities.shape[1] - 1)
+    # The number of cumulative sums at or below the uniform number, over all actions but the
+    # last, is the index of the first action whose cumulative sum passes it (and never more
+    # than the last action, even when rounding leaves the total just below 1).
+    cumulative = np.cumsum(probabilities[:, :-1], axis=1)
+    return (cumulative <= uniform[:, None]).sum(axis=1)

@@ -93,16 +93,22 @@ def throughput_table(grid, n_envs, steps, seed, repeats) -> tuple[str, dict[str,
     return "\n".join(lines), fps
 
 
-def solve_table(grid, seeds, budgets, eval_freq, workers) -> tuple[str, dict[str, list[int | None]]]:
-    jobs = [(name, grid, seed, budgets[name], eval_freq) for name in LEARNERS for seed in range(seeds)]
+def solve_table(grid, seeds, budgets, eval_freqs, workers) -> tuple[str, dict[str, list[int | None]]]:
+    # The slow baselines first, so the pool stays busy to the end.
+    jobs = [
+        (name, grid, seed, budgets[name], eval_freqs[name])
+        for name in ("PPO", "A2C", "FosterAC")
+        for seed in range(seeds)
+    ]
     with ProcessPoolExecutor(max_workers=workers) as pool:
         results = list(pool.map(steps_to_solve, jobs))
     solved: dict[str, list[int | None]] = {name: [] for name in LEARNERS}
     for (name, *_), result in zip(jobs, results):
         solved[name].append(result)
     lines = [
-        f"| learner (1 env, defaults) | budget | solved | median steps-to-solve | range | per seed (0..{seeds - 1}) |",
-        "|---|---:|---:|---:|---|---|",
+        f"| learner (1 env, defaults) | budget | checked every | solved | median steps-to-solve | range "
+        f"| per seed (0..{seeds - 1}) |",
+        "|---|---:|---:|---:|---:|---|---|",
     ]
     for name, values in solved.items():
         budget = budgets[name]
@@ -115,7 +121,8 @@ def solve_table(grid, seeds, budgets, eval_freq, workers) -> tuple[str, dict[str
         high = f"{max(as_numbers):,.0f}" if all(v is not None for v in values) else f"> {budget:,}"
         per_seed = ", ".join(f"{v:,}" if v is not None else f">{budget:,}" for v in values)
         lines.append(
-            f"| {name} | {budget:,} | {len(finite)}/{len(values)} | {median_text} | {low} to {high} | {per_seed} |"
+            f"| {name} | {budget:,} | {eval_freqs[name]:,} | {len(finite)}/{len(values)} | {median_text} "
+            f"| {low} to {high} | {per_seed} |"
         )
     return "\n".join(lines), solved
 
@@ -127,9 +134,10 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=32768, help="env-step budget of the throughput part")
     parser.add_argument("--repeats", type=int, default=3, help="timings of raw stepping and FosterAC (best kept)")
     parser.add_argument("--seeds", type=int, default=5, help="seeds of the steps-to-solve part")
-    parser.add_argument("--eval-freq", type=int, default=1000, help="exhaustive evaluation every N env steps")
+    parser.add_argument("--eval-freq", type=int, default=1000, help="FosterAC: exhaustive evaluation every N steps")
+    parser.add_argument("--baseline-eval-freq", type=int, default=5000, help="PPO and A2C: evaluation every N steps")
     parser.add_argument("--foster-budget", type=int, default=100_000)
-    parser.add_argument("--baseline-budget", type=int, default=300_000)
+    parser.add_argument("--baseline-budget", type=int, default=200_000)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--output", type=Path, default=Path(__file__).resolve().parents[1] / "docs" / "benchmark.md")
     parser.add_argument("--quick", action="store_true", help="tiny budgets, print only")
@@ -141,7 +149,8 @@ def main() -> None:
     throughput, _ = throughput_table(grid, args.n_envs, args.steps, seed=0, repeats=args.repeats)
     print(throughput, flush=True)
     budgets = {"FosterAC": args.foster_budget, "PPO": args.baseline_budget, "A2C": args.baseline_budget}
-    solve, _ = solve_table(grid, args.seeds, budgets, args.eval_freq, args.workers)
+    eval_freqs = {"FosterAC": args.eval_freq, "PPO": args.baseline_eval_freq, "A2C": args.baseline_eval_freq}
+    solve, _ = solve_table(grid, args.seeds, budgets, eval_freqs, args.workers)
     print(solve, flush=True)
     if args.quick:
         return
@@ -164,9 +173,10 @@ what to compare.
 ## Steps to solve
 
 Solved = exhaustive error (the paper's wrong moves per sample, over all
-{grid[0] * grid[1] - 1} start nodes) <= 0.05 and success 1.0, checked every
-{args.eval_freq} env steps. Default hyperparameters, one env. An unsolved run counts as
-"more than the budget".
+{grid[0] * grid[1] - 1} start nodes) <= 0.05 and success 1.0, checked every "checked every"
+env steps (finer for FosterAC, whose runs are short; a coarser check can only make a
+baseline's count larger by less than one interval). Default hyperparameters (SB3's for
+PPO and A2C, `MlpPolicy`), one env. An unsolved run counts as "more than the budget".
 
 {solve}
 """
