@@ -185,6 +185,7 @@ def plot_curves(results: list[dict], path: Path, title: str) -> None:
         ax.fill_between(steps, low, high, color=line.get_color(), alpha=0.2)
     ax.axhline(SOLVED_ERROR, color="grey", linestyle="--", linewidth=0.8, label=f"solved ({SOLVED_ERROR})")
     ax.set_yscale("symlog", linthresh=0.01)
+    ax.set_ylim(bottom=0)
     ax.set_xlabel("env steps")
     ax.set_ylabel("exhaustive error (wrong moves per start)")
     ax.set_title(title)
@@ -220,7 +221,7 @@ def main() -> None:
     parser.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS)
     parser.add_argument("--envs", nargs="+", default=["CameraGrid-v0:20x20"], help="env:NXxNY entries")
     parser.add_argument("--seeds", type=int, default=10)
-    parser.add_argument("--n-timesteps", type=int, default=30_000, help="the same env-step budget for every run")
+    parser.add_argument("--n-timesteps", type=int, default=24_000, help="the same env-step budget for every run")
     parser.add_argument("--eval-freq", type=int, default=2_000, help="exhaustive evaluation every N env steps")
     parser.add_argument("--zoo-eval-freq", type=int, default=10_000, help="the zoo's EvalCallback frequency")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
@@ -237,7 +238,9 @@ def main() -> None:
         except ValueError:
             parser.error(f"--envs entries look like CameraGrid-v0:20x20, got {entry!r}")
         tasks.append((env_id, (nx, ny)))
-    runs = [Run(a, e, g, s) for e, g in tasks for s in range(args.seeds) for a in args.algos]
+    # The slowest algorithms first, so that both workers stay busy until the end.
+    slowest_first = sorted(args.algos, key=("ppo_placecells", "dqn", "ppo", "a2c", "foster_ac").index)
+    runs = [Run(a, e, g, s) for e, g in tasks for a in slowest_first for s in range(args.seeds)]
 
     started = time.perf_counter()
     results: list[dict] = []
