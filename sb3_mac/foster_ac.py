@@ -161,7 +161,7 @@ class FosterAC(BaseAlgorithm):
         return (10,) * obs_dim
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_features", "_weights", "_one_hot_actions", "_stats"]
+        return [*super()._excluded_save_params(), "_features", "_weights", "_one_hot_actions", "_stats", "_stat_sums"]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         return ["policy"], []
@@ -279,14 +279,33 @@ class FosterAC(BaseAlgorithm):
         self._last_episode_starts = dones
         self._update_info_buffer(infos, dones)
         self._stats.append((delta, critic_now, probabilities, len(lost)))
+        if len(self._stats) >= 1024:  # bounded memory, also when logs are never dumped
+            self._fold_stats()
 
         callback.update_locals(locals())
         return callback.on_step()
 
     # ----------------------------------------------------------------- logging
     def _reset_stats(self) -> None:
-        # One (delta, C(p), P, number of lost actions) per step since the last dump.
+        # One (delta, C(p), P, number of lost actions) per step, folded every 1024 steps into
+        # the sums of (env steps, |delta|, C(p), entropy of P, lost actions) since the last dump.
         self._stats: list[tuple[np.ndarray, np.ndarray, np.ndarray, int]] = []
+        self._stat_sums = np.zeros(5)
+
+    def _fold_stats(self) -> None:
+        if not self._stats:
+            return
+        deltas, values, probabilities, lost = zip(*self._stats)
+        p = np.concatenate(probabilities)
+        entropy = -(p * np.log(np.maximum(p, 1e-300))).sum()
+        self._stat_sums += (
+            len(p),
+            np.abs(np.concatenate(deltas)).sum(),
+            np.concatenate(values).sum(),
+            entropy,
+            sum(lost),
+        )
+        self._stats = []
 
     def dump_logs(self) -> None:
         """Write the rollout, time and train statistics since the last dump, and the value/policy maps."""
@@ -302,13 +321,13 @@ class FosterAC(BaseAlgorithm):
         self.logger.record("time/fps", fps)
         self.logger.record("time/time_elapsed", int(time_elapsed), exclude="tensorboard")
         self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
-        if self._stats:
-            deltas, values, probabilities, lost = zip(*self._stats)
-            p = np.concatenate(probabilities)
-            self.logger.record("train/td_error", float(np.abs(np.concatenate(deltas)).mean()))
-            self.logger.record("train/critic_value", float(np.concatenate(values).mean()))
-            self.logger.record("train/entropy", float(-(p * np.log(np.maximum(p, 1e-300))).sum(axis=1).mean()))
-            self.logger.record("train/lost_actions", sum(lost) / len(p))
+        self._fold_stats()
+        steps, abs_delta, value, entropy, lost = self._stat_sums
+        if steps > 0:
+            self.logger.record("train/td_error", float(abs_delta / steps))
+            self.logger.record("train/critic_value", float(value / steps))
+            self.logger.record("train/entropy", float(entropy / steps))
+            self.logger.record("train/lost_actions", float(lost / steps))
         self.logger.record("train/learning_rate", self.lr_schedule(self._current_progress_remaining))
         self.logger.record("train/critic_learning_rate", self.critic_lr_schedule(self._current_progress_remaining))
         if len(self.policy.grid) == 2 and any(

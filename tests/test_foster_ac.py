@@ -664,3 +664,11 @@ def test_divergence_raises_a_clear_error():
     )
     with np.errstate(over="ignore", invalid="ignore"), pytest.raises(ValueError, match=r"diverged.*learning_rate"):
         model.learn(20_000)
+
+
+def test_training_statistics_stay_bounded_without_dumps():
+    # With log_interval=None nothing is ever dumped; the per-step statistics must not grow without bound.
+    model = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), seed=0)
+    model.learn(5000, log_interval=None)
+    assert len(model._stats) < 1024
+    assert model._stat_sums[0] + len(model._stats) == 5000
