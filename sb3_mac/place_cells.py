@@ -97,7 +97,7 @@ class PlaceCells:
         mesh = np.meshgrid(*axes[::-1], indexing="ij")  # last dimension slowest
         self.centres = np.stack([m.ravel() for m in mesh[::-1]], axis=1)
         self.n_cells = int(np.prod(self.grid))
-        self._low, self._inv_spacing = low, 1.0 / spacing
+        self._inv_spacing = 1.0 / spacing
         self._offset = low * self._inv_spacing + 0.5
         self._max_index = np.array(self.grid) - 1
         self._strides = np.cumprod([1, *self.grid[:-1]])
@@ -157,13 +157,15 @@ class PlaceCellExtractor(BaseFeaturesExtractor):
     ) -> None:
         cells = PlaceCells(observation_space, grid, sigma, mode)
         super().__init__(observation_space, features_dim=cells.n_cells)
+        #: The numpy twin of this layer (FosterAC's online update uses it).
+        self.cells = cells
         self.grid = cells.grid
         self.mode = cells.mode
         self.register_buffer("centres", th.as_tensor(cells.centres, dtype=th.float32))
         self.register_buffer("sigma", th.as_tensor(cells.sigma, dtype=th.float32))
         # For "winner" mode: the same nearest-centre rule as PlaceCells.winner, in float64,
         # so that the torch and numpy layers pick the same cell, ties included.
-        self.register_buffer("low", th.as_tensor(cells._low, dtype=th.float64), persistent=False)
+        self.register_buffer("offset", th.as_tensor(cells._offset, dtype=th.float64), persistent=False)
         self.register_buffer("inv_spacing", th.as_tensor(cells._inv_spacing, dtype=th.float64), persistent=False)
         self.register_buffer("max_index", th.as_tensor(cells._max_index, dtype=th.float64), persistent=False)
         self.register_buffer("strides", th.as_tensor(cells._strides, dtype=th.int64), persistent=False)
@@ -171,8 +173,8 @@ class PlaceCellExtractor(BaseFeaturesExtractor):
     def forward(self, observations: th.Tensor) -> th.Tensor:
         observations = observations.flatten(1)
         if self.mode == "winner":
-            scaled = (observations.double() - self.low) * self.inv_spacing
-            nearest = th.minimum(th.clamp(th.ceil(scaled - 0.5), min=0), self.max_index).long()
+            nearest = th.ceil(observations.double() * self.inv_spacing - self.offset)  # as PlaceCells.winner
+            nearest = th.minimum(th.clamp(nearest, min=0), self.max_index).long()
             winner = nearest @ self.strides
             return th.nn.functional.one_hot(winner, self.features_dim).to(th.float32)
         scaled = (observations.float()[:, None, :] - self.centres[None]) / self.sigma

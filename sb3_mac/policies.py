@@ -46,9 +46,9 @@ class PlaceCellPolicy(BasePolicy):
         if not isinstance(action_space, spaces.Discrete):
             raise ValueError(f"PlaceCellPolicy needs a Discrete action space, got {action_space}")
         super().__init__(observation_space, action_space)
-        self.place_cells = PlaceCells(observation_space, grid, sigma, mode)
-        self.grid, self.sigma, self.mode, self.beta = self.place_cells.grid, sigma, mode, float(beta)
         self.features_extractor = PlaceCellExtractor(observation_space, grid, sigma, mode)
+        self.place_cells: PlaceCells = self.features_extractor.cells  # one layer, numpy and torch views of it
+        self.grid, self.sigma, self.mode, self.beta = self.place_cells.grid, sigma, mode, float(beta)
         n_cells, n_actions = self.place_cells.n_cells, int(action_space.n)
         self.critic_weights = th.nn.Parameter(th.zeros(n_cells), requires_grad=False)
         self.actor_weights = th.nn.Parameter(th.zeros(n_actions, n_cells), requires_grad=False)
