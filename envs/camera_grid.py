@@ -80,8 +80,10 @@ class CameraGridEnv(GridLandmarkEnv):
     ## Info
 
     Every ``reset`` and ``step`` returns ``info`` with ``"node"`` (the integer node
-    ``(x, y)``), ``"goal"``, ``"grid"`` and ``"landmark_lost"``. The grid and the goal
-    are also ``env.unwrapped.grid`` and ``env.unwrapped.goal``.
+    ``(x, y)``) and ``"landmark_lost"`` (whether the action was not executed). The grid
+    and the goal do not change, so they are attributes, ``env.unwrapped.grid`` and
+    ``env.unwrapped.goal`` (``VecEnv.get_attr("grid")`` in a VecEnv), not info entries:
+    SB3's VecEnvs deep-copy every info dict at every step.
 
     ## Arguments
 

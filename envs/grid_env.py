@@ -13,6 +13,7 @@ Nothing here knows about learners.
 from __future__ import annotations
 
 import numbers
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -28,6 +29,33 @@ _BACKGROUND = np.array([255, 255, 255], dtype=np.uint8)
 _GRID_LINE = np.array([200, 200, 200], dtype=np.uint8)
 _GOAL = np.array([60, 170, 60], dtype=np.uint8)
 _LANDMARK = np.array([220, 30, 30], dtype=np.uint8)
+
+
+#: Action types that skip the full validation of :meth:`GridLandmarkEnv._check_action` (a range check remains).
+_PLAIN_INT_TYPES = frozenset({int, np.int64, np.int32, np.intp, np.uint8, np.int8, np.int16, np.uint16, np.uint32})
+
+
+@dataclass(frozen=True)
+class GridTables:
+    """A simulator's rules as lookup tables, built once per env from its rule table.
+
+    Nodes are numbered row-major with x fastest: node ``(x, y)`` is index ``y * nx + x``.
+
+    :param nodes: index -> node ``(x, y)``.
+    :param index_of: node -> index.
+    :param next_index: ``(n_nodes, n_actions)`` int64, the index each action moves the
+        landmark to, or ``-1`` where the action would lose it (the out-of-view rule).
+    :param next_index_lists: the same as nested tuples, for fast scalar stepping.
+    :param observations: ``(n_nodes, 2)`` float32, the observation of every node.
+    :param goal_index: the goal's index.
+    """
+
+    nodes: tuple[Node, ...]
+    index_of: dict[Node, int]
+    next_index: np.ndarray
+    next_index_lists: tuple[tuple[int, ...], ...]
+    observations: np.ndarray
+    goal_index: int
 
 
 def check_grid(grid: Any) -> Node:
@@ -104,6 +132,7 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
         self.node: Node = self.goal
         self._elapsed_steps = 0
         self._scale = np.array([self.grid[0] - 1, self.grid[1] - 1], dtype=np.float32)
+        self._tables: GridTables | None = None
 
     # ------------------------------------------------------------------ rules
     def _rule(self, node: Node, action: int) -> Node:
@@ -117,6 +146,37 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
     def normalise(self, node: Node) -> np.ndarray:
         """The observation of a node: ``(x / (nx - 1), y / (ny - 1))`` as float32."""
         return (np.asarray(node, dtype=np.float32) / self._scale).astype(np.float32)
+
+    @property
+    def tables(self) -> GridTables:
+        """The rules as lookup tables (:class:`GridTables`), built from :meth:`_rule` on first use.
+
+        ``step`` uses them, so a step costs a few lookups; a batched VecEnv
+        (:class:`mac_envs.GridVecEnv`) steps many envs at once with them. They assume the
+        grid, the goal and the rules do not change after construction.
+        """
+        if self._tables is None:
+            nx, ny = self.grid
+            nodes = tuple((x, y) for y in range(ny) for x in range(nx))
+            index_of = {node: i for i, node in enumerate(nodes)}
+            next_index = np.full((len(nodes), self.action_space.n), -1, dtype=np.int64)
+            for i, node in enumerate(nodes):
+                for action in range(self.action_space.n):
+                    target = self._rule(node, action)
+                    if self.in_grid(target):
+                        next_index[i, action] = index_of[target]
+            observations = np.stack([self.normalise(node) for node in nodes])
+            next_index.flags.writeable = False
+            observations.flags.writeable = False
+            self._tables = GridTables(
+                nodes=nodes,
+                index_of=index_of,
+                next_index=next_index,
+                next_index_lists=tuple(tuple(row) for row in next_index.tolist()),
+                observations=observations,
+                goal_index=index_of[self.goal],
+            )
+        return self._tables
 
     def non_goal_nodes(self) -> list[Node]:
         """Every node but the goal, in row-major order (the exhaustive test set)."""
@@ -140,19 +200,23 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
         return self.normalise(self.node), self._info(landmark_lost=False)
 
     def step(self, action: Any):
-        action = self._check_action(action)
-        target = self._rule(self.node, action)
-        landmark_lost = not self.in_grid(target)
-        if not landmark_lost:  # the out-of-view rule: a losing action is not executed
-            self.node = target
+        if type(action) not in _PLAIN_INT_TYPES or not 0 <= action <= 3:
+            action = self._check_action(action)
+        tables = self.tables
+        index = tables.next_index_lists[tables.index_of[self.node]][action]  # the rule table
+        landmark_lost = index < 0
+        if landmark_lost:  # the out-of-view rule: a losing action is not executed
+            index = tables.index_of[self.node]
+        else:
+            self.node = tables.nodes[index]
         self._elapsed_steps += 1
-        terminated = self.node == self.goal
+        terminated = index == tables.goal_index
         reward = 1.0 if terminated else 0.0
         truncated = not terminated and self._elapsed_steps >= self.max_episode_steps
-        return self.normalise(self.node), reward, terminated, truncated, self._info(landmark_lost)
+        return tables.observations[index].copy(), reward, terminated, truncated, self._info(landmark_lost)
 
     def _info(self, landmark_lost: bool) -> dict[str, Any]:
-        return {"node": self.node, "goal": self.goal, "grid": self.grid, "landmark_lost": landmark_lost}
+        return {"node": self.node, "landmark_lost": landmark_lost}
 
     # ------------------------------------------------------------ validation
     def _check_action(self, action: Any) -> int:

@@ -94,8 +94,9 @@ class NavigationGridEnv(GridLandmarkEnv):
 
     ## Info
 
-    ``"node"`` (the integer ``(p, t)``), ``"goal"``, ``"grid"`` and
-    ``"landmark_lost"``; also ``env.unwrapped.grid`` and ``env.unwrapped.goal``.
+    ``"node"`` (the integer ``(p, t)``) and ``"landmark_lost"``. The grid and the goal
+    do not change, so they are attributes, ``env.unwrapped.grid`` and ``env.unwrapped.goal``
+    (``VecEnv.get_attr("goal")`` in a VecEnv), not info entries.
 
     ## Arguments
 

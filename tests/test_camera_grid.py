@@ -68,7 +68,7 @@ def test_goal_is_centre_node(grid, goal):
     env = make(grid)
     _, info = env.reset(seed=0)
     assert env.unwrapped.goal == goal
-    assert info["goal"] == goal
+    assert env.unwrapped.tables.nodes[env.unwrapped.tables.goal_index] == goal
 
 
 def test_defaults():
@@ -76,7 +76,6 @@ def test_defaults():
     _, info = env.reset(seed=0)
     assert env.unwrapped.grid == (20, 20)
     assert env.unwrapped.goal == (10, 10)
-    assert info["grid"] == (20, 20)
     assert env.unwrapped.max_episode_steps == 160
 
 

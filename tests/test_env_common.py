@@ -278,17 +278,17 @@ def test_info_and_attributes(env_id):
     assert env.unwrapped.grid == grid
     assert env.unwrapped.goal == goal
     _, info = env.reset(seed=3)
-    assert {"node", "goal", "grid", "landmark_lost"} <= set(info)
-    assert info["goal"] == goal
-    assert info["grid"] == grid
+    # Only what changes per step is in info (SB3's VecEnvs deep-copy it every step);
+    # the grid and the goal are attributes (also VecEnv.get_attr("grid")).
+    assert set(info) == {"node", "landmark_lost"}
+    assert info["node"] == env.unwrapped.node
     assert info["landmark_lost"] is False
     for action in range(4):
         _, _, terminated, truncated, info = env.step(action)
-        assert {"node", "goal", "grid", "landmark_lost"} <= set(info)
+        assert set(info) == {"node", "landmark_lost"}
         assert isinstance(info["node"], tuple)
         assert all(type(v) is int for v in info["node"])
-        assert info["goal"] == goal
-        assert info["grid"] == grid
+        assert info["node"] == env.unwrapped.node
         assert isinstance(info["landmark_lost"], bool)
         if terminated or truncated:
             env.reset()
@@ -338,7 +338,7 @@ def test_gym_make_in_fresh_interpreter(env_id, tmp_path):
         f"env = gym.make({env_id!r}, grid=(5, 5))\n"
         "obs, info = env.reset(seed=0)\n"
         "obs, reward, terminated, truncated, info = env.step(0)\n"
-        "print(type(env.unwrapped).__name__, info['grid'], obs.dtype)\n"
+        "print(type(env.unwrapped).__name__, env.unwrapped.grid, obs.dtype)\n"
     )
     result = subprocess.run(
         [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=60, check=False

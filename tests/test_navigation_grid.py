@@ -73,7 +73,7 @@ def test_default_goal_is_centre_column_last_row(grid, goal):
     _, info = env.reset(seed=0)
     assert env.unwrapped.goal == goal
     assert env.unwrapped.goal_tilt == grid[1] - 1
-    assert info["goal"] == goal
+    assert env.unwrapped.tables.nodes[env.unwrapped.tables.goal_index] == goal
 
 
 @pytest.mark.parametrize("grid", [(9, 7), (10, 10), (5, 5)])
@@ -83,7 +83,11 @@ def test_goal_tilt_kwarg(grid):
         env = make(grid, goal_tilt=goal_tilt)
         _, info = env.reset(seed=0)
         assert env.unwrapped.goal == (nx // 2, goal_tilt)
-        assert info["goal"] == (nx // 2, goal_tilt)
+        # Reaching it terminates: from the centre column, forward is tilt +1 and backward tilt -1.
+        below = (nx // 2, goal_tilt - 1) if goal_tilt > 0 else (nx // 2, goal_tilt + 1)
+        env.reset(options={"start": below})
+        _, reward, terminated, _, info = env.step(0 if goal_tilt > 0 else 1)
+        assert (terminated, reward, info["node"]) == (True, 1.0, (nx // 2, goal_tilt))
 
 
 def test_defaults():
@@ -91,7 +95,6 @@ def test_defaults():
     _, info = env.reset(seed=0)
     assert env.unwrapped.grid == (21, 21)
     assert env.unwrapped.goal == (10, 20)
-    assert info["grid"] == (21, 21)
     assert env.unwrapped.max_episode_steps == 4 * (21 + 21)
 
 
