@@ -66,14 +66,14 @@ def step_from(env, start, action):
 )
 def test_goal_is_centre_node(grid, goal):
     env = make(grid)
-    _, info = env.reset(seed=0)
+    env.reset(seed=0)
     assert env.unwrapped.goal == goal
     assert env.unwrapped.tables.nodes[env.unwrapped.tables.goal_index] == goal
 
 
 def test_defaults():
     env = gym.make(ENV_ID)
-    _, info = env.reset(seed=0)
+    env.reset(seed=0)
     assert env.unwrapped.grid == (20, 20)
     assert env.unwrapped.goal == (10, 10)
     assert env.unwrapped.max_episode_steps == 160

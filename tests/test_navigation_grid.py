@@ -70,7 +70,7 @@ def step_from(env, start, action):
 )
 def test_default_goal_is_centre_column_last_row(grid, goal):
     env = make(grid)
-    _, info = env.reset(seed=0)
+    env.reset(seed=0)
     assert env.unwrapped.goal == goal
     assert env.unwrapped.goal_tilt == grid[1] - 1
     assert env.unwrapped.tables.nodes[env.unwrapped.tables.goal_index] == goal
@@ -92,7 +92,7 @@ def test_goal_tilt_kwarg(grid):
 
 def test_defaults():
     env = gym.make(ENV_ID)
-    _, info = env.reset(seed=0)
+    env.reset(seed=0)
     assert env.unwrapped.grid == (21, 21)
     assert env.unwrapped.goal == (10, 20)
     assert env.unwrapped.max_episode_steps == 4 * (21 + 21)
