@@ -3,12 +3,15 @@
 Importing this package (installed as ``mac_envs``) registers ``CameraGrid-v0`` and
 ``NavigationGrid-v0``, so ``gym.make("mac_envs:CameraGrid-v0")`` works in a fresh
 interpreter without any import first.
+
+:class:`GridVecEnv` and :func:`make_grid_vec_env` (a batched SB3 VecEnv of the
+simulators) are imported on first use, so that ``gym.make`` does not import SB3 and torch.
 """
 
 from gymnasium.envs.registration import register, registry
 
 from mac_envs.camera_grid import CameraGridEnv
-from mac_envs.grid_env import GridLandmarkEnv, check_grid, default_max_episode_steps
+from mac_envs.grid_env import GridLandmarkEnv, GridTables, check_grid, default_max_episode_steps
 from mac_envs.navigation_grid import NavigationGridEnv
 
 #: The paper's camera-network sizes (Table 3).
@@ -25,12 +28,26 @@ for _env_id, _entry_point in (
     if _env_id not in registry:
         register(id=_env_id, entry_point=_entry_point)
 
+_LAZY = {"GridVecEnv", "make_grid_vec_env"}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        from mac_envs import grid_vec_env
+
+        return getattr(grid_vec_env, name)
+    raise AttributeError(f"module 'mac_envs' has no attribute {name!r}")
+
+
 __all__ = [
     "CAMERA_GRIDS",
     "NAVIGATION_GRIDS",
     "CameraGridEnv",
     "GridLandmarkEnv",
+    "GridTables",
+    "GridVecEnv",
     "NavigationGridEnv",
     "check_grid",
     "default_max_episode_steps",
+    "make_grid_vec_env",
 ]

@@ -21,9 +21,16 @@ Shapes: ``p`` is ``(n_envs, obs_dim)``, the place-cell centres ``s`` are
 ``(n_cells, obs_dim)``, firing rates ``f`` are ``(n_envs, n_cells)``, the critic
 weights ``w`` are ``(n_cells,)`` and the actor weights ``z`` are
 ``(n_actions, n_cells)``.
+
+Table 1 keeps only the most active place cell ("winner"): ``f`` is then a one-hot
+of the winning cell's index. Eq. 2, 4, 5 and 7 each have a ``*_winner`` form that
+takes those indices instead of the one-hot rows; it computes exactly the same
+thing without touching the other ``n_cells - 1`` zeros of each row.
 """
 
 from __future__ import annotations
+
+import functools
 
 import numpy as np
 
@@ -65,6 +72,16 @@ def critic(w: np.ndarray, f: np.ndarray) -> np.ndarray:
     return f @ w
 
 
+def critic_winner(w: np.ndarray, winners: np.ndarray) -> np.ndarray:
+    """Eq. 2 for one-hot firing: ``C(p) = w_k`` where ``k`` is the winning cell.
+
+    :param w: critic weights, ``(n_cells,)``.
+    :param winners: the winning cell of each env, ``(n_envs,)`` int.
+    :return: ``C(p)``, ``(n_envs,)``.
+    """
+    return w[winners]
+
+
 def td_error(
     reward: np.ndarray, gamma: float, critic_next: np.ndarray, critic_now: np.ndarray, terminated: np.ndarray
 ) -> np.ndarray:
@@ -97,6 +114,19 @@ def critic_update(w: np.ndarray, learning_rate: float, delta: np.ndarray, f: np.
     return w
 
 
+def critic_update_winner(w: np.ndarray, learning_rate: float, delta: np.ndarray, winners: np.ndarray) -> np.ndarray:
+    """Eq. 4 for one-hot firing: ``w_k <- w_k + eta_c delta``, summed over envs that share a cell. In place.
+
+    :param w: critic weights, ``(n_cells,)``; modified in place and returned.
+    :param learning_rate: ``eta_c``.
+    :param delta: TD errors, ``(n_envs,)``.
+    :param winners: the winning cell at ``p_t`` of each env, ``(n_envs,)`` int.
+    :return: ``w``.
+    """
+    np.add.at(w, winners, learning_rate * delta)
+    return w
+
+
 def actor_activations(z: np.ndarray, f: np.ndarray) -> np.ndarray:
     """Eq. 5: the actor units' activations, ``a_j(p) = sum_i z_ji f_i(p)``.
 
@@ -105,6 +135,16 @@ def actor_activations(z: np.ndarray, f: np.ndarray) -> np.ndarray:
     :return: ``a``, ``(n_envs, n_actions)``.
     """
     return f @ z.T
+
+
+def actor_activations_winner(z: np.ndarray, winners: np.ndarray) -> np.ndarray:
+    """Eq. 5 for one-hot firing: ``a_j(p) = z_jk`` where ``k`` is the winning cell.
+
+    :param z: actor weights, ``(n_actions, n_cells)``.
+    :param winners: the winning cell of each env, ``(n_envs,)`` int.
+    :return: ``a``, ``(n_envs, n_actions)``.
+    """
+    return z.T[winners]
 
 
 def action_probabilities(a: np.ndarray, beta: float = PAPER_BETA) -> np.ndarray:
@@ -116,8 +156,12 @@ def action_probabilities(a: np.ndarray, beta: float = PAPER_BETA) -> np.ndarray:
     :param beta: the inverse temperature.
     :return: ``P``, ``(n_envs, n_actions)``, rows summing to 1.
     """
-    e = np.exp(beta * (a - a.max(axis=1, keepdims=True)))
-    return e / e.sum(axis=1, keepdims=True)
+    # np.<ufunc>.reduce rather than the .max()/.sum() methods: the same result with less
+    # Python overhead, which matters at one call per environment step.
+    e = np.subtract(a, np.maximum.reduce(a, axis=1, keepdims=True))
+    np.multiply(e, beta, out=e)
+    np.exp(e, out=e)
+    return np.divide(e, np.add.reduce(e, axis=1, keepdims=True), out=e)
 
 
 def actor_update(z: np.ndarray, learning_rate: float, delta: np.ndarray, f: np.ndarray, g: np.ndarray) -> np.ndarray:
@@ -137,6 +181,22 @@ def actor_update(z: np.ndarray, learning_rate: float, delta: np.ndarray, f: np.n
     return z
 
 
+def actor_update_winner(
+    z: np.ndarray, learning_rate: float, delta: np.ndarray, winners: np.ndarray, actions: np.ndarray
+) -> np.ndarray:
+    """Eq. 7 for one-hot firing and one-hot ``g``: ``z_jk <- z_jk + eta_a delta`` for the chosen ``j``. In place.
+
+    :param z: actor weights, ``(n_actions, n_cells)``; modified in place and returned.
+    :param learning_rate: ``eta_a``.
+    :param delta: TD errors, ``(n_envs,)``.
+    :param winners: the winning cell at ``p_t`` of each env, ``(n_envs,)`` int.
+    :param actions: the chosen action ``j`` of each env, ``(n_envs,)`` int.
+    :return: ``z``.
+    """
+    np.add.at(z, (actions, winners), learning_rate * delta)
+    return z
+
+
 def sample_action(probabilities: np.ndarray, uniform: np.ndarray) -> np.ndarray:
     """Table 1's roulette wheel: the first action whose cumulative probability passes a uniform number.
 
@@ -146,6 +206,15 @@ def sample_action(probabilities: np.ndarray, uniform: np.ndarray) -> np.ndarray:
     """
     # The number of cumulative sums at or below the uniform number, over all actions but the
     # last, is the index of the first action whose cumulative sum passes it (and never more
-    # than the last action, even when rounding leaves the total just below 1).
-    cumulative = np.cumsum(probabilities[:, :-1], axis=1)
-    return (cumulative <= uniform[:, None]).sum(axis=1)
+    # than the last action, even when rounding leaves the total just below 1). The cumulative
+    # sums are one small matmul with an upper-triangular matrix of ones (faster than cumsum here).
+    cumulative = probabilities @ _partial_sums(probabilities.shape[1])
+    return np.add.reduce(cumulative <= uniform[:, None], axis=1, dtype=np.intp)
+
+
+@functools.cache
+def _partial_sums(n_actions: int) -> np.ndarray:
+    """``(n_actions, n_actions - 1)``: column ``j`` sums actions ``0..j``."""
+    matrix = np.triu(np.ones((n_actions, n_actions - 1)))
+    matrix.flags.writeable = False
+    return matrix

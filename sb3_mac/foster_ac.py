@@ -21,9 +21,13 @@ from sb3_mac.equations import (
     PAPER_BETA,
     action_probabilities,
     actor_activations,
+    actor_activations_winner,
     actor_update,
+    actor_update_winner,
     critic,
     critic_update,
+    critic_update_winner,
+    critic_winner,
     sample_action,
     td_error,
 )
@@ -161,7 +165,7 @@ class FosterAC(BaseAlgorithm):
         return (10,) * obs_dim
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_features", "_weights", "_one_hot_actions", "_stats", "_stat_sums"]
+        return [*super()._excluded_save_params(), "_activity", "_weights", "_winner_mode", "_stats", "_stat_sums"]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         return ["policy"], []
@@ -215,9 +219,9 @@ class FosterAC(BaseAlgorithm):
         )
         callback.on_training_start(locals(), globals())
         assert self.env is not None and self._last_obs is not None
-        self._features = self.policy.place_cells(self._last_obs)
         self._weights = self.policy.numpy_weights()
-        self._one_hot_actions = np.eye(self.action_space.n)
+        self._winner_mode = self.policy.place_cells.mode == "winner"
+        self._activity = self._place_cell_activity(self._last_obs)
         episodes_at_dump = self._episode_num
         callback.on_rollout_start()
         while self.num_timesteps < total_timesteps:
@@ -227,6 +231,7 @@ class FosterAC(BaseAlgorithm):
             if log_interval is not None and self._episode_num - episodes_at_dump >= log_interval:
                 self.dump_logs()
                 episodes_at_dump = self._episode_num
+        self._fold_stats()
         callback.on_rollout_end()
         callback.on_training_end()
         return self
@@ -238,52 +243,84 @@ class FosterAC(BaseAlgorithm):
         :return: False if a callback asked to stop training.
         """
         assert self.env is not None
-        w, z = self._weights
-        f = self._features  # Eq. 1 at p_t, computed when p_t was observed
-        critic_now = critic(w, f)  # Eq. 2
-        probabilities = action_probabilities(actor_activations(z, f), self.beta)  # Eq. 5, 6
-        actions = sample_action(probabilities, self._rng.random(len(f)))
+        activity = self._activity  # Eq. 1 at p_t, computed when p_t was observed
+        critic_now = self._critic(activity)  # Eq. 2
+        probabilities = action_probabilities(self._actor_activations(activity), self.beta)  # Eq. 5, 6
+        actions = sample_action(probabilities, self._rng.random(len(critic_now)))
 
         new_obs, rewards, dones, infos = self.env.step(actions)
         self.num_timesteps += self.env.num_envs
 
-        next_features = self.policy.place_cells(new_obs)
-        critic_next = critic(w, next_features)  # Eq. 2 at p_t+1, before the update
-        terminated = dones
-        if dones.any():
-            terminated = dones.copy()
-            for i in np.flatnonzero(dones):
-                self._episode_num += 1
-                if infos[i].get("TimeLimit.truncated", False):
-                    # Truncated, not terminated: bootstrap from the true final observation.
-                    terminated[i] = False
-                    final = self.policy.place_cells(infos[i]["terminal_observation"][None])
-                    critic_next[i] = critic(w, final)[0]
+        next_activity = self._place_cell_activity(new_obs)  # Eq. 1 at p_t+1
+        critic_next = self._critic(next_activity)  # Eq. 2 at p_t+1, before the update
+        terminated = self._end_episodes(dones, infos, critic_next) if dones.any() else dones
         delta = td_error(rewards, self.gamma, critic_next, critic_now, terminated)  # Eq. 3
-        if not math.isfinite(delta.sum()):
-            raise ValueError(
-                f"FosterAC diverged at step {self.num_timesteps}: the TD error is {delta.tolist()}. Lower "
-                f"learning_rate ({self.learning_rate}) or critic_learning_rate ({self.critic_learning_rate}), "
-                f"or use winner mode or a smaller sigma (policy_kwargs={self.policy_kwargs})"
-            )
-
-        progress = self._current_progress_remaining
-        critic_update(w, self.critic_lr_schedule(progress), delta, f)  # Eq. 4
-        actor_update(z, self.lr_schedule(progress), delta, f, self._one_hot_actions[actions])  # Eq. 7, g_j(t)
         lost = [i for i, info in enumerate(infos) if info.get("landmark_lost", False)]
-        if lost:  # the lost-landmark rule
-            np.subtract.at(z, actions[lost], self.lost_penalty * f[lost])
+        self._update(activity, actions, delta, lost)  # Eq. 4, Eq. 7 and the lost-landmark rule
 
-        self._features = next_features
+        self._activity = next_activity
         self._last_obs = new_obs
         self._last_episode_starts = dones
-        self._update_info_buffer(infos, dones)
         self._stats.append((delta, critic_now, probabilities, len(lost)))
         if len(self._stats) >= 1024:  # bounded memory, also when logs are never dumped
             self._fold_stats()
 
         callback.update_locals(locals())
         return callback.on_step()
+
+    # The place-cell activity f(p) is the winning cell's index per env in winner mode (a
+    # one-hot f, Table 1), and the firing rates (n_envs, n_cells) in population mode (Eq. 1).
+    def _place_cell_activity(self, observations: np.ndarray) -> np.ndarray:
+        cells = self.policy.place_cells
+        if not self._winner_mode:
+            return cells(observations)
+        if not math.isfinite(np.add.reduce(observations, axis=None)):
+            raise ValueError(f"observations must be finite, got {observations.tolist()}")
+        return cells.winner(observations)
+
+    def _critic(self, activity: np.ndarray) -> np.ndarray:
+        w = self._weights[0]
+        return critic_winner(w, activity) if self._winner_mode else critic(w, activity)
+
+    def _actor_activations(self, activity: np.ndarray) -> np.ndarray:
+        z = self._weights[1]
+        return actor_activations_winner(z, activity) if self._winner_mode else actor_activations(z, activity)
+
+    def _end_episodes(self, dones: np.ndarray, infos: list[dict[str, Any]], critic_next: np.ndarray) -> np.ndarray:
+        """Count the finished episodes; where one was truncated, not terminated, bootstrap from
+        the true final observation (``critic_next`` is corrected in place). Returns ``terminated``."""
+        terminated = dones.copy()
+        done_envs = np.flatnonzero(dones)
+        for i in done_envs:
+            self._episode_num += 1
+            if infos[i].get("TimeLimit.truncated", False):
+                terminated[i] = False
+                final = self._place_cell_activity(infos[i]["terminal_observation"][None])
+                critic_next[i] = self._critic(final)[0]
+        self._update_info_buffer([infos[i] for i in done_envs], dones[done_envs])
+        return terminated
+
+    def _update(self, activity: np.ndarray, actions: np.ndarray, delta: np.ndarray, lost: list[int]) -> None:
+        """Eq. 4 and Eq. 7 at the learning rates of the current progress, then the lost-landmark rule."""
+        if not math.isfinite(np.add.reduce(delta)):
+            raise ValueError(
+                f"FosterAC diverged at step {self.num_timesteps}: the TD error is {delta.tolist()}. Lower "
+                f"learning_rate ({self.learning_rate}) or critic_learning_rate ({self.critic_learning_rate}), "
+                f"or use winner mode or a smaller sigma (policy_kwargs={self.policy_kwargs})"
+            )
+        w, z = self._weights
+        progress = self._current_progress_remaining
+        critic_lr, actor_lr = self.critic_lr_schedule(progress), self.lr_schedule(progress)
+        if self._winner_mode:
+            critic_update_winner(w, critic_lr, delta, activity)  # Eq. 4
+            actor_update_winner(z, actor_lr, delta, activity, actions)  # Eq. 7
+            if lost:  # the lost-landmark rule: z_j -= lost_penalty at the active cell
+                np.subtract.at(z, (actions[lost], activity[lost]), self.lost_penalty)
+        else:
+            critic_update(w, critic_lr, delta, activity)  # Eq. 4
+            actor_update(z, actor_lr, delta, activity, np.eye(len(z))[actions])  # Eq. 7, g_j(t) one-hot
+            if lost:  # the lost-landmark rule: z_j -= lost_penalty * f(p)
+                np.subtract.at(z, actions[lost], self.lost_penalty * activity[lost])
 
     # ----------------------------------------------------------------- logging
     def _reset_stats(self) -> None:

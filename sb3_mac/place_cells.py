@@ -99,8 +99,8 @@ class PlaceCells:
         self.n_cells = int(np.prod(self.grid))
         self._inv_spacing = 1.0 / spacing
         self._offset = low * self._inv_spacing + 0.5
-        self._max_index = np.array(self.grid) - 1
-        self._strides = np.cumprod([1, *self.grid[:-1]])
+        self._max_index = np.array(self.grid, dtype=np.float64) - 1
+        self._strides = np.cumprod([1, *self.grid[:-1]]).astype(np.float64)  # exact for any realistic grid
         self._rows = np.arange(1)
 
     def __call__(self, observations: np.ndarray) -> np.ndarray:
@@ -132,8 +132,14 @@ class PlaceCells:
         along each axis. A point exactly midway between two centres goes to the lower
         one, as ``argmax`` (first maximum) does.
         """
-        nearest = np.ceil(observations * self._inv_spacing - self._offset)  # ceil(x - 0.5): ties go down
-        return np.minimum(np.maximum(nearest, 0), self._max_index).astype(np.intp) @ self._strides
+        # ceil(x - 0.5) per axis, so ties go down; clamped to the grid; then the row-major index.
+        # Written as explicit in-place ufunc calls: this runs at every FosterAC step.
+        nearest = np.multiply(observations, self._inv_spacing)
+        np.subtract(nearest, self._offset, out=nearest)
+        np.ceil(nearest, out=nearest)
+        np.maximum(nearest, 0.0, out=nearest)
+        np.minimum(nearest, self._max_index, out=nearest)
+        return np.dot(nearest, self._strides).astype(np.intp)
 
 
 class PlaceCellExtractor(BaseFeaturesExtractor):

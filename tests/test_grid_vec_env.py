@@ -1,0 +1,131 @@
+"""GridVecEnv: the batched VecEnv returns exactly what DummyVecEnv + Monitor return for the same envs."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3 import PPO
+from stable_baselines3.common.env_util import make_vec_env
+
+from mac_envs import CameraGridEnv, GridVecEnv, NavigationGridEnv, make_grid_vec_env
+from sb3_mac.foster_ac import FosterAC
+
+ENV_IDS = ("CameraGrid-v0", "NavigationGrid-v0")
+
+
+def run_both(env_id, grid, n_envs, seed, steps):
+    """Step make_vec_env's DummyVecEnv and make_grid_vec_env with the same random actions."""
+    reference = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs={"grid": grid})
+    batched = make_grid_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs={"grid": grid})
+    np.testing.assert_array_equal(reference.reset(), batched.reset())
+    rng = np.random.default_rng(seed)
+    for _ in range(steps):
+        actions = rng.integers(0, 4, size=n_envs)
+        yield reference.step(actions), batched.step(actions)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("grid", [(5, 5), (9, 7)])
+def test_same_transitions_as_dummy_vec_env(env_id, grid):
+    seen = {"terminated": 0, "truncated": 0, "lost": 0}
+    for (obs, rewards, dones, infos), (b_obs, b_rewards, b_dones, b_infos) in run_both(env_id, grid, 4, 3, 1500):
+        np.testing.assert_array_equal(obs, b_obs)
+        assert obs.dtype == b_obs.dtype == np.float32
+        np.testing.assert_array_equal(rewards, b_rewards)
+        assert rewards.dtype == b_rewards.dtype
+        np.testing.assert_array_equal(dones, b_dones)
+        for info, b_info in zip(infos, b_infos):
+            assert info["node"] == b_info["node"]
+            assert info["landmark_lost"] is b_info["landmark_lost"]
+            assert info["TimeLimit.truncated"] is b_info["TimeLimit.truncated"]
+            assert ("terminal_observation" in info) == ("terminal_observation" in b_info)
+            if "terminal_observation" in info:
+                np.testing.assert_array_equal(info["terminal_observation"], b_info["terminal_observation"])
+                assert info["episode"]["r"] == b_info["episode"]["r"]
+                assert info["episode"]["l"] == b_info["episode"]["l"]
+                seen["truncated" if info["TimeLimit.truncated"] else "terminated"] += 1
+            seen["lost"] += info["landmark_lost"]
+    assert min(seen.values()) > 0, seen  # the run covered every kind of step
+
+
+def test_foster_ac_learns_bit_identically_on_both():
+    def train(make):
+        env = make("CameraGrid-v0", n_envs=4, seed=5, env_kwargs={"grid": (9, 7)})
+        model = FosterAC("PlaceCellPolicy", env, seed=5).learn(3000)
+        return [p.detach().numpy().copy() for p in (model.policy.critic_weights, model.policy.actor_weights)]
+
+    for reference, batched in zip(train(make_vec_env), train(make_grid_vec_env)):
+        assert np.any(reference != 0)
+        np.testing.assert_array_equal(reference, batched)
+
+
+def test_ppo_trains_on_it():
+    env = make_grid_vec_env("CameraGrid-v0", n_envs=2, seed=0, env_kwargs={"grid": (5, 5)})
+    model = PPO("MlpPolicy", env, n_steps=64, batch_size=64, n_epochs=1, seed=0).learn(256)
+    assert model.num_timesteps == 256
+    assert len(model.ep_info_buffer) > 0
+
+
+def test_env_objects_follow_the_batched_state():
+    env = make_grid_vec_env("CameraGrid-v0", n_envs=2, seed=0, env_kwargs={"grid": (5, 5)})
+    env.reset()
+    _, _, _, infos = env.step(np.array([0, 0]))
+    assert env.get_attr("node") == [info["node"] for info in infos]
+    assert env.get_attr("grid") == [(5, 5), (5, 5)]
+    # A reset through env_method moves the batched state too.
+    env.env_method("reset", options={"start": (0, 0)}, indices=[1])
+    _, _, _, infos = env.step(np.array([0, 3]))  # env 1: pan right at x = 0 loses the landmark
+    assert infos[1]["landmark_lost"] is True
+    assert infos[1]["node"] == (0, 0)
+    images = env.get_images()
+    assert len(images) == 2 and images[0].ndim == 3
+
+
+def test_seeds_follow_make_vec_env():
+    for seed in (0, 7):
+        reference = make_vec_env("NavigationGrid-v0", n_envs=3, seed=seed, env_kwargs={"grid": (9, 7)})
+        batched = make_grid_vec_env("NavigationGrid-v0", n_envs=3, seed=seed, env_kwargs={"grid": (9, 7)})
+        np.testing.assert_array_equal(reference.reset(), batched.reset())
+
+
+# ------------------------------------------------------------------- bad input
+
+
+def test_wrapped_envs_are_refused_naming_the_wrapper():
+    with pytest.raises(ValueError, match=r"Monitor would be skipped"):
+        make_vec_env("CameraGrid-v0", n_envs=2, vec_env_cls=GridVecEnv)
+    with pytest.raises(ValueError, match=r"TimeLimit would be skipped"):
+        GridVecEnv([lambda: gym.make("CameraGrid-v0", max_episode_steps=5)])
+
+
+def test_other_envs_are_refused():
+    with pytest.raises(ValueError, match=r"GridLandmarkEnv.*CartPole"):
+        GridVecEnv([lambda: gym.make("CartPole-v1")])
+
+
+@pytest.mark.parametrize(
+    "fns",
+    [
+        [lambda: CameraGridEnv(grid=(5, 5)), lambda: CameraGridEnv(grid=(9, 7))],
+        [lambda: CameraGridEnv(grid=(5, 5)), lambda: NavigationGridEnv(grid=(5, 5))],
+        [lambda: CameraGridEnv(grid=(5, 5)), lambda: CameraGridEnv(grid=(5, 5), max_episode_steps=3)],
+    ],
+)
+def test_different_simulators_are_refused(fns):
+    with pytest.raises(ValueError, match=r"copies of one simulator.*env 1 is"):
+        GridVecEnv(fns)
+
+
+@pytest.mark.parametrize("actions", [[0, 4], [-1, 0], [0.0, 1.0], [0, 1, 2], "ab"])
+def test_bad_actions(actions):
+    env = make_grid_vec_env("CameraGrid-v0", n_envs=2, env_kwargs={"grid": (5, 5)})
+    env.reset()
+    with pytest.raises(ValueError, match=r"actions must be 2 integers in 0\.\.3"):
+        env.step(np.asarray(actions))
+
+
+@pytest.mark.parametrize("n_envs", [0, -1, 1.5, True])
+def test_bad_n_envs(n_envs):
+    with pytest.raises(ValueError, match=r"n_envs must be a positive integer"):
+        make_grid_vec_env("CameraGrid-v0", n_envs=n_envs)
