@@ -6,8 +6,12 @@
 Part 1, throughput: in one process, on ``CameraGrid-v0`` 20x20 with the same
 ``n_envs`` and the same env-step budget, ``learn()`` of FosterAC, PPO and A2C
 (``MlpPolicy``, SB3 defaults), and raw VecEnv stepping with random actions (the
-physical limit). Each is timed by wall clock; the table gives env-steps/s and the
-ratios, which are what carries over between machines.
+physical limit). It is measured on two VecEnvs: SB3's ``make_vec_env`` (a
+``DummyVecEnv`` of ``Monitor``-wrapped envs) and ``mac_envs.make_grid_vec_env`` (the
+batched ``GridVecEnv`` under a ``VecMonitor``). A do-nothing env in ``make_vec_env``
+measures what the DummyVecEnv and Monitor bookkeeping alone cost. Each is timed by
+wall clock (best of ``--repeats`` interleaved timings); the table gives env-steps/s
+and the ratios, which are what carries over between machines.
 
 Part 2, steps-to-solve: each learner with its default hyperparameters and a single
 env, over several seeds, evaluated with the paper's exhaustive error every
@@ -24,13 +28,16 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import stable_baselines3
 import torch as th
+from gymnasium import spaces
 from stable_baselines3 import A2C, PPO
 from stable_baselines3.common.env_util import make_vec_env
 
 import sb3_mac
+from mac_envs import make_grid_vec_env
 from sb3_mac.callbacks import ExhaustiveEvalCallback
 from sb3_mac.foster_ac import FosterAC
 
@@ -38,26 +45,52 @@ ENV_ID = "CameraGrid-v0"
 LEARNERS = {"FosterAC": (FosterAC, "PlaceCellPolicy"), "PPO": (PPO, "MlpPolicy"), "A2C": (A2C, "MlpPolicy")}
 
 
-def make_env(grid: tuple[int, int], n_envs: int, seed: int):
-    return make_vec_env(ENV_ID, n_envs=n_envs, seed=seed, env_kwargs={"grid": grid})
+VEC_ENVS = {"DummyVecEnv": make_vec_env, "GridVecEnv": make_grid_vec_env}
 
 
-def time_raw_stepping(grid: tuple[int, int], n_envs: int, steps: int, seed: int) -> float:
+class NullEnv(gym.Env):
+    """Does nothing: CameraGrid's spaces, a constant observation and its 20x20 time limit.
+
+    Stepped through ``make_vec_env``, it measures the cost of the DummyVecEnv and Monitor
+    machinery itself, the floor under any env stepped that way.
+    """
+
+    observation_space = spaces.Box(0.0, 1.0, (2,), np.float32)
+    action_space = spaces.Discrete(4)
+
+    def __init__(self, grid: tuple[int, int] = (20, 20)) -> None:
+        self.limit, self.t = 4 * sum(grid), 0
+        self.obs = np.zeros(2, dtype=np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.t = 0
+        return self.obs.copy(), {}
+
+    def step(self, action):
+        self.t += 1
+        return self.obs.copy(), 0.0, False, self.t >= self.limit, {"node": (0, 0), "landmark_lost": False}
+
+
+def make_env(grid: tuple[int, int], n_envs: int, seed: int, vec_env: str = "DummyVecEnv", env_id=ENV_ID):
+    return VEC_ENVS[vec_env](env_id, n_envs=n_envs, seed=seed, env_kwargs={"grid": grid})
+
+
+def time_raw_stepping(grid: tuple[int, int], n_envs: int, steps: int, seed: int, vec_env: str, env_id=ENV_ID) -> float:
     """Env-steps/s of the VecEnv alone, stepped with uniformly random actions."""
-    env = make_env(grid, n_envs, seed)
-    rng = np.random.default_rng(seed)
+    env = make_env(grid, n_envs, seed, vec_env, env_id)
+    actions = np.random.default_rng(seed).integers(0, 4, size=(steps // n_envs + 1, n_envs))
     env.reset()
-    start, done_steps = time.perf_counter(), 0
-    while done_steps < steps:
-        env.step(rng.integers(0, 4, size=n_envs))
-        done_steps += n_envs
-    return done_steps / (time.perf_counter() - start)
+    start = time.perf_counter()
+    for step_actions in actions[: steps // n_envs]:
+        env.step(step_actions)
+    return (steps // n_envs) * n_envs / (time.perf_counter() - start)
 
 
-def time_learner(name: str, grid: tuple[int, int], n_envs: int, steps: int, seed: int) -> float:
+def time_learner(name: str, grid: tuple[int, int], n_envs: int, steps: int, seed: int, vec_env: str) -> float:
     """Env-steps/s of ``learn()``, construction excluded."""
     cls, policy = LEARNERS[name]
-    model = cls(policy, make_env(grid, n_envs, seed), seed=seed, device="cpu")
+    model = cls(policy, make_env(grid, n_envs, seed, vec_env), seed=seed, device="cpu")
     start = time.perf_counter()
     model.learn(steps)
     return model.num_timesteps / (time.perf_counter() - start)
@@ -74,23 +107,73 @@ def steps_to_solve(args: tuple[str, tuple[int, int], int, int, int]) -> int | No
     return callback.solved_at
 
 
-def throughput_table(grid, n_envs, steps, seed, repeats) -> tuple[str, dict[str, float]]:
-    # Raw stepping and FosterAC are cheap: interleave `repeats` timings of each and keep
-    # the best, which is the least disturbed by other load. PPO and A2C run once.
-    fps = {"raw VecEnv stepping": 0.0, "FosterAC": 0.0}
+RAW = "raw VecEnv stepping"
+NULL = "do-nothing env (DummyVecEnv + Monitor floor)"
+#: The issue's throughput targets: FosterAC at least this multiple of each row.
+TARGETS = {"PPO": 50.0, "A2C": 10.0, RAW: 0.5}
+
+
+def throughput(grid, n_envs, steps, seed, repeats) -> dict[str, dict[str, float]]:
+    """``fps[vec_env][row]``, the best of ``repeats`` interleaved timings of each."""
+    fps: dict[str, dict[str, float]] = {kind: {} for kind in VEC_ENVS}
     for _ in range(repeats):
-        fps["raw VecEnv stepping"] = max(fps["raw VecEnv stepping"], time_raw_stepping(grid, n_envs, steps, seed))
-        fps["FosterAC"] = max(fps["FosterAC"], time_learner("FosterAC", grid, n_envs, steps, seed))
-    for name in ("PPO", "A2C"):
-        fps[name] = time_learner(name, grid, n_envs, steps, seed)
-    raw, ours = fps["raw VecEnv stepping"], fps["FosterAC"]
-    lines = [
-        f"| {n_envs} envs, {steps} steps | env-steps/s | FosterAC / this | this / raw stepping |",
-        "|---|---:|---:|---:|",
-    ]
-    for name, value in fps.items():
-        lines.append(f"| {name} | {value:,.0f} | {ours / value:.1f}x | {value / raw:.2f} |")
-    return "\n".join(lines), fps
+        for kind, rows in fps.items():
+            timings = {RAW: time_raw_stepping(grid, n_envs, steps, seed, kind)}
+            for name in LEARNERS:
+                timings[name] = time_learner(name, grid, n_envs, steps, seed, kind)
+            if kind == "DummyVecEnv":
+                timings[NULL] = time_raw_stepping(grid, n_envs, steps, seed, kind, env_id=NullEnv)
+            for row, value in timings.items():
+                rows[row] = max(rows.get(row, 0.0), value)
+    return fps
+
+
+def throughput_table(fps: dict[str, dict[str, float]], n_envs: int, steps: int) -> str:
+    kinds = list(fps)
+    header = f"| {n_envs} envs, {steps} steps | " + " | ".join(
+        f"{kind} env-steps/s | FosterAC / this" for kind in kinds
+    )
+    lines = [header + " |", "|---|" + "---:|---:|" * len(kinds)]
+    for row in (RAW, "FosterAC", "PPO", "A2C", NULL):
+        cells = []
+        for kind in kinds:
+            value = fps[kind].get(row)
+            cells.append("-- | --" if value is None else f"{value:,.0f} | {fps[kind]['FosterAC'] / value:.2f}x")
+        lines.append(f"| {row} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def analysis(fps: dict[str, dict[str, float]]) -> str:
+    """What the measurements say about the targets, in words (generated, like the tables)."""
+    floor = fps["DummyVecEnv"][NULL] / fps["DummyVecEnv"]["PPO"]
+    if floor < TARGETS["PPO"]:
+        dummy = (
+            f"On this machine the DummyVecEnv + Monitor machinery alone (the do-nothing env) steps at "
+            f"{floor:.0f}x PPO's `learn()`, below 50x: with DummyVecEnv no learner, however cheap, can reach "
+            f"50x PPO here."
+        )
+    else:
+        dummy = f"The DummyVecEnv + Monitor machinery alone steps at {floor:.0f}x PPO's `learn()`."
+    # Per env step, the learner's own cost is the time of learn() minus the time of raw stepping.
+    texts = [dummy]
+    for kind, rows in fps.items():
+        learner_per_env = 1 / rows["FosterAC"] - 1 / rows[RAW]
+        texts.append(
+            f"On {kind}, FosterAC's own work (learn() minus raw stepping) costs {learner_per_env * rows[RAW]:.2f}x "
+            f"the env step; half of raw stepping needs at most 1.00x."
+        )
+    return " ".join(texts)
+
+
+def targets_table(fps: dict[str, dict[str, float]]) -> str:
+    lines = ["| target | " + " | ".join(fps) + " |", "|---|" + "---|" * len(fps)]
+    for row, target in TARGETS.items():
+        cells = []
+        for rows in fps.values():
+            ratio = rows["FosterAC"] / rows[row]
+            cells.append(f"{ratio:.2f}x, {'met' if ratio >= target else '**not met**'}")
+        lines.append(f"| FosterAC >= {target:g}x {row} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def solve_table(grid, seeds, budgets, eval_freqs, workers) -> tuple[str, dict[str, list[int | None]]]:
@@ -132,7 +215,7 @@ def main() -> None:
     parser.add_argument("--grid", type=int, nargs=2, default=(20, 20))
     parser.add_argument("--n-envs", type=int, default=8, help="envs for the throughput part (same for all)")
     parser.add_argument("--steps", type=int, default=32768, help="env-step budget of the throughput part")
-    parser.add_argument("--repeats", type=int, default=3, help="timings of raw stepping and FosterAC (best kept)")
+    parser.add_argument("--repeats", type=int, default=3, help="interleaved timings of each row (best kept)")
     parser.add_argument("--seeds", type=int, default=5, help="seeds of the steps-to-solve part")
     parser.add_argument("--eval-freq", type=int, default=1000, help="FosterAC: exhaustive evaluation every N steps")
     parser.add_argument("--baseline-eval-freq", type=int, default=5000, help="PPO and A2C: evaluation every N steps")
@@ -146,8 +229,9 @@ def main() -> None:
     if args.quick:
         args.steps, args.seeds, args.foster_budget, args.baseline_budget = 4096, 2, 20_000, 4_000
 
-    throughput, _ = throughput_table(grid, args.n_envs, args.steps, seed=0, repeats=args.repeats)
-    print(throughput, flush=True)
+    fps = throughput(grid, args.n_envs, args.steps, seed=0, repeats=args.repeats)
+    speeds, targets = throughput_table(fps, args.n_envs, args.steps), targets_table(fps)
+    print(speeds, targets, analysis(fps), sep="\n\n", flush=True)
     budgets = {"FosterAC": args.foster_budget, "PPO": args.baseline_budget, "A2C": args.baseline_budget}
     eval_freqs = {"FosterAC": args.eval_freq, "PPO": args.baseline_eval_freq, "A2C": args.baseline_eval_freq}
     solve, _ = solve_table(grid, args.seeds, budgets, eval_freqs, args.workers)
@@ -163,12 +247,24 @@ stable-baselines3 {stable_baselines3.__version__}, sb3-mac {sb3_mac.__version__}
 
 ## Throughput of `learn()`
 
-All measured in one process, one after another, on the same VecEnv set-up (DummyVecEnv
-with Monitor). Raw stepping and FosterAC: best of {args.repeats} interleaved timings;
-PPO and A2C: one timing each. Absolute speeds vary with the machine; the ratios are
-what to compare.
+All measured in one process, best of {args.repeats} interleaved timings of each row.
+Absolute speeds vary with the machine and with load; the ratios are what to compare.
+Two VecEnvs, the same envs in both (their transitions, infos and seeded starts are
+identical, which `tests/test_grid_vec_env.py` checks):
 
-{throughput}
+- **DummyVecEnv**: SB3's `make_vec_env`, a `DummyVecEnv` of `Monitor`-wrapped envs, as
+  the zoo uses. It steps the envs one Python object at a time and deep-copies every
+  info dict. The do-nothing env row is that machinery alone.
+- **GridVecEnv**: `mac_envs.make_grid_vec_env`, all envs stepped at once with numpy
+  through the simulators' lookup tables, under a `VecMonitor`.
+
+{speeds}
+
+The issue's targets, FosterAC's `learn()` as a multiple of each:
+
+{targets}
+
+{analysis(fps)}
 
 ## Steps to solve
 
