@@ -17,6 +17,7 @@ from stable_baselines3.common.logger import Image, TensorBoardOutputFormat
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import FloatSchedule, safe_mean
 
+from sb3_mac import compiled_winner_step
 from sb3_mac.equations import (
     PAPER_BETA,
     action_probabilities,
@@ -82,6 +83,9 @@ class FosterAC(BaseAlgorithm):
 
     policy_aliases: ClassVar[dict[str, type[PlaceCellPolicy]]] = {"PlaceCellPolicy": PlaceCellPolicy}
     policy: PlaceCellPolicy
+    #: Winner mode runs Table 1's step as one numba-compiled call when numba is available
+    #: (:mod:`sb3_mac.compiled_winner_step`); False forces the numpy functions everywhere.
+    compiled_step: ClassVar[bool] = True
 
     def __init__(
         self,
@@ -165,7 +169,20 @@ class FosterAC(BaseAlgorithm):
         return (10,) * obs_dim
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_activity", "_weights", "_winner_mode", "_stats", "_stat_sums"]
+        return [
+            *super()._excluded_save_params(),
+            "_activity",
+            "_weights",
+            "_winner_mode",
+            "_compiled",
+            "_next_actions",
+            "_none_truncated",
+            "_cell_geometry",
+            "_spare_activity",
+            "_delta",
+            "_stats",
+            "_stat_sums",
+        ]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         return ["policy"], []
@@ -222,6 +239,16 @@ class FosterAC(BaseAlgorithm):
         self._weights = self.policy.numpy_weights()
         self._winner_mode = self.policy.place_cells.mode == "winner"
         self._activity = self._place_cell_activity(self._last_obs)
+        self._compiled = self._winner_mode and self.compiled_step and compiled_winner_step.AVAILABLE
+        if self._compiled:  # buffers, and the first action: later ones come out of each compiled step
+            n_envs = len(self._activity)
+            self._cell_geometry = compiled_winner_step.cell_geometry(self.policy.place_cells)
+            self._spare_activity, self._delta = np.empty_like(self._activity), np.empty(n_envs)
+            self._none_truncated = np.zeros(n_envs, dtype=bool)
+            uniforms = self._rng.random(n_envs)
+            self._next_actions = compiled_winner_step.first_actions(
+                self._weights[1], self._activity, self.beta, uniforms
+            )
         episodes_at_dump = self._episode_num
         callback.on_rollout_start()
         while self.num_timesteps < total_timesteps:
@@ -239,9 +266,15 @@ class FosterAC(BaseAlgorithm):
     def train_step(self, callback: BaseCallback) -> bool:
         """One step of Table 1 in every env: act, observe, and update critic and actor.
 
+        In winner mode this runs :func:`sb3_mac.compiled_winner_step.winner_step` (the
+        same step as one compiled call); otherwise, or without numba, the numpy functions
+        of :mod:`sb3_mac.equations`, as written here.
+
         :param callback: called after the update (``on_step``).
         :return: False if a callback asked to stop training.
         """
+        if self._compiled:
+            return self._compiled_train_step(callback)
         assert self.env is not None
         activity = self._activity  # Eq. 1 at p_t, computed when p_t was observed
         critic_now = self._critic(activity)  # Eq. 2
@@ -253,8 +286,14 @@ class FosterAC(BaseAlgorithm):
 
         next_activity = self._place_cell_activity(new_obs)  # Eq. 1 at p_t+1
         critic_next = self._critic(next_activity)  # Eq. 2 at p_t+1, before the update
-        terminated = self._end_episodes(dones, infos, critic_next) if dones.any() else dones
+        terminated = dones
+        if dones.any():
+            terminated, final_obs, truncated = self._end_episodes(dones, infos, new_obs)
+            if truncated.any():  # bootstrap from the true final observation, not the reset one
+                critic_next[truncated] = self._critic(self._place_cell_activity(final_obs[truncated]))
         delta = td_error(rewards, self.gamma, critic_next, critic_now, terminated)  # Eq. 3
+        if not math.isfinite(np.add.reduce(delta)):
+            raise self._divergence_error(delta)
         lost = [i for i, info in enumerate(infos) if info.get("landmark_lost", False)]
         self._update(activity, actions, delta, lost)  # Eq. 4, Eq. 7 and the lost-landmark rule
 
@@ -267,6 +306,59 @@ class FosterAC(BaseAlgorithm):
 
         callback.update_locals(locals())
         return callback.on_step()
+
+    def _compiled_train_step(self, callback: BaseCallback) -> bool:
+        """:meth:`train_step` in winner mode, as one compiled call after the env step."""
+        assert self.env is not None
+        actions = self._next_actions  # chosen by the previous compiled step (Eq. 5, 6, roulette wheel)
+        new_obs, rewards, dones, infos = self.env.step(actions)
+        self.num_timesteps += len(actions)
+
+        terminated, final_obs, truncated = dones, new_obs, self._none_truncated
+        if dones.any():
+            terminated, final_obs, truncated = self._end_episodes(dones, infos, new_obs)
+        lost = np.array([info.get("landmark_lost", False) for info in infos], dtype=bool)
+        self._compiled_update(actions, rewards, new_obs, final_obs, truncated, terminated, lost)
+
+        self._last_obs = new_obs
+        self._last_episode_starts = dones
+        callback.update_locals(locals())
+        return callback.on_step()
+
+    def _compiled_update(
+        self,
+        actions: np.ndarray,
+        rewards: np.ndarray,
+        new_obs: np.ndarray,
+        final_obs: np.ndarray,
+        truncated: np.ndarray,
+        terminated: np.ndarray,
+        lost: np.ndarray,
+    ) -> None:
+        """Eq. 1-7 and the lost-landmark rule for this step, and the next actions, in one compiled call."""
+        progress = self._current_progress_remaining
+        w, z = self._weights
+        # Double buffers for the cells (p_t in, p_t+1 out); the actions are a new array each step.
+        next_activity, self._spare_activity = self._spare_activity, self._activity
+        self._next_actions = np.empty(len(actions), dtype=np.int64)
+        code = compiled_winner_step.winner_step(
+            w, z, self._activity, actions, rewards, new_obs, final_obs, truncated, terminated, lost,
+            self.gamma, self.critic_lr_schedule(progress), self.lr_schedule(progress), self.lost_penalty, self.beta,
+            self._rng.random(len(actions)), self._cell_geometry, next_activity, self._next_actions, self._delta,
+            self._stat_sums,
+        )  # fmt: skip
+        if code == compiled_winner_step.NON_FINITE_OBSERVATION:
+            raise ValueError(f"observations must be finite, got {final_obs.tolist()} (after {new_obs.tolist()})")
+        if code == compiled_winner_step.NON_FINITE_TD_ERROR:
+            raise self._divergence_error(self._delta)
+        self._activity = next_activity
+
+    def _divergence_error(self, delta: np.ndarray) -> ValueError:
+        return ValueError(
+            f"FosterAC diverged at step {self.num_timesteps}: the TD error is {delta.tolist()}. Lower "
+            f"learning_rate ({self.learning_rate}) or critic_learning_rate ({self.critic_learning_rate}), "
+            f"or use winner mode or a smaller sigma (policy_kwargs={self.policy_kwargs})"
+        )
 
     # The place-cell activity f(p) is the winning cell's index per env in winner mode (a
     # one-hot f, Table 1), and the firing rates (n_envs, n_cells) in population mode (Eq. 1).
@@ -286,28 +378,29 @@ class FosterAC(BaseAlgorithm):
         z = self._weights[1]
         return actor_activations_winner(z, activity) if self._winner_mode else actor_activations(z, activity)
 
-    def _end_episodes(self, dones: np.ndarray, infos: list[dict[str, Any]], critic_next: np.ndarray) -> np.ndarray:
-        """Count the finished episodes; where one was truncated, not terminated, bootstrap from
-        the true final observation (``critic_next`` is corrected in place). Returns ``terminated``."""
-        terminated = dones.copy()
+    def _end_episodes(
+        self, dones: np.ndarray, infos: list[dict[str, Any]], new_obs: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Count the finished episodes and tell termination from truncation.
+
+        :return: ``terminated`` (C(p_t+1) = 0 there), the observations to bootstrap from
+            (``new_obs`` with each truncated env's row replaced by its true final observation,
+            ``infos[i]["terminal_observation"]``), and ``truncated``.
+        """
+        terminated, truncated, final_obs = dones.copy(), np.zeros_like(dones), new_obs
         done_envs = np.flatnonzero(dones)
         for i in done_envs:
             self._episode_num += 1
             if infos[i].get("TimeLimit.truncated", False):
-                terminated[i] = False
-                final = self._place_cell_activity(infos[i]["terminal_observation"][None])
-                critic_next[i] = self._critic(final)[0]
+                if not truncated.any():
+                    final_obs = new_obs.copy()
+                terminated[i], truncated[i] = False, True
+                final_obs[i] = infos[i]["terminal_observation"]
         self._update_info_buffer([infos[i] for i in done_envs], dones[done_envs])
-        return terminated
+        return terminated, final_obs, truncated
 
     def _update(self, activity: np.ndarray, actions: np.ndarray, delta: np.ndarray, lost: list[int]) -> None:
         """Eq. 4 and Eq. 7 at the learning rates of the current progress, then the lost-landmark rule."""
-        if not math.isfinite(np.add.reduce(delta)):
-            raise ValueError(
-                f"FosterAC diverged at step {self.num_timesteps}: the TD error is {delta.tolist()}. Lower "
-                f"learning_rate ({self.learning_rate}) or critic_learning_rate ({self.critic_learning_rate}), "
-                f"or use winner mode or a smaller sigma (policy_kwargs={self.policy_kwargs})"
-            )
         w, z = self._weights
         progress = self._current_progress_remaining
         critic_lr, actor_lr = self.critic_lr_schedule(progress), self.lr_schedule(progress)

@@ -41,6 +41,13 @@ SURE = 20.0
 ACTOR_LR, CRITIC_LR, GAMMA = 0.3, 0.5, 0.9
 
 
+@pytest.fixture(autouse=True, params=["compiled", "numpy"])
+def step_implementation(request, monkeypatch):
+    """Every test runs twice: winner mode's compiled Table-1 step, and the numpy functions."""
+    monkeypatch.setattr(FosterAC, "compiled_step", request.param == "compiled")
+    return request.param
+
+
 def camera_vec_env(n_envs=1, grid=(5, 5), **env_kwargs):
     return DummyVecEnv([lambda: CameraGridEnv(grid=grid, **env_kwargs) for _ in range(n_envs)])
 
@@ -672,3 +679,26 @@ def test_training_statistics_stay_bounded_without_dumps():
     model.learn(5000, log_interval=None)
     assert len(model._stats) < 1024
     assert model._stat_sums[0] + len(model._stats) == 5000
+
+
+def test_non_finite_weights_raise_a_clear_error_and_keep_the_weights():
+    model = hand_model()
+    w = np.zeros(25)
+    w[BELOW_CORNER_CELL] = np.inf  # C(p_t+1) = inf: the TD error is not finite
+    z = np.zeros((4, 25))
+    z[TILT_UP, CORNER_CELL] = SURE
+    set_weights(model, w, z)
+    with np.errstate(invalid="ignore"), pytest.raises(ValueError, match=r"diverged at step 1.*learning_rate"):
+        step_from(model, CORNER)
+    w_after, z_after = weights(model)
+    np.testing.assert_array_equal(w_after, w.astype(np.float32))
+    np.testing.assert_array_equal(z_after, z.astype(np.float32))
+
+
+def test_the_compiled_step_is_used_in_winner_mode(step_implementation):
+    from sb3_mac import compiled_winner_step
+
+    model = hand_model().learn(10)
+    assert model._compiled is (step_implementation == "compiled" and compiled_winner_step.AVAILABLE)
+    population = hand_model(policy_kwargs=dict(mode="population")).learn(10)
+    assert population._compiled is False
