@@ -177,6 +177,7 @@ class FosterAC(BaseAlgorithm):
             "_compiled",
             "_next_actions",
             "_none_truncated",
+            "_lost",
             "_cell_geometry",
             "_spare_activity",
             "_delta",
@@ -244,7 +245,7 @@ class FosterAC(BaseAlgorithm):
             n_envs = len(self._activity)
             self._cell_geometry = compiled_winner_step.cell_geometry(self.policy.place_cells)
             self._spare_activity, self._delta = np.empty_like(self._activity), np.empty(n_envs)
-            self._none_truncated = np.zeros(n_envs, dtype=bool)
+            self._none_truncated, self._lost = np.zeros(n_envs, dtype=bool), np.zeros(n_envs, dtype=bool)
             uniforms = self._rng.random(n_envs)
             self._next_actions = compiled_winner_step.first_actions(
                 self._weights[1], self._activity, self.beta, uniforms
@@ -317,7 +318,11 @@ class FosterAC(BaseAlgorithm):
         terminated, final_obs, truncated = dones, new_obs, self._none_truncated
         if dones.any():
             terminated, final_obs, truncated = self._end_episodes(dones, infos, new_obs)
-        lost = np.array([info.get("landmark_lost", False) for info in infos], dtype=bool)
+        lost = self._lost  # reused buffer: whether each env's action was not executed
+        lost[:] = False
+        for i, info in enumerate(infos):
+            if info.get("landmark_lost", False):
+                lost[i] = True
         self._compiled_update(actions, rewards, new_obs, final_obs, truncated, terminated, lost)
 
         self._last_obs = new_obs

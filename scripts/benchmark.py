@@ -113,8 +113,19 @@ NULL = "do-nothing env (DummyVecEnv + Monitor floor)"
 TARGETS = {"PPO": 50.0, "A2C": 10.0, RAW: 0.5}
 
 
+def warm_up(grid: tuple[int, int], n_envs: int, seed: int) -> None:
+    """Pay the one-time costs before any timing: numba compiling (or loading) FosterAC's
+    compiled step, torch's first forward and backward passes, the envs' first steps."""
+    for kind in VEC_ENVS:
+        time_raw_stepping(grid, n_envs, 64 * n_envs, seed, kind)
+        FosterAC("PlaceCellPolicy", make_env(grid, n_envs, seed, kind), seed=seed).learn(64 * n_envs)
+        PPO("MlpPolicy", make_env(grid, n_envs, seed, kind), n_steps=8, batch_size=8 * n_envs, seed=seed).learn(16)
+        A2C("MlpPolicy", make_env(grid, n_envs, seed, kind), seed=seed).learn(16 * n_envs)
+
+
 def throughput(grid, n_envs, steps, seed, repeats) -> dict[str, dict[str, float]]:
-    """``fps[vec_env][row]``, the best of ``repeats`` interleaved timings of each."""
+    """``fps[vec_env][row]``, the best of ``repeats`` interleaved timings of each (after a warm-up)."""
+    warm_up(grid, n_envs, seed)
     fps: dict[str, dict[str, float]] = {kind: {} for kind in VEC_ENVS}
     for _ in range(repeats):
         for kind, rows in fps.items():
@@ -214,7 +225,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--grid", type=int, nargs=2, default=(20, 20))
     parser.add_argument("--n-envs", type=int, default=8, help="envs for the throughput part (same for all)")
-    parser.add_argument("--steps", type=int, default=32768, help="env-step budget of the throughput part")
+    parser.add_argument("--steps", type=int, default=65536, help="env-step budget of the throughput part")
     parser.add_argument("--repeats", type=int, default=3, help="interleaved timings of each row (best kept)")
     parser.add_argument("--seeds", type=int, default=5, help="seeds of the steps-to-solve part")
     parser.add_argument("--eval-freq", type=int, default=1000, help="FosterAC: exhaustive evaluation every N steps")
@@ -247,7 +258,9 @@ stable-baselines3 {stable_baselines3.__version__}, sb3-mac {sb3_mac.__version__}
 
 ## Throughput of `learn()`
 
-All measured in one process, best of {args.repeats} interleaved timings of each row.
+All measured in one process, best of {args.repeats} interleaved timings of each row, after
+a warm-up that pays the one-time costs (numba compiling or loading FosterAC's compiled
+step, torch's first passes).
 Absolute speeds vary with the machine and with load; the ratios are what to compare.
 Two VecEnvs, the same envs in both (their transitions, infos and seeded starts are
 identical, which `tests/test_grid_vec_env.py` checks):
