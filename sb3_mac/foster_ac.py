@@ -58,8 +58,10 @@ class FosterAC(BaseAlgorithm):
     With ``n_envs > 1`` the updates of all envs at one step are summed.
 
     The weights live in a :class:`~sb3_mac.policies.PlaceCellPolicy` as torch parameters
-    (so save/load work as in SB3); the per-step update runs on numpy views of them.
-    Everything runs on the CPU.
+    (so save/load work as in SB3); the per-step update runs on numpy views of them. In
+    winner mode it is one numba-compiled call per step
+    (:mod:`sb3_mac.compiled_winner_step`); in population mode, or without numba, the numpy
+    functions of :mod:`sb3_mac.equations`. Everything runs on the CPU.
 
     :param policy: the policy model to use; ``"PlaceCellPolicy"``.
     :param env: the environment to learn from (a Box observation space with finite
