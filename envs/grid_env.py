@@ -57,6 +57,13 @@ class GridTables:
     observations: np.ndarray
     goal_index: int
 
+    def __deepcopy__(self, memo: dict) -> GridTables:
+        return self  # immutable (its arrays are read-only), so copies of an env share it
+
+
+#: Tables already built, shared by every env of the same simulator (see GridLandmarkEnv._tables_key).
+_TABLES: dict[tuple[Any, ...], GridTables] = {}
+
 
 def check_grid(grid: Any) -> Node:
     """Validate a grid size and return it as a pair of Python ints.
@@ -156,6 +163,8 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
         grid, the goal and the rules do not change after construction.
         """
         if self._tables is None:
+            self._tables = _TABLES.get(self._tables_key())
+        if self._tables is None:
             nx, ny = self.grid
             nodes = tuple((x, y) for y in range(ny) for x in range(nx))
             index_of = {node: i for i, node in enumerate(nodes)}
@@ -176,7 +185,16 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
                 observations=observations,
                 goal_index=index_of[self.goal],
             )
+            if len(_TABLES) < 256:  # bounded: one entry per simulator, grid and goal in use
+                _TABLES[self._tables_key()] = self._tables
         return self._tables
+
+    def _tables_key(self) -> tuple[Any, ...]:
+        """What the tables depend on: the class (its rules), the grid and the goal.
+
+        A subclass whose :meth:`_rule` reads further attributes must add them here.
+        """
+        return type(self), self.grid, self.goal
 
     def non_goal_nodes(self) -> list[Node]:
         """Every node but the goal, in row-major order (the exhaustive test set)."""

@@ -3,6 +3,7 @@ seeding, episode ends, info, rendering, registration, checkers and argument erro
 
 from __future__ import annotations
 
+import copy
 import re
 import subprocess
 import sys
@@ -519,3 +520,11 @@ def test_start_malformed(env_id, start):
     env = make(env_id, (5, 5))
     with pytest.raises(ValueError, match=VALID_RANGE_5X5 + r".*got " + re.escape(repr(start))):
         env.reset(seed=0, options={"start": start})
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_tables_are_built_once_per_simulator_and_shared(env_id):
+    first, second = make(env_id, (9, 7)).unwrapped, make(env_id, (9, 7)).unwrapped
+    assert first.tables is second.tables
+    assert copy.deepcopy(first).tables is first.tables
+    assert make(env_id, (7, 9)).unwrapped.tables is not first.tables
