@@ -235,6 +235,7 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--output", type=Path, default=Path(__file__).resolve().parents[1] / "docs" / "benchmark.md")
     parser.add_argument("--quick", action="store_true", help="tiny budgets, print only")
+    parser.add_argument("--throughput-only", action="store_true", help="only part 1, print only (for a re-check)")
     args = parser.parse_args()
     grid = tuple(args.grid)
     if args.quick:
@@ -243,6 +244,8 @@ def main() -> None:
     fps = throughput(grid, args.n_envs, args.steps, seed=0, repeats=args.repeats)
     speeds, targets = throughput_table(fps, args.n_envs, args.steps), targets_table(fps)
     print(speeds, targets, analysis(fps), sep="\n\n", flush=True)
+    if args.throughput_only:
+        return
     budgets = {"FosterAC": args.foster_budget, "PPO": args.baseline_budget, "A2C": args.baseline_budget}
     eval_freqs = {"FosterAC": args.eval_freq, "PPO": args.baseline_eval_freq, "A2C": args.baseline_eval_freq}
     solve, _ = solve_table(grid, args.seeds, budgets, eval_freqs, args.workers)
