@@ -13,7 +13,9 @@ Nothing here knows about learners.
 from __future__ import annotations
 
 import numbers
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -37,12 +39,12 @@ _PLAIN_INT_TYPES = frozenset({int, np.int64, np.int32, np.intp, np.uint8, np.int
 
 @dataclass(frozen=True)
 class GridTables:
-    """A simulator's rules as lookup tables, built once per env from its rule table.
+    """A simulator's rules as lookup tables, built once per simulator, grid and goal from its rule table.
 
     Nodes are numbered row-major with x fastest: node ``(x, y)`` is index ``y * nx + x``.
 
     :param nodes: index -> node ``(x, y)``.
-    :param index_of: node -> index.
+    :param index_of: node -> index (a read-only mapping).
     :param next_index: ``(n_nodes, n_actions)`` int64, the index each action moves the
         landmark to, or ``-1`` where the action would lose it (the out-of-view rule).
     :param next_index_lists: the same as nested tuples, for fast scalar stepping.
@@ -51,14 +53,14 @@ class GridTables:
     """
 
     nodes: tuple[Node, ...]
-    index_of: dict[Node, int]
+    index_of: Mapping[Node, int]
     next_index: np.ndarray
     next_index_lists: tuple[tuple[int, ...], ...]
     observations: np.ndarray
     goal_index: int
 
     def __deepcopy__(self, memo: dict) -> GridTables:
-        return self  # immutable (its arrays are read-only), so copies of an env share it
+        return self  # immutable (read-only arrays and mapping), so copies of an env share it
 
 
 #: Tables already built, shared by every env of the same simulator (see GridLandmarkEnv._tables_key).
@@ -167,7 +169,7 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
         if self._tables is None:
             nx, ny = self.grid
             nodes = tuple((x, y) for y in range(ny) for x in range(nx))
-            index_of = {node: i for i, node in enumerate(nodes)}
+            index_of = MappingProxyType({node: i for i, node in enumerate(nodes)})
             next_index = np.full((len(nodes), self.action_space.n), -1, dtype=np.int64)
             for i, node in enumerate(nodes):
                 for action in range(self.action_space.n):
@@ -188,6 +190,13 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
             if len(_TABLES) < 256:  # bounded: one entry per simulator, grid and goal in use
                 _TABLES[self._tables_key()] = self._tables
         return self._tables
+
+    def __getstate__(self) -> dict[str, Any]:
+        # Pickles and copies leave the tables out (a mappingproxy does not pickle); they come
+        # back from the shared cache, or are rebuilt, on first use.
+        state = self.__dict__.copy()
+        state["_tables"] = None
+        return state
 
     def _tables_key(self) -> tuple[Any, ...]:
         """What the tables depend on: the class (its rules), the grid and the goal.
@@ -221,10 +230,11 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
         if type(action) not in _PLAIN_INT_TYPES or not 0 <= action <= 3:
             action = self._check_action(action)
         tables = self.tables
-        index = tables.next_index_lists[tables.index_of[self.node]][action]  # the rule table
+        current = tables.index_of[self.node]
+        index = tables.next_index_lists[current][action]  # the rule table
         landmark_lost = index < 0
         if landmark_lost:  # the out-of-view rule: a losing action is not executed
-            index = tables.index_of[self.node]
+            index = current
         else:
             self.node = tables.nodes[index]
         self._elapsed_steps += 1

@@ -4,6 +4,7 @@ seeding, episode ends, info, rendering, registration, checkers and argument erro
 from __future__ import annotations
 
 import copy
+import pickle
 import re
 import subprocess
 import sys
@@ -527,4 +528,7 @@ def test_tables_are_built_once_per_simulator_and_shared(env_id):
     first, second = make(env_id, (9, 7)).unwrapped, make(env_id, (9, 7)).unwrapped
     assert first.tables is second.tables
     assert copy.deepcopy(first).tables is first.tables
+    restored = pickle.loads(pickle.dumps(first))
+    assert restored.tables is first.tables
+    assert restored.step(0)[4] == first.step(0)[4]  # same node and landmark_lost from the same state
     assert make(env_id, (7, 9)).unwrapped.tables is not first.tables
