@@ -25,7 +25,9 @@ weights ``w`` are ``(n_cells,)`` and the actor weights ``z`` are
 Table 1 keeps only the most active place cell ("winner"): ``f`` is then a one-hot
 of the winning cell's index. Eq. 2, 4, 5 and 7 each have a ``*_winner`` form that
 takes those indices instead of the one-hot rows; it computes exactly the same
-thing without touching the other ``n_cells - 1`` zeros of each row.
+thing without touching the other ``n_cells - 1`` zeros of each row. FosterAC's winner
+mode runs all of them, fused into one numba-compiled step, in
+:mod:`sb3_mac.compiled_winner_step` (tested against these functions).
 """
 
 from __future__ import annotations
