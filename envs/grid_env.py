@@ -137,11 +137,21 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
 
         self.observation_space = spaces.Box(low=0.0, high=1.0, shape=(2,), dtype=np.float32)
         self.action_space = spaces.Discrete(4)
-        self.goal: Node = (self.grid[0] // 2, self.grid[1] // 2)
+        self._tables: GridTables | None = None
+        self.goal = (self.grid[0] // 2, self.grid[1] // 2)
         self.node: Node = self.goal
         self._elapsed_steps = 0
         self._scale = np.array([self.grid[0] - 1, self.grid[1] - 1], dtype=np.float32)
-        self._tables: GridTables | None = None
+
+    @property
+    def goal(self) -> Node:
+        """The goal node. Setting it (subclasses do, in ``__init__``) makes :attr:`tables` follow."""
+        return self._goal
+
+    @goal.setter
+    def goal(self, node: Node) -> None:
+        self._goal = (int(node[0]), int(node[1]))
+        self._tables = None
 
     # ------------------------------------------------------------------ rules
     def _rule(self, node: Node, action: int) -> Node:
@@ -161,8 +171,9 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
         """The rules as lookup tables (:class:`GridTables`), built from :meth:`_rule` on first use.
 
         ``step`` uses them, so a step costs a few lookups; a batched VecEnv
-        (:class:`mac_envs.GridVecEnv`) steps many envs at once with them. They assume the
-        grid, the goal and the rules do not change after construction.
+        (:class:`mac_envs.GridVecEnv`) steps many envs at once with them. Setting
+        :attr:`goal` rebuilds them (from the cache); the grid and the rules must not change
+        after construction.
         """
         if self._tables is None:
             self._tables = _TABLES.get(self._tables_key())

@@ -23,6 +23,8 @@ Nothing here knows about learners.
 
 from __future__ import annotations
 
+import numbers
+import os
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -43,6 +45,12 @@ def _simulator(env: gym.Env, rank: int) -> GridLandmarkEnv:
     """The grid simulator inside ``env``, after checking that no wrapper would be skipped."""
     if not isinstance(env.unwrapped, GridLandmarkEnv):
         raise ValueError(f"GridVecEnv needs grid simulators (GridLandmarkEnv), got env {rank}: {env.unwrapped!r}")
+    for method in ("step", "_info"):
+        if getattr(type(env.unwrapped), method) is not getattr(GridLandmarkEnv, method):
+            raise ValueError(
+                f"GridVecEnv steps through the rule tables, so env {rank}'s own {type(env.unwrapped).__name__}."
+                f"{method} would be skipped; expected a simulator that only defines its rules (_rule) and goal"
+            )
     layer = env
     while isinstance(layer, gym.Wrapper):
         if not isinstance(layer, _TRANSPARENT_WRAPPERS):
@@ -59,8 +67,8 @@ class GridVecEnv(DummyVecEnv):
     """``n`` copies of one grid simulator, stepped together with numpy.
 
     A drop-in replacement for ``DummyVecEnv`` for :class:`~mac_envs.GridLandmarkEnv` envs;
-    see the module docstring. All envs must be the same simulator (class, grid, goal and
-    time limit). Between steps the batched state lives in arrays; each env object's
+    see the module docstring. All envs must be the same simulator (class, grid and goal);
+    each keeps its own time limit. Between steps the batched state lives in arrays; each env object's
     ``node`` and step count are brought up to date before ``get_attr``, ``env_method``
     and rendering, and read back after ``set_attr``, ``env_method`` and ``reset``.
 
@@ -73,23 +81,18 @@ class GridVecEnv(DummyVecEnv):
         super().__init__(env_fns)
         self.simulators = [_simulator(env, rank) for rank, env in enumerate(self.envs)]
         first = self.simulators[0]
-        signature = (type(first), first.grid, first.goal, first.max_episode_steps)
-        for rank, simulator in enumerate(self.simulators[1:], start=1):
-            other = (type(simulator), simulator.grid, simulator.goal, simulator.max_episode_steps)
-            if other != signature:
-                raise ValueError(
-                    f"GridVecEnv needs copies of one simulator; env 0 is (class, grid, goal, max_episode_steps) "
-                    f"= {signature} but env {rank} is {other}"
-                )
         self.tables = first.tables
         self._n_actions = int(first.action_space.n)
-        self._max_steps = first.max_episode_steps
         self._index = np.zeros(self.num_envs, dtype=np.int64)
         self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
+        self._max_steps = np.zeros(self.num_envs, dtype=np.int64)
+        self._needs_reset = True
         self._pull_state()
 
     # ------------------------------------------------------------ the batched step
     def step_wait(self) -> VecEnvStepReturn:
+        if self._needs_reset:
+            raise RuntimeError("GridVecEnv: call reset() before step(), as with a Monitor-wrapped DummyVecEnv")
         tables = self.tables
         actions = self._checked_actions(self.actions)
         target = tables.next_index[self._index, actions]  # the rule table; -1: the landmark would be lost
@@ -141,17 +144,36 @@ class GridVecEnv(DummyVecEnv):
             simulator._elapsed_steps = elapsed
 
     def _pull_state(self) -> None:
-        """Read the env objects' state into the batched arrays."""
+        """Read the env objects' state into the batched arrays (and check they are still one simulator)."""
         if not hasattr(self, "simulators"):
             return
+        key = self.simulators[0]._tables_key()
         for rank, simulator in enumerate(self.simulators):
+            if simulator._tables_key() != key:
+                raise ValueError(
+                    f"GridVecEnv needs copies of one simulator; env 0 is (class, grid, goal) = {key} "
+                    f"but env {rank} is {simulator._tables_key()}"
+                )
             self._index[rank] = self.tables.index_of[simulator.node]
             self._elapsed[rank] = simulator._elapsed_steps
+            self._max_steps[rank] = simulator.max_episode_steps
+        if self.simulators[0].tables is not self.tables:  # e.g. the goal was changed: new tables
+            self.tables = self.simulators[0].tables
 
     def reset(self):
         obs = super().reset()
         self._pull_state()
+        self._needs_reset = False
         return obs
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["tables"] = None  # its node index does not pickle; the envs give it back
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self.tables = self.simulators[0].tables
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         self._push_state()
@@ -194,7 +216,7 @@ def make_grid_vec_env(
     :param env_kwargs: keyword arguments of the env, e.g. ``{"grid": (9, 7)}``.
     :return: the monitored VecEnv.
     """
-    if isinstance(n_envs, bool) or not isinstance(n_envs, int) or n_envs < 1:
+    if isinstance(n_envs, bool) or not isinstance(n_envs, numbers.Integral) or n_envs < 1:
         raise ValueError(f"n_envs must be a positive integer, got {n_envs!r}")
     env_kwargs = dict(env_kwargs or {})
 
@@ -210,7 +232,10 @@ def make_grid_vec_env(
 
         return _init
 
-    vec_env = GridVecEnv([make_env(start_index + i) for i in range(n_envs)])
+    vec_env = GridVecEnv([make_env(start_index + i) for i in range(int(n_envs))])
     vec_env.seed(seed)
-    filename = None if monitor_dir is None else str(monitor_dir)
+    filename = None
+    if monitor_dir is not None:  # one monitor.csv for all envs, where load_results(monitor_dir) finds it
+        os.makedirs(monitor_dir, exist_ok=True)
+        filename = os.path.join(monitor_dir, "monitor.csv")
     return VecMonitor(vec_env, filename=filename)

@@ -107,8 +107,10 @@ def _winner_step(
     beta,
     uniforms,
     geometry,
+    entropy,
     next_cells,
     next_actions,
+    next_entropy,
     delta,
     stats,
 ):  # pragma: no cover - compiled
@@ -117,9 +119,10 @@ def _winner_step(
     Inputs, per env: the winning cell ``cells`` and action ``actions`` at ``p_t``, ``rewards``,
     ``next_obs`` (``p_t+1``), ``final_obs`` with ``use_final_obs`` (the true final observation
     of a truncated episode), ``terminated``, ``lost`` (the action was not executed) and
-    ``uniforms`` (the next roulette wheel's numbers); the scalars of Eq. 3-7; and the cell
-    ``geometry`` (:func:`cell_geometry`). Outputs: ``next_cells`` and ``next_actions``
-    (for ``p_t+1``), ``delta`` and the running ``stats`` sums. ``w`` and ``z`` are updated in
+    ``uniforms`` (the next roulette wheel's numbers); the scalars of Eq. 3-7; the cell
+    ``geometry`` (:func:`cell_geometry`); and ``entropy``, the entropy of the distribution
+    each of this step's actions was drawn from. Outputs: ``next_cells``, ``next_actions``
+    and ``next_entropy`` (for ``p_t+1``), ``delta`` and the running ``stats`` sums. ``w`` and ``z`` are updated in
     place, unless an observation or a TD error is not finite: then the return code says
     which, and the weights are unchanged.
     """
@@ -143,6 +146,7 @@ def _winner_step(
             return NON_FINITE_TD_ERROR
         stats[STAT_ABS_TD_ERROR] += abs(delta[i])
         stats[STAT_CRITIC] += critic_now
+        stats[STAT_ENTROPY] += entropy[i]
     for i in range(n_envs):  # 3. Eq. 4 and Eq. 7; 4. the lost-landmark rule
         w[cells[i]] += critic_lr * delta[i]
         z[actions[i], cells[i]] += actor_lr * delta[i]
@@ -150,8 +154,7 @@ def _winner_step(
             z[actions[i], cells[i]] -= lost_penalty
             stats[STAT_LOST] += 1.0
     for i in range(n_envs):  # 5. Eq. 5, 6 and the roulette wheel for the next step
-        next_actions[i], entropy = _choose_action(z, next_cells[i], beta, uniforms[i])
-        stats[STAT_ENTROPY] += entropy
+        next_actions[i], next_entropy[i] = _choose_action(z, next_cells[i], beta, uniforms[i])
     stats[STAT_STEPS] += n_envs
     return OK
 
@@ -164,6 +167,8 @@ else:  # pragma: no cover
     winner_step = None
 
 
-def first_actions(z: np.ndarray, cells: np.ndarray, beta: float, uniforms: np.ndarray) -> np.ndarray:
-    """The actions of the very first step (before any :func:`winner_step`), with the same compiled rule."""
-    return np.array([_choose_action(z, cell, beta, u)[0] for cell, u in zip(cells, uniforms)], dtype=np.int64)
+def first_actions(z: np.ndarray, cells: np.ndarray, beta: float, uniforms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The actions of the first step of a ``learn()`` (before any :func:`winner_step`), with the
+    same compiled rule, and the entropies of the distributions they were drawn from."""
+    chosen = [_choose_action(z, cell, beta, u) for cell, u in zip(cells, uniforms)]
+    return np.array([c[0] for c in chosen], dtype=np.int64), np.array([c[1] for c in chosen], dtype=np.float64)

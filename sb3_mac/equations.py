@@ -79,9 +79,9 @@ def critic_winner(w: np.ndarray, winners: np.ndarray) -> np.ndarray:
 
     :param w: critic weights, ``(n_cells,)``.
     :param winners: the winning cell of each env, ``(n_envs,)`` int.
-    :return: ``C(p)``, ``(n_envs,)``.
+    :return: ``C(p)``, ``(n_envs,)``, float64 (as the dense form gives with float64 firing rates).
     """
-    return w[winners]
+    return w[winners].astype(np.float64)
 
 
 def td_error(
@@ -144,9 +144,9 @@ def actor_activations_winner(z: np.ndarray, winners: np.ndarray) -> np.ndarray:
 
     :param z: actor weights, ``(n_actions, n_cells)``.
     :param winners: the winning cell of each env, ``(n_envs,)`` int.
-    :return: ``a``, ``(n_envs, n_actions)``.
+    :return: ``a``, ``(n_envs, n_actions)``, float64.
     """
-    return z.T[winners]
+    return z.T[winners].astype(np.float64)
 
 
 def action_probabilities(a: np.ndarray, beta: float = PAPER_BETA) -> np.ndarray:
@@ -160,7 +160,7 @@ def action_probabilities(a: np.ndarray, beta: float = PAPER_BETA) -> np.ndarray:
     """
     # np.<ufunc>.reduce rather than the .max()/.sum() methods: the same result with less
     # Python overhead, which matters at one call per environment step.
-    e = np.subtract(a, np.maximum.reduce(a, axis=1, keepdims=True))
+    e = np.subtract(a, np.maximum.reduce(a, axis=1, keepdims=True), dtype=np.float64)
     np.multiply(e, beta, out=e)
     np.exp(e, out=e)
     return np.divide(e, np.add.reduce(e, axis=1, keepdims=True), out=e)

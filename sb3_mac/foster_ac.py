@@ -87,6 +87,9 @@ class FosterAC(BaseAlgorithm):
     policy: PlaceCellPolicy
     #: Winner mode runs Table 1's step as one numba-compiled call when numba is available
     #: (:mod:`sb3_mac.compiled_winner_step`); False forces the numpy functions everywhere.
+    #: The compiled step picks each next action at the end of a step, before the callbacks'
+    #: ``on_step``: a callback that edits the weights or ``beta`` takes effect one step later
+    #: than with the numpy functions, and its ``locals`` hold no ``delta`` or ``probabilities``.
     compiled_step: ClassVar[bool] = True
 
     def __init__(
@@ -183,6 +186,7 @@ class FosterAC(BaseAlgorithm):
             "_cell_geometry",
             "_spare_activity",
             "_delta",
+            "_entropy",
             "_stats",
             "_stat_sums",
         ]
@@ -248,10 +252,14 @@ class FosterAC(BaseAlgorithm):
             self._cell_geometry = compiled_winner_step.cell_geometry(self.policy.place_cells)
             self._spare_activity, self._delta = np.empty_like(self._activity), np.empty(n_envs)
             self._none_truncated, self._lost = np.zeros(n_envs, dtype=bool), np.zeros(n_envs, dtype=bool)
-            uniforms = self._rng.random(n_envs)
-            self._next_actions = compiled_winner_step.first_actions(
+            # The uniform numbers the last compiled step drew for the action it did not get to
+            # take; using them keeps learn(a) + learn(b) the same run as learn(a + b).
+            pending = getattr(self, "_pending_uniforms", None)
+            uniforms = pending if pending is not None and len(pending) == n_envs else self._rng.random(n_envs)
+            self._next_actions, self._entropy = compiled_winner_step.first_actions(
                 self._weights[1], self._activity, self.beta, uniforms
             )
+            self._pending_uniforms = uniforms
         episodes_at_dump = self._episode_num
         callback.on_rollout_start()
         while self.num_timesteps < total_timesteps:
@@ -320,12 +328,12 @@ class FosterAC(BaseAlgorithm):
         terminated, final_obs, truncated = dones, new_obs, self._none_truncated
         if dones.any():
             terminated, final_obs, truncated = self._end_episodes(dones, infos, new_obs)
-        lost = self._lost  # reused buffer: whether each env's action was not executed
-        lost[:] = False
+        landmark_lost = self._lost  # a reused buffer: whether each env's action was not executed
+        landmark_lost[:] = False
         for i, info in enumerate(infos):
             if info.get("landmark_lost", False):
-                lost[i] = True
-        self._compiled_update(actions, rewards, new_obs, final_obs, truncated, terminated, lost)
+                landmark_lost[i] = True
+        self._compiled_update(actions, rewards, new_obs, final_obs, truncated, terminated, landmark_lost)
 
         self._last_obs = new_obs
         self._last_episode_starts = dones
@@ -348,17 +356,19 @@ class FosterAC(BaseAlgorithm):
         # Double buffers for the cells (p_t in, p_t+1 out); the actions are a new array each step.
         next_activity, self._spare_activity = self._spare_activity, self._activity
         self._next_actions = np.empty(len(actions), dtype=np.int64)
+        next_entropy = np.empty(len(actions))
+        self._pending_uniforms = self._rng.random(len(actions))  # the next step's roulette wheel
         code = compiled_winner_step.winner_step(
             w, z, self._activity, actions, rewards, new_obs, final_obs, truncated, terminated, lost,
             self.gamma, self.critic_lr_schedule(progress), self.lr_schedule(progress), self.lost_penalty, self.beta,
-            self._rng.random(len(actions)), self._cell_geometry, next_activity, self._next_actions, self._delta,
-            self._stat_sums,
+            self._pending_uniforms, self._cell_geometry, self._entropy, next_activity, self._next_actions,
+            next_entropy, self._delta, self._stat_sums,
         )  # fmt: skip
         if code == compiled_winner_step.NON_FINITE_OBSERVATION:
             raise ValueError(f"observations must be finite, got {final_obs.tolist()} (after {new_obs.tolist()})")
         if code == compiled_winner_step.NON_FINITE_TD_ERROR:
             raise self._divergence_error(self._delta)
-        self._activity = next_activity
+        self._activity, self._entropy = next_activity, next_entropy
 
     def _divergence_error(self, delta: np.ndarray) -> ValueError:
         return ValueError(
@@ -433,7 +443,7 @@ class FosterAC(BaseAlgorithm):
         if not self._stats:
             return
         deltas, values, probabilities, lost = zip(*self._stats)
-        p = np.concatenate(probabilities)
+        p = np.concatenate(probabilities).astype(np.float64)
         entropy = -(p * np.log(np.maximum(p, 1e-300))).sum()
         self._stat_sums += (
             len(p),

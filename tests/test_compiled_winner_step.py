@@ -42,6 +42,7 @@ def random_case(rng, n_envs, grid=(6, 4), low=(0.0, -1.0), high=(1.0, 1.0)):
         terminated=rng.random(n_envs) < 0.3,
         lost=rng.random(n_envs) < 0.3,
         uniforms=rng.random(n_envs),
+        entropy=rng.random(n_envs),
     )
     case["terminated"] &= ~case["truncated"]
     return cells, case
@@ -49,12 +50,18 @@ def random_case(rng, n_envs, grid=(6, 4), low=(0.0, -1.0), high=(1.0, 1.0)):
 
 def run_compiled(cells, case):
     n_envs = len(case["cells"])
-    out = dict(next_cells=np.empty(n_envs, np.intp), next_actions=np.empty(n_envs, np.int64), delta=np.empty(n_envs))
+    out = dict(
+        next_cells=np.empty(n_envs, np.intp),
+        next_actions=np.empty(n_envs, np.int64),
+        next_entropy=np.empty(n_envs),
+        delta=np.empty(n_envs),
+    )
     stats = np.zeros(5)
     code = compiled.winner_step(
         case["w"], case["z"], case["cells"], case["actions"], case["rewards"], case["next_obs"], case["final_obs"],
         case["truncated"], case["terminated"], case["lost"], GAMMA, CRITIC_LR, ACTOR_LR, LOST_PENALTY, BETA,
-        case["uniforms"], compiled.cell_geometry(cells), out["next_cells"], out["next_actions"], out["delta"], stats,
+        case["uniforms"], compiled.cell_geometry(cells), case.get("entropy", np.zeros(n_envs)), out["next_cells"],
+        out["next_actions"], out["next_entropy"], out["delta"], stats,
     )  # fmt: skip
     return code, out, stats
 
@@ -72,9 +79,10 @@ def run_numpy(cells, case):
     np.subtract.at(z, (case["actions"][lost], case["cells"][lost]), LOST_PENALTY)
     probabilities = action_probabilities(actor_activations_winner(z, next_cells), BETA)
     next_actions = sample_action(probabilities, case["uniforms"])
-    entropy = -(probabilities * np.log(probabilities)).sum()
-    stats = [len(delta), np.abs(delta).sum(), critic_now.sum(), entropy, lost.sum()]
-    return dict(next_cells=next_cells, next_actions=next_actions, delta=delta), np.array(stats)
+    next_entropy = -(probabilities * np.log(probabilities)).sum(axis=1)
+    stats = [len(delta), np.abs(delta).sum(), critic_now.sum(), case["entropy"].sum(), lost.sum()]
+    expected = dict(next_cells=next_cells, next_actions=next_actions, next_entropy=next_entropy, delta=delta)
+    return expected, np.array(stats)
 
 
 @pytest.mark.parametrize("seed", range(20))
@@ -91,6 +99,7 @@ def test_matches_the_numpy_equations(seed, n_envs):
     np.testing.assert_allclose(mine["w"], case["w"], rtol=1e-6, atol=1e-6)
     np.testing.assert_allclose(mine["z"], case["z"], rtol=1e-6, atol=1e-6)
     np.testing.assert_array_equal(out["next_actions"], expected["next_actions"])
+    np.testing.assert_allclose(out["next_entropy"], expected["next_entropy"], rtol=1e-6, atol=1e-6)
     np.testing.assert_allclose(stats, expected_stats, rtol=1e-6, atol=1e-6)
 
 
@@ -157,4 +166,6 @@ def test_roulette_boundaries_like_sample_action(uniform, action):
     z = np.full((4, 3), 0.7, np.float32)
     expected = sample_action(np.full((1, 4), 0.25), np.array([uniform]))
     assert expected.tolist() == [action]
-    assert compiled.first_actions(z, np.array([1]), BETA, np.array([uniform])).tolist() == [action]
+    actions, entropy = compiled.first_actions(z, np.array([1]), BETA, np.array([uniform]))
+    assert actions.tolist() == [action]
+    np.testing.assert_allclose(entropy, [np.log(4.0)], rtol=1e-12)

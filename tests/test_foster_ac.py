@@ -702,3 +702,32 @@ def test_the_compiled_step_is_used_in_winner_mode(step_implementation):
     assert model._compiled is (step_implementation == "compiled" and compiled_winner_step.AVAILABLE)
     population = hand_model(policy_kwargs=dict(mode="population")).learn(10)
     assert population._compiled is False
+
+
+def train_9x7(n_envs, steps, compiled, split=False):
+    FosterAC.compiled_step = compiled
+    env = make_vec_env("CameraGrid-v0", n_envs=n_envs, seed=3, env_kwargs={"grid": (9, 7)})
+    model = FosterAC("PlaceCellPolicy", env, seed=3)
+    if split:
+        model.learn(steps // 2).learn(steps - steps // 2, reset_num_timesteps=False)
+    else:
+        model.learn(steps)
+    return weights(model), model._episode_num
+
+
+@pytest.mark.parametrize("n_envs", [1, 4])
+def test_compiled_and_numpy_steps_train_the_same_weights(n_envs):
+    (w_compiled, z_compiled), episodes_compiled = train_9x7(n_envs, 3000, compiled=True)
+    (w_numpy, z_numpy), episodes_numpy = train_9x7(n_envs, 3000, compiled=False)
+    assert episodes_compiled == episodes_numpy > 50
+    np.testing.assert_array_equal(w_compiled, w_numpy)
+    np.testing.assert_array_equal(z_compiled, z_numpy)
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_two_learn_calls_are_one_run(compiled):
+    (w_once, z_once), episodes_once = train_9x7(2, 2000, compiled)
+    (w_split, z_split), episodes_split = train_9x7(2, 2000, compiled, split=True)
+    assert episodes_once == episodes_split
+    np.testing.assert_array_equal(w_once, w_split)
+    np.testing.assert_array_equal(z_once, z_split)

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import pickle
+
 import gymnasium as gym
 import numpy as np
 import pytest
 from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.monitor import load_results
+from stable_baselines3.common.vec_env import DummyVecEnv
 
 from mac_envs import CameraGridEnv, GridVecEnv, NavigationGridEnv, make_grid_vec_env
 from sb3_mac.foster_ac import FosterAC
@@ -109,7 +113,6 @@ def test_other_envs_are_refused():
     [
         [lambda: CameraGridEnv(grid=(5, 5)), lambda: CameraGridEnv(grid=(9, 7))],
         [lambda: CameraGridEnv(grid=(5, 5)), lambda: NavigationGridEnv(grid=(5, 5))],
-        [lambda: CameraGridEnv(grid=(5, 5)), lambda: CameraGridEnv(grid=(5, 5), max_episode_steps=3)],
     ],
 )
 def test_different_simulators_are_refused(fns):
@@ -125,7 +128,73 @@ def test_bad_actions(actions):
         env.step(np.asarray(actions))
 
 
-@pytest.mark.parametrize("n_envs", [0, -1, 1.5, True])
+@pytest.mark.parametrize("n_envs", [0, -1, 1.5, True, np.int64(0)])
 def test_bad_n_envs(n_envs):
     with pytest.raises(ValueError, match=r"n_envs must be a positive integer"):
         make_grid_vec_env("CameraGrid-v0", n_envs=n_envs)
+
+
+def test_time_limits_per_env_follow_set_attr_like_dummy_vec_env():
+    def make(cls):
+        return cls([lambda: CameraGridEnv(grid=(5, 5)) for _ in range(4)])
+
+    reference, batched = make(DummyVecEnv), make(GridVecEnv)
+    for env in (reference, batched):
+        env.seed(1)
+        env.reset()
+        env.set_attr("max_episode_steps", 2, indices=[1, 3])
+    rng = np.random.default_rng(0)
+    for _ in range(40):
+        actions = rng.integers(0, 4, size=4)
+        (obs, _, dones, infos), (b_obs, _, b_dones, b_infos) = reference.step(actions), batched.step(actions)
+        np.testing.assert_array_equal(obs, b_obs)
+        np.testing.assert_array_equal(dones, b_dones)
+        assert [i["TimeLimit.truncated"] for i in infos] == [i["TimeLimit.truncated"] for i in b_infos]
+
+
+def test_a_new_goal_for_every_env_is_followed():
+    env = GridVecEnv([lambda: CameraGridEnv(grid=(5, 5)) for _ in range(2)])
+    env.reset()
+    env.set_attr("goal", (0, 0))
+    env.env_method("reset", options={"start": (1, 0)})
+    _, rewards, dones, _ = env.step(np.array([3, 3]))  # pan right: x - 1, onto the new goal
+    assert rewards.tolist() == [1.0, 1.0] and dones.tolist() == [True, True]
+    with pytest.raises(ValueError, match=r"copies of one simulator.*env 1 is"):
+        env.set_attr("goal", (4, 4), indices=[1])
+
+
+def test_step_before_reset_is_refused():
+    env = make_grid_vec_env("CameraGrid-v0", n_envs=2, env_kwargs={"grid": (5, 5)})
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.array([0, 0]))
+
+
+def test_pickles():
+    # The GridVecEnv itself (SB3's VecEnvWrappers such as VecMonitor do not pickle: they keep a mappingproxy).
+    env = make_grid_vec_env("CameraGrid-v0", n_envs=2, seed=0, env_kwargs={"grid": (5, 5)}).venv
+    env.reset()
+    restored = pickle.loads(pickle.dumps(env))
+    actions = np.array([0, 2])
+    np.testing.assert_array_equal(env.step(actions)[0], restored.step(actions)[0])
+
+
+def test_monitor_dir_is_created_and_readable(tmp_path):
+    monitor_dir = tmp_path / "monitor" / "run"
+    env = make_grid_vec_env(
+        "CameraGrid-v0", n_envs=2, seed=0, monitor_dir=str(monitor_dir), env_kwargs={"grid": (3, 3)}
+    )
+    env.reset()
+    for _ in range(50):
+        env.step(np.array([0, 2]))
+    env.close()
+    assert len(load_results(str(monitor_dir))) > 0
+
+
+def test_subclass_with_its_own_step_is_refused():
+    class Shaped(CameraGridEnv):
+        def step(self, action):
+            obs, reward, terminated, truncated, info = super().step(action)
+            return obs, reward - 0.01, terminated, truncated, info
+
+    with pytest.raises(ValueError, match=r"Shaped\.step would be skipped"):
+        GridVecEnv([lambda: Shaped(grid=(5, 5))])
