@@ -187,6 +187,7 @@ class FosterAC(BaseAlgorithm):
             "_spare_activity",
             "_delta",
             "_entropy",
+            "_spare_entropy",
             "_stats",
             "_stat_sums",
         ]
@@ -259,7 +260,7 @@ class FosterAC(BaseAlgorithm):
             self._next_actions, self._entropy = compiled_winner_step.first_actions(
                 self._weights[1], self._activity, self.beta, uniforms
             )
-            self._pending_uniforms = uniforms
+            self._pending_uniforms, self._spare_entropy = uniforms, np.empty(n_envs)
         episodes_at_dump = self._episode_num
         callback.on_rollout_start()
         while self.num_timesteps < total_timesteps:
@@ -300,7 +301,7 @@ class FosterAC(BaseAlgorithm):
         terminated = dones
         if dones.any():
             terminated, final_obs, truncated = self._end_episodes(dones, infos, new_obs)
-            if truncated.any():  # bootstrap from the true final observation, not the reset one
+            if truncated is not None:  # bootstrap from the true final observation, not the reset one
                 critic_next[truncated] = self._critic(self._place_cell_activity(final_obs[truncated]))
         delta = td_error(rewards, self.gamma, critic_next, critic_now, terminated)  # Eq. 3
         if not math.isfinite(np.add.reduce(delta)):
@@ -325,9 +326,11 @@ class FosterAC(BaseAlgorithm):
         new_obs, rewards, dones, infos = self.env.step(actions)
         self.num_timesteps += len(actions)
 
-        terminated, final_obs, truncated = dones, new_obs, self._none_truncated
+        terminated, final_obs, truncated = dones, new_obs, None
         if dones.any():
             terminated, final_obs, truncated = self._end_episodes(dones, infos, new_obs)
+        if truncated is None:
+            truncated = self._none_truncated
         landmark_lost = self._lost  # a reused buffer: whether each env's action was not executed
         landmark_lost[:] = False
         for i, info in enumerate(infos):
@@ -356,7 +359,7 @@ class FosterAC(BaseAlgorithm):
         # Double buffers for the cells (p_t in, p_t+1 out); the actions are a new array each step.
         next_activity, self._spare_activity = self._spare_activity, self._activity
         self._next_actions = np.empty(len(actions), dtype=np.int64)
-        next_entropy = np.empty(len(actions))
+        next_entropy, self._spare_entropy = self._spare_entropy, self._entropy
         self._pending_uniforms = self._rng.random(len(actions))  # the next step's roulette wheel
         code = compiled_winner_step.winner_step(
             w, z, self._activity, actions, rewards, new_obs, final_obs, truncated, terminated, lost,
@@ -397,23 +400,23 @@ class FosterAC(BaseAlgorithm):
 
     def _end_episodes(
         self, dones: np.ndarray, infos: list[dict[str, Any]], new_obs: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """Count the finished episodes and tell termination from truncation.
 
         :return: ``terminated`` (C(p_t+1) = 0 there), the observations to bootstrap from
             (``new_obs`` with each truncated env's row replaced by its true final observation,
-            ``infos[i]["terminal_observation"]``), and ``truncated``.
+            ``infos[i]["terminal_observation"]``), and ``truncated`` (None if no env was).
         """
-        terminated, truncated, final_obs = dones.copy(), np.zeros_like(dones), new_obs
-        done_envs = np.flatnonzero(dones)
-        for i in done_envs:
-            self._episode_num += 1
-            if infos[i].get("TimeLimit.truncated", False):
-                if not truncated.any():
-                    final_obs = new_obs.copy()
-                terminated[i], truncated[i] = False, True
-                final_obs[i] = infos[i]["terminal_observation"]
+        done_envs = np.flatnonzero(dones).tolist()
+        self._episode_num += len(done_envs)
         self._update_info_buffer([infos[i] for i in done_envs], dones[done_envs])
+        truncated_envs = [i for i in done_envs if infos[i].get("TimeLimit.truncated", False)]
+        if not truncated_envs:
+            return dones, new_obs, None
+        terminated, truncated, final_obs = dones.copy(), np.zeros_like(dones), new_obs.copy()
+        for i in truncated_envs:
+            terminated[i], truncated[i] = False, True
+            final_obs[i] = infos[i]["terminal_observation"]
         return terminated, final_obs, truncated
 
     def _update(self, activity: np.ndarray, actions: np.ndarray, delta: np.ndarray, lost: list[int]) -> None:
