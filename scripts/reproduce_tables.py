@@ -89,7 +89,8 @@ def main() -> None:
             "|---|---:|---:|---:|---:|" + "---:|" * len(PAPER_GAMMAS),
         ]
         for grid in sizes:
-            runs = {job: res for job, res in results.items() if job[0] == env_id and job[1] == grid}
+            # Sorted by job (gamma, seed), so that ties go to the lowest gamma whatever order the runs finished in.
+            runs = {job: res for job, res in sorted(results.items()) if job[0] == env_id and job[1] == grid}
             best_job, (best_error, best_success, best_steps) = min(runs.items(), key=lambda kv: (kv[1][0], -kv[1][1]))
             worst_best = max(worst_best, best_error)
             per_gamma = []
