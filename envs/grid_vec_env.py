@@ -34,7 +34,7 @@ from gymnasium.wrappers import OrderEnforcing, PassiveEnvChecker
 from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvStepReturn
 
-from mac_envs.grid_env import GridLandmarkEnv
+from mac_envs.grid_env import GridLandmarkEnv, GridTables
 
 #: Wrappers that ``gym.make`` adds and that do not change what a step returns after the
 #: first one; any other wrapper would be skipped by the batched step, so it is refused.
@@ -80,14 +80,17 @@ class GridVecEnv(DummyVecEnv):
     def __init__(self, env_fns: list[Callable[[], gym.Env]]) -> None:
         super().__init__(env_fns)
         self.simulators = [_simulator(env, rank) for rank, env in enumerate(self.envs)]
-        first = self.simulators[0]
-        self.tables = first.tables
-        self._n_actions = int(first.action_space.n)
+        self._n_actions = int(self.simulators[0].action_space.n)
         self._index = np.zeros(self.num_envs, dtype=np.int64)
         self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
         self._max_steps = np.zeros(self.num_envs, dtype=np.int64)
         self._needs_reset = True
         self._pull_state()
+
+    @property
+    def tables(self) -> GridTables:
+        """The simulators' shared lookup tables (all envs are one simulator, see :meth:`_pull_state`)."""
+        return self.simulators[0].tables
 
     # ------------------------------------------------------------ the batched step
     def step_wait(self) -> VecEnvStepReturn:
@@ -157,23 +160,12 @@ class GridVecEnv(DummyVecEnv):
             self._index[rank] = self.tables.index_of[simulator.node]
             self._elapsed[rank] = simulator._elapsed_steps
             self._max_steps[rank] = simulator.max_episode_steps
-        if self.simulators[0].tables is not self.tables:  # e.g. the goal was changed: new tables
-            self.tables = self.simulators[0].tables
 
     def reset(self):
         obs = super().reset()
         self._pull_state()
         self._needs_reset = False
         return obs
-
-    def __getstate__(self) -> dict[str, Any]:
-        state = self.__dict__.copy()
-        state["tables"] = None  # its node index does not pickle; the envs give it back
-        return state
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__dict__.update(state)
-        self.tables = self.simulators[0].tables
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         self._push_state()

@@ -76,12 +76,14 @@ def _choose_action(z, cell, beta, uniform):  # pragma: no cover - compiled
     highest = z[0, cell]
     for j in range(1, n_actions):
         highest = max(highest, z[j, cell])
+    numerators = np.empty(n_actions)
     total = 0.0
     for j in range(n_actions):
-        total += math.exp(beta * (z[j, cell] - highest))  # Eq. 6, numerator (stably shifted)
+        numerators[j] = math.exp(beta * (z[j, cell] - highest))  # Eq. 6, numerator (stably shifted)
+        total += numerators[j]
     action, cumulative, entropy, chosen = n_actions - 1, 0.0, 0.0, False
     for j in range(n_actions):
-        probability = math.exp(beta * (z[j, cell] - highest)) / total
+        probability = numerators[j] / total
         entropy -= probability * math.log(max(probability, 1e-300))
         cumulative += probability
         if not chosen and j < n_actions - 1 and cumulative > uniform:

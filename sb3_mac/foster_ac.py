@@ -147,6 +147,8 @@ class FosterAC(BaseAlgorithm):
         self.critic_lr_schedule = FloatSchedule(self.critic_learning_rate)
         self.set_random_seed(self.seed)
         self._rng = np.random.default_rng(self.seed)
+        # The compiled step's uniform numbers for the next action, drawn but not yet used (see learn()).
+        self._pending_uniforms: np.ndarray | None = None
         policy_kwargs = dict(self.policy_kwargs)
         if "beta" in policy_kwargs:
             raise ValueError(
@@ -248,14 +250,15 @@ class FosterAC(BaseAlgorithm):
         self._winner_mode = self.policy.place_cells.mode == "winner"
         self._activity = self._place_cell_activity(self._last_obs)
         self._compiled = self._winner_mode and self.compiled_step and compiled_winner_step.AVAILABLE
+        self._lost = np.zeros(len(self._activity), dtype=bool)
         if self._compiled:  # buffers, and the first action: later ones come out of each compiled step
             n_envs = len(self._activity)
             self._cell_geometry = compiled_winner_step.cell_geometry(self.policy.place_cells)
             self._spare_activity, self._delta = np.empty_like(self._activity), np.empty(n_envs)
-            self._none_truncated, self._lost = np.zeros(n_envs, dtype=bool), np.zeros(n_envs, dtype=bool)
+            self._none_truncated = np.zeros(n_envs, dtype=bool)
             # The uniform numbers the last compiled step drew for the action it did not get to
             # take; using them keeps learn(a) + learn(b) the same run as learn(a + b).
-            pending = getattr(self, "_pending_uniforms", None)
+            pending = self._pending_uniforms
             uniforms = pending if pending is not None and len(pending) == n_envs else self._rng.random(n_envs)
             self._next_actions, self._entropy = compiled_winner_step.first_actions(
                 self._weights[1], self._activity, self.beta, uniforms
@@ -306,13 +309,13 @@ class FosterAC(BaseAlgorithm):
         delta = td_error(rewards, self.gamma, critic_next, critic_now, terminated)  # Eq. 3
         if not math.isfinite(np.add.reduce(delta)):
             raise self._divergence_error(delta)
-        lost = [i for i, info in enumerate(infos) if info.get("landmark_lost", False)]
+        lost = self._landmark_lost(infos)
         self._update(activity, actions, delta, lost)  # Eq. 4, Eq. 7 and the lost-landmark rule
 
         self._activity = next_activity
         self._last_obs = new_obs
         self._last_episode_starts = dones
-        self._stats.append((delta, critic_now, probabilities, len(lost)))
+        self._stats.append((delta, critic_now, probabilities, int(lost.sum())))
         if len(self._stats) >= 1024:  # bounded memory, also when logs are never dumped
             self._fold_stats()
 
@@ -331,12 +334,8 @@ class FosterAC(BaseAlgorithm):
             terminated, final_obs, truncated = self._end_episodes(dones, infos, new_obs)
         if truncated is None:
             truncated = self._none_truncated
-        landmark_lost = self._lost  # a reused buffer: whether each env's action was not executed
-        landmark_lost[:] = False
-        for i, info in enumerate(infos):
-            if info.get("landmark_lost", False):
-                landmark_lost[i] = True
-        self._compiled_update(actions, rewards, new_obs, final_obs, truncated, terminated, landmark_lost)
+        lost = self._landmark_lost(infos)
+        self._compiled_update(actions, rewards, new_obs, final_obs, truncated, terminated, lost)
 
         self._last_obs = new_obs
         self._last_episode_starts = dones
@@ -373,6 +372,15 @@ class FosterAC(BaseAlgorithm):
             raise self._divergence_error(self._delta)
         self._activity, self._entropy = next_activity, next_entropy
 
+    def _landmark_lost(self, infos: list[dict[str, Any]]) -> np.ndarray:
+        """Whether each env's action was not executed (``info["landmark_lost"]``), in a reused bool buffer."""
+        lost = self._lost
+        lost[:] = False
+        for i, info in enumerate(infos):
+            if info.get("landmark_lost", False):
+                lost[i] = True
+        return lost
+
     def _divergence_error(self, delta: np.ndarray) -> ValueError:
         return ValueError(
             f"FosterAC diverged at step {self.num_timesteps}: the TD error is {delta.tolist()}. Lower "
@@ -384,11 +392,7 @@ class FosterAC(BaseAlgorithm):
     # one-hot f, Table 1), and the firing rates (n_envs, n_cells) in population mode (Eq. 1).
     def _place_cell_activity(self, observations: np.ndarray) -> np.ndarray:
         cells = self.policy.place_cells
-        if not self._winner_mode:
-            return cells(observations)
-        if not math.isfinite(np.add.reduce(observations, axis=None)):
-            raise ValueError(f"observations must be finite, got {observations.tolist()}")
-        return cells.winner(observations)
+        return cells.winner(cells.checked(observations)) if self._winner_mode else cells(observations)
 
     def _critic(self, activity: np.ndarray) -> np.ndarray:
         w = self._weights[0]
@@ -419,7 +423,7 @@ class FosterAC(BaseAlgorithm):
             final_obs[i] = infos[i]["terminal_observation"]
         return terminated, final_obs, truncated
 
-    def _update(self, activity: np.ndarray, actions: np.ndarray, delta: np.ndarray, lost: list[int]) -> None:
+    def _update(self, activity: np.ndarray, actions: np.ndarray, delta: np.ndarray, lost: np.ndarray) -> None:
         """Eq. 4 and Eq. 7 at the learning rates of the current progress, then the lost-landmark rule."""
         w, z = self._weights
         progress = self._current_progress_remaining
@@ -427,12 +431,12 @@ class FosterAC(BaseAlgorithm):
         if self._winner_mode:
             critic_update_winner(w, critic_lr, delta, activity)  # Eq. 4
             actor_update_winner(z, actor_lr, delta, activity, actions)  # Eq. 7
-            if lost:  # the lost-landmark rule: z_j -= lost_penalty at the active cell
+            if lost.any():  # the lost-landmark rule: z_j -= lost_penalty at the active cell
                 np.subtract.at(z, (actions[lost], activity[lost]), self.lost_penalty)
         else:
             critic_update(w, critic_lr, delta, activity)  # Eq. 4
             actor_update(z, actor_lr, delta, activity, np.eye(len(z))[actions])  # Eq. 7, g_j(t) one-hot
-            if lost:  # the lost-landmark rule: z_j -= lost_penalty * f(p)
+            if lost.any():  # the lost-landmark rule: z_j -= lost_penalty * f(p)
                 np.subtract.at(z, actions[lost], self.lost_penalty * activity[lost])
 
     # ----------------------------------------------------------------- logging

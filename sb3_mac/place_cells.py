@@ -108,13 +108,7 @@ class PlaceCells:
 
         :param observations: ``(n_envs, obs_dim)`` (or one observation, ``(obs_dim,)``).
         """
-        observations = np.asarray(observations, dtype=np.float64)
-        obs_dim = len(self.grid)
-        if observations.shape[-1:] != (obs_dim,):
-            raise ValueError(f"observations must have shape (n, {obs_dim}), got {observations.shape}")
-        observations = observations.reshape(-1, obs_dim)
-        if not math.isfinite(observations.sum()):
-            raise ValueError(f"observations must be finite, got {observations.tolist()}")
+        observations = self.checked(observations)
         if self.mode == "population":
             return place_cell_firing(observations, self.centres, self.sigma)
         one_hot = np.zeros((len(observations), self.n_cells))
@@ -122,6 +116,20 @@ class PlaceCells:
             self._rows = np.arange(len(observations))
         one_hot[self._rows, self.winner(observations)] = 1.0
         return one_hot
+
+    def checked(self, observations: np.ndarray) -> np.ndarray:
+        """``observations`` as a finite float64 batch ``(n_envs, obs_dim)``, or a ValueError saying what is wrong.
+
+        :param observations: ``(n_envs, obs_dim)`` (or one observation, ``(obs_dim,)``).
+        """
+        observations = np.asarray(observations, dtype=np.float64)
+        obs_dim = len(self.grid)
+        if observations.shape[-1:] != (obs_dim,):
+            raise ValueError(f"observations must have shape (n, {obs_dim}), got {observations.shape}")
+        observations = observations.reshape(-1, obs_dim)
+        if not math.isfinite(observations.sum()):
+            raise ValueError(f"observations must be finite, got {observations.tolist()}")
+        return observations
 
     def winner(self, observations: np.ndarray) -> np.ndarray:
         """The index of the most active cell for each observation, ``(n_envs,)`` int.

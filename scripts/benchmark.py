@@ -79,12 +79,12 @@ def make_env(grid: tuple[int, int], n_envs: int, seed: int, vec_env: str = "Dumm
 def time_raw_stepping(grid: tuple[int, int], n_envs: int, steps: int, seed: int, vec_env: str, env_id=ENV_ID) -> float:
     """Env-steps/s of the VecEnv alone, stepped with uniformly random actions."""
     env = make_env(grid, n_envs, seed, vec_env, env_id)
-    actions = np.random.default_rng(seed).integers(0, 4, size=(steps // n_envs + 1, n_envs))
+    actions = np.random.default_rng(seed).integers(0, 4, size=(steps // n_envs, n_envs))
     env.reset()
     start = time.perf_counter()
-    for step_actions in actions[: steps // n_envs]:
+    for step_actions in actions:
         env.step(step_actions)
-    return (steps // n_envs) * n_envs / (time.perf_counter() - start)
+    return actions.size / (time.perf_counter() - start)
 
 
 def time_learner(name: str, grid: tuple[int, int], n_envs: int, steps: int, seed: int, vec_env: str) -> float:
