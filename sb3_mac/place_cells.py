@@ -21,9 +21,20 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
-from sb3_mac.equations import place_cell_firing
-
 MODES = ("winner", "population")
+
+
+def place_cell_firing(p: np.ndarray, centres: np.ndarray, sigma: np.ndarray | float) -> np.ndarray:
+    """Eq. 1: the firing rate of every place cell, ``f_i(p) = exp(-||p - s_i||^2 / (2 sigma^2))``.
+
+    :param p: perceived positions, ``(n_envs, obs_dim)``.
+    :param centres: the centres ``s_i``, ``(n_cells, obs_dim)``.
+    :param sigma: the Gaussian's standard deviation, a scalar (as in the paper) or one
+        value per observation dimension, ``(obs_dim,)``.
+    :return: ``f``, ``(n_envs, n_cells)``.
+    """
+    scaled = (p[:, None, :] - centres[None, :, :]) / sigma
+    return np.exp(-0.5 * np.einsum("ncd,ncd->nc", scaled, scaled))
 
 
 def _check_box(observation_space: spaces.Space) -> spaces.Box:

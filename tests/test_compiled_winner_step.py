@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from gymnasium import spaces
 
-from sb3_mac import compiled_winner_step as compiled
-from sb3_mac.equations import (
+from sb3_mac.foster_ac import winner_step as compiled
+from sb3_mac.foster_ac.equations import (
     action_probabilities,
     actor_activations_winner,
     actor_update_winner,

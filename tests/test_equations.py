@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from sb3_mac.equations import (
+from sb3_mac.foster_ac.equations import (
     PAPER_BETA,
     action_probabilities,
     actor_activations,

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from stable_baselines3 import PPO
 
-import sb3_mac  # noqa: F401  (registers the envs)
+import mac_envs  # noqa: F401  (registers the envs)
 from mac_envs import CameraGridEnv, NavigationGridEnv
 from sb3_mac.evaluation import ExhaustiveResult, evaluate_exhaustive, manhattan
 

@@ -23,12 +23,12 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-import sb3_mac  # noqa: F401  (registers the envs)
+import mac_envs  # noqa: F401  (registers the envs)
 from mac_envs import CameraGridEnv
 from sb3_mac.callbacks import ExhaustiveEvalCallback
 from sb3_mac.evaluation import evaluate_exhaustive
 from sb3_mac.foster_ac import FosterAC
-from sb3_mac.policies import PlaceCellPolicy
+from sb3_mac.foster_ac.policies import PlaceCellPolicy
 
 # CameraGrid actions (Fig. 9): 0 tilt up (y+1), 1 tilt down (y-1), 2 pan left (x+1), 3 pan right (x-1).
 TILT_UP, TILT_DOWN, PAN_LEFT, PAN_RIGHT = 0, 1, 2, 3
@@ -696,10 +696,10 @@ def test_non_finite_weights_raise_a_clear_error_and_keep_the_weights():
 
 
 def test_the_compiled_step_is_used_in_winner_mode(step_implementation):
-    from sb3_mac import compiled_winner_step
+    from sb3_mac.foster_ac import winner_step
 
     model = hand_model().learn(10)
-    assert model._compiled is (step_implementation == "compiled" and compiled_winner_step.AVAILABLE)
+    assert model._compiled is (step_implementation == "compiled" and winner_step.AVAILABLE)
     population = hand_model(policy_kwargs=dict(mode="population")).learn(10)
     assert population._compiled is False
 

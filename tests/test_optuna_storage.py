@@ -13,7 +13,7 @@ import pytest
 
 import mac_envs  # noqa: F401
 from sb3_mac.foster_ac import FosterAC
-from sb3_mac.hyperparams_opt import convert_foster_ac_params, sample_foster_ac_params
+from sb3_mac.zoo.hyperparams_opt import convert_foster_ac_params, sample_foster_ac_params
 
 TINY = ["--env-kwargs", "grid:(5,5)"]
 

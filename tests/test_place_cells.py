@@ -10,7 +10,7 @@ from gymnasium import spaces
 from stable_baselines3 import A2C, DQN, PPO
 from stable_baselines3.common.env_util import make_vec_env
 
-import sb3_mac  # noqa: F401  (registers the envs)
+import mac_envs  # noqa: F401  (registers the envs)
 from mac_envs import CameraGridEnv, NavigationGridEnv
 from sb3_mac.evaluation import evaluate_exhaustive
 from sb3_mac.place_cells import PlaceCellExtractor, PlaceCells

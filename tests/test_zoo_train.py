@@ -107,7 +107,7 @@ def test_enjoy_replays_last_and_best_model(trained, monkeypatch, capsys):
     assert f"Loading {RUN}/CameraGrid-v0.zip" in last.stdout
     assert "Mean reward" in last.stdout
     # The same entry point in-process (one interpreter start less): --load-best picks EvalCallback's model.
-    from sb3_mac.enjoy import main
+    from sb3_mac.zoo.enjoy import main
 
     monkeypatch.chdir(cwd)
     monkeypatch.setattr(sys, "argv", ["enjoy.py"])
@@ -117,7 +117,7 @@ def test_enjoy_replays_last_and_best_model(trained, monkeypatch, capsys):
 
 def test_zoo_plots_read_our_logs(trained, monkeypatch, capsys):
     """The zoo's plot_train (monitor files) and all_plots (evaluations.npz), in-process to keep it fast."""
-    from sb3_mac.plots import main
+    from sb3_mac.zoo.plots import main
 
     cwd, _ = trained
     monkeypatch.chdir(cwd)
@@ -154,7 +154,7 @@ def test_unknown_algo_gets_the_zoo_message(tmp_path):
 
 def test_unknown_env_gets_the_zoo_message(tmp_path, monkeypatch):
     """In-process: the zoo's ValueError (a non-zero exit from the command line) suggests the closest id."""
-    from sb3_mac.train import main
+    from sb3_mac.zoo.train import main
 
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(sys, "argv", ["train.py"])
@@ -174,7 +174,7 @@ def test_config_with_an_unknown_key_names_the_file_and_the_key(tmp_path):
     )  # fmt: skip
     assert proc.returncode != 0
     message = proc.stderr.strip().splitlines()[-1]  # our message is the last line printed
-    assert message.startswith("ZooConfigError: unknown hyperparameter 'learning_rat' for --algo foster_ac")
+    assert message.startswith("sb3_mac.zoo.train.ZooConfigError: unknown hyperparameter 'learning_rat' for --algo foster_ac")
     assert "from bad.yml (entry 'CameraGrid-v0' or 'default')" in message
     assert "learning_rate" in message  # the accepted names are listed
     assert not (tmp_path / "tmp/foster_ac/CameraGrid-v0_1/CameraGrid-v0.zip").exists()
@@ -194,7 +194,7 @@ def test_config_with_an_unknown_key_names_the_file_and_the_key(tmp_path):
 )
 def test_malformed_config_errors_name_the_file(tmp_path, monkeypatch, text, expected):
     """In-process (the same ``main`` as ``python -m sb3_mac.train``), to keep the suite fast."""
-    from sb3_mac.train import ZooConfigError, main
+    from sb3_mac.zoo.train import ZooConfigError, main
 
     (tmp_path / "bad.yml").write_text(text)
     monkeypatch.chdir(tmp_path)
@@ -207,7 +207,7 @@ def test_malformed_config_errors_name_the_file(tmp_path, monkeypatch, text, expe
 
 
 def test_missing_config_folder_is_a_clear_error(monkeypatch):
-    from sb3_mac.train import ZooConfigError, with_default_config
+    from sb3_mac.zoo.train import ZooConfigError, with_default_config
 
     monkeypatch.setenv("SB3_MAC_ZOO_CONFIGS", "/nonexistent/zoo_configs")
     with pytest.raises(ZooConfigError, match=r"zoo_configs folder was not found.*pass -conf FILE"):
@@ -232,7 +232,7 @@ def test_register_shares_one_algos_dict_across_the_zoo():
     import rl_zoo3.utils
 
     from sb3_mac.foster_ac import FosterAC
-    from sb3_mac.hyperparams_opt import sample_foster_ac_params
+    from sb3_mac.zoo.hyperparams_opt import sample_foster_ac_params
     from sb3_mac.zoo import register
 
     register()
@@ -262,7 +262,7 @@ def test_register_shares_one_algos_dict_across_the_zoo():
     ],
 )
 def test_default_config_injection(argv, injected):
-    from sb3_mac.train import with_default_config
+    from sb3_mac.zoo.train import with_default_config
 
     result = with_default_config(argv)
     if injected is None:

@@ -16,7 +16,7 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.policies import BasePolicy
 
-from sb3_mac.equations import PAPER_BETA
+from sb3_mac.foster_ac.equations import PAPER_BETA
 from sb3_mac.place_cells import PlaceCellExtractor, PlaceCells
 
 

@@ -3,8 +3,8 @@
 FosterAC's online update is a few dozen operations on arrays of ``n_envs`` numbers. In
 numpy each is a separate call with a microsecond of overhead, so the learner would cost
 more than stepping the paper's simulators. Here the same arithmetic is one compiled
-loop. It is the winner-mode special case of the functions in :mod:`sb3_mac.equations`
-(``tests/test_compiled_winner_step.py`` checks it against them), written out so that
+loop. It is the winner-mode special case of the functions in :mod:`sb3_mac.foster_ac.equations`
+(``tests/test_winner_step.py`` checks it against them), written out so that
 each line can still be held against the paper:
 
 1. Eq. 1, winner-take-all: the winning cell of ``p_t+1`` (the nearest centre per axis,

@@ -47,7 +47,7 @@ def register() -> None:
     import rl_zoo3.utils
 
     from sb3_mac.foster_ac import FosterAC
-    from sb3_mac.hyperparams_opt import convert_foster_ac_params, sample_foster_ac_params
+    from sb3_mac.zoo.hyperparams_opt import convert_foster_ac_params, sample_foster_ac_params
 
     algos = rl_zoo3.utils.ALGOS
     algos[ALGO_NAME] = FosterAC
@@ -83,7 +83,7 @@ def zoo_config_dir() -> Path | None:
             return Path(str(packaged))
     except (ModuleNotFoundError, TypeError):  # pragma: no cover - exotic loaders
         pass
-    checkout = Path(__file__).resolve().parent.parent / "zoo_configs"
+    checkout = Path(__file__).resolve().parents[2] / "zoo_configs"
     if checkout.is_dir():
         return checkout
     return None

@@ -5,17 +5,17 @@ section (after Foster, Morris & Dayan, 2000), so the code can be held against th
 paper line by line. All of them work on numpy arrays and are batched over a leading
 ``n_envs`` axis where the paper has one agent:
 
-=========  ==========================================  =======================================
+=========  ==========================================  ==============================================
 Eq.        paper                                        here
-=========  ==========================================  =======================================
-1          f_i(p) = exp(-||p - s_i||^2 / 2 sigma^2)     :func:`place_cell_firing`
+=========  ==========================================  ==============================================
+1          f_i(p) = exp(-||p - s_i||^2 / 2 sigma^2)     :func:`sb3_mac.place_cells.place_cell_firing`
 2          C(p) = sum_i w_i f_i(p)                      :func:`critic`
 3          delta_t = R_t + gamma C(p_t+1) - C(p_t)      :func:`td_error`
 4          Delta w_i ∝ delta f_i(p_t)                   :func:`critic_update`
 5          a_j(p) = sum_i z_ji f_i(p)                   :func:`actor_activations`
 6          P_j = exp(2 a_j) / sum_k exp(2 a_k)          :func:`action_probabilities`
 7          Delta z_ji ∝ delta f_i(p_t) g_j(t)           :func:`actor_update`
-=========  ==========================================  =======================================
+=========  ==========================================  ==============================================
 
 Shapes: ``p`` is ``(n_envs, obs_dim)``, the place-cell centres ``s`` are
 ``(n_cells, obs_dim)``, firing rates ``f`` are ``(n_envs, n_cells)``, the critic
@@ -27,7 +27,7 @@ of the winning cell's index. Eq. 2, 4, 5 and 7 each have a ``*_winner`` form tha
 takes those indices instead of the one-hot rows; it computes exactly the same
 thing without touching the other ``n_cells - 1`` zeros of each row. FosterAC's winner
 mode runs all of them, fused into one numba-compiled step, in
-:mod:`sb3_mac.compiled_winner_step` (tested against these functions).
+:mod:`sb3_mac.foster_ac.winner_step` (tested against these functions).
 """
 
 from __future__ import annotations
@@ -36,21 +36,10 @@ import functools
 
 import numpy as np
 
+from sb3_mac.place_cells import place_cell_firing  # Eq. 1 belongs to the place-cell layer
+
 #: The paper's softmax inverse temperature: exp(2 a_j) in Eq. 6.
 PAPER_BETA = 2.0
-
-
-def place_cell_firing(p: np.ndarray, centres: np.ndarray, sigma: np.ndarray | float) -> np.ndarray:
-    """Eq. 1: the firing rate of every place cell, ``f_i(p) = exp(-||p - s_i||^2 / (2 sigma^2))``.
-
-    :param p: perceived positions, ``(n_envs, obs_dim)``.
-    :param centres: the centres ``s_i``, ``(n_cells, obs_dim)``.
-    :param sigma: the Gaussian's standard deviation, a scalar (as in the paper) or one
-        value per observation dimension, ``(obs_dim,)``.
-    :return: ``f``, ``(n_envs, n_cells)``.
-    """
-    scaled = (p[:, None, :] - centres[None, :, :]) / sigma
-    return np.exp(-0.5 * np.einsum("ncd,ncd->nc", scaled, scaled))
 
 
 def winner_take_all(f: np.ndarray) -> np.ndarray:

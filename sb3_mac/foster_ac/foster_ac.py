@@ -17,8 +17,8 @@ from stable_baselines3.common.logger import Image, TensorBoardOutputFormat
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import FloatSchedule, safe_mean
 
-from sb3_mac import compiled_winner_step
-from sb3_mac.equations import (
+from sb3_mac.foster_ac import winner_step
+from sb3_mac.foster_ac.equations import (
     PAPER_BETA,
     action_probabilities,
     actor_activations,
@@ -32,7 +32,7 @@ from sb3_mac.equations import (
     sample_action,
     td_error,
 )
-from sb3_mac.policies import PlaceCellPolicy
+from sb3_mac.foster_ac.policies import PlaceCellPolicy
 from sb3_mac.value_maps import value_and_policy_image
 
 SelfFosterAC = TypeVar("SelfFosterAC", bound="FosterAC")
@@ -57,11 +57,11 @@ class FosterAC(BaseAlgorithm):
 
     With ``n_envs > 1`` the updates of all envs at one step are summed.
 
-    The weights live in a :class:`~sb3_mac.policies.PlaceCellPolicy` as torch parameters
+    The weights live in a :class:`~sb3_mac.foster_ac.policies.PlaceCellPolicy` as torch parameters
     (so save/load work as in SB3); the per-step update runs on numpy views of them. In
     winner mode it is one numba-compiled call per step
-    (:mod:`sb3_mac.compiled_winner_step`); in population mode, or without numba, the numpy
-    functions of :mod:`sb3_mac.equations`. Everything runs on the CPU.
+    (:mod:`sb3_mac.foster_ac.winner_step`); in population mode, or without numba, the numpy
+    functions of :mod:`sb3_mac.foster_ac.equations`. Everything runs on the CPU.
 
     :param policy: the policy model to use; ``"PlaceCellPolicy"``.
     :param env: the environment to learn from (a Box observation space with finite
@@ -86,7 +86,7 @@ class FosterAC(BaseAlgorithm):
     policy_aliases: ClassVar[dict[str, type[PlaceCellPolicy]]] = {"PlaceCellPolicy": PlaceCellPolicy}
     policy: PlaceCellPolicy
     #: Winner mode runs Table 1's step as one numba-compiled call when numba is available
-    #: (:mod:`sb3_mac.compiled_winner_step`); False forces the numpy functions everywhere.
+    #: (:mod:`sb3_mac.foster_ac.winner_step`); False forces the numpy functions everywhere.
     #: The compiled step picks each next action at the end of a step, before the callbacks'
     #: ``on_step``: a callback that edits the weights or ``beta`` takes effect one step later
     #: than with the numpy functions, and its ``locals`` hold no ``delta`` or ``probabilities``.
@@ -249,18 +249,18 @@ class FosterAC(BaseAlgorithm):
         self._weights = self.policy.numpy_weights()
         self._winner_mode = self.policy.place_cells.mode == "winner"
         self._activity = self._place_cell_activity(self._last_obs)
-        self._compiled = self._winner_mode and self.compiled_step and compiled_winner_step.AVAILABLE
+        self._compiled = self._winner_mode and self.compiled_step and winner_step.AVAILABLE
         self._lost = np.zeros(len(self._activity), dtype=bool)
         if self._compiled:  # buffers, and the first action: later ones come out of each compiled step
             n_envs = len(self._activity)
-            self._cell_geometry = compiled_winner_step.cell_geometry(self.policy.place_cells)
+            self._cell_geometry = winner_step.cell_geometry(self.policy.place_cells)
             self._spare_activity, self._delta = np.empty_like(self._activity), np.empty(n_envs)
             self._none_truncated = np.zeros(n_envs, dtype=bool)
             # The uniform numbers the last compiled step drew for the action it did not get to
             # take; using them keeps learn(a) + learn(b) the same run as learn(a + b).
             pending = self._pending_uniforms
             uniforms = pending if pending is not None and len(pending) == n_envs else self._rng.random(n_envs)
-            self._next_actions, self._entropy = compiled_winner_step.first_actions(
+            self._next_actions, self._entropy = winner_step.first_actions(
                 self._weights[1], self._activity, self.beta, uniforms
             )
             self._pending_uniforms, self._spare_entropy = uniforms, np.empty(n_envs)
@@ -281,9 +281,9 @@ class FosterAC(BaseAlgorithm):
     def train_step(self, callback: BaseCallback) -> bool:
         """One step of Table 1 in every env: act, observe, and update critic and actor.
 
-        In winner mode this runs :func:`sb3_mac.compiled_winner_step.winner_step` (the
+        In winner mode this runs :func:`sb3_mac.foster_ac.winner_step.winner_step` (the
         same step as one compiled call); otherwise, or without numba, the numpy functions
-        of :mod:`sb3_mac.equations`, as written here.
+        of :mod:`sb3_mac.foster_ac.equations`, as written here.
 
         :param callback: called after the update (``on_step``).
         :return: False if a callback asked to stop training.
@@ -360,15 +360,15 @@ class FosterAC(BaseAlgorithm):
         self._next_actions = np.empty(len(actions), dtype=np.int64)
         next_entropy, self._spare_entropy = self._spare_entropy, self._entropy
         self._pending_uniforms = self._rng.random(len(actions))  # the next step's roulette wheel
-        code = compiled_winner_step.winner_step(
+        code = winner_step.winner_step(
             w, z, self._activity, actions, rewards, new_obs, final_obs, truncated, terminated, lost,
             self.gamma, self.critic_lr_schedule(progress), self.lr_schedule(progress), self.lost_penalty, self.beta,
             self._pending_uniforms, self._cell_geometry, self._entropy, next_activity, self._next_actions,
             next_entropy, self._delta, self._stat_sums,
         )  # fmt: skip
-        if code == compiled_winner_step.NON_FINITE_OBSERVATION:
+        if code == winner_step.NON_FINITE_OBSERVATION:
             raise ValueError(f"observations must be finite, got {final_obs.tolist()} (after {new_obs.tolist()})")
-        if code == compiled_winner_step.NON_FINITE_TD_ERROR:
+        if code == winner_step.NON_FINITE_TD_ERROR:
             raise self._divergence_error(self._delta)
         self._activity, self._entropy = next_activity, next_entropy
 
