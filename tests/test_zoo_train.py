@@ -15,6 +15,8 @@ import numpy as np
 import pytest
 import yaml
 
+import mac_envs  # noqa: F401  (CameraGrid-v0 for the in-process checks)
+
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = ROOT / "zoo_configs"
 TINY = ["--env-kwargs", "grid:(5,5)"]
@@ -115,6 +117,41 @@ def test_enjoy_replays_last_and_best_model(trained, monkeypatch, capsys):
     assert f"Loading {RUN}/best_model.zip" in capsys.readouterr().out
 
 
+def test_enjoy_refuses_a_model_on_another_grid(trained, monkeypatch, capsys):
+    """The zoo's enjoy loads the model without the env; our check compares the saved place-cell grid
+    with the grid of the env the zoo built (the run's env_kwargs, then --env-kwargs)."""
+    from sb3_mac.zoo.enjoy import GridMismatchError, main
+
+    cwd, _ = trained
+    monkeypatch.chdir(cwd)
+    monkeypatch.setattr(sys, "argv", ["enjoy.py"])
+    base = ["--algo", "foster_ac", "--env", "CameraGrid-v0", "-f", "tmp", "-n", "20", "--no-render"]
+    with pytest.raises(GridMismatchError) as error:
+        main([*base, "--env-kwargs", "grid:(6,6)"])
+    assert "place-cell grid of (5, 5)" in str(error.value)
+    assert "has grid (6, 6)" in str(error.value)
+    assert "Mean reward" not in capsys.readouterr().out  # refused before a step was taken
+    assert sys.argv == ["enjoy.py"]
+    main([*base, "--env-kwargs", "grid:(5,5)", "--load-checkpoint", "1000"])  # its own grid: accepted
+    assert "Mean reward" in capsys.readouterr().out
+
+
+def test_enjoy_grid_error_is_one_line_on_the_command_line(trained):
+    cwd, _ = trained
+    proc = run(
+        ["sb3_mac.enjoy", "--algo", "foster_ac", "--env", "CameraGrid-v0", "-f", "tmp", "--env-kwargs", "grid:(6,6)",
+         "-n", "20", "--no-render"],
+        cwd,
+        check=False,
+    )  # fmt: skip
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        f"sb3_mac.enjoy: error: the model {RUN}/CameraGrid-v0.zip has a place-cell grid of (5, 5), but --env "
+        "CameraGrid-v0 with env_kwargs {'grid': (6, 6)} has grid (6, 6); replay it on its own grid "
+        '(--env-kwargs "grid:(5, 5)") or use a model trained on (6, 6)'
+    ]
+
+
 def test_zoo_plots_read_our_logs(trained, monkeypatch, capsys):
     """The zoo's plot_train (monitor files) and all_plots (evaluations.npz), in-process to keep it fast."""
     from sb3_mac.zoo.plots import main
@@ -143,6 +180,9 @@ def test_ppo_runs_through_our_entry_point_on_our_env(tmp_path):
     assert f"Loading hyperparameters from: {CONFIGS / 'ppo.yml'}" in proc.stdout
     model = PPO.load(tmp_path / "tmp/ppo/CameraGrid-v0_1/CameraGrid-v0.zip")
     assert model.n_envs == 8 and model.num_timesteps == 512
+    from sb3_mac.zoo.enjoy import saved_place_cell_grid
+
+    assert saved_place_cell_grid(str(tmp_path / "tmp/ppo/CameraGrid-v0_1/CameraGrid-v0.zip")) is None  # not checked
 
 
 def test_unknown_algo_gets_the_zoo_message(tmp_path):
@@ -162,7 +202,8 @@ def test_unknown_env_gets_the_zoo_message(tmp_path, monkeypatch):
         main(["--algo", "foster_ac", "--env", "CamraGrid-v0"])
 
 
-def test_config_with_an_unknown_key_names_the_file_and_the_key(tmp_path):
+def test_config_with_an_unknown_key_is_one_error_line(tmp_path):
+    """On the command line a ZooConfigError is one ``sb3_mac.train: error: ...`` line and exit status 2."""
     (tmp_path / "bad.yml").write_text(
         "CameraGrid-v0:\n  n_timesteps: 1000\n  policy: 'PlaceCellPolicy'\n  learning_rat: 0.3\n"
     )
@@ -172,27 +213,42 @@ def test_config_with_an_unknown_key_names_the_file_and_the_key(tmp_path):
         tmp_path,
         check=False,
     )  # fmt: skip
-    assert proc.returncode != 0
-    message = proc.stderr.strip().splitlines()[-1]  # our message is the last line printed
-    assert message.startswith("sb3_mac.zoo.train.ZooConfigError: unknown hyperparameter 'learning_rat' for --algo foster_ac")
-    assert "from bad.yml (entry 'CameraGrid-v0' or 'default')" in message
-    assert "learning_rate" in message  # the accepted names are listed
-    assert not (tmp_path / "tmp/foster_ac/CameraGrid-v0_1/CameraGrid-v0.zip").exists()
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    message = lines[0]
+    assert message.startswith("sb3_mac.train: error: unknown hyperparameter 'learning_rat' for --algo foster_ac")
+    assert "from bad.yml (entry 'CameraGrid-v0') (did you mean 'learning_rate'?)" in message
+    assert "FosterAC accepts: beta, critic_learning_rate, gamma, learning_rate" in message
+    assert not (tmp_path / "tmp").exists()  # checked before anything was built or written
+
+
+BASE = ["--algo", "foster_ac", "--env", "CameraGrid-v0", "--eval-freq", "-1", "-f", "tmp", "--verbose", "0"]
+HEAD = "CameraGrid-v0:\n  n_timesteps: 1000\n  policy: 'PlaceCellPolicy'\n"
+TINY_ENTRY = "  env_kwargs:\n    grid: [5, 5]\n"
 
 
 @pytest.mark.parametrize(
-    ("text", "expected"),
+    ("text", "extra", "expected"),
     [
-        ("CameraGrid-v0:\n  n_timesteps: 1000\n   policy: [PlaceCellPolicy\n", ["is not valid YAML", "line 3"]),
-        ("CameraGrid-v0:\n  policy: 'PlaceCellPolicy'\n", ["lack the required key 'n_timesteps'"]),
-        (
-            "CameraGrid-v0:\n  n_timesteps: 1000\n  policy: 'PlaceCellPolicy'\n  gamma: 3.0\n",
-            ["were rejected by FosterAC", "gamma must be in [0, 1], got 3.0"],
-        ),
+        ("CameraGrid-v0:\n  n_timesteps: 1000\n   policy: [PlaceCellPolicy\n", [], ["is not valid YAML", "line 3"]),
+        ("CameraGrid-v0:\n  policy: 'PlaceCellPolicy'\n", [], ["entry 'CameraGrid-v0'", "lack the required key 'n_timesteps'"]),
+        ("CameraGrid-v0:\n  n_timesteps: 1000\n", [], ["entry 'CameraGrid-v0'", "lack the required key 'policy'"]),
+        ("CartPole-v1:\n  n_timesteps: 1000\n", [], ["has no entry for --algo foster_ac --env CameraGrid-v0", "'default'"]),
+        ("- 1\n- 2\n", [], ["must map env ids (or 'default') to hyperparameters, got a list"]),
+        ("default:\n  n_timesteps: 1000\n  policy: 'PlaceCellPolicy'\n  gama: 0.5\n", [],
+         ["unknown hyperparameter 'gama'", "from bad.yml (entry 'default')", "did you mean 'gamma'"]),
+        (HEAD + "  seed: 3\n", [], ["hyperparameter 'seed'", "from bad.yml (entry 'CameraGrid-v0')", "--seed flag"]),
+        (HEAD, ["-params", "bta:3.0"], ["unknown hyperparameter 'bta'", "from -params (applied over bad.yml, entry 'CameraGrid-v0')", "did you mean 'beta'"]),
+        (HEAD + TINY_ENTRY + "  gamma: 3.0\n", [], ["entry 'CameraGrid-v0'", "were rejected by FosterAC", "gamma must be in [0, 1], got 3.0"]),
+        (HEAD + "  env_kwargs:\n    grid: [1, 5]\n", [],
+         ["CameraGrid-v0 rejected the env_kwargs {'grid': [1, 5]}", "entry 'CameraGrid-v0'"]),
     ],
-    ids=["broken-yaml", "missing-n_timesteps", "rejected-value"],
-)
-def test_malformed_config_errors_name_the_file(tmp_path, monkeypatch, text, expected):
+    ids=["broken-yaml", "missing-n_timesteps", "missing-policy", "no-entry", "not-a-mapping", "unknown-key-in-default",
+         "zoo-flag-key", "unknown-key-in-params", "rejected-value", "rejected-env-kwargs"],
+)  # fmt: skip
+def test_malformed_config_errors_name_the_file(tmp_path, monkeypatch, text, extra, expected):
     """In-process (the same ``main`` as ``python -m sb3_mac.train``), to keep the suite fast."""
     from sb3_mac.zoo.train import ZooConfigError, main
 
@@ -200,26 +256,79 @@ def test_malformed_config_errors_name_the_file(tmp_path, monkeypatch, text, expe
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(sys, "argv", ["train.py"])
     with pytest.raises(ZooConfigError) as error:
-        main(["--algo", "foster_ac", "--env", "CameraGrid-v0", "-conf", "bad.yml", *TINY, "--eval-freq", "-1",
-              "-f", "tmp", "--verbose", "0"])  # fmt: skip
+        main([*BASE, "-conf", "bad.yml", *extra])
     for word in ["bad.yml", *expected]:
         assert word in str(error.value), f"{word!r} not in {error.value}"
+    assert sys.argv == ["train.py"]  # restored
 
 
-def test_missing_config_folder_is_a_clear_error(monkeypatch):
-    from sb3_mac.zoo.train import ZooConfigError, with_default_config
+@pytest.mark.parametrize(
+    "bad",
+    [["--env-kwargs", "grid:(1,5)"], ["--env-kwargs", "gird:(5,5)"], ["-params", "gamma:3.0"]],
+    ids=["env-rejects-grid", "env-rejects-key", "algo-rejects-value"],
+)
+def test_a_run_that_fails_at_start_up_leaves_no_run_folder(tmp_path, monkeypatch, bad):
+    """The zoo creates the run folder before it builds the envs and the model; a failure there removes it,
+    and the parents it created, but never an earlier run's folder."""
+    from sb3_mac.zoo.train import ZooConfigError, main
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "argv", ["train.py"])
+    with pytest.raises(ZooConfigError):
+        main(["--algo", "foster_ac", "--env", "CameraGrid-v0", *TINY, "--eval-freq", "-1", "-f", "fresh", *bad])
+    assert not (tmp_path / "fresh").exists()
+
+    earlier = tmp_path / "logs/foster_ac/CameraGrid-v0_1"
+    earlier.mkdir(parents=True)
+    (earlier / "CameraGrid-v0.zip").write_bytes(b"an earlier result")
+    with pytest.raises(ZooConfigError):
+        main(["--algo", "foster_ac", "--env", "CameraGrid-v0", *TINY, "--eval-freq", "-1", "-f", "logs", *bad])
+    assert sorted(os.listdir(tmp_path / "logs/foster_ac")) == ["CameraGrid-v0_1"]
+    assert (earlier / "CameraGrid-v0.zip").read_bytes() == b"an earlier result"
+
+
+def test_nothing_of_value_rule(tmp_path):
+    from sb3_mac.zoo.train import holds_nothing_of_value
+
+    run_dir, params = tmp_path / "CameraGrid-v0_1", tmp_path / "CameraGrid-v0_1/CameraGrid-v0"
+    params.mkdir(parents=True)
+    (params / "config.yml").write_text("{}")
+    (run_dir / "0.monitor.csv").write_text('#{"t_start": 0}\nr,l,t\n')
+    assert holds_nothing_of_value(run_dir, params)
+    (run_dir / "0.monitor.csv").write_text('#{"t_start": 0}\nr,l,t\n1.0,3,0.1\n')  # an episode
+    assert not holds_nothing_of_value(run_dir, params)
+    (run_dir / "0.monitor.csv").write_text('#{"t_start": 0}\nr,l,t\n')
+    (run_dir / "config.yml").write_text("{}")  # not where the zoo writes its record
+    assert not holds_nothing_of_value(run_dir, params)
+
+
+def test_zoo_parses_the_arguments_and_picks_our_default(tmp_path, monkeypatch):
+    """The zoo's own parser reads the command line (abbreviations included): ``--alg`` is ``--algo``, and
+    with no ``-conf`` our zoo_configs/foster_ac.yml is the file the checks name."""
+    from sb3_mac.zoo.train import ZooConfigError, main
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "argv", ["train.py"])
+    with pytest.raises(ZooConfigError) as error:
+        main(["--alg", "foster_ac", "--env", "CameraGrid-v0", *TINY, "-f", "tmp", "-params", "learning_rat:0.1"])
+    assert f"applied over {CONFIGS / 'foster_ac.yml'}, entry 'CameraGrid-v0'" in str(error.value)
+    (tmp_path / "mine.yml").write_text(HEAD + "  gama: 0.5\n")
+    with pytest.raises(ZooConfigError, match=r"'gama'.*from mine.yml \(entry 'CameraGrid-v0'\)"):
+        main(["--algo", "foster_ac", "--env", "CameraGrid-v0", "--conf", "mine.yml", *TINY, "-f", "tmp"])
+
+
+def test_missing_config_folder_is_a_clear_error(monkeypatch, tmp_path):
+    from sb3_mac.zoo.train import ZooConfigError, default_config_for, main
 
     monkeypatch.setenv("SB3_MAC_ZOO_CONFIGS", "/nonexistent/zoo_configs")
-    with pytest.raises(ZooConfigError, match=r"zoo_configs folder was not found.*pass -conf FILE"):
-        with_default_config(["--algo", "foster_ac", "--env", "CameraGrid-v0"])
-    # with -conf, or for an env that is not ours, the folder is not needed
-    assert with_default_config(["--env", "CameraGrid-v0", "-conf", "x.yml"]) == [
-        "--env",
-        "CameraGrid-v0",
-        "-conf",
-        "x.yml",
-    ]
-    assert with_default_config(["--env", "CartPole-v1"]) == ["--env", "CartPole-v1"]
+    with pytest.raises(ZooConfigError, match=r"zoo_configs folder was not found.*pass -conf FILE.*not a folder"):
+        default_config_for("foster_ac", "CameraGrid-v0")
+    assert default_config_for("ppo", "CartPole-v1") is None  # not our env: the folder is not needed
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "argv", ["train.py"])
+    with pytest.raises(ZooConfigError, match=r"zoo_configs folder was not found"):
+        main(["--algo", "foster_ac", "--env", "CameraGrid-v0", "-f", "tmp"])
+    assert not (tmp_path / "tmp").exists()
 
 
 # ---------------------------------------------------------------- in-process units
@@ -247,28 +356,60 @@ def test_register_shares_one_algos_dict_across_the_zoo():
 
 
 @pytest.mark.parametrize(
-    ("argv", "injected"),
+    ("algo", "env_id", "expected"),
     [
-        (["--algo", "foster_ac", "--env", "CameraGrid-v0"], "foster_ac.yml"),
-        (["--algo=dqn", "--env=NavigationGrid-v0"], "dqn.yml"),
-        (["--alg", "a2c", "--env", "CameraGrid-v0"], "a2c.yml"),  # argparse abbreviation
-        (["--env", "CameraGrid-v0"], "ppo.yml"),  # the zoo's default --algo
-        (["--algo", "foster_ac", "--env", "CameraGrid-v0", "-conf", "mine.yml"], None),
-        (["--algo", "foster_ac", "--env", "CameraGrid-v0", "--conf-file=mine.yml"], None),
-        (["--algo", "foster_ac", "--env", "CameraGrid-v0", "--conf", "mine.yml"], None),
-        (["--algo", "ppo", "--env", "CartPole-v1"], None),  # not our env: the zoo's own file
-        (["--algo", "sac", "--env", "CameraGrid-v0"], None),  # we ship no sac.yml
-        (["--algo", "ppo"], None),  # the zoo's default env, CartPole-v1
+        ("foster_ac", "CameraGrid-v0", "foster_ac.yml"),
+        ("dqn", "NavigationGrid-v0", "dqn.yml"),
+        ("a2c", "CameraGrid-v0", "a2c.yml"),
+        ("ppo", "CameraGrid-v0", "ppo.yml"),
+        ("ppo", "CartPole-v1", None),  # not our env: the zoo's own file
+        ("sac", "CameraGrid-v0", None),  # we ship no sac.yml
     ],
 )
-def test_default_config_injection(argv, injected):
-    from sb3_mac.zoo.train import with_default_config
+def test_default_config_for(algo, env_id, expected):
+    from sb3_mac.zoo.train import default_config_for
 
-    result = with_default_config(argv)
-    if injected is None:
-        assert result == argv
-    else:
-        assert result == ["-conf", str(CONFIGS / injected), *argv]
+    result = default_config_for(algo, env_id)
+    assert result == (None if expected is None else CONFIGS / expected)
+
+
+def test_zoo_keys_match_the_installed_zoo():
+    """ZOO_KEYS are the keys the installed ExperimentManager removes before it calls the constructor."""
+    import inspect
+    import re
+
+    import rl_zoo3.exp_manager
+
+    from sb3_mac.zoo.train import ZOO_KEYS
+
+    source = inspect.getsource(rl_zoo3.exp_manager.ExperimentManager)
+    deleted = set(re.findall(r'del hyperparams\["(\w+)"\]', source))
+    assert deleted - {"policy", "policy_kwargs"} == ZOO_KEYS  # those two are constructor arguments
+
+
+def test_claim_run_folder_takes_the_next_free_number(tmp_path):
+    from sb3_mac.zoo.train import claim_run_folder
+
+    log_path = str(tmp_path / "foster_ac")
+    assert claim_run_folder(log_path, "CameraGrid-v0") == f"{log_path}/CameraGrid-v0_1"
+    assert claim_run_folder(log_path, "CameraGrid-v0") == f"{log_path}/CameraGrid-v0_2"
+    os.mkdir(f"{log_path}/CameraGrid-v0_7")
+    assert claim_run_folder(log_path, "CameraGrid-v0") == f"{log_path}/CameraGrid-v0_8"
+    assert claim_run_folder(log_path, "CameraGrid-v0", "_abc") == f"{log_path}/CameraGrid-v0_9_abc"
+
+
+def test_hooks_are_restored_after_a_failure(tmp_path, monkeypatch):
+    import rl_zoo3.train
+
+    from sb3_mac.zoo.train import ZooConfigError, main
+
+    before = rl_zoo3.train.ExperimentManager
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "argv", ["train.py"])
+    with pytest.raises(ZooConfigError):
+        main(["--algo", "foster_ac", "--env", "CameraGrid-v0", "-conf", "missing.yml"])
+    assert rl_zoo3.train.ExperimentManager is before
+    assert sys.argv == ["train.py"]
 
 
 def test_shipped_configs_cover_both_envs():

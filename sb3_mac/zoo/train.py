@@ -1,19 +1,35 @@
 """``python -m sb3_mac.train``: the RL Baselines3 Zoo's own ``train``, with FosterAC and our envs.
 
-Every zoo flag works as documented by the zoo (``python -m sb3_mac.train -h``), and
-the logs have the zoo's layout (``<log-folder>/<algo>/<env>_<run>/``). This module adds
-four things and nothing else:
+Every zoo flag works as documented by the zoo (``python -m sb3_mac.train -h``): the zoo's
+own ``rl_zoo3.train.train`` parses the command line, and the logs have the zoo's layout
+(``<log-folder>/<algo>/<env>_<run>/``). What this module adds goes through one public
+extension point of the zoo, a subclass of its :class:`~rl_zoo3.exp_manager.ExperimentManager`
+(:class:`MacExperimentManager`), which overrides only public methods:
 
 1. :func:`sb3_mac.zoo.register` puts ``foster_ac`` into the zoo's ``ALGOS`` and its
    Optuna sampler into ``HYPERPARAMS_SAMPLER``, and imports ``mac_envs``;
-2. when the env is one of ours (``CameraGrid-v0``, ``NavigationGrid-v0``) and no
-   ``-conf``/``--conf-file`` was given, ``-conf <zoo_configs>/<algo>.yml`` is put in
-   front of the arguments before the zoo parses them (if we ship that file);
-3. with ``-optimize --storage URL``, Optuna's tables are created (with retries) before
-   the zoo starts, so several workers can start at once on a new database;
-4. an error that comes from the hyperparameters (a key the algorithm does not take,
-   broken YAML, a missing ``n_timesteps``, a value the constructor rejects) is re-raised
-   as :class:`ZooConfigError`, whose message names the file, the env entry and the key.
+2. the default config: when the env is one of ours (``CameraGrid-v0``, ``NavigationGrid-v0``)
+   and the zoo parsed no ``-conf``/``--conf-file``, the manager is given
+   ``zoo_configs/<algo>.yml`` (if we ship that file), before it reads any hyperparameters;
+3. the hyperparameters are checked before anything is built: the YAML syntax, the env entry
+   (or ``default``), every key against the algorithm's constructor signature plus the zoo's
+   own keys (:data:`ZOO_KEYS`), the constructor's required arguments and ``n_timesteps``.
+   A value that the env or the algorithm then rejects (a ``ValueError``/``TypeError`` raised
+   while :meth:`~MacExperimentManager.create_envs` or the model constructor runs) is re-raised
+   too. All of these are a :class:`ZooConfigError`, whose message names the file, the env
+   entry and the key; on the command line it is one ``sb3_mac.train: error: ...`` line and
+   exit status 2, like an argparse error;
+4. each run claims its ``<env>_<n>`` folder atomically (an exclusive ``os.mkdir``, retried with
+   the next number), so runs started together on one ``-f`` folder never share one;
+5. a run that fails before it has trained anything removes the run folder it created (it
+   holds nothing but empty monitor files and the zoo's record of the arguments);
+6. with ``-optimize --storage URL``, Optuna's tables are created (with retries) before the
+   zoo opens the study, so several workers can start at once on a new database.
+
+The zoo's ``train()`` reads its arguments from ``sys.argv`` and builds its manager from the name
+``rl_zoo3.train.ExperimentManager``; :func:`zoo_train_hooks` sets both for the duration of the
+call and restores them afterwards (the same module-attribute recipe the zoo documents for
+``ALGOS``).
 
 Example::
 
@@ -23,106 +39,367 @@ Example::
 
 from __future__ import annotations
 
+import difflib
+import inspect
 import os
-import re
+import random
+import shutil
 import sys
-from collections.abc import Sequence
-from types import TracebackType
+import time
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
 from typing import Any
+
+import yaml
+from rl_zoo3.exp_manager import ExperimentManager
+from rl_zoo3.utils import get_latest_run_id
 
 from sb3_mac.zoo import CONFIG_DIR_VARIABLE, OUR_ENV_IDS, default_config, register, zoo_config_dir
 
-_CONF_LONG, _CONF_SHORT = "--conf-file", "-conf"
-_ALGO_LONG = "--algo"
-_ENV_LONG = "--env"
-_DEFAULT_ALGO = "ppo"  # the zoo's default for --algo
-
-# Zoo methods whose failures come from the hyperparameters (file, -params or a stored trial).
-_CONFIG_STAGES = frozenset({"read_hyperparameters", "_preprocess_hyperparams", "_preprocess_schedules", "load_trial"})
-# Zoo methods that build the model from those hyperparameters.
-_MODEL_STAGES = frozenset({"setup_experiment", "objective", "_load_pretrained_agent"})
-_UNEXPECTED_KWARG = re.compile(r"unexpected keyword argument '([^']+)'")
+#: Hyperparameter keys the zoo consumes itself (and removes) before it calls the algorithm's
+#: constructor: those ``ExperimentManager`` deletes from the hyperparameters in rl_zoo3 2.9
+#: (``tests/test_zoo_train.py`` checks this list against the installed zoo's code).
+ZOO_KEYS = frozenset(
+    {
+        "n_timesteps",
+        "n_envs",
+        "env_kwargs",
+        "normalize",
+        "monitor_kwargs",
+        "frame_stack",
+        "env_wrapper",
+        "vec_env_wrapper",
+        "callback",
+        "noise_type",
+        "noise_std",
+    }
+)
+#: Constructor arguments the zoo passes itself, from its own flags; a config may not set them.
+ZOO_SUPPLIED = {
+    "env": "--env",
+    "tensorboard_log": "-tb",
+    "seed": "--seed",
+    "verbose": "--verbose",
+    "device": "--device",
+}
+#: Files the zoo writes at start-up that record the arguments, not results.
+_RECORD_FILES = frozenset({"config.yml", "args.yml", "command.txt"})
 
 
 class ZooConfigError(ValueError):
-    """The zoo could not use the hyperparameters; the message names the file and the key."""
+    """The zoo could not use the hyperparameters; the message names the file, the entry and the key."""
 
 
-def _option_name(token: str) -> str:
-    return token.split("=", 1)[0]
+def default_config_for(algo: str, env_id: str) -> Path | None:
+    """Our ``zoo_configs/<algo>.yml`` when it is the default for ``--algo algo --env env_id``.
 
-
-def _is_conf_option(name: str) -> bool:
-    """``-conf``/``--conf-file`` or an abbreviation argparse would accept for one of them."""
-    if name.startswith("--"):
-        return len(name) > 2 and _CONF_LONG.startswith(name)
-    return name.startswith("-") and len(name) >= 2 and _CONF_SHORT.startswith(name)
-
-
-def _option_value(argv: Sequence[str], matches: Any) -> str | None:
-    """The value of the last option in ``argv`` whose name satisfies ``matches``."""
-    value = None
-    for i, token in enumerate(argv):
-        if token == "--":
-            break
-        name = _option_name(token)
-        if not token.startswith("-") or not matches(name):
-            continue
-        if "=" in token:
-            value = token.split("=", 1)[1]
-        elif i + 1 < len(argv):
-            value = argv[i + 1]
-    return value
-
-
-def with_default_config(argv: Sequence[str]) -> list[str]:
-    """``argv`` with ``-conf <zoo_configs>/<algo>.yml`` in front when that is the right default.
-
-    Only when the env is one of ours, no ``-conf``/``--conf-file`` was given, and we ship
-    a file for the algorithm; otherwise ``argv`` is returned unchanged, so the zoo uses
-    its own ``hyperparams/<algo>.yml`` (and its own error if the env is not in it).
+    :param algo: the zoo name of the algorithm.
+    :param env_id: the Gymnasium id.
+    :return: the file, or None when the zoo's own ``hyperparams/<algo>.yml`` is the default
+        (the env is not one of ours, or we ship no file for ``algo``).
+    :raises ZooConfigError: the env is ours but no ``zoo_configs`` folder was found.
     """
-    argv = list(argv)
-    if any(token.startswith("-") and _is_conf_option(_option_name(token)) for token in argv):
-        return argv
-    env_id = _option_value(argv, lambda name: name == _ENV_LONG)
     if env_id not in OUR_ENV_IDS:
-        return argv
-    algo = _option_value(argv, lambda name: len(name) > 2 and _ALGO_LONG.startswith(name)) or _DEFAULT_ALGO
+        return None
     if zoo_config_dir() is None:
+        override = os.environ.get(CONFIG_DIR_VARIABLE)
         raise ZooConfigError(
             f"sb3-mac's zoo_configs folder was not found (neither inside the installed sb3_mac package nor next "
             f"to it in a source checkout), so there is no default config for --env {env_id}; pass -conf FILE or "
             f"set ${CONFIG_DIR_VARIABLE} to a folder of <algo>.yml files"
-            + (
-                f" (it is set to {os.environ[CONFIG_DIR_VARIABLE]!r}, not a folder)"
-                if os.environ.get(CONFIG_DIR_VARIABLE)
-                else ""
-            )
+            + (f" (it is set to {override!r}, not a folder)" if override else "")
         )
-    config = default_config(algo)
-    if config is None:
-        return argv
-    return [_CONF_SHORT, str(config), *argv]
+    return default_config(algo)
 
 
-def prepare_optuna_storage(argv: Sequence[str], attempts: int = 5) -> None:
-    """Create the tables of an ``-optimize --storage`` database before the zoo opens it.
+def read_config_entry(path: str, env_id: str, algo: str) -> tuple[str, dict[str, Any]]:
+    """The entry of a YAML hyperparameter file that the zoo will use for ``env_id``, checked.
+
+    The zoo takes the entry named ``env_id``, else ``atari`` for an Atari env, else ``default``.
+
+    :return: ``(entry name, entry)``.
+    :raises ZooConfigError: the file is missing, is not YAML, is not a mapping, or has no usable entry.
+    """
+    try:
+        with open(path) as f:
+            data = yaml.safe_load(f)
+    except OSError as exc:
+        raise ZooConfigError(f"hyperparameter file {path} cannot be read: {exc.strerror}") from exc
+    except yaml.YAMLError as exc:
+        raise ZooConfigError(f"hyperparameter file {path} is not valid YAML: {exc}") from exc
+    if not isinstance(data, dict):
+        raise ZooConfigError(
+            f"hyperparameter file {path} must map env ids (or 'default') to hyperparameters, "
+            f"got a {type(data).__name__}"
+        )
+    candidates = [env_id, *(["atari"] if ExperimentManager.is_atari(env_id) else []), "default"]
+    name = next((c for c in candidates if c in data), None)
+    if name is None:
+        raise ZooConfigError(
+            f"hyperparameter file {path} has no entry for --algo {algo} --env {env_id}: expected a key "
+            f"'{env_id}' or 'default', found {sorted(map(str, data))}"
+        )
+    if not isinstance(data[name], dict):
+        raise ZooConfigError(
+            f"entry '{name}' of hyperparameter file {path} must be a mapping of hyperparameters, got {data[name]!r}"
+        )
+    return name, data[name]
+
+
+def accepted_keys(algo_class: type) -> tuple[set[str], set[str], bool]:
+    """``(accepted, required, takes_any)``: the hyperparameter keys a config may give ``algo_class``.
+
+    ``accepted`` is every argument of ``algo_class.__init__`` that the zoo does not supply itself,
+    plus :data:`ZOO_KEYS`; ``required`` the constructor's arguments without a default (``policy``);
+    ``takes_any`` is True if the constructor has ``**kwargs``.
+    """
+    parameters = inspect.signature(algo_class.__init__).parameters
+    named = {
+        name: p
+        for name, p in parameters.items()
+        if name != "self"
+        and not name.startswith("_")
+        and p.kind in (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    }
+    accepted = {name for name in named if name not in ZOO_SUPPLIED} | ZOO_KEYS
+    required = {name for name, p in named.items() if p.default is inspect.Parameter.empty and name not in ZOO_SUPPLIED}
+    takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values())
+    return accepted, required, takes_any
+
+
+def claim_run_folder(log_path: str, env_name: str, suffix: str = "") -> str:
+    """Create ``<log_path>/<env_name>_<n><suffix>`` for the first free ``n`` after the latest run, atomically.
+
+    ``os.mkdir`` fails if the folder exists, so of several runs that picked the same number, one
+    gets it and the others move on to the next number: no two runs ever share a folder.
+
+    :return: the folder created.
+    """
+    os.makedirs(log_path, exist_ok=True)
+    number = get_latest_run_id(log_path, env_name) + 1
+    while True:
+        path = os.path.join(log_path, f"{env_name}_{number}{suffix}")
+        try:
+            os.mkdir(path)
+            return path
+        except FileExistsError:
+            number += 1
+
+
+def holds_nothing_of_value(run_folder: str | Path, params_path: str | Path) -> bool:
+    """True if ``run_folder`` holds only empty folders, monitor files without an episode, and
+    the zoo's ``config.yml``/``args.yml``/``command.txt`` in ``params_path``."""
+    params_path = Path(params_path)
+    for path in Path(run_folder).rglob("*"):
+        if path.is_dir() and not path.is_symlink():
+            continue
+        if path.name.endswith("monitor.csv") and path.is_file():
+            with open(path) as f:  # a "#{...}" line, the "r,l,t" header, then one row per episode
+                if sum(1 for _ in f) <= 2:
+                    continue
+        if path.parent == params_path and path.name in _RECORD_FILES:
+            continue
+        return False
+    return True
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+class MacExperimentManager(ExperimentManager):
+    """The zoo's ``ExperimentManager`` with sb3-mac's default configs, checks and run folders.
+
+    Takes exactly the zoo's constructor arguments; see the module docstring for what it adds.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        bound = inspect.signature(ExperimentManager.__init__).bind(self, *args, **kwargs)
+        arguments = bound.arguments
+        if arguments.get("config") is None:
+            config = default_config_for(arguments["algo"], arguments["env_id"])
+            if config is not None:
+                arguments["config"] = str(config)
+                if hasattr(arguments["args"], "conf_file"):  # so that args.yml records the file used
+                    arguments["args"].conf_file = str(config)
+        self._mac_run_suffix = arguments.get("uuid_str", "")
+        self._mac_cli_env_kwargs = bool(arguments.get("env_kwargs"))
+        self._mac_entry: tuple[str, dict[str, Any]] | None = None
+        self._mac_stage = "read"
+        self._mac_created: list[str] = []  # folders this run created, innermost last
+        super().__init__(*bound.args[1:], **bound.kwargs)
+
+    # ------------------------------------------------------------------ where the hyperparameters come from
+    def _mac_where(self) -> str:
+        where = f"--algo {self.algo} --env {self.env_name.gym_id}, file {self.config}"
+        if self._mac_entry is not None:
+            where += f" (entry '{self._mac_entry[0]}')"
+        if self.custom_hyperparams:
+            where += f", -params {self.custom_hyperparams}"
+        return where
+
+    def _mac_source(self, key: str) -> str:
+        if key in (self.custom_hyperparams or {}):
+            entry = f", entry '{self._mac_entry[0]}'" if self._mac_entry is not None else ""
+            return f"-params (applied over {self.config}{entry})"
+        if self._mac_entry is not None and key in self._mac_entry[1]:
+            return f"{self.config} (entry '{self._mac_entry[0]}')"
+        if self.storage and self.study_name and self.trial_id:
+            return f"the Optuna trial --trial-id {self.trial_id} of --study-name {self.study_name}"
+        return str(self.config)
+
+    def check_hyperparameters(self, hyperparams: dict[str, Any]) -> None:
+        """Check the keys of the merged hyperparameters against the algorithm and the zoo.
+
+        :raises ZooConfigError: a key neither the algorithm nor the zoo takes, a key the zoo sets
+            from its own flag, a missing required argument, or no ``n_timesteps`` (and no ``-n``).
+        """
+        from rl_zoo3.utils import ALGOS
+
+        algo_class = ALGOS[self.algo]
+        accepted, required, takes_any = accepted_keys(algo_class)
+        for key in hyperparams:
+            if key in ZOO_SUPPLIED:
+                raise ZooConfigError(
+                    f"hyperparameter '{key}' for --algo {self.algo} --env {self.env_name.gym_id}, from "
+                    f"{self._mac_source(key)}, is set by the zoo from its {ZOO_SUPPLIED[key]} flag; remove it"
+                )
+            if key not in accepted and not takes_any:
+                close = difflib.get_close_matches(key, sorted(accepted), n=1)
+                names = sorted(accepted - ZOO_KEYS)
+                raise ZooConfigError(
+                    f"unknown hyperparameter '{key}' for --algo {self.algo} --env {self.env_name.gym_id}, from "
+                    f"{self._mac_source(key)}"
+                    + (f" (did you mean '{close[0]}'?)" if close else "")
+                    + f". It is not an argument of {algo_class.__name__} and not a zoo key "
+                    f"({', '.join(sorted(ZOO_KEYS))}); {algo_class.__name__} accepts: {', '.join(names)}"
+                )
+        missing = sorted(required - set(hyperparams))
+        if self.continue_training:
+            missing = []  # the zoo loads the policy from the --trained-agent zip
+        if self.n_timesteps <= 0 and "n_timesteps" not in hyperparams:
+            missing.insert(0, "n_timesteps")
+        if missing:
+            raise ZooConfigError(
+                f"the hyperparameters for {self._mac_where()} lack the required key '{missing[0]}'"
+                + (" (or pass -n N)" if missing[0] == "n_timesteps" else "")
+            )
+
+    def read_hyperparameters(self) -> tuple[dict[str, Any], dict[str, Any]]:
+        """The zoo's ``read_hyperparameters``, with the file checked first and the result checked after."""
+        if self.config.endswith((".yml", ".yaml")):
+            self._mac_entry = read_config_entry(self.config, self.env_name.gym_id, self.algo)
+        hyperparams, saved_hyperparams = super().read_hyperparameters()
+        self.check_hyperparameters(hyperparams)
+        self._mac_stage = "prepare"
+        return hyperparams, saved_hyperparams
+
+    # ------------------------------------------------------------------ the run folder
+    def create_log_folder(self) -> None:
+        """Claim a fresh ``<env>_<n>`` folder atomically (see :func:`claim_run_folder`)."""
+        parent = Path(self.log_path)
+        while not parent.exists():  # remember what we create, to remove it if the run fails at start-up
+            self._mac_created.insert(0, str(parent))
+            parent = parent.parent
+        self.save_path = claim_run_folder(self.log_path, str(self.env_name), self._mac_run_suffix)
+        self._mac_created.append(self.save_path)
+        self.params_path = f"{self.save_path}/{self.env_name}"
+        os.makedirs(self.params_path, exist_ok=True)
+        self._mac_stage = "envs"
+
+    def remove_unused_run_folder(self) -> bool:
+        """Remove the run folder this run created if it holds nothing of value (and the parents it made).
+
+        :return: True if the run folder was removed.
+        """
+        if not self._mac_created or not os.path.isdir(self.save_path):
+            return False
+        if not holds_nothing_of_value(self.save_path, self.params_path):
+            return False
+        shutil.rmtree(self.save_path)
+        for folder in reversed(self._mac_created[:-1]):
+            try:
+                os.rmdir(folder)  # only if empty: another run may be using it
+            except OSError:
+                break
+        self._mac_created = []
+        return True
+
+    # ------------------------------------------------------------------ building the run
+    def create_envs(self, n_envs: int, eval_env: bool = False, no_log: bool = False):
+        """The zoo's ``create_envs``; an env that rejects its ``env_kwargs`` is a :class:`ZooConfigError`."""
+        try:
+            env = super().create_envs(n_envs, eval_env=eval_env, no_log=no_log)
+        except (ValueError, TypeError) as exc:
+            kwargs = self.eval_env_kwargs if eval_env else self.env_kwargs
+            source = "--eval-env-kwargs" if eval_env and self._eval_env_kwargs_given() else None
+            source = source or ("--env-kwargs" if self._mac_cli_env_kwargs else f"{self._mac_where()}")
+            raise ZooConfigError(
+                f"{self.env_name.gym_id} rejected the {'evaluation ' if eval_env else ''}env_kwargs {kwargs} "
+                f"(from {source}): {type(exc).__name__}: {exc}"
+            ) from exc
+        if not eval_env and self._mac_stage == "envs":
+            self._mac_stage = "model"  # next: the zoo builds (or loads) the model on this env
+        return env
+
+    def _eval_env_kwargs_given(self) -> bool:
+        return bool(getattr(self.args, "eval_env_kwargs", None))
+
+    def setup_experiment(self):
+        """The zoo's ``setup_experiment``; config errors become :class:`ZooConfigError`, leftovers are removed."""
+        try:
+            return super().setup_experiment()
+        except ZooConfigError:
+            self.remove_unused_run_folder()
+            raise
+        except Exception as exc:
+            self.remove_unused_run_folder()
+            from rl_zoo3.utils import ALGOS
+
+            name = getattr(ALGOS.get(self.algo), "__name__", self.algo)
+            if self._mac_stage == "prepare":  # the zoo's own preprocessing (schedules, policy_kwargs strings, ...)
+                raise ZooConfigError(
+                    f"the hyperparameters for {self._mac_where()} could not be prepared by the zoo: "
+                    f"{type(exc).__name__}: {exc}"
+                ) from exc
+            if self._mac_stage == "model" and isinstance(exc, (ValueError, TypeError)):
+                action = f"{name}.load(--trained-agent {self.trained_agent})" if self.continue_training else name
+                raise ZooConfigError(
+                    f"the hyperparameters for {self._mac_where()} were rejected by {action}: "
+                    f"{type(exc).__name__}: {exc}"
+                ) from exc
+            raise
+        except BaseException:
+            self.remove_unused_run_folder()
+            raise
+
+    def learn(self, model) -> None:
+        """The zoo's ``learn`` (which saves on Ctrl-C); if training fails, an unused run folder is removed."""
+        try:
+            super().learn(model)
+        except BaseException:
+            self.remove_unused_run_folder()
+            raise
+
+    def hyperparameters_optimization(self) -> None:
+        """The zoo's optimizer, after creating the ``--storage`` tables; the unused run folder is removed."""
+        try:
+            if self.storage and not self.storage.endswith(".log"):
+                prepare_optuna_storage(self.storage)
+            super().hyperparameters_optimization()
+        finally:
+            self.remove_unused_run_folder()  # the optimizer writes its trials elsewhere
+
+
+def prepare_optuna_storage(url: str, attempts: int = 5) -> None:
+    """Create the tables of an Optuna RDB storage before the zoo opens it.
 
     Several workers started at the same moment on a new database race to create Optuna's
     tables, and all but one fail (SQLite: ``table ... already exists``). Here each worker
     retries the creation a few times, so they can all start at once; the zoo then finds
-    the tables in place. Journal storages (``*.log``) and anything that still fails are
-    left to the zoo, which reports its own error.
+    the tables in place. Anything that still fails is left to the zoo, which reports its own error.
     """
-    if not any(_option_name(t) in ("-optimize", "--optimize-hyperparameters") for t in argv):
-        return
-    url = _option_value(argv, lambda name: name == "--storage")
-    if not url or url.endswith(".log"):
-        return
-    import random
-    import time
-
     import optuna
     import sqlalchemy.exc
 
@@ -134,111 +411,49 @@ def prepare_optuna_storage(argv: Sequence[str], attempts: int = 5) -> None:
             time.sleep(0.2 + random.random() * 0.5 * (attempt + 1))
 
 
-def _zoo_frames(tb: TracebackType | None) -> list[tuple[str, dict[str, Any]]]:
-    """``(function name, locals)`` of each frame of the zoo's ExperimentManager in a traceback, outermost first."""
-    frames = []
-    while tb is not None:
-        frame = tb.tb_frame
-        owner = frame.f_locals.get("self")
-        if type(owner).__name__ == "ExperimentManager" or (
-            owner is not None and any(c.__name__ == "ExperimentManager" for c in type(owner).__mro__)
-        ):
-            frames.append((frame.f_code.co_name, frame.f_locals))
-        tb = tb.tb_next
-    return frames
+@contextmanager
+def zoo_train_hooks(argv: Sequence[str] | None = None) -> Iterator[None]:
+    """Within the block, the zoo's ``train()`` reads ``argv`` and builds a :class:`MacExperimentManager`.
 
+    ``rl_zoo3.train.train`` takes no arguments: it parses ``sys.argv`` and constructs the manager
+    by the module-level name ``rl_zoo3.train.ExperimentManager``. Both are set here and restored
+    on exit, also when the block raises.
 
-def _innermost_frame_name(tb: TracebackType | None) -> str | None:
-    name = None
-    while tb is not None:
-        name = tb.tb_frame.f_code.co_name
-        tb = tb.tb_next
-    return name
+    :param argv: the arguments (without the program name); None keeps ``sys.argv``.
+    """
+    import rl_zoo3.train
 
-
-def explain_config_error(exc: BaseException) -> ZooConfigError | None:
-    """A :class:`ZooConfigError` naming file, env entry and key, if ``exc`` came from the hyperparameters."""
-    import yaml
-
-    frames = _zoo_frames(exc.__traceback__)
-    if not frames:
-        return None
-    stage, frame_locals = frames[-1]
-    manager = frame_locals["self"]
-    config = getattr(manager, "config", "?")
-    algo = getattr(manager, "algo", "?")
-    env_id = getattr(getattr(manager, "env_name", None), "gym_id", "?")
-    custom = getattr(manager, "custom_hyperparams", None) or {}
-    where = f"the hyperparameters for --algo {algo} --env {env_id} (file {config}, entry '{env_id}' or 'default'"
-    where += f"; -params {custom})" if custom else ")"
-
-    if isinstance(exc, yaml.YAMLError):
-        return ZooConfigError(f"hyperparameter file {config} is not valid YAML: {exc}")
-    if stage in _CONFIG_STAGES:
-        if isinstance(exc, KeyError):
-            return ZooConfigError(f"{where} lack the required key {exc}")
-        return ZooConfigError(f"{where} could not be read: {type(exc).__name__}: {exc}")
-    if stage not in _MODEL_STAGES:
-        return None
-    from rl_zoo3.utils import ALGOS
-    from stable_baselines3.common.base_class import BaseAlgorithm
-
-    algo_class = ALGOS.get(algo)
-    match = _UNEXPECTED_KWARG.search(str(exc))
-    if isinstance(exc, TypeError) and match and _innermost_frame_name(exc.__traceback__) == stage:
-        # Raised at the zoo's `ALGOS[algo](..., **hyperparams)` call itself: a key the class does not take.
-        key = match.group(1)
-        source = "-params" if key in custom else f"{config} (entry '{env_id}' or 'default')"
-        accepted = ""
-        if algo_class is not None:
-            import inspect
-
-            names = [
-                p
-                for p in inspect.signature(algo_class.__init__).parameters
-                if p not in ("self", "env") and not p.startswith("_")
-            ]
-            accepted = f"; {algo_class.__name__} accepts: {', '.join(names)}"
-        return ZooConfigError(
-            f"unknown hyperparameter '{key}' for --algo {algo} --env {env_id}, from {source}. "
-            f"It is not an argument of {getattr(algo_class, '__name__', algo)} and not a zoo key "
-            f"(n_timesteps, n_envs, policy, env_kwargs, normalize, env_wrapper, callback, ...){accepted}"
-        )
-    # Raised while the algorithm (or its policy) was being built from the hyperparameters: the outermost
-    # frame of the model is its constructor (not `learn`, whose errors are not about the config).
-    tb, building = exc.__traceback__, False
-    while tb is not None:
-        if isinstance(tb.tb_frame.f_locals.get("self"), BaseAlgorithm):
-            building = tb.tb_frame.f_code.co_name in ("__init__", "_setup_model")
-            break
-        tb = tb.tb_next
-    if building:
-        return ZooConfigError(
-            f"{where} were rejected by {getattr(algo_class, '__name__', algo)}: {type(exc).__name__}: {exc}"
-        )
-    return None
+    saved_argv, saved_manager = sys.argv, rl_zoo3.train.ExperimentManager
+    if argv is not None:
+        sys.argv = [sys.argv[0], *argv]
+    rl_zoo3.train.ExperimentManager = MacExperimentManager
+    try:
+        yield
+    finally:
+        sys.argv, rl_zoo3.train.ExperimentManager = saved_argv, saved_manager
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    """Run the zoo's ``train`` with FosterAC registered and our default configs."""
+    """Run the zoo's ``train`` with FosterAC registered, our default configs and checks.
+
+    :param argv: the command-line arguments (default ``sys.argv[1:]``).
+    :raises ZooConfigError: the hyperparameters cannot be used (see the module docstring).
+    """
     register()
     import rl_zoo3.train
 
-    arguments = list(sys.argv[1:] if argv is None else argv)
-    try:
-        arguments = with_default_config(arguments)
-    except ZooConfigError as exc:
-        raise SystemExit(f"sb3_mac.train: error: {exc}") from None
-    prepare_optuna_storage(arguments)
-    sys.argv = [sys.argv[0], *arguments]
-    try:
+    with zoo_train_hooks(argv):
         rl_zoo3.train.train()
-    except Exception as exc:
-        clearer = explain_config_error(exc)
-        if clearer is None:
-            raise
-        raise clearer from exc
+
+
+def cli(argv: Sequence[str] | None = None) -> None:
+    """:func:`main` for the command line: a :class:`ZooConfigError` is one error line and exit status 2."""
+    try:
+        main(argv)
+    except ZooConfigError as exc:
+        print(f"sb3_mac.train: error: {_one_line(exc)}", file=sys.stderr)
+        raise SystemExit(2) from None
 
 
 if __name__ == "__main__":
-    main()
+    cli()
