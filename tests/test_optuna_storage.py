@@ -52,6 +52,8 @@ def test_two_workers_share_one_sqlite_study(tmp_path):
         finished[seed] = {int(n) for n in re.findall(r"Trial (\d+) (?:finished|pruned)", text)}
         assert len(finished[seed]) == 2, text[-3000:]
         assert list((tmp_path / "logs" / "foster_ac").glob("report_CameraGrid-v0_2-trials-1000-tpe-median_*.csv"))
+    # The zoo makes a run folder before it optimizes, and trains none in it: it is removed again.
+    assert not list((tmp_path / "logs" / "foster_ac").glob("CameraGrid-v0_*"))
     # Each worker ran its own two trials of the one study.
     assert not finished[1] & finished[2]
     assert finished[1] | finished[2] == {t.number for t in study.trials}
@@ -69,8 +71,8 @@ def test_two_workers_share_one_sqlite_study(tmp_path):
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "Loading from Optuna study..." in proc.stdout
-    run_dir = re.search(r"Saving to (\S+)", proc.stdout).group(1)  # the workers made run folders too
-    model = FosterAC.load(tmp_path / run_dir / "CameraGrid-v0.zip")
+    assert "Saving to logs/foster_ac/CameraGrid-v0_1" in proc.stdout  # the workers left no run folder behind
+    model = FosterAC.load(tmp_path / "logs/foster_ac/CameraGrid-v0_1/CameraGrid-v0.zip")
     assert model.gamma == pytest.approx(chosen.params["gamma"])
     assert model.beta == pytest.approx(chosen.params["beta"])
     assert model.policy.mode == chosen.params["mode"]

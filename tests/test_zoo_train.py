@@ -233,21 +233,57 @@ TINY_ENTRY = "  env_kwargs:\n    grid: [5, 5]\n"
     ("text", "extra", "expected"),
     [
         ("CameraGrid-v0:\n  n_timesteps: 1000\n   policy: [PlaceCellPolicy\n", [], ["is not valid YAML", "line 3"]),
-        ("CameraGrid-v0:\n  policy: 'PlaceCellPolicy'\n", [], ["entry 'CameraGrid-v0'", "lack the required key 'n_timesteps'"]),
+        (
+            "CameraGrid-v0:\n  policy: 'PlaceCellPolicy'\n",
+            [],
+            ["entry 'CameraGrid-v0'", "lack the required key 'n_timesteps'"],
+        ),
         ("CameraGrid-v0:\n  n_timesteps: 1000\n", [], ["entry 'CameraGrid-v0'", "lack the required key 'policy'"]),
-        ("CartPole-v1:\n  n_timesteps: 1000\n", [], ["has no entry for --algo foster_ac --env CameraGrid-v0", "'default'"]),
+        (
+            "CartPole-v1:\n  n_timesteps: 1000\n",
+            [],
+            ["has no entry for --algo foster_ac --env CameraGrid-v0", "'default'"],
+        ),
         ("- 1\n- 2\n", [], ["must map env ids (or 'default') to hyperparameters, got a list"]),
-        ("default:\n  n_timesteps: 1000\n  policy: 'PlaceCellPolicy'\n  gama: 0.5\n", [],
-         ["unknown hyperparameter 'gama'", "from bad.yml (entry 'default')", "did you mean 'gamma'"]),
+        (
+            "default:\n  n_timesteps: 1000\n  policy: 'PlaceCellPolicy'\n  gama: 0.5\n",
+            [],
+            ["unknown hyperparameter 'gama'", "from bad.yml (entry 'default')", "did you mean 'gamma'"],
+        ),
         (HEAD + "  seed: 3\n", [], ["hyperparameter 'seed'", "from bad.yml (entry 'CameraGrid-v0')", "--seed flag"]),
-        (HEAD, ["-params", "bta:3.0"], ["unknown hyperparameter 'bta'", "from -params (applied over bad.yml, entry 'CameraGrid-v0')", "did you mean 'beta'"]),
-        (HEAD + TINY_ENTRY + "  gamma: 3.0\n", [], ["entry 'CameraGrid-v0'", "were rejected by FosterAC", "gamma must be in [0, 1], got 3.0"]),
-        (HEAD + "  env_kwargs:\n    grid: [1, 5]\n", [],
-         ["CameraGrid-v0 rejected the env_kwargs {'grid': [1, 5]}", "entry 'CameraGrid-v0'"]),
+        (
+            HEAD,
+            ["-params", "bta:3.0"],
+            [
+                "unknown hyperparameter 'bta'",
+                "from -params (applied over bad.yml, entry 'CameraGrid-v0')",
+                "did you mean 'beta'",
+            ],
+        ),
+        (
+            HEAD + TINY_ENTRY + "  gamma: 3.0\n",
+            [],
+            ["entry 'CameraGrid-v0'", "were rejected by FosterAC", "gamma must be in [0, 1], got 3.0"],
+        ),
+        (
+            HEAD + "  env_kwargs:\n    grid: [1, 5]\n",
+            [],
+            ["CameraGrid-v0 rejected the env_kwargs {'grid': [1, 5]}", "entry 'CameraGrid-v0'"],
+        ),
     ],
-    ids=["broken-yaml", "missing-n_timesteps", "missing-policy", "no-entry", "not-a-mapping", "unknown-key-in-default",
-         "zoo-flag-key", "unknown-key-in-params", "rejected-value", "rejected-env-kwargs"],
-)  # fmt: skip
+    ids=[
+        "broken-yaml",
+        "missing-n_timesteps",
+        "missing-policy",
+        "no-entry",
+        "not-a-mapping",
+        "unknown-key-in-default",
+        "zoo-flag-key",
+        "unknown-key-in-params",
+        "rejected-value",
+        "rejected-env-kwargs",
+    ],
+)
 def test_malformed_config_errors_name_the_file(tmp_path, monkeypatch, text, extra, expected):
     """In-process (the same ``main`` as ``python -m sb3_mac.train``), to keep the suite fast."""
     from sb3_mac.zoo.train import ZooConfigError, main
@@ -341,8 +377,8 @@ def test_register_shares_one_algos_dict_across_the_zoo():
     import rl_zoo3.utils
 
     from sb3_mac.foster_ac import FosterAC
-    from sb3_mac.zoo.hyperparams_opt import sample_foster_ac_params
     from sb3_mac.zoo import register
+    from sb3_mac.zoo.hyperparams_opt import sample_foster_ac_params
 
     register()
     register()  # idempotent

@@ -72,7 +72,7 @@ def check_grids(model_path: str, env: Any, env_id: str, env_kwargs: dict[str, An
         raise GridMismatchError(
             f"the model {model_path} has a place-cell grid of {expected}, but --env {env_id} with env_kwargs "
             f"{env_kwargs or {}} has grid {env_grid}; replay it on its own grid "
-            f"(--env-kwargs \"grid:{expected}\") or use a model trained on {env_grid}"
+            f'(--env-kwargs "grid:{expected}") or use a model trained on {env_grid}'
         )
 
 
