@@ -136,16 +136,18 @@ def test_enjoy_refuses_a_model_on_another_grid(trained, monkeypatch, capsys):
     assert "Mean reward" in capsys.readouterr().out
 
 
-def test_enjoy_grid_error_is_one_line_on_the_command_line(trained):
+def test_enjoy_grid_error_is_one_line_on_the_command_line(trained, monkeypatch, capsys):
+    """``python -m sb3_mac.enjoy`` runs :func:`sb3_mac.zoo.enjoy.cli` (in-process here, one interpreter start less)."""
+    from sb3_mac.zoo.enjoy import cli
+
     cwd, _ = trained
-    proc = run(
-        ["sb3_mac.enjoy", "--algo", "foster_ac", "--env", "CameraGrid-v0", "-f", "tmp", "--env-kwargs", "grid:(6,6)",
-         "-n", "20", "--no-render"],
-        cwd,
-        check=False,
-    )  # fmt: skip
-    assert proc.returncode == 2
-    assert proc.stderr.strip().splitlines() == [
+    monkeypatch.chdir(cwd)
+    monkeypatch.setattr(sys, "argv", ["enjoy.py"])
+    with pytest.raises(SystemExit) as exit_:
+        cli(["--algo", "foster_ac", "--env", "CameraGrid-v0", "-f", "tmp", "--env-kwargs", "grid:(6,6)", "-n", "20",
+             "--no-render"])  # fmt: skip
+    assert exit_.value.code == 2
+    assert capsys.readouterr().err.splitlines() == [
         f"sb3_mac.enjoy: error: the model {RUN}/CameraGrid-v0.zip has a place-cell grid of (5, 5), but --env "
         "CameraGrid-v0 with env_kwargs {'grid': (6, 6)} has grid (6, 6); replay it on its own grid "
         '(--env-kwargs "grid:(5, 5)") or use a model trained on (6, 6)'

@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
 
@@ -96,3 +98,35 @@ def default_config(algo: str) -> Path | None:
         return None
     path = folder / f"{algo}.yml"
     return path if path.is_file() else None
+
+
+@contextmanager
+def zoo_argv(argv: Sequence[str] | None) -> Iterator[None]:
+    """Within the block, ``sys.argv`` is ``[program, *argv]`` (the zoo's scripts read only ``sys.argv``).
+
+    :param argv: the arguments without the program name; None leaves ``sys.argv`` as it is.
+    """
+    saved = sys.argv
+    if argv is not None:
+        sys.argv = [sys.argv[0], *argv]
+    try:
+        yield
+    finally:
+        sys.argv = saved
+
+
+def run_as_cli(
+    main: Callable[[Sequence[str] | None], None],
+    prog: str,
+    errors: type[Exception] | tuple[type[Exception], ...],
+    argv: Sequence[str] | None = None,
+) -> None:
+    """Run ``main(argv)``; an error of type ``errors`` is one ``<prog>: error: ...`` line and exit status 2.
+
+    The way argparse reports a usage error, instead of a traceback.
+    """
+    try:
+        main(argv)
+    except errors as exc:
+        print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        raise SystemExit(2) from None

@@ -20,12 +20,11 @@ grid (e.g. PPO's ``MlpPolicy``) and envs without a ``grid`` attribute are not ch
 from __future__ import annotations
 
 import inspect
-import sys
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any
 
-from sb3_mac.zoo import register
+from sb3_mac.zoo import register, run_as_cli, zoo_argv
 
 # Stand-ins for the pickled schedules, so reading a zip's data never needs their code (as the zoo's enjoy does).
 _CUSTOM_OBJECTS = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": lambda _: 0.0}
@@ -108,14 +107,12 @@ def zoo_enjoy_hooks(argv: Sequence[str] | None = None) -> Iterator[None]:
                 raise
         return env
 
-    saved = sys.argv, real_get_model_path, real_create_test_env
-    if argv is not None:
-        sys.argv = [sys.argv[0], *argv]
     rl_zoo3.enjoy.get_model_path, rl_zoo3.enjoy.create_test_env = get_model_path, create_test_env
     try:
-        yield
+        with zoo_argv(argv):
+            yield
     finally:
-        sys.argv, rl_zoo3.enjoy.get_model_path, rl_zoo3.enjoy.create_test_env = saved
+        rl_zoo3.enjoy.get_model_path, rl_zoo3.enjoy.create_test_env = real_get_model_path, real_create_test_env
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -135,11 +132,7 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 def cli(argv: Sequence[str] | None = None) -> None:
     """:func:`main` for the command line: a :class:`GridMismatchError` is one error line and exit status 2."""
-    try:
-        main(argv)
-    except GridMismatchError as exc:
-        print(f"sb3_mac.enjoy: error: {exc}", file=sys.stderr)
-        raise SystemExit(2) from None
+    run_as_cli(main, "sb3_mac.enjoy", GridMismatchError, argv)
 
 
 if __name__ == "__main__":

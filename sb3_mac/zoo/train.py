@@ -44,7 +44,6 @@ import inspect
 import os
 import random
 import shutil
-import sys
 import time
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
@@ -55,7 +54,15 @@ import yaml
 from rl_zoo3.exp_manager import ExperimentManager
 from rl_zoo3.utils import get_latest_run_id
 
-from sb3_mac.zoo import CONFIG_DIR_VARIABLE, OUR_ENV_IDS, default_config, register, zoo_config_dir
+from sb3_mac.zoo import (
+    CONFIG_DIR_VARIABLE,
+    OUR_ENV_IDS,
+    default_config,
+    register,
+    run_as_cli,
+    zoo_argv,
+    zoo_config_dir,
+)
 
 #: Hyperparameter keys the zoo consumes itself (and removes) before it calls the algorithm's
 #: constructor: those ``ExperimentManager`` deletes from the hyperparameters in rl_zoo3 2.9
@@ -202,10 +209,6 @@ def holds_nothing_of_value(run_folder: str | Path, params_path: str | Path) -> b
             continue
         return False
     return True
-
-
-def _one_line(text: str) -> str:
-    return " ".join(str(text).split())
 
 
 class MacExperimentManager(ExperimentManager):
@@ -423,14 +426,13 @@ def zoo_train_hooks(argv: Sequence[str] | None = None) -> Iterator[None]:
     """
     import rl_zoo3.train
 
-    saved_argv, saved_manager = sys.argv, rl_zoo3.train.ExperimentManager
-    if argv is not None:
-        sys.argv = [sys.argv[0], *argv]
+    saved_manager = rl_zoo3.train.ExperimentManager
     rl_zoo3.train.ExperimentManager = MacExperimentManager
     try:
-        yield
+        with zoo_argv(argv):
+            yield
     finally:
-        sys.argv, rl_zoo3.train.ExperimentManager = saved_argv, saved_manager
+        rl_zoo3.train.ExperimentManager = saved_manager
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -448,11 +450,7 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 def cli(argv: Sequence[str] | None = None) -> None:
     """:func:`main` for the command line: a :class:`ZooConfigError` is one error line and exit status 2."""
-    try:
-        main(argv)
-    except ZooConfigError as exc:
-        print(f"sb3_mac.train: error: {_one_line(exc)}", file=sys.stderr)
-        raise SystemExit(2) from None
+    run_as_cli(main, "sb3_mac.train", ZooConfigError, argv)
 
 
 if __name__ == "__main__":
