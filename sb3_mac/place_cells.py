@@ -1,13 +1,20 @@
 """The Gaussian place-cell layer (Eq. 1), for FosterAC and as an SB3 features extractor.
 
-:class:`PlaceCells` is the numpy layer that FosterAC's online update uses;
-:class:`PlaceCellExtractor` is the same layer as a ``BaseFeaturesExtractor``, so PPO,
-A2C and DQN can learn over exactly the features FosterAC sees::
+:class:`PlaceCellGeometry` is where the cells sit (a regular grid over a Box) and the one
+nearest-cell rule, :func:`nearest_cell`, that finds Table 1's most active cell. The numpy
+layer :class:`PlaceCells`, the torch :class:`PlaceCellExtractor` and FosterAC's winner-mode
+step (:mod:`sb3_mac.foster_ac.winner_step`) all read that one frozen object and run that one
+rule, so they always pick the same cell. :class:`PlaceCellExtractor` lets PPO, A2C and DQN
+learn over exactly the features FosterAC sees::
 
     PPO("MlpPolicy", env, policy_kwargs=dict(
         features_extractor_class=PlaceCellExtractor,
         features_extractor_kwargs=dict(grid=(9, 7), mode="population"),
     ))
+
+The cells tile the observation box and nothing outside it: an observation that is not
+finite or lies outside ``[low, high]`` is refused with a ValueError (it is compared with
+the bounds in float64, so an observation of the box's own dtype exactly on a bound is inside).
 """
 
 from __future__ import annotations
@@ -15,13 +22,20 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
+from sb3_mac.jit import jit
+
+#: The place-cell layer's modes: a one-hot of the most active cell (the paper's Table 1), or every cell's firing rate.
 MODES = ("winner", "population")
+
+#: The rows of :attr:`PlaceCellGeometry.table`, the form in which :func:`nearest_cell` reads the geometry.
+LOW, HIGH, INV_SPACING, OFFSET, LAST, STRIDE = range(6)
 
 
 def place_cell_firing(p: np.ndarray, centres: np.ndarray, sigma: np.ndarray | float) -> np.ndarray:
@@ -35,6 +49,40 @@ def place_cell_firing(p: np.ndarray, centres: np.ndarray, sigma: np.ndarray | fl
     """
     scaled = (p[:, None, :] - centres[None, :, :]) / sigma
     return np.exp(-0.5 * np.einsum("ncd,ncd->nc", scaled, scaled))
+
+
+@jit
+def nearest_cell(p: np.ndarray, table: np.ndarray) -> int:
+    """Table 1's "State Space unit with the highest activation" for one observation: the index of the nearest centre.
+
+    On a regular grid with one sigma per axis the Gaussian of Eq. 1 is separable, so its
+    most active cell is the nearest centre along each axis: ``ceil(x / spacing - 0.5)``
+    from the low bound (a point exactly midway goes to the lower cell, as ``argmax``'s
+    first maximum does), then the row-major index. The same as ``argmax_i f_i(p)``, in
+    O(obs_dim) instead of O(n_cells).
+
+    :param p: one observation, ``(obs_dim,)``.
+    :param table: :attr:`PlaceCellGeometry.table`.
+    :return: the cell's index, or -1 if ``p`` is not finite or lies outside ``[low, high]``.
+    """
+    index = 0
+    for d in range(p.shape[0]):
+        x = np.float64(p[d])  # np.float64, not float: numba keeps a float32 as float32
+        if not table[LOW, d] <= x <= table[HIGH, d]:  # also refuses NaN
+            return -1
+        nearest = min(max(math.ceil(x * table[INV_SPACING, d] - table[OFFSET, d]), 0), int(table[LAST, d]))
+        index += nearest * int(table[STRIDE, d])
+    return index
+
+
+@jit
+def _nearest_cells(observations: np.ndarray, table: np.ndarray, out: np.ndarray) -> int:
+    """:func:`nearest_cell` for each row into ``out``; the first refused row, or -1 if none."""
+    for i in range(observations.shape[0]):
+        out[i] = nearest_cell(observations[i], table)
+        if out[i] < 0:
+            return i
+    return -1
 
 
 def _check_box(observation_space: spaces.Space) -> spaces.Box:
@@ -66,17 +114,105 @@ def check_place_cell_grid(grid: int | Sequence[int], obs_dim: int) -> tuple[int,
     return tuple(int(v) for v in values)
 
 
-class PlaceCells:
-    """A regular grid of Gaussian place cells over a Box observation space (Eq. 1).
+@dataclass(frozen=True, eq=False)
+class PlaceCellGeometry:
+    """Where the place cells sit: a regular grid over a Box, with :func:`nearest_cell` to find the most active one.
 
     The centres ``s_i`` tile the box from ``low`` to ``high`` inclusive, so with the
-    paper's normalised observations and ``grid`` equal to the env's grid, each cell
-    sits exactly on one simulator node. Cells are numbered row-major with the first
-    dimension fastest: for a 2-D grid ``(gx, gy)`` cell ``(x, y)`` is index
-    ``y * gx + x``.
+    paper's normalised observations and ``grid`` equal to the env's grid, each cell sits
+    exactly on one simulator node. Cells are numbered row-major with the first dimension
+    fastest: for a 2-D grid ``(gx, gy)`` cell ``(x, y)`` is index ``y * gx + x``. Every
+    array is read-only. Build it with :meth:`from_box`.
+
+    :param grid: cells per observation dimension.
+    :param low: the box's low bound, ``(obs_dim,)`` float64.
+    :param high: the box's high bound, ``(obs_dim,)`` float64.
+    :param spacing: the distance between neighbouring centres, ``(high - low) / (grid - 1)``.
+    :param strides: how far the cell index moves per step along each axis, ``(obs_dim,)`` int64.
+    :param centres: the centres ``s_i``, ``(n_cells, obs_dim)`` float64.
+    :param table: the same geometry as :func:`nearest_cell` reads it, ``(6, obs_dim)`` float64:
+        rows ``LOW``, ``HIGH``, ``INV_SPACING`` (``1 / spacing``), ``OFFSET`` (``low / spacing + 0.5``),
+        ``LAST`` (``grid - 1``) and ``STRIDE``.
+    """
+
+    grid: tuple[int, ...]
+    low: np.ndarray
+    high: np.ndarray
+    spacing: np.ndarray
+    strides: np.ndarray
+    centres: np.ndarray
+    table: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in ("low", "high", "spacing", "strides", "centres", "table"):
+            getattr(self, name).flags.writeable = False
+
+    @classmethod
+    def from_box(cls, observation_space: spaces.Space, grid: int | Sequence[int]) -> PlaceCellGeometry:
+        """The geometry of ``grid`` cells tiling a 1-D Box with finite bounds.
+
+        :param observation_space: the Box to tile.
+        :param grid: cells per observation dimension (an int means the same for every dimension).
+        """
+        box = _check_box(observation_space)
+        grid = check_place_cell_grid(grid, box.shape[0])
+        low, high = box.low.astype(np.float64), box.high.astype(np.float64)
+        spacing = (high - low) / (np.array(grid) - 1)
+        axes = [np.linspace(lo, hi, g) for lo, hi, g in zip(low, high, grid)]
+        mesh = np.meshgrid(*axes[::-1], indexing="ij")  # last dimension slowest
+        centres = np.stack([m.ravel() for m in mesh[::-1]], axis=1)
+        strides = np.cumprod([1, *grid[:-1]]).astype(np.int64)
+        inv_spacing = 1.0 / spacing
+        last = np.array(grid, np.float64) - 1
+        table = np.stack([low, high, inv_spacing, low * inv_spacing + 0.5, last, strides.astype(np.float64)])
+        return cls(grid, low, high, spacing, strides, centres, table)
+
+    @property
+    def n_cells(self) -> int:
+        """The number of place cells."""
+        return int(np.prod(self.grid))
+
+    def as_batch(self, observations: np.ndarray) -> np.ndarray:
+        """``observations`` as a contiguous float batch ``(n, obs_dim)``, or a ValueError naming the wrong shape.
+
+        :param observations: ``(n, obs_dim)`` or one observation ``(obs_dim,)``.
+        """
+        observations = np.asarray(observations)
+        if observations.dtype not in (np.float32, np.float64):
+            observations = observations.astype(np.float64)
+        obs_dim = len(self.grid)
+        if observations.shape[-1:] != (obs_dim,):
+            raise ValueError(f"observations must have shape (n, {obs_dim}), got {observations.shape}")
+        return np.ascontiguousarray(observations.reshape(-1, obs_dim))
+
+    def nearest_cells(self, observations: np.ndarray) -> np.ndarray:
+        """The most active cell of each observation (:func:`nearest_cell`), ``(n,)`` int64.
+
+        :param observations: ``(n, obs_dim)`` or one observation ``(obs_dim,)``.
+        :raises ValueError: naming the observation, if one is not finite or lies outside the box.
+        """
+        observations = self.as_batch(observations)
+        cells = np.empty(len(observations), dtype=np.int64)
+        refused = _nearest_cells(observations, self.table, cells)
+        if refused >= 0:
+            raise self.refusal(observations[refused], refused)
+        return cells
+
+    def refusal(self, observation: np.ndarray, row: int) -> ValueError:
+        """The error for an observation that :func:`nearest_cell` refuses: what it is and what was expected."""
+        if not np.all(np.isfinite(observation)):
+            return ValueError(f"observations must be finite, got {observation.tolist()} (row {row} of the batch)")
+        return ValueError(
+            f"observation {observation.tolist()} (row {row} of the batch) lies outside the observation box: "
+            f"the place cells tile low <= p <= high with low={self.low.tolist()} and high={self.high.tolist()}"
+        )
+
+
+class PlaceCells:
+    """A regular grid of Gaussian place cells over a Box observation space (Eq. 1), in numpy.
 
     :param observation_space: a 1-D ``Box`` with finite bounds.
-    :param grid: cells per observation dimension.
+    :param grid: cells per observation dimension (see :class:`PlaceCellGeometry`).
     :param sigma: the Gaussian's standard deviation in observation units, a scalar or one
         per dimension; default: the node spacing, ``(high - low) / (grid - 1)`` per dimension.
     :param mode: ``"winner"``, a one-hot of the most active cell (the paper's Table 1), or
@@ -90,82 +226,71 @@ class PlaceCells:
         sigma: float | Sequence[float] | None = None,
         mode: str = "winner",
     ) -> None:
-        box = _check_box(observation_space)
-        self.grid = check_place_cell_grid(grid, box.shape[0])
+        #: Where the cells sit, shared with the torch extractor and FosterAC's winner-mode step.
+        self.geometry = PlaceCellGeometry.from_box(observation_space, grid)
         if mode not in MODES:
             raise ValueError(f"place-cell mode must be one of {MODES}, got {mode!r}")
         self.mode = mode
-        low, high = box.low.astype(np.float64), box.high.astype(np.float64)
-        spacing = (high - low) / (np.array(self.grid) - 1)
-        if sigma is None:
-            sigma_arr = spacing
-        else:
-            sigma_arr = np.broadcast_to(np.asarray(sigma, dtype=np.float64), spacing.shape).copy()
-            if not np.all(np.isfinite(sigma_arr)) or np.any(sigma_arr <= 0):
-                raise ValueError(f"sigma must be > 0 (a scalar or one per dimension), got {sigma!r}")
-        self.sigma = sigma_arr
-        axes = [np.linspace(lo, hi, g) for lo, hi, g in zip(low, high, self.grid)]
-        mesh = np.meshgrid(*axes[::-1], indexing="ij")  # last dimension slowest
-        self.centres = np.stack([m.ravel() for m in mesh[::-1]], axis=1)
-        self.n_cells = int(np.prod(self.grid))
-        self._inv_spacing = 1.0 / spacing
-        self._offset = low * self._inv_spacing + 0.5
-        self._max_index = np.array(self.grid, dtype=np.float64) - 1
-        self._strides = np.cumprod([1, *self.grid[:-1]]).astype(np.float64)  # exact for any realistic grid
-        self._rows = np.arange(1)
+        self.sigma = self.geometry.spacing.copy() if sigma is None else _check_sigma(sigma, len(self.grid))
+
+    @property
+    def grid(self) -> tuple[int, ...]:
+        """Cells per observation dimension."""
+        return self.geometry.grid
+
+    @property
+    def centres(self) -> np.ndarray:
+        """The centres ``s_i``, ``(n_cells, obs_dim)``."""
+        return self.geometry.centres
+
+    @property
+    def n_cells(self) -> int:
+        """The number of place cells."""
+        return self.geometry.n_cells
 
     def __call__(self, observations: np.ndarray) -> np.ndarray:
-        """The layer's output for a batch, ``(n_envs, n_cells)``: Eq. 1, then winner-take-all in ``"winner"`` mode.
+        """The layer's output for a batch, ``(n, n_cells)``: Eq. 1, then winner-take-all in ``"winner"`` mode.
 
-        :param observations: ``(n_envs, obs_dim)`` (or one observation, ``(obs_dim,)``).
+        :param observations: ``(n, obs_dim)`` (or one observation, ``(obs_dim,)``), inside the box.
         """
-        observations = self.checked(observations)
+        observations = self.geometry.as_batch(observations)
+        cells = self.geometry.nearest_cells(observations)  # in population mode too: it refuses bad observations
         if self.mode == "population":
-            return place_cell_firing(observations, self.centres, self.sigma)
+            return place_cell_firing(observations.astype(np.float64), self.centres, self.sigma)
         one_hot = np.zeros((len(observations), self.n_cells))
-        if len(self._rows) != len(observations):
-            self._rows = np.arange(len(observations))
-        one_hot[self._rows, self.winner(observations)] = 1.0
+        one_hot[np.arange(len(observations)), cells] = 1.0
         return one_hot
 
-    def checked(self, observations: np.ndarray) -> np.ndarray:
-        """``observations`` as a finite float64 batch ``(n_envs, obs_dim)``, or a ValueError saying what is wrong.
-
-        :param observations: ``(n_envs, obs_dim)`` (or one observation, ``(obs_dim,)``).
-        """
-        observations = np.asarray(observations, dtype=np.float64)
-        obs_dim = len(self.grid)
-        if observations.shape[-1:] != (obs_dim,):
-            raise ValueError(f"observations must have shape (n, {obs_dim}), got {observations.shape}")
-        observations = observations.reshape(-1, obs_dim)
-        if not math.isfinite(observations.sum()):
-            raise ValueError(f"observations must be finite, got {observations.tolist()}")
-        return observations
-
     def winner(self, observations: np.ndarray) -> np.ndarray:
-        """The index of the most active cell for each observation, ``(n_envs,)`` int.
+        """The index of the most active cell for each observation, ``(n,)`` int64: ``argmax_i f_i(p)`` of Eq. 1.
 
-        The same as ``argmax_i f_i(p)`` of Eq. 1 (Table 1's "unit with the highest
-        activation"), computed in O(1) per observation: on a regular grid with one
-        sigma per axis the Gaussian is separable, so its peak is the nearest centre
-        along each axis. A point exactly midway between two centres goes to the lower
-        one, as ``argmax`` (first maximum) does.
+        :param observations: ``(n, obs_dim)`` (or one observation), inside the box.
         """
-        # ceil(x - 0.5) per axis, so ties go down; clamped to the grid; then the row-major index.
-        # Written as explicit in-place ufunc calls: this runs at every FosterAC step.
-        nearest = np.multiply(observations, self._inv_spacing)
-        np.subtract(nearest, self._offset, out=nearest)
-        np.ceil(nearest, out=nearest)
-        np.maximum(nearest, 0.0, out=nearest)
-        np.minimum(nearest, self._max_index, out=nearest)
-        return np.dot(nearest, self._strides).astype(np.intp)
+        return self.geometry.nearest_cells(observations)
+
+
+def _check_sigma(sigma: float | Sequence[float], obs_dim: int) -> np.ndarray:
+    """``sigma`` as ``(obs_dim,)`` float64, or a ValueError saying what a sigma must be."""
+    expected = f"sigma must be a number > 0 or {obs_dim} of them (one per observation dimension), got {sigma!r}"
+    try:
+        values = np.asarray(sigma, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(expected) from None
+    if values.ndim == 0:
+        values = np.full(obs_dim, float(values))
+    if values.shape != (obs_dim,) or not np.all(np.isfinite(values)) or np.any(values <= 0):
+        raise ValueError(expected)
+    return values
 
 
 class PlaceCellExtractor(BaseFeaturesExtractor):
     """Gaussian place cells (Eq. 1) as an SB3 features extractor.
 
     ``features_dim`` is the number of cells. It has no trainable parameters; the
-    centres and widths are buffers, so they are saved with the policy.
+    centres and widths are buffers, so they are saved with the policy. In ``"winner"``
+    mode the one-hot comes from :func:`nearest_cell` run on a CPU copy of the batch (a
+    one-hot has no gradient to keep), so it is the very cell FosterAC's learner picks.
+    Both modes refuse observations outside the box, as :class:`PlaceCells` does.
 
     :param observation_space: a 1-D ``Box`` with finite bounds.
     :param grid: cells per observation dimension; default 10 per dimension.
@@ -184,23 +309,17 @@ class PlaceCellExtractor(BaseFeaturesExtractor):
         super().__init__(observation_space, features_dim=cells.n_cells)
         #: The numpy twin of this layer (FosterAC's online update uses it).
         self.cells = cells
+        self.geometry = cells.geometry
         self.grid = cells.grid
         self.mode = cells.mode
-        self.register_buffer("centres", th.as_tensor(cells.centres, dtype=th.float32))
-        self.register_buffer("sigma", th.as_tensor(cells.sigma, dtype=th.float32))
-        # For "winner" mode: the same nearest-centre rule as PlaceCells.winner, in float64,
-        # so that the torch and numpy layers pick the same cell, ties included.
-        self.register_buffer("offset", th.as_tensor(cells._offset, dtype=th.float64), persistent=False)
-        self.register_buffer("inv_spacing", th.as_tensor(cells._inv_spacing, dtype=th.float64), persistent=False)
-        self.register_buffer("max_index", th.as_tensor(cells._max_index, dtype=th.float64), persistent=False)
-        self.register_buffer("strides", th.as_tensor(cells._strides, dtype=th.int64), persistent=False)
+        self.register_buffer("centres", th.as_tensor(cells.centres.astype(np.float32)))
+        self.register_buffer("sigma", th.as_tensor(cells.sigma.astype(np.float32)))
 
     def forward(self, observations: th.Tensor) -> th.Tensor:
         observations = observations.flatten(1)
+        winners = self.geometry.nearest_cells(observations.detach().cpu().numpy())  # refuses bad observations
         if self.mode == "winner":
-            nearest = th.ceil(observations.double() * self.inv_spacing - self.offset)  # as PlaceCells.winner
-            nearest = th.minimum(th.clamp(nearest, min=0), self.max_index).long()
-            winner = nearest @ self.strides
-            return th.nn.functional.one_hot(winner, self.features_dim).to(th.float32)
+            winners = th.as_tensor(winners, device=observations.device)
+            return th.nn.functional.one_hot(winners, self.features_dim).to(th.float32)
         scaled = (observations.float()[:, None, :] - self.centres[None]) / self.sigma
         return th.exp(-0.5 * (scaled * scaled).sum(dim=-1))  # Eq. 1

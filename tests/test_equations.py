@@ -11,13 +11,10 @@ from sb3_mac.foster_ac.equations import (
     PAPER_BETA,
     action_probabilities,
     actor_activations,
-    actor_activations_winner,
     actor_update,
-    actor_update_winner,
     critic,
     critic_update,
-    critic_update_winner,
-    critic_winner,
+    lost_landmark_update,
     place_cell_firing,
     sample_action,
     td_error,
@@ -226,57 +223,19 @@ def test_sample_action_frequencies_match_probabilities():
     np.testing.assert_allclose(freq, ROULETTE_P, atol=0.01)
 
 
-# --------------------------------------- Eq. 2, 4, 5, 7 for one-hot (winner) firing
+# ------------------------------------------------------------------ the lost-landmark rule
 
 
-def one_hot(winners, n_cells):
-    f = np.zeros((len(winners), n_cells))
-    f[np.arange(len(winners)), winners] = 1.0
-    return f
-
-
-def test_critic_winner_by_hand_and_as_dense():
-    w = np.array([0.1, -0.4, 0.9, 0.25])
-    winners = np.array([2, 0, 2])
-    np.testing.assert_array_equal(critic_winner(w, winners), [0.9, 0.1, 0.9])
-    np.testing.assert_array_equal(critic_winner(w, winners), critic(w, one_hot(winners, 4)))
-
-
-def test_actor_activations_winner_by_hand_and_as_dense():
-    z = np.arange(12.0).reshape(3, 4)  # 3 actions x 4 cells
-    winners = np.array([1, 3])
-    np.testing.assert_array_equal(actor_activations_winner(z, winners), [[1.0, 5.0, 9.0], [3.0, 7.0, 11.0]])
-    np.testing.assert_array_equal(actor_activations_winner(z, winners), actor_activations(z, one_hot(winners, 4)))
-
-
-def test_critic_update_winner_sums_envs_sharing_a_cell():
-    w = np.array([0.0, 1.0, 2.0])
-    # envs 0 and 2 share cell 1: w_1 += 0.5 * (0.2 + 0.4); env 1: w_0 += 0.5 * -1.
-    critic_update_winner(w, 0.5, np.array([0.2, -1.0, 0.4]), np.array([1, 0, 1]))
-    np.testing.assert_allclose(w, [-0.5, 1.3, 2.0], rtol=1e-12)
-
-
-def test_actor_update_winner_changes_only_chosen_action_at_active_cell():
+def test_lost_landmark_update_lowers_the_not_executed_actions_weights():
     z = np.zeros((4, 3))
-    # env 0: action 2 at cell 1; env 1: action 2 at cell 1 too (summed); env 2: action 0 at cell 2.
-    actor_update_winner(z, 0.25, np.array([0.4, 0.4, -2.0]), np.array([1, 1, 2]), np.array([2, 2, 0]))
-    expected = np.zeros((4, 3))
-    expected[2, 1] = 0.25 * 0.8
-    expected[0, 2] = 0.25 * -2.0
-    np.testing.assert_allclose(z, expected, rtol=1e-12)
+    # env 0 lost action 2 at firing rates (0, 1, 0.5); env 1 lost action 2 too (both count); env 2 lost action 0.
+    f = np.array([[0.0, 1.0, 0.5], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    out = lost_landmark_update(z, 0.1, f, np.array([2, 2, 0]))
+    assert out is z
+    np.testing.assert_allclose(z, [[0.0, 0.0, -0.1], [0.0, 0.0, 0.0], [-0.1, -0.1, -0.05], [0.0, 0.0, 0.0]])
 
 
-def test_winner_updates_match_dense_updates():
-    rng = np.random.default_rng(0)
-    n_envs, n_cells, n_actions = 6, 10, 4
-    winners = rng.integers(0, n_cells, n_envs)
-    actions = rng.integers(0, n_actions, n_envs)
-    delta = rng.normal(size=n_envs)
-    w, z = rng.normal(size=n_cells), rng.normal(size=(n_actions, n_cells))
-    w_dense, z_dense = w.copy(), z.copy()
-    critic_update_winner(w, 0.3, delta, winners)
-    actor_update_winner(z, 0.7, delta, winners, actions)
-    critic_update(w_dense, 0.3, delta, one_hot(winners, n_cells))
-    actor_update(z_dense, 0.7, delta, one_hot(winners, n_cells), np.eye(n_actions)[actions])
-    np.testing.assert_allclose(w, w_dense, rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(z, z_dense, rtol=1e-12, atol=1e-15)
+def test_lost_landmark_update_with_no_lost_env_changes_nothing():
+    z = np.ones((4, 3))
+    lost_landmark_update(z, 0.1, np.zeros((0, 3)), np.zeros(0, dtype=int))
+    np.testing.assert_array_equal(z, np.ones((4, 3)))

@@ -4,16 +4,21 @@ save/load, determinism, learning, callbacks, logging and bad input."""
 from __future__ import annotations
 
 import glob
+import io
 import math
 import os
 import warnings
+import zipfile
 
 import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
 from gymnasium import spaces
+from rl_zoo3.utils import linear_schedule
+from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import (
+    BaseCallback,
     CallbackList,
     CheckpointCallback,
     EvalCallback,
@@ -25,10 +30,24 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 import mac_envs  # noqa: F401  (registers the envs)
 from mac_envs import CameraGridEnv
+from sb3_mac import place_cells as place_cells_module
 from sb3_mac.callbacks import ExhaustiveEvalCallback
 from sb3_mac.evaluation import evaluate_exhaustive
-from sb3_mac.foster_ac import FosterAC
+from sb3_mac.foster_ac import FosterAC, winner_step
+from sb3_mac.foster_ac.equations import (
+    action_probabilities,
+    actor_activations,
+    actor_update,
+    critic,
+    critic_update,
+    lost_landmark_update,
+    place_cell_firing,
+    sample_action,
+    td_error,
+    winner_take_all,
+)
 from sb3_mac.foster_ac.policies import PlaceCellPolicy
+from sb3_mac.foster_ac.winner_step import STAT_STEPS
 
 # CameraGrid actions (Fig. 9): 0 tilt up (y+1), 1 tilt down (y-1), 2 pan left (x+1), 3 pan right (x-1).
 TILT_UP, TILT_DOWN, PAN_LEFT, PAN_RIGHT = 0, 1, 2, 3
@@ -41,10 +60,20 @@ SURE = 20.0
 ACTOR_LR, CRITIC_LR, GAMMA = 0.3, 0.5, 0.9
 
 
-@pytest.fixture(autouse=True, params=["compiled", "numpy"])
+def use_plain_python(monkeypatch):
+    """Swap the numba-compiled functions (winner step, nearest-cell rule) for their plain Python originals."""
+    for module in (place_cells_module, winner_step):
+        for name, function in vars(module).copy().items():
+            if hasattr(function, "py_func"):
+                monkeypatch.setattr(module, name, function.py_func)
+
+
+@pytest.fixture(autouse=True, params=["jitted", "python"])
 def step_implementation(request, monkeypatch):
-    """Every test runs twice: winner mode's compiled Table-1 step, and the numpy functions."""
-    monkeypatch.setattr(FosterAC, "compiled_step", request.param == "compiled")
+    """Every test runs twice: with winner mode's step compiled by numba, and as the same functions in plain Python
+    (what runs where numba is not installed)."""
+    if request.param == "python":
+        use_plain_python(monkeypatch)
     return request.param
 
 
@@ -336,9 +365,9 @@ def test_save_load_round_trip(tmp_path, policy_kwargs):
     assert loaded.policy.mode == model.policy.mode
     assert (loaded.gamma, loaded.beta, loaded.lost_penalty) == (0.7, 2.0, 0.2)
     np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], actions)
-    np.testing.assert_allclose(
-        loaded.policy.critic_value(th.as_tensor(obs)).numpy(), model.policy.critic_value(th.as_tensor(obs)).numpy()
-    )
+    values = model.policy.predict_values(th.as_tensor(obs))
+    assert values.shape == (len(obs), 1)
+    np.testing.assert_array_equal(loaded.policy.predict_values(th.as_tensor(obs)).numpy(), values.numpy())
 
     # Further learning works and changes the loaded weights.
     before = weights(loaded)
@@ -534,7 +563,7 @@ def test_tensorboard_logging(tmp_path):
         "rollout/ep_rew_mean",
         "rollout/ep_len_mean",
         "time/fps",
-        "train/td_error",
+        "train/abs_td_error",
         "train/critic_value",
         "train/entropy",
         "train/lost_actions",
@@ -556,32 +585,37 @@ def test_tensorboard_logging(tmp_path):
 class TinyEnv(gym.Env):
     """A two-step env with a configurable action space and observations (NaN on demand)."""
 
-    def __init__(self, action_space=None, nan_at_reset=False, nan_at_step=False, observation_space=None):
+    def __init__(
+        self, action_space=None, nan_at_reset=False, nan_at_step=False, observation_space=None, outside_at_step=False
+    ):
         self.observation_space = observation_space or spaces.Box(0.0, 1.0, (2,), np.float32)
         self.action_space = action_space or spaces.Discrete(4)
-        self.nan_at_reset, self.nan_at_step = nan_at_reset, nan_at_step
+        self.nan_at_reset, self.nan_at_step, self.outside_at_step = nan_at_reset, nan_at_step, outside_at_step
 
-    def _obs(self, nan):
+    def _obs(self, nan, outside=False):
         if isinstance(self.observation_space, spaces.Discrete):
             return 0
-        return np.array([np.nan if nan else 0.5, 0.5], dtype=np.float32)
+        obs = np.array([np.nan if nan else 0.5, 0.5], dtype=np.float32)
+        return obs * 10 + 5 if outside else obs  # the issue's o * 10 + 5: [10, 10], outside the [0, 1] box
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
         return self._obs(self.nan_at_reset), {}
 
     def step(self, action):
-        return self._obs(self.nan_at_step), 0.0, False, False, {}
+        return self._obs(self.nan_at_step, self.outside_at_step), 0.0, False, False, {}
 
 
+# FosterAC declares supported_action_spaces=(Discrete,) to SB3's BaseAlgorithm, as PPO and DQN do: SB3 then refuses
+# any other action space with its own AssertionError, which names both.
 def test_box_action_space_rejected_pendulum():
-    with pytest.raises(ValueError, match=r"Discrete.*Box"):
+    with pytest.raises(AssertionError, match=r"only supports.*Discrete.*Box"):
         FosterAC("PlaceCellPolicy", "Pendulum-v1")
 
 
 def test_box_action_space_rejected_tiny_env():
     box = spaces.Box(-1.0, 1.0, (2,), np.float32)
-    with pytest.raises(ValueError, match=r"Discrete.*Box\(-1\.0, 1\.0, \(2,\)"):
+    with pytest.raises(AssertionError, match=r"only supports.*Discrete.*Box\(-1\.0, 1\.0, \(2,\)"):
         FosterAC("PlaceCellPolicy", TinyEnv(action_space=box))
     with pytest.raises(ValueError, match=r"Discrete.*Box"):
         PlaceCellPolicy(spaces.Box(0.0, 1.0, (2,), np.float32), box)
@@ -646,6 +680,11 @@ def test_bad_grid(grid):
         (dict(learning_rate=0.0), r"learning_rate must be > 0.*got 0\.0"),
         (dict(critic_learning_rate=-1.0), r"critic_learning_rate must be > 0.*got -1\.0"),
         (dict(policy_kwargs=dict(beta=1.0)), r"beta is a FosterAC argument"),
+        (dict(learning_rate=float("inf")), r"learning_rate must be > 0 and finite.*got inf"),
+        (dict(learning_rate=float("nan")), r"learning_rate must be > 0 and finite.*got nan"),
+        (dict(critic_learning_rate=float("inf")), r"critic_learning_rate must be > 0 and finite.*got inf"),
+        (dict(learning_rate="0.1"), r"learning_rate must be a number > 0 or a schedule.*got '0\.1' of type str"),
+        (dict(critic_learning_rate=None), r"critic_learning_rate must be a number > 0 or a schedule.*got None"),
     ],
 )
 def test_bad_hyperparameters(kwargs, name):
@@ -673,12 +712,13 @@ def test_divergence_raises_a_clear_error():
         model.learn(20_000)
 
 
-def test_training_statistics_stay_bounded_without_dumps():
-    # With log_interval=None nothing is ever dumped; the per-step statistics must not grow without bound.
-    model = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), seed=0)
-    model.learn(5000, log_interval=None)
-    assert len(model._stats) < 1024
-    assert model._stat_sums[0] + len(model._stats) == 5000
+@pytest.mark.parametrize("mode", ["winner", "population"])
+def test_training_statistics_are_running_sums_without_dumps(mode):
+    # With log_interval=None nothing is ever dumped; the statistics are sums, so they take no more memory.
+    model = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), seed=0, policy_kwargs=dict(mode=mode))
+    model.learn(3000, log_interval=None).learn(2000, log_interval=None, reset_num_timesteps=False)
+    assert model._learn_state.stats.shape == (5,)
+    assert model._learn_state.stats[STAT_STEPS] == 5000
 
 
 def test_non_finite_weights_raise_a_clear_error_and_keep_the_weights():
@@ -695,19 +735,28 @@ def test_non_finite_weights_raise_a_clear_error_and_keep_the_weights():
     np.testing.assert_array_equal(z_after, z.astype(np.float32))
 
 
-def test_the_compiled_step_is_used_in_winner_mode(step_implementation):
-    from sb3_mac.foster_ac import winner_step
-
-    model = hand_model().learn(10)
-    assert model._compiled is (step_implementation == "compiled" and winner_step.AVAILABLE)
-    population = hand_model(policy_kwargs=dict(mode="population")).learn(10)
-    assert population._compiled is False
+# ------------------------------------------------- one winner-mode implementation
 
 
-def train_9x7(n_envs, steps, compiled, split=False):
-    FosterAC.compiled_step = compiled
+def test_winner_mode_runs_the_winner_step_and_population_mode_the_equations(monkeypatch):
+    calls = {"act": 0, "learn": 0}
+    for name in calls:
+        function = getattr(winner_step, name)
+
+        def counted(*args, _function=function, _name=name):
+            calls[_name] += 1
+            return _function(*args)
+
+        monkeypatch.setattr(winner_step, name, counted)
+    hand_model().learn(10)
+    assert calls == {"act": 10, "learn": 10}
+    hand_model(policy_kwargs=dict(mode="population")).learn(10)
+    assert calls == {"act": 10, "learn": 10}
+
+
+def train_9x7(n_envs, steps, split=False, **kwargs):
     env = make_vec_env("CameraGrid-v0", n_envs=n_envs, seed=3, env_kwargs={"grid": (9, 7)})
-    model = FosterAC("PlaceCellPolicy", env, seed=3)
+    model = FosterAC("PlaceCellPolicy", env, seed=3, **kwargs)
     if split:
         model.learn(steps // 2).learn(steps - steps // 2, reset_num_timesteps=False)
     else:
@@ -716,18 +765,258 @@ def train_9x7(n_envs, steps, compiled, split=False):
 
 
 @pytest.mark.parametrize("n_envs", [1, 4])
-def test_compiled_and_numpy_steps_train_the_same_weights(n_envs):
-    (w_compiled, z_compiled), episodes_compiled = train_9x7(n_envs, 3000, compiled=True)
-    (w_numpy, z_numpy), episodes_numpy = train_9x7(n_envs, 3000, compiled=False)
-    assert episodes_compiled == episodes_numpy > 50
-    np.testing.assert_array_equal(w_compiled, w_numpy)
-    np.testing.assert_array_equal(z_compiled, z_numpy)
+def test_jitted_and_plain_python_steps_train_the_same_weights(n_envs, step_implementation, monkeypatch):
+    if step_implementation == "python":
+        pytest.skip("the test runs both implementations itself")
+    (w_jitted, z_jitted), episodes_jitted = train_9x7(n_envs, 3000)
+    use_plain_python(monkeypatch)
+    (w_python, z_python), episodes_python = train_9x7(n_envs, 3000)
+    assert episodes_jitted == episodes_python > 50
+    np.testing.assert_array_equal(w_jitted, w_python)
+    np.testing.assert_array_equal(z_jitted, z_python)
 
 
-@pytest.mark.parametrize("compiled", [True, False])
-def test_two_learn_calls_are_one_run(compiled):
-    (w_once, z_once), episodes_once = train_9x7(2, 2000, compiled)
-    (w_split, z_split), episodes_split = train_9x7(2, 2000, compiled, split=True)
+@pytest.mark.parametrize("mode", ["winner", "population"])
+def test_two_learn_calls_are_one_run(mode):
+    kwargs = dict(policy_kwargs=dict(mode=mode))
+    (w_once, z_once), episodes_once = train_9x7(2, 2000, **kwargs)
+    (w_split, z_split), episodes_split = train_9x7(2, 2000, split=True, **kwargs)
     assert episodes_once == episodes_split
     np.testing.assert_array_equal(w_once, w_split)
     np.testing.assert_array_equal(z_once, z_split)
+
+
+def train_by_the_equations(n_envs, steps, seed, grid=(9, 7)):
+    """FosterAC's defaults in winner mode, written with the dense reference equations: f = winner_take_all(Eq. 1)."""
+    env = make_vec_env("CameraGrid-v0", n_envs=n_envs, seed=seed, env_kwargs={"grid": grid})
+    space = env.observation_space
+    centres = np.stack(np.meshgrid(np.linspace(0, 1, grid[0]), np.linspace(0, 1, grid[1])), axis=-1).reshape(-1, 2)
+    sigma = (space.high - space.low).astype(np.float64) / (np.array(grid) - 1)
+
+    def f_of(p):
+        return winner_take_all(place_cell_firing(np.asarray(p, np.float64), centres, sigma))  # Eq. 1, Table 1
+
+    w, z = np.zeros(len(centres), np.float32), np.zeros((4, len(centres)), np.float32)
+    rng = np.random.default_rng(seed)
+    env.seed(seed)  # as FosterAC's set_random_seed
+    f = f_of(env.reset())
+    for _ in range(steps // n_envs):
+        actions = sample_action(action_probabilities(actor_activations(z, f), 2.0), rng.random(n_envs))  # Eq. 5, 6
+        obs, rewards, dones, infos = env.step(actions)
+        truncated = np.array([info.get("TimeLimit.truncated", False) for info in infos])
+        final = np.stack([info["terminal_observation"] if t else o for o, t, info in zip(obs, truncated, infos)])
+        delta = td_error(rewards, 0.7, critic(w, f_of(final)), critic(w, f), dones & ~truncated)  # Eq. 2, 3
+        g = np.eye(4)[actions]
+        for i in range(n_envs):  # env after env, as the winner step adds them
+            critic_update(w, 0.5, delta[i : i + 1], f[i : i + 1])  # Eq. 4
+            actor_update(z, 0.5, delta[i : i + 1], f[i : i + 1], g[i : i + 1])  # Eq. 7
+            if infos[i]["landmark_lost"]:
+                lost_landmark_update(z, 0.1, f[i : i + 1], actions[i : i + 1])
+        f = f_of(obs)
+    return w, z
+
+
+@pytest.mark.parametrize("n_envs", [1, 3])
+def test_winner_mode_trains_exactly_what_the_dense_equations_train(n_envs):
+    steps = 3000
+    env = make_vec_env("CameraGrid-v0", n_envs=n_envs, seed=5, env_kwargs={"grid": (9, 7)})
+    model = FosterAC("PlaceCellPolicy", env, seed=5).learn(steps)
+    w_reference, z_reference = train_by_the_equations(n_envs, steps, seed=5)
+    w, z = weights(model)
+    assert np.count_nonzero(z) > 50
+    np.testing.assert_array_equal(w, w_reference)
+    np.testing.assert_array_equal(z, z_reference)
+
+
+# ------------------------------------------------------------ what callbacks see
+
+
+class EditingRecorder(BaseCallback):
+    """Records each step's locals and actions; after the first step it makes PAN_LEFT certain everywhere."""
+
+    def __init__(self):
+        super().__init__()
+        self.names, self.actions = [], []
+
+    def _on_step(self):
+        self.names.append(set(self.locals))
+        self.actions.append(self.locals["actions"].tolist())
+        if self.n_calls == 1:
+            _, z = self.model.policy.numpy_weights()
+            z[:] = 0.0
+            z[PAN_LEFT] = SURE
+        return True
+
+
+def test_callbacks_see_the_same_locals_and_their_weight_edits_act_at_the_next_step():
+    recorders = {}
+    for mode in ("winner", "population"):
+        model = hand_model(policy_kwargs=dict(mode=mode))
+        z = np.zeros((4, 25))
+        z[TILT_UP] = SURE
+        set_weights(model, np.zeros(25), z)
+        model.env.set_options({"start": CORNER})
+        recorders[mode] = EditingRecorder()
+        model.learn(3, callback=recorders[mode])
+        assert recorders[mode].actions == [[TILT_UP], [PAN_LEFT], [PAN_LEFT]], mode
+    names = recorders["winner"].names[0]
+    assert names == recorders["population"].names[0]
+    assert {"actions", "new_obs", "rewards", "dones", "infos", "terminated", "truncated", "delta", "lost"} <= names
+
+
+# ------------------------------------------- the robustness pass: grids, rates, boxes, files
+
+
+def test_load_and_set_env_refuse_an_env_with_another_grid(tmp_path):
+    model = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(9, 7)), seed=0)
+    model.save(tmp_path / "m9x7")
+    both_grids = r"grid \(9, 7\).*the env has grid \(20, 20\)"
+    with pytest.raises(ValueError, match=both_grids):
+        FosterAC.load(tmp_path / "m9x7.zip", env=gym.make("CameraGrid-v0", grid=(20, 20)))
+    loaded = FosterAC.load(tmp_path / "m9x7.zip")
+    for m in (model, loaded):
+        with pytest.raises(ValueError, match=both_grids):
+            m.set_env(gym.make("NavigationGrid-v0", grid=(20, 20)))
+    assert model.get_env().get_attr("grid")[0] == (9, 7)  # the refused env was not set
+    # The model's own grid, and an env without a grid attribute (not checked), are fine.
+    FosterAC.load(tmp_path / "m9x7.zip", env=gym.make("CameraGrid-v0", grid=(9, 7))).learn(50)
+    loaded.set_env(gym.make("NavigationGrid-v0", grid=(9, 7)))
+    loaded.set_env(TinyEnv())
+    # A model with a coarser place-cell grid stays usable on the env it was built for.
+    coarse = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(9, 7)), policy_kwargs=dict(grid=(5, 4)))
+    coarse.save(tmp_path / "coarse")
+    assert FosterAC.load(tmp_path / "coarse.zip", env=gym.make("CameraGrid-v0", grid=(9, 7))).policy.grid == (5, 4)
+
+
+@pytest.mark.parametrize("mode", ["winner", "population"])
+@pytest.mark.parametrize(
+    ("rates", "message", "stopped_at"),
+    [
+        (dict(learning_rate=lambda p: float("nan")), r"learning_rate .* gave nan at progress_remaining=1\.0", 0),
+        (dict(learning_rate=linear_schedule(-0.1)), r"learning_rate .* gave -0\.1 at progress_remaining=1\.0", 0),
+        (dict(critic_learning_rate=lambda p: 0.0), r"critic_learning_rate .* gave 0\.0 at", 0),
+        (dict(learning_rate=lambda p: 0.5 if p > 0.5 else float("inf")), r"gave inf at progress_remaining=0\.5", 250),
+    ],
+)
+def test_schedule_values_that_are_not_finite_and_positive_stop_training(mode, rates, message, stopped_at):
+    model = FosterAC("PlaceCellPolicy", TinyEnv(), seed=0, policy_kwargs=dict(grid=(3, 3), mode=mode), **rates)
+    with pytest.raises(ValueError, match=message + r".*a learning rate must be finite and > 0"):
+        model.learn(500)
+    assert model.num_timesteps == stopped_at
+    assert all(np.all(np.isfinite(a)) for a in weights(model))
+
+
+@pytest.mark.parametrize("mode", ["winner", "population"])
+def test_weights_that_would_become_non_finite_stop_training_and_are_kept(mode):
+    # A finite rate and finite TD errors, but eta_a delta overflows the float32 actor weights at the first reward:
+    # the TD error alone stays finite, so only a check of the weights sees it.
+    model = FosterAC(
+        "PlaceCellPolicy",
+        gym.make("CameraGrid-v0", grid=(5, 5)),
+        learning_rate=1e300,
+        seed=0,
+        policy_kwargs=dict(mode=mode),
+    )
+    with (
+        np.errstate(over="ignore", invalid="ignore"),
+        pytest.raises(ValueError, match=r"diverged at step \d+.*non-finite"),
+    ):
+        model.learn(5000)
+    assert 0 < model.num_timesteps < 5000
+    w, z = weights(model)
+    assert np.all(np.isfinite(w)) and np.all(np.isfinite(z))
+
+
+@pytest.mark.parametrize("mode", ["winner", "population"])
+def test_observations_outside_the_box_stop_learn(mode):
+    outside = r"observation \[10\.0, 10\.0\].*outside the observation box.*low=\[0\.0, 0\.0\].*high=\[1\.0, 1\.0\]"
+    model = FosterAC("PlaceCellPolicy", TinyEnv(outside_at_step=True), policy_kwargs=dict(grid=(3, 3), mode=mode))
+    with pytest.raises(ValueError, match=outside):
+        model.learn(10)
+    assert model.num_timesteps == 1
+    assert not any(np.any(a) for a in weights(model))
+    with pytest.raises(ValueError, match=outside):  # at the first reset too
+        model.set_env(ScaledObservations(CameraGridEnv(grid=(5, 5))))
+        model.learn(10)
+
+
+class ScaledObservations(gym.ObservationWrapper):
+    """An env whose observations all read ``[10, 10]``, outside the ``[0, 1]`` box it declares."""
+
+    def observation(self, observation):
+        return np.full_like(observation, 10.0)
+
+
+def test_observations_outside_the_box_in_predict():
+    model = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)))
+    with pytest.raises(ValueError, match=r"observation \[10\.0, 7\.5\].*outside the observation box.*high=\[1\.0"):
+        model.predict(np.array([0.5, 0.25], np.float32) * 10 + 5)
+    with pytest.raises(ValueError, match=r"observation \[2\.0, 0\.0\] \(row 1"):
+        model.policy.predict_values(th.tensor([[0.5, 0.5], [2.0, 0.0]]))
+    on_the_bounds = np.array([[0.0, 0.0], [1.0, 1.0]], np.float32)  # inside, as gymnasium's Box.contains says
+    assert model.predict(on_the_bounds, deterministic=True)[0].shape == (2,)
+
+
+def test_load_a_ppo_model_says_it_is_not_a_foster_ac_model(tmp_path):
+    PPO("MlpPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), n_steps=16, batch_size=16, device="cpu").save(
+        tmp_path / "p"
+    )
+    with pytest.raises(ValueError, match=r"p\.zip is not a FosterAC model: its policy is ActorCriticPolicy.*PPO\.load"):
+        FosterAC.load(tmp_path / "p.zip")
+
+
+def damaged_copy(source, target, policy_pth):
+    """``source`` with its policy.pth replaced by ``policy_pth`` (bytes), or removed (None)."""
+    with zipfile.ZipFile(source) as zin, zipfile.ZipFile(target, "w") as zout:
+        for item in zin.infolist():
+            if item.filename != "policy.pth":
+                zout.writestr(item, zin.read(item.filename))
+            elif policy_pth is not None:
+                zout.writestr(item, policy_pth(zin.read(item.filename)))
+
+
+def saved_state(**tensors):
+    """A policy.pth holding ``tensors``."""
+    buffer = io.BytesIO()
+    th.save(tensors, buffer)
+    return buffer.getvalue()
+
+
+@pytest.mark.parametrize(
+    ("policy_pth", "message"),
+    [
+        (lambda b: b[: len(b) // 2], r"d\.zip is not a readable saved model: RuntimeError"),
+        (lambda b: b"x" * len(b), r"d\.zip is not a readable saved model: UnpicklingError"),
+        (None, r"d\.zip has no policy\.pth"),
+        (
+            lambda b: saved_state(bias=th.zeros(3)),
+            r"policy\.pth do not fit a PlaceCellPolicy: missing \['actor_weights',",
+        ),
+        (
+            lambda b: saved_state(**{**th.load(io.BytesIO(b)), "critic_weights": th.zeros(3)}),
+            r"policy\.pth: critic_weights have shape \(3,\) but this model's place-cell grid \(5, 5\).*needs \(25,\)",
+        ),
+    ],
+)
+def test_load_a_damaged_policy_pth_says_what_is_wrong(tmp_path, policy_pth, message):
+    FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5))).save(tmp_path / "m")
+    damaged_copy(tmp_path / "m.zip", tmp_path / "d.zip", policy_pth)
+    with pytest.raises(ValueError, match=message):
+        FosterAC.load(tmp_path / "d.zip")
+
+
+def test_sigma_of_the_wrong_length_says_what_was_expected():
+    with pytest.raises(ValueError, match=r"sigma must be a number > 0 or 2 of them .*got \[0\.1, 0\.2, 0\.3\]"):
+        FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), policy_kwargs=dict(sigma=[0.1, 0.2, 0.3]))
+
+
+def test_beta_has_one_owner_the_policy(tmp_path):
+    model = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), beta=3.0, seed=0)
+    assert model.beta == model.policy.beta == 3.0
+    assert "beta" not in vars(model) and "beta" not in model.policy_kwargs
+    model.beta = 0.5  # e.g. a callback annealing the temperature
+    assert model.policy.beta == 0.5
+    model.save(tmp_path / "m")
+    assert FosterAC.load(tmp_path / "m.zip").beta == 0.5
+    with pytest.raises(ValueError, match="beta must be a finite number, got inf"):
+        model.beta = float("inf")

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
+import re
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -12,8 +15,9 @@ from stable_baselines3.common.env_util import make_vec_env
 
 import mac_envs  # noqa: F401  (registers the envs)
 from mac_envs import CameraGridEnv, NavigationGridEnv
+from sb3_mac import place_cells as place_cells_module
 from sb3_mac.evaluation import evaluate_exhaustive
-from sb3_mac.place_cells import PlaceCellExtractor, PlaceCells
+from sb3_mac.place_cells import MODES, PlaceCellExtractor, PlaceCells
 
 UNIT_BOX = spaces.Box(0.0, 1.0, (2,), np.float32)
 
@@ -24,9 +28,9 @@ def gaussian_by_hand(p, centres, sigma):
     return np.exp(-np.sum(diff**2 / (2.0 * np.asarray(sigma) ** 2), axis=-1))
 
 
-def random_points(box, n, rng, margin=0.2):
-    span = box.high - box.low
-    return rng.uniform(box.low - margin * span, box.high + margin * span, size=(n, box.shape[0]))
+def random_points(box, n, rng):
+    """Points anywhere in the box (the cells tile the box and nothing outside it)."""
+    return rng.uniform(box.low, box.high, size=(n, box.shape[0]))
 
 
 # ----------------------------------------------------------------- geometry
@@ -128,7 +132,7 @@ def test_extractor_matches_numpy_on_env_nodes_of_a_coarser_grid():
 
 def test_population_mode_is_eq1():
     cells = PlaceCells(UNIT_BOX, (9, 7), mode="population")
-    p = random_points(UNIT_BOX, 50, np.random.default_rng(1), margin=0.0)
+    p = random_points(UNIT_BOX, 50, np.random.default_rng(1))
     np.testing.assert_allclose(cells(p), gaussian_by_hand(p, cells.centres, cells.sigma), rtol=1e-12)
 
 
@@ -160,6 +164,12 @@ def test_batch_size_changes_between_calls():
 @pytest.mark.parametrize("sigma", [0.0, -0.1, [0.1, 0.0], [0.1, -1.0], float("nan"), float("inf")])
 def test_bad_sigma(sigma):
     with pytest.raises(ValueError, match="sigma"):
+        PlaceCells(UNIT_BOX, (5, 5), sigma=sigma)
+
+
+@pytest.mark.parametrize("sigma", [[0.1, 0.2, 0.3], [0.1], [[0.1, 0.2]], "wide"])
+def test_sigma_of_the_wrong_shape_says_what_was_expected(sigma):
+    with pytest.raises(ValueError, match=r"sigma must be a number > 0 or 2 of them .*got " + re.escape(repr(sigma))):
         PlaceCells(UNIT_BOX, (5, 5), sigma=sigma)
 
 
@@ -201,6 +211,63 @@ def test_non_finite_observations(mode, bad):
     cells = PlaceCells(UNIT_BOX, (5, 5), mode=mode)
     with pytest.raises(ValueError, match="finite"):
         cells(np.array([[0.5, 0.5], [bad, 0.5]]))
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_observations_outside_the_box_are_refused_not_clamped(mode):
+    # The issue's example: o * 10 + 5 would all land in the corner cell if clamped.
+    observations = np.array([[0.5, 0.5], [0.0, 0.25]], np.float32) * 10 + 5
+    cells = PlaceCells(UNIT_BOX, (5, 5), mode=mode)
+    extractor = PlaceCellExtractor(UNIT_BOX, (5, 5), mode=mode)
+    expected = r"observation \[10\.0, 10\.0\].*outside the observation box.*low=\[0\.0, 0\.0\].*high=\[1\.0, 1\.0\]"
+    with pytest.raises(ValueError, match=expected):
+        cells(observations)
+    with pytest.raises(ValueError, match=expected):
+        cells.winner(observations)
+    with pytest.raises(ValueError, match=expected), th.no_grad():
+        extractor(th.as_tensor(observations))
+    with pytest.raises(ValueError, match=r"\[0\.5, 1\.25\] \(row 1"):
+        cells(np.array([[0.5, 0.5], [0.5, 1.25]]))
+
+
+def test_observations_on_the_float32_bounds_are_inside():
+    # Bounds that float32 cannot hold exactly (0.1, 0.7, ...): an observation of the box's dtype on them is inside.
+    box = spaces.Box(np.array([0.1, -0.3], np.float32), np.array([0.7, 1.3], np.float32))
+    cells = PlaceCells(box, (4, 3))
+    on_bounds = np.array([box.low, box.high, [box.low[0], box.high[1]]], dtype=np.float32)
+    assert all(box.contains(o) for o in on_bounds)
+    np.testing.assert_array_equal(cells.winner(on_bounds), [0, 11, 8])
+    just_outside = [np.nextafter(box.low, np.float32(-1.0)), np.nextafter(box.high, np.float32(2.0))]
+    for observation in just_outside:
+        assert not box.contains(observation)
+        with pytest.raises(ValueError, match="outside the observation box"):
+            cells.winner(observation)
+
+
+def test_one_frozen_geometry_for_the_numpy_and_torch_layers():
+    extractor = PlaceCellExtractor(UNIT_BOX, (9, 7), mode="winner")
+    geometry = extractor.geometry
+    assert geometry is extractor.cells.geometry
+    assert geometry.grid == (9, 7) and geometry.n_cells == 63
+    np.testing.assert_allclose(geometry.spacing, [1 / 8, 1 / 6])
+    np.testing.assert_array_equal(geometry.strides, [1, 9])
+    np.testing.assert_array_equal(geometry.centres, extractor.cells.centres)
+    for name in ("low", "high", "spacing", "strides", "centres", "table"):
+        with pytest.raises(ValueError, match="read-only"):
+            getattr(geometry, name)[0] = 0.5
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        geometry.grid = (3, 3)
+
+
+def test_the_nearest_cell_rule_compiled_and_in_plain_python_agree():
+    box = spaces.Box(-2.0, 3.0, (3,), np.float32)
+    cells = PlaceCells(box, (4, 7, 5))
+    p = random_points(box, 400, np.random.default_rng(3))
+    p = np.concatenate([p, cells.centres, box.low[None], box.high[None]]).astype(np.float32)
+    table = cells.geometry.table
+    python = [place_cells_module.nearest_cell.py_func(row, table) for row in p]
+    np.testing.assert_array_equal(cells.winner(p), python)
+    assert place_cells_module.nearest_cell.py_func(np.array([np.nan, 0.0, 0.0]), table) == -1
 
 
 def test_extractor_bad_arguments():

@@ -2,7 +2,7 @@
 
 Three short runs (FosterAC with two seeds, PPO) log into one ``-tb`` folder; a
 ``tensorboard`` server on 127.0.0.1 must list them as three runs and serve FosterAC's
-scalars (``rollout/ep_rew_mean``, ``train/td_error``) and its value/policy image.
+scalars (``rollout/ep_rew_mean``, ``train/abs_td_error``) and its value/policy image.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from pathlib import Path
 
 TINY = ["--env-kwargs", "grid:(5,5)"]
 RUNS = {"CameraGrid-v0/FosterAC_1", "CameraGrid-v0/FosterAC_2", "CameraGrid-v0/PPO_1"}
-FOSTER_TAGS = {"rollout/ep_rew_mean", "rollout/ep_len_mean", "train/td_error", "train/critic_value", "train/entropy"}
+FOSTER_TAGS = {"rollout/ep_rew_mean", "rollout/ep_len_mean", "train/abs_td_error", "train/critic_value", "train/entropy"}
 TIMEOUT = 60.0
 
 # Never go through a proxy for 127.0.0.1, whatever the environment says.
@@ -86,9 +86,9 @@ def test_tensorboard_serves_several_algos_and_seeds_as_runs(tmp_path):
             )
         assert set(runs) == RUNS
         assert "rollout/ep_rew_mean" in tags["CameraGrid-v0/PPO_1"]
-        assert "train/td_error" not in tags["CameraGrid-v0/PPO_1"]
+        assert "train/abs_td_error" not in tags["CameraGrid-v0/PPO_1"]
 
-        query = urllib.parse.urlencode({"run": "CameraGrid-v0/FosterAC_1", "tag": "train/td_error"})
+        query = urllib.parse.urlencode({"run": "CameraGrid-v0/FosterAC_1", "tag": "train/abs_td_error"})
         points = get_json(port, f"/data/plugin/scalars/scalars?{query}")  # [[wall_time, step, value], ...]
         assert len(points) >= 2
         steps = [step for _, step, _ in points]

@@ -22,21 +22,18 @@ Shapes: ``p`` is ``(n_envs, obs_dim)``, the place-cell centres ``s`` are
 weights ``w`` are ``(n_cells,)`` and the actor weights ``z`` are
 ``(n_actions, n_cells)``.
 
-Table 1 keeps only the most active place cell ("winner"): ``f`` is then a one-hot
-of the winning cell's index. Eq. 2, 4, 5 and 7 each have a ``*_winner`` form that
-takes those indices instead of the one-hot rows; it computes exactly the same
-thing without touching the other ``n_cells - 1`` zeros of each row. FosterAC's winner
-mode runs all of them, fused into one numba-compiled step, in
-:mod:`sb3_mac.foster_ac.winner_step` (tested against these functions).
+Table 1 keeps only the most active place cell ("winner", :func:`winner_take_all`): ``f``
+is then a one-hot row. These functions are the reference, dense and plain, with no
+speed tricks. FosterAC's population mode runs them as they are; its winner mode runs
+the same equations for a one-hot ``f``, written out per env in
+:mod:`sb3_mac.foster_ac.winner_step`, which the tests hold against these functions.
 """
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 
-from sb3_mac.place_cells import place_cell_firing  # Eq. 1 belongs to the place-cell layer
+from sb3_mac.place_cells import place_cell_firing  # noqa: F401 (Eq. 1, re-exported: it belongs to the place cells)
 
 #: The paper's softmax inverse temperature: exp(2 a_j) in Eq. 6.
 PAPER_BETA = 2.0
@@ -61,16 +58,6 @@ def critic(w: np.ndarray, f: np.ndarray) -> np.ndarray:
     :return: ``C(p)``, ``(n_envs,)``.
     """
     return f @ w
-
-
-def critic_winner(w: np.ndarray, winners: np.ndarray) -> np.ndarray:
-    """Eq. 2 for one-hot firing: ``C(p) = w_k`` where ``k`` is the winning cell.
-
-    :param w: critic weights, ``(n_cells,)``.
-    :param winners: the winning cell of each env, ``(n_envs,)`` int.
-    :return: ``C(p)``, ``(n_envs,)``, float64 (as the dense form gives with float64 firing rates).
-    """
-    return w[winners].astype(np.float64)
 
 
 def td_error(
@@ -105,19 +92,6 @@ def critic_update(w: np.ndarray, learning_rate: float, delta: np.ndarray, f: np.
     return w
 
 
-def critic_update_winner(w: np.ndarray, learning_rate: float, delta: np.ndarray, winners: np.ndarray) -> np.ndarray:
-    """Eq. 4 for one-hot firing: ``w_k <- w_k + eta_c delta``, summed over envs that share a cell. In place.
-
-    :param w: critic weights, ``(n_cells,)``; modified in place and returned.
-    :param learning_rate: ``eta_c``.
-    :param delta: TD errors, ``(n_envs,)``.
-    :param winners: the winning cell at ``p_t`` of each env, ``(n_envs,)`` int.
-    :return: ``w``.
-    """
-    np.add.at(w, winners, learning_rate * delta)
-    return w
-
-
 def actor_activations(z: np.ndarray, f: np.ndarray) -> np.ndarray:
     """Eq. 5: the actor units' activations, ``a_j(p) = sum_i z_ji f_i(p)``.
 
@@ -126,16 +100,6 @@ def actor_activations(z: np.ndarray, f: np.ndarray) -> np.ndarray:
     :return: ``a``, ``(n_envs, n_actions)``.
     """
     return f @ z.T
-
-
-def actor_activations_winner(z: np.ndarray, winners: np.ndarray) -> np.ndarray:
-    """Eq. 5 for one-hot firing: ``a_j(p) = z_jk`` where ``k`` is the winning cell.
-
-    :param z: actor weights, ``(n_actions, n_cells)``.
-    :param winners: the winning cell of each env, ``(n_envs,)`` int.
-    :return: ``a``, ``(n_envs, n_actions)``, float64.
-    """
-    return z.T[winners].astype(np.float64)
 
 
 def action_probabilities(a: np.ndarray, beta: float = PAPER_BETA) -> np.ndarray:
@@ -147,12 +111,8 @@ def action_probabilities(a: np.ndarray, beta: float = PAPER_BETA) -> np.ndarray:
     :param beta: the inverse temperature.
     :return: ``P``, ``(n_envs, n_actions)``, rows summing to 1.
     """
-    # np.<ufunc>.reduce rather than the .max()/.sum() methods: the same result with less
-    # Python overhead, which matters at one call per environment step.
-    e = np.subtract(a, np.maximum.reduce(a, axis=1, keepdims=True), dtype=np.float64)
-    np.multiply(e, beta, out=e)
-    np.exp(e, out=e)
-    return np.divide(e, np.add.reduce(e, axis=1, keepdims=True), out=e)
+    e = np.exp((a - a.max(axis=1, keepdims=True)) * beta)
+    return e / e.sum(axis=1, keepdims=True)
 
 
 def actor_update(z: np.ndarray, learning_rate: float, delta: np.ndarray, f: np.ndarray, g: np.ndarray) -> np.ndarray:
@@ -172,40 +132,29 @@ def actor_update(z: np.ndarray, learning_rate: float, delta: np.ndarray, f: np.n
     return z
 
 
-def actor_update_winner(
-    z: np.ndarray, learning_rate: float, delta: np.ndarray, winners: np.ndarray, actions: np.ndarray
-) -> np.ndarray:
-    """Eq. 7 for one-hot firing and one-hot ``g``: ``z_jk <- z_jk + eta_a delta`` for the chosen ``j``. In place.
+def lost_landmark_update(z: np.ndarray, penalty: float, f: np.ndarray, actions: np.ndarray) -> np.ndarray:
+    """The paper's lost-landmark rule: an action that would lose the landmark is not executed, and its
+    weights are lowered, ``z_ji <- z_ji - penalty f_i(p_t)`` (the paper's ``penalty`` is 0.1). In place.
 
     :param z: actor weights, ``(n_actions, n_cells)``; modified in place and returned.
-    :param learning_rate: ``eta_a``.
-    :param delta: TD errors, ``(n_envs,)``.
-    :param winners: the winning cell at ``p_t`` of each env, ``(n_envs,)`` int.
-    :param actions: the chosen action ``j`` of each env, ``(n_envs,)`` int.
+    :param penalty: how much the weight is lowered.
+    :param f: firing rates at ``p_t`` of the envs whose action was not executed, ``(n_lost, n_cells)``.
+    :param actions: those envs' actions, ``(n_lost,)`` int.
     :return: ``z``.
     """
-    np.add.at(z, (actions, winners), learning_rate * delta)
+    np.subtract.at(z, actions, penalty * f)  # env after env, so two envs with the same action both count
     return z
 
 
 def sample_action(probabilities: np.ndarray, uniform: np.ndarray) -> np.ndarray:
     """Table 1's roulette wheel: the first action whose cumulative probability passes a uniform number.
 
+    If rounding leaves the total just below the number, the last action is taken.
+
     :param probabilities: ``P`` from Eq. 6, ``(n_envs, n_actions)``.
     :param uniform: one number in ``[0, 1)`` per env, ``(n_envs,)``.
     :return: action indices, ``(n_envs,)``.
     """
-    # The number of cumulative sums at or below the uniform number, over all actions but the
-    # last, is the index of the first action whose cumulative sum passes it (and never more
-    # than the last action, even when rounding leaves the total just below 1). The cumulative
-    # sums are one small matmul with an upper-triangular matrix of ones (faster than cumsum here).
-    cumulative = probabilities @ _partial_sums(probabilities.shape[1])
-    return np.add.reduce(cumulative <= uniform[:, None], axis=1, dtype=np.intp)
-
-
-@functools.cache
-def _partial_sums(n_actions: int) -> np.ndarray:
-    """``(n_actions, n_actions - 1)``: column ``j`` sums actions ``0..j``."""
-    matrix = np.triu(np.ones((n_actions, n_actions - 1)))
-    matrix.flags.writeable = False
-    return matrix
+    cumulative = np.cumsum(probabilities, axis=1)
+    # The sums only grow: those that do not pass the number are the actions before the first that does.
+    return np.sum(cumulative[:, :-1] <= uniform[:, None], axis=1)

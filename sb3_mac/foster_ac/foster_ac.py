@@ -2,10 +2,17 @@
 
 from __future__ import annotations
 
+import io
 import math
+import numbers
+import pathlib
+import pickle
+import struct
 import sys
 import time
 import warnings
+import zipfile
+from dataclasses import dataclass
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -14,28 +21,60 @@ from gymnasium import spaces
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Image, TensorBoardOutputFormat
+from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import FloatSchedule, safe_mean
+from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_mac.foster_ac import winner_step
 from sb3_mac.foster_ac.equations import (
     PAPER_BETA,
     action_probabilities,
     actor_activations,
-    actor_activations_winner,
     actor_update,
-    actor_update_winner,
     critic,
     critic_update,
-    critic_update_winner,
-    critic_winner,
+    lost_landmark_update,
     sample_action,
     td_error,
 )
 from sb3_mac.foster_ac.policies import PlaceCellPolicy
+from sb3_mac.foster_ac.winner_step import STAT_ABS_TD_ERROR, STAT_CRITIC, STAT_ENTROPY, STAT_LOST, STAT_STEPS
 from sb3_mac.value_maps import value_and_policy_image
 
 SelfFosterAC = TypeVar("SelfFosterAC", bound="FosterAC")
+
+
+@dataclass
+class LearnState:
+    """What ``FosterAC.learn()`` keeps from one step to the next; built by each ``learn()``, never saved.
+
+    The weights and ``beta`` are numpy views of the policy's tensors (the policy owns them);
+    the random generator of the roulette wheel is the model's own, and is saved with it.
+
+    :param winner: whether the place cells run in winner mode (the compiled step) or population mode.
+    :param w: the critic weights, a view of ``policy.critic_weights``, ``(n_cells,)``.
+    :param z: the actor weights, a view of ``policy.actor_weights``, ``(n_actions, n_cells)``.
+    :param beta: a view of ``policy.softmax_beta``, ``(1,)``.
+    :param table: the place-cell geometry as the compiled step reads it (``PlaceCellGeometry.table``).
+    :param activity: ``f(p_t)``: the winning cell of each env, ``(n_envs,)`` int64, in winner mode;
+        the firing rates, ``(n_envs, n_cells)``, in population mode.
+    :param spare_activity: winner mode's second buffer, into which each step writes the cells of ``p_t+1``.
+    :param lost: a reused buffer: whether each env's action was not executed.
+    :param none_truncated: ``(n_envs,)`` all False, for the steps where no episode was truncated.
+    :param stats: the running sums since the last ``dump_logs`` (``winner_step.STAT_*``).
+    """
+
+    winner: bool
+    w: np.ndarray
+    z: np.ndarray
+    beta: np.ndarray
+    table: np.ndarray
+    activity: np.ndarray
+    spare_activity: np.ndarray
+    lost: np.ndarray
+    none_truncated: np.ndarray
+    stats: np.ndarray
 
 
 class FosterAC(BaseAlgorithm):
@@ -57,11 +96,22 @@ class FosterAC(BaseAlgorithm):
 
     With ``n_envs > 1`` the updates of all envs at one step are summed.
 
-    The weights live in a :class:`~sb3_mac.foster_ac.policies.PlaceCellPolicy` as torch parameters
-    (so save/load work as in SB3); the per-step update runs on numpy views of them. In
-    winner mode it is one numba-compiled call per step
-    (:mod:`sb3_mac.foster_ac.winner_step`); in population mode, or without numba, the numpy
-    functions of :mod:`sb3_mac.foster_ac.equations`. Everything runs on the CPU.
+    The weights and ``beta`` live in a :class:`~sb3_mac.foster_ac.policies.PlaceCellPolicy`
+    as torch tensors (so save/load work as in SB3); the per-step update runs on numpy views
+    of them. In winner mode each step is :func:`~sb3_mac.foster_ac.winner_step.act` and
+    :func:`~sb3_mac.foster_ac.winner_step.learn`, compiled by numba when it is installed
+    (the same Python functions otherwise); in population mode, the plain functions of
+    :mod:`sb3_mac.foster_ac.equations`. Everything runs on the CPU.
+
+    Callbacks: every step picks its action first, then steps the envs, updates the weights
+    and calls ``on_step``, in both modes; ``locals`` hold the same names either way
+    (``actions``, ``new_obs``, ``rewards``, ``dones``, ``infos``, ``terminated``, ``truncated``,
+    ``final_obs``, ``lost``, ``delta``), and a callback that edits the weights or ``beta`` in
+    ``on_step`` changes the very next action.
+
+    Training stops with a ValueError if an observation is not finite or lies outside the
+    observation box, if a learning rate (or a schedule's value) is not finite and > 0, or if
+    a TD error or a weight would become non-finite; the weights are then those of the last good step.
 
     :param policy: the policy model to use; ``"PlaceCellPolicy"``.
     :param env: the environment to learn from (a Box observation space with finite
@@ -70,7 +120,8 @@ class FosterAC(BaseAlgorithm):
         schedule of the remaining progress (from 1 to 0).
     :param critic_learning_rate: the critic's learning rate ``eta_c`` (Eq. 4); a float or a schedule.
     :param gamma: the discount factor (the paper uses 0.6, 0.7 and 0.9).
-    :param beta: the softmax inverse temperature of Eq. 6 (the paper's 2).
+    :param beta: the softmax inverse temperature of Eq. 6 (the paper's 2); handed to the
+        policy, which owns it (``model.beta`` reads and sets ``model.policy.beta``).
     :param lost_penalty: how much a not-executed action's weight is lowered (the paper's 0.1).
     :param stats_window_size: window size for the rollout logging (episodes).
     :param tensorboard_log: the log location for TensorBoard (if None, no logging).
@@ -85,12 +136,6 @@ class FosterAC(BaseAlgorithm):
 
     policy_aliases: ClassVar[dict[str, type[PlaceCellPolicy]]] = {"PlaceCellPolicy": PlaceCellPolicy}
     policy: PlaceCellPolicy
-    #: Winner mode runs Table 1's step as one numba-compiled call when numba is available
-    #: (:mod:`sb3_mac.foster_ac.winner_step`); False forces the numpy functions everywhere.
-    #: The compiled step picks each next action at the end of a step, before the callbacks'
-    #: ``on_step``: a callback that edits the weights or ``beta`` takes effect one step later
-    #: than with the numpy functions, and its ``locals`` hold no ``delta`` or ``probabilities``.
-    compiled_step: ClassVar[bool] = True
 
     def __init__(
         self,
@@ -111,6 +156,10 @@ class FosterAC(BaseAlgorithm):
     ) -> None:
         if th.device(device if device != "auto" else "cpu").type != "cpu":
             warnings.warn(f"FosterAC runs on the CPU; device={device!r} is ignored", stacklevel=2)
+        if policy_kwargs is not None and "beta" in policy_kwargs:
+            raise ValueError(
+                f"beta is a FosterAC argument (FosterAC(..., beta={policy_kwargs['beta']!r})), not a policy_kwargs key"
+            )
         super().__init__(
             policy=policy,
             env=env,
@@ -122,80 +171,110 @@ class FosterAC(BaseAlgorithm):
             device="cpu",
             support_multi_env=True,
             seed=seed,
+            supported_action_spaces=(spaces.Discrete,),
         )
-        if self.env is not None and not isinstance(self.action_space, spaces.Discrete):
-            raise ValueError(f"FosterAC supports Discrete action spaces only, got {self.action_space}")
-        for name, rate in (("learning_rate", learning_rate), ("critic_learning_rate", critic_learning_rate)):
-            if not callable(rate) and not rate > 0.0:
-                raise ValueError(f"{name} must be > 0 (a float or a schedule), got {rate!r}")
+        if not _is_place_cell_policy(self.policy_class):
+            raise ValueError(f"FosterAC needs a PlaceCellPolicy (or a subclass of it), got {self.policy_class!r}")
         if not 0.0 <= gamma <= 1.0:
             raise ValueError(f"gamma must be in [0, 1], got {gamma}")
-        if not np.isfinite(beta):
-            raise ValueError(f"beta must be a finite number, got {beta}")
         if not lost_penalty >= 0.0:
             raise ValueError(f"lost_penalty must be >= 0, got {lost_penalty}")
         self.critic_learning_rate = critic_learning_rate
         self.gamma = float(gamma)
-        self.beta = float(beta)
         self.lost_penalty = float(lost_penalty)
+        #: The ``grid`` attribute of the env the model was built for (None if it had none); saved, so that
+        #: ``load(path, env=...)`` and ``set_env`` refuse an env with another grid.
+        self.env_grid = _env_grid(self.env)
+        self._learn_state: LearnState | None = None
         if _init_setup_model:
             self._setup_model()
+            self.policy.beta = beta
+
+    @property
+    def beta(self) -> float:
+        """The softmax inverse temperature of Eq. 6: the policy's ``policy.beta``, read and set here."""
+        return self.policy.beta
+
+    @beta.setter
+    def beta(self, value: float) -> None:
+        self.policy.beta = value
 
     # ------------------------------------------------------------------ set-up
     def _setup_model(self) -> None:
+        self.learning_rate = _checked_rate("learning_rate", self.learning_rate)
+        self.critic_learning_rate = _checked_rate("critic_learning_rate", self.critic_learning_rate)
         self._setup_lr_schedule()
         self.critic_lr_schedule = FloatSchedule(self.critic_learning_rate)
         self.set_random_seed(self.seed)
         self._rng = np.random.default_rng(self.seed)
-        # The compiled step's uniform numbers for the next action, drawn but not yet used (see learn()).
-        self._pending_uniforms: np.ndarray | None = None
         policy_kwargs = dict(self.policy_kwargs)
-        if "beta" in policy_kwargs:
-            raise ValueError(
-                f"beta is a FosterAC argument (FosterAC(..., beta={policy_kwargs['beta']!r})), not a policy_kwargs key"
-            )
         if "grid" not in policy_kwargs:
             policy_kwargs["grid"] = self._default_grid()
         self.policy_kwargs = policy_kwargs  # saved with the model, so load() rebuilds the same cells
-        self.policy = self.policy_class(
-            self.observation_space, self.action_space, self.lr_schedule, beta=self.beta, **self.policy_kwargs
-        )
+        self.policy = self.policy_class(self.observation_space, self.action_space, self.lr_schedule, **policy_kwargs)
         self.policy = self.policy.to(self.device)
-        self._reset_stats()
+        self._check_env_grid(self.env)
+        self._learn_state = None
 
     def _default_grid(self) -> tuple[int, ...]:
         """The env's ``grid`` attribute when it has a usable one, else 10 cells per dimension."""
         obs_dim = int(np.prod(self.observation_space.shape))
-        if self.env is not None:
-            try:
-                grid = tuple(int(g) for g in self.env.get_attr("grid")[0])
-            except (AttributeError, TypeError, ValueError):
-                grid = ()
-            if len(grid) == obs_dim and all(g >= 2 for g in grid):
-                return grid
+        grid = _env_grid(self.env) or ()
+        if len(grid) == obs_dim and all(g >= 2 for g in grid):
+            return grid
         return (10,) * obs_dim
 
+    def _check_env_grid(self, env: VecEnv | None) -> None:
+        """Refuse an env whose ``grid`` differs from the one the model was built for (envs without one pass)."""
+        grid = _env_grid(env)
+        if grid is not None and self.env_grid is not None and grid != tuple(self.env_grid):
+            raise ValueError(
+                f"this FosterAC model was built for an env with grid {tuple(self.env_grid)} (place-cell grid "
+                f"{self.policy.grid}), but the env has grid {grid}; use an env with grid {tuple(self.env_grid)}, "
+                f"or train a new model for grid {grid}"
+            )
+
+    def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
+        """As SB3's ``set_env``, and the env must have the ``grid`` the model was built for (if it has one).
+
+        :param env: the environment for learning a policy.
+        :param force_reset: force a ``reset()`` before training.
+        """
+        env = self._wrap_env(env, self.verbose)
+        self._check_env_grid(env)
+        super().set_env(env, force_reset=force_reset)
+
     def _excluded_save_params(self) -> list[str]:
-        return [
-            *super()._excluded_save_params(),
-            "_activity",
-            "_weights",
-            "_winner_mode",
-            "_compiled",
-            "_next_actions",
-            "_none_truncated",
-            "_lost",
-            "_cell_geometry",
-            "_spare_activity",
-            "_delta",
-            "_entropy",
-            "_spare_entropy",
-            "_stats",
-            "_stat_sums",
-        ]
+        return [*super()._excluded_save_params(), "_learn_state"]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         return ["policy"], []
+
+    @classmethod
+    def load(
+        cls: type[SelfFosterAC],
+        path: str | pathlib.Path | io.BufferedIOBase,
+        env: GymEnv | None = None,
+        device: th.device | str = "auto",
+        custom_objects: dict[str, Any] | None = None,
+        print_system_info: bool = False,
+        force_reset: bool = True,
+        **kwargs,
+    ) -> SelfFosterAC:
+        """As SB3's ``load``, after checking that ``path`` holds a readable FosterAC model (a clear ValueError if not).
+
+        With ``env``, the env must have the ``grid`` the model was built for (if it has one).
+        """
+        _check_saved_model(path, custom_objects)
+        return super().load(
+            path,
+            env=env,
+            device=device,
+            custom_objects=custom_objects,
+            print_system_info=print_system_info,
+            force_reset=force_reset,
+            **kwargs,
+        )
 
     def set_parameters(
         self,
@@ -203,21 +282,15 @@ class FosterAC(BaseAlgorithm):
         exact_match: bool = True,
         device: th.device | str = "auto",
     ) -> None:
-        """Load parameters like SB3 does, but say clearly when the place-cell grid does not match."""
+        """Load parameters like SB3 does, but say clearly when they do not fit this model (e.g. another grid)."""
         params = load_path_or_dict
         if not isinstance(params, dict):
-            from stable_baselines3.common.save_util import load_from_zip_file
-
-            _, params, _ = load_from_zip_file(load_path_or_dict, device=device)
+            params = _read_zip(load_path_or_dict, device)[1]
         state = params.get("policy", {}) if isinstance(params, dict) else {}
-        mine = self.policy.state_dict()
-        for name in ("critic_weights", "actor_weights"):
-            if name in state and tuple(state[name].shape) != tuple(mine[name].shape):
-                raise ValueError(
-                    f"the loaded {name} have shape {tuple(state[name].shape)} but this model's place-cell grid "
-                    f"{self.policy.grid} needs {tuple(mine[name].shape)}; build the model with the loaded model's "
-                    f"grid (policy_kwargs=dict(grid=...)) or use FosterAC.load()"
-                )
+        _check_policy_state(
+            state, self.policy, "the loaded parameters", exact_match, "; build the model with the loaded model's "
+            "grid (policy_kwargs=dict(grid=...)) or use FosterAC.load()"
+        )  # fmt: skip
         super().set_parameters(params, exact_match=exact_match, device=device)
 
     # ---------------------------------------------------------------- learning
@@ -246,24 +319,7 @@ class FosterAC(BaseAlgorithm):
         )
         callback.on_training_start(locals(), globals())
         assert self.env is not None and self._last_obs is not None
-        self._weights = self.policy.numpy_weights()
-        self._winner_mode = self.policy.place_cells.mode == "winner"
-        self._activity = self._place_cell_activity(self._last_obs)
-        self._compiled = self._winner_mode and self.compiled_step and winner_step.AVAILABLE
-        self._lost = np.zeros(len(self._activity), dtype=bool)
-        if self._compiled:  # buffers, and the first action: later ones come out of each compiled step
-            n_envs = len(self._activity)
-            self._cell_geometry = winner_step.cell_geometry(self.policy.place_cells)
-            self._spare_activity, self._delta = np.empty_like(self._activity), np.empty(n_envs)
-            self._none_truncated = np.zeros(n_envs, dtype=bool)
-            # The uniform numbers the last compiled step drew for the action it did not get to
-            # take; using them keeps learn(a) + learn(b) the same run as learn(a + b).
-            pending = self._pending_uniforms
-            uniforms = pending if pending is not None and len(pending) == n_envs else self._rng.random(n_envs)
-            self._next_actions, self._entropy = winner_step.first_actions(
-                self._weights[1], self._activity, self.beta, uniforms
-            )
-            self._pending_uniforms, self._spare_entropy = uniforms, np.empty(n_envs)
+        self._learn_state = self._new_learn_state(self._last_obs)
         episodes_at_dump = self._episode_num
         callback.on_rollout_start()
         while self.num_timesteps < total_timesteps:
@@ -273,77 +329,83 @@ class FosterAC(BaseAlgorithm):
             if log_interval is not None and self._episode_num - episodes_at_dump >= log_interval:
                 self.dump_logs()
                 episodes_at_dump = self._episode_num
-        self._fold_stats()
         callback.on_rollout_end()
         callback.on_training_end()
         return self
 
+    def _new_learn_state(self, observations: np.ndarray) -> LearnState:
+        """The state of a new ``learn()``: views of the weights, ``f(p_t)`` of the current observations, buffers."""
+        cells = self.policy.place_cells
+        winner = cells.mode == "winner"
+        activity = cells.winner(observations) if winner else cells(observations)  # Eq. 1 at p_t
+        w, z = self.policy.numpy_weights()
+        n_envs = len(activity)
+        previous = self._learn_state
+        return LearnState(
+            winner=winner,
+            w=w,
+            z=z,
+            beta=self.policy.softmax_beta.numpy(),
+            table=cells.geometry.table,
+            activity=activity,
+            spare_activity=np.empty_like(activity),
+            lost=np.zeros(n_envs, dtype=bool),
+            none_truncated=np.zeros(n_envs, dtype=bool),
+            stats=previous.stats if previous is not None else np.zeros(5),
+        )
+
     def train_step(self, callback: BaseCallback) -> bool:
-        """One step of Table 1 in every env: act, observe, and update critic and actor.
+        """One step of Table 1 in every env: act, observe, update critic and actor, then ``callback.on_step()``.
 
-        In winner mode this runs :func:`sb3_mac.foster_ac.winner_step.winner_step` (the
-        same step as one compiled call); otherwise, or without numba, the numpy functions
-        of :mod:`sb3_mac.foster_ac.equations`, as written here.
-
-        :param callback: called after the update (``on_step``).
+        :param callback: called after the update (``on_step``), with this method's locals.
         :return: False if a callback asked to stop training.
         """
-        if self._compiled:
-            return self._compiled_train_step(callback)
-        assert self.env is not None
-        activity = self._activity  # Eq. 1 at p_t, computed when p_t was observed
-        critic_now = self._critic(activity)  # Eq. 2
-        probabilities = action_probabilities(self._actor_activations(activity), self.beta)  # Eq. 5, 6
-        actions = sample_action(probabilities, self._rng.random(len(critic_now)))
+        state = self._learn_state
+        assert self.env is not None and state is not None
+        rates = self._learning_rates()  # (eta_c, eta_a)
+        actions = self._act(state)  # Eq. 5, Eq. 6 and the roulette wheel at p_t
 
         new_obs, rewards, dones, infos = self.env.step(actions)
         self.num_timesteps += self.env.num_envs
 
-        next_activity = self._place_cell_activity(new_obs)  # Eq. 1 at p_t+1
-        critic_next = self._critic(next_activity)  # Eq. 2 at p_t+1, before the update
-        terminated = dones
-        if dones.any():
-            terminated, final_obs, truncated = self._end_episodes(dones, infos, new_obs)
-            if truncated is not None:  # bootstrap from the true final observation, not the reset one
-                critic_next[truncated] = self._critic(self._place_cell_activity(final_obs[truncated]))
-        delta = td_error(rewards, self.gamma, critic_next, critic_now, terminated)  # Eq. 3
-        if not math.isfinite(np.add.reduce(delta)):
-            raise self._divergence_error(delta)
-        lost = self._landmark_lost(infos)
-        self._update(activity, actions, delta, lost)  # Eq. 4, Eq. 7 and the lost-landmark rule
-
-        self._activity = next_activity
-        self._last_obs = new_obs
-        self._last_episode_starts = dones
-        self._stats.append((delta, critic_now, probabilities, int(lost.sum())))
-        if len(self._stats) >= 1024:  # bounded memory, also when logs are never dumped
-            self._fold_stats()
-
-        callback.update_locals(locals())
-        return callback.on_step()
-
-    def _compiled_train_step(self, callback: BaseCallback) -> bool:
-        """:meth:`train_step` in winner mode, as one compiled call after the env step."""
-        assert self.env is not None
-        actions = self._next_actions  # chosen by the previous compiled step (Eq. 5, 6, roulette wheel)
-        new_obs, rewards, dones, infos = self.env.step(actions)
-        self.num_timesteps += len(actions)
-
-        terminated, final_obs, truncated = dones, new_obs, None
-        if dones.any():
-            terminated, final_obs, truncated = self._end_episodes(dones, infos, new_obs)
-        if truncated is None:
-            truncated = self._none_truncated
-        lost = self._landmark_lost(infos)
-        self._compiled_update(actions, rewards, new_obs, final_obs, truncated, terminated, lost)
+        terminated, final_obs, truncated = self._end_episodes(dones, infos, new_obs, state.none_truncated)
+        lost = self._landmark_lost(infos, state.lost)
+        delta = self._update(state, actions, rewards, new_obs, final_obs, truncated, terminated, lost, *rates)
 
         self._last_obs = new_obs
         self._last_episode_starts = dones
         callback.update_locals(locals())
         return callback.on_step()
 
-    def _compiled_update(
+    def _learning_rates(self) -> tuple[float, float]:
+        """``(eta_c, eta_a)`` at the current progress, or a ValueError if either is not finite and > 0."""
+        progress = self._current_progress_remaining
+        try:
+            critic_lr, actor_lr = self.critic_lr_schedule(progress), self.lr_schedule(progress)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"a learning-rate schedule gave no number at progress {progress}: {error}") from error
+        if 0.0 < critic_lr < math.inf and 0.0 < actor_lr < math.inf:  # also False for NaN
+            return critic_lr, actor_lr
+        name, rate = ("learning_rate", actor_lr) if 0.0 < critic_lr < math.inf else ("critic_learning_rate", critic_lr)
+        raise ValueError(
+            f"{name} ({getattr(self, name)!r}) gave {rate!r} at progress_remaining={progress} "
+            f"(step {self.num_timesteps}); a learning rate must be finite and > 0"
+        )
+
+    def _act(self, state: LearnState) -> np.ndarray:
+        """Eq. 5, Eq. 6 and the roulette wheel at ``p_t``: each env's action, ``(n_envs,)`` int."""
+        uniforms = self._rng.random(len(state.activity))
+        if state.winner:
+            actions = np.empty(len(uniforms), dtype=np.int64)
+            winner_step.act(state.z, state.activity, state.beta, uniforms, actions, state.stats)
+            return actions
+        probabilities = action_probabilities(actor_activations(state.z, state.activity), float(state.beta[0]))
+        state.stats[STAT_ENTROPY] -= np.sum(probabilities * np.log(np.maximum(probabilities, 1e-300)))
+        return sample_action(probabilities, uniforms)
+
+    def _update(
         self,
+        state: LearnState,
         actions: np.ndarray,
         rewards: np.ndarray,
         new_obs: np.ndarray,
@@ -351,116 +413,91 @@ class FosterAC(BaseAlgorithm):
         truncated: np.ndarray,
         terminated: np.ndarray,
         lost: np.ndarray,
-    ) -> None:
-        """Eq. 1-7 and the lost-landmark rule for this step, and the next actions, in one compiled call."""
-        progress = self._current_progress_remaining
-        w, z = self._weights
-        # Double buffers for the cells (p_t in, p_t+1 out); the actions are a new array each step.
-        next_activity, self._spare_activity = self._spare_activity, self._activity
-        self._next_actions = np.empty(len(actions), dtype=np.int64)
-        next_entropy, self._spare_entropy = self._spare_entropy, self._entropy
-        self._pending_uniforms = self._rng.random(len(actions))  # the next step's roulette wheel
-        code = winner_step.winner_step(
-            w, z, self._activity, actions, rewards, new_obs, final_obs, truncated, terminated, lost,
-            self.gamma, self.critic_lr_schedule(progress), self.lr_schedule(progress), self.lost_penalty, self.beta,
-            self._pending_uniforms, self._cell_geometry, self._entropy, next_activity, self._next_actions,
-            next_entropy, self._delta, self._stat_sums,
+        critic_lr: float,
+        actor_lr: float,
+    ) -> np.ndarray:
+        """Eq. 1-4 and 7 and the lost-landmark rule after the env step; the TD errors, ``(n_envs,)``."""
+        delta = np.empty(len(actions))
+        if state.winner:
+            code = winner_step.learn(
+                state.w, state.z, state.activity, actions, rewards, new_obs, final_obs, truncated, terminated, lost,
+                self.gamma, critic_lr, actor_lr, self.lost_penalty, state.table, state.spare_activity, delta,
+                state.stats,
+            )  # fmt: skip
+            if code != winner_step.OK:
+                raise self._step_error(code, delta, new_obs, final_obs[truncated])
+            state.activity, state.spare_activity = state.spare_activity, state.activity
+            return delta
+        cells, (w, z) = self.policy.place_cells, (state.w, state.z)
+        f_now, f_next = state.activity, cells(new_obs)  # Eq. 1 at p_t and p_t+1
+        critic_now, critic_next = critic(w, f_now), critic(w, f_next)  # Eq. 2, before the updates
+        if truncated.any():  # bootstrap from the true final observation, not the reset one
+            critic_next[truncated] = critic(w, cells(final_obs[truncated]))
+        delta[:] = td_error(rewards, self.gamma, critic_next, critic_now, terminated)  # Eq. 3
+        if not np.all(np.isfinite(delta)):
+            raise self._step_error(winner_step.NON_FINITE_TD_ERROR, delta)
+        before = w.copy(), z.copy()
+        critic_update(w, critic_lr, delta, f_now)  # Eq. 4
+        actor_update(z, actor_lr, delta, f_now, np.eye(len(z))[actions])  # Eq. 7, g_j(t) one-hot
+        lost_landmark_update(z, self.lost_penalty, f_now[lost], actions[lost])
+        if not (np.all(np.isfinite(w)) and np.all(np.isfinite(z))):
+            w[:], z[:] = before
+            raise self._step_error(winner_step.NON_FINITE_WEIGHT, delta)
+        state.stats[[STAT_STEPS, STAT_ABS_TD_ERROR, STAT_CRITIC, STAT_LOST]] += (
+            len(delta), np.abs(delta).sum(), critic_now.sum(), lost.sum(),
         )  # fmt: skip
-        if code == winner_step.NON_FINITE_OBSERVATION:
-            raise ValueError(f"observations must be finite, got {final_obs.tolist()} (after {new_obs.tolist()})")
-        if code == winner_step.NON_FINITE_TD_ERROR:
-            raise self._divergence_error(self._delta)
-        self._activity, self._entropy = next_activity, next_entropy
+        state.activity = f_next
+        return delta
 
-    def _landmark_lost(self, infos: list[dict[str, Any]]) -> np.ndarray:
-        """Whether each env's action was not executed (``info["landmark_lost"]``), in a reused bool buffer."""
-        lost = self._lost
+    def _step_error(self, code: int, delta: np.ndarray, *observations: np.ndarray) -> ValueError:
+        """The error for a step that :func:`~sb3_mac.foster_ac.winner_step.learn` (or population mode) refused."""
+        if code == winner_step.BAD_OBSERVATION:
+            for batch in observations:
+                self.policy.place_cells.winner(batch)  # raises the error that names the observation and the box
+            return ValueError(f"an observation was refused at step {self.num_timesteps}")  # pragma: no cover
+        if code == winner_step.NON_FINITE_TD_ERROR:
+            what = f"the TD error is {delta.tolist()}"
+        else:
+            what = f"this step's update (TD errors {delta.tolist()}) would make a critic or actor weight non-finite"
+        return ValueError(
+            f"FosterAC diverged at step {self.num_timesteps}: {what}; the weights are left as they were. Lower "
+            f"learning_rate ({self.learning_rate}) or critic_learning_rate ({self.critic_learning_rate}), "
+            f"or use winner mode or a smaller sigma (policy_kwargs={self.policy_kwargs})"
+        )
+
+    @staticmethod
+    def _landmark_lost(infos: list[dict[str, Any]], lost: np.ndarray) -> np.ndarray:
+        """Whether each env's action was not executed (``info["landmark_lost"]``), in the reused buffer ``lost``."""
         lost[:] = False
         for i, info in enumerate(infos):
             if info.get("landmark_lost", False):
                 lost[i] = True
         return lost
 
-    def _divergence_error(self, delta: np.ndarray) -> ValueError:
-        return ValueError(
-            f"FosterAC diverged at step {self.num_timesteps}: the TD error is {delta.tolist()}. Lower "
-            f"learning_rate ({self.learning_rate}) or critic_learning_rate ({self.critic_learning_rate}), "
-            f"or use winner mode or a smaller sigma (policy_kwargs={self.policy_kwargs})"
-        )
-
-    # The place-cell activity f(p) is the winning cell's index per env in winner mode (a
-    # one-hot f, Table 1), and the firing rates (n_envs, n_cells) in population mode (Eq. 1).
-    def _place_cell_activity(self, observations: np.ndarray) -> np.ndarray:
-        cells = self.policy.place_cells
-        return cells.winner(cells.checked(observations)) if self._winner_mode else cells(observations)
-
-    def _critic(self, activity: np.ndarray) -> np.ndarray:
-        w = self._weights[0]
-        return critic_winner(w, activity) if self._winner_mode else critic(w, activity)
-
-    def _actor_activations(self, activity: np.ndarray) -> np.ndarray:
-        z = self._weights[1]
-        return actor_activations_winner(z, activity) if self._winner_mode else actor_activations(z, activity)
-
     def _end_episodes(
-        self, dones: np.ndarray, infos: list[dict[str, Any]], new_obs: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        self, dones: np.ndarray, infos: list[dict[str, Any]], new_obs: np.ndarray, none_truncated: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Count the finished episodes and tell termination from truncation.
 
         :return: ``terminated`` (C(p_t+1) = 0 there), the observations to bootstrap from
             (``new_obs`` with each truncated env's row replaced by its true final observation,
-            ``infos[i]["terminal_observation"]``), and ``truncated`` (None if no env was).
+            ``infos[i]["terminal_observation"]``), and ``truncated`` (``none_truncated`` if no env was).
         """
+        if not dones.any():
+            return dones, new_obs, none_truncated
         done_envs = np.flatnonzero(dones).tolist()
         self._episode_num += len(done_envs)
         self._update_info_buffer([infos[i] for i in done_envs], dones[done_envs])
         truncated_envs = [i for i in done_envs if infos[i].get("TimeLimit.truncated", False)]
         if not truncated_envs:
-            return dones, new_obs, None
+            return dones, new_obs, none_truncated
         terminated, truncated, final_obs = dones.copy(), np.zeros_like(dones), new_obs.copy()
         for i in truncated_envs:
             terminated[i], truncated[i] = False, True
             final_obs[i] = infos[i]["terminal_observation"]
         return terminated, final_obs, truncated
 
-    def _update(self, activity: np.ndarray, actions: np.ndarray, delta: np.ndarray, lost: np.ndarray) -> None:
-        """Eq. 4 and Eq. 7 at the learning rates of the current progress, then the lost-landmark rule."""
-        w, z = self._weights
-        progress = self._current_progress_remaining
-        critic_lr, actor_lr = self.critic_lr_schedule(progress), self.lr_schedule(progress)
-        if self._winner_mode:
-            critic_update_winner(w, critic_lr, delta, activity)  # Eq. 4
-            actor_update_winner(z, actor_lr, delta, activity, actions)  # Eq. 7
-            if lost.any():  # the lost-landmark rule: z_j -= lost_penalty at the active cell
-                np.subtract.at(z, (actions[lost], activity[lost]), self.lost_penalty)
-        else:
-            critic_update(w, critic_lr, delta, activity)  # Eq. 4
-            actor_update(z, actor_lr, delta, activity, np.eye(len(z))[actions])  # Eq. 7, g_j(t) one-hot
-            if lost.any():  # the lost-landmark rule: z_j -= lost_penalty * f(p)
-                np.subtract.at(z, actions[lost], self.lost_penalty * activity[lost])
-
     # ----------------------------------------------------------------- logging
-    def _reset_stats(self) -> None:
-        # One (delta, C(p), P, number of lost actions) per step, folded every 1024 steps into
-        # the sums of (env steps, |delta|, C(p), entropy of P, lost actions) since the last dump.
-        self._stats: list[tuple[np.ndarray, np.ndarray, np.ndarray, int]] = []
-        self._stat_sums = np.zeros(5)
-
-    def _fold_stats(self) -> None:
-        if not self._stats:
-            return
-        deltas, values, probabilities, lost = zip(*self._stats)
-        p = np.concatenate(probabilities).astype(np.float64)
-        entropy = -(p * np.log(np.maximum(p, 1e-300))).sum()
-        self._stat_sums += (
-            len(p),
-            np.abs(np.concatenate(deltas)).sum(),
-            np.concatenate(values).sum(),
-            entropy,
-            sum(lost),
-        )
-        self._stats = []
-
     def dump_logs(self) -> None:
         """Write the rollout, time and train statistics since the last dump, and the value/policy maps."""
         assert self.ep_info_buffer is not None and self.ep_success_buffer is not None
@@ -475,13 +512,14 @@ class FosterAC(BaseAlgorithm):
         self.logger.record("time/fps", fps)
         self.logger.record("time/time_elapsed", int(time_elapsed), exclude="tensorboard")
         self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
-        self._fold_stats()
-        steps, abs_delta, value, entropy, lost = self._stat_sums
+        stats = self._learn_state.stats if self._learn_state is not None else np.zeros(5)
+        steps = stats[STAT_STEPS]
         if steps > 0:
-            self.logger.record("train/td_error", float(abs_delta / steps))
-            self.logger.record("train/critic_value", float(value / steps))
-            self.logger.record("train/entropy", float(entropy / steps))
-            self.logger.record("train/lost_actions", float(lost / steps))
+            self.logger.record("train/abs_td_error", float(stats[STAT_ABS_TD_ERROR] / steps))
+            self.logger.record("train/critic_value", float(stats[STAT_CRITIC] / steps))
+            self.logger.record("train/entropy", float(stats[STAT_ENTROPY] / steps))
+            self.logger.record("train/lost_actions", float(stats[STAT_LOST] / steps))
+        stats[:] = 0.0
         self.logger.record("train/learning_rate", self.lr_schedule(self._current_progress_remaining))
         self.logger.record("train/critic_learning_rate", self.critic_lr_schedule(self._current_progress_remaining))
         if len(self.policy.grid) == 2 and any(
@@ -491,4 +529,88 @@ class FosterAC(BaseAlgorithm):
             image = value_and_policy_image(w, z, self.policy.grid)
             self.logger.record("train/value_and_policy", Image(image, "HWC"), exclude=("stdout", "log", "json", "csv"))
         self.logger.dump(step=self.num_timesteps)
-        self._reset_stats()
+
+
+# ------------------------------------------------------------ checks of input
+def _checked_rate(name: str, rate: Any) -> float | Schedule:
+    """A learning rate as FosterAC keeps it: a schedule as it is, a number as a float; else a ValueError."""
+    if callable(rate):
+        return rate
+    if isinstance(rate, bool) or not isinstance(rate, numbers.Real):
+        raise ValueError(
+            f"{name} must be a number > 0 or a schedule (a callable of the remaining progress, 1 to 0), "
+            f"got {rate!r} of type {type(rate).__name__}"
+        )
+    if not 0.0 < rate < math.inf:
+        raise ValueError(f"{name} must be > 0 and finite (a float or a schedule), got {rate!r}")
+    return float(rate)
+
+
+def _env_grid(env: VecEnv | None) -> tuple[int, ...] | None:
+    """The ``grid`` attribute of the (first) env, or None if it has none."""
+    if env is None:
+        return None
+    try:
+        return tuple(int(g) for g in env.get_attr("grid")[0])
+    except (AttributeError, TypeError, ValueError):
+        return None
+
+
+def _is_place_cell_policy(policy_class: Any) -> bool:
+    return isinstance(policy_class, type) and issubclass(policy_class, PlaceCellPolicy)
+
+
+def _read_zip(path: Any, device: th.device | str, custom_objects: dict[str, Any] | None = None) -> tuple[Any, Any]:
+    """``(data, params)`` of a saved model, or a ValueError saying the file could not be read."""
+    position = path.tell() if hasattr(path, "tell") else None  # a file-like object is read twice
+    try:
+        data, params, _ = load_from_zip_file(path, device=device, custom_objects=custom_objects)
+    except (RuntimeError, EOFError, KeyError, struct.error, pickle.UnpicklingError, zipfile.BadZipFile) as error:
+        raise ValueError(
+            f"{path} is not a readable saved model: {type(error).__name__}: {error} (a damaged file, or a "
+            f"policy.pth that is not a saved state dict?)"
+        ) from error
+    finally:
+        if position is not None:
+            path.seek(position)
+    return data, params
+
+
+def _check_saved_model(path: Any, custom_objects: dict[str, Any] | None) -> None:
+    """A clear ValueError unless ``path`` holds a FosterAC model whose parameters fit its own policy."""
+    data, params = _read_zip(path, "cpu", custom_objects)
+    if not isinstance(data, dict) or "policy_class" not in data:
+        raise ValueError(f"{path} has no readable 'data' entry: it is not a model saved by an SB3 algorithm's save()")
+    if not _is_place_cell_policy(data["policy_class"]):
+        name = getattr(data["policy_class"], "__qualname__", repr(data["policy_class"]))
+        raise ValueError(
+            f"{path} is not a FosterAC model: its policy is {name}, not a PlaceCellPolicy. Load it with the "
+            f"algorithm that saved it (e.g. PPO.load for an ActorCriticPolicy)"
+        )
+    if "policy" not in (params or {}):
+        raise ValueError(f"{path} has no policy.pth: the model's weights are missing")
+    policy_kwargs = {k: v for k, v in data.get("policy_kwargs", {}).items() if k != "device"}
+    policy = data["policy_class"](data["observation_space"], data["action_space"], None, **policy_kwargs)
+    _check_policy_state(params["policy"], policy, f"{path}: policy.pth", exact_match=True)
+
+
+def _check_policy_state(
+    state: Any, policy: PlaceCellPolicy, source: str, exact_match: bool, hint: str = " (a damaged file?)"
+) -> None:
+    """A clear ValueError unless the state dict ``state`` fits ``policy``: the same names and shapes."""
+    expected = policy.state_dict()
+    if not isinstance(state, dict):
+        raise ValueError(f"{source} is a {type(state).__name__}, not a state dict of {sorted(expected)}")
+    missing, unexpected = sorted(expected.keys() - state.keys()), sorted(state.keys() - expected.keys())
+    if exact_match and (missing or unexpected):
+        raise ValueError(
+            f"{source} do not fit a PlaceCellPolicy: missing {missing}, unexpected {unexpected} (expected "
+            f"{sorted(expected)}){hint}"
+        )
+    for name in (name for name in expected if name in state):
+        shape, needed = tuple(getattr(state[name], "shape", ())), tuple(expected[name].shape)
+        if shape != needed:
+            raise ValueError(
+                f"{source}: {name} have shape {shape} but this model's place-cell grid {policy.grid} with "
+                f"{policy.action_space.n} actions needs {needed}{hint}"
+            )

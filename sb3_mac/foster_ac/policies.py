@@ -4,10 +4,13 @@ A layer of place cells feeds one critic unit (weights ``w``) and one actor unit 
 action (weights ``z``). The weights are torch parameters, so SB3's ``save``/``load``
 and ``get_parameters``/``set_parameters`` handle them; FosterAC's online update
 writes to them through numpy views that share their memory (:meth:`numpy_weights`).
+The softmax's inverse temperature ``beta`` lives here too, as a buffer, so it is saved
+and loaded with the weights and has no second copy.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -48,10 +51,28 @@ class PlaceCellPolicy(BasePolicy):
         super().__init__(observation_space, action_space)
         self.features_extractor = PlaceCellExtractor(observation_space, grid, sigma, mode)
         self.place_cells: PlaceCells = self.features_extractor.cells  # one layer, numpy and torch views of it
-        self.grid, self.sigma, self.mode, self.beta = self.place_cells.grid, sigma, mode, float(beta)
+        self.grid, self.sigma, self.mode = self.place_cells.grid, sigma, mode
         n_cells, n_actions = self.place_cells.n_cells, int(action_space.n)
         self.critic_weights = th.nn.Parameter(th.zeros(n_cells), requires_grad=False)
         self.actor_weights = th.nn.Parameter(th.zeros(n_actions, n_cells), requires_grad=False)
+        #: ``beta`` as a saved buffer; FosterAC's compiled step reads it through a numpy view.
+        self.register_buffer("softmax_beta", th.zeros(1, dtype=th.float64))
+        self.beta = beta
+
+    @property
+    def beta(self) -> float:
+        """The softmax inverse temperature of Eq. 6 (the paper's 2); any finite number."""
+        return float(self.softmax_beta[0])
+
+    @beta.setter
+    def beta(self, value: float) -> None:
+        try:
+            value = float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"beta must be a finite number, got {value!r}") from None
+        if not math.isfinite(value):
+            raise ValueError(f"beta must be a finite number, got {value!r}")
+        self.softmax_beta.fill_(value)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
@@ -66,18 +87,19 @@ class PlaceCellPolicy(BasePolicy):
         return self._predict(obs, deterministic)
 
     def action_logits(self, obs: th.Tensor) -> th.Tensor:
-        """``beta * a(p)``: Eq. 5 scaled for the softmax of Eq. 6."""
+        """``beta * a(p)``: Eq. 5 scaled for the softmax of Eq. 6, ``(n, n_actions)``."""
         f = self.features_extractor(obs)
         return self.beta * (f @ self.actor_weights.T)
 
-    def critic_value(self, obs: th.Tensor) -> th.Tensor:
-        """``C(p)``, Eq. 2."""
-        return self.features_extractor(obs) @ self.critic_weights
+    def predict_values(self, obs: th.Tensor) -> th.Tensor:
+        """The critic's ``C(p)`` (Eq. 2) of each observation, ``(n, 1)``, like ``ActorCriticPolicy.predict_values``.
+
+        :param obs: observations inside the box, ``(n, obs_dim)``.
+        """
+        return (self.features_extractor(obs) @ self.critic_weights)[:, None]
 
     def _predict(self, observation: th.Tensor, deterministic: bool = False) -> th.Tensor:
-        if not th.isfinite(observation).all():
-            raise ValueError(f"observations must be finite, got {observation.tolist()}")
-        logits = self.action_logits(observation)
+        logits = self.action_logits(observation)  # the place cells refuse non-finite or out-of-box observations
         if deterministic:
             return logits.argmax(dim=1)
         return th.distributions.Categorical(logits=logits).sample()
