@@ -19,7 +19,13 @@ from pathlib import Path
 
 TINY = ["--env-kwargs", "grid:(5,5)"]
 RUNS = {"CameraGrid-v0/FosterAC_1", "CameraGrid-v0/FosterAC_2", "CameraGrid-v0/PPO_1"}
-FOSTER_TAGS = {"rollout/ep_rew_mean", "rollout/ep_len_mean", "train/abs_td_error", "train/critic_value", "train/entropy"}
+FOSTER_TAGS = {
+    "rollout/ep_rew_mean",
+    "rollout/ep_len_mean",
+    "train/abs_td_error",
+    "train/critic_value",
+    "train/entropy",
+}
 TIMEOUT = 60.0
 
 # Never go through a proxy for 127.0.0.1, whatever the environment says.

@@ -232,7 +232,8 @@ def test_refused_steps_change_nothing(implementation, where, code):
     else:  # finite rates and TD errors, but the float32 weights overflow
         rates["actor_lr" if where == "huge_actor_lr" else "critic_lr"] = 1e300
     before = {key: case[key].copy() for key in ("w", "z")}
-    result, _ = run_learn(cells, case, **rates)
+    with np.errstate(over="ignore"):  # the plain Python step's float32 casts warn
+        result, _ = run_learn(cells, case, **rates)
     assert result == code
     for key, value in before.items():
         np.testing.assert_array_equal(case[key], value)

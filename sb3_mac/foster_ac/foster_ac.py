@@ -160,6 +160,10 @@ class FosterAC(BaseAlgorithm):
             raise ValueError(
                 f"beta is a FosterAC argument (FosterAC(..., beta={policy_kwargs['beta']!r})), not a policy_kwargs key"
             )
+        # Checked here, not in _setup_model: load() may pass rates of 0 that are never trained with (the zoo's enjoy
+        # loads with custom_objects={"learning_rate": 0.0}); learn() checks every rate it uses anyway.
+        learning_rate = _checked_rate("learning_rate", learning_rate)
+        critic_learning_rate = _checked_rate("critic_learning_rate", critic_learning_rate)
         super().__init__(
             policy=policy,
             env=env,
@@ -201,8 +205,6 @@ class FosterAC(BaseAlgorithm):
 
     # ------------------------------------------------------------------ set-up
     def _setup_model(self) -> None:
-        self.learning_rate = _checked_rate("learning_rate", self.learning_rate)
-        self.critic_learning_rate = _checked_rate("critic_learning_rate", self.critic_learning_rate)
         self._setup_lr_schedule()
         self.critic_lr_schedule = FloatSchedule(self.critic_learning_rate)
         self.set_random_seed(self.seed)
