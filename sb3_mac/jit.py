@@ -4,6 +4,12 @@
 function itself when it does not: the same Python code runs either way. A compiled
 function keeps the plain one as ``.py_func`` (numba's attribute), which is how the tests
 run both and compare them.
+
+numba's on-disk cache (``cache=True``) notices a change to a compiled function's own file
+only. A compiled function that calls one from another file (``winner_step.learn`` calls
+``place_cells.nearest_cell``) keeps the old callee until its own file changes: after
+editing ``nearest_cell``, touch ``sb3_mac/foster_ac/winner_step.py`` (or delete the
+``__pycache__/*.nbi`` and ``*.nbc`` files).
 """
 
 from __future__ import annotations

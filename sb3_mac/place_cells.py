@@ -195,10 +195,10 @@ class PlaceCellGeometry:
         cells = np.empty(len(observations), dtype=np.int64)
         refused = _nearest_cells(observations, self.table, cells)
         if refused >= 0:
-            raise self.refusal(observations[refused], refused)
+            raise self._refusal(observations[refused], refused)
         return cells
 
-    def refusal(self, observation: np.ndarray, row: int) -> ValueError:
+    def _refusal(self, observation: np.ndarray, row: int) -> ValueError:
         """The error for an observation that :func:`nearest_cell` refuses: what it is and what was expected."""
         if not np.all(np.isfinite(observation)):
             return ValueError(f"observations must be finite, got {observation.tolist()} (row {row} of the batch)")

@@ -34,10 +34,10 @@ import math
 
 import numpy as np
 
-from sb3_mac.jit import AVAILABLE, jit
+from sb3_mac.jit import jit
 from sb3_mac.place_cells import nearest_cell
 
-__all__ = ["AVAILABLE", "act", "learn"]
+__all__ = ["act", "learn"]
 
 #: Return codes of :func:`learn`.
 OK, BAD_OBSERVATION, NON_FINITE_TD_ERROR, NON_FINITE_WEIGHT = 0, 1, 2, 3
