@@ -121,7 +121,8 @@ class FosterAC(BaseAlgorithm):
     :param critic_learning_rate: the critic's learning rate ``eta_c`` (Eq. 4); a float or a schedule.
     :param gamma: the discount factor (the paper uses 0.6, 0.7 and 0.9).
     :param beta: the softmax inverse temperature of Eq. 6 (the paper's 2); handed to the
-        policy, which owns it (``model.beta`` reads and sets ``model.policy.beta``).
+        policy when the model is set up, and the policy owns it from then on (it is saved with
+        the weights; ``model.beta`` reads and sets ``model.policy.beta``).
     :param lost_penalty: how much a not-executed action's weight is lowered (the paper's 0.1).
     :param stats_window_size: window size for the rollout logging (episodes).
     :param tensorboard_log: the log location for TensorBoard (if None, no logging).
