@@ -11,7 +11,14 @@ simulators) are imported on first use, so that ``gym.make`` does not import SB3 
 from gymnasium.envs.registration import register, registry
 
 from mac_envs.camera_grid import CameraGridEnv
-from mac_envs.grid_env import GridLandmarkEnv, GridTables, check_grid, default_max_episode_steps
+from mac_envs.grid_env import (
+    MAX_NODES,
+    GridLandmarkEnv,
+    GridTables,
+    check_grid,
+    default_max_episode_steps,
+    transition,
+)
 from mac_envs.navigation_grid import NavigationGridEnv
 
 #: The paper's camera-network sizes (Table 3).
@@ -21,12 +28,19 @@ NAVIGATION_GRIDS = ((5, 5), (9, 7), (11, 11), (17, 13), (21, 21), (33, 25))
 
 # Time limits are enforced inside the envs (their default depends on the grid), so no
 # TimeLimit wrapper is registered. gym.make(..., max_episode_steps=N) still adds one.
+#
+# gym.make adds no PassiveEnvChecker by default (disable_env_checker=True). That wrapper checks
+# the first reset and step against the spaces, which the test suite does in full with
+# gymnasium's check_env; and in gymnasium 1.4 it marks the reset checked before calling it, so
+# a first reset that raises (a bad start) leaves it with no data to compare the first step
+# with, and every later step fails with "TypeError: cannot unpack non-iterable NoneType".
+# gym.make(..., disable_env_checker=False) still adds it, with that flaw.
 for _env_id, _entry_point in (
     ("CameraGrid-v0", "mac_envs.camera_grid:CameraGridEnv"),
     ("NavigationGrid-v0", "mac_envs.navigation_grid:NavigationGridEnv"),
 ):
     if _env_id not in registry:
-        register(id=_env_id, entry_point=_entry_point)
+        register(id=_env_id, entry_point=_entry_point, disable_env_checker=True)
 
 _LAZY = {"GridVecEnv", "make_grid_vec_env"}
 
@@ -41,6 +55,7 @@ def __getattr__(name: str):
 
 __all__ = [
     "CAMERA_GRIDS",
+    "MAX_NODES",
     "NAVIGATION_GRIDS",
     "CameraGridEnv",
     "GridLandmarkEnv",
@@ -50,4 +65,5 @@ __all__ = [
     "check_grid",
     "default_max_episode_steps",
     "make_grid_vec_env",
+    "transition",
 ]

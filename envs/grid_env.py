@@ -3,9 +3,11 @@
 Both simulators of Muse & Wermter (2009) keep track of one integer node on a
 ``nx x ny`` grid of hidden (place-cell) nodes, move it by one node per action
 according to a rule table, and reward reaching a goal node. This module holds
-everything they share: argument checking, seeding and starting states, the
-out-of-view rule, episode ends, ``info`` and rendering. A subclass supplies only
-its goal node and its rule table (:meth:`GridLandmarkEnv._rule`).
+everything they share: argument checking, the lookup tables, the one transition
+(:func:`transition`) and the one start rule (:func:`start_index`) that both the env
+and the batched :class:`mac_envs.GridVecEnv` use, the out-of-view rule, episode ends,
+``info`` and rendering. A subclass supplies only its goal node and its rule table
+(:meth:`GridLandmarkEnv._rule`).
 
 Nothing here knows about learners.
 """
@@ -13,7 +15,7 @@ Nothing here knows about learners.
 from __future__ import annotations
 
 import numbers
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any, ClassVar
@@ -27,6 +29,15 @@ Node = tuple[int, int]
 #: Pixels per grid node in ``render_mode="rgb_array"``.
 CELL_PIXELS = 12
 
+#: The largest grid, in nodes (``nx * ny``), that the simulators accept: 512 x 512.
+#: The lookup tables cost about 0.5 kB a node (see :class:`GridTables`), so this bounds them
+#: at about 130 MB and about a second to build. The paper's grids (up to 33 x 25 = 825 nodes)
+#: and scaling studies to a few hundred nodes a side fit with room to spare.
+MAX_NODES = 512 * 512
+
+#: The only key ``reset(options=...)`` accepts.
+RESET_OPTIONS = ("start",)
+
 _BACKGROUND = np.array([255, 255, 255], dtype=np.uint8)
 _GRID_LINE = np.array([200, 200, 200], dtype=np.uint8)
 _GOAL = np.array([60, 170, 60], dtype=np.uint8)
@@ -38,41 +49,153 @@ _PLAIN_INT_TYPES = frozenset({int, np.int64, np.int32, np.intp, np.uint8, np.int
 
 
 @dataclass(frozen=True)
+class Transitions:
+    """The lookups :func:`transition` reads, in one representation.
+
+    The same content is held twice (:attr:`GridTables.scalar`, :attr:`GridTables.batched`): as
+    Python lists, which one env steps through fastest with Python ints, and as numpy arrays,
+    which a batch of envs steps through with index arrays. ``key = index * n_actions + action``.
+
+    :param n_actions: the number of actions.
+    :param successor: by key, the index after the action; the same index where the action
+        would lose the landmark (the out-of-view rule: such an action is not executed).
+    :param landmark_lost: by key, whether the action would lose the landmark.
+    :param goal_index: the goal's index.
+    :param reward: by index, the reward on arriving there (1 at the goal, else 0).
+    :param observations: by index, the observation (float32, shape ``(2,)``).
+    """
+
+    n_actions: int
+    successor: Sequence[int]
+    landmark_lost: Sequence[bool]
+    goal_index: int
+    reward: Sequence[float]
+    observations: Sequence[np.ndarray]
+
+
+def transition(
+    tables: Transitions, index: Any, action: Any, elapsed_steps: Any, max_episode_steps: Any
+) -> tuple[Any, Any, Any, Any, Any, Any, Any]:
+    """One step of the grid simulators: the rule table, the out-of-view rule, the goal and the time limit.
+
+    The same function steps one env (Python ints, with :attr:`GridTables.scalar`, giving
+    Python ``int``/``float``/``bool`` results) and many envs at once (int arrays, with
+    :attr:`GridTables.batched`, giving arrays). It is pure: the caller keeps the state.
+
+    :param tables: the simulator's lookups.
+    :param index: the current node index (or indices).
+    :param action: the action(s), already checked to be in ``0..n_actions-1``.
+    :param elapsed_steps: steps taken in the episode before this one.
+    :param max_episode_steps: the time limit(s).
+    :return: ``(next_index, observation, reward, terminated, truncated, landmark_lost,
+        elapsed_steps)``, the observation a fresh array; truncated excludes terminated.
+    """
+    key = index * tables.n_actions + action
+    next_index = tables.successor[key]
+    terminated = next_index == tables.goal_index
+    elapsed_steps = elapsed_steps + 1
+    truncated = (elapsed_steps >= max_episode_steps) & (next_index != tables.goal_index)
+    observation = tables.observations[next_index].copy()
+    reward, landmark_lost = tables.reward[next_index], tables.landmark_lost[key]
+    return next_index, observation, reward, terminated, truncated, landmark_lost, elapsed_steps
+
+
+def start_index(tables: GridTables, start: int | None, np_random: Callable[[], np.random.Generator]) -> int:
+    """The index an episode starts from, for the env and for :class:`mac_envs.GridVecEnv` alike.
+
+    :param tables: the simulator's tables.
+    :param start: a fixed start index (from :meth:`GridLandmarkEnv.start_option`), or None.
+    :param np_random: returns the env's generator; called only for a random start (so a
+        fixed start does not create an unseeded generator).
+    :return: ``start``, or an index drawn uniformly from the ``nx * ny - 1`` non-goal nodes.
+    """
+    if start is not None:
+        return start
+    # Uniform over the non-goal nodes: draw an index among n - 1 and skip the goal.
+    index = int(np_random().integers(len(tables.nodes) - 1))
+    return index + (index >= tables.goal_index)
+
+
+def step_info(node: Node, landmark_lost: bool) -> dict[str, Any]:
+    """The ``info`` of every ``reset`` and ``step``: what changes per step, nothing else."""
+    return {"node": node, "landmark_lost": landmark_lost}
+
+
+@dataclass(frozen=True)
 class GridTables:
     """A simulator's rules as lookup tables, built once per simulator, grid and goal from its rule table.
 
     Nodes are numbered row-major with x fastest: node ``(x, y)`` is index ``y * nx + x``.
+    Altogether they take about 0.5 kB a node (most of it the Python objects that make one
+    env's step fast), hence :data:`MAX_NODES`.
 
     :param nodes: index -> node ``(x, y)``.
     :param index_of: node -> index (a read-only mapping).
     :param next_index: ``(n_nodes, n_actions)`` int64, the index each action moves the
         landmark to, or ``-1`` where the action would lose it (the out-of-view rule).
-    :param next_index_lists: the same as nested tuples, for fast scalar stepping.
     :param observations: ``(n_nodes, 2)`` float32, the observation of every node.
     :param goal_index: the goal's index.
+    :param scalar: the lookups of :func:`transition` as Python lists (one env).
+    :param batched: the same as numpy arrays (many envs at once).
     """
 
     nodes: tuple[Node, ...]
     index_of: Mapping[Node, int]
     next_index: np.ndarray
-    next_index_lists: tuple[tuple[int, ...], ...]
     observations: np.ndarray
     goal_index: int
+    scalar: Transitions
+    batched: Transitions
+
+    @classmethod
+    def build(cls, nodes: tuple[Node, ...], next_index: np.ndarray, observations: np.ndarray, goal: Node) -> GridTables:
+        """Derive every table from the rule table ``next_index`` (``-1``: landmark lost)."""
+        index_of = MappingProxyType({node: i for i, node in enumerate(nodes)})
+        goal_index = index_of[goal]
+        n_nodes, n_actions = next_index.shape
+        lost = next_index < 0
+        successor = np.where(lost, np.arange(n_nodes)[:, None], next_index).ravel()
+        reward = np.zeros(n_nodes, dtype=np.float32)
+        reward[goal_index] = 1.0
+        for array in (next_index, observations, successor, lost, reward):
+            array.flags.writeable = False
+        scalar_reward = [0.0] * n_nodes
+        scalar_reward[goal_index] = 1.0
+        return cls(
+            nodes=nodes,
+            index_of=index_of,
+            next_index=next_index,
+            observations=observations,
+            goal_index=goal_index,
+            scalar=Transitions(
+                n_actions, successor.tolist(), lost.ravel().tolist(), goal_index, scalar_reward, list(observations)
+            ),
+            batched=Transitions(n_actions, successor, lost.ravel(), goal_index, reward, observations),
+        )
 
     def __deepcopy__(self, memo: dict) -> GridTables:
         return self  # immutable (read-only arrays and mapping), so copies of an env share it
 
 
-#: Tables already built, shared by every env of the same simulator (see GridLandmarkEnv._tables_key).
+#: Tables already built, shared by every env of the same simulator (see GridLandmarkEnv.tables_key).
 _TABLES: dict[tuple[Any, ...], GridTables] = {}
+#: The cache keeps at most this many nodes' tables, dropping the oldest first.
+_CACHED_NODES = 2 * MAX_NODES
+
+
+def _cache(key: tuple[Any, ...], tables: GridTables) -> None:
+    _TABLES[key] = tables
+    while sum(len(t.nodes) for t in _TABLES.values()) > _CACHED_NODES and len(_TABLES) > 1:
+        del _TABLES[next(iter(_TABLES))]
 
 
 def check_grid(grid: Any) -> Node:
     """Validate a grid size and return it as a pair of Python ints.
 
-    :param grid: ``(nx, ny)``, two integers, each at least 3.
+    :param grid: ``(nx, ny)``, two integers, each at least 3, with ``nx * ny <= MAX_NODES``.
     :return: ``(nx, ny)``.
-    :raises ValueError: if ``grid`` is not two integers ``>= 3``.
+    :raises ValueError: if ``grid`` is not two integers ``>= 3``, or has more than
+        :data:`MAX_NODES` nodes (its tables would not fit in memory).
     """
     try:
         values = tuple(grid)
@@ -85,7 +208,23 @@ def check_grid(grid: Any) -> Node:
             raise ValueError(f"grid {name} must be an integer >= 3, got {value!r} ({type(value).__name__})")
         if value < 3:
             raise ValueError(f"grid {name} must be an integer >= 3, got {value}")
-    return int(values[0]), int(values[1])
+    nx, ny = int(values[0]), int(values[1])
+    if nx * ny > MAX_NODES:
+        raise ValueError(
+            f"grid {nx}x{ny} has {nx * ny:,} nodes, more than the {MAX_NODES:,} the simulators support "
+            f"(their lookup tables take about 0.5 kB a node); expected nx * ny <= {MAX_NODES:,}, e.g. 512x512"
+        )
+    return nx, ny
+
+
+def check_max_episode_steps(value: Any) -> int:
+    """Validate a time limit: a positive integer, returned as a Python int.
+
+    :raises ValueError: otherwise, naming the value.
+    """
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
+        raise ValueError(f"max_episode_steps must be a positive integer, got {value!r}")
+    return int(value)
 
 
 def default_max_episode_steps(grid: Node) -> int:
@@ -106,7 +245,12 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
     and implement :meth:`_rule`. See :class:`mac_envs.CameraGridEnv` for the full
     description of spaces, rewards and episode ends.
 
-    :param grid: ``(nx, ny)`` number of nodes along x and y, each ``>= 3``.
+    The state is the landmark's node index and the step count; ``step`` and ``render``
+    before the first successful ``reset`` raise a ``RuntimeError``, and a ``reset`` with
+    bad arguments raises a ``ValueError`` and changes nothing.
+
+    :param grid: ``(nx, ny)`` number of nodes along x and y, each ``>= 3``, at most
+        :data:`MAX_NODES` nodes in all.
     :param max_episode_steps: truncate after this many steps; default ``4 * (nx + ny)``.
     :param render_mode: ``None``, ``"rgb_array"`` or ``"ansi"``.
     """
@@ -126,11 +270,7 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
         self.grid: Node = check_grid(grid)
         if max_episode_steps is None:
             max_episode_steps = default_max_episode_steps(self.grid)
-        if isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, numbers.Integral):
-            raise ValueError(f"max_episode_steps must be a positive integer, got {max_episode_steps!r}")
-        if max_episode_steps < 1:
-            raise ValueError(f"max_episode_steps must be a positive integer, got {max_episode_steps}")
-        self.max_episode_steps = int(max_episode_steps)
+        self.max_episode_steps = check_max_episode_steps(max_episode_steps)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         self.render_mode = render_mode
@@ -139,7 +279,7 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
         self.action_space = spaces.Discrete(4)
         self._tables: GridTables | None = None
         self.goal = (self.grid[0] // 2, self.grid[1] // 2)
-        self.node: Node = self.goal
+        self._index: int | None = None  # the state: None until the first successful reset
         self._elapsed_steps = 0
         self._scale = np.array([self.grid[0] - 1, self.grid[1] - 1], dtype=np.float32)
 
@@ -152,6 +292,11 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
     def goal(self, node: Node) -> None:
         self._goal = (int(node[0]), int(node[1]))
         self._tables = None
+
+    @property
+    def node(self) -> Node | None:
+        """The landmark's node ``(x, y)``, or None before the first ``reset``."""
+        return None if self._index is None else self.tables.nodes[self._index]
 
     # ------------------------------------------------------------------ rules
     def _rule(self, node: Node, action: int) -> Node:
@@ -176,30 +321,20 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
         after construction.
         """
         if self._tables is None:
-            self._tables = _TABLES.get(self._tables_key())
+            self._tables = _TABLES.get(self.tables_key())
         if self._tables is None:
             nx, ny = self.grid
             nodes = tuple((x, y) for y in range(ny) for x in range(nx))
-            index_of = MappingProxyType({node: i for i, node in enumerate(nodes)})
             next_index = np.full((len(nodes), self.action_space.n), -1, dtype=np.int64)
             for i, node in enumerate(nodes):
                 for action in range(self.action_space.n):
-                    target = self._rule(node, action)
-                    if self.in_grid(target):
-                        next_index[i, action] = index_of[target]
-            observations = np.stack([self.normalise(node) for node in nodes])
-            next_index.flags.writeable = False
-            observations.flags.writeable = False
-            self._tables = GridTables(
-                nodes=nodes,
-                index_of=index_of,
-                next_index=next_index,
-                next_index_lists=tuple(tuple(row) for row in next_index.tolist()),
-                observations=observations,
-                goal_index=index_of[self.goal],
-            )
-            if len(_TABLES) < 256:  # bounded: one entry per simulator, grid and goal in use
-                _TABLES[self._tables_key()] = self._tables
+                    x, y = self._rule(node, action)
+                    if 0 <= x < nx and 0 <= y < ny:
+                        next_index[i, action] = y * nx + x
+            # Row-major: the same division as normalise, node by node.
+            observations = np.array(nodes, dtype=np.float32) / self._scale
+            self._tables = GridTables.build(nodes, next_index, observations, self.goal)
+            _cache(self.tables_key(), self._tables)
         return self._tables
 
     def __getstate__(self) -> dict[str, Any]:
@@ -209,10 +344,11 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
         state["_tables"] = None
         return state
 
-    def _tables_key(self) -> tuple[Any, ...]:
+    def tables_key(self) -> tuple[Any, ...]:
         """What the tables depend on: the class (its rules), the grid and the goal.
 
-        A subclass whose :meth:`_rule` reads further attributes must add them here.
+        Two envs with equal keys are the same simulator. A subclass whose :meth:`_rule` reads
+        further attributes must add them here.
         """
         return type(self), self.grid, self.goal
 
@@ -223,41 +359,47 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
 
     # --------------------------------------------------------------- gym API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        start = self.start_option(options)  # checked before anything changes
         super().reset(seed=seed)
-        start = None if options is None else options.get("start")
-        if start is None:
-            nx, ny = self.grid
-            # Uniform over the nx*ny - 1 non-goal nodes: draw an index and skip the goal.
-            goal_index = self.goal[1] * nx + self.goal[0]
-            index = int(self.np_random.integers(nx * ny - 1))
-            index += index >= goal_index
-            self.node = (index % nx, index // nx)
-        else:
-            self.node = self._check_start(start)
+        self._index = start_index(self.tables, start, lambda: self.np_random)
         self._elapsed_steps = 0
-        return self.normalise(self.node), self._info(landmark_lost=False)
+        return self.tables.observations[self._index].copy(), step_info(self.node, False)
 
     def step(self, action: Any):
         if type(action) not in _PLAIN_INT_TYPES or not 0 <= action <= 3:
             action = self._check_action(action)
+        if self._index is None:
+            raise RuntimeError(f"{type(self).__name__}: call reset() before step()")
         tables = self.tables
-        current = tables.index_of[self.node]
-        index = tables.next_index_lists[current][action]  # the rule table
-        landmark_lost = index < 0
-        if landmark_lost:  # the out-of-view rule: a losing action is not executed
-            index = current
-        else:
-            self.node = tables.nodes[index]
-        self._elapsed_steps += 1
-        terminated = index == tables.goal_index
-        reward = 1.0 if terminated else 0.0
-        truncated = not terminated and self._elapsed_steps >= self.max_episode_steps
-        return tables.observations[index].copy(), reward, terminated, truncated, self._info(landmark_lost)
-
-    def _info(self, landmark_lost: bool) -> dict[str, Any]:
-        return {"node": self.node, "landmark_lost": landmark_lost}
+        self._index, observation, reward, terminated, truncated, landmark_lost, self._elapsed_steps = transition(
+            tables.scalar, self._index, action, self._elapsed_steps, self.max_episode_steps
+        )
+        return observation, reward, terminated, truncated, step_info(tables.nodes[self._index], landmark_lost)
 
     # ------------------------------------------------------------ validation
+    def start_option(self, options: Any) -> int | None:
+        """Check ``reset``'s ``options`` and return the fixed start's index (None: a random start).
+
+        :param options: None, or a dict whose only key is ``"start"``: a non-goal node
+            ``(x, y)``, or None for a random start.
+        :raises ValueError: for anything else, naming the value and what was expected.
+        """
+        if options is None:
+            return None
+        if not isinstance(options, Mapping):
+            raise ValueError(
+                f"reset options must be a dict such as {{'start': (x, y)}}, or None; "
+                f"got {options!r} ({type(options).__name__})"
+            )
+        unknown = [key for key in options if key not in RESET_OPTIONS]
+        if unknown:
+            raise ValueError(
+                f"unknown reset option(s) {', '.join(map(repr, unknown))}; the accepted option is 'start' "
+                f"(a non-goal node, or None for a random start)"
+            )
+        start = options.get("start")
+        return None if start is None else self.tables.index_of[self._check_start(start)]
+
     def _check_action(self, action: Any) -> int:
         value = action
         if isinstance(value, np.ndarray) and value.size == 1:
@@ -288,19 +430,31 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
 
     # ------------------------------------------------------------- rendering
     def render(self):
-        if self.render_mode == "ansi":
-            return self._render_ansi()
-        if self.render_mode == "rgb_array":
-            return self._render_rgb()
-        return None
+        return self.render_at(self.node)
 
-    def _render_ansi(self) -> str:
+    def render_at(self, node: Node | None):
+        """What :meth:`render` returns for the landmark at ``node``, in :attr:`render_mode`.
+
+        :class:`mac_envs.GridVecEnv` renders its own state with it.
+
+        :param node: the landmark's node (None, before any reset, is refused).
+        :return: an RGB array, a text picture, or None (no render mode).
+        """
+        if self.render_mode is None:
+            return None
+        if node is None:
+            raise RuntimeError(f"{type(self).__name__}: call reset() before render()")
+        if self.render_mode == "ansi":
+            return self._render_ansi(node)
+        return self._render_rgb(node)
+
+    def _render_ansi(self, node: Node) -> str:
         nx, ny = self.grid
         rows = []
         for y in range(ny):
             row = []
             for x in range(nx):
-                if (x, y) == self.node:
+                if (x, y) == node:
                     row.append("L")
                 elif (x, y) == self.goal:
                     row.append("G")
@@ -308,10 +462,10 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
                     row.append(".")
             rows.append(" ".join(row))
         ax, ay = self.axis_names
-        header = f"{ax}={self.node[0]} {ay}={self.node[1]}  goal={self.goal}  (L landmark, G goal)"
+        header = f"{ax}={node[0]} {ay}={node[1]}  goal={self.goal}  (L landmark, G goal)"
         return header + "\n" + "\n".join(rows) + "\n"
 
-    def _render_rgb(self) -> np.ndarray:
+    def _render_rgb(self, node: Node) -> np.ndarray:
         nx, ny = self.grid
         c = CELL_PIXELS
         image = np.empty((ny * c + 1, nx * c + 1, 3), dtype=np.uint8)
@@ -319,10 +473,10 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
         image[::c, :] = _GRID_LINE
         image[:, ::c] = _GRID_LINE
 
-        def fill(node: Node, colour: np.ndarray, margin: int) -> None:
-            x, y = node
+        def fill(at: Node, colour: np.ndarray, margin: int) -> None:
+            x, y = at
             image[y * c + 1 + margin : (y + 1) * c - margin, x * c + 1 + margin : (x + 1) * c - margin] = colour
 
         fill(self.goal, _GOAL, 0)
-        fill(self.node, _LANDMARK, 2)
+        fill(node, _LANDMARK, 2)
         return image

@@ -129,7 +129,6 @@ class NavigationGridEnv(GridLandmarkEnv):
             raise ValueError(f"goal_tilt must be an integer tilt row in 0..{ny - 1}, got {goal_tilt!r}")
         self.goal_tilt = int(goal_tilt)
         self.goal = (nx // 2, self.goal_tilt)
-        self.node = self.goal
 
     def landmark_side(self, node: Node) -> str:
         """Where the landmark lies relative to the robot: ``"left"``, ``"ahead"`` or ``"right"``."""

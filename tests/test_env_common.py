@@ -528,6 +528,7 @@ def test_tables_are_built_once_per_simulator_and_shared(env_id):
     first, second = make(env_id, (9, 7)).unwrapped, make(env_id, (9, 7)).unwrapped
     assert first.tables is second.tables
     assert copy.deepcopy(first).tables is first.tables
+    first.reset(seed=0, options={"start": (2, 3)})
     restored = pickle.loads(pickle.dumps(first))
     assert restored.tables is first.tables
     assert restored.step(0)[4] == first.step(0)[4]  # same node and landmark_lost from the same state
