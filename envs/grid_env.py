@@ -30,8 +30,8 @@ Node = tuple[int, int]
 CELL_PIXELS = 12
 
 #: The largest grid, in nodes (``nx * ny``), that the simulators accept: 512 x 512.
-#: The lookup tables cost about 0.5 kB a node (see :class:`GridTables`), so this bounds them
-#: at about 130 MB and about a second to build. The paper's grids (up to 33 x 25 = 825 nodes)
+#: The lookup tables cost about 0.55 kB a node (see :class:`GridTables`), so this bounds them
+#: at about 150 MB and about a second to build. The paper's grids (up to 33 x 25 = 825 nodes)
 #: and scaling studies to a few hundred nodes a side fit with room to spare.
 MAX_NODES = 512 * 512
 
@@ -126,7 +126,7 @@ class GridTables:
     """A simulator's rules as lookup tables, built once per simulator, grid and goal from its rule table.
 
     Nodes are numbered row-major with x fastest: node ``(x, y)`` is index ``y * nx + x``.
-    Altogether they take about 0.5 kB a node (most of it the Python objects that make one
+    Altogether they take about 0.55 kB a node (most of it the Python objects that make one
     env's step fast), hence :data:`MAX_NODES`.
 
     :param nodes: index -> node ``(x, y)``.
@@ -212,7 +212,7 @@ def check_grid(grid: Any) -> Node:
     if nx * ny > MAX_NODES:
         raise ValueError(
             f"grid {nx}x{ny} has {nx * ny:,} nodes, more than the {MAX_NODES:,} the simulators support "
-            f"(their lookup tables take about 0.5 kB a node); expected nx * ny <= {MAX_NODES:,}, e.g. 512x512"
+            f"(their lookup tables take about 0.55 kB a node); expected nx * ny <= {MAX_NODES:,}, e.g. 512x512"
         )
     return nx, ny
 

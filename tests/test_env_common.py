@@ -533,3 +533,91 @@ def test_tables_are_built_once_per_simulator_and_shared(env_id):
     assert restored.tables is first.tables
     assert restored.step(0)[4] == first.step(0)[4]  # same node and landmark_lost from the same state
     assert make(env_id, (7, 9)).unwrapped.tables is not first.tables
+
+
+# ------------------------------------------------------- robustness: size, options, failed resets
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("grid", [(10**6, 10**6), (513, 512), (3, 100_000)])
+def test_grids_too_large_for_memory_are_refused_at_construction(env_id, grid):
+    nodes = f"{grid[0] * grid[1]:,}"
+    pattern = rf"grid {grid[0]}x{grid[1]} has {nodes} nodes, more than the 262,144 .*nx \* ny <= 262,144"
+    with pytest.raises(ValueError, match=pattern):
+        gym.make(env_id, grid=grid)
+    with pytest.raises(ValueError, match=pattern):
+        mac_envs.check_grid(grid)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_largest_grids_accepted_and_scaling_sizes_work(env_id):
+    assert mac_envs.MAX_NODES == 512 * 512
+    assert mac_envs.check_grid((512, 512)) == (512, 512)
+    for grid in [(64, 48), (300, 200)]:
+        env = make(env_id, grid)
+        _, info = env.reset(seed=0, options={"start": (0, 0)})
+        _, _, _, _, info = env.step(2 if env_id == CAMERA else 1)  # x + 1 (camera: pan left; nav: backward)
+        assert info["node"] == (1, 0)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("options", [[1], "start", 3, (("start", (0, 0)),)])
+def test_reset_options_must_be_a_dict(env_id, options):
+    env = make(env_id, (5, 5))
+    pattern = r"reset options must be a dict such as \{'start': \(x, y\)\}, or None; got " + re.escape(repr(options))
+    with pytest.raises(ValueError, match=pattern):
+        env.reset(options=options)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_unknown_reset_options_are_refused_naming_the_accepted_one(env_id):
+    env = make(env_id, (5, 5))
+    with pytest.raises(ValueError, match=r"unknown reset option\(s\) 'strat'; the accepted option is 'start'"):
+        env.reset(options={"strat": (0, 0)})
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("bad", [{"options": {"start": (9, 9)}}, {"options": [1]}, {"seed": -1}])
+def test_after_a_failed_first_reset_a_good_reset_and_steps_work(env_id, bad):
+    # Through gym.make's default wrappers; compared with an env whose first reset succeeded.
+    env, reference = make(env_id, (5, 5)), make(env_id, (5, 5))
+    with pytest.raises((ValueError, gym.error.Error)):
+        env.reset(**bad)
+    with pytest.raises(RuntimeError, match=r"reset\(\) before step\(\)"):
+        env.step(0)  # the failed reset left no state to step from
+    assert env.reset(seed=3)[1] == reference.reset(seed=3)[1]
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        action = int(rng.integers(4))
+        obs, reward, terminated, truncated, info = env.step(action)
+        expected = reference.step(action)
+        np.testing.assert_array_equal(obs, expected[0])
+        assert (reward, terminated, truncated, info) == expected[1:]
+        if terminated or truncated:
+            assert env.reset()[1] == reference.reset()[1]
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_a_failed_reset_changes_nothing(env_id):
+    # Neither the episode in progress (node, step count) nor the generator (a seed given with bad options).
+    env, reference = ENV_CLASSES[env_id](grid=(5, 5), max_episode_steps=3), ENV_CLASSES[env_id](grid=(5, 5))
+    env.reset(seed=1, options={"start": (0, 0)})
+    reference.reset(seed=1, options={"start": (0, 0)})
+    env.step(3)
+    with pytest.raises(ValueError, match="off the 5x5 grid"):
+        env.reset(seed=99, options={"start": (7, 7)})
+    assert env.node == (0, 0)
+    _, _, _, truncated, _ = env.step(3)
+    assert not truncated
+    assert env.step(3)[3] is True  # the third step of the same episode
+    assert [env.reset()[1]["node"] for _ in range(20)] == [reference.reset()[1]["node"] for _ in range(20)]
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_step_and_render_before_reset_are_refused(env_id):
+    env = ENV_CLASSES[env_id](grid=(5, 5), render_mode="ansi")
+    assert env.node is None
+    with pytest.raises(RuntimeError, match=r"call reset\(\) before step\(\)"):
+        env.step(0)
+    with pytest.raises(RuntimeError, match=r"call reset\(\) before render\(\)"):
+        env.render()
