@@ -583,8 +583,6 @@ def test_after_a_failed_first_reset_a_good_reset_and_steps_work(env_id, bad):
     env, reference = make(env_id, (5, 5)), make(env_id, (5, 5))
     with pytest.raises((ValueError, gym.error.Error)):
         env.reset(**bad)
-    with pytest.raises(RuntimeError, match=r"reset\(\) before step\(\)"):
-        env.step(0)  # the failed reset left no state to step from
     assert env.reset(seed=3)[1] == reference.reset(seed=3)[1]
     rng = np.random.default_rng(0)
     for _ in range(100):
@@ -595,6 +593,15 @@ def test_after_a_failed_first_reset_a_good_reset_and_steps_work(env_id, bad):
         assert (reward, terminated, truncated, info) == expected[1:]
         if terminated or truncated:
             assert env.reset()[1] == reference.reset()[1]
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_a_step_after_a_failed_first_reset_is_refused(env_id):
+    env = make(env_id, (5, 5))  # gym.make's OrderEnforcing counts the failed reset as a reset
+    with pytest.raises(ValueError, match="off the 5x5 grid"):
+        env.reset(options={"start": (9, 9)})
+    with pytest.raises(RuntimeError, match=r"call reset\(\) before step\(\)"):
+        env.step(0)
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
