@@ -64,14 +64,21 @@ def test_foster_ac_learns_bit_identically_on_both():
         np.testing.assert_array_equal(reference, batched)
 
 
-def test_ppo_trains_on_it():
-    env = make_grid_vec_env("CameraGrid-v0", n_envs=2, seed=0, env_kwargs={"grid": (5, 5)})
-    model = PPO("MlpPolicy", env, n_steps=64, batch_size=64, n_epochs=1, seed=0).learn(256)
-    assert model.num_timesteps == 256
-    assert len(model.ep_info_buffer) > 0
+def test_ppo_trains_on_it_as_on_dummy_vec_env():
+    def train(make):
+        env = make("CameraGrid-v0", n_envs=2, seed=0, env_kwargs={"grid": (5, 5)})
+        model = PPO("MlpPolicy", env, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu").learn(256)
+        assert model.num_timesteps == 256
+        assert len(model.ep_info_buffer) > 0
+        return [p.detach().numpy().copy() for p in model.policy.parameters()], list(model.ep_info_buffer)
+
+    (reference, ref_episodes), (batched, episodes) = train(make_vec_env), train(make_grid_vec_env)
+    for ref, new in zip(reference, batched):
+        np.testing.assert_array_equal(ref, new)
+    assert [(e["r"], e["l"]) for e in ref_episodes] == [(e["r"], e["l"]) for e in episodes]
 
 
-def test_env_objects_follow_the_batched_state():
+def test_the_state_shows_through_get_attr_env_method_and_images():
     env = make_grid_vec_env("CameraGrid-v0", n_envs=2, seed=0, env_kwargs={"grid": (5, 5)})
     env.reset()
     _, _, _, infos = env.step(np.array([0, 0]))
@@ -84,6 +91,69 @@ def test_env_objects_follow_the_batched_state():
     assert infos[1]["node"] == (0, 0)
     images = env.get_images()
     assert len(images) == 2 and images[0].ndim == 3
+    # The VecEnv owns the state: the env objects are never reset or stepped.
+    assert [e.unwrapped.node for e in env.venv.envs] == [None, None]
+
+
+def test_env_method_reset_render_and_seeds_as_dummy_vec_env():
+    def make(cls, render_mode):
+        return cls([lambda: NavigationGridEnv(grid=(9, 7), render_mode=render_mode) for _ in range(3)])
+
+    for render_mode in ("rgb_array", "ansi"):
+        reference, batched = make(DummyVecEnv, render_mode), make(GridVecEnv, render_mode)
+        rng = np.random.default_rng(1)
+        for env in (reference, batched):
+            env.seed(4)
+            env.reset()
+        for step in range(60):
+            actions = rng.integers(0, 4, size=3)
+            (obs, rewards, dones, infos), (b_obs, b_rewards, b_dones, b_infos) = (
+                reference.step(actions),
+                batched.step(actions),
+            )
+            np.testing.assert_array_equal(obs, b_obs)
+            np.testing.assert_array_equal(rewards, b_rewards)
+            np.testing.assert_array_equal(dones, b_dones)
+            assert [i["node"] for i in infos] == [i["node"] for i in b_infos]
+            assert reference.get_attr("node") == batched.get_attr("node")
+            assert reference.get_attr("np_random_seed") == batched.get_attr("np_random_seed")
+            if step % 20 == 5:  # a re-seeded reset of one env, and a fixed start of another
+                results = [env.env_method("reset", seed=step, indices=[2]) for env in (reference, batched)]
+                np.testing.assert_array_equal(results[0][0][0], results[1][0][0])
+                assert results[0][0][1] == results[1][0][1]
+                for env in (reference, batched):
+                    env.env_method("reset", options={"start": (0, 6)}, indices=0)
+            rendered = [env.env_method("render") for env in (reference, batched)]
+            if render_mode == "ansi":
+                assert rendered[0] == rendered[1]
+            else:
+                np.testing.assert_array_equal(reference.render(), batched.render())  # the tiled picture
+
+
+def test_state_cannot_be_set_and_step_is_not_an_env_method():
+    env = make_grid_vec_env("CameraGrid-v0", n_envs=2, seed=0, env_kwargs={"grid": (5, 5)})
+    env.reset()
+    for name, value in (("node", (0, 0)), ("np_random", np.random.default_rng(0)), ("grid", (9, 7))):
+        with pytest.raises(ValueError, match=rf"cannot set '{name}'.*env_method\('reset', options="):
+            env.set_attr(name, value)
+    with pytest.raises(ValueError, match=r"call step\(\) on the VecEnv"):
+        env.env_method("step", 0)
+    with pytest.raises(AttributeError, match="_elapsed_steps"):
+        env.get_attr("_elapsed_steps")
+
+
+def test_bad_reset_options_change_no_env():
+    env = make_grid_vec_env("CameraGrid-v0", n_envs=3, seed=0, env_kwargs={"grid": (5, 5)})
+    env.reset()
+    env.step(np.array([0, 1, 2]))
+    before = env.get_attr("node")
+    env.set_options([{"start": (0, 0)}, {"start": (9, 9)}, {}])
+    with pytest.raises(ValueError, match=r"\(9, 9\) is off the 5x5 grid"):
+        env.reset()
+    assert env.get_attr("node") == before
+    with pytest.raises(ValueError, match=r"reset options must be a dict.*got \[1\]"):
+        env.env_method("reset", options=[1], indices=[0])
+    assert env.get_attr("node") == before
 
 
 def test_seeds_follow_make_vec_env():
@@ -161,6 +231,14 @@ def test_a_new_goal_for_every_env_is_followed():
     assert rewards.tolist() == [1.0, 1.0] and dones.tolist() == [True, True]
     with pytest.raises(ValueError, match=r"copies of one simulator.*env 1 is"):
         env.set_attr("goal", (4, 4), indices=[1])
+    # The refused value is undone, and the envs go on as before.
+    assert env.get_attr("goal") == [(0, 0), (0, 0)]
+    with pytest.raises(ValueError, match=r"max_episode_steps must be a positive integer, got 0"):
+        env.set_attr("max_episode_steps", 0, indices=[0])
+    assert env.get_attr("max_episode_steps") == [40, 40]
+    env.env_method("reset", options={"start": (1, 0)})
+    _, rewards, dones, _ = env.step(np.array([3, 3]))
+    assert rewards.tolist() == [1.0, 1.0] and dones.tolist() == [True, True]
 
 
 def test_step_before_reset_is_refused():
