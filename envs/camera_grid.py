@@ -69,7 +69,9 @@ class CameraGridEnv(GridLandmarkEnv):
     A node drawn uniformly from the ``nx * ny - 1`` non-goal nodes with the env's
     ``np_random``, so the same seed gives the same starts.
     ``reset(options={"start": (x, y)})`` fixes the start (any non-goal node), which
-    exhaustive evaluation uses.
+    exhaustive evaluation uses. ``options`` must be None or a dict whose only key is
+    ``"start"``; anything else raises a ``ValueError`` and leaves the env as it was.
+    ``step`` before the first successful ``reset`` raises a ``RuntimeError``.
 
     ## Episode End
 
@@ -90,6 +92,7 @@ class CameraGridEnv(GridLandmarkEnv):
     | Argument            | Default        | Meaning                                          |
     |---------------------|----------------|--------------------------------------------------|
     | `grid`              | `(20, 20)`     | `(nx, ny)`, integers >= 3 (paper: 5x5 ... 33x25) |
+    |                     |                | and `nx * ny <= 512 * 512` (`MAX_NODES`)         |
     | `max_episode_steps` | `4 * (nx + ny)`| truncation limit (see the note below)            |
     | `render_mode`       | `None`         | `"rgb_array"` (grid picture) or `"ansi"` (text)  |
 

@@ -85,7 +85,8 @@ class NavigationGridEnv(GridLandmarkEnv):
     ## Starting State
 
     A uniformly random non-goal node from the env's ``np_random``;
-    ``reset(options={"start": (p, t)})`` fixes it.
+    ``reset(options={"start": (p, t)})`` fixes it; other options are refused, as in
+    ``CameraGrid-v0``.
 
     ## Episode End
 
@@ -102,7 +103,8 @@ class NavigationGridEnv(GridLandmarkEnv):
 
     | Argument            | Default        | Meaning                                          |
     |---------------------|----------------|--------------------------------------------------|
-    | `grid`              | `(21, 21)`     | `(nx, ny)` pan x tilt nodes, integers >= 3       |
+    | `grid`              | `(21, 21)`     | `(nx, ny)` pan x tilt nodes, integers >= 3,      |
+    |                     |                | and `nx * ny <= 512 * 512` (`MAX_NODES`)         |
     | `goal_tilt`         | `ny - 1`       | the tilt row of the goal, in `0..ny-1`           |
     | `max_episode_steps` | `4 * (nx + ny)`| truncation limit                                 |
     | `render_mode`       | `None`         | `"rgb_array"` or `"ansi"`                        |
