@@ -235,12 +235,11 @@ class GridVecEnv(VecEnv):
             raise AttributeError(f"GridVecEnv keeps its envs' state itself, so their {attr_name!r} is not used")
         if attr_name in _OWNED_STATE:
             ranks = list(self._get_indices(indices))
-            if attr_name == "np_random":
-                return [self._generator(rank) for rank in ranks]
-            if attr_name == "np_random_seed":
-                return [-1 if self._np_random_seed[rank] is None else self._np_random_seed[rank] for rank in ranks]
-            nodes = self.tables.nodes
-            return [None if self._index[rank] < 0 else nodes[self._index[rank]] for rank in ranks]
+            if attr_name == "node":
+                nodes = self.tables.nodes
+                return [None if self._index[rank] < 0 else nodes[self._index[rank]] for rank in ranks]
+            generators = [self._generator(rank) for rank in ranks]  # created on first use, as Env.np_random is
+            return generators if attr_name == "np_random" else [self._np_random_seed[rank] for rank in ranks]
         return [env.get_wrapper_attr(attr_name) for env in self._get_target_envs(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
