@@ -628,3 +628,23 @@ def test_step_and_render_before_reset_are_refused(env_id):
         env.step(0)
     with pytest.raises(RuntimeError, match=r"call reset\(\) before render\(\)"):
         env.render()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_one_transition_for_one_env_and_for_a_batch(env_id):
+    # Every (node, action) at once through the arrays, against one at a time through the lists.
+    tables = make(env_id, (9, 7)).unwrapped.tables
+    n_nodes = len(tables.nodes)
+    index, action = np.repeat(np.arange(n_nodes), 4), np.tile(np.arange(4), n_nodes)
+    elapsed, limit = index % 5, np.full(index.shape, 4)
+    batched = mac_envs.transition(tables.batched, index, action, elapsed, limit)
+    for k in range(len(index)):
+        scalar = mac_envs.transition(tables.scalar, int(index[k]), int(action[k]), int(elapsed[k]), 4)
+        assert [type(v) for v in scalar] == [int, np.ndarray, float, bool, bool, bool, int]
+        np.testing.assert_array_equal(scalar[1], batched[1][k])
+        assert scalar[:1] + scalar[2:] == tuple(part[k].item() for part in batched[:1] + batched[2:])
+        lost = tables.next_index[index[k], action[k]] < 0
+        assert scalar[0] == (index[k] if lost else tables.next_index[index[k], action[k]])
+        assert scalar[5] is bool(lost)
+        assert scalar[3] is (scalar[0] == tables.goal_index) and scalar[2] == float(scalar[3])
+        assert scalar[4] is (int(elapsed[k]) + 1 >= 4 and not scalar[3])
