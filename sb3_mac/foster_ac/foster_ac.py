@@ -33,7 +33,7 @@ from sb3_mac.foster_ac.equations import (
     td_error,
 )
 from sb3_mac.foster_ac.policies import PlaceCellPolicy
-from sb3_mac.value_maps import value_and_policy_image
+from sb3_mac.plotting import is_grid_env, throttled_policy_map_image
 
 SelfFosterAC = TypeVar("SelfFosterAC", bound="FosterAC")
 
@@ -484,11 +484,9 @@ class FosterAC(BaseAlgorithm):
             self.logger.record("train/lost_actions", float(lost / steps))
         self.logger.record("train/learning_rate", self.lr_schedule(self._current_progress_remaining))
         self.logger.record("train/critic_learning_rate", self.critic_lr_schedule(self._current_progress_remaining))
-        if len(self.policy.grid) == 2 and any(
-            isinstance(fmt, TensorBoardOutputFormat) for fmt in self.logger.output_formats
-        ):
-            w, z = self.policy.numpy_weights()
-            image = value_and_policy_image(w, z, self.policy.grid)
-            self.logger.record("train/value_and_policy", Image(image, "HWC"), exclude=("stdout", "log", "json", "csv"))
+        if is_grid_env(self.env) and any(isinstance(fmt, TensorBoardOutputFormat) for fmt in self.logger.output_formats):
+            image = throttled_policy_map_image(self, self.env, f"FosterAC after {self.num_timesteps:,} env steps")
+            if image is not None:  # at most 10% of the time goes into drawing it
+                self.logger.record("train/value_and_policy", Image(image, "HWC"), exclude=("stdout", "log", "json", "csv"))
         self.logger.dump(step=self.num_timesteps)
         self._reset_stats()

@@ -1,0 +1,557 @@
+"""sb3-mac's pictures: value and policy maps of a unit on its grid, and learning curves.
+
+This is the one plotting module of the project: FosterAC's TensorBoard image, the
+``python -m sb3_mac.plots value_map`` command and the comparison, robot and
+reproduction scripts all draw through it.
+
+- :func:`policy_map` reads what a model does on every node of a ``mac_envs`` grid env
+  (its value estimate, its greedy action, the node that action leads to, and whether the
+  action would lose the landmark), :func:`draw_policy_map` draws it, and
+  :func:`policy_map_image` does both and returns an RGB array for TensorBoard.
+- :func:`plot_learning_curves` draws the exhaustive error and success rate of several
+  learners over env steps: the IQM over runs with a 95% stratified-bootstrap band (rliable).
+
+Figures are :class:`matplotlib.figure.Figure` objects on the Agg canvas, never pyplot's
+global state, so drawing works on machines without a display and from any thread.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+import weakref
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.colors import LogNorm
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.quiver import Quiver
+from matplotlib.ticker import MaxNLocator
+
+#: One colour per action, in action order (colour-blind safe; red is kept for lost-landmark marks).
+ACTION_COLOURS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7")
+#: The mark of a node whose greedy action would lose the landmark.
+LOST_COLOUR = "#D55E00"
+#: The smallest side of a grid cell in a policy map, in pixels.
+MIN_CELL_PIXELS = 12
+#: The side of a map panel's longer edge, in pixels, when the grid is small enough.
+PANEL_PIXELS = 320
+#: Dots per inch of every figure (so sizes in pixels are ``inches * DPI``).
+DPI = 100
+#: The log colour scale of a value map spans at most this many decades below its largest value.
+VALUE_DECADES = 6
+#: The colour of nodes whose value is at or below the scale's floor (including every value <= 0).
+BELOW_FLOOR_COLOUR = "#BBBBBB"
+
+#: Axis labels for the envs' coordinate names (``env.axis_names``), in the env's own terms.
+AXIS_LABELS: dict[tuple[str, str], tuple[str, str]] = {
+    ("x", "y"): ("landmark x in the image (node, 0 = left)", "landmark y in the image (node, 0 = top)"),
+    ("pan", "tilt"): ("camera pan (node, 0 = fully left)", "camera tilt (node, 0 = fully up)"),
+}
+
+
+# ---------------------------------------------------------------------------------------------- policy maps
+@dataclass(frozen=True)
+class PolicyMap:
+    """What a model does on every node of a grid env; arrays are ``(ny, nx)`` (row ``y``, column ``x``).
+
+    :param grid: ``(nx, ny)``.
+    :param goal: the goal node ``(x, y)``.
+    :param action_names: the env's action names, indexed by action.
+    :param axis_labels: labels of the x and y axes, in the env's terms.
+    :param actions: the greedy action of every node (``model.predict(obs, deterministic=True)``);
+        ``-1`` at the goal, where the episode ends and no action is taken.
+    :param moves: ``(ny, nx, 2)``, the change ``(dx, dy)`` of the node under the greedy action,
+        from the env's rule table (``tables.next_index``); ``(0, 0)`` at the goal and where
+        the action would lose the landmark.
+    :param lost: whether the greedy action would lose the landmark (and so is not executed).
+    :param values: the model's value estimate of every node, NaN at the goal (a terminal
+        state, whose value no learner trains); None when the model has no value function.
+    :param value_label: what :attr:`values` are, e.g. ``"critic C(p)"``.
+    """
+
+    grid: tuple[int, int]
+    goal: tuple[int, int]
+    action_names: tuple[str, ...]
+    axis_labels: tuple[str, str]
+    actions: np.ndarray
+    moves: np.ndarray
+    lost: np.ndarray
+    values: np.ndarray | None
+    value_label: str = ""
+
+
+def _grid_env(env: Any) -> tuple[Any, Any]:
+    """The unwrapped grid env behind ``env`` (a gym env, wrapped or not, or a VecEnv) and its VecNormalize."""
+    from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecNormalize
+
+    normaliser = None
+    if isinstance(env, VecEnv):
+        layer = env
+        while isinstance(layer, VecEnvWrapper):
+            if isinstance(layer, VecNormalize) and normaliser is None:
+                normaliser = layer
+            layer = layer.venv
+        env = env.get_attr("unwrapped", indices=[0])[0]
+    unwrapped = getattr(env, "unwrapped", env)
+    missing = [name for name in ("grid", "goal", "tables", "action_names") if not hasattr(unwrapped, name)]
+    if missing:
+        raise ValueError(
+            f"policy maps are drawn on a mac_envs grid env (CameraGrid-v0, NavigationGrid-v0, with grid, goal, "
+            f"tables and action_names), got {type(unwrapped).__name__}, which has no {', '.join(missing)}"
+        )
+    return unwrapped, normaliser
+
+
+def is_grid_env(env: Any) -> bool:
+    """Whether :func:`policy_map` can draw on ``env`` (a ``mac_envs`` grid env, wrapped or in a VecEnv)."""
+    try:
+        _grid_env(env)
+    except (ValueError, AttributeError):
+        return False
+    return True
+
+
+def value_estimates(model: Any, observations: np.ndarray) -> tuple[np.ndarray, str] | None:
+    """The model's value estimate of each observation, and what it is; None if it has no value function.
+
+    - an actor-critic (SB3's PPO/A2C, FosterAC): ``policy.predict_values`` (FosterAC's
+      ``critic_value`` too, its name before the rename);
+    - a Q-learner (DQN): the largest action value, ``max_a Q(p, a)`` from ``policy.q_net``.
+
+    :param model: an SB3 model (anything with a ``policy`` that has ``obs_to_tensor``).
+    :param observations: ``(n, obs_dim)`` observations as the model sees them.
+    :return: ``(values (n,), label)`` or None.
+    """
+    import torch as th
+
+    policy = getattr(model, "policy", None)
+    if policy is None or not hasattr(policy, "obs_to_tensor"):
+        return None
+    obs, _ = policy.obs_to_tensor(observations)
+    with th.no_grad():
+        if hasattr(policy, "predict_values"):
+            values, label = policy.predict_values(obs), "critic C(p)"
+        elif hasattr(policy, "critic_value"):  # FosterAC before predict_values; drop once renamed
+            values, label = policy.critic_value(obs), "critic C(p)"
+        elif hasattr(policy, "q_net"):
+            values, label = policy.q_net(obs).max(dim=1).values, "max over actions of Q(p, a)"
+        else:
+            return None
+    return values.detach().cpu().numpy().reshape(-1).astype(np.float64), label
+
+
+def policy_map(model: Any, env: Any) -> PolicyMap:
+    """Read a model's greedy action and value on every node of a grid env.
+
+    :param model: anything with SB3's ``predict(obs, deterministic=True)`` (FosterAC, PPO,
+        A2C, DQN, ...); its value function is read where it has one (:func:`value_estimates`).
+    :param env: a ``mac_envs`` grid env (wrapped or not) or a VecEnv of them (a model's
+        ``get_env()``); under a ``VecNormalize`` the observations are normalised as in training.
+    :return: the map.
+    :raises ValueError: if ``env`` is not a grid env, or the model's actions are not the env's.
+    """
+    grid_env, normaliser = _grid_env(env)
+    tables = grid_env.tables
+    nx, ny = grid_env.grid
+    observations = np.asarray(tables.observations, dtype=np.float32)
+    if normaliser is not None:
+        observations = normaliser.normalize_obs(observations).astype(np.float32)
+    actions, _ = model.predict(observations, deterministic=True)
+    actions = np.asarray(actions).reshape(-1).astype(np.int64)
+    n_actions = tables.next_index.shape[1]
+    if len(actions) != len(tables.nodes) or actions.min() < 0 or actions.max() >= n_actions:
+        raise ValueError(
+            f"the model's greedy actions must be one action in 0..{n_actions - 1} per node of the "
+            f"{nx}x{ny} grid, got {actions.tolist()[:10]}... ({len(actions)} actions for {len(tables.nodes)} nodes)"
+        )
+    nodes = np.asarray(tables.nodes, dtype=np.int64)  # (n, 2): (x, y), row-major with x fastest
+    target = tables.next_index[np.arange(len(nodes)), actions]
+    lost = target < 0
+    moves = np.where(lost[:, None], 0, nodes[np.maximum(target, 0)] - nodes)
+    goal = tables.goal_index
+    actions[goal], moves[goal], lost[goal] = -1, 0, False
+    estimate = value_estimates(model, observations)
+    values, label = (None, "") if estimate is None else estimate
+    if values is not None:
+        values[goal] = np.nan
+        values = values.reshape(ny, nx)
+    axis_names = tuple(getattr(grid_env, "axis_names", ("x", "y")))
+    axis_labels = tuple(getattr(grid_env, "axis_labels", None) or AXIS_LABELS.get(axis_names, axis_names))
+    return PolicyMap(
+        grid=(nx, ny),
+        goal=tuple(grid_env.goal),
+        action_names=tuple(grid_env.action_names),
+        axis_labels=axis_labels,
+        actions=actions.reshape(ny, nx),
+        moves=moves.reshape(ny, nx, 2),
+        lost=lost.reshape(ny, nx),
+        values=values,
+        value_label=label,
+    )
+
+
+def value_scale(values: np.ndarray) -> LogNorm:
+    """The log colour scale of a value map: from the floor to the largest value.
+
+    The floor is the smallest positive value, but at least ``max / 10**VALUE_DECADES``;
+    values below it, and every value <= 0, take :data:`BELOW_FLOOR_COLOUR` (:func:`below_scale`).
+    With no positive value at all the scale is ``[1e-6, 1]``, and every node is below it.
+    """
+    finite = values[np.isfinite(values)]
+    positive = finite[finite > 0]
+    if len(positive) == 0:
+        return LogNorm(vmin=10.0**-VALUE_DECADES, vmax=1.0)
+    top = float(positive.max())
+    floor = max(float(positive.min()), top * 10.0**-VALUE_DECADES)
+    if floor >= top:  # one positive value: a decade below it
+        floor = top / 10.0
+    return LogNorm(vmin=floor, vmax=top)
+
+
+def below_scale(values: np.ndarray, norm: LogNorm) -> np.ndarray:
+    """Which nodes are drawn grey: a finite value <= 0 or below the scale's floor."""
+    finite = np.isfinite(values)
+    return finite & ((values <= 0) | (values < norm.vmin))
+
+
+def floor_text(values: np.ndarray, norm: LogNorm) -> str:
+    """How a value map's colour bar states its floor: ``"<= 0"`` or ``"< 1e-06"``."""
+    below_floor = np.isfinite(values) & (values > 0) & (values < norm.vmin)
+    return f"< {norm.vmin:.2g}" if below_floor.any() else "<= 0"
+
+
+def _panel_layout(grid: tuple[int, int], panels: int) -> tuple[float, float, list[tuple[float, float, float, float]]]:
+    """Figure size in pixels and each panel's (left, bottom, width, height) in pixels."""
+    nx, ny = grid
+    cell = max(MIN_CELL_PIXELS, PANEL_PIXELS // max(nx, ny))
+    width, height = nx * cell, ny * cell
+    left, bottom, top = 75, 55, 70
+    colour_bar, legend = 150, 250  # room right of the value panel (its colour bar) and of the policy panel
+    boxes = []
+    x = left
+    for panel in range(panels):
+        boxes.append((x, bottom, width, height))
+        x += width + (colour_bar if panel < panels - 1 else legend) + (left if panel < panels - 1 else 0)
+    return x, bottom + height + top, boxes
+
+
+def _setup_map_axes(ax: Any, pmap: PolicyMap) -> None:
+    nx, ny = pmap.grid
+    ax.set_xlim(-0.5, nx - 0.5)
+    ax.set_ylim(ny - 0.5, -0.5)  # row 0 at the top: image coordinates (camera), tilt 0 = fully up (navigation)
+    ax.set_aspect("equal")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True, nbins=min(nx, 8)))
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True, nbins=min(ny, 8)))
+    ax.set_xlabel(pmap.axis_labels[0])
+    ax.set_ylabel(pmap.axis_labels[1])
+
+
+_GOAL_STYLE = {"marker": "*", "color": "white", "markeredgecolor": "black", "linestyle": "none"}
+
+
+def _mark_goal(ax: Any, pmap: PolicyMap, size: float) -> None:
+    ax.plot(*pmap.goal, markersize=size, **_GOAL_STYLE)
+
+
+def _goal_handle() -> Line2D:
+    return Line2D([], [], markersize=12, label="goal (episode ends)", **_GOAL_STYLE)
+
+
+def draw_policy_map(pmap: PolicyMap, title: str | None = None) -> Figure:
+    """Draw a :class:`PolicyMap`: the value map (log scale, colour bar) beside the greedy-action map.
+
+    Each node's arrow points from the node to the node its greedy action leads to
+    (the env's rule table), in the action's colour; the legend names the actions. A
+    cross marks a node whose greedy action would lose the landmark (the env does not
+    execute it), a star the goal. Without values only the action map is drawn.
+    Every grid cell is at least :data:`MIN_CELL_PIXELS` pixels wide.
+
+    :param pmap: the map, from :func:`policy_map`.
+    :param title: the figure's title (e.g. the model, env and step count).
+    :return: the figure, on an Agg canvas.
+    """
+    nx, ny = pmap.grid
+    has_values = pmap.values is not None
+    width, height, boxes = _panel_layout(pmap.grid, 2 if has_values else 1)
+    figure = Figure(figsize=(width / DPI, height / DPI), dpi=DPI)
+    FigureCanvasAgg(figure)
+    cell_points = boxes[0][2] / nx * 72 / DPI  # a cell's side in points
+    if title:
+        figure.suptitle(title, fontsize=11, y=1 - 12 / height, va="top")
+
+    if has_values:
+        ax = figure.add_axes([b / s for b, s in zip(boxes[0], (width, height, width, height))])
+        norm = value_scale(pmap.values)
+        cmap = colormaps["viridis"].with_extremes(under=BELOW_FLOOR_COLOUR, bad="white")
+        grey = below_scale(pmap.values, norm)
+        shown = np.where(grey, norm.vmin / 2, pmap.values)
+        image = ax.imshow(shown, norm=norm, cmap=cmap, extent=(-0.5, nx - 0.5, ny - 0.5, -0.5), interpolation="none")
+        _setup_map_axes(ax, pmap)
+        _mark_goal(ax, pmap, 0.8 * cell_points)
+        ax.set_title(f"{pmap.value_label}, log scale", fontsize=10)
+        below = int(grey.sum())
+        left, bottom, panel_width, panel_height = boxes[0]
+        bar_box = (left + panel_width + 12, bottom, 14, panel_height)
+        bar = figure.colorbar(
+            image, cax=figure.add_axes([b / s for b, s in zip(bar_box, (width, height, width, height))]),
+            extend="min" if below else "neither",
+        )  # fmt: skip
+        if norm.vmax / norm.vmin < 100:  # under two decades: name a few values, not only the powers of ten
+            bar.set_ticks(np.geomspace(norm.vmin, norm.vmax, 5), labels=[f"{v:.2g}" for v in np.geomspace(norm.vmin, norm.vmax, 5)])
+            bar.ax.minorticks_off()
+        bar.set_label(
+            f"{pmap.value_label}\ngrey: {floor_text(pmap.values, norm)} ({below} nodes)" if below else pmap.value_label,
+            fontsize=9,
+        )
+
+    ax = figure.add_axes([b / s for b, s in zip(boxes[-1], (width, height, width, height))])
+    _setup_map_axes(ax, pmap)
+    lines = dict(color="#DDDDDD", linewidth=0.6, zorder=0)  # cell borders (as two collections: cheap to draw)
+    ax.vlines(np.arange(0.5, nx - 1), -0.5, ny - 0.5, **lines)
+    ax.hlines(np.arange(0.5, ny - 1), -0.5, nx - 0.5, **lines)
+    ax.set_title("greedy action (arrow: to the node it leads to)", fontsize=10)
+    handles = []
+    for action, name in enumerate(pmap.action_names):
+        ys, xs = np.nonzero((pmap.actions == action) & ~pmap.lost)
+        colour = ACTION_COLOURS[action % len(ACTION_COLOURS)]
+        ax.quiver(
+            xs, ys, pmap.moves[ys, xs, 0], pmap.moves[ys, xs, 1],
+            angles="xy", scale_units="xy", scale=1 / 0.75, pivot="middle", color=colour, label=name,
+            width=0.12 / max(nx, ny), headwidth=3.5, headlength=3.5, headaxislength=3.2,
+        )  # fmt: skip
+        handles.append(Line2D([], [], color=colour, marker=r"$\rightarrow$", markersize=14, linestyle="none"))
+        handles[-1].set_label(f"{name} ({int(np.sum(pmap.actions == action))} nodes)")
+    ys, xs = np.nonzero(pmap.lost)
+    lost_style = {"marker": "x", "color": LOST_COLOUR, "markeredgewidth": 2, "linestyle": "none"}
+    ax.plot(xs, ys, markersize=0.6 * cell_points, **lost_style)
+    handles.append(Line2D([], [], markersize=8, label=f"loses the landmark ({len(xs)} nodes)", **lost_style))
+    _mark_goal(ax, pmap, 0.8 * cell_points)
+    handles.append(_goal_handle())
+    ax.legend(
+        handles=handles,
+        title="greedy action\n(arrow: from a node to the\nnode the action leads to)",
+        loc="upper left",
+        bbox_to_anchor=(1.03, 1.0),
+        fontsize=9,
+        title_fontsize=9,
+        frameon=False,
+    )
+    return figure
+
+
+def figure_to_image(figure: Figure) -> np.ndarray:
+    """The figure rendered as an ``(H, W, 3)`` uint8 RGB array (e.g. for a TensorBoard ``Image``)."""
+    canvas = figure.canvas if isinstance(figure.canvas, FigureCanvasAgg) else FigureCanvasAgg(figure)
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+
+def policy_map_image(model: Any, env: Any, title: str | None = None) -> np.ndarray:
+    """:func:`policy_map` drawn by :func:`draw_policy_map`, as an ``(H, W, 3)`` uint8 RGB array."""
+    return figure_to_image(draw_policy_map(policy_map(model, env), title))
+
+
+#: Per model: (when its last map was drawn, how long drawing it took), for :func:`throttled_policy_map_image`.
+_DRAWN: weakref.WeakKeyDictionary[Any, tuple[float, float]] = weakref.WeakKeyDictionary()
+
+
+def throttled_policy_map_image(model: Any, env: Any, title: str | None = None, share: float = 0.1) -> np.ndarray | None:
+    """:func:`policy_map_image`, but at most ``share`` of the wall-clock time goes into drawing.
+
+    The first call for a model always draws; a later call draws only when at least
+    ``cost / share`` seconds have passed since the last drawing ended (``cost``: how long
+    that one took), and returns None otherwise. FosterAC logs the map at every log dump,
+    which on a 5x5 grid comes every few hundred steps: drawing each time would make
+    training with TensorBoard many times slower.
+
+    :param model: the model (the key of its clock; held weakly).
+    :param env: its grid env, as for :func:`policy_map`.
+    :param title: the figure's title.
+    :param share: the largest fraction of wall-clock time spent drawing, in ``(0, 1]``.
+    """
+    if not 0 < share <= 1:
+        raise ValueError(f"share must be in (0, 1], got {share}")
+    start = time.perf_counter()
+    last = _DRAWN.get(model)
+    if last is not None and start - last[0] < last[1] / share:
+        return None
+    image = policy_map_image(model, env, title)
+    end = time.perf_counter()
+    _DRAWN[model] = (end, end - start)
+    return image
+
+
+def save_figure(figure: Figure, path: str | Path) -> Path:
+    """Write the figure as a PNG at its own size (``DPI``), creating the folder; return the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=DPI)
+    return path
+
+
+def quiver_arrows(figure: Figure) -> dict[str, np.ndarray]:
+    """The arrows of a drawn policy map, per action name: ``(k, 4)`` rows ``(x, y, dx, dy)``.
+
+    For tests and for readers who want the drawn data back rather than pixels.
+    """
+    arrows: dict[str, np.ndarray] = {}
+    for ax in figure.axes:
+        for artist in ax.collections:
+            if isinstance(artist, Quiver):
+                offsets = np.asarray(artist.get_offsets(), dtype=float).reshape(-1, 2)
+                arrows[artist.get_label()] = np.column_stack([offsets, np.ravel(artist.U), np.ravel(artist.V)])
+    return arrows
+
+
+# ---------------------------------------------------------------------------------------------- learning curves
+#: One run's curve: ``(env steps, exhaustive errors, success rates)``, one entry per evaluation.
+Curve = tuple[Sequence[float], Sequence[float], Sequence[float]]
+
+
+def _checked_curve(learner: str, index: int, curve: Curve) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    try:
+        steps, errors, successes = (np.asarray(part, dtype=np.float64).reshape(-1) for part in curve)
+    except (TypeError, ValueError):
+        raise ValueError(f"{learner} run {index}: a curve is (steps, errors, success rates), got {curve!r}") from None
+    if not len(steps) == len(errors) == len(successes) or len(steps) == 0:
+        raise ValueError(
+            f"{learner} run {index}: steps, errors and success rates need one entry per evaluation, "
+            f"got {len(steps)}, {len(errors)} and {len(successes)}"
+        )
+    if not np.all(np.isfinite(steps)) or np.any(np.diff(steps) <= 0):
+        raise ValueError(f"{learner} run {index}: steps must be finite and increasing, got {steps.tolist()}")
+    if np.any(~np.isfinite(errors)) or np.any(errors < 0):
+        raise ValueError(f"{learner} run {index}: errors must be finite and >= 0, got {errors.tolist()}")
+    if np.any(~(successes >= 0) | ~(successes <= 1)):
+        raise ValueError(f"{learner} run {index}: success rates must lie in [0, 1], got {successes.tolist()}")
+    return steps, errors, successes
+
+
+def aligned_runs(runs: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """The runs of one learner on common steps: ``(steps (T,), scores (n_runs, 2, T))`` (error, success rate).
+
+    The common steps are the first run's evaluation steps up to the earliest last step of
+    any run (no run is extended past its own end), from the first step at which every
+    run has been evaluated; each run contributes its latest evaluation at or before each
+    step (its exact values when all runs share their evaluation steps).
+    """
+    end = min(steps[-1] for steps, _, _ in runs)
+    start = max(steps[0] for steps, _, _ in runs)
+    grid = runs[0][0][(runs[0][0] >= start) & (runs[0][0] <= end)]
+    if len(grid) == 0:
+        grid = np.array([end])
+    scores = np.empty((len(runs), 2, len(grid)))
+    for i, (steps, errors, successes) in enumerate(runs):
+        at = np.searchsorted(steps, grid, side="right") - 1
+        scores[i, 0], scores[i, 1] = errors[at], successes[at]
+    return grid, scores
+
+
+def iqm_with_ci(scores: np.ndarray, reps: int = 2000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """IQM over runs and its 95% stratified-bootstrap CI, per column, with rliable.
+
+    :param scores: ``(n_runs, T)``.
+    :param reps: bootstrap resamples.
+    :param seed: the bootstrap's seed.
+    :return: ``(iqm (T,), ci (2, T))``; with one run the CI is the run itself.
+    """
+    from rliable import library as rly
+    from rliable import metrics
+
+    def iqm_per_column(x: np.ndarray) -> np.ndarray:  # x: (runs, tasks, T)
+        return np.array([metrics.aggregate_iqm(x[..., t]) for t in range(x.shape[-1])])
+
+    if len(scores) < 2:
+        return scores[0].copy(), np.vstack([scores[0], scores[0]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)  # arch's notice about random_state in rliable's bootstrap
+        point, interval = rly.get_interval_estimates(
+            {"runs": scores[:, None, :]}, iqm_per_column, reps=reps, random_state=np.random.RandomState(seed)
+        )
+    return point["runs"], interval["runs"]
+
+
+def plot_learning_curves(
+    curves: Mapping[str, Sequence[Curve]],
+    path: str | Path | None,
+    title: str,
+    budget: int | None = None,
+    solved_error: float | None = 0.05,
+    linthresh: float = 0.01,
+    reps: int = 2000,
+    seed: int = 0,
+) -> Figure:
+    """Learning curves of every learner: exhaustive error (symlog) above success rate (linear).
+
+    Each learner gets its IQM over runs as a line and a 95% stratified-bootstrap band
+    (rliable, :func:`iqm_with_ci`), and each run a thin line of its own, which ends at
+    that run's last evaluation. Error 0 lies in the symlog scale's linear part and above
+    the axis, so a learner that is perfect from the start shows as a line at 0.
+
+    :param curves: learner name -> its runs, each ``(steps, errors, success rates)``.
+    :param path: where to write the PNG (None: only return the figure).
+    :param title: the figure's title.
+    :param budget: the env-step budget every run was given, drawn as a vertical line.
+    :param solved_error: the error at or below which a grid counts as solved, drawn as a
+        dashed line (None: no line).
+    :param linthresh: the symlog scale is linear in ``[0, linthresh]`` (stated on the axis).
+    :param reps: bootstrap resamples per learner.
+    :param seed: the bootstrap's seed.
+    :return: the figure, on an Agg canvas.
+    :raises ValueError: on an empty mapping, a learner without runs or a malformed curve.
+    """
+    if not curves:
+        raise ValueError("plot_learning_curves needs at least one learner, got none")
+    if not linthresh > 0:
+        raise ValueError(f"linthresh must be > 0, got {linthresh}")
+    figure = Figure(figsize=(8.0, 6.0), dpi=DPI)
+    FigureCanvasAgg(figure)
+    error_ax, success_ax = figure.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": (3, 2)})
+    highest = 0.0
+    for index, (learner, runs) in enumerate(curves.items()):
+        if len(runs) == 0:
+            raise ValueError(f"learner {learner!r} has no runs")
+        checked = [_checked_curve(learner, i, run) for i, run in enumerate(runs)]
+        colour = f"C{index % 10}"
+        for steps, errors, successes in checked:
+            error_ax.plot(steps, errors, color=colour, linewidth=0.6, alpha=0.3)
+            success_ax.plot(steps, successes, color=colour, linewidth=0.6, alpha=0.3)
+            highest = max(highest, float(errors.max()))
+        steps, scores = aligned_runs(checked)
+        for ax, column in ((error_ax, 0), (success_ax, 1)):
+            point, ci = iqm_with_ci(scores[:, column], reps=reps, seed=seed)
+            label = f"{learner} (IQM of {len(runs)} runs, 95% CI)" if column == 0 else None
+            ax.plot(steps, point, color=colour, linewidth=2, label=label, marker="o" if len(steps) == 1 else None)
+            ax.fill_between(steps, ci[0], ci[1], color=colour, alpha=0.2, linewidth=0)
+    if solved_error is not None:
+        error_ax.axhline(solved_error, color="grey", linestyle="--", linewidth=0.8, label=f"solved: <= {solved_error}")
+    if budget is not None:
+        for ax in (error_ax, success_ax):
+            ax.axvline(budget, color="black", linestyle=":", linewidth=1)
+        error_ax.plot([], [], color="black", linestyle=":", linewidth=1, label=f"budget: {budget:,} steps")
+    error_ax.set_yscale("symlog", linthresh=linthresh, linscale=0.5)
+    top = 10 ** math.ceil(math.log10(max(highest, linthresh * 10)))
+    error_ax.set_ylim(-0.25 * linthresh, top * 1.5)  # 0 sits above the axis, in the linear part
+    error_ax.set_ylabel(f"exhaustive error\n(wrong moves per start;\nsymlog, linear below {linthresh:g})")
+    error_ax.axhline(0, color="black", linewidth=0.5)
+    success_ax.set_ylim(-0.04, 1.04)
+    success_ax.set_ylabel("success rate\n(starts reaching the goal)")
+    success_ax.set_xlabel("env steps")
+    success_ax.set_xlim(left=0)
+    for ax in (error_ax, success_ax):
+        ax.grid(True, color="#EEEEEE", linewidth=0.6)
+    error_ax.legend(fontsize=8, loc="upper right", framealpha=0.9)
+    error_ax.set_title(title, fontsize=11)
+    figure.text(0.99, 0.005, "thin lines: single runs", ha="right", va="bottom", fontsize=7, color="grey")
+    figure.tight_layout()
+    if path is not None:
+        save_figure(figure, path)
+    return figure
