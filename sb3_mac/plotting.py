@@ -17,7 +17,6 @@ global state, so drawing works on machines without a display and from any thread
 
 from __future__ import annotations
 
-import math
 import time
 import warnings
 import weakref
@@ -37,6 +36,8 @@ from matplotlib.ticker import MaxNLocator
 
 #: One colour per action, in action order (colour-blind safe; red is kept for lost-landmark marks).
 ACTION_COLOURS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7")
+#: One marker per learner in learning curves.
+MARKERS = ("o", "s", "^", "D", "v", "P", "X")
 #: The mark of a node whose greedy action would lose the landmark.
 LOST_COLOUR = "#D55E00"
 #: The smallest side of a grid cell in a policy map, in pixels.
@@ -305,7 +306,10 @@ def draw_policy_map(pmap: PolicyMap, title: str | None = None) -> Figure:
             extend="min" if below else "neither",
         )  # fmt: skip
         if norm.vmax / norm.vmin < 100:  # under two decades: name a few values, not only the powers of ten
-            bar.set_ticks(np.geomspace(norm.vmin, norm.vmax, 5), labels=[f"{v:.2g}" for v in np.geomspace(norm.vmin, norm.vmax, 5)])
+            bar.set_ticks(
+                np.geomspace(norm.vmin, norm.vmax, 5),
+                labels=[f"{v:.2g}" for v in np.geomspace(norm.vmin, norm.vmax, 5)],
+            )
             bar.ax.minorticks_off()
         bar.set_label(
             f"{pmap.value_label}\ngrey: {floor_text(pmap.values, norm)} ({below} nodes)" if below else pmap.value_label,
@@ -455,6 +459,17 @@ def aligned_runs(runs: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> t
     return grid, scores
 
 
+def iqm_per_column(scores: np.ndarray) -> np.ndarray:
+    """rliable's ``metrics.aggregate_iqm`` of each column: ``scores`` is ``(runs, tasks, T)``, the result ``(T,)``.
+
+    The interquartile mean over runs and tasks (SciPy's ``trim_mean(..., 0.25)``, which
+    rliable calls), as one sort per call: the bootstrap calls it thousands of times.
+    """
+    flat = np.sort(scores.reshape(-1, scores.shape[-1]), axis=0)
+    cut = int(0.25 * len(flat))
+    return flat[cut : len(flat) - cut].mean(axis=0)
+
+
 def iqm_with_ci(scores: np.ndarray, reps: int = 2000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """IQM over runs and its 95% stratified-bootstrap CI, per column, with rliable.
 
@@ -464,10 +479,6 @@ def iqm_with_ci(scores: np.ndarray, reps: int = 2000, seed: int = 0) -> tuple[np
     :return: ``(iqm (T,), ci (2, T))``; with one run the CI is the run itself.
     """
     from rliable import library as rly
-    from rliable import metrics
-
-    def iqm_per_column(x: np.ndarray) -> np.ndarray:  # x: (runs, tasks, T)
-        return np.array([metrics.aggregate_iqm(x[..., t]) for t in range(x.shape[-1])])
 
     if len(scores) < 2:
         return scores[0].copy(), np.vstack([scores[0], scores[0]])
@@ -522,14 +533,24 @@ def plot_learning_curves(
         checked = [_checked_curve(learner, i, run) for i, run in enumerate(runs)]
         colour = f"C{index % 10}"
         for steps, errors, successes in checked:
-            error_ax.plot(steps, errors, color=colour, linewidth=0.6, alpha=0.3)
-            success_ax.plot(steps, successes, color=colour, linewidth=0.6, alpha=0.3)
+            error_ax.plot(steps, errors, color=colour, linewidth=0.6, alpha=0.3, gid="run")
+            success_ax.plot(steps, successes, color=colour, linewidth=0.6, alpha=0.3, gid="run")
             highest = max(highest, float(errors.max()))
         steps, scores = aligned_runs(checked)
         for ax, column in ((error_ax, 0), (success_ax, 1)):
             point, ci = iqm_with_ci(scores[:, column], reps=reps, seed=seed)
             label = f"{learner} (IQM of {len(runs)} runs, 95% CI)" if column == 0 else None
-            ax.plot(steps, point, color=colour, linewidth=2, label=label, marker="o" if len(steps) == 1 else None)
+            ax.plot(
+                steps,
+                point,
+                color=colour,
+                linewidth=2,
+                label=label,
+                zorder=3 + len(curves) - index,
+                marker=MARKERS[index % len(MARKERS)],
+                markersize=5,
+                markevery=max(1, len(steps) // 12),
+            )  # fmt: skip (a marker per learner: curves that coincide, e.g. at error 0, stay visible)
             ax.fill_between(steps, ci[0], ci[1], color=colour, alpha=0.2, linewidth=0)
     if solved_error is not None:
         error_ax.axhline(solved_error, color="grey", linestyle="--", linewidth=0.8, label=f"solved: <= {solved_error}")
@@ -538,8 +559,7 @@ def plot_learning_curves(
             ax.axvline(budget, color="black", linestyle=":", linewidth=1)
         error_ax.plot([], [], color="black", linestyle=":", linewidth=1, label=f"budget: {budget:,} steps")
     error_ax.set_yscale("symlog", linthresh=linthresh, linscale=0.5)
-    top = 10 ** math.ceil(math.log10(max(highest, linthresh * 10)))
-    error_ax.set_ylim(-0.25 * linthresh, top * 1.5)  # 0 sits above the axis, in the linear part
+    error_ax.set_ylim(-0.25 * linthresh, 3 * max(highest, linthresh * 10))  # 0 sits above the axis, in the linear part
     error_ax.set_ylabel(f"exhaustive error\n(wrong moves per start;\nsymlog, linear below {linthresh:g})")
     error_ax.axhline(0, color="black", linewidth=0.5)
     success_ax.set_ylim(-0.04, 1.04)

@@ -484,9 +484,13 @@ class FosterAC(BaseAlgorithm):
             self.logger.record("train/lost_actions", float(lost / steps))
         self.logger.record("train/learning_rate", self.lr_schedule(self._current_progress_remaining))
         self.logger.record("train/critic_learning_rate", self.critic_lr_schedule(self._current_progress_remaining))
-        if is_grid_env(self.env) and any(isinstance(fmt, TensorBoardOutputFormat) for fmt in self.logger.output_formats):
+        if is_grid_env(self.env) and any(
+            isinstance(fmt, TensorBoardOutputFormat) for fmt in self.logger.output_formats
+        ):
             image = throttled_policy_map_image(self, self.env, f"FosterAC after {self.num_timesteps:,} env steps")
             if image is not None:  # at most 10% of the time goes into drawing it
-                self.logger.record("train/value_and_policy", Image(image, "HWC"), exclude=("stdout", "log", "json", "csv"))
+                self.logger.record(
+                    "train/value_and_policy", Image(image, "HWC"), exclude=("stdout", "log", "json", "csv")
+                )
         self.logger.dump(step=self.num_timesteps)
         self._reset_stats()
