@@ -523,7 +523,7 @@ def plot_learning_curves(
         raise ValueError("plot_learning_curves needs at least one learner, got none")
     if not linthresh > 0:
         raise ValueError(f"linthresh must be > 0, got {linthresh}")
-    figure = Figure(figsize=(8.0, 6.0), dpi=DPI)
+    figure = Figure(figsize=(8.0, 6.5), dpi=DPI, layout="constrained")
     FigureCanvasAgg(figure)
     error_ax, success_ax = figure.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": (3, 2)})
     highest = 0.0
@@ -568,10 +568,11 @@ def plot_learning_curves(
     success_ax.set_xlim(left=0)
     for ax in (error_ax, success_ax):
         ax.grid(True, color="#EEEEEE", linewidth=0.6)
-    error_ax.legend(fontsize=8, loc="upper right", framealpha=0.9)
+    handles, labels = error_ax.get_legend_handles_labels()
+    handles.append(Line2D([], [], color="grey", linewidth=0.6))
+    labels.append("thin lines: single runs")
+    figure.legend(handles, labels, loc="outside lower center", ncol=min(3, len(labels)), fontsize=8, frameon=False)
     error_ax.set_title(title, fontsize=11)
-    figure.text(0.99, 0.005, "thin lines: single runs", ha="right", va="bottom", fontsize=7, color="grey")
-    figure.tight_layout()
     if path is not None:
         save_figure(figure, path)
     return figure

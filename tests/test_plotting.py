@@ -176,7 +176,7 @@ def test_learning_curves(tmp_path):
     assert error_ax.get_yscale() == "symlog" and error_ax.get_ylim()[0] < 0 < error_ax.get_ylim()[1]
     assert "linear below 0.01" in error_ax.get_ylabel()
     assert success_ax.get_ylim()[0] < 0 and success_ax.get_ylim()[1] > 1 and "success rate" in success_ax.get_ylabel()
-    legend = [t.get_text() for t in error_ax.get_legend().get_texts()]
+    legend = [t.get_text() for t in figure.legends[0].get_texts()]
     assert legend[:3] == [f"{name} (IQM of {len(r)} runs, 95% CI)" for name, r in runs.items()]
     lines = {line.get_label(): line for line in error_ax.lines}
     assert lines[legend[0]].get_ydata().tolist() == [0.0] * 6
