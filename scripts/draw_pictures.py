@@ -90,7 +90,8 @@ unit's value estimate of each node (FosterAC's critic C(p), Eq. 2; PPO and A2C's
 function; DQN's largest action value) on a **log** colour scale, because with gamma 0.7 the
 value falls by 30% per step from the goal. The scale spans at most six decades below the
 largest value; nodes below that floor, and every node whose value is 0 or negative (not yet
-reached by learning), are grey, and the colour bar states the floor and how many nodes are grey. The right panel is the greedy
+reached by learning), are grey, and the colour bar states the floor and how many nodes are grey.
+The right panel is the greedy
 action of each node, in the paper's action names: the arrow goes from the node to the
 node that action leads to (the env's rule table), so on the camera grid "tilt up" points
 down, because tilting the camera up moves the landmark down in the image. A cross marks
