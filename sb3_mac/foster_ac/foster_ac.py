@@ -40,7 +40,7 @@ from sb3_mac.foster_ac.equations import (
 )
 from sb3_mac.foster_ac.policies import PlaceCellPolicy
 from sb3_mac.foster_ac.winner_step import STAT_ABS_TD_ERROR, STAT_CRITIC, STAT_ENTROPY, STAT_LOST, STAT_STEPS
-from sb3_mac.value_maps import value_and_policy_image
+from sb3_mac.plotting import is_grid_env, throttled_policy_map_image
 
 SelfFosterAC = TypeVar("SelfFosterAC", bound="FosterAC")
 
@@ -525,12 +525,14 @@ class FosterAC(BaseAlgorithm):
         stats[:] = 0.0
         self.logger.record("train/learning_rate", self.lr_schedule(self._current_progress_remaining))
         self.logger.record("train/critic_learning_rate", self.critic_lr_schedule(self._current_progress_remaining))
-        if len(self.policy.grid) == 2 and any(
+        if is_grid_env(self.env) and any(
             isinstance(fmt, TensorBoardOutputFormat) for fmt in self.logger.output_formats
         ):
-            w, z = self.policy.numpy_weights()
-            image = value_and_policy_image(w, z, self.policy.grid)
-            self.logger.record("train/value_and_policy", Image(image, "HWC"), exclude=("stdout", "log", "json", "csv"))
+            image = throttled_policy_map_image(self, self.env, f"FosterAC after {self.num_timesteps:,} env steps")
+            if image is not None:  # at most 10% of the time goes into drawing it
+                self.logger.record(
+                    "train/value_and_policy", Image(image, "HWC"), exclude=("stdout", "log", "json", "csv")
+                )
         self.logger.dump(step=self.num_timesteps)
 
 
