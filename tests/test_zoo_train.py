@@ -118,8 +118,8 @@ def test_enjoy_replays_last_and_best_model(trained, monkeypatch, capsys):
 
 
 def test_enjoy_refuses_a_model_on_another_grid(trained, monkeypatch, capsys):
-    """The zoo's enjoy loads the model without the env; our check compares the saved place-cell grid
-    with the grid of the env the zoo built (the run's env_kwargs, then --env-kwargs)."""
+    """The zoo's enjoy loads the model without the env; our check compares the grid the model was built for
+    (its saved env_grid) with the grid of the env the zoo built (the run's env_kwargs, then --env-kwargs)."""
     from sb3_mac.zoo.enjoy import main
 
     cwd, _ = trained
@@ -128,8 +128,8 @@ def test_enjoy_refuses_a_model_on_another_grid(trained, monkeypatch, capsys):
     base = ["--algo", "foster_ac", "--env", "CameraGrid-v0", "-f", "tmp", "-n", "20", "--no-render"]
     with pytest.raises(ValueError) as error:  # sb3_mac.zoo.enjoy.GridMismatchError
         main([*base, "--env-kwargs", "grid:(6,6)"])
-    assert "place-cell grid of (5, 5)" in str(error.value)
-    assert "has grid (6, 6)" in str(error.value)
+    assert "built for an env with grid (5, 5)" in str(error.value)
+    assert "the env has grid (6, 6)" in str(error.value)
     assert "Mean reward" not in capsys.readouterr().out  # refused before a step was taken
     assert sys.argv == ["enjoy.py"]
     main([*base, "--env-kwargs", "grid:(5,5)", "--load-checkpoint", "1000"])  # its own grid: accepted
@@ -148,9 +148,9 @@ def test_enjoy_grid_error_is_one_line_on_the_command_line(trained, monkeypatch, 
              "--no-render"])  # fmt: skip
     assert exit_.value.code == 2
     assert capsys.readouterr().err.splitlines() == [
-        f"sb3_mac.enjoy: error: the model {RUN}/CameraGrid-v0.zip has a place-cell grid of (5, 5), but --env "
-        "CameraGrid-v0 with env_kwargs {'grid': (6, 6)} has grid (6, 6); replay it on its own grid "
-        '(--env-kwargs "grid:(5, 5)") or use a model trained on (6, 6)'
+        f"sb3_mac.enjoy: error: the model {RUN}/CameraGrid-v0.zip was built for an env with grid (5, 5), but the env "
+        "has grid (6, 6); use an env with grid (5, 5), or train a new model for grid (6, 6) (--env CameraGrid-v0 "
+        "with env_kwargs {'grid': (6, 6)})"
     ]
 
 
@@ -182,9 +182,9 @@ def test_ppo_runs_through_our_entry_point_on_our_env(tmp_path):
     assert f"Loading hyperparameters from: {CONFIGS / 'ppo.yml'}" in proc.stdout
     model = PPO.load(tmp_path / "tmp/ppo/CameraGrid-v0_1/CameraGrid-v0.zip")
     assert model.n_envs == 8 and model.num_timesteps == 512
-    from sb3_mac.zoo.enjoy import saved_place_cell_grid
+    from sb3_mac.zoo.enjoy import saved_env_grid
 
-    assert saved_place_cell_grid(str(tmp_path / "tmp/ppo/CameraGrid-v0_1/CameraGrid-v0.zip")) is None  # not checked
+    assert saved_env_grid(str(tmp_path / "tmp/ppo/CameraGrid-v0_1/CameraGrid-v0.zip")) is None  # not checked
 
 
 def test_unknown_algo_gets_the_zoo_message(tmp_path):

@@ -12,6 +12,7 @@ import sys
 import time
 import warnings
 import zipfile
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar, TypeVar
 
@@ -229,13 +230,9 @@ class FosterAC(BaseAlgorithm):
 
     def _check_env_grid(self, env: VecEnv | None) -> None:
         """Refuse an env whose ``grid`` differs from the one the model was built for (envs without one pass)."""
-        grid = _env_grid(env)
-        if grid is not None and self.env_grid is not None and grid != tuple(self.env_grid):
-            raise ValueError(
-                f"this FosterAC model was built for an env with grid {tuple(self.env_grid)} (place-cell grid "
-                f"{self.policy.grid}), but the env has grid {grid}; use an env with grid {tuple(self.env_grid)}, "
-                f"or train a new model for grid {grid}"
-            )
+        reason = env_grid_mismatch(self.env_grid, env)
+        if reason is not None:
+            raise ValueError(f"this FosterAC model (place-cell grid {self.policy.grid}) {reason}")
 
     def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
         """As SB3's ``set_env``, and the env must have the ``grid`` the model was built for (if it has one).
@@ -559,6 +556,27 @@ def _env_grid(env: VecEnv | None) -> tuple[int, ...] | None:
         return tuple(int(g) for g in env.get_attr("grid")[0])
     except (AttributeError, TypeError, ValueError):
         return None
+
+
+def env_grid_mismatch(built_for: Sequence[int] | None, env: VecEnv | None) -> str | None:
+    """Why a model built for an env with grid ``built_for`` cannot run on ``env``, or None if it can.
+
+    The one grid rule of FosterAC models: the env's ``grid`` attribute must be the grid of the env the
+    model was built for (saved as ``env_grid``). Envs without a grid, and models built without one, pass.
+    ``load(path, env=...)``, ``set_env`` and ``python -m sb3_mac.enjoy`` all apply it.
+
+    :param built_for: the saved ``env_grid`` of the model.
+    :param env: the (vectorized) env it is asked to run on.
+    :return: a sentence naming both grids, or None.
+    """
+    grid = _env_grid(env)
+    if grid is None or built_for is None or grid == tuple(built_for):
+        return None
+    built_for = tuple(int(g) for g in built_for)
+    return (
+        f"was built for an env with grid {built_for}, but the env has grid {grid}; use an env with grid "
+        f"{built_for}, or train a new model for grid {grid}"
+    )
 
 
 def _is_place_cell_policy(policy_class: Any) -> bool:

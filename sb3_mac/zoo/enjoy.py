@@ -34,45 +34,34 @@ class GridMismatchError(ValueError):
     """A model's place-cell grid differs from the grid of the env it is asked to run on."""
 
 
-def saved_place_cell_grid(model_path: str) -> tuple[int, ...] | int | None:
-    """The place-cell grid stored in a saved model's ``policy_kwargs``, or None if it has none.
+def saved_env_grid(model_path: str) -> tuple[int, ...] | None:
+    """The grid of the env a saved FosterAC model was built for (its ``env_grid``), or None if it has none.
 
     :param model_path: an SB3 ``.zip``.
     """
     from stable_baselines3.common.save_util import load_from_zip_file
 
     data, _, _ = load_from_zip_file(model_path, custom_objects=_CUSTOM_OBJECTS, device="cpu")
-    policy_kwargs = (data or {}).get("policy_kwargs") or {}
-    grid = policy_kwargs.get("grid")
-    if grid is None:
-        grid = (policy_kwargs.get("features_extractor_kwargs") or {}).get("grid")
-    if grid is None:
-        return None
-    return int(grid) if isinstance(grid, int) else tuple(int(g) for g in grid)
+    grid = (data or {}).get("env_grid")
+    return None if grid is None else tuple(int(g) for g in grid)
 
 
 def check_grids(model_path: str, env: Any, env_id: str, env_kwargs: dict[str, Any] | None) -> None:
-    """Raise :class:`GridMismatchError` if the model's place-cell grid is not the env's ``grid``.
+    """Raise :class:`GridMismatchError` if the model was built for another grid than the env's ``grid``.
+
+    The rule is FosterAC's own (:func:`sb3_mac.foster_ac.foster_ac.env_grid_mismatch`), applied before the
+    model is loaded, because the zoo's enjoy loads it without the env.
 
     :param model_path: the saved model.
     :param env: the (vectorized) env it will run on.
     :param env_id: for the message.
     :param env_kwargs: for the message.
     """
-    model_grid = saved_place_cell_grid(model_path)
-    if model_grid is None:
-        return
-    try:
-        env_grid = tuple(int(g) for g in env.get_attr("grid")[0])
-    except (AttributeError, TypeError, ValueError):
-        return  # an env without a grid: nothing to compare with
-    expected = (model_grid,) * len(env_grid) if isinstance(model_grid, int) else model_grid
-    if expected != env_grid:
-        raise GridMismatchError(
-            f"the model {model_path} has a place-cell grid of {expected}, but --env {env_id} with env_kwargs "
-            f"{env_kwargs or {}} has grid {env_grid}; replay it on its own grid "
-            f'(--env-kwargs "grid:{expected}") or use a model trained on {env_grid}'
-        )
+    from sb3_mac.foster_ac.foster_ac import env_grid_mismatch
+
+    reason = env_grid_mismatch(saved_env_grid(model_path), env)
+    if reason is not None:
+        raise GridMismatchError(f"the model {model_path} {reason} (--env {env_id} with env_kwargs {env_kwargs or {}})")
 
 
 @contextmanager

@@ -35,7 +35,7 @@ from typing import Any
 
 import optuna
 
-MODES = ("winner", "population")
+from sb3_mac.place_cells import MODES
 
 
 def convert_foster_ac_params(sampled_params: dict[str, Any]) -> dict[str, Any]:
