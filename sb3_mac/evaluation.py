@@ -15,11 +15,16 @@ and ``reset(options={"start": node})``).
 from __future__ import annotations
 
 import copy
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import Any, Protocol
 
 import gymnasium as gym
 import numpy as np
+
+
+#: The error at or below which (with every start succeeding) a policy counts as solving its grid.
+SOLVED_MAX_ERROR = 0.05
 
 
 class Predictor(Protocol):
@@ -46,12 +51,36 @@ class ExhaustiveResult:
     n_samples: int
     wrong_moves: int
 
-    def solved(self, max_error: float = 0.05) -> bool:
+    def solved(self, max_error: float = SOLVED_MAX_ERROR) -> bool:
         """Whether the policy counts as solving the grid: ``error <= max_error`` and every start succeeds."""
         return self.error <= max_error and self.success_rate == 1.0
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
+
+
+def solved_at(
+    history: Sequence[tuple[int, ExhaustiveResult]], max_error: float = SOLVED_MAX_ERROR, confirm_checks: int = 0
+) -> int | None:
+    """The env step at which a run solved its grid, from its evaluation curve; None if it did not.
+
+    That is the step of the first check that is solved (:meth:`ExhaustiveResult.solved`) and is
+    followed by ``confirm_checks`` further checks that are all solved too. With ``confirm_checks=0``
+    it is simply the first solved check; with 1, a solve must be confirmed at the next check, so a
+    policy that is solved once by chance and then unlearns does not count.
+
+    :param history: ``(env steps, result)`` of each check, in the order they were made.
+    :param max_error: the largest error that counts as solved.
+    :param confirm_checks: how many following checks must also be solved.
+    :return: the env steps of the solving check, or None.
+    """
+    if confirm_checks < 0:
+        raise ValueError(f"confirm_checks must be >= 0, got {confirm_checks}")
+    solved = [result.solved(max_error) for _, result in history]
+    for i in range(len(solved) - confirm_checks):
+        if all(solved[i : i + confirm_checks + 1]):
+            return history[i][0]
+    return None
 
 
 def manhattan(a: tuple[int, int], b: tuple[int, int]) -> int:

@@ -1,0 +1,578 @@
+"""One way to run trainings: a :class:`RunSpec` per run, :func:`run` for one, :func:`run_all` for many.
+
+Every script that trains (``scripts/benchmark.py``, ``compare.py``, ``tune.py``,
+``reproduce_tables.py``) goes through this module, so that a training means the same
+everywhere:
+
+- **Through the zoo.** A run is the RL Baselines3 Zoo's own ``ExperimentManager``
+  (the engine behind ``python -m sb3_mac.train``), in this process: the zoo reads the
+  hyperparameters from ``zoo_configs/<algo>.yml`` (or from SB3's defaults, or another
+  file), turns schedules (``lin_0.1``), ``policy_kwargs`` strings, ``n_envs`` and
+  ``n_timesteps`` into the model's arguments, builds the model, trains and saves it in
+  its usual layout. Nothing of the zoo's preprocessing is written again here. The one
+  thing changed is :meth:`_ExperimentManager.create_envs`: for the algorithms that allow it
+  the training env is ``mac_envs.make_grid_vec_env`` (the batched ``GridVecEnv``, a drop-in
+  for ``make_vec_env`` + ``Monitor`` with identical transitions and seeded starts).
+- **One definition of solved**: :func:`sb3_mac.evaluation.solved_at` over the exhaustive
+  evaluations that :class:`~sb3_mac.callbacks.ExhaustiveEvalCallback` makes every
+  ``eval_freq`` env steps; a run can stop once solved (:attr:`RunSpec.stop_when_solved`),
+  optionally confirmed at the next check(s) (:attr:`RunSpec.confirm_checks`).
+- **Resumable.** Each run lives in ``<results>/<spec.key>/``; its ``result.json`` is written
+  last, to a temporary file that is then renamed. A folder without it is an unfinished run
+  and is started afresh; a finished one is reused. A failed run leaves its traceback in
+  ``train.log`` and touches no other folder.
+- **Parallel**: :func:`run_all` runs the specs in a pool of worker processes (2 by default),
+  one training per process at a time, each with one torch thread.
+
+Results folder layout::
+
+    <results>/<spec.key>/
+        spec.json                      # the spec and the hyperparameters it resolved to
+        train.log                      # everything the run printed (and a traceback if it failed)
+        zoo/<algo>/<env>_1/            # the zoo's run folder: <env>.zip, <env>/config.yml,
+                                       #   monitor.csv, exhaustive_evaluations.npz
+        tb/                            # TensorBoard logs (only with tensorboard=True)
+        result.json                    # the RunResult, written last and atomically
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import dataclasses
+import hashlib
+import json
+import multiprocessing
+import os
+import shutil
+import tempfile
+import time
+import traceback
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TypeVar
+
+import yaml
+
+from sb3_mac.evaluation import SOLVED_MAX_ERROR, ExhaustiveResult, solved_at
+
+#: Algorithms whose training env can be the batched ``GridVecEnv`` (``vec_env="auto"``).
+GRID_VEC_ENV_ALGOS = frozenset({"foster_ac", "ppo", "a2c", "dqn"})
+#: The policy a ``config="defaults"`` run uses for each algorithm (any other: ``MlpPolicy``).
+DEFAULT_POLICIES = {"foster_ac": "PlaceCellPolicy"}
+#: Where a spec's hyperparameters can come from (or a path to a zoo-format ``.yml``).
+CONFIG_SOURCES = ("zoo", "defaults")
+VEC_ENVS = ("auto", "grid", "dummy")
+RESULT_FILE = "result.json"
+
+Item = TypeVar("Item")
+Output = TypeVar("Output")
+
+
+def _frozen(value: Any) -> Any:
+    """``value`` with lists turned into tuples (recursively), so that a spec stays hashable."""
+    if isinstance(value, (list, tuple)):
+        return tuple(_frozen(v) for v in value)
+    if isinstance(value, Mapping):
+        raise ValueError(f"spec values must be scalars, strings or sequences, not a mapping: {value!r}")
+    return value
+
+
+def _items(value: Mapping[str, Any] | Iterable[tuple[str, Any]], name: str) -> tuple[tuple[str, Any], ...]:
+    pairs = value.items() if isinstance(value, Mapping) else value
+    try:
+        return tuple(sorted((str(k), _frozen(v)) for k, v in pairs))
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name} must be a mapping of names to scalars or sequences, got {value!r}") from error
+
+
+def _plain(value: Any) -> Any:
+    """JSON-ready: tuples become lists."""
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One training, small, hashable and serialisable.
+
+    :param algo: the zoo name of the algorithm (``foster_ac``, ``ppo``, ``a2c``, ``dqn``, ...).
+    :param env_id: a registered env id, e.g. ``CameraGrid-v0``.
+    :param seed: the seed (model, env starts and action spaces, as ``python -m sb3_mac.train --seed``).
+    :param n_timesteps: the env-step budget (overrides the config's ``n_timesteps``).
+    :param env_kwargs: keyword arguments of the env, e.g. ``{"grid": (20, 20)}`` (override the config's).
+    :param hyperparams: overrides on top of the config, in the zoo's ``-params`` form: numbers,
+        schedule strings like ``"lin_0.1"``, ``policy_kwargs`` as a Python string.
+    :param config: where the hyperparameters come from: ``"zoo"`` (our ``zoo_configs/<algo>.yml``,
+        the entry for ``env_id``), ``"defaults"`` (the class defaults: only the policy is given) or
+        the path of a zoo-format ``.yml`` file.
+    :param n_envs: the number of training envs; None: the config's (1 if it has none).
+    :param vec_env: ``"auto"`` (``GridVecEnv`` for :data:`GRID_VEC_ENV_ALGOS`, else the zoo's
+        ``DummyVecEnv``), ``"grid"`` or ``"dummy"``.
+    :param eval_freq: the exhaustive evaluation every this many env steps.
+    :param max_error: the largest exhaustive error that counts as solved (with success 1.0).
+    :param confirm_checks: how many following checks must confirm a solve (0: the first solved check counts).
+    :param stop_when_solved: stop training once solved (and confirmed), instead of using the whole budget.
+    :param label: the name results are grouped under (default: ``algo``), e.g. ``ppo_placecells``.
+    """
+
+    algo: str
+    env_id: str
+    seed: int
+    n_timesteps: int
+    env_kwargs: tuple[tuple[str, Any], ...] = ()
+    hyperparams: tuple[tuple[str, Any], ...] = ()
+    config: str = "zoo"
+    n_envs: int | None = None
+    vec_env: str = "auto"
+    eval_freq: int = 1000
+    max_error: float = SOLVED_MAX_ERROR
+    confirm_checks: int = 0
+    stop_when_solved: bool = False
+    label: str = ""
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "env_kwargs", _items(self.env_kwargs, "env_kwargs"))
+        set_(self, "hyperparams", _items(self.hyperparams, "hyperparams"))
+        set_(self, "label", self.label or self.algo)
+        for name in ("seed", "n_timesteps", "eval_freq", "confirm_checks"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ValueError(f"RunSpec.{name} must be an integer, got {value!r}")
+        if self.n_timesteps < 1 or self.eval_freq < 1:
+            raise ValueError(
+                f"RunSpec needs n_timesteps >= 1 and eval_freq >= 1, got {self.n_timesteps} and {self.eval_freq}"
+            )
+        if self.confirm_checks < 0:
+            raise ValueError(f"RunSpec.confirm_checks must be >= 0, got {self.confirm_checks}")
+        if self.n_envs is not None and (not isinstance(self.n_envs, int) or self.n_envs < 1):
+            raise ValueError(f"RunSpec.n_envs must be None or a positive integer, got {self.n_envs!r}")
+        if self.vec_env not in VEC_ENVS:
+            raise ValueError(f"RunSpec.vec_env must be one of {VEC_ENVS}, got {self.vec_env!r}")
+        if self.config not in CONFIG_SOURCES and not self.config.endswith((".yml", ".yaml")):
+            raise ValueError(f"RunSpec.config must be one of {CONFIG_SOURCES} or a .yml path, got {self.config!r}")
+        if not 0 <= self.max_error:
+            raise ValueError(f"RunSpec.max_error must be >= 0, got {self.max_error!r}")
+
+    @property
+    def grid(self) -> tuple[int, int] | None:
+        """The ``grid`` env kwarg, if the spec sets one."""
+        return dict(self.env_kwargs).get("grid")
+
+    @property
+    def name(self) -> str:
+        """A readable name: label, env, grid and seed."""
+        grid = f"_{self.grid[0]}x{self.grid[1]}" if self.grid else ""
+        return f"{self.label}_{self.env_id}{grid}_seed{self.seed}"
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready fields (``env_kwargs`` and ``hyperparams`` as dicts); :meth:`from_dict` inverts it."""
+        data = {f.name: _plain(getattr(self, f.name)) for f in dataclasses.fields(self)}
+        data["env_kwargs"] = {k: _plain(v) for k, v in self.env_kwargs}
+        data["hyperparams"] = {k: _plain(v) for k, v in self.hyperparams}
+        return data
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> RunSpec:
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(data) - names
+        if unknown:
+            raise ValueError(f"unknown RunSpec fields {sorted(unknown)}; expected some of {sorted(names)}")
+        return cls(**data)
+
+    def config_path(self) -> Path | None:
+        """The ``.yml`` file the hyperparameters are read from (None for ``config="defaults"``)."""
+        if self.config == "defaults":
+            return None
+        if self.config == "zoo":
+            from sb3_mac.zoo import default_config
+
+            path = default_config(self.algo)
+            if path is None:
+                raise ValueError(f"no zoo_configs/{self.algo}.yml is shipped; use config='defaults' or a .yml path")
+            return path
+        return Path(self.config)
+
+    def base_hyperparams(self) -> dict[str, Any]:
+        """The config's entry for ``env_id`` (or ``default``), before the spec's overrides."""
+        path = self.config_path()
+        if path is None:
+            return {"policy": DEFAULT_POLICIES.get(self.algo, "MlpPolicy"), "n_timesteps": self.n_timesteps}
+        entries = yaml.safe_load(path.read_text()) or {}
+        if self.env_id in entries:
+            return dict(entries[self.env_id])
+        if "default" in entries:
+            return dict(entries["default"])
+        raise ValueError(f"{path} has no entry for {self.env_id} (nor 'default')")
+
+    @property
+    def key(self) -> str:
+        """The results folder name: :attr:`name` and a hash of the spec and the hyperparameters it resolves to.
+
+        The hash covers the config's content, so editing ``zoo_configs/`` makes new runs
+        instead of reusing results of the old values.
+        """
+        payload = json.dumps({"spec": self.as_dict(), "config": self.base_hyperparams()}, sort_keys=True, default=str)
+        return f"{self.name}-{hashlib.sha1(payload.encode()).hexdigest()[:10]}"
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What a finished run records (``result.json``).
+
+    :param spec: the run.
+    :param steps_to_solve: env steps at the solving check (:func:`~sb3_mac.evaluation.solved_at`), None if unsolved.
+    :param wall_clock_to_solve: seconds of training (evaluations excluded) up to the solving check, None if unsolved.
+    :param timesteps: env steps of each exhaustive check (the last one at the end of training).
+    :param error: the exhaustive error at each check.
+    :param success_rate: the exhaustive success rate at each check.
+    :param train_wall_clock: seconds of training (evaluations excluded) at each check.
+    :param num_timesteps: env steps trained.
+    :param wall_clock: seconds of the whole run (set-up, training, evaluations, saving).
+    :param hyperparams: the hyperparameters the run used, as the zoo saved them (``config.yml``).
+    :param model_path: the saved model, relative to the run folder.
+    :param reused: True when this invocation found the run finished and did not run it again.
+    """
+
+    spec: RunSpec
+    steps_to_solve: int | None
+    wall_clock_to_solve: float | None
+    timesteps: tuple[int, ...]
+    error: tuple[float, ...]
+    success_rate: tuple[float, ...]
+    train_wall_clock: tuple[float, ...]
+    num_timesteps: int
+    wall_clock: float
+    hyperparams: Mapping[str, Any] = field(default_factory=dict)
+    model_path: str = ""
+    reused: bool = False
+
+    @property
+    def solved(self) -> bool:
+        return self.steps_to_solve is not None
+
+    @property
+    def final_error(self) -> float:
+        return self.error[-1]
+
+    @property
+    def final_success_rate(self) -> float:
+        return self.success_rate[-1]
+
+    @property
+    def train_time(self) -> float:
+        """Seconds of training, evaluations excluded."""
+        return self.train_wall_clock[-1]
+
+    def as_dict(self) -> dict[str, Any]:
+        data = {f.name: _plain(getattr(self, f.name)) for f in dataclasses.fields(self) if f.name != "reused"}
+        data["spec"] = self.spec.as_dict()
+        return data
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], reused: bool = False) -> RunResult:
+        data = dict(data)
+        data["spec"] = RunSpec.from_dict(data["spec"])
+        for name in ("timesteps", "error", "success_rate", "train_wall_clock"):
+            data[name] = tuple(data[name])
+        return cls(**data, reused=reused)
+
+
+@dataclass(frozen=True)
+class RunFailure:
+    """A run that raised: its spec, the error and the log holding the traceback."""
+
+    spec: RunSpec
+    message: str
+    log: Path
+
+
+@dataclass
+class Outcome:
+    """What :func:`run_all` did: the results of every finished run, how many were reused, what failed."""
+
+    results: list[RunResult]
+    failures: list[RunFailure]
+    reused: int
+    wall_clock: float
+
+    @property
+    def executed(self) -> int:
+        return len(self.results) - self.reused
+
+
+# --------------------------------------------------------------------------------------- one run
+def _atomic_write(path: Path, text: str) -> None:
+    """Write ``text`` to a temporary file beside ``path``, then rename it onto ``path``."""
+    with tempfile.NamedTemporaryFile("w", dir=path.parent, prefix=path.name, suffix=".tmp", delete=False) as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(f.name, path)
+
+
+def load_result(run_dir: Path) -> RunResult | None:
+    """The finished run in ``run_dir``, or None if it has not finished (or its result is unreadable)."""
+    try:
+        return RunResult.from_dict(json.loads((run_dir / RESULT_FILE).read_text()), reused=True)
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def _make_manager_class():
+    """The zoo's ``ExperimentManager`` with the batched ``GridVecEnv`` as training env where allowed."""
+    from rl_zoo3.exp_manager import ExperimentManager
+
+    class _ExperimentManager(ExperimentManager):
+        use_grid_vec_env = False
+
+        def create_envs(self, n_envs: int, eval_env: bool = False, no_log: bool = False):
+            # GridVecEnv replaces make_vec_env + Monitor only; with any other zoo wrapping, the zoo's own path.
+            plain = self.env_wrapper is None and self.vec_env_wrapper is None and self.frame_stack is None
+            if not (self.use_grid_vec_env and plain and not self.normalize and not eval_env):
+                return super().create_envs(n_envs, eval_env=eval_env, no_log=no_log)
+            from mac_envs import make_grid_vec_env
+
+            return make_grid_vec_env(
+                self.env_name.gym_id,
+                n_envs=n_envs,
+                seed=self.seed,
+                monitor_dir=None if no_log else self.save_path,
+                env_kwargs=self.env_kwargs,
+            )
+
+    return _ExperimentManager
+
+
+def _make_recorder(evaluator, spec: RunSpec):
+    """A callback that runs ``evaluator`` (the exhaustive evaluation), times training apart from it,
+    and stops training once the spec's solve rule is met (when ``spec.stop_when_solved``)."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class _Recorder(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.evaluator = evaluator
+            self.train_clock: list[float] = []
+            self._start = 0.0
+            self._evaluating = 0.0
+
+        def _init_callback(self) -> None:
+            self.evaluator.init_callback(self.model)
+
+        def _on_training_start(self) -> None:
+            self.evaluator.on_training_start(self.locals, self.globals)
+            self._start, self._evaluating = time.perf_counter(), 0.0
+
+        def evaluate_now(self) -> None:
+            """One more check, outside the schedule (at the end of training)."""
+            before = time.perf_counter()
+            self.evaluator.num_timesteps = self.model.num_timesteps
+            self.evaluator.evaluate()
+            self._record(before)
+
+        def _record(self, before: float) -> None:
+            self.train_clock.append(before - self._start - self._evaluating)
+            self._evaluating += time.perf_counter() - before
+
+        def _on_step(self) -> bool:
+            self.evaluator.update_locals(self.locals)
+            checks, before = len(self.evaluator.history), time.perf_counter()
+            self.evaluator.on_step()
+            if len(self.evaluator.history) == checks:
+                return True
+            self._record(before)
+            solved = solved_at(self.evaluator.history, spec.max_error, spec.confirm_checks)
+            return not (spec.stop_when_solved and solved is not None)
+
+    return _Recorder()
+
+
+def _train(spec: RunSpec, run_dir: Path, tensorboard: bool) -> RunResult:
+    """Train ``spec`` in this process, in ``run_dir`` (output already redirected)."""
+    import torch as th
+    from stable_baselines3.common.utils import set_random_seed
+
+    from sb3_mac.callbacks import ExhaustiveEvalCallback
+    from sb3_mac.zoo import register
+
+    register()
+    set_random_seed(spec.seed)  # as the zoo's train() does before it builds the ExperimentManager
+    th.set_num_threads(1)
+    started = time.perf_counter()
+    config = spec.config_path()
+    if config is None:  # class defaults: a one-entry zoo file with only the policy
+        config = run_dir / "defaults.yml"
+        config.write_text(yaml.safe_dump({spec.env_id: spec.base_hyperparams()}))
+    custom = dict(spec.hyperparams)
+    if spec.n_envs is not None:
+        custom["n_envs"] = spec.n_envs
+    manager = _make_manager_class()(
+        argparse.Namespace(**spec.as_dict()),
+        spec.algo,
+        spec.env_id,
+        log_folder=str(run_dir / "zoo"),
+        tensorboard_log=str(run_dir / "tb") if tensorboard else "",
+        n_timesteps=spec.n_timesteps,
+        eval_freq=-1,  # the exhaustive evaluation replaces the zoo's EvalCallback
+        hyperparams=custom,
+        env_kwargs=dict(spec.env_kwargs),
+        config=str(config),
+        seed=spec.seed,
+        log_interval=-1,  # the zoo CLI's default: the algorithm's own log interval
+        verbose=0,
+        device="cpu",
+    )
+    manager.use_grid_vec_env = spec.vec_env == "grid" or (spec.vec_env == "auto" and spec.algo in GRID_VEC_ENV_ALGOS)
+    model, saved_hyperparams = manager.setup_experiment()
+    evaluator = ExhaustiveEvalCallback(
+        spec.env_id, manager.env_kwargs, eval_freq=spec.eval_freq, max_error=spec.max_error, log_path=manager.save_path
+    )
+    recorder = _make_recorder(evaluator, spec)
+    manager.callbacks.append(recorder)
+    manager.learn(model)
+    if not evaluator.history or evaluator.history[-1][0] != model.num_timesteps:
+        recorder.evaluate_now()  # the final error is always that of the final model
+    manager.save_trained_model(model)
+    history: Sequence[tuple[int, ExhaustiveResult]] = evaluator.history
+    steps = solved_at(history, spec.max_error, spec.confirm_checks)
+    index = [t for t, _ in history].index(steps) if steps is not None else None
+    return RunResult(
+        spec=spec,
+        steps_to_solve=steps,
+        wall_clock_to_solve=recorder.train_clock[index] if index is not None else None,
+        timesteps=tuple(int(t) for t, _ in history),
+        error=tuple(float(r.error) for _, r in history),
+        success_rate=tuple(float(r.success_rate) for _, r in history),
+        train_wall_clock=tuple(recorder.train_clock),
+        num_timesteps=int(model.num_timesteps),
+        wall_clock=time.perf_counter() - started,
+        hyperparams=json.loads(json.dumps(dict(saved_hyperparams), default=str)),
+        model_path=os.path.relpath(f"{manager.save_path}/{manager.env_name}.zip", run_dir),
+    )
+
+
+def run(spec: RunSpec, results_dir: str | os.PathLike, tensorboard: bool = False) -> RunResult:
+    """Run one training, or return its result if ``results_dir`` holds it finished already.
+
+    :param spec: the run.
+    :param results_dir: the results folder; the run uses ``<results_dir>/<spec.key>/``.
+    :param tensorboard: also write TensorBoard logs (to the run folder's ``tb/``).
+    :return: the result (``reused=True`` if it was found finished).
+    :raises Exception: whatever the training raised; its traceback is also in the run's ``train.log``,
+        and nothing is left that looks finished.
+    """
+    run_dir = Path(results_dir) / spec.key
+    finished = load_result(run_dir)
+    if finished is not None:
+        return finished
+    if run_dir.exists():  # an earlier attempt that was interrupted or failed: start afresh
+        shutil.rmtree(run_dir)
+    run_dir.mkdir(parents=True)
+    (run_dir / "spec.json").write_text(
+        json.dumps({"spec": spec.as_dict(), "config": spec.base_hyperparams()}, indent=1, default=str)
+    )
+    with open(run_dir / "train.log", "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+        try:
+            result = _train(spec, run_dir, tensorboard)
+        except BaseException:
+            traceback.print_exc(file=log)
+            raise
+    _atomic_write(run_dir / RESULT_FILE, json.dumps(result.as_dict()))  # last: the run counts as finished now
+    return result
+
+
+def _run_in_worker(job: tuple[RunSpec, str, bool]) -> RunResult:
+    return run(*job)
+
+
+# --------------------------------------------------------------------------------------- many runs
+def map_in_workers(
+    function: Callable[[Item], Output], items: Sequence[Item], workers: int = 2
+) -> Iterator[tuple[Item, Output | BaseException]]:
+    """Apply ``function`` to every item in a pool of ``workers`` processes, yielding ``(item, output)``
+    as each finishes (``output`` is the exception if it raised). ``workers=0`` runs in this process.
+
+    The one way this project runs jobs in parallel: trainings (:func:`run_all`) and tuning studies
+    (``scripts/tune.py``) alike. Workers are started fresh (``spawn``), so nothing of the caller's
+    state (threads, open envs) leaks into them; ``function`` must be importable.
+    """
+    if workers < 0:
+        raise ValueError(f"workers must be >= 0 (0: in this process), got {workers}")
+    if workers == 0:
+        for item in items:
+            try:
+                yield item, function(item)
+            except Exception as error:
+                yield item, error
+        return
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        futures = {pool.submit(function, item): item for item in items}
+        for future in as_completed(futures):
+            try:
+                yield futures[future], future.result()
+            except Exception as error:  # the job raised, or its worker died
+                yield futures[future], error
+
+
+def run_all(
+    specs: Iterable[RunSpec],
+    results_dir: str | os.PathLike,
+    workers: int = 2,
+    tensorboard: bool = False,
+    progress: bool = True,
+) -> Outcome:
+    """Run every spec (reusing those finished in ``results_dir``), ``workers`` at a time.
+
+    Specs run in the order given (put the slowest first to keep the pool busy to the end).
+    It prints how many finished runs it reused, and shows a progress bar.
+
+    :param specs: the runs; duplicates are run once.
+    :param results_dir: the results folder (see the module docstring for its layout).
+    :param workers: worker processes (0: in this process, one after another).
+    :param tensorboard: also write TensorBoard logs per run.
+    :param progress: show a progress bar.
+    :return: the results (in the order of ``specs``), the failures and how many runs were reused.
+    """
+    from tqdm import tqdm
+
+    started = time.perf_counter()
+    results_dir = Path(results_dir)
+    specs = list(dict.fromkeys(specs))
+    keys = {spec: spec.key for spec in specs}
+    done = {spec: load_result(results_dir / keys[spec]) for spec in specs}
+    done = {spec: result for spec, result in done.items() if result is not None}
+    todo = [spec for spec in specs if spec not in done]
+    print(
+        f"{len(specs)} runs in {display_path(results_dir)}: reusing {len(done)} finished, running {len(todo)} "
+        f"on {workers} worker(s)",
+        flush=True,
+    )
+    failures = []
+    jobs = [(spec, str(results_dir), tensorboard) for spec in todo]
+    bar = tqdm(total=len(jobs), desc="runs", unit="run", disable=not progress or not jobs)
+    for (spec, *_), output in map_in_workers(_run_in_worker, jobs, workers):
+        bar.update()
+        if isinstance(output, BaseException):
+            log = results_dir / keys[spec] / "train.log"
+            failures.append(RunFailure(spec, f"{type(output).__name__}: {output}", log))
+            bar.write(f"{spec.name} failed ({type(output).__name__}: {output}); see {display_path(log)}")
+        else:
+            done[spec] = output
+    bar.close()
+    results = [done[spec] for spec in specs if spec in done]
+    return Outcome(results, failures, sum(r.reused for r in results), time.perf_counter() - started)
+
+
+def display_path(path: str | os.PathLike, root: str | os.PathLike | None = None) -> str:
+    """``path`` relative to ``root`` (default: the working directory) when it lies below it, for messages
+    and published documents, which must not carry this machine's absolute paths."""
+    try:
+        return Path(path).resolve().relative_to(Path(root or Path.cwd()).resolve()).as_posix()
+    except ValueError:
+        return Path(path).as_posix()

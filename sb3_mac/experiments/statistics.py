@@ -1,0 +1,115 @@
+"""Aggregate statistics over runs, from rliable (Agarwal et al., 2021): thin wrappers, no statistics of our own.
+
+- :func:`iqm_ci`: the interquartile mean of each group with its 95% stratified-bootstrap CI;
+- :func:`iqm_ratio_ci`: the ratio of two groups' IQMs, with its CI;
+- :func:`iqm_curve_ci`: the IQM over runs at each point of a learning curve, with its CI;
+- :func:`performance_profile`: the fraction of runs whose value is at most ``tau``, with its CI;
+- :func:`solved_fraction_ci`: the fraction of runs that solved, with its Wilson interval (scipy).
+
+Each takes one-dimensional arrays of per-run values (one task: rliable's stratified bootstrap is
+then the bootstrap over runs). Bootstraps are seeded, so a regenerated document repeats its numbers.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Mapping, Sequence
+from typing import NamedTuple
+
+import numpy as np
+
+#: Bootstrap resamples of every estimate.
+REPS = 2000
+
+
+class Estimate(NamedTuple):
+    """A point estimate with its 95% confidence interval."""
+
+    value: float
+    low: float
+    high: float
+
+
+def _interval_estimates(score_dict, func, seed: int):
+    from rliable import library as rly
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)  # arch's notice about RandomState, which rliable passes
+        return rly.get_interval_estimates(score_dict, func, reps=REPS, random_state=np.random.RandomState(seed))
+
+
+def _runs(values: Sequence[float] | np.ndarray, name: str) -> np.ndarray:
+    array = np.asarray(values, dtype=float)
+    if array.ndim != 1 or len(array) == 0 or not np.all(np.isfinite(array)):
+        raise ValueError(f"{name}: expected a non-empty 1-D array of finite per-run values, got {values!r}")
+    return array[:, None]  # (runs, 1 task), rliable's layout
+
+
+def iqm_ci(groups: Mapping[str, Sequence[float]], seed: int = 0) -> dict[str, Estimate]:
+    """The IQM of each group's per-run values, with its 95% stratified-bootstrap CI."""
+    from rliable import metrics
+
+    scores = {name: _runs(values, name) for name, values in groups.items()}
+    points, cis = _interval_estimates(scores, lambda x: np.array([metrics.aggregate_iqm(x)]), seed)
+    return {name: Estimate(float(points[name][0]), float(cis[name][0, 0]), float(cis[name][1, 0])) for name in scores}
+
+
+def iqm_ratio_ci(numerator: Sequence[float], denominator: Sequence[float], seed: int = 0) -> Estimate:
+    """IQM(numerator) / IQM(denominator), with its 95% CI (both groups resampled)."""
+    from rliable import metrics
+
+    scores = {"ratio": [_runs(numerator, "numerator"), _runs(denominator, "denominator")]}
+    points, cis = _interval_estimates(
+        scores, lambda a, b: np.array([metrics.aggregate_iqm(a) / metrics.aggregate_iqm(b)]), seed
+    )
+    return Estimate(float(points["ratio"][0]), float(cis["ratio"][0, 0]), float(cis["ratio"][1, 0]))
+
+
+def iqm_curve_ci(curves: Mapping[str, np.ndarray], seed: int = 0) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Per group of curves ``(runs, points)``: the IQM at each point and its CI ``(2, points)``."""
+    from rliable import metrics
+
+    scores = {}
+    for name, curve in curves.items():
+        curve = np.asarray(curve, dtype=float)
+        if curve.ndim != 2 or not np.all(np.isfinite(curve)):
+            raise ValueError(f"{name}: expected finite curves of shape (runs, points), got shape {curve.shape}")
+        scores[name] = curve[:, None, :]  # (runs, 1 task, points)
+
+    def per_point(x: np.ndarray) -> np.ndarray:
+        return np.array([metrics.aggregate_iqm(x[..., t]) for t in range(x.shape[-1])])
+
+    points, cis = _interval_estimates(scores, per_point, seed)
+    return {name: (points[name], cis[name]) for name in scores}
+
+
+def performance_profile(
+    groups: Mapping[str, Sequence[float | None]], taus: Sequence[float], seed: int = 0
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Per group: the fraction of runs whose value is ``<= tau`` for each tau, and its CI ``(2, len(taus))``.
+
+    A value of None (an unsolved run) is never ``<= tau``: it stays in the denominator.
+    """
+    from rliable import library as rly
+
+    taus = np.asarray(taus, dtype=float)
+    scores = {
+        name: np.array([np.inf if v is None else float(v) for v in values])[:, None] for name, values in groups.items()
+    }
+    np.random.seed(seed)  # create_performance_profile takes no random state: its bootstrap draws from numpy's global one
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)
+        profiles, cis = rly.create_performance_profile(
+            scores, taus, custom_profile_func=lambda x, t: np.array([np.mean(x <= tau) for tau in t]), reps=REPS
+        )
+    return {name: (profiles[name], cis[name]) for name in scores}
+
+
+def solved_fraction_ci(solved: int, runs: int) -> Estimate:
+    """The fraction ``solved / runs`` with its 95% Wilson interval."""
+    from scipy import stats
+
+    if runs < 1 or not 0 <= solved <= runs:
+        raise ValueError(f"need 0 <= solved <= runs and runs >= 1, got solved={solved}, runs={runs}")
+    interval = stats.binomtest(solved, runs).proportion_ci(confidence_level=0.95, method="wilson")
+    return Estimate(solved / runs, float(interval.low), float(interval.high))
