@@ -22,7 +22,6 @@ from typing import Any, Protocol
 import gymnasium as gym
 import numpy as np
 
-
 #: The error at or below which (with every start succeeding) a policy counts as solving its grid.
 SOLVED_MAX_ERROR = 0.05
 

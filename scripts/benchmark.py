@@ -15,8 +15,10 @@ and the ratios, which are what carries over between machines.
 
 Part 2, steps-to-solve: each learner with its default hyperparameters and a single
 env, over several seeds, evaluated with the paper's exhaustive error every
-``--eval-freq`` steps; "solved" means error <= 0.05 and every start reaching the goal.
-Runs execute in parallel on the available cores.
+``--eval-freq`` steps; "solved" means error <= 0.05 and every start reaching the goal
+(``sb3_mac.evaluation.solved_at``). Each run is one run of the experiment runner
+(``sb3_mac.experiments``, the zoo's training on ``GridVecEnv``), stopped once solved;
+runs execute in parallel (``--workers``) and finished runs in ``--log-folder`` are reused.
 """
 
 from __future__ import annotations
@@ -25,7 +27,6 @@ import argparse
 import os
 import platform
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import gymnasium as gym
@@ -38,11 +39,14 @@ from stable_baselines3.common.env_util import make_vec_env
 
 import sb3_mac
 from mac_envs import make_grid_vec_env
-from sb3_mac.callbacks import ExhaustiveEvalCallback
+from sb3_mac.experiments import RunSpec, run_all
 from sb3_mac.foster_ac import FosterAC
 
 ENV_ID = "CameraGrid-v0"
 LEARNERS = {"FosterAC": (FosterAC, "PlaceCellPolicy"), "PPO": (PPO, "MlpPolicy"), "A2C": (A2C, "MlpPolicy")}
+#: The zoo name of each learner, for the runner.
+ZOO_NAMES = {"FosterAC": "foster_ac", "PPO": "ppo", "A2C": "a2c"}
+ROOT = Path(__file__).resolve().parents[1]
 
 
 VEC_ENVS = {"DummyVecEnv": make_vec_env, "GridVecEnv": make_grid_vec_env}
@@ -96,20 +100,9 @@ def time_learner(name: str, grid: tuple[int, int], n_envs: int, steps: int, seed
     return model.num_timesteps / (time.perf_counter() - start)
 
 
-def steps_to_solve(args: tuple[str, tuple[int, int], int, int, int]) -> int | None:
-    """The first evaluated step at which ``name`` solves the grid, or None within ``budget``."""
-    name, grid, seed, budget, eval_freq = args
-    th.set_num_threads(1)
-    cls, policy = LEARNERS[name]
-    model = cls(policy, make_env(grid, 1, seed), seed=seed, device="cpu")
-    callback = ExhaustiveEvalCallback(ENV_ID, {"grid": grid}, eval_freq=eval_freq, stop_when_solved=True)
-    model.learn(budget, callback=callback)
-    return callback.solved_at
-
-
 RAW = "raw VecEnv stepping"
 NULL = "do-nothing env (DummyVecEnv + Monitor floor)"
-#: The issue's throughput targets: FosterAC at least this multiple of each row.
+#: The project's throughput goals: FosterAC's learn() at least this multiple of each row.
 TARGETS = {"PPO": 50.0, "A2C": 10.0, RAW: 0.5}
 
 
@@ -187,18 +180,33 @@ def targets_table(fps: dict[str, dict[str, float]]) -> str:
     return "\n".join(lines)
 
 
-def solve_table(grid, seeds, budgets, eval_freqs, workers) -> tuple[str, dict[str, list[int | None]]]:
+def solve_table(grid, seeds, budgets, eval_freqs, workers, log_folder) -> tuple[str, dict[str, list[int | None]]]:
+    """Steps-to-solve of each learner with its class defaults and one env, stopped once solved."""
     # The slow baselines first, so the pool stays busy to the end.
-    jobs = [
-        (name, grid, seed, budgets[name], eval_freqs[name])
+    specs = [
+        RunSpec(
+            algo=ZOO_NAMES[name],
+            env_id=ENV_ID,
+            seed=seed,
+            n_timesteps=budgets[name],
+            env_kwargs={"grid": grid},
+            config="defaults",
+            n_envs=1,
+            eval_freq=eval_freqs[name],
+            stop_when_solved=True,
+            label=name,
+        )
         for name in ("PPO", "A2C", "FosterAC")
         for seed in range(seeds)
     ]
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        results = list(pool.map(steps_to_solve, jobs))
+    outcome = run_all(specs, log_folder, workers=workers)
+    if outcome.failures:
+        raise SystemExit(
+            "steps-to-solve runs failed: " + "; ".join(f"{f.spec.name}: {f.message}" for f in outcome.failures)
+        )
     solved: dict[str, list[int | None]] = {name: [] for name in LEARNERS}
-    for (name, *_), result in zip(jobs, results):
-        solved[name].append(result)
+    for result in sorted(outcome.results, key=lambda r: r.spec.seed):
+        solved[result.spec.label].append(result.steps_to_solve)
     lines = [
         f"| learner (1 env, defaults) | budget | checked every | solved | median steps-to-solve | range "
         f"| per seed (0..{seeds - 1}) |",
@@ -232,8 +240,9 @@ def main() -> None:
     parser.add_argument("--baseline-eval-freq", type=int, default=5000, help="PPO and A2C: evaluation every N steps")
     parser.add_argument("--foster-budget", type=int, default=100_000)
     parser.add_argument("--baseline-budget", type=int, default=200_000)
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    parser.add_argument("--output", type=Path, default=Path(__file__).resolve().parents[1] / "docs" / "benchmark.md")
+    parser.add_argument("--workers", type=int, default=2, help="worker processes of the steps-to-solve part")
+    parser.add_argument("--log-folder", type=Path, default=Path("logs/benchmark"), help="the runner's results folder")
+    parser.add_argument("--output", type=Path, default=ROOT / "docs" / "benchmark.md")
     parser.add_argument("--quick", action="store_true", help="tiny budgets, print only")
     parser.add_argument("--throughput-only", action="store_true", help="only part 1, print only (for a re-check)")
     args = parser.parse_args()
@@ -248,7 +257,8 @@ def main() -> None:
         return
     budgets = {"FosterAC": args.foster_budget, "PPO": args.baseline_budget, "A2C": args.baseline_budget}
     eval_freqs = {"FosterAC": args.eval_freq, "PPO": args.baseline_eval_freq, "A2C": args.baseline_eval_freq}
-    solve, _ = solve_table(grid, args.seeds, budgets, eval_freqs, args.workers)
+    log_folder = args.log_folder / "quick" if args.quick else args.log_folder
+    solve, _ = solve_table(grid, args.seeds, budgets, eval_freqs, args.workers, log_folder)
     print(solve, flush=True)
     if args.quick:
         return
@@ -276,7 +286,7 @@ identical, which `tests/test_grid_vec_env.py` checks):
 
 {speeds}
 
-The issue's targets, FosterAC's `learn()` as a multiple of each:
+The project's throughput goals, FosterAC's `learn()` as a multiple of each:
 
 {targets}
 
@@ -294,7 +304,7 @@ PPO and A2C, `MlpPolicy`), one env. An unsolved run counts as "more than the bud
 """
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(text)
-    print(f"wrote {args.output}")
+    print(f"wrote {args.output.relative_to(ROOT) if args.output.is_relative_to(ROOT) else args.output}")
 
 
 if __name__ == "__main__":

@@ -173,7 +173,9 @@ def table(summary: dict[str, dict]) -> str:
     ]
     for algo, s in summary.items():
         ratio = s["ratio"]
-        ratio_text = "-" if ratio is None or algo == "foster_ac" else f"{ratio.value:.2f} [{ratio.low:.2f}, {ratio.high:.2f}]"
+        ratio_text = (
+            "-" if ratio is None or algo == "foster_ac" else f"{ratio.value:.2f} [{ratio.low:.2f}, {ratio.high:.2f}]"
+        )
         rows.append(
             f"| {algo} | {s['solved']}/{s['n']} [{s['wilson'].low:.2f}, {s['wilson'].high:.2f}] "
             f"| {s['steps'].value:,.0f} [{s['steps'].low:,.0f}, {s['steps'].high:,.0f}] | {ratio_text} "

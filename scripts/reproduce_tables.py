@@ -8,22 +8,22 @@ FosterAC with its default hyperparameters otherwise trains on one env until its
 exhaustive error is <= ``--target`` with every start succeeding, or until ``--budget``
 env steps, evaluated every ``--eval-freq`` steps. As in the paper, the table reports
 the best network of each size (best of the gammas and seeds).
+
+Every network is one run of the experiment runner (``sb3_mac.experiments``), in parallel
+(``--workers``) and resumable: the runs finished in ``--log-folder`` are reused.
 """
 
 from __future__ import annotations
 
 import argparse
-import os
-from concurrent.futures import ProcessPoolExecutor, as_completed
+import sys
 from pathlib import Path
-
-import gymnasium as gym
 
 import sb3_mac
 from mac_envs import CAMERA_GRIDS, NAVIGATION_GRIDS
-from sb3_mac.callbacks import ExhaustiveEvalCallback
-from sb3_mac.foster_ac import FosterAC
+from sb3_mac.experiments import RunSpec, run_all
 
+ROOT = Path(__file__).resolve().parents[1]
 PAPER_GAMMAS = (0.6, 0.7, 0.9)
 #: The paper's errors (Tables 3 and 4), for comparison.
 PAPER_ERROR = {
@@ -32,18 +32,21 @@ PAPER_ERROR = {
 }
 
 
-def train_one(job: tuple[str, tuple[int, int], float, int, int, int, float]) -> tuple[float, float, int]:
-    """Train one network; return (error, success rate, env steps used)."""
-    env_id, grid, gamma, seed, budget, eval_freq, target = job
-    model = FosterAC("PlaceCellPolicy", gym.make(env_id, grid=grid), gamma=gamma, seed=seed)
-    callback = ExhaustiveEvalCallback(
-        env_id, {"grid": grid}, eval_freq=eval_freq, max_error=target, stop_when_solved=True
+def make_spec(env_id: str, grid: tuple[int, int], gamma: float, seed: int, args: argparse.Namespace) -> RunSpec:
+    """FosterAC's class defaults but gamma, one env, stopped once its error is <= the target."""
+    return RunSpec(
+        algo="foster_ac",
+        env_id=env_id,
+        seed=seed,
+        n_timesteps=args.budget,
+        env_kwargs={"grid": grid},
+        hyperparams={"gamma": gamma},
+        config="defaults",
+        n_envs=1,
+        eval_freq=args.eval_freq,
+        max_error=args.target,
+        stop_when_solved=True,
     )
-    model.learn(budget, callback=callback)
-    if not callback.history or callback.history[-1][0] != model.num_timesteps:
-        callback.evaluate()
-    steps, result = callback.history[-1]
-    return result.error, result.success_rate, steps
 
 
 def main() -> None:
@@ -52,32 +55,39 @@ def main() -> None:
     parser.add_argument("--budget", type=int, default=300_000)
     parser.add_argument("--eval-freq", type=int, default=10_000)
     parser.add_argument("--target", type=float, default=0.02)
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    parser.add_argument("--output", type=Path, default=Path(__file__).resolve().parents[1] / "docs" / "reproduction.md")
-    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--workers", type=int, default=2, help="worker processes (0: in this process)")
+    parser.add_argument(
+        "--log-folder", type=Path, default=Path("logs/reproduction"), help="the runner's results folder"
+    )
+    parser.add_argument("--output", type=Path, default=ROOT / "docs" / "reproduction.md")
+    parser.add_argument("--quick", action="store_true", help="the 5x5 grids only, prints only")
     args = parser.parse_args()
     grids = {"CameraGrid-v0": CAMERA_GRIDS, "NavigationGrid-v0": NAVIGATION_GRIDS}
     if args.quick:
         grids = {"CameraGrid-v0": ((5, 5),), "NavigationGrid-v0": ((5, 5),)}
 
     jobs = [
-        (env_id, grid, gamma, seed, args.budget, args.eval_freq, args.target)
+        (env_id, grid, gamma, seed)
         for env_id, sizes in grids.items()
         for grid in sizes
         for gamma in PAPER_GAMMAS
         for seed in range(args.seeds)
     ]
+    jobs.sort(key=lambda job: -job[1][0] * job[1][1])  # the largest grids first, so the pool stays busy to the end
+    specs = {make_spec(*job, args): job for job in jobs}
+    outcome = run_all(specs, args.log_folder, workers=args.workers)
+    if outcome.failures:
+        for failure in outcome.failures:
+            print(f"failed: {failure.spec.name}: {failure.message}", file=sys.stderr)
+        sys.exit(1)
     results = {}
-    with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        futures = {pool.submit(train_one, job): job for job in jobs}
-        for done, future in enumerate(as_completed(futures), 1):
-            job, (error, success, steps) = futures[future], future.result()
-            results[job] = (error, success, steps)
-            print(
-                f"[{done}/{len(jobs)}] {job[0]} {job[1]} gamma {job[2]} seed {job[3]}: "
-                f"error {error:.4f}, success {success:.3f}, {steps:,} steps",
-                flush=True,
-            )
+    for result in outcome.results:
+        job = specs[result.spec]
+        results[job] = (result.final_error, result.final_success_rate, result.timesteps[-1])
+        print(
+            f"{job[0]} {job[1]} gamma {job[2]} seed {job[3]}: error {results[job][0]:.4f}, "
+            f"success {results[job][1]:.3f}, {results[job][2]:,} steps"
+        )
 
     sections = []
     worst_best = 0.0
@@ -126,7 +136,7 @@ Largest best-of-gammas error over all twelve grids: **{worst_best:.4f}** (target
 the paper's range was 0.077-0.19; the optimum is 0).
 """
     )
-    print(f"wrote {args.output}")
+    print(f"wrote {args.output.relative_to(ROOT) if args.output.is_relative_to(ROOT) else args.output}")
 
 
 if __name__ == "__main__":

@@ -96,7 +96,8 @@ def performance_profile(
     scores = {
         name: np.array([np.inf if v is None else float(v) for v in values])[:, None] for name, values in groups.items()
     }
-    np.random.seed(seed)  # create_performance_profile takes no random state: its bootstrap draws from numpy's global one
+    # create_performance_profile takes no random state: its bootstrap draws from numpy's global one.
+    np.random.seed(seed)  # noqa: NPY002
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FutureWarning)
         profiles, cis = rly.create_performance_profile(

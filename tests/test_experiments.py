@@ -1,0 +1,121 @@
+"""The experiment runner (sb3_mac.experiments): specs, the solve rule, resuming, failures, statistics."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from sb3_mac.evaluation import ExhaustiveResult, solved_at
+from sb3_mac.experiments import RunSpec, run_all
+from sb3_mac.experiments.runner import RESULT_FILE
+from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, performance_profile, solved_fraction_ci
+
+
+def result(error: float, success: float = 1.0) -> ExhaustiveResult:
+    return ExhaustiveResult(error=error, success_rate=success, mean_excess_steps=0.0, n_samples=24, wrong_moves=0)
+
+
+def test_solved_at_is_the_first_solved_check_confirmed_by_the_next_ones():
+    history = [(1, result(0.5)), (2, result(0.0)), (3, result(0.2)), (4, result(0.05)), (5, result(0.01))]
+    assert solved_at(history) == 2
+    assert solved_at(history, confirm_checks=1) == 4  # check 2 was not confirmed at check 3
+    assert solved_at(history, confirm_checks=2) is None
+    assert solved_at(history, max_error=0.01) == 2
+    # Every start must reach the goal, whatever the error.
+    assert solved_at([(1, result(0.0, success=0.96))]) is None
+    with pytest.raises(ValueError, match="confirm_checks"):
+        solved_at(history, confirm_checks=-1)
+
+
+def tiny(**changes) -> RunSpec:
+    fields = dict(
+        algo="foster_ac",
+        env_id="CameraGrid-v0",
+        seed=0,
+        n_timesteps=5000,
+        env_kwargs={"grid": [5, 5]},
+        config="defaults",
+        eval_freq=500,
+    )
+    return RunSpec(**{**fields, **changes})
+
+
+def test_spec_is_hashable_serialisable_and_keyed_by_its_content(tmp_path):
+    spec = tiny(hyperparams={"gamma": 0.7})
+    assert spec.grid == (5, 5) and hash(spec) == hash(tiny(hyperparams={"gamma": 0.7}))
+    assert RunSpec.from_dict(json.loads(json.dumps(spec.as_dict()))) == spec
+    assert spec.key == tiny(hyperparams={"gamma": 0.7}).key
+    assert spec.key.startswith("foster_ac_CameraGrid-v0_5x5_seed0-")
+    assert len({spec.key, tiny(seed=1).key, tiny(hyperparams={"gamma": 0.9}).key, tiny(confirm_checks=1).key}) == 4
+    # The key follows the config file's content, so a retuned config is not mistaken for the old one.
+    config = tmp_path / "foster_ac.yml"
+    config.write_text("CameraGrid-v0:\n  policy: PlaceCellPolicy\n  gamma: 0.7\n")
+    before = tiny(config=str(config)).key
+    config.write_text("CameraGrid-v0:\n  policy: PlaceCellPolicy\n  gamma: 0.9\n")
+    assert tiny(config=str(config)).key != before
+
+
+@pytest.mark.parametrize(
+    "changes, message",
+    [
+        ({"vec_env": "subproc"}, "vec_env"),
+        ({"n_timesteps": 0}, "n_timesteps"),
+        ({"config": "tuned"}, "config"),
+        ({"seed": 1.5}, "seed"),
+        ({"hyperparams": {"policy_kwargs": {"net_arch": [8]}}}, "hyperparams"),
+    ],
+)
+def test_bad_specs_are_refused_by_name(changes, message):
+    with pytest.raises(ValueError, match=message):
+        tiny(**changes)
+
+
+def test_runner_runs_resumes_and_keeps_results_when_a_run_fails(tmp_path):
+    """A tiny job end to end: a run that solves and stops once confirmed, a run that fails, then a re-invocation."""
+    from sb3_mac.foster_ac import FosterAC
+
+    good = tiny(stop_when_solved=True, confirm_checks=1)
+    bad = tiny(seed=1, hyperparams={"learning_rate": "not-a-schedule"})
+    stale = tmp_path / good.key / "zoo" / "left-over-by-a-killed-run"
+    stale.mkdir(parents=True)
+
+    first = run_all([good, bad], tmp_path, workers=1, progress=False)
+    assert (first.reused, first.executed) == (0, 1)
+    assert [f.spec for f in first.failures] == [bad] and "ValueError" in first.failures[0].message
+    assert not (tmp_path / bad.key / RESULT_FILE).exists() and "Traceback" in first.failures[0].log.read_text()
+    (done,) = first.results
+    assert not stale.exists()  # an unfinished folder is started afresh
+    # Solved at a check, confirmed at the next one, and stopped there: far below the budget.
+    assert done.steps_to_solve is not None and done.steps_to_solve % good.eval_freq == 0
+    assert done.num_timesteps == done.steps_to_solve + good.eval_freq < good.n_timesteps
+    assert all(e <= 0.05 for e in done.error[-2:]) and done.final_success_rate == 1.0
+    assert 0 < done.wall_clock_to_solve <= done.train_time <= done.wall_clock
+    assert done.timesteps == tuple(range(good.eval_freq, done.num_timesteps + 1, good.eval_freq))
+    model = FosterAC.load(tmp_path / good.key / done.model_path)
+    assert model.num_timesteps == done.num_timesteps
+
+    stored = (tmp_path / good.key / RESULT_FILE).read_bytes()
+    second = run_all([good, bad], tmp_path, workers=0, progress=False)
+    assert (second.reused, second.executed, len(second.failures)) == (1, 0, 1)
+    assert second.results[0].reused and second.results[0].as_dict() == done.as_dict()
+    assert (tmp_path / good.key / RESULT_FILE).read_bytes() == stored  # the failed re-run touched nothing else
+
+
+def test_statistics_are_rliables_iqm_with_bootstrap_cis():
+    values = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 100.0])
+    estimates = iqm_ci({"a": values, "same": [3.0, 3.0, 3.0]})
+    a = estimates["a"]
+    assert a.value == pytest.approx(stats.trim_mean(values, 0.25)) == pytest.approx(4.5)
+    assert a.low <= a.value <= a.high and a.low >= 1.0
+    assert estimates["same"] == (3.0, 3.0, 3.0)
+    assert iqm_ratio_ci(2 * values, values).value == pytest.approx(2.0)
+    profile, ci = performance_profile({"a": [100, 200, None, 400]}, [0, 100, 250, 1000])["a"]
+    np.testing.assert_allclose(profile, [0.0, 0.25, 0.5, 0.75])  # the unsolved run never counts, but stays counted
+    assert np.all(ci[0] <= profile) and np.all(profile <= ci[1])
+    fraction = solved_fraction_ci(10, 10)
+    assert fraction.value == 1.0 and fraction.high == 1.0 and 0.65 < fraction.low < 0.75
+    with pytest.raises(ValueError, match="finite"):
+        iqm_ci({"a": [1.0, np.inf]})
