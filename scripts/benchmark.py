@@ -40,6 +40,7 @@ from stable_baselines3.common.env_util import make_vec_env
 import sb3_mac
 from mac_envs import make_grid_vec_env
 from sb3_mac.experiments import RunSpec, run_all
+from sb3_mac.experiments.runner import add_runner_arguments
 from sb3_mac.foster_ac import FosterAC
 
 ENV_ID = "CameraGrid-v0"
@@ -240,8 +241,7 @@ def main() -> None:
     parser.add_argument("--baseline-eval-freq", type=int, default=5000, help="PPO and A2C: evaluation every N steps")
     parser.add_argument("--foster-budget", type=int, default=100_000)
     parser.add_argument("--baseline-budget", type=int, default=200_000)
-    parser.add_argument("--workers", type=int, default=2, help="worker processes of the steps-to-solve part")
-    parser.add_argument("--log-folder", type=Path, default=Path("logs/benchmark"), help="the runner's results folder")
+    add_runner_arguments(parser, "logs/benchmark")
     parser.add_argument("--output", type=Path, default=ROOT / "docs" / "benchmark.md")
     parser.add_argument("--quick", action="store_true", help="tiny budgets, print only")
     parser.add_argument("--throughput-only", action="store_true", help="only part 1, print only (for a re-check)")

@@ -33,7 +33,7 @@ import numpy as np
 
 from sb3_mac.evaluation import SOLVED_MAX_ERROR
 from sb3_mac.experiments import RunResult, RunSpec, run_all
-from sb3_mac.experiments.runner import display_path
+from sb3_mac.experiments.runner import add_runner_arguments, display_path
 from sb3_mac.experiments.statistics import (
     iqm_ci,
     iqm_curve_ci,
@@ -205,8 +205,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--n-timesteps", type=int, default=24_000, help="the same env-step budget for every run")
     parser.add_argument("--eval-freq", type=int, default=2_000, help="exhaustive evaluation every N env steps")
-    parser.add_argument("--workers", type=int, default=2, help="worker processes (0: in this process)")
-    parser.add_argument("--log-folder", type=Path, default=Path("logs/compare"), help="the runner's results folder")
+    add_runner_arguments(parser, "logs/compare")
     parser.add_argument("--report", type=Path, default=ROOT / "docs" / "comparison.md")
     parser.add_argument("--no-tensorboard", action="store_true", help="do not write TensorBoard logs")
     parser.add_argument("--quick", action="store_true", help="2 seeds of FosterAC and A2C on 5x5, 2,000 steps; prints")

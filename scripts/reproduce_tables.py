@@ -22,6 +22,7 @@ from pathlib import Path
 import sb3_mac
 from mac_envs import CAMERA_GRIDS, NAVIGATION_GRIDS
 from sb3_mac.experiments import RunSpec, run_all
+from sb3_mac.experiments.runner import add_runner_arguments
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER_GAMMAS = (0.6, 0.7, 0.9)
@@ -55,10 +56,7 @@ def main() -> None:
     parser.add_argument("--budget", type=int, default=300_000)
     parser.add_argument("--eval-freq", type=int, default=10_000)
     parser.add_argument("--target", type=float, default=0.02)
-    parser.add_argument("--workers", type=int, default=2, help="worker processes (0: in this process)")
-    parser.add_argument(
-        "--log-folder", type=Path, default=Path("logs/reproduction"), help="the runner's results folder"
-    )
+    add_runner_arguments(parser, "logs/reproduction")
     parser.add_argument("--output", type=Path, default=ROOT / "docs" / "reproduction.md")
     parser.add_argument("--quick", action="store_true", help="the 5x5 grids only, prints only")
     args = parser.parse_args()

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import optuna
 
-from sb3_mac.experiments.runner import display_path, map_in_workers
+from sb3_mac.experiments.runner import add_runner_arguments, display_path, map_in_workers
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -71,8 +71,7 @@ def main() -> None:
     parser.add_argument("-n", "--n-timesteps", type=int, default=20_000, help="env steps per trial")
     parser.add_argument("--n-evaluations", type=int, default=2)
     parser.add_argument("--eval-episodes", type=int, default=50)
-    parser.add_argument("--workers", type=int, default=2, help="studies run at once (0: in this process)")
-    parser.add_argument("--log-folder", type=Path, default=Path("logs/tuning"), help="relative to the repository")
+    add_runner_arguments(parser, "logs/tuning")  # --log-folder: relative to the repository
     parser.add_argument("--output", type=Path, default=ROOT / "docs" / "tuning_results.md")
     parser.add_argument("--report-only", action="store_true", help="only regenerate the document from the storage")
     args = parser.parse_args()

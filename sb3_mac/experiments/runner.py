@@ -569,6 +569,14 @@ def run_all(
     return Outcome(results, failures, sum(r.reused for r in results), time.perf_counter() - started)
 
 
+def add_runner_arguments(parser: argparse.ArgumentParser, log_folder: str) -> None:
+    """The options every script that runs trainings shares: ``--workers`` and ``--log-folder``."""
+    parser.add_argument("--workers", type=int, default=2, help="worker processes (0: in this process)")
+    parser.add_argument(
+        "--log-folder", type=Path, default=Path(log_folder), help="the results folder; its finished runs are reused"
+    )
+
+
 def display_path(path: str | os.PathLike, root: str | os.PathLike | None = None) -> str:
     """``path`` relative to ``root`` (default: the working directory) when it lies below it, for messages
     and published documents, which must not carry this machine's absolute paths."""
