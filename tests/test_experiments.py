@@ -7,11 +7,21 @@ import json
 import numpy as np
 import pytest
 from scipy import stats
+from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_mac.evaluation import ExhaustiveResult, solved_at
 from sb3_mac.experiments import RunSpec, run_all
 from sb3_mac.experiments.runner import RESULT_FILE
 from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, performance_profile, solved_fraction_ci
+
+
+class InterruptAt700(BaseCallback):
+    """Ctrl-C in the middle of training (the zoo catches the KeyboardInterrupt and returns normally)."""
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps == 700:
+            raise KeyboardInterrupt
+        return True
 
 
 def result(error: float, success: float = 1.0) -> ExhaustiveResult:
@@ -119,3 +129,10 @@ def test_statistics_are_rliables_iqm_with_bootstrap_cis():
     assert fraction.value == 1.0 and fraction.high == 1.0 and 0.65 < fraction.low < 0.75
     with pytest.raises(ValueError, match="finite"):
         iqm_ci({"a": [1.0, np.inf]})
+
+
+def test_an_interrupted_run_is_not_recorded_as_finished(tmp_path):
+    spec = tiny(n_timesteps=2000, hyperparams={"callback": f"{__name__}.InterruptAt700"})
+    outcome = run_all([spec], tmp_path, workers=0, progress=False)
+    assert not outcome.results and "700 of 2000" in outcome.failures[0].message
+    assert not (tmp_path / spec.key / RESULT_FILE).exists()

@@ -360,6 +360,7 @@ def _make_recorder(evaluator, spec: RunSpec):
             self.train_clock: list[float] = []
             self._start = 0.0
             self._evaluating = 0.0
+            self.stopped = False  # True once the solve rule stopped training
 
         def _init_callback(self) -> None:
             self.evaluator.init_callback(self.model)
@@ -387,7 +388,8 @@ def _make_recorder(evaluator, spec: RunSpec):
                 return True
             self._record(before)
             solved = solved_at(self.evaluator.history, spec.max_error, spec.confirm_checks)
-            return not (spec.stop_when_solved and solved is not None)
+            self.stopped = spec.stop_when_solved and solved is not None
+            return not self.stopped
 
     return _Recorder()
 
@@ -434,7 +436,12 @@ def _train(spec: RunSpec, run_dir: Path, tensorboard: bool) -> RunResult:
     )
     recorder = _make_recorder(evaluator, spec)
     manager.callbacks.append(recorder)
-    manager.learn(model)
+    manager.learn(model)  # the zoo swallows KeyboardInterrupt here: a short run is caught just below
+    if model.num_timesteps < spec.n_timesteps and not recorder.stopped:
+        raise RuntimeError(
+            f"{spec.name}: training ended at {model.num_timesteps} of {spec.n_timesteps} env steps without being "
+            "solved (interrupted?); it is not recorded as finished"
+        )
     if not evaluator.history or evaluator.history[-1][0] != model.num_timesteps:
         recorder.evaluate_now()  # the final error is always that of the final model
     manager.save_trained_model(model)
