@@ -84,6 +84,8 @@ def main() -> None:
     args.storage = f"sqlite:///{args.log_folder / 'tuning.db'}"
     storage_name = f"sqlite:///{display_path(args.log_folder / 'tuning.db', ROOT)}"
 
+    if args.report_only and not (args.log_folder / "tuning.db").is_file():
+        parser.error(f"--report-only needs the stored studies, but {storage_name} does not exist; run the tuning first")
     if not args.report_only:
         jobs = [(a, study_command(a, args), str(args.log_folder / f"tune_{a}.log")) for a in args.algos]
         failed = [(job[0], out) for job, out in map_in_workers(run_study, jobs, args.workers) if out is not None]
