@@ -18,7 +18,6 @@ global state, so drawing works on machines without a display and from any thread
 from __future__ import annotations
 
 import time
-import warnings
 import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -33,6 +32,8 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.quiver import Quiver
 from matplotlib.ticker import MaxNLocator
+
+from sb3_mac.experiments.statistics import iqm_curve_ci, performance_profile
 
 #: One colour per action, in action order (colour-blind safe; red is kept for lost-landmark marks).
 ACTION_COLOURS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7")
@@ -456,37 +457,6 @@ def aligned_runs(runs: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> t
     return grid, scores
 
 
-def iqm_per_column(scores: np.ndarray) -> np.ndarray:
-    """rliable's ``metrics.aggregate_iqm`` of each column: ``scores`` is ``(runs, tasks, T)``, the result ``(T,)``.
-
-    The interquartile mean over runs and tasks (SciPy's ``trim_mean(..., 0.25)``, which
-    rliable calls), as one sort per call: the bootstrap calls it thousands of times.
-    """
-    flat = np.sort(scores.reshape(-1, scores.shape[-1]), axis=0)
-    cut = int(0.25 * len(flat))
-    return flat[cut : len(flat) - cut].mean(axis=0)
-
-
-def iqm_with_ci(scores: np.ndarray, reps: int = 2000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """IQM over runs and its 95% stratified-bootstrap CI, per column, with rliable.
-
-    :param scores: ``(n_runs, T)``.
-    :param reps: bootstrap resamples.
-    :param seed: the bootstrap's seed.
-    :return: ``(iqm (T,), ci (2, T))``; with one run the CI is the run itself.
-    """
-    from rliable import library as rly
-
-    if len(scores) < 2:
-        return scores[0].copy(), np.vstack([scores[0], scores[0]])
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", FutureWarning)  # arch's notice about random_state in rliable's bootstrap
-        point, interval = rly.get_interval_estimates(
-            {"runs": scores[:, None, :]}, iqm_per_column, reps=reps, random_state=np.random.RandomState(seed)
-        )
-    return point["runs"], interval["runs"]
-
-
 def plot_learning_curves(
     curves: Mapping[str, Sequence[Curve]],
     path: str | Path | None,
@@ -500,7 +470,7 @@ def plot_learning_curves(
     """Learning curves of every learner: exhaustive error (symlog) above success rate (linear).
 
     Each learner gets its IQM over runs as a line and a 95% stratified-bootstrap band
-    (rliable, :func:`iqm_with_ci`), and each run a thin line of its own, which ends at
+    (rliable, :func:`sb3_mac.experiments.statistics.iqm_curve_ci`), and each run a thin line of its own, which ends at
     that run's last evaluation. Error 0 lies in the symlog scale's linear part and above
     the axis, so a learner that is perfect from the start shows as a line at 0.
 
@@ -535,7 +505,7 @@ def plot_learning_curves(
             highest = max(highest, float(errors.max()))
         steps, scores = aligned_runs(checked)
         for ax, column in ((error_ax, 0), (success_ax, 1)):
-            point, ci = iqm_with_ci(scores[:, column], reps=reps, seed=seed)
+            point, ci = iqm_curve_ci({learner: scores[:, column]}, seed=seed, reps=reps)[learner]
             label = f"{learner} (IQM of {len(runs)} runs, 95% CI)" if column == 0 else None
             ax.plot(
                 steps,
@@ -570,6 +540,56 @@ def plot_learning_curves(
     labels.append("thin lines: single runs")
     figure.legend(handles, labels, loc="outside lower center", ncol=min(3, len(labels)), fontsize=8, frameon=False)
     error_ax.set_title(title, fontsize=11)
+    if path is not None:
+        save_figure(figure, path)
+    return figure
+
+
+def plot_performance_profiles(
+    values: Mapping[str, Sequence[float | None]],
+    taus: Sequence[float],
+    path: str | Path | None,
+    title: str,
+    xlabel: str = r"env steps $\tau$",
+    seed: int = 0,
+) -> Figure:
+    """Performance profiles (Agarwal et al., 2021): per learner, the fraction of runs with a value ``<= tau``.
+
+    With steps-to-solve as the value, that is the fraction of runs solved within ``tau`` env steps;
+    an unsolved run (None) is never within and stays counted. The bands are rliable's 95% CIs
+    (:func:`sb3_mac.experiments.statistics.performance_profile`).
+
+    :param values: learner name -> one value per run (None: never reached).
+    :param taus: the thresholds, increasing.
+    :param path: where to write the PNG (None: only return the figure).
+    :param title: the figure's title.
+    :param xlabel: what ``tau`` measures.
+    :param seed: the bootstrap's seed.
+    :return: the figure, on an Agg canvas.
+    """
+    if not values or any(len(v) == 0 for v in values.values()):
+        raise ValueError(f"plot_performance_profiles needs at least one run per learner, got {dict(values)}")
+    taus = np.asarray(taus, dtype=float)
+    if taus.ndim != 1 or len(taus) < 2 or np.any(np.diff(taus) <= 0):
+        raise ValueError(f"taus must be increasing, got {taus.tolist()}")
+    figure = Figure(figsize=(8.0, 4.5), dpi=DPI, layout="constrained")
+    FigureCanvasAgg(figure)
+    ax = figure.subplots()
+    for index, (learner, (profile, ci)) in enumerate(performance_profile(values, taus, seed=seed).items()):
+        colour = f"C{index % 10}"
+        solved = sum(v is not None for v in values[learner])
+        label = f"{learner} ({solved}/{len(values[learner])} solved)"
+        marker = MARKERS[index % len(MARKERS)]
+        every = max(1, len(taus) // 12)
+        ax.plot(taus, profile, color=colour, linewidth=2, marker=marker, markersize=5, markevery=every, label=label)
+        ax.fill_between(taus, ci[0], ci[1], color=colour, alpha=0.2, linewidth=0)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(r"fraction of runs within $\tau$ (95% CI)")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_xlim(taus[0], taus[-1])
+    ax.grid(True, color="#EEEEEE", linewidth=0.6)
+    ax.legend(fontsize=8)
+    ax.set_title(title, fontsize=11)
     if path is not None:
         save_figure(figure, path)
     return figure

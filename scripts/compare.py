@@ -34,13 +34,7 @@ import numpy as np
 from sb3_mac.evaluation import SOLVED_MAX_ERROR
 from sb3_mac.experiments import RunResult, RunSpec, run_all
 from sb3_mac.experiments.runner import add_runner_arguments, display_path
-from sb3_mac.experiments.statistics import (
-    iqm_ci,
-    iqm_curve_ci,
-    iqm_ratio_ci,
-    performance_profile,
-    solved_fraction_ci,
-)
+from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, solved_fraction_ci
 
 ROOT = Path(__file__).resolve().parents[1]
 ALGOS = ("foster_ac", "ppo", "a2c", "dqn", "ppo_placecells")
@@ -100,45 +94,15 @@ def summarise(results: list[RunResult], budget: int) -> dict[str, dict]:
 
 
 def plot(results: list[RunResult], budget: int, path_curves: Path, path_profile: Path, title: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from matplotlib import pyplot as plt
+    """The learning curves and the performance profiles of every learner, through :mod:`sb3_mac.plotting`."""
+    from sb3_mac.plotting import plot_learning_curves, plot_performance_profiles
 
     groups = {algo: [r for r in results if r.spec.label == algo] for algo in ALGOS}
     groups = {algo: runs for algo, runs in groups.items() if runs}
-    length = {algo: min(len(r.error) for r in runs) for algo, runs in groups.items()}
-    curves = iqm_curve_ci({algo: np.array([r.error[: length[algo]] for r in runs]) for algo, runs in groups.items()})
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    for algo, (iqm, ci) in curves.items():
-        steps = groups[algo][0].timesteps[: length[algo]]
-        (line,) = ax.plot(steps, iqm, label=f"{algo} (n={len(groups[algo])})")
-        ax.fill_between(steps, ci[0], ci[1], color=line.get_color(), alpha=0.2)
-    ax.axhline(SOLVED_MAX_ERROR, color="grey", linestyle="--", linewidth=0.8, label=f"solved ({SOLVED_MAX_ERROR})")
-    ax.set_yscale("symlog", linthresh=0.01)
-    ax.set_ylim(bottom=0)
-    ax.set_xlabel("env steps")
-    ax.set_ylabel("exhaustive error (IQM over seeds, 95% CI)")
-    ax.set_title(title)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path_curves, dpi=110)
-    plt.close(fig)
-
-    taus = np.linspace(0, budget, 101)
-    profiles = performance_profile({algo: [r.steps_to_solve for r in runs] for algo, runs in groups.items()}, taus)
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    for algo, (profile, ci) in profiles.items():
-        (line,) = ax.plot(taus, profile, label=algo)
-        ax.fill_between(taus, ci[0], ci[1], color=line.get_color(), alpha=0.2)
-    ax.set_xlabel(r"env steps $\tau$")
-    ax.set_ylabel(r"fraction of runs solved within $\tau$")
-    ax.set_ylim(0, 1.02)
-    ax.set_title(f"Performance profiles, {title}")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path_profile, dpi=110)
-    plt.close(fig)
+    curves = {algo: [(r.timesteps, r.error, r.success_rate) for r in runs] for algo, runs in groups.items()}
+    plot_learning_curves(curves, path_curves, title, budget=budget, solved_error=SOLVED_MAX_ERROR)
+    steps = {algo: [r.steps_to_solve for r in runs] for algo, runs in groups.items()}
+    plot_performance_profiles(steps, np.linspace(0, budget, 101), path_profile, f"Performance profiles, {title}")
 
 
 def overlap_sentence(summary: dict[str, dict]) -> str:

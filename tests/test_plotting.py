@@ -183,7 +183,9 @@ def test_learning_curves(tmp_path):
     assert lines[legend[2]].get_xdata()[-1] == 4000  # the IQM stops where the shortest a2c run stops
     thin_ends = sorted(line.get_xdata()[-1] for line in error_ax.lines if line.get_gid() == "run")
     assert thin_ends == sorted([6000] * 7 + [8000] * 2 + [4000])  # each run ends at its own last step
-    point, ci = plotting.iqm_with_ci(np.array([r[1] for r in runs["ppo"]]), reps=100)
+    from sb3_mac.experiments.statistics import iqm_curve_ci
+
+    point, ci = iqm_curve_ci({"ppo": np.array([r[1] for r in runs["ppo"]])}, reps=100)["ppo"]
     np.testing.assert_allclose(lines[legend[1]].get_ydata(), point)
     assert np.all(ci[0] <= point + 1e-12) and np.all(point <= ci[1] + 1e-12)
 
@@ -193,7 +195,9 @@ def test_iqm_is_rliables():
 
     scores = np.random.default_rng(0).random((7, 1, 5))
     expected = [metrics.aggregate_iqm(scores[..., t]) for t in range(5)]
-    np.testing.assert_allclose(plotting.iqm_per_column(scores), expected)
+    from sb3_mac.experiments.statistics import iqm_per_point
+
+    np.testing.assert_allclose(iqm_per_point(scores), expected)
 
 
 @pytest.mark.parametrize(

@@ -30,12 +30,12 @@ class Estimate(NamedTuple):
     high: float
 
 
-def _interval_estimates(score_dict, func, seed: int):
+def _interval_estimates(score_dict, func, seed: int, reps: int = REPS):
     from rliable import library as rly
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FutureWarning)  # arch's notice about RandomState, which rliable passes
-        return rly.get_interval_estimates(score_dict, func, reps=REPS, random_state=np.random.RandomState(seed))
+        return rly.get_interval_estimates(score_dict, func, reps=reps, random_state=np.random.RandomState(seed))
 
 
 def _runs(values: Sequence[float] | np.ndarray, name: str) -> np.ndarray:
@@ -65,22 +65,34 @@ def iqm_ratio_ci(numerator: Sequence[float], denominator: Sequence[float], seed:
     return Estimate(float(points["ratio"][0]), float(cis["ratio"][0, 0]), float(cis["ratio"][1, 0]))
 
 
-def iqm_curve_ci(curves: Mapping[str, np.ndarray], seed: int = 0) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Per group of curves ``(runs, points)``: the IQM at each point and its CI ``(2, points)``."""
-    from rliable import metrics
+def iqm_per_point(scores: np.ndarray) -> np.ndarray:
+    """rliable's ``metrics.aggregate_iqm`` at each point of ``scores`` ``(runs, tasks, points)``: ``(points,)``.
 
+    The interquartile mean over runs and tasks (SciPy's ``trim_mean(..., 0.25)``, which rliable
+    calls), as one sort for all points: the bootstrap calls it thousands of times.
+    """
+    flat = np.sort(scores.reshape(-1, scores.shape[-1]), axis=0)
+    cut = int(0.25 * len(flat))
+    return flat[cut : len(flat) - cut].mean(axis=0)
+
+
+def iqm_curve_ci(
+    curves: Mapping[str, np.ndarray], seed: int = 0, reps: int = REPS
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Per group of curves ``(runs, points)``: the IQM at each point and its CI ``(2, points)``.
+
+    A group of one run is its own IQM, with that run as both ends of the CI.
+    """
     scores = {}
     for name, curve in curves.items():
         curve = np.asarray(curve, dtype=float)
         if curve.ndim != 2 or not np.all(np.isfinite(curve)):
             raise ValueError(f"{name}: expected finite curves of shape (runs, points), got shape {curve.shape}")
         scores[name] = curve[:, None, :]  # (runs, 1 task, points)
-
-    def per_point(x: np.ndarray) -> np.ndarray:
-        return np.array([metrics.aggregate_iqm(x[..., t]) for t in range(x.shape[-1])])
-
-    points, cis = _interval_estimates(scores, per_point, seed)
-    return {name: (points[name], cis[name]) for name in scores}
+    single = {name: (c[0, 0].copy(), np.vstack([c[0, 0], c[0, 0]])) for name, c in scores.items() if len(c) < 2}
+    several = {name: c for name, c in scores.items() if len(c) >= 2}
+    points, cis = _interval_estimates(several, iqm_per_point, seed, reps) if several else ({}, {})
+    return {name: single[name] if name in single else (points[name], cis[name]) for name in scores}
 
 
 def performance_profile(

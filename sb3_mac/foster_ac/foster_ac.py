@@ -41,7 +41,6 @@ from sb3_mac.foster_ac.equations import (
 )
 from sb3_mac.foster_ac.policies import PlaceCellPolicy
 from sb3_mac.foster_ac.winner_step import STAT_ABS_TD_ERROR, STAT_CRITIC, STAT_ENTROPY, STAT_LOST, STAT_STEPS
-from sb3_mac.plotting import is_grid_env, throttled_policy_map_image
 
 SelfFosterAC = TypeVar("SelfFosterAC", bound="FosterAC")
 
@@ -522,15 +521,23 @@ class FosterAC(BaseAlgorithm):
         stats[:] = 0.0
         self.logger.record("train/learning_rate", self.lr_schedule(self._current_progress_remaining))
         self.logger.record("train/critic_learning_rate", self.critic_lr_schedule(self._current_progress_remaining))
-        if is_grid_env(self.env) and any(
-            isinstance(fmt, TensorBoardOutputFormat) for fmt in self.logger.output_formats
-        ):
+        if any(isinstance(fmt, TensorBoardOutputFormat) for fmt in self.logger.output_formats):
+            self._log_policy_map()
+        self.logger.dump(step=self.num_timesteps)
+
+    def _log_policy_map(self) -> None:
+        """The value and policy map (:mod:`sb3_mac.plotting`) as the TensorBoard image ``train/value_and_policy``.
+
+        Only on our grid envs, and drawn lazily: matplotlib is imported on the first TensorBoard dump.
+        """
+        from sb3_mac.plotting import is_grid_env, throttled_policy_map_image
+
+        if is_grid_env(self.env):
             image = throttled_policy_map_image(self, self.env, f"FosterAC after {self.num_timesteps:,} env steps")
             if image is not None:  # at most 10% of the time goes into drawing it
                 self.logger.record(
                     "train/value_and_policy", Image(image, "HWC"), exclude=("stdout", "log", "json", "csv")
                 )
-        self.logger.dump(step=self.num_timesteps)
 
 
 # ------------------------------------------------------------ checks of input
