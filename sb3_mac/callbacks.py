@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-from sb3_mac.evaluation import ExhaustiveResult, evaluate_exhaustive
+from sb3_mac.evaluation import SOLVED_MAX_ERROR, ExhaustiveResult, evaluate_exhaustive
 
 
 class ExhaustiveEvalCallback(BaseCallback):
@@ -35,7 +35,7 @@ class ExhaustiveEvalCallback(BaseCallback):
         env: gym.Env | str,
         env_kwargs: dict[str, Any] | None = None,
         eval_freq: int = 1000,
-        max_error: float = 0.05,
+        max_error: float = SOLVED_MAX_ERROR,
         stop_when_solved: bool = False,
         log_path: str | None = None,
         verbose: int = 0,
