@@ -1,0 +1,28 @@
+"""The MAC layer (platform-independent): recognition, search, mappings, coupling, the controller.
+
+It reads a robot only through :class:`sb3_mac.mac.robot.Robot` (four operations and a
+profile) and uses trained units only through ``predict``.
+"""
+
+from sb3_mac.mac.controller import COUPLINGS, AlignRecord, MACController, MACRecord, Trajectory
+from sb3_mac.mac.mappings import CameraMapping, NavigationMapping
+from sb3_mac.mac.recognition import Detection, LandmarkRecognizer
+from sb3_mac.mac.robot import Robot
+from sb3_mac.mac.search import SearchResult, search
+from sb3_mac.mac.veto import LossPredictor
+
+__all__ = [
+    "COUPLINGS",
+    "AlignRecord",
+    "CameraMapping",
+    "Detection",
+    "LandmarkRecognizer",
+    "LossPredictor",
+    "MACController",
+    "MACRecord",
+    "NavigationMapping",
+    "Robot",
+    "SearchResult",
+    "Trajectory",
+    "search",
+]

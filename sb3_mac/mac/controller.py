@@ -1,0 +1,327 @@
+"""The MAC controller (Fig. 5): recognition, search, the two mappings, the coupling and the two units.
+
+It drives any :class:`~sb3_mac.mac.robot.Robot` with any two trained units that have SB3's
+``predict`` (FosterAC, PPO, DQN, or a mix), reading the robot only through its four
+operations and its profile.
+
+One tick of :meth:`MACController.run`:
+
+1. recognition finds the landmark's centre pixel; if it is not in view, the search unit
+   looks for it (and the run ends ``"not_found"``/``"lost"`` if the search fails);
+2. the camera mapping turns the pixel into the camera unit's node, the navigation mapping
+   turns the head's pan/tilt into the navigation unit's node;
+3. the run ends ``"reached"`` when the navigation node is its goal (straight ahead at the
+   lowest tilt) with the landmark centred (or the camera unable to tilt further down), or
+   when the base refuses to drive forward into the landmark (its front is at the landmark);
+4. the camera unit acts, unless its node is the goal: it has no "stay" action, so the
+   controller holds the camera there, as the paper's camera unit stops at its goal;
+5. the navigation unit acts: every tick (``coupling="concurrent"``, the paper's option i) or
+   only while the landmark is within ``threshold_nodes`` camera nodes of the goal node
+   (``"threshold"``, option ii);
+6. the lost-landmark veto: an action that the recognition's prediction says would move the
+   landmark out of the image is not executed (counted in the record).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from sb3_mac.mac.mappings import CameraMapping, NavigationMapping
+from sb3_mac.mac.recognition import Detection, LandmarkRecognizer
+from sb3_mac.mac.robot import FORWARD, TILT_DOWN, check_robot
+from sb3_mac.mac.search import search
+from sb3_mac.mac.units import act, check_unit, unit_grid
+from sb3_mac.mac.veto import LossPredictor
+
+COUPLINGS = ("concurrent", "threshold")
+#: Consecutive refused camera actions after which align_camera gives up (the unit keeps
+#: asking for a move past the pan/tilt range: the landmark cannot be centred).
+STUCK_TICKS = 20
+
+
+@dataclass
+class Trajectory:
+    """Per tick: the robot's pose (None without ground truth), pan/tilt, the landmark pixel
+    (NaN when not in view), the camera and base actions executed (None: none, or vetoed), and
+    the phase (``"search"`` or ``"track"``)."""
+
+    poses: list[tuple[float, float, float] | None] = field(default_factory=list)
+    pan_tilt: list[tuple[float, float]] = field(default_factory=list)
+    pixels: list[tuple[float, float]] = field(default_factory=list)
+    camera_actions: list[int | None] = field(default_factory=list)
+    base_actions: list[int | None] = field(default_factory=list)
+    phases: list[str] = field(default_factory=list)
+
+    def append(self, robot, detection: Detection, camera_action, base_action, phase: str) -> None:
+        pose = getattr(robot, "pose", None)
+        self.poses.append(None if pose is None else tuple(float(v) for v in pose))
+        self.pan_tilt.append(tuple(float(v) for v in robot.read_pan_tilt()))
+        self.pixels.append((detection.x_px, detection.y_px))
+        self.camera_actions.append(camera_action)
+        self.base_actions.append(base_action)
+        self.phases.append(phase)
+
+    def __len__(self) -> int:
+        return len(self.pan_tilt)
+
+
+@dataclass
+class MACRecord:
+    """The outcome of :meth:`MACController.run`.
+
+    :param status: ``"reached"``, ``"not_found"`` (never seen), ``"lost"`` (lost and not
+        found again by the search) or ``"step_limit"``.
+    :param ticks: ticks used (search ticks included).
+    :param final_distance_cm: the robot's front to the landmark at the end (NaN without ground truth).
+    :param floor_cm: the robot's geometric floor for this navigation grid (NaN without ground truth).
+    :param trajectory: the :class:`Trajectory`.
+    :param camera_vetoes: camera actions not executed by the lost-landmark veto.
+    :param base_vetoes: base actions not executed by the veto.
+    :param lost_events: times the landmark left the image while tracking.
+    :param search_ticks: ticks spent searching.
+    :param contact: whether the run ended with the base refusing to drive into the landmark.
+    :param final_pixel_error: the landmark's distance from the image centre at the end, px.
+    """
+
+    status: str
+    ticks: int
+    final_distance_cm: float
+    floor_cm: float
+    trajectory: Trajectory
+    camera_vetoes: int = 0
+    base_vetoes: int = 0
+    lost_events: int = 0
+    search_ticks: int = 0
+    contact: bool = False
+    final_pixel_error: float = math.nan
+
+    @property
+    def vetoes(self) -> int:
+        return self.camera_vetoes + self.base_vetoes
+
+    @property
+    def excess_cm(self) -> float:
+        """``final_distance_cm - floor_cm``."""
+        return self.final_distance_cm - self.floor_cm
+
+
+@dataclass
+class AlignRecord:
+    """The outcome of :meth:`MACController.align_camera`.
+
+    :param status: ``"aligned"`` (the landmark in the camera unit's goal node), ``"at_limit"``
+        (the unit kept asking for a move past the pan/tilt range: it cannot be centred),
+        ``"not_found"``, ``"lost"`` or ``"step_limit"``.
+    :param pixel_error: the landmark centre's pixel distance to the image centre at the end
+        (the paper's "Dist"); NaN if not in view.
+    :param ticks: camera actions commanded (refused ones included).
+    :param vetoes: camera actions not executed by the lost-landmark veto.
+    :param trajectory: the :class:`Trajectory`.
+    """
+
+    status: str
+    pixel_error: float
+    ticks: int
+    vetoes: int
+    trajectory: Trajectory
+
+    @property
+    def success(self) -> bool:
+        return self.status == "aligned"
+
+
+class MACController:
+    """The Modular Actor-Critic controller (see the module docstring).
+
+    :param camera_model: the camera unit: any model with SB3's ``predict``, trained on CameraGrid-v0.
+    :param navigation_model: the navigation unit, trained on NavigationGrid-v0.
+    :param coupling: ``"concurrent"`` (both units act every tick) or ``"threshold"`` (the
+        navigation unit acts only while the landmark is within ``threshold_nodes`` of the goal node).
+    :param camera_grid: the camera unit's grid; default read from the unit (see :func:`unit_grid`).
+    :param navigation_grid: the navigation unit's grid; default read from the unit.
+    :param threshold_nodes: the threshold of ``"threshold"`` coupling, in camera nodes (Chebyshev).
+    :param search_ticks: the most ticks one search may spend (default: the whole search plan).
+    :param default_max_steps: the tick limit when ``run``/``align_camera`` get none.
+    """
+
+    def __init__(
+        self,
+        camera_model: Any,
+        navigation_model: Any,
+        coupling: str = "concurrent",
+        camera_grid: tuple[int, int] | None = None,
+        navigation_grid: tuple[int, int] | None = None,
+        threshold_nodes: int = 1,
+        search_ticks: int = 5000,
+        default_max_steps: int = 3000,
+    ) -> None:
+        if coupling not in COUPLINGS:
+            raise ValueError(f"coupling must be one of {COUPLINGS}, got {coupling!r}")
+        check_unit(camera_model, "camera")
+        check_unit(navigation_model, "navigation")
+        if threshold_nodes < 0:
+            raise ValueError(f"threshold_nodes must be >= 0, got {threshold_nodes}")
+        for name, value in (("search_ticks", search_ticks), ("default_max_steps", default_max_steps)):
+            if value < 1:
+                raise ValueError(f"{name} must be a positive number of ticks, got {value}")
+        self.camera_model = camera_model
+        self.navigation_model = navigation_model
+        self.coupling = coupling
+        self.camera_grid = unit_grid(camera_model, "camera", camera_grid)
+        self.navigation_grid = unit_grid(navigation_model, "navigation", navigation_grid)
+        self.threshold_nodes = int(threshold_nodes)
+        self.search_ticks = int(search_ticks)
+        self.default_max_steps = int(default_max_steps)
+
+    # ----------------------------------------------------------------- helpers
+    def _limit(self, max_steps: int | None) -> int:
+        limit = self.default_max_steps if max_steps is None else int(max_steps)
+        if limit < 1:
+            raise ValueError(f"max_steps must be a positive number of ticks, got {max_steps}")
+        return limit
+
+    def mappings(self, profile) -> tuple[CameraMapping, NavigationMapping]:
+        """The two mappings for a robot's profile (the only platform-specific things read)."""
+        return CameraMapping.from_profile(profile, self.camera_grid), NavigationMapping.from_profile(
+            profile, self.navigation_grid
+        )
+
+    def floor_cm(self, robot) -> float:
+        """The robot's geometric floor for the navigation unit's grid: the front-to-landmark distance at
+        which the centred landmark first maps into the goal node (NaN if the robot has no ground truth)."""
+        floor = getattr(robot, "floor_cm", None)
+        if floor is None:
+            return math.nan
+        return float(floor(self.mappings(robot.profile)[1].goal_tilt_boundary_deg))
+
+    def _camera_action(self, mapping: CameraMapping, detection: Detection) -> int | None:
+        node = mapping.node(detection.x_px, detection.y_px)
+        if node == mapping.goal:
+            return None  # no "stay" action: hold the camera at its goal
+        return act(self.camera_model, mapping.observation(node))
+
+    # --------------------------------------------------------------- the tests
+    def align_camera(self, robot, max_steps: int | None = None) -> AlignRecord:
+        """The camera test alone (Tables 5-11): centre the landmark with the camera unit; never moves the base.
+
+        :param robot: a :class:`~sb3_mac.mac.robot.Robot`, with the landmark in view (else ``"not_found"``).
+        :param max_steps: the tick budget (the script derives it from the profile's slew rate: 60 s).
+        """
+        check_robot(robot)
+        limit = self._limit(max_steps)
+        camera_map, _ = self.mappings(robot.profile)
+        recognizer = LandmarkRecognizer.from_profile(robot.profile)
+        predictor = LossPredictor(robot.profile)
+        trajectory = Trajectory()
+        detection = recognizer.detect(robot.read_image())
+        ticks = vetoes = refused_in_a_row = 0
+        status = "step_limit"
+        if not detection.visible:
+            status = "not_found"
+        while detection.visible:
+            action = self._camera_action(camera_map, detection)
+            if action is None:
+                status = "aligned"
+                break
+            if ticks >= limit:
+                break
+            if predictor.loses(detection, action, None, robot.read_pan_tilt()[1])[0]:
+                vetoes += 1
+                executed, done = False, None
+            else:
+                executed, done = bool(robot.command_pan_tilt(action)), action
+            ticks += 1
+            refused_in_a_row = 0 if executed else refused_in_a_row + 1
+            trajectory.append(robot, detection, done if executed else None, None, "track")
+            if refused_in_a_row >= STUCK_TICKS:
+                status = "at_limit"
+                break
+            detection = recognizer.detect(robot.read_image())
+            if not detection.visible:
+                status = "lost"
+        trajectory.append(robot, detection, None, None, "track")
+        return AlignRecord(status, detection.pixel_error, ticks, vetoes, trajectory)
+
+    def run(self, robot, max_steps: int | None = None) -> MACRecord:
+        """Approach the landmark (the full MAC test, Tables 12-14).
+
+        :param robot: a :class:`~sb3_mac.mac.robot.Robot`.
+        :param max_steps: the tick limit (search ticks count); default ``default_max_steps``.
+        :return: a :class:`MACRecord`.
+        """
+        check_robot(robot)
+        limit = self._limit(max_steps)
+        camera_map, navigation_map = self.mappings(robot.profile)
+        recognizer = LandmarkRecognizer.from_profile(robot.profile)
+        predictor = LossPredictor(robot.profile)
+        record = MACRecord("step_limit", 0, math.nan, self.floor_cm(robot), Trajectory())
+        trajectory = record.trajectory
+
+        def on_search_tick(kind: str, action: int, executed: bool, detection: Detection) -> None:
+            trajectory.append(
+                robot,
+                detection,
+                action if kind == "camera" and executed else None,
+                action if kind == "base" and executed else None,
+                "search",
+            )
+
+        detection = recognizer.detect(robot.read_image())
+        seen = False
+        camera_blocked = False
+        while True:
+            if not detection.visible:
+                result = search(robot, recognizer, min(self.search_ticks, limit - record.ticks), on_search_tick)
+                record.ticks += result.ticks
+                record.search_ticks += result.ticks
+                detection = result.detection
+                if not result.found:
+                    record.status = "lost" if seen else "not_found"
+                    if record.ticks >= limit and result.ticks < self.search_ticks:
+                        record.status = "step_limit"
+                    break
+            seen = True
+            pan, tilt = robot.read_pan_tilt()
+            camera_node = camera_map.node(detection.x_px, detection.y_px)
+            centred = camera_node == camera_map.goal
+            if navigation_map.node(pan, tilt) == navigation_map.goal and (centred or camera_blocked):
+                record.status = "reached"
+                break
+            if record.ticks >= limit:
+                break
+            camera_action = self._camera_action(camera_map, detection)
+            base_action = None
+            near = max(abs(camera_node[0] - camera_map.goal[0]), abs(camera_node[1] - camera_map.goal[1]))
+            if self.coupling == "concurrent" or near <= self.threshold_nodes:
+                base_action = act(self.navigation_model, navigation_map.observation(navigation_map.node(pan, tilt)))
+            camera_vetoed, base_vetoed = predictor.loses(detection, camera_action, base_action, tilt)
+            executed_camera = executed_base = None
+            if camera_action is not None:
+                if camera_vetoed:
+                    record.camera_vetoes += 1
+                elif robot.command_pan_tilt(camera_action):
+                    executed_camera = camera_action
+                camera_blocked = executed_camera is None and not camera_vetoed and camera_action == TILT_DOWN
+            contact = False
+            if base_action is not None:
+                if base_vetoed:
+                    record.base_vetoes += 1
+                elif robot.command_base(base_action):
+                    executed_base = base_action
+                else:
+                    contact = base_action == FORWARD
+            record.ticks += 1
+            trajectory.append(robot, detection, executed_camera, executed_base, "track")
+            if contact:
+                record.status, record.contact = "reached", True
+                break
+            detection = recognizer.detect(robot.read_image())
+            if not detection.visible:
+                record.lost_events += 1
+        trajectory.append(robot, detection, None, None, "track")
+        record.final_pixel_error = detection.pixel_error
+        distance = getattr(robot, "distance_cm", None)
+        record.final_distance_cm = math.nan if distance is None else float(distance())
+        return record

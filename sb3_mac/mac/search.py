@@ -1,0 +1,86 @@
+"""The search unit (Fig. 5): move the camera, then the robot, until the landmark is in view.
+
+A pan sweep over the whole pan range at a few tilt levels (the current tilt first, then
+downwards, since the landmark is lower than the camera, then upwards), then half a turn of
+the base and the same sweep again, until the landmark is seen or ``max_ticks`` actions have
+been spent. It always ends.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+
+from sb3_mac.mac.recognition import Detection, LandmarkRecognizer
+from sb3_mac.mac.robot import PAN_LEFT, PAN_RIGHT, ROTATE_LEFT, TILT_DOWN, TILT_UP
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """:param found: whether the landmark came into view. :param ticks: actions spent.
+    :param detection: the last detection."""
+
+    found: bool
+    ticks: int
+    detection: Detection
+
+
+def _tilt_levels(profile, tilt_deg: float) -> list[float]:
+    low, high = profile.camera.tilt_range_deg
+    spacing = 0.8 * profile.camera.vfov_deg
+    down = [tilt_deg - k * spacing for k in range(1, 1 + math.ceil((tilt_deg - low) / spacing))]
+    up = [tilt_deg + k * spacing for k in range(1, 1 + math.ceil((high - tilt_deg) / spacing))]
+    return [tilt_deg, *(max(t, low) for t in down), *(min(t, high) for t in up)]
+
+
+def _plan(robot) -> Iterator[tuple[str, int, Callable[[], bool] | None]]:
+    """The search's moves as ``(kind, action, done)``: repeat ``action`` until ``done()`` or refused."""
+    profile = robot.profile
+    pan_low, pan_high = profile.camera.pan_range_deg
+    half_pan = profile.camera.pan_step_deg / 2
+    half_tilt = profile.camera.tilt_step_deg / 2
+    for _turn in range(2):
+        for level in _tilt_levels(profile, robot.read_pan_tilt()[1]):
+            yield "camera", TILT_DOWN, (lambda lv=level: robot.read_pan_tilt()[1] <= lv + half_tilt)
+            yield "camera", TILT_UP, (lambda lv=level: robot.read_pan_tilt()[1] >= lv - half_tilt)
+            yield "camera", PAN_LEFT, (lambda: robot.read_pan_tilt()[0] >= pan_high - half_pan)
+            yield "camera", PAN_RIGHT, (lambda: robot.read_pan_tilt()[0] <= pan_low + half_pan)
+        turn_steps = math.ceil(180.0 / profile.base.rotate_step_deg)
+        for _ in range(turn_steps):
+            yield "base", ROTATE_LEFT, None
+
+
+def search(
+    robot,
+    recognizer: LandmarkRecognizer,
+    max_ticks: int,
+    on_tick: Callable[[str, int, bool, Detection], None] | None = None,
+) -> SearchResult:
+    """Search for the landmark (see the module docstring).
+
+    :param robot: a :class:`~sb3_mac.mac.robot.Robot`.
+    :param recognizer: the landmark recognition unit.
+    :param max_ticks: the most actions to spend.
+    :param on_tick: called after every action with ``(kind, action, executed, detection)``.
+    :return: a :class:`SearchResult`.
+    """
+    detection = recognizer.detect(robot.read_image())
+    ticks = 0
+    if detection.visible:
+        return SearchResult(True, 0, detection)
+    for kind, action, done in _plan(robot):
+        while done is None or not done():
+            if ticks >= max_ticks:
+                return SearchResult(False, ticks, detection)
+            command = robot.command_pan_tilt if kind == "camera" else robot.command_base
+            executed = bool(command(action))
+            ticks += 1
+            detection = recognizer.detect(robot.read_image())
+            if on_tick is not None:
+                on_tick(kind, action, executed, detection)
+            if detection.visible:
+                return SearchResult(True, ticks, detection)
+            if not executed or done is None:
+                break
+    return SearchResult(False, ticks, detection)

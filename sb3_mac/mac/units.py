@@ -1,0 +1,77 @@
+"""Checking a trained unit for its role in the MAC, and finding its grid size.
+
+A unit is any object with SB3's ``predict`` (FosterAC, PPO, DQN, ...) trained on a grid env:
+a ``Box(0, 1, (2,))`` observation and a ``Discrete(4)`` action space.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from mac_envs import check_grid
+
+ROLES = ("camera", "navigation")
+_ENV_IDS = {"camera": "CameraGrid-v0", "navigation": "NavigationGrid-v0"}
+
+
+def check_unit(unit: Any, role: str) -> None:
+    """Raise a ValueError naming the role and the space if ``unit`` cannot play ``role``."""
+    if role not in ROLES:
+        raise ValueError(f"role must be one of {ROLES}, got {role!r}")
+    env_id = _ENV_IDS[role]
+    if not callable(getattr(unit, "predict", None)):
+        raise ValueError(f"the {role} unit must have SB3's predict(observation, deterministic=True), got {unit!r}")
+    obs_space = getattr(unit, "observation_space", None)
+    if obs_space is not None and not (
+        isinstance(obs_space, spaces.Box)
+        and obs_space.shape == (2,)
+        and np.all(obs_space.low == 0.0)
+        and np.all(obs_space.high == 1.0)
+    ):
+        raise ValueError(
+            f"the {role} unit's observation space is {obs_space}; expected {env_id}'s Box(0.0, 1.0, (2,), float32)"
+        )
+    action_space = getattr(unit, "action_space", None)
+    if action_space is not None and not (isinstance(action_space, spaces.Discrete) and int(action_space.n) == 4):
+        raise ValueError(f"the {role} unit's action space is {action_space}; expected {env_id}'s Discrete(4)")
+
+
+def unit_grid(unit: Any, role: str, grid: Any = None) -> tuple[int, int]:
+    """The grid a unit was trained on: ``grid`` if given, else the unit's own record of it.
+
+    FosterAC keeps it in ``policy_kwargs["grid"]``; a model with an env reads the env's
+    ``grid``; :func:`sb3_mac.mac.training.train_unit` stores it as ``unit.mac_grid``. Other
+    models (a loaded PPO, say) need ``grid`` passed.
+    """
+    if grid is not None:
+        return check_grid(grid)
+    for source in (
+        lambda: getattr(unit, "mac_grid", None),
+        lambda: (getattr(unit, "policy_kwargs", None) or {}).get("grid"),
+        lambda: unit.get_env().get_attr("grid")[0] if unit.get_env() is not None else None,
+    ):
+        try:
+            value = source()
+        except (AttributeError, TypeError, IndexError):
+            value = None
+        if value is not None:
+            return check_grid(tuple(value))
+    raise ValueError(
+        f"cannot tell the {role} unit's grid size from {type(unit).__name__}; pass {role}_grid=(nx, ny) to MACController"
+    )
+
+
+def act(unit: Any, observation: np.ndarray) -> int:
+    """The unit's greedy action for one observation, as a Python int."""
+    action, _ = unit.predict(observation, deterministic=True)
+    return int(np.asarray(action).reshape(-1)[0])
+
+
+def file_hash(path: str | Path) -> str:
+    """The first 12 hex digits of a file's SHA-256 (to show the same unit file drives every robot)."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:12]

@@ -1,0 +1,122 @@
+"""The MAC controller on a fake robot (tests/fake_robot.py): its logic works on any Robot."""
+
+import math
+
+import numpy as np
+import pytest
+from fake_robot import BareRobot, FakeRobot, OracleUnit, fake_profile
+from gymnasium import spaces
+
+from sb3_mac.mac import MACController
+
+
+def controller(camera_grid=(9, 7), navigation_grid=(11, 11), **kwargs):
+    return MACController(OracleUnit("camera", camera_grid), OracleUnit("navigation", navigation_grid), **kwargs)
+
+
+@pytest.mark.parametrize("navigation_grid", [(5, 5), (11, 11)])
+@pytest.mark.parametrize("bearing", [0.0, 90.0, -90.0])
+def test_run_reaches_the_landmark_on_two_grid_sizes(bearing, navigation_grid):
+    robot = FakeRobot(landmark_bearing_deg=bearing, landmark_distance_m=1.5)
+    record = controller(navigation_grid=navigation_grid).run(robot)
+    assert record.status == "reached"
+    assert record.final_distance_cm < 150 - 30
+    pan, tilt = record.trajectory.pan_tilt[-1]
+    assert tilt <= controller(navigation_grid=navigation_grid).mappings(robot.profile)[1].goal_tilt_boundary_deg
+    assert abs(pan) <= 180 / navigation_grid[0] / 2 + 1e-9  # ended in the centre column
+    assert record.search_ticks > 0 if abs(bearing) == 90 else record.search_ticks == 0
+    assert len(record.trajectory) == record.ticks + 1
+    assert not math.isnan(record.floor_cm)
+
+
+def test_never_visible_landmark_ends_not_found_after_the_search():
+    robot = FakeRobot(visible=False)
+    record = controller().run(robot, max_steps=100000)
+    assert record.status == "not_found"
+    assert 0 < record.search_ticks == record.ticks < 5000
+    assert robot.commands["base"] > 0  # the search rotated the base after the pan sweeps
+    assert controller().align_camera(FakeRobot(visible=False)).status == "not_found"
+
+
+def test_step_limit_and_robot_without_ground_truth():
+    record = controller().run(BareRobot(landmark_bearing_deg=20), max_steps=5)
+    assert record.status == "step_limit" and record.ticks == 5
+    assert math.isnan(record.final_distance_cm) and math.isnan(record.floor_cm)
+    assert record.trajectory.poses[0] is None
+
+
+def test_align_camera_centres_and_never_moves_the_base():
+    robot = FakeRobot(landmark_bearing_deg=30.0, pan=20.0)
+    record = controller(camera_grid=(20, 20)).align_camera(robot, max_steps=500)
+    assert record.success and robot.commands["base"] == 0
+    cw, ch = 160 / 20, 120 / 20
+    assert record.pixel_error <= math.hypot(cw / 2, ch / 2) + 1e-9  # inside the goal node
+
+
+def test_align_camera_fails_past_the_pan_range():
+    # Landmark at 110 deg, pan range 90 deg, half field of view 30 deg: in view, cannot be centred.
+    robot = FakeRobot(landmark_bearing_deg=110.0, pan=90.0)
+    record = controller().align_camera(robot, max_steps=500)
+    assert record.status == "at_limit" and not record.success and robot.commands["base"] == 0
+    assert record.pixel_error > 30
+
+
+def test_camera_is_held_at_its_goal():
+    robot = FakeRobot(landmark_bearing_deg=0.0)
+    robot.tilt = -math.degrees(math.atan2(0.3, 0.9))  # landmark centred
+    record = controller().align_camera(robot)
+    assert record.status == "aligned" and record.ticks == 0 and robot.commands["camera"] == 0
+
+
+class AlwaysUnit(OracleUnit):
+    def __init__(self, role, grid, action):
+        super().__init__(role, grid)
+        self.action = action
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=False):
+        return np.array(self.action), None
+
+
+def test_lost_landmark_veto_keeps_the_landmark_in_view():
+    # A camera unit that always pans left pushes the landmark to the right edge; the veto stops it there.
+    robot = FakeRobot(landmark_bearing_deg=-10.0)
+    record = MACController(AlwaysUnit("camera", (9, 7), 2), OracleUnit("navigation", (11, 11))).align_camera(
+        robot, max_steps=200
+    )
+    assert record.vetoes >= 1 and record.status == "at_limit"
+    assert record.trajectory.pixels[-1][0] > 160 - 1 - 160 / 60 * 2 * 1.1  # held at the right edge
+    assert not math.isnan(record.pixel_error)  # still in view
+
+
+def test_threshold_coupling_reaches_too():
+    record = controller(coupling="threshold").run(FakeRobot(landmark_bearing_deg=45.0, landmark_distance_m=1.2))
+    assert record.status == "reached"
+
+
+def test_units_that_do_not_fit_their_role_are_refused():
+    bad = OracleUnit("camera", (9, 7))
+    bad.action_space = spaces.Discrete(5)
+    with pytest.raises(ValueError, match=r"camera unit's action space is Discrete\(5\)"):
+        MACController(bad, OracleUnit("navigation", (11, 11)))
+    bad = OracleUnit("navigation", (11, 11))
+    bad.observation_space = spaces.Box(0.0, 1.0, (3,), np.float32)
+    with pytest.raises(ValueError, match=r"navigation unit's observation space is Box"):
+        MACController(OracleUnit("camera", (9, 7)), bad)
+    with pytest.raises(ValueError, match="coupling"):
+        controller(coupling="sequential")
+    with pytest.raises(ValueError, match="Robot interface"):
+        controller().run(object())
+
+
+def test_unit_grid_must_be_known():
+    unit = OracleUnit("camera", (9, 7))
+    del unit.mac_grid
+    with pytest.raises(ValueError, match="camera_grid"):
+        MACController(unit, OracleUnit("navigation", (11, 11)))
+    assert MACController(unit, OracleUnit("navigation", (11, 11)), camera_grid=(9, 7)).camera_grid == (9, 7)
+
+
+def test_fake_profile_is_used_not_hard_coded():
+    wide = fake_profile(image_size=(320, 240))
+    record = controller().align_camera(FakeRobot(wide, landmark_bearing_deg=15.0))
+    assert record.success and record.trajectory.pixels[-1][0] > 100
