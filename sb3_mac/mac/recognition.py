@@ -69,7 +69,8 @@ class LandmarkRecognizer:
         for channel, name in ((1, "saturation"), (2, "value")):
             if self.hsv_low[channel] > self.hsv_high[channel]:
                 raise ValueError(
-                    f"hsv_low {tuple(hsv_low)} has a higher {name} than hsv_high {tuple(hsv_high)}; expected low <= high"
+                    f"hsv_low {tuple(hsv_low)} has a higher {name} than hsv_high {tuple(hsv_high)}; "
+                    "expected low <= high"
                 )
         if min_area_px < 1:
             raise ValueError(f"min_area_px must be >= 1, got {min_area_px}")

@@ -62,7 +62,8 @@ def unit_grid(unit: Any, role: str, grid: Any = None) -> tuple[int, int]:
         if value is not None:
             return check_grid(tuple(value))
     raise ValueError(
-        f"cannot tell the {role} unit's grid size from {type(unit).__name__}; pass {role}_grid=(nx, ny) to MACController"
+        f"cannot tell the {role} unit's grid size from {type(unit).__name__}; "
+        f"pass {role}_grid=(nx, ny) to MACController"
     )
 
 
