@@ -43,8 +43,12 @@ PAPER_S_ERROR = {
 #: The paper's final distances (cm), camera 5x5 and 20x20 columns: Table 13 (PeopleBot), Table 14 (Aibo).
 PAPER_MAC = {
     "peoplebot": dict(zip(NAVIGATION_SIZES, ((30.4, 33.88), (2.64, 3.04), (1.8, 1.12), (0.08, 0.08), (0, 0), (0, 0)))),
-    "aibo": dict(zip(NAVIGATION_SIZES, ((15.48, 13.28), (10.52, 10.64), (10.72, 10.52), (8.16, 7.92), (10.08, 10.16),
-                                        (8.28, 8.08)))),
+    "aibo": dict(
+        zip(
+            NAVIGATION_SIZES,
+            ((15.48, 13.28), (10.52, 10.64), (10.72, 10.52), (8.16, 7.92), (10.08, 10.16), (8.28, 8.08)),
+        )
+    ),
 }
 PAPER_SECONDS = 60.0
 
@@ -106,15 +110,27 @@ def run_trial(task: dict) -> dict:
         for _ in range(abs(tilt_steps)):
             robot.command_pan_tilt(0 if tilt_steps > 0 else 1)
         record = controller.align_camera(robot, max_steps=camera_budget(profile))
-        result = {"status": record.status, "success": record.success, "pixel_error": record.pixel_error,
-                  "ticks": record.ticks, "vetoes": record.vetoes, "base_moves": 0}
+        result = {
+            "status": record.status,
+            "success": record.success,
+            "pixel_error": record.pixel_error,
+            "ticks": record.ticks,
+            "vetoes": record.vetoes,
+            "base_moves": 0,
+        }
     else:
         robot = SimulatedRobot(profile, landmark_bearing_deg=task["angle"], seed=task["seed"])
         record = controller.run(robot, max_steps=task["max_steps"])
-        result = {"status": record.status, "final_distance_cm": record.final_distance_cm,
-                  "floor_cm": record.floor_cm, "ticks": record.ticks, "vetoes": record.vetoes,
-                  "lost_events": record.lost_events, "search_ticks": record.search_ticks,
-                  "contact": record.contact}
+        result = {
+            "status": record.status,
+            "final_distance_cm": record.final_distance_cm,
+            "floor_cm": record.floor_cm,
+            "ticks": record.ticks,
+            "vetoes": record.vetoes,
+            "lost_events": record.lost_events,
+            "search_ticks": record.search_ticks,
+            "contact": record.contact,
+        }
         if task.get("keep_poses"):
             result["poses"] = [p for p in record.trajectory.poses if p is not None]
             result["landmark_xy"] = list(getattr(robot, "landmark_xy", (math.nan, math.nan)))
@@ -123,9 +139,19 @@ def run_trial(task: dict) -> dict:
 
 
 def task_key(task: dict) -> str:
-    parts = [task["kind"], task["robot"], task.get("coupling", "concurrent"), task["camera_algo"],
-             size_name(task["camera_grid"]), task["camera_hash"], task["navigation_algo"],
-             size_name(task["navigation_grid"]), task["navigation_hash"], str(task["angle"]), str(task["seed"])]
+    parts = [
+        task["kind"],
+        task["robot"],
+        task.get("coupling", "concurrent"),
+        task["camera_algo"],
+        size_name(task["camera_grid"]),
+        task["camera_hash"],
+        task["navigation_algo"],
+        size_name(task["navigation_grid"]),
+        task["navigation_hash"],
+        str(task["angle"]),
+        str(task["seed"]),
+    ]
     return "/".join(parts)
 
 
@@ -161,8 +187,9 @@ def main(argv=None) -> int:
     units_dir = results / "units"
     if args.quick:
         camera_sizes, navigation_sizes, mac_cameras = ((5, 5),), ((9, 7),), ((5, 5),)
-        camera_angles, orientations = (-120, 0, 90), (-90, 45)
+        camera_angles, orientations = (-120, 0, 90), (0,)
         camera_steps, navigation_steps = 20_000, 30_000
+        args.max_steps = min(args.max_steps, 400)
     else:
         camera_sizes, navigation_sizes, mac_cameras = CAMERA_SIZES, NAVIGATION_SIZES, ((5, 5), (20, 20))
         camera_angles, orientations = CAMERA_ANGLES, MAC_ORIENTATIONS
@@ -170,8 +197,10 @@ def main(argv=None) -> int:
 
     # 1. the units (grid envs only), cached
     units = {}
-    for role, sizes, steps in (("camera", camera_sizes, camera_steps), ("navigation", navigation_sizes,
-                                                                          navigation_steps)):
+    for role, sizes, steps in (
+        ("camera", camera_sizes, camera_steps),
+        ("navigation", navigation_sizes, navigation_steps),
+    ):
         for grid in tqdm(sizes, desc=f"train {role} units", leave=False):
             _, path = train_unit("foster_ac", role, grid, units_dir, seed=0, n_timesteps=steps)
             units[role, grid] = (str(path), file_hash(path))
@@ -182,25 +211,47 @@ def main(argv=None) -> int:
         for grid in camera_sizes:
             for angle in camera_angles:
                 for seed in range(seeds):
-                    tasks.append(dict(kind="camera", robot=robot, angle=angle, seed=seed, camera_algo="foster_ac",
-                                      camera_grid=grid, navigation_algo="foster_ac",
-                                      navigation_grid=navigation_sizes[0]))
+                    tasks.append(
+                        dict(
+                            kind="camera",
+                            robot=robot,
+                            angle=angle,
+                            seed=seed,
+                            camera_algo="foster_ac",
+                            camera_grid=grid,
+                            navigation_algo="foster_ac",
+                            navigation_grid=navigation_sizes[0],
+                        )
+                    )
         for camera_grid in mac_cameras:
             for navigation_grid in navigation_sizes:
                 for angle in orientations:
                     for seed in range(seeds):
-                        tasks.append(dict(kind="mac", robot=robot, angle=angle, seed=seed, camera_algo="foster_ac",
-                                          camera_grid=camera_grid, navigation_algo="foster_ac",
-                                          navigation_grid=navigation_grid, max_steps=args.max_steps,
-                                          keep_poses=seed == 0 and camera_grid == mac_cameras[-1]
-                                          and navigation_grid == navigation_sizes[len(navigation_sizes) // 2]))
+                        tasks.append(
+                            dict(
+                                kind="mac",
+                                robot=robot,
+                                angle=angle,
+                                seed=seed,
+                                camera_algo="foster_ac",
+                                camera_grid=camera_grid,
+                                navigation_algo="foster_ac",
+                                navigation_grid=navigation_grid,
+                                max_steps=args.max_steps,
+                                keep_poses=seed == 0
+                                and camera_grid == mac_cameras[-1]
+                                and navigation_grid == navigation_sizes[len(navigation_sizes) // 2],
+                            )
+                        )
     for task in tasks:
         for role in ("camera", "navigation"):
             task[f"{role}_path"], task[f"{role}_hash"] = units[role, tuple(task[f"{role}_grid"])]
     done = load_trials(results / "trials.jsonl")
     todo = [t for t in tasks if task_key(t) not in done]
-    with open(results / "trials.jsonl", "a") as log, tqdm(total=len(tasks), initial=len(tasks) - len(todo),
-                                                         desc="robot trials") as bar:
+    with (
+        open(results / "trials.jsonl", "a") as log,
+        tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc="robot trials") as bar,
+    ):
         for result in run_all(todo, args.workers):
             done[task_key(result)] = result
             log.write(json.dumps(result) + "\n")
@@ -216,8 +267,9 @@ def main(argv=None) -> int:
             mapping = CameraMapping.from_profile(profile, grid)
             shift = (profile.camera.pixels_per_pan_step, profile.camera.pixels_per_tilt_step)
             floors[robot, grid] = pixel_floor(mapping, shift)
-    report = write_report(args, robots, rows, units, floors, camera_sizes, navigation_sizes, mac_cameras,
-                          camera_angles, seeds)
+    report = write_report(
+        args, robots, rows, units, floors, camera_sizes, navigation_sizes, mac_cameras, camera_angles, seeds
+    )
     pictures(args, robots, rows, units, mac_cameras, navigation_sizes)
     print(report["summary"])
     print(f"total {time.perf_counter() - t0:.1f} s")
@@ -253,85 +305,134 @@ def _mean(values) -> float:
 
 
 def _fmt(value, digits=1) -> str:
-    return "–" if value is None or (isinstance(value, float) and math.isnan(value)) else f"{value:.{digits}f}"
+    return "-" if value is None or (isinstance(value, float) and math.isnan(value)) else f"{value:.{digits}f}"
 
 
-def write_report(args, robots, rows, units, floors, camera_sizes, navigation_sizes, mac_cameras, camera_angles,
-                 seeds) -> dict:
+def write_report(
+    args, robots, rows, units, floors, camera_sizes, navigation_sizes, mac_cameras, camera_angles, seeds
+) -> dict:
     from mac_envs.robots import load_profile
 
-    lines = ["# The paper's robot tests on the simulated robots", "",
-             "Generated by `python scripts/robot_tests.py" + (" --quick" if args.quick else "") + "`; do not edit.",
-             "Units trained only on the grid envs (FosterAC, our zoo configs) drive every robot with no retraining.",
-             "Orientations and landmark bearings are in this project's convention: positive = left.", "",
-             "## The units (the same files on every robot)", "", "| unit | grid | file | SHA-256 (12) |",
-             "|---|---|---|---|"]
+    lines = [
+        "# The paper's robot tests on the simulated robots",
+        "",
+        "Generated by `python scripts/robot_tests.py" + (" --quick" if args.quick else "") + "`; do not edit.",
+        "Units trained only on the grid envs (FosterAC, our zoo configs) drive every robot with no retraining.",
+        "Orientations and landmark bearings are in this project's convention: positive = left.",
+        "",
+        "## The units (the same files on every robot)",
+        "",
+        "| unit | grid | file | SHA-256 (12) |",
+        "|---|---|---|---|",
+    ]
     for (role, grid), (path, digest) in units.items():
         lines.append(f"| {role} | {size_name(grid)} | `{Path(path).name}` | `{digest}` |")
     by = defaultdict(list)
     for row in rows:
-        by[row["kind"], row["robot"], tuple(row["camera_grid"]), tuple(row["navigation_grid"]), row["angle"]].append(row)
-    summary = [f"robot tests ({'quick' if args.quick else 'default'} set), unit hashes: "
-               + ", ".join(f"{r}{size_name(g)}={d}" for (r, g), (_, d) in units.items())]
+        by[row["kind"], row["robot"], tuple(row["camera_grid"]), tuple(row["navigation_grid"]), row["angle"]].append(
+            row
+        )
+    summary = [
+        f"robot tests ({'quick' if args.quick else 'default'} set), unit hashes: "
+        + ", ".join(f"{r}{size_name(g)}={d}" for (r, g), (_, d) in units.items())
+    ]
     nav0 = navigation_sizes[0]
     # (a) camera test
-    lines += ["", "## (a) Camera test (Tables 5-11)", "",
-              f"Landmark bearings {', '.join(str(a) for a in camera_angles)} deg, {seeds} seed(s) each. "
-              "A trial succeeds when the landmark's centre is in the camera unit's goal node within the paper's 60 s "
-              "(ticks = 60 s x slew rate / step angle). Dist: mean pixel distance from the landmark's centre to the "
-              "image centre over all trials (NaN-free: trials with the landmark out of view are left out); "
-              "S. error: over the successful trials; pixel floor: the mean error at which an ideal unit stops, "
-              "given the goal node's size and one step's image shift."]
+    lines += [
+        "",
+        "## (a) Camera test (Tables 5-11)",
+        "",
+        f"Landmark bearings {', '.join(str(a) for a in camera_angles)} deg, {seeds} seed(s) each. "
+        "A trial succeeds when the landmark's centre is in the camera unit's goal node within the paper's 60 s "
+        "(ticks = 60 s x slew rate / step angle). Dist: mean pixel distance from the landmark's centre to the "
+        "image centre over all trials (NaN-free: trials with the landmark out of view are left out); "
+        "S. error: over the successful trials; pixel floor: the mean error at which an ideal unit stops, "
+        "given the goal node's size and one step's image shift.",
+    ]
     for robot in robots:
         profile = load_profile(robot)
         cam = profile.camera
-        lines += ["", f"### {robot}: {cam.image_size[0]}x{cam.image_size[1]} px, pan {cam.pan_range_deg} deg, "
-                      f"step {cam.pan_step_deg}/{cam.tilt_step_deg} deg = {cam.pixels_per_pan_step:.1f}/"
-                      f"{cam.pixels_per_tilt_step:.1f} px, budget {camera_budget(profile)} ticks", ""]
+        lines += [
+            "",
+            f"### {robot}: {cam.image_size[0]}x{cam.image_size[1]} px, pan {cam.pan_range_deg} deg, "
+            f"step {cam.pan_step_deg}/{cam.tilt_step_deg} deg = {cam.pixels_per_pan_step:.1f}/"
+            f"{cam.pixels_per_tilt_step:.1f} px, budget {camera_budget(profile)} ticks",
+            "",
+        ]
         header = "| | " + " | ".join(size_name(g) for g in camera_sizes) + " |"
         lines += [header, "|---|" + "---|" * len(camera_sizes)]
         per_size = {g: [r for a in camera_angles for r in by["camera", robot, g, nav0, a]] for g in camera_sizes}
         succ = {g: [r for r in per_size[g] if r["success"]] for g in camera_sizes}
         lines.append("| successes | " + " | ".join(f"{len(succ[g])}/{len(per_size[g])}" for g in camera_sizes) + " |")
-        lines.append("| Dist (px) | " + " | ".join(_fmt(_mean(r["pixel_error"] for r in per_size[g]))
-                                                  for g in camera_sizes) + " |")
-        lines.append("| S. error (px) | " + " | ".join(_fmt(_mean(r["pixel_error"] for r in succ[g]))
-                                                      for g in camera_sizes) + " |")
+        lines.append(
+            "| Dist (px) | "
+            + " | ".join(_fmt(_mean(r["pixel_error"] for r in per_size[g])) for g in camera_sizes)
+            + " |"
+        )
+        lines.append(
+            "| S. error (px) | "
+            + " | ".join(_fmt(_mean(r["pixel_error"] for r in succ[g])) for g in camera_sizes)
+            + " |"
+        )
         lines.append("| pixel floor (px) | " + " | ".join(_fmt(floors[robot, g]) for g in camera_sizes) + " |")
         if robot in PAPER_S_ERROR:
-            lines.append("| paper's S. error | " + " | ".join(_fmt(PAPER_S_ERROR[robot][g]) for g in camera_sizes)
-                         + " |")
-        lines += ["", "Per bearing (successes / trials, mean Dist px):", "",
-                  "| bearing | " + " | ".join(size_name(g) for g in camera_sizes) + " |",
-                  "|---|" + "---|" * len(camera_sizes)]
+            lines.append(
+                "| paper's S. error | " + " | ".join(_fmt(PAPER_S_ERROR[robot][g]) for g in camera_sizes) + " |"
+            )
+        lines += [
+            "",
+            "Per bearing (successes / trials, mean Dist px):",
+            "",
+            "| bearing | " + " | ".join(size_name(g) for g in camera_sizes) + " |",
+            "|---|" + "---|" * len(camera_sizes),
+        ]
         for angle in camera_angles:
             cells = []
             for g in camera_sizes:
                 trials = by["camera", robot, g, nav0, angle]
                 ok = sum(r["success"] for r in trials)
                 statuses = sorted({r["status"] for r in trials if not r["success"]})
-                cells.append(f"{ok}/{len(trials)}, {_fmt(_mean(r['pixel_error'] for r in trials))}"
-                             + (f" ({', '.join(statuses)})" if statuses else ""))
+                cells.append(
+                    f"{ok}/{len(trials)}, {_fmt(_mean(r['pixel_error'] for r in trials))}"
+                    + (f" ({', '.join(statuses)})" if statuses else "")
+                )
             lines.append(f"| {angle} | " + " | ".join(cells) + " |")
-        inside = [r for g in camera_sizes for a in camera_angles if abs(a) <= 90 for r in by["camera", robot, g, nav0, a]]
-        outside = [r for g in camera_sizes for a in camera_angles if abs(a) > 90 for r in by["camera", robot, g, nav0, a]]
-        summary.append(f"{robot} camera: {sum(r['success'] for r in inside)}/{len(inside)} succeed within +-90, "
-                       f"{sum(r['success'] for r in outside)}/{len(outside)} past it; S. error "
-                       + ", ".join(f"{size_name(g)} {_fmt(_mean(r['pixel_error'] for r in succ[g]))}"
-                                   f" (floor {_fmt(floors[robot, g])})" for g in camera_sizes))
+        inside = [
+            r for g in camera_sizes for a in camera_angles if abs(a) <= 90 for r in by["camera", robot, g, nav0, a]
+        ]
+        outside = [
+            r for g in camera_sizes for a in camera_angles if abs(a) > 90 for r in by["camera", robot, g, nav0, a]
+        ]
+        summary.append(
+            f"{robot} camera: {sum(r['success'] for r in inside)}/{len(inside)} succeed within +-90, "
+            f"{sum(r['success'] for r in outside)}/{len(outside)} past it; S. error "
+            + ", ".join(
+                f"{size_name(g)} {_fmt(_mean(r['pixel_error'] for r in succ[g]))} (floor {_fmt(floors[robot, g])})"
+                for g in camera_sizes
+            )
+        )
     # (b) MAC test
-    lines += ["", "## (b) Full MAC test (Tables 12-14)", "",
-              "Start with the landmark at bearing " + ", ".join(str(a) for a in sorted({r['angle'] for r in rows
-                                                                                          if r['kind'] == 'mac'}))
-              + f" deg, {seeds} seed(s) each. Final distance: the robot's front to the landmark's near surface (cm), "
-              "mean over the trials. Floor: the robot's geometric floor for that navigation grid (the distance at "
-              "which the centred landmark first maps into the goal node, bounded below by collision and occlusion). "
-              "Excess = final - floor."]
+    lines += [
+        "",
+        "## (b) Full MAC test (Tables 12-14)",
+        "",
+        "Start with the landmark at bearing "
+        + ", ".join(str(a) for a in sorted({r["angle"] for r in rows if r["kind"] == "mac"}))
+        + f" deg, {seeds} seed(s) each. Final distance: the robot's front to the landmark's near surface (cm), "
+        "mean over the trials. Floor: the robot's geometric floor for that navigation grid (the distance at "
+        "which the centred landmark first maps into the goal node, bounded below by collision and occlusion). "
+        "Excess = final - floor.",
+    ]
     for robot in robots:
-        lines += ["", f"### {robot}", "",
-                  "| navigation | floor (cm) | " + " | ".join(f"camera {size_name(c)}: final / excess (cm), reached"
-                                                          for c in mac_cameras) + " | paper (5x5 / 20x20) |",
-                  "|---|---|" + "---|" * len(mac_cameras) + "---|"]
+        lines += [
+            "",
+            f"### {robot}",
+            "",
+            "| navigation | floor (cm) | "
+            + " | ".join(f"camera {size_name(c)}: final / excess (cm), reached" for c in mac_cameras)
+            + " | paper (5x5 / 20x20) |",
+            "|---|---|" + "---|" * len(mac_cameras) + "---|",
+        ]
         for n in navigation_sizes:
             cells, floor = [], math.nan
             for c in mac_cameras:
@@ -342,12 +443,19 @@ def write_report(args, robots, rows, units, floors, camera_sizes, navigation_siz
                 reached = sum(r["status"] == "reached" for r in trials)
                 worst = max((r["final_distance_cm"] - r["floor_cm"] for r in trials), default=math.nan)
                 cells.append(f"{_fmt(final)} / {_fmt(excess)} (worst {_fmt(worst)}), {reached}/{len(trials)}")
-                summary.append(f"{robot} MAC nav {size_name(n)} cam {size_name(c)}: final {_fmt(final)} cm, floor "
-                               f"{_fmt(floor)}, excess mean {_fmt(excess)} worst {_fmt(worst)}, reached "
-                               f"{reached}/{len(trials)}")
+                summary.append(
+                    f"{robot} MAC nav {size_name(n)} cam {size_name(c)}: final {_fmt(final)} cm, floor "
+                    f"{_fmt(floor)}, excess mean {_fmt(excess)} worst {_fmt(worst)}, reached "
+                    f"{reached}/{len(trials)}"
+                )
             paper = PAPER_MAC.get(robot, {}).get(n)
-            lines.append(f"| {size_name(n)} | {_fmt(floor)} | " + " | ".join(cells) + " | "
-                         + (f"{paper[0]} / {paper[1]}" if paper else "–") + " |")
+            lines.append(
+                f"| {size_name(n)} | {_fmt(floor)} | "
+                + " | ".join(cells)
+                + " | "
+                + (f"{paper[0]} / {paper[1]}" if paper else "-")
+                + " |"
+            )
     lines += ["", "## Pictures", ""]
     for robot in robots:
         lines.append(f"![{robot} trajectories](robot_tests_trajectories_{robot}.png)")
@@ -386,13 +494,22 @@ def pictures(args, robots, rows, units, mac_cameras, navigation_sizes) -> None:
         runs = [(f"{r['angle']} deg", _PosesRecord(r)) for r in sorted(kept, key=lambda r: r["angle"])]
         landmark = tuple(kept[0]["landmark_xy"]) if kept else None
         grid = size_name(kept[0]["navigation_grid"]) if kept else "?"
-        plot_trajectories(runs, docs / f"robot_tests_trajectories_{robot}{suffix}.png",
-                          f"{robot}: MAC runs (camera {size_name(mac_cameras[-1])}, navigation {grid})", landmark)
+        plot_trajectories(
+            runs,
+            docs / f"robot_tests_trajectories_{robot}{suffix}.png",
+            f"{robot}: MAC runs (camera {size_name(mac_cameras[-1])}, navigation {grid})",
+            landmark,
+        )
     # One run's camera frames, with the detected centre marked.
     robot_name = "aibo" if "aibo" in robots else robots[0]
-    task = {"camera_path": units["camera", mac_cameras[-1]][0], "camera_algo": "foster_ac",
-            "camera_grid": mac_cameras[-1], "navigation_path": units["navigation", navigation_sizes[-1]][0],
-            "navigation_algo": "foster_ac", "navigation_grid": navigation_sizes[-1]}
+    task = {
+        "camera_path": units["camera", mac_cameras[-1]][0],
+        "camera_algo": "foster_ac",
+        "camera_grid": mac_cameras[-1],
+        "navigation_path": units["navigation", navigation_sizes[-1]][0],
+        "navigation_algo": "foster_ac",
+        "navigation_grid": navigation_sizes[-1],
+    }
     profile = load_profile(robot_name)
     robot = _FrameKeeper(SimulatedRobot(profile, landmark_bearing_deg=45.0, seed=0))
     record = _controller(task).run(robot, max_steps=args.max_steps)
@@ -400,9 +517,14 @@ def pictures(args, robots, rows, units, mac_cameras, navigation_sizes) -> None:
     picks = np.linspace(0, len(robot.frames) - 1, 6).round().astype(int)
     frames = [robot.frames[i] for i in picks]
     centres = [(d.x_px, d.y_px) for d in map(recognizer.detect, frames)]
-    frame_strip(frames, centres, [f"frame {i}" for i in picks], docs / f"robot_tests_frames{suffix}.png",
-                f"{robot_name}, landmark at 45 deg: {record.status}, final {record.final_distance_cm:.1f} cm "
-                "(x: detected centre, +: image centre)")
+    frame_strip(
+        frames,
+        centres,
+        [f"frame {i}" for i in picks],
+        docs / f"robot_tests_frames{suffix}.png",
+        f"{robot_name}, landmark at 45 deg: {record.status}, final {record.final_distance_cm:.1f} cm "
+        "(x: detected centre, +: image centre)",
+    )
 
 
 class _PosesRecord:

@@ -18,8 +18,9 @@ def _pyplot():
     return plt
 
 
-def plot_trajectories(runs: Sequence[tuple[str, object]], path: str | Path, title: str,
-                      landmark_xy: tuple[float, float] | None = None) -> Path:
+def plot_trajectories(
+    runs: Sequence[tuple[str, object]], path: str | Path, title: str, landmark_xy: tuple[float, float] | None = None
+) -> Path:
     """A top-down plot of robot paths.
 
     :param runs: ``(label, record)`` pairs; each record's ``trajectory.poses`` are ``(x, y, heading)``.
@@ -36,8 +37,14 @@ def plot_trajectories(runs: Sequence[tuple[str, object]], path: str | Path, titl
         (line,) = ax.plot(poses[:, 0], poses[:, 1], lw=1.4, label=f"{label}: {record.status}")
         ax.plot(poses[0, 0], poses[0, 1], "o", color=line.get_color(), ms=4)
         x, y, heading = poses[-1]
-        ax.arrow(x, y, 0.05 * math.cos(math.radians(heading)), 0.05 * math.sin(math.radians(heading)),
-                 head_width=0.03, color=line.get_color())
+        ax.arrow(
+            x,
+            y,
+            0.05 * math.cos(math.radians(heading)),
+            0.05 * math.sin(math.radians(heading)),
+            head_width=0.03,
+            color=line.get_color(),
+        )
     if landmark_xy is not None:
         ax.plot(*landmark_xy, "s", color="red", ms=9, label="landmark")
     ax.set_aspect("equal", adjustable="datalim")
@@ -54,8 +61,13 @@ def plot_trajectories(runs: Sequence[tuple[str, object]], path: str | Path, titl
     return path
 
 
-def frame_strip(frames: Sequence[np.ndarray], centres: Sequence[tuple[float, float]], labels: Sequence[str],
-                path: str | Path, title: str) -> Path:
+def frame_strip(
+    frames: Sequence[np.ndarray],
+    centres: Sequence[tuple[float, float]],
+    labels: Sequence[str],
+    path: str | Path,
+    title: str,
+) -> Path:
     """Camera frames side by side, each with the detected landmark centre (cross) and the image centre (+).
 
     :param frames: RGB frames.

@@ -22,8 +22,17 @@ from mac_envs import check_grid
 
 ENV_IDS = {"camera": "CameraGrid-v0", "navigation": "NavigationGrid-v0"}
 #: The zoo's own keys of a config entry, which are not constructor arguments.
-_ZOO_KEYS = ("n_timesteps", "n_envs", "env_kwargs", "policy", "normalize", "frame_stack", "env_wrapper",
-             "callback", "vec_env_wrapper")
+_ZOO_KEYS = (
+    "n_timesteps",
+    "n_envs",
+    "env_kwargs",
+    "policy",
+    "normalize",
+    "frame_stack",
+    "env_wrapper",
+    "callback",
+    "vec_env_wrapper",
+)
 
 
 def algorithm(algo: str):
@@ -101,10 +110,16 @@ def train_unit(
         model = cls.load(path, device="cpu")
     else:
         env_kwargs = {**hyperparameters.get("env_kwargs", {}), "grid": grid}
-        env = make_vec_env(ENV_IDS[role], n_envs=int(hyperparameters.get("n_envs", 1)), seed=seed,
-                           env_kwargs=env_kwargs)
-        model = cls(hyperparameters.get("policy", "MlpPolicy"), env, seed=seed, device="cpu",
-                    **_constructor_kwargs(hyperparameters))
+        env = make_vec_env(
+            ENV_IDS[role], n_envs=int(hyperparameters.get("n_envs", 1)), seed=seed, env_kwargs=env_kwargs
+        )
+        model = cls(
+            hyperparameters.get("policy", "MlpPolicy"),
+            env,
+            seed=seed,
+            device="cpu",
+            **_constructor_kwargs(hyperparameters),
+        )
         model.learn(steps)
         path.parent.mkdir(parents=True, exist_ok=True)
         partial = path.with_name(path.stem + ".partial")

@@ -1,0 +1,63 @@
+"""scripts/robot_tests.py --quick runs end to end on the simulated robots and writes its report."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("mac_envs.robots")
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_robot_tests_quick(tmp_path):
+    out = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "scripts" / "robot_tests.py"),
+            "--quick",
+            "--workers",
+            "1",
+            "--results",
+            str(tmp_path / "results"),
+            "--docs",
+            str(tmp_path / "docs"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    report = (tmp_path / "docs" / "robot_tests_quick.md").read_text()
+    assert "## (a) Camera test" in report and "## (b) Full MAC test" in report
+    for robot in ("peoplebot", "aibo"):
+        assert f"### {robot}" in report
+        assert (tmp_path / "docs" / f"robot_tests_trajectories_{robot}_quick.png").stat().st_size > 1000
+    assert (tmp_path / "docs" / "robot_tests_frames_quick.png").is_file()
+    # Units trained once, on the grid envs, and the same hashes reported for every robot.
+    assert "unit hashes: camera5x5=" in out.stdout
+    # The camera test: centred at 0 and 90 deg on every robot, never at -120 (past the pan range).
+    for line in out.stdout.splitlines():
+        if " camera: " in line:
+            inside, past = line.split(" camera: ")[1].split(" succeed within +-90, ")
+            assert inside.split("/")[0] == inside.split("/")[1]
+            assert past.startswith("0/")
+    # A second run reuses the cached units and trials (resumable).
+    again = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "scripts" / "robot_tests.py"),
+            "--quick",
+            "--workers",
+            "1",
+            "--results",
+            str(tmp_path / "results"),
+            "--docs",
+            str(tmp_path / "docs"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert again.returncode == 0 and "unit hashes" in again.stdout
