@@ -1,0 +1,79 @@
+"""The whole mission in one command: train the two units on the grid envs, then drive simulated robots.
+
+    python -m sb3_mac.drive
+
+trains the camera unit (CameraGrid-v0 20x20) and the navigation unit (NavigationGrid-v0 21x21)
+with FosterAC on our zoo configs (cached: a second run loads them), then drives the same two
+unit files, with no retraining, on the simulated PeopleBot and Aibo from a few start bearings.
+It prints each robot's final distance to the landmark and the units' hashes, and writes a
+top-down picture of the trajectories.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m sb3_mac.drive", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--robots", nargs="+", default=["peoplebot", "aibo"], help="profile names or YAML paths")
+    parser.add_argument(
+        "--bearings",
+        nargs="+",
+        type=float,
+        default=[-45.0, 0.0, 45.0],
+        help="the landmark's start bearings (deg, positive = left)",
+    )
+    parser.add_argument("--algo", default="foster_ac", help="foster_ac, ppo or dqn (zoo configs)")
+    parser.add_argument("--camera-grid", type=int, nargs=2, default=(20, 20))
+    parser.add_argument("--navigation-grid", type=int, nargs=2, default=(21, 21))
+    parser.add_argument("--coupling", default="concurrent", choices=("concurrent", "threshold"))
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--max-steps", type=int, default=3000)
+    parser.add_argument("--output", default="results/drive", help="folder for the units and the picture")
+    args = parser.parse_args(argv)
+
+    from mac_envs.robots import SimulatedRobot, load_profile
+    from sb3_mac.mac import MACController
+    from sb3_mac.mac.pictures import plot_trajectories
+    from sb3_mac.mac.training import train_unit
+    from sb3_mac.mac.units import file_hash
+
+    profiles = [load_profile(name) for name in args.robots]  # an unknown name lists the known ones
+    output = Path(args.output)
+    camera, camera_path = train_unit(args.algo, "camera", tuple(args.camera_grid), output / "units", seed=args.seed)
+    navigation, navigation_path = train_unit(
+        args.algo, "navigation", tuple(args.navigation_grid), output / "units", seed=args.seed
+    )
+    hashes = (
+        f"camera {camera_path.name} {file_hash(camera_path)}, navigation {navigation_path.name} "
+        f"{file_hash(navigation_path)}"
+    )
+    controller = MACController(camera, navigation, coupling=args.coupling)
+    runs = []
+    for profile in profiles:
+        for bearing in args.bearings:
+            robot = SimulatedRobot(profile, landmark_bearing_deg=bearing, seed=args.seed)
+            record = controller.run(robot, max_steps=args.max_steps)
+            runs.append((f"{profile.name} {bearing:+.0f} deg", record))
+            print(
+                f"{profile.name:>10} landmark at {bearing:+6.1f} deg: {record.status:>10}, final distance "
+                f"{record.final_distance_cm:6.1f} cm (floor {record.floor_cm:4.1f} cm), {record.ticks} ticks, "
+                f"units: {hashes}"
+            )
+    picture = plot_trajectories(
+        runs,
+        output / "trajectories.png",
+        f"MAC: the same units on {', '.join(p.name for p in profiles)} (robot frame at start)",
+    )
+    print(f"trajectories: {picture}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
