@@ -1,0 +1,201 @@
+"""The pinhole camera: projects world points to pixels and renders the RGB image by ray casting.
+
+Camera frame: x along the optical axis, y to the image's left, z to the image's top.
+Pixel ``(col, row)`` has its centre at ``(col + 0.5, row + 0.5)``; the principal point is
+the image centre ``(w / 2, h / 2)``. A ray through pixel ``(u, v)`` has the direction
+``(1, -(u - w/2) / fx, -(v - h/2) / fy)`` in the camera frame, where
+``fx = (w / 2) / tan(hfov / 2)`` and ``fy = (h / 2) / tan(vfov / 2)``.
+
+What is per camera and what is per frame: the per-pixel ray components (one row vector,
+one column vector) and the noise bank are computed once per camera. Per frame, the
+background (floor below the horizon, wall above it) is one linear function of the pixel
+coordinates, and each solid is ray-cast only inside the pixel rectangle its bounding box
+projects to; a depth buffer resolves overlaps.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from mac_envs.robots.world import Solid
+
+#: Points closer than this to the camera plane count as "behind" for projection.
+_NEAR_M = 1e-6
+#: The plane that bounding boxes are clipped at before projecting them (metres in front of the camera).
+_CLIP_M = 1e-3
+#: The 12 edges of a box given as 8 corners ordered ``4 * ix + 2 * iy + iz``.
+_BOX_EDGES = np.array([(i, i | bit) for bit in (4, 2, 1) for i in range(8) if not i & bit])
+#: Backgrounds kept per camera orientation (pitch, roll): they do not depend on yaw.
+_BACKGROUND_CACHE = 64
+
+
+def camera_rotation(yaw_deg: float, pitch_deg: float, roll_deg: float = 0.0) -> np.ndarray:
+    """
+    The camera's orientation in the world: the columns are the camera's x, y, z axes in world coordinates.
+
+    :param yaw_deg: counter-clockwise from the world's x axis, seen from above (heading + pan).
+    :param pitch_deg: positive up (tilt).
+    :param roll_deg: positive turns the image counter-clockwise as the camera sees it.
+    """
+    y, p, r = (math.radians(a) for a in (yaw_deg, pitch_deg, roll_deg))
+    cy, sy, cp, sp, cr, sr = math.cos(y), math.sin(y), math.cos(p), math.sin(p), math.cos(r), math.sin(r)
+    yaw = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    pitch = np.array([[cp, 0.0, -sp], [0.0, 1.0, 0.0], [sp, 0.0, cp]])
+    roll = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    return yaw @ pitch @ roll
+
+
+class PinholeCamera:
+    """
+    A pinhole camera of a given resolution and field of view.
+
+    :param image_size: ``(width, height)`` in pixels.
+    :param hfov_deg: horizontal field of view.
+    :param vfov_deg: vertical field of view.
+    :param colour_gain_rgb: the sensor's colour response, multiplied into every colour.
+    :param noise_std: per-pixel, per-channel Gaussian noise in grey levels (clipped at 3 sigma).
+    :param rng: generator for the noise (the noise bank and each frame's draw).
+    """
+
+    def __init__(
+        self,
+        image_size: tuple[int, int],
+        hfov_deg: float,
+        vfov_deg: float,
+        colour_gain_rgb: Sequence[float] = (1.0, 1.0, 1.0),
+        noise_std: float = 0.0,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        self.width, self.height = (int(s) for s in image_size)
+        self.fx = (self.width / 2) / math.tan(math.radians(hfov_deg) / 2)
+        self.fy = (self.height / 2) / math.tan(math.radians(vfov_deg) / 2)
+        self.cx, self.cy = self.width / 2, self.height / 2
+        self.gain = np.asarray(colour_gain_rgb, dtype=np.float64)
+        # Per-pixel ray components in the camera frame (x component is 1).
+        self._ray_y = -(np.arange(self.width) + 0.5 - self.cx) / self.fx
+        self._ray_z = -(np.arange(self.height) + 0.5 - self.cy) / self.fy
+        self._rng = rng if rng is not None else np.random.default_rng()
+        self._backgrounds: dict[tuple, np.ndarray] = {}
+        # Colours are kept inside [margin, 255 - margin], so that adding the noise in uint8
+        # (modular arithmetic) never wraps: one pass per frame, no clipping.
+        self._margin = int(math.ceil(3 * noise_std))
+        n = self.width * self.height * 3
+        if noise_std > 0:
+            bank = np.clip(np.rint(self._rng.normal(0.0, noise_std, 2 * n)), -self._margin, self._margin)
+            self._noise = bank.astype(np.int8).view(np.uint8)
+        else:
+            self._noise = None
+
+    def project(self, points_cam: np.ndarray) -> np.ndarray:
+        """
+        Pixel coordinates ``(..., 2)`` = ``(u, v)`` (column, row; continuous) of camera-frame points ``(..., 3)``.
+
+        Points at or behind the camera plane give ``nan``.
+        """
+        x = points_cam[..., 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = np.where(x > _NEAR_M, self.cx - self.fx * points_cam[..., 1] / x, np.nan)
+            v = np.where(x > _NEAR_M, self.cy - self.fy * points_cam[..., 2] / x, np.nan)
+        return np.stack([u, v], axis=-1)
+
+    def colour(self, rgb: Sequence[float] | np.ndarray) -> np.ndarray:
+        """A scene colour as this sensor records it (gain applied, kept clear of the noise's wrap-around)."""
+        out = np.asarray(rgb, dtype=np.float64) * self.gain
+        return np.clip(np.rint(out), self._margin, 255 - self._margin).astype(np.uint8)
+
+    def _pixel_window(self, corners_cam: np.ndarray) -> tuple[int, int, int, int] | None:
+        """The rows/columns ``(r0, r1, c0, c1)`` a solid may cover, from its bounding-box corners; None if unseen."""
+        x = corners_cam[:, 0]
+        if np.all(x <= _CLIP_M):
+            return None
+        if np.any(x <= _CLIP_M):
+            # Clip the box at a plane just in front of the camera: its part in front is the hull of the
+            # corners in front and of the points where the edges cross the plane.
+            a, b = corners_cam[_BOX_EDGES[:, 0]], corners_cam[_BOX_EDGES[:, 1]]
+            xa, xb = a[:, 0], b[:, 0]
+            crossing = (xa - _CLIP_M) * (xb - _CLIP_M) < 0
+            s = (_CLIP_M - xa[crossing]) / (xb[crossing] - xa[crossing])
+            cut = a[crossing] + s[:, None] * (b[crossing] - a[crossing])
+            corners_cam = np.concatenate([corners_cam[x > _CLIP_M], cut])
+            corners_cam[:, 0] = np.maximum(corners_cam[:, 0], _CLIP_M)
+        uv = self.project(corners_cam)
+        c0 = max(int(math.floor(uv[:, 0].min() - 0.5)), 0)
+        c1 = min(int(math.ceil(uv[:, 0].max() + 0.5)), self.width)
+        r0 = max(int(math.floor(uv[:, 1].min() - 0.5)), 0)
+        r1 = min(int(math.ceil(uv[:, 1].max() + 0.5)), self.height)
+        if c0 >= c1 or r0 >= r1:
+            return None
+        return (r0, r1, c0, c1)
+
+    def _background(self, rot: np.ndarray, floor_rgb: Sequence[int], wall_rgb: Sequence[int]) -> np.ndarray:
+        """The floor below the horizon and the wall above it; cached per (pitch, roll, colours)."""
+        key = (rot[2, 0], rot[2, 1], rot[2, 2], tuple(floor_rgb), tuple(wall_rgb))
+        image = self._backgrounds.get(key)
+        if image is None:
+            # The z component of each pixel's world ray is linear in the pixel coordinates, so a row is all
+            # floor or all wall unless the horizon crosses it: only the crossed rows need a per-pixel test.
+            floor, wall = self.colour(floor_rgb), self.colour(wall_rgb)
+            row_dz = rot[2, 0] + rot[2, 2] * self._ray_z
+            col_dz = rot[2, 1] * self._ray_y
+            lo, hi = row_dz + col_dz.min(), row_dz + col_dz.max()
+            image = np.empty((self.height, self.width, 3), dtype=np.uint8)
+            image[hi < 0] = floor
+            image[lo >= 0] = wall
+            crossed = (hi >= 0) & (lo < 0)
+            if crossed.any():
+                below = (row_dz[crossed, None] + col_dz[None, :]) < 0
+                image[crossed] = np.stack([wall, floor])[below.view(np.uint8)]
+            if len(self._backgrounds) >= _BACKGROUND_CACHE:
+                self._backgrounds.pop(next(iter(self._backgrounds)))
+            self._backgrounds[key] = image
+        return image
+
+    def render(
+        self,
+        position: np.ndarray,
+        rotation: np.ndarray,
+        solids: Sequence[tuple[Solid, Sequence[int]]],
+        floor_rgb: Sequence[int],
+        wall_rgb: Sequence[int],
+    ) -> np.ndarray:
+        """
+        Render one RGB frame.
+
+        :param position: ``(3,)`` the optical centre in the world.
+        :param rotation: ``(3, 3)`` from :func:`camera_rotation`.
+        :param solids: ``(solid, rgb)`` pairs.
+        :param floor_rgb: the floor's colour (z = 0, below the horizon).
+        :param wall_rgb: the colour above the horizon.
+        :return: ``(height, width, 3)`` uint8, row 0 at the top.
+        """
+        h, w = self.height, self.width
+        rot = np.asarray(rotation, dtype=np.float64)
+        image = self._background(rot, floor_rgb, wall_rgb).copy()
+        depth = None
+        for solid, rgb in solids:
+            window = self._pixel_window((solid.corners() - position) @ rot)
+            if window is None:
+                continue
+            r0, r1, c0, c1 = window
+            ry, rz = self._ray_y[c0:c1], self._ray_z[r0:r1]
+            dirs = rot[:, 0] + rz[:, None, None] * rot[:, 2] + ry[None, :, None] * rot[:, 1]
+            t, shade = solid.intersect(position, dirs)
+            if depth is None:
+                depth = np.full((h, w), np.inf)
+            window_depth = depth[r0:r1, c0:c1]
+            hit = t < window_depth
+            if not hit.any():
+                continue
+            window_depth[hit] = t[hit]
+            patch = image[r0:r1, c0:c1]
+            shaded = np.asarray(rgb, dtype=np.float64) * self.gain * shade[hit][:, None]
+            patch[hit] = np.clip(np.rint(shaded), self._margin, 255 - self._margin).astype(np.uint8)
+        if self._noise is not None:
+            n = image.size
+            start = int(self._rng.integers(0, self._noise.size - n))
+            flat = image.reshape(-1)
+            np.add(flat, self._noise[start : start + n], out=flat)
+        return image

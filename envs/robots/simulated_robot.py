@@ -1,0 +1,300 @@
+"""``SimulatedRobot``: the simulated hardware behind the robot interface.
+
+It implements the four operations of the MAC controller's robot interface
+(``read_image``, ``read_pan_tilt``, ``command_pan_tilt``, ``command_base``) for any
+profile, in the simulated :class:`~mac_envs.robots.world.World`, with the profile's
+noise. A real robot (for example a ROS 2 driver) would be one more class with the same
+four operations; nothing here is imported by the MAC layer.
+
+Ground truth for evaluation (``distance_cm``, ``floor_cm``, ``pose``,
+``landmark_visible_in_principle``, ``landmark_pixel``) is extra: a real robot need not
+have it.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from mac_envs.robots.camera import PinholeCamera, camera_rotation
+from mac_envs.robots.profile import Profile, load_profile
+from mac_envs.robots.world import Box, World
+
+# Action indices: the grid envs' own (CameraGrid-v0, Fig. 9; NavigationGrid-v0, Table 2).
+TILT_UP, TILT_DOWN, PAN_LEFT, PAN_RIGHT = 0, 1, 2, 3
+FORWARD, BACKWARD, ROTATE_LEFT, ROTATE_RIGHT = 0, 1, 2, 3
+
+#: Default distance from the robot's pose (body centre) to the landmark's centre, metres.
+DEFAULT_LANDMARK_DISTANCE_M = 1.5
+_EPS = 1e-9
+
+
+def _check_action(action: object, what: str) -> int:
+    if isinstance(action, bool) or not isinstance(action, (int, np.integer)) or not 0 <= int(action) <= 3:
+        raise ValueError(f"{what} action must be an integer in 0..3, got {action!r}")
+    return int(action)
+
+
+class SimulatedRobot:
+    """
+    A simulated robot with a pan-tilt camera in a world with one coloured landmark.
+
+    The robot starts at the origin, heading 0 (along x). The landmark's centre is at
+    ``landmark_distance_m`` from the robot's pose (the body's centre), at bearing
+    ``landmark_bearing_deg`` (positive = left). The head starts at ``pan_deg`` and
+    ``tilt_deg``; by default pan 0 and the tilt that points the optical axis at the
+    landmark's centre (clamped to the tilt range), so a landmark within the horizontal
+    field of view is in the image.
+
+    :param profile: a :class:`Profile`, a shipped profile's name, or a profile file's path.
+    :param landmark_bearing_deg: the landmark's bearing at the start, degrees, positive = left.
+    :param landmark_distance_m: pose-to-landmark-centre distance at the start, metres.
+    :param seed: seeds every random stream (image noise, motion noise, head error, shake);
+        the same seed and the same commands give the same images and motions.
+    :param pan_deg: initial pan (reported and actual).
+    :param tilt_deg: initial tilt; ``None`` aims at the landmark.
+    :param world: the scene; by default :meth:`World.around` the landmark, with two distractors.
+    :param distractors: with the default world, ``False`` leaves the distractors out.
+    """
+
+    def __init__(
+        self,
+        profile: Profile | str | Path,
+        landmark_bearing_deg: float = 0.0,
+        landmark_distance_m: float = DEFAULT_LANDMARK_DISTANCE_M,
+        seed: int | None = None,
+        *,
+        pan_deg: float = 0.0,
+        tilt_deg: float | None = None,
+        world: World | None = None,
+        distractors: bool = True,
+    ) -> None:
+        self.profile = load_profile(profile)
+        cam, body = self.profile.camera, self.profile.body
+        if not math.isfinite(landmark_bearing_deg):
+            raise ValueError(f"landmark_bearing_deg must be a finite number, got {landmark_bearing_deg!r}")
+        if not (math.isfinite(landmark_distance_m) and landmark_distance_m > 0):
+            raise ValueError(f"landmark_distance_m must be a number > 0, got {landmark_distance_m!r}")
+        bearing = math.radians(landmark_bearing_deg)
+        if world is None:
+            world = World.around(
+                landmark_distance_m * math.cos(bearing), landmark_distance_m * math.sin(bearing), distractors
+            )
+        self.world = world
+        image_seq, motion_seq, head_seq, shake_seq = np.random.SeedSequence(seed).spawn(4)
+        self._motion_rng = np.random.default_rng(motion_seq)
+        self._head_rng = np.random.default_rng(head_seq)
+        self._shake_rng = np.random.default_rng(shake_seq)
+        self.camera = PinholeCamera(
+            cam.image_size,
+            cam.hfov_deg,
+            cam.vfov_deg,
+            cam.colour_gain_rgb,
+            self.profile.noise.image_std,
+            np.random.default_rng(image_seq),
+        )
+        self._x, self._y, self._heading = 0.0, 0.0, 0.0
+        self._pan, self._tilt = 0.0, 0.0
+        self._pan_error, self._tilt_error = 0.0, 0.0
+        if self._collides(self._x, self._y, self._heading):
+            raise ValueError(
+                f"the landmark at {landmark_distance_m} m, bearing {landmark_bearing_deg} deg overlaps the "
+                f"robot's body ({body.length_m} x {body.width_m} m); place it farther away"
+            )
+        lo, hi = cam.pan_range_deg
+        if not lo <= pan_deg <= hi:
+            raise ValueError(f"pan_deg must be within the pan range {cam.pan_range_deg}, got {pan_deg!r}")
+        if tilt_deg is None:
+            tilt_deg = min(max(self._landmark_elevation_deg(), cam.tilt_range_deg[0]), cam.tilt_range_deg[1])
+        lo, hi = cam.tilt_range_deg
+        if not lo <= tilt_deg <= hi:
+            raise ValueError(f"tilt_deg must be within the tilt range {cam.tilt_range_deg}, got {tilt_deg!r}")
+        self._pan, self._tilt = float(pan_deg), float(tilt_deg)
+
+    # --- the robot interface -------------------------------------------------------------------
+
+    def read_image(self) -> np.ndarray:
+        """The camera image, ``(height, width, 3)`` uint8 RGB at the profile's resolution."""
+        position, rotation = self._camera_pose(shake=True)
+        body = self.profile.body
+        solids = [(self.world.landmark, self.world.landmark.rgb)]
+        solids += [(d, d.rgb) for d in self.world.distractors]
+        if body.occluder_height_m > 0:
+            occluder = Box(
+                self._x, self._y, self._heading, body.length_m, body.width_m, body.occluder_height_m, self.world.body_rgb
+            )
+            solids.append((occluder, occluder.rgb))
+        return self.camera.render(position, rotation, solids, self.world.floor_rgb, self.world.wall_rgb)
+
+    def read_pan_tilt(self) -> tuple[float, float]:
+        """``(pan_deg, tilt_deg)`` as the head reports them (the commanded angles)."""
+        return (self._pan, self._tilt)
+
+    def command_pan_tilt(self, action: int) -> bool:
+        """
+        One camera action: 0 tilt up, 1 tilt down, 2 pan left, 3 pan right, by the profile's step.
+
+        A step past a limit is clamped to the limit; at the limit the action is refused.
+
+        :return: ``False`` if refused (the head is at that limit; nothing moves).
+        """
+        action = _check_action(action, "camera")
+        cam = self.profile.camera
+        if action in (TILT_UP, TILT_DOWN):
+            lo, hi = cam.tilt_range_deg
+            target = self._tilt + (cam.tilt_step_deg if action == TILT_UP else -cam.tilt_step_deg)
+            new = min(max(target, lo), hi)
+            if abs(new - self._tilt) < _EPS:
+                return False
+            self._tilt = new
+            self._tilt_error = float(self._head_rng.normal(0.0, self.profile.noise.head_deg))
+        else:
+            lo, hi = cam.pan_range_deg
+            target = self._pan + (cam.pan_step_deg if action == PAN_LEFT else -cam.pan_step_deg)
+            new = min(max(target, lo), hi)
+            if abs(new - self._pan) < _EPS:
+                return False
+            self._pan = new
+            self._pan_error = float(self._head_rng.normal(0.0, self.profile.noise.head_deg))
+        return True
+
+    def command_base(self, action: int) -> bool:
+        """
+        One base action: 0 forward, 1 backward (by ``base.step_m``), 2 rotate left, 3 rotate right
+        (by ``base.rotate_step_deg``), with the profile's motion noise.
+
+        :return: ``False`` if refused because the moved body would overlap the landmark or a distractor
+            (the robot stays where it is).
+        """
+        action = _check_action(action, "base")
+        base, noise = self.profile.base, self.profile.noise
+        rng = self._motion_rng
+        # Every action draws the same random numbers, so that one refusal does not shift later noise.
+        scale, sway, drift = rng.normal(0.0, 1.0, 3)
+        x, y, heading = self._x, self._y, self._heading
+        if action in (FORWARD, BACKWARD):
+            sign = 1.0 if action == FORWARD else -1.0
+            step = sign * base.step_m * (1.0 + noise.translation_frac * scale)
+            lateral = noise.gait_sway_m * sway
+            h = math.radians(heading)
+            x += step * math.cos(h) - lateral * math.sin(h)
+            y += step * math.sin(h) + lateral * math.cos(h)
+            heading += noise.heading_drift_deg * drift
+        else:
+            sign = 1.0 if action == ROTATE_LEFT else -1.0
+            heading += sign * base.rotate_step_deg * (1.0 + noise.rotation_frac * scale)
+        heading = (heading + 180.0) % 360.0 - 180.0
+        if self._collides(x, y, heading):
+            return False
+        self._x, self._y, self._heading = x, y, heading
+        return True
+
+    # --- evaluation members (ground truth) ------------------------------------------------------
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        """``(x_m, y_m, heading_deg)`` of the body's centre, heading counter-clockwise from x."""
+        return (self._x, self._y, self._heading)
+
+    def distance_cm(self) -> float:
+        """The distance (cm) from the robot's front edge to the landmark's near surface (0 at contact)."""
+        lx, ly, radius = self.world.landmark.footprint
+        fx, fy = self._to_body(lx, ly, self._x, self._y, self._heading)
+        half_l, half_w = self.profile.body.length_m / 2, self.profile.body.width_m / 2
+        dx = fx - half_l
+        dy = max(abs(fy) - half_w, 0.0)
+        return 100.0 * max(math.hypot(dx, dy) - radius, 0.0)
+
+    def floor_cm(self, tilt_deg: float) -> float:
+        """
+        The front-to-landmark distance (cm) at which the landmark, centred in the image at pan 0, is seen at
+        camera tilt ``tilt_deg``, bounded below by collision (0) and by the body hiding the landmark's centre.
+
+        With the camera's optical centre at height ``h_c`` and ``f`` ahead of the pose, the body's front at
+        ``L / 2``, the landmark's centre at height ``h_l`` and its radius ``r``: the centred landmark's centre
+        is ``d = (h_c - h_l) / tan(-tilt)`` ahead of the camera, so the front-to-surface distance is
+        ``d + f - L/2 - r``. The body (a box of height ``h_o``) hides the centre while
+        ``d < (h_c - h_l) (L/2 - f) / (h_c - h_o)``. At a tilt >= the landmark's elevation from afar
+        (level or above, for a landmark below the camera) no finite distance centres it: ``inf``.
+
+        :param tilt_deg: the camera tilt, degrees (positive up).
+        """
+        if not math.isfinite(tilt_deg):
+            raise ValueError(f"tilt_deg must be a finite number, got {tilt_deg!r}")
+        cam, body = self.profile.camera, self.profile.body
+        landmark = self.world.landmark
+        radius = landmark.footprint[2]
+        drop = cam.height_m - landmark.centre[2]
+        if drop <= 0 or tilt_deg >= 0:
+            return math.inf
+        ahead = cam.forward_offset_m - body.length_m / 2 - radius
+        d = drop / math.tan(math.radians(-tilt_deg))
+        floor = d + ahead
+        overhang = body.length_m / 2 - cam.forward_offset_m
+        if overhang > 0 and body.occluder_height_m > 0:
+            d_hidden = drop * overhang / (cam.height_m - body.occluder_height_m)
+            floor = max(floor, d_hidden + ahead)
+        return 100.0 * max(floor, 0.0)
+
+    @property
+    def landmark_visible_in_principle(self) -> bool:
+        """Whether some pan/tilt in range (without moving the base) brings the landmark's centre into the image."""
+        cam = self.profile.camera
+        position, _ = self._camera_pose(shake=False)
+        rel = np.asarray(self.world.landmark.centre) - position
+        bearing = math.degrees(math.atan2(rel[1], rel[0])) - self._heading
+        bearing = (bearing + 180.0) % 360.0 - 180.0
+        elevation = math.degrees(math.atan2(rel[2], math.hypot(rel[0], rel[1])))
+        pan_ok = cam.pan_range_deg[0] - cam.hfov_deg / 2 < bearing < cam.pan_range_deg[1] + cam.hfov_deg / 2
+        tilt_ok = cam.tilt_range_deg[0] - cam.vfov_deg / 2 < elevation < cam.tilt_range_deg[1] + cam.vfov_deg / 2
+        return bool(pan_ok and tilt_ok)
+
+    def landmark_pixel(self) -> tuple[float, float] | None:
+        """Where the landmark's centre projects in the image now, ``(u, v)`` (column, row; continuous), or None
+        if it is behind the camera. Ground truth without shake; the projected centre, not the blob's centroid."""
+        position, rotation = self._camera_pose(shake=False)
+        point = (np.asarray(self.world.landmark.centre) - position) @ rotation
+        uv = self.camera.project(point)
+        if np.isnan(uv).any():
+            return None
+        return (float(uv[0]), float(uv[1]))
+
+    # --- internals ------------------------------------------------------------------------------
+
+    def _landmark_elevation_deg(self) -> float:
+        position, _ = self._camera_pose(shake=False)
+        rel = np.asarray(self.world.landmark.centre) - position
+        return math.degrees(math.atan2(rel[2], math.hypot(rel[0], rel[1])))
+
+    def _camera_pose(self, shake: bool) -> tuple[np.ndarray, np.ndarray]:
+        cam = self.profile.camera
+        h = math.radians(self._heading)
+        position = np.array(
+            [self._x + cam.forward_offset_m * math.cos(h), self._y + cam.forward_offset_m * math.sin(h), cam.height_m]
+        )
+        yaw = self._heading + self._pan + self._pan_error
+        pitch = self._tilt + self._tilt_error
+        roll = 0.0
+        shake_deg = self.profile.noise.camera_shake_deg
+        if shake and shake_deg > 0:
+            dyaw, dpitch, droll = self._shake_rng.normal(0.0, shake_deg, 3)
+            yaw, pitch, roll = yaw + dyaw, pitch + dpitch, droll
+        return position, camera_rotation(yaw, pitch, roll)
+
+    @staticmethod
+    def _to_body(px: float, py: float, x: float, y: float, heading_deg: float) -> tuple[float, float]:
+        h = math.radians(heading_deg)
+        dx, dy = px - x, py - y
+        return (dx * math.cos(h) + dy * math.sin(h), -dx * math.sin(h) + dy * math.cos(h))
+
+    def _collides(self, x: float, y: float, heading_deg: float) -> bool:
+        """Whether the body's footprint (a rectangle) at this pose overlaps any solid's footprint (a circle)."""
+        half_l, half_w = self.profile.body.length_m / 2, self.profile.body.width_m / 2
+        for ox, oy, radius in self.world.obstacles:
+            bx, by = self._to_body(ox, oy, x, y, heading_deg)
+            dx, dy = max(abs(bx) - half_l, 0.0), max(abs(by) - half_w, 0.0)
+            if dx * dx + dy * dy < radius * radius:
+                return True
+        return False
