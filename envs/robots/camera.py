@@ -106,29 +106,49 @@ class PinholeCamera:
         out = np.asarray(rgb, dtype=np.float64) * self.gain
         return np.clip(np.rint(out), self._margin, 255 - self._margin).astype(np.uint8)
 
-    def _pixel_window(self, corners_cam: np.ndarray) -> tuple[int, int, int, int] | None:
-        """The rows/columns ``(r0, r1, c0, c1)`` a solid may cover, from its bounding-box corners; None if unseen."""
-        x = corners_cam[:, 0]
-        if np.all(x <= _CLIP_M):
-            return None
-        if np.any(x <= _CLIP_M):
-            # Clip the box at a plane just in front of the camera: its part in front is the hull of the
-            # corners in front and of the points where the edges cross the plane.
-            a, b = corners_cam[_BOX_EDGES[:, 0]], corners_cam[_BOX_EDGES[:, 1]]
-            xa, xb = a[:, 0], b[:, 0]
-            crossing = (xa - _CLIP_M) * (xb - _CLIP_M) < 0
-            s = (_CLIP_M - xa[crossing]) / (xb[crossing] - xa[crossing])
-            cut = a[crossing] + s[:, None] * (b[crossing] - a[crossing])
-            corners_cam = np.concatenate([corners_cam[x > _CLIP_M], cut])
-            corners_cam[:, 0] = np.maximum(corners_cam[:, 0], _CLIP_M)
-        uv = self.project(corners_cam)
-        c0 = max(int(math.floor(uv[:, 0].min() - 0.5)), 0)
-        c1 = min(int(math.ceil(uv[:, 0].max() + 0.5)), self.width)
-        r0 = max(int(math.floor(uv[:, 1].min() - 0.5)), 0)
-        r1 = min(int(math.ceil(uv[:, 1].max() + 0.5)), self.height)
+    def _window(self, u: np.ndarray, v: np.ndarray) -> tuple[int, int, int, int] | None:
+        """The pixel rectangle ``(r0, r1, c0, c1)`` that holds projected points ``u, v``; None if off the image."""
+        c0 = max(int(math.floor(u.min() - 0.5)), 0)
+        c1 = min(int(math.ceil(u.max() + 0.5)), self.width)
+        r0 = max(int(math.floor(v.min() - 0.5)), 0)
+        r1 = min(int(math.ceil(v.max() + 0.5)), self.height)
         if c0 >= c1 or r0 >= r1:
             return None
         return (r0, r1, c0, c1)
+
+    def _pixel_windows(self, corners_cam: np.ndarray) -> list[tuple[int, int, int, int] | None]:
+        """
+        The pixel rectangles the solids may cover, from their bounding-box corners in the camera frame.
+
+        :param corners_cam: ``(n_solids, 8, 3)``.
+        :return: per solid ``(r0, r1, c0, c1)``, or None if it cannot be in the image.
+        """
+        x = corners_cam[..., 0]
+        in_front = x > _CLIP_M
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = self.cx - self.fx * corners_cam[..., 1] / x
+            v = self.cy - self.fy * corners_cam[..., 2] / x
+        windows: list[tuple[int, int, int, int] | None] = []
+        for i, front in enumerate(in_front):
+            if front.all():
+                windows.append(self._window(u[i], v[i]))
+            elif not front.any():
+                windows.append(None)
+            else:
+                # Clip the box at a plane just in front of the camera: its part in front is the hull of the
+                # corners in front and of the points where the edges cross the plane.
+                corners = corners_cam[i]
+                a, b = corners[_BOX_EDGES[:, 0]], corners[_BOX_EDGES[:, 1]]
+                xa, xb = a[:, 0], b[:, 0]
+                crossing = (xa - _CLIP_M) * (xb - _CLIP_M) < 0
+                s = (_CLIP_M - xa[crossing]) / (xb[crossing] - xa[crossing])
+                cut = a[crossing] + s[:, None] * (b[crossing] - a[crossing])
+                points = np.concatenate([corners[front], cut])
+                depth = np.maximum(points[:, 0], _CLIP_M)
+                windows.append(
+                    self._window(self.cx - self.fx * points[:, 1] / depth, self.cy - self.fy * points[:, 2] / depth)
+                )
+        return windows
 
     def _background(self, rot: np.ndarray, floor_rgb: Sequence[int], wall_rgb: Sequence[int]) -> np.ndarray:
         """The floor below the horizon and the wall above it; cached per (pitch, roll, colours)."""
@@ -142,10 +162,15 @@ class PinholeCamera:
             col_dz = rot[2, 1] * self._ray_y
             lo, hi = row_dz + col_dz.min(), row_dz + col_dz.max()
             image = np.empty((self.height, self.width, 3), dtype=np.uint8)
-            image[hi < 0] = floor
-            image[lo >= 0] = wall
-            crossed = (hi >= 0) & (lo < 0)
-            if crossed.any():
+            n_wall, n_floor = int(np.count_nonzero(lo >= 0)), int(np.count_nonzero(hi < 0))
+            if rot[2, 2] > 0 and n_wall + n_floor <= self.height:
+                # An upright camera: the wall rows on top, the floor rows at the bottom, the crossed ones between.
+                image[:n_wall] = wall
+                image[self.height - n_floor :] = floor
+                crossed = slice(n_wall, self.height - n_floor)
+            else:
+                crossed = slice(0, self.height)
+            if crossed.start < crossed.stop:
                 below = (row_dz[crossed, None] + col_dz[None, :]) < 0
                 image[crossed] = np.stack([wall, floor])[below.view(np.uint8)]
             if len(self._backgrounds) >= _BACKGROUND_CACHE:
@@ -175,8 +200,9 @@ class PinholeCamera:
         rot = np.asarray(rotation, dtype=np.float64)
         image = self._background(rot, floor_rgb, wall_rgb).copy()
         depth = None
-        for solid, rgb in solids:
-            window = self._pixel_window((solid.corners() - position) @ rot)
+        corners = np.stack([solid.corners for solid, _ in solids]) if solids else np.zeros((0, 8, 3))
+        windows = self._pixel_windows((corners - position) @ rot)
+        for (solid, rgb), window in zip(solids, windows):
             if window is None:
                 continue
             r0, r1, c0, c1 = window

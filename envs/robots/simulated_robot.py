@@ -98,6 +98,8 @@ class SimulatedRobot:
         self._x, self._y, self._heading = 0.0, 0.0, 0.0
         self._pan, self._tilt = 0.0, 0.0
         self._pan_error, self._tilt_error = 0.0, 0.0
+        self._solids_pose: tuple[float, float, float] | None = None
+        self._solids_cache: list = []
         if self._collides(self._x, self._y, self._heading):
             raise ValueError(
                 f"the landmark at {landmark_distance_m} m, bearing {landmark_bearing_deg} deg overlaps the "
@@ -118,15 +120,7 @@ class SimulatedRobot:
     def read_image(self) -> np.ndarray:
         """The camera image, ``(height, width, 3)`` uint8 RGB at the profile's resolution."""
         position, rotation = self._camera_pose(shake=True)
-        body = self.profile.body
-        solids = [(self.world.landmark, self.world.landmark.rgb)]
-        solids += [(d, d.rgb) for d in self.world.distractors]
-        if body.occluder_height_m > 0:
-            occluder = Box(
-                self._x, self._y, self._heading, body.length_m, body.width_m, body.occluder_height_m, self.world.body_rgb
-            )
-            solids.append((occluder, occluder.rgb))
-        return self.camera.render(position, rotation, solids, self.world.floor_rgb, self.world.wall_rgb)
+        return self.camera.render(position, rotation, self._solids(), self.world.floor_rgb, self.world.wall_rgb)
 
     def read_pan_tilt(self) -> tuple[float, float]:
         """``(pan_deg, tilt_deg)`` as the head reports them (the commanded angles)."""
@@ -188,7 +182,7 @@ class SimulatedRobot:
         heading = (heading + 180.0) % 360.0 - 180.0
         if self._collides(x, y, heading):
             return False
-        self._x, self._y, self._heading = x, y, heading
+        self._x, self._y, self._heading = float(x), float(y), float(heading)
         return True
 
     # --- evaluation members (ground truth) ------------------------------------------------------
@@ -262,6 +256,20 @@ class SimulatedRobot:
         return (float(uv[0]), float(uv[1]))
 
     # --- internals ------------------------------------------------------------------------------
+
+    def _solids(self) -> list:
+        """The ``(solid, rgb)`` pairs the camera sees: the world's, and the robot's own body where it can hide
+        the floor (rebuilt only when the pose changes)."""
+        pose = (self._x, self._y, self._heading)
+        if self._solids_pose != pose:
+            body = self.profile.body
+            solids = [(self.world.landmark, self.world.landmark.rgb)]
+            solids += [(d, d.rgb) for d in self.world.distractors]
+            if body.occluder_height_m > 0:
+                occluder = Box(*pose, body.length_m, body.width_m, body.occluder_height_m, self.world.body_rgb)
+                solids.append((occluder, occluder.rgb))
+            self._solids_cache, self._solids_pose = solids, pose
+        return self._solids_cache
 
     def _landmark_elevation_deg(self) -> float:
         position, _ = self._camera_pose(shake=False)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -44,6 +45,7 @@ class Sphere:
         """``(x, y, radius)`` of the circle it covers on the floor (for collisions)."""
         return (self.centre[0], self.centre[1], self.radius)
 
+    @cached_property
     def corners(self) -> np.ndarray:
         """The 8 corners of its axis-aligned bounding box, ``(8, 3)``."""
         return _box_corners(np.asarray(self.centre) - self.radius, np.asarray(self.centre) + self.radius)
@@ -95,6 +97,7 @@ class Cylinder:
         """Its centre, half-way up the axis."""
         return (self.x, self.y, self.height / 2)
 
+    @cached_property
     def corners(self) -> np.ndarray:
         """The 8 corners of its axis-aligned bounding box, ``(8, 3)``."""
         r = self.radius
@@ -147,6 +150,7 @@ class Box:
     height: float
     rgb: RGB
 
+    @cached_property
     def corners(self) -> np.ndarray:
         """The 8 corners of the box itself, ``(8, 3)`` (their hull contains it)."""
         local = _box_corners(
