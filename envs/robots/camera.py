@@ -15,6 +15,7 @@ projects to; a depth buffer resolves overlaps.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 
@@ -48,6 +49,22 @@ def camera_rotation(yaw_deg: float, pitch_deg: float, roll_deg: float = 0.0) -> 
     return yaw @ pitch @ roll
 
 
+@functools.lru_cache(maxsize=8)
+def _noise_bank(n: int, std: float) -> np.ndarray:
+    """
+    Twice ``n`` Gaussian noise values (std ``std``, clipped at 3 std, rounded), as int8 bit patterns in uint8.
+
+    One bank per image size and noise level, from a fixed seed, shared by all cameras: a frame's noise is the
+    window of ``n`` values at an offset drawn from the camera's own generator, so frames differ, the same
+    seed gives the same frames, and building a camera costs no noise generation.
+    """
+    margin = math.ceil(3 * std)
+    draws = np.random.default_rng(20090101).standard_normal(2 * n, dtype=np.float32) * std
+    bank = np.clip(np.rint(draws), -margin, margin).astype(np.int8).view(np.uint8)
+    bank.setflags(write=False)
+    return bank
+
+
 class PinholeCamera:
     """
     A pinhole camera of a given resolution and field of view.
@@ -57,7 +74,7 @@ class PinholeCamera:
     :param vfov_deg: vertical field of view.
     :param colour_gain_rgb: the sensor's colour response, multiplied into every colour.
     :param noise_std: per-pixel, per-channel Gaussian noise in grey levels (clipped at 3 sigma).
-    :param rng: generator for the noise (the noise bank and each frame's draw).
+    :param rng: generator for each frame's noise draw.
     """
 
     def __init__(
@@ -81,13 +98,8 @@ class PinholeCamera:
         self._backgrounds: dict[tuple, np.ndarray] = {}
         # Colours are kept inside [margin, 255 - margin], so that adding the noise in uint8
         # (modular arithmetic) never wraps: one pass per frame, no clipping.
-        self._margin = int(math.ceil(3 * noise_std))
-        n = self.width * self.height * 3
-        if noise_std > 0:
-            bank = np.clip(np.rint(self._rng.normal(0.0, noise_std, 2 * n)), -self._margin, self._margin)
-            self._noise = bank.astype(np.int8).view(np.uint8)
-        else:
-            self._noise = None
+        self._margin = math.ceil(3 * noise_std)
+        self._noise = _noise_bank(self.width * self.height * 3, noise_std) if noise_std > 0 else None
 
     def project(self, points_cam: np.ndarray) -> np.ndarray:
         """
@@ -108,10 +120,10 @@ class PinholeCamera:
 
     def _window(self, u: np.ndarray, v: np.ndarray) -> tuple[int, int, int, int] | None:
         """The pixel rectangle ``(r0, r1, c0, c1)`` that holds projected points ``u, v``; None if off the image."""
-        c0 = max(int(math.floor(u.min() - 0.5)), 0)
-        c1 = min(int(math.ceil(u.max() + 0.5)), self.width)
-        r0 = max(int(math.floor(v.min() - 0.5)), 0)
-        r1 = min(int(math.ceil(v.max() + 0.5)), self.height)
+        c0 = max(math.floor(u.min() - 0.5), 0)
+        c1 = min(math.ceil(u.max() + 0.5), self.width)
+        r0 = max(math.floor(v.min() - 0.5), 0)
+        r1 = min(math.ceil(v.max() + 0.5), self.height)
         if c0 >= c1 or r0 >= r1:
             return None
         return (r0, r1, c0, c1)

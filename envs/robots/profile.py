@@ -252,7 +252,9 @@ def profile_from_dict(data: Any, source: str = "<dict>") -> Profile:
 
 def _section(cls: type, key: str, data: Any, source: str) -> Any:
     if data is None:
-        raise ValueError(f"{source}: missing field '{key}' (a section with {[f.name for f in dataclasses.fields(cls)]})")
+        raise ValueError(
+            f"{source}: missing field '{key}' (a section with {[f.name for f in dataclasses.fields(cls)]})"
+        )
     if not isinstance(data, dict):
         raise ValueError(f"{source}: field '{key}' must be a mapping, got {data!r}")
     names = [f.name for f in dataclasses.fields(cls)]

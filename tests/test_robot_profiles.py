@@ -1,0 +1,151 @@
+"""Robot profiles: the shipped files load with the paper's figures, and bad files are refused by file and field."""
+
+import dataclasses
+import re
+from pathlib import Path
+
+import pytest
+import yaml
+
+from mac_envs.robots import Profile, known_profiles, load_profile, profile_path
+
+SHIPPED = ("aibo", "minibot", "peoplebot")
+
+
+def test_shipped_profiles_are_known_and_inside_the_package():
+    assert set(SHIPPED) <= set(known_profiles())
+    for name in SHIPPED:
+        path = profile_path(name)
+        assert path.is_file() and path.parent.name == "profiles" and path.parent.parent.name == "robots"
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_load_by_name_by_path_and_passthrough(name):
+    profile = load_profile(name)
+    assert isinstance(profile, Profile) and profile.name == name
+    assert load_profile(profile_path(name)) == profile
+    assert load_profile(str(profile_path(name))) == profile
+    assert load_profile(profile) is profile
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        profile.camera.hfov_deg = 1.0  # type: ignore[misc]
+
+
+def test_paper_figures_win():
+    peoplebot, aibo = load_profile("peoplebot"), load_profile("aibo")
+    assert peoplebot.camera.image_size == (460, 350)
+    assert peoplebot.camera.pan_range_deg == (-100.0, 100.0)
+    assert peoplebot.camera.tilt_range_deg == (-90.0, 30.0)
+    assert peoplebot.camera.height_m == pytest.approx(1.0)
+    assert (peoplebot.body.width_m, peoplebot.body.length_m, peoplebot.body.height_m) == (0.47, 0.50, 1.24)
+    assert aibo.camera.image_size == (172, 143)
+    assert aibo.camera.pan_range_deg == (-90.0, 90.0)
+    assert aibo.camera.tilt_range_deg == (-65.0, 20.0)
+    assert aibo.camera.height_m == pytest.approx(0.2)
+    assert (aibo.body.width_m, aibo.body.height_m, aibo.body.length_m) == (0.152, 0.281, 0.25)
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_step_shifts_the_image_by_ten_pixels_at_640_wide(name):
+    """The paper: one camera move shifts the landmark roughly ten pixels in a 640-pixel-wide image."""
+    camera = load_profile(name).camera
+    paper_step = 10 * camera.hfov_deg / 640
+    assert camera.pan_step_deg == pytest.approx(paper_step, rel=0.1)
+    assert camera.tilt_step_deg == pytest.approx(paper_step, rel=0.1)
+    # The same angle at this camera's width: 10 px scaled by width / 640.
+    assert camera.pixels_per_pan_step == pytest.approx(10 * camera.image_size[0] / 640, rel=0.1)
+
+
+def test_walking_robot_has_gait_noise_and_rolling_robots_do_not():
+    aibo = load_profile("aibo").noise
+    assert aibo.gait_sway_m > 0 and aibo.heading_drift_deg > 0 and aibo.camera_shake_deg > 0
+    for name in ("peoplebot", "minibot"):
+        noise = load_profile(name).noise
+        assert noise.gait_sway_m == noise.heading_drift_deg == noise.camera_shake_deg == 0
+
+
+def test_thresholds_differ_per_camera():
+    thresholds = {(load_profile(n).landmark.hsv_low, load_profile(n).landmark.hsv_high) for n in SHIPPED}
+    assert len(thresholds) == len(SHIPPED)
+
+
+def test_unknown_name_lists_the_known_ones():
+    with pytest.raises(ValueError, match="unknown robot profile 'nao'") as info:
+        load_profile("nao")
+    for name in SHIPPED:
+        assert name in str(info.value)
+
+
+def test_missing_file_is_named(tmp_path):
+    with pytest.raises(ValueError, match=re.escape(str(tmp_path / "none.yml"))):
+        load_profile(tmp_path / "none.yml")
+
+
+def _write_variant(tmp_path: Path, edit) -> Path:
+    data = yaml.safe_load(profile_path("peoplebot").read_text())
+    edit(data)
+    path = tmp_path / "variant.yml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def _set(section, key, value):
+    def edit(data):
+        data[section][key] = value
+
+    return edit
+
+
+def _drop(section, key):
+    def edit(data):
+        del data[section][key]
+
+    return edit
+
+
+@pytest.mark.parametrize(
+    ("edit", "field", "expected"),
+    [
+        (_set("camera", "pan_range_deg", [100, -100]), "camera.pan_range_deg", "min < max"),
+        (_set("camera", "tilt_range_deg", [30, -90]), "camera.tilt_range_deg", "min < max"),
+        (_set("camera", "hfov_deg", 0), "camera.hfov_deg", "0 < fov < 180"),
+        (_set("camera", "vfov_deg", -35.0), "camera.vfov_deg", "0 < fov < 180"),
+        (_set("camera", "hfov_deg", 180), "camera.hfov_deg", "0 < fov < 180"),
+        (_drop("camera", "tilt_step_deg"), "camera.tilt_step_deg", "missing field"),
+        (_drop("noise", "camera_shake_deg"), "noise.camera_shake_deg", "missing field"),
+        (_set("base", "step_m", "two centimetres"), "base.step_m", "a number > 0"),
+        (_set("base", "tick_s", True), "base.tick_s", "a number > 0"),
+        (_set("base", "rotate_step_deg", -5), "base.rotate_step_deg", "a number > 0"),
+        (_set("camera", "image_size", [460.5, 350]), "camera.image_size", "integers"),
+        (_set("landmark", "hsv_high", [200, 255, 255]), "landmark.hsv_high", "H in 0..179"),
+        (_set("landmark", "hsv_low", [30, 150, 70]), "landmark.hsv_high", "element-wise >="),
+        (_set("camera", "pan_range_deg", [10, 100]), "camera.pan_range_deg", "must contain 0"),
+        (_set("camera", "tilt_range_deg", [5, 30]), "camera.tilt_range_deg", "below 0"),
+        (_set("camera", "forward_offset_m", 0.5), "camera.forward_offset_m", "length_m / 2"),
+        (_set("camera", "zoom", 2), "camera.zoom", "unknown field"),
+        (_drop("body", "width_m"), "body.width_m", "missing field"),
+    ],
+)
+def test_bad_profile_names_the_file_and_the_field(tmp_path, edit, field, expected):
+    path = _write_variant(tmp_path, edit)
+    with pytest.raises(ValueError) as info:
+        load_profile(path)
+    message = str(info.value)
+    assert str(path) in message
+    assert field in message
+    assert expected in message
+
+
+def test_missing_section_and_name(tmp_path):
+    path = _write_variant(tmp_path, lambda d: d.pop("noise"))
+    with pytest.raises(ValueError, match=r"variant\.yml: missing field 'noise'"):
+        load_profile(path)
+    path = _write_variant(tmp_path, lambda d: d.pop("name"))
+    with pytest.raises(ValueError, match=r"variant\.yml: missing field 'name'"):
+        load_profile(path)
+
+
+def test_not_a_mapping(tmp_path):
+    path = tmp_path / "list.yml"
+    path.write_text("- 1\n- 2\n")
+    with pytest.raises(ValueError, match=r"list\.yml: a profile must be a mapping"):
+        load_profile(path)
