@@ -96,6 +96,7 @@ class PinholeCamera:
         self._ray_z = -(np.arange(self.height) + 0.5 - self.cy) / self.fy
         self._rng = rng if rng is not None else np.random.default_rng()
         self._backgrounds: dict[tuple, np.ndarray] = {}
+        self._plain: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
         # Colours are kept inside [margin, 255 - margin], so that adding the noise in uint8
         # (modular arithmetic) never wraps: one pass per frame, no clipping.
         self._margin = math.ceil(3 * noise_std)
@@ -118,15 +119,14 @@ class PinholeCamera:
         out = np.asarray(rgb, dtype=np.float64) * self.gain
         return np.clip(np.rint(out), self._margin, 255 - self._margin).astype(np.uint8)
 
-    def _window(self, u: np.ndarray, v: np.ndarray) -> tuple[int, int, int, int] | None:
-        """The pixel rectangle ``(r0, r1, c0, c1)`` that holds projected points ``u, v``; None if off the image."""
-        c0 = max(math.floor(u.min() - 0.5), 0)
-        c1 = min(math.ceil(u.max() + 0.5), self.width)
-        r0 = max(math.floor(v.min() - 0.5), 0)
-        r1 = min(math.ceil(v.max() + 0.5), self.height)
-        if c0 >= c1 or r0 >= r1:
-            return None
-        return (r0, r1, c0, c1)
+    def _windows(self, u: np.ndarray, v: np.ndarray) -> list[tuple[int, int, int, int] | None]:
+        """Per row of projected points ``u, v`` ``(n, k)``: the pixel rectangle ``(r0, r1, c0, c1)`` that holds
+        them, or None if it is off the image."""
+        c0 = np.maximum(np.floor(u.min(axis=1) - 0.5), 0).astype(int).tolist()
+        c1 = np.minimum(np.ceil(u.max(axis=1) + 0.5), self.width).astype(int).tolist()
+        r0 = np.maximum(np.floor(v.min(axis=1) - 0.5), 0).astype(int).tolist()
+        r1 = np.minimum(np.ceil(v.max(axis=1) + 0.5), self.height).astype(int).tolist()
+        return [(a, b, c, d) if a < b and c < d else None for a, b, c, d in zip(r0, r1, c0, c1)]
 
     def _pixel_windows(self, corners_cam: np.ndarray) -> list[tuple[int, int, int, int] | None]:
         """
@@ -137,29 +137,28 @@ class PinholeCamera:
         """
         x = corners_cam[..., 0]
         in_front = x > _CLIP_M
-        with np.errstate(divide="ignore", invalid="ignore"):
-            u = self.cx - self.fx * corners_cam[..., 1] / x
-            v = self.cy - self.fy * corners_cam[..., 2] / x
-        windows: list[tuple[int, int, int, int] | None] = []
-        for i, front in enumerate(in_front):
-            if front.all():
-                windows.append(self._window(u[i], v[i]))
-            elif not front.any():
-                windows.append(None)
-            else:
-                # Clip the box at a plane just in front of the camera: its part in front is the hull of the
-                # corners in front and of the points where the edges cross the plane.
-                corners = corners_cam[i]
-                a, b = corners[_BOX_EDGES[:, 0]], corners[_BOX_EDGES[:, 1]]
-                xa, xb = a[:, 0], b[:, 0]
-                crossing = (xa - _CLIP_M) * (xb - _CLIP_M) < 0
-                s = (_CLIP_M - xa[crossing]) / (xb[crossing] - xa[crossing])
-                cut = a[crossing] + s[:, None] * (b[crossing] - a[crossing])
-                points = np.concatenate([corners[front], cut])
-                depth = np.maximum(points[:, 0], _CLIP_M)
-                windows.append(
-                    self._window(self.cx - self.fx * points[:, 1] / depth, self.cy - self.fy * points[:, 2] / depth)
-                )
+        depth = np.maximum(x, _CLIP_M)
+        windows = self._windows(
+            self.cx - self.fx * corners_cam[..., 1] / depth, self.cy - self.fy * corners_cam[..., 2] / depth
+        )
+        n_front = in_front.sum(axis=1)
+        for i in np.flatnonzero(n_front < 8).tolist():
+            if n_front[i] == 0:
+                windows[i] = None
+                continue
+            # Clip the box at a plane just in front of the camera: its part in front is the hull of the
+            # corners in front and of the points where the edges cross the plane.
+            corners = corners_cam[i]
+            a, b = corners[_BOX_EDGES[:, 0]], corners[_BOX_EDGES[:, 1]]
+            xa, xb = a[:, 0], b[:, 0]
+            crossing = (xa - _CLIP_M) * (xb - _CLIP_M) < 0
+            s = (_CLIP_M - xa[crossing]) / (xb[crossing] - xa[crossing])
+            cut = a[crossing] + s[:, None] * (b[crossing] - a[crossing])
+            points = np.concatenate([corners[in_front[i]], cut])
+            d = np.maximum(points[:, 0], _CLIP_M)
+            windows[i] = self._windows(
+                (self.cx - self.fx * points[:, 1] / d)[None], (self.cy - self.fy * points[:, 2] / d)[None]
+            )[0]
         return windows
 
     def _background(self, rot: np.ndarray, floor_rgb: Sequence[int], wall_rgb: Sequence[int]) -> np.ndarray:
@@ -169,16 +168,22 @@ class PinholeCamera:
         if image is None:
             # The z component of each pixel's world ray is linear in the pixel coordinates, so a row is all
             # floor or all wall unless the horizon crosses it: only the crossed rows need a per-pixel test.
-            floor, wall = self.colour(floor_rgb), self.colour(wall_rgb)
+            plain = self._plain.get((tuple(floor_rgb), tuple(wall_rgb)))
+            if plain is None:
+                floor, wall = self.colour(floor_rgb), self.colour(wall_rgb)
+                shape = (self.height, self.width, 3)
+                plain = (np.broadcast_to(floor, shape).copy(), np.broadcast_to(wall, shape).copy(), floor, wall)
+                self._plain[(tuple(floor_rgb), tuple(wall_rgb))] = plain
+            floor_image, wall_image, floor, wall = plain
             row_dz = rot[2, 0] + rot[2, 2] * self._ray_z
             col_dz = rot[2, 1] * self._ray_y
             lo, hi = row_dz + col_dz.min(), row_dz + col_dz.max()
-            image = np.empty((self.height, self.width, 3), dtype=np.uint8)
             n_wall, n_floor = int(np.count_nonzero(lo >= 0)), int(np.count_nonzero(hi < 0))
+            image = np.empty((self.height, self.width, 3), dtype=np.uint8)
             if rot[2, 2] > 0 and n_wall + n_floor <= self.height:
                 # An upright camera: the wall rows on top, the floor rows at the bottom, the crossed ones between.
-                image[:n_wall] = wall
-                image[self.height - n_floor :] = floor
+                image[:n_wall] = wall_image[:n_wall]
+                image[self.height - n_floor :] = floor_image[self.height - n_floor :]
                 crossed = slice(n_wall, self.height - n_floor)
             else:
                 crossed = slice(0, self.height)
