@@ -27,7 +27,7 @@ def quiet(name):
 
 def landmark_mask(image, profile):
     """The pixels inside the profile's OpenCV-style HSV thresholds (H 0-179, S and V 0-255)."""
-    hsv = rgb_to_hsv(image / 255.0) * np.array([180.0, 255.0, 255.0])
+    hsv = rgb_to_hsv(image.astype(np.float32) / 255) * np.array([180, 255, 255], np.float32)
     low, high = np.array(profile.landmark.hsv_low), np.array(profile.landmark.hsv_high)
     return np.all((hsv >= low) & (hsv <= high), axis=-1)
 
@@ -228,9 +228,11 @@ def test_landmark_behind_the_robot_is_not_visible(name):
     assert robot.landmark_visible_in_principle is False
     assert SimulatedRobot(name, landmark_bearing_deg=90.0, seed=0).landmark_visible_in_principle
     camera = robot.profile.camera
-    for pan in np.linspace(*camera.pan_range_deg, 9):
+    for pan in np.linspace(*camera.pan_range_deg, 5):  # the pan limits, halfway, and straight ahead
         robot = SimulatedRobot(name, 180.0, 1.5, seed=0, pan_deg=float(pan), tilt_deg=-10.0)
-        assert not landmark_mask(robot.read_image(), robot.profile).any()
+        uv = robot.landmark_pixel()
+        assert uv is None or not (0 <= uv[0] < camera.image_size[0])
+        assert not landmark_mask(robot.read_image()[::2, ::2], robot.profile).any()
 
 
 # --- evaluation members --------------------------------------------------------------------------

@@ -136,22 +136,15 @@ class SimulatedRobot:
         """
         action = _check_action(action, "camera")
         cam = self.profile.camera
-        if action in (TILT_UP, TILT_DOWN):
-            lo, hi = cam.tilt_range_deg
-            target = self._tilt + (cam.tilt_step_deg if action == TILT_UP else -cam.tilt_step_deg)
-            new = min(max(target, lo), hi)
-            if abs(new - self._tilt) < _EPS:
-                return False
-            self._tilt = new
-            self._tilt_error = float(self._head_rng.normal(0.0, self.profile.noise.head_deg))
-        else:
-            lo, hi = cam.pan_range_deg
-            target = self._pan + (cam.pan_step_deg if action == PAN_LEFT else -cam.pan_step_deg)
-            new = min(max(target, lo), hi)
-            if abs(new - self._pan) < _EPS:
-                return False
-            self._pan = new
-            self._pan_error = float(self._head_rng.normal(0.0, self.profile.noise.head_deg))
+        axis = "tilt" if action in (TILT_UP, TILT_DOWN) else "pan"
+        step = getattr(cam, f"{axis}_step_deg") * (1.0 if action in (TILT_UP, PAN_LEFT) else -1.0)
+        lo, hi = getattr(cam, f"{axis}_range_deg")
+        now = getattr(self, f"_{axis}")
+        new = min(max(now + step, lo), hi)
+        if abs(new - now) < _EPS:
+            return False
+        setattr(self, f"_{axis}", new)
+        setattr(self, f"_{axis}_error", float(self._head_rng.normal(0.0, self.profile.noise.head_deg)))
         return True
 
     def command_base(self, action: int) -> bool:
