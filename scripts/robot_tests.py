@@ -51,6 +51,8 @@ PAPER_MAC = {
     ),
 }
 PAPER_SECONDS = 60.0
+#: Part of every cached trial's key: a trial run by older controller code is run again.
+TRIALS_VERSION = "v2-band1.5"
 
 
 def size_name(grid) -> str:
@@ -98,6 +100,22 @@ def camera_start(profile, bearing: float, seed: int) -> tuple[float, int]:
     return pan, int(rng.integers(-n, n + 1))
 
 
+def camera_test_world(profile, bearing: float):
+    """The camera test's world: the landmark at ``bearing`` seen from the pan axis (the camera), 1.5 m away.
+
+    The camera test is about the head, so the paper's landmark positions are taken about it; from the
+    body centre, a camera mounted forward (the Aibo's nose, 12.5 cm) would see a landmark at 90 deg
+    from the body centre at 95 deg, past its pan range."""
+    from mac_envs.robots.simulated_robot import DEFAULT_LANDMARK_DISTANCE_M
+    from mac_envs.robots.world import World
+
+    rad = math.radians(bearing)
+    return World.around(
+        profile.camera.forward_offset_m + DEFAULT_LANDMARK_DISTANCE_M * math.cos(rad),
+        DEFAULT_LANDMARK_DISTANCE_M * math.sin(rad),
+    )
+
+
 def run_trial(task: dict) -> dict:
     from mac_envs.robots import SimulatedRobot, load_profile
 
@@ -106,7 +124,7 @@ def run_trial(task: dict) -> dict:
     started = time.perf_counter()
     if task["kind"] == "camera":
         pan, tilt_steps = camera_start(profile, task["angle"], task["seed"])
-        robot = SimulatedRobot(profile, landmark_bearing_deg=task["angle"], seed=task["seed"], pan_deg=pan)
+        robot = SimulatedRobot(profile, seed=task["seed"], pan_deg=pan, world=camera_test_world(profile, task["angle"]))
         for _ in range(abs(tilt_steps)):
             robot.command_pan_tilt(0 if tilt_steps > 0 else 1)
         record = controller.align_camera(robot, max_steps=camera_budget(profile))
@@ -140,6 +158,7 @@ def run_trial(task: dict) -> dict:
 
 def task_key(task: dict) -> str:
     parts = [
+        TRIALS_VERSION,
         task["kind"],
         task["robot"],
         task.get("coupling", "concurrent"),

@@ -25,6 +25,9 @@ def fake_profile(image_size=(160, 120), hfov=60.0, vfov=45.0, pan_range=(-90.0, 
         height_m=0.3,
         forward_offset_m=0.1,
     )
+    for axis, size, fov in (("pan", image_size[0], hfov), ("tilt", image_size[1], vfov)):
+        focal = (size / 2) / math.tan(math.radians(fov) / 2)
+        setattr(camera, f"pixels_per_{axis}_step", focal * math.tan(math.radians(getattr(camera, f"{axis}_step_deg"))))
     base = SimpleNamespace(step_m=0.02, rotate_step_deg=3.0, tick_s=0.2)
     landmark = SimpleNamespace(hsv_low=(0, 150, 100), hsv_high=(10, 255, 255))
     body = SimpleNamespace(length_m=0.3, width_m=0.2)

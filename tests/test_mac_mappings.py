@@ -5,28 +5,50 @@ import pytest
 
 from mac_envs import CameraGridEnv, NavigationGridEnv
 from sb3_mac.mac import CameraMapping, LandmarkRecognizer, NavigationMapping
+from sb3_mac.mac.floors import pixel_floor
+from sb3_mac.mac.mappings import GOAL_BAND_STEPS
 
 
-@pytest.mark.parametrize("grid", [(5, 5), (9, 7), (10, 10), (20, 20), (33, 25)])
-def test_camera_goal_node_straddles_the_image_centre(grid):
-    mapping = CameraMapping((460, 350), grid)
-    cw, ch = mapping.cell_px
-    cx, cy = (460 - 1) / 2, (350 - 1) / 2
+@pytest.mark.parametrize("grid", [(3, 3), (5, 5), (9, 7), (10, 10), (20, 20), (33, 25)])
+@pytest.mark.parametrize("size,band", [((460, 350), (10.2, 10.2)), ((172, 143), (3.7, 4.0))])
+def test_camera_mapping_is_monotone_and_its_goal_band_straddles_the_centre(grid, size, band):
+    mapping = CameraMapping(size, grid, band)
+    for axis in (0, 1):
+        coords = np.linspace(-5, size[axis] + 5, 4 * size[axis])
+        nodes = [mapping.node(*((u, 0) if axis == 0 else (0, u)))[axis] for u in coords]
+        assert np.all(np.diff(nodes) >= 0) and nodes[0] == 0 and nodes[-1] == grid[axis] - 1
+        assert set(nodes) == set(range(grid[axis]))  # every node has pixels
+        goal_px = coords[np.asarray(nodes) == grid[axis] // 2] + 0.5
+        centre = size[axis] / 2
+        # the goal node is the band, centred on the image centre, whatever the grid
+        assert goal_px.min() < centre < goal_px.max()
+        assert goal_px.max() - goal_px.min() == pytest.approx(band[axis], abs=2 * size[axis] / len(coords))
+        assert abs((goal_px.max() + goal_px.min()) / 2 - centre) < 2 * size[axis] / len(coords)
+    cx, cy = (size[0] - 1) / 2, (size[1] - 1) / 2
     assert mapping.node(cx, cy) == mapping.goal == (grid[0] // 2, grid[1] // 2)
-    # The goal region extends (almost) half a cell either side of the centre, on both axes.
-    for dx, dy in ((0.49 * cw, 0), (-0.49 * cw, 0), (0, 0.49 * ch), (0, -0.49 * ch)):
-        assert mapping.node(cx + dx, cy + dy) == mapping.goal
-    assert mapping.node(cx + 0.51 * cw, cy)[0] == mapping.goal[0] + 1
-    assert mapping.node(cx - 0.51 * cw, cy)[0] == mapping.goal[0] - 1
-    left, top, right, bottom = mapping.goal_region_px()
-    assert left < 460 / 2 < right and top < 350 / 2 < bottom
+    assert mapping.node(cx + 0.51 * band[0], cy)[0] == mapping.goal[0] + 1
+    assert mapping.node(cx - 0.51 * band[0], cy)[0] == mapping.goal[0] - 1
 
 
-def test_camera_mapping_is_naive_on_odd_grids_and_covers_the_image():
-    mapping = CameraMapping((172, 143), (9, 7))
-    xs = np.arange(172)
-    assert [mapping.node(x, 0)[0] for x in xs] == [min(int((x + 0.5) / (172 / 9)), 8) for x in xs]
-    assert mapping.node(0, 0) == (0, 0) and mapping.node(171, 142) == (8, 6)
+def test_camera_mapping_from_a_profile_makes_the_goal_band_one_and_a_half_steps_wide():
+    from fake_robot import fake_profile
+
+    profile = fake_profile()
+    for grid in ((5, 5), (20, 20)):
+        left, top, right, bottom = CameraMapping.from_profile(profile, grid).goal_region_px()
+        assert right - left == pytest.approx(GOAL_BAND_STEPS * profile.camera.pixels_per_pan_step)
+        assert bottom - top == pytest.approx(GOAL_BAND_STEPS * profile.camera.pixels_per_tilt_step)
+    assert 1.0 < GOAL_BAND_STEPS <= 2.0  # wider than a step (always landable), narrow (a low pixel floor)
+
+
+def test_pixel_floor_follows_the_goal_band_not_the_grid():
+    shift = (6.8, 6.8)
+    narrow = [pixel_floor(CameraMapping((460, 350), g, (10.2, 10.2)), shift) for g in ((5, 5), (20, 20))]
+    assert narrow[0] == pytest.approx(narrow[1])
+    # A stepping camera stops inside [-b/2, b/2] on each axis, within one step of the band's edge.
+    assert 0.25 * 10.2 / 2 < narrow[0] < np.hypot(5.1, 5.1)
+    uniform = pixel_floor(CameraMapping((460, 350), (5, 5)), shift)  # goal node 92 x 70 px
+    assert uniform > 3 * narrow[0]
 
 
 def test_camera_mapping_scales_and_matches_the_grid_env_observation():

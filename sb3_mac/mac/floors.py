@@ -5,7 +5,8 @@
   navigation unit's goal row, :attr:`NavigationMapping.goal_tilt_boundary_deg`.
 - The pixel floor (:func:`pixel_floor`) is the camera test's: the camera unit stops as soon as
   the landmark's centre is inside the goal node, so the mean final pixel error is set by the
-  goal node's size and by how far one pan/tilt step shifts the image.
+  goal node's region in the mapping (:meth:`CameraMapping.goal_region_px`; on a robot a band
+  1.5 steps' image shift wide, whatever the grid) and by how far one pan/tilt step shifts the image.
 """
 
 from __future__ import annotations
@@ -27,10 +28,10 @@ def pixel_floor(mapping: CameraMapping, shift_px: tuple[float, float], samples: 
     """
     rng = np.random.default_rng(seed)
     width, height = mapping.image_size
+    left, top, right, bottom = mapping.goal_region_px()
     offsets = []
-    for size, cell, shift in ((width, mapping.cell_px[0], shift_px[0]), (height, mapping.cell_px[1], shift_px[1])):
+    for size, half, shift in ((width, (right - left) / 2, shift_px[0]), (height, (bottom - top) / 2, shift_px[1])):
         start = rng.uniform(-size / 2, size / 2, samples)
-        half = cell / 2
         outside = np.abs(start) > half
         # whole steps needed to get inside [-half, half]
         steps = np.ceil((np.abs(start) - half) / shift)

@@ -10,12 +10,11 @@ Both scale to any grid size, so a unit trained on one grid drives any robot, and
 the observation the grid envs give for that node (``node / (n - 1)``), so a unit sees
 exactly the inputs it was trained on.
 
-Centring. Each axis is cut into ``n`` equal cells, placed so that the goal cell is centred on
-the axis's reference value (the image centre; pan 0). For an odd ``n`` that is the naive
-``floor(u / cell)``. For an even ``n`` (10x10, 20x20) the naive cut would start the goal
-node ``n // 2`` at the image's centre line, leaving the centred landmark on the edge of two
-nodes; here the goal node straddles the centre instead, and the two edge nodes are half a
-cell narrower and wider (``0`` covers half a cell, ``n - 1`` a cell and a half).
+Centring. On an even grid (10x10, 20x20) a naive cut would start the goal node ``n // 2`` at
+the centre line, leaving the centred landmark on the edge of two nodes. Here the goal node
+always straddles the reference value: the camera's goal node is a narrow band around the image
+centre (see :class:`CameraMapping`); the navigation grid's columns are equal cells with the goal
+column centred on pan 0 (the two edge columns half a cell narrower and wider on even grids).
 """
 
 from __future__ import annotations
@@ -41,59 +40,91 @@ def grid_observation(node: Node, grid: Node) -> np.ndarray:
     return np.array([node[0] / (grid[0] - 1), node[1] / (grid[1] - 1)], dtype=np.float32)
 
 
+#: The camera goal node's width in pan/tilt steps' image shift (see :class:`CameraMapping`).
+GOAL_BAND_STEPS = 1.5
+
+
+def _band_index(u: float, size: float, half_band: float, n: int) -> int:
+    """The node of coordinate ``u`` on an axis of ``size``: node ``n // 2`` is ``[c - half_band, c + half_band]``
+    around the centre ``c = size / 2``, the ``n // 2`` nodes below and ``n - 1 - n // 2`` above share the rest
+    of the axis equally (monotone; clamped to ``0 .. n - 1`` off the axis)."""
+    goal, centre = n // 2, size / 2
+    offset = u - centre
+    if abs(offset) <= half_band:
+        return goal
+    if offset < 0:
+        width = (centre - half_band) / goal
+        return min(max(math.floor(u / width), 0), goal - 1)
+    width = (size - centre - half_band) / (n - 1 - goal)
+    return min(max(goal + 1 + math.floor((offset - half_band) / width), goal + 1), n - 1)
+
+
 @dataclass(frozen=True)
 class CameraMapping:
     """Pixels -> the camera unit's grid.
 
+    The goal node ``(nx // 2, ny // 2)`` is a narrow band around the image centre,
+    ``goal_band_px`` wide on each axis; the other nodes share the rest of the image equally on
+    either side, so the mapping is monotone and the goal node straddles the centre on any grid,
+    odd or even. :meth:`from_profile` makes the band :data:`GOAL_BAND_STEPS` (1.5) pan/tilt
+    steps' image shift wide: wider than one step, so a camera stepping towards the centre
+    always lands in it without oscillating, and no wider, so the pixel error at which the unit
+    stops is set by the step, not by the grid (a uniform cut would make the goal node of a 5x5
+    unit a fifth of the image). The grid's size only sets how many camera moves a node spans
+    (the paper's remark on 640x480 images on a 16x12 net).
+
     :param image_size: ``(width, height)`` in pixels.
     :param grid: the camera unit's ``(nx, ny)``.
+    :param goal_band_px: the goal node's ``(width, height)`` in pixels; default the uniform cut's
+        cell (``image_size / grid``).
     """
 
     image_size: tuple[int, int]
     grid: Node
+    goal_band_px: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "grid", check_grid(self.grid))
         width, height = self.image_size
         if width < 1 or height < 1:
             raise ValueError(f"image_size must be two positive pixel counts (width, height), got {self.image_size}")
+        band = self.goal_band_px
+        if band is None:
+            band = (width / self.grid[0], height / self.grid[1])
+        band = tuple(float(v) for v in band)
+        if len(band) != 2 or not all(0 < b for b in band) or band[0] >= width or band[1] >= height:
+            raise ValueError(
+                f"goal_band_px must be a positive (width, height) smaller than the image {self.image_size}, "
+                f"got {self.goal_band_px}"
+            )
+        object.__setattr__(self, "goal_band_px", band)
 
     @classmethod
     def from_profile(cls, profile, grid: Node) -> CameraMapping:
-        return cls(tuple(int(v) for v in profile.camera.image_size), grid)
+        """The mapping for a robot: the goal band :data:`GOAL_BAND_STEPS` steps' image shift wide."""
+        camera = profile.camera
+        band = (GOAL_BAND_STEPS * camera.pixels_per_pan_step, GOAL_BAND_STEPS * camera.pixels_per_tilt_step)
+        return cls(tuple(int(v) for v in camera.image_size), grid, band)
 
     @property
     def goal(self) -> Node:
         return self.grid[0] // 2, self.grid[1] // 2
 
-    @property
-    def cell_px(self) -> tuple[float, float]:
-        """The size ``(width, height)`` of one node's region in pixels."""
-        return self.image_size[0] / self.grid[0], self.image_size[1] / self.grid[1]
-
     def node(self, x_px: float, y_px: float) -> Node:
-        """The node holding pixel ``(x_px, y_px)`` (pixel index units: column, row)."""
-        width, height = self.image_size
-        cw, ch = self.cell_px
+        """The node holding pixel ``(x_px, y_px)`` (pixel index units: column, row; its centre is ``+ 0.5``)."""
+        (width, height), (bw, bh) = self.image_size, self.goal_band_px
         return (
-            _cell_index(x_px + 0.5, width / 2, cw, self.grid[0]),
-            _cell_index(y_px + 0.5, height / 2, ch, self.grid[1]),
+            _band_index(x_px + 0.5, width, bw / 2, self.grid[0]),
+            _band_index(y_px + 0.5, height, bh / 2, self.grid[1]),
         )
-
-    def continuous_node(self, x_px: float, y_px: float) -> tuple[float, float]:
-        """The pixel in node units, without rounding (the goal node's centre is the image centre)."""
-        width, height = self.image_size
-        cw, ch = self.cell_px
-        return (x_px + 0.5 - width / 2) / cw + self.grid[0] // 2, (y_px + 0.5 - height / 2) / ch + self.grid[1] // 2
 
     def observation(self, node: Node) -> np.ndarray:
         return grid_observation(node, self.grid)
 
     def goal_region_px(self) -> tuple[float, float, float, float]:
         """The goal node's region ``(left, top, right, bottom)`` in continuous pixel coordinates."""
-        width, height = self.image_size
-        cw, ch = self.cell_px
-        return width / 2 - cw / 2, height / 2 - ch / 2, width / 2 + cw / 2, height / 2 + ch / 2
+        (width, height), (bw, bh) = self.image_size, self.goal_band_px
+        return width / 2 - bw / 2, height / 2 - bh / 2, width / 2 + bw / 2, height / 2 + bh / 2
 
 
 @dataclass(frozen=True)

@@ -12,8 +12,9 @@ Implement a class with the members of :class:`Robot`; it need not inherit from a
 
 - ``profile``: a :class:`mac_envs.robots.Profile`, usually ``load_profile("my_robot.yaml")``. The
   MAC layer reads only the camera block (image size, fields of view, pan/tilt ranges and
-  step angles, slew rate, height), the base block (step length, rotation angle, tick) and the
-  landmark's HSV thresholds.
+  step angles and their image shifts ``pixels_per_pan_step`` / ``pixels_per_tilt_step``, which
+  a :class:`~mac_envs.robots.Profile` derives from them, slew rate, height), the base block
+  (step length, rotation angle, tick) and the landmark's HSV thresholds.
 - ``read_image()``: the latest camera frame as an ``(height, width, 3)`` ``uint8`` RGB array,
   row 0 at the top, at ``profile.camera.image_size``. Over ROS 2: the last
   ``sensor_msgs/Image`` converted with ``cv_bridge`` (``desired_encoding="rgb8"``), taken

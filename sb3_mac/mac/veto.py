@@ -36,6 +36,7 @@ class LossPredictor:
         self.fy = (self.height / 2) / math.tan(math.radians(camera.vfov_deg) / 2)
         self.pan_step = math.radians(camera.pan_step_deg)
         self.tilt_step = math.radians(camera.tilt_step_deg)
+        self._camera_shift_px = (float(camera.pixels_per_pan_step), float(camera.pixels_per_tilt_step))
         self.rotate_step = math.radians(base.rotate_step_deg)
         self.step_m = float(base.step_m)
         self.camera_height_m = float(camera.height_m)
@@ -43,7 +44,7 @@ class LossPredictor:
     @property
     def camera_shift_px(self) -> tuple[float, float]:
         """The image shift ``(dx, dy)`` of one pan and one tilt step, in pixels (at the image centre)."""
-        return self.fx * math.tan(self.pan_step), self.fy * math.tan(self.tilt_step)
+        return self._camera_shift_px
 
     def after_camera(self, x: float, y: float, action: int) -> tuple[float, float]:
         dx, dy = self.camera_shift_px
