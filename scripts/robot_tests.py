@@ -87,46 +87,15 @@ def _controller(task, coupling="concurrent"):
     return MACController(camera, navigation, coupling=task.get("coupling", coupling))
 
 
-def camera_start(profile, bearing: float, seed: int) -> tuple[float, int]:
-    """The camera's start: panned so the landmark is in view off-centre (where the pan range allows),
-    and a number of tilt steps off the landmark (both drawn from the seed)."""
-    rng = np.random.default_rng(10_000 + seed)
-    camera = profile.camera
-    side = np.sign(bearing) if bearing else rng.choice((-1.0, 1.0))
-    offset = side * rng.uniform(0.15, 0.4) * camera.hfov_deg
-    low, high = camera.pan_range_deg
-    pan = float(np.clip(bearing - offset, low, high))
-    n = int(0.35 * camera.vfov_deg / camera.tilt_step_deg)
-    return pan, int(rng.integers(-n, n + 1))
-
-
-def camera_test_world(profile, bearing: float):
-    """The camera test's world: the landmark at ``bearing`` seen from the pan axis (the camera), 1.5 m away.
-
-    The camera test is about the head, so the paper's landmark positions are taken about it; from the
-    body centre, a camera mounted forward (the Aibo's nose, 12.5 cm) would see a landmark at 90 deg
-    from the body centre at 95 deg, past its pan range."""
-    from mac_envs.robots.simulated_robot import DEFAULT_LANDMARK_DISTANCE_M
-    from mac_envs.robots.world import World
-
-    rad = math.radians(bearing)
-    return World.around(
-        profile.camera.forward_offset_m + DEFAULT_LANDMARK_DISTANCE_M * math.cos(rad),
-        DEFAULT_LANDMARK_DISTANCE_M * math.sin(rad),
-    )
-
-
 def run_trial(task: dict) -> dict:
     from mac_envs.robots import SimulatedRobot, load_profile
+    from sb3_mac.mac.robot_envs import camera_test_robot
 
     profile = load_profile(task["robot"])
     controller = _controller(task)
     started = time.perf_counter()
     if task["kind"] == "camera":
-        pan, tilt_steps = camera_start(profile, task["angle"], task["seed"])
-        robot = SimulatedRobot(profile, seed=task["seed"], pan_deg=pan, world=camera_test_world(profile, task["angle"]))
-        for _ in range(abs(tilt_steps)):
-            robot.command_pan_tilt(0 if tilt_steps > 0 else 1)
+        robot = camera_test_robot(profile, task["angle"], task["seed"])
         record = controller.align_camera(robot, max_steps=camera_budget(profile))
         result = {
             "status": record.status,

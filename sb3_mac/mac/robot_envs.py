@@ -1,0 +1,420 @@
+"""The robot envs for fine-tuning grid-trained units on a platform ("further training on the robot").
+
+``RobotCamera-v0`` and ``RobotNavigation-v0`` have the grid envs' spaces (``Box(0, 1, (2,))``
+observations, ``Discrete(4)`` actions with the same meanings) and a ``grid`` attribute, so a
+unit trained on CameraGrid-v0 / NavigationGrid-v0 is fine-tuned with
+``model.set_env(env); model.learn(n)``. They are built on the MAC layer's own parts: the
+recognition unit, the two mappings and the lost-landmark veto, exactly as
+:class:`~sb3_mac.mac.MACController` uses them, on a :class:`mac_envs.robots.SimulatedRobot`
+of the profile ``platform`` (``"peoplebot"``, ``"aibo"``, ``"minibot"`` or a YAML path).
+
+- ``RobotCamera-v0``: the state is the landmark's pixel, mapped onto the camera unit's grid;
+  an action is one pan/tilt step; reward 1 and the end on reaching the goal node. A step the
+  veto predicts would lose the landmark is not executed (``info["landmark_lost"]``), as in
+  CameraGrid-v0; one that loses it all the same is undone.
+- ``RobotNavigation-v0``: the state is the head's pan/tilt, mapped onto the navigation unit's
+  grid; one step repeats the action's base move until the node changes (at most ``max_moves``
+  moves), as in NavigationGrid-v0, where every move changes the node by one. That is what the
+  controller does at run time too: a greedy unit picks the same move while its node stays.
+  Without it a move rarely changes the node, and the critic cannot tell a move that leads to a
+  better node from one that leads to a worse. Between moves the camera is kept centred by the
+  :class:`~sb3_mac.mac.tracking.ProportionalTracker` (a fixed rule, not a camera unit, so
+  the navigation unit's env does not change while a camera unit learns; NavigationGrid-v0
+  likewise assumes the camera keeps the landmark centred). Reward 1 and the end when the
+  pan/tilt maps into the goal node or when the base refuses to drive into the landmark (the
+  controller's "reached"). A move the veto predicts would lose the landmark is not executed;
+  a landmark lost all the same is searched for (:func:`~sb3_mac.mac.search.search`), and
+  the episode is truncated if the search fails.
+
+Both give ``info["goal_distance"]``, the robot's analogue of the grid's Manhattan distance (the
+fewest moves to the goal): the camera: the pixels outside the goal band over one step's image
+shift; the navigation: the rotations to face the landmark plus the steps to the geometric
+floor (ground truth of the simulation). :func:`robot_error` counts the paper's wrong moves with
+it: a step is wrong when it does not bring the robot closer to the goal (and does not end the
+episode there).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from mac_envs import check_grid, default_max_episode_steps
+from sb3_mac.mac.mappings import CameraMapping, NavigationMapping
+from sb3_mac.mac.recognition import Detection, LandmarkRecognizer
+from sb3_mac.mac.robot import BACKWARD, FORWARD, PAN_LEFT, PAN_RIGHT, TILT_DOWN, TILT_UP
+from sb3_mac.mac.search import search
+from sb3_mac.mac.tracking import ProportionalTracker
+from sb3_mac.mac.units import act
+from sb3_mac.mac.veto import LossPredictor
+
+#: The landmark's distance from the pan axis in the camera test (m).
+CAMERA_TEST_DISTANCE_M = 1.5
+#: The start bearings (deg) of the robot envs' fixed start states (the paper's MAC-test orientations).
+START_BEARINGS = (-90.0, -45.0, 0.0, 45.0, 90.0)
+_UNDO = {TILT_UP: TILT_DOWN, TILT_DOWN: TILT_UP, PAN_LEFT: PAN_RIGHT, PAN_RIGHT: PAN_LEFT}
+
+
+def camera_test_robot(profile, bearing_deg: float, seed: int, tilt_steps: int | None = None, pan_offset=None):
+    """A simulated robot set up for the camera test: the landmark at ``bearing_deg`` seen from the pan axis,
+    1.5 m away, the camera panned so the landmark is in view off-centre (where the pan range allows) and a
+    number of tilt steps off it (both drawn from ``seed`` unless given).
+
+    Bearings are about the pan axis because the camera test is about the head: a camera mounted forward of
+    the body centre (the Aibo's nose, 12.5 cm) sees a landmark at 90 deg from the body centre at 95 deg.
+    """
+    from mac_envs.robots import SimulatedRobot, load_profile
+    from mac_envs.robots.world import World
+
+    profile = load_profile(profile)
+    camera = profile.camera
+    rng = np.random.default_rng(10_000 + seed)
+    side = np.sign(bearing_deg) if bearing_deg else rng.choice((-1.0, 1.0))
+    offset = side * rng.uniform(0.15, 0.4) * camera.hfov_deg if pan_offset is None else pan_offset
+    n = int(0.35 * camera.vfov_deg / camera.tilt_step_deg)
+    steps = int(rng.integers(-n, n + 1)) if tilt_steps is None else int(tilt_steps)
+    rad = math.radians(bearing_deg)
+    world = World.around(
+        camera.forward_offset_m + CAMERA_TEST_DISTANCE_M * math.cos(rad), CAMERA_TEST_DISTANCE_M * math.sin(rad)
+    )
+    low, high = camera.pan_range_deg
+    robot = SimulatedRobot(profile, seed=seed, pan_deg=float(np.clip(bearing_deg - offset, low, high)), world=world)
+    for _ in range(abs(steps)):
+        robot.command_pan_tilt(TILT_UP if steps > 0 else TILT_DOWN)
+    return robot
+
+
+class _RobotGridEnv(gym.Env[np.ndarray, np.int64]):
+    """What both robot envs share: the profile, the spaces, seeding, the start states and rendering."""
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 10}
+    role: ClassVar[str] = ""
+
+    def __init__(
+        self,
+        platform: Any = "peoplebot",
+        grid: tuple[int, int] = (20, 20),
+        max_episode_steps: int | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        from mac_envs.robots import load_profile
+
+        self.profile = load_profile(platform)  # an unknown name lists the known ones
+        self.grid = check_grid(grid)
+        if max_episode_steps is not None and (isinstance(max_episode_steps, bool) or int(max_episode_steps) < 1):
+            raise ValueError(f"max_episode_steps must be a positive integer, got {max_episode_steps!r}")
+        self.max_episode_steps = int(max_episode_steps or self._default_max_steps())
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        self.render_mode = render_mode
+        self.observation_space = spaces.Box(low=0.0, high=1.0, shape=(2,), dtype=np.float32)
+        self.action_space = spaces.Discrete(4)
+        self.recognizer = LandmarkRecognizer.from_profile(self.profile)
+        self.predictor = LossPredictor(self.profile)
+        self.robot = None
+        self._elapsed = 0
+
+    def _default_max_steps(self) -> int:
+        raise NotImplementedError
+
+    @property
+    def goal(self) -> tuple[int, int]:
+        return self.mapping.goal
+
+    def start_states(self) -> list[tuple[float, ...]]:
+        """The fixed start states :func:`robot_error` evaluates over."""
+        raise NotImplementedError
+
+    def _check_action(self, action: Any) -> int:
+        value = int(np.asarray(action).reshape(-1)[0]) if np.size(action) == 1 else -1
+        if not 0 <= value <= 3:
+            raise ValueError(f"action must be one of 0, 1, 2, 3 ({self.role} actions), got {action!r}")
+        return value
+
+    def _seed_for_robot(self) -> int:
+        return int(self.np_random.integers(2**31 - 1))
+
+    def render(self):
+        if self.robot is None:
+            raise RuntimeError("call reset() before render()")
+        return self.robot.read_image()
+
+
+class RobotCameraEnv(_RobotGridEnv):
+    """``RobotCamera-v0``: CameraGrid-v0 on a robot's rendered camera (see the module docstring).
+
+    :param platform: a profile name or path, or a :class:`~mac_envs.robots.Profile`.
+    :param grid: the camera unit's grid.
+    :param max_episode_steps: truncation limit; default the paper's 60 s at the profile's slew rate.
+    :param render_mode: ``None`` or ``"rgb_array"`` (the camera frame).
+
+    A start state is ``(bearing_deg, pan_offset_deg, tilt_steps)``: the landmark's bearing about the
+    pan axis, the camera's pan off it and its tilt steps off it; random ones are drawn as in the
+    camera test; ``reset(options={"start": ...})`` fixes one.
+    """
+
+    role = "camera"
+
+    def __init__(self, platform: Any = "peoplebot", grid=(20, 20), max_episode_steps=None, render_mode=None):
+        super().__init__(platform, grid, max_episode_steps, render_mode)
+        self.mapping = CameraMapping.from_profile(self.profile, self.grid)
+        self._detection: Detection | None = None
+
+    def _default_max_steps(self) -> int:
+        camera = self.profile.camera
+        return int(60.0 * camera.slew_deg_per_s / max(camera.pan_step_deg, camera.tilt_step_deg))
+
+    def start_states(self) -> list[tuple[float, ...]]:
+        hfov, steps = (
+            self.profile.camera.hfov_deg,
+            int(0.3 * self.profile.camera.vfov_deg / self.profile.camera.tilt_step_deg),
+        )
+        return [(b, sign * 0.3 * hfov, -sign * steps) for b in START_BEARINGS for sign in (-1.0, 1.0)]
+
+    def goal_distance(self, detection: Detection) -> float:
+        if not detection.visible:
+            return math.inf
+        left, top, right, bottom = self.mapping.goal_region_px()
+        x, y = detection.x_px + 0.5, detection.y_px + 0.5
+        sx, sy = self.predictor.camera_shift_px
+        return max(left - x, x - right, 0.0) / sx + max(top - y, y - bottom, 0.0) / sy
+
+    def _observe(self, landmark_lost: bool) -> tuple[np.ndarray, dict[str, Any]]:
+        node = self.mapping.node(self._detection.x_px, self._detection.y_px)
+        info = {
+            "node": node,
+            "landmark_lost": landmark_lost,
+            "goal_distance": self.goal_distance(self._detection),
+            "pixel_error": self._detection.pixel_error,
+        }
+        return self.mapping.observation(node), info
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        start = None if options is None else options.get("start")
+        for _ in range(20):
+            robot_seed = self._seed_for_robot()
+            if start is None:
+                low, high = self.profile.camera.pan_range_deg
+                bearing = float(self.np_random.uniform(max(low, -90.0), min(high, 90.0)))
+                self.robot = camera_test_robot(self.profile, bearing, robot_seed)
+            else:
+                bearing, pan_offset, tilt_steps = (float(v) for v in start)
+                self.robot = camera_test_robot(self.profile, bearing, robot_seed, int(tilt_steps), pan_offset)
+            self._detection = self.recognizer.detect(self.robot.read_image())
+            node = self.mapping.node(self._detection.x_px, self._detection.y_px) if self._detection.visible else None
+            if node is not None and (node != self.goal or start is not None):
+                break
+        else:
+            raise RuntimeError(f"could not place the landmark in view off the goal node for start {start}")
+        self._elapsed = 0
+        return self._observe(False)
+
+    def step(self, action: Any):
+        if self.robot is None:
+            raise RuntimeError("call reset() before step()")
+        action = self._check_action(action)
+        lost = self.predictor.loses(self._detection, action, None, self.robot.read_pan_tilt()[1])[0]
+        if not lost and self.robot.command_pan_tilt(action):
+            detection = self.recognizer.detect(self.robot.read_image())
+            if not detection.visible:  # lost all the same: undo the move
+                lost = True
+                self.robot.command_pan_tilt(_UNDO[action])
+                detection = self.recognizer.detect(self.robot.read_image())
+            if detection.visible:
+                self._detection = detection
+        self._elapsed += 1
+        obs, info = self._observe(lost)
+        terminated = info["node"] == self.goal
+        truncated = not terminated and self._elapsed >= self.max_episode_steps
+        return obs, float(terminated), terminated, truncated, info
+
+
+class RobotNavigationEnv(_RobotGridEnv):
+    """``RobotNavigation-v0``: NavigationGrid-v0 on a simulated robot (see the module docstring).
+
+    :param platform: a profile name or path, or a :class:`~mac_envs.robots.Profile`.
+    :param grid: the navigation unit's grid.
+    :param camera_grid: the camera mapping's grid, whose goal node counts as "centred".
+    :param max_moves: the most base moves one step repeats its action for.
+    :param max_episode_steps: truncation limit (steps, not moves); default the grid env's ``4 * (nx + ny)``.
+    :param render_mode: ``None`` or ``"rgb_array"``.
+
+    A start state is ``(bearing_deg, distance_m)``: the landmark's bearing and distance from the body
+    centre (random: bearing in [-90, 90], distance in [0.8, 2.0] m); the camera starts centred on it.
+    """
+
+    role = "navigation"
+
+    def __init__(
+        self,
+        platform: Any = "peoplebot",
+        grid=(21, 21),
+        camera_grid=(20, 20),
+        max_moves: int = 40,
+        max_episode_steps=None,
+        render_mode=None,
+    ):
+        super().__init__(platform, grid, max_episode_steps, render_mode)
+        if max_moves < 1:
+            raise ValueError(f"max_moves must be a positive number of base moves, got {max_moves}")
+        self.max_moves = int(max_moves)
+        self.mapping = NavigationMapping.from_profile(self.profile, self.grid)
+        self.camera_mapping = CameraMapping.from_profile(self.profile, camera_grid)
+        self.tracker = ProportionalTracker(self.profile, self.camera_mapping)
+        self._detection: Detection | None = None
+
+    def _default_max_steps(self) -> int:
+        return default_max_episode_steps(self.grid)
+
+    def start_states(self) -> list[tuple[float, ...]]:
+        return [(b, d) for b in START_BEARINGS for d in (1.0, 1.5)]
+
+    def goal_distance(self) -> float:
+        """The moves an ideal robot still needs (ground truth): rotations to face the landmark plus
+        steps to the floor, ``|bearing| / rotate_step + (distance - floor) / step``. Backing away adds a step;
+        the node distance would not show it, since backward moves the pan node to the centre (Table 2)."""
+        x, y, heading = self.robot.pose
+        lx, ly, _ = self.robot.world.landmark.footprint
+        bearing = (math.degrees(math.atan2(ly - y, lx - x)) - heading + 180.0) % 360.0 - 180.0
+        base = self.profile.base
+        excess_cm = max(self.robot.distance_cm() - self._floor_cm, 0.0)
+        return abs(bearing) / base.rotate_step_deg + excess_cm / (100.0 * base.step_m)
+
+    def _observe(self, landmark_lost: bool, contact: bool = False) -> tuple[np.ndarray, dict[str, Any]]:
+        node = self.mapping.node(*self.robot.read_pan_tilt())
+        info = {
+            "node": node,
+            "landmark_lost": landmark_lost,
+            "contact": contact,
+            "goal_distance": self.goal_distance(),
+            "distance_cm": float(self.robot.distance_cm()),
+        }
+        return self.mapping.observation(node), info
+
+    def _find(self) -> bool:
+        """Centre the camera on the landmark, searching if it is out of view; whether it is in view."""
+        self._detection, _ = self.tracker.centre(self.robot)
+        if not self._detection.visible:
+            result = search(self.robot, self.recognizer, 5000)
+            if not result.found:
+                return False
+            self._detection, _ = self.tracker.centre(self.robot, result.detection)
+        return self._detection.visible
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        from mac_envs.robots import SimulatedRobot
+
+        super().reset(seed=seed)
+        start = None if options is None else options.get("start")
+        if start is None:
+            bearing, distance = float(self.np_random.uniform(-90, 90)), float(self.np_random.uniform(0.8, 2.0))
+        else:
+            bearing, distance = (float(v) for v in start)
+        low, high = self.profile.camera.pan_range_deg
+        self.robot = SimulatedRobot(
+            self.profile,
+            landmark_bearing_deg=bearing,
+            landmark_distance_m=distance,
+            seed=self._seed_for_robot(),
+            pan_deg=float(np.clip(bearing, low, high)),
+        )
+        self._floor_cm = float(self.robot.floor_cm(self.mapping.goal_tilt_boundary_deg))
+        if not self._find():
+            raise RuntimeError(f"the landmark at bearing {bearing} deg, {distance} m, cannot be found")
+        self._elapsed = 0
+        return self._observe(False)
+
+    def step(self, action: Any):
+        if self.robot is None:
+            raise RuntimeError("call reset() before step()")
+        action = self._check_action(action)
+        start_node = self.mapping.node(*self.robot.read_pan_tilt())
+        lost = contact = False
+        found = True
+        moves = 0
+        while moves < self.max_moves:  # repeat the move until the node changes: one grid step
+            lost = self.predictor.loses(self._detection, None, action, self.robot.read_pan_tilt()[1])[1]
+            if lost:
+                break
+            moves += 1
+            contact = not self.robot.command_base(action) and action == FORWARD
+            found = self._find()
+            if contact or not found or self.mapping.node(*self.robot.read_pan_tilt()) != start_node:
+                break
+        self._elapsed += 1
+        obs, info = self._observe(lost or not found, contact)
+        info["moves"] = moves
+        centred = found and (
+            self.camera_mapping.node(self._detection.x_px, self._detection.y_px) == self.camera_mapping.goal
+        )
+        terminated = found and (contact or (info["node"] == self.goal and centred))
+        truncated = not terminated and (not found or self._elapsed >= self.max_episode_steps)
+        return obs, float(terminated), terminated, truncated, info
+
+
+@dataclass(frozen=True)
+class RobotErrorResult:
+    """The paper's Error on a robot env, over its fixed start states.
+
+    :param error: wrong moves per start state (per greedy episode).
+    :param success_rate: the fraction of episodes that reached the goal.
+    :param mean_steps: mean episode length.
+    :param backward_fraction: the fraction of moves that were "backward" (navigation; 0 for the camera).
+    :param mean_final_distance_cm: the robot's front to the landmark at the end (navigation; NaN for the camera).
+    :param n_samples: the number of start states.
+    """
+
+    error: float
+    success_rate: float
+    mean_steps: float
+    backward_fraction: float
+    mean_final_distance_cm: float
+    n_samples: int
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+def robot_error(model: Any, env: _RobotGridEnv, seed: int = 0) -> RobotErrorResult:
+    """Run the greedy policy once from each of ``env.start_states()`` and count the paper's wrong moves.
+
+    A move is wrong when ``info["goal_distance"]`` does not decrease and the episode does not end at
+    the goal; a move the env did not execute (the veto) is therefore wrong too, as on the grid.
+
+    :param model: anything with SB3's ``predict``.
+    :param env: a :class:`RobotCameraEnv` or :class:`RobotNavigationEnv` (unwrapped, or wrapped: it is unwrapped).
+    :param seed: the seed of the first episode (episode ``k`` uses ``seed + k``).
+    """
+    env = getattr(env, "unwrapped", env)
+    if not isinstance(env, _RobotGridEnv):
+        raise ValueError(f"robot_error needs a RobotCamera-v0 or RobotNavigation-v0 env, got {env!r}")
+    wrong = moves = backward = reached = 0
+    finals = []
+    starts = env.start_states()
+    for k, start in enumerate(starts):
+        obs, info = env.reset(seed=seed + k, options={"start": start})
+        while True:
+            action = act(model, obs)
+            before = info["goal_distance"]
+            obs, _, terminated, truncated, info = env.step(action)
+            moves += 1
+            backward += env.role == "navigation" and action == BACKWARD
+            wrong += not terminated and not info["goal_distance"] < before - 1e-9
+            if terminated or truncated:
+                reached += bool(terminated)
+                finals.append(info.get("distance_cm", math.nan))
+                break
+    return RobotErrorResult(
+        error=wrong / len(starts),
+        success_rate=reached / len(starts),
+        mean_steps=moves / len(starts),
+        backward_fraction=backward / moves,
+        mean_final_distance_cm=float(np.mean(finals)),
+        n_samples=len(starts),
+    )

@@ -1,0 +1,103 @@
+"""RobotCamera-v0 / RobotNavigation-v0: the grid envs' spaces on a simulated robot, for fine-tuning."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+pytest.importorskip("mac_envs.robots")
+
+import sb3_mac.mac  # noqa: E402,F401  (registers the robot envs)
+from mac_envs import CameraGridEnv, NavigationGridEnv  # noqa: E402
+from sb3_mac.mac.robot import BACKWARD, FORWARD, PAN_LEFT, PAN_RIGHT, ROTATE_LEFT, ROTATE_RIGHT  # noqa: E402
+from sb3_mac.mac.robot_envs import RobotCameraEnv, RobotNavigationEnv, robot_error  # noqa: E402
+
+
+class Constant:
+    """A 'unit' that always picks one action."""
+
+    def __init__(self, action):
+        self.action = action
+
+    def predict(self, observation, deterministic=True):
+        return np.array([self.action]), None
+
+
+class CameraOracle:
+    """Fig. 9's optimal camera policy on the grid node (x right, y down; goal in the middle)."""
+
+    def __init__(self, grid):
+        self.grid = grid
+
+    def predict(self, observation, deterministic=True):
+        x, y = np.rint(np.asarray(observation) * (np.array(self.grid) - 1)).astype(int)
+        gx, gy = self.grid[0] // 2, self.grid[1] // 2
+        if x != gx:
+            return np.array([PAN_RIGHT if x > gx else PAN_LEFT]), None  # pan right moves the landmark left
+        return np.array([1 if y > gy else 0]), None  # tilt down moves it up
+
+
+def test_robot_envs_have_the_grid_envs_spaces_and_a_grid():
+    camera = gym.make("sb3_mac.mac:RobotCamera-v0", platform="aibo", grid=(5, 5))
+    navigation = gym.make("RobotNavigation-v0", platform="minibot", grid=(9, 7))
+    for env, grid_env in ((camera, CameraGridEnv(grid=(5, 5))), (navigation, NavigationGridEnv(grid=(9, 7)))):
+        assert env.observation_space == grid_env.observation_space
+        assert env.action_space == grid_env.action_space
+        assert env.unwrapped.grid == grid_env.grid and env.unwrapped.goal == grid_env.goal
+        obs, info = env.reset(seed=0)
+        assert env.observation_space.contains(obs) and info["goal_distance"] >= 0
+    with pytest.raises(ValueError, match="peoplebot"):  # an unknown platform lists the known ones
+        RobotCameraEnv("no_such_robot")
+    with pytest.raises(ValueError, match="action"):
+        camera.unwrapped.step(7)
+
+
+def test_robot_camera_env_reaches_its_goal_with_the_optimal_grid_policy():
+    env = RobotCameraEnv("peoplebot", grid=(5, 5))
+    result = robot_error(CameraOracle((5, 5)), env)
+    assert result.success_rate == 1.0
+    assert result.error <= 0.2 * result.mean_steps  # nearly every step of the grid's optimal policy helps
+    # A unit that always pans one way moves the landmark away from the goal at half the starts: wrong moves.
+    assert robot_error(Constant(PAN_LEFT), env).error > result.error
+
+
+def test_robot_navigation_env_keeps_the_camera_centred_and_follows_table_2():
+    env = RobotNavigationEnv("minibot", grid=(9, 7))
+    obs, info = env.reset(seed=1, options={"start": (45.0, 1.0)})  # landmark to the left
+    pan = env.robot.read_pan_tilt()[0]
+    assert pan == pytest.approx(45.0, abs=6.0)  # seen from the camera, mounted forward of the body centre
+    _, _, _, _, info_r = env.step(ROTATE_LEFT)  # rotating towards it: pan towards 0, by one node (Table 2)
+    assert env.robot.read_pan_tilt()[0] < pan and not info_r["landmark_lost"]
+    assert info_r["node"][0] == info["node"][0] + 1 and info_r["node"][1] == info["node"][1]
+    assert info_r["goal_distance"] < info["goal_distance"] and info_r["moves"] > 1
+    tilt = env.robot.read_pan_tilt()[1]
+    _, _, _, _, info_f = env.step(FORWARD)  # forward: the camera tilts down to keep it centred
+    assert env.robot.read_pan_tilt()[1] < tilt and info_f["node"] != info_r["node"]
+    before = env.robot.distance_cm()
+    _, _, _, _, info_b = env.step(BACKWARD)
+    # Backing away: the pan node moves to the centre as Table 2 says, but the robot is farther from its goal.
+    assert env.robot.distance_cm() > before and info_b["goal_distance"] > info_f["goal_distance"]
+    _, _, _, _, info_rr = env.step(ROTATE_RIGHT)
+    assert info_rr["node"][0] == info_b["node"][0] - 1  # rotating away: pan left, p - 1
+
+
+def test_robot_error_counts_backing_away_as_wrong_moves():
+    env = RobotNavigationEnv("minibot", grid=(5, 5), max_moves=5, max_episode_steps=6)
+    backing = robot_error(Constant(BACKWARD), env)
+    assert backing.backward_fraction == 1.0 and backing.success_rate == 0.0
+    # Backing away is wrong wherever it adds distance: all but the side starts (at 90 deg it moves sideways).
+    assert backing.error >= 0.7 * backing.mean_steps and backing.mean_steps > 3
+
+
+def test_a_grid_unit_fine_tunes_on_a_robot_env_with_set_env_and_learn(tmp_path):
+    from sb3_mac.foster_ac import FosterAC
+
+    grid_env = NavigationGridEnv(grid=(5, 5))
+    model = FosterAC("PlaceCellPolicy", grid_env, seed=0)
+    model.learn(200)
+    before = model.policy.actor_weights.detach().clone()
+    model.set_env(RobotNavigationEnv("aibo", grid=(5, 5), max_episode_steps=10))
+    model.learn(30, reset_num_timesteps=False)
+    assert model.num_timesteps == 230
+    assert not np.allclose(model.policy.actor_weights.detach().numpy(), before.numpy())
+    model.save(tmp_path / "tuned")
+    assert FosterAC.load(tmp_path / "tuned").policy.grid == (5, 5)
