@@ -6,10 +6,10 @@ import pytest
 
 pytest.importorskip("mac_envs.robots")
 
-import sb3_mac.mac  # noqa: E402,F401  (registers the robot envs)
-from mac_envs import CameraGridEnv, NavigationGridEnv  # noqa: E402
-from sb3_mac.mac.robot import BACKWARD, FORWARD, PAN_LEFT, PAN_RIGHT, ROTATE_LEFT, ROTATE_RIGHT  # noqa: E402
-from sb3_mac.mac.robot_envs import RobotCameraEnv, RobotNavigationEnv, robot_error  # noqa: E402
+import sb3_mac.mac  # noqa: F401  (registers the robot envs)
+from mac_envs import CameraGridEnv, NavigationGridEnv
+from sb3_mac.mac.robot import BACKWARD, FORWARD, PAN_LEFT, PAN_RIGHT, ROTATE_LEFT, ROTATE_RIGHT
+from sb3_mac.mac.robot_envs import RobotCameraEnv, RobotNavigationEnv, robot_error
 
 
 class Constant:
@@ -62,7 +62,7 @@ def test_robot_camera_env_reaches_its_goal_with_the_optimal_grid_policy():
 
 def test_robot_navigation_env_keeps_the_camera_centred_and_follows_table_2():
     env = RobotNavigationEnv("minibot", grid=(9, 7))
-    obs, info = env.reset(seed=1, options={"start": (45.0, 1.0)})  # landmark to the left
+    _obs, info = env.reset(seed=1, options={"start": (45.0, 1.0)})  # landmark to the left
     pan = env.robot.read_pan_tilt()[0]
     assert pan == pytest.approx(45.0, abs=6.0)  # seen from the camera, mounted forward of the body centre
     _, _, _, _, info_r = env.step(ROTATE_LEFT)  # rotating towards it: pan towards 0, by one node (Table 2)
