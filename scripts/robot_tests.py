@@ -24,7 +24,7 @@ import math
 import sys
 import time
 from collections import defaultdict
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
@@ -53,6 +53,9 @@ PAPER_MAC = {
 PAPER_SECONDS = 60.0
 #: Part of every cached trial's key: a trial run by older controller code is run again.
 TRIALS_VERSION = "v2-band1.5"
+#: Fine-tuning (RobotNavigation-v0) and the coupling/baseline comparison: these robots, this navigation grid.
+FINE_TUNE_ROBOTS = ("aibo", "peoplebot")
+FINE_TUNE_GRID = (9, 7)
 
 
 def size_name(grid) -> str:
@@ -92,11 +95,12 @@ def run_trial(task: dict) -> dict:
     from sb3_mac.mac.robot_envs import camera_test_robot
 
     profile = load_profile(task["robot"])
-    controller = _controller(task)
     started = time.perf_counter()
+    if task["kind"] == "finetune":
+        return {**{k: v for k, v in task.items() if not k.endswith("_path")}, **fine_tune(task), "seconds": 0.0}
     if task["kind"] == "camera":
         robot = camera_test_robot(profile, task["angle"], task["seed"])
-        record = controller.align_camera(robot, max_steps=camera_budget(profile))
+        record = _controller(task).align_camera(robot, max_steps=camera_budget(profile))
         result = {
             "status": record.status,
             "success": record.success,
@@ -107,7 +111,12 @@ def run_trial(task: dict) -> dict:
         }
     else:
         robot = SimulatedRobot(profile, landmark_bearing_deg=task["angle"], seed=task["seed"])
-        record = controller.run(robot, max_steps=task["max_steps"])
+        if task.get("controller") == "baseline":
+            from sb3_mac.mac.baseline import HandCodedController
+
+            record = HandCodedController(profile).run(robot, max_steps=task["max_steps"])
+        else:
+            record = _controller(task).run(robot, max_steps=task["max_steps"])
         result = {
             "status": record.status,
             "final_distance_cm": record.final_distance_cm,
@@ -120,16 +129,65 @@ def run_trial(task: dict) -> dict:
         }
         if task.get("keep_poses"):
             result["poses"] = [p for p in record.trajectory.poses if p is not None]
-            result["landmark_xy"] = list(getattr(robot, "landmark_xy", (math.nan, math.nan)))
+            result["landmark_xy"] = list(robot.world.landmark.footprint[:2])
     result["seconds"] = time.perf_counter() - started
     return {**{k: v for k, v in task.items() if not k.endswith("_path")}, **result}
 
 
+def fine_tune(task: dict) -> dict:
+    """The paper's remedy, measured: the navigation unit's wrong-move Error on RobotNavigation-v0 over its
+    start states, for the grid unit, the grid unit fine-tuned for ``steps`` on the robot env, and a unit
+    trained from scratch on the robot env for the same steps (seeded)."""
+    from sb3_mac.mac.robot_envs import RobotNavigationEnv, robot_error
+    from sb3_mac.mac.training import _constructor_kwargs, algorithm, zoo_hyperparameters
+
+    cls = algorithm(task["navigation_algo"])
+    grid, steps, seed = tuple(task["navigation_grid"]), int(task["steps"]), int(task["seed"])
+
+    def env():
+        return RobotNavigationEnv(
+            task["robot"],
+            grid=grid,
+            camera_grid=tuple(task["camera_grid"]),
+            max_moves=task.get("max_moves", 20),
+            max_episode_steps=task.get("max_episode_steps"),
+        )
+
+    out, started = {}, time.perf_counter()
+    grid_unit = cls.load(task["navigation_path"], device="cpu")
+    starts = task.get("starts")
+    out["before"] = robot_error(grid_unit, env(), seed=seed, starts=starts).as_dict()
+    tuned = cls.load(task["navigation_path"], device="cpu")
+    tuned.set_random_seed(seed)
+    tuned.set_env(env())
+    tuned.learn(steps, reset_num_timesteps=False)
+    out["after"] = robot_error(tuned, env(), seed=seed, starts=starts).as_dict()
+    hyperparameters = zoo_hyperparameters(task["navigation_algo"], "navigation")
+    scratch = cls(
+        hyperparameters.get("policy", "MlpPolicy"),
+        env(),
+        seed=seed,
+        device="cpu",
+        **_constructor_kwargs(hyperparameters),
+    )
+    scratch.learn(steps)
+    out["scratch"] = robot_error(scratch, env(), seed=seed, starts=starts).as_dict()
+    if task.get("tuned_path"):
+        tuned.save(task["tuned_path"])
+    out["fine_tune_seconds"] = time.perf_counter() - started
+    return out
+
+
 def task_key(task: dict) -> str:
+    if task["kind"] == "finetune":
+        parts = [TRIALS_VERSION, "finetune", task["robot"], size_name(task["navigation_grid"])]
+        parts += [task["navigation_hash"], str(task["steps"]), str(task["seed"]), str(task.get("starts"))]
+        return "/".join(parts)
     parts = [
         TRIALS_VERSION,
         task["kind"],
         task["robot"],
+        task.get("controller", "mac"),
         task.get("coupling", "concurrent"),
         task["camera_algo"],
         size_name(task["camera_grid"]),
@@ -148,11 +206,18 @@ def parse_args(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="a smoke run: few sizes, angles and seeds")
     parser.add_argument("--robots", nargs="+", default=None, help="profiles to test (default: every shipped one)")
-    parser.add_argument("--seeds", type=int, default=None, help="noise seeds per start (default 5; quick 1)")
+    parser.add_argument("--seeds", type=int, default=None, help="camera-test seeds per bearing (default 5; quick 1)")
+    parser.add_argument(
+        "--mac-seeds", type=int, default=None, help="full-MAC-test seeds per orientation (default 1; quick 1)"
+    )
+    parser.add_argument(
+        "--fine-tune-steps", type=int, default=None, help="RobotNavigation-v0 steps of fine-tuning (default 1000)"
+    )
     parser.add_argument("--results", default=str(ROOT / "results" / "robot_tests"), help="cache folder")
+    parser.add_argument("--units", default=None, help="unit cache folder (default: <results>/units)")
     parser.add_argument("--docs", default=str(ROOT / "docs"), help="where to write robot_tests.md and pictures")
     parser.add_argument("--workers", type=int, default=2, help="worker processes for the trials")
-    parser.add_argument("--max-steps", type=int, default=3000, help="tick limit of a full MAC run")
+    parser.add_argument("--max-steps", type=int, default=1500, help="tick limit of a full MAC run")
     return parser.parse_args(argv)
 
 
@@ -171,13 +236,15 @@ def main(argv=None) -> int:
     for name in robots:
         load_profile(name)  # an unknown name fails here, listing the known ones
     seeds = args.seeds or (1 if args.quick else 5)
+    mac_seeds = args.mac_seeds or 1
+    fine_tune_steps = args.fine_tune_steps or (12 if args.quick else 1000)
     results = Path(args.results)
-    units_dir = results / "units"
+    units_dir = Path(args.units) if args.units else results / "units"
     if args.quick:
         camera_sizes, navigation_sizes, mac_cameras = ((5, 5),), ((9, 7),), ((5, 5),)
         camera_angles, orientations = (-120, 0, 90), (0,)
-        camera_steps, navigation_steps = 20_000, 30_000
-        args.max_steps = min(args.max_steps, 400)
+        camera_steps, navigation_steps = 5_000, 20_000
+        args.max_steps = min(args.max_steps, 300)
     else:
         camera_sizes, navigation_sizes, mac_cameras = CAMERA_SIZES, NAVIGATION_SIZES, ((5, 5), (20, 20))
         camera_angles, orientations = CAMERA_ANGLES, MAC_ORIENTATIONS
@@ -194,6 +261,7 @@ def main(argv=None) -> int:
             units[role, grid] = (str(path), file_hash(path))
 
     # 2. the trials
+    compare_grid = FINE_TUNE_GRID
     tasks = []
     for robot in robots:
         for grid in camera_sizes:
@@ -214,7 +282,7 @@ def main(argv=None) -> int:
         for camera_grid in mac_cameras:
             for navigation_grid in navigation_sizes:
                 for angle in orientations:
-                    for seed in range(seeds):
+                    for seed in range(mac_seeds):
                         tasks.append(
                             dict(
                                 kind="mac",
@@ -231,6 +299,40 @@ def main(argv=None) -> int:
                                 and navigation_grid == navigation_sizes[len(navigation_sizes) // 2],
                             )
                         )
+        # threshold coupling and the hand-coded baseline, beside concurrent coupling (the MAC test's own runs)
+        for controller, coupling in (("mac", "threshold"), ("baseline", "concurrent")):
+            for angle in orientations:
+                for seed in range(mac_seeds):
+                    tasks.append(
+                        dict(
+                            kind="mac",
+                            controller=controller,
+                            coupling=coupling,
+                            robot=robot,
+                            angle=angle,
+                            seed=seed,
+                            camera_algo="foster_ac",
+                            camera_grid=mac_cameras[-1],
+                            navigation_algo="foster_ac",
+                            navigation_grid=compare_grid,
+                            max_steps=args.max_steps,
+                        )
+                    )
+        if robot in FINE_TUNE_ROBOTS[: 1 if args.quick else None] and fine_tune_steps > 0:
+            tasks.append(
+                dict(
+                    kind="finetune",
+                    robot=robot,
+                    seed=0,
+                    steps=fine_tune_steps,
+                    camera_algo="foster_ac",
+                    camera_grid=mac_cameras[-1],
+                    navigation_algo="foster_ac",
+                    navigation_grid=FINE_TUNE_GRID,
+                    starts=[(0.0, 1.0), (45.0, 1.0)] if args.quick else None,
+                    **(dict(max_moves=5, max_episode_steps=6) if args.quick else {}),
+                )
+            )
     for task in tasks:
         for role in ("camera", "navigation"):
             task[f"{role}_path"], task[f"{role}_hash"] = units[role, tuple(task[f"{role}_grid"])]
@@ -282,9 +384,12 @@ def run_all(tasks, workers):
         for task in tasks:
             yield run_trial(task)
         return
-    # Group by robot and units so that each worker loads each unit once.
+    # The fine-tuning tasks (the longest) first, then the rest as workers free up.
+    tasks = sorted(tasks, key=lambda t: t["kind"] != "finetune")
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        yield from pool.map(run_trial, tasks, chunksize=max(1, len(tasks) // (workers * 8)))
+        futures = [pool.submit(run_trial, task) for task in tasks]
+        for future in as_completed(futures):
+            yield future.result()
 
 
 def _mean(values) -> float:
@@ -319,6 +424,8 @@ def write_report(
         lines.append(f"| {role} | {size_name(grid)} | `{Path(path).name}` | `{digest}` |")
     by = defaultdict(list)
     for row in rows:
+        if row["kind"] == "finetune" or row.get("controller", "mac") != "mac" or row.get("coupling") == "threshold":
+            continue
         by[row["kind"], row["robot"], tuple(row["camera_grid"]), tuple(row["navigation_grid"]), row["angle"]].append(
             row
         )
@@ -426,7 +533,7 @@ def write_report(
         for n in navigation_sizes:
             cells, floor = [], math.nan
             for c in mac_cameras:
-                trials = [r for a in {r["angle"] for r in rows} for r in by["mac", robot, c, n, a]]
+                trials = [r for a in {r.get("angle") for r in rows} for r in by["mac", robot, c, n, a]]
                 floor = _mean(r["floor_cm"] for r in trials)
                 final = _mean(r["final_distance_cm"] for r in trials)
                 excess = _mean(r["final_distance_cm"] - r["floor_cm"] for r in trials)
@@ -446,6 +553,8 @@ def write_report(
                 + (f"{paper[0]} / {paper[1]}" if paper else "-")
                 + " |"
             )
+    lines += comparison_section(rows, robots, summary)
+    lines += fine_tuning_section(rows, summary)
     lines += ["", "## Pictures", ""]
     for robot in robots:
         lines.append(f"![{robot} trajectories](robot_tests_trajectories_{robot}.png)")
@@ -455,6 +564,111 @@ def write_report(
     docs.mkdir(parents=True, exist_ok=True)
     (docs / ("robot_tests_quick.md" if args.quick else "robot_tests.md")).write_text(text)
     return {"text": text, "summary": "\n".join(summary)}
+
+
+def _stats(trials) -> dict:
+    return {
+        "reached": f"{sum(r['status'] == 'reached' for r in trials)}/{len(trials)}",
+        "final": _mean(r["final_distance_cm"] for r in trials),
+        "excess": _mean(r["final_distance_cm"] - r["floor_cm"] for r in trials),
+        "ticks": _mean(r["ticks"] for r in trials),
+        "lost": _mean(r["lost_events"] for r in trials),
+        "worst": max((r["final_distance_cm"] for r in trials), default=math.nan),
+    }
+
+
+def comparison_section(rows, robots, summary) -> list[str]:
+    """Concurrent vs threshold coupling, and the hand-coded baseline, on the same starts."""
+    grid = FINE_TUNE_GRID
+    lines = [
+        "",
+        "## (c) Coupling and the hand-coded baseline",
+        "",
+        f"The same starts as (b), navigation unit {size_name(grid)}: the MAC with concurrent coupling (both units "
+        "every tick, the paper's choice), with threshold coupling (the navigation unit acts only while the landmark "
+        "is within one camera node of the goal node), and the hand-coded, robot-specific controller "
+        "(`sb3_mac.mac.baseline`: a proportional pan/tilt tracker slewing as far as the head can per tick, and a "
+        "bearing-driven base: turn while |pan| > 1.5 rotation steps, else forward), tuned per robot from its profile. "
+        "The baseline's floor is the robot's floor at its lowest tilt; lost: landmark-lost events per run.",
+    ]
+    for robot in robots:
+        lines += [
+            "",
+            f"### {robot}",
+            "",
+            "| controller | reached | final (cm) | excess over floor (cm) | worst final (cm) | ticks | lost events |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for label, match in (
+            (
+                "MAC, concurrent",
+                lambda r: r.get("controller", "mac") == "mac" and r.get("coupling", "concurrent") == "concurrent",
+            ),
+            ("MAC, threshold", lambda r: r.get("controller", "mac") == "mac" and r.get("coupling") == "threshold"),
+            ("hand-coded baseline", lambda r: r.get("controller") == "baseline"),
+        ):
+            trials = [
+                r
+                for r in rows
+                if r["kind"] == "mac"
+                and r["robot"] == robot
+                and tuple(r["navigation_grid"]) == grid
+                and (r.get("controller") == "baseline" or tuple(r["camera_grid"]) == _compare_camera(rows))
+                and match(r)
+            ]
+            st = _stats(trials)
+            lines.append(
+                f"| {label} | {st['reached']} | {_fmt(st['final'])} | {_fmt(st['excess'])} | {_fmt(st['worst'])} | "
+                f"{_fmt(st['ticks'], 0)} | {_fmt(st['lost'])} |"
+            )
+            summary.append(
+                f"{robot} {label}: reached {st['reached']}, final {_fmt(st['final'])} cm, excess {_fmt(st['excess'])}, "
+                f"ticks {_fmt(st['ticks'], 0)}, lost {_fmt(st['lost'])}"
+            )
+    return lines
+
+
+def _compare_camera(rows):
+    return next(
+        tuple(r["camera_grid"]) for r in rows if r.get("controller") == "baseline" or r.get("coupling") == "threshold"
+    )
+
+
+def fine_tuning_section(rows, summary) -> list[str]:
+    tuned = [r for r in rows if r["kind"] == "finetune"]
+    if not tuned:
+        return []
+    lines = [
+        "",
+        "## (d) Fine-tuning on the robot (RobotNavigation-v0)",
+        "",
+        "The paper's remedy for units that transfer imperfectly: further training on the robot. "
+        "`RobotNavigation-v0` has NavigationGrid-v0's spaces; one step repeats a base move until the navigation node "
+        "changes, the camera is kept centred by the proportional tracker, the reward is 1 at the goal minus 0.01 per "
+        "base move. Error: the paper's wrong moves per start state (a step is wrong when it does not bring the robot "
+        "closer to its goal: fewer rotations to face the landmark plus steps to the floor), greedy, over the env's "
+        "start states (bearings -90 ... 90 deg at 1.0 and 1.5 m). Backward: the fraction of steps that were "
+        "'backward' (the grid-trained units' habit: in Table 2 backward ties with rotation). Seeded.",
+        "",
+        "| robot | navigation unit | steps on the robot | Error | reached | backward | final distance (cm) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in tuned:
+        for label, key, steps in (
+            ("grid-trained (transfer)", "before", 0),
+            ("grid-trained, fine-tuned", "after", r["steps"]),
+            ("from scratch on the robot", "scratch", r["steps"]),
+        ):
+            e = r[key]
+            lines.append(
+                f"| {r['robot']} | {size_name(r['navigation_grid'])} {label} | {steps} | {_fmt(e['error'])} | "
+                f"{e['success_rate']:.0%} | {e['backward_fraction']:.0%} | {_fmt(e['mean_final_distance_cm'])} |"
+            )
+            summary.append(
+                f"{r['robot']} fine-tuning {label}: Error {_fmt(e['error'])}, reached {e['success_rate']:.0%}, "
+                f"backward {e['backward_fraction']:.0%}, final {_fmt(e['mean_final_distance_cm'])} cm"
+            )
+    return lines
 
 
 class _FrameKeeper:

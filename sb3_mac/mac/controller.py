@@ -196,11 +196,24 @@ class MACController:
             return math.nan
         return float(floor(self.mappings(robot.profile)[1].goal_tilt_boundary_deg))
 
-    def _camera_action(self, mapping: CameraMapping, detection: Detection) -> int | None:
+    @staticmethod
+    def _greedy(unit: Any, mapping) -> Any:
+        """The unit's greedy action per node, asked once per node (a run's units do not change)."""
+        memo: dict[tuple[int, int], int] = {}
+
+        def action(node: tuple[int, int]) -> int:
+            if node not in memo:
+                memo[node] = act(unit, mapping.observation(node))
+            return memo[node]
+
+        return action
+
+    @staticmethod
+    def _camera_action(camera_policy, mapping: CameraMapping, detection: Detection) -> int | None:
         node = mapping.node(detection.x_px, detection.y_px)
         if node == mapping.goal:
             return None  # no "stay" action: hold the camera at its goal
-        return act(self.camera_model, mapping.observation(node))
+        return camera_policy(node)
 
     # --------------------------------------------------------------- the tests
     def align_camera(self, robot, max_steps: int | None = None) -> AlignRecord:
@@ -212,6 +225,7 @@ class MACController:
         check_robot(robot)
         limit = self._limit(max_steps)
         camera_map, _ = self.mappings(robot.profile)
+        camera_policy = self._greedy(self.camera_model, camera_map)
         recognizer = LandmarkRecognizer.from_profile(robot.profile)
         predictor = LossPredictor(robot.profile)
         trajectory = Trajectory()
@@ -221,7 +235,7 @@ class MACController:
         if not detection.visible:
             status = "not_found"
         while detection.visible:
-            action = self._camera_action(camera_map, detection)
+            action = self._camera_action(camera_policy, camera_map, detection)
             if action is None:
                 status = "aligned"
                 break
@@ -254,6 +268,8 @@ class MACController:
         check_robot(robot)
         limit = self._limit(max_steps)
         camera_map, navigation_map = self.mappings(robot.profile)
+        camera_policy = self._greedy(self.camera_model, camera_map)
+        navigation_policy = self._greedy(self.navigation_model, navigation_map)
         recognizer = LandmarkRecognizer.from_profile(robot.profile)
         predictor = LossPredictor(robot.profile)
         record = MACRecord("step_limit", 0, math.nan, self.floor_cm(robot), Trajectory())
@@ -291,11 +307,11 @@ class MACController:
                 break
             if record.ticks >= limit:
                 break
-            camera_action = self._camera_action(camera_map, detection)
+            camera_action = self._camera_action(camera_policy, camera_map, detection)
             base_action = None
             near = max(abs(camera_node[0] - camera_map.goal[0]), abs(camera_node[1] - camera_map.goal[1]))
             if self.coupling == "concurrent" or near <= self.threshold_nodes:
-                base_action = act(self.navigation_model, navigation_map.observation(navigation_map.node(pan, tilt)))
+                base_action = navigation_policy(navigation_map.node(pan, tilt))
             camera_vetoed, base_vetoed = predictor.loses(detection, camera_action, base_action, tilt)
             executed_camera = executed_base = None
             if camera_action is not None:

@@ -13,18 +13,19 @@ of the profile ``platform`` (``"peoplebot"``, ``"aibo"``, ``"minibot"`` or a YAM
   veto predicts would lose the landmark is not executed (``info["landmark_lost"]``), as in
   CameraGrid-v0; one that loses it all the same is undone.
 - ``RobotNavigation-v0``: the state is the head's pan/tilt, mapped onto the navigation unit's
-  grid; one step repeats the action's base move until the node changes (at most ``max_moves``
-  moves), as in NavigationGrid-v0, where every move changes the node by one. That is what the
-  controller does at run time too: a greedy unit picks the same move while its node stays.
-  Without it a move rarely changes the node, and the critic cannot tell a move that leads to a
-  better node from one that leads to a worse. Between moves the camera is kept centred by the
-  :class:`~sb3_mac.mac.tracking.ProportionalTracker` (a fixed rule, not a camera unit, so
-  the navigation unit's env does not change while a camera unit learns; NavigationGrid-v0
-  likewise assumes the camera keeps the landmark centred). Reward 1 and the end when the
-  pan/tilt maps into the goal node or when the base refuses to drive into the landmark (the
-  controller's "reached"). A move the veto predicts would lose the landmark is not executed;
-  a landmark lost all the same is searched for (:func:`~sb3_mac.mac.search.search`), and
-  the episode is truncated if the search fails.
+  grid; reward 1 at the goal minus ``move_cost`` per base move; one step repeats the action's
+  base move until the node changes (at most ``max_moves`` moves), as in NavigationGrid-v0, where
+  every move changes the node by one. That is what the controller does at run time too: a greedy
+  unit picks the same move while its node stays. Without it a move rarely changes the node, and
+  the critic cannot tell a move that leads to a better node from one that leads to a worse.
+  Between moves the camera is kept centred by the
+  :class:`~sb3_mac.mac.tracking.ProportionalTracker` (a fixed rule, not a camera unit, so the
+  navigation unit's env does not change while a camera unit learns; NavigationGrid-v0 likewise
+  assumes the camera keeps the landmark centred). The episode ends when the pan/tilt maps into
+  the goal node or when the base refuses to drive into the landmark (the controller's
+  "reached"). A move the veto predicts would lose the landmark is not executed; a landmark lost
+  all the same is searched for (:func:`~sb3_mac.mac.search.search`), and the episode is
+  truncated if the search fails.
 
 Both give ``info["goal_distance"]``, the robot's analogue of the grid's Manhattan distance (the
 fewest moves to the goal): the camera: the pixels outside the goal band over one step's image
@@ -242,6 +243,8 @@ class RobotNavigationEnv(_RobotGridEnv):
     :param grid: the navigation unit's grid.
     :param camera_grid: the camera mapping's grid, whose goal node counts as "centred".
     :param max_moves: the most base moves one step repeats its action for.
+    :param move_cost: subtracted from the reward per base move: the robot's time, which the grid's one
+        move per node does not need (0 gives the grid's reward, 1 at the goal only).
     :param max_episode_steps: truncation limit (steps, not moves); default the grid env's ``4 * (nx + ny)``.
     :param render_mode: ``None`` or ``"rgb_array"``.
 
@@ -256,7 +259,8 @@ class RobotNavigationEnv(_RobotGridEnv):
         platform: Any = "peoplebot",
         grid=(21, 21),
         camera_grid=(20, 20),
-        max_moves: int = 40,
+        max_moves: int = 20,
+        move_cost: float = 0.01,
         max_episode_steps=None,
         render_mode=None,
     ):
@@ -264,6 +268,9 @@ class RobotNavigationEnv(_RobotGridEnv):
         if max_moves < 1:
             raise ValueError(f"max_moves must be a positive number of base moves, got {max_moves}")
         self.max_moves = int(max_moves)
+        if not 0.0 <= move_cost < 1.0:
+            raise ValueError(f"move_cost must be in [0, 1) (the goal's reward is 1), got {move_cost}")
+        self.move_cost = float(move_cost)
         self.mapping = NavigationMapping.from_profile(self.profile, self.grid)
         self.camera_mapping = CameraMapping.from_profile(self.profile, camera_grid)
         self.tracker = ProportionalTracker(self.profile, self.camera_mapping)
@@ -355,7 +362,7 @@ class RobotNavigationEnv(_RobotGridEnv):
         )
         terminated = found and (contact or (info["node"] == self.goal and centred))
         truncated = not terminated and (not found or self._elapsed >= self.max_episode_steps)
-        return obs, float(terminated), terminated, truncated, info
+        return obs, float(terminated) - self.move_cost * moves, terminated, truncated, info
 
 
 @dataclass(frozen=True)
@@ -381,7 +388,7 @@ class RobotErrorResult:
         return asdict(self)
 
 
-def robot_error(model: Any, env: _RobotGridEnv, seed: int = 0) -> RobotErrorResult:
+def robot_error(model: Any, env: _RobotGridEnv, seed: int = 0, starts=None) -> RobotErrorResult:
     """Run the greedy policy once from each of ``env.start_states()`` and count the paper's wrong moves.
 
     A move is wrong when ``info["goal_distance"]`` does not decrease and the episode does not end at
@@ -390,13 +397,16 @@ def robot_error(model: Any, env: _RobotGridEnv, seed: int = 0) -> RobotErrorResu
     :param model: anything with SB3's ``predict``.
     :param env: a :class:`RobotCameraEnv` or :class:`RobotNavigationEnv` (unwrapped, or wrapped: it is unwrapped).
     :param seed: the seed of the first episode (episode ``k`` uses ``seed + k``).
+    :param starts: the start states; default ``env.start_states()``.
     """
     env = getattr(env, "unwrapped", env)
     if not isinstance(env, _RobotGridEnv):
         raise ValueError(f"robot_error needs a RobotCamera-v0 or RobotNavigation-v0 env, got {env!r}")
     wrong = moves = backward = reached = 0
     finals = []
-    starts = env.start_states()
+    starts = env.start_states() if starts is None else list(starts)
+    if not starts:
+        raise ValueError("robot_error needs at least one start state")
     for k, start in enumerate(starts):
         obs, info = env.reset(seed=seed + k, options={"start": start})
         while True:

@@ -60,14 +60,21 @@ class ProportionalTracker:
                     pan = -int(math.copysign(1, detection.x_px - (self.width - 1) / 2))
                 else:
                     tilt = -int(math.copysign(1, detection.y_px - (self.height - 1) / 2))
-            moved = False
-            for count, positive, negative in ((pan, PAN_LEFT, PAN_RIGHT), (tilt, TILT_UP, TILT_DOWN)):
-                for _ in range(abs(count)):
-                    commanded += 1
-                    if not robot.command_pan_tilt(positive if count > 0 else negative):
-                        break
-                    moved = True
+            count, moved = self.command(robot, pan, tilt)
+            commanded += count
             if not moved:
                 break
             detection = self.recognizer.detect(robot.read_image())
         return detection, commanded
+
+    @staticmethod
+    def command(robot, pan_steps: int, tilt_steps: int) -> tuple[int, bool]:
+        """Command signed pan and tilt steps (positive: left, up); return (commanded, whether any moved)."""
+        commanded, moved = 0, False
+        for count, positive, negative in ((pan_steps, PAN_LEFT, PAN_RIGHT), (tilt_steps, TILT_UP, TILT_DOWN)):
+            for _ in range(abs(count)):
+                commanded += 1
+                if not robot.command_pan_tilt(positive if count > 0 else negative):
+                    break
+                moved = True
+        return commanded, moved
