@@ -218,6 +218,9 @@ def parse_args(argv=None):
     parser.add_argument("--docs", default=str(ROOT / "docs"), help="where to write robot_tests.md and pictures")
     parser.add_argument("--workers", type=int, default=2, help="worker processes for the trials")
     parser.add_argument("--max-steps", type=int, default=1500, help="tick limit of a full MAC run")
+    parser.add_argument(
+        "--time-limit", type=float, default=None, help="start no trial after this many seconds; report what is done"
+    )
     return parser.parse_args(argv)
 
 
@@ -342,12 +345,16 @@ def main(argv=None) -> int:
         open(results / "trials.jsonl", "a") as log,
         tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc="robot trials") as bar,
     ):
-        for result in run_all(todo, args.workers):
+        deadline = math.inf if args.time_limit is None else t0 + args.time_limit
+        for result in run_all(todo, args.workers, deadline):
             done[task_key(result)] = result
             log.write(json.dumps(result) + "\n")
             log.flush()
             bar.update()
-    rows = [done[task_key(t)] for t in tasks]
+    rows = [done[task_key(t)] for t in tasks if task_key(t) in done]
+    missing = len(tasks) - len(rows)
+    if missing:
+        print(f"time limit: {missing} of {len(tasks)} trials not run; the report covers the rest (run again to resume)")
 
     # 3. the report
     floors = {}
@@ -379,17 +386,24 @@ def load_trials(path: Path) -> dict:
     return done
 
 
-def run_all(tasks, workers):
+def run_all(tasks, workers, deadline=math.inf):
+    """Run the trials (the fine-tuning ones, the longest, first); start none after ``deadline``."""
+    tasks = sorted(tasks, key=lambda t: t["kind"] != "finetune")
     if workers <= 1 or len(tasks) < 8:
         for task in tasks:
+            if time.perf_counter() > deadline:
+                return
             yield run_trial(task)
         return
-    # The fine-tuning tasks (the longest) first, then the rest as workers free up.
-    tasks = sorted(tasks, key=lambda t: t["kind"] != "finetune")
     with ProcessPoolExecutor(max_workers=workers) as pool:
         futures = [pool.submit(run_trial, task) for task in tasks]
         for future in as_completed(futures):
+            if future.cancelled():
+                continue
             yield future.result()
+            if time.perf_counter() > deadline:
+                for rest in futures:
+                    rest.cancel()  # the ones not started; those running finish and are kept
 
 
 def _mean(values) -> float:
@@ -553,7 +567,7 @@ def write_report(
                 + (f"{paper[0]} / {paper[1]}" if paper else "-")
                 + " |"
             )
-    lines += comparison_section(rows, robots, summary)
+    lines += comparison_section(rows, robots, summary, mac_cameras[-1])
     lines += fine_tuning_section(rows, summary)
     lines += ["", "## Pictures", ""]
     for robot in robots:
@@ -577,7 +591,7 @@ def _stats(trials) -> dict:
     }
 
 
-def comparison_section(rows, robots, summary) -> list[str]:
+def comparison_section(rows, robots, summary, camera_grid) -> list[str]:
     """Concurrent vs threshold coupling, and the hand-coded baseline, on the same starts."""
     grid = FINE_TUNE_GRID
     lines = [
@@ -613,7 +627,7 @@ def comparison_section(rows, robots, summary) -> list[str]:
                 if r["kind"] == "mac"
                 and r["robot"] == robot
                 and tuple(r["navigation_grid"]) == grid
-                and (r.get("controller") == "baseline" or tuple(r["camera_grid"]) == _compare_camera(rows))
+                and (r.get("controller") == "baseline" or tuple(r["camera_grid"]) == tuple(camera_grid))
                 and match(r)
             ]
             st = _stats(trials)

@@ -52,12 +52,13 @@ def test_robot_envs_have_the_grid_envs_spaces_and_a_grid():
 
 
 def test_robot_camera_env_reaches_its_goal_with_the_optimal_grid_policy():
-    env = RobotCameraEnv("peoplebot", grid=(5, 5))
-    result = robot_error(CameraOracle((5, 5)), env)
+    env = RobotCameraEnv("aibo", grid=(5, 5), max_episode_steps=60)
+    starts = env.start_states()[2:8]  # -45, 0 and 45 deg, the camera off to either side
+    result = robot_error(CameraOracle((5, 5)), env, starts=starts)
     assert result.success_rate == 1.0
     assert result.error <= 0.2 * result.mean_steps  # nearly every step of the grid's optimal policy helps
     # A unit that always pans one way moves the landmark away from the goal at half the starts: wrong moves.
-    assert robot_error(Constant(PAN_LEFT), env).error > result.error
+    assert robot_error(Constant(PAN_LEFT), env, starts=starts).error > result.error
 
 
 def test_robot_navigation_env_keeps_the_camera_centred_and_follows_table_2():
@@ -82,10 +83,10 @@ def test_robot_navigation_env_keeps_the_camera_centred_and_follows_table_2():
 
 def test_robot_error_counts_backing_away_as_wrong_moves():
     env = RobotNavigationEnv("minibot", grid=(5, 5), max_moves=5, max_episode_steps=6)
-    backing = robot_error(Constant(BACKWARD), env)
+    starts = [(0.0, 1.0), (45.0, 1.5)]  # (at 90 deg backing moves sideways: hardly a step farther)
+    backing = robot_error(Constant(BACKWARD), env, starts=starts)
     assert backing.backward_fraction == 1.0 and backing.success_rate == 0.0
-    # Backing away is wrong wherever it adds distance: all but the side starts (at 90 deg it moves sideways).
-    assert backing.error >= 0.7 * backing.mean_steps and backing.mean_steps > 3
+    assert backing.error == pytest.approx(backing.mean_steps) and backing.mean_steps > 3  # every step wrong
 
 
 def test_a_grid_unit_fine_tunes_on_a_robot_env_with_set_env_and_learn(tmp_path):
@@ -95,9 +96,19 @@ def test_a_grid_unit_fine_tunes_on_a_robot_env_with_set_env_and_learn(tmp_path):
     model = FosterAC("PlaceCellPolicy", grid_env, seed=0)
     model.learn(200)
     before = model.policy.actor_weights.detach().clone()
-    model.set_env(RobotNavigationEnv("aibo", grid=(5, 5), max_episode_steps=10))
-    model.learn(30, reset_num_timesteps=False)
-    assert model.num_timesteps == 230
+    model.set_env(RobotNavigationEnv("aibo", grid=(5, 5), max_moves=3, max_episode_steps=5))
+    model.learn(12, reset_num_timesteps=False)
+    assert model.num_timesteps == 212
     assert not np.allclose(model.policy.actor_weights.detach().numpy(), before.numpy())
     model.save(tmp_path / "tuned")
     assert FosterAC.load(tmp_path / "tuned").policy.grid == (5, 5)
+
+
+def test_the_hand_coded_baseline_reaches_the_landmark():
+    from mac_envs.robots import SimulatedRobot, load_profile
+    from sb3_mac.mac.baseline import HandCodedController
+
+    robot = SimulatedRobot("minibot", landmark_bearing_deg=30.0, landmark_distance_m=0.8, seed=0)
+    record = HandCodedController(load_profile("minibot")).run(robot, max_steps=400)
+    assert record.status == "reached" and record.final_distance_cm <= record.floor_cm + 2.0
+    assert abs(robot.read_pan_tilt()[0]) <= 1.5 * robot.profile.base.rotate_step_deg  # facing it

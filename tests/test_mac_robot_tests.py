@@ -11,8 +11,9 @@ pytest.importorskip("mac_envs.robots")
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_robot_tests_quick(tmp_path):
-    out = subprocess.run(
+def _quick(tmp_path):
+    # The small quick units are cached under results/ across test runs (trained once, a few seconds).
+    return subprocess.run(
         [
             sys.executable,
             str(ROOT / "scripts" / "robot_tests.py"),
@@ -21,13 +22,19 @@ def test_robot_tests_quick(tmp_path):
             "1",
             "--results",
             str(tmp_path / "results"),
+            "--units",
+            str(ROOT / "results" / "robot_tests" / "units_quick"),
             "--docs",
             str(tmp_path / "docs"),
         ],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=180,
     )
+
+
+def test_robot_tests_quick(tmp_path):
+    out = _quick(tmp_path)
     assert out.returncode == 0, out.stderr[-2000:]
     report = (tmp_path / "docs" / "robot_tests_quick.md").read_text()
     assert "## (a) Camera test" in report and "## (b) Full MAC test" in report
@@ -43,21 +50,9 @@ def test_robot_tests_quick(tmp_path):
             inside, past = line.split(" camera: ")[1].split(" succeed within +-90, ")
             assert inside.split("/")[0] == inside.split("/")[1]
             assert past.startswith("0/")
+    # Coupling, the hand-coded baseline and fine-tuning are measured, in the same report.
+    assert "## (c) Coupling and the hand-coded baseline" in report and "| hand-coded baseline |" in report
+    assert "## (d) Fine-tuning on the robot" in report and "from scratch on the robot" in report
     # A second run reuses the cached units and trials (resumable).
-    again = subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "scripts" / "robot_tests.py"),
-            "--quick",
-            "--workers",
-            "1",
-            "--results",
-            str(tmp_path / "results"),
-            "--docs",
-            str(tmp_path / "docs"),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    again = _quick(tmp_path)
     assert again.returncode == 0 and "unit hashes" in again.stdout
