@@ -56,6 +56,9 @@ TRIALS_VERSION = "v2-band1.5"
 #: Fine-tuning (RobotNavigation-v0) and the coupling/baseline comparison: these robots, this navigation grid.
 FINE_TUNE_ROBOTS = ("aibo", "peoplebot")
 FINE_TUNE_GRID = (9, 7)
+#: PPO and DQN units (our zoo configs) in the same controller: camera 5x5, navigation FINE_TUNE_GRID.
+OTHER_ALGOS = ("ppo", "dqn")
+OTHER_CAMERA_GRID = (5, 5)
 
 
 def size_name(grid) -> str:
@@ -262,6 +265,11 @@ def main(argv=None) -> int:
         for grid in tqdm(sizes, desc=f"train {role} units", leave=False):
             _, path = train_unit("foster_ac", role, grid, units_dir, seed=0, n_timesteps=steps)
             units[role, grid] = (str(path), file_hash(path))
+    other_units = {}  # PPO and DQN (our zoo configs, shorter budgets), not in the quick set
+    for algo in () if args.quick else OTHER_ALGOS:
+        for role, grid, steps in (("camera", OTHER_CAMERA_GRID, 50_000), ("navigation", FINE_TUNE_GRID, 100_000)):
+            _, path = train_unit(algo, role, grid, units_dir, seed=0, n_timesteps=steps)
+            other_units[algo, role] = (str(path), file_hash(path))
 
     # 2. the trials
     compare_grid = FINE_TUNE_GRID
@@ -336,9 +344,29 @@ def main(argv=None) -> int:
                     **(dict(max_moves=5, max_episode_steps=6) if args.quick else {}),
                 )
             )
+        for algo in sorted({a for a, _ in other_units}):
+            for kind, angles in (("camera", [a for a in camera_angles if abs(a) <= 90]), ("mac", orientations)):
+                for angle in angles:
+                    tasks.append(
+                        dict(
+                            kind=kind,
+                            robot=robot,
+                            angle=angle,
+                            seed=0,
+                            camera_algo=algo,
+                            camera_grid=OTHER_CAMERA_GRID,
+                            navigation_algo=algo,
+                            navigation_grid=FINE_TUNE_GRID,
+                            max_steps=args.max_steps,
+                        )
+                    )
     for task in tasks:
         for role in ("camera", "navigation"):
-            task[f"{role}_path"], task[f"{role}_hash"] = units[role, tuple(task[f"{role}_grid"])]
+            algo = task[f"{role}_algo"]
+            key = (role, tuple(task[f"{role}_grid"])) if algo == "foster_ac" else (algo, role)
+            task[f"{role}_path"], task[f"{role}_hash"] = (units if algo == "foster_ac" else other_units)[key]
+    for (algo, role), value in other_units.items():  # listed with the FosterAC units in the report
+        units[f"{role} ({algo})", OTHER_CAMERA_GRID if role == "camera" else FINE_TUNE_GRID] = value
     done = load_trials(results / "trials.jsonl")
     todo = [t for t in tasks if task_key(t) not in done]
     with (
@@ -387,8 +415,11 @@ def load_trials(path: Path) -> dict:
 
 
 def run_all(tasks, workers, deadline=math.inf):
-    """Run the trials (the fine-tuning ones, the longest, first); start none after ``deadline``."""
-    tasks = sorted(tasks, key=lambda t: t["kind"] != "finetune")
+    """Run the trials, a first seed of every table first (so a time-limited run covers every table), the
+    fine-tuning after it; start none after ``deadline``."""
+    tasks = sorted(tasks, key=lambda t: (t["seed"] > 0, t["kind"] == "finetune"))
+    if time.perf_counter() > deadline:
+        return
     if workers <= 1 or len(tasks) < 8:
         for task in tasks:
             if time.perf_counter() > deadline:
@@ -411,6 +442,10 @@ def _mean(values) -> float:
     return float(np.mean(values)) if values else math.nan
 
 
+def _yes(condition) -> str:
+    return "yes" if condition else "no"
+
+
 def _fmt(value, digits=1) -> str:
     return "-" if value is None or (isinstance(value, float) and math.isnan(value)) else f"{value:.{digits}f}"
 
@@ -419,6 +454,7 @@ def write_report(
     args, robots, rows, units, floors, camera_sizes, navigation_sizes, mac_cameras, camera_angles, seeds
 ) -> dict:
     from mac_envs.robots import load_profile
+    from sb3_mac.mac.mappings import GOAL_BAND_STEPS
 
     lines = [
         "# The paper's robot tests on the simulated robots",
@@ -428,6 +464,14 @@ def write_report(
         + "`; do not edit.",
         "Units trained only on the grid envs (FosterAC, our zoo configs) drive every robot with no retraining.",
         "Orientations and landmark bearings are in this project's convention: positive = left.",
+        "",
+        "The camera mapping (`sb3_mac.mac.mappings.CameraMapping`): the camera unit's goal node is a band "
+        f"{GOAL_BAND_STEPS} pan/tilt steps' image shift wide around the image centre, on each axis; the other nodes "
+        "share the rest of the image equally, on either side, so the mapping is monotone and the goal node "
+        "straddles the centre on every grid, odd or even. The band is wider than one step, so a camera stepping "
+        "towards the centre always lands in it, and narrow, so the pixel error at which a unit stops is set by "
+        "the step's image shift, not by the grid. The navigation mapping cuts the pan and tilt ranges into equal "
+        "cells, the goal column centred on pan 0 and the goal row the lowest tilts.",
         "",
         "## The units (the same files on every robot)",
         "",
@@ -439,6 +483,8 @@ def write_report(
     by = defaultdict(list)
     for row in rows:
         if row["kind"] == "finetune" or row.get("controller", "mac") != "mac" or row.get("coupling") == "threshold":
+            continue
+        if row["camera_algo"] != "foster_ac":
             continue
         by[row["kind"], row["robot"], tuple(row["camera_grid"]), tuple(row["navigation_grid"]), row["angle"]].append(
             row
@@ -486,9 +532,21 @@ def write_report(
             + " |"
         )
         lines.append("| pixel floor (px) | " + " | ".join(_fmt(floors[robot, g]) for g in camera_sizes) + " |")
+        s_error = {g: _mean(r["pixel_error"] for r in succ[g]) for g in camera_sizes}
         if robot in PAPER_S_ERROR:
             lines.append(
                 "| paper's S. error | " + " | ".join(_fmt(PAPER_S_ERROR[robot][g]) for g in camera_sizes) + " |"
+            )
+            lines.append(
+                "| S. error <= paper's | "
+                + " | ".join(_yes(s_error[g] <= PAPER_S_ERROR[robot][g]) for g in camera_sizes)
+                + " |"
+            )
+        else:
+            lines.append(
+                "| S. error within 1 px of the floor | "
+                + " | ".join(_yes(abs(s_error[g] - floors[robot, g]) <= 1.0) for g in camera_sizes)
+                + " |"
             )
         lines += [
             "",
@@ -569,6 +627,7 @@ def write_report(
             )
     lines += comparison_section(rows, robots, summary, mac_cameras[-1])
     lines += fine_tuning_section(rows, summary)
+    lines += other_learners_section(rows, robots, summary)
     lines += ["", "## Pictures", ""]
     for robot in robots:
         lines.append(f"![{robot} trajectories](robot_tests_trajectories_{robot}.png)")
@@ -626,6 +685,7 @@ def comparison_section(rows, robots, summary, camera_grid) -> list[str]:
                 for r in rows
                 if r["kind"] == "mac"
                 and r["robot"] == robot
+                and r["navigation_algo"] == "foster_ac"
                 and tuple(r["navigation_grid"]) == grid
                 and (r.get("controller") == "baseline" or tuple(r["camera_grid"]) == tuple(camera_grid))
                 and match(r)
@@ -681,6 +741,39 @@ def fine_tuning_section(rows, summary) -> list[str]:
             summary.append(
                 f"{r['robot']} fine-tuning {label}: Error {_fmt(e['error'])}, reached {e['success_rate']:.0%}, "
                 f"backward {e['backward_fraction']:.0%}, final {_fmt(e['mean_final_distance_cm'])} cm"
+            )
+    return lines
+
+
+def other_learners_section(rows, robots, summary) -> list[str]:
+    others = [r for r in rows if r["kind"] != "finetune" and r["camera_algo"] != "foster_ac"]
+    if not others:
+        return []
+    lines = [
+        "",
+        "## (e) PPO and DQN units in the same controller",
+        "",
+        f"Units trained on the grid envs with our zoo configs (shorter budgets: camera {size_name(OTHER_CAMERA_GRID)} "
+        f"50,000 steps, navigation {size_name(FINE_TUNE_GRID)} 100,000), one seed, camera test at -90 ... 90 deg and "
+        "the full MAC test from the orientations of (b). FosterAC's figures for the same grids are in (a)-(c).",
+        "",
+        "| robot | units | camera: aligned | S. error (px) | MAC: reached | final (cm) | excess (cm) | ticks | lost |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for robot in robots:
+        for algo in sorted({r["camera_algo"] for r in others}):
+            camera = [r for r in others if r["robot"] == robot and r["camera_algo"] == algo and r["kind"] == "camera"]
+            mac = [r for r in others if r["robot"] == robot and r["camera_algo"] == algo and r["kind"] == "mac"]
+            st = _stats(mac)
+            ok = [r for r in camera if r["success"]]
+            s_err = _mean(r["pixel_error"] for r in ok)
+            lines.append(
+                f"| {robot} | {algo} | {len(ok)}/{len(camera)} | {_fmt(s_err)} | {st['reached']} | {_fmt(st['final'])} "
+                f"| {_fmt(st['excess'])} | {_fmt(st['ticks'], 0)} | {_fmt(st['lost'])} |"
+            )
+            summary.append(
+                f"{robot} {algo} units: camera {len(ok)}/{len(camera)} S. error {_fmt(s_err)}; MAC reached "
+                f"{st['reached']}, final {_fmt(st['final'])} cm, excess {_fmt(st['excess'])}"
             )
     return lines
 
