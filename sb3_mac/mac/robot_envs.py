@@ -132,6 +132,8 @@ class _RobotGridEnv(gym.Env[np.ndarray, np.int64]):
         raise NotImplementedError
 
     def _check_action(self, action: Any) -> int:
+        if self.robot is None:
+            raise RuntimeError("call reset() before step()")
         value = int(np.asarray(action).reshape(-1)[0]) if np.size(action) == 1 else -1
         if not 0 <= value <= 3:
             raise ValueError(f"action must be one of 0, 1, 2, 3 ({self.role} actions), got {action!r}")
@@ -217,8 +219,6 @@ class RobotCameraEnv(_RobotGridEnv):
         return self._observe(False)
 
     def step(self, action: Any):
-        if self.robot is None:
-            raise RuntimeError("call reset() before step()")
         action = self._check_action(action)
         lost = self.predictor.loses(self._detection, action, None, self.robot.read_pan_tilt()[1])[0]
         if not lost and self.robot.command_pan_tilt(action):
@@ -338,8 +338,6 @@ class RobotNavigationEnv(_RobotGridEnv):
         return self._observe(False)
 
     def step(self, action: Any):
-        if self.robot is None:
-            raise RuntimeError("call reset() before step()")
         action = self._check_action(action)
         start_node = self.mapping.node(*self.robot.read_pan_tilt())
         lost = contact = False
