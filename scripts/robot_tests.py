@@ -175,15 +175,36 @@ def fine_tune(task: dict) -> dict:
     )
     scratch.learn(steps)
     out["scratch"] = robot_error(scratch, env(), seed=seed, starts=starts).as_dict()
-    if task.get("tuned_path"):
-        tuned.save(task["tuned_path"])
+    # The fine-tuned navigation unit back in the controller, from the MAC test's orientations (greedy, seeded).
+    from mac_envs.robots import SimulatedRobot
+    from sb3_mac.mac import MACController
+
+    camera = _model(task["camera_path"], task["camera_algo"], task["camera_grid"])
+    out["mac"] = {}
+    for name, unit in (("before", grid_unit), ("after", tuned)):
+        controller = MACController(camera, unit, navigation_grid=grid)
+        records = []
+        for angle in task.get("orientations", MAC_ORIENTATIONS):
+            record = controller.run(
+                SimulatedRobot(task["robot"], landmark_bearing_deg=angle, seed=seed), task["max_steps"]
+            )
+            records.append(
+                {
+                    "status": record.status,
+                    "final_distance_cm": record.final_distance_cm,
+                    "floor_cm": record.floor_cm,
+                    "ticks": record.ticks,
+                    "lost_events": record.lost_events,
+                }
+            )
+        out["mac"][name] = records
     out["fine_tune_seconds"] = time.perf_counter() - started
     return out
 
 
 def task_key(task: dict) -> str:
     if task["kind"] == "finetune":
-        parts = [TRIALS_VERSION, "finetune", task["robot"], size_name(task["navigation_grid"])]
+        parts = [TRIALS_VERSION, "finetune-mac", task["robot"], size_name(task["navigation_grid"])]
         parts += [task["navigation_hash"], str(task["steps"]), str(task["seed"]), str(task.get("starts"))]
         return "/".join(parts)
     parts = [
@@ -217,6 +238,9 @@ def parse_args(argv=None):
         "--fine-tune-steps", type=int, default=None, help="RobotNavigation-v0 steps of fine-tuning (default 1000)"
     )
     parser.add_argument("--results", default=str(ROOT / "results" / "robot_tests"), help="cache folder")
+    parser.add_argument(
+        "--other-algos", nargs="*", default=list(OTHER_ALGOS), help="PPO/DQN units in the controller (default: both)"
+    )
     parser.add_argument("--units", default=None, help="unit cache folder (default: <results>/units)")
     parser.add_argument("--docs", default=str(ROOT / "docs"), help="where to write robot_tests.md and pictures")
     parser.add_argument("--workers", type=int, default=2, help="worker processes for the trials")
@@ -266,7 +290,7 @@ def main(argv=None) -> int:
             _, path = train_unit("foster_ac", role, grid, units_dir, seed=0, n_timesteps=steps)
             units[role, grid] = (str(path), file_hash(path))
     other_units = {}  # PPO and DQN (our zoo configs, shorter budgets), not in the quick set
-    for algo in () if args.quick else OTHER_ALGOS:
+    for algo in () if args.quick else args.other_algos:
         for role, grid, steps in (("camera", OTHER_CAMERA_GRID, 50_000), ("navigation", FINE_TUNE_GRID, 100_000)):
             _, path = train_unit(algo, role, grid, units_dir, seed=0, n_timesteps=steps)
             other_units[algo, role] = (str(path), file_hash(path))
@@ -341,6 +365,8 @@ def main(argv=None) -> int:
                     navigation_algo="foster_ac",
                     navigation_grid=FINE_TUNE_GRID,
                     starts=[(0.0, 1.0), (45.0, 1.0)] if args.quick else None,
+                    orientations=orientations,
+                    max_steps=args.max_steps,
                     **(dict(max_moves=5, max_episode_steps=6) if args.quick else {}),
                 )
             )
@@ -741,6 +767,24 @@ def fine_tuning_section(rows, summary) -> list[str]:
             summary.append(
                 f"{r['robot']} fine-tuning {label}: Error {_fmt(e['error'])}, reached {e['success_rate']:.0%}, "
                 f"backward {e['backward_fraction']:.0%}, final {_fmt(e['mean_final_distance_cm'])} cm"
+            )
+    lines += [
+        "",
+        "The same navigation units in the MAC controller (camera unit as in (c)), from the orientations of (b):",
+        "",
+        "| robot | navigation unit | reached | final (cm) | excess over floor (cm) | worst final (cm) | ticks | lost |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in tuned:
+        for label, key in (("grid-trained", "before"), (f"fine-tuned ({r['steps']} steps)", "after")):
+            st = _stats(r.get("mac", {}).get(key, []))
+            lines.append(
+                f"| {r['robot']} | {size_name(r['navigation_grid'])} {label} | {st['reached']} | {_fmt(st['final'])} | "
+                f"{_fmt(st['excess'])} | {_fmt(st['worst'])} | {_fmt(st['ticks'], 0)} | {_fmt(st['lost'])} |"
+            )
+            summary.append(
+                f"{r['robot']} MAC with the {label} navigation unit: reached {st['reached']}, final "
+                f"{_fmt(st['final'])} cm, worst {_fmt(st['worst'])} cm"
             )
     return lines
 
