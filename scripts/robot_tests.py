@@ -419,7 +419,16 @@ def main(argv=None) -> int:
             shift = (profile.camera.pixels_per_pan_step, profile.camera.pixels_per_tilt_step)
             floors[robot, grid] = pixel_floor(mapping, shift)
     report = write_report(
-        args, robots, rows, units, floors, camera_sizes, navigation_sizes, mac_cameras, camera_angles, seeds
+        args,
+        robots,
+        rows,
+        units,
+        floors,
+        camera_sizes,
+        navigation_sizes,
+        mac_cameras,
+        camera_angles,
+        (seeds, mac_seeds),
     )
     pictures(args, robots, rows, units, mac_cameras, navigation_sizes)
     print(report["summary"])
@@ -477,10 +486,12 @@ def _fmt(value, digits=1) -> str:
 
 
 def write_report(
-    args, robots, rows, units, floors, camera_sizes, navigation_sizes, mac_cameras, camera_angles, seeds
+    args, robots, rows, units, floors, camera_sizes, navigation_sizes, mac_cameras, camera_angles, all_seeds
 ) -> dict:
     from mac_envs.robots import load_profile
     from sb3_mac.mac.mappings import GOAL_BAND_STEPS
+
+    seeds, mac_seeds = all_seeds
 
     lines = [
         "# The paper's robot tests on the simulated robots",
@@ -613,10 +624,12 @@ def write_report(
         "",
         "Start with the landmark at bearing "
         + ", ".join(str(a) for a in sorted({r["angle"] for r in rows if r["kind"] == "mac"}))
-        + f" deg, {seeds} seed(s) each. Final distance: the robot's front to the landmark's near surface (cm), "
+        + f" deg, {mac_seeds} seed(s) each (reached: runs that ended 'reached' / runs). "
+        "Final distance: the robot's front to the landmark's near surface (cm), "
         "mean over the trials. Floor: the robot's geometric floor for that navigation grid (the distance at "
         "which the centred landmark first maps into the goal node, bounded below by collision and occlusion). "
-        "Excess = final - floor.",
+        "Excess = final - floor; negative when the run went on past the floor (the camera unit must also centre "
+        f"the landmark in its narrow goal band). Tick limit {args.max_steps}.",
     ]
     for robot in robots:
         lines += [
