@@ -860,12 +860,12 @@ def pictures(args, robots, rows, units, mac_cameras, navigation_sizes) -> None:
     for robot in robots:
         kept = [r for r in rows if r["kind"] == "mac" and r["robot"] == robot and r.get("poses")]
         runs = [(f"{r['angle']} deg", _PosesRecord(r)) for r in sorted(kept, key=lambda r: r["angle"])]
-        landmark = tuple(kept[0]["landmark_xy"]) if kept else None
+        landmark = (math.hypot(*kept[0]["landmark_xy"]), 0.0) if kept else None
         grid = size_name(kept[0]["navigation_grid"]) if kept else "?"
         plot_trajectories(
             runs,
             docs / f"robot_tests_trajectories_{robot}{suffix}.png",
-            f"{robot}: MAC runs (camera {size_name(mac_cameras[-1])}, navigation {grid})",
+            f"{robot}: camera {size_name(mac_cameras[-1])}, navigation {grid}\n(each run rotated by its start bearing)",
             landmark,
         )
     # One run's camera frames, with the detected centre marked.
@@ -899,8 +899,12 @@ class _PosesRecord:
     def __init__(self, row):
         from sb3_mac.mac import Trajectory
 
+        # Rotated by the start bearing, so that every run's landmark is at the same point, straight ahead.
         self.status = row["status"]
-        self.trajectory = Trajectory(poses=[tuple(p) for p in row["poses"]])
+        c, s = math.cos(math.radians(-row["angle"])), math.sin(math.radians(-row["angle"]))
+        self.trajectory = Trajectory(
+            poses=[(c * x - s * y, s * x + c * y, h - row["angle"]) for x, y, h in row["poses"]]
+        )
 
 
 if __name__ == "__main__":
