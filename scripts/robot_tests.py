@@ -202,6 +202,21 @@ def fine_tune(task: dict) -> dict:
     return out
 
 
+def trial(kind, robot, angle, seed, camera_grid, navigation_grid, algo="foster_ac", **extra) -> dict:
+    """One camera-test or MAC-test trial (both units of ``algo``)."""
+    return dict(
+        kind=kind,
+        robot=robot,
+        angle=angle,
+        seed=seed,
+        camera_algo=algo,
+        camera_grid=camera_grid,
+        navigation_algo=algo,
+        navigation_grid=navigation_grid,
+        **extra,
+    )
+
+
 def task_key(task: dict) -> str:
     if task["kind"] == "finetune":
         parts = [TRIALS_VERSION, "finetune-mac", task["robot"], size_name(task["navigation_grid"])]
@@ -302,36 +317,25 @@ def main(argv=None) -> int:
         for grid in camera_sizes:
             for angle in camera_angles:
                 for seed in range(seeds):
-                    tasks.append(
-                        dict(
-                            kind="camera",
-                            robot=robot,
-                            angle=angle,
-                            seed=seed,
-                            camera_algo="foster_ac",
-                            camera_grid=grid,
-                            navigation_algo="foster_ac",
-                            navigation_grid=navigation_sizes[0],
-                        )
-                    )
+                    tasks.append(trial("camera", robot, angle, seed, grid, navigation_sizes[0]))
         for camera_grid in mac_cameras:
             for navigation_grid in navigation_sizes:
                 for angle in orientations:
                     for seed in range(mac_seeds):
+                        keep = (
+                            camera_grid == mac_cameras[-1]
+                            and navigation_grid == navigation_sizes[len(navigation_sizes) // 2]
+                        )
                         tasks.append(
-                            dict(
-                                kind="mac",
-                                robot=robot,
-                                angle=angle,
-                                seed=seed,
-                                camera_algo="foster_ac",
-                                camera_grid=camera_grid,
-                                navigation_algo="foster_ac",
-                                navigation_grid=navigation_grid,
+                            trial(
+                                "mac",
+                                robot,
+                                angle,
+                                seed,
+                                camera_grid,
+                                navigation_grid,
                                 max_steps=args.max_steps,
-                                keep_poses=seed == 0
-                                and camera_grid == mac_cameras[-1]
-                                and navigation_grid == navigation_sizes[len(navigation_sizes) // 2],
+                                keep_poses=seed == 0 and keep,
                             )
                         )
         # threshold coupling and the hand-coded baseline, beside concurrent coupling (the MAC test's own runs)
@@ -339,18 +343,16 @@ def main(argv=None) -> int:
             for angle in orientations:
                 for seed in range(mac_seeds):
                     tasks.append(
-                        dict(
-                            kind="mac",
+                        trial(
+                            "mac",
+                            robot,
+                            angle,
+                            seed,
+                            mac_cameras[-1],
+                            compare_grid,
+                            max_steps=args.max_steps,
                             controller=controller,
                             coupling=coupling,
-                            robot=robot,
-                            angle=angle,
-                            seed=seed,
-                            camera_algo="foster_ac",
-                            camera_grid=mac_cameras[-1],
-                            navigation_algo="foster_ac",
-                            navigation_grid=compare_grid,
-                            max_steps=args.max_steps,
                         )
                     )
         if robot in FINE_TUNE_ROBOTS[: 1 if args.quick else None] and fine_tune_steps > 0:
@@ -374,17 +376,7 @@ def main(argv=None) -> int:
             for kind, angles in (("camera", [a for a in camera_angles if abs(a) <= 90]), ("mac", orientations)):
                 for angle in angles:
                     tasks.append(
-                        dict(
-                            kind=kind,
-                            robot=robot,
-                            angle=angle,
-                            seed=0,
-                            camera_algo=algo,
-                            camera_grid=OTHER_CAMERA_GRID,
-                            navigation_algo=algo,
-                            navigation_grid=FINE_TUNE_GRID,
-                            max_steps=args.max_steps,
-                        )
+                        trial(kind, robot, angle, 0, OTHER_CAMERA_GRID, FINE_TUNE_GRID, algo, max_steps=args.max_steps)
                     )
     for task in tasks:
         for role in ("camera", "navigation"):
