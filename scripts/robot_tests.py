@@ -161,8 +161,8 @@ def fine_tune(task: dict) -> dict:
     starts = task.get("starts")
     out["before"] = robot_error(grid_unit, env(), seed=seed, starts=starts).as_dict()
     tuned = cls.load(task["navigation_path"], device="cpu")
-    tuned.set_random_seed(seed)
     tuned.set_env(env())
+    tuned.set_random_seed(seed)  # after set_env: seeds the robot env too
     tuned.learn(steps, reset_num_timesteps=False)
     out["after"] = robot_error(tuned, env(), seed=seed, starts=starts).as_dict()
     hyperparameters = zoo_hyperparameters(task["navigation_algo"], "navigation")
@@ -219,7 +219,7 @@ def trial(kind, robot, angle, seed, camera_grid, navigation_grid, algo="foster_a
 
 def task_key(task: dict) -> str:
     if task["kind"] == "finetune":
-        parts = [TRIALS_VERSION, "finetune-mac", task["robot"], size_name(task["navigation_grid"])]
+        parts = [TRIALS_VERSION, "finetune-mac-seeded", task["robot"], size_name(task["navigation_grid"])]
         parts += [task["navigation_hash"], str(task["steps"]), str(task["seed"]), str(task.get("starts"))]
         return "/".join(parts)
     parts = [
