@@ -393,7 +393,8 @@ def main(argv=None) -> int:
     ):
         deadline = math.inf if args.time_limit is None else t0 + args.time_limit
         for result in run_all(todo, args.workers, deadline):
-            done[task_key(result)] = result
+            result["key"] = task_key(result)  # the key of the code that ran it (see load_trials)
+            done[result["key"]] = result
             log.write(json.dumps(result) + "\n")
             log.flush()
             bar.update()
@@ -437,7 +438,7 @@ def load_trials(path: Path) -> dict:
                 row = json.loads(line)
             except json.JSONDecodeError:  # a line cut by an interruption
                 continue
-            done[task_key(row)] = row
+            done[row.get("key") or task_key(row)] = row
     return done
 
 
