@@ -1,0 +1,183 @@
+"""The two mappings of the MAC layer: the only platform-specific numbers the controller reads.
+
+- :class:`CameraMapping`: the landmark's centre pixel -> the camera unit's grid node
+  (CameraGrid-v0's ``(x, y)``: x to the right, y down the image, goal ``(nx // 2, ny // 2)``).
+- :class:`NavigationMapping`: the camera's ``(pan, tilt)`` -> the navigation unit's grid node
+  (NavigationGrid-v0's ``(p, t)``: ``p = 0`` panned fully left, ``t = 0`` tilted fully up,
+  goal ``(nx // 2, ny - 1)``: straight ahead at the lowest tilt).
+
+Both scale to any grid size, so a unit trained on one grid drives any robot, and both give
+the observation the grid envs give for that node (``node / (n - 1)``), so a unit sees
+exactly the inputs it was trained on.
+
+Centring. On an even grid (10x10, 20x20) a naive cut would start the goal node ``n // 2`` at
+the centre line, leaving the centred landmark on the edge of two nodes. Here the goal node
+always straddles the reference value: the camera's goal node is a narrow band around the image
+centre (see :class:`CameraMapping`); the navigation grid's columns are equal cells with the goal
+column centred on pan 0 (the two edge columns half a cell narrower and wider on even grids).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mac_envs import check_grid
+
+Node = tuple[int, int]
+
+
+def _cell_index(value: float, reference: float, cell: float, n: int) -> int:
+    """The cell of ``value`` on an axis of ``n`` cells of width ``cell``, cell ``n // 2`` centred on ``reference``."""
+    index = math.floor((value - reference) / cell + n // 2 + 0.5)
+    return min(max(index, 0), n - 1)
+
+
+def grid_observation(node: Node, grid: Node) -> np.ndarray:
+    """A node's observation as the grid envs give it: ``(x / (nx - 1), y / (ny - 1))``, float32."""
+    return np.array([node[0] / (grid[0] - 1), node[1] / (grid[1] - 1)], dtype=np.float32)
+
+
+#: The camera goal node's width in pan/tilt steps' image shift (see :class:`CameraMapping`).
+GOAL_BAND_STEPS = 1.5
+
+
+def _band_index(u: float, size: float, half_band: float, n: int) -> int:
+    """The node of coordinate ``u`` on an axis of ``size``: node ``n // 2`` is ``[c - half_band, c + half_band]``
+    around the centre ``c = size / 2``, the ``n // 2`` nodes below and ``n - 1 - n // 2`` above share the rest
+    of the axis equally (monotone; clamped to ``0 .. n - 1`` off the axis)."""
+    goal, centre = n // 2, size / 2
+    offset = u - centre
+    if abs(offset) <= half_band:
+        return goal
+    if offset < 0:
+        width = (centre - half_band) / goal
+        return min(max(math.floor(u / width), 0), goal - 1)
+    width = (size - centre - half_band) / (n - 1 - goal)
+    return min(max(goal + 1 + math.floor((offset - half_band) / width), goal + 1), n - 1)
+
+
+@dataclass(frozen=True)
+class CameraMapping:
+    """Pixels -> the camera unit's grid.
+
+    The goal node ``(nx // 2, ny // 2)`` is a narrow band around the image centre,
+    ``goal_band_px`` wide on each axis; the other nodes share the rest of the image equally on
+    either side, so the mapping is monotone and the goal node straddles the centre on any grid,
+    odd or even. :meth:`from_profile` makes the band :data:`GOAL_BAND_STEPS` (1.5) pan/tilt
+    steps' image shift wide: wider than one step, so a camera stepping towards the centre
+    always lands in it without oscillating, and no wider, so the pixel error at which the unit
+    stops is set by the step, not by the grid (a uniform cut would make the goal node of a 5x5
+    unit a fifth of the image). The grid's size only sets how many camera moves a node spans
+    (the paper's remark on 640x480 images on a 16x12 net).
+
+    :param image_size: ``(width, height)`` in pixels.
+    :param grid: the camera unit's ``(nx, ny)``.
+    :param goal_band_px: the goal node's ``(width, height)`` in pixels; default the uniform cut's
+        cell (``image_size / grid``).
+    """
+
+    image_size: tuple[int, int]
+    grid: Node
+    goal_band_px: tuple[float, float] | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "grid", check_grid(self.grid))
+        width, height = self.image_size
+        if width < 1 or height < 1:
+            raise ValueError(f"image_size must be two positive pixel counts (width, height), got {self.image_size}")
+        band = self.goal_band_px
+        if band is None:
+            band = (width / self.grid[0], height / self.grid[1])
+        band = tuple(float(v) for v in band)
+        if len(band) != 2 or not all(0 < b for b in band) or band[0] >= width or band[1] >= height:
+            raise ValueError(
+                f"goal_band_px must be a positive (width, height) smaller than the image {self.image_size}, "
+                f"got {self.goal_band_px}"
+            )
+        object.__setattr__(self, "goal_band_px", band)
+
+    @classmethod
+    def from_profile(cls, profile, grid: Node) -> CameraMapping:
+        """The mapping for a robot: the goal band :data:`GOAL_BAND_STEPS` steps' image shift wide."""
+        camera = profile.camera
+        band = (GOAL_BAND_STEPS * camera.pixels_per_pan_step, GOAL_BAND_STEPS * camera.pixels_per_tilt_step)
+        return cls(tuple(int(v) for v in camera.image_size), grid, band)
+
+    @property
+    def goal(self) -> Node:
+        return self.grid[0] // 2, self.grid[1] // 2
+
+    def node(self, x_px: float, y_px: float) -> Node:
+        """The node holding pixel ``(x_px, y_px)`` (pixel index units: column, row; its centre is ``+ 0.5``)."""
+        (width, height), (bw, bh) = self.image_size, self.goal_band_px
+        return (
+            _band_index(x_px + 0.5, width, bw / 2, self.grid[0]),
+            _band_index(y_px + 0.5, height, bh / 2, self.grid[1]),
+        )
+
+    def observation(self, node: Node) -> np.ndarray:
+        return grid_observation(node, self.grid)
+
+    def goal_region_px(self) -> tuple[float, float, float, float]:
+        """The goal node's region ``(left, top, right, bottom)`` in continuous pixel coordinates."""
+        (width, height), (bw, bh) = self.image_size, self.goal_band_px
+        return width / 2 - bw / 2, height / 2 - bh / 2, width / 2 + bw / 2, height / 2 + bh / 2
+
+
+@dataclass(frozen=True)
+class NavigationMapping:
+    """Pan/tilt angles -> the navigation unit's grid.
+
+    :param pan_range_deg: ``(min, max)`` pan (positive left); pan 0 (straight ahead) is the centre column.
+    :param tilt_range_deg: ``(min, max)`` tilt (positive up); row ``0`` is the top of the range,
+        row ``ny - 1`` (the goal row) the bottom.
+    :param grid: the navigation unit's ``(nx, ny)``.
+    """
+
+    pan_range_deg: tuple[float, float]
+    tilt_range_deg: tuple[float, float]
+    grid: Node
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "grid", check_grid(self.grid))
+        for name, (low, high) in (("pan_range_deg", self.pan_range_deg), ("tilt_range_deg", self.tilt_range_deg)):
+            if not low < high:
+                raise ValueError(f"{name} must be (min, max) with min < max, got {(low, high)}")
+
+    @classmethod
+    def from_profile(cls, profile, grid: Node) -> NavigationMapping:
+        camera = profile.camera
+        return cls(tuple(camera.pan_range_deg), tuple(camera.tilt_range_deg), grid)
+
+    @property
+    def goal(self) -> Node:
+        return self.grid[0] // 2, self.grid[1] - 1
+
+    @property
+    def cell_deg(self) -> tuple[float, float]:
+        """One node's extent ``(pan, tilt)`` in degrees."""
+        (p0, p1), (t0, t1) = self.pan_range_deg, self.tilt_range_deg
+        return (p1 - p0) / self.grid[0], (t1 - t0) / self.grid[1]
+
+    def node(self, pan_deg: float, tilt_deg: float) -> Node:
+        pan_cell, tilt_cell = self.cell_deg
+        nx, ny = self.grid
+        p = _cell_index(-pan_deg, 0.0, pan_cell, nx)  # index grows to the right (negative pan)
+        t = min(max(math.floor((self.tilt_range_deg[1] - tilt_deg) / tilt_cell), 0), ny - 1)
+        return p, t
+
+    def continuous_node(self, pan_deg: float, tilt_deg: float) -> tuple[float, float]:
+        """The angles in node units, unrounded (centre of the goal column at pan 0; row ``t`` spans [t, t+1))."""
+        pan_cell, tilt_cell = self.cell_deg
+        return -pan_deg / pan_cell + self.grid[0] // 2, (self.tilt_range_deg[1] - tilt_deg) / tilt_cell
+
+    @property
+    def goal_tilt_boundary_deg(self) -> float:
+        """The tilt below which the camera's orientation maps into the goal row (the row's upper edge)."""
+        return self.tilt_range_deg[0] + self.cell_deg[1]
+
+    def observation(self, node: Node) -> np.ndarray:
+        return grid_observation(node, self.grid)

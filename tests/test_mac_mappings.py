@@ -1,0 +1,114 @@
+"""The MAC layer's mappings and recognition (sb3_mac.mac.mappings / recognition)."""
+
+import numpy as np
+import pytest
+
+from mac_envs import CameraGridEnv, NavigationGridEnv
+from sb3_mac.mac import CameraMapping, LandmarkRecognizer, NavigationMapping
+from sb3_mac.mac.floors import pixel_floor
+from sb3_mac.mac.mappings import GOAL_BAND_STEPS
+
+
+@pytest.mark.parametrize("grid", [(3, 3), (5, 5), (9, 7), (10, 10), (20, 20), (33, 25)])
+@pytest.mark.parametrize("size,band", [((460, 350), (10.2, 10.2)), ((172, 143), (3.7, 4.0))])
+def test_camera_mapping_is_monotone_and_its_goal_band_straddles_the_centre(grid, size, band):
+    mapping = CameraMapping(size, grid, band)
+    for axis in (0, 1):
+        coords = np.linspace(-5, size[axis] + 5, 4 * size[axis])
+        nodes = [mapping.node(*((u, 0) if axis == 0 else (0, u)))[axis] for u in coords]
+        assert np.all(np.diff(nodes) >= 0) and nodes[0] == 0 and nodes[-1] == grid[axis] - 1
+        assert set(nodes) == set(range(grid[axis]))  # every node has pixels
+        goal_px = coords[np.asarray(nodes) == grid[axis] // 2] + 0.5
+        centre = size[axis] / 2
+        # the goal node is the band, centred on the image centre, whatever the grid
+        assert goal_px.min() < centre < goal_px.max()
+        assert goal_px.max() - goal_px.min() == pytest.approx(band[axis], abs=2 * size[axis] / len(coords))
+        assert abs((goal_px.max() + goal_px.min()) / 2 - centre) < 2 * size[axis] / len(coords)
+    cx, cy = (size[0] - 1) / 2, (size[1] - 1) / 2
+    assert mapping.node(cx, cy) == mapping.goal == (grid[0] // 2, grid[1] // 2)
+    assert mapping.node(cx + 0.51 * band[0], cy)[0] == mapping.goal[0] + 1
+    assert mapping.node(cx - 0.51 * band[0], cy)[0] == mapping.goal[0] - 1
+
+
+def test_camera_mapping_from_a_profile_makes_the_goal_band_one_and_a_half_steps_wide():
+    from fake_robot import fake_profile
+
+    profile = fake_profile()
+    for grid in ((5, 5), (20, 20)):
+        left, top, right, bottom = CameraMapping.from_profile(profile, grid).goal_region_px()
+        assert right - left == pytest.approx(GOAL_BAND_STEPS * profile.camera.pixels_per_pan_step)
+        assert bottom - top == pytest.approx(GOAL_BAND_STEPS * profile.camera.pixels_per_tilt_step)
+    assert 1.0 < GOAL_BAND_STEPS <= 2.0  # wider than a step (always landable), narrow (a low pixel floor)
+
+
+def test_pixel_floor_follows_the_goal_band_not_the_grid():
+    shift = (6.8, 6.8)
+    narrow = [pixel_floor(CameraMapping((460, 350), g, (10.2, 10.2)), shift) for g in ((5, 5), (20, 20))]
+    assert narrow[0] == pytest.approx(narrow[1])
+    # A stepping camera stops inside [-b/2, b/2] on each axis, within one step of the band's edge.
+    assert 0.25 * 10.2 / 2 < narrow[0] < np.hypot(5.1, 5.1)
+    uniform = pixel_floor(CameraMapping((460, 350), (5, 5)), shift)  # goal node 92 x 70 px
+    assert uniform > 3 * narrow[0]
+
+
+def test_camera_mapping_scales_and_matches_the_grid_env_observation():
+    for grid in ((5, 5), (20, 20)):
+        env = CameraGridEnv(grid=grid)
+        for size in ((172, 143), (640, 480)):
+            mapping = CameraMapping(size, grid)
+            node = mapping.node(0.8 * size[0], 0.3 * size[1])
+            np.testing.assert_array_equal(mapping.observation(node), env.normalise(node))
+            assert mapping.node(size[0] - 1, size[1] - 1) == (grid[0] - 1, grid[1] - 1)
+
+
+def test_navigation_mapping_directions_follow_the_grid_env():
+    for grid in ((5, 5), (21, 21)):
+        env = NavigationGridEnv(grid=grid)
+        mapping = NavigationMapping((-100.0, 100.0), (-90.0, 30.0), grid)
+        assert mapping.goal == env.goal
+        assert mapping.node(0.0, -90.0) == env.goal  # straight ahead, lowest tilt
+        assert mapping.node(100.0, 30.0) == (0, 0)  # fully left (p = 0), fully up (t = 0)
+        assert mapping.node(-100.0, 0.0)[0] == grid[0] - 1
+        assert env.landmark_side(mapping.node(40.0, 0.0)) == "left"
+        assert env.landmark_side(mapping.node(-40.0, 0.0)) == "right"
+        assert mapping.node(0.0, mapping.goal_tilt_boundary_deg - 0.01)[1] == grid[1] - 1
+        assert mapping.node(0.0, mapping.goal_tilt_boundary_deg + 0.01)[1] == grid[1] - 2
+
+
+def test_mappings_reject_bad_input():
+    with pytest.raises(ValueError, match="grid"):
+        CameraMapping((100, 100), (2, 5))
+    with pytest.raises(ValueError, match="tilt_range_deg"):
+        NavigationMapping((-90, 90), (20, -60), (5, 5))
+
+
+def _image(w=120, h=90):
+    return np.full((h, w, 3), 80, dtype=np.uint8)
+
+
+def test_recognition_finds_the_centre_and_ignores_distractors():
+    image = _image()
+    image[20:31, 60:71] = (220, 20, 20)  # red landmark, centre (65, 25)
+    image[60:80, 5:30] = (20, 20, 220)  # blue distractor
+    image[2:4, 2:4] = (220, 20, 20)  # red speck: a smaller component
+    detection = LandmarkRecognizer((0, 150, 100), (10, 255, 255)).detect(image)
+    assert detection.visible and detection.area_px == 121
+    assert (detection.x_px, detection.y_px) == pytest.approx((65.0, 25.0))
+    assert detection.pixel_error == pytest.approx(np.hypot(65 - 59.5, 25 - 44.5))
+    assert detection.normalised == pytest.approx((65.5 / 120, 25.5 / 90))
+
+
+def test_recognition_not_visible_is_a_value_and_hue_wraps():
+    recognizer = LandmarkRecognizer((170, 150, 100), (10, 255, 255))  # red through hue 0
+    detection = recognizer.detect(_image())
+    assert not detection.visible and np.isnan(detection.pixel_error)
+    image = _image()
+    image[10:20, 10:20] = (230, 10, 60)  # hue ~ 172
+    assert recognizer.detect(image).visible
+
+
+def test_recognition_rejects_bad_input():
+    with pytest.raises(ValueError, match="hsv_low"):
+        LandmarkRecognizer((0, 300, 0), (10, 255, 255))
+    with pytest.raises(ValueError, match="uint8 RGB"):
+        LandmarkRecognizer((0, 150, 100), (10, 255, 255)).detect(np.zeros((10, 10), dtype=np.uint8))
