@@ -142,7 +142,7 @@ def fine_tune(task: dict) -> dict:
     start states, for the grid unit, the grid unit fine-tuned for ``steps`` on the robot env, and a unit
     trained from scratch on the robot env for the same steps (seeded)."""
     from sb3_mac.mac.robot_envs import RobotNavigationEnv, robot_error
-    from sb3_mac.mac.training import _constructor_kwargs, algorithm, zoo_hyperparameters
+    from sb3_mac.mac.training import algorithm, constructor_kwargs, zoo_hyperparameters
 
     cls = algorithm(task["navigation_algo"])
     grid, steps, seed = tuple(task["navigation_grid"]), int(task["steps"]), int(task["seed"])
@@ -171,7 +171,7 @@ def fine_tune(task: dict) -> dict:
         env(),
         seed=seed,
         device="cpu",
-        **_constructor_kwargs(hyperparameters),
+        **constructor_kwargs(hyperparameters),
     )
     scratch.learn(steps)
     out["scratch"] = robot_error(scratch, env(), seed=seed, starts=starts).as_dict()
