@@ -40,9 +40,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from mac_envs.robots import SimulatedRobot, load_profile
     from sb3_mac.mac import MACController
-    from sb3_mac.mac.pictures import plot_trajectories
     from sb3_mac.mac.training import train_unit
     from sb3_mac.mac.units import file_hash
+    from sb3_mac.plotting import plot_trajectories
 
     profiles = [load_profile(name) for name in args.robots]  # an unknown name lists the known ones
     output = Path(args.output)

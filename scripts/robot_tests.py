@@ -846,7 +846,7 @@ class _FrameKeeper:
 def pictures(args, robots, rows, units, mac_cameras, navigation_sizes) -> None:
     from mac_envs.robots import SimulatedRobot, load_profile
     from sb3_mac.mac import LandmarkRecognizer
-    from sb3_mac.mac.pictures import frame_strip, plot_trajectories
+    from sb3_mac.plotting import frame_strip, plot_trajectories
 
     docs = Path(args.docs)
     suffix = "_quick" if args.quick else ""
