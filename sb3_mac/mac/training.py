@@ -18,17 +18,17 @@ ENV_IDS = {"camera": "CameraGrid-v0", "navigation": "NavigationGrid-v0"}
 
 
 def algorithm(algo: str):
-    """The model class of a zoo algorithm name (``foster_ac``, ``ppo``, ``dqn``, ``a2c``)."""
-    if algo == "foster_ac":
-        from sb3_mac.foster_ac import FosterAC
+    """The model class of a zoo algorithm name (``foster_ac``, ``ppo``, ``dqn``, ...): the zoo's own ``ALGOS``,
+    with FosterAC registered, the same table the runner trains with."""
+    from sb3_mac.zoo import register
 
-        return FosterAC
-    import stable_baselines3
+    register()
+    from rl_zoo3 import ALGOS
 
     try:
-        return {"ppo": stable_baselines3.PPO, "dqn": stable_baselines3.DQN, "a2c": stable_baselines3.A2C}[algo]
+        return ALGOS[algo]
     except KeyError:
-        raise ValueError(f"algo must be one of foster_ac, ppo, dqn, a2c; got {algo!r}") from None
+        raise ValueError(f"algo must be one of the zoo's algorithms {sorted(ALGOS)}; got {algo!r}") from None
 
 
 def zoo_hyperparameters(algo: str, role: str) -> dict[str, Any]:
