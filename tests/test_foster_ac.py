@@ -468,6 +468,25 @@ def test_four_envs_deterministic():
     assert np.array_equal(w1, w2) and np.array_equal(z1, z2)
 
 
+def test_roulette_uniforms_drawn_in_blocks_are_the_per_step_stream():
+    # learn() draws the wheel's uniforms in blocks; the numbers, and where the generator ends, must be those of
+    # one draw per step: learning in pieces of odd sizes gives the weights of one learn() of the same length.
+    def run(pieces):
+        env = make_vec_env("CameraGrid-v0", n_envs=4, seed=1, env_kwargs=dict(grid=(5, 5)))
+        model = FosterAC("PlaceCellPolicy", env, seed=7)
+        for n in pieces:
+            model.learn(n, reset_num_timesteps=False)
+        return weights(model), model._rng.random()
+
+    (w1, z1), next1 = run([1200])
+    (w2, z2), next2 = run([4, 1020, 176])
+    assert np.array_equal(w1, w2) and np.array_equal(z1, z2) and next1 == next2
+    per_step = np.random.default_rng(7)  # one draw of n_envs numbers per step, 300 steps
+    for _ in range(300):
+        per_step.random(4)
+    assert next1 == per_step.random()
+
+
 # ------------------------------------------------------------------- learning
 
 

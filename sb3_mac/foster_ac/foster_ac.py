@@ -13,7 +13,7 @@ import time
 import warnings
 import zipfile
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -24,7 +24,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Image, TensorBoardOutputFormat
 from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
-from stable_baselines3.common.utils import FloatSchedule, safe_mean
+from stable_baselines3.common.utils import ConstantSchedule, FloatSchedule, safe_mean
 from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_mac.foster_ac import winner_step
@@ -41,6 +41,9 @@ from sb3_mac.foster_ac.equations import (
 )
 from sb3_mac.foster_ac.policies import PlaceCellPolicy
 from sb3_mac.foster_ac.winner_step import STAT_ABS_TD_ERROR, STAT_CRITIC, STAT_ENTROPY, STAT_LOST, STAT_STEPS
+
+#: How many steps' roulette-wheel uniforms are drawn at once (one generator call instead of one per step).
+_UNIFORM_BLOCK = 256
 
 SelfFosterAC = TypeVar("SelfFosterAC", bound="FosterAC")
 
@@ -63,6 +66,12 @@ class LearnState:
     :param lost: a reused buffer: whether each env's action was not executed.
     :param none_truncated: ``(n_envs,)`` all False, for the steps where no episode was truncated.
     :param stats: the running sums since the last ``dump_logs`` (``winner_step.STAT_*``).
+    :param rates: ``(eta_c, eta_a)``, checked once, when both schedules are constant; None when either varies
+        (then every step evaluates and checks them).
+    :param total_timesteps: where this ``learn()`` stops, so that the roulette wheel's uniforms are drawn
+        in blocks that never reach past it.
+    :param uniforms: the current block of uniforms, ``(rows, n_envs)``; ``next_row`` is the next unused row.
+        A block is the same stream of numbers as one draw per step, so the block size changes no result.
     """
 
     winner: bool
@@ -75,6 +84,10 @@ class LearnState:
     lost: np.ndarray
     none_truncated: np.ndarray
     stats: np.ndarray
+    rates: tuple[float, float] | None = None
+    total_timesteps: int = 0
+    uniforms: np.ndarray = field(default_factory=lambda: np.empty((0, 0)))
+    next_row: int = 0
 
 
 class FosterAC(BaseAlgorithm):
@@ -318,7 +331,7 @@ class FosterAC(BaseAlgorithm):
         )
         callback.on_training_start(locals(), globals())
         assert self.env is not None and self._last_obs is not None
-        self._learn_state = self._new_learn_state(self._last_obs)
+        self._learn_state = self._new_learn_state(self._last_obs, total_timesteps)
         episodes_at_dump = self._episode_num
         callback.on_rollout_start()
         while self.num_timesteps < total_timesteps:
@@ -332,7 +345,7 @@ class FosterAC(BaseAlgorithm):
         callback.on_training_end()
         return self
 
-    def _new_learn_state(self, observations: np.ndarray) -> LearnState:
+    def _new_learn_state(self, observations: np.ndarray, total_timesteps: int = 0) -> LearnState:
         """The state of a new ``learn()``: views of the weights, ``f(p_t)`` of the current observations, buffers."""
         cells = self.policy.place_cells
         winner = cells.mode == "winner"
@@ -351,7 +364,14 @@ class FosterAC(BaseAlgorithm):
             lost=np.zeros(n_envs, dtype=bool),
             none_truncated=np.zeros(n_envs, dtype=bool),
             stats=previous.stats if previous is not None else np.zeros(5),
+            rates=self._learning_rates() if self._constant_rates() else None,
+            total_timesteps=total_timesteps,
         )
+
+    def _constant_rates(self) -> bool:
+        """Whether both learning-rate schedules are SB3 constants, so that one check holds for the whole ``learn()``."""
+        schedules = (self.critic_lr_schedule, self.lr_schedule)
+        return all(isinstance(s, FloatSchedule) and isinstance(s.value_schedule, ConstantSchedule) for s in schedules)
 
     def train_step(self, callback: BaseCallback) -> bool:
         """One step of Table 1 in every env: act, observe, update critic and actor, then ``callback.on_step()``.
@@ -361,7 +381,7 @@ class FosterAC(BaseAlgorithm):
         """
         state = self._learn_state
         assert self.env is not None and state is not None
-        rates = self._learning_rates()  # (eta_c, eta_a)
+        rates = state.rates or self._learning_rates()  # (eta_c, eta_a)
         actions = self._act(state)  # Eq. 5, Eq. 6 and the roulette wheel at p_t
 
         new_obs, rewards, dones, infos = self.env.step(actions)
@@ -393,7 +413,7 @@ class FosterAC(BaseAlgorithm):
 
     def _act(self, state: LearnState) -> np.ndarray:
         """Eq. 5, Eq. 6 and the roulette wheel at ``p_t``: each env's action, ``(n_envs,)`` int."""
-        uniforms = self._rng.random(len(state.activity))
+        uniforms = self._uniforms(state)
         if state.winner:
             actions = np.empty(len(uniforms), dtype=np.int64)
             winner_step.act(state.z, state.activity, state.beta, uniforms, actions, state.stats)
@@ -401,6 +421,19 @@ class FosterAC(BaseAlgorithm):
         probabilities = action_probabilities(actor_activations(state.z, state.activity), float(state.beta[0]))
         state.stats[STAT_ENTROPY] -= np.sum(probabilities * np.log(np.maximum(probabilities, 1e-300)))
         return sample_action(probabilities, uniforms)
+
+    def _uniforms(self, state: LearnState) -> np.ndarray:
+        """This step's roulette-wheel numbers, one per env, from blocks of the model's generator.
+
+        A block holds at most the steps left in this ``learn()``, so the generator ends where one
+        draw per step would leave it (unless a callback stops training early).
+        """
+        if state.next_row >= len(state.uniforms):
+            n_envs = len(state.activity)
+            steps_left = -(-(state.total_timesteps - self.num_timesteps) // n_envs)
+            state.uniforms, state.next_row = self._rng.random((min(_UNIFORM_BLOCK, max(steps_left, 1)), n_envs)), 0
+        state.next_row += 1
+        return state.uniforms[state.next_row - 1]
 
     def _update(
         self,
