@@ -52,13 +52,23 @@ PAPER_MAC = {
 }
 PAPER_SECONDS = 60.0
 #: Part of every cached trial's key: a trial run by older controller code is run again.
-TRIALS_VERSION = "v2-band1.5"
+TRIALS_VERSION = "v3-selection"
 #: Fine-tuning (RobotNavigation-v0) and the coupling/baseline comparison: these robots, this navigation grid.
 FINE_TUNE_ROBOTS = ("aibo", "peoplebot")
 FINE_TUNE_GRID = (9, 7)
-#: PPO and DQN units (our zoo configs) in the same controller: camera 5x5, navigation FINE_TUNE_GRID.
+#: PPO and DQN units (our zoo configs) in the same controller: camera 20x20, navigation 21x21.
 OTHER_ALGOS = ("ppo", "dqn")
-OTHER_CAMERA_GRID = (5, 5)
+OTHER_CAMERA_GRID = (20, 20)
+OTHER_NAVIGATION_GRID = (21, 21)
+#: The navigation unit's action selection in the full MAC test: greedy, and drawn from the unit's own policy
+#: (FosterAC: the paper's Eq. 6 roulette wheel), see MACController(navigation_deterministic=...).
+SELECTIONS = ("greedy", "sampled")
+#: FosterAC's units: the class defaults (the paper's settings: winner-take-all cells), trained on the grid
+#: until solved (checked every ``eval_freq`` steps) within ``budget`` steps; per role.
+FOSTER_AC_TRAINING = {
+    "camera": dict(budget=1_000_000, eval_freq=50_000, stop_when_solved=True),
+    "navigation": dict(budget=150_000, eval_freq=150_000, stop_when_solved=False),
+}
 
 
 def size_name(grid) -> str:
@@ -90,7 +100,20 @@ def _controller(task, coupling="concurrent"):
 
     camera = _model(task["camera_path"], task["camera_algo"], task["camera_grid"])
     navigation = _model(task["navigation_path"], task["navigation_algo"], task["navigation_grid"])
-    return MACController(camera, navigation, coupling=task.get("coupling", coupling))
+    return MACController(
+        camera,
+        navigation,
+        coupling=task.get("coupling", coupling),
+        navigation_deterministic=task.get("selection", "greedy") == "greedy",
+    )
+
+
+def _seed_draws(seed: int) -> None:
+    """Seed the generators a unit's drawn actions use (torch for FosterAC and PPO, numpy for DQN's epsilon)."""
+    import torch as th
+
+    th.manual_seed(seed)
+    np.random.seed(seed)  # noqa: NPY002 (SB3's DQN draws its epsilon from the legacy global generator)
 
 
 def run_trial(task: dict) -> dict:
@@ -119,6 +142,7 @@ def run_trial(task: dict) -> dict:
 
             record = HandCodedController(profile).run(robot, max_steps=task["max_steps"])
         else:
+            _seed_draws(task["seed"])
             record = _controller(task).run(robot, max_steps=task["max_steps"])
         result = {
             "status": record.status,
@@ -141,8 +165,9 @@ def fine_tune(task: dict) -> dict:
     """The paper's remedy, measured: the navigation unit's wrong-move Error on RobotNavigation-v0 over its
     start states, for the grid unit, the grid unit fine-tuned for ``steps`` on the robot env, and a unit
     trained from scratch on the robot env for the same steps (seeded)."""
+    from sb3_mac.experiments.runner import RunSpec
     from sb3_mac.mac.robot_envs import RobotNavigationEnv, robot_error
-    from sb3_mac.mac.training import algorithm, constructor_kwargs, zoo_hyperparameters
+    from sb3_mac.mac.training import ENV_IDS, algorithm
 
     cls = algorithm(task["navigation_algo"])
     grid, steps, seed = tuple(task["navigation_grid"]), int(task["steps"]), int(task["seed"])
@@ -165,14 +190,9 @@ def fine_tune(task: dict) -> dict:
     tuned.set_random_seed(seed)  # after set_env: seeds the robot env too
     tuned.learn(steps, reset_num_timesteps=False)
     out["after"] = robot_error(tuned, env(), seed=seed, starts=starts).as_dict()
-    hyperparameters = zoo_hyperparameters(task["navigation_algo"], "navigation")
-    scratch = cls(
-        hyperparameters.get("policy", "MlpPolicy"),
-        env(),
-        seed=seed,
-        device="cpu",
-        **constructor_kwargs(hyperparameters),
-    )
+    # The grid unit's own configuration (the class defaults), through the runner's one reading of configs.
+    policy = RunSpec(task["navigation_algo"], ENV_IDS["navigation"], seed, steps, config="defaults")
+    scratch = cls(policy.base_hyperparams()["policy"], env(), seed=seed, device="cpu")
     scratch.learn(steps)
     out["scratch"] = robot_error(scratch, env(), seed=seed, starts=starts).as_dict()
     # The fine-tuned navigation unit back in the controller, from the MAC test's orientations (greedy, seeded).
@@ -219,7 +239,7 @@ def trial(kind, robot, angle, seed, camera_grid, navigation_grid, algo="foster_a
 
 def task_key(task: dict) -> str:
     if task["kind"] == "finetune":
-        parts = [TRIALS_VERSION, "finetune-mac-seeded", task["robot"], size_name(task["navigation_grid"])]
+        parts = [TRIALS_VERSION, "finetune", task["robot"], size_name(task["navigation_grid"])]
         parts += [task["navigation_hash"], str(task["steps"]), str(task["seed"]), str(task.get("starts"))]
         return "/".join(parts)
     parts = [
@@ -228,6 +248,7 @@ def task_key(task: dict) -> str:
         task["robot"],
         task.get("controller", "mac"),
         task.get("coupling", "concurrent"),
+        task.get("selection", "greedy"),
         task["camera_algo"],
         size_name(task["camera_grid"]),
         task["camera_hash"],
@@ -272,8 +293,6 @@ def main(argv=None) -> int:
     from mac_envs.robots import known_profiles, load_profile
     from sb3_mac.mac import CameraMapping
     from sb3_mac.mac.floors import pixel_floor
-    from sb3_mac.mac.training import train_unit
-    from sb3_mac.mac.units import file_hash
 
     args = parse_args(argv)
     t0 = time.perf_counter()
@@ -288,27 +307,36 @@ def main(argv=None) -> int:
     if args.quick:
         camera_sizes, navigation_sizes, mac_cameras = ((5, 5),), ((9, 7),), ((5, 5),)
         camera_angles, orientations = (-120, 0, 90), (0,)
-        camera_steps, navigation_steps = 5_000, 20_000
+        training = {"camera": dict(budget=20_000, eval_freq=5_000, stop_when_solved=True)}
+        training["navigation"] = dict(budget=20_000, eval_freq=20_000, stop_when_solved=False)
         args.max_steps = min(args.max_steps, 300)
     else:
         camera_sizes, navigation_sizes, mac_cameras = CAMERA_SIZES, NAVIGATION_SIZES, ((5, 5), (20, 20))
         camera_angles, orientations = CAMERA_ANGLES, MAC_ORIENTATIONS
-        camera_steps = navigation_steps = None  # the zoo configs' n_timesteps
+        training = FOSTER_AC_TRAINING
 
-    # 1. the units (grid envs only), cached
-    units = {}
-    for role, sizes, steps in (
-        ("camera", camera_sizes, camera_steps),
-        ("navigation", navigation_sizes, navigation_steps),
-    ):
-        for grid in tqdm(sizes, desc=f"train {role} units", leave=False):
-            _, path = train_unit("foster_ac", role, grid, units_dir, seed=0, n_timesteps=steps)
-            units[role, grid] = (str(path), file_hash(path))
-    other_units = {}  # PPO and DQN (our zoo configs, shorter budgets), not in the quick set
+    # 1. the units (grid envs only), cached; FosterAC: class defaults until solved; PPO/DQN: our zoo configs
+    jobs = [("foster_ac", "camera", g, training["camera"], units_dir) for g in camera_sizes]
+    jobs += [("foster_ac", "navigation", g, training["navigation"], units_dir) for g in navigation_sizes]
     for algo in () if args.quick else args.other_algos:
-        for role, grid, steps in (("camera", OTHER_CAMERA_GRID, 50_000), ("navigation", FINE_TUNE_GRID, 100_000)):
-            _, path = train_unit(algo, role, grid, units_dir, seed=0, n_timesteps=steps)
-            other_units[algo, role] = (str(path), file_hash(path))
+        jobs += [(algo, role, g, None, units_dir) for role, g in (("camera", OTHER_CAMERA_GRID),)]
+        jobs += [(algo, "navigation", OTHER_NAVIGATION_GRID, None, units_dir)]
+    units, grid_errors = {}, {}
+    other_units = {}  # PPO and DQN, not in the quick set
+    for (algo, role, grid, _, _), (path, digest, error) in zip(
+        jobs, tqdm(map_jobs(train_job, jobs, args.workers), total=len(jobs), desc="train units", leave=False)
+    ):
+        backward = backward_share(path, algo, grid) if role == "navigation" else None
+        if algo == "foster_ac":
+            units[role, grid] = (path, digest)
+            grid_errors[role, grid] = (error, backward)
+        else:
+            other_units[algo, role] = (path, digest)
+            grid_errors[f"{role} ({algo})", grid] = (error, backward)
+        print(
+            f"{algo} {role} {size_name(grid)}: exhaustive grid error {error:.3f}"
+            + ("" if backward is None else f", greedy backward at {backward:.0%} of the off-centre nodes")
+        )
 
     # 2. the trials
     compare_grid = FINE_TUNE_GRID
@@ -318,26 +346,29 @@ def main(argv=None) -> int:
             for angle in camera_angles:
                 for seed in range(seeds):
                     tasks.append(trial("camera", robot, angle, seed, grid, navigation_sizes[0]))
-        for camera_grid in mac_cameras:
-            for navigation_grid in navigation_sizes:
-                for angle in orientations:
-                    for seed in range(mac_seeds):
-                        keep = (
-                            camera_grid == mac_cameras[-1]
-                            and navigation_grid == navigation_sizes[len(navigation_sizes) // 2]
-                        )
-                        tasks.append(
-                            trial(
-                                "mac",
-                                robot,
-                                angle,
-                                seed,
-                                camera_grid,
-                                navigation_grid,
-                                max_steps=args.max_steps,
-                                keep_poses=seed == 0 and keep,
+        for selection in SELECTIONS:
+            for camera_grid in mac_cameras:
+                for navigation_grid in navigation_sizes:
+                    for angle in orientations:
+                        for seed in range(mac_seeds):
+                            keep = (
+                                selection == SELECTIONS[0]
+                                and camera_grid == mac_cameras[-1]
+                                and navigation_grid == navigation_sizes[len(navigation_sizes) // 2]
                             )
-                        )
+                            tasks.append(
+                                trial(
+                                    "mac",
+                                    robot,
+                                    angle,
+                                    seed,
+                                    camera_grid,
+                                    navigation_grid,
+                                    max_steps=args.max_steps,
+                                    keep_poses=seed == 0 and keep,
+                                    selection=selection,
+                                )
+                            )
         # threshold coupling and the hand-coded baseline, beside concurrent coupling (the MAC test's own runs)
         for controller, coupling in (("mac", "threshold"), ("baseline", "concurrent")):
             for angle in orientations:
@@ -373,10 +404,22 @@ def main(argv=None) -> int:
                 )
             )
         for algo in sorted({a for a, _ in other_units}):
-            for kind, angles in (("camera", [a for a in camera_angles if abs(a) <= 90]), ("mac", orientations)):
-                for angle in angles:
+            for angle in [a for a in camera_angles if abs(a) <= 90]:
+                tasks.append(trial("camera", robot, angle, 0, OTHER_CAMERA_GRID, OTHER_NAVIGATION_GRID, algo))
+            for selection in SELECTIONS:
+                for angle in orientations:
                     tasks.append(
-                        trial(kind, robot, angle, 0, OTHER_CAMERA_GRID, FINE_TUNE_GRID, algo, max_steps=args.max_steps)
+                        trial(
+                            "mac",
+                            robot,
+                            angle,
+                            0,
+                            OTHER_CAMERA_GRID,
+                            OTHER_NAVIGATION_GRID,
+                            algo,
+                            max_steps=args.max_steps,
+                            selection=selection,
+                        )
                     )
     for task in tasks:
         for role in ("camera", "navigation"):
@@ -384,7 +427,7 @@ def main(argv=None) -> int:
             key = (role, tuple(task[f"{role}_grid"])) if algo == "foster_ac" else (algo, role)
             task[f"{role}_path"], task[f"{role}_hash"] = (units if algo == "foster_ac" else other_units)[key]
     for (algo, role), value in other_units.items():  # listed with the FosterAC units in the report
-        units[f"{role} ({algo})", OTHER_CAMERA_GRID if role == "camera" else FINE_TUNE_GRID] = value
+        units[f"{role} ({algo})", OTHER_CAMERA_GRID if role == "camera" else OTHER_NAVIGATION_GRID] = value
     done = load_trials(results / "trials.jsonl")
     todo = [t for t in tasks if task_key(t) not in done]
     with (
@@ -422,11 +465,59 @@ def main(argv=None) -> int:
         mac_cameras,
         camera_angles,
         (seeds, mac_seeds),
+        grid_errors,
     )
     pictures(args, robots, rows, units, mac_cameras, navigation_sizes)
     print(report["summary"])
     print(f"total {time.perf_counter() - t0:.1f} s")
     return 0
+
+
+def backward_share(path: str, algo: str, grid) -> float:
+    """The share of a navigation unit's off-centre nodes (landmark left or right) whose greedy move is
+    "backward", asked through ``predict`` (Table 2: there backward ties with the rotation towards the landmark)."""
+    from mac_envs.navigation_grid import BACKWARD
+    from sb3_mac.mac.mappings import grid_observation
+    from sb3_mac.mac.units import act
+
+    model = _model(path, algo, grid)
+    nodes = [(p, t) for p in range(grid[0]) for t in range(grid[1]) if p != grid[0] // 2]
+    return sum(act(model, grid_observation(node, grid)) == BACKWARD for node in nodes) / len(nodes)
+
+
+def train_job(job) -> tuple[str, str, float]:
+    """Train (or load from the cache) one unit on its grid env: ``(path, hash, exhaustive grid error)``.
+
+    FosterAC: the class defaults, ``spec`` = ``budget``/``eval_freq``/``stop_when_solved``; others: the zoo
+    config, its ``n_timesteps`` as the budget, checked ten times, stopped when solved."""
+    from sb3_mac.mac.training import train_unit, zoo_hyperparameters
+    from sb3_mac.mac.units import file_hash
+
+    algo, role, grid, spec, folder = job
+    if spec is None:
+        steps = int(zoo_hyperparameters(algo, role)["n_timesteps"])
+        spec = dict(budget=steps, eval_freq=steps // 10, stop_when_solved=True, config="zoo")
+    model, path = train_unit(
+        algo,
+        role,
+        grid,
+        folder,
+        seed=0,
+        n_timesteps=spec["budget"],
+        config=spec.get("config", "defaults"),
+        eval_freq=spec["eval_freq"],
+        stop_when_solved=spec["stop_when_solved"],
+    )
+    return str(path), file_hash(path), model.mac_grid_error
+
+
+def map_jobs(fn, jobs, workers):
+    """``fn`` over ``jobs`` in order, in ``workers`` processes (in this one when ``workers <= 1``)."""
+    if workers <= 1 or len(jobs) < 2:
+        yield from map(fn, jobs)
+        return
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        yield from pool.map(fn, jobs)
 
 
 def load_trials(path: Path) -> dict:
@@ -465,6 +556,11 @@ def run_all(tasks, workers, deadline=math.inf):
                     rest.cancel()  # the ones not started; those running finish and are kept
 
 
+def _camera_key(robot, camera_grid, navigation_grid, angle) -> tuple:
+    """The report's grouping key of a camera-test trial (greedy camera unit)."""
+    return "camera", robot, camera_grid, navigation_grid, angle, "greedy"
+
+
 def _mean(values) -> float:
     values = [v for v in values if v is not None and not (isinstance(v, float) and math.isnan(v))]
     return float(np.mean(values)) if values else math.nan
@@ -479,7 +575,17 @@ def _fmt(value, digits=1) -> str:
 
 
 def write_report(
-    args, robots, rows, units, floors, camera_sizes, navigation_sizes, mac_cameras, camera_angles, all_seeds
+    args,
+    robots,
+    rows,
+    units,
+    floors,
+    camera_sizes,
+    navigation_sizes,
+    mac_cameras,
+    camera_angles,
+    all_seeds,
+    grid_errors=None,
 ) -> dict:
     from mac_envs.robots import load_profile
     from sb3_mac.mac.mappings import GOAL_BAND_STEPS
@@ -505,20 +611,33 @@ def write_report(
         "",
         "## The units (the same files on every robot)",
         "",
-        "| unit | grid | file | SHA-256 (12) |",
-        "|---|---|---|---|",
+        "FosterAC: the class defaults (the paper's settings: winner-take-all place cells, gamma 0.9, beta 2), "
+        "camera units trained until solved (exhaustive check every "
+        f"{FOSTER_AC_TRAINING['camera']['eval_freq']:,} steps, budget {FOSTER_AC_TRAINING['camera']['budget']:,}), "
+        f"navigation units {FOSTER_AC_TRAINING['navigation']['budget']:,} steps. Grid error: the exhaustive error "
+        "(wrong moves per start node, greedy) on the unit's grid env at the end of training; every unit must be "
+        "solved there before it drives a robot. Backward: the share of off-centre navigation nodes whose greedy "
+        "move is 'backward' (ties with the rotation in Table 2).",
+        "",
+        "| unit | grid | file | SHA-256 (12) | grid error | backward |",
+        "|---|---|---|---|---|---|",
     ]
+    grid_errors = grid_errors or {}
     for (role, grid), (path, digest) in units.items():
-        lines.append(f"| {role} | {size_name(grid)} | `{Path(path).name}` | `{digest}` |")
+        error, backward = grid_errors.get((role, grid), (math.nan, None))
+        lines.append(
+            f"| {role} | {size_name(grid)} | `{Path(path).name}` | `{digest}` | {_fmt(error, 2)} | "
+            + ("-" if backward is None else f"{backward:.0%}")
+            + " |"
+        )
     by = defaultdict(list)
     for row in rows:
         if row["kind"] == "finetune" or row.get("controller", "mac") != "mac" or row.get("coupling") == "threshold":
             continue
         if row["camera_algo"] != "foster_ac":
             continue
-        by[row["kind"], row["robot"], tuple(row["camera_grid"]), tuple(row["navigation_grid"]), row["angle"]].append(
-            row
-        )
+        key = row["kind"], row["robot"], tuple(row["camera_grid"]), tuple(row["navigation_grid"]), row["angle"]
+        by[(*key, row.get("selection", "greedy"))].append(row)
     summary = [
         f"robot tests ({'quick' if args.quick else 'default'} set), unit hashes: "
         + ", ".join(f"{r}{size_name(g)}={d}" for (r, g), (_, d) in units.items())
@@ -548,7 +667,7 @@ def write_report(
         ]
         header = "| | " + " | ".join(size_name(g) for g in camera_sizes) + " |"
         lines += [header, "|---|" + "---|" * len(camera_sizes)]
-        per_size = {g: [r for a in camera_angles for r in by["camera", robot, g, nav0, a]] for g in camera_sizes}
+        per_size = {g: [r for a in camera_angles for r in by[_camera_key(robot, g, nav0, a)]] for g in camera_sizes}
         succ = {g: [r for r in per_size[g] if r["success"]] for g in camera_sizes}
         lines.append("| successes | " + " | ".join(f"{len(succ[g])}/{len(per_size[g])}" for g in camera_sizes) + " |")
         lines.append(
@@ -588,7 +707,7 @@ def write_report(
         for angle in camera_angles:
             cells = []
             for g in camera_sizes:
-                trials = by["camera", robot, g, nav0, angle]
+                trials = by[_camera_key(robot, g, nav0, angle)]
                 ok = sum(r["success"] for r in trials)
                 statuses = sorted({r["status"] for r in trials if not r["success"]})
                 cells.append(
@@ -597,10 +716,10 @@ def write_report(
                 )
             lines.append(f"| {angle} | " + " | ".join(cells) + " |")
         inside = [
-            r for g in camera_sizes for a in camera_angles if abs(a) <= 90 for r in by["camera", robot, g, nav0, a]
+            r for g in camera_sizes for a in camera_angles if abs(a) <= 90 for r in by[_camera_key(robot, g, nav0, a)]
         ]
         outside = [
-            r for g in camera_sizes for a in camera_angles if abs(a) > 90 for r in by["camera", robot, g, nav0, a]
+            r for g in camera_sizes for a in camera_angles if abs(a) > 90 for r in by[_camera_key(robot, g, nav0, a)]
         ]
         summary.append(
             f"{robot} camera: {sum(r['success'] for r in inside)}/{len(inside)} succeed within +-90, "
@@ -622,36 +741,51 @@ def write_report(
         "mean over the trials. Floor: the robot's geometric floor for that navigation grid (the distance at "
         "which the centred landmark first maps into the goal node, bounded below by collision and occlusion). "
         "Excess = final - floor; negative when the run went on past the floor (the camera unit must also centre "
-        f"the landmark in its narrow goal band). Tick limit {args.max_steps}.",
+        f"the landmark in its narrow goal band). Within 2 cm: runs whose excess is at most 2 cm. Tick limit "
+        f"{args.max_steps}.",
+        "",
+        "Navigation unit's move: **greedy** (`predict(deterministic=True)`) or **sampled** "
+        "(`predict(deterministic=False)`: FosterAC's Eq. 6 softmax with the roulette wheel of Table 1, the only "
+        "action selection the paper describes; seeded per run). In Table 2 'backward' moves the pan node towards "
+        "the centre exactly as the rotation towards the landmark does, so on the grid the two tie at every "
+        "off-centre node and a grid-trained unit's greedy choice between them is arbitrary (about half of the "
+        "off-centre nodes pick backward, see the units table). On a robot, backward hardly turns the bearing and "
+        "adds distance, and a greedy unit repeats it for as long as its node lasts: some runs back away until the "
+        "tick limit. A sampled move mixes the tied actions, so no node repeats backward for long; it also makes "
+        "wrong moves where the unit's policy is still flat (the larger grids, fewer visits per node).",
     ]
     for robot in robots:
         lines += [
             "",
             f"### {robot}",
             "",
-            "| navigation | floor (cm) | "
-            + " | ".join(f"camera {size_name(c)}: final / excess (cm), reached" for c in mac_cameras)
+            "| navigation | move | floor (cm) | "
+            + " | ".join(f"camera {size_name(c)}: final / excess (cm), reached, within 2 cm" for c in mac_cameras)
             + " | paper (5x5 / 20x20) |",
-            "|---|---|" + "---|" * len(mac_cameras) + "---|",
+            "|---|---|---|" + "---|" * len(mac_cameras) + "---|",
         ]
-        for n in navigation_sizes:
+        for n, selection in ((n, sel) for n in navigation_sizes for sel in SELECTIONS):
             cells, floor = [], math.nan
             for c in mac_cameras:
-                trials = [r for a in {r.get("angle") for r in rows} for r in by["mac", robot, c, n, a]]
+                trials = [r for a in {r.get("angle") for r in rows} for r in by["mac", robot, c, n, a, selection]]
                 floor = _mean(r["floor_cm"] for r in trials)
                 final = _mean(r["final_distance_cm"] for r in trials)
                 excess = _mean(r["final_distance_cm"] - r["floor_cm"] for r in trials)
                 reached = sum(r["status"] == "reached" for r in trials)
                 worst = max((r["final_distance_cm"] - r["floor_cm"] for r in trials), default=math.nan)
-                cells.append(f"{_fmt(final)} / {_fmt(excess)} (worst {_fmt(worst)}), {reached}/{len(trials)}")
+                within = sum(r["final_distance_cm"] - r["floor_cm"] <= 2.0 for r in trials)
+                cells.append(
+                    f"{_fmt(final)} / {_fmt(excess)} (worst {_fmt(worst)}), {reached}/{len(trials)}, "
+                    f"{within}/{len(trials)}"
+                )
                 summary.append(
-                    f"{robot} MAC nav {size_name(n)} cam {size_name(c)}: final {_fmt(final)} cm, floor "
+                    f"{robot} MAC nav {size_name(n)} {selection} cam {size_name(c)}: final {_fmt(final)} cm, floor "
                     f"{_fmt(floor)}, excess mean {_fmt(excess)} worst {_fmt(worst)}, reached "
-                    f"{reached}/{len(trials)}"
+                    f"{reached}/{len(trials)}, within 2 cm {within}/{len(trials)}"
                 )
             paper = PAPER_MAC.get(robot, {}).get(n)
             lines.append(
-                f"| {size_name(n)} | {_fmt(floor)} | "
+                f"| {size_name(n)} | {selection} | {_fmt(floor)} | "
                 + " | ".join(cells)
                 + " | "
                 + (f"{paper[0]} / {paper[1]}" if paper else "-")
@@ -707,7 +841,11 @@ def comparison_section(rows, robots, summary, camera_grid) -> list[str]:
         for label, match in (
             (
                 "MAC, concurrent",
-                lambda r: r.get("controller", "mac") == "mac" and r.get("coupling", "concurrent") == "concurrent",
+                lambda r: (
+                    r.get("controller", "mac") == "mac"
+                    and r.get("coupling", "concurrent") == "concurrent"
+                    and r.get("selection", "greedy") == "greedy"
+                ),
             ),
             ("MAC, threshold", lambda r: r.get("controller", "mac") == "mac" and r.get("coupling") == "threshold"),
             ("hand-coded baseline", lambda r: r.get("controller") == "baseline"),
@@ -796,35 +934,60 @@ def fine_tuning_section(rows, summary) -> list[str]:
 
 
 def other_learners_section(rows, robots, summary) -> list[str]:
+    """PPO and DQN units in the same controller, with FosterAC's units of the same grids alongside."""
     others = [r for r in rows if r["kind"] != "finetune" and r["camera_algo"] != "foster_ac"]
     if not others:
         return []
+    cam, nav = OTHER_CAMERA_GRID, OTHER_NAVIGATION_GRID
     lines = [
         "",
         "## (e) PPO and DQN units in the same controller",
         "",
-        f"Units trained on the grid envs with our zoo configs (shorter budgets: camera {size_name(OTHER_CAMERA_GRID)} "
-        f"50,000 steps, navigation {size_name(FINE_TUNE_GRID)} 100,000), one seed, camera test at -90 ... 90 deg and "
-        "the full MAC test from the orientations of (b). FosterAC's figures for the same grids are in (a)-(c).",
+        f"Units trained on the grid envs (camera {size_name(cam)}, navigation {size_name(nav)}) with our zoo configs "
+        "(their `n_timesteps` as the budget, stopped once solved; exhaustive grid errors in the units table), one "
+        "seed, the camera test at -90 ... 90 deg (1 seed) and the full MAC test from the orientations of (b), with "
+        "greedy and sampled navigation moves. FosterAC's rows are its units of the same grids, from (a) and (b) "
+        "(camera test: its 5 seeds).",
         "",
-        "| robot | units | camera: aligned | S. error (px) | MAC: reached | final (cm) | excess (cm) | ticks | lost |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| robot | units | move | camera: aligned | S. error (px) | MAC: reached | within 2 cm of floor | final (cm) "
+        "| excess (cm) | ticks | lost |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for robot in robots:
-        for algo in sorted({r["camera_algo"] for r in others}):
-            camera = [r for r in others if r["robot"] == robot and r["camera_algo"] == algo and r["kind"] == "camera"]
-            mac = [r for r in others if r["robot"] == robot and r["camera_algo"] == algo and r["kind"] == "mac"]
-            st = _stats(mac)
+        for algo in ["foster_ac", *sorted({r["camera_algo"] for r in others})]:
+            mine = [
+                r
+                for r in rows
+                if r["kind"] != "finetune"
+                and r["robot"] == robot
+                and r["camera_algo"] == algo
+                and r.get("controller", "mac") == "mac"
+                and r.get("coupling", "concurrent") == "concurrent"
+                and tuple(r["camera_grid"]) == cam
+            ]
+            camera = [r for r in mine if r["kind"] == "camera" and abs(r["angle"]) <= 90]
             ok = [r for r in camera if r["success"]]
             s_err = _mean(r["pixel_error"] for r in ok)
-            lines.append(
-                f"| {robot} | {algo} | {len(ok)}/{len(camera)} | {_fmt(s_err)} | {st['reached']} | {_fmt(st['final'])} "
-                f"| {_fmt(st['excess'])} | {_fmt(st['ticks'], 0)} | {_fmt(st['lost'])} |"
-            )
-            summary.append(
-                f"{robot} {algo} units: camera {len(ok)}/{len(camera)} S. error {_fmt(s_err)}; MAC reached "
-                f"{st['reached']}, final {_fmt(st['final'])} cm, excess {_fmt(st['excess'])}"
-            )
+            for selection in SELECTIONS:
+                mac = [
+                    r
+                    for r in mine
+                    if r["kind"] == "mac"
+                    and tuple(r["navigation_grid"]) == nav
+                    and r.get("selection", "greedy") == selection
+                ]
+                st = _stats(mac)
+                within = sum(r["final_distance_cm"] - r["floor_cm"] <= 2.0 for r in mac)
+                camera_cells = f"{len(ok)}/{len(camera)} | {_fmt(s_err)}" if selection == SELECTIONS[0] else "|"
+                lines.append(
+                    f"| {robot} | {algo} | {selection} | {camera_cells} | {st['reached']} | {within}/{len(mac)} | "
+                    f"{_fmt(st['final'])} | {_fmt(st['excess'])} | {_fmt(st['ticks'], 0)} | {_fmt(st['lost'])} |"
+                )
+                summary.append(
+                    f"{robot} {algo} units ({selection}): camera {len(ok)}/{len(camera)} S. error {_fmt(s_err)}; MAC "
+                    f"reached {st['reached']}, within 2 cm {within}/{len(mac)}, final {_fmt(st['final'])} cm, "
+                    f"excess {_fmt(st['excess'])}"
+                )
     return lines
 
 

@@ -144,6 +144,14 @@ class MACController:
     :param threshold_nodes: the threshold of ``"threshold"`` coupling, in camera nodes (Chebyshev).
     :param search_ticks: the most ticks one search may spend (default: the whole search plan).
     :param default_max_steps: the tick limit when ``run``/``align_camera`` get none.
+    :param navigation_deterministic: how the navigation unit picks its move each tick: ``True``, greedy
+        (``predict(deterministic=True)``); ``False``, drawn from the unit's own policy
+        (``predict(deterministic=False)``: for FosterAC the paper's action selection, Eq. 6 and the roulette
+        wheel of Table 1, the only one the paper describes). A greedy unit repeats its move at a node for as
+        long as the node lasts; in Table 2 "backward" ties with a rotation at every off-centre node, so a
+        grid-trained greedy unit may back away for as long as the robot's bearing takes to change node. Drawn
+        moves mix the tied actions. The camera unit is always greedy. Draws use the unit's random generator
+        (torch's, for FosterAC and PPO): seed it for a reproducible run.
     """
 
     def __init__(
@@ -156,6 +164,7 @@ class MACController:
         threshold_nodes: int = 1,
         search_ticks: int = 5000,
         default_max_steps: int = 3000,
+        navigation_deterministic: bool = True,
     ) -> None:
         if coupling not in COUPLINGS:
             raise ValueError(f"coupling must be one of {COUPLINGS}, got {coupling!r}")
@@ -174,6 +183,9 @@ class MACController:
         self.threshold_nodes = int(threshold_nodes)
         self.search_ticks = int(search_ticks)
         self.default_max_steps = int(default_max_steps)
+        if not isinstance(navigation_deterministic, bool):
+            raise ValueError(f"navigation_deterministic must be True or False, got {navigation_deterministic!r}")
+        self.navigation_deterministic = navigation_deterministic
 
     # ----------------------------------------------------------------- helpers
     def _limit(self, max_steps: int | None) -> int:
@@ -197,8 +209,11 @@ class MACController:
         return float(floor(self.mappings(robot.profile)[1].goal_tilt_boundary_deg))
 
     @staticmethod
-    def _greedy(unit: Any, mapping) -> Any:
-        """The unit's greedy action per node, asked once per node (a run's units do not change)."""
+    def _greedy(unit: Any, mapping, deterministic: bool = True) -> Any:
+        """The unit's action per node: greedy, asked once per node (a run's units do not change), or drawn
+        from the unit's policy every tick (``deterministic=False``)."""
+        if not deterministic:
+            return lambda node: act(unit, mapping.observation(node), deterministic=False)
         memo: dict[tuple[int, int], int] = {}
 
         def action(node: tuple[int, int]) -> int:
@@ -269,7 +284,7 @@ class MACController:
         limit = self._limit(max_steps)
         camera_map, navigation_map = self.mappings(robot.profile)
         camera_policy = self._greedy(self.camera_model, camera_map)
-        navigation_policy = self._greedy(self.navigation_model, navigation_map)
+        navigation_policy = self._greedy(self.navigation_model, navigation_map, self.navigation_deterministic)
         recognizer = LandmarkRecognizer.from_profile(robot.profile)
         predictor = LossPredictor(robot.profile)
         record = MACRecord("step_limit", 0, math.nan, self.floor_cm(robot), Trajectory())

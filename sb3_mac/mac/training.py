@@ -40,20 +40,6 @@ def zoo_hyperparameters(algo: str, role: str) -> dict[str, Any]:
     return RunSpec(algo=algo, env_id=ENV_IDS[role], seed=0, n_timesteps=1).base_hyperparams()
 
 
-def constructor_kwargs(hyperparameters: dict[str, Any]) -> dict[str, Any]:
-    """The keyword arguments of a zoo config entry for the model's constructor: without the zoo's own keys and
-    ``policy`` (the constructor's first argument), ``policy_kwargs`` evaluated as the zoo evaluates it (a Python
-    expression)."""
-    import torch as th
-
-    from sb3_mac.zoo.train import ZOO_KEYS
-
-    kwargs = {k: v for k, v in hyperparameters.items() if k not in ZOO_KEYS and k != "policy"}
-    if isinstance(kwargs.get("policy_kwargs"), str):
-        kwargs["policy_kwargs"] = eval(kwargs["policy_kwargs"], {"dict": dict, "th": th, "nn": th.nn})
-    return kwargs
-
-
 def train_unit(
     algo: str,
     role: str,
@@ -61,6 +47,9 @@ def train_unit(
     folder: str | Path,
     seed: int = 0,
     n_timesteps: int | None = None,
+    config: str = "zoo",
+    eval_freq: int | None = None,
+    stop_when_solved: bool = False,
 ) -> tuple[Any, Path]:
     """Train a unit on its grid env with the zoo config through the experiment runner, or load it if it is cached.
 
@@ -74,7 +63,12 @@ def train_unit(
     :param folder: the runner's results folder (the unit cache).
     :param seed: the training seed.
     :param n_timesteps: the step budget; default the config's ``n_timesteps``.
-    :return: ``(model, path)``; ``model.mac_grid`` is the grid.
+    :param config: where the hyperparameters come from (:attr:`RunSpec.config`): ``"zoo"`` (our zoo configs)
+        or ``"defaults"`` (the class defaults; for FosterAC the paper's settings: winner-take-all cells).
+    :param eval_freq: the exhaustive evaluation every this many steps; default once, at the end.
+    :param stop_when_solved: stop training at the first solved evaluation instead of using the whole budget.
+    :return: ``(model, path)``; ``model.mac_grid`` is the grid, ``model.mac_grid_error`` the exhaustive grid
+        error at the end of training and ``model.mac_solved`` whether the run solved its grid.
     """
     from sb3_mac.experiments import RunSpec, run
 
@@ -82,12 +76,25 @@ def train_unit(
         raise ValueError(f"role must be one of {tuple(ENV_IDS)}, got {role!r}")
     grid = check_grid(grid)
     cls = algorithm(algo)
-    steps = int(n_timesteps if n_timesteps is not None else zoo_hyperparameters(algo, role)["n_timesteps"])
+    if n_timesteps is None:
+        if config != "zoo":
+            raise ValueError(f"n_timesteps must be given with config={config!r} (only the zoo configs carry one)")
+        n_timesteps = zoo_hyperparameters(algo, role)["n_timesteps"]
+    steps = int(n_timesteps)
     spec = RunSpec(
-        algo=algo, env_id=ENV_IDS[role], seed=seed, n_timesteps=steps, env_kwargs={"grid": grid}, eval_freq=steps
+        algo=algo,
+        env_id=ENV_IDS[role],
+        seed=seed,
+        n_timesteps=steps,
+        env_kwargs={"grid": grid},
+        config=config,
+        eval_freq=int(eval_freq or steps),
+        stop_when_solved=stop_when_solved,
     )
     result = run(spec, folder)
     path = Path(folder) / spec.key / result.model_path
     model = cls.load(path, device="cpu")
     model.mac_grid = grid
+    model.mac_grid_error = float(result.final_error)
+    model.mac_solved = bool(result.solved)
     return model, path

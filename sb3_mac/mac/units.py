@@ -67,9 +67,10 @@ def unit_grid(unit: Any, role: str, grid: Any = None) -> tuple[int, int]:
     )
 
 
-def act(unit: Any, observation: np.ndarray) -> int:
-    """The unit's greedy action for one observation, as a Python int."""
-    action, _ = unit.predict(observation, deterministic=True)
+def act(unit: Any, observation: np.ndarray, deterministic: bool = True) -> int:
+    """The unit's action for one observation, as a Python int: greedy, or drawn from the unit's own
+    stochastic policy (``deterministic=False``; for FosterAC the roulette wheel of the paper's Eq. 6)."""
+    action, _ = unit.predict(observation, deterministic=deterministic)
     return int(np.asarray(action).reshape(-1)[0])
 
 
