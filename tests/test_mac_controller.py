@@ -120,3 +120,33 @@ def test_fake_profile_is_used_not_hard_coded():
     wide = fake_profile(image_size=(320, 240))
     record = controller().align_camera(FakeRobot(wide, landmark_bearing_deg=15.0))
     assert record.success and record.trajectory.pixels[-1][0] > 100
+
+
+class TieUnit(OracleUnit):
+    """A navigation unit with the grid's tie (Table 2): off the centre column, "backward" (1) when greedy, the
+    rotation towards the landmark when drawn; it records the ``deterministic`` flags it is asked with."""
+
+    def __init__(self, grid):
+        super().__init__("navigation", grid)
+        self.flags = []
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=False):
+        self.flags.append(deterministic)
+        action, _ = super().predict(observation)
+        if deterministic and int(action) in (2, 3):
+            action = np.array(1)
+        return action, None
+
+
+@pytest.mark.parametrize("deterministic", [True, False])
+def test_navigation_moves_greedy_or_drawn(deterministic):
+    unit = TieUnit((11, 11))
+    c = MACController(OracleUnit("camera", (9, 7)), unit, navigation_deterministic=deterministic)
+    record = c.run(FakeRobot(landmark_bearing_deg=45.0, landmark_distance_m=1.2), max_steps=400)
+    assert set(unit.flags) == {deterministic}
+    if deterministic:  # asked once per node; it backs away instead of turning
+        assert len(unit.flags) < record.ticks and record.status != "reached"
+    else:  # asked every tick the navigation unit acts
+        assert len(unit.flags) == record.ticks - record.search_ticks and record.status == "reached"
+    with pytest.raises(ValueError, match="navigation_deterministic"):
+        MACController(OracleUnit("camera", (9, 7)), unit, navigation_deterministic="yes")
