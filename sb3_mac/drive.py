@@ -2,11 +2,13 @@
 
     python -m sb3_mac.drive
 
-trains the camera unit (CameraGrid-v0 20x20) and the navigation unit (NavigationGrid-v0 21x21)
-with FosterAC on our zoo configs (cached: a second run loads them), then drives the same two
-unit files, with no retraining, on the simulated PeopleBot and Aibo from a few start bearings.
-It prints each robot's final distance to the landmark and the units' hashes, and writes a
-top-down picture of the trajectories.
+trains the camera unit (CameraGrid-v0 20x20) and the navigation unit (NavigationGrid-v0 11x11)
+with FosterAC as the robot tests do (``sb3_mac.mac.training.mac_unit_training``: the class
+defaults, the paper's settings; cached: a second run loads them), prints their exhaustive grid
+errors, then drives the same two unit files, with no retraining, on the simulated PeopleBot and
+Aibo from a few start bearings, the navigation unit's moves drawn from its policy (the paper's
+Eq. 6; ``--navigation-moves greedy`` for argmax). It prints each robot's final distance to the
+landmark and the units' hashes, and writes a top-down picture of the trajectories.
 """
 
 from __future__ import annotations
@@ -31,33 +33,46 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--algo", default="foster_ac", help="foster_ac, ppo or dqn (zoo configs)")
     parser.add_argument("--camera-grid", type=int, nargs=2, default=(20, 20))
-    parser.add_argument("--navigation-grid", type=int, nargs=2, default=(21, 21))
+    parser.add_argument("--navigation-grid", type=int, nargs=2, default=(11, 11))
+    parser.add_argument(
+        "--navigation-moves",
+        default="sampled",
+        choices=("sampled", "greedy"),
+        help="the navigation unit's moves: drawn from its policy (Eq. 6) or greedy",
+    )
     parser.add_argument("--coupling", default="concurrent", choices=("concurrent", "threshold"))
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--max-steps", type=int, default=3000)
     parser.add_argument("--output", default="results/drive", help="folder for the units and the picture")
     args = parser.parse_args(argv)
 
+    import torch as th
+
     from mac_envs.robots import SimulatedRobot, load_profile
     from sb3_mac.mac import MACController
-    from sb3_mac.mac.training import train_unit
+    from sb3_mac.mac.training import train_mac_unit
     from sb3_mac.mac.units import file_hash
     from sb3_mac.plotting import plot_trajectories
 
     profiles = [load_profile(name) for name in args.robots]  # an unknown name lists the known ones
     output = Path(args.output)
-    camera, camera_path = train_unit(args.algo, "camera", tuple(args.camera_grid), output / "units", seed=args.seed)
-    navigation, navigation_path = train_unit(
-        args.algo, "navigation", tuple(args.navigation_grid), output / "units", seed=args.seed
+    camera, camera_path = train_mac_unit(args.algo, "camera", tuple(args.camera_grid), output / "units", args.seed)
+    navigation, navigation_path = train_mac_unit(
+        args.algo, "navigation", tuple(args.navigation_grid), output / "units", args.seed
     )
+    for name, unit in (("camera", camera), ("navigation", navigation)):
+        print(f"{name} unit {'x'.join(map(str, unit.mac_grid))}: exhaustive grid error {unit.mac_grid_error:.3f}")
     hashes = (
         f"camera {camera_path.name} {file_hash(camera_path)}, navigation {navigation_path.name} "
         f"{file_hash(navigation_path)}"
     )
-    controller = MACController(camera, navigation, coupling=args.coupling)
+    controller = MACController(
+        camera, navigation, coupling=args.coupling, navigation_deterministic=args.navigation_moves == "greedy"
+    )
     runs = []
     for profile in profiles:
         for bearing in args.bearings:
+            th.manual_seed(args.seed)  # the drawn moves' generator (FosterAC, PPO)
             robot = SimulatedRobot(profile, landmark_bearing_deg=bearing, seed=args.seed)
             record = controller.run(robot, max_steps=args.max_steps)
             runs.append((f"{profile.name} {bearing:+.0f} deg", record))

@@ -63,11 +63,13 @@ OTHER_NAVIGATION_GRID = (21, 21)
 #: The navigation unit's action selection in the full MAC test: greedy, and drawn from the unit's own policy
 #: (FosterAC: the paper's Eq. 6 roulette wheel), see MACController(navigation_deterministic=...).
 SELECTIONS = ("greedy", "sampled")
-#: FosterAC's units: the class defaults (the paper's settings: winner-take-all cells), trained on the grid
-#: until solved (checked every ``eval_freq`` steps) within ``budget`` steps; per role.
-FOSTER_AC_TRAINING = {
-    "camera": dict(budget=1_000_000, eval_freq=50_000, stop_when_solved=True),
-    "navigation": dict(budget=150_000, eval_freq=150_000, stop_when_solved=False),
+#: The runs the pictures show.
+PICTURE_SELECTION = "sampled"
+#: The quick set's FosterAC units (class defaults, small budgets); the default set trains with
+#: sb3_mac.mac.training.mac_unit_training.
+QUICK_TRAINING = {
+    "camera": dict(n_timesteps=20_000, config="defaults", eval_freq=5_000, stop_when_solved=True),
+    "navigation": dict(n_timesteps=20_000, config="defaults", eval_freq=20_000, stop_when_solved=False),
 }
 
 
@@ -307,24 +309,29 @@ def main(argv=None) -> int:
     if args.quick:
         camera_sizes, navigation_sizes, mac_cameras = ((5, 5),), ((9, 7),), ((5, 5),)
         camera_angles, orientations = (-120, 0, 90), (0,)
-        training = {"camera": dict(budget=20_000, eval_freq=5_000, stop_when_solved=True)}
-        training["navigation"] = dict(budget=20_000, eval_freq=20_000, stop_when_solved=False)
+        training = QUICK_TRAINING
         args.max_steps = min(args.max_steps, 300)
     else:
         camera_sizes, navigation_sizes, mac_cameras = CAMERA_SIZES, NAVIGATION_SIZES, ((5, 5), (20, 20))
         camera_angles, orientations = CAMERA_ANGLES, MAC_ORIENTATIONS
-        training = FOSTER_AC_TRAINING
+        training = {}
 
     # 1. the units (grid envs only), cached; FosterAC: class defaults until solved; PPO/DQN: our zoo configs
-    jobs = [("foster_ac", "camera", g, training["camera"], units_dir) for g in camera_sizes]
-    jobs += [("foster_ac", "navigation", g, training["navigation"], units_dir) for g in navigation_sizes]
+    jobs = [("foster_ac", "camera", g, training.get("camera"), units_dir) for g in camera_sizes]
+    jobs += [("foster_ac", "navigation", g, training.get("navigation"), units_dir) for g in navigation_sizes]
     for algo in () if args.quick else args.other_algos:
         jobs += [(algo, role, g, None, units_dir) for role, g in (("camera", OTHER_CAMERA_GRID),)]
         jobs += [(algo, "navigation", OTHER_NAVIGATION_GRID, None, units_dir)]
     units, grid_errors = {}, {}
     other_units = {}  # PPO and DQN, not in the quick set
     for (algo, role, grid, _, _), (path, digest, error) in zip(
-        jobs, tqdm(map_jobs(train_job, jobs, args.workers), total=len(jobs), desc="train units", leave=False)
+        jobs,
+        tqdm(
+            map_jobs(train_job, jobs, 1 if args.quick else args.workers),
+            total=len(jobs),
+            desc="train units",
+            leave=False,
+        ),
     ):
         backward = backward_share(path, algo, grid) if role == "navigation" else None
         if algo == "foster_ac":
@@ -352,7 +359,7 @@ def main(argv=None) -> int:
                     for angle in orientations:
                         for seed in range(mac_seeds):
                             keep = (
-                                selection == SELECTIONS[0]
+                                selection == PICTURE_SELECTION
                                 and camera_grid == mac_cameras[-1]
                                 and navigation_grid == navigation_sizes[len(navigation_sizes) // 2]
                             )
@@ -487,27 +494,13 @@ def backward_share(path: str, algo: str, grid) -> float:
 
 def train_job(job) -> tuple[str, str, float]:
     """Train (or load from the cache) one unit on its grid env: ``(path, hash, exhaustive grid error)``.
-
-    FosterAC: the class defaults, ``spec`` = ``budget``/``eval_freq``/``stop_when_solved``; others: the zoo
-    config, its ``n_timesteps`` as the budget, checked ten times, stopped when solved."""
-    from sb3_mac.mac.training import train_unit, zoo_hyperparameters
+    ``job`` is ``(algo, role, grid, train_unit keyword arguments or None, folder)``; None:
+    :func:`sb3_mac.mac.training.mac_unit_training`'s."""
+    from sb3_mac.mac.training import mac_unit_training, train_unit
     from sb3_mac.mac.units import file_hash
 
-    algo, role, grid, spec, folder = job
-    if spec is None:
-        steps = int(zoo_hyperparameters(algo, role)["n_timesteps"])
-        spec = dict(budget=steps, eval_freq=steps // 10, stop_when_solved=True, config="zoo")
-    model, path = train_unit(
-        algo,
-        role,
-        grid,
-        folder,
-        seed=0,
-        n_timesteps=spec["budget"],
-        config=spec.get("config", "defaults"),
-        eval_freq=spec["eval_freq"],
-        stop_when_solved=spec["stop_when_solved"],
-    )
+    algo, role, grid, settings, folder = job
+    model, path = train_unit(algo, role, grid, folder, seed=0, **(settings or mac_unit_training(algo, role, grid)))
     return str(path), file_hash(path), model.mac_grid_error
 
 
@@ -589,6 +582,7 @@ def write_report(
 ) -> dict:
     from mac_envs.robots import load_profile
     from sb3_mac.mac.mappings import GOAL_BAND_STEPS
+    from sb3_mac.mac.training import CAMERA_BUDGET, CAMERA_EVAL_FREQ, NAVIGATION_STEPS_PER_NODE
 
     seeds, mac_seeds = all_seeds
 
@@ -611,10 +605,11 @@ def write_report(
         "",
         "## The units (the same files on every robot)",
         "",
-        "FosterAC: the class defaults (the paper's settings: winner-take-all place cells, gamma 0.9, beta 2), "
-        "camera units trained until solved (exhaustive check every "
-        f"{FOSTER_AC_TRAINING['camera']['eval_freq']:,} steps, budget {FOSTER_AC_TRAINING['camera']['budget']:,}), "
-        f"navigation units {FOSTER_AC_TRAINING['navigation']['budget']:,} steps. Grid error: the exhaustive error "
+        "FosterAC: the class defaults (the paper's settings: winner-take-all place cells, beta 2), camera units "
+        f"trained until solved (an exhaustive check every {CAMERA_EVAL_FREQ:,} steps, at most {CAMERA_BUDGET:,}), "
+        f"navigation units {NAVIGATION_STEPS_PER_NODE:,} steps per node (at least 150,000: the greedy policy is "
+        "solved long before, the drawn moves need the longer training). PPO and DQN: our zoo configs, stopped once "
+        "solved (see `sb3_mac.mac.training.mac_unit_training`). Grid error: the exhaustive error "
         "(wrong moves per start node, greedy) on the unit's grid env at the end of training; every unit must be "
         "solved there before it drives a robot. Backward: the share of off-centre navigation nodes whose greedy "
         "move is 'backward' (ties with the rotation in Table 2).",
@@ -1021,7 +1016,8 @@ def pictures(args, robots, rows, units, mac_cameras, navigation_sizes) -> None:
         plot_trajectories(
             runs,
             docs / f"robot_tests_trajectories_{robot}{suffix}.png",
-            f"{robot}: camera {size_name(mac_cameras[-1])}, navigation {grid}\n(each run rotated by its start bearing)",
+            f"{robot}: camera {size_name(mac_cameras[-1])}, navigation {grid} ({PICTURE_SELECTION} moves)\n"
+            "(each run rotated by its start bearing)",
             landmark,
         )
     # One run's camera frames, with the detected centre marked.
@@ -1033,9 +1029,11 @@ def pictures(args, robots, rows, units, mac_cameras, navigation_sizes) -> None:
         "navigation_path": units["navigation", navigation_sizes[-1]][0],
         "navigation_algo": "foster_ac",
         "navigation_grid": navigation_sizes[-1],
+        "selection": PICTURE_SELECTION,
     }
     profile = load_profile(robot_name)
     robot = _FrameKeeper(SimulatedRobot(profile, landmark_bearing_deg=45.0, seed=0))
+    _seed_draws(0)
     record = _controller(task).run(robot, max_steps=args.max_steps)
     recognizer = LandmarkRecognizer.from_profile(profile)
     picks = np.linspace(0, len(robot.frames) - 1, 6).round().astype(int)

@@ -1,8 +1,9 @@
-"""Train (or load from the cache) the grid units the MAC drives, with our zoo configs.
+"""Train (or load from the cache) the grid units the MAC drives.
 
 The hyperparameters are those of ``zoo_configs/<algo>.yml`` for ``CameraGrid-v0`` /
-``NavigationGrid-v0`` (the same as ``python -m sb3_mac.train --algo <algo> --env <id>``), with
-the grid and, optionally, the number of steps overridden. Each unit is one run of the
+``NavigationGrid-v0`` (the same as ``python -m sb3_mac.train --algo <algo> --env <id>``) or the
+class defaults (``config="defaults"``), with the grid and, optionally, the number of steps
+overridden; :func:`mac_unit_training` says which the MAC's scripts use. Each unit is one run of the
 experiment runner (:mod:`sb3_mac.experiments`), which keeps finished runs (resumable) and
 never leaves a half-written one looking finished.
 """
@@ -98,3 +99,40 @@ def train_unit(
     model.mac_grid_error = float(result.final_error)
     model.mac_solved = bool(result.solved)
     return model, path
+
+
+#: FosterAC's navigation units: training steps per grid node (the budget grows with the grid). The greedy
+#: policy is solved long before (the grid error is 0 at 150,000 steps on every size), but the unit's own
+#: drawn moves (Eq. 6, what the MAC's sampled moves use) stay flat at rarely visited nodes until about
+#: this many steps per node.
+NAVIGATION_STEPS_PER_NODE = 2500
+#: FosterAC's camera units: trained until solved, checked every this many steps, within this budget.
+CAMERA_EVAL_FREQ, CAMERA_BUDGET = 50_000, 1_000_000
+
+
+def mac_unit_training(algo: str, role: str, grid) -> dict[str, Any]:
+    """How the MAC's units are trained (the robot tests, ``python -m sb3_mac.drive``): :func:`train_unit`'s
+    keyword arguments for one unit.
+
+    - FosterAC: the class defaults (``config="defaults"``: the paper's settings, winner-take-all place
+      cells; the tuned population config of ``zoo_configs/foster_ac.yml`` does not solve the large camera
+      grids). Camera: until solved (an exhaustive check every :data:`CAMERA_EVAL_FREQ` steps, at most
+      :data:`CAMERA_BUDGET`). Navigation: :data:`NAVIGATION_STEPS_PER_NODE` steps per node (at least 150,000).
+    - Other algorithms (PPO, DQN, ...): our zoo config, its ``n_timesteps`` as the budget, checked ten
+      times, stopped once solved.
+    """
+    if role not in ENV_IDS:
+        raise ValueError(f"role must be one of {tuple(ENV_IDS)}, got {role!r}")
+    grid = check_grid(grid)
+    if algo != "foster_ac":
+        steps = int(zoo_hyperparameters(algo, role)["n_timesteps"])
+        return dict(n_timesteps=steps, config="zoo", eval_freq=max(steps // 10, 1), stop_when_solved=True)
+    if role == "camera":
+        return dict(n_timesteps=CAMERA_BUDGET, config="defaults", eval_freq=CAMERA_EVAL_FREQ, stop_when_solved=True)
+    steps = max(150_000, -(-NAVIGATION_STEPS_PER_NODE * grid[0] * grid[1] // 10_000) * 10_000)
+    return dict(n_timesteps=steps, config="defaults", eval_freq=steps, stop_when_solved=False)
+
+
+def train_mac_unit(algo: str, role: str, grid, folder: str | Path, seed: int = 0) -> tuple[Any, Path]:
+    """:func:`train_unit` with :func:`mac_unit_training`'s settings: the units the MAC's scripts drive."""
+    return train_unit(algo, role, grid, folder, seed=seed, **mac_unit_training(algo, role, grid))
