@@ -1,0 +1,28 @@
+"""How the MAC's units are trained (sb3_mac.mac.training.mac_unit_training): one rule for every script."""
+
+import pytest
+
+from sb3_mac.mac.training import NAVIGATION_STEPS_PER_NODE, mac_unit_training, zoo_hyperparameters
+
+
+def test_foster_ac_units_use_the_class_defaults_camera_until_solved_navigation_per_node():
+    camera = mac_unit_training("foster_ac", "camera", (33, 25))
+    assert camera["config"] == "defaults" and camera["stop_when_solved"]
+    assert camera["n_timesteps"] % camera["eval_freq"] == 0
+    small, large = (mac_unit_training("foster_ac", "navigation", g) for g in ((5, 5), (21, 21)))
+    assert small["config"] == large["config"] == "defaults" and not large["stop_when_solved"]
+    assert small["n_timesteps"] == 150_000  # the floor
+    assert NAVIGATION_STEPS_PER_NODE * 21 * 21 <= large["n_timesteps"] < NAVIGATION_STEPS_PER_NODE * 21 * 21 + 10_000
+
+
+def test_other_algorithms_use_their_zoo_config_stopped_when_solved():
+    ppo = mac_unit_training("ppo", "navigation", (21, 21))
+    assert ppo["config"] == "zoo" and ppo["stop_when_solved"]
+    assert ppo["n_timesteps"] == int(zoo_hyperparameters("ppo", "navigation")["n_timesteps"])
+
+
+def test_bad_role_and_grid_are_refused():
+    with pytest.raises(ValueError, match="role must be one of"):
+        mac_unit_training("foster_ac", "gripper", (5, 5))
+    with pytest.raises(ValueError):
+        mac_unit_training("foster_ac", "camera", (1, 5))
