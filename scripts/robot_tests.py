@@ -348,51 +348,31 @@ def main(argv=None) -> int:
     # 2. the trials
     compare_grid = FINE_TUNE_GRID
     tasks = []
+
+    def mac_trials(robot, camera_grid, navigation_grid, algo="foster_ac", n_seeds=mac_seeds, keep=False, **extra):
+        """The full MAC test's trials from every orientation (``keep``: the first seed keeps its poses)."""
+        return [
+            trial("mac", robot, angle, seed, camera_grid, navigation_grid, algo, max_steps=args.max_steps,
+                  keep_poses=keep and seed == 0, **extra)
+            for angle in orientations
+            for seed in range(n_seeds)
+        ]  # fmt: skip
+
     for robot in robots:
         for grid in camera_sizes:
             for angle in camera_angles:
                 for seed in range(seeds):
                     tasks.append(trial("camera", robot, angle, seed, grid, navigation_sizes[0]))
+
+        pictured = mac_cameras[-1], navigation_sizes[len(navigation_sizes) // 2], PICTURE_SELECTION
         for selection in SELECTIONS:
             for camera_grid in mac_cameras:
                 for navigation_grid in navigation_sizes:
-                    for angle in orientations:
-                        for seed in range(mac_seeds):
-                            keep = (
-                                selection == PICTURE_SELECTION
-                                and camera_grid == mac_cameras[-1]
-                                and navigation_grid == navigation_sizes[len(navigation_sizes) // 2]
-                            )
-                            tasks.append(
-                                trial(
-                                    "mac",
-                                    robot,
-                                    angle,
-                                    seed,
-                                    camera_grid,
-                                    navigation_grid,
-                                    max_steps=args.max_steps,
-                                    keep_poses=seed == 0 and keep,
-                                    selection=selection,
-                                )
-                            )
+                    keep = (camera_grid, navigation_grid, selection) == pictured
+                    tasks += mac_trials(robot, camera_grid, navigation_grid, keep=keep, selection=selection)
         # threshold coupling and the hand-coded baseline, beside concurrent coupling (the MAC test's own runs)
         for controller, coupling in (("mac", "threshold"), ("baseline", "concurrent")):
-            for angle in orientations:
-                for seed in range(mac_seeds):
-                    tasks.append(
-                        trial(
-                            "mac",
-                            robot,
-                            angle,
-                            seed,
-                            mac_cameras[-1],
-                            compare_grid,
-                            max_steps=args.max_steps,
-                            controller=controller,
-                            coupling=coupling,
-                        )
-                    )
+            tasks += mac_trials(robot, mac_cameras[-1], compare_grid, controller=controller, coupling=coupling)
         if robot in FINE_TUNE_ROBOTS[: 1 if args.quick else None] and fine_tune_steps > 0:
             tasks.append(
                 dict(
@@ -414,20 +394,9 @@ def main(argv=None) -> int:
             for angle in [a for a in camera_angles if abs(a) <= 90]:
                 tasks.append(trial("camera", robot, angle, 0, OTHER_CAMERA_GRID, OTHER_NAVIGATION_GRID, algo))
             for selection in SELECTIONS:
-                for angle in orientations:
-                    tasks.append(
-                        trial(
-                            "mac",
-                            robot,
-                            angle,
-                            0,
-                            OTHER_CAMERA_GRID,
-                            OTHER_NAVIGATION_GRID,
-                            algo,
-                            max_steps=args.max_steps,
-                            selection=selection,
-                        )
-                    )
+                tasks += mac_trials(
+                    robot, OTHER_CAMERA_GRID, OTHER_NAVIGATION_GRID, algo, n_seeds=1, selection=selection
+                )
     for task in tasks:
         for role in ("camera", "navigation"):
             algo = task[f"{role}_algo"]
@@ -568,23 +537,14 @@ def _fmt(value, digits=1) -> str:
 
 
 def write_report(
-    args,
-    robots,
-    rows,
-    units,
-    floors,
-    camera_sizes,
-    navigation_sizes,
-    mac_cameras,
-    camera_angles,
-    all_seeds,
-    grid_errors=None,
+    args, robots, rows, units, floors, camera_sizes, navigation_sizes, mac_cameras, camera_angles, seeds, errors=None
 ) -> dict:
     from mac_envs.robots import load_profile
     from sb3_mac.mac.mappings import GOAL_BAND_STEPS
     from sb3_mac.mac.training import CAMERA_BUDGET, CAMERA_EVAL_FREQ, NAVIGATION_STEPS_PER_NODE
 
-    seeds, mac_seeds = all_seeds
+    seeds, mac_seeds = seeds
+    grid_errors = errors or {}
 
     lines = [
         "# The paper's robot tests on the simulated robots",
@@ -617,7 +577,6 @@ def write_report(
         "| unit | grid | file | SHA-256 (12) | grid error | backward |",
         "|---|---|---|---|---|---|",
     ]
-    grid_errors = grid_errors or {}
     for (role, grid), (path, digest) in units.items():
         error, backward = grid_errors.get((role, grid), (math.nan, None))
         lines.append(
