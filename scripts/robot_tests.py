@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import multiprocessing
 import sys
 import time
 from collections import defaultdict
@@ -473,12 +474,17 @@ def train_job(job) -> tuple[str, str, float]:
     return str(path), file_hash(path), model.mac_grid_error
 
 
+#: Worker processes start fresh ("spawn"): a worker forked from a parent that has run torch's thread pool (the
+#: units' predict, in backward_share) can hang in its first torch call.
+_SPAWN = multiprocessing.get_context("spawn")
+
+
 def map_jobs(fn, jobs, workers):
     """``fn`` over ``jobs`` in order, in ``workers`` processes (in this one when ``workers <= 1``)."""
     if workers <= 1 or len(jobs) < 2:
         yield from map(fn, jobs)
         return
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=_SPAWN) as pool:
         yield from pool.map(fn, jobs)
 
 
@@ -507,7 +513,7 @@ def run_all(tasks, workers, deadline=math.inf):
                 return
             yield run_trial(task)
         return
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=_SPAWN) as pool:
         futures = [pool.submit(run_trial, task) for task in tasks]
         for future in as_completed(futures):
             if future.cancelled():

@@ -42,8 +42,14 @@ def test_robot_tests_quick(tmp_path):
         assert f"### {robot}" in report
         assert (tmp_path / "docs" / f"robot_tests_trajectories_{robot}_quick.png").stat().st_size > 1000
     assert (tmp_path / "docs" / "robot_tests_frames_quick.png").is_file()
-    # Units trained once, on the grid envs, and the same hashes reported for every robot.
+    # Units trained once, on the grid envs, solved there (exhaustive error printed), and the same hashes reported
+    # for every robot.
     assert "unit hashes: camera5x5=" in out.stdout
+    errors = [float(line.split("exhaustive grid error ")[1].split(",")[0]) for line in out.stdout.splitlines()
+              if "exhaustive grid error" in line]  # fmt: skip
+    assert len(errors) == 2 and max(errors) <= 0.05
+    # The MAC test with greedy and with drawn navigation moves, both in the report.
+    assert "| 9x7 | greedy |" in report and "| 9x7 | sampled |" in report
     # The camera test: centred at 0 and 90 deg on every robot, never at -120 (past the pan range).
     for line in out.stdout.splitlines():
         if " camera: " in line:
