@@ -87,21 +87,50 @@ def manhattan(a: tuple[int, int], b: tuple[int, int]) -> int:
     return abs(a[0] - b[0]) + abs(a[1] - b[1])
 
 
-def evaluate_exhaustive(
+@dataclass(frozen=True)
+class StartOutcomes:
+    """Every start's greedy episode, from :func:`greedy_from_every_start`.
+
+    :param starts: the start nodes (every non-goal node, in the env's order).
+    :param wrong_moves: the wrong moves of each start's episode.
+    :param steps: the steps each episode took.
+    :param reached: whether each episode reached the goal.
+    :param shortest: each start's Manhattan distance to the goal (the shortest path).
+    """
+
+    starts: tuple[tuple[int, int], ...]
+    wrong_moves: np.ndarray
+    steps: np.ndarray
+    reached: np.ndarray
+    shortest: np.ndarray
+
+    def summary(self) -> ExhaustiveResult:
+        """The paper's error over all these starts, and the success rate and excess steps."""
+        excess = (self.steps - self.shortest)[self.reached]
+        return ExhaustiveResult(
+            error=int(self.wrong_moves.sum()) / len(self.starts),
+            success_rate=float(self.reached.mean()),
+            mean_excess_steps=float(excess.mean()) if len(excess) else float("nan"),
+            n_samples=len(self.starts),
+            wrong_moves=int(self.wrong_moves.sum()),
+        )
+
+
+def greedy_from_every_start(
     model: Predictor,
     env: gym.Env | str,
     env_kwargs: dict[str, Any] | None = None,
     max_episode_steps: int | None = None,
-) -> ExhaustiveResult:
-    """Run the greedy policy from every non-goal start node and count wrong moves.
+) -> StartOutcomes:
+    """Run the greedy policy from every non-goal start node; each start's wrong moves, steps and outcome.
 
-    All starts run side by side, with one batched ``model.predict`` per step.
+    All starts run side by side, with one batched ``model.predict`` per step. A test protocol that
+    samples start nodes (the paper's: about half of the nodes) is a subset of these outcomes.
 
     :param model: anything with SB3's ``predict(obs, deterministic=True)``.
     :param env: a ``mac_envs`` grid env (wrapped or not), or its id.
     :param env_kwargs: keyword arguments for ``gym.make`` when ``env`` is an id.
     :param max_episode_steps: the step limit per episode; default the env's own.
-    :return: the paper's error, the success rate and the mean excess steps.
     """
     template = (gym.make(env, **(env_kwargs or {})) if isinstance(env, str) else env).unwrapped
     for attribute in ("grid", "goal", "non_goal_nodes"):
@@ -116,7 +145,7 @@ def evaluate_exhaustive(
     active = np.ones(len(envs), dtype=bool)
     reached = np.zeros(len(envs), dtype=bool)
     steps = np.zeros(len(envs), dtype=np.int64)
-    wrong = 0
+    wrong = np.zeros(len(envs), dtype=np.int64)
     for _ in range(limit):
         index = np.flatnonzero(active)
         if len(index) == 0:
@@ -124,17 +153,28 @@ def evaluate_exhaustive(
         actions, _ = model.predict(obs[index], deterministic=True)
         for k, action in zip(index, np.asarray(actions).reshape(len(index), -1)[:, 0]):
             new_obs, _, terminated, truncated, info = envs[k].step(int(action))
-            wrong += manhattan(info["node"], goal) >= manhattan(nodes[k], goal)
+            wrong[k] += manhattan(info["node"], goal) >= manhattan(nodes[k], goal)
             nodes[k], obs[k] = info["node"], new_obs
             steps[k] += 1
             if terminated or truncated or steps[k] >= limit:
                 active[k], reached[k] = False, terminated
     shortest = np.array([manhattan(s, goal) for s in starts])
-    excess = (steps - shortest)[reached]
-    return ExhaustiveResult(
-        error=wrong / len(starts),
-        success_rate=float(reached.mean()),
-        mean_excess_steps=float(excess.mean()) if len(excess) else float("nan"),
-        n_samples=len(starts),
-        wrong_moves=int(wrong),
-    )
+    return StartOutcomes(tuple(tuple(s) for s in starts), wrong, steps, reached, shortest)
+
+
+def evaluate_exhaustive(
+    model: Predictor,
+    env: gym.Env | str,
+    env_kwargs: dict[str, Any] | None = None,
+    max_episode_steps: int | None = None,
+) -> ExhaustiveResult:
+    """Run the greedy policy from every non-goal start node and count wrong moves
+    (:func:`greedy_from_every_start`, summarised).
+
+    :param model: anything with SB3's ``predict(obs, deterministic=True)``.
+    :param env: a ``mac_envs`` grid env (wrapped or not), or its id.
+    :param env_kwargs: keyword arguments for ``gym.make`` when ``env`` is an id.
+    :param max_episode_steps: the step limit per episode; default the env's own.
+    :return: the paper's error, the success rate and the mean excess steps.
+    """
+    return greedy_from_every_start(model, env, env_kwargs, max_episode_steps).summary()

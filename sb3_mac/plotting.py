@@ -663,3 +663,71 @@ def frame_strip(
         ax.axis("off")
     figure.suptitle(title, fontsize=10)
     return save_figure(figure, path)
+
+
+# ------------------------------------------------------------------------------------------- paper figures
+@dataclass(frozen=True)
+class BarSeries:
+    """One series of a grouped bar chart: a value per category, optionally with a CI ``(low, high)`` each.
+
+    :param label: the legend entry.
+    :param values: one value per category (NaN: no bar).
+    :param low: the CI's lower ends (or None: no error bars).
+    :param high: the CI's upper ends.
+    :param hatch: a matplotlib hatch (e.g. ``"//"`` for the paper's numbers), or ``""``.
+    """
+
+    label: str
+    values: Sequence[float]
+    low: Sequence[float] | None = None
+    high: Sequence[float] | None = None
+    hatch: str = ""
+
+
+def plot_grouped_bars(
+    panels: Sequence[tuple[str, Sequence[str], Sequence[BarSeries]]],
+    ylabel: str,
+    path: str | Path,
+    title: str | None = None,
+) -> Path:
+    """Grouped bar charts side by side, in the manner of the paper's Figs. 12-17 (one panel per table).
+
+    :param panels: ``(panel title, category labels, series)`` per panel; every series has a value per category.
+    :param ylabel: the y-axis label (shared).
+    :param path: the PNG to write.
+    :param title: the figure title.
+    :return: the path written.
+    """
+    figure = Figure(figsize=(max(5.0, 4.8 * len(panels)), 3.8), dpi=DPI, layout="constrained")
+    FigureCanvasAgg(figure)
+    axes = figure.subplots(1, len(panels), squeeze=False)[0]
+    for ax, (panel_title, categories, series) in zip(axes, panels):
+        x = np.arange(len(categories))
+        width = 0.8 / max(1, len(series))
+        for i, s in enumerate(series):
+            values = np.asarray(s.values, dtype=float)
+            if len(values) != len(categories):
+                raise ValueError(f"series {s.label!r} has {len(values)} values for {len(categories)} categories")
+            errors = None
+            if s.low is not None and s.high is not None:
+                errors = np.vstack([values - np.asarray(s.low, float), np.asarray(s.high, float) - values])
+                errors = np.where(np.isfinite(errors), np.maximum(errors, 0.0), 0.0)
+            ax.bar(
+                x + (i - (len(series) - 1) / 2) * width,
+                np.nan_to_num(values),
+                width,
+                yerr=errors,
+                capsize=2,
+                label=s.label,
+                hatch=s.hatch,
+                edgecolor="black",
+                linewidth=0.4,
+            )
+        ax.set_xticks(x, categories, fontsize=8)
+        ax.set_title(panel_title, fontsize=9)
+        ax.set_ylabel(ylabel)
+        ax.grid(axis="y", alpha=0.3)
+        ax.legend(fontsize=7)
+    if title:
+        figure.suptitle(title, fontsize=10)
+    return save_figure(figure, path)

@@ -306,7 +306,7 @@ class Outcome:
 
 
 # --------------------------------------------------------------------------------------- one run
-def _atomic_write(path: Path, text: str) -> None:
+def atomic_write(path: Path, text: str) -> None:
     """Write ``text`` to a temporary file beside ``path``, then rename it onto ``path``."""
     with tempfile.NamedTemporaryFile("w", dir=path.parent, prefix=path.name, suffix=".tmp", delete=False) as f:
         f.write(text)
@@ -489,7 +489,7 @@ def run(spec: RunSpec, results_dir: str | os.PathLike, tensorboard: bool = False
         except BaseException:
             traceback.print_exc(file=log)
             raise
-    _atomic_write(run_dir / RESULT_FILE, json.dumps(result.as_dict()))  # last: the run counts as finished now
+    atomic_write(run_dir / RESULT_FILE, json.dumps(result.as_dict()))  # last: the run counts as finished now
     return result
 
 

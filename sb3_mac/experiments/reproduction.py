@@ -1,0 +1,375 @@
+"""The paper end to end (``scripts/reproduce_paper.py``): train, select, evaluate under two protocols, robot tests.
+
+1. **Training** through the one experiment runner (:func:`sb3_mac.experiments.run_all`, the zoo's own
+   training, as ``python -m sb3_mac.train``): every paper size of both units x gamma in {0.6, 0.7, 0.9}
+   x 5 seeds, FosterAC's class defaults otherwise (``config="defaults"``: winner mode, beta = 2), each
+   for a fixed budget per size (:data:`BUDGETS`), never stopped early. PPO and DQN units with our zoo
+   configs at 20x20 / 21x21 are the baselines.
+2. **Selection**: the best network per size (:func:`select_best`), as the paper did.
+3. **Tables 3-4** under two test-start protocols (:func:`protocol_errors`): exhaustive (every non-goal
+   start) and the paper's (a random ceil(nx*ny/2) of them, many draws).
+4. **Robot tests** (Tables 5-14) with the selected units on every robot, through the robot-test
+   trial functions (:func:`robot_test_functions`, the one seam to them), in chunks that are cached
+   atomically (:func:`run_trial_chunks`), so a killed run resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import json
+import math
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from sb3_mac.experiments import paper
+from sb3_mac.experiments.runner import RunResult, RunSpec, atomic_write, map_in_workers
+
+ROOT = Path(__file__).resolve().parents[2]
+ENV_IDS = {"camera": "CameraGrid-v0", "navigation": "NavigationGrid-v0"}
+#: The fixed training budget (env steps) of every network of a size. Chosen from a one-seed probe of
+#: steps-to-solve (error 0) at gamma 0.6 and 0.9: about the slower gamma's steps for the small grids and
+#: below it for the large ones, so that some networks of each size are still imperfect (the spread is real).
+BUDGETS = {
+    "CameraGrid-v0": dict(zip(paper.CAMERA_SIZES, (2_000, 4_000, 6_000, 25_000, 50_000, 100_000))),
+    "NavigationGrid-v0": dict(zip(paper.NAVIGATION_SIZES, (2_000, 4_000, 10_000, 30_000, 60_000, 150_000))),
+}
+#: Exhaustive checks per run (the learning curve); the last is at the end of the budget.
+CHECKS_PER_RUN = 4
+#: The baseline units: PPO and DQN with our zoo configs, on these grids (the tuned ones).
+BASELINE_GRIDS = {"CameraGrid-v0": (20, 20), "NavigationGrid-v0": (21, 21)}
+#: Baselines are trained up to their config's budget, stopped once solved and confirmed at the next check.
+BASELINE_EVAL_FREQ = 10_000
+#: Random draws of the paper's test-start protocol per network.
+PROTOCOL_DRAWS = 2_000
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What one reproduction runs.
+
+    :param sizes: the grid sizes per env id.
+    :param gammas: the discount factors.
+    :param seeds: seeds per size and gamma.
+    :param budgets: env steps per env id and size.
+    :param baselines: the baseline algorithms (zoo names), trained on :data:`BASELINE_GRIDS`.
+    :param baseline_steps: the baselines' step budget; None: their zoo config's ``n_timesteps``.
+    :param robots: the robot profiles of the robot tests.
+    :param camera_angles: the camera test's landmark bearings (Table 5).
+    :param camera_seeds: camera-test trials per bearing.
+    :param orientations: the full MAC test's start orientations (Table 12).
+    :param mac_seeds: MAC-test trials per orientation.
+    :param max_steps: the tick limit of a full MAC run.
+    :param draws: random draws of the paper's test-start protocol.
+    """
+
+    sizes: Mapping[str, tuple[tuple[int, int], ...]]
+    gammas: tuple[float, ...] = paper.GAMMAS
+    seeds: int = paper.SEEDS
+    budgets: Mapping[str, Mapping[tuple[int, int], int]] = field(default_factory=lambda: BUDGETS)
+    baselines: tuple[str, ...] = ("ppo", "dqn")
+    baseline_steps: int | None = None
+    robots: tuple[str, ...] = ("peoplebot", "aibo", "minibot")
+    camera_angles: tuple[int, ...] = paper.CAMERA_TEST_ANGLES
+    camera_seeds: int = 5
+    orientations: tuple[int, ...] = paper.MAC_TEST_ORIENTATIONS
+    mac_seeds: int = 2
+    max_steps: int = 1500
+    draws: int = PROTOCOL_DRAWS
+
+
+def full_plan(mac_seeds: int = 2, camera_seeds: int = 5) -> Plan:
+    """The paper's grid: six sizes per unit, three gammas, five seeds; every robot; PPO and DQN baselines."""
+    return Plan(
+        sizes={"CameraGrid-v0": paper.CAMERA_SIZES, "NavigationGrid-v0": paper.NAVIGATION_SIZES},
+        mac_seeds=mac_seeds,
+        camera_seeds=camera_seeds,
+    )
+
+
+def quick_plan() -> Plan:
+    """A reduced set for the test suite (seconds): 5x5 units, one seed per gamma, few bearings, no baselines."""
+    return Plan(
+        sizes={"CameraGrid-v0": ((5, 5),), "NavigationGrid-v0": ((5, 5),)},
+        seeds=1,
+        baselines=(),
+        camera_angles=(-120, 0, 90),
+        camera_seeds=1,
+        orientations=(0, 45),
+        mac_seeds=1,
+        max_steps=300,
+        draws=200,
+    )
+
+
+# ------------------------------------------------------------------------------------------ training
+@dataclass(frozen=True)
+class Network:
+    """One trained network of the grid: its env, size, gamma and seed."""
+
+    env_id: str
+    grid: tuple[int, int]
+    gamma: float
+    seed: int
+
+
+def training_specs(plan: Plan) -> dict[RunSpec, Network]:
+    """FosterAC's class defaults but gamma, one env, a fixed budget per size (never stopped early)."""
+    specs = {}
+    for env_id, sizes in plan.sizes.items():
+        for grid in sizes:
+            budget = plan.budgets[env_id][grid]
+            for gamma in plan.gammas:
+                for seed in range(plan.seeds):
+                    spec = RunSpec(
+                        algo="foster_ac",
+                        env_id=env_id,
+                        seed=seed,
+                        n_timesteps=budget,
+                        env_kwargs={"grid": grid},
+                        hyperparams={"gamma": gamma},
+                        config="defaults",
+                        n_envs=1,
+                        eval_freq=max(1, budget // CHECKS_PER_RUN),
+                        max_error=0.0,
+                    )
+                    specs[spec] = Network(env_id, grid, gamma, seed)
+    return specs
+
+
+def baseline_specs(plan: Plan) -> dict[RunSpec, tuple[str, str]]:
+    """PPO and DQN units with our zoo configs (``config="zoo"``) on :data:`BASELINE_GRIDS`, seed 0."""
+    from sb3_mac.mac.training import zoo_hyperparameters
+
+    specs = {}
+    for algo in plan.baselines:
+        for role, env_id in ENV_IDS.items():
+            steps = plan.baseline_steps or int(zoo_hyperparameters(algo, role)["n_timesteps"])
+            spec = RunSpec(
+                algo=algo,
+                env_id=env_id,
+                seed=0,
+                n_timesteps=steps,
+                env_kwargs={"grid": BASELINE_GRIDS[env_id]},
+                eval_freq=min(BASELINE_EVAL_FREQ, steps),
+                confirm_checks=1,
+                stop_when_solved=True,
+            )
+            specs[spec] = (algo, role)
+    return specs
+
+
+def model_path(result: RunResult, results_dir: str | Path) -> Path:
+    """The saved model of a finished run."""
+    return Path(results_dir) / result.spec.key / result.model_path
+
+
+def select_best(results: Mapping[Network, RunResult]) -> dict[tuple[str, tuple[int, int]], Network]:
+    """The best network of each env and size, as the paper's tables report: the lowest final exhaustive error,
+    then the highest success rate; ties go to the lowest gamma, then the lowest seed (so the choice does not
+    depend on the order runs finished in)."""
+    best: dict[tuple[str, tuple[int, int]], Network] = {}
+    for net in sorted(results, key=lambda n: (n.env_id, n.grid, n.gamma, n.seed)):
+        key = (net.env_id, net.grid)
+        rank = (results[net].final_error, -results[net].final_success_rate)
+        if key not in best or rank < (results[best[key]].final_error, -results[best[key]].final_success_rate):
+            best[key] = net
+    return best
+
+
+# ------------------------------------------------------------------------------------------ protocols
+@dataclass(frozen=True)
+class ProtocolErrors:
+    """A network's error under the two test-start protocols.
+
+    :param exhaustive: wrong moves per sample over every non-goal start (no sampling noise).
+    :param success_rate: the fraction of starts whose greedy episode reached the goal.
+    :param starts: the number of non-goal starts.
+    :param half: ceil(nx*ny/2), the paper's number of test starts.
+    :param draws: the paper's protocol's error for each random draw of ``half`` starts.
+    """
+
+    exhaustive: float
+    success_rate: float
+    starts: int
+    half: int
+    draws: np.ndarray
+
+    @property
+    def mean(self) -> float:
+        return float(self.draws.mean())
+
+    def interval(self) -> tuple[float, float]:
+        """The central 95% of the draws."""
+        low, high = np.percentile(self.draws, [2.5, 97.5])
+        return float(low), float(high)
+
+    def share_at_most(self, value: float) -> float:
+        """The fraction of draws whose error is <= ``value``."""
+        return float(np.mean(self.draws <= value + 1e-12))
+
+
+def protocol_errors(model: Any, env_id: str, grid: tuple[int, int], draws: int, seed: int = 0) -> ProtocolErrors:
+    """Exhaustive error, and the paper's protocol: ``draws`` random sets of ceil(nx*ny/2) distinct non-goal
+    starts (seeded), each scored as wrong moves per start, from one greedy episode per start."""
+    from sb3_mac.evaluation import greedy_from_every_start
+
+    outcomes = greedy_from_every_start(model, env_id, {"grid": grid})
+    summary = outcomes.summary()
+    half = paper.half_nodes(grid)
+    wrong = outcomes.wrong_moves
+    if half > len(wrong):
+        raise ValueError(f"grid {grid}: the paper's {half} test starts exceed the {len(wrong)} non-goal nodes")
+    rng = np.random.default_rng(seed)
+    picks = np.argsort(rng.random((draws, len(wrong))), axis=1)[:, :half]
+    return ProtocolErrors(summary.error, summary.success_rate, len(wrong), half, wrong[picks].sum(axis=1) / half)
+
+
+# ------------------------------------------------------------------------------------------ robot tests
+def robot_test_functions() -> ModuleType:
+    """THE seam to the robot tests: the module providing ``trial``, ``run_trial``, ``task_key``,
+    ``camera_budget`` and ``TRIALS_VERSION`` (``scripts/robot_tests.py`` today). If those move into the
+    library, this is the one function to change."""
+    name = "sb3_mac_robot_tests"
+    if name not in sys.modules:
+        path = ROOT / "scripts" / "robot_tests.py"
+        spec = importlib.util.spec_from_file_location(name, path)
+        if spec is None or spec.loader is None:
+            raise ImportError(f"cannot load the robot tests from {path}")
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+    return sys.modules[name]
+
+
+@dataclass(frozen=True)
+class Unit:
+    """A trained unit for the robot tests: algorithm, role, grid, model file and its hash."""
+
+    algo: str
+    role: str
+    grid: tuple[int, int]
+    path: str
+    digest: str
+
+
+def _task(kind: str, robot: str, angle: int, seed: int, camera: Unit, navigation: Unit, **extra) -> dict:
+    tasks = robot_test_functions()
+    task = tasks.trial(kind, robot, angle, seed, camera.grid, navigation.grid, algo=camera.algo, **extra)
+    task.update(
+        navigation_algo=navigation.algo,
+        camera_path=camera.path,
+        camera_hash=camera.digest,
+        navigation_path=navigation.path,
+        navigation_hash=navigation.digest,
+    )
+    return task
+
+
+def robot_chunks(
+    plan: Plan, cameras: Mapping[tuple[int, int], Unit], navigations: Mapping[tuple[int, int], Unit],
+    baselines: Mapping[str, tuple[Unit, Unit]],
+) -> list[list[dict]]:
+    """The robot-test trials, in chunks (one per robot, test and unit pair): the camera test of every camera
+    unit (Tables 5-11), the full MAC test of all camera x navigation combinations (Tables 12-14), and both
+    tests with each baseline's pair of units."""
+    chunks = []
+    nav0 = navigations[min(navigations, key=lambda g: g[0] * g[1])]
+    for robot in plan.robots:
+        for camera in cameras.values():
+            chunks.append(
+                [_task("camera", robot, a, s, camera, nav0) for a in plan.camera_angles for s in range(plan.camera_seeds)]
+            )
+        for camera in cameras.values():
+            for navigation in navigations.values():
+                chunks.append(
+                    [
+                        _task("mac", robot, a, s, camera, navigation, max_steps=plan.max_steps)
+                        for a in plan.orientations
+                        for s in range(plan.mac_seeds)
+                    ]
+                )
+        for camera, navigation in baselines.values():
+            chunks.append(
+                [_task("camera", robot, a, s, camera, navigation) for a in plan.camera_angles for s in range(plan.camera_seeds)]
+            )
+            chunks.append(
+                [
+                    _task("mac", robot, a, s, camera, navigation, max_steps=plan.max_steps)
+                    for a in plan.orientations
+                    for s in range(plan.mac_seeds)
+                ]
+            )
+    return chunks
+
+
+def chunk_file(chunk: Sequence[dict], folder: str | Path) -> Path:
+    """Where a chunk's results are kept: named by the hash of its trials' keys (code version and unit hashes)."""
+    tasks = robot_test_functions()
+    digest = hashlib.sha1("\n".join(tasks.task_key(t) for t in chunk).encode()).hexdigest()[:16]
+    return Path(folder) / f"{chunk[0]['kind']}_{chunk[0]['robot']}_{digest}.json"
+
+
+def load_chunk(path: Path) -> list[dict] | None:
+    """A finished chunk's trial results, or None if it is missing or unreadable."""
+    try:
+        rows = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return rows if isinstance(rows, list) else None
+
+
+def run_chunk(job: tuple[list[dict], str]) -> list[dict]:
+    """Run one chunk of trials (in a worker) and write its results atomically; return them."""
+    chunk, path = job
+    tasks = robot_test_functions()
+    rows = [tasks.run_trial(task) for task in chunk]
+    for row in rows:
+        row.pop("seconds", None)  # wall clock: not part of the result, so a re-run is byte-identical
+    atomic_write(Path(path), json.dumps(rows, sort_keys=True))
+    return rows
+
+
+def run_trial_chunks(chunks: Sequence[list[dict]], folder: str | Path, workers: int) -> list[list[dict]]:
+    """Every chunk's results, reusing the finished ones in ``folder``, the rest in ``workers`` processes,
+    with a progress bar (trials, with time left). Raises if a chunk failed (the others are kept)."""
+    from tqdm import tqdm
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = [chunk_file(chunk, folder) for chunk in chunks]
+    done = {i: load_chunk(p) for i, p in enumerate(paths)}
+    done = {i: rows for i, rows in done.items() if rows is not None}
+    todo = [i for i in range(len(chunks)) if i not in done]
+    total = sum(len(c) for c in chunks)
+    print(f"{total} robot trials: reusing {total - sum(len(chunks[i]) for i in todo)}, running the rest", flush=True)
+    # The slowest first (MAC chunks), so the pool stays busy to the end.
+    todo.sort(key=lambda i: (chunks[i][0]["kind"] != "mac", i))
+    failures = []
+    index = {str(paths[i]): i for i in todo}
+    with tqdm(total=total, initial=total - sum(len(chunks[i]) for i in todo), desc="robot trials", unit="trial") as bar:
+        for (chunk, path), output in map_in_workers(run_chunk, [(chunks[i], str(paths[i])) for i in todo], workers):
+            bar.update(len(chunk))
+            if isinstance(output, BaseException):
+                failures.append(f"{chunk[0]['kind']} {chunk[0]['robot']}: {type(output).__name__}: {output}")
+            else:
+                done[index[path]] = output
+    if failures:
+        raise RuntimeError("robot trials failed (finished chunks are kept):\n" + "\n".join(failures))
+    return [done[i] for i in range(len(chunks))]
+
+
+# ------------------------------------------------------------------------------------------ small helpers
+def finite(values) -> list[float]:
+    return [float(v) for v in values if v is not None and not (isinstance(v, float) and math.isnan(v))]
+
+
+def mean(values) -> float:
+    values = finite(values)
+    return float(np.mean(values)) if values else math.nan
