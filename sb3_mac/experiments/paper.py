@@ -304,21 +304,43 @@ def consistency_checks() -> list[Check]:
             else:
                 k2, n2 = smallest_fitting_denominator(printed)
                 computed = f"no k/{n} fits (nearest {round(float(printed) * n)}/{n}); smallest fit {k2}/{n2}"
-            checks.append(Check(name, f"{size_name(grid)}: a whole number of wrong moves over ceil(nx*ny/2) starts",
-                                printed, computed, k is not None))
+            checks.append(
+                Check(
+                    name,
+                    f"{size_name(grid)}: a whole number of wrong moves over ceil(nx*ny/2) starts",
+                    printed,
+                    computed,
+                    k is not None,
+                )
+            )
         values = [float(v) for v in table.values()]
         spread = SIMULATED_TEXT_SPREAD[env_id]
         checks.append(
-            Check(name, "text: all errors within this of each other", f"{spread}",
-                  f"max - min = {max(values) - min(values):.4f}", max(values) - min(values) <= spread)
+            Check(
+                name,
+                "text: all errors within this of each other",
+                f"{spread}",
+                f"max - min = {max(values) - min(values):.4f}",
+                max(values) - min(values) <= spread,
+            )
         )
         checks.append(
-            Check(name, "text: no network worse than one wrong move per five samples", f"< {SIMULATED_TEXT_WORST}",
-                  f"worst {max(values):.4f}", max(values) < SIMULATED_TEXT_WORST)
+            Check(
+                name,
+                "text: no network worse than one wrong move per five samples",
+                f"< {SIMULATED_TEXT_WORST}",
+                f"worst {max(values):.4f}",
+                max(values) < SIMULATED_TEXT_WORST,
+            )
         )
     checks.append(
-        Check("Table 5", "text: the number of starting locations", f"{CAMERA_TEST_LOCATIONS_IN_TEXT}",
-              f"{len(CAMERA_TEST_ANGLES)} listed", CAMERA_TEST_LOCATIONS_IN_TEXT == len(CAMERA_TEST_ANGLES))
+        Check(
+            "Table 5",
+            "text: the number of starting locations",
+            f"{CAMERA_TEST_LOCATIONS_IN_TEXT}",
+            f"{len(CAMERA_TEST_ANGLES)} listed",
+            CAMERA_TEST_LOCATIONS_IN_TEXT == len(CAMERA_TEST_ANGLES),
+        )
     )
     # Tables 6, 7, 9, 10 against themselves.
     for table in TRIAL_TABLES:
@@ -327,8 +349,13 @@ def consistency_checks() -> list[Check]:
     for a, b in ((TABLE_7, TABLE_10), (TABLE_6, TABLE_9)):
         same = identical_entries(a, b)
         checks.append(
-            Check(f"{b.name} vs {a.name}", f"trial values shared position for position ({a.robot} vs {b.robot})",
-                  "independent trials on another robot", f"{same}/35 identical", same < 30)
+            Check(
+                f"{b.name} vs {a.name}",
+                f"trial values shared position for position ({a.robot} vs {b.robot})",
+                "independent trials on another robot",
+                f"{same}/35 identical",
+                same < 30,
+            )
         )
     # The summary tables (8, 11) against the trial tables.
     for table in TRIAL_TABLES:
@@ -338,29 +365,52 @@ def consistency_checks() -> list[Check]:
         for key, value, label in (("error", every, "Error (all trials)"), ("s_error", ok, "S. error")):
             printed = summary[key][table.grid]
             checks.append(
-                Check(f"{summary['name']} vs {table.name}", f"{size_name(table.grid)} {label}", printed,
-                      f"{value:.2f} from the trials", rounds_to(value, printed))
+                Check(
+                    f"{summary['name']} vs {table.name}",
+                    f"{size_name(table.grid)} {label}",
+                    printed,
+                    f"{value:.2f} from the trials",
+                    rounds_to(value, printed),
+                )
             )
-    same = [g for g in CAMERA_SIZES if CAMERA_SUMMARY["peoplebot"]["s_error"][g] == CAMERA_SUMMARY["aibo"]["s_error"][g]]
+    same = [
+        g for g in CAMERA_SIZES if CAMERA_SUMMARY["peoplebot"]["s_error"][g] == CAMERA_SUMMARY["aibo"]["s_error"][g]
+    ]
     checks.append(
-        Check("Table 11 vs Table 8", "S. error identical on the two robots (different cameras, 460x350 vs 172x143)",
-              "independent measurements", f"identical for {len(same)}/6 sizes ({', '.join(map(size_name, same))})",
-              len(same) <= 1)
+        Check(
+            "Table 11 vs Table 8",
+            "S. error identical on the two robots (different cameras, 460x350 vs 172x143)",
+            "independent measurements",
+            f"identical for {len(same)}/6 sizes ({', '.join(map(size_name, same))})",
+            len(same) <= 1,
+        )
     )
     # Tables 13-14: 25 trials per cell, and the text's bounds.
     for robot, table in MAC_TABLES.items():
         cells = table["cm"]
-        off = [f"{size_name(n)}/{size_name(c)} {v}" for (n, c), v in cells.items()
-               if not math.isclose(float(v) * 25, round(float(v) * 25), abs_tol=1e-6)]
+        off = [
+            f"{size_name(n)}/{size_name(c)} {v}"
+            for (n, c), v in cells.items()
+            if not math.isclose(float(v) * 25, round(float(v) * 25), abs_tol=1e-6)
+        ]
         checks.append(
-            Check(table["name"], "every cell a mean of 25 whole-cm trials (5 orientations x 5)", "mean of all tests",
-                  "all 36 cells are multiples of 0.04" if not off else f"not multiples of 0.04: {', '.join(off)}",
-                  not off)
+            Check(
+                table["name"],
+                "every cell a mean of 25 whole-cm trials (5 orientations x 5)",
+                "mean of all tests",
+                "all 36 cells are multiples of 0.04" if not off else f"not multiples of 0.04: {', '.join(off)}",
+                not off,
+            )
         )
         bound = MAC_TEXT_BOUND_CM[robot]
         worst = max(float(v) for (n, _), v in cells.items() if n != NAVIGATION_SIZES[0])
         checks.append(
-            Check(table["name"], "text: navigation units larger than 5x5 end within this (cm)", f"{bound}",
-                  f"worst {worst}", worst <= bound)
+            Check(
+                table["name"],
+                "text: navigation units larger than 5x5 end within this (cm)",
+                f"{bound}",
+                f"worst {worst}",
+                worst <= bound,
+            )
         )
     return checks

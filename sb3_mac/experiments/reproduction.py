@@ -101,7 +101,7 @@ def quick_plan() -> Plan:
         baselines=(),
         camera_angles=(-120, 0, 90),
         camera_seeds=1,
-        orientations=(0, 45),
+        orientations=(45,),
         mac_seeds=1,
         max_steps=300,
         draws=200,
@@ -218,6 +218,7 @@ class ProtocolErrors:
 def protocol_errors(model: Any, env_id: str, grid: tuple[int, int], draws: int, seed: int = 0) -> ProtocolErrors:
     """Exhaustive error, and the paper's protocol: ``draws`` random sets of ceil(nx*ny/2) distinct non-goal
     starts (seeded), each scored as wrong moves per start, from one greedy episode per start."""
+    import mac_envs  # noqa: F401  (registers the grid envs)
     from sb3_mac.evaluation import greedy_from_every_start
 
     outcomes = greedy_from_every_start(model, env_id, {"grid": grid})
@@ -273,7 +274,9 @@ def _task(kind: str, robot: str, angle: int, seed: int, camera: Unit, navigation
 
 
 def robot_chunks(
-    plan: Plan, cameras: Mapping[tuple[int, int], Unit], navigations: Mapping[tuple[int, int], Unit],
+    plan: Plan,
+    cameras: Mapping[tuple[int, int], Unit],
+    navigations: Mapping[tuple[int, int], Unit],
     baselines: Mapping[str, tuple[Unit, Unit]],
 ) -> list[list[dict]]:
     """The robot-test trials, in chunks (one per robot, test and unit pair): the camera test of every camera
@@ -284,7 +287,11 @@ def robot_chunks(
     for robot in plan.robots:
         for camera in cameras.values():
             chunks.append(
-                [_task("camera", robot, a, s, camera, nav0) for a in plan.camera_angles for s in range(plan.camera_seeds)]
+                [
+                    _task("camera", robot, a, s, camera, nav0)
+                    for a in plan.camera_angles
+                    for s in range(plan.camera_seeds)
+                ]
             )
         for camera in cameras.values():
             for navigation in navigations.values():
@@ -297,7 +304,11 @@ def robot_chunks(
                 )
         for camera, navigation in baselines.values():
             chunks.append(
-                [_task("camera", robot, a, s, camera, navigation) for a in plan.camera_angles for s in range(plan.camera_seeds)]
+                [
+                    _task("camera", robot, a, s, camera, navigation)
+                    for a in plan.camera_angles
+                    for s in range(plan.camera_seeds)
+                ]
             )
             chunks.append(
                 [

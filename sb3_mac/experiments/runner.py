@@ -1,7 +1,7 @@
 """One way to run trainings: a :class:`RunSpec` per run, :func:`run` for one, :func:`run_all` for many.
 
 Every script that trains (``scripts/benchmark.py``, ``compare.py``, ``tune.py``,
-``reproduce_tables.py``) goes through this module, so that a training means the same
+``reproduce_paper.py``) goes through this module, so that a training means the same
 everywhere:
 
 - **Through the zoo.** A run is the RL Baselines3 Zoo's own ``ExperimentManager``

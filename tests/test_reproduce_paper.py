@@ -1,0 +1,121 @@
+"""scripts/reproduce_paper.py: the paper's numbers and their checks, the two test-start protocols, and the
+quick run end to end, killed (SIGKILL) half-way and restarted, giving byte-identical tables."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import mac_envs  # noqa: F401  (registers the envs)
+from sb3_mac.evaluation import evaluate_exhaustive, greedy_from_every_start
+from sb3_mac.experiments import paper
+from sb3_mac.experiments.reproduction import protocol_errors, select_best
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+class Constant:
+    """Always the same action (a poor policy with a known, non-zero error)."""
+
+    def __init__(self, action):
+        self.action = action
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=False):
+        return np.full(len(np.atleast_2d(observation)), self.action), None
+
+
+def test_paper_errors_are_counts_over_half_the_nodes_but_camera_33x25():
+    fits = {
+        (name, grid): paper.fitting_numerator(v, paper.half_nodes(grid))
+        for name, table in paper.SIMULATED_ERROR.items()
+        for grid, v in table.items()
+    }
+    assert fits["CameraGrid-v0", (5, 5)] == 1 and paper.half_nodes((5, 5)) == 13
+    assert fits["CameraGrid-v0", (20, 20)] == 25 and paper.half_nodes((20, 20)) == 200
+    assert fits["NavigationGrid-v0", (33, 25)] == 33 and paper.half_nodes((33, 25)) == 413
+    assert [key for key, k in fits.items() if k is None] == [("CameraGrid-v0", (33, 25))]
+
+
+def test_paper_self_checks_find_the_known_inconsistencies():
+    checks = {(c.table, c.what.split(" (")[0]): c for c in paper.consistency_checks()}
+    table10 = checks["Table 10", "average error from all trials"]
+    assert (table10.printed, table10.computed, table10.consistent) == ("25.08", "17.9143", False)
+    table7 = checks["Table 7", "average error from all trials"]
+    assert (table7.printed, table7.computed, table7.consistent) == ("17.9143", "17.9143", True)
+    assert not checks["Table 9", "average error from all trials"].consistent  # 48.56 is not the mean of its rows
+    assert checks["Table 10 vs Table 7", "trial values shared position for position"].computed == "35/35 identical"
+    assert all(c.consistent for (t, w), c in checks.items() if w.startswith("row "))  # every row Avg is right
+
+
+def test_paper_protocol_is_unbiased_and_exhaustive_is_exact():
+    grid = (5, 5)
+    model = Constant(0)
+    exhaustive = evaluate_exhaustive(model, "CameraGrid-v0", {"grid": grid})
+    outcomes = greedy_from_every_start(model, "CameraGrid-v0", {"grid": grid})
+    assert outcomes.wrong_moves.sum() == exhaustive.wrong_moves and len(outcomes.starts) == 24
+    p = protocol_errors(model, "CameraGrid-v0", grid, draws=4000, seed=1)
+    assert p.half == 13 and p.exhaustive == exhaustive.error > 0
+    # Each draw is wrong moves over 13 distinct starts: a multiple of 1/13, and on average the exhaustive error.
+    assert np.allclose(np.round(p.draws * 13), p.draws * 13)
+    assert p.mean == pytest.approx(exhaustive.error, rel=0.03)
+    assert p.interval()[0] < exhaustive.error < p.interval()[1]
+
+
+def test_selection_takes_the_lowest_error_and_breaks_ties_by_gamma_then_seed():
+    from types import SimpleNamespace
+
+    from sb3_mac.experiments.reproduction import Network
+
+    nets = {
+        Network("CameraGrid-v0", (5, 5), 0.9, 0): SimpleNamespace(final_error=0.0, final_success_rate=1.0),
+        Network("CameraGrid-v0", (5, 5), 0.6, 1): SimpleNamespace(final_error=0.0, final_success_rate=1.0),
+        Network("CameraGrid-v0", (5, 5), 0.6, 0): SimpleNamespace(final_error=0.1, final_success_rate=1.0),
+    }
+    assert select_best(nets)["CameraGrid-v0", (5, 5)] == Network("CameraGrid-v0", (5, 5), 0.6, 1)
+
+
+def _command(folder: Path) -> list[str]:
+    return [
+        sys.executable,
+        str(ROOT / "scripts" / "reproduce_paper.py"),
+        "--quick",
+        "--workers",
+        "0",
+        "--log-folder",
+        str(folder),
+    ]
+
+
+def test_quick_run_killed_and_restarted_gives_identical_tables(tmp_path):
+    clean = subprocess.run(_command(tmp_path / "clean"), capture_output=True, text=True, timeout=120)
+    assert clean.returncode == 0, clean.stderr[-3000:]
+    text = (tmp_path / "clean" / "RESULTS.md").read_text()
+    for needle in ("## Table 3", "## Table 4", "## Tables 5-11", "## Tables 12-14", "Table 10", "25.08", "17.9143"):
+        assert needle in text
+    assert (tmp_path / "clean" / "fig12_CameraGrid_simulated.png").stat().st_size > 1000
+
+    folder = tmp_path / "killed"
+    process = subprocess.Popen(
+        _command(folder), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
+    deadline = time.monotonic() + 90
+    while not list((folder / "runs").glob("*/result.json")) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert process.poll() is None, "the quick run finished before it could be killed"
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+    assert process.returncode == -signal.SIGKILL
+    assert not (folder / "tables.md").exists()
+    finished = len(list((folder / "runs").glob("*/result.json")))
+    assert 1 <= finished < 6  # killed half-way through the six trainings
+    again = subprocess.run(_command(folder), capture_output=True, text=True, timeout=120)
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert f"reusing {finished} finished" in again.stdout
+    assert (folder / "tables.md").read_bytes() == (tmp_path / "clean" / "tables.md").read_bytes()
