@@ -168,13 +168,9 @@ def evaluate_exhaustive(
     env_kwargs: dict[str, Any] | None = None,
     max_episode_steps: int | None = None,
 ) -> ExhaustiveResult:
-    """Run the greedy policy from every non-goal start node and count wrong moves
-    (:func:`greedy_from_every_start`, summarised).
+    """Run the greedy policy from every non-goal start node and count wrong moves: the outcomes of
+    :func:`greedy_from_every_start` (same parameters), summarised.
 
-    :param model: anything with SB3's ``predict(obs, deterministic=True)``.
-    :param env: a ``mac_envs`` grid env (wrapped or not), or its id.
-    :param env_kwargs: keyword arguments for ``gym.make`` when ``env`` is an id.
-    :param max_episode_steps: the step limit per episode; default the env's own.
     :return: the paper's error, the success rate and the mean excess steps.
     """
     return greedy_from_every_start(model, env, env_kwargs, max_episode_steps).summary()

@@ -89,9 +89,11 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="a reduced set for the test suite (seconds)")
     parser.add_argument("--mac-seeds", type=int, default=2, help="full-MAC-test trials per orientation (paper: 5)")
     parser.add_argument("--camera-seeds", type=int, default=5, help="camera-test trials per bearing (paper: 5)")
-    add_runner_arguments(parser, "results/reproduction")
+    add_runner_arguments(parser, "results/reproduction")  # --quick: results/reproduction_quick unless given
     parser.add_argument("--output", type=Path, default=None, help="default docs/RESULTS.md (quick: in --log-folder)")
     args = parser.parse_args(argv)
+    if args.quick and not any(a.startswith("--log-folder") for a in (sys.argv[1:] if argv is None else argv)):
+        args.log_folder = Path("results/reproduction_quick")
     started = time.perf_counter()
     plan = rep.quick_plan() if args.quick else rep.full_plan(args.mac_seeds, args.camera_seeds)
     docs = ROOT / "docs"
@@ -204,7 +206,6 @@ def report(plan, results, best, protocols, rows, cameras, navigations, pairs, ba
 
     # ---- Tables 3-4
     fig_paths = {}
-    all_below = True
     for env_id, table_name, fig in (
         ("CameraGrid-v0", "Table 3", "Fig. 12"),
         ("NavigationGrid-v0", "Table 4", "Fig. 13"),
@@ -242,18 +243,23 @@ def report(plan, results, best, protocols, rows, cameras, navigations, pairs, ba
             solved = solved_fraction_ci(zero, len(errors))
             sel = best[env_id, grid]
             per_gamma = [min(results[n].final_error for n in nets if n.gamma == g) for g in plan.gammas]
-            below = p.exhaustive <= float(printed) and high <= float(printed)
-            all_below &= below
             lines.append(
                 f"| {size_name(grid)} | {printed} | {fit} | {p.exhaustive:.4f} (success {p.success_rate:.2f}) | "
                 f"{p.mean:.4f} [{low:.4f}, {high:.4f}] | {p.share_at_most(float(printed)):.0%} | "
                 f"{sel.gamma}, {sel.seed} | {ci_text(errors, 4)} | {zero}/{len(errors)} "
                 f"[{solved.low:.2f}, {solved.high:.2f}] | " + " | ".join(f"{e:.4f}" for e in per_gamma) + " |"
             )
+        at_most = sum(
+            protocols[env_id, g].exhaustive <= float(paper.SIMULATED_ERROR[env_id][g])
+            and protocols[env_id, g].interval()[1] <= float(paper.SIMULATED_ERROR[env_id][g])
+            for g in sizes
+        )
         worst_exh = max(protocols[env_id, g].exhaustive for g in sizes)
         worst_draw = max(protocols[env_id, g].interval()[1] for g in sizes)
         headline.append(
-            f"- **{table_name}** ({env_id}): the best network of every size has exhaustive error <= "
+            f"- **{table_name}** ({env_id}): ours <= the paper's for {at_most}/{len(sizes)} sizes under both protocols "
+            "(exhaustive, and 97.5% of the paper's-protocol draws); the best network of every size has exhaustive "
+            "error <= "
             f"{worst_exh:.4f} and, under the paper's protocol, <= {worst_draw:.4f} in 97.5% of draws; the paper's "
             f"range is {min(float(v) for v in paper.SIMULATED_ERROR[env_id].values()):.4f}-"
             f"{max(float(v) for v in paper.SIMULATED_ERROR[env_id].values()):.4f}."

@@ -53,33 +53,46 @@ class TrialTable:
     successful: str
 
 
-def _trials(name, robot, grid, rows, all_trials, successful) -> TrialTable:
+def _trials(name: str, robot: str, grid: tuple[int, int], rows: str, all_trials: str, successful: str) -> TrialTable:
+    """A trial table from its printed rows, one per bearing of Table 5: five Dist values, then ``|`` and the Avg.
+    Every trial at +-120 deg is N and every other Y, in all four tables."""
+    parsed = [line.split("|") for line in rows.strip().splitlines()]
+    dist = {a: tuple(float(x) for x in d.split()) for a, (d, _) in zip(CAMERA_TEST_ANGLES, parsed)}
     return TrialTable(
         name,
         robot,
         grid,
-        {a: tuple(a not in (-120, 120) for _ in d) for a, (d, _) in zip(CAMERA_TEST_ANGLES, rows)},
-        {a: tuple(float(x) for x in d) for a, (d, _) in zip(CAMERA_TEST_ANGLES, rows)},
-        {a: avg for a, (_, avg) in zip(CAMERA_TEST_ANGLES, rows)},
+        {a: tuple(a not in (-120, 120) for _ in d) for a, d in dist.items()},
+        dist,
+        {a: avg.strip() for a, (_, avg) in zip(CAMERA_TEST_ANGLES, parsed)},
         all_trials,
         successful,
     )
 
 
-# Every trial at +-120 deg is N, every other is Y, in all four tables.
+#: Table 7's rows; Table 10 (another robot) prints exactly these 35 values again, entry for entry.
+_TABLE_7_ROWS = """
+40 43 40 50 45 | 43.6
+9 13 12 12 8 | 10.8
+3 4 5 4 7 | 4.6
+3 8 7 5 6 | 5.8
+3 6 5 4 7 | 5
+6 8 7 5 5 | 6.2
+50 46 55 47 49 | 49.4
+"""
 TABLE_6 = _trials(
     "Table 6",
     "peoplebot",
     (5, 5),
-    [
-        ((49, 45, 50, 46, 47), "47.4"),
-        ((29, 32, 31, 31, 35), "31.6"),
-        ((27, 32, 32, 33, 31), "31"),
-        ((24, 33, 31, 21, 33), "28.4"),
-        ((31, 33, 26, 36, 31), "31.4"),
-        ((21, 26, 24, 36, 33), "28"),
-        ((47, 44, 48, 47, 52), "47.6"),
-    ],
+    """
+    49 45 50 46 47 | 47.4
+    29 32 31 31 35 | 31.6
+    27 32 32 33 31 | 31
+    24 33 31 21 33 | 28.4
+    31 33 26 36 31 | 31.4
+    21 26 24 36 33 | 28
+    47 44 48 47 52 | 47.6
+    """,
     "35.0571",
     "30.08",
 )
@@ -87,15 +100,7 @@ TABLE_7 = _trials(
     "Table 7",
     "peoplebot",
     (20, 20),
-    [
-        ((40, 43, 40, 50, 45), "43.6"),
-        ((9, 13, 12, 12, 8), "10.8"),
-        ((3, 4, 5, 4, 7), "4.6"),
-        ((3, 8, 7, 5, 6), "5.8"),
-        ((3, 6, 5, 4, 7), "5"),
-        ((6, 8, 7, 5, 5), "6.2"),
-        ((50, 46, 55, 47, 49), "49.4"),
-    ],
+    _TABLE_7_ROWS,
     "17.9143",
     "6.48",
 )
@@ -103,15 +108,15 @@ TABLE_9 = _trials(
     "Table 9",
     "aibo",
     (5, 5),
-    [
-        ((46, 45, 50, 46, 47), "46.8"),
-        ((29, 32, 31, 31, 35), "31.6"),
-        ((27, 32, 32, 33, 31), "31"),
-        ((24, 33, 31, 21, 33), "28.4"),
-        ((31, 33, 26, 36, 31), "31.4"),
-        ((21, 26, 24, 27, 33), "26.2"),
-        ((47, 44, 48, 47, 51), "47.4"),
-    ],
+    """
+    46 45 50 46 47 | 46.8
+    29 32 31 31 35 | 31.6
+    27 32 32 33 31 | 31
+    24 33 31 21 33 | 28.4
+    31 33 26 36 31 | 31.4
+    21 26 24 27 33 | 26.2
+    47 44 48 47 51 | 47.4
+    """,
     "48.56",
     "29.72",
 )
@@ -119,15 +124,7 @@ TABLE_10 = _trials(
     "Table 10",
     "aibo",
     (20, 20),
-    [
-        ((40, 43, 40, 50, 45), "43.6"),
-        ((9, 13, 12, 12, 8), "10.8"),
-        ((3, 4, 5, 4, 7), "4.6"),
-        ((3, 8, 7, 5, 6), "5.8"),
-        ((3, 6, 5, 4, 7), "5"),
-        ((6, 8, 7, 5, 5), "6.2"),
-        ((50, 46, 55, 47, 49), "49.4"),
-    ],
+    _TABLE_7_ROWS,
     "25.08",
     "6.48",
 )

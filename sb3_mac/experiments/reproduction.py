@@ -83,6 +83,15 @@ class Plan:
     max_steps: int = 1500
     draws: int = PROTOCOL_DRAWS
 
+    def __post_init__(self) -> None:
+        for name in ("seeds", "camera_seeds", "mac_seeds", "max_steps", "draws"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"Plan.{name} must be a positive integer, got {value!r}")
+        for env_id, sizes in self.sizes.items():
+            if env_id not in self.budgets or any(grid not in self.budgets[env_id] for grid in sizes):
+                raise ValueError(f"Plan: no budget for every size of {env_id} in {sizes}; budgets: {self.budgets}")
+
 
 def full_plan(mac_seeds: int = 2, camera_seeds: int = 5) -> Plan:
     """The paper's grid: six sizes per unit, three gammas, five seeds; every robot; PPO and DQN baselines."""
