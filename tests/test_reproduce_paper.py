@@ -119,3 +119,20 @@ def test_quick_run_killed_and_restarted_gives_identical_tables(tmp_path):
     assert again.returncode == 0, again.stderr[-3000:]
     assert f"reusing {finished} finished" in again.stdout
     assert (folder / "tables.md").read_bytes() == (tmp_path / "clean" / "tables.md").read_bytes()
+
+
+def test_a_cut_chunk_file_counts_as_unfinished(tmp_path):
+    from sb3_mac.experiments.reproduction import load_chunk
+
+    path = tmp_path / "mac_aibo_0123.json"
+    path.write_text('[{"status": "reached", "final_distance_cm": 1.')  # a write cut short
+    assert load_chunk(path) is None
+    path.write_text('[{"status": "reached"}]')
+    assert load_chunk(path) == [{"status": "reached"}]
+
+
+def test_plan_rejects_bad_counts():
+    from sb3_mac.experiments.reproduction import full_plan
+
+    with pytest.raises(ValueError, match="mac_seeds"):
+        full_plan(mac_seeds=0)
