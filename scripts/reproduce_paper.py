@@ -544,10 +544,14 @@ def report(plan, results, best, protocols, rows, cameras, navigations, pairs, ba
     ]
     for c in bad:
         lines.append(f"| {c.table} | {c.what} | {c.printed} | {c.computed} |")
+    agree = defaultdict(int)
+    for c in checks:
+        agree[c.table] += c.consistent
     lines += [
         "",
-        f"The other {len(checks) - len(bad)} checks agree (e.g. every row average of Tables 6, 7, 9 and 10, "
-        "and Table 8 against Tables 6 and 7).",
+        f"The other {len(checks) - len(bad)} checks agree: "
+        + ", ".join(f"{table} {n}/{sum(c.table == table for c in checks)}" for table, n in agree.items() if n)
+        + ".",
     ]
     headline.append(
         f"- **The paper's tables**: {len(bad)} of {len(checks)} self-consistency checks fail (listed in the document)."
@@ -609,9 +613,9 @@ def discussion(plan, protocols, rows, bad) -> str:
         "alone, and PPO/DQN units in the same controller."
     )
     inconsistencies = [
-        f"**The paper's inconsistencies**, stated plainly ({len(bad)} failed checks, from its own numbers):",
-        "",
-        *[f"- {c.table}, {c.what}: the paper prints {c.printed}; its own numbers give {c.computed}." for c in bad],
+        f"**The paper's inconsistencies.** {len(bad)} of the checks in the previous section fail, in "
+        + ", ".join(sorted({c.table for c in bad}, key=lambda t: [int(x) for x in re.findall(r"\d+", t)]))
+        + ": each row there states what the paper prints and what its own numbers give.",
     ]
     body = [protocol, rates, lost, floors_text, beyond]
     return "## Discussion\n\n" + "\n\n".join(body) + "\n\n" + "\n".join(inconsistencies) + "\n"
