@@ -79,7 +79,7 @@ class Plan:
     camera_angles: tuple[int, ...] = paper.CAMERA_TEST_ANGLES
     camera_seeds: int = 5
     orientations: tuple[int, ...] = paper.MAC_TEST_ORIENTATIONS
-    mac_seeds: int = 2
+    mac_seeds: int = 1
     max_steps: int = 1500
     draws: int = PROTOCOL_DRAWS
 
@@ -93,7 +93,7 @@ class Plan:
                 raise ValueError(f"Plan: no budget for every size of {env_id} in {sizes}; budgets: {self.budgets}")
 
 
-def full_plan(mac_seeds: int = 2, camera_seeds: int = 5) -> Plan:
+def full_plan(mac_seeds: int = 1, camera_seeds: int = 5) -> Plan:
     """The paper's grid: six sizes per unit, three gammas, five seeds; every robot; PPO and DQN baselines."""
     return Plan(
         sizes={"CameraGrid-v0": paper.CAMERA_SIZES, "NavigationGrid-v0": paper.NAVIGATION_SIZES},
