@@ -80,7 +80,7 @@ class Plan:
     camera_seeds: int = 5
     orientations: tuple[int, ...] = paper.MAC_TEST_ORIENTATIONS
     mac_seeds: int = 1
-    max_steps: int = 1500
+    max_steps: int = 800
     draws: int = PROTOCOL_DRAWS
 
     def __post_init__(self) -> None:
@@ -93,12 +93,13 @@ class Plan:
                 raise ValueError(f"Plan: no budget for every size of {env_id} in {sizes}; budgets: {self.budgets}")
 
 
-def full_plan(mac_seeds: int = 1, camera_seeds: int = 5) -> Plan:
+def full_plan(mac_seeds: int = 1, camera_seeds: int = 5, max_steps: int = 800) -> Plan:
     """The paper's grid: six sizes per unit, three gammas, five seeds; every robot; PPO and DQN baselines."""
     return Plan(
         sizes={"CameraGrid-v0": paper.CAMERA_SIZES, "NavigationGrid-v0": paper.NAVIGATION_SIZES},
         mac_seeds=mac_seeds,
         camera_seeds=camera_seeds,
+        max_steps=max_steps,
     )
 
 
@@ -332,7 +333,8 @@ def robot_chunks(
 def chunk_file(chunk: Sequence[dict], folder: str | Path) -> Path:
     """Where a chunk's results are kept: named by the hash of its trials' keys (code version and unit hashes)."""
     tasks = robot_test_functions()
-    digest = hashlib.sha1("\n".join(tasks.task_key(t) for t in chunk).encode()).hexdigest()[:16]
+    keys = [f"{tasks.task_key(t)}/max_steps={t.get('max_steps')}" for t in chunk]  # the tick limit changes a run
+    digest = hashlib.sha1("\n".join(keys).encode()).hexdigest()[:16]
     return Path(folder) / f"{chunk[0]['kind']}_{chunk[0]['robot']}_{digest}.json"
 
 
