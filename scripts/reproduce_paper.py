@@ -149,8 +149,10 @@ def main(argv=None) -> int:
         + tables
         + "\n"
         + discussion
-        + f"\n\n## This run\n\n{outcome.executed} trainings run and {outcome.reused} reused; the whole command "
-        f"took {elapsed / 60:.1f} min on {args.workers} worker process(es) (a resumed run counts only what it ran).\n"
+        + f"\n\n## This run\n\n{outcome.executed} trainings run and {outcome.reused} reused; the trainings' recorded "
+        f"wall clock sums to {sum(r.wall_clock for r in outcome.results) / 60:.1f} worker-minutes (from their result "
+        f"files, whenever they ran); this invocation took {elapsed / 60:.1f} min on {args.workers} worker "
+        "process(es). Timings depend on the machine's load.\n"
     )
     output.parent.mkdir(parents=True, exist_ok=True)
     atomic_write(output, text)
@@ -608,6 +610,22 @@ def discussion(plan, protocols, rows, bad) -> str:
         "the closest approach is set by the robot's camera height, tilt range and body and by the grid; mean "
         f"floors (cm): {floor_text}. A final distance is only comparable with the paper's against that floor."
     )
+    mac = [r for r in rows if r["kind"] == "mac" and r["camera_algo"] == "foster_ac"]
+    shortfall = (
+        "**Where we fall short: the full MAC test.** The selected units' largest exhaustive error on their grids is "
+        f"{max(p.exhaustive for p in protocols.values()):.4f}, yet in the controller on the simulated robots "
+        + "; ".join(
+            f"{robot} reached the landmark in {sum(r['status'] == 'reached' for r in mac if r['robot'] == robot)}/"
+            f"{sum(r['robot'] == robot for r in mac)} runs, "
+            f"and {sum(r['final_distance_cm'] - r['floor_cm'] <= 2.0 for r in mac if r['robot'] == robot)} runs "
+            "ended within 2 cm of the floor"
+            for robot in plan.robots
+        )
+        + ". The other runs end at the tick limit or with the landmark lost, which puts the cell means far above "
+        "the paper's. The camera test (Tables 5-11) exercises the camera unit alone; the full test adds the "
+        "navigation unit's coupling with the robot's motion, where a grid policy with error 0 is not yet a "
+        "controller that approaches reliably. This is the MAC layer's open problem, not the training's."
+    )
     beyond = (
         "**What we can show that the paper could not.** Exhaustive evaluation (no sampling noise), every network "
         "of the grid with seeds and bootstrap CIs (not only the best one), a third robot from a profile file "
@@ -618,7 +636,7 @@ def discussion(plan, protocols, rows, bad) -> str:
         + ", ".join(sorted({c.table for c in bad}, key=lambda t: [int(x) for x in re.findall(r"\d+", t)]))
         + ": each row there states what the paper prints and what its own numbers give.",
     ]
-    body = [protocol, rates, lost, floors_text, beyond]
+    body = [protocol, rates, lost, floors_text, shortfall, beyond]
     return "## Discussion\n\n" + "\n\n".join(body) + "\n\n" + "\n".join(inconsistencies) + "\n"
 
 
