@@ -9,8 +9,11 @@ learn over exactly the features FosterAC sees::
 
     PPO("MlpPolicy", env, policy_kwargs=dict(
         features_extractor_class=PlaceCellExtractor,
-        features_extractor_kwargs=dict(grid=(9, 7), mode="population"),
+        features_extractor_kwargs=dict(grid=(9, 7), mode="population", sigma=1.6),
     ))
+
+The Gaussian's width ``sigma`` is given in node spacings (1.0, the default, is one spacing on
+every axis), so a width tuned on one grid means the same on another.
 
 The cells tile the observation box and nothing outside it: an observation that is not
 finite or lies outside ``[low, high]`` is refused with a ValueError (it is compared with
@@ -23,6 +26,7 @@ import math
 import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import torch as th
@@ -213,8 +217,10 @@ class PlaceCells:
 
     :param observation_space: a 1-D ``Box`` with finite bounds.
     :param grid: cells per observation dimension (see :class:`PlaceCellGeometry`).
-    :param sigma: the Gaussian's standard deviation in observation units, a scalar or one
-        per dimension; default: the node spacing, ``(high - low) / (grid - 1)`` per dimension.
+    :param sigma: the Gaussian's standard deviation in node spacings, a scalar or one per
+        dimension (default 1.0: one node spacing, ``(high - low) / (grid - 1)``, on every axis).
+        A width in spacings means the same on every grid: ``sigma=1.6`` covers 1.6 nodes on 20x20
+        and on 64x48 alike. The width in observation units is :attr:`sigma`.
     :param mode: ``"winner"``, a one-hot of the most active cell (the paper's Table 1), or
         ``"population"``, every cell's activation (Foster et al., 2000).
     """
@@ -231,7 +237,10 @@ class PlaceCells:
         if mode not in MODES:
             raise ValueError(f"place-cell mode must be one of {MODES}, got {mode!r}")
         self.mode = mode
-        self.sigma = self.geometry.spacing.copy() if sigma is None else _check_sigma(sigma, len(self.grid))
+        #: The width in node spacings, ``(obs_dim,)``, as given.
+        self.sigma_spacings = np.ones(len(self.grid)) if sigma is None else _check_sigma(sigma, len(self.grid))
+        #: The width in observation units, ``(obs_dim,)``: what Eq. 1 divides by.
+        self.sigma = self.sigma_spacings * self.geometry.spacing
 
     @property
     def grid(self) -> tuple[int, ...]:
@@ -270,8 +279,11 @@ class PlaceCells:
 
 
 def _check_sigma(sigma: float | Sequence[float], obs_dim: int) -> np.ndarray:
-    """``sigma`` as ``(obs_dim,)`` float64, or a ValueError saying what a sigma must be."""
-    expected = f"sigma must be a number > 0 or {obs_dim} of them (one per observation dimension), got {sigma!r}"
+    """``sigma`` (in node spacings) as ``(obs_dim,)`` float64, or a ValueError saying what a sigma must be."""
+    expected = (
+        f"sigma must be a number > 0 or {obs_dim} of them (one per observation dimension), in node spacings, "
+        f"got {sigma!r}"
+    )
     try:
         values = np.asarray(sigma, dtype=np.float64)
     except (TypeError, ValueError):
@@ -294,7 +306,7 @@ class PlaceCellExtractor(BaseFeaturesExtractor):
 
     :param observation_space: a 1-D ``Box`` with finite bounds.
     :param grid: cells per observation dimension; default 10 per dimension.
-    :param sigma: Gaussian width; default the node spacing. See :class:`PlaceCells`.
+    :param sigma: Gaussian width in node spacings; default 1.0 (one spacing). See :class:`PlaceCells`.
     :param mode: ``"winner"`` (one-hot of the most active cell) or ``"population"``.
     """
 
@@ -313,7 +325,30 @@ class PlaceCellExtractor(BaseFeaturesExtractor):
         self.grid = cells.grid
         self.mode = cells.mode
         self.register_buffer("centres", th.as_tensor(cells.centres.astype(np.float32)))
+        #: The width in observation units (``cells.sigma``), saved with the policy.
         self.register_buffer("sigma", th.as_tensor(cells.sigma.astype(np.float32)))
+
+    def _load_from_state_dict(self, state_dict: dict[str, th.Tensor], prefix: str, *args: Any, **kwargs: Any) -> None:
+        """As torch's, after checking that a saved ``sigma`` is the width this layer was built with.
+
+        The buffer holds the width in observation units. Models saved before ``sigma`` was given in node
+        spacings rebuild their layer from a ``sigma`` in observation units read as spacings, so the two
+        disagree: that is refused with the ``sigma`` (in spacings) that rebuilds the saved layer.
+        """
+        saved = state_dict.get(prefix + "sigma")
+        if saved is not None and tuple(saved.shape) == tuple(self.sigma.shape):
+            saved = saved.detach().cpu().double().numpy()
+            if not np.allclose(saved, self.cells.sigma, rtol=1e-5, atol=0.0):
+                spacings = [float(f"{s:.6g}") for s in saved / self.geometry.spacing]
+                raise ValueError(
+                    f"the saved place cells have width sigma={saved.tolist()} in observation units, but this "
+                    f"layer was built with sigma={self.cells.sigma_spacings.tolist()} node spacings "
+                    f"(= {self.cells.sigma.tolist()} in observation units). sigma is now given in node spacings; "
+                    f"a model saved by an older sb3-mac gave it in observation units: load it with its "
+                    f"policy_kwargs' sigma set to {spacings} (e.g. custom_objects={{'policy_kwargs': "
+                    f"{{..., 'sigma': {spacings}}}}})"
+                )
+        super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)
 
     def forward(self, observations: th.Tensor) -> th.Tensor:
         observations = observations.flatten(1)

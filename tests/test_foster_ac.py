@@ -108,6 +108,11 @@ def node_firing_5x5(node):
     return np.array([math.exp(-((x - x0) ** 2 + (y - y0) ** 2) / 2) for y in range(5) for x in range(5)])
 
 
+def normalised_5x5(f):
+    """Normalised LMS by hand: population mode's step direction is f / sum_i f_i^2."""
+    return f / sum(v * v for v in f)
+
+
 def assert_weights(model, w_expected, z_expected):
     w, z = weights(model)
     np.testing.assert_allclose(w, w_expected, rtol=1e-6, atol=1e-6)
@@ -161,10 +166,16 @@ def test_one_step_population_mode():
     step_from(model, CORNER)  # tilt up: (0, 0) -> (0, 1)
     f_now, f_next = node_firing_5x5((0, 0)), node_firing_5x5((0, 1))
     delta = 0.0 + GAMMA * np.dot(w, f_next) - np.dot(w, f_now)
+    x = normalised_5x5(f_now)  # at the corner sum f^2 = (1 + e^-1 + e^-4 + ...)^2, about 1.87
+    np.testing.assert_allclose(sum(v * v for v in f_now), sum(math.exp(-(i * i)) for i in range(5)) ** 2)
     z_expected = z.copy()
-    z_expected[TILT_UP] += ACTOR_LR * delta * f_now
+    z_expected[TILT_UP] += ACTOR_LR * delta * x
     assert abs(delta) > 0.01
-    assert_weights(model, w + CRITIC_LR * delta * f_now, z_expected)
+    assert_weights(model, w + CRITIC_LR * delta * x, z_expected)
+    # Normalised LMS moves C(p_t) by exactly eta_c delta, and a_j(p_t) by eta_a delta, whatever the grid.
+    w_new, z_new = weights(model)
+    np.testing.assert_allclose(np.dot(w_new, f_now) - np.dot(w, f_now), CRITIC_LR * delta, rtol=1e-5)
+    np.testing.assert_allclose(np.dot(z_new[TILT_UP] - z[TILT_UP], f_now), ACTOR_LR * delta, rtol=1e-5)
 
 
 def test_one_step_population_mode_goal():
@@ -176,9 +187,10 @@ def test_one_step_population_mode_goal():
     step_from(model, START_NEXT_TO_GOAL)
     f_now = node_firing_5x5(START_NEXT_TO_GOAL)
     delta = 1.0 - np.dot(w, f_now)
+    x = normalised_5x5(f_now)
     z_expected = z.copy()
-    z_expected[PAN_LEFT] += ACTOR_LR * delta * f_now
-    assert_weights(model, w + CRITIC_LR * delta * f_now, z_expected)
+    z_expected[PAN_LEFT] += ACTOR_LR * delta * x
+    assert_weights(model, w + CRITIC_LR * delta * x, z_expected)
 
 
 def test_one_step_three_envs_sum_their_updates():
@@ -257,9 +269,10 @@ def test_truncation_population_mode_uses_terminal_observation():
     step_from(model, CORNER)
     f_now, f_next = node_firing_5x5((0, 0)), node_firing_5x5((0, 1))
     delta = GAMMA * np.dot(w, f_next) - np.dot(w, f_now)
+    x = normalised_5x5(f_now)
     z_expected = z.copy()
-    z_expected[TILT_UP] += ACTOR_LR * delta * f_now
-    assert_weights(model, w + CRITIC_LR * delta * f_now, z_expected)
+    z_expected[TILT_UP] += ACTOR_LR * delta * x
+    assert_weights(model, w + CRITIC_LR * delta * x, z_expected)
 
 
 def test_termination_on_the_last_allowed_step_does_not_bootstrap():
@@ -307,9 +320,10 @@ def test_lost_landmark_penalty_population_mode():
     step_from(model, CORNER)
     f = node_firing_5x5((0, 0))
     delta = GAMMA * np.dot(w, f) - np.dot(w, f)
+    x = normalised_5x5(f)  # the penalty too lowers a_j(p_t) by exactly 0.1, as in winner mode
     z_expected = z.copy()
-    z_expected[PAN_RIGHT] += ACTOR_LR * delta * f - 0.1 * f
-    assert_weights(model, w + CRITIC_LR * delta * f, z_expected)
+    z_expected[PAN_RIGHT] += ACTOR_LR * delta * x - 0.1 * x
+    assert_weights(model, w + CRITIC_LR * delta * x, z_expected)
 
 
 def test_lost_actions_are_learned_away():
@@ -718,13 +732,13 @@ def test_non_cpu_device_warns():
 
 
 def test_divergence_raises_a_clear_error():
-    # Population cells far wider than the grid with learning rates of 1 make the linear critic blow up.
+    # Normalised LMS moves C(p) by eta_c delta per update: a learning rate of 10 overshoots ninefold, and blows up.
     model = FosterAC(
         "PlaceCellPolicy",
         gym.make("CameraGrid-v0", grid=(20, 20)),
-        learning_rate=1.0,
-        critic_learning_rate=1.0,
-        policy_kwargs=dict(mode="population", sigma=0.5),
+        learning_rate=10.0,
+        critic_learning_rate=10.0,
+        policy_kwargs=dict(mode="population", sigma=10.0),
         seed=0,
     )
     with np.errstate(over="ignore", invalid="ignore"), pytest.raises(ValueError, match=r"diverged.*learning_rate"):

@@ -58,7 +58,7 @@ def test_two_workers_share_one_sqlite_study(tmp_path):
     assert not finished[1] & finished[2]
     assert finished[1] | finished[2] == {t.number for t in study.trials}
     for trial in study.trials:
-        assert {"learning_rate", "critic_learning_rate", "gamma", "beta", "mode"} <= set(trial.params)
+        assert {"learning_rate", "critic_learning_rate", "gamma", "beta", "trace_decay", "mode"} <= set(trial.params)
         assert ("sigma" in trial.params) == (trial.params["mode"] == "population")
 
     # The zoo's --trial-id trains with a stored trial's hyperparameters (through our converter).
@@ -85,12 +85,14 @@ def test_sampler_covers_the_space_and_builds_models():
     for _ in range(12):
         trial = study.ask()
         kwargs = sample_foster_ac_params(trial, 0, 1, {})
-        assert set(kwargs) == {"learning_rate", "critic_learning_rate", "gamma", "beta", "policy_kwargs"}
+        assert set(kwargs) == {"learning_rate", "critic_learning_rate", "gamma", "beta", "trace_decay", "policy_kwargs"}
+        assert 0 <= kwargs["trace_decay"] <= 0.95
         assert 0.01 <= kwargs["learning_rate"] <= 1 and 0.01 <= kwargs["critic_learning_rate"] <= 1
         assert 0.5 <= kwargs["gamma"] <= 0.99 and 0.5 <= kwargs["beta"] <= 10
         mode = kwargs["policy_kwargs"]["mode"]
         modes.add(mode)
         assert ("sigma" in kwargs["policy_kwargs"]) == (mode == "population")
+        assert mode == "winner" or 0.5 <= kwargs["policy_kwargs"]["sigma"] <= 4  # in node spacings
         model = FosterAC("PlaceCellPolicy", env, **kwargs)
         assert model.policy.mode == mode and model.gamma == kwargs["gamma"]
         study.tell(trial, 0.0)
@@ -103,8 +105,9 @@ def test_converter_matches_the_sampler():
         "critic_learning_rate": 0.2,
         "gamma": 0.7,
         "beta": 2.0,
+        "trace_decay": 0.5,
         "mode": "population",
-        "sigma": 0.1,
+        "sigma": 1.5,
     }
     trial = optuna.trial.FixedTrial(params)
     assert (
@@ -115,6 +118,7 @@ def test_converter_matches_the_sampler():
             "critic_learning_rate": 0.2,
             "gamma": 0.7,
             "beta": 2.0,
-            "policy_kwargs": {"mode": "population", "sigma": 0.1},
+            "trace_decay": 0.5,
+            "policy_kwargs": {"mode": "population", "sigma": 1.5},
         }
     )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 
 import gymnasium as gym
@@ -79,9 +80,30 @@ def test_default_sigma_is_node_spacing():
     np.testing.assert_allclose(PlaceCells(box, (5, 3)).sigma, [1.0, 5.0])
 
 
-def test_explicit_sigma_scalar_and_per_dimension():
-    np.testing.assert_allclose(PlaceCells(UNIT_BOX, (5, 5), sigma=0.3).sigma, [0.3, 0.3])
-    np.testing.assert_allclose(PlaceCells(UNIT_BOX, (5, 5), sigma=[0.1, 0.2]).sigma, [0.1, 0.2])
+def test_explicit_sigma_is_in_node_spacings_scalar_and_per_dimension():
+    # 5x5 on [0, 1]^2: one spacing is 0.25.
+    np.testing.assert_allclose(PlaceCells(UNIT_BOX, (5, 5), sigma=0.3).sigma, [0.075, 0.075])
+    np.testing.assert_allclose(PlaceCells(UNIT_BOX, (5, 5), sigma=[0.1, 2.0]).sigma, [0.025, 0.5])
+    np.testing.assert_allclose(PlaceCells(UNIT_BOX, (5, 5), sigma=[0.1, 2.0]).sigma_spacings, [0.1, 2.0])
+
+
+def test_sigma_in_spacings_means_the_same_on_every_grid():
+    # A cell's activation one node away is exp(-1 / (2 sigma^2)) whatever the grid: 20x20 and 64x48 alike.
+    for grid in [(20, 20), (64, 48), (3, 3)]:
+        cells = PlaceCells(UNIT_BOX, grid, sigma=1.6, mode="population")
+        node = cells.centres[grid[0] + 1]  # cell (1, 1)
+        f = cells(node)[0]
+        np.testing.assert_allclose(f[grid[0] + 2], math.exp(-1 / (2 * 1.6**2)), rtol=1e-12)  # one node along x
+        np.testing.assert_allclose(f[2 * grid[0] + 1], math.exp(-1 / (2 * 1.6**2)), rtol=1e-12)  # one along y
+
+
+def test_extractor_refuses_a_state_saved_with_sigma_in_observation_units():
+    # An older sb3-mac saved sigma=0.2 in observation units (buffer 0.2); rebuilt, 0.2 now means 0.2 spacings.
+    old = PlaceCellExtractor(UNIT_BOX, (5, 5), sigma=0.8)  # 0.8 spacings = 0.2 in observation units
+    new = PlaceCellExtractor(UNIT_BOX, (5, 5), sigma=0.2)
+    with pytest.raises(ValueError, match=r"sigma is now given in node spacings.*\[0\.8, 0\.8\]"):
+        new.load_state_dict(old.state_dict())
+    PlaceCellExtractor(UNIT_BOX, (5, 5), sigma=0.8).load_state_dict(old.state_dict())  # the suggested sigma loads
 
 
 # ------------------------------------------------------------------ Eq. 1
@@ -94,7 +116,7 @@ def test_explicit_sigma_scalar_and_per_dimension():
         (UNIT_BOX, (9, 7), None),
         (UNIT_BOX, (20, 20), None),
         (UNIT_BOX, (2, 13), 0.05),
-        (UNIT_BOX, (6, 4), [0.5, 0.01]),
+        (UNIT_BOX, (6, 4), [2.5, 0.03]),  # in node spacings: 0.5 and 0.01 in observation units
         (spaces.Box(np.array([-1.0, 2.0, 0.0]), np.array([3.0, 5.0, 1.0]), dtype=np.float64), (3, 4, 5), None),
         (spaces.Box(-2.0, 2.0, (1,), np.float32), (7,), None),
     ],

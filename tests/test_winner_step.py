@@ -84,7 +84,7 @@ def run_learn(cells, case, critic_lr=CRITIC_LR, actor_lr=ACTOR_LR):
     code = winner_step.learn(
         case["w"], case["z"], case["cells"], case["actions"], case["rewards"], case["next_obs"], case["final_obs"],
         case["truncated"], case["terminated"], case["lost"], GAMMA, critic_lr, actor_lr, LOST_PENALTY,
-        cells.geometry.table, out["next_cells"], out["delta"], out["stats"],
+        cells.geometry.table, out["next_cells"], out["delta"], out["stats"], *winner_step.new_traces(n_envs, 0.0),
     )  # fmt: skip
     return code, out
 

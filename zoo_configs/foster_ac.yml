@@ -16,7 +16,7 @@ CameraGrid-v0:
   critic_learning_rate: 0.269388301928541
   gamma: 0.7953540542751054
   beta: 2.5578753079677288
-  policy_kwargs: "dict(mode='population', sigma=0.08179950311152079)"
+  policy_kwargs: "dict(mode='population', sigma=1.554)"  # in node spacings: 0.0818 normalised on 20x20 (x 19)
 
 # NavigationGrid-v0 is not tuned: these are the untuned starting values (for FosterAC: its
 # constructor defaults, the paper's winner-take-all cells). The camera-tuned values above do

@@ -23,8 +23,17 @@ weights ``w`` are ``(n_cells,)`` and the actor weights ``z`` are
 ``(n_actions, n_cells)``.
 
 Table 1 keeps only the most active place cell ("winner", :func:`winner_take_all`): ``f``
-is then a one-hot row. These functions are the reference, dense and plain, with no
-speed tricks. FosterAC's population mode runs them as they are; its winner mode runs
+is then a one-hot row.
+
+Two options beyond the paper, each the paper's rule at its default:
+
+- **Normalised LMS** (:func:`normalised_lms`): population mode uses ``f / sum_i f_i^2`` in place of
+  ``f`` in Eq. 4 and 7 and the lost-landmark rule, which divides each env's step sizes by its
+  total activation. A one-hot ``f`` is unchanged by it.
+- **Eligibility traces** (:func:`critic_trace`, :func:`actor_trace`, :func:`trace_update`): actor-critic
+  with traces (Sutton & Barto, 2nd ed., section 13.5), with ``trace_decay`` (lambda) = 0 the paper's TD(0).
+
+These functions are the reference, dense and plain, with no speed tricks. FosterAC's population mode runs them as they are; its winner mode runs
 the same equations for a one-hot ``f``, written out per env in
 :mod:`sb3_mac.foster_ac.winner_step`, which the tests hold against these functions.
 """
@@ -158,3 +167,75 @@ def sample_action(probabilities: np.ndarray, uniform: np.ndarray) -> np.ndarray:
     cumulative = np.cumsum(probabilities, axis=1)
     # The sums only grow: those that do not pass the number are the actions before the first that does.
     return np.sum(cumulative[:, :-1] <= uniform[:, None], axis=1)
+
+
+def normalised_lms(f: np.ndarray) -> np.ndarray:
+    """Normalised LMS: each env's firing rates divided by their total activation, ``f_i / sum_k f_k^2``.
+
+    Used in place of ``f`` in Eq. 4 and 7 (and the lost-landmark rule), it divides each env's
+    step sizes by ``sum_k f_k(p)^2``, so that one update moves ``C(p)`` by exactly ``eta_c delta``
+    and ``a_j(p)`` by ``eta_a delta``, however many cells a state activates. Without it the change is
+    ``eta delta sum_k f_k^2``, which grows with the number of cells under the Gaussian (with the width
+    in observation units fixed, with the grid), and beyond 2 makes TD learning diverge. A one-hot ``f``
+    (winner mode) is returned unchanged. Rows whose activation is exactly 0 give 0 (no update).
+
+    :param f: firing rates, ``(n_envs, n_cells)``.
+    :return: ``(n_envs, n_cells)``.
+    """
+    total = np.einsum("ni,ni->n", f, f)[:, None]
+    return np.divide(f, total, out=np.zeros_like(f, dtype=np.float64), where=total > 0)
+
+
+def critic_trace(e: np.ndarray, decay: float, f: np.ndarray, eligibility: np.ndarray) -> np.ndarray:
+    """The critic's replacing eligibility trace, ``e_i <- decay (1 - f_i) e_i + x_i``. Updates ``e`` in place.
+
+    ``decay`` is ``gamma * lambda``. ``x`` is what Eq. 4 multiplies by ``eta_c delta``: ``f``, or its
+    :func:`normalised_lms`. For a one-hot ``f`` (winner mode) this is the replacing trace of Sutton &
+    Barto (2nd ed., section 12.3, and Singh & Sutton, 1996): the current cell's trace is set to 1, every
+    other cell's decays by ``gamma * lambda``. For graded ``f`` in ``[0, 1]`` the current state's
+    cells are replaced in proportion to their firing, so a trace never exceeds the largest ``x``.
+
+    :param e: one trace per env, ``(n_envs, n_cells)``; modified in place and returned.
+    :param decay: ``gamma * lambda``.
+    :param f: firing rates at ``p_t``, ``(n_envs, n_cells)``.
+    :param eligibility: ``x``, ``(n_envs, n_cells)``.
+    :return: ``e``.
+    """
+    e *= decay * (1.0 - f)
+    e += eligibility
+    return e
+
+
+def actor_trace(e: np.ndarray, decay: float, f: np.ndarray, eligibility: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """The actor's replacing trace, ``e_ji <- decay (1 - f_i) e_ji + g_j(t) x_i``. Updates ``e`` in place.
+
+    Eq. 7's eligibility ``g_j(t) f_i(p_t)`` (the paper's actor rule, where Sutton & Barto's
+    section 13.5 has the policy gradient), accumulated as in :func:`critic_trace`. With a one-hot
+    ``f``, visiting cell ``i`` clears the traces of every action at ``i`` and sets the chosen
+    action's to 1 (replacing traces with clearing, Singh & Sutton, 1996).
+
+    :param e: one trace per env, ``(n_envs, n_actions, n_cells)``; modified in place and returned.
+    :param decay: ``gamma * lambda``.
+    :param f: firing rates at ``p_t``, ``(n_envs, n_cells)``.
+    :param eligibility: ``x``: ``f`` or its :func:`normalised_lms`, ``(n_envs, n_cells)``.
+    :param g: one-hot of the chosen actions, ``(n_envs, n_actions)``.
+    :return: ``e``.
+    """
+    e *= decay * (1.0 - f)[:, None, :]
+    e += g[:, :, None] * eligibility[:, None, :]
+    return e
+
+
+def trace_update(weights: np.ndarray, learning_rate: float, delta: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """Eq. 4 or Eq. 7 with traces: ``weights += eta sum_envs delta e``. Updates ``weights`` in place.
+
+    With ``lambda = 0`` the traces are Eq. 4's ``f`` and Eq. 7's ``g f``, and this is those updates.
+
+    :param weights: ``w``, ``(n_cells,)``, or ``z``, ``(n_actions, n_cells)``; modified in place and returned.
+    :param learning_rate: ``eta_c`` or ``eta_a``.
+    :param delta: TD errors, ``(n_envs,)``.
+    :param e: the matching traces, ``(n_envs, n_cells)`` or ``(n_envs, n_actions, n_cells)``.
+    :return: ``weights``.
+    """
+    weights += np.tensordot(learning_rate * delta, e, axes=1)
+    return weights

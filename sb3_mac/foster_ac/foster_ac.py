@@ -32,12 +32,16 @@ from sb3_mac.foster_ac.equations import (
     PAPER_BETA,
     action_probabilities,
     actor_activations,
+    actor_trace,
     actor_update,
     critic,
+    critic_trace,
     critic_update,
     lost_landmark_update,
+    normalised_lms,
     sample_action,
     td_error,
+    trace_update,
 )
 from sb3_mac.foster_ac.policies import PlaceCellPolicy
 from sb3_mac.foster_ac.winner_step import STAT_ABS_TD_ERROR, STAT_CRITIC, STAT_ENTROPY, STAT_LOST, STAT_STEPS
@@ -66,6 +70,10 @@ class LearnState:
     :param lost: a reused buffer: whether each env's action was not executed.
     :param none_truncated: ``(n_envs,)`` all False, for the steps where no episode was truncated.
     :param stats: the running sums since the last ``dump_logs`` (``winner_step.STAT_*``).
+    :param traces: the eligibility traces, empty at the start of each ``learn()``. Winner mode: the compiled
+        step's lists of recent visits (:func:`~sb3_mac.foster_ac.winner_step.new_traces`; of length 0 for
+        ``trace_decay = 0``). Population mode: the dense traces of the critic ``(n_envs, n_cells)`` and the
+        actor ``(n_envs, n_actions, n_cells)``, or ``()`` for ``trace_decay = 0``.
     :param rates: ``(eta_c, eta_a)``, checked once, when both schedules are constant; None when either varies
         (then every step evaluates and checks them).
     :param total_timesteps: where this ``learn()`` stops, so that the roulette wheel's uniforms are drawn
@@ -84,6 +92,7 @@ class LearnState:
     lost: np.ndarray
     none_truncated: np.ndarray
     stats: np.ndarray
+    traces: tuple[np.ndarray, ...] = ()
     rates: tuple[float, float] | None = None
     total_timesteps: int = 0
     uniforms: np.ndarray = field(default_factory=lambda: np.empty((0, 0)))
@@ -109,6 +118,36 @@ class FosterAC(BaseAlgorithm):
 
     With ``n_envs > 1`` the updates of all envs at one step are summed.
 
+    Beyond the paper, as options whose defaults are the paper's:
+
+    - **Population mode** (``policy_kwargs=dict(mode="population", sigma=...)``, Foster et al.'s
+      graded place cells) uses normalised LMS
+      (:func:`~sb3_mac.foster_ac.equations.normalised_lms`): ``f / sum_i f_i^2`` in place of ``f`` in
+      Eq. 4 and 7 and the lost-landmark rule, so each update moves ``C(p)`` by ``eta_c delta`` and
+      ``a_j(p)`` by ``eta_a delta`` as in winner mode, whatever the grid and the width. ``sigma`` is in
+      node spacings, so a width tuned on one grid means the same on another.
+    - **Eligibility traces** (``trace_decay`` lambda > 0): actor-critic with traces (Sutton & Barto,
+      2nd ed., section 13.5, with the paper's actor rule, Eq. 7, as the actor's eligibility and no
+      ``gamma^t`` factor). The traces are replacing traces
+      (:func:`~sb3_mac.foster_ac.equations.critic_trace`, :func:`~sb3_mac.foster_ac.equations.actor_trace`):
+      with a one-hot ``f``, a visit sets its cell's trace to 1 (clearing the other actions' at that cell),
+      as is usual for a one-hot state (an accumulating trace grows past 1 on a cell the agent keeps
+      revisiting, which a random early policy does). Each env has its own traces; they are emptied when
+      its episode ends and at the start of each ``learn()``. Winner mode keeps each env's recent visits
+      while ``(gamma lambda)^a >= 1e-8`` (:data:`~sb3_mac.foster_ac.winner_step.TRACE_CUTOFF`), population
+      mode dense traces over every cell. ``trace_decay = 0`` is the paper's TD(0), run as before.
+
+    **Choosing gamma and lambda for a grid.** What the actor learns at distance ``d`` from the goal is
+    scaled by ``gamma^d``: with the paper's ``gamma = 0.7`` that is ``0.7^10 = 0.03`` on its 20x20
+    grids but ``0.7^50 = 2e-8`` across 64x48, where the actor then learns almost nothing far from the
+    goal. Keep ``gamma^d_max`` above about 0.01 for the longest path ``d_max`` (about ``nx + ny``
+    moves): ``gamma = 0.7`` up to about 10x10 (the paper's 0.6-0.9 on its grids), ``gamma = 0.9`` up to
+    about 33x25, ``gamma = 0.95`` for 64x48 (``0.95^100 = 0.006``), or ``gamma = 0.98`` beyond. A larger
+    ``gamma`` needs more steps before the critic's values settle, and ``trace_decay`` speeds that up:
+    ``trace_decay = 0.9`` in winner mode on the paper's grids (so that ``gamma lambda`` is about 0.6-0.85),
+    with ``gamma lambda`` at most about 0.9 in population mode (wide graded cells spread each trace
+    over many cells). ``zoo_configs/foster_ac.yml`` holds settings that solve every grid from 3x3 to 64x48.
+
     The weights and ``beta`` live in a :class:`~sb3_mac.foster_ac.policies.PlaceCellPolicy`
     as torch tensors (so save/load work as in SB3); the per-step update runs on numpy views
     of them. In winner mode each step is :func:`~sb3_mac.foster_ac.winner_step.act` and
@@ -132,14 +171,16 @@ class FosterAC(BaseAlgorithm):
     :param learning_rate: the actor's learning rate ``eta_a`` (Eq. 7); a float or a
         schedule of the remaining progress (from 1 to 0).
     :param critic_learning_rate: the critic's learning rate ``eta_c`` (Eq. 4); a float or a schedule.
-    :param gamma: the discount factor (the paper uses 0.6, 0.7 and 0.9).
+    :param gamma: the discount factor (the paper uses 0.6, 0.7 and 0.9; see above for large grids).
+    :param trace_decay: lambda, the decay of the eligibility traces of critic and actor, in ``[0, 1]``;
+        0 (the default) is the paper's TD(0).
     :param beta: the softmax inverse temperature of Eq. 6 (the paper's 2); handed to the
         policy when the model is set up, and the policy owns it from then on (it is saved with
         the weights; ``model.beta`` reads and sets ``model.policy.beta``).
     :param lost_penalty: how much a not-executed action's weight is lowered (the paper's 0.1).
     :param stats_window_size: window size for the rollout logging (episodes).
     :param tensorboard_log: the log location for TensorBoard (if None, no logging).
-    :param policy_kwargs: ``grid``, ``sigma`` and ``mode`` of the place cells (see
+    :param policy_kwargs: ``grid``, ``sigma`` (in node spacings) and ``mode`` of the place cells (see
         :class:`~sb3_mac.place_cells.PlaceCells`). ``grid`` defaults to the env's ``grid``
         attribute when the env has one, else 10 cells per observation dimension.
     :param verbose: 0 no output, 1 info messages, 2 debug messages.
@@ -158,6 +199,7 @@ class FosterAC(BaseAlgorithm):
         learning_rate: float | Schedule = 0.5,
         critic_learning_rate: float | Schedule = 0.5,
         gamma: float = 0.7,
+        trace_decay: float = 0.0,
         beta: float = PAPER_BETA,
         lost_penalty: float = 0.1,
         stats_window_size: int = 100,
@@ -197,6 +239,9 @@ class FosterAC(BaseAlgorithm):
             raise ValueError(f"gamma must be in [0, 1], got {gamma}")
         if not lost_penalty >= 0.0:
             raise ValueError(f"lost_penalty must be >= 0, got {lost_penalty}")
+        if isinstance(trace_decay, bool) or not isinstance(trace_decay, numbers.Real) or not 0.0 <= trace_decay <= 1.0:
+            raise ValueError(f"trace_decay (lambda) must be a number in [0, 1], got {trace_decay!r}")
+        self.trace_decay = float(trace_decay)
         self.critic_learning_rate = critic_learning_rate
         self.gamma = float(gamma)
         self.lost_penalty = float(lost_penalty)
@@ -229,6 +274,8 @@ class FosterAC(BaseAlgorithm):
         self.policy_kwargs = policy_kwargs  # saved with the model, so load() rebuilds the same cells
         self.policy = self.policy_class(self.observation_space, self.action_space, self.lr_schedule, **policy_kwargs)
         self.policy = self.policy.to(self.device)
+        if self.policy.mode == "winner":
+            winner_step.trace_length(self.gamma * self.trace_decay)  # a clear error if the trace lists cannot hold it
         self._check_env_grid(self.env)
         self._learn_state = None
 
@@ -353,6 +400,13 @@ class FosterAC(BaseAlgorithm):
         w, z = self.policy.numpy_weights()
         n_envs = len(activity)
         previous = self._learn_state
+        decay = self.gamma * self.trace_decay
+        if winner:
+            traces = winner_step.new_traces(n_envs, decay)
+        elif self.trace_decay > 0.0:
+            traces = (np.zeros((n_envs, cells.n_cells)), np.zeros((n_envs, *self.policy.actor_weights.shape)))
+        else:
+            traces = ()
         return LearnState(
             winner=winner,
             w=w,
@@ -364,6 +418,7 @@ class FosterAC(BaseAlgorithm):
             lost=np.zeros(n_envs, dtype=bool),
             none_truncated=np.zeros(n_envs, dtype=bool),
             stats=previous.stats if previous is not None else np.zeros(5),
+            traces=traces,
             rates=self._learning_rates() if self._constant_rates() else None,
             total_timesteps=total_timesteps,
         )
@@ -454,7 +509,7 @@ class FosterAC(BaseAlgorithm):
             code = winner_step.learn(
                 state.w, state.z, state.activity, actions, rewards, new_obs, final_obs, truncated, terminated, lost,
                 self.gamma, critic_lr, actor_lr, self.lost_penalty, state.table, state.spare_activity, delta,
-                state.stats,
+                state.stats, *state.traces,
             )  # fmt: skip
             if code != winner_step.OK:
                 raise self._step_error(code, delta, new_obs, final_obs[truncated])
@@ -469,9 +524,17 @@ class FosterAC(BaseAlgorithm):
         if not np.all(np.isfinite(delta)):
             raise self._step_error(winner_step.NON_FINITE_TD_ERROR, delta)
         before = w.copy(), z.copy()
-        critic_update(w, critic_lr, delta, f_now)  # Eq. 4
-        actor_update(z, actor_lr, delta, f_now, np.eye(len(z))[actions])  # Eq. 7, g_j(t) one-hot
-        lost_landmark_update(z, self.lost_penalty, f_now[lost], actions[lost])
+        x, g = normalised_lms(f_now), np.eye(len(z))[actions]  # f / sum f^2; g_j(t) one-hot
+        if state.traces:
+            decay, (critic_e, actor_e) = self.gamma * self.trace_decay, state.traces
+            trace_update(w, critic_lr, delta, critic_trace(critic_e, decay, f_now, x))  # Eq. 4 with traces
+            trace_update(z, actor_lr, delta, actor_trace(actor_e, decay, f_now, x, g))  # Eq. 7 with traces
+            ended = terminated | truncated
+            critic_e[ended], actor_e[ended] = 0.0, 0.0
+        else:
+            critic_update(w, critic_lr, delta, x)  # Eq. 4
+            actor_update(z, actor_lr, delta, x, g)  # Eq. 7
+        lost_landmark_update(z, self.lost_penalty, x[lost], actions[lost])
         if not (np.all(np.isfinite(w)) and np.all(np.isfinite(z))):
             w[:], z[:] = before
             raise self._step_error(winner_step.NON_FINITE_WEIGHT, delta)
@@ -494,7 +557,8 @@ class FosterAC(BaseAlgorithm):
         return ValueError(
             f"FosterAC diverged at step {self.num_timesteps}: {what}; the weights are left as they were. Lower "
             f"learning_rate ({self.learning_rate}) or critic_learning_rate ({self.critic_learning_rate}), "
-            f"or use winner mode or a smaller sigma (policy_kwargs={self.policy_kwargs})"
+            f"(each update moves C(p) by critic_learning_rate * delta: rates above 1 overshoot; "
+            f"policy_kwargs={self.policy_kwargs})"
         )
 
     @staticmethod

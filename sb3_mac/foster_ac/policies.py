@@ -31,7 +31,7 @@ class PlaceCellPolicy(BasePolicy):
     :param lr_schedule: unused (the weights are not trained by a torch optimizer);
         accepted for SB3's policy signature.
     :param grid: place cells per observation dimension.
-    :param sigma: the Gaussian's width; default the node spacing.
+    :param sigma: the Gaussian's width in node spacings (a scalar or one per dimension); default 1.0, one spacing.
     :param mode: ``"winner"`` (the paper's Table 1) or ``"population"`` (Foster et al.).
     :param beta: the softmax inverse temperature of Eq. 6 (the paper's 2).
     """

@@ -19,6 +19,11 @@ same Python functions run as they are. Each step of ``FosterAC.learn()`` calls:
        env after env (all TD errors use the weights from before this step's updates);
     4. the lost-landmark rule: ``z_jk -= lost_penalty`` where the action was not executed.
 
+    With eligibility traces (``trace_decay`` lambda > 0), step 3 updates every recently visited
+    cell ``c`` (and the action ``j`` taken there) by its replacing trace ``(gamma lambda)^a``, ``a``
+    steps after the visit: ``w_c += eta_c delta (gamma lambda)^a``, ``z_jc += eta_a delta (gamma lambda)^a``,
+    from a short list per env (:func:`new_traces`); an episode's end empties its env's list.
+
 These are Eq. 1-7 of :mod:`sb3_mac.foster_ac.equations` with a one-hot ``f``, written out so
 that each line can be held against the paper; ``tests/test_winner_step.py`` holds them
 against those dense functions, bit for bit.
@@ -37,7 +42,7 @@ import numpy as np
 from sb3_mac.jit import jit
 from sb3_mac.place_cells import nearest_cell
 
-__all__ = ["act", "learn"]
+__all__ = ["act", "learn", "new_traces", "trace_length"]
 
 #: Return codes of :func:`learn`.
 OK, BAD_OBSERVATION, NON_FINITE_TD_ERROR, NON_FINITE_WEIGHT = 0, 1, 2, 3
@@ -98,6 +103,10 @@ def learn(
     next_cells: np.ndarray,
     delta: np.ndarray,
     stats: np.ndarray,
+    trace_cells: np.ndarray,
+    trace_actions: np.ndarray,
+    trace_head: np.ndarray,
+    trace_powers: np.ndarray,
 ) -> int:
     """Eq. 1-4 and 7 and the lost-landmark rule, for every env, after the env step (see the module docstring).
 
@@ -119,13 +128,64 @@ def learn(
     :param next_cells: out, the winning cell at ``p_t+1`` of each env.
     :param delta: out, the TD errors.
     :param stats: ``(5,)`` running sums (``STAT_*``).
+    :param trace_cells: the eligibility traces (see :func:`new_traces`): each env's recent cells, ``(n_envs, K)``;
+        ``K = 0`` for TD(0) (lambda = 0), and then no trace array is read or written.
+    :param trace_actions: the action taken at each of those visits, ``(n_envs, K)``.
+    :param trace_head: the slot of each env's newest visit, ``(n_envs,)``.
+    :param trace_powers: ``(gamma lambda)^a`` for the ages ``a = 0 .. K - 1``, ``(K,)``.
     :return: :data:`OK`, or why nothing was changed.
+    """
+    sums = _td_errors(
+        w, cells, rewards, next_obs, final_obs, use_final_obs, terminated, gamma, table, next_cells, delta
+    )  # fmt: skip
+    if sums[0] != OK:
+        return int(sums[0])
+    if trace_powers.shape[0] == 0:  # TD(0), the paper's
+        code = _update_cells(w, z, cells, actions, lost, critic_lr, actor_lr, lost_penalty, delta)
+    else:
+        code = _update_traces(
+            w, z, cells, actions, lost, critic_lr, actor_lr, lost_penalty, delta,
+            trace_cells, trace_actions, trace_head, trace_powers,
+        )  # fmt: skip
+        if code == OK:
+            for i in range(cells.shape[0]):  # an episode that ended leaves no trace in the next
+                if terminated[i] or use_final_obs[i]:
+                    trace_cells[i, :] = -1
+    if code != OK:
+        return code
+    n_lost = 0
+    for i in range(cells.shape[0]):
+        n_lost += 1 if lost[i] else 0
+    stats[STAT_STEPS] += cells.shape[0]
+    stats[STAT_ABS_TD_ERROR] += sums[1]
+    stats[STAT_CRITIC] += sums[2]
+    stats[STAT_LOST] += n_lost
+    return OK
+
+
+@jit
+def _td_errors(
+    w: np.ndarray,
+    cells: np.ndarray,
+    rewards: np.ndarray,
+    next_obs: np.ndarray,
+    final_obs: np.ndarray,
+    use_final_obs: np.ndarray,
+    terminated: np.ndarray,
+    gamma: float,
+    table: np.ndarray,
+    next_cells: np.ndarray,
+    delta: np.ndarray,
+) -> tuple[int, float, float]:
+    """Steps 1 and 2: the winning cells of ``p_t+1`` and the TD errors, with the weights before any update.
+
+    :return: ``(code, sum |delta|, sum C(p_t))``, code :data:`OK` or why the step must not go on.
     """
     n_envs = cells.shape[0]
     for i in range(n_envs):  # 1. Eq. 1: the winning cell of p_t+1
         next_cells[i] = nearest_cell(next_obs[i], table)
         if next_cells[i] < 0:
-            return BAD_OBSERVATION
+            return BAD_OBSERVATION, 0.0, 0.0
     abs_delta, critic_now = 0.0, 0.0
     for i in range(n_envs):  # 2. Eq. 2 and 3, all with the weights before this step's updates
         critic_next = 0.0
@@ -134,15 +194,32 @@ def learn(
             if use_final_obs[i]:  # truncated: the true final observation, not the reset one
                 bootstrap_cell = nearest_cell(final_obs[i], table)
                 if bootstrap_cell < 0:
-                    return BAD_OBSERVATION
+                    return BAD_OBSERVATION, 0.0, 0.0
             critic_next = np.float64(w[bootstrap_cell])
         delta[i] = np.float64(rewards[i]) + gamma * critic_next - np.float64(w[cells[i]])
         if not math.isfinite(delta[i]):
-            return NON_FINITE_TD_ERROR
+            return NON_FINITE_TD_ERROR, 0.0, 0.0
         abs_delta += abs(delta[i])
         critic_now += np.float64(w[cells[i]])
+    return OK, abs_delta, critic_now
+
+
+@jit
+def _update_cells(
+    w: np.ndarray,
+    z: np.ndarray,
+    cells: np.ndarray,
+    actions: np.ndarray,
+    lost: np.ndarray,
+    critic_lr: float,
+    actor_lr: float,
+    lost_penalty: float,
+    delta: np.ndarray,
+) -> int:
+    """Steps 3 and 4 for TD(0): Eq. 4 and 7 at each env's cell, and the lost-landmark rule; all or nothing."""
+    n_envs = cells.shape[0]
     old_w, old_z = np.empty(n_envs, w.dtype), np.empty(n_envs, z.dtype)
-    finite, n_lost = True, 0
+    finite = True
     for i in range(n_envs):  # 3. Eq. 4 and Eq. 7; 4. the lost-landmark rule
         cell, action = cells[i], actions[i]
         old_w[i], old_z[i] = w[cell], z[action, cell]
@@ -152,14 +229,119 @@ def learn(
         z[action, cell] = np.float64(z[action, cell]) + actor_lr * delta[i]
         if lost[i]:
             z[action, cell] = np.float64(z[action, cell]) - lost_penalty
-            n_lost += 1
         finite = finite and math.isfinite(w[cell]) and math.isfinite(z[action, cell])
     if not finite:  # put every weight back, last update first
         for i in range(n_envs - 1, -1, -1):
             w[cells[i]], z[actions[i], cells[i]] = old_w[i], old_z[i]
         return NON_FINITE_WEIGHT
-    stats[STAT_STEPS] += n_envs
-    stats[STAT_ABS_TD_ERROR] += abs_delta
-    stats[STAT_CRITIC] += critic_now
-    stats[STAT_LOST] += n_lost
     return OK
+
+
+@jit
+def _update_traces(
+    w: np.ndarray,
+    z: np.ndarray,
+    cells: np.ndarray,
+    actions: np.ndarray,
+    lost: np.ndarray,
+    critic_lr: float,
+    actor_lr: float,
+    lost_penalty: float,
+    delta: np.ndarray,
+    trace_cells: np.ndarray,
+    trace_actions: np.ndarray,
+    trace_head: np.ndarray,
+    trace_powers: np.ndarray,
+) -> int:
+    """Steps 3 and 4 with eligibility traces (see :func:`new_traces`); all or nothing.
+
+    Env after env: the replacing trace (the visit to ``cells[i]`` replaces any older one of that cell, with
+    any action), then ``w_c += eta_c delta (gamma lambda)^a`` and ``z_jc += eta_a delta (gamma lambda)^a``
+    for every visit ``(c, j)`` of age ``a`` in the env's list, and the lost-landmark rule at ``p_t``.
+    """
+    n_envs, n_slots = trace_cells.shape
+    touched = np.empty(n_envs * n_slots + n_envs, np.int64)  # (i * n_slots + slot), to put back
+    old_w, old_z = np.empty(touched.shape[0], w.dtype), np.empty(touched.shape[0], z.dtype)
+    n_touched, finite = 0, True
+    for i in range(n_envs):
+        cell, head = cells[i], trace_head[i] + 1
+        if head == n_slots:
+            head = 0
+        for slot in range(n_slots):  # replacing: the older visit of this cell leaves the list
+            if trace_cells[i, slot] == cell:
+                trace_cells[i, slot] = -1
+        trace_cells[i, head], trace_actions[i, head], trace_head[i] = cell, actions[i], head
+        for slot in range(n_slots):
+            c = trace_cells[i, slot]
+            if c < 0:
+                continue
+            age = head - slot
+            if age < 0:
+                age += n_slots
+            j = trace_actions[i, slot]
+            touched[n_touched], old_w[n_touched], old_z[n_touched] = c * z.shape[0] + j, w[c], z[j, c]
+            n_touched += 1
+            w[c] = np.float64(w[c]) + critic_lr * delta[i] * trace_powers[age]  # Eq. 4 with the trace
+            z[j, c] = np.float64(z[j, c]) + actor_lr * delta[i] * trace_powers[age]  # Eq. 7 with the trace
+            finite = finite and math.isfinite(w[c]) and math.isfinite(z[j, c])
+        if lost[i]:
+            j = actions[i]
+            touched[n_touched], old_w[n_touched], old_z[n_touched] = cell * z.shape[0] + j, w[cell], z[j, cell]
+            n_touched += 1
+            z[j, cell] = np.float64(z[j, cell]) - lost_penalty
+            finite = finite and math.isfinite(z[j, cell])
+    if not finite:  # put every weight back, last update first (the traces' new visits stay: training stops)
+        for k in range(n_touched - 1, -1, -1):
+            c, j = touched[k] // z.shape[0], touched[k] % z.shape[0]
+            w[c], z[j, c] = old_w[k], old_z[k]
+        return NON_FINITE_WEIGHT
+    return OK
+
+
+#: Traces below this are dropped from the compiled step's lists of recent visits: ``(gamma lambda)^K < 1e-8``
+#: for a visit ``K`` steps old, under float32's resolution (1.2e-7) of the weight an update of size 1 changes.
+TRACE_CUTOFF = 1e-8
+#: The longest list of recent visits a compiled step keeps per env.
+MAX_TRACE_LENGTH = 10_000
+
+
+def trace_length(decay: float, cutoff: float = TRACE_CUTOFF) -> int:
+    """How many recent visits a trace list keeps: every age ``a`` with ``decay^a >= cutoff``; 0 for ``decay = 0``.
+
+    :param decay: ``gamma * lambda``, in ``[0, 1]``.
+    :param cutoff: the smallest trace kept.
+    :raises ValueError: if ``decay`` is so close to 1 that more than :data:`MAX_TRACE_LENGTH` visits stay above it.
+    """
+    if not 0.0 <= decay <= 1.0:
+        raise ValueError(f"gamma * trace_decay must be in [0, 1], got {decay!r}")
+    if decay == 0.0:
+        return 0
+    length = math.inf if decay == 1.0 else math.floor(math.log(cutoff) / math.log(decay)) + 1
+    if length > MAX_TRACE_LENGTH:
+        raise ValueError(
+            f"gamma * trace_decay = {decay!r} keeps a trace above {cutoff} for more than {MAX_TRACE_LENGTH} steps: "
+            f"winner mode's trace lists need gamma * trace_decay <= {cutoff ** (1 / MAX_TRACE_LENGTH):.5f}"
+        )
+    return int(length)
+
+
+def new_traces(n_envs: int, decay: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Empty eligibility traces for :func:`learn`: ``(trace_cells, trace_actions, trace_head, trace_powers)``.
+
+    With a one-hot ``f`` the replacing trace of a cell last visited ``a`` steps ago (and not since) is
+    ``(gamma lambda)^a``, and 0 for every other cell, so each env keeps a ring of its ``K`` most recent
+    visits ``(cell, action)`` (:func:`trace_length`, ``-1`` marks an empty slot) instead of ``n_cells``
+    traces. A revisit removes the older visit of the cell (replacing, with clearing of the other
+    actions' traces: :func:`sb3_mac.foster_ac.equations.actor_trace`); a visit older than ``K`` steps falls
+    out of the ring. ``decay = 0`` (lambda = 0) gives ``K = 0``: TD(0), with no trace arrays touched.
+
+    :param n_envs: the number of envs.
+    :param decay: ``gamma * lambda``.
+    """
+    length = trace_length(decay)
+    powers = np.empty(length)
+    power = 1.0
+    for age in range(length):  # by repeated multiplication, as the dense trace decays
+        powers[age], power = power, power * decay
+    cells = np.full((n_envs, length), -1, dtype=np.int64)
+    return cells, np.zeros((n_envs, length), dtype=np.int64), np.full(n_envs, -1, dtype=np.int64), powers

@@ -17,13 +17,14 @@ Optuna name                 FosterAC argument                           range
 ``gamma``                   ``gamma`` (Eq. 3)                           0.5 .. 0.99
 ``beta``                    ``beta`` (softmax inverse temperature)      0.5 .. 10, log
 ``mode``                    ``policy_kwargs["mode"]``                   "winner", "population"
-``sigma``                   ``policy_kwargs["sigma"]``                  0.02 .. 0.5, log; only for
-                                                                        "population" (a winner-take-all
+``sigma``                   ``policy_kwargs["sigma"]``                  0.5 .. 4 node spacings, log; only
+                                                                        for "population" (a winner-take-all
                                                                         layer does not depend on it)
+``trace_decay``             ``trace_decay`` (lambda, eligibility)       0 .. 0.95
 ==========================  ==========================================  ================================
 
-``sigma`` is in observation units; the envs' observations lie in ``[0, 1]``, so the
-node spacing is ``1 / (n - 1)`` (0.25 on a 5x5 grid, about 0.05 on 20x20).
+``sigma`` is in node spacings (see :class:`sb3_mac.place_cells.PlaceCells`), so a
+width tuned on one grid means the same on every other.
 
 The sampled ``policy_kwargs`` replace the config's ``policy_kwargs`` (the zoo does a
 plain ``dict.update``); our configs set none, so the place-cell grid still follows the env.
@@ -65,8 +66,9 @@ def sample_foster_ac_params(trial: optuna.Trial, n_actions: int, n_envs: int, ad
         "critic_learning_rate": trial.suggest_float("critic_learning_rate", 0.01, 1.0, log=True),
         "gamma": trial.suggest_float("gamma", 0.5, 0.99),
         "beta": trial.suggest_float("beta", 0.5, 10.0, log=True),
+        "trace_decay": trial.suggest_float("trace_decay", 0.0, 0.95),
         "mode": trial.suggest_categorical("mode", list(MODES)),
     }
     if sampled["mode"] == "population":
-        sampled["sigma"] = trial.suggest_float("sigma", 0.02, 0.5, log=True)
+        sampled["sigma"] = trial.suggest_float("sigma", 0.5, 4.0, log=True)
     return convert_foster_ac_params(sampled)
