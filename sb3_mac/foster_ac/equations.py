@@ -33,9 +33,10 @@ Two options beyond the paper, each the paper's rule at its default:
 - **Eligibility traces** (:func:`critic_trace`, :func:`actor_trace`, :func:`trace_update`): actor-critic
   with traces (Sutton & Barto, 2nd ed., section 13.5), with ``trace_decay`` (lambda) = 0 the paper's TD(0).
 
-These functions are the reference, dense and plain, with no speed tricks. FosterAC's population mode runs them as they are; its winner mode runs
-the same equations for a one-hot ``f``, written out per env in
-:mod:`sb3_mac.foster_ac.winner_step`, which the tests hold against these functions.
+These functions are the reference, dense and plain, with no speed tricks. FosterAC's
+population mode runs them as they are; its winner mode runs the same equations for a
+one-hot ``f``, written out per env in :mod:`sb3_mac.foster_ac.winner_step`, which the tests
+hold against these functions.
 """
 
 from __future__ import annotations
