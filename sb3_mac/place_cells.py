@@ -327,6 +327,10 @@ class PlaceCellExtractor(BaseFeaturesExtractor):
         self.register_buffer("centres", th.as_tensor(cells.centres.astype(np.float32)))
         #: The width in observation units (``cells.sigma``), saved with the policy.
         self.register_buffer("sigma", th.as_tensor(cells.sigma.astype(np.float32)))
+        # The centres' coordinates along each axis, for the separable form of Eq. 1 (derived, not saved).
+        for d, (low, high, n) in enumerate(zip(self.geometry.low, self.geometry.high, self.grid)):
+            axis = th.as_tensor(np.linspace(low, high, n).astype(np.float32))
+            self.register_buffer(f"_axis{d}", axis, persistent=False)
 
     def _load_from_state_dict(self, state_dict: dict[str, th.Tensor], prefix: str, *args: Any, **kwargs: Any) -> None:
         """As torch's, after checking that a saved ``sigma`` is the width this layer was built with.
@@ -356,5 +360,11 @@ class PlaceCellExtractor(BaseFeaturesExtractor):
         if self.mode == "winner":
             winners = th.as_tensor(winners, device=observations.device)
             return th.nn.functional.one_hot(winners, self.features_dim).to(th.float32)
-        scaled = (observations.float()[:, None, :] - self.centres[None]) / self.sigma
-        return th.exp(-0.5 * (scaled * scaled).sum(dim=-1))  # Eq. 1
+        # Eq. 1 on a regular grid with one sigma per axis is a product over the axes, exp(-d_x^2 / 2 sigma_x^2)
+        # exp(-d_y^2 / 2 sigma_y^2): n_cells products of per-axis factors instead of n_cells exponentials.
+        observations, firing = observations.float(), None
+        for d in range(len(self.grid)):
+            scaled = (observations[:, d : d + 1] - getattr(self, f"_axis{d}")[None]) / self.sigma[d]
+            along = th.exp(-0.5 * scaled * scaled)  # (n, grid[d])
+            firing = along if firing is None else (along[:, :, None] * firing[:, None, :]).flatten(1)  # d slower
+        return firing

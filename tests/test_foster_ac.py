@@ -37,13 +37,16 @@ from sb3_mac.foster_ac import FosterAC, winner_step
 from sb3_mac.foster_ac.equations import (
     action_probabilities,
     actor_activations,
+    actor_trace,
     actor_update,
     critic,
+    critic_trace,
     critic_update,
     lost_landmark_update,
     place_cell_firing,
     sample_action,
     td_error,
+    trace_update,
     winner_take_all,
 )
 from sb3_mac.foster_ac.policies import PlaceCellPolicy
@@ -819,8 +822,11 @@ def test_two_learn_calls_are_one_run(mode):
     np.testing.assert_array_equal(z_once, z_split)
 
 
-def train_by_the_equations(n_envs, steps, seed, grid=(9, 7)):
-    """FosterAC's defaults in winner mode, written with the dense reference equations: f = winner_take_all(Eq. 1)."""
+def train_by_the_equations(n_envs, steps, seed, grid=(9, 7), trace_decay=0.0):
+    """FosterAC's defaults in winner mode, written with the dense reference equations: f = winner_take_all(Eq. 1).
+
+    With ``trace_decay`` > 0, Eq. 4 and 7 run with the dense replacing traces (Sutton & Barto 13.5) instead.
+    """
     env = make_vec_env("CameraGrid-v0", n_envs=n_envs, seed=seed, env_kwargs={"grid": grid})
     space = env.observation_space
     centres = np.stack(np.meshgrid(np.linspace(0, 1, grid[0]), np.linspace(0, 1, grid[1])), axis=-1).reshape(-1, 2)
@@ -830,6 +836,7 @@ def train_by_the_equations(n_envs, steps, seed, grid=(9, 7)):
         return winner_take_all(place_cell_firing(np.asarray(p, np.float64), centres, sigma))  # Eq. 1, Table 1
 
     w, z = np.zeros(len(centres), np.float32), np.zeros((4, len(centres)), np.float32)
+    e_w, e_z = np.zeros((n_envs, len(centres))), np.zeros((n_envs, 4, len(centres)))
     rng = np.random.default_rng(seed)
     env.seed(seed)  # as FosterAC's set_random_seed
     f = f_of(env.reset())
@@ -841,24 +848,81 @@ def train_by_the_equations(n_envs, steps, seed, grid=(9, 7)):
         delta = td_error(rewards, 0.7, critic(w, f_of(final)), critic(w, f), dones & ~truncated)  # Eq. 2, 3
         g = np.eye(4)[actions]
         for i in range(n_envs):  # env after env, as the winner step adds them
-            critic_update(w, 0.5, delta[i : i + 1], f[i : i + 1])  # Eq. 4
-            actor_update(z, 0.5, delta[i : i + 1], f[i : i + 1], g[i : i + 1])  # Eq. 7
+            one = slice(i, i + 1)
+            if trace_decay == 0.0:  # the paper's TD(0)
+                critic_update(w, 0.5, delta[one], f[one])  # Eq. 4
+                actor_update(z, 0.5, delta[one], f[one], g[one])  # Eq. 7
+            else:
+                trace_update(w, 0.5, delta[one], critic_trace(e_w[one], 0.7 * trace_decay, f[one], f[one]))
+                trace_update(z, 0.5, delta[one], actor_trace(e_z[one], 0.7 * trace_decay, f[one], f[one], g[one]))
             if infos[i]["landmark_lost"]:
-                lost_landmark_update(z, 0.1, f[i : i + 1], actions[i : i + 1])
+                lost_landmark_update(z, 0.1, f[one], actions[one])
+        e_w[dones], e_z[dones] = 0.0, 0.0  # an episode's end, terminated or truncated
         f = f_of(obs)
     return w, z
 
 
 @pytest.mark.parametrize("n_envs", [1, 3])
-def test_winner_mode_trains_exactly_what_the_dense_equations_train(n_envs):
+@pytest.mark.parametrize("trace_decay", [None, 0.0])
+def test_winner_mode_trains_exactly_what_the_dense_equations_train(n_envs, trace_decay):
+    # The golden run is the paper's TD(0) by the dense equations: lambda = 0 (and the default) is today's update.
     steps = 3000
     env = make_vec_env("CameraGrid-v0", n_envs=n_envs, seed=5, env_kwargs={"grid": (9, 7)})
-    model = FosterAC("PlaceCellPolicy", env, seed=5).learn(steps)
+    kwargs = {} if trace_decay is None else dict(trace_decay=trace_decay)
+    model = FosterAC("PlaceCellPolicy", env, seed=5, **kwargs).learn(steps)
+    assert model.trace_decay == 0.0 and model._learn_state.traces[0].shape == (n_envs, 0)  # no trace is kept
     w_reference, z_reference = train_by_the_equations(n_envs, steps, seed=5)
     w, z = weights(model)
     assert np.count_nonzero(z) > 50
     np.testing.assert_array_equal(w, w_reference)
     np.testing.assert_array_equal(z, z_reference)
+
+
+@pytest.mark.parametrize("n_envs", [1, 3])
+def test_winner_mode_with_traces_trains_what_the_dense_equations_with_traces_train(n_envs):
+    # gamma lambda = 0.56 keeps 32 visits per env; the dense reference keeps every trace, the older ones
+    # below 1e-8, so the weights agree to float32 rounding.
+    steps = 3000
+    env = make_vec_env("CameraGrid-v0", n_envs=n_envs, seed=5, env_kwargs={"grid": (9, 7)})
+    model = FosterAC("PlaceCellPolicy", env, seed=5, trace_decay=0.8).learn(steps)
+    assert model._learn_state.traces[0].shape == (n_envs, 32)
+    w_reference, z_reference = train_by_the_equations(n_envs, steps, seed=5, trace_decay=0.8)
+    w_td0, _ = train_by_the_equations(n_envs, steps, seed=5)
+    w, z = weights(model)
+    assert np.max(np.abs(w - w_td0)) > 0.1  # traces change what is learned
+    np.testing.assert_allclose(w, w_reference, rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(z, z_reference, rtol=1e-6, atol=1e-6)
+
+
+def test_population_mode_traces_by_hand():
+    # Two steps up from the corner, gamma lambda = 0.45: the second update uses e = 0.45 (1 - f_2) x_1 + x_2.
+    model = hand_model(policy_kwargs=dict(mode="population"), trace_decay=0.5)
+    w = np.random.default_rng(4).uniform(-0.5, 0.5, 25)
+    z = np.zeros((4, 25))
+    z[TILT_UP] = SURE
+    set_weights(model, w, z)
+    model.env.set_options({"start": CORNER})
+    model.learn(total_timesteps=2)  # (0, 0) -> (0, 1) -> (0, 2)
+    f1, f2, f3 = node_firing_5x5((0, 0)), node_firing_5x5((0, 1)), node_firing_5x5((0, 2))
+    x1, x2 = normalised_5x5(f1), normalised_5x5(f2)
+    delta1 = GAMMA * np.dot(w, f2) - np.dot(w, f1)
+    w1 = w + CRITIC_LR * delta1 * x1
+    delta2 = GAMMA * np.dot(w1, f3) - np.dot(w1, f2)
+    e2 = GAMMA * 0.5 * (1 - f2) * x1 + x2
+    z_expected = z.copy()
+    z_expected[TILT_UP] += ACTOR_LR * (delta1 * x1 + delta2 * e2)
+    assert_weights(model, w1 + CRITIC_LR * delta2 * e2, z_expected)
+
+
+@pytest.mark.parametrize("trace_decay", [-0.1, 1.5, "0.5", True])
+def test_bad_trace_decay(trace_decay):
+    with pytest.raises(ValueError, match=r"trace_decay \(lambda\) must be a number in \[0, 1\]"):
+        FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), trace_decay=trace_decay)
+
+
+def test_trace_decay_too_close_to_one_for_winner_lists_says_so():
+    with pytest.raises(ValueError, match="more than 10000 steps"):
+        FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), gamma=1.0, trace_decay=1.0)
 
 
 # ------------------------------------------------------------ what callbacks see

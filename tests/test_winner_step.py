@@ -14,13 +14,16 @@ from sb3_mac.foster_ac import winner_step
 from sb3_mac.foster_ac.equations import (
     action_probabilities,
     actor_activations,
+    actor_trace,
     actor_update,
     critic,
+    critic_trace,
     critic_update,
     lost_landmark_update,
     place_cell_firing,
     sample_action,
     td_error,
+    trace_update,
     winner_take_all,
 )
 from sb3_mac.jit import AVAILABLE
@@ -78,13 +81,14 @@ def random_case(rng, n_envs, grid=(6, 4), low=(0.0, -1.0), high=(1.0, 1.0), shar
     return cells, case
 
 
-def run_learn(cells, case, critic_lr=CRITIC_LR, actor_lr=ACTOR_LR):
+def run_learn(cells, case, critic_lr=CRITIC_LR, actor_lr=ACTOR_LR, traces=None):
     n_envs = len(case["cells"])
+    traces = winner_step.new_traces(n_envs, 0.0) if traces is None else traces
     out = dict(next_cells=np.empty(n_envs, np.int64), delta=np.empty(n_envs), stats=np.zeros(5))
     code = winner_step.learn(
         case["w"], case["z"], case["cells"], case["actions"], case["rewards"], case["next_obs"], case["final_obs"],
         case["truncated"], case["terminated"], case["lost"], GAMMA, critic_lr, actor_lr, LOST_PENALTY,
-        cells.geometry.table, out["next_cells"], out["delta"], out["stats"], *winner_step.new_traces(n_envs, 0.0),
+        cells.geometry.table, out["next_cells"], out["delta"], out["stats"], *traces,
     )  # fmt: skip
     return code, out
 
@@ -261,3 +265,93 @@ def test_roulette_boundaries_like_sample_action(implementation, uniform, action)
     actions, entropy = run_act(z, [1], np.array([uniform]))
     assert actions.tolist() == [action]
     np.testing.assert_allclose(entropy, np.log(4.0), rtol=1e-12)
+
+
+# ------------------------------------------------------------------ eligibility traces
+
+
+def test_trace_length_keeps_every_trace_above_the_cutoff():
+    # 0.5^26 = 1.5e-8 >= 1e-8 > 0.5^27 = 7.5e-9: 27 visits, ages 0 .. 26.
+    assert winner_step.TRACE_CUTOFF == 1e-8
+    assert winner_step.trace_length(0.5) == 27
+    assert winner_step.trace_length(0.0) == 0  # lambda = 0: TD(0), no lists at all
+    assert winner_step.trace_length(0.7 * 0.9) == math.floor(math.log(1e-8) / math.log(0.63)) + 1 == 40
+    cells, actions, head, powers = winner_step.new_traces(3, 0.5)
+    assert cells.shape == actions.shape == (3, 27) and np.all(cells == -1) and np.all(head == -1)
+    np.testing.assert_allclose(powers, 0.5 ** np.arange(27), rtol=0)
+    for decay in (1.0, 0.9995):
+        with pytest.raises(ValueError, match=r"gamma \* trace_decay = .* more than 10000 steps"):
+            winner_step.trace_length(decay)
+
+
+def dense_trace_step(cells, case, e_w, e_z, decay):
+    """One step by the dense equations with replacing traces (Sutton & Barto 13.5), env after env, as reference."""
+    w, z, n_cells = case["w"], case["z"], cells.n_cells
+    f_now = one_hot(case["cells"], n_cells)
+    f_next = winner_take_all(place_cell_firing(case["next_obs"].astype(np.float64), cells.centres, cells.sigma))
+    f_final = winner_take_all(place_cell_firing(case["final_obs"].astype(np.float64), cells.centres, cells.sigma))
+    f_bootstrap = np.where(case["truncated"][:, None], f_final, f_next)
+    delta = td_error(case["rewards"], GAMMA, critic(w, f_bootstrap), critic(w, f_now), case["terminated"])  # Eq. 3
+    g = np.eye(4)[case["actions"]]
+    for i in range(len(delta)):
+        one = slice(i, i + 1)
+        trace_update(w, CRITIC_LR, delta[one], critic_trace(e_w[one], decay, f_now[one], f_now[one]))  # Eq. 4
+        trace_update(z, ACTOR_LR, delta[one], actor_trace(e_z[one], decay, f_now[one], f_now[one], g[one]))  # Eq. 7
+        if case["lost"][i]:
+            lost_landmark_update(z, LOST_PENALTY, f_now[one], case["actions"][one])
+    ended = case["terminated"] | case["truncated"]
+    e_w[ended], e_z[ended] = 0.0, 0.0
+    return delta
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("n_envs", [1, 3])
+def test_learn_with_traces_is_the_dense_equations_with_traces(implementation, seed, n_envs):
+    # 20 steps with gamma lambda = 0.5 stay inside the 27-visit lists: the compiled step is the dense one, bit for bit.
+    rng = np.random.default_rng(seed)
+    decay = 0.5
+    cells, first = random_case(rng, n_envs)
+    w, z = first["w"].copy(), first["z"].copy()
+    w_ref, z_ref = first["w"].copy(), first["z"].copy()
+    traces = winner_step.new_traces(n_envs, decay)
+    e_w, e_z = np.zeros((n_envs, cells.n_cells)), np.zeros((n_envs, 4, cells.n_cells))
+    revisits, reach = 0, 0
+    for step in range(20):
+        _, case = random_case(rng, n_envs, share_cells=step % 2 == 0)
+        case["terminated"] &= rng.random(n_envs) < 0.3  # some episodes end, most go on
+        case["truncated"] &= rng.random(n_envs) < 0.3
+        revisits += int(np.sum(traces[0] == case["cells"][:, None]))
+        mine = {key: value.copy() for key, value in case.items()}
+        out = dict(next_cells=np.empty(n_envs, np.int64), delta=np.empty(n_envs), stats=np.zeros(5))
+        code = winner_step.learn(
+            w, z, mine["cells"], mine["actions"], mine["rewards"], mine["next_obs"], mine["final_obs"],
+            mine["truncated"], mine["terminated"], mine["lost"], GAMMA, CRITIC_LR, ACTOR_LR, LOST_PENALTY,
+            cells.geometry.table, out["next_cells"], out["delta"], out["stats"], *traces,
+        )  # fmt: skip
+        assert code == winner_step.OK
+        delta = dense_trace_step(cells, case | dict(w=w_ref, z=z_ref), e_w, e_z, decay)
+        np.testing.assert_array_equal(out["delta"], delta)
+        np.testing.assert_array_equal(w, w_ref)
+        np.testing.assert_array_equal(z, z_ref)
+        reach = max(reach, np.count_nonzero(e_w))
+    assert revisits > 0  # replacing traces were exercised: cells visited again while still in a list
+    assert reach > 2 * n_envs  # and traces reached back more than one step
+
+
+def test_learn_with_traces_drops_visits_older_than_the_list():
+    # gamma lambda = 0.1: 9 visits (0.1^8 >= 1e-8 > 0.1^9); the 10th step's update misses the first visit's cell.
+    cells, case = random_case(np.random.default_rng(0), 1)
+    traces = winner_step.new_traces(1, 0.1)
+    assert traces[0].shape == (1, 9)
+    w, z = np.zeros(cells.n_cells, np.float64), np.zeros((4, cells.n_cells), np.float64)
+    case.update(terminated=np.array([False]), truncated=np.array([False]), lost=np.array([False]))
+    case.update(rewards=np.array([1.0]))  # delta = 1 - w[cell] + gamma C(next): never 0
+    for step in range(10):
+        case["cells"] = np.array([step])
+        code, _ = run_learn(cells, case | dict(w=w, z=z), traces=traces)
+        assert code == winner_step.OK
+        first = w[0]
+        if step == 8:
+            assert first != 0.0
+            before = first
+    assert w[0] == before  # the 10th step no longer reaches cell 0, 9 steps back
