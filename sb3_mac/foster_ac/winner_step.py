@@ -239,20 +239,10 @@ def _update_cells(
 
 @jit
 def _update_traces(
-    w: np.ndarray,
-    z: np.ndarray,
-    cells: np.ndarray,
-    actions: np.ndarray,
-    lost: np.ndarray,
-    critic_lr: float,
-    actor_lr: float,
-    lost_penalty: float,
-    delta: np.ndarray,
-    trace_cells: np.ndarray,
-    trace_actions: np.ndarray,
-    trace_head: np.ndarray,
-    trace_powers: np.ndarray,
-) -> int:
+    w: np.ndarray, z: np.ndarray, cells: np.ndarray, actions: np.ndarray, lost: np.ndarray, critic_lr: float,
+    actor_lr: float, lost_penalty: float, delta: np.ndarray,
+    trace_cells: np.ndarray, trace_actions: np.ndarray, trace_head: np.ndarray, trace_powers: np.ndarray,
+) -> int:  # fmt: skip
     """Steps 3 and 4 with eligibility traces (see :func:`new_traces`); all or nothing.
 
     Env after env: the replacing trace (the visit to ``cells[i]`` replaces any older one of that cell, with
