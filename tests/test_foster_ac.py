@@ -757,6 +757,26 @@ def test_training_statistics_are_running_sums_without_dumps(mode):
     assert model._learn_state.stats[STAT_STEPS] == 5000
 
 
+def test_the_earlier_tuned_population_config_no_longer_diverges_on_64x48():
+    # The camera config tuned on 20x20 (population, sigma 0.0818 in observation units) on 64x48 diverged at step
+    # 1,069 of seed 0 (non-finite weights): sum f^2 grew to about 30 there. The same cells (0.0818 = 5.15 and
+    # 3.84 node spacings on 64x48) with normalised LMS train on, with values bounded by the reward of 1.
+    model = FosterAC(
+        "PlaceCellPolicy",
+        gym.make("CameraGrid-v0", grid=(64, 48)),
+        learning_rate=0.12520653814999466,
+        critic_learning_rate=0.269388301928541,
+        gamma=0.7953540542751054,
+        beta=2.5578753079677288,
+        policy_kwargs=dict(mode="population", sigma=[0.08179950311152079 * 63, 0.08179950311152079 * 47]),
+        seed=0,
+    )
+    np.testing.assert_allclose(model.policy.place_cells.sigma, 0.08179950311152079)
+    model.learn(1500)
+    w, z = weights(model)
+    assert np.all(np.isfinite(z)) and 0 < np.max(np.abs(w)) <= 1.0
+
+
 def test_non_finite_weights_raise_a_clear_error_and_keep_the_weights():
     model = hand_model()
     w = np.zeros(25)

@@ -468,3 +468,21 @@ def test_shipped_configs_cover_both_envs():
             assert entry["env_kwargs"]["grid"] == ([20, 20] if env_id == "CameraGrid-v0" else [21, 21])
         if algo == "foster_ac":
             assert all(entry["n_envs"] == 1 for entry in config.values())
+
+
+def test_shipped_config_on_64x48_does_not_diverge(tmp_path, monkeypatch):
+    """``python -m sb3_mac.train --algo foster_ac --env CameraGrid-v0 --env-kwargs "grid:(64,48)"`` stopped with a
+    non-finite TD error after about 1,000-4,000 steps with the earlier config; the shipped config trains on."""
+    env_id = "CameraGrid-v0"
+    from sb3_mac.foster_ac import FosterAC
+    from sb3_mac.zoo.train import main
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "argv", ["train.py"])
+    main(["--algo", "foster_ac", "--env", env_id, "--env-kwargs", "grid:(64,48)", "-n", "1500", "--seed", "0",
+          "--eval-freq", "-1", "-f", "logs", "--verbose", "0"])  # fmt: skip
+    model = FosterAC.load(tmp_path / f"logs/foster_ac/{env_id}_1/{env_id}.zip")
+    assert model.num_timesteps == 1500 and model.policy.grid == (64, 48)
+    w, z = model.policy.numpy_weights()
+    assert np.all(np.isfinite(w)) and np.all(np.isfinite(z))
+    assert np.max(np.abs(w)) <= 1.0 + 1e-6  # a value is a discounted reward of at most 1: no blow-up
