@@ -1122,6 +1122,18 @@ def test_load_a_damaged_policy_pth_says_what_is_wrong(tmp_path, policy_pth, mess
         FosterAC.load(tmp_path / "d.zip")
 
 
+def test_a_model_saved_with_sigma_in_observation_units_is_refused_with_the_sigma_that_loads_it(tmp_path):
+    # Saved with 0.8 spacings (0.2 in observation units on 5x5); an older sb3-mac wrote sigma=0.2 in its
+    # policy_kwargs for those very cells, which now reads as 0.2 spacings.
+    env = gym.make("CameraGrid-v0", grid=(5, 5))
+    FosterAC("PlaceCellPolicy", env, policy_kwargs=dict(mode="population", sigma=0.8), seed=0).save(tmp_path / "m")
+    old_kwargs = {"mode": "population", "sigma": 0.2, "grid": (5, 5)}
+    with pytest.raises(ValueError, match=r"sigma is now given in node spacings.*'sigma': \[0\.8, 0\.8\]"):
+        FosterAC.load(tmp_path / "m.zip", custom_objects={"policy_kwargs": old_kwargs})
+    model = FosterAC.load(tmp_path / "m.zip", custom_objects={"policy_kwargs": old_kwargs | {"sigma": [0.8, 0.8]}})
+    np.testing.assert_allclose(model.policy.place_cells.sigma, [0.2, 0.2])
+
+
 def test_sigma_of_the_wrong_length_says_what_was_expected():
     with pytest.raises(ValueError, match=r"sigma must be a number > 0 or 2 of them .*got \[0\.1, 0\.2, 0\.3\]"):
         FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), policy_kwargs=dict(sigma=[0.1, 0.2, 0.3]))

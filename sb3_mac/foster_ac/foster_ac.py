@@ -719,6 +719,7 @@ def _check_saved_model(path: Any, custom_objects: dict[str, Any] | None) -> None
     policy_kwargs = {k: v for k, v in data.get("policy_kwargs", {}).items() if k != "device"}
     policy = data["policy_class"](data["observation_space"], data["action_space"], None, **policy_kwargs)
     _check_policy_state(params["policy"], policy, f"{path}: policy.pth", exact_match=True)
+    policy.load_state_dict(params["policy"])  # the place cells refuse a sigma saved in observation units
 
 
 def _check_policy_state(
