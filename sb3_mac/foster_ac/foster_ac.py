@@ -137,16 +137,17 @@ class FosterAC(BaseAlgorithm):
       while ``(gamma lambda)^a >= 1e-8`` (:data:`~sb3_mac.foster_ac.winner_step.TRACE_CUTOFF`), population
       mode dense traces over every cell. ``trace_decay = 0`` is the paper's TD(0), run as before.
 
-    **Choosing gamma and lambda for a grid.** What the actor learns at distance ``d`` from the goal is
-    scaled by ``gamma^d``: with the paper's ``gamma = 0.7`` that is ``0.7^10 = 0.03`` on its 20x20
-    grids but ``0.7^50 = 2e-8`` across 64x48, where the actor then learns almost nothing far from the
-    goal. Keep ``gamma^d_max`` above about 0.01 for the longest path ``d_max`` (about ``nx + ny``
-    moves): ``gamma = 0.7`` up to about 10x10 (the paper's 0.6-0.9 on its grids), ``gamma = 0.9`` up to
-    about 33x25, ``gamma = 0.95`` for 64x48 (``0.95^100 = 0.006``), or ``gamma = 0.98`` beyond. A larger
-    ``gamma`` needs more steps before the critic's values settle, and ``trace_decay`` speeds that up:
-    ``trace_decay = 0.9`` in winner mode on the paper's grids (so that ``gamma lambda`` is about 0.6-0.85),
-    with ``gamma lambda`` at most about 0.9 in population mode (wide graded cells spread each trace
-    over many cells). ``zoo_configs/foster_ac.yml`` holds settings that solve every grid from 3x3 to 64x48.
+    **Choosing gamma and lambda for a grid.** What the actor learns at distance ``d`` from the goal is scaled
+    by ``gamma^d``: with the paper's ``gamma = 0.7`` that is ``0.7^10 = 0.03`` ten moves out, but ``0.7^50 =
+    2e-8`` across 64x48, where the actor then learns almost nothing far from the goal. Keep ``gamma^d_max``
+    above about 0.002 for the longest path ``d_max`` (about ``nx + ny`` moves): ``gamma = 0.7`` up to about
+    10x10 (``0.7^18 = 0.002``), ``0.9`` up to 33x25 (``0.9^58 = 0.002``), ``0.95`` up to 64x48 (``0.95^110 =
+    0.004``) and ``0.98`` beyond. Traces pay where the value has far to travel: in winner mode with ``gamma =
+    0.9`` on 20x20, ``trace_decay = 0.8`` (``gamma lambda = 0.72``) solves in about half the steps of TD(0);
+    with ``gamma = 0.7`` the signal, not its travel, is what limits, and traces do not help. Population mode
+    already spreads each update over the neighbouring cells and is run with ``trace_decay = 0``. The shipped
+    ``zoo_configs/foster_ac.yml`` (population, ``sigma = 1.6`` spacings, ``gamma = 0.95``) is meant to run
+    unchanged on any grid; ``scripts/scaling_check.py`` measures its steps-to-solve from 3x3 to 64x48.
 
     The weights and ``beta`` live in a :class:`~sb3_mac.foster_ac.policies.PlaceCellPolicy`
     as torch tensors (so save/load work as in SB3); the per-step update runs on numpy views
