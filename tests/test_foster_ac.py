@@ -757,10 +757,12 @@ def test_training_statistics_are_running_sums_without_dumps(mode):
     assert model._learn_state.stats[STAT_STEPS] == 5000
 
 
-def test_the_earlier_tuned_population_config_no_longer_diverges_on_64x48():
+def test_the_earlier_tuned_population_config_no_longer_diverges_on_64x48(step_implementation):
     # The camera config tuned on 20x20 (population, sigma 0.0818 in observation units) on 64x48 diverged at step
     # 1,069 of seed 0 (non-finite weights): sum f^2 grew to about 30 there. The same cells (0.0818 = 5.15 and
     # 3.84 node spacings on 64x48) with normalised LMS train on, with values bounded by the reward of 1.
+    if step_implementation == "python":
+        pytest.skip("population mode runs no compiled code: one run is enough")
     model = FosterAC(
         "PlaceCellPolicy",
         gym.make("CameraGrid-v0", grid=(64, 48)),
