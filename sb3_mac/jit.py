@@ -28,12 +28,18 @@ AVAILABLE = njit is not None
 F = TypeVar("F", bound=Callable)
 
 
-def jit(function: F) -> F:
+def jit(function: F | None = None, *, inline: bool = False) -> F | Callable[[F], F]:
     """``numba.njit(cache=True, nogil=True)(function)`` when numba is available, else ``function`` unchanged.
 
+    ``@jit(inline=True)`` marks a helper of other compiled functions to be inlined into them
+    (numba's ``inline="always"``), so that splitting a hot loop into named pieces costs no call.
+
     :param function: a function written in the subset of Python and numpy that numba compiles.
-    :return: the compiled dispatcher, or the function itself.
+    :param inline: inline the function into the compiled functions that call it.
+    :return: the compiled dispatcher, or the function itself (or, without ``function``, the decorator).
     """
+    if function is None:
+        return lambda f: jit(f, inline=inline)
     if njit is None:  # pragma: no cover
         return function
-    return njit(cache=True, nogil=True)(function)
+    return njit(cache=True, nogil=True, inline="always" if inline else "never")(function)

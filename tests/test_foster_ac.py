@@ -892,7 +892,7 @@ def test_winner_mode_trains_exactly_what_the_dense_equations_train(n_envs, trace
     env = make_vec_env("CameraGrid-v0", n_envs=n_envs, seed=5, env_kwargs={"grid": (9, 7)})
     kwargs = {} if trace_decay is None else dict(trace_decay=trace_decay)
     model = FosterAC("PlaceCellPolicy", env, seed=5, **kwargs).learn(steps)
-    assert model.trace_decay == 0.0 and model._learn_state.traces[0].shape == (n_envs, 0)  # no trace is kept
+    assert model.trace_decay == 0.0 and model._learn_state.traces == ()  # no trace is kept
     w_reference, z_reference = train_by_the_equations(n_envs, steps, seed=5)
     w, z = weights(model)
     assert np.count_nonzero(z) > 50

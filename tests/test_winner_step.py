@@ -83,9 +83,9 @@ def random_case(rng, n_envs, grid=(6, 4), low=(0.0, -1.0), high=(1.0, 1.0), shar
 
 def run_learn(cells, case, critic_lr=CRITIC_LR, actor_lr=ACTOR_LR, traces=None):
     n_envs = len(case["cells"])
-    traces = winner_step.new_traces(n_envs, 0.0) if traces is None else traces
     out = dict(next_cells=np.empty(n_envs, np.int64), delta=np.empty(n_envs), stats=np.zeros(5))
-    code = winner_step.learn(
+    step, traces = (winner_step.learn, ()) if traces is None else (winner_step.learn_with_traces, traces)
+    code = step(
         case["w"], case["z"], case["cells"], case["actions"], case["rewards"], case["next_obs"], case["final_obs"],
         case["truncated"], case["terminated"], case["lost"], GAMMA, critic_lr, actor_lr, LOST_PENALTY,
         cells.geometry.table, out["next_cells"], out["delta"], out["stats"], *traces,
@@ -323,7 +323,7 @@ def test_learn_with_traces_is_the_dense_equations_with_traces(implementation, se
         revisits += int(np.sum(traces[0] == case["cells"][:, None]))
         mine = {key: value.copy() for key, value in case.items()}
         out = dict(next_cells=np.empty(n_envs, np.int64), delta=np.empty(n_envs), stats=np.zeros(5))
-        code = winner_step.learn(
+        code = winner_step.learn_with_traces(
             w, z, mine["cells"], mine["actions"], mine["rewards"], mine["next_obs"], mine["final_obs"],
             mine["truncated"], mine["terminated"], mine["lost"], GAMMA, CRITIC_LR, ACTOR_LR, LOST_PENALTY,
             cells.geometry.table, out["next_cells"], out["delta"], out["stats"], *traces,

@@ -70,10 +70,10 @@ class LearnState:
     :param lost: a reused buffer: whether each env's action was not executed.
     :param none_truncated: ``(n_envs,)`` all False, for the steps where no episode was truncated.
     :param stats: the running sums since the last ``dump_logs`` (``winner_step.STAT_*``).
-    :param traces: the eligibility traces, empty at the start of each ``learn()``. Winner mode: the compiled
-        step's lists of recent visits (:func:`~sb3_mac.foster_ac.winner_step.new_traces`; of length 0 for
-        ``trace_decay = 0``). Population mode: the dense traces of the critic ``(n_envs, n_cells)`` and the
-        actor ``(n_envs, n_actions, n_cells)``, or ``()`` for ``trace_decay = 0``.
+    :param traces: the eligibility traces, empty at the start of each ``learn()``; ``()`` for ``trace_decay = 0``.
+        Winner mode: the compiled step's lists of recent visits (:func:`~sb3_mac.foster_ac.winner_step.new_traces`).
+        Population mode: the dense traces of the critic ``(n_envs, n_cells)`` and the actor
+        ``(n_envs, n_actions, n_cells)``.
     :param rates: ``(eta_c, eta_a)``, checked once, when both schedules are constant; None when either varies
         (then every step evaluates and checks them).
     :param total_timesteps: where this ``learn()`` stops, so that the roulette wheel's uniforms are drawn
@@ -402,12 +402,12 @@ class FosterAC(BaseAlgorithm):
         n_envs = len(activity)
         previous = self._learn_state
         decay = self.gamma * self.trace_decay
-        if winner:
+        if self.trace_decay == 0.0:
+            traces = ()  # TD(0): winner_step.learn and the plain equations, with no trace at all
+        elif winner:
             traces = winner_step.new_traces(n_envs, decay)
-        elif self.trace_decay > 0.0:
-            traces = (np.zeros((n_envs, cells.n_cells)), np.zeros((n_envs, *self.policy.actor_weights.shape)))
         else:
-            traces = ()
+            traces = (np.zeros((n_envs, cells.n_cells)), np.zeros((n_envs, *self.policy.actor_weights.shape)))
         return LearnState(
             winner=winner,
             w=w,
@@ -507,7 +507,8 @@ class FosterAC(BaseAlgorithm):
         """Eq. 1-4 and 7 and the lost-landmark rule after the env step; the TD errors, ``(n_envs,)``."""
         delta = np.empty(len(actions))
         if state.winner:
-            code = winner_step.learn(
+            step = winner_step.learn_with_traces if state.traces else winner_step.learn
+            code = step(
                 state.w, state.z, state.activity, actions, rewards, new_obs, final_obs, truncated, terminated, lost,
                 self.gamma, critic_lr, actor_lr, self.lost_penalty, state.table, state.spare_activity, delta,
                 state.stats, *state.traces,

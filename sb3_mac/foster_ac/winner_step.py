@@ -22,7 +22,8 @@ same Python functions run as they are. Each step of ``FosterAC.learn()`` calls:
     With eligibility traces (``trace_decay`` lambda > 0), step 3 updates every recently visited
     cell ``c`` (and the action ``j`` taken there) by its replacing trace ``(gamma lambda)^a``, ``a``
     steps after the visit: ``w_c += eta_c delta (gamma lambda)^a``, ``z_jc += eta_a delta (gamma lambda)^a``,
-    from a short list per env (:func:`new_traces`); an episode's end empties its env's list.
+    from a short list per env (:func:`new_traces`); an episode's end empties its env's list. That is
+    :func:`learn_with_traces`; :func:`learn` (lambda = 0) touches no trace.
 
 These are Eq. 1-7 of :mod:`sb3_mac.foster_ac.equations` with a one-hot ``f``, written out so
 that each line can be held against the paper; ``tests/test_winner_step.py`` holds them
@@ -42,7 +43,7 @@ import numpy as np
 from sb3_mac.jit import jit
 from sb3_mac.place_cells import nearest_cell
 
-__all__ = ["act", "learn", "new_traces", "trace_length"]
+__all__ = ["act", "learn", "learn_with_traces", "new_traces", "trace_length"]
 
 #: Return codes of :func:`learn`.
 OK, BAD_OBSERVATION, NON_FINITE_TD_ERROR, NON_FINITE_WEIGHT = 0, 1, 2, 3
@@ -103,12 +104,10 @@ def learn(
     next_cells: np.ndarray,
     delta: np.ndarray,
     stats: np.ndarray,
-    trace_cells: np.ndarray,
-    trace_actions: np.ndarray,
-    trace_head: np.ndarray,
-    trace_powers: np.ndarray,
 ) -> int:
     """Eq. 1-4 and 7 and the lost-landmark rule, for every env, after the env step (see the module docstring).
+
+    The paper's TD(0); :func:`learn_with_traces` is the same step with eligibility traces.
 
     :param w: critic weights, ``(n_cells,)``; updated in place.
     :param z: actor weights, ``(n_actions, n_cells)``; updated in place.
@@ -128,11 +127,6 @@ def learn(
     :param next_cells: out, the winning cell at ``p_t+1`` of each env.
     :param delta: out, the TD errors.
     :param stats: ``(5,)`` running sums (``STAT_*``).
-    :param trace_cells: the eligibility traces (see :func:`new_traces`): each env's recent cells, ``(n_envs, K)``;
-        ``K = 0`` for TD(0) (lambda = 0), and then no trace array is read or written.
-    :param trace_actions: the action taken at each of those visits, ``(n_envs, K)``.
-    :param trace_head: the slot of each env's newest visit, ``(n_envs,)``.
-    :param trace_powers: ``(gamma lambda)^a`` for the ages ``a = 0 .. K - 1``, ``(K,)``.
     :return: :data:`OK`, or why nothing was changed.
     """
     sums = _td_errors(
@@ -140,30 +134,58 @@ def learn(
     )  # fmt: skip
     if sums[0] != OK:
         return int(sums[0])
-    if trace_powers.shape[0] == 0:  # TD(0), the paper's
-        code = _update_cells(w, z, cells, actions, lost, critic_lr, actor_lr, lost_penalty, delta)
-    else:
-        code = _update_traces(
-            w, z, cells, actions, lost, critic_lr, actor_lr, lost_penalty, delta,
-            trace_cells, trace_actions, trace_head, trace_powers,
-        )  # fmt: skip
-        if code == OK:
-            for i in range(cells.shape[0]):  # an episode that ended leaves no trace in the next
-                if terminated[i] or use_final_obs[i]:
-                    trace_cells[i, :] = -1
-    if code != OK:
-        return code
-    n_lost = 0
-    for i in range(cells.shape[0]):
-        n_lost += 1 if lost[i] else 0
-    stats[STAT_STEPS] += cells.shape[0]
-    stats[STAT_ABS_TD_ERROR] += sums[1]
-    stats[STAT_CRITIC] += sums[2]
-    stats[STAT_LOST] += n_lost
-    return OK
+    code = _update_cells(w, z, cells, actions, lost, critic_lr, actor_lr, lost_penalty, delta)
+    if code == OK:
+        _add_stats(stats, sums[1], sums[2], lost)
+    return code
 
 
 @jit
+def learn_with_traces(
+    w: np.ndarray, z: np.ndarray, cells: np.ndarray, actions: np.ndarray, rewards: np.ndarray, next_obs: np.ndarray,
+    final_obs: np.ndarray, use_final_obs: np.ndarray, terminated: np.ndarray, lost: np.ndarray, gamma: float,
+    critic_lr: float, actor_lr: float, lost_penalty: float, table: np.ndarray, next_cells: np.ndarray,
+    delta: np.ndarray, stats: np.ndarray,
+    trace_cells: np.ndarray, trace_actions: np.ndarray, trace_head: np.ndarray, trace_powers: np.ndarray,
+) -> int:  # fmt: skip
+    """:func:`learn` with eligibility traces (``trace_decay`` lambda > 0); the first 18 arguments are :func:`learn`'s.
+
+    :param trace_cells: each env's recent cells (see :func:`new_traces`), ``(n_envs, K)``, ``-1`` for none.
+    :param trace_actions: the action taken at each of those visits, ``(n_envs, K)``.
+    :param trace_head: the slot of each env's newest visit, ``(n_envs,)``.
+    :param trace_powers: ``(gamma lambda)^a`` for the ages ``a = 0 .. K - 1``, ``(K,)``.
+    :return: :data:`OK`, or why no weight was changed.
+    """
+    sums = _td_errors(
+        w, cells, rewards, next_obs, final_obs, use_final_obs, terminated, gamma, table, next_cells, delta
+    )  # fmt: skip
+    if sums[0] != OK:
+        return int(sums[0])
+    code = _update_traces(
+        w, z, cells, actions, lost, critic_lr, actor_lr, lost_penalty, delta,
+        trace_cells, trace_actions, trace_head, trace_powers,
+    )  # fmt: skip
+    if code == OK:
+        for i in range(cells.shape[0]):  # an episode that ended leaves no trace in the next
+            if terminated[i] or use_final_obs[i]:
+                trace_cells[i, :] = -1
+        _add_stats(stats, sums[1], sums[2], lost)
+    return code
+
+
+@jit(inline=True)
+def _add_stats(stats: np.ndarray, abs_delta: float, critic_now: float, lost: np.ndarray) -> None:
+    """Add a good step's numbers to the running sums: env steps, sum |delta|, sum C(p_t), not-executed actions."""
+    n_lost = 0
+    for i in range(lost.shape[0]):
+        n_lost += 1 if lost[i] else 0
+    stats[STAT_STEPS] += lost.shape[0]
+    stats[STAT_ABS_TD_ERROR] += abs_delta
+    stats[STAT_CRITIC] += critic_now
+    stats[STAT_LOST] += n_lost
+
+
+@jit(inline=True)
 def _td_errors(
     w: np.ndarray,
     cells: np.ndarray,
@@ -204,7 +226,7 @@ def _td_errors(
     return OK, abs_delta, critic_now
 
 
-@jit
+@jit(inline=True)
 def _update_cells(
     w: np.ndarray,
     z: np.ndarray,
@@ -237,7 +259,7 @@ def _update_cells(
     return OK
 
 
-@jit
+@jit(inline=True)
 def _update_traces(
     w: np.ndarray, z: np.ndarray, cells: np.ndarray, actions: np.ndarray, lost: np.ndarray, critic_lr: float,
     actor_lr: float, lost_penalty: float, delta: np.ndarray,
@@ -323,7 +345,8 @@ def new_traces(n_envs: int, decay: float) -> tuple[np.ndarray, np.ndarray, np.nd
     visits ``(cell, action)`` (:func:`trace_length`, ``-1`` marks an empty slot) instead of ``n_cells``
     traces. A revisit removes the older visit of the cell (replacing, with clearing of the other
     actions' traces: :func:`sb3_mac.foster_ac.equations.actor_trace`); a visit older than ``K`` steps falls
-    out of the ring. ``decay = 0`` (lambda = 0) gives ``K = 0``: TD(0), with no trace arrays touched.
+    out of the ring. ``decay = 0`` (lambda = 0) gives ``K = 0``; FosterAC then runs :func:`learn`, TD(0),
+    which has no trace arguments at all.
 
     :param n_envs: the number of envs.
     :param decay: ``gamma * lambda``.
