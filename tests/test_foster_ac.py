@@ -37,13 +37,16 @@ from sb3_mac.foster_ac import FosterAC, winner_step
 from sb3_mac.foster_ac.equations import (
     action_probabilities,
     actor_activations,
+    actor_trace,
     actor_update,
     critic,
+    critic_trace,
     critic_update,
     lost_landmark_update,
     place_cell_firing,
     sample_action,
     td_error,
+    trace_update,
     winner_take_all,
 )
 from sb3_mac.foster_ac.policies import PlaceCellPolicy
@@ -108,6 +111,11 @@ def node_firing_5x5(node):
     return np.array([math.exp(-((x - x0) ** 2 + (y - y0) ** 2) / 2) for y in range(5) for x in range(5)])
 
 
+def normalised_5x5(f):
+    """Normalised LMS by hand: population mode's step direction is f / sum_i f_i^2."""
+    return f / sum(v * v for v in f)
+
+
 def assert_weights(model, w_expected, z_expected):
     w, z = weights(model)
     np.testing.assert_allclose(w, w_expected, rtol=1e-6, atol=1e-6)
@@ -161,10 +169,16 @@ def test_one_step_population_mode():
     step_from(model, CORNER)  # tilt up: (0, 0) -> (0, 1)
     f_now, f_next = node_firing_5x5((0, 0)), node_firing_5x5((0, 1))
     delta = 0.0 + GAMMA * np.dot(w, f_next) - np.dot(w, f_now)
+    x = normalised_5x5(f_now)  # at the corner sum f^2 = (1 + e^-1 + e^-4 + ...)^2, about 1.87
+    np.testing.assert_allclose(sum(v * v for v in f_now), sum(math.exp(-(i * i)) for i in range(5)) ** 2)
     z_expected = z.copy()
-    z_expected[TILT_UP] += ACTOR_LR * delta * f_now
+    z_expected[TILT_UP] += ACTOR_LR * delta * x
     assert abs(delta) > 0.01
-    assert_weights(model, w + CRITIC_LR * delta * f_now, z_expected)
+    assert_weights(model, w + CRITIC_LR * delta * x, z_expected)
+    # Normalised LMS moves C(p_t) by exactly eta_c delta, and a_j(p_t) by eta_a delta, whatever the grid.
+    w_new, z_new = weights(model)
+    np.testing.assert_allclose(np.dot(w_new, f_now) - np.dot(w, f_now), CRITIC_LR * delta, rtol=1e-5)
+    np.testing.assert_allclose(np.dot(z_new[TILT_UP] - z[TILT_UP], f_now), ACTOR_LR * delta, rtol=1e-5)
 
 
 def test_one_step_population_mode_goal():
@@ -176,9 +190,10 @@ def test_one_step_population_mode_goal():
     step_from(model, START_NEXT_TO_GOAL)
     f_now = node_firing_5x5(START_NEXT_TO_GOAL)
     delta = 1.0 - np.dot(w, f_now)
+    x = normalised_5x5(f_now)
     z_expected = z.copy()
-    z_expected[PAN_LEFT] += ACTOR_LR * delta * f_now
-    assert_weights(model, w + CRITIC_LR * delta * f_now, z_expected)
+    z_expected[PAN_LEFT] += ACTOR_LR * delta * x
+    assert_weights(model, w + CRITIC_LR * delta * x, z_expected)
 
 
 def test_one_step_three_envs_sum_their_updates():
@@ -257,9 +272,10 @@ def test_truncation_population_mode_uses_terminal_observation():
     step_from(model, CORNER)
     f_now, f_next = node_firing_5x5((0, 0)), node_firing_5x5((0, 1))
     delta = GAMMA * np.dot(w, f_next) - np.dot(w, f_now)
+    x = normalised_5x5(f_now)
     z_expected = z.copy()
-    z_expected[TILT_UP] += ACTOR_LR * delta * f_now
-    assert_weights(model, w + CRITIC_LR * delta * f_now, z_expected)
+    z_expected[TILT_UP] += ACTOR_LR * delta * x
+    assert_weights(model, w + CRITIC_LR * delta * x, z_expected)
 
 
 def test_termination_on_the_last_allowed_step_does_not_bootstrap():
@@ -307,9 +323,10 @@ def test_lost_landmark_penalty_population_mode():
     step_from(model, CORNER)
     f = node_firing_5x5((0, 0))
     delta = GAMMA * np.dot(w, f) - np.dot(w, f)
+    x = normalised_5x5(f)  # the penalty too lowers a_j(p_t) by exactly 0.1, as in winner mode
     z_expected = z.copy()
-    z_expected[PAN_RIGHT] += ACTOR_LR * delta * f - 0.1 * f
-    assert_weights(model, w + CRITIC_LR * delta * f, z_expected)
+    z_expected[PAN_RIGHT] += ACTOR_LR * delta * x - 0.1 * x
+    assert_weights(model, w + CRITIC_LR * delta * x, z_expected)
 
 
 def test_lost_actions_are_learned_away():
@@ -718,13 +735,13 @@ def test_non_cpu_device_warns():
 
 
 def test_divergence_raises_a_clear_error():
-    # Population cells far wider than the grid with learning rates of 1 make the linear critic blow up.
+    # Normalised LMS moves C(p) by eta_c delta per update: a learning rate of 10 overshoots ninefold, and blows up.
     model = FosterAC(
         "PlaceCellPolicy",
         gym.make("CameraGrid-v0", grid=(20, 20)),
-        learning_rate=1.0,
-        critic_learning_rate=1.0,
-        policy_kwargs=dict(mode="population", sigma=0.5),
+        learning_rate=10.0,
+        critic_learning_rate=10.0,
+        policy_kwargs=dict(mode="population", sigma=10.0),
         seed=0,
     )
     with np.errstate(over="ignore", invalid="ignore"), pytest.raises(ValueError, match=r"diverged.*learning_rate"):
@@ -738,6 +755,28 @@ def test_training_statistics_are_running_sums_without_dumps(mode):
     model.learn(3000, log_interval=None).learn(2000, log_interval=None, reset_num_timesteps=False)
     assert model._learn_state.stats.shape == (5,)
     assert model._learn_state.stats[STAT_STEPS] == 5000
+
+
+def test_the_earlier_tuned_population_config_no_longer_diverges_on_64x48(step_implementation):
+    # The camera config tuned on 20x20 (population, sigma 0.0818 in observation units) on 64x48 diverged at step
+    # 1,069 of seed 0 (non-finite weights): sum f^2 grew to about 30 there. The same cells (0.0818 = 5.15 and
+    # 3.84 node spacings on 64x48) with normalised LMS train on, with values bounded by the reward of 1.
+    if step_implementation == "python":
+        pytest.skip("population mode runs no compiled code: one run is enough")
+    model = FosterAC(
+        "PlaceCellPolicy",
+        gym.make("CameraGrid-v0", grid=(64, 48)),
+        learning_rate=0.12520653814999466,
+        critic_learning_rate=0.269388301928541,
+        gamma=0.7953540542751054,
+        beta=2.5578753079677288,
+        policy_kwargs=dict(mode="population", sigma=[0.08179950311152079 * 63, 0.08179950311152079 * 47]),
+        seed=0,
+    )
+    np.testing.assert_allclose(model.policy.place_cells.sigma, 0.08179950311152079)
+    model.learn(1500)
+    w, z = weights(model)
+    assert np.all(np.isfinite(z)) and 0 < np.max(np.abs(w)) <= 1.0
 
 
 def test_non_finite_weights_raise_a_clear_error_and_keep_the_weights():
@@ -805,8 +844,11 @@ def test_two_learn_calls_are_one_run(mode):
     np.testing.assert_array_equal(z_once, z_split)
 
 
-def train_by_the_equations(n_envs, steps, seed, grid=(9, 7)):
-    """FosterAC's defaults in winner mode, written with the dense reference equations: f = winner_take_all(Eq. 1)."""
+def train_by_the_equations(n_envs, steps, seed, grid=(9, 7), trace_decay=0.0):
+    """FosterAC's defaults in winner mode, written with the dense reference equations: f = winner_take_all(Eq. 1).
+
+    With ``trace_decay`` > 0, Eq. 4 and 7 run with the dense replacing traces (Sutton & Barto 13.5) instead.
+    """
     env = make_vec_env("CameraGrid-v0", n_envs=n_envs, seed=seed, env_kwargs={"grid": grid})
     space = env.observation_space
     centres = np.stack(np.meshgrid(np.linspace(0, 1, grid[0]), np.linspace(0, 1, grid[1])), axis=-1).reshape(-1, 2)
@@ -816,6 +858,7 @@ def train_by_the_equations(n_envs, steps, seed, grid=(9, 7)):
         return winner_take_all(place_cell_firing(np.asarray(p, np.float64), centres, sigma))  # Eq. 1, Table 1
 
     w, z = np.zeros(len(centres), np.float32), np.zeros((4, len(centres)), np.float32)
+    e_w, e_z = np.zeros((n_envs, len(centres))), np.zeros((n_envs, 4, len(centres)))
     rng = np.random.default_rng(seed)
     env.seed(seed)  # as FosterAC's set_random_seed
     f = f_of(env.reset())
@@ -827,24 +870,81 @@ def train_by_the_equations(n_envs, steps, seed, grid=(9, 7)):
         delta = td_error(rewards, 0.7, critic(w, f_of(final)), critic(w, f), dones & ~truncated)  # Eq. 2, 3
         g = np.eye(4)[actions]
         for i in range(n_envs):  # env after env, as the winner step adds them
-            critic_update(w, 0.5, delta[i : i + 1], f[i : i + 1])  # Eq. 4
-            actor_update(z, 0.5, delta[i : i + 1], f[i : i + 1], g[i : i + 1])  # Eq. 7
+            one = slice(i, i + 1)
+            if trace_decay == 0.0:  # the paper's TD(0)
+                critic_update(w, 0.5, delta[one], f[one])  # Eq. 4
+                actor_update(z, 0.5, delta[one], f[one], g[one])  # Eq. 7
+            else:
+                trace_update(w, 0.5, delta[one], critic_trace(e_w[one], 0.7 * trace_decay, f[one], f[one]))
+                trace_update(z, 0.5, delta[one], actor_trace(e_z[one], 0.7 * trace_decay, f[one], f[one], g[one]))
             if infos[i]["landmark_lost"]:
-                lost_landmark_update(z, 0.1, f[i : i + 1], actions[i : i + 1])
+                lost_landmark_update(z, 0.1, f[one], actions[one])
+        e_w[dones], e_z[dones] = 0.0, 0.0  # an episode's end, terminated or truncated
         f = f_of(obs)
     return w, z
 
 
 @pytest.mark.parametrize("n_envs", [1, 3])
-def test_winner_mode_trains_exactly_what_the_dense_equations_train(n_envs):
+@pytest.mark.parametrize("trace_decay", [None, 0.0])
+def test_winner_mode_trains_exactly_what_the_dense_equations_train(n_envs, trace_decay):
+    # The golden run is the paper's TD(0) by the dense equations: lambda = 0 (and the default) is today's update.
     steps = 3000
     env = make_vec_env("CameraGrid-v0", n_envs=n_envs, seed=5, env_kwargs={"grid": (9, 7)})
-    model = FosterAC("PlaceCellPolicy", env, seed=5).learn(steps)
+    kwargs = {} if trace_decay is None else dict(trace_decay=trace_decay)
+    model = FosterAC("PlaceCellPolicy", env, seed=5, **kwargs).learn(steps)
+    assert model.trace_decay == 0.0 and model._learn_state.traces == ()  # no trace is kept
     w_reference, z_reference = train_by_the_equations(n_envs, steps, seed=5)
     w, z = weights(model)
     assert np.count_nonzero(z) > 50
     np.testing.assert_array_equal(w, w_reference)
     np.testing.assert_array_equal(z, z_reference)
+
+
+@pytest.mark.parametrize("n_envs", [1, 3])
+def test_winner_mode_with_traces_trains_what_the_dense_equations_with_traces_train(n_envs):
+    # gamma lambda = 0.56 keeps 32 visits per env; the dense reference keeps every trace, the older ones
+    # below 1e-8, so the weights agree to float32 rounding.
+    steps = 3000
+    env = make_vec_env("CameraGrid-v0", n_envs=n_envs, seed=5, env_kwargs={"grid": (9, 7)})
+    model = FosterAC("PlaceCellPolicy", env, seed=5, trace_decay=0.8).learn(steps)
+    assert model._learn_state.traces[0].shape == (n_envs, 32)
+    w_reference, z_reference = train_by_the_equations(n_envs, steps, seed=5, trace_decay=0.8)
+    w_td0, _ = train_by_the_equations(n_envs, steps, seed=5)
+    w, z = weights(model)
+    assert np.max(np.abs(w - w_td0)) > 0.1  # traces change what is learned
+    np.testing.assert_allclose(w, w_reference, rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(z, z_reference, rtol=1e-6, atol=1e-6)
+
+
+def test_population_mode_traces_by_hand():
+    # Two steps up from the corner, gamma lambda = 0.45: the second update uses e = 0.45 (1 - f_2) x_1 + x_2.
+    model = hand_model(policy_kwargs=dict(mode="population"), trace_decay=0.5)
+    w = np.random.default_rng(4).uniform(-0.5, 0.5, 25)
+    z = np.zeros((4, 25))
+    z[TILT_UP] = SURE
+    set_weights(model, w, z)
+    model.env.set_options({"start": CORNER})
+    model.learn(total_timesteps=2)  # (0, 0) -> (0, 1) -> (0, 2)
+    f1, f2, f3 = node_firing_5x5((0, 0)), node_firing_5x5((0, 1)), node_firing_5x5((0, 2))
+    x1, x2 = normalised_5x5(f1), normalised_5x5(f2)
+    delta1 = GAMMA * np.dot(w, f2) - np.dot(w, f1)
+    w1 = w + CRITIC_LR * delta1 * x1
+    delta2 = GAMMA * np.dot(w1, f3) - np.dot(w1, f2)
+    e2 = GAMMA * 0.5 * (1 - f2) * x1 + x2
+    z_expected = z.copy()
+    z_expected[TILT_UP] += ACTOR_LR * (delta1 * x1 + delta2 * e2)
+    assert_weights(model, w1 + CRITIC_LR * delta2 * e2, z_expected)
+
+
+@pytest.mark.parametrize("trace_decay", [-0.1, 1.5, "0.5", True])
+def test_bad_trace_decay(trace_decay):
+    with pytest.raises(ValueError, match=r"trace_decay \(lambda\) must be a number in \[0, 1\]"):
+        FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), trace_decay=trace_decay)
+
+
+def test_trace_decay_too_close_to_one_for_winner_lists_says_so():
+    with pytest.raises(ValueError, match="more than 10000 steps"):
+        FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), gamma=1.0, trace_decay=1.0)
 
 
 # ------------------------------------------------------------ what callbacks see
@@ -1022,6 +1122,18 @@ def test_load_a_damaged_policy_pth_says_what_is_wrong(tmp_path, policy_pth, mess
     damaged_copy(tmp_path / "m.zip", tmp_path / "d.zip", policy_pth)
     with pytest.raises(ValueError, match=message):
         FosterAC.load(tmp_path / "d.zip")
+
+
+def test_a_model_saved_with_sigma_in_observation_units_is_refused_with_the_sigma_that_loads_it(tmp_path):
+    # Saved with 0.8 spacings (0.2 in observation units on 5x5); an older sb3-mac wrote sigma=0.2 in its
+    # policy_kwargs for those very cells, which now reads as 0.2 spacings.
+    env = gym.make("CameraGrid-v0", grid=(5, 5))
+    FosterAC("PlaceCellPolicy", env, policy_kwargs=dict(mode="population", sigma=0.8), seed=0).save(tmp_path / "m")
+    old_kwargs = {"mode": "population", "sigma": 0.2, "grid": (5, 5)}
+    with pytest.raises(ValueError, match=r"sigma is now given in node spacings.*'sigma': \[0\.8, 0\.8\]"):
+        FosterAC.load(tmp_path / "m.zip", custom_objects={"policy_kwargs": old_kwargs})
+    model = FosterAC.load(tmp_path / "m.zip", custom_objects={"policy_kwargs": old_kwargs | {"sigma": [0.8, 0.8]}})
+    np.testing.assert_allclose(model.policy.place_cells.sigma, [0.2, 0.2])
 
 
 def test_sigma_of_the_wrong_length_says_what_was_expected():
