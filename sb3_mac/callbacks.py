@@ -22,6 +22,9 @@ class ExhaustiveEvalCallback(BaseCallback):
     :param env: the grid env to evaluate on (an instance or an id).
     :param env_kwargs: ``gym.make`` keyword arguments when ``env`` is an id.
     :param eval_freq: evaluate every this many env steps (summed over envs).
+    :param coarse_eval_freq: if given, evaluate every this many env steps once ``coarse_from`` env steps
+        are reached (a long run needs fewer checks late, where steps-to-solve is resolved relatively finer).
+    :param coarse_from: the env step from which ``coarse_eval_freq`` applies.
     :param max_error: the error at or below which (with every start succeeding) the grid counts as solved.
     :param stop_when_solved: stop training at the first solved evaluation.
     :param log_path: if given, the curve is (re)written after every evaluation to
@@ -35,6 +38,8 @@ class ExhaustiveEvalCallback(BaseCallback):
         env: gym.Env | str,
         env_kwargs: dict[str, Any] | None = None,
         eval_freq: int = 1000,
+        coarse_eval_freq: int | None = None,
+        coarse_from: int = 20_000,
         max_error: float = SOLVED_MAX_ERROR,
         stop_when_solved: bool = False,
         log_path: str | None = None,
@@ -44,7 +49,11 @@ class ExhaustiveEvalCallback(BaseCallback):
         if eval_freq < 1:
             raise ValueError(f"eval_freq must be a positive number of env steps, got {eval_freq}")
         self.eval_env = gym.make(env, **(env_kwargs or {})) if isinstance(env, str) else env
+        if coarse_eval_freq is not None and coarse_eval_freq < 1:
+            raise ValueError(f"coarse_eval_freq must be None or a positive number of env steps, got {coarse_eval_freq}")
         self.eval_freq = int(eval_freq)
+        self.coarse_eval_freq = coarse_eval_freq
+        self.coarse_from = int(coarse_from)
         self.max_error = max_error
         self.stop_when_solved = stop_when_solved
         self.log_path = log_path
@@ -87,6 +96,7 @@ class ExhaustiveEvalCallback(BaseCallback):
     def _on_step(self) -> bool:
         if self.num_timesteps < self._next_eval:
             return True
-        self._next_eval += self.eval_freq
+        late = self.coarse_eval_freq is not None and self._next_eval >= self.coarse_from
+        self._next_eval += self.coarse_eval_freq if late else self.eval_freq
         self.evaluate()
         return not (self.stop_when_solved and self.solved_at is not None)

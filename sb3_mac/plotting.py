@@ -10,6 +10,8 @@ reproduction scripts all draw through it.
   :func:`policy_map_image` does both and returns an RGB array for TensorBoard.
 - :func:`plot_learning_curves` draws the exhaustive error and success rate of several
   learners over env steps: the IQM over runs with a 95% stratified-bootstrap band (rliable).
+- :func:`plot_performance_profiles` draws the fraction of runs solved within each env-step count, and
+  :func:`plot_scaling` a measure against the grid size on log-log axes.
 
 Figures are :class:`matplotlib.figure.Figure` objects on the Agg canvas, never pyplot's
 global state, so drawing works on machines without a display and from any thread.
@@ -33,7 +35,7 @@ from matplotlib.lines import Line2D
 from matplotlib.quiver import Quiver
 from matplotlib.ticker import MaxNLocator
 
-from sb3_mac.experiments.statistics import iqm_curve_ci, performance_profile
+from sb3_mac.experiments.statistics import Estimate, iqm_curve_ci, performance_profile
 
 #: One colour per action, in action order (colour-blind safe; red is kept for lost-landmark marks).
 ACTION_COLOURS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7")
@@ -590,6 +592,50 @@ def plot_performance_profiles(
     ax.grid(True, color="#EEEEEE", linewidth=0.6)
     ax.legend(fontsize=8)
     ax.set_title(title, fontsize=11)
+    if path is not None:
+        save_figure(figure, path)
+    return figure
+
+
+#: One point of a scaling curve: ``(number of nodes, estimate, in the fit)``.
+ScalingPoint = tuple[float, Estimate, bool]
+
+
+def plot_scaling(
+    panels: Mapping[str, Mapping[str, Sequence[ScalingPoint]]], path: str | Path | None, title: str
+) -> Figure:
+    """Scaling curves on log-log axes, one panel per measure (steps-to-solve, wall-clock-to-solve, ...).
+
+    Each learner is a line through its IQMs with their 95% CIs as error bars; a filled marker is a
+    size in the exponent's fit, a hollow one a size left out of it.
+
+    :param panels: y-axis label -> learner -> its points ``(nodes, estimate, in the fit)``.
+    :param path: where to write the PNG (None: only return the figure).
+    :param title: the figure's title.
+    :return: the figure, on an Agg canvas.
+    """
+    if not panels or any(not curves for curves in panels.values()):
+        raise ValueError(f"plot_scaling needs at least one learner per panel, got {dict(panels)}")
+    figure = Figure(figsize=(5.0 * len(panels), 4.5), dpi=DPI, layout="constrained")
+    FigureCanvasAgg(figure)
+    axes = np.atleast_1d(figure.subplots(1, len(panels)))
+    for ax, (ylabel, curves) in zip(axes, panels.items()):
+        for index, (learner, points) in enumerate(curves.items()):
+            colour, marker = f"C{index % 10}", MARKERS[index % len(MARKERS)]
+            nodes = np.array([p[0] for p in points], float)
+            values = np.array([p[1].value for p in points], float)
+            errors = np.array([[p[1].value - p[1].low for p in points], [p[1].high - p[1].value for p in points]])
+            ax.errorbar(nodes, values, yerr=errors, color=colour, linewidth=1.5, capsize=3, label=learner)
+            fitted = np.array([p[2] for p in points], bool)
+            ax.scatter(nodes[fitted], values[fitted], color=colour, marker=marker, zorder=3)
+            ax.scatter(nodes[~fitted], values[~fitted], facecolors="none", edgecolors=colour, marker=marker, zorder=3)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("nodes (grid size)")
+        ax.set_ylabel(ylabel)
+        ax.grid(True, which="both", color="#EEEEEE", linewidth=0.6)
+    axes[0].legend(fontsize=7)
+    figure.suptitle(f"{title} (IQM, 95% CI; hollow: not in the fit)", fontsize=11)
     if path is not None:
         save_figure(figure, path)
     return figure

@@ -1,147 +1,140 @@
-"""Compare FosterAC with tuned SB3 baselines on the paper's simulators, with honest statistics.
+"""Compare FosterAC with SB3 baselines, default and tuned, on both units and several grid sizes, and how each scales.
 
-    python scripts/compare.py                      # defaults: CameraGrid-v0 20x20, 10 seeds
-    python scripts/compare.py --seeds 3 --n-timesteps 20000 --report report.md
-    python scripts/compare.py --quick              # a tiny end-to-end check, prints only
-    tensorboard --logdir logs/compare              # every algo and seed side by side
+    python scripts/compare.py                     # everything; writes docs/comparison.md and its figures
+    python scripts/compare.py --sections comparison --envs CameraGrid-v0:20x20
+    python scripts/compare.py --quick             # a small end-to-end check (seconds), prints only
+    tensorboard --logdir logs/compare             # every run side by side
 
-Every run goes through the experiment runner (``sb3_mac.experiments``): the zoo's
-training with its algorithm's config from ``zoo_configs/`` (FosterAC's, and the tuned
-PPO/A2C/DQN of docs/tuning.md), the same env, grid, env-step budget and evaluation
-schedule for all, on the batched ``GridVecEnv``. "ppo_placecells" is PPO (its zoo
-config) over the very features FosterAC sees: ``policy_kwargs`` set to a
-``PlaceCellExtractor`` on the env's grid, population mode. Each run's exhaustive error
-over every start node is recorded every ``--eval-freq`` env steps.
+Every run goes through the experiment runner (``sb3_mac.experiments``), i.e. the zoo's own training
+on the batched ``GridVecEnv``, for the learners of ``sb3_mac.experiments.learners``: FosterAC in
+winner mode (the paper) and in population mode, PPO and A2C (``MlpPolicy``), DQN, and PPO and DQN
+over the place-cell extractor (the features FosterAC sees, on the env's grid). Each learner has two
+rows: ``defaults`` (the constructor's defaults) and ``tuned`` (its entry for the env in
+``zoo_configs/``, written by ``scripts/tune.py``; the configs tuned on 20x20 and 21x21 are reused at
+every other size). The comparison does not tune.
 
-Runs execute in parallel (``--workers``) and are resumable: a finished run is reused.
-The report (markdown, under docs/) gives per algorithm, with rliable's statistics:
-steps-to-solve and wall-clock-to-solve as IQM with a 95% stratified-bootstrap CI
-(unsolved runs count as the budget, so their IQM is a lower bound; how many did not
-solve is shown), the ratio of each baseline's steps-to-solve IQM to FosterAC's, the final
-exhaustive error, the fraction of runs solved (Wilson 95% interval), and wall-clock and
-env-steps/s. PNG figures: learning curves (IQM over seeds with its CI) and performance
-profiles (the fraction of runs solved within each env-step count).
+Every run has the same budget (``--budget``, 300,000 env steps) and the same solve rule: the
+exhaustive error is checked every 1,000 env steps below 20,000 and every 5,000 after; a run is
+solved at the first check with error <= 0.05 and every start reaching the goal that the next check
+confirms, and it stops there. The report gives, per env and row, rliable's IQM with a 95%
+stratified-bootstrap CI of steps-to-solve and of wall-clock-to-solve (unsolved runs count as the
+budget and their whole training time, so an IQM with unsolved runs is a lower bound; they are
+counted in their own column), the ratio of each row's steps-to-solve IQM to FosterAC's (``--reference``)
+with its CI, learning curves and performance profiles; and the scaling section: steps-to-solve and
+wall-clock-to-solve against the number of nodes from 5x5 to 64x48 on both envs, on log-log axes,
+with the exponent of a fitted power law and its CI, over the sizes where at least 80% of the
+learner's runs solved.
+
+Runs execute in parallel (``--workers``) and are resumable: a finished run is reused, so the
+command can be interrupted and run again.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from sb3_mac.evaluation import SOLVED_MAX_ERROR
 from sb3_mac.experiments import RunResult, RunSpec, run_all
+from sb3_mac.experiments.learners import COARSE_EVAL_FREQ, COARSE_EVAL_FROM, EVAL_FREQ, LEARNERS, ROWS, parse_task
 from sb3_mac.experiments.runner import add_runner_arguments, display_path
-from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, solved_fraction_ci
+from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, scaling_exponent_ci, solved_fraction_ci
 
 ROOT = Path(__file__).resolve().parents[1]
-ALGOS = ("foster_ac", "ppo", "a2c", "dqn", "ppo_placecells")
-#: Run order, slowest first, so that every worker stays busy until the end.
-SLOWEST_FIRST = ("ppo_placecells", "dqn", "ppo", "a2c", "foster_ac")
+ENVS = ("CameraGrid-v0:20x20", "NavigationGrid-v0:21x21", "CameraGrid-v0:33x25", "NavigationGrid-v0:33x25")
+#: Seeds on the paper's main grids; every other size gets ``--seeds-elsewhere``.
+MAIN_GRIDS = ((20, 20), (21, 21))
+SCALING_GRIDS = {
+    "CameraGrid-v0": ((5, 5), (10, 10), (20, 20), (33, 25), (48, 36), (64, 48)),
+    "NavigationGrid-v0": ((5, 5), (11, 11), (21, 21), (33, 25), (48, 36), (64, 48)),
+}
+SCALING_ROWS = ("foster_ac_winner:defaults", "foster_ac_population:tuned", "dqn:tuned", "ppo:tuned")
+#: A size enters the exponent's fit when at least this share of the learner's runs solved there.
+FIT_SOLVED_SHARE = 0.8
+#: Relative cost of a learner's env step, to start the slowest runs first and keep every worker busy.
+COST = {"ppo_placecells": 8, "dqn_placecells": 8, "dqn": 5, "ppo": 2, "a2c": 1}
 
 
-def make_spec(algo: str, env_id: str, grid: tuple[int, int], seed: int, args: argparse.Namespace) -> RunSpec:
-    hyperparams = {}
-    if algo == "ppo_placecells":
-        hyperparams["policy_kwargs"] = (
-            "dict(features_extractor_class=__import__('sb3_mac').PlaceCellExtractor, "
-            f"features_extractor_kwargs=dict(grid={tuple(grid)}, mode='population'))"
-        )
-    return RunSpec(
-        algo="ppo" if algo == "ppo_placecells" else algo,
-        env_id=env_id,
-        seed=seed,
-        n_timesteps=args.n_timesteps,
-        env_kwargs={"grid": grid},
-        hyperparams=hyperparams,
-        eval_freq=args.eval_freq,
-        label=algo,
-    )
+def row_name(label: str, row: str) -> str:
+    return f"{label}:{row}"
 
 
-def solve_values(runs: list[RunResult], budget: int) -> tuple[np.ndarray, np.ndarray]:
+def parse_env(parser: argparse.ArgumentParser, entry: str) -> tuple[str, tuple[int, int]]:
+    try:
+        return parse_task(entry)
+    except ValueError as error:
+        parser.error(f"--envs: {error}")
+
+
+def parse_row(parser: argparse.ArgumentParser, entry: str) -> tuple[str, str]:
+    label, _, row = entry.partition(":")
+    if label not in LEARNERS or row not in ROWS:
+        parser.error(f"rows look like <learner>:<{'|'.join(ROWS)}> with a learner of {sorted(LEARNERS)}, got {entry!r}")
+    return label, row
+
+
+def make_spec(label: str, row: str, env_id: str, grid: tuple[int, int], seed: int, budget: int) -> RunSpec | None:
+    """One run of a row; None for a tuned row whose config has no entry for ``env_id``."""
+    learner = LEARNERS[label]
+    if row == "defaults":
+        return learner.spec(env_id, grid, seed, budget, label=row_name(label, row))
+    path = learner.config_path(ROOT)
+    entry = (yaml.safe_load(path.read_text()) or {}).get(env_id) if path.is_file() else None
+    if entry is None:
+        return None
+    return learner.spec(env_id, grid, seed, budget, config=str(path), base=entry, label=row_name(label, row))
+
+
+def solve_values(runs: Sequence[RunResult], budget: int) -> tuple[np.ndarray, np.ndarray]:
     """Steps-to-solve and wall-clock-to-solve per run; an unsolved run counts as the budget (its whole training)."""
     steps = np.array([r.steps_to_solve if r.solved else budget for r in runs], float)
     wall = np.array([r.wall_clock_to_solve if r.solved else r.train_time for r in runs], float)
     return steps, wall
 
 
-def summarise(results: list[RunResult], budget: int) -> dict[str, dict]:
-    groups = {algo: [r for r in results if r.spec.label == algo] for algo in ALGOS}
-    groups = {algo: runs for algo, runs in groups.items() if runs}
-    values = {algo: solve_values(runs, budget) for algo, runs in groups.items()}
-    steps = iqm_ci({algo: v[0] for algo, v in values.items()})
-    walls = iqm_ci({algo: v[1] for algo, v in values.items()})
-    finals = iqm_ci({algo: [r.final_error for r in runs] for algo, runs in groups.items()})
+def summarise(groups: dict[str, list[RunResult]], budget: int, reference: str) -> dict[str, dict]:
+    values = {name: solve_values(runs, budget) for name, runs in groups.items()}
+    steps = iqm_ci({name: v[0] for name, v in values.items()})
+    walls = iqm_ci({name: v[1] for name, v in values.items()})
+    finals = iqm_ci({name: [r.final_error for r in runs] for name, runs in groups.items()})
     summary = {}
-    for algo, runs in groups.items():
+    for name, runs in groups.items():
         solved = sum(r.solved for r in runs)
-        ratio = iqm_ratio_ci(values[algo][0], values["foster_ac"][0]) if "foster_ac" in values else None
-        summary[algo] = {
+        ratio = iqm_ratio_ci(values[name][0], values[reference][0]) if reference in values else None
+        summary[name] = {
             "n": len(runs),
             "solved": solved,
             "wilson": solved_fraction_ci(solved, len(runs)),
-            "steps": steps[algo],
+            "steps": steps[name],
             "ratio": ratio,
-            "wall_to_solve": walls[algo],
-            "final": finals[algo],
+            "wall_to_solve": walls[name],
+            "final": finals[name],
             "wall_median": float(np.median([r.wall_clock for r in runs])),
             "fps_median": float(np.median([r.num_timesteps / r.train_time for r in runs])),
         }
     return summary
 
 
-def plot(results: list[RunResult], budget: int, path_curves: Path, path_profile: Path, title: str) -> None:
-    """The learning curves and the performance profiles of every learner, through :mod:`sb3_mac.plotting`."""
-    from sb3_mac.plotting import plot_learning_curves, plot_performance_profiles
-
-    groups = {algo: [r for r in results if r.spec.label == algo] for algo in ALGOS}
-    groups = {algo: runs for algo, runs in groups.items() if runs}
-    curves = {algo: [(r.timesteps, r.error, r.success_rate) for r in runs] for algo, runs in groups.items()}
-    plot_learning_curves(curves, path_curves, title, budget=budget, solved_error=SOLVED_MAX_ERROR)
-    steps = {algo: [r.steps_to_solve for r in runs] for algo, runs in groups.items()}
-    plot_performance_profiles(steps, np.linspace(0, budget, 101), path_profile, f"Performance profiles, {title}")
-
-
-def overlap_sentence(summary: dict[str, dict]) -> str:
-    if "foster_ac" not in summary:
-        return ""
-    ours = summary["foster_ac"]
-    lines = []
-    for algo, s in summary.items():
-        if algo == "foster_ac":
-            continue
-        if ours["steps"].high < s["steps"].low:
-            verdict = "solves in fewer env steps, with non-overlapping CIs"
-        elif ours["steps"].value < s["steps"].value:
-            verdict = "solves in fewer env steps by IQM, but the CIs overlap"
-        else:
-            verdict = "does **not** solve in fewer env steps"
-        censored = (
-            f" ({algo}'s IQM is a lower bound: {s['n'] - s['solved']} of its runs did not solve within the budget)"
-            if s["solved"] < s["n"]
-            else ""
-        )
-        lines.append(f"- vs {algo}: FosterAC {verdict}{censored}.")
-    return "\n".join(lines)
-
-
-def table(summary: dict[str, dict]) -> str:
+def table(summary: dict[str, dict], reference: str) -> str:
     rows = [
-        "| algo | runs solved (Wilson 95%) | steps-to-solve IQM [95% CI] | ratio to FosterAC [95% CI] "
-        "| wall-clock-to-solve IQM [95% CI] | final error IQM [95% CI] | wall-clock per run (median) "
-        "| env-steps/s (median, training only) |",
-        "|---|---|---|---|---|---|---:|---:|",
+        "| learner | row | runs solved (Wilson 95%) | steps-to-solve IQM [95% CI] "
+        f"| ratio to {reference} [95% CI] | wall-clock-to-solve IQM [95% CI] | final error IQM [95% CI] "
+        "| wall-clock per run (median) | env-steps/s (median, training only) |",
+        "|---|---|---|---|---|---|---|---:|---:|",
     ]
-    for algo, s in summary.items():
+    for name, s in summary.items():
+        label, row = name.split(":")
         ratio = s["ratio"]
         ratio_text = (
-            "-" if ratio is None or algo == "foster_ac" else f"{ratio.value:.2f} [{ratio.low:.2f}, {ratio.high:.2f}]"
+            "-" if ratio is None or name == reference else f"{ratio.value:.2f} [{ratio.low:.2f}, {ratio.high:.2f}]"
         )
         rows.append(
-            f"| {algo} | {s['solved']}/{s['n']} [{s['wilson'].low:.2f}, {s['wilson'].high:.2f}] "
+            f"| {label} | {row} | {s['solved']}/{s['n']} [{s['wilson'].low:.2f}, {s['wilson'].high:.2f}] "
             f"| {s['steps'].value:,.0f} [{s['steps'].low:,.0f}, {s['steps'].high:,.0f}] | {ratio_text} "
             f"| {s['wall_to_solve'].value:.1f} s [{s['wall_to_solve'].low:.1f}, {s['wall_to_solve'].high:.1f}] "
             f"| {s['final'].value:.3f} [{s['final'].low:.3f}, {s['final'].high:.3f}] "
@@ -150,81 +143,242 @@ def table(summary: dict[str, dict]) -> str:
     return "\n".join(rows)
 
 
-def parse_tasks(parser: argparse.ArgumentParser, entries: list[str]) -> list[tuple[str, tuple[int, int]]]:
-    tasks = []
-    for entry in entries:
-        env_id, _, size = entry.partition(":")
-        try:
-            nx, ny = (int(v) for v in size.lower().split("x"))
-        except ValueError:
-            parser.error(f"--envs entries look like CameraGrid-v0:20x20, got {entry!r}")
-        tasks.append((env_id, (nx, ny)))
-    return tasks
+def verdicts(summary: dict[str, dict], reference: str) -> str:
+    """What the table shows: FosterAC against the best tuned baseline, and each tuned row against its defaults."""
+    lines = []
+    baselines = {n: s for n, s in summary.items() if n.endswith(":tuned") and not n.startswith("foster_ac")}
+    if reference in summary and baselines:
+        ours = summary[reference]
+        best_name, best = min(baselines.items(), key=lambda item: item[1]["steps"].value)
+        factor = best["steps"].value / ours["steps"].value
+        overlap = not (ours["steps"].high < best["steps"].low)
+        met = factor >= 3 and not overlap
+        lines.append(
+            f"- The best tuned baseline is {best_name} (steps-to-solve IQM {best['steps'].value:,.0f}); "
+            f"{reference} needs {factor:.2f}x fewer env steps (IQM {ours['steps'].value:,.0f}), "
+            f"{'with overlapping CIs' if overlap else 'with CIs that do not overlap'}. "
+            f"The aim of a >= 3x lower IQM with non-overlapping CIs is {'met' if met else 'not met'} here."
+            + (
+                f" {best_name}'s IQM is a lower bound: {best['n'] - best['solved']} of its runs did not solve."
+                if best["solved"] < best["n"]
+                else ""
+            )
+        )
+    for name, s in summary.items():
+        label, row = name.split(":")
+        default = summary.get(row_name(label, "defaults"))
+        if row != "tuned" or default is None:
+            continue
+        if s["steps"].value > default["steps"].value:
+            lines.append(
+                f"- {label}: the tuned row needs more env steps than the defaults "
+                f"({s['steps'].value:,.0f} against {default['steps'].value:,.0f}): its tuning (docs/tuning_results.md) "
+                "has not found a better config for this env yet."
+            )
+    return "\n".join(lines)
+
+
+def extended_curves(runs: Sequence[RunResult]) -> list[tuple[list, list, list]]:
+    """Each run's curve, a run that stopped before the others carried on at its last evaluation to their end."""
+    end = max(r.timesteps[-1] for r in runs)
+    curves = []
+    for r in runs:
+        steps, errors, successes = list(r.timesteps), list(r.error), list(r.success_rate)
+        if steps[-1] < end:
+            steps, errors, successes = [*steps, end], [*errors, errors[-1]], [*successes, successes[-1]]
+        curves.append((steps, errors, successes))
+    return curves
+
+
+def plot_section(groups: dict[str, list[RunResult]], budget: int, tag: str, title: str, folder: Path) -> list[Path]:
+    """Learning curves and performance profiles of one env, with a log env-step axis."""
+    from sb3_mac.plotting import plot_learning_curves, plot_performance_profiles, save_figure
+
+    curves_path, profile_path = folder / f"comparison_{tag}.png", folder / f"comparison_{tag}_profile.png"
+    curves = plot_learning_curves(
+        {name: extended_curves(runs) for name, runs in groups.items()}, None, title, budget=budget
+    )
+    for ax in curves.axes[:2]:
+        ax.set_xscale("log")
+        ax.set_xlim(EVAL_FREQ, budget * 1.05)
+    save_figure(curves, curves_path)
+    steps = {name: [r.steps_to_solve for r in runs] for name, runs in groups.items()}
+    taus = np.geomspace(EVAL_FREQ, budget, 101)
+    profile = plot_performance_profiles(steps, taus, None, f"Performance profiles, {title}")
+    profile.axes[0].set_xscale("log")
+    save_figure(profile, profile_path)
+    return [curves_path, profile_path]
+
+
+def scaling_section(results: list[RunResult], args, figure_folder: Path | None) -> str:
+    """The scaling tables, exponents and plot, from the runs of the scaling rows."""
+    lines = []
+    panels: dict[str, dict[str, list]] = {"steps-to-solve": {}, "wall-clock-to-solve (s)": {}}
+    rows = [
+        "| env | learner | row | sizes in the fit (>= 80% solved) | steps-to-solve exponent [95% CI] "
+        "| wall-clock-to-solve exponent [95% CI] | runs solved per size |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for env_id, grids in args.scaling_grids.items():
+        for name in args.scaling_rows:
+            per_size = []
+            for grid in grids:
+                runs = [r for r in results if r.spec.label == name and r.spec.env_id == env_id and r.spec.grid == grid]
+                runs = [r for r in runs if r.spec.seed < args.seeds_elsewhere]
+                if runs:
+                    per_size.append((grid, runs))
+            if not per_size:
+                continue
+            fitted = [(g, runs) for g, runs in per_size if np.mean([r.solved for r in runs]) >= FIT_SOLVED_SHARE]
+            counts = ", ".join(f"{g[0]}x{g[1]}: {sum(r.solved for r in runs)}/{len(runs)}" for g, runs in per_size)
+            exponents = ["-", "-"]
+            same_runs = len({len(runs) for _, runs in fitted}) == 1
+            if len(fitted) >= 2 and same_runs:
+                values = [solve_values(runs, args.budget) for _, runs in fitted]
+                nodes = [g[0] * g[1] for g, _ in fitted]
+                for k in (0, 1):
+                    estimate = scaling_exponent_ci(np.stack([v[k] for v in values], axis=1), nodes)
+                    exponents[k] = f"{estimate.value:.2f} [{estimate.low:.2f}, {estimate.high:.2f}]"
+            label, row = name.split(":")
+            fit_sizes = ", ".join(f"{g[0]}x{g[1]}" for g, _ in fitted) or "none"
+            rows.append(f"| {env_id} | {label} | {row} | {fit_sizes} | {exponents[0]} | {exponents[1]} | {counts} |")
+            for k, panel in enumerate(panels):
+                points = []
+                for grid, runs in per_size:
+                    estimate = iqm_ci({"x": solve_values(runs, args.budget)[k]})["x"]
+                    points.append((grid[0] * grid[1], estimate, any(grid == g for g, _ in fitted)))
+                panels[panel][f"{name} {env_id}"] = points
+    lines.append("\n".join(rows))
+    if figure_folder is not None and any(panels.values()):
+        from sb3_mac.plotting import plot_scaling
+
+        plot_scaling(panels, figure_folder / "comparison_scaling.png", "Scaling with the grid")
+        lines.append("![scaling](comparison_scaling.png)")
+    return "\n\n".join(lines)
+
+
+def run_order(spec: RunSpec) -> float:
+    """The expected cost of a run, to start the slowest first."""
+    label = spec.label.split(":")[0]
+    nodes = spec.grid[0] * spec.grid[1] if spec.grid else 1
+    return -COST.get(label, 0.2) * nodes
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS)
-    parser.add_argument("--envs", nargs="+", default=["CameraGrid-v0:20x20"], help="env:NXxNY entries")
-    parser.add_argument("--seeds", type=int, default=10)
-    parser.add_argument("--n-timesteps", type=int, default=24_000, help="the same env-step budget for every run")
-    parser.add_argument("--eval-freq", type=int, default=2_000, help="exhaustive evaluation every N env steps")
+    parser.add_argument("--sections", nargs="+", default=["comparison", "scaling"], choices=["comparison", "scaling"])
+    parser.add_argument("--learners", nargs="+", default=list(LEARNERS), choices=list(LEARNERS))
+    parser.add_argument("--rows", nargs="+", default=list(ROWS), choices=list(ROWS))
+    parser.add_argument("--envs", nargs="+", default=list(ENVS), help="env:NXxNY entries of the comparison")
+    parser.add_argument("--seeds", type=int, default=10, help="seeds on 20x20 and 21x21")
+    parser.add_argument("--seeds-elsewhere", type=int, default=5, help="seeds on every other size (and in scaling)")
+    parser.add_argument("--budget", type=int, default=300_000, help="the same env-step budget for every run")
+    parser.add_argument(
+        "--reference", default="foster_ac_population:tuned", help="the FosterAC row every ratio is taken to"
+    )
+    parser.add_argument("--scaling-rows", nargs="+", default=list(SCALING_ROWS), help="<learner>:<row> entries")
     add_runner_arguments(parser, "logs/compare")
     parser.add_argument("--report", type=Path, default=ROOT / "docs" / "comparison.md")
     parser.add_argument("--no-tensorboard", action="store_true", help="do not write TensorBoard logs")
-    parser.add_argument("--quick", action="store_true", help="2 seeds of FosterAC and A2C on 5x5, 2,000 steps; prints")
+    parser.add_argument(
+        "--quick", action="store_true", help="FosterAC and A2C, 2 seeds, 3x3 and 5x5, 3,000 steps; prints only"
+    )
     args = parser.parse_args()
+    command = " ".join(["python scripts/compare.py", *sys.argv[1:]])
+    args.scaling_grids = SCALING_GRIDS
     if args.quick:
-        args.algos, args.envs, args.seeds, args.n_timesteps, args.eval_freq = (
-            ["foster_ac", "a2c"], ["CameraGrid-v0:5x5"], 2, 2_000, 500
+        args.learners, args.envs, args.seeds, args.seeds_elsewhere, args.budget = (
+            ["foster_ac_winner", "a2c"], ["CameraGrid-v0:5x5"], 2, 2, 3_000
         )  # fmt: skip
+        args.reference, args.scaling_rows = "foster_ac_winner:defaults", ["foster_ac_winner:defaults"]
+        args.scaling_grids = {"CameraGrid-v0": ((3, 3), (5, 5))}
         args.log_folder = args.log_folder / "quick"
-    tasks = parse_tasks(parser, args.envs)
-    algos = sorted(args.algos, key=SLOWEST_FIRST.index)
-    specs = [make_spec(a, e, g, s, args) for e, g in tasks for a in algos for s in range(args.seeds)]
+    parse_row(parser, args.reference)
+    for entry in args.scaling_rows:
+        parse_row(parser, entry)
+    tasks = [parse_env(parser, entry) for entry in args.envs]
+
+    specs, missing = [], []
+    if "comparison" in args.sections:
+        for env_id, grid in tasks:
+            seeds = args.seeds if grid in MAIN_GRIDS else args.seeds_elsewhere
+            for label in args.learners:
+                for row in args.rows:
+                    runs = [make_spec(label, row, env_id, grid, seed, args.budget) for seed in range(seeds)]
+                    if None in runs:
+                        missing.append(f"{row_name(label, row)} on {env_id}")
+                    specs += [s for s in runs if s is not None]
+    if "scaling" in args.sections:
+        for env_id, grids in args.scaling_grids.items():
+            for entry in args.scaling_rows:
+                label, row = entry.split(":")
+                for grid in grids:
+                    runs = [make_spec(label, row, env_id, grid, s, args.budget) for s in range(args.seeds_elsewhere)]
+                    specs += [s for s in runs if s is not None]
+    specs = sorted(dict.fromkeys(specs), key=run_order)
     outcome = run_all(specs, args.log_folder, workers=args.workers, tensorboard=not args.no_tensorboard)
+    figures = None if args.quick else args.report.parent
 
     sections = []
-    for env_id, grid in tasks:
-        results = [r for r in outcome.results if r.spec.env_id == env_id and r.spec.grid == grid]
-        if not results:
-            continue
-        summary = summarise(results, args.n_timesteps)
-        tag = f"{env_id}_{grid[0]}x{grid[1]}"
-        curves, profile = (args.report.parent / f"comparison_{tag}{s}.png" for s in ("", "_profile"))
-        if not args.quick:
-            plot(results, args.n_timesteps, curves, profile, f"{env_id} {grid[0]}x{grid[1]}")
+    if "comparison" in args.sections:
+        for env_id, grid in tasks:
+            results = [r for r in outcome.results if r.spec.env_id == env_id and r.spec.grid == grid]
+            seeds = args.seeds if grid in MAIN_GRIDS else args.seeds_elsewhere
+            names = [row_name(label, row) for label in args.learners for row in args.rows]
+            groups = {n: [r for r in results if r.spec.label == n and r.spec.seed < seeds] for n in names}
+            groups = {n: runs for n, runs in groups.items() if runs}
+            if not groups:
+                continue
+            summary = summarise(groups, args.budget, args.reference)
+            text = f"## {env_id} {grid[0]}x{grid[1]}\n\n{table(summary, args.reference)}\n\n"
+            text += verdicts(summary, args.reference) + "\n"
+            if figures is not None:
+                tag = f"{env_id}_{grid[0]}x{grid[1]}"
+                paths = plot_section(groups, args.budget, tag, f"{env_id} {grid[0]}x{grid[1]}", figures)
+                text += "\n" + "\n\n".join(f"![{p.stem}]({p.name})" for p in paths) + "\n"
+            sections.append(text)
+    if "scaling" in args.sections:
         sections.append(
-            f"## {env_id} {grid[0]}x{grid[1]}\n\n{table(summary)}\n\n{overlap_sentence(summary)}\n\n"
-            f"![learning curves]({curves.name})\n\n![performance profiles]({profile.name})\n"
+            "## Scaling with the grid\n\n"
+            f"{args.seeds_elsewhere} seeds per size, the comparison's budget and solve rule; the exponent is the "
+            "slope of log IQM against log nodes, its CI rliable's stratified bootstrap over the runs of each size, "
+            f"fitted over the sizes where at least {FIT_SOLVED_SHARE:.0%} of the runs solved (an unsolved run there "
+            "counts as the budget).\n\n" + scaling_section(outcome.results, args, figures) + "\n"
         )
 
     failed = "\n".join(f"- {f.spec.name}: {f.message} (log: `{display_path(f.log, ROOT)}`)" for f in outcome.failures)
-    reused_note = f" ({outcome.reused} reused from an earlier, resumed invocation)" if outcome.reused else ""
-    command = " ".join(["python scripts/compare.py", *sys.argv[1:]])
-    report = f"""# FosterAC against tuned SB3 baselines
+    worker_minutes = sum(r.wall_clock for r in outcome.results) / 60
+    report = f"""# FosterAC against SB3 baselines, default and tuned
 
-Generated by `{command}` (do not edit by hand):
-{args.seeds} seeds, {args.n_timesteps:,} env steps per run for every algorithm, the
-exhaustive error every {args.eval_freq:,} steps; {len(outcome.results)} runs, {outcome.executed} of them
-run by this invocation in {outcome.wall_clock / 60:.1f} min on {args.workers} workers{reused_note}.
-Solved = exhaustive error <= {SOLVED_MAX_ERROR} with every start reaching the goal, at the first check that
-shows it. Steps-to-solve of an unsolved run is counted as the budget (and its wall-clock-to-solve as its
-whole training time), so an algorithm with unsolved runs has an IQM that is a lower bound; the "runs
-solved" column says how many. IQMs and their 95% CIs are rliable's (stratified bootstrap over seeds).
-Wall-clock-to-solve and env-steps/s count training only, not the exhaustive evaluations; the wall-clock
-per run includes set-up, evaluations and saving. Every run trains on the batched `GridVecEnv`
-(`mac_envs.make_grid_vec_env`). Configs: `zoo_configs/`; logs and models: `{display_path(args.log_folder, ROOT)}`.
+Generated by `{command}` (do not edit by hand).
+
+Every run: {args.budget:,} env steps at most, the exhaustive error (every non-goal start, greedy)
+every {EVAL_FREQ:,} env steps below {COARSE_EVAL_FROM:,} and every {COARSE_EVAL_FREQ:,} after. A run is
+solved at the first check with error <= {SOLVED_MAX_ERROR} and every start reaching the goal that the next
+check confirms, and stops there; its steps-to-solve and wall-clock-to-solve are those of that first check.
+An unsolved run counts as the budget (and its whole training time), so an IQM over unsolved runs is a
+lower bound; the "runs solved" column says how many. IQMs and their 95% CIs are rliable's (stratified
+bootstrap over seeds); the ratio column divides a row's steps-to-solve IQM by {args.reference}'s.
+Seeds: {args.seeds} on 20x20 and 21x21, {args.seeds_elsewhere} elsewhere. Rows: `defaults` is the
+algorithm's constructor defaults (SB3's; the paper's for FosterAC) with only what defines the learner
+(n_envs: 8 for PPO and A2C, 1 otherwise; the place-cell extractor; FosterAC's mode); `tuned` is its entry
+in `zoo_configs/` (docs/tuning_results.md), tuned on CameraGrid-v0 20x20 and NavigationGrid-v0 21x21 and
+reused at the other sizes. Wall-clock-to-solve and env-steps/s count training only, not the evaluations.
+
+{len(outcome.results)} runs; {outcome.executed} run by this invocation in {outcome.wall_clock / 60:.1f} min
+on {args.workers} workers{f", {outcome.reused} reused from earlier invocations" if outcome.reused else ""}.
+All runs together took {worker_minutes:.0f} worker-minutes (about {worker_minutes / max(args.workers, 1):.0f} min
+of wall clock on {args.workers} workers). Logs and models: `{display_path(args.log_folder, ROOT)}`.
+{"Rows without a tuned entry for the env (not run): " + ", ".join(missing) + "." if missing else ""}
 
 {chr(10).join(sections)}
 Failed runs: {failed or "none"}
 """
-    if args.quick:
-        print(report)
-    else:
+    if not args.quick:
         args.report.parent.mkdir(parents=True, exist_ok=True)
         args.report.write_text(report)
-        print(report)
+    print(report)
+    if not args.quick:
         print(f"wrote {display_path(args.report, ROOT)}")
     if outcome.failures:
         sys.exit(1)

@@ -1,128 +1,344 @@
-"""Tune every algorithm with the zoo's Optuna on the same budget, and record the outcome.
+"""Tune every learner of the comparison with Optuna on the same budget, resumably, and record the outcome.
 
-    python scripts/tune.py                    # writes docs/tuning_results.md
-    python scripts/tune.py --algos ppo a2c --n-trials 5
+    python scripts/tune.py                          # every learner on both envs, up to 20 trials per study
+    python scripts/tune.py --learners ppo dqn --envs CameraGrid-v0:20x20 --n-trials 30
+    python scripts/tune.py --report-only            # regenerate docs/tuning_results.md from the storage
+    python scripts/tune.py --report-only --write-configs   # and write the winners into zoo_configs/
+    python scripts/tune.py --quick                  # a tiny end-to-end check in a throw-away storage
 
-Each algorithm gets one ``python -m sb3_mac.train -optimize`` study with the same
-number of trials, the same env-step budget per trial, the same evaluation schedule,
-sampler and pruner, on one shared SQLite storage. The studies run in parallel, in the
-experiment runner's worker pool (``sb3_mac.experiments.runner.map_in_workers``), each
-in its own process with its output in ``<log-folder>/tune_<algo>.log``; a study that
-exists in the storage is continued, so an interrupted tuning resumes. With
-``--report-only`` nothing is trained: the document is regenerated from the stored studies.
-The zoo's objective on our envs is the greedy success rate over
-``--eval-episodes`` random starts. The best trial of each study is then what the
-``zoo_configs/`` entry for ``CameraGrid-v0`` should carry; this script records it, it
-does not edit the configs.
+One Optuna study per learner (``sb3_mac.experiments.learners``) and env, all in one SQLite storage
+(``zoo_configs/optuna/tuning.db`` by default, a path relative to the repository, committed with the
+configs). Every study gets the same budget: ``--n-trials`` finished trials (complete, pruned or
+failed; a study that has them already gets no more, so an interrupted tuning resumes where it
+stopped), each trial one training of at most ``--n-timesteps`` env steps on seed ``--seed`` (not one
+of the comparison's seeds), the TPE sampler and the median pruner. The search spaces are the zoo's
+own samplers (``rl_zoo3.hyperparams_opt``; FosterAC's is ``sb3_mac/zoo/hyperparams_opt.py``) over
+the learner's defaults; what defines a learner (its ``n_envs``, the place-cell extractor, FosterAC's
+mode) is fixed.
+
+Each trial is a run of the experiment runner with the comparison's solve rule: the exhaustive error
+is checked every 1,000 env steps below 20,000 and every 5,000 after, and the run stops once solved
+(error <= 0.05 with every start reaching the goal) and confirmed at the next check. The error of
+every check is reported to the median pruner. The objective, minimised, ranks every trial:
+
+- a solved trial scores its steps-to-solve;
+- an unsolved one scores ``cap * (1 + e / (1 + e))`` with ``e`` its final exhaustive error: above
+  every solved trial, and lower the closer it came.
+
+Studies run one after another in chunks of ``--chunk`` trials, round-robin over the studies (so an
+interrupted tuning has tried every learner), each study in a worker process of the experiment
+runner's pool (``--workers``). ``--write-configs`` writes each study's best trial into the entry for
+its env of ``zoo_configs/<learner>.yml``; DQN's ``exploration_fraction`` is rescaled there so that
+exploration ends at the same env step under the comparison's budget (``--budget``) as in the trial.
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import sys
+import tempfile
+import time
+import zlib
 from pathlib import Path
+from typing import Any
 
 import optuna
+import yaml
 
-from sb3_mac.experiments.runner import add_runner_arguments, display_path, map_in_workers
+from sb3_mac.experiments.learners import (
+    COARSE_EVAL_FREQ,
+    COARSE_EVAL_FROM,
+    EVAL_FREQ,
+    LEARNERS,
+    Learner,
+    parse_task,
+)
+from sb3_mac.experiments.runner import DEFAULT_POLICIES, add_runner_arguments, display_path, map_in_workers, run
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The envs the learners are tuned on (their configs are reused at every other size).
+TUNING_ENVS = ("CameraGrid-v0:20x20", "NavigationGrid-v0:21x21")
+#: Baselines first, FosterAC last.
+TUNING_ORDER = ("ppo", "a2c", "dqn", "ppo_placecells", "dqn_placecells", "foster_ac_population", "foster_ac_winner")
+FINISHED = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED, optuna.trial.TrialState.FAIL)
 
 
-def study_name(algo: str, env_id: str) -> str:
-    return f"{algo}-{env_id}-equal-budget"
+def study_name(label: str, env_id: str, grid: tuple[int, int]) -> str:
+    return f"{label}-{env_id}-{grid[0]}x{grid[1]}-steps-to-solve"
 
 
-def study_command(algo: str, args: argparse.Namespace) -> list[str]:
-    """The ``python -m sb3_mac.train`` arguments of one algorithm's study."""
-    return [
-        "--algo", algo, "--env", args.env, "--env-kwargs", f"grid:({args.grid[0]}, {args.grid[1]})",
-        "-optimize", "--n-trials", str(args.n_trials), "-n", str(args.n_timesteps),
-        "--n-evaluations", str(args.n_evaluations), "--eval-episodes", str(args.eval_episodes),
-        "--sampler", "tpe", "--pruner", "median", "--n-startup-trials", "3",
-        "--storage", args.storage, "--study-name", study_name(algo, args.env),
-        "--seed", "0", "--num-threads", "1", "--no-optim-plots", "-f", str(args.log_folder),
-    ]  # fmt: skip
+def score(steps_to_solve: int | None, final_error: float, cap: int) -> float:
+    """The objective: steps-to-solve, or for an unsolved trial ``cap * (1 + e / (1 + e))``."""
+    if steps_to_solve is not None:
+        return float(steps_to_solve)
+    return cap * (1.0 + final_error / (1.0 + final_error))
 
 
-def run_study(job: tuple[str, list[str], str]) -> None:
-    """One study, in a runner worker: the zoo's ``train -optimize``, its output in ``log``."""
-    from sb3_mac.zoo.train import main as zoo_train
+def sampled_hyperparams(learner: Learner, params: dict[str, Any] | None, trial: optuna.Trial | None) -> dict[str, Any]:
+    """The learner's hyperparameters from a trial being sampled (``trial``) or a finished trial's ``params``."""
+    import rl_zoo3.hyperparams_opt as opt
 
-    _, argv, log = job
-    with open(log, "w") as out, contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
-        zoo_train(argv)
+    from sb3_mac.zoo import register
+
+    register()
+    if trial is not None:
+        hyperparams = opt.HYPERPARAMS_SAMPLER[learner.algo](
+            trial, 4, learner.n_envs, {"using_her_replay_buffer": False, "her_kwargs": {}}
+        )
+    else:
+        hyperparams = opt.HYPERPARAMS_CONVERTER[learner.algo](dict(params or {}))
+    return dict(hyperparams)
 
 
-def study_wall_clock(study: optuna.Study) -> float:
-    """Seconds from the first trial's start to the last trial's end, as the storage recorded them."""
-    starts = [t.datetime_start for t in study.trials if t.datetime_start]
-    ends = [t.datetime_complete for t in study.trials if t.datetime_complete]
-    return (max(ends) - min(starts)).total_seconds() if starts and ends else float("nan")
+def fixed_params(learner: Learner) -> dict[str, Any]:
+    """The Optuna params the learner fixes (FosterAC's ``mode``)."""
+    return {k: v for k, v in learner.fixed.get("policy_kwargs", {}).items() if k == "mode"}
+
+
+def objective(trial: optuna.Trial, learner: Learner, env_id: str, grid: tuple[int, int], args) -> float:
+    """One trial: a run with the solve rule; every check's error goes to the pruner."""
+    spec = learner.spec(env_id, grid, args.seed, args.n_timesteps, base=sampled_hyperparams(learner, None, trial))
+    pruned = []
+
+    def on_check(steps: int, result) -> bool:
+        trial.report(result.error, steps)
+        if trial.should_prune():
+            pruned.append(steps)
+            return False
+        return True
+
+    with tempfile.TemporaryDirectory(prefix="tune_trial_") as results:  # the trial's run: only its result is kept
+        result = run(spec, results, on_check=on_check)
+    trial.set_user_attr("steps_to_solve", result.steps_to_solve)
+    trial.set_user_attr("final_error", result.final_error)
+    trial.set_user_attr("env_steps", result.num_timesteps)
+    trial.set_user_attr("train_seconds", result.train_time)
+    stop = f", pruned at {pruned[0]}" if pruned else ""
+    print(f"trial {trial.number}: {spec.hyperparams} -> steps-to-solve {result.steps_to_solve}, "
+          f"final error {result.final_error:.3f}{stop}", flush=True)  # fmt: skip
+    if pruned:
+        raise optuna.TrialPruned(f"error {result.final_error:.3f} at {pruned[0]} env steps")
+    return score(result.steps_to_solve, result.final_error, args.n_timesteps)
+
+
+def storage(url: str) -> optuna.storages.RDBStorage:
+    """The RDB storage, with heartbeats: a trial left running by a killed process is failed on resume."""
+    return optuna.storages.RDBStorage(url, heartbeat_interval=60, grace_period=180)
+
+
+def load_or_create(name: str, args) -> optuna.Study:
+    return optuna.create_study(
+        study_name=name, storage=storage(args.storage), direction="minimize", load_if_exists=True
+    )
+
+
+def finished(study: optuna.Study) -> int:
+    return len(study.get_trials(deepcopy=False, states=FINISHED))
+
+
+def run_chunk(job: tuple[str, str, int, argparse.Namespace]) -> int:
+    """Up to ``chunk`` more trials of one study (in a worker, output appended to its log).
+
+    :return: the study's finished trials.
+    """
+    label, task, chunk, args = job
+    learner, (env_id, grid) = LEARNERS[label], parse_task(task)
+    name = study_name(label, env_id, grid)
+    log = args.log_folder / f"{name}.log"
+    with open(log, "a") as out, contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
+        optuna.logging.set_verbosity(optuna.logging.WARNING)
+        study = load_or_create(name, args)
+        done = finished(study)
+        todo = min(chunk, args.n_trials - done)
+        if todo <= 0:
+            return done
+        study.sampler = optuna.samplers.TPESampler(
+            n_startup_trials=args.n_startup_trials, seed=zlib.crc32(name.encode()) + done
+        )
+        if fixed_params(learner):
+            study.sampler = optuna.samplers.PartialFixedSampler(fixed_params(learner), study.sampler)
+        study.pruner = optuna.pruners.MedianPruner(
+            n_startup_trials=args.n_startup_trials, n_warmup_steps=args.n_warmup_steps
+        )
+        print(f"{time.strftime('%H:%M:%S')} {name}: {done} trials finished, running {todo} more", flush=True)
+        study.optimize(
+            lambda trial: objective(trial, learner, env_id, grid, args),
+            n_trials=todo,
+            catch=(Exception,),
+            gc_after_trial=True,
+        )
+        return finished(study)
+
+
+def best_entry(learner: Learner, study: optuna.Study, env_id: str, grid: tuple[int, int], args) -> dict[str, Any]:
+    """The zoo config entry of a study's best trial, for the comparison's budget."""
+    best = study.best_trial
+    hyperparams = sampled_hyperparams(learner, best.params, None)
+    hyperparams.update(learner.overrides(grid, hyperparams))
+    if "exploration_fraction" in hyperparams:  # a fraction of the budget: keep the env step at which it ends
+        hyperparams["exploration_fraction"] = hyperparams["exploration_fraction"] * args.n_timesteps / args.budget
+    entry = {"env_kwargs": {"grid": list(grid)}, "n_envs": learner.n_envs, "n_timesteps": args.budget}
+    entry["policy"] = DEFAULT_POLICIES.get(learner.algo, "MlpPolicy")
+    entry.update(hyperparams)
+    return entry
+
+
+def write_configs(studies: dict[tuple[str, str], optuna.Study], args) -> list[Path]:
+    """Each study's best trial into the entry for its env of ``zoo_configs/<learner>.yml`` (other entries kept)."""
+    written = []
+    for label in dict.fromkeys(label for label, _ in studies):
+        learner = LEARNERS[label]
+        path = learner.config_path(ROOT)
+        entries = yaml.safe_load(path.read_text()) if path.is_file() else {}
+        entries = entries or {}
+        notes = []
+        for (study_label, task), study in studies.items():
+            if study_label != label:
+                continue
+            env_id, grid = parse_task(task)
+            complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
+            if not complete:
+                notes.append(f"# {env_id}: study {study.study_name} has no complete trial yet; entry not written.")
+                continue
+            entries[env_id] = best_entry(learner, study, env_id, grid, args)
+            best = study.best_trial
+            notes.append(
+                f"# {env_id}: trial {best.number} of study {study.study_name} ({finished(study)} finished trials, "
+                f"{len(complete)} complete), score {best.value:,.0f}."
+            )
+        header = [
+            f"# RL Baselines3 Zoo hyperparameters for {learner.label} (--algo {learner.algo}) on the paper's grids.",
+            "# Written by `python scripts/tune.py --write-configs` from the Optuna studies in "
+            f"{display_path(args.storage_path, ROOT)}",
+            "# (docs/tuning_results.md); the objective is steps-to-solve, see scripts/tune.py.",
+            "# n_envs and n_timesteps are not tuned; n_timesteps is the comparison's budget.",
+            *notes,
+        ]
+        if learner.placecells:
+            header.append(
+                "# The place-cell extractor's grid follows the env: scripts/compare.py sets it for every size."
+            )
+        path.write_text("\n".join(header) + "\n\n" + yaml.safe_dump(entries, sort_keys=False, width=120))
+        written.append(path)
+    return written
+
+
+def report(studies: dict[tuple[str, str], optuna.Study], args) -> str:
+    rows = [
+        "| learner | env | trials finished (complete / pruned / failed) | best score | best steps-to-solve "
+        "| best trial | wall clock | best params |",
+        "|---|---|---|---:|---:|---:|---:|---|",
+    ]
+    for (label, task), study in studies.items():
+        states = [t.state for t in study.get_trials(deepcopy=False)]
+        counts = [states.count(s) for s in FINISHED]
+        complete = counts[0] > 0
+        best = study.best_trial if complete else None
+        starts = [t.datetime_start for t in study.trials if t.datetime_start]
+        ends = [t.datetime_complete for t in study.trials if t.datetime_complete]
+        wall = (max(ends) - min(starts)).total_seconds() / 60 if starts and ends else math.nan
+        params = (
+            ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in best.params.items())
+            if best
+            else "-"
+        )
+        steps = best.user_attrs.get("steps_to_solve") if best else None
+        rows.append(
+            f"| {label} | {task} | {sum(counts)} ({' / '.join(map(str, counts))}) "
+            f"| {f'{best.value:,.0f}' if best else '-'} | {f'{steps:,}' if steps else 'unsolved' if best else '-'} "
+            f"| {best.number if best else '-'} | {wall:.0f} min | {params} |"
+        )
+    return "\n".join(rows)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--algos", nargs="+", default=["foster_ac", "ppo", "a2c", "dqn"])
-    parser.add_argument("--env", default="CameraGrid-v0")
-    parser.add_argument("--grid", type=int, nargs=2, default=(20, 20))
-    parser.add_argument("--n-trials", type=int, default=10)
-    parser.add_argument("-n", "--n-timesteps", type=int, default=20_000, help="env steps per trial")
-    parser.add_argument("--n-evaluations", type=int, default=2)
-    parser.add_argument("--eval-episodes", type=int, default=50)
-    add_runner_arguments(parser, "logs/tuning")  # --log-folder: relative to the repository
+    parser.add_argument("--learners", nargs="+", default=list(TUNING_ORDER), choices=list(LEARNERS))
+    parser.add_argument("--envs", nargs="+", default=list(TUNING_ENVS), help="env:NXxNY entries")
+    parser.add_argument("--n-trials", type=int, default=20, help="finished trials per study")
+    parser.add_argument("-n", "--n-timesteps", type=int, default=100_000, help="env-step cap of every trial")
+    parser.add_argument("--budget", type=int, default=300_000, help="the comparison's env-step budget (configs)")
+    parser.add_argument("--seed", type=int, default=1000, help="the seed of every trial")
+    parser.add_argument("--n-startup-trials", type=int, default=5, help="random trials before TPE; pruner start-up")
+    parser.add_argument("--n-warmup-steps", type=int, default=10_000, help="no pruning before this many env steps")
+    parser.add_argument("--chunk", type=int, default=5, help="trials per study before moving to the next study")
+    parser.add_argument("--storage", type=Path, default=Path("zoo_configs/optuna/tuning.db"), help="SQLite file")
+    add_runner_arguments(parser, "zoo_configs/optuna/logs")  # --log-folder: the studies' logs
     parser.add_argument("--output", type=Path, default=ROOT / "docs" / "tuning_results.md")
     parser.add_argument("--report-only", action="store_true", help="only regenerate the document from the storage")
+    parser.add_argument("--write-configs", action="store_true", help="write the best trials into zoo_configs/")
+    parser.add_argument("--quick", action="store_true", help="2 trials of A2C on 5x5, 2,000 steps, temporary storage")
     args = parser.parse_args()
-    if args.log_folder.is_absolute():
-        parser.error(
-            f"--log-folder must be relative to the repository (it is named in the document), got {args.log_folder}"
+    command = " ".join(["python scripts/tune.py", *sys.argv[1:]])
+    if args.quick:
+        quick = Path(tempfile.mkdtemp(prefix="tune_quick_"))
+        args.learners, args.envs, args.n_trials, args.n_timesteps, args.chunk = (
+            ["a2c"],
+            ["CameraGrid-v0:5x5"],
+            2,
+            2000,
+            2,
         )
-    args.log_folder = ROOT / args.log_folder
+        args.storage, args.log_folder, args.output, args.write_configs = quick / "q.db", quick, quick / "q.md", False
+        args.n_startup_trials = 1
+    try:
+        tasks = [(label, task) for label in args.learners for task in args.envs if parse_task(task)]
+    except ValueError as error:
+        parser.error(str(error))
+    args.storage_path = args.storage if args.storage.is_absolute() else ROOT / args.storage
+    args.storage_path.parent.mkdir(parents=True, exist_ok=True)
+    args.storage = f"sqlite:///{args.storage_path}"
+    args.log_folder = args.log_folder if args.log_folder.is_absolute() else ROOT / args.log_folder
     args.log_folder.mkdir(parents=True, exist_ok=True)
-    args.storage = f"sqlite:///{args.log_folder / 'tuning.db'}"
-    storage_name = f"sqlite:///{display_path(args.log_folder / 'tuning.db', ROOT)}"
 
-    if args.report_only and not (args.log_folder / "tuning.db").is_file():
-        parser.error(f"--report-only needs the stored studies, but {storage_name} does not exist; run the tuning first")
     if not args.report_only:
-        jobs = [(a, study_command(a, args), str(args.log_folder / f"tune_{a}.log")) for a in args.algos]
-        failed = [(job[0], out) for job, out in map_in_workers(run_study, jobs, args.workers) if out is not None]
-        for algo, error in failed:
-            print(
-                f"{algo}: the study failed ({error!r}); see {display_path(args.log_folder / f'tune_{algo}.log', ROOT)}"
+        from sb3_mac.zoo.train import prepare_optuna_storage
+
+        prepare_optuna_storage(args.storage)
+        pending = list(tasks)
+        while pending:  # round-robin, one chunk of every unfinished study per round
+            jobs = [(label, task, args.chunk, args) for label, task in pending]
+            pending = []
+            for (label, task, *_), output in map_in_workers(run_chunk, jobs, args.workers):
+                if isinstance(output, BaseException):
+                    print(f"{label} {task}: {type(output).__name__}: {output}", flush=True)
+                    continue
+                print(f"{time.strftime('%H:%M:%S')} {label} {task}: {output} finished trials", flush=True)
+                if output < args.n_trials:
+                    pending.append((label, task))
+
+    studies = {}
+    for label, task in tasks:
+        with contextlib.suppress(KeyError):
+            studies[(label, task)] = optuna.load_study(
+                study_name=study_name(label, *parse_task(task)), storage=args.storage
             )
-        if failed:
-            sys.exit(1)
-
-    rows = [
-        "| algo | trials complete / pruned | best score (greedy success) | best trial | wall | best params |",
-        "|---|---|---:|---:|---:|---|",
-    ]
-    for algo in args.algos:
-        study = optuna.load_study(study_name=study_name(algo, args.env), storage=args.storage)
-        complete = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
-        pruned = [t for t in study.trials if t.state == optuna.trial.TrialState.PRUNED]
-        best = study.best_trial
-        params = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in best.params.items())
-        rows.append(
-            f"| {algo} | {len(complete)} / {len(pruned)} | {best.value:.3f} | {best.number} "
-            f"| {study_wall_clock(study):.0f} s | {params} |"
-        )
-    table = "\n".join(rows)
+    if args.write_configs:
+        for path in write_configs(studies, args):
+            print(f"wrote {display_path(path, ROOT)}")
+    table = report(studies, args)
     print(table)
+    continue_command = "python scripts/tune.py" + (
+        f" --storage {display_path(args.storage_path, ROOT)}" if args.quick else ""
+    )
     args.output.write_text(
-        f"""# Equal-budget tuning (zoo Optuna)
+        f"""# Tuning every learner on the same budget (Optuna, steps-to-solve)
 
-Generated by `{" ".join(["python scripts/tune.py", *sys.argv[1:]])}` (do not edit by hand).
+Generated by `{command}` (do not edit by hand).
 
-Every algorithm: one study of {args.n_trials} trials on {args.env} {args.grid[0]}x{args.grid[1]},
-{args.n_timesteps:,} env steps per trial, {args.n_evaluations} evaluations of {args.eval_episodes}
-greedy episodes per trial, TPE sampler (3 start-up trials), median pruner, seed 0; the
-zoo's own samplers for PPO, A2C and DQN and `sb3_mac/zoo/hyperparams_opt.py` for FosterAC.
-The score is the zoo's objective: the greedy success rate at the last evaluation.
-Studies: `{storage_name}` (study names `<algo>-{args.env}-equal-budget`).
+One Optuna study per learner and env, {args.n_trials} finished trials each (complete, pruned or failed),
+each trial one training of at most {args.n_timesteps:,} env steps on seed {args.seed} (not one of the
+comparison's seeds), the TPE sampler ({args.n_startup_trials} random start-up trials) and the median pruner
+(no pruning before {args.n_warmup_steps:,} env steps). Search spaces: the zoo's samplers for PPO, A2C and DQN
+(also under the place-cell extractor), `sb3_mac/zoo/hyperparams_opt.py` for FosterAC (its mode fixed per
+learner). The exhaustive error is checked every {EVAL_FREQ:,} env steps below {COARSE_EVAL_FROM:,} and every
+{COARSE_EVAL_FREQ:,} after, and reported to the pruner; a trial stops once solved (error <= 0.05, every start
+reaching the goal) and confirmed at the next check. Score (minimised): the steps-to-solve; for an unsolved trial
+`cap * (1 + e / (1 + e))`, with `e` its final exhaustive error, so it ranks below every solved trial.
+Studies: `sqlite:///{display_path(args.storage_path, ROOT)}` (study names `<learner>-<env>-<NX>x<NY>-steps-to-solve`).
+A study with fewer than {args.n_trials} finished trials is unfinished: `{continue_command}` continues it.
 
 {table}
 """

@@ -113,6 +113,9 @@ class RunSpec:
     :param vec_env: ``"auto"`` (``GridVecEnv`` for :data:`GRID_VEC_ENV_ALGOS`, else the zoo's
         ``DummyVecEnv``), ``"grid"`` or ``"dummy"``.
     :param eval_freq: the exhaustive evaluation every this many env steps.
+    :param coarse_eval_freq: if > 0, the evaluation every this many env steps from ``coarse_eval_from`` on
+        (0: ``eval_freq`` throughout).
+    :param coarse_eval_from: the env step from which ``coarse_eval_freq`` applies.
     :param max_error: the largest exhaustive error that counts as solved (with success 1.0).
     :param confirm_checks: how many following checks must confirm a solve (0: the first solved check counts).
     :param stop_when_solved: stop training once solved (and confirmed), instead of using the whole budget.
@@ -129,6 +132,8 @@ class RunSpec:
     n_envs: int | None = None
     vec_env: str = "auto"
     eval_freq: int = 1000
+    coarse_eval_freq: int = 0
+    coarse_eval_from: int = 20_000
     max_error: float = SOLVED_MAX_ERROR
     confirm_checks: int = 0
     stop_when_solved: bool = False
@@ -139,7 +144,7 @@ class RunSpec:
         set_(self, "env_kwargs", _items(self.env_kwargs, "env_kwargs"))
         set_(self, "hyperparams", _items(self.hyperparams, "hyperparams"))
         set_(self, "label", self.label or self.algo)
-        for name in ("seed", "n_timesteps", "eval_freq", "confirm_checks"):
+        for name in ("seed", "n_timesteps", "eval_freq", "confirm_checks", "coarse_eval_freq", "coarse_eval_from"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ValueError(f"RunSpec.{name} must be an integer, got {value!r}")
@@ -149,6 +154,8 @@ class RunSpec:
             )
         if self.confirm_checks < 0:
             raise ValueError(f"RunSpec.confirm_checks must be >= 0, got {self.confirm_checks}")
+        if self.coarse_eval_freq < 0:
+            raise ValueError(f"RunSpec.coarse_eval_freq must be >= 0 (0: none), got {self.coarse_eval_freq}")
         if self.n_envs is not None and (not isinstance(self.n_envs, int) or self.n_envs < 1):
             raise ValueError(f"RunSpec.n_envs must be None or a positive integer, got {self.n_envs!r}")
         if self.vec_env not in VEC_ENVS:
@@ -170,8 +177,14 @@ class RunSpec:
         return f"{self.label}_{self.env_id}{grid}_seed{self.seed}"
 
     def as_dict(self) -> dict[str, Any]:
-        """JSON-ready fields (``env_kwargs`` and ``hyperparams`` as dicts); :meth:`from_dict` inverts it."""
+        """JSON-ready fields (``env_kwargs`` and ``hyperparams`` as dicts); :meth:`from_dict` inverts it.
+
+        Without a coarse schedule its two fields are left out, so the keys of runs made before they
+        existed stay the same.
+        """
         data = {f.name: _plain(getattr(self, f.name)) for f in dataclasses.fields(self)}
+        if not self.coarse_eval_freq:
+            del data["coarse_eval_freq"], data["coarse_eval_from"]
         data["env_kwargs"] = {k: _plain(v) for k, v in self.env_kwargs}
         data["hyperparams"] = {k: _plain(v) for k, v in self.hyperparams}
         return data
@@ -348,9 +361,14 @@ def _make_manager_class():
     return _ExperimentManager
 
 
-def _make_recorder(evaluator, spec: RunSpec):
+#: Called after every exhaustive check with ``(env steps, result)``; returning False stops training.
+CheckHook = Callable[[int, ExhaustiveResult], bool]
+
+
+def _make_recorder(evaluator, spec: RunSpec, on_check: CheckHook | None = None):
     """A callback that runs ``evaluator`` (the exhaustive evaluation), times training apart from it,
-    and stops training once the spec's solve rule is met (when ``spec.stop_when_solved``)."""
+    and stops training once the spec's solve rule is met (when ``spec.stop_when_solved``) or
+    ``on_check`` returns False."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     class _Recorder(BaseCallback):
@@ -389,12 +407,14 @@ def _make_recorder(evaluator, spec: RunSpec):
             self._record(before)
             solved = solved_at(self.evaluator.history, spec.max_error, spec.confirm_checks)
             self.stopped = spec.stop_when_solved and solved is not None
+            if not self.stopped and on_check is not None:
+                self.stopped = not on_check(*self.evaluator.history[-1])
             return not self.stopped
 
     return _Recorder()
 
 
-def _train(spec: RunSpec, run_dir: Path, tensorboard: bool) -> RunResult:
+def _train(spec: RunSpec, run_dir: Path, tensorboard: bool, on_check: CheckHook | None = None) -> RunResult:
     """Train ``spec`` in this process, in ``run_dir`` (output already redirected)."""
     import torch as th
     from stable_baselines3.common.utils import set_random_seed
@@ -432,9 +452,15 @@ def _train(spec: RunSpec, run_dir: Path, tensorboard: bool) -> RunResult:
     manager.use_grid_vec_env = spec.vec_env == "grid" or (spec.vec_env == "auto" and spec.algo in GRID_VEC_ENV_ALGOS)
     model, saved_hyperparams = manager.setup_experiment()
     evaluator = ExhaustiveEvalCallback(
-        spec.env_id, manager.env_kwargs, eval_freq=spec.eval_freq, max_error=spec.max_error, log_path=manager.save_path
+        spec.env_id,
+        manager.env_kwargs,
+        eval_freq=spec.eval_freq,
+        coarse_eval_freq=spec.coarse_eval_freq or None,
+        coarse_from=spec.coarse_eval_from,
+        max_error=spec.max_error,
+        log_path=manager.save_path,
     )
-    recorder = _make_recorder(evaluator, spec)
+    recorder = _make_recorder(evaluator, spec, on_check)
     manager.callbacks.append(recorder)
     manager.learn(model)  # the zoo swallows KeyboardInterrupt here: a short run is caught just below
     if model.num_timesteps < spec.n_timesteps and not recorder.stopped:
@@ -463,12 +489,17 @@ def _train(spec: RunSpec, run_dir: Path, tensorboard: bool) -> RunResult:
     )
 
 
-def run(spec: RunSpec, results_dir: str | os.PathLike, tensorboard: bool = False) -> RunResult:
+def run(
+    spec: RunSpec, results_dir: str | os.PathLike, tensorboard: bool = False, on_check: CheckHook | None = None
+) -> RunResult:
     """Run one training, or return its result if ``results_dir`` holds it finished already.
 
     :param spec: the run.
     :param results_dir: the results folder; the run uses ``<results_dir>/<spec.key>/``.
     :param tensorboard: also write TensorBoard logs (to the run folder's ``tb/``).
+    :param on_check: called after every exhaustive check with ``(env steps, result)``; when it returns
+        False training stops there (an Optuna pruner's hook). The run is then recorded as finished,
+        short of its budget.
     :return: the result (``reused=True`` if it was found finished).
     :raises Exception: whatever the training raised; its traceback is also in the run's ``train.log``,
         and nothing is left that looks finished.
@@ -485,7 +516,7 @@ def run(spec: RunSpec, results_dir: str | os.PathLike, tensorboard: bool = False
     )
     with open(run_dir / "train.log", "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
         try:
-            result = _train(spec, run_dir, tensorboard)
+            result = _train(spec, run_dir, tensorboard, on_check)
         except BaseException:
             traceback.print_exc(file=log)
             raise

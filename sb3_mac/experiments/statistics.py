@@ -5,6 +5,7 @@
 - :func:`iqm_curve_ci`: the IQM over runs at each point of a learning curve, with its CI;
 - :func:`performance_profile`: the fraction of runs whose value is at most ``tau``, with its CI;
 - :func:`solved_fraction_ci`: the fraction of runs that solved, with its Wilson interval (scipy).
+- :func:`scaling_exponent_ci`: the exponent of a power law fitted to the IQMs at several sizes, with its CI.
 
 Each takes one-dimensional arrays of per-run values (one task: rliable's stratified bootstrap is
 then the bootstrap over runs). Bootstraps are seeded, so a regenerated document repeats its numbers.
@@ -126,3 +127,31 @@ def solved_fraction_ci(solved: int, runs: int) -> Estimate:
         raise ValueError(f"need 0 <= solved <= runs and runs >= 1, got solved={solved}, runs={runs}")
     interval = stats.binomtest(solved, runs).proportion_ci(confidence_level=0.95, method="wilson")
     return Estimate(solved / runs, float(interval.low), float(interval.high))
+
+
+def scaling_exponent_ci(values: np.ndarray, sizes: Sequence[float], seed: int = 0) -> Estimate:
+    """The exponent ``b`` of ``IQM(values) ~ a * size**b``: the least-squares slope of log IQM against log size.
+
+    Its 95% CI is rliable's stratified bootstrap with the sizes as tasks: the runs are resampled
+    within each size, the IQM of each size recomputed and the slope refitted.
+
+    :param values: per-run values (steps-to-solve, seconds, ...), ``(runs, sizes)``, all > 0.
+    :param sizes: the size (number of nodes) of each column, at least two different ones.
+    """
+    from scipy import stats
+
+    values = np.asarray(values, dtype=float)
+    log_sizes = np.log(np.asarray(sizes, dtype=float))
+    if values.ndim != 2 or values.shape[1] != len(log_sizes) or len(set(log_sizes)) < 2:
+        raise ValueError(
+            f"expected values of shape (runs, sizes) for at least two different sizes, got shape {values.shape} "
+            f"and sizes {list(sizes)}"
+        )
+    if not np.all(np.isfinite(values)) or np.any(values <= 0):
+        raise ValueError(f"scaling values must be finite and > 0 to take their logarithm, got {values.tolist()}")
+
+    def slope(scores: np.ndarray) -> np.ndarray:
+        return np.array([np.polyfit(log_sizes, np.log(stats.trim_mean(scores, 0.25, axis=0)), 1)[0]])
+
+    points, cis = _interval_estimates({"slope": values}, slope, seed)
+    return Estimate(float(points["slope"][0]), float(cis["slope"][0, 0]), float(cis["slope"][1, 0]))

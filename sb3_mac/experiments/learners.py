@@ -1,0 +1,191 @@
+"""The learners that ``scripts/compare.py`` compares and ``scripts/tune.py`` tunes, one table for both.
+
+A :class:`Learner` is an algorithm of the zoo's ``ALGOS`` with what makes it a learner of its own:
+its training envs, the place-cell extractor under an SB3 policy, a FosterAC mode. Each has two
+rows in the comparison (:data:`ROWS`):
+
+- ``defaults``: the algorithm's constructor defaults (SB3's, or the paper's for FosterAC), with only
+  what defines the learner set (the policy, ``n_envs``, the extractor, the place-cell mode);
+- ``tuned``: its tuned config, ``zoo_configs/<config_name>.yml`` (the entry for the env), written
+  there by ``scripts/tune.py``.
+
+``policy_kwargs`` travel as the zoo writes them, a Python expression in a string
+(``"dict(net_arch=[64, 64], activation_fn=th.nn.Tanh)"``); :func:`policy_kwargs_text` writes one
+from a dict and :func:`policy_kwargs_value` reads one back (in the namespace the zoo evaluates
+it in). The place-cell extractor's ``grid`` always follows the env's grid, so that a config
+tuned on 20x20 carries over to any other size.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from sb3_mac.experiments.runner import RunSpec
+
+#: The two rows of every learner.
+ROWS = ("defaults", "tuned")
+#: The evaluation schedule of every comparison run and tuning trial: every ``EVAL_FREQ`` env steps below
+#: ``COARSE_EVAL_FROM``, every ``COARSE_EVAL_FREQ`` from there on.
+EVAL_FREQ, COARSE_EVAL_FREQ, COARSE_EVAL_FROM = 1_000, 5_000, 20_000
+
+
+@dataclass(frozen=True)
+class Learner:
+    """One learner of the comparison.
+
+    :param label: its name in tables, studies and config files.
+    :param algo: the zoo name of the algorithm.
+    :param n_envs: its training envs (not tuned).
+    :param placecells: whether its SB3 policy sees the observation through a population-mode
+        :class:`~sb3_mac.place_cells.PlaceCellExtractor` on the env's grid (the features FosterAC sees).
+    :param fixed: keyword arguments that define the learner and that no row changes (FosterAC's
+        ``policy_kwargs["mode"]``); also the Optuna params fixed for its study.
+    :param config_name: ``zoo_configs/<config_name>.yml`` holds its tuned config.
+    """
+
+    label: str
+    algo: str
+    n_envs: int = 1
+    placecells: bool = False
+    fixed: Mapping[str, Any] = field(default_factory=dict)
+    config_name: str = ""
+
+    def config_path(self, root: Path) -> Path:
+        """The file of its tuned config under the repository ``root``."""
+        return root / "zoo_configs" / f"{self.config_name or self.label}.yml"
+
+    def policy_kwargs(self, grid: tuple[int, int], base: Mapping[str, Any] | None = None) -> dict[str, Any]:
+        """``base`` (a config's ``policy_kwargs``) with what the learner fixes, for an env on ``grid``."""
+        kwargs = dict(base or {})
+        kwargs.update(self.fixed.get("policy_kwargs", {}))
+        if self.placecells:
+            from sb3_mac.place_cells import PlaceCellExtractor
+
+            kwargs["features_extractor_class"] = PlaceCellExtractor
+            kwargs["features_extractor_kwargs"] = {"grid": tuple(grid), "mode": "population"}
+        return kwargs
+
+    def overrides(self, grid: tuple[int, int], base: Mapping[str, Any] | None = None) -> dict[str, Any]:
+        """The ``-params`` a run of this learner on ``grid`` sets over its config (``base``: that config's
+        entry): its ``policy_kwargs``, as a string, when it has any."""
+        base_kwargs = policy_kwargs_value((base or {}).get("policy_kwargs"))
+        kwargs = self.policy_kwargs(grid, base_kwargs)
+        return {"policy_kwargs": policy_kwargs_text(kwargs)} if kwargs else {}
+
+    def spec(
+        self,
+        env_id: str,
+        grid: tuple[int, int],
+        seed: int,
+        n_timesteps: int,
+        config: str = "defaults",
+        base: Mapping[str, Any] | None = None,
+        label: str = "",
+    ) -> RunSpec:
+        """A run of this learner under the comparison's solve rule: the exhaustive error on the schedule
+        above, stopping once solved (error <= 0.05, every start reaching the goal) and confirmed at the
+        next check.
+
+        :param config: the runner's ``config`` (``"defaults"`` or a ``.yml`` path).
+        :param base: hyperparameters the run sets over ``config`` (a tuning trial's sample, or the
+            config's own entry, whose ``policy_kwargs`` the learner's own are merged into).
+        :param label: the name its results are grouped under (default: the learner's).
+        """
+        base = dict(base or {})
+        hyperparams = {k: v for k, v in base.items() if config == "defaults" and k != "policy_kwargs"}
+        hyperparams.update(self.overrides(grid, base))
+        return RunSpec(
+            algo=self.algo,
+            env_id=env_id,
+            seed=seed,
+            n_timesteps=n_timesteps,
+            env_kwargs={"grid": tuple(grid)},
+            hyperparams=hyperparams,
+            config=config,
+            n_envs=self.n_envs,
+            eval_freq=EVAL_FREQ,
+            coarse_eval_freq=COARSE_EVAL_FREQ,
+            coarse_eval_from=COARSE_EVAL_FROM,
+            confirm_checks=1,
+            stop_when_solved=True,
+            label=label or self.label,
+        )
+
+
+LEARNERS: dict[str, Learner] = {
+    learner.label: learner
+    for learner in (
+        Learner("foster_ac_winner", "foster_ac", fixed={"policy_kwargs": {"mode": "winner"}}),
+        Learner(
+            "foster_ac_population",
+            "foster_ac",
+            fixed={"policy_kwargs": {"mode": "population"}},
+            config_name="foster_ac",
+        ),
+        Learner("ppo", "ppo", n_envs=8),
+        Learner("a2c", "a2c", n_envs=8),
+        Learner("dqn", "dqn"),
+        Learner("ppo_placecells", "ppo", n_envs=8, placecells=True),
+        Learner("dqn_placecells", "dqn", placecells=True),
+    )
+}
+
+
+def parse_task(entry: str) -> tuple[str, tuple[int, int]]:
+    """An env and grid from the command line: ``"CameraGrid-v0:20x20"`` -> ``("CameraGrid-v0", (20, 20))``."""
+    env_id, _, size = entry.partition(":")
+    try:
+        nx, ny = (int(v) for v in size.lower().split("x"))
+    except ValueError:
+        raise ValueError(f"env entries look like CameraGrid-v0:20x20, got {entry!r}") from None
+    return env_id, (nx, ny)
+
+
+def _class_text(cls: type) -> str:
+    if cls.__module__.startswith("torch.nn"):
+        return f"th.nn.{cls.__name__}"
+    top = cls.__module__.split(".")[0]
+    if getattr(importlib.import_module(top), cls.__name__, None) is cls:
+        return f"__import__({top!r}).{cls.__name__}"
+    return f"getattr(__import__({cls.__module__!r}, fromlist=['_']), {cls.__name__!r})"
+
+
+def _value_text(value: Any) -> str:
+    if isinstance(value, Mapping):
+        return "dict(" + ", ".join(f"{k}={_value_text(v)}" for k, v in value.items()) + ")"
+    if isinstance(value, list):
+        return "[" + ", ".join(_value_text(v) for v in value) + "]"
+    if isinstance(value, tuple):
+        return "(" + ", ".join(_value_text(v) for v in value) + ("," if len(value) == 1 else "") + ")"
+    if isinstance(value, type):
+        return _class_text(value)
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return repr(value)
+    raise ValueError(f"cannot write {value!r} ({type(value).__name__}) into a zoo policy_kwargs string")
+
+
+def policy_kwargs_text(kwargs: Mapping[str, Any]) -> str:
+    """``kwargs`` as the zoo's ``policy_kwargs`` string; :func:`policy_kwargs_value` reads it back."""
+    return _value_text(dict(kwargs))
+
+
+def policy_kwargs_value(text: str | Mapping[str, Any] | None) -> dict[str, Any]:
+    """A zoo ``policy_kwargs`` string (or dict, or None) as a dict, evaluated with ``th`` and ``nn`` in
+    scope as the zoo does."""
+    if text is None:
+        return {}
+    if isinstance(text, Mapping):
+        return dict(text)
+    import torch as th
+
+    try:
+        value = eval(text, {"th": th, "nn": th.nn})
+    except Exception as error:
+        raise ValueError(f"policy_kwargs {text!r} is not a Python expression the zoo can evaluate: {error}") from error
+    if not isinstance(value, dict):
+        raise ValueError(f"policy_kwargs must evaluate to a dict, got {value!r} from {text!r}")
+    return value

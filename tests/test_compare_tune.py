@@ -1,0 +1,123 @@
+"""The comparison and the tuning: the evaluation schedule, the pruner's hook, the learners' configs,
+the objective, the scaling exponent, and ``scripts/compare.py --quick`` / ``scripts/tune.py --quick`` end to end."""
+
+from __future__ import annotations
+
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch as th
+from scipy import stats
+
+from sb3_mac.experiments import RunSpec, run
+from sb3_mac.experiments.learners import LEARNERS, policy_kwargs_text, policy_kwargs_value
+from sb3_mac.experiments.statistics import scaling_exponent_ci
+from sb3_mac.place_cells import PlaceCellExtractor
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def script(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def tiny(**changes) -> RunSpec:
+    fields = dict(
+        algo="foster_ac", env_id="CameraGrid-v0", seed=0, n_timesteps=1500, env_kwargs={"grid": [3, 3]},
+        config="defaults", eval_freq=100,
+    )  # fmt: skip
+    return RunSpec(**{**fields, **changes})
+
+
+def test_coarse_schedule_checks_every_eval_freq_then_every_coarse_freq(tmp_path):
+    spec = tiny(coarse_eval_freq=500, coarse_eval_from=300)
+    result = run(spec, tmp_path)
+    assert result.timesteps == (100, 200, 300, 800, 1300, 1500)  # the last: the final model
+    # Without a coarse schedule the spec's dict (and so its results key) is what it was before the option.
+    assert "coarse_eval_freq" not in tiny().as_dict() and spec.as_dict()["coarse_eval_freq"] == 500
+    assert RunSpec.from_dict(spec.as_dict()) == spec and tiny().key != spec.key
+    with pytest.raises(ValueError, match="coarse_eval_freq"):
+        tiny(coarse_eval_freq=-1)
+
+
+def test_on_check_returning_false_stops_the_run_there(tmp_path):
+    seen = []
+    result = run(tiny(n_timesteps=5000), tmp_path, on_check=lambda steps, r: seen.append(steps) or steps < 300)
+    assert seen == [100, 200, 300] and result.num_timesteps == 300 and result.timesteps == (100, 200, 300)
+
+
+def test_policy_kwargs_round_trip_through_the_zoo_string():
+    kwargs = {
+        "net_arch": dict(pi=[64], vf=[64]),
+        "activation_fn": th.nn.Tanh,
+        "features_extractor_class": PlaceCellExtractor,
+    }
+    kwargs["features_extractor_kwargs"] = {"grid": (20, 20), "mode": "population"}
+    text = policy_kwargs_text(kwargs)
+    assert "th.nn.Tanh" in text and "__import__('sb3_mac').PlaceCellExtractor" in text
+    assert policy_kwargs_value(text) == kwargs
+    with pytest.raises(ValueError, match="policy_kwargs"):
+        policy_kwargs_value("dict(net_arch=")
+
+
+def test_a_placecell_learner_follows_the_env_grid_and_keeps_the_tuned_network():
+    tuned = {"policy_kwargs": "dict(net_arch=[8], features_extractor_class=__import__('sb3_mac').PlaceCellExtractor, "
+             "features_extractor_kwargs=dict(grid=(20, 20), mode='population'))", "gamma": 0.9}  # fmt: skip
+    spec = LEARNERS["dqn_placecells"].spec("CameraGrid-v0", (64, 48), 0, 1000, config="x.yml", base=tuned)
+    kwargs = policy_kwargs_value(dict(spec.hyperparams)["policy_kwargs"])
+    assert kwargs["net_arch"] == [8] and kwargs["features_extractor_kwargs"]["grid"] == (64, 48)
+    assert "gamma" not in dict(spec.hyperparams)  # a config's own values come from the config file
+    assert spec.confirm_checks == 1 and spec.stop_when_solved and spec.eval_freq == 1000
+    population = LEARNERS["foster_ac_population"].spec("CameraGrid-v0", (5, 5), 0, 1000)
+    assert policy_kwargs_value(dict(population.hyperparams)["policy_kwargs"]) == {"mode": "population"}
+
+
+def test_the_tuning_objective_ranks_solved_trials_by_steps_and_unsolved_ones_by_error():
+    tune = script("tune")
+    cap = 100_000
+    solved = [tune.score(s, 0.0, cap) for s in (2_000, 50_000, cap)]
+    unsolved = [tune.score(None, e, cap) for e in (0.06, 1.0, 50.0, 1e9)]
+    assert solved == [2_000, 50_000, cap] and solved[-1] < unsolved[0]
+    assert unsolved == sorted(unsolved) and unsolved[-1] < 2 * cap and unsolved[1] == 1.5 * cap
+
+
+def test_scaling_exponent_is_the_power_law_slope():
+    nodes = np.array([25, 100, 400, 2500])
+    exact = scaling_exponent_ci(np.tile(7 * nodes**1.3, (5, 1)), nodes)
+    assert exact.value == pytest.approx(1.3) and exact.low == pytest.approx(1.3) and exact.high == pytest.approx(1.3)
+    noisy = 7 * nodes**1.3 * np.exp(np.random.default_rng(0).normal(0, 0.2, (5, 4)))
+    estimate = scaling_exponent_ci(noisy, nodes)
+    by_hand = np.polyfit(np.log(nodes), np.log(stats.trim_mean(noisy, 0.25, axis=0)), 1)[0]
+    assert estimate.value == pytest.approx(by_hand) and estimate.low < estimate.value < estimate.high
+    assert abs(estimate.value - 1.3) < 0.15
+    with pytest.raises(ValueError, match="two different sizes"):
+        scaling_exponent_ci(np.ones((5, 1)), [25])
+    with pytest.raises(ValueError, match="> 0"):
+        scaling_exponent_ci(np.zeros((5, 2)), [25, 100])
+
+
+def _quick(name: str, *args: str) -> subprocess.CompletedProcess:
+    command = [sys.executable, str(ROOT / "scripts" / f"{name}.py"), "--quick", "--workers", "0", *args]
+    return subprocess.run(command, capture_output=True, text=True, timeout=240)
+
+
+def test_compare_quick_runs_end_to_end(tmp_path):
+    out = _quick("compare", "--log-folder", str(tmp_path), "--no-tensorboard")
+    assert out.returncode == 0, out.stderr[-3000:]
+    report = out.stdout
+    assert "## CameraGrid-v0 5x5" in report and "## Scaling with the grid" in report
+    assert "| foster_ac_winner | defaults | 2/2 " in report  # FosterAC solves 5x5 within 3,000 steps
+    assert "| a2c | defaults |" in report and "| CameraGrid-v0 | foster_ac_winner | defaults |" in report
+
+
+def test_tune_quick_runs_two_trials_and_reports_them(tmp_path):
+    out = _quick("tune")
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert "| a2c | CameraGrid-v0:5x5 | 2 (" in out.stdout
