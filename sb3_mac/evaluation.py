@@ -95,7 +95,9 @@ def evaluate_exhaustive(
 ) -> ExhaustiveResult:
     """Run the greedy policy from every non-goal start node and count wrong moves.
 
-    All starts run side by side, with one batched ``model.predict`` per step.
+    All starts run side by side, with one batched ``model.predict`` per step; on the grid
+    simulators (``CameraGrid-v0``, ``NavigationGrid-v0``) one call of their batched
+    ``transition`` steps them all, on any other grid env each start steps its own copy.
 
     :param model: anything with SB3's ``predict(obs, deterministic=True)``.
     :param env: a ``mac_envs`` grid env (wrapped or not), or its id.
@@ -110,6 +112,76 @@ def evaluate_exhaustive(
     starts = template.non_goal_nodes()
     goal = template.goal
     limit = int(max_episode_steps or template.max_episode_steps)
+    if _steps_by_tables(template):
+        wrong, reached, steps = _rollouts_by_tables(model, template, starts, limit)
+    else:
+        wrong, reached, steps = _rollouts_by_env(model, template, starts, limit)
+    shortest = np.array([manhattan(s, goal) for s in starts])
+    excess = (steps - shortest)[reached]
+    return ExhaustiveResult(
+        error=wrong / len(starts),
+        success_rate=float(reached.mean()),
+        mean_excess_steps=float(excess.mean()) if len(excess) else float("nan"),
+        n_samples=len(starts),
+        wrong_moves=int(wrong),
+    )
+
+
+def _steps_by_tables(env: Any) -> bool:
+    """Whether ``env`` (unwrapped) is a grid simulator whose step is the rule tables' :func:`transition`."""
+    from mac_envs.grid_env import GridLandmarkEnv  # not at import time: sb3_mac does not import the envs
+
+    return isinstance(env, GridLandmarkEnv) and all(
+        getattr(type(env), method) is getattr(GridLandmarkEnv, method) for method in ("step", "reset")
+    )
+
+
+def _rollouts_by_tables(
+    model: Predictor, env: Any, starts: Sequence[tuple[int, int]], limit: int
+) -> tuple[int, np.ndarray, np.ndarray]:
+    """Every start's greedy episode at once, through the simulator's batched :func:`transition`.
+
+    The same episodes as :func:`_rollouts_by_env` (which steps a copy of the env per start, and
+    which the tests hold this against), with one ``transition`` call per step for all starts.
+
+    :return: the wrong moves, whether each start reached the goal, and each start's steps.
+    """
+    from mac_envs.grid_env import transition
+
+    tables = env.tables
+    index = np.array([tables.index_of[tuple(s)] for s in starts], dtype=np.int64)
+    distance = np.abs(np.asarray(tables.nodes) - np.asarray(env.goal)).sum(axis=1)
+    obs = tables.observations[index].copy()
+    elapsed = np.zeros(len(starts), dtype=np.int64)
+    active = np.ones(len(starts), dtype=bool)
+    reached = np.zeros(len(starts), dtype=bool)
+    steps = np.zeros(len(starts), dtype=np.int64)
+    wrong = 0
+    for _ in range(limit):
+        live = np.flatnonzero(active)
+        if len(live) == 0:
+            break
+        actions, _ = model.predict(obs[live], deterministic=True)
+        actions = np.asarray(actions).reshape(len(live), -1)[:, 0].astype(np.int64)  # int(action), as env.step gets
+        for bad in actions[(actions < 0) | (actions >= tables.batched.n_actions)][:1]:
+            env._check_action(int(bad))  # raises the env's own error for an action it refuses
+        after, new_obs, _, terminated, truncated, _, elapsed[live] = transition(
+            tables.batched, index[live], actions, elapsed[live], env.max_episode_steps
+        )
+        wrong += int(np.count_nonzero(distance[after] >= distance[index[live]]))
+        index[live], obs[live] = after, new_obs
+        steps[live] += 1
+        done = terminated | truncated | (steps[live] >= limit)
+        active[live[done]] = False
+        reached[live[done]] = terminated[done]
+    return wrong, reached, steps
+
+
+def _rollouts_by_env(
+    model: Predictor, template: Any, starts: Sequence[tuple[int, int]], limit: int
+) -> tuple[int, np.ndarray, np.ndarray]:
+    """Every start's greedy episode, each on its own copy of the env, one batched ``predict`` per step."""
+    goal = template.goal
     envs = [copy.deepcopy(template) for _ in starts]
     obs = np.stack([e.reset(options={"start": s})[0] for e, s in zip(envs, starts)])
     nodes = list(starts)
@@ -129,12 +201,4 @@ def evaluate_exhaustive(
             steps[k] += 1
             if terminated or truncated or steps[k] >= limit:
                 active[k], reached[k] = False, terminated
-    shortest = np.array([manhattan(s, goal) for s in starts])
-    excess = (steps - shortest)[reached]
-    return ExhaustiveResult(
-        error=wrong / len(starts),
-        success_rate=float(reached.mean()),
-        mean_excess_steps=float(excess.mean()) if len(excess) else float("nan"),
-        n_samples=len(starts),
-        wrong_moves=int(wrong),
-    )
+    return wrong, reached, steps

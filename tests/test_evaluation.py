@@ -176,3 +176,25 @@ def test_rejects_non_grid_env():
 def test_manhattan():
     assert manhattan((0, 0), (2, 3)) == 5
     assert manhattan((4, 1), (1, 4)) == 6
+
+
+@pytest.mark.parametrize("env_id, grid", [("CameraGrid-v0", (9, 7)), ("NavigationGrid-v0", (6, 5))])
+def test_batched_rollouts_are_the_per_env_rollouts(env_id, grid):
+    """On the simulators every start steps through the batched transition; the per-env path is its reference."""
+    from sb3_mac.evaluation import _rollouts_by_env, _rollouts_by_tables, _steps_by_tables
+
+    env = gym.make(env_id, grid=grid).unwrapped
+    assert _steps_by_tables(env)
+    rng = np.random.default_rng(0)
+    table = rng.integers(0, 4, size=grid)  # a fixed, mostly wrong, policy: long episodes, lost landmarks, time limits
+    policy = NodePolicy(grid, lambda x, y: int(table[x, y]))
+    starts = env.unwrapped.non_goal_nodes()
+    for limit in (3, env.max_episode_steps):
+        batched, per_env = _rollouts_by_tables(policy, env, starts, limit), _rollouts_by_env(policy, env, starts, limit)
+        assert batched[0] == per_env[0] > 0
+        np.testing.assert_array_equal(batched[1], per_env[1])
+        np.testing.assert_array_equal(batched[2], per_env[2])
+    oracle = camera_oracle(grid) if env_id == "CameraGrid-v0" else navigation_oracle(grid, grid[1] - 1)
+    assert _rollouts_by_tables(oracle, env, starts, env.max_episode_steps)[1].all()
+    with pytest.raises(ValueError):
+        evaluate_exhaustive(NodePolicy(grid, lambda x, y: 7), env)
