@@ -27,8 +27,8 @@ every check is reported to the median pruner. The objective, minimised, ranks ev
 
 Studies run one after another in chunks of ``--chunk`` trials, round-robin over the studies (so an
 interrupted tuning has tried every learner), each study in a worker process of the experiment
-runner's pool (``--workers``). ``--write-configs`` writes each study's best trial into the entry for
-its env of ``zoo_configs/<learner>.yml``; DQN's ``exploration_fraction`` is rescaled there so that
+runner's pool (``--workers``). ``--write-configs`` writes each study's best trial, once one has solved, into the entry
+for its env of ``zoo_configs/<learner>.yml``; DQN's ``exploration_fraction`` is rescaled there so that
 exploration ends at the same env step under the comparison's budget (``--budget``) as in the trial.
 """
 
@@ -199,8 +199,9 @@ def write_configs(studies: dict[tuple[str, str], optuna.Study], args) -> list[Pa
                 continue
             env_id, grid = parse_task(task)
             complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
-            if not complete:
-                notes.append(f"# {env_id}: study {study.study_name} has no complete trial yet; entry not written.")
+            if not complete or study.best_trial.user_attrs.get("steps_to_solve") is None:
+                kept = "the entry is the earlier one, not from this study" if env_id in entries else "no entry written"
+                notes.append(f"# {env_id}: no trial of study {study.study_name} has solved yet; {kept}.")
                 continue
             entries[env_id] = best_entry(learner, study, env_id, grid, args)
             best = study.best_trial
