@@ -26,7 +26,7 @@ with the exponent of a fitted power law and its CI, over the sizes where at leas
 learner's runs solved.
 
 Runs execute in parallel (``--workers``) and are resumable: a finished run is reused, so the
-command can be interrupted and run again.
+command can be interrupted and run again; ``--report-only`` writes the report from the runs finished so far.
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ import numpy as np
 import yaml
 
 from sb3_mac.evaluation import SOLVED_MAX_ERROR
-from sb3_mac.experiments import RunResult, RunSpec, run_all
+from sb3_mac.experiments import Outcome, RunResult, RunSpec, load_result, run_all
 from sb3_mac.experiments.learners import COARSE_EVAL_FREQ, COARSE_EVAL_FROM, EVAL_FREQ, LEARNERS, ROWS, parse_task
 from sb3_mac.experiments.runner import add_runner_arguments, display_path
 from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, scaling_exponent_ci, solved_fraction_ci
@@ -172,15 +172,15 @@ def verdicts(summary: dict[str, dict], reference: str) -> str:
         if s["steps"].value > default["steps"].value:
             lines.append(
                 f"- {label}: the tuned row needs more env steps than the defaults "
-                f"({s['steps'].value:,.0f} against {default['steps'].value:,.0f}): its tuning (docs/tuning_results.md) "
-                "has not found a better config for this env yet."
+                f"({s['steps'].value:,.0f} against {default['steps'].value:,.0f}): its tuning has not found a config "
+                "that beats the defaults on this env (docs/tuning_results.md gives its trials)."
             )
     return "\n".join(lines)
 
 
-def extended_curves(runs: Sequence[RunResult]) -> list[tuple[list, list, list]]:
-    """Each run's curve, a run that stopped before the others carried on at its last evaluation to their end."""
-    end = max(r.timesteps[-1] for r in runs)
+def extended_curves(runs: Sequence[RunResult], end: int) -> list[tuple[list, list, list]]:
+    """Each run's curve; a run that stopped once solved is carried on at its last evaluation to ``end`` (the budget):
+    its policy stays the one it stopped with."""
     curves = []
     for r in runs:
         steps, errors, successes = list(r.timesteps), list(r.error), list(r.success_rate)
@@ -196,7 +196,7 @@ def plot_section(groups: dict[str, list[RunResult]], budget: int, tag: str, titl
 
     curves_path, profile_path = folder / f"comparison_{tag}.png", folder / f"comparison_{tag}_profile.png"
     curves = plot_learning_curves(
-        {name: extended_curves(runs) for name, runs in groups.items()}, None, title, budget=budget
+        {name: extended_curves(runs, budget) for name, runs in groups.items()}, None, title, budget=budget
     )
     for ax in curves.axes[:2]:
         ax.set_xscale("log")
@@ -279,6 +279,7 @@ def main() -> None:
     parser.add_argument("--scaling-rows", nargs="+", default=list(SCALING_ROWS), help="<learner>:<row> entries")
     add_runner_arguments(parser, "logs/compare")
     parser.add_argument("--report", type=Path, default=ROOT / "docs" / "comparison.md")
+    parser.add_argument("--report-only", action="store_true", help="report the finished runs only; train nothing")
     parser.add_argument("--no-tensorboard", action="store_true", help="do not write TensorBoard logs")
     parser.add_argument(
         "--quick", action="store_true", help="FosterAC and A2C, 2 seeds, 3x3 and 5x5, 3,000 steps; prints only"
@@ -306,7 +307,7 @@ def main() -> None:
                 for row in args.rows:
                     runs = [make_spec(label, row, env_id, grid, seed, args.budget) for seed in range(seeds)]
                     if None in runs:
-                        missing.append(f"{row_name(label, row)} on {env_id}")
+                        missing.append(f"{row_name(label, row)} on {env_id} (no tuned entry for the env)")
                     specs += [s for s in runs if s is not None]
     if "scaling" in args.sections:
         for env_id, grids in args.scaling_grids.items():
@@ -316,7 +317,13 @@ def main() -> None:
                     runs = [make_spec(label, row, env_id, grid, s, args.budget) for s in range(args.seeds_elsewhere)]
                     specs += [s for s in runs if s is not None]
     specs = sorted(dict.fromkeys(specs), key=run_order)
-    outcome = run_all(specs, args.log_folder, workers=args.workers, tensorboard=not args.no_tensorboard)
+    if args.report_only:  # the finished runs only, nothing trained
+        found = [load_result(args.log_folder / spec.key) for spec in specs]
+        results = [r for r in found if r is not None]
+        outcome = Outcome(results, [], len(results), 0.0)
+        missing.append(f"{len(specs) - len(results)} of the {len(specs)} runs, not finished yet")
+    else:
+        outcome = run_all(specs, args.log_folder, workers=args.workers, tensorboard=not args.no_tensorboard)
     figures = None if args.quick else args.report.parent
 
     sections = []
@@ -346,12 +353,28 @@ def main() -> None:
             "counts as the budget).\n\n" + scaling_section(outcome.results, args, figures) + "\n"
         )
 
+    left_out = [
+        f"{what}: {', '.join(sorted(set(full) - set(chosen)))}"
+        for what, full, chosen in (
+            ("learners", LEARNERS, args.learners),
+            ("rows", ROWS, args.rows),
+            ("envs", ENVS, args.envs),
+            ("sections", ("comparison", "scaling"), args.sections),
+        )
+        if set(full) - set(chosen)
+    ]
+    partial = (
+        f"**A partial run**, which leaves out {'; '.join(left_out)}. The whole comparison is "
+        "`python scripts/compare.py`.\n"
+        if left_out and not args.quick
+        else ""
+    )
     failed = "\n".join(f"- {f.spec.name}: {f.message} (log: `{display_path(f.log, ROOT)}`)" for f in outcome.failures)
     worker_minutes = sum(r.wall_clock for r in outcome.results) / 60
     report = f"""# FosterAC against SB3 baselines, default and tuned
 
 Generated by `{command}` (do not edit by hand).
-
+{partial}
 Every run: {args.budget:,} env steps at most, the exhaustive error (every non-goal start, greedy)
 every {EVAL_FREQ:,} env steps below {COARSE_EVAL_FROM:,} and every {COARSE_EVAL_FREQ:,} after. A run is
 solved at the first check with error <= {SOLVED_MAX_ERROR} and every start reaching the goal that the next
@@ -369,7 +392,7 @@ reused at the other sizes. Wall-clock-to-solve and env-steps/s count training on
 on {args.workers} workers{f", {outcome.reused} reused from earlier invocations" if outcome.reused else ""}.
 All runs together took {worker_minutes:.0f} worker-minutes (about {worker_minutes / max(args.workers, 1):.0f} min
 of wall clock on {args.workers} workers). Logs and models: `{display_path(args.log_folder, ROOT)}`.
-{"Rows without a tuned entry for the env (not run): " + ", ".join(missing) + "." if missing else ""}
+{"Not in this document: " + "; ".join(missing) + "." if missing else ""}
 
 {chr(10).join(sections)}
 Failed runs: {failed or "none"}

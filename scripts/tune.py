@@ -110,7 +110,11 @@ def objective(trial: optuna.Trial, learner: Learner, env_id: str, grid: tuple[in
         return True
 
     with tempfile.TemporaryDirectory(prefix="tune_trial_") as results:  # the trial's run: only its result is kept
-        result = run(spec, results, on_check=on_check)
+        try:
+            result = run(spec, results, on_check=on_check)
+        except Exception as error:
+            trial.set_user_attr("error", f"{type(error).__name__}: {error}")  # a failed trial counts as tried
+            raise
     trial.set_user_attr("steps_to_solve", result.steps_to_solve)
     trial.set_user_attr("final_error", result.final_error)
     trial.set_user_attr("env_steps", result.num_timesteps)
@@ -134,8 +138,14 @@ def load_or_create(name: str, args) -> optuna.Study:
     )
 
 
+def counted(trial: optuna.trial.FrozenTrial) -> bool:
+    """Whether a trial counts against the study's budget: complete, pruned, or failed by its training
+    (not one left running by a killed process, which Optuna's heartbeat marks failed: that one is run again)."""
+    return trial.state in FINISHED[:2] or (trial.state == FINISHED[2] and "error" in trial.user_attrs)
+
+
 def finished(study: optuna.Study) -> int:
-    return len(study.get_trials(deepcopy=False, states=FINISHED))
+    return sum(counted(t) for t in study.get_trials(deepcopy=False))
 
 
 def run_chunk(job: tuple[str, str, int, argparse.Namespace]) -> int:
@@ -233,7 +243,7 @@ def report(studies: dict[tuple[str, str], optuna.Study], args) -> str:
         "|---|---|---|---:|---:|---:|---:|---|",
     ]
     for (label, task), study in studies.items():
-        states = [t.state for t in study.get_trials(deepcopy=False)]
+        states = [t.state for t in study.get_trials(deepcopy=False) if counted(t)]
         counts = [states.count(s) for s in FINISHED]
         complete = counts[0] > 0
         best = study.best_trial if complete else None
