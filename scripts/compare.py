@@ -287,10 +287,10 @@ def main() -> None:
     args = parser.parse_args()
     command = " ".join(["python scripts/compare.py", *sys.argv[1:]])
     args.scaling_grids = SCALING_GRIDS
-    if args.quick:
-        args.learners, args.envs, args.seeds, args.seeds_elsewhere, args.budget = (
-            ["foster_ac_winner", "a2c"], ["CameraGrid-v0:5x5"], 2, 2, 3_000
-        )  # fmt: skip
+    pairs = [(label, row) for label in args.learners for row in args.rows]
+    if args.quick:  # the cheap rows: the tuned path through FosterAC's shipped config
+        pairs = [("foster_ac_winner", "defaults"), ("foster_ac_population", "tuned"), ("a2c", "defaults")]
+        args.envs, args.seeds, args.seeds_elsewhere, args.budget = ["CameraGrid-v0:5x5"], 2, 2, 3_000
         args.reference, args.scaling_rows = "foster_ac_winner:defaults", ["foster_ac_winner:defaults"]
         args.scaling_grids = {"CameraGrid-v0": ((3, 3), (5, 5))}
         args.log_folder = args.log_folder / "quick"
@@ -303,12 +303,11 @@ def main() -> None:
     if "comparison" in args.sections:
         for env_id, grid in tasks:
             seeds = args.seeds if grid in MAIN_GRIDS else args.seeds_elsewhere
-            for label in args.learners:
-                for row in args.rows:
-                    runs = [make_spec(label, row, env_id, grid, seed, args.budget) for seed in range(seeds)]
-                    if None in runs:
-                        missing.append(f"{row_name(label, row)} on {env_id} (no tuned entry for the env)")
-                    specs += [s for s in runs if s is not None]
+            for label, row in pairs:
+                runs = [make_spec(label, row, env_id, grid, seed, args.budget) for seed in range(seeds)]
+                if None in runs:
+                    missing.append(f"{row_name(label, row)} on {env_id} (no tuned entry for the env)")
+                specs += [s for s in runs if s is not None]
     if "scaling" in args.sections:
         for env_id, grids in args.scaling_grids.items():
             for entry in args.scaling_rows:
@@ -331,7 +330,7 @@ def main() -> None:
         for env_id, grid in tasks:
             results = [r for r in outcome.results if r.spec.env_id == env_id and r.spec.grid == grid]
             seeds = args.seeds if grid in MAIN_GRIDS else args.seeds_elsewhere
-            names = [row_name(label, row) for label in args.learners for row in args.rows]
+            names = [row_name(label, row) for label, row in pairs]
             groups = {n: [r for r in results if r.spec.label == n and r.spec.seed < seeds] for n in names}
             groups = {n: runs for n, runs in groups.items() if runs}
             if not groups:
