@@ -349,7 +349,10 @@ def main() -> None:
             f"{args.seeds_elsewhere} seeds per size, the comparison's budget and solve rule; the exponent is the "
             "slope of log IQM against log nodes, its CI rliable's stratified bootstrap over the runs of each size, "
             f"fitted over the sizes where at least {FIT_SOLVED_SHARE:.0%} of the runs solved (an unsolved run there "
-            "counts as the budget).\n\n" + scaling_section(outcome.results, args, figures) + "\n"
+            f"counts as the budget). Steps-to-solve is resolved to the check schedule: a run solved at the first check "
+            f"({EVAL_FREQ:,} env steps) may have solved earlier, which flattens a fit that includes such sizes.\n\n"
+            + scaling_section(outcome.results, args, figures)
+            + "\n"
         )
 
     left_out = [
