@@ -391,9 +391,9 @@ in `zoo_configs/` (docs/tuning_results.md), tuned on CameraGrid-v0 20x20 and Nav
 reused at the other sizes. Wall-clock-to-solve and env-steps/s count training only, not the evaluations.
 
 {len(outcome.results)} runs; {outcome.executed} run by this invocation in {outcome.wall_clock / 60:.1f} min
-on {args.workers} workers{f", {outcome.reused} reused from earlier invocations" if outcome.reused else ""}.
+on {args.workers} worker(s){f", {outcome.reused} reused from earlier invocations" if outcome.reused else ""}.
 All runs together took {worker_minutes:.0f} worker-minutes (about {worker_minutes / max(args.workers, 1):.0f} min
-of wall clock on {args.workers} workers). Logs and models: `{display_path(args.log_folder, ROOT)}`.
+of wall clock on {args.workers} worker(s)). Logs and models: `{display_path(args.log_folder, ROOT)}`.
 {"Not in this document: " + "; ".join(missing) + "." if missing else ""}
 
 {chr(10).join(sections)}
