@@ -180,9 +180,9 @@ def verdicts(summary: dict[str, dict], reference: str) -> str:
 
 def extended_curves(runs: Sequence[RunResult], end: int) -> list[tuple[list, list, list]]:
     """Each run's curve; a run that stopped once solved is carried on at its last evaluation to ``end`` (the budget):
-    its policy stays the one it stopped with."""
+    its policy stays the one it stopped with. The longest run comes first: its checks are the curves' common steps."""
     curves = []
-    for r in runs:
+    for r in sorted(runs, key=lambda r: -len(r.timesteps)):
         steps, errors, successes = list(r.timesteps), list(r.error), list(r.success_rate)
         if steps[-1] < end:
             steps, errors, successes = [*steps, end], [*errors, errors[-1]], [*successes, successes[-1]]
