@@ -9,9 +9,9 @@ Every run goes through the experiment runner (``sb3_mac.experiments``), i.e. the
 on the batched ``GridVecEnv``, for the learners of ``sb3_mac.experiments.learners``: FosterAC in
 winner mode (the paper) and in population mode, PPO and A2C (``MlpPolicy``), DQN, and PPO and DQN
 over the place-cell extractor (the features FosterAC sees, on the env's grid). Each learner has two
-rows: ``defaults`` (the constructor's defaults) and ``tuned`` (its entry for the env in
-``zoo_configs/``, written by ``scripts/tune.py``; the configs tuned on 20x20 and 21x21 are reused at
-every other size). The comparison does not tune.
+rows: ``defaults`` (the constructor's defaults, on one env as SB3's own default) and ``tuned`` (its
+entry for the env in ``zoo_configs/``, written by ``scripts/tune.py``; the configs tuned on 20x20 and
+21x21 are reused at every other size). The comparison does not tune.
 
 Every run has the same budget (``--budget``, 300,000 env steps) and the same solve rule: the
 exhaustive error is checked every 1,000 env steps below 20,000 and every 5,000 after; a run is
@@ -82,7 +82,7 @@ def make_spec(label: str, row: str, env_id: str, grid: tuple[int, int], seed: in
     """One run of a row; None for a tuned row whose config has no entry for ``env_id``."""
     learner = LEARNERS[label]
     if row == "defaults":
-        return learner.spec(env_id, grid, seed, budget, label=row_name(label, row))
+        return learner.spec(env_id, grid, seed, budget, label=row_name(label, row), n_envs=1)
     path = learner.config_path(ROOT)
     entry = (yaml.safe_load(path.read_text()) or {}).get(env_id) if path.is_file() else None
     if entry is None:
@@ -385,10 +385,11 @@ An unsolved run counts as the budget (and its whole training time), so an IQM ov
 lower bound; the "runs solved" column says how many. IQMs and their 95% CIs are rliable's (stratified
 bootstrap over seeds); the ratio column divides a row's steps-to-solve IQM by {args.reference}'s.
 Seeds: {args.seeds} on 20x20 and 21x21, {args.seeds_elsewhere} elsewhere. Rows: `defaults` is the
-algorithm's constructor defaults (SB3's; the paper's for FosterAC) with only what defines the learner
-(n_envs: 8 for PPO and A2C, 1 otherwise; the place-cell extractor; FosterAC's mode); `tuned` is its entry
-in `zoo_configs/` (docs/tuning_results.md), tuned on CameraGrid-v0 20x20 and NavigationGrid-v0 21x21 and
-reused at the other sizes. Wall-clock-to-solve and env-steps/s count training only, not the evaluations.
+algorithm's constructor defaults (SB3's; the paper's for FosterAC) on one env, with only what defines the
+learner (the place-cell extractor; FosterAC's mode); `tuned` is its entry in `zoo_configs/`
+(docs/tuning_results.md), tuned on CameraGrid-v0 20x20 and NavigationGrid-v0 21x21 with 8 envs for PPO
+and A2C (1 otherwise) and reused at the other sizes. Wall-clock-to-solve and env-steps/s count training
+only, not the evaluations.
 
 {len(outcome.results)} runs; {outcome.executed} run by this invocation in {outcome.wall_clock / 60:.1f} min
 on {args.workers} worker(s){f", {outcome.reused} reused from earlier invocations" if outcome.reused else ""}.

@@ -4,10 +4,11 @@ A :class:`Learner` is an algorithm of the zoo's ``ALGOS`` with what makes it a l
 its training envs, the place-cell extractor under an SB3 policy, a FosterAC mode. Each has two
 rows in the comparison (:data:`ROWS`):
 
-- ``defaults``: the algorithm's constructor defaults (SB3's, or the paper's for FosterAC), with only
-  what defines the learner set (the policy, ``n_envs``, the extractor, the place-cell mode);
+- ``defaults``: the algorithm's constructor defaults (SB3's, or the paper's for FosterAC) on one
+  env, SB3's own default, with only what defines the learner set (the policy, the extractor, the
+  place-cell mode);
 - ``tuned``: its tuned config, ``zoo_configs/<config_name>.yml`` (the entry for the env), written
-  there by ``scripts/tune.py``.
+  there by ``scripts/tune.py``, on the learner's ``n_envs`` (fixed in its tuning).
 
 ``policy_kwargs`` travel as the zoo writes them, a Python expression in a string
 (``"dict(net_arch=[64, 64], activation_fn=th.nn.Tanh)"``); :func:`policy_kwargs_text` writes one
@@ -39,7 +40,7 @@ class Learner:
 
     :param label: its name in tables, studies and config files.
     :param algo: the zoo name of the algorithm.
-    :param n_envs: its training envs (not tuned).
+    :param n_envs: its training envs when tuned (not tuned themselves); its ``defaults`` row has one.
     :param placecells: whether its SB3 policy sees the observation through a population-mode
         :class:`~sb3_mac.place_cells.PlaceCellExtractor` on the env's grid (the features FosterAC sees).
     :param fixed: keyword arguments that define the learner and that no row changes (FosterAC's
@@ -85,6 +86,7 @@ class Learner:
         config: str = "defaults",
         base: Mapping[str, Any] | None = None,
         label: str = "",
+        n_envs: int | None = None,
     ) -> RunSpec:
         """A run of this learner under the comparison's solve rule: the exhaustive error on the schedule
         above, stopping once solved (error <= 0.05, every start reaching the goal) and confirmed at the
@@ -94,6 +96,7 @@ class Learner:
         :param base: hyperparameters the run sets over ``config`` (a tuning trial's sample, or the
             config's own entry, whose ``policy_kwargs`` the learner's own are merged into).
         :param label: the name its results are grouped under (default: the learner's).
+        :param n_envs: the training envs (default: the learner's ``n_envs``).
         """
         base = dict(base or {})
         hyperparams = {k: v for k, v in base.items() if config == "defaults" and k != "policy_kwargs"}
@@ -106,7 +109,7 @@ class Learner:
             env_kwargs={"grid": tuple(grid)},
             hyperparams=hyperparams,
             config=config,
-            n_envs=self.n_envs,
+            n_envs=n_envs or self.n_envs,
             eval_freq=EVAL_FREQ,
             coarse_eval_freq=COARSE_EVAL_FREQ,
             coarse_eval_from=COARSE_EVAL_FROM,
