@@ -236,20 +236,26 @@ def write_configs(studies: dict[tuple[str, str], optuna.Study], args) -> list[Pa
     return written
 
 
-def report(studies: dict[tuple[str, str], optuna.Study], args) -> str:
+def report(tasks: list[tuple[str, str]], studies: dict[tuple[str, str], optuna.Study]) -> str:
+    """One row per study (a study not started yet says so)."""
     rows = [
         "| learner | env | trials finished (complete / pruned / failed) | best score | best steps-to-solve "
-        "| best trial | wall clock | best params |",
+        "| best trial | time in trials | best params |",
         "|---|---|---|---:|---:|---:|---:|---|",
     ]
-    for (label, task), study in studies.items():
+    for label, task in tasks:
+        study = studies.get((label, task))
+        if study is None:
+            rows.append(f"| {label} | {task} | 0 (not started) | - | - | - | - | - |")
+            continue
         states = [t.state for t in study.get_trials(deepcopy=False) if counted(t)]
         counts = [states.count(s) for s in FINISHED]
         complete = counts[0] > 0
         best = study.best_trial if complete else None
-        starts = [t.datetime_start for t in study.trials if t.datetime_start]
-        ends = [t.datetime_complete for t in study.trials if t.datetime_complete]
-        wall = (max(ends) - min(starts)).total_seconds() / 60 if starts and ends else math.nan
+        spans = [
+            t.datetime_complete - t.datetime_start for t in study.trials if t.datetime_start and t.datetime_complete
+        ]
+        wall = sum(span.total_seconds() for span in spans) / 60 if spans else math.nan
         params = (
             ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in best.params.items())
             if best
@@ -329,7 +335,7 @@ def main() -> None:
     if args.write_configs:
         for path in write_configs(studies, args):
             print(f"wrote {display_path(path, ROOT)}")
-    table = report(studies, args)
+    table = report(tasks, studies)
     print(table)
     continue_command = "python scripts/tune.py" + (
         f" --storage {display_path(args.storage_path, ROOT)}" if args.quick else ""
