@@ -198,14 +198,14 @@ def best_entry(learner: Learner, study: optuna.Study, env_id: str, grid: tuple[i
 def write_configs(studies: dict[tuple[str, str], optuna.Study], args) -> list[Path]:
     """Each study's best trial into the entry for its env of ``zoo_configs/<learner>.yml`` (other entries kept)."""
     written = []
-    for label in dict.fromkeys(label for label, _ in studies):
+    for label in dict.fromkeys(label for (label, _), study in studies.items() if finished(study) >= args.min_trials):
         learner = LEARNERS[label]
         path = learner.config_path(ROOT)
         entries = yaml.safe_load(path.read_text()) if path.is_file() else {}
         entries = entries or {}
         notes = []
         for (study_label, task), study in studies.items():
-            if study_label != label:
+            if study_label != label or finished(study) < args.min_trials:
                 continue
             env_id, grid = parse_task(task)
             complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
@@ -286,8 +286,14 @@ def main() -> None:
     parser.add_argument("--output", type=Path, default=ROOT / "docs" / "tuning_results.md")
     parser.add_argument("--report-only", action="store_true", help="only regenerate the document from the storage")
     parser.add_argument("--write-configs", action="store_true", help="write the best trials into zoo_configs/")
+    parser.add_argument(
+        "--min-trials",
+        type=int,
+        help="--write-configs: only studies with this many finished trials (default --n-trials)",
+    )
     parser.add_argument("--quick", action="store_true", help="2 trials of A2C on 5x5, 2,000 steps, temporary storage")
     args = parser.parse_args()
+    args.min_trials = args.n_trials if args.min_trials is None else args.min_trials
     command = " ".join(["python scripts/tune.py", *sys.argv[1:]])
     if args.quick:
         quick = Path(tempfile.mkdtemp(prefix="tune_quick_"))
