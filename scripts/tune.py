@@ -205,9 +205,13 @@ def write_configs(studies: dict[tuple[str, str], optuna.Study], args) -> list[Pa
         entries = entries or {}
         notes = []
         for (study_label, task), study in studies.items():
-            if study_label != label or finished(study) < args.min_trials:
+            if study_label != label:
                 continue
             env_id, grid = parse_task(task)
+            if finished(study) < args.min_trials:
+                kept = "the entry is the earlier one, not from this study" if env_id in entries else "no entry written"
+                notes.append(f"# {env_id}: study {study.study_name} has {finished(study)} finished trials; {kept}.")
+                continue
             complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
             if not complete or study.best_trial.user_attrs.get("steps_to_solve") is None:
                 kept = "the entry is the earlier one, not from this study" if env_id in entries else "no entry written"

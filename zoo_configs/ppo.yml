@@ -3,6 +3,7 @@
 # (docs/tuning_results.md); the objective is steps-to-solve, see scripts/tune.py.
 # n_envs and n_timesteps are not tuned; n_timesteps is the comparison's budget.
 # CameraGrid-v0: trial 0 of study ppo-CameraGrid-v0-20x20-steps-to-solve (10 finished trials, 8 complete), score 30,000.
+# NavigationGrid-v0: study ppo-NavigationGrid-v0-21x21-steps-to-solve has 8 finished trials; the entry is the earlier one, not from this study.
 
 CameraGrid-v0:
   env_kwargs:
