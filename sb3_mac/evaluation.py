@@ -136,6 +136,20 @@ def _steps_by_tables(env: Any) -> bool:
     )
 
 
+def _episodes(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """The tally of ``n`` episodes at their start: running, reached the goal, steps taken, wrong moves."""
+    return np.ones(n, dtype=bool), np.zeros(n, dtype=bool), np.zeros(n, dtype=np.int64), 0
+
+
+def _greedy_actions(model: Predictor, obs: np.ndarray, active: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The starts whose episodes still run and their greedy actions, in one ``predict``; None once all have ended."""
+    live = np.flatnonzero(active)
+    if len(live) == 0:
+        return None
+    actions, _ = model.predict(obs[live], deterministic=True)
+    return live, np.asarray(actions).reshape(len(live), -1)[:, 0]
+
+
 def _rollouts_by_tables(
     model: Predictor, env: Any, starts: Sequence[tuple[int, int]], limit: int
 ) -> tuple[int, np.ndarray, np.ndarray]:
@@ -153,16 +167,11 @@ def _rollouts_by_tables(
     distance = np.abs(np.asarray(tables.nodes) - np.asarray(env.goal)).sum(axis=1)
     obs = tables.observations[index].copy()
     elapsed = np.zeros(len(starts), dtype=np.int64)
-    active = np.ones(len(starts), dtype=bool)
-    reached = np.zeros(len(starts), dtype=bool)
-    steps = np.zeros(len(starts), dtype=np.int64)
-    wrong = 0
+    active, reached, steps, wrong = _episodes(len(starts))
     for _ in range(limit):
-        live = np.flatnonzero(active)
-        if len(live) == 0:
+        if (chosen := _greedy_actions(model, obs, active)) is None:
             break
-        actions, _ = model.predict(obs[live], deterministic=True)
-        actions = np.asarray(actions).reshape(len(live), -1)[:, 0].astype(np.int64)  # int(action), as env.step gets
+        live, actions = chosen[0], chosen[1].astype(np.int64)  # int(action), as env.step gets it
         for bad in actions[(actions < 0) | (actions >= tables.batched.n_actions)][:1]:
             env._check_action(int(bad))  # raises the env's own error for an action it refuses
         after, new_obs, _, terminated, truncated, _, elapsed[live] = transition(
@@ -185,16 +194,11 @@ def _rollouts_by_env(
     envs = [copy.deepcopy(template) for _ in starts]
     obs = np.stack([e.reset(options={"start": s})[0] for e, s in zip(envs, starts)])
     nodes = list(starts)
-    active = np.ones(len(envs), dtype=bool)
-    reached = np.zeros(len(envs), dtype=bool)
-    steps = np.zeros(len(envs), dtype=np.int64)
-    wrong = 0
+    active, reached, steps, wrong = _episodes(len(envs))
     for _ in range(limit):
-        index = np.flatnonzero(active)
-        if len(index) == 0:
+        if (chosen := _greedy_actions(model, obs, active)) is None:
             break
-        actions, _ = model.predict(obs[index], deterministic=True)
-        for k, action in zip(index, np.asarray(actions).reshape(len(index), -1)[:, 0]):
+        for k, action in zip(*chosen):
             new_obs, _, terminated, truncated, info = envs[k].step(int(action))
             wrong += manhattan(info["node"], goal) >= manhattan(nodes[k], goal)
             nodes[k], obs[k] = info["node"], new_obs
