@@ -124,8 +124,10 @@ def greedy_from_every_start(
 ) -> StartOutcomes:
     """Run the greedy policy from every non-goal start node; each start's wrong moves, steps and outcome.
 
-    All starts run side by side, with one batched ``model.predict`` per step. A test protocol that
-    samples start nodes (the paper's: about half of the nodes) is a subset of these outcomes.
+    All starts run side by side, with one batched ``model.predict`` per step; on the grid
+    simulators (``CameraGrid-v0``, ``NavigationGrid-v0``) one call of their batched
+    ``transition`` steps them all, on any other grid env each start steps its own copy. A test
+    protocol that samples start nodes (the paper's: about half of the nodes) is a subset of these outcomes.
 
     :param model: anything with SB3's ``predict(obs, deterministic=True)``.
     :param env: a ``mac_envs`` grid env (wrapped or not), or its id.
@@ -139,25 +141,10 @@ def greedy_from_every_start(
     starts = template.non_goal_nodes()
     goal = template.goal
     limit = int(max_episode_steps or template.max_episode_steps)
-    envs = [copy.deepcopy(template) for _ in starts]
-    obs = np.stack([e.reset(options={"start": s})[0] for e, s in zip(envs, starts)])
-    nodes = list(starts)
-    active = np.ones(len(envs), dtype=bool)
-    reached = np.zeros(len(envs), dtype=bool)
-    steps = np.zeros(len(envs), dtype=np.int64)
-    wrong = np.zeros(len(envs), dtype=np.int64)
-    for _ in range(limit):
-        index = np.flatnonzero(active)
-        if len(index) == 0:
-            break
-        actions, _ = model.predict(obs[index], deterministic=True)
-        for k, action in zip(index, np.asarray(actions).reshape(len(index), -1)[:, 0]):
-            new_obs, _, terminated, truncated, info = envs[k].step(int(action))
-            wrong[k] += manhattan(info["node"], goal) >= manhattan(nodes[k], goal)
-            nodes[k], obs[k] = info["node"], new_obs
-            steps[k] += 1
-            if terminated or truncated or steps[k] >= limit:
-                active[k], reached[k] = False, terminated
+    if _steps_by_tables(template):
+        wrong, reached, steps = _rollouts_by_tables(model, template, starts, limit)
+    else:
+        wrong, reached, steps = _rollouts_by_env(model, template, starts, limit)
     shortest = np.array([manhattan(s, goal) for s in starts])
     return StartOutcomes(tuple(tuple(s) for s in starts), wrong, steps, reached, shortest)
 
@@ -174,3 +161,84 @@ def evaluate_exhaustive(
     :return: the paper's error, the success rate and the mean excess steps.
     """
     return greedy_from_every_start(model, env, env_kwargs, max_episode_steps).summary()
+
+
+def _steps_by_tables(env: Any) -> bool:
+    """Whether ``env`` (unwrapped) is a grid simulator whose step is the rule tables' :func:`transition`."""
+    from mac_envs.grid_env import GridLandmarkEnv  # not at import time: sb3_mac does not import the envs
+
+    return isinstance(env, GridLandmarkEnv) and all(
+        getattr(type(env), method) is getattr(GridLandmarkEnv, method) for method in ("step", "reset")
+    )
+
+
+def _episodes(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """The tally of ``n`` episodes at their start: running, reached the goal, steps taken, wrong moves (per start)."""
+    return np.ones(n, dtype=bool), np.zeros(n, dtype=bool), np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+
+
+def _greedy_actions(model: Predictor, obs: np.ndarray, active: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The starts whose episodes still run and their greedy actions, in one ``predict``; None once all have ended."""
+    live = np.flatnonzero(active)
+    if len(live) == 0:
+        return None
+    actions, _ = model.predict(obs[live], deterministic=True)
+    return live, np.asarray(actions).reshape(len(live), -1)[:, 0]
+
+
+def _rollouts_by_tables(
+    model: Predictor, env: Any, starts: Sequence[tuple[int, int]], limit: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every start's greedy episode at once, through the simulator's batched :func:`transition`.
+
+    The same episodes as :func:`_rollouts_by_env` (which steps a copy of the env per start, and
+    which the tests hold this against), with one ``transition`` call per step for all starts.
+
+    :return: each start's wrong moves, whether each start reached the goal, and each start's steps.
+    """
+    from mac_envs.grid_env import transition
+
+    tables = env.tables
+    index = np.array([tables.index_of[tuple(s)] for s in starts], dtype=np.int64)
+    distance = np.abs(np.asarray(tables.nodes) - np.asarray(env.goal)).sum(axis=1)
+    obs = tables.observations[index].copy()
+    elapsed = np.zeros(len(starts), dtype=np.int64)
+    active, reached, steps, wrong = _episodes(len(starts))
+    for _ in range(limit):
+        if (chosen := _greedy_actions(model, obs, active)) is None:
+            break
+        live, actions = chosen[0], chosen[1].astype(np.int64)  # int(action), as env.step gets it
+        for bad in actions[(actions < 0) | (actions >= tables.batched.n_actions)][:1]:
+            env._check_action(int(bad))  # raises the env's own error for an action it refuses
+        after, new_obs, _, terminated, truncated, _, elapsed[live] = transition(
+            tables.batched, index[live], actions, elapsed[live], env.max_episode_steps
+        )
+        wrong[live] += distance[after] >= distance[index[live]]
+        index[live], obs[live] = after, new_obs
+        steps[live] += 1
+        done = terminated | truncated | (steps[live] >= limit)
+        active[live[done]] = False
+        reached[live[done]] = terminated[done]
+    return wrong, reached, steps
+
+
+def _rollouts_by_env(
+    model: Predictor, template: Any, starts: Sequence[tuple[int, int]], limit: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every start's greedy episode, each on its own copy of the env, one batched ``predict`` per step."""
+    goal = template.goal
+    envs = [copy.deepcopy(template) for _ in starts]
+    obs = np.stack([e.reset(options={"start": s})[0] for e, s in zip(envs, starts)])
+    nodes = list(starts)
+    active, reached, steps, wrong = _episodes(len(envs))
+    for _ in range(limit):
+        if (chosen := _greedy_actions(model, obs, active)) is None:
+            break
+        for k, action in zip(*chosen):
+            new_obs, _, terminated, truncated, info = envs[k].step(int(action))
+            wrong[k] += manhattan(info["node"], goal) >= manhattan(nodes[k], goal)
+            nodes[k], obs[k] = info["node"], new_obs
+            steps[k] += 1
+            if terminated or truncated or steps[k] >= limit:
+                active[k], reached[k] = False, terminated
+    return wrong, reached, steps
