@@ -281,13 +281,18 @@ def parse_args(argv=None):
         "--other-algos", nargs="*", default=list(OTHER_ALGOS), help="PPO/DQN units in the controller (default: both)"
     )
     parser.add_argument("--units", default=None, help="unit cache folder (default: <results>/units)")
-    parser.add_argument("--docs", default=str(ROOT / "docs"), help="where to write robot_tests.md and pictures")
+    parser.add_argument(
+        "--docs", default=None, help="where robot_tests.md and pictures go (default docs/; quick: <results>/quick)"
+    )
     parser.add_argument("--workers", type=int, default=2, help="worker processes for the trials")
     parser.add_argument("--max-steps", type=int, default=1500, help="tick limit of a full MAC run")
     parser.add_argument(
         "--time-limit", type=float, default=None, help="start no trial after this many seconds; report what is done"
     )
-    return parser.parse_args(argv)
+    args = parser.parse_args(argv)
+    if args.docs is None:  # a smoke run never overwrites the published documents
+        args.docs = str(Path(args.results) / "quick") if args.quick else str(ROOT / "docs")
+    return args
 
 
 def main(argv=None) -> int:
