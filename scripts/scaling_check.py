@@ -25,6 +25,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 from sb3_mac.experiments import RunSpec, run_all
+from sb3_mac.experiments.learners import parse_grid
 from sb3_mac.experiments.runner import Outcome, add_runner_arguments
 
 ENVS = ("CameraGrid-v0", "NavigationGrid-v0")
@@ -40,17 +41,6 @@ def eval_freq_for(grid: Sequence[int]) -> int:
     """
     nodes = grid[0] * grid[1]
     return 1000 if nodes < 500 else 2000 if nodes < 1500 else 5000
-
-
-def parse_grid(text: str) -> tuple[int, int]:
-    """``"64x48"`` as ``(64, 48)``, or a ValueError saying what a grid looks like."""
-    try:
-        nx, ny = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise ValueError(f"a grid is written NXxNY, e.g. 64x48, got {text!r}") from None
-    if nx < 2 or ny < 2:
-        raise ValueError(f"a grid needs at least 2 nodes per axis, got {text!r}")
-    return nx, ny
 
 
 def scaling_specs(

@@ -122,3 +122,16 @@ def test_tune_quick_runs_two_trials_and_reports_them(tmp_path):
     out = _quick("tune")
     assert out.returncode == 0, out.stderr[-3000:]
     assert "| a2c | CameraGrid-v0:5x5 | 2 (" in out.stdout
+
+
+def test_grid_and_task_entries_parse_or_name_the_bad_text():
+    from sb3_mac.experiments.learners import parse_grid, parse_task
+
+    assert parse_grid("64x48") == (64, 48)
+    assert parse_task("NavigationGrid-v0:21X21") == ("NavigationGrid-v0", (21, 21))
+    with pytest.raises(ValueError, match=r"NXxNY.*'64-48'"):
+        parse_grid("64-48")
+    with pytest.raises(ValueError, match=r"at least 2 nodes per axis.*'1x5'"):
+        parse_grid("1x5")
+    with pytest.raises(ValueError, match=r"CameraGrid-v0:20x20, got 'CameraGrid-v0'"):
+        parse_task("CameraGrid-v0")

@@ -138,14 +138,24 @@ LEARNERS: dict[str, Learner] = {
 }
 
 
+def parse_grid(text: str) -> tuple[int, int]:
+    """A grid from the command line: ``"64x48"`` -> ``(64, 48)``, or a ValueError saying what a grid looks like."""
+    try:
+        nx, ny = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise ValueError(f"a grid is written NXxNY, e.g. 64x48, got {text!r}") from None
+    if nx < 2 or ny < 2:
+        raise ValueError(f"a grid needs at least 2 nodes per axis, got {text!r}")
+    return nx, ny
+
+
 def parse_task(entry: str) -> tuple[str, tuple[int, int]]:
     """An env and grid from the command line: ``"CameraGrid-v0:20x20"`` -> ``("CameraGrid-v0", (20, 20))``."""
     env_id, _, size = entry.partition(":")
     try:
-        nx, ny = (int(v) for v in size.lower().split("x"))
-    except ValueError:
-        raise ValueError(f"env entries look like CameraGrid-v0:20x20, got {entry!r}") from None
-    return env_id, (nx, ny)
+        return env_id, parse_grid(size)
+    except ValueError as error:
+        raise ValueError(f"env entries look like CameraGrid-v0:20x20, got {entry!r} ({error})") from None
 
 
 def _class_text(cls: type) -> str:
