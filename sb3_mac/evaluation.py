@@ -10,6 +10,13 @@ was and is therefore wrong too.
 It works with any model that has SB3's ``predict`` (FosterAC, PPO, A2C, DQN, ...) and
 any env with the ``mac_envs`` grid interface (``grid``, ``goal``, ``non_goal_nodes()``
 and ``reset(options={"start": node})``).
+
+``deterministic=False`` counts the same wrong moves with the model's own *drawn* actions
+(``predict(deterministic=False)``; for FosterAC the Eq. 6 softmax with Table 1's roulette
+wheel, the only action selection the paper describes) instead of its greedy ones. The greedy
+error can be 0 while the drawn moves are still close to uniform far from the goal, where the
+actor has learnt little; the drawn-move error measures that. Seed the model's generators
+(``torch.manual_seed``; ``numpy.random.seed`` for DQN's epsilon) before the call to repeat it.
 """
 
 from __future__ import annotations
@@ -121,8 +128,10 @@ def greedy_from_every_start(
     env: gym.Env | str,
     env_kwargs: dict[str, Any] | None = None,
     max_episode_steps: int | None = None,
+    deterministic: bool = True,
 ) -> StartOutcomes:
-    """Run the greedy policy from every non-goal start node; each start's wrong moves, steps and outcome.
+    """Run the greedy (or drawn, ``deterministic=False``) policy from every non-goal start node; each start's
+    wrong moves, steps and outcome.
 
     All starts run side by side, with one batched ``model.predict`` per step; on the grid
     simulators (``CameraGrid-v0``, ``NavigationGrid-v0``) one call of their batched
@@ -133,6 +142,7 @@ def greedy_from_every_start(
     :param env: a ``mac_envs`` grid env (wrapped or not), or its id.
     :param env_kwargs: keyword arguments for ``gym.make`` when ``env`` is an id.
     :param max_episode_steps: the step limit per episode; default the env's own.
+    :param deterministic: greedy actions (the paper's test); False: the model's drawn actions (see the module).
     """
     template = (gym.make(env, **(env_kwargs or {})) if isinstance(env, str) else env).unwrapped
     for attribute in ("grid", "goal", "non_goal_nodes"):
@@ -142,9 +152,9 @@ def greedy_from_every_start(
     goal = template.goal
     limit = int(max_episode_steps or template.max_episode_steps)
     if _steps_by_tables(template):
-        wrong, reached, steps = _rollouts_by_tables(model, template, starts, limit)
+        wrong, reached, steps = _rollouts_by_tables(model, template, starts, limit, deterministic)
     else:
-        wrong, reached, steps = _rollouts_by_env(model, template, starts, limit)
+        wrong, reached, steps = _rollouts_by_env(model, template, starts, limit, deterministic)
     shortest = np.array([manhattan(s, goal) for s in starts])
     return StartOutcomes(tuple(tuple(s) for s in starts), wrong, steps, reached, shortest)
 
@@ -154,13 +164,14 @@ def evaluate_exhaustive(
     env: gym.Env | str,
     env_kwargs: dict[str, Any] | None = None,
     max_episode_steps: int | None = None,
+    deterministic: bool = True,
 ) -> ExhaustiveResult:
     """Run the greedy policy from every non-goal start node and count wrong moves: the outcomes of
     :func:`greedy_from_every_start` (same parameters), summarised.
 
     :return: the paper's error, the success rate and the mean excess steps.
     """
-    return greedy_from_every_start(model, env, env_kwargs, max_episode_steps).summary()
+    return greedy_from_every_start(model, env, env_kwargs, max_episode_steps, deterministic).summary()
 
 
 def _steps_by_tables(env: Any) -> bool:
@@ -177,17 +188,20 @@ def _episodes(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     return np.ones(n, dtype=bool), np.zeros(n, dtype=bool), np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
 
 
-def _greedy_actions(model: Predictor, obs: np.ndarray, active: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """The starts whose episodes still run and their greedy actions, in one ``predict``; None once all have ended."""
+def _actions(
+    model: Predictor, obs: np.ndarray, active: np.ndarray, deterministic: bool
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The starts whose episodes still run and their actions (greedy or drawn), in one ``predict``; None once all
+    have ended."""
     live = np.flatnonzero(active)
     if len(live) == 0:
         return None
-    actions, _ = model.predict(obs[live], deterministic=True)
+    actions, _ = model.predict(obs[live], deterministic=deterministic)
     return live, np.asarray(actions).reshape(len(live), -1)[:, 0]
 
 
 def _rollouts_by_tables(
-    model: Predictor, env: Any, starts: Sequence[tuple[int, int]], limit: int
+    model: Predictor, env: Any, starts: Sequence[tuple[int, int]], limit: int, deterministic: bool = True
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every start's greedy episode at once, through the simulator's batched :func:`transition`.
 
@@ -205,7 +219,7 @@ def _rollouts_by_tables(
     elapsed = np.zeros(len(starts), dtype=np.int64)
     active, reached, steps, wrong = _episodes(len(starts))
     for _ in range(limit):
-        if (chosen := _greedy_actions(model, obs, active)) is None:
+        if (chosen := _actions(model, obs, active, deterministic)) is None:
             break
         live, actions = chosen[0], chosen[1].astype(np.int64)  # int(action), as env.step gets it
         for bad in actions[(actions < 0) | (actions >= tables.batched.n_actions)][:1]:
@@ -223,7 +237,7 @@ def _rollouts_by_tables(
 
 
 def _rollouts_by_env(
-    model: Predictor, template: Any, starts: Sequence[tuple[int, int]], limit: int
+    model: Predictor, template: Any, starts: Sequence[tuple[int, int]], limit: int, deterministic: bool = True
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every start's greedy episode, each on its own copy of the env, one batched ``predict`` per step."""
     goal = template.goal
@@ -232,7 +246,7 @@ def _rollouts_by_env(
     nodes = list(starts)
     active, reached, steps, wrong = _episodes(len(envs))
     for _ in range(limit):
-        if (chosen := _greedy_actions(model, obs, active)) is None:
+        if (chosen := _actions(model, obs, active, deterministic)) is None:
             break
         for k, action in zip(*chosen):
             new_obs, _, terminated, truncated, info = envs[k].step(int(action))

@@ -30,6 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
+from sb3_mac.mac.training import NAVIGATION_GAMMA
+
 ROOT = Path(__file__).resolve().parents[1]
 
 CAMERA_ANGLES = (-120, -90, -45, 0, 45, 90, 120)
@@ -53,7 +55,7 @@ PAPER_MAC = {
 }
 PAPER_SECONDS = 60.0
 #: Part of every cached trial's key: a trial run by older controller code is run again.
-TRIALS_VERSION = "v3-selection"
+TRIALS_VERSION = "v4-landmark-direction"
 #: Fine-tuning (RobotNavigation-v0) and the coupling/baseline comparison: these robots, this navigation grid.
 FINE_TUNE_ROBOTS = ("aibo", "peoplebot")
 FINE_TUNE_GRID = (9, 7)
@@ -66,11 +68,17 @@ OTHER_NAVIGATION_GRID = (21, 21)
 SELECTIONS = ("greedy", "sampled")
 #: The runs the pictures show.
 PICTURE_SELECTION = "sampled"
-#: The quick set's FosterAC units (class defaults, small budgets); the default set trains with
+#: The quick set's FosterAC units (the default set's settings, small budgets); the default set trains with
 #: sb3_mac.mac.training.mac_unit_training.
 QUICK_TRAINING = {
     "camera": dict(n_timesteps=20_000, config="defaults", eval_freq=5_000, stop_when_solved=True),
-    "navigation": dict(n_timesteps=20_000, config="defaults", eval_freq=20_000, stop_when_solved=False),
+    "navigation": dict(
+        n_timesteps=20_000,
+        config="defaults",
+        hyperparams={"gamma": NAVIGATION_GAMMA},
+        eval_freq=20_000,
+        stop_when_solved=False,
+    ),
 }
 
 
@@ -271,7 +279,16 @@ def parse_args(argv=None):
     parser.add_argument("--robots", nargs="+", default=None, help="profiles to test (default: every shipped one)")
     parser.add_argument("--seeds", type=int, default=None, help="camera-test seeds per bearing (default 5; quick 1)")
     parser.add_argument(
-        "--mac-seeds", type=int, default=None, help="full-MAC-test seeds per orientation (default 1; quick 1)"
+        "--mac-seeds",
+        type=int,
+        default=None,
+        help="full-MAC-test seeds per orientation, sampled moves (default 5; quick 1)",
+    )
+    parser.add_argument(
+        "--greedy-seeds",
+        type=int,
+        default=1,
+        help="full-MAC-test seeds per orientation with greedy moves (default 1: they show the tie; 0: none)",
     )
     parser.add_argument(
         "--fine-tune-steps", type=int, default=None, help="RobotNavigation-v0 steps of fine-tuning (default 1000)"
@@ -308,7 +325,7 @@ def main(argv=None) -> int:
     for name in robots:
         load_profile(name)  # an unknown name fails here, listing the known ones
     seeds = args.seeds or (1 if args.quick else 5)
-    mac_seeds = args.mac_seeds or 1
+    mac_seeds = args.mac_seeds or (1 if args.quick else 5)
     fine_tune_steps = args.fine_tune_steps or (12 if args.quick else 1000)
     results = Path(args.results)
     units_dir = Path(args.units) if args.units else results / "units"
@@ -340,14 +357,15 @@ def main(argv=None) -> int:
         ),
     ):
         backward = backward_share(path, algo, grid) if role == "navigation" else None
+        drawn = drawn_error(path, algo, role, grid)
         if algo == "foster_ac":
             units[role, grid] = (path, digest)
-            grid_errors[role, grid] = (error, backward)
+            grid_errors[role, grid] = (error, backward, drawn)
         else:
             other_units[algo, role] = (path, digest)
-            grid_errors[f"{role} ({algo})", grid] = (error, backward)
+            grid_errors[f"{role} ({algo})", grid] = (error, backward, drawn)
         print(
-            f"{algo} {role} {size_name(grid)}: exhaustive grid error {error:.3f}"
+            f"{algo} {role} {size_name(grid)}: exhaustive grid error {error:.3f} (drawn moves {drawn:.2f})"
             + ("" if backward is None else f", greedy backward at {backward:.0%} of the off-centre nodes")
         )
 
@@ -372,10 +390,13 @@ def main(argv=None) -> int:
 
         pictured = mac_cameras[-1], navigation_sizes[len(navigation_sizes) // 2], PICTURE_SELECTION
         for selection in SELECTIONS:
+            n_seeds = mac_seeds if selection == "sampled" else args.greedy_seeds
             for camera_grid in mac_cameras:
                 for navigation_grid in navigation_sizes:
                     keep = (camera_grid, navigation_grid, selection) == pictured
-                    tasks += mac_trials(robot, camera_grid, navigation_grid, keep=keep, selection=selection)
+                    tasks += mac_trials(
+                        robot, camera_grid, navigation_grid, n_seeds=n_seeds, keep=keep, selection=selection
+                    )
         # threshold coupling and the hand-coded baseline, beside concurrent coupling (the MAC test's own runs)
         for controller, coupling in (("mac", "threshold"), ("baseline", "concurrent")):
             tasks += mac_trials(robot, mac_cameras[-1], compare_grid, controller=controller, coupling=coupling)
@@ -465,6 +486,19 @@ def backward_share(path: str, algo: str, grid) -> float:
     model = _model(path, algo, grid)
     nodes = [(p, t) for p in range(grid[0]) for t in range(grid[1]) if p != grid[0] // 2]
     return sum(act(model, grid_observation(node, grid)) == BACKWARD for node in nodes) / len(nodes)
+
+
+def drawn_error(path: str, algo: str, role: str, grid, seed: int = 0) -> float:
+    """The unit's exhaustive error with its own drawn moves (``predict(deterministic=False)``; FosterAC: Eq. 6),
+    seeded: what the MAC's sampled moves make of the unit, where the greedy error cannot tell a sharp policy
+    from a nearly flat one."""
+    from sb3_mac.evaluation import evaluate_exhaustive
+    from sb3_mac.mac.training import ENV_IDS
+
+    _seed_draws(seed)
+    return evaluate_exhaustive(
+        _model(path, algo, grid), ENV_IDS[role], {"grid": tuple(grid)}, deterministic=False
+    ).error
 
 
 def train_job(job) -> tuple[str, str, float]:
@@ -560,7 +594,12 @@ def write_report(
 ) -> dict:
     from mac_envs.robots import load_profile
     from sb3_mac.mac.mappings import GOAL_BAND_STEPS
-    from sb3_mac.mac.training import CAMERA_BUDGET, CAMERA_EVAL_FREQ, NAVIGATION_STEPS_PER_NODE
+    from sb3_mac.mac.training import (
+        CAMERA_BUDGET,
+        CAMERA_EVAL_FREQ,
+        NAVIGATION_MIN_STEPS,
+        NAVIGATION_STEPS_PER_NODE,
+    )
 
     seeds, mac_seeds = seeds
     grid_errors = errors or {}
@@ -571,7 +610,7 @@ def write_report(
         "Generated by `python scripts/robot_tests.py"
         + "".join(f" {a}" for a in sys.argv[1:] if not a.startswith("/"))
         + "`; do not edit.",
-        "Units trained only on the grid envs (FosterAC with its class defaults; PPO and DQN with our zoo configs) "
+        "Units trained only on the grid envs (FosterAC with the paper's settings; PPO and DQN with our zoo configs) "
         "drive every robot with no retraining.",
         "Orientations and landmark bearings are in this project's convention: positive = left.",
         "",
@@ -587,20 +626,25 @@ def write_report(
         "",
         "FosterAC: the class defaults (the paper's settings: winner-take-all place cells, beta 2), camera units "
         f"trained until solved (an exhaustive check every {CAMERA_EVAL_FREQ:,} steps, at most {CAMERA_BUDGET:,}), "
-        f"navigation units {NAVIGATION_STEPS_PER_NODE:,} steps per node (at least 150,000: the greedy policy is "
-        "solved long before, the drawn moves need the longer training). PPO and DQN: our zoo configs, stopped once "
+        f"navigation units with gamma {NAVIGATION_GAMMA} (the largest of the paper's three: what the actor learns d "
+        "moves from the goal scales with gamma^d, and with 0.7 the drawn moves far from the goal on the large grids "
+        f"stay close to uniform) for {NAVIGATION_STEPS_PER_NODE:,} steps per node (at least "
+        f"{NAVIGATION_MIN_STEPS:,}: the greedy policy is solved long before, the drawn moves need the longer "
+        "training). PPO and DQN: our zoo configs, stopped once "
         "solved (see `sb3_mac.mac.training.mac_unit_training`). Grid error: the exhaustive error "
         "(wrong moves per start node, greedy) on the unit's grid env at the end of training; every unit must be "
-        "solved there before it drives a robot. Backward: the share of off-centre navigation nodes whose greedy "
+        "solved there before it drives a robot. Drawn-move error: the same error with the unit's own drawn moves "
+        "(`predict(deterministic=False)`, FosterAC's Eq. 6; seeded), what the MAC's sampled moves make of it. "
+        "Backward: the share of off-centre navigation nodes whose greedy "
         "move is 'backward' (ties with the rotation in Table 2).",
         "",
-        "| unit | grid | run (unit cache) | SHA-256 (12) | grid error | backward |",
-        "|---|---|---|---|---|---|",
+        "| unit | grid | run (unit cache) | SHA-256 (12) | grid error | drawn-move error | backward |",
+        "|---|---|---|---|---|---|---|",
     ]
     for (role, grid), (path, digest) in units.items():
-        error, backward = grid_errors.get((role, grid), (math.nan, None))
+        error, backward, drawn = grid_errors.get((role, grid), (math.nan, None, math.nan))
         lines.append(
-            f"| {role} | {size_name(grid)} | `{_run_name(path)}` | `{digest}` | {_fmt(error, 2)} | "
+            f"| {role} | {size_name(grid)} | `{_run_name(path)}` | `{digest}` | {_fmt(error, 2)} | {_fmt(drawn, 2)} | "
             + ("-" if backward is None else f"{backward:.0%}")
             + " |"
         )
@@ -710,13 +754,16 @@ def write_report(
         "",
         "Start with the landmark at bearing "
         + ", ".join(str(a) for a in sorted({r["angle"] for r in rows if r["kind"] == "mac"}))
-        + f" deg, {mac_seeds} seed(s) each (reached: runs that ended 'reached' / runs). "
+        + f" deg, {mac_seeds} seed(s) each with sampled moves, {args.greedy_seeds} with greedy moves (reached: runs "
+        "that ended 'reached' / runs). "
         "Final distance: the robot's front to the landmark's near surface (cm), "
         "mean over the trials. Floor: the robot's geometric floor for that navigation grid (the distance at "
         "which the centred landmark first maps into the goal node, bounded below by collision and occlusion). "
-        "Excess = final - floor; negative when the run went on past the floor (the camera unit must also centre "
-        f"the landmark in its narrow goal band). Within 2 cm: runs whose excess is at most 2 cm. Tick limit "
-        f"{args.max_steps}.",
+        "The run stops at the first tick at which the landmark's direction (the head's pan/tilt corrected by the "
+        "landmark's pixel offset: the angles at which the camera would have it centred) maps into the navigation "
+        "unit's goal node. Excess = final - floor; negative when the last move took the robot past the floor "
+        "(up to one forward translation, plus gait noise). Within 2 cm: runs whose excess is at most 2 cm. "
+        f"Tick limit {args.max_steps}.",
         "",
         "Navigation unit's move: **greedy** (`predict(deterministic=True)`) or **sampled** "
         "(`predict(deterministic=False)`: FosterAC's Eq. 6 softmax with the roulette wheel of Table 1, the only "

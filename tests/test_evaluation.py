@@ -199,3 +199,42 @@ def test_batched_rollouts_are_the_per_env_rollouts(env_id, grid):
     assert _rollouts_by_tables(oracle, env, starts, env.max_episode_steps)[1].all()
     with pytest.raises(ValueError):
         evaluate_exhaustive(NodePolicy(grid, lambda x, y: 7), env)
+
+
+def test_drawn_moves_are_scored_with_the_models_own_draws():
+    """``deterministic=False`` asks ``predict`` for drawn actions: a model that is greedy-perfect but draws a wrong
+    move at one node scores 0 greedy and, drawn, exactly what a policy with that wrong move scores."""
+    grid = (5, 5)
+    oracle = camera_oracle(grid).choose
+
+    def detour(x, y):
+        return 0 if (x, y) == (0, 2) else oracle(x, y)
+
+    class DrawsWrongAtOneNode(NodePolicy):
+        def predict(self, observation, state=None, episode_start=None, deterministic=False):
+            self.choose = oracle if deterministic else detour
+            return super().predict(observation, state, episode_start, deterministic)
+
+    model = DrawsWrongAtOneNode(grid, oracle)
+    assert evaluate_exhaustive(model, CameraGridEnv(grid=grid)).error == 0.0
+    drawn = evaluate_exhaustive(model, CameraGridEnv(grid=grid), deterministic=False)
+    assert drawn == evaluate_exhaustive(NodePolicy(grid, detour), CameraGridEnv(grid=grid))
+    assert drawn.error > 0
+
+
+def test_drawn_error_of_fosterac_is_seeded_and_above_its_greedy_error():
+    """FosterAC's Eq. 6 keeps some probability on the other moves, so after a short training its drawn moves make
+    more wrong moves than its greedy ones; the same torch seed gives the same drawn error."""
+    import torch as th
+
+    from sb3_mac.foster_ac import FosterAC
+
+    model = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), seed=0)
+    model.learn(3000)
+    greedy = evaluate_exhaustive(model, "CameraGrid-v0", {"grid": (5, 5)})
+    errors = []
+    for _ in range(2):
+        th.manual_seed(7)
+        errors.append(evaluate_exhaustive(model, "CameraGrid-v0", {"grid": (5, 5)}, deterministic=False).error)
+    assert errors[0] == errors[1]
+    assert errors[0] > greedy.error

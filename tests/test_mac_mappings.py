@@ -75,11 +75,48 @@ def test_navigation_mapping_directions_follow_the_grid_env():
         assert mapping.node(0.0, mapping.goal_tilt_boundary_deg + 0.01)[1] == grid[1] - 2
 
 
+@pytest.mark.parametrize("robot", ["peoplebot", "aibo", "minibot"])
+@pytest.mark.parametrize("pan,tilt", [(0.0, 0.0), (35.0, -20.0), (-60.0, -45.0), (80.0, 10.0)])
+def test_landmark_angles_invert_the_simulated_camera(robot, pan, tilt):
+    """The MAC's back-projection (profile data only) recovers the direction the simulated pinhole camera imaged:
+    a point off the optical axis maps to the pan/tilt that would centre it, the centre to the head's angles."""
+    from mac_envs.robots import load_profile
+    from mac_envs.robots.camera import PinholeCamera, camera_rotation
+
+    camera = load_profile(robot).camera
+    mapping = NavigationMapping.from_profile(load_profile(robot), (21, 21))
+    pinhole = PinholeCamera(camera.image_size, camera.hfov_deg, camera.vfov_deg)
+    rotation = camera_rotation(pan, tilt)
+    for true_pan, true_tilt in ((pan, tilt), (pan + 7.0, tilt - 4.0), (pan - 12.0, tilt + 9.0)):
+        p, t = np.radians(true_pan), np.radians(true_tilt)
+        direction = np.array([np.cos(t) * np.cos(p), np.cos(t) * np.sin(p), np.sin(t)])
+        u, v = pinhole.project(rotation.T @ direction)  # world -> camera frame -> continuous pixel
+        got = mapping.landmark_angles(pan, tilt, u - 0.5, v - 0.5)  # detections are in pixel-index units
+        assert got == pytest.approx((true_pan, true_tilt), abs=1e-9)
+    assert mapping.landmark_node(pan, tilt, float("nan"), float("nan")) == mapping.node(pan, tilt)
+
+
+def test_landmark_node_sees_past_a_lagging_camera():
+    """A landmark at the image's right edge with the head still at pan 0 is to the right (pan < 0) of the
+    goal column, though the head's own angles alone would say straight ahead."""
+    from mac_envs.robots import load_profile
+
+    profile = load_profile("aibo")
+    mapping = NavigationMapping.from_profile(profile, (9, 7))
+    width, height = profile.camera.image_size
+    assert mapping.node(0.0, -60.0)[0] == mapping.goal[0]
+    assert mapping.landmark_node(0.0, -60.0, width - 1.0, height / 2 - 0.5)[0] > mapping.goal[0]
+
+
 def test_mappings_reject_bad_input():
     with pytest.raises(ValueError, match="grid"):
         CameraMapping((100, 100), (2, 5))
     with pytest.raises(ValueError, match="tilt_range_deg"):
         NavigationMapping((-90, 90), (20, -60), (5, 5))
+    with pytest.raises(ValueError, match="image_size and fov_deg go together"):
+        NavigationMapping((-90, 90), (-60, 20), (5, 5), image_size=(100, 80))
+    with pytest.raises(ValueError, match="fov_deg must be two angles"):
+        NavigationMapping((-90, 90), (-60, 20), (5, 5), image_size=(100, 80), fov_deg=(60.0, 190.0))
 
 
 def _image(w=120, h=90):

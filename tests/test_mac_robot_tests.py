@@ -45,7 +45,7 @@ def test_robot_tests_quick(tmp_path):
     # Units trained once, on the grid envs, solved there (exhaustive error printed), and the same hashes reported
     # for every robot.
     assert "unit hashes: camera5x5=" in out.stdout
-    errors = [float(line.split("exhaustive grid error ")[1].split(",")[0]) for line in out.stdout.splitlines()
+    errors = [float(line.split("exhaustive grid error ")[1].split()[0]) for line in out.stdout.splitlines()
               if "exhaustive grid error" in line]  # fmt: skip
     assert len(errors) == 2 and max(errors) <= 0.05
     # The MAC test with greedy and with drawn navigation moves, both in the report.

@@ -2,7 +2,13 @@
 
 import pytest
 
-from sb3_mac.mac.training import NAVIGATION_STEPS_PER_NODE, mac_unit_training, zoo_hyperparameters
+from sb3_mac.mac.training import (
+    NAVIGATION_GAMMA,
+    NAVIGATION_MIN_STEPS,
+    NAVIGATION_STEPS_PER_NODE,
+    mac_unit_training,
+    zoo_hyperparameters,
+)
 
 
 def test_foster_ac_units_use_the_class_defaults_camera_until_solved_navigation_per_node():
@@ -11,8 +17,11 @@ def test_foster_ac_units_use_the_class_defaults_camera_until_solved_navigation_p
     assert camera["n_timesteps"] % camera["eval_freq"] == 0
     small, large = (mac_unit_training("foster_ac", "navigation", g) for g in ((5, 5), (21, 21)))
     assert small["config"] == large["config"] == "defaults" and not large["stop_when_solved"]
-    assert small["n_timesteps"] == 150_000  # the floor
+    assert small["n_timesteps"] == NAVIGATION_MIN_STEPS  # the floor
     assert NAVIGATION_STEPS_PER_NODE * 21 * 21 <= large["n_timesteps"] < NAVIGATION_STEPS_PER_NODE * 21 * 21 + 10_000
+    # the paper's largest gamma: gamma^d must not vanish over a large grid's paths (drawn moves far from the goal)
+    assert small["hyperparams"] == large["hyperparams"] == {"gamma": NAVIGATION_GAMMA} and NAVIGATION_GAMMA == 0.9
+    assert "hyperparams" not in camera
 
 
 def test_other_algorithms_use_their_zoo_config_stopped_when_solved():

@@ -81,6 +81,28 @@ def test_selection_takes_the_lowest_error_and_breaks_ties_by_gamma_then_seed():
     assert select_best(nets)["CameraGrid-v0", (5, 5)] == Network("CameraGrid-v0", (5, 5), 0.6, 1)
 
 
+def test_selection_breaks_ties_by_the_drawn_move_error_asking_only_the_tied_networks():
+    from types import SimpleNamespace
+
+    from sb3_mac.experiments.reproduction import Network
+
+    tied_low, tied_high, worse = (Network("NavigationGrid-v0", (9, 7), g, 0) for g in (0.6, 0.9, 0.7))
+    nets = {
+        tied_low: SimpleNamespace(final_error=0.0, final_success_rate=1.0),
+        tied_high: SimpleNamespace(final_error=0.0, final_success_rate=1.0),
+        worse: SimpleNamespace(final_error=0.2, final_success_rate=1.0),
+    }
+    asked = []
+
+    def drawn(net):
+        asked.append(net)
+        return {tied_low: 3.5, tied_high: 0.4}[net]
+
+    assert select_best(nets, drawn)["NavigationGrid-v0", (9, 7)] == tied_high  # gamma 0.9: its drawn moves are sharper
+    assert sorted(asked, key=lambda n: n.gamma) == [tied_low, tied_high]  # never the worse network
+    assert select_best(nets)["NavigationGrid-v0", (9, 7)] == tied_low  # without it: the lower gamma
+
+
 def _command(folder: Path) -> list[str]:
     return [
         sys.executable,

@@ -20,7 +20,7 @@ import importlib.util
 import json
 import math
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
@@ -30,15 +30,21 @@ import numpy as np
 
 from sb3_mac.experiments import paper
 from sb3_mac.experiments.runner import RunResult, RunSpec, atomic_write, map_in_workers
+from sb3_mac.mac.training import navigation_budget
 
 ROOT = Path(__file__).resolve().parents[2]
 ENV_IDS = {"camera": "CameraGrid-v0", "navigation": "NavigationGrid-v0"}
-#: The fixed training budget (env steps) of every network of a size. Chosen from a one-seed probe of
-#: steps-to-solve (error 0) at gamma 0.6 and 0.9: about the slower gamma's steps for the small grids and
-#: below it for the large ones, so that some networks of each size are still imperfect (the spread is real).
+#: The fixed training budget (env steps) of every network of a size.
+#: - Camera: chosen from a one-seed probe of steps-to-solve (error 0) at gamma 0.6 and 0.9: about the slower
+#:   gamma's steps for the small grids and below it for the large ones, so that some networks of each size are
+#:   still imperfect (the spread is real).
+#: - Navigation: the robot tests' budget (:func:`sb3_mac.mac.training.navigation_budget`: 1,000 steps per
+#:   node, at least 50,000). The greedy policy is solved far sooner, but the robot tests drive the navigation
+#:   unit with its own drawn moves (Eq. 6), which stay close to uniform at rarely visited nodes until about
+#:   this much training (see the drawn-move error).
 BUDGETS = {
     "CameraGrid-v0": dict(zip(paper.CAMERA_SIZES, (2_000, 4_000, 6_000, 25_000, 50_000, 100_000))),
-    "NavigationGrid-v0": dict(zip(paper.NAVIGATION_SIZES, (2_000, 4_000, 10_000, 30_000, 60_000, 150_000))),
+    "NavigationGrid-v0": {grid: navigation_budget(grid) for grid in paper.NAVIGATION_SIZES},
 }
 #: Exhaustive checks per run (the learning curve); the last is at the end of the budget.
 CHECKS_PER_RUN = 4
@@ -79,8 +85,8 @@ class Plan:
     camera_angles: tuple[int, ...] = paper.CAMERA_TEST_ANGLES
     camera_seeds: int = 5
     orientations: tuple[int, ...] = paper.MAC_TEST_ORIENTATIONS
-    mac_seeds: int = 1
-    max_steps: int = 800
+    mac_seeds: int = 5
+    max_steps: int = 1500
     draws: int = PROTOCOL_DRAWS
 
     def __post_init__(self) -> None:
@@ -93,7 +99,7 @@ class Plan:
                 raise ValueError(f"Plan: no budget for every size of {env_id} in {sizes}; budgets: {self.budgets}")
 
 
-def full_plan(mac_seeds: int = 1, camera_seeds: int = 5, max_steps: int = 800) -> Plan:
+def full_plan(mac_seeds: int = 5, camera_seeds: int = 5, max_steps: int = 1500) -> Plan:
     """The paper's grid: six sizes per unit, three gammas, five seeds; every robot; PPO and DQN baselines."""
     return Plan(
         sizes={"CameraGrid-v0": paper.CAMERA_SIZES, "NavigationGrid-v0": paper.NAVIGATION_SIZES},
@@ -180,17 +186,46 @@ def model_path(result: RunResult, results_dir: str | Path) -> Path:
     return Path(results_dir) / result.spec.key / result.model_path
 
 
-def select_best(results: Mapping[Network, RunResult]) -> dict[tuple[str, tuple[int, int]], Network]:
+def select_best(
+    results: Mapping[Network, RunResult], drawn_error: Callable[[Network], float] | None = None
+) -> dict[tuple[str, tuple[int, int]], Network]:
     """The best network of each env and size, as the paper's tables report: the lowest final exhaustive error,
-    then the highest success rate; ties go to the lowest gamma, then the lowest seed (so the choice does not
-    depend on the order runs finished in)."""
-    best: dict[tuple[str, tuple[int, int]], Network] = {}
+    then the highest success rate. Networks tied on both (often all at error 0) are told apart by
+    ``drawn_error`` when given: the lowest error with the network's own drawn moves (:func:`drawn_errors`),
+    what the robot tests drive. Remaining ties go to the lowest gamma, then the lowest seed (so the choice
+    does not depend on the order runs finished in).
+
+    :param results: each network's run result.
+    :param drawn_error: a network's drawn-move error; asked only for the networks tied at the top.
+    """
+    groups: dict[tuple[str, tuple[int, int]], list[Network]] = {}
     for net in sorted(results, key=lambda n: (n.env_id, n.grid, n.gamma, n.seed)):
-        key = (net.env_id, net.grid)
-        rank = (results[net].final_error, -results[net].final_success_rate)
-        if key not in best or rank < (results[best[key]].final_error, -results[best[key]].final_success_rate):
-            best[key] = net
+        groups.setdefault((net.env_id, net.grid), []).append(net)
+    best = {}
+    for key, nets in groups.items():
+        top = min((results[n].final_error, -results[n].final_success_rate) for n in nets)
+        tied = [n for n in nets if (results[n].final_error, -results[n].final_success_rate) == top]
+        if drawn_error is not None and len(tied) > 1:
+            scores = {n: drawn_error(n) for n in tied}
+            tied = [n for n in tied if scores[n] == min(scores.values())]
+        best[key] = tied[0]
     return best
+
+
+#: The seed of the drawn-move evaluation (:func:`drawn_errors`).
+DRAWN_SEED = 0
+
+
+def drawn_error(model: Any, env_id: str, grid: tuple[int, int], seed: int = DRAWN_SEED) -> float:
+    """A network's exhaustive error with its own drawn moves (Eq. 6; :func:`sb3_mac.evaluation.evaluate_exhaustive`
+    with ``deterministic=False``), torch seeded with ``seed``, so it repeats."""
+    import torch as th
+
+    import mac_envs  # noqa: F401  (registers the grid envs)
+    from sb3_mac.evaluation import evaluate_exhaustive
+
+    th.manual_seed(seed)
+    return evaluate_exhaustive(model, env_id, {"grid": tuple(grid)}, deterministic=False).error
 
 
 # ------------------------------------------------------------------------------------------ protocols
@@ -291,7 +326,8 @@ def robot_chunks(
 ) -> list[list[dict]]:
     """The robot-test trials, in chunks (one per robot, test and unit pair): the camera test of every camera
     unit (Tables 5-11), the full MAC test of all camera x navigation combinations (Tables 12-14), and both
-    tests with each baseline's pair of units."""
+    tests with each baseline's pair of units. The navigation unit's moves are drawn from its policy
+    (``selection="sampled"``: FosterAC's Eq. 6, the paper's action selection; see the robot tests)."""
     chunks = []
     nav0 = navigations[min(navigations, key=lambda g: g[0] * g[1])]
     for robot in plan.robots:
@@ -307,7 +343,7 @@ def robot_chunks(
             for navigation in navigations.values():
                 chunks.append(
                     [
-                        _task("mac", robot, a, s, camera, navigation, max_steps=plan.max_steps)
+                        _task("mac", robot, a, s, camera, navigation, max_steps=plan.max_steps, selection="sampled")
                         for a in plan.orientations
                         for s in range(plan.mac_seeds)
                     ]
@@ -322,7 +358,7 @@ def robot_chunks(
             )
             chunks.append(
                 [
-                    _task("mac", robot, a, s, camera, navigation, max_steps=plan.max_steps)
+                    _task("mac", robot, a, s, camera, navigation, max_steps=plan.max_steps, selection="sampled")
                     for a in plan.orientations
                     for s in range(plan.mac_seeds)
                 ]

@@ -9,10 +9,13 @@ One tick of :meth:`MACController.run`:
 1. recognition finds the landmark's centre pixel; if it is not in view, the search unit
    looks for it (and the run ends ``"not_found"``/``"lost"`` if the search fails);
 2. the camera mapping turns the pixel into the camera unit's node, the navigation mapping
-   turns the head's pan/tilt into the navigation unit's node;
-3. the run ends ``"reached"`` when the navigation node is its goal (straight ahead at the
-   lowest tilt) with the landmark centred (or the camera unable to tilt further down), or
-   when the base refuses to drive forward into the landmark (its front is at the landmark);
+   turns the landmark's direction into the navigation unit's node: the head's pan/tilt
+   corrected by the landmark's pixel offset, i.e. the angles at which the camera would have
+   the landmark centred, the orientation Table 2's simulator records (a camera slewing a
+   step per tick lags a turning base; uncorrected, a unit keeps turning past the landmark);
+3. the run ends ``"reached"`` when the navigation node is its goal (the landmark straight
+   ahead at the lowest tilt), or when the base refuses to drive forward into the landmark
+   (its front is at the landmark);
 4. the camera unit acts, unless its node is the goal: it has no "stay" action, so the
    controller holds the camera there, as the paper's camera unit stops at its goal;
 5. the navigation unit acts: every tick (``coupling="concurrent"``, the paper's option i) or
@@ -30,7 +33,7 @@ from typing import Any
 
 from sb3_mac.mac.mappings import CameraMapping, NavigationMapping
 from sb3_mac.mac.recognition import Detection, LandmarkRecognizer
-from sb3_mac.mac.robot import FORWARD, TILT_DOWN, check_robot
+from sb3_mac.mac.robot import FORWARD, check_robot
 from sb3_mac.mac.search import search
 from sb3_mac.mac.units import act, check_unit, unit_grid
 from sb3_mac.mac.veto import LossPredictor
@@ -301,7 +304,6 @@ class MACController:
 
         detection = recognizer.detect(robot.read_image())
         seen = False
-        camera_blocked = False
         while True:
             if not detection.visible:
                 result = search(robot, recognizer, min(self.search_ticks, limit - record.ticks), on_search_tick)
@@ -316,8 +318,9 @@ class MACController:
             seen = True
             pan, tilt = robot.read_pan_tilt()
             camera_node = camera_map.node(detection.x_px, detection.y_px)
-            centred = camera_node == camera_map.goal
-            if navigation_map.node(pan, tilt) == navigation_map.goal and (centred or camera_blocked):
+            # the landmark's direction: the head's angles as if the camera had it centred (Table 2's orientation)
+            navigation_node = navigation_map.landmark_node(pan, tilt, detection.x_px, detection.y_px)
+            if navigation_node == navigation_map.goal:
                 record.status = "reached"
                 break
             if record.ticks >= limit:
@@ -326,7 +329,7 @@ class MACController:
             base_action = None
             near = max(abs(camera_node[0] - camera_map.goal[0]), abs(camera_node[1] - camera_map.goal[1]))
             if self.coupling == "concurrent" or near <= self.threshold_nodes:
-                base_action = navigation_policy(navigation_map.node(pan, tilt))
+                base_action = navigation_policy(navigation_node)
             camera_vetoed, base_vetoed = predictor.loses(detection, camera_action, base_action, tilt)
             executed_camera = executed_base = None
             if camera_action is not None:
@@ -334,7 +337,6 @@ class MACController:
                     record.camera_vetoes += 1
                 elif robot.command_pan_tilt(camera_action):
                     executed_camera = camera_action
-                camera_blocked = executed_camera is None and not camera_vetoed and camera_action == TILT_DOWN
             contact = False
             if base_action is not None:
                 if base_vetoed:

@@ -4,7 +4,11 @@
   (CameraGrid-v0's ``(x, y)``: x to the right, y down the image, goal ``(nx // 2, ny // 2)``).
 - :class:`NavigationMapping`: the camera's ``(pan, tilt)`` -> the navigation unit's grid node
   (NavigationGrid-v0's ``(p, t)``: ``p = 0`` panned fully left, ``t = 0`` tilted fully up,
-  goal ``(nx // 2, ny - 1)``: straight ahead at the lowest tilt).
+  goal ``(nx // 2, ny - 1)``: straight ahead at the lowest tilt). The grid's orientation is
+  that of the camera *with the landmark in the centre of its image* (the paper's Table 2
+  simulator); :meth:`NavigationMapping.landmark_node` corrects the head's angles by the
+  landmark's pixel offset (the pinhole back-projection), so the node is right while the camera
+  is still catching up with a turn of the base.
 
 Both scale to any grid size, so a unit trained on one grid drives any robot, and both give
 the observation the grid envs give for that node (``node / (n - 1)``), so a unit sees
@@ -135,22 +139,64 @@ class NavigationMapping:
     :param tilt_range_deg: ``(min, max)`` tilt (positive up); row ``0`` is the top of the range,
         row ``ny - 1`` (the goal row) the bottom.
     :param grid: the navigation unit's ``(nx, ny)``.
+    :param image_size: the camera's ``(width, height)`` in pixels, for :meth:`landmark_angles`; None: the
+        head's angles are used as they are.
+    :param fov_deg: the camera's ``(horizontal, vertical)`` field of view, with ``image_size``.
     """
 
     pan_range_deg: tuple[float, float]
     tilt_range_deg: tuple[float, float]
     grid: Node
+    image_size: tuple[int, int] | None = None
+    fov_deg: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "grid", check_grid(self.grid))
         for name, (low, high) in (("pan_range_deg", self.pan_range_deg), ("tilt_range_deg", self.tilt_range_deg)):
             if not low < high:
                 raise ValueError(f"{name} must be (min, max) with min < max, got {(low, high)}")
+        if (self.image_size is None) != (self.fov_deg is None):
+            raise ValueError(
+                f"image_size and fov_deg go together (both or neither), got {self.image_size} and {self.fov_deg}"
+            )
+        if self.image_size is not None:
+            if len(self.image_size) != 2 or min(self.image_size) < 1:
+                raise ValueError(f"image_size must be two positive pixel counts (width, height), got {self.image_size}")
+            if len(self.fov_deg) != 2 or not all(0 < f < 180 for f in self.fov_deg):
+                raise ValueError(f"fov_deg must be two angles in (0, 180) degrees, got {self.fov_deg}")
 
     @classmethod
     def from_profile(cls, profile, grid: Node) -> NavigationMapping:
         camera = profile.camera
-        return cls(tuple(camera.pan_range_deg), tuple(camera.tilt_range_deg), grid)
+        return cls(
+            tuple(camera.pan_range_deg),
+            tuple(camera.tilt_range_deg),
+            grid,
+            tuple(int(v) for v in camera.image_size),
+            (float(camera.hfov_deg), float(camera.vfov_deg)),
+        )
+
+    def landmark_angles(self, pan_deg: float, tilt_deg: float, x_px: float, y_px: float) -> tuple[float, float]:
+        """The pan and tilt that would put the landmark seen at pixel ``(x_px, y_px)`` in the image centre.
+
+        The ray through the pixel (pinhole, principal point at the image centre, pixel centres at ``+ 0.5``)
+        is turned by the head's pan (about the vertical) and tilt (positive up), and its pan and tilt are
+        read back; for a centred landmark they are ``(pan_deg, tilt_deg)``. Without the camera's
+        ``image_size`` and ``fov_deg``, or without a pixel (NaN), the head's angles are returned as given.
+        """
+        if self.image_size is None or math.isnan(x_px) or math.isnan(y_px):
+            return float(pan_deg), float(tilt_deg)
+        (width, height), (hfov, vfov) = self.image_size, self.fov_deg
+        left = -(x_px + 0.5 - width / 2) / ((width / 2) / math.tan(math.radians(hfov) / 2))
+        up = -(y_px + 0.5 - height / 2) / ((height / 2) / math.tan(math.radians(vfov) / 2))
+        pan, tilt = math.radians(pan_deg), math.radians(tilt_deg)
+        forward, up = math.cos(tilt) - up * math.sin(tilt), math.sin(tilt) + up * math.cos(tilt)  # tilt the ray
+        x, y = forward * math.cos(pan) - left * math.sin(pan), forward * math.sin(pan) + left * math.cos(pan)
+        return math.degrees(math.atan2(y, x)), math.degrees(math.atan2(up, math.hypot(x, y)))
+
+    def landmark_node(self, pan_deg: float, tilt_deg: float, x_px: float, y_px: float) -> Node:
+        """The node of the landmark's direction: :meth:`node` of :meth:`landmark_angles`."""
+        return self.node(*self.landmark_angles(pan_deg, tilt_deg, x_px, y_px))
 
     @property
     def goal(self) -> Node:

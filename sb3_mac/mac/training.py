@@ -51,6 +51,7 @@ def train_unit(
     config: str = "zoo",
     eval_freq: int | None = None,
     stop_when_solved: bool = False,
+    hyperparams: dict[str, Any] | None = None,
 ) -> tuple[Any, Path]:
     """Train a unit on its grid env with the zoo config through the experiment runner, or load it if it is cached.
 
@@ -68,6 +69,7 @@ def train_unit(
         or ``"defaults"`` (the class defaults; for FosterAC the paper's settings: winner-take-all cells).
     :param eval_freq: the exhaustive evaluation every this many steps; default once, at the end.
     :param stop_when_solved: stop training at the first solved evaluation instead of using the whole budget.
+    :param hyperparams: overrides on top of the config (:attr:`RunSpec.hyperparams`), e.g. ``{"gamma": 0.9}``.
     :return: ``(model, path)``; ``model.mac_grid`` is the grid, ``model.mac_grid_error`` the exhaustive grid
         error at the end of training and ``model.mac_solved`` whether the run solved its grid.
     """
@@ -88,6 +90,7 @@ def train_unit(
         seed=seed,
         n_timesteps=steps,
         env_kwargs={"grid": grid},
+        hyperparams=hyperparams or {},
         config=config,
         eval_freq=int(eval_freq or steps),
         stop_when_solved=stop_when_solved,
@@ -101,13 +104,27 @@ def train_unit(
     return model, path
 
 
-#: FosterAC's navigation units: training steps per grid node (the budget grows with the grid). The greedy
-#: policy is solved long before (the grid error is 0 at 150,000 steps on every size), but the unit's own
-#: drawn moves (Eq. 6, what the MAC's sampled moves use) stay flat at rarely visited nodes until about
-#: this many steps per node.
-NAVIGATION_STEPS_PER_NODE = 2500
+#: FosterAC's navigation units: training steps per grid node (the budget grows with the grid), at least
+#: NAVIGATION_MIN_STEPS (:func:`navigation_budget`). The greedy policy is solved long before, but the unit's
+#: own drawn moves (Eq. 6, what the MAC's sampled moves use) stay flat at rarely visited nodes until about
+#: this much training: with gamma 0.9, 33x25's drawn-move error is 1.9 after 1,000 steps per node.
+NAVIGATION_STEPS_PER_NODE = 1000
+NAVIGATION_MIN_STEPS = 50_000
+#: FosterAC's navigation units: the discount, the largest of the paper's three (0.6, 0.7, 0.9). What the actor
+#: learns d moves from the goal scales with gamma^d; a 33x25 navigation path is up to about 40 moves, where
+#: the class default 0.7 leaves 0.7^40 = 6e-7 and 0.9 leaves 0.015. The greedy policy is solved either way,
+#: but with 0.7 the drawn moves (Eq. 6) far from the goal stay close to uniform, and a robot driven by them
+#: wanders (see docs/robot_tests.md, the units' drawn-move error).
+NAVIGATION_GAMMA = 0.9
 #: FosterAC's camera units: trained until solved, checked every this many steps, within this budget.
 CAMERA_EVAL_FREQ, CAMERA_BUDGET = 50_000, 1_000_000
+
+
+def navigation_budget(grid) -> int:
+    """A FosterAC navigation unit's training steps: :data:`NAVIGATION_STEPS_PER_NODE` per node, at least
+    :data:`NAVIGATION_MIN_STEPS`, rounded up to 10,000 (the robot tests' units and the reproduction's networks)."""
+    grid = check_grid(grid)
+    return max(NAVIGATION_MIN_STEPS, -(-NAVIGATION_STEPS_PER_NODE * grid[0] * grid[1] // 10_000) * 10_000)
 
 
 def mac_unit_training(algo: str, role: str, grid) -> dict[str, Any]:
@@ -117,7 +134,8 @@ def mac_unit_training(algo: str, role: str, grid) -> dict[str, Any]:
     - FosterAC: the class defaults (``config="defaults"``: the paper's settings, winner-take-all place
       cells; the tuned population config of ``zoo_configs/foster_ac.yml`` does not solve the large camera
       grids). Camera: until solved (an exhaustive check every :data:`CAMERA_EVAL_FREQ` steps, at most
-      :data:`CAMERA_BUDGET`). Navigation: :data:`NAVIGATION_STEPS_PER_NODE` steps per node (at least 150,000).
+      :data:`CAMERA_BUDGET`). Navigation: :func:`navigation_budget` steps, with the paper's largest discount,
+      ``gamma =`` :data:`NAVIGATION_GAMMA`.
     - Other algorithms (PPO, DQN, ...): our zoo config, its ``n_timesteps`` as the budget, checked ten
       times, stopped once solved.
     """
@@ -129,8 +147,14 @@ def mac_unit_training(algo: str, role: str, grid) -> dict[str, Any]:
         return dict(n_timesteps=steps, config="zoo", eval_freq=max(steps // 10, 1), stop_when_solved=True)
     if role == "camera":
         return dict(n_timesteps=CAMERA_BUDGET, config="defaults", eval_freq=CAMERA_EVAL_FREQ, stop_when_solved=True)
-    steps = max(150_000, -(-NAVIGATION_STEPS_PER_NODE * grid[0] * grid[1] // 10_000) * 10_000)
-    return dict(n_timesteps=steps, config="defaults", eval_freq=steps, stop_when_solved=False)
+    steps = navigation_budget(grid)
+    return dict(
+        n_timesteps=steps,
+        config="defaults",
+        hyperparams={"gamma": NAVIGATION_GAMMA},
+        eval_freq=steps,
+        stop_when_solved=False,
+    )
 
 
 def train_mac_unit(algo: str, role: str, grid, folder: str | Path, seed: int = 0) -> tuple[Any, Path]:
