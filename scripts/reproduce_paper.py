@@ -205,7 +205,8 @@ def report(plan, results, best, protocols, drawn, rows, cameras, navigations, pa
         "",
         f"FosterAC with its class defaults (the paper's learner; only gamma varies): {len(plan.gammas)} gammas "
         f"({', '.join(map(str, plan.gammas))}) x {plan.seeds} seeds per size, "
-        f"{sum(len(s) for s in plan.sizes.values()) * len(plan.gammas) * plan.seeds} networks in all, one env each, "
+        f"{sum(len(s) for s in plan.sizes.values()) * len(plan.gammas) * plan.seeds} networks in all, each on "
+        f"{rep.UNIT_ENVS} envs stepped together (as the robot tests' units), "
         "each trained for the fixed budget of its size (never stopped early), through the experiment runner "
         "(the zoo's training, as `python -m sb3_mac.train`).",
         "",

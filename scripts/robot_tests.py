@@ -287,15 +287,21 @@ def parse_args(argv=None):
     parser.add_argument(
         "--greedy-seeds",
         type=int,
-        default=1,
-        help="full-MAC-test seeds per orientation with greedy moves (default 1: they show the tie; 0: none)",
+        default=0,
+        help="full-MAC-test seeds per orientation with greedy moves too (default 0: none; docs/robot_tests.md is "
+        "made with 1, to show the backward/rotation tie; quick: 1)",
     )
     parser.add_argument(
         "--fine-tune-steps", type=int, default=None, help="RobotNavigation-v0 steps of fine-tuning (default 1000)"
     )
     parser.add_argument("--results", default=str(ROOT / "results" / "robot_tests"), help="cache folder")
     parser.add_argument(
-        "--other-algos", nargs="*", default=list(OTHER_ALGOS), help="PPO/DQN units in the controller (default: both)"
+        "--other-algos",
+        nargs="*",
+        default=[],
+        choices=OTHER_ALGOS,
+        help="PPO/DQN units in the same controller, beside FosterAC's (default: none; docs/robot_tests.md is made "
+        "with both: their training adds minutes)",
     )
     parser.add_argument("--units", default=None, help="unit cache folder (default: <results>/units)")
     parser.add_argument(
@@ -326,6 +332,8 @@ def main(argv=None) -> int:
         load_profile(name)  # an unknown name fails here, listing the known ones
     seeds = args.seeds or (1 if args.quick else 5)
     mac_seeds = args.mac_seeds or (1 if args.quick else 5)
+    if args.quick:
+        args.greedy_seeds = 1  # the smoke run covers both move selections
     fine_tune_steps = args.fine_tune_steps or (12 if args.quick else 1000)
     results = Path(args.results)
     units_dir = Path(args.units) if args.units else results / "units"
@@ -421,8 +429,9 @@ def main(argv=None) -> int:
             for angle in [a for a in camera_angles if abs(a) <= 90]:
                 tasks.append(trial("camera", robot, angle, 0, OTHER_CAMERA_GRID, OTHER_NAVIGATION_GRID, algo))
             for selection in SELECTIONS:
+                n_seeds = mac_seeds if selection == "sampled" else args.greedy_seeds
                 tasks += mac_trials(
-                    robot, OTHER_CAMERA_GRID, OTHER_NAVIGATION_GRID, algo, n_seeds=1, selection=selection
+                    robot, OTHER_CAMERA_GRID, OTHER_NAVIGATION_GRID, algo, n_seeds=n_seeds, selection=selection
                 )
     for task in tasks:
         for role in ("camera", "navigation"):
@@ -786,6 +795,8 @@ def write_report(
             "|---|---|---|" + "---|" * len(mac_cameras) + "---|",
         ]
         for n, selection in ((n, sel) for n in navigation_sizes for sel in SELECTIONS):
+            if not any(by["mac", robot, c, n, a, selection] for c in mac_cameras for a in MAC_ORIENTATIONS):
+                continue  # e.g. no greedy runs asked for
             cells, floor = [], math.nan
             for c in mac_cameras:
                 trials = [r for a in {r.get("angle") for r in rows} for r in by["mac", robot, c, n, a, selection]]
@@ -989,6 +1000,7 @@ def other_learners_section(rows, robots, summary) -> list[str]:
             camera = [r for r in mine if r["kind"] == "camera" and abs(r["angle"]) <= 90]
             ok = [r for r in camera if r["success"]]
             s_err = _mean(r["pixel_error"] for r in ok)
+            shown = False  # the camera cells go on the algorithm's first row
             for selection in SELECTIONS:
                 mac = [
                     r
@@ -997,9 +1009,12 @@ def other_learners_section(rows, robots, summary) -> list[str]:
                     and tuple(r["navigation_grid"]) == nav
                     and r.get("selection", "greedy") == selection
                 ]
+                if not mac:
+                    continue  # e.g. no greedy runs asked for
                 st = _stats(mac)
                 within = sum(r["final_distance_cm"] - r["floor_cm"] <= 2.0 for r in mac)
-                camera_cells = f"{len(ok)}/{len(camera)} | {_fmt(s_err)}" if selection == SELECTIONS[0] else "|"
+                camera_cells = "|" if shown else f"{len(ok)}/{len(camera)} | {_fmt(s_err)}"
+                shown = True
                 lines.append(
                     f"| {robot} | {algo} | {selection} | {camera_cells} | {st['reached']} | {within}/{len(mac)} | "
                     f"{_fmt(st['final'])} | {_fmt(st['excess'])} | {_fmt(st['ticks'], 0)} | {_fmt(st['lost'])} |"

@@ -6,6 +6,7 @@ from sb3_mac.mac.training import (
     NAVIGATION_GAMMA,
     NAVIGATION_MIN_STEPS,
     NAVIGATION_STEPS_PER_NODE,
+    UNIT_ENVS,
     mac_unit_training,
     zoo_hyperparameters,
 )
@@ -22,6 +23,7 @@ def test_foster_ac_units_use_the_class_defaults_camera_until_solved_navigation_p
     # the paper's largest gamma: gamma^d must not vanish over a large grid's paths (drawn moves far from the goal)
     assert small["hyperparams"] == large["hyperparams"] == {"gamma": NAVIGATION_GAMMA} and NAVIGATION_GAMMA == 0.9
     assert "hyperparams" not in camera
+    assert camera["n_envs"] == small["n_envs"] == UNIT_ENVS  # envs stepped together: the per-step cost shared
 
 
 def test_other_algorithms_use_their_zoo_config_stopped_when_solved():

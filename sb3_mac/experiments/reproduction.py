@@ -30,7 +30,7 @@ import numpy as np
 
 from sb3_mac.experiments import paper
 from sb3_mac.experiments.runner import RunResult, RunSpec, atomic_write, map_in_workers
-from sb3_mac.mac.training import navigation_budget
+from sb3_mac.mac.training import UNIT_ENVS, navigation_budget
 
 ROOT = Path(__file__).resolve().parents[2]
 ENV_IDS = {"camera": "CameraGrid-v0", "navigation": "NavigationGrid-v0"}
@@ -136,7 +136,8 @@ class Network:
 
 
 def training_specs(plan: Plan) -> dict[RunSpec, Network]:
-    """FosterAC's class defaults but gamma, one env, a fixed budget per size (never stopped early)."""
+    """FosterAC's class defaults but gamma, a fixed budget per size (never stopped early), on the MAC units'
+    :data:`~sb3_mac.mac.training.UNIT_ENVS` envs stepped together."""
     specs = {}
     for env_id, sizes in plan.sizes.items():
         for grid in sizes:
@@ -151,7 +152,7 @@ def training_specs(plan: Plan) -> dict[RunSpec, Network]:
                         env_kwargs={"grid": grid},
                         hyperparams={"gamma": gamma},
                         config="defaults",
-                        n_envs=1,
+                        n_envs=UNIT_ENVS,
                         eval_freq=max(1, budget // CHECKS_PER_RUN),
                         max_error=0.0,
                     )

@@ -52,6 +52,7 @@ def train_unit(
     eval_freq: int | None = None,
     stop_when_solved: bool = False,
     hyperparams: dict[str, Any] | None = None,
+    n_envs: int | None = None,
 ) -> tuple[Any, Path]:
     """Train a unit on its grid env with the zoo config through the experiment runner, or load it if it is cached.
 
@@ -70,6 +71,7 @@ def train_unit(
     :param eval_freq: the exhaustive evaluation every this many steps; default once, at the end.
     :param stop_when_solved: stop training at the first solved evaluation instead of using the whole budget.
     :param hyperparams: overrides on top of the config (:attr:`RunSpec.hyperparams`), e.g. ``{"gamma": 0.9}``.
+    :param n_envs: the number of training envs (:attr:`RunSpec.n_envs`); None: the config's.
     :return: ``(model, path)``; ``model.mac_grid`` is the grid, ``model.mac_grid_error`` the exhaustive grid
         error at the end of training and ``model.mac_solved`` whether the run solved its grid.
     """
@@ -92,6 +94,7 @@ def train_unit(
         env_kwargs={"grid": grid},
         hyperparams=hyperparams or {},
         config=config,
+        n_envs=n_envs,
         eval_freq=int(eval_freq or steps),
         stop_when_solved=stop_when_solved,
     )
@@ -116,6 +119,9 @@ NAVIGATION_MIN_STEPS = 50_000
 #: but with 0.7 the drawn moves (Eq. 6) far from the goal stay close to uniform, and a robot driven by them
 #: wanders (see docs/robot_tests.md, the units' drawn-move error).
 NAVIGATION_GAMMA = 0.9
+#: FosterAC's units: training envs, stepped together (``GridVecEnv``); FosterAC learns from each env's transition
+#: in turn, so the per-step cost of Python is shared by this many transitions.
+UNIT_ENVS = 8
 #: FosterAC's camera units: trained until solved, checked every this many steps, within this budget.
 CAMERA_EVAL_FREQ, CAMERA_BUDGET = 50_000, 1_000_000
 
@@ -146,11 +152,18 @@ def mac_unit_training(algo: str, role: str, grid) -> dict[str, Any]:
         steps = int(zoo_hyperparameters(algo, role)["n_timesteps"])
         return dict(n_timesteps=steps, config="zoo", eval_freq=max(steps // 10, 1), stop_when_solved=True)
     if role == "camera":
-        return dict(n_timesteps=CAMERA_BUDGET, config="defaults", eval_freq=CAMERA_EVAL_FREQ, stop_when_solved=True)
+        return dict(
+            n_timesteps=CAMERA_BUDGET,
+            config="defaults",
+            n_envs=UNIT_ENVS,
+            eval_freq=CAMERA_EVAL_FREQ,
+            stop_when_solved=True,
+        )
     steps = navigation_budget(grid)
     return dict(
         n_timesteps=steps,
         config="defaults",
+        n_envs=UNIT_ENVS,
         hyperparams={"gamma": NAVIGATION_GAMMA},
         eval_freq=steps,
         stop_when_solved=False,
