@@ -527,6 +527,16 @@ def train_job(job) -> tuple[str, str, float]:
 _SPAWN = multiprocessing.get_context("spawn")
 
 
+def _one_thread() -> None:
+    """A worker's initializer: one thread for torch and OpenCV. A trial's per-tick work (one small ``predict``,
+    one frame) is too small to gain from threads, and the workers already use every core."""
+    import cv2
+    import torch as th
+
+    th.set_num_threads(1)
+    cv2.setNumThreads(1)
+
+
 def map_jobs(fn, jobs, workers):
     """``fn`` over ``jobs`` in order, in ``workers`` processes (in this one when ``workers <= 1``)."""
     if workers <= 1 or len(jobs) < 2:
@@ -561,7 +571,7 @@ def run_all(tasks, workers, deadline=math.inf):
                 return
             yield run_trial(task)
         return
-    with ProcessPoolExecutor(max_workers=workers, mp_context=_SPAWN) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=_SPAWN, initializer=_one_thread) as pool:
         futures = [pool.submit(run_trial, task) for task in tasks]
         for future in as_completed(futures):
             if future.cancelled():
