@@ -152,3 +152,25 @@ def test_navigation_moves_greedy_or_drawn(deterministic):
         assert len(unit.flags) == record.ticks - record.search_ticks and record.status == "reached"
     with pytest.raises(ValueError, match="navigation_deterministic"):
         MACController(OracleUnit("camera", (9, 7)), unit, navigation_deterministic="yes")
+
+
+class FrozenHead(FakeRobot):
+    """A robot whose pan-tilt head refuses every command: the camera stays at pan 0, tilt -20."""
+
+    def command_pan_tilt(self, action):
+        self.commands["camera"] += 1
+        return False
+
+
+def test_navigation_sees_the_landmarks_direction_not_the_heads_angles():
+    """With the head stuck at pan 0 and the landmark 20 deg to the left (in view, off-centre), the navigation
+    unit is given the landmark's direction (the head's angles corrected by its pixel offset), so it turns left;
+    on the head's angles alone it would see the landmark straight ahead and drive forward."""
+    robot = FrozenHead(landmark_bearing_deg=20.0, landmark_distance_m=1.0)
+    ctl = controller(navigation_grid=(11, 11))
+    mapping = ctl.mappings(robot.profile)[1]
+    assert mapping.node(0.0, -20.0)[0] == mapping.goal[0]  # the head's angles: straight ahead
+    record = ctl.run(robot, max_steps=50)
+    turns = [a for a in record.trajectory.base_actions if a is not None]
+    assert turns[:3] == [2, 2, 2]  # rotate left, towards the landmark
+    assert record.trajectory.pan_tilt[-1] == (0.0, -20.0)  # the head never moved
