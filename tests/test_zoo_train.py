@@ -486,3 +486,31 @@ def test_shipped_config_on_64x48_does_not_diverge(tmp_path, monkeypatch):
     w, z = model.policy.numpy_weights()
     assert np.all(np.isfinite(w)) and np.all(np.isfinite(z))
     assert np.max(np.abs(w)) <= 1.0 + 1e-6  # a value is a discounted reward of at most 1: no blow-up
+
+
+def test_shipped_navigation_config_resolves_the_centre_column(tmp_path, monkeypatch):
+    """NavigationGrid-v0 changes the tilt only at the centre pan column (Table 2: forward tilts down only with the
+    landmark ahead), so the greedy policy must go forward there and nowhere beside it. With the camera's cells (1.6
+    spacings wide on both axes, a neighbour firing at 0.82) and gamma 0.95, the greedy policy went forward in the
+    columns beside the centre too, moving away from it: 21x21 was unsolved after 10,000 steps (error about 78,
+    about 5% of the starts reaching the goal; 64x48 was unsolved after 75,000). The shipped cells, narrow in pan
+    and wide in tilt, with gamma 0.98, solve 21x21 within those 10,000 steps."""
+    env_id = "NavigationGrid-v0"
+    from sb3_mac.evaluation import evaluate_exhaustive
+    from sb3_mac.foster_ac import FosterAC
+    from sb3_mac.zoo.train import main
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "argv", ["train.py"])
+    main(["--algo", "foster_ac", "--env", env_id, "--env-kwargs", "grid:(21,21)", "-n", "10000", "--seed", "0",
+          "--eval-freq", "-1", "-f", "logs", "--verbose", "0"])  # fmt: skip
+    model = FosterAC.load(tmp_path / f"logs/foster_ac/{env_id}_1/{env_id}.zip")
+    env = mac_envs.NavigationGridEnv(grid=(21, 21))
+    nx, ny = env.grid
+    centre = nx // 2
+    observations = np.array([env.normalise((p, t)) for t in range(ny) for p in range(nx)])
+    greedy = model.predict(observations, deterministic=True)[0].reshape(ny, nx)
+    forward = np.flatnonzero((greedy == mac_envs.navigation_grid.FORWARD).any(axis=0))
+    assert set(forward) <= {centre}, f"greedy forward in pan columns {forward.tolist()}, expected only {centre}"
+    result = evaluate_exhaustive(model, env)
+    assert result.solved(), result
