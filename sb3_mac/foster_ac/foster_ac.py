@@ -145,9 +145,19 @@ class FosterAC(BaseAlgorithm):
     0.004``) and ``0.98`` beyond. Traces pay where the value has far to travel: in winner mode with ``gamma =
     0.9`` on 20x20, ``trace_decay = 0.8`` (``gamma lambda = 0.72``) solves in about half the steps of TD(0);
     with ``gamma = 0.7`` the signal, not its travel, is what limits, and traces do not help. Population mode
-    already spreads each update over the neighbouring cells and is run with ``trace_decay = 0``. The shipped
-    ``zoo_configs/foster_ac.yml`` (population, ``sigma = 1.6`` spacings, ``gamma = 0.95``) is meant to run
-    unchanged on any grid; ``scripts/scaling_check.py`` measures its steps-to-solve from 3x3 to 64x48.
+    already spreads each update over the neighbouring cells and is run with ``trace_decay = 0``.
+
+    **Choosing sigma for a task.** Population cells generalise over about ``sigma`` spacings, so the best action
+    should not change within that width. On ``CameraGrid-v0`` it changes only across the goal's row and column,
+    and ``sigma = 1.6`` on both axes works. On ``NavigationGrid-v0`` (Table 2) the tilt changes only at the
+    centre pan column, where forward is the one right action and beside which it is wrong, while the best action
+    does not depend on the tilt at all: its cells are narrow in pan and wide in tilt, ``sigma = (0.4, 4.0)``.
+    With ``1.6`` on both axes the greedy policy went forward beside the centre column, away from it, and
+    64x48 stayed unsolved; its paths, all down that column, are up to ``nx / 2 + ny`` moves (79 on 64x48), and
+    ``gamma = 0.98`` learned them in fewer steps than 0.95. The shipped ``zoo_configs/foster_ac.yml``
+    (population; camera ``sigma = 1.6``, ``gamma = 0.95``; navigation ``sigma = (0.4, 4.0)``, ``gamma =
+    0.98``) is meant to run unchanged on any grid; ``scripts/scaling_check.py`` measures its steps-to-solve
+    from 3x3 to 64x48.
 
     The weights and ``beta`` live in a :class:`~sb3_mac.foster_ac.policies.PlaceCellPolicy`
     as torch tensors (so save/load work as in SB3); the per-step update runs on numpy views
