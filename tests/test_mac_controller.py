@@ -22,10 +22,12 @@ def test_run_reaches_the_landmark_on_two_grid_sizes(bearing, navigation_grid):
     assert record.status == "reached"
     assert record.final_distance_cm < 150 - 30
     mapping = controller(navigation_grid=navigation_grid).mappings(robot.profile)[1]
-    # the landmark's direction (the head's angles corrected by its pixel offset) ended in the goal node
+    # the landmark's direction ended in the goal node, to within the camera's goal band (1.5 steps), inside
+    # which the controller reads the head's own angles
     pan, tilt = mapping.landmark_angles(*record.trajectory.pan_tilt[-1], *record.trajectory.pixels[-1])
-    assert tilt <= mapping.goal_tilt_boundary_deg
-    assert abs(pan) <= 180 / navigation_grid[0] / 2 + 1e-9  # ended in the centre column
+    camera = robot.profile.camera
+    assert tilt <= mapping.goal_tilt_boundary_deg + 1.5 * camera.tilt_step_deg
+    assert abs(pan) <= 180 / navigation_grid[0] / 2 + 1.5 * camera.pan_step_deg  # ended in the centre column
     assert record.search_ticks > 0 if abs(bearing) == 90 else record.search_ticks == 0
     assert len(record.trajectory) == record.ticks + 1
     assert not math.isnan(record.floor_cm)

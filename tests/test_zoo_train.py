@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import yaml
 
-import mac_envs  # noqa: F401  (CameraGrid-v0 for the in-process checks)
+import mac_envs
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = ROOT / "zoo_configs"

@@ -9,10 +9,12 @@ One tick of :meth:`MACController.run`:
 1. recognition finds the landmark's centre pixel; if it is not in view, the search unit
    looks for it (and the run ends ``"not_found"``/``"lost"`` if the search fails);
 2. the camera mapping turns the pixel into the camera unit's node, the navigation mapping
-   turns the landmark's direction into the navigation unit's node: the head's pan/tilt
-   corrected by the landmark's pixel offset, i.e. the angles at which the camera would have
-   the landmark centred, the orientation Table 2's simulator records (a camera slewing a
-   step per tick lags a turning base; uncorrected, a unit keeps turning past the landmark);
+   turns the landmark's direction into the navigation unit's node: the orientation at which
+   the camera has the landmark centred, the one Table 2's simulator records. That is the
+   head's pan/tilt while the camera keeps up, and, on an axis where the landmark is more than
+   the camera's goal band from the image centre, the head's angle corrected by the landmark's
+   pixel offset (a camera slewing a step per tick lags a turning base; uncorrected, a unit
+   keeps turning past the landmark);
 3. the run ends ``"reached"`` when the navigation node is its goal (the landmark straight
    ahead at the lowest tilt), or when the base refuses to drive forward into the landmark
    (its front is at the landmark);
@@ -233,6 +235,28 @@ class MACController:
             return None  # no "stay" action: hold the camera at its goal
         return camera_policy(node)
 
+    @staticmethod
+    def _navigation_node(
+        camera_map: CameraMapping, navigation_map: NavigationMapping, pan: float, tilt: float, detection: Detection
+    ) -> tuple[int, int]:
+        """The navigation unit's node: the orientation at which the camera has the landmark centred (Table 2's).
+
+        That is the head's own angles while the camera keeps up with the landmark. On an axis where the landmark
+        is farther from the image centre than the camera's goal band is wide (1.5 steps' image shift: more than
+        the head takes back in a tick), the head lags (a turning base outruns a head slewing one step per tick),
+        and that axis's angle is corrected by the landmark's pixel offset
+        (:meth:`NavigationMapping.landmark_angles`). Near the centre the head's angles are used as they are: they
+        change only when the camera moves, so the node does not flicker with each tick's pixel noise and
+        parallax at a cell edge.
+        """
+        (width, height), (band_x, band_y) = camera_map.image_size, camera_map.goal_band_px
+        lag_x = abs(detection.x_px + 0.5 - width / 2) > band_x
+        lag_y = abs(detection.y_px + 0.5 - height / 2) > band_y
+        if lag_x or lag_y:
+            landmark_pan, landmark_tilt = navigation_map.landmark_angles(pan, tilt, detection.x_px, detection.y_px)
+            pan, tilt = (landmark_pan if lag_x else pan), (landmark_tilt if lag_y else tilt)
+        return navigation_map.node(pan, tilt)
+
     # --------------------------------------------------------------- the tests
     def align_camera(self, robot, max_steps: int | None = None) -> AlignRecord:
         """The camera test alone (Tables 5-11): centre the landmark with the camera unit; never moves the base.
@@ -318,8 +342,7 @@ class MACController:
             seen = True
             pan, tilt = robot.read_pan_tilt()
             camera_node = camera_map.node(detection.x_px, detection.y_px)
-            # the landmark's direction: the head's angles as if the camera had it centred (Table 2's orientation)
-            navigation_node = navigation_map.landmark_node(pan, tilt, detection.x_px, detection.y_px)
+            navigation_node = self._navigation_node(camera_map, navigation_map, pan, tilt, detection)
             if navigation_node == navigation_map.goal:
                 record.status = "reached"
                 break
