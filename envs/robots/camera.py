@@ -31,12 +31,6 @@ _CLIP_M = 1e-3
 _BOX_EDGES = np.array([(i, i | bit) for bit in (4, 2, 1) for i in range(8) if not i & bit])
 #: Backgrounds kept per camera orientation (pitch, roll): they do not depend on yaw.
 _BACKGROUND_CACHE = 64
-#: Ray-cast solids kept per camera, for solids whose image depends only on their pose in the camera frame
-#: (``view_invariant``: the robot's own body, seen from its pan-tilt head): keyed by that pose.
-_SOLID_CACHE = 64
-#: The camera-frame corners are rounded to this (metres) in the cache key: poses equal up to float rounding
-#: (the same head angles at another robot pose) share an entry.
-_SOLID_KEY_DECIMALS = 9
 
 
 def camera_rotation(yaw_deg: float, pitch_deg: float, roll_deg: float = 0.0) -> np.ndarray:
@@ -102,7 +96,6 @@ class PinholeCamera:
         self._ray_z = -(np.arange(self.height) + 0.5 - self.cy) / self.fy
         self._rng = rng if rng is not None else np.random.default_rng()
         self._backgrounds: dict[tuple, np.ndarray] = {}
-        self._solid_hits: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         self._plain: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
         # Colours are kept inside [margin, 255 - margin], so that adding the noise in uint8
         # (modular arithmetic) never wraps: one pass per frame, no clipping.
@@ -202,29 +195,6 @@ class PinholeCamera:
             self._backgrounds[key] = image
         return image
 
-    def _intersect(
-        self, solid: Solid, position: np.ndarray, rot: np.ndarray, window: tuple[int, int, int, int], box: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """``solid.intersect`` over the window's rays; for a ``view_invariant`` solid, reused from an earlier frame
-        in which it had the same pose relative to the camera (its bounding-box corners ``box`` in the camera frame)."""
-        key = None
-        if getattr(solid, "view_invariant", False):
-            key = (type(solid).__name__, window, np.round(box, _SOLID_KEY_DECIMALS).tobytes())
-            hit = self._solid_hits.get(key)
-            if hit is not None:
-                return hit
-        r0, r1, c0, c1 = window
-        ry, rz = self._ray_y[c0:c1], self._ray_z[r0:r1]
-        dirs = rot[:, 0] + rz[:, None, None] * rot[:, 2] + ry[None, :, None] * rot[:, 1]
-        t, shade = solid.intersect(position, dirs)
-        if key is not None:
-            if len(self._solid_hits) >= _SOLID_CACHE:
-                self._solid_hits.pop(next(iter(self._solid_hits)))
-            for array in (t, shade):
-                array.setflags(write=False)  # shared with later frames
-            self._solid_hits[key] = (t, shade)
-        return t, shade
-
     def render(
         self,
         position: np.ndarray,
@@ -248,13 +218,14 @@ class PinholeCamera:
         image = self._background(rot, floor_rgb, wall_rgb).copy()
         depth = None
         corners = np.stack([solid.corners for solid, _ in solids]) if solids else np.zeros((0, 8, 3))
-        corners_cam = (corners - position) @ rot
-        windows = self._pixel_windows(corners_cam)
-        for (solid, rgb), window, box in zip(solids, windows, corners_cam):
+        windows = self._pixel_windows((corners - position) @ rot)
+        for (solid, rgb), window in zip(solids, windows):
             if window is None:
                 continue
             r0, r1, c0, c1 = window
-            t, shade = self._intersect(solid, position, rot, window, box)
+            ry, rz = self._ray_y[c0:c1], self._ray_z[r0:r1]
+            dirs = rot[:, 0] + rz[:, None, None] * rot[:, 2] + ry[None, :, None] * rot[:, 1]
+            t, shade = solid.intersect(position, dirs)
             if depth is None:
                 depth = np.full((h, w), np.inf)
             window_depth = depth[r0:r1, c0:c1]

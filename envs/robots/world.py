@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import ClassVar
 
 import numpy as np
 
@@ -160,10 +159,6 @@ class Box:
         c, s = math.cos(math.radians(self.yaw_deg)), math.sin(math.radians(self.yaw_deg))
         rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         return local @ rot.T + np.array([self.x, self.y, 0.0])
-
-    #: Its shading depends on the face alone (not on the light's direction in the world), so its image depends
-    #: only on its pose relative to the camera: a camera may reuse it (:meth:`PinholeCamera.render`).
-    view_invariant: ClassVar[bool] = True
 
     def intersect(self, origin: np.ndarray, dirs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """As :meth:`Sphere.intersect` (slab method in the box's frame); flat faces, top lit, sides darker."""
