@@ -1,16 +1,19 @@
 """The paper's robot tests (Tables 5-14) on the simulated robots, with units trained only on the grid envs.
 
-    python scripts/robot_tests.py            # the default set (<= 10 min on 2 cores)
-    python scripts/robot_tests.py --quick    # a smoke run (<= 30 s)
+    python scripts/robot_tests.py                                        # the default set
+    python scripts/robot_tests.py --quick                                # a smoke run (seconds)
+    python scripts/robot_tests.py --other-algos ppo dqn --greedy-seeds 1 # docs/robot_tests.md as published
 
 (a) Camera test (Tables 5-11): the landmark at -120 ... 120 deg, five noise seeds each; the camera
     starts with the landmark in view where the pan range allows it (``align_camera`` never moves
     the base); the budget is the paper's 60 s at the profile's slew rate. Success, "Dist" (all
     trials) and "S. error" (successful trials), and the pixel floor per camera size.
-(b) Full MAC test (Tables 12-14): start orientations -90 ... 90 deg, five seeds; the final
-    distance (cm) from the robot's front to the landmark, absolute and over the geometric floor.
+(b) Full MAC test (Tables 12-14): start orientations -90 ... 90 deg, five seeds, the navigation
+    unit's moves drawn from its policy (Eq. 6); the final distance (cm) from the robot's front to
+    the landmark, absolute and over the geometric floor.
 
-The units are trained once on CameraGrid-v0 / NavigationGrid-v0 with our zoo configs and cached
+The units are trained once on CameraGrid-v0 / NavigationGrid-v0 (FosterAC with the paper's
+settings, PPO and DQN with our zoo configs; ``sb3_mac.mac.training.mac_unit_training``) and cached
 under ``--results`` (so a second run, or an interrupted one, reuses them); the same files, shown
 by hash, drive every robot. Trial results are cached there too (``trials.jsonl``), so an
 interrupted run resumes. Writes docs/robot_tests.md and its pictures.
