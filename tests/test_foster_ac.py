@@ -1151,3 +1151,20 @@ def test_beta_has_one_owner_the_policy(tmp_path):
     assert FosterAC.load(tmp_path / "m.zip").beta == 0.5
     with pytest.raises(ValueError, match="beta must be a finite number, got inf"):
         model.beta = float("inf")
+
+
+def test_set_env_takes_another_number_of_envs(tmp_path):
+    """A unit trained on 8 envs fine-tunes on one env (the robot envs are single) with set_env, saved or not;
+    SB3's own set_env would refuse 1 != 8. The weights it learned are where the fine-tuning starts."""
+    from mac_envs import make_grid_vec_env
+
+    model = FosterAC("PlaceCellPolicy", make_grid_vec_env("CameraGrid-v0", n_envs=8, seed=0), seed=0)
+    model.learn(2000)
+    model.save(tmp_path / "unit")
+    for unit in (model, FosterAC.load(tmp_path / "unit", device="cpu")):
+        before = unit.policy.actor_weights.clone()
+        unit.set_env(DummyVecEnv([lambda: gym.make("CameraGrid-v0")]))
+        assert unit.n_envs == 1
+        unit.learn(300, reset_num_timesteps=False)
+        assert not th.equal(before, unit.policy.actor_weights)
+        assert unit.num_timesteps >= 2300

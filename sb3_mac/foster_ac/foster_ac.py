@@ -307,11 +307,16 @@ class FosterAC(BaseAlgorithm):
     def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
         """As SB3's ``set_env``, and the env must have the ``grid`` the model was built for (if it has one).
 
+        Unlike SB3's on-policy algorithms, FosterAC keeps nothing per env between ``learn()`` calls (no rollout
+        buffer; the learn-time state starts afresh with each ``learn()``), so the new env may have any number of
+        envs: a unit trained on 8 grid envs fine-tunes on one robot env with ``model.set_env(robot_env)``.
+
         :param env: the environment for learning a policy.
         :param force_reset: force a ``reset()`` before training.
         """
         env = self._wrap_env(env, self.verbose)
         self._check_env_grid(env)
+        self.n_envs = env.num_envs  # SB3's set_env insists on the old number; nothing here depends on it
         super().set_env(env, force_reset=force_reset)
 
     def _excluded_save_params(self) -> list[str]:
