@@ -69,6 +69,9 @@ OTHER_NAVIGATION_GRID = (21, 21)
 #: The navigation unit's action selection in the full MAC test: greedy, and drawn from the unit's own policy
 #: (FosterAC: the paper's Eq. 6 roulette wheel), see MACController(navigation_deterministic=...).
 SELECTIONS = ("greedy", "sampled")
+#: Seeds per orientation of the coupling and hand-coded-baseline comparison (c), against the concurrent runs of
+#: (b) with the same seeds.
+COMPARISON_SEEDS = 2
 #: The runs the pictures show.
 PICTURE_SELECTION = "sampled"
 #: The quick set's FosterAC units (the default set's settings, small budgets); the default set trains with
@@ -409,8 +412,11 @@ def main(argv=None) -> int:
                         robot, camera_grid, navigation_grid, n_seeds=n_seeds, keep=keep, selection=selection
                     )
         # threshold coupling and the hand-coded baseline, beside concurrent coupling (the MAC test's own runs)
-        for controller, coupling in (("mac", "threshold"), ("baseline", "concurrent")):
-            tasks += mac_trials(robot, mac_cameras[-1], compare_grid, controller=controller, coupling=coupling)
+        compare_seeds = min(mac_seeds, COMPARISON_SEEDS)
+        tasks += mac_trials(
+            robot, mac_cameras[-1], compare_grid, n_seeds=compare_seeds, coupling="threshold", selection="sampled"
+        )
+        tasks += mac_trials(robot, mac_cameras[-1], compare_grid, n_seeds=compare_seeds, controller="baseline")
         if robot in FINE_TUNE_ROBOTS[: 1 if args.quick else None] and fine_tune_steps > 0:
             tasks.append(
                 dict(
@@ -868,7 +874,8 @@ def comparison_section(rows, robots, summary, camera_grid) -> list[str]:
         "",
         "## (c) Coupling and the hand-coded baseline",
         "",
-        f"The same starts as (b), navigation unit {size_name(grid)}: the MAC with concurrent coupling (both units "
+        f"Starts of (b) with seeds below {COMPARISON_SEEDS}, navigation unit {size_name(grid)}, sampled moves: the MAC "
+        "with concurrent coupling (both units "
         "every tick, the paper's choice), with threshold coupling (the navigation unit acts only while the landmark "
         "is within one camera node of the goal node), and the hand-coded, robot-specific controller "
         "(`sb3_mac.mac.baseline`: a proportional pan/tilt tracker slewing as far as the head can per tick, and a "
@@ -889,7 +896,8 @@ def comparison_section(rows, robots, summary, camera_grid) -> list[str]:
                 lambda r: (
                     r.get("controller", "mac") == "mac"
                     and r.get("coupling", "concurrent") == "concurrent"
-                    and r.get("selection", "greedy") == "greedy"
+                    and r.get("selection", "greedy") == "sampled"
+                    and r["seed"] < COMPARISON_SEEDS
                 ),
             ),
             ("MAC, threshold", lambda r: r.get("controller", "mac") == "mac" and r.get("coupling") == "threshold"),

@@ -102,4 +102,6 @@ class PlaceCellPolicy(BasePolicy):
         logits = self.action_logits(observation)  # the place cells refuse non-finite or out-of-box observations
         if deterministic:
             return logits.argmax(dim=1)
-        return th.distributions.Categorical(logits=logits).sample()
+        # Eq. 6 (softmax over beta * a_j) and a draw from it; the logits are finite (checked above), so the
+        # distribution's own argument validation is skipped: it costs more than the draw, once per MAC tick
+        return th.distributions.Categorical(logits=logits, validate_args=False).sample()
