@@ -58,7 +58,7 @@ PAPER_MAC = {
 }
 PAPER_SECONDS = 60.0
 #: Part of every cached trial's key: a trial run by older controller code is run again.
-TRIALS_VERSION = "v4-landmark-direction"
+TRIALS_VERSION = "v5-contact"
 #: Fine-tuning (RobotNavigation-v0) and the coupling/baseline comparison: these robots, this navigation grid.
 FINE_TUNE_ROBOTS = ("aibo", "peoplebot")
 FINE_TUNE_GRID = (9, 7)

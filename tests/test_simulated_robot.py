@@ -194,17 +194,20 @@ def test_pan_tilt_limits_refuse(name):
 
 
 @pytest.mark.parametrize("name", SHIPPED)
-def test_collision_refuses_a_forward_move(name):
+def test_collision_blocks_a_forward_move_at_contact(name):
+    """A forward move into the landmark is blocked (False) and the body stops where it touches, not a step short:
+    then nothing more moves it forward."""
     robot = SimulatedRobot(name, landmark_bearing_deg=0.0, landmark_distance_m=0.6, seed=0)
     steps = 0
     while robot.command_base(FORWARD):
         steps += 1
         assert steps < 100
+    assert 0.0 <= robot.distance_cm() < 1e-3  # at contact, within the bisection's tolerance
     pose = robot.pose
     assert robot.command_base(FORWARD) is False
-    assert robot.pose == pose
-    assert 0.0 <= robot.distance_cm() < 100 * robot.profile.base.step_m * 1.5
+    assert np.allclose(robot.pose, pose, atol=1e-6)
     assert robot.command_base(BACKWARD)
+    assert robot.distance_cm() > 0.5 * 100 * robot.profile.base.step_m
 
 
 def test_bad_actions_and_placements():

@@ -26,6 +26,8 @@ from mac_envs.robots.world import Box, World
 TILT_UP, TILT_DOWN, PAN_LEFT, PAN_RIGHT = 0, 1, 2, 3
 FORWARD, BACKWARD, ROTATE_LEFT, ROTATE_RIGHT = 0, 1, 2, 3
 
+#: Bisection steps of a blocked translation's contact point: the body stops within 2^-20 of the step of touching.
+CONTACT_BISECTIONS = 20
 #: Default distance from the robot's pose (body centre) to the landmark's centre, metres.
 DEFAULT_LANDMARK_DISTANCE_M = 1.5
 _EPS = 1e-9
@@ -152,8 +154,8 @@ class SimulatedRobot:
         One base action: 0 forward, 1 backward (by ``base.step_m``), 2 rotate left, 3 rotate right
         (by ``base.rotate_step_deg``), with the profile's motion noise.
 
-        :return: ``False`` if refused because the moved body would overlap the landmark or a distractor
-            (the robot stays where it is).
+        :return: ``False`` if the move was blocked because the moved body would overlap the landmark or a
+            distractor: a translation then stops where the body touches it (a rotation does not move at all).
         """
         action = _check_action(action, "base")
         base, noise = self.profile.base, self.profile.noise
@@ -174,9 +176,27 @@ class SimulatedRobot:
             heading += sign * base.rotate_step_deg * (1.0 + noise.rotation_frac * scale)
         heading = (heading + 180.0) % 360.0 - 180.0
         if self._collides(x, y, heading):
+            if action in (FORWARD, BACKWARD):
+                self._move_to_contact(x, y, heading)
             return False
         self._x, self._y, self._heading = float(x), float(y), float(heading)
         return True
+
+    def _move_to_contact(self, x: float, y: float, heading: float) -> None:
+        """Move the body along a blocked translation up to where it touches: the largest free fraction of the
+        way to ``(x, y, heading)``, by bisection (to 1e-6 of the step), as a driven base stops at its bumper."""
+        x0, y0, h0 = self._x, self._y, self._heading
+        turn = (heading - h0 + 180.0) % 360.0 - 180.0
+        free, blocked = 0.0, 1.0
+        for _ in range(CONTACT_BISECTIONS):
+            middle = (free + blocked) / 2
+            if self._collides(x0 + middle * (x - x0), y0 + middle * (y - y0), h0 + middle * turn):
+                blocked = middle
+            else:
+                free = middle
+        if free > 0.0:
+            self._x, self._y = float(x0 + free * (x - x0)), float(y0 + free * (y - y0))
+            self._heading = float((h0 + free * turn + 180.0) % 360.0 - 180.0)
 
     # --- evaluation members (ground truth) ------------------------------------------------------
 
