@@ -52,6 +52,10 @@ CHECKS_PER_RUN = 4
 BASELINE_GRIDS = {"CameraGrid-v0": (20, 20), "NavigationGrid-v0": (21, 21)}
 #: Baselines are trained up to their config's budget, stopped once solved and confirmed at the next check.
 BASELINE_EVAL_FREQ = 10_000
+#: Full-MAC-test trials per start orientation (the paper's cells are means of 5 orientations x 5 trials). Two
+#: keep all 36 camera x navigation pairs on three robots (1,080 runs) inside the 30-minute budget on 2 cores;
+#: ``scripts/robot_tests.py`` runs five for its 12 pairs per robot.
+MAC_SEEDS = 2
 #: Random draws of the paper's test-start protocol per network.
 PROTOCOL_DRAWS = 2_000
 
@@ -85,7 +89,7 @@ class Plan:
     camera_angles: tuple[int, ...] = paper.CAMERA_TEST_ANGLES
     camera_seeds: int = 5
     orientations: tuple[int, ...] = paper.MAC_TEST_ORIENTATIONS
-    mac_seeds: int = 5
+    mac_seeds: int = MAC_SEEDS
     max_steps: int = 1500
     draws: int = PROTOCOL_DRAWS
 
@@ -99,7 +103,7 @@ class Plan:
                 raise ValueError(f"Plan: no budget for every size of {env_id} in {sizes}; budgets: {self.budgets}")
 
 
-def full_plan(mac_seeds: int = 5, camera_seeds: int = 5, max_steps: int = 1500) -> Plan:
+def full_plan(mac_seeds: int = MAC_SEEDS, camera_seeds: int = 5, max_steps: int = 1500) -> Plan:
     """The paper's grid: six sizes per unit, three gammas, five seeds; every robot; PPO and DQN baselines."""
     return Plan(
         sizes={"CameraGrid-v0": paper.CAMERA_SIZES, "NavigationGrid-v0": paper.NAVIGATION_SIZES},
