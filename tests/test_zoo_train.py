@@ -470,18 +470,23 @@ def test_shipped_configs_cover_both_envs():
             assert all(entry["n_envs"] == 1 for entry in config.values())
 
 
-def test_shipped_config_on_64x48_does_not_diverge(tmp_path, monkeypatch):
-    """``python -m sb3_mac.train --algo foster_ac --env CameraGrid-v0 --env-kwargs "grid:(64,48)"`` stopped with a
-    non-finite TD error after about 1,000-4,000 steps with the earlier config; the shipped config trains on."""
-    env_id = "CameraGrid-v0"
+def _train_shipped(tmp_path, monkeypatch, env_id, grid, steps):
+    """``python -m sb3_mac.train --algo foster_ac --env <env_id> --env-kwargs "grid:(nx,ny)" -n <steps>`` (seed 0,
+    the shipped zoo config) in ``tmp_path``; the saved model."""
     from sb3_mac.foster_ac import FosterAC
     from sb3_mac.zoo.train import main
 
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(sys, "argv", ["train.py"])
-    main(["--algo", "foster_ac", "--env", env_id, "--env-kwargs", "grid:(64,48)", "-n", "1500", "--seed", "0",
-          "--eval-freq", "-1", "-f", "logs", "--verbose", "0"])  # fmt: skip
-    model = FosterAC.load(tmp_path / f"logs/foster_ac/{env_id}_1/{env_id}.zip")
+    main(["--algo", "foster_ac", "--env", env_id, "--env-kwargs", f"grid:({grid[0]},{grid[1]})", "-n", str(steps),
+          "--seed", "0", "--eval-freq", "-1", "-f", "logs", "--verbose", "0"])  # fmt: skip
+    return FosterAC.load(tmp_path / f"logs/foster_ac/{env_id}_1/{env_id}.zip")
+
+
+def test_shipped_config_on_64x48_does_not_diverge(tmp_path, monkeypatch):
+    """``python -m sb3_mac.train --algo foster_ac --env CameraGrid-v0 --env-kwargs "grid:(64,48)"`` stopped with a
+    non-finite TD error after about 1,000-4,000 steps with the earlier config; the shipped config trains on."""
+    model = _train_shipped(tmp_path, monkeypatch, "CameraGrid-v0", (64, 48), 1500)
     assert model.num_timesteps == 1500 and model.policy.grid == (64, 48)
     w, z = model.policy.numpy_weights()
     assert np.all(np.isfinite(w)) and np.all(np.isfinite(z))
@@ -495,16 +500,9 @@ def test_shipped_navigation_config_resolves_the_centre_column(tmp_path, monkeypa
     columns beside the centre too, moving away from it: 21x21 was unsolved after 10,000 steps (error about 78,
     about 5% of the starts reaching the goal; 64x48 was unsolved after 75,000). The shipped cells, narrow in pan
     and wide in tilt, with gamma 0.98, solve 21x21 within those 10,000 steps."""
-    env_id = "NavigationGrid-v0"
     from sb3_mac.evaluation import evaluate_exhaustive
-    from sb3_mac.foster_ac import FosterAC
-    from sb3_mac.zoo.train import main
 
-    monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(sys, "argv", ["train.py"])
-    main(["--algo", "foster_ac", "--env", env_id, "--env-kwargs", "grid:(21,21)", "-n", "10000", "--seed", "0",
-          "--eval-freq", "-1", "-f", "logs", "--verbose", "0"])  # fmt: skip
-    model = FosterAC.load(tmp_path / f"logs/foster_ac/{env_id}_1/{env_id}.zip")
+    model = _train_shipped(tmp_path, monkeypatch, "NavigationGrid-v0", (21, 21), 10_000)
     env = mac_envs.NavigationGridEnv(grid=(21, 21))
     nx, ny = env.grid
     centre = nx // 2
