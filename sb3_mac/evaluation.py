@@ -174,6 +174,25 @@ def evaluate_exhaustive(
     return greedy_from_every_start(model, env, env_kwargs, max_episode_steps, deterministic).summary()
 
 
+def drawn_move_error(
+    model: Predictor, env: gym.Env | str, env_kwargs: dict[str, Any] | None = None, seed: int = 0
+) -> float:
+    """The exhaustive error with the model's own drawn moves (:func:`evaluate_exhaustive` with
+    ``deterministic=False``; see the module), repeatable: torch's and numpy's global generators (what FosterAC,
+    PPO and DQN's epsilon draw from) are seeded with ``seed`` first.
+
+    :param model: anything with SB3's ``predict``.
+    :param env: a ``mac_envs`` grid env, or its id.
+    :param env_kwargs: keyword arguments for ``gym.make`` when ``env`` is an id.
+    :param seed: the draws' seed.
+    """
+    import torch as th
+
+    th.manual_seed(seed)
+    np.random.seed(seed)  # noqa: NPY002 (SB3's DQN draws its epsilon from the legacy global generator)
+    return evaluate_exhaustive(model, env, env_kwargs, deterministic=False).error
+
+
 def _steps_by_tables(env: Any) -> bool:
     """Whether ``env`` (unwrapped) is a grid simulator whose step is the rule tables' :func:`transition`."""
     from mac_envs.grid_env import GridLandmarkEnv  # not at import time: sb3_mac does not import the envs

@@ -34,6 +34,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # the package is installed editable; this keeps the script runnable as a file
 
 import sb3_mac  # noqa: E402
+from sb3_mac.evaluation import drawn_move_error  # noqa: E402
 from sb3_mac.experiments import paper, run_all  # noqa: E402
 from sb3_mac.experiments import reproduction as rep  # noqa: E402
 from sb3_mac.experiments.runner import add_runner_arguments, atomic_write, display_path  # noqa: E402
@@ -114,7 +115,7 @@ def main(argv=None) -> int:
 
     def drawn_error(net):  # asked for the networks tied at the top of their size
         if net not in drawn:
-            drawn[net] = rep.drawn_error(load(net), net.env_id, net.grid)
+            drawn[net] = drawn_move_error(load(net), net.env_id, {"grid": net.grid})
         return drawn[net]
 
     best = rep.select_best(results, drawn_error)

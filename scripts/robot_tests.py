@@ -33,7 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sb3_mac.mac.training import NAVIGATION_GAMMA
+from sb3_mac.evaluation import drawn_move_error
+from sb3_mac.mac.training import ENV_IDS, NAVIGATION_GAMMA
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -184,7 +185,7 @@ def fine_tune(task: dict) -> dict:
     trained from scratch on the robot env for the same steps (seeded)."""
     from sb3_mac.experiments.runner import RunSpec
     from sb3_mac.mac.robot_envs import RobotNavigationEnv, robot_error
-    from sb3_mac.mac.training import ENV_IDS, algorithm
+    from sb3_mac.mac.training import algorithm
 
     cls = algorithm(task["navigation_algo"])
     grid, steps, seed = tuple(task["navigation_grid"]), int(task["steps"]), int(task["seed"])
@@ -371,7 +372,7 @@ def main(argv=None) -> int:
         ),
     ):
         backward = backward_share(path, algo, grid) if role == "navigation" else None
-        drawn = drawn_error(path, algo, role, grid)
+        drawn = drawn_move_error(_model(path, algo, grid), ENV_IDS[role], {"grid": tuple(grid)})
         if algo == "foster_ac":
             units[role, grid] = (path, digest)
             grid_errors[role, grid] = (error, backward, drawn)
@@ -504,19 +505,6 @@ def backward_share(path: str, algo: str, grid) -> float:
     model = _model(path, algo, grid)
     nodes = [(p, t) for p in range(grid[0]) for t in range(grid[1]) if p != grid[0] // 2]
     return sum(act(model, grid_observation(node, grid)) == BACKWARD for node in nodes) / len(nodes)
-
-
-def drawn_error(path: str, algo: str, role: str, grid, seed: int = 0) -> float:
-    """The unit's exhaustive error with its own drawn moves (``predict(deterministic=False)``; FosterAC: Eq. 6),
-    seeded: what the MAC's sampled moves make of the unit, where the greedy error cannot tell a sharp policy
-    from a nearly flat one."""
-    from sb3_mac.evaluation import evaluate_exhaustive
-    from sb3_mac.mac.training import ENV_IDS
-
-    _seed_draws(seed)
-    return evaluate_exhaustive(
-        _model(path, algo, grid), ENV_IDS[role], {"grid": tuple(grid)}, deterministic=False
-    ).error
 
 
 def train_job(job) -> tuple[str, str, float]:

@@ -11,7 +11,7 @@ from stable_baselines3 import PPO
 
 import mac_envs  # noqa: F401  (registers the envs)
 from mac_envs import CameraGridEnv, NavigationGridEnv
-from sb3_mac.evaluation import ExhaustiveResult, evaluate_exhaustive, manhattan
+from sb3_mac.evaluation import ExhaustiveResult, drawn_move_error, evaluate_exhaustive, manhattan
 
 # CameraGrid: 0 tilt up (y+1), 1 tilt down (y-1), 2 pan left (x+1), 3 pan right (x-1).
 # NavigationGrid: 0 forward, 1 backward, 2 rotate left (p+1), 3 rotate right (p-1);
@@ -232,9 +232,7 @@ def test_drawn_error_of_fosterac_is_seeded_and_above_its_greedy_error():
     model = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), seed=0)
     model.learn(3000)
     greedy = evaluate_exhaustive(model, "CameraGrid-v0", {"grid": (5, 5)})
-    errors = []
-    for _ in range(2):
-        th.manual_seed(7)
-        errors.append(evaluate_exhaustive(model, "CameraGrid-v0", {"grid": (5, 5)}, deterministic=False).error)
-    assert errors[0] == errors[1]
+    errors = [drawn_move_error(model, "CameraGrid-v0", {"grid": (5, 5)}, seed=7) for _ in range(2)]
+    th.manual_seed(7)
+    assert errors[0] == errors[1] == evaluate_exhaustive(model, CameraGridEnv(grid=(5, 5)), deterministic=False).error
     assert errors[0] > greedy.error

@@ -93,10 +93,10 @@ def test_landmark_angles_invert_the_simulated_camera(robot, pan, tilt):
         u, v = pinhole.project(rotation.T @ direction)  # world -> camera frame -> continuous pixel
         got = mapping.landmark_angles(pan, tilt, u - 0.5, v - 0.5)  # detections are in pixel-index units
         assert got == pytest.approx((true_pan, true_tilt), abs=1e-9)
-    assert mapping.landmark_node(pan, tilt, float("nan"), float("nan")) == mapping.node(pan, tilt)
+    assert mapping.landmark_angles(pan, tilt, float("nan"), float("nan")) == (pan, tilt)
 
 
-def test_landmark_node_sees_past_a_lagging_camera():
+def test_landmark_angles_see_past_a_lagging_camera():
     """A landmark at the image's right edge with the head still at pan 0 is to the right (pan < 0) of the
     goal column, though the head's own angles alone would say straight ahead."""
     from mac_envs.robots import load_profile
@@ -105,7 +105,7 @@ def test_landmark_node_sees_past_a_lagging_camera():
     mapping = NavigationMapping.from_profile(profile, (9, 7))
     width, height = profile.camera.image_size
     assert mapping.node(0.0, -60.0)[0] == mapping.goal[0]
-    assert mapping.landmark_node(0.0, -60.0, width - 1.0, height / 2 - 0.5)[0] > mapping.goal[0]
+    assert mapping.node(*mapping.landmark_angles(0.0, -60.0, width - 1.0, height / 2 - 0.5))[0] > mapping.goal[0]
 
 
 def test_mappings_reject_bad_input():

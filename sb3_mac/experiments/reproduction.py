@@ -196,7 +196,8 @@ def select_best(
 ) -> dict[tuple[str, tuple[int, int]], Network]:
     """The best network of each env and size, as the paper's tables report: the lowest final exhaustive error,
     then the highest success rate. Networks tied on both (often all at error 0) are told apart by
-    ``drawn_error`` when given: the lowest error with the network's own drawn moves (:func:`drawn_errors`),
+    ``drawn_error`` when given: the lowest error with the network's own drawn moves
+    (:func:`sb3_mac.evaluation.drawn_move_error`),
     what the robot tests drive. Remaining ties go to the lowest gamma, then the lowest seed (so the choice
     does not depend on the order runs finished in).
 
@@ -215,22 +216,6 @@ def select_best(
             tied = [n for n in tied if scores[n] == min(scores.values())]
         best[key] = tied[0]
     return best
-
-
-#: The seed of the drawn-move evaluation (:func:`drawn_errors`).
-DRAWN_SEED = 0
-
-
-def drawn_error(model: Any, env_id: str, grid: tuple[int, int], seed: int = DRAWN_SEED) -> float:
-    """A network's exhaustive error with its own drawn moves (Eq. 6; :func:`sb3_mac.evaluation.evaluate_exhaustive`
-    with ``deterministic=False``), torch seeded with ``seed``, so it repeats."""
-    import torch as th
-
-    import mac_envs  # noqa: F401  (registers the grid envs)
-    from sb3_mac.evaluation import evaluate_exhaustive
-
-    th.manual_seed(seed)
-    return evaluate_exhaustive(model, env_id, {"grid": tuple(grid)}, deterministic=False).error
 
 
 # ------------------------------------------------------------------------------------------ protocols

@@ -6,9 +6,9 @@
   (NavigationGrid-v0's ``(p, t)``: ``p = 0`` panned fully left, ``t = 0`` tilted fully up,
   goal ``(nx // 2, ny - 1)``: straight ahead at the lowest tilt). The grid's orientation is
   that of the camera *with the landmark in the centre of its image* (the paper's Table 2
-  simulator); :meth:`NavigationMapping.landmark_node` corrects the head's angles by the
-  landmark's pixel offset (the pinhole back-projection), so the node is right while the camera
-  is still catching up with a turn of the base.
+  simulator); :meth:`NavigationMapping.landmark_angles` corrects the head's angles by the
+  landmark's pixel offset (the pinhole back-projection), for a camera still catching up with a
+  turn of the base (the controller applies it where the head lags).
 
 Both scale to any grid size, so a unit trained on one grid drives any robot, and both give
 the observation the grid envs give for that node (``node / (n - 1)``), so a unit sees
@@ -193,10 +193,6 @@ class NavigationMapping:
         forward, up = math.cos(tilt) - up * math.sin(tilt), math.sin(tilt) + up * math.cos(tilt)  # tilt the ray
         x, y = forward * math.cos(pan) - left * math.sin(pan), forward * math.sin(pan) + left * math.cos(pan)
         return math.degrees(math.atan2(y, x)), math.degrees(math.atan2(up, math.hypot(x, y)))
-
-    def landmark_node(self, pan_deg: float, tilt_deg: float, x_px: float, y_px: float) -> Node:
-        """The node of the landmark's direction: :meth:`node` of :meth:`landmark_angles`."""
-        return self.node(*self.landmark_angles(pan_deg, tilt_deg, x_px, y_px))
 
     @property
     def goal(self) -> Node:
