@@ -59,7 +59,7 @@ PAPER_MAC = {
 }
 PAPER_SECONDS = 60.0
 #: Part of every cached trial's key: a trial run by older controller code is run again.
-TRIALS_VERSION = "v5-contact"
+TRIALS_VERSION = "v6-hysteresis"
 #: Fine-tuning (RobotNavigation-v0) and the coupling/baseline comparison: these robots, this navigation grid.
 FINE_TUNE_ROBOTS = ("aibo", "peoplebot")
 FINE_TUNE_GRID = (9, 7)

@@ -176,3 +176,44 @@ def test_navigation_sees_the_landmarks_direction_not_the_heads_angles():
     turns = [a for a in record.trajectory.base_actions if a is not None]
     assert turns[:3] == [2, 2, 2]  # rotate left, towards the landmark
     assert record.trajectory.pan_tilt[-1] == (0.0, -20.0)  # the head never moved
+
+
+class RecordingUnit(OracleUnit):
+    """A navigation unit that records the nodes it is asked at and always drives forward."""
+
+    def __init__(self, grid):
+        super().__init__("navigation", grid)
+        self.nodes = []
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=False):
+        nx, ny = self.mac_grid
+        self.nodes.append((round(float(observation[0]) * (nx - 1)), round(float(observation[1]) * (ny - 1))))
+        return np.array(0), None
+
+
+@pytest.mark.parametrize("hysteresis", [0.0, 0.3])
+def test_navigation_node_has_hysteresis_but_the_goal_does_not(monkeypatch, hysteresis):
+    """The landmark's direction hovers at the centre column's edge, then drops just into the goal row: with
+    hysteresis the unit's node stays put instead of flipping every tick, and the run is "reached" as soon as
+    the direction is in the goal node (no margin there: the robot's floor is the goal node's edge)."""
+    unit = RecordingUnit((11, 11))
+    ctl = MACController(  # drawn moves: the unit is asked every tick (greedy ones are asked once per node)
+        OracleUnit("camera", (9, 7)), unit, navigation_hysteresis=hysteresis, navigation_deterministic=False
+    )
+    mapping = ctl.mappings(FakeRobot().profile)[1]
+    pan_cell, tilt_cell = mapping.cell_deg
+    edge, goal_edge = -0.5 * pan_cell, mapping.goal_tilt_boundary_deg
+    directions = [(edge + d * pan_cell, -30.0) for d in (0.1, -0.1, 0.1, -0.1, 0.1, -0.1)]
+    directions.append((0.0, goal_edge - 0.05 * tilt_cell))  # 0.05 rows into the goal row
+    ticks = iter(directions)
+    monkeypatch.setattr(MACController, "_landmark_direction", staticmethod(lambda *args: next(ticks)))
+    record = ctl.run(FakeRobot(landmark_bearing_deg=0.0, landmark_distance_m=1.5), max_steps=50)
+    columns = [node[0] for node in unit.nodes]
+    assert columns == ([5] * 6 if hysteresis else [5, 6, 5, 6, 5, 6])
+    assert record.status == "reached" and record.ticks == 6
+
+
+def test_navigation_hysteresis_must_be_a_fraction_of_a_node():
+    for bad in (-0.1, 1.0, "0.3", True):
+        with pytest.raises(ValueError, match="navigation_hysteresis"):
+            MACController(OracleUnit("camera", (9, 7)), OracleUnit("navigation", (11, 11)), navigation_hysteresis=bad)

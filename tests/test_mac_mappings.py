@@ -149,3 +149,32 @@ def test_recognition_rejects_bad_input():
         LandmarkRecognizer((0, 300, 0), (10, 255, 255))
     with pytest.raises(ValueError, match="uint8 RGB"):
         LandmarkRecognizer((0, 150, 100), (10, 255, 255)).detect(np.zeros((10, 10), dtype=np.uint8))
+
+
+def test_sticky_node_keeps_a_node_within_the_margin_past_its_edges():
+    """Hysteresis (a Schmitt trigger): the previous node stays while the direction is less than ``margin`` node
+    widths past its edge, on each axis; past that, or with no previous node or margin 0, it is :meth:`node`."""
+    mapping = NavigationMapping((-100.0, 100.0), (-90.0, 30.0), (11, 11))  # 18.18 deg columns, 10.9 deg rows
+    pan_cell, tilt_cell = mapping.cell_deg
+    edge = -0.5 * pan_cell  # the centre column's right edge (pan is positive to the left)
+    previous = mapping.node(0.0, -30.0)
+    assert previous[0] == 5
+    just_past = mapping.node(edge - 0.2 * pan_cell, -30.0)
+    assert just_past[0] == 6  # without hysteresis: the next column
+    assert mapping.sticky_node(edge - 0.2 * pan_cell, -30.0, previous, 0.3) == previous
+    assert mapping.sticky_node(edge - 0.4 * pan_cell, -30.0, previous, 0.3) == (6, previous[1])
+    assert mapping.sticky_node(edge - 0.2 * pan_cell, -30.0, None, 0.3) == just_past
+    assert mapping.sticky_node(edge - 0.2 * pan_cell, -30.0, previous, 0.0) == just_past
+    # the tilt axis on its own: row t spans [t, t + 1) row widths below the top of the range
+    row_edge = 30.0 - (previous[1] + 1) * tilt_cell  # the lower edge of the previous row
+    assert mapping.node(0.0, row_edge - 0.1 * tilt_cell)[1] == previous[1] + 1
+    assert mapping.sticky_node(0.0, row_edge - 0.1 * tilt_cell, previous, 0.3) == previous
+    assert mapping.sticky_node(0.0, row_edge - 0.35 * tilt_cell, previous, 0.3) == (5, previous[1] + 1)
+    # back and forth across the edge: the node flips every time without hysteresis, never with it
+    hovering = [edge + d * pan_cell for d in (0.1, -0.1, 0.15, -0.05, 0.1, -0.2)]
+    plain = [mapping.node(p, -30.0)[0] for p in hovering]
+    node, sticky = None, []
+    for p in hovering:
+        node = mapping.sticky_node(p, -30.0, node, 0.3)
+        sticky.append(node[0])
+    assert plain == [5, 6, 5, 6, 5, 6] and sticky == [5] * 6

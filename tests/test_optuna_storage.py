@@ -8,6 +8,7 @@ import subprocess
 import sys
 
 import gymnasium as gym
+import numpy as np
 import optuna
 import pytest
 
@@ -59,7 +60,7 @@ def test_two_workers_share_one_sqlite_study(tmp_path):
     assert finished[1] | finished[2] == {t.number for t in study.trials}
     for trial in study.trials:
         assert {"learning_rate", "critic_learning_rate", "gamma", "beta", "trace_decay", "mode"} <= set(trial.params)
-        assert ("sigma" in trial.params) == (trial.params["mode"] == "population")
+        assert ("sigma_x" in trial.params and "sigma_y" in trial.params) == (trial.params["mode"] == "population")
 
     # The zoo's --trial-id trains with a stored trial's hyperparameters (through our converter).
     chosen = study.trials[1]
@@ -92,9 +93,15 @@ def test_sampler_covers_the_space_and_builds_models():
         mode = kwargs["policy_kwargs"]["mode"]
         modes.add(mode)
         assert ("sigma" in kwargs["policy_kwargs"]) == (mode == "population")
-        assert mode == "winner" or 0.5 <= kwargs["policy_kwargs"]["sigma"] <= 4  # in node spacings
+        if mode == "population":  # one width per axis, in node spacings
+            assert len(kwargs["policy_kwargs"]["sigma"]) == 2
+            assert all(0.25 <= width <= 4 for width in kwargs["policy_kwargs"]["sigma"])
         model = FosterAC("PlaceCellPolicy", env, **kwargs)
         assert model.policy.mode == mode and model.gamma == kwargs["gamma"]
+        if mode == "population":
+            np.testing.assert_allclose(
+                model.policy.features_extractor.cells.sigma_spacings, kwargs["policy_kwargs"]["sigma"]
+            )
         study.tell(trial, 0.0)
     assert modes == {"winner", "population"}
 
@@ -107,7 +114,8 @@ def test_converter_matches_the_sampler():
         "beta": 2.0,
         "trace_decay": 0.5,
         "mode": "population",
-        "sigma": 1.5,
+        "sigma_x": 0.4,
+        "sigma_y": 4.0,
     }
     trial = optuna.trial.FixedTrial(params)
     assert (
@@ -119,6 +127,12 @@ def test_converter_matches_the_sampler():
             "gamma": 0.7,
             "beta": 2.0,
             "trace_decay": 0.5,
-            "policy_kwargs": {"mode": "population", "sigma": 1.5},
+            "policy_kwargs": {"mode": "population", "sigma": (0.4, 4.0)},
         }
     )
+
+
+def test_converter_reads_a_stored_single_sigma():
+    """A trial stored before sigma was sampled per axis still converts, to one width for both axes."""
+    kwargs = convert_foster_ac_params({"gamma": 0.9, "mode": "population", "sigma": 1.5})
+    assert kwargs == {"gamma": 0.9, "policy_kwargs": {"mode": "population", "sigma": 1.5}}

@@ -56,6 +56,9 @@ BASELINE_EVAL_FREQ = 10_000
 #: keep all 36 camera x navigation pairs on three robots (1,080 runs) inside the 30-minute budget on 2 cores;
 #: ``scripts/robot_tests.py`` runs five for its 12 pairs per robot.
 MAC_SEEDS = 2
+#: The tick limit of a full MAC run, as in ``scripts/robot_tests.py`` (150 s of a 10 Hz robot). The slowest
+#: FosterAC pairs take about half of it (Tables 13-14 list each unit's median and most ticks).
+MAC_MAX_STEPS = 1500
 #: Random draws of the paper's test-start protocol per network.
 PROTOCOL_DRAWS = 2_000
 
@@ -90,7 +93,7 @@ class Plan:
     camera_seeds: int = 5
     orientations: tuple[int, ...] = paper.MAC_TEST_ORIENTATIONS
     mac_seeds: int = MAC_SEEDS
-    max_steps: int = 1500
+    max_steps: int = MAC_MAX_STEPS
     draws: int = PROTOCOL_DRAWS
 
     def __post_init__(self) -> None:
@@ -103,7 +106,7 @@ class Plan:
                 raise ValueError(f"Plan: no budget for every size of {env_id} in {sizes}; budgets: {self.budgets}")
 
 
-def full_plan(mac_seeds: int = MAC_SEEDS, camera_seeds: int = 5, max_steps: int = 1500) -> Plan:
+def full_plan(mac_seeds: int = MAC_SEEDS, camera_seeds: int = 5, max_steps: int = MAC_MAX_STEPS) -> Plan:
     """The paper's grid: six sizes per unit, three gammas, five seeds; every robot; PPO and DQN baselines."""
     return Plan(
         sizes={"CameraGrid-v0": paper.CAMERA_SIZES, "NavigationGrid-v0": paper.NAVIGATION_SIZES},

@@ -14,10 +14,13 @@ One tick of :meth:`MACController.run`:
    head's pan/tilt while the camera keeps up, and, on an axis where the landmark is more than
    the camera's goal band from the image centre, the head's angle corrected by the landmark's
    pixel offset (a camera slewing a step per tick lags a turning base; uncorrected, a unit
-   keeps turning past the landmark);
-3. the run ends ``"reached"`` when the navigation node is its goal (the landmark straight
-   ahead at the lowest tilt), or when the base refuses to drive forward into the landmark
-   (its front is at the landmark);
+   keeps turning past the landmark). The unit's node changes with hysteresis
+   (``navigation_hysteresis`` node widths past a node's edge), so that it does not flip back
+   and forth while the direction hovers at a node's edge;
+3. the run ends ``"reached"`` when the landmark's direction is in the navigation unit's goal
+   node (straight ahead at the lowest tilt; no hysteresis here, so the robot's floor is that
+   node's edge), or when the base refuses to drive forward into the landmark (its front is at
+   the landmark);
 4. the camera unit acts, unless its node is the goal: it has no "stay" action, so the
    controller holds the camera there, as the paper's camera unit stops at its goal;
 5. the navigation unit acts: every tick (``coupling="concurrent"``, the paper's option i) or
@@ -44,6 +47,18 @@ COUPLINGS = ("concurrent", "threshold")
 #: Consecutive refused camera actions after which align_camera gives up (the unit keeps
 #: asking for a move past the pan/tilt range: the landmark cannot be centred).
 STUCK_TICKS = 20
+#: The navigation node's hysteresis, in node widths: the unit's node stays while the landmark's direction is
+#: within this much past its edges. Translating moves the direction only a little per tick (parallax), so
+#: without it a unit that resolves Table 2's tie of "backward" with the rotation by backing away can flip a
+#: node back and forth at a column edge (forward pushes the landmark off-centre, backward brings it back) for
+#: hundreds of ticks. Measured on the full MAC test with the five gamma-0.9 33x25 units of the reproduction,
+#: five orientations, camera 10x10: median ticks 485 -> 309 on the minibot and 532 -> 418 on the PeopleBot,
+#: the most 3,000 (the limit; 24/25 within 2 cm of the floor) -> 532 and 2,614 -> 743 (25/25 on both). On
+#: coarse grids a node is wide and the margin costs a little: camera 5x5 x navigation 9x7, median ticks
+#: 243 -> 276 (Aibo) and 284 -> 328 (minibot), every run within 2 cm either way.
+NAVIGATION_HYSTERESIS = 0.3
+#: The tick limit of a run when none is given: 300 s of a 10 Hz robot (the PeopleBot's and the minibot's loop).
+DEFAULT_MAX_STEPS = 3000
 
 
 @dataclass
@@ -157,6 +172,9 @@ class MACController:
         grid-trained greedy unit may back away for as long as the robot's bearing takes to change node. Drawn
         moves mix the tied actions. The camera unit is always greedy. Draws use the unit's random generator
         (torch's, for FosterAC and PPO): seed it for a reproducible run.
+    :param navigation_hysteresis: how far past its edges (in node widths, ``0 <= h < 1``) the landmark's
+        direction may go before the navigation unit's node changes (see :data:`NAVIGATION_HYSTERESIS`);
+        0: none.
     """
 
     def __init__(
@@ -168,8 +186,9 @@ class MACController:
         navigation_grid: tuple[int, int] | None = None,
         threshold_nodes: int = 1,
         search_ticks: int = 5000,
-        default_max_steps: int = 3000,
+        default_max_steps: int = DEFAULT_MAX_STEPS,
         navigation_deterministic: bool = True,
+        navigation_hysteresis: float = NAVIGATION_HYSTERESIS,
     ) -> None:
         if coupling not in COUPLINGS:
             raise ValueError(f"coupling must be one of {COUPLINGS}, got {coupling!r}")
@@ -191,6 +210,13 @@ class MACController:
         if not isinstance(navigation_deterministic, bool):
             raise ValueError(f"navigation_deterministic must be True or False, got {navigation_deterministic!r}")
         self.navigation_deterministic = navigation_deterministic
+        if isinstance(navigation_hysteresis, bool) or not (
+            isinstance(navigation_hysteresis, (int, float)) and 0 <= navigation_hysteresis < 1
+        ):
+            raise ValueError(
+                f"navigation_hysteresis must be a number of node widths in [0, 1), got {navigation_hysteresis!r}"
+            )
+        self.navigation_hysteresis = float(navigation_hysteresis)
 
     # ----------------------------------------------------------------- helpers
     def _limit(self, max_steps: int | None) -> int:
@@ -236,10 +262,11 @@ class MACController:
         return camera_policy(node)
 
     @staticmethod
-    def _navigation_node(
+    def _landmark_direction(
         camera_map: CameraMapping, navigation_map: NavigationMapping, pan: float, tilt: float, detection: Detection
-    ) -> tuple[int, int]:
-        """The navigation unit's node: the orientation at which the camera has the landmark centred (Table 2's).
+    ) -> tuple[float, float]:
+        """The landmark's direction ``(pan, tilt)`` for the navigation unit: the orientation at which the camera
+        has the landmark centred (Table 2's).
 
         That is the head's own angles while the camera keeps up with the landmark. On an axis where the landmark
         is farther from the image centre than the camera's goal band is wide (1.5 steps' image shift: more than
@@ -255,7 +282,7 @@ class MACController:
         if lag_x or lag_y:
             landmark_pan, landmark_tilt = navigation_map.landmark_angles(pan, tilt, detection.x_px, detection.y_px)
             pan, tilt = (landmark_pan if lag_x else pan), (landmark_tilt if lag_y else tilt)
-        return navigation_map.node(pan, tilt)
+        return pan, tilt
 
     # --------------------------------------------------------------- the tests
     def align_camera(self, robot, max_steps: int | None = None) -> AlignRecord:
@@ -328,6 +355,7 @@ class MACController:
 
         detection = recognizer.detect(robot.read_image())
         seen = False
+        navigation_node = None  # the unit's node of the last tick (its hysteresis)
         while True:
             if not detection.visible:
                 result = search(robot, recognizer, min(self.search_ticks, limit - record.ticks), on_search_tick)
@@ -342,10 +370,13 @@ class MACController:
             seen = True
             pan, tilt = robot.read_pan_tilt()
             camera_node = camera_map.node(detection.x_px, detection.y_px)
-            navigation_node = self._navigation_node(camera_map, navigation_map, pan, tilt, detection)
-            if navigation_node == navigation_map.goal:
+            direction = self._landmark_direction(camera_map, navigation_map, pan, tilt, detection)
+            if navigation_map.node(*direction) == navigation_map.goal:
                 record.status = "reached"
                 break
+            navigation_node = navigation_map.sticky_node(*direction, navigation_node, self.navigation_hysteresis)
+            if navigation_node == navigation_map.goal:  # kept on one axis, moved on the other: not a goal to act at
+                navigation_node = navigation_map.node(*direction)
             if record.ticks >= limit:
                 break
             camera_action = self._camera_action(camera_policy, camera_map, detection)

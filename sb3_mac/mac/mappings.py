@@ -211,6 +211,21 @@ class NavigationMapping:
         t = min(max(math.floor((self.tilt_range_deg[1] - tilt_deg) / tilt_cell), 0), ny - 1)
         return p, t
 
+    def sticky_node(self, pan_deg: float, tilt_deg: float, previous: Node | None, margin: float) -> Node:
+        """:meth:`node` with hysteresis: on each axis, the ``previous`` node's index is kept while the angle is
+        within ``margin`` node widths beyond that node's edges (a Schmitt trigger), so that the node does not
+        flip back and forth while the angle hovers at an edge. ``previous=None`` or ``margin=0``: :meth:`node`.
+        """
+        node = self.node(pan_deg, tilt_deg)
+        if previous is None or margin <= 0:
+            return node
+        pan_pos, tilt_pos = self.continuous_node(
+            pan_deg, tilt_deg
+        )  # column p spans [p - 0.5, p + 0.5), row t [t, t + 1)
+        keep_pan = previous[0] - 0.5 - margin <= pan_pos < previous[0] + 0.5 + margin
+        keep_tilt = previous[1] - margin <= tilt_pos < previous[1] + 1 + margin
+        return (previous[0] if keep_pan else node[0]), (previous[1] if keep_tilt else node[1])
+
     def continuous_node(self, pan_deg: float, tilt_deg: float) -> tuple[float, float]:
         """The angles in node units, unrounded (centre of the goal column at pan 0; row ``t`` spans [t, t+1))."""
         pan_cell, tilt_cell = self.cell_deg

@@ -17,14 +17,18 @@ Optuna name                 FosterAC argument                           range
 ``gamma``                   ``gamma`` (Eq. 3)                           0.5 .. 0.99
 ``beta``                    ``beta`` (softmax inverse temperature)      0.5 .. 10, log
 ``mode``                    ``policy_kwargs["mode"]``                   "winner", "population"
-``sigma``                   ``policy_kwargs["sigma"]``                  0.5 .. 4 node spacings, log; only
-                                                                        for "population" (a winner-take-all
-                                                                        layer does not depend on it)
+``sigma_x``, ``sigma_y``     ``policy_kwargs["sigma"]``, one per         0.25 .. 4 node spacings each,
+                            observation axis                            log; only for "population" (a
+                                                                        winner-take-all layer does not
+                                                                        depend on it)
 ``trace_decay``             ``trace_decay`` (lambda, eligibility)       0 .. 0.95
 ==========================  ==========================================  ================================
 
 ``sigma`` is in node spacings (see :class:`sb3_mac.place_cells.PlaceCells`), so a
-width tuned on one grid means the same on every other.
+width tuned on one grid means the same on every other. It is sampled per axis: on
+``NavigationGrid-v0`` the best action depends on the pan alone (Table 2 changes the tilt only
+in the centre pan column), so cells narrow in pan and wide in tilt suit it, and one width for
+both axes cannot express that. A stored trial with the older single ``sigma`` still converts.
 
 The sampled ``policy_kwargs`` replace the config's ``policy_kwargs`` (the zoo does a
 plain ``dict.update``); our configs set none, so the place-cell grid still follows the env.
@@ -47,6 +51,8 @@ def convert_foster_ac_params(sampled_params: dict[str, Any]) -> dict[str, Any]:
         policy_kwargs["mode"] = hyperparams.pop("mode")
     if "sigma" in hyperparams:
         policy_kwargs["sigma"] = hyperparams.pop("sigma")
+    if "sigma_x" in hyperparams or "sigma_y" in hyperparams:
+        policy_kwargs["sigma"] = (hyperparams.pop("sigma_x"), hyperparams.pop("sigma_y"))
     if policy_kwargs:
         hyperparams["policy_kwargs"] = policy_kwargs
     return hyperparams
@@ -70,5 +76,6 @@ def sample_foster_ac_params(trial: optuna.Trial, n_actions: int, n_envs: int, ad
         "mode": trial.suggest_categorical("mode", list(MODES)),
     }
     if sampled["mode"] == "population":
-        sampled["sigma"] = trial.suggest_float("sigma", 0.5, 4.0, log=True)
+        sampled["sigma_x"] = trial.suggest_float("sigma_x", 0.25, 4.0, log=True)
+        sampled["sigma_y"] = trial.suggest_float("sigma_y", 0.25, 4.0, log=True)
     return convert_foster_ac_params(sampled)
