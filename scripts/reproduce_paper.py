@@ -39,6 +39,7 @@ from sb3_mac.experiments import paper, run_all  # noqa: E402
 from sb3_mac.experiments import reproduction as rep  # noqa: E402
 from sb3_mac.experiments.runner import add_runner_arguments, atomic_write, display_path  # noqa: E402
 from sb3_mac.experiments.statistics import iqm_curve_ci, solved_fraction_ci  # noqa: E402
+from sb3_mac.mac.controller import NAVIGATION_HYSTERESIS  # noqa: E402
 
 README_START, README_END = "<!-- results:start -->", "<!-- results:end -->"
 size_name = paper.size_name
@@ -654,14 +655,18 @@ def discussion(plan, protocols, rows, bad) -> str:
             if misses
             else ""
         )
-        + ". Three things matter there. The navigation unit's moves are drawn from its policy (Eq. 6, the paper's "
+        + ". Four things matter there. The navigation unit's moves are drawn from its policy (Eq. 6, the paper's "
         "action selection): in Table 2 'backward' ties with the rotation towards the landmark, so a greedy grid "
         "policy may back away on a robot. Its drawn moves must be sharp far from the goal too, which a greedy "
         "error of 0 does not show: hence the selection's tie-break on the drawn-move error (Table 4 lists the "
         "selected gamma and that error; what the actor learns d moves out scales with gamma^d). And the navigation "
         "node is the landmark's direction, the head's angles corrected by the landmark's pixel offset: a camera "
         "slewing one step per tick lags a turning base, and on the head's angles alone a unit keeps turning past "
-        "the landmark." + slowest_text(large, plan.max_steps)
+        "the landmark. Last, the unit's node changes with hysteresis (the controller's navigation_hysteresis, "
+        f"{NAVIGATION_HYSTERESIS} node widths past a node's edge): a translation moves the landmark's direction only a "
+        "little per tick, and a unit that resolves Table 2's tie by backing away would otherwise flip a node at a "
+        "column edge back and forth (driving on pushes the landmark off-centre, backing away brings it back) for "
+        "hundreds of ticks." + slowest_text(large, plan.max_steps)
     )
     beyond = (
         "**What we can show that the paper could not.** Exhaustive evaluation (no sampling noise), every network "
@@ -689,9 +694,7 @@ def slowest_text(runs, limit) -> str:
     typical = float(np.median(list(medians.values())))
     return (
         f" The slowest pair is the {robot} with the {size_name(grid)} unit: a median of {slowest:.0f} ticks per run "
-        f"and at most {max(ticks[robot, grid])} (the limit is {limit}; the median pair takes {typical:.0f}). Near the "
-        "goal a unit that resolves Table 2's tie by backing away dithers on a robot: backing away re-centres the "
-        "landmark, and driving on pushes it off-centre again, until a drawn rotation ends the cycle."
+        f"and at most {max(ticks[robot, grid])} (the limit is {limit}; the median pair takes {typical:.0f})."
     )
 
 
