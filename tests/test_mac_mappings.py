@@ -178,3 +178,20 @@ def test_sticky_node_keeps_a_node_within_the_margin_past_its_edges():
         node = mapping.sticky_node(p, -30.0, node, 0.3)
         sticky.append(node[0])
     assert plain == [5, 6, 5, 6, 5, 6] and sticky == [5] * 6
+
+
+def test_sticky_node_has_no_hysteresis_at_the_goal():
+    """The goal node is entered as soon as the direction is in it, and a node kept on one axis and moved on the
+    other is never made the goal: the result is the goal exactly when :meth:`node` is."""
+    mapping = NavigationMapping((-100.0, 100.0), (-90.0, 30.0), (11, 11))
+    tilt_cell = mapping.cell_deg[1]
+    goal_edge = mapping.goal_tilt_boundary_deg  # the goal row's upper edge
+    above_goal = (mapping.goal[0], mapping.goal[1] - 1)
+    # 0.05 rows into the goal row, from the row above: the goal, though within the margin of the previous row
+    assert mapping.sticky_node(0.0, goal_edge - 0.05 * tilt_cell, above_goal, 0.3) == mapping.goal
+    # from the goal row one column off, moving into the centre column 0.05 rows above the goal row: keeping the
+    # row and taking the new column would make the goal; the plain node is returned instead
+    beside_goal = (mapping.goal[0] + 1, mapping.goal[1])
+    pan, tilt = 0.0, goal_edge + 0.05 * tilt_cell
+    assert mapping.node(pan, tilt) == above_goal
+    assert mapping.sticky_node(pan, tilt, beside_goal, 0.3) == above_goal

@@ -371,12 +371,10 @@ class MACController:
             pan, tilt = robot.read_pan_tilt()
             camera_node = camera_map.node(detection.x_px, detection.y_px)
             direction = self._landmark_direction(camera_map, navigation_map, pan, tilt, detection)
-            if navigation_map.node(*direction) == navigation_map.goal:
+            navigation_node = navigation_map.sticky_node(*direction, navigation_node, self.navigation_hysteresis)
+            if navigation_node == navigation_map.goal:  # no hysteresis into the goal node
                 record.status = "reached"
                 break
-            navigation_node = navigation_map.sticky_node(*direction, navigation_node, self.navigation_hysteresis)
-            if navigation_node == navigation_map.goal:  # kept on one axis, moved on the other: not a goal to act at
-                navigation_node = navigation_map.node(*direction)
             if record.ticks >= limit:
                 break
             camera_action = self._camera_action(camera_policy, camera_map, detection)

@@ -214,17 +214,19 @@ class NavigationMapping:
     def sticky_node(self, pan_deg: float, tilt_deg: float, previous: Node | None, margin: float) -> Node:
         """:meth:`node` with hysteresis: on each axis, the ``previous`` node's index is kept while the angle is
         within ``margin`` node widths beyond that node's edges (a Schmitt trigger), so that the node does not
-        flip back and forth while the angle hovers at an edge. ``previous=None`` or ``margin=0``: :meth:`node`.
+        flip back and forth while the angle hovers at an edge. The goal node has no hysteresis: the result is
+        the goal exactly when :meth:`node` is (so the robot's floor stays the goal node's edge).
+        ``previous=None`` or ``margin=0``: :meth:`node`.
         """
         node = self.node(pan_deg, tilt_deg)
-        if previous is None or margin <= 0:
+        if previous is None or margin <= 0 or node == self.goal:
             return node
-        pan_pos, tilt_pos = self.continuous_node(
-            pan_deg, tilt_deg
-        )  # column p spans [p - 0.5, p + 0.5), row t [t, t + 1)
+        # column p spans [p - 0.5, p + 0.5) of the continuous node, row t spans [t, t + 1)
+        pan_pos, tilt_pos = self.continuous_node(pan_deg, tilt_deg)
         keep_pan = previous[0] - 0.5 - margin <= pan_pos < previous[0] + 0.5 + margin
         keep_tilt = previous[1] - margin <= tilt_pos < previous[1] + 1 + margin
-        return (previous[0] if keep_pan else node[0]), (previous[1] if keep_tilt else node[1])
+        sticky = (previous[0] if keep_pan else node[0]), (previous[1] if keep_tilt else node[1])
+        return node if sticky == self.goal else sticky  # kept on one axis, moved on the other: not the goal
 
     def continuous_node(self, pan_deg: float, tilt_deg: float) -> tuple[float, float]:
         """The angles in node units, unrounded (centre of the goal column at pan 0; row ``t`` spans [t, t+1))."""
