@@ -37,25 +37,27 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from sb3_mac.evaluation import SOLVED_MAX_ERROR
 from sb3_mac.experiments import Outcome, RunResult, RunSpec, load_result, run_all
-from sb3_mac.experiments.learners import COARSE_EVAL_FREQ, COARSE_EVAL_FROM, EVAL_FREQ, LEARNERS, ROWS, parse_task
+from sb3_mac.experiments.learners import (
+    COARSE_EVAL_FREQ,
+    COARSE_EVAL_FROM,
+    EVAL_FREQ,
+    LEARNERS,
+    ROWS,
+    parse_row,
+    parse_task,
+)
 from sb3_mac.experiments.runner import add_runner_arguments, display_path
-from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, scaling_exponent_ci, solved_fraction_ci
+from sb3_mac.experiments.scaling import FIT_SOLVED_SHARE, SCALING_GRIDS, exponent_table, scaling_specs
+from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, solve_values, solved_fraction_ci
 
 ROOT = Path(__file__).resolve().parents[1]
 ENVS = ("CameraGrid-v0:20x20", "NavigationGrid-v0:21x21", "CameraGrid-v0:33x25", "NavigationGrid-v0:33x25")
 #: Seeds on the paper's main grids; every other size gets ``--seeds-elsewhere``.
 MAIN_GRIDS = ((20, 20), (21, 21))
-SCALING_GRIDS = {
-    "CameraGrid-v0": ((5, 5), (10, 10), (20, 20), (33, 25), (48, 36), (64, 48)),
-    "NavigationGrid-v0": ((5, 5), (11, 11), (21, 21), (33, 25), (48, 36), (64, 48)),
-}
 SCALING_ROWS = ("foster_ac_winner:defaults", "foster_ac_population:tuned", "dqn:tuned", "ppo:tuned")
-#: A size enters the exponent's fit when at least this share of the learner's runs solved there.
-FIT_SOLVED_SHARE = 0.8
 #: Relative cost of a learner's env step, to start the slowest runs first and keep every worker busy.
 COST = {"ppo_placecells": 8, "dqn_placecells": 8, "dqn": 5, "ppo": 2, "a2c": 1}
 
@@ -71,30 +73,11 @@ def parse_env(parser: argparse.ArgumentParser, entry: str) -> tuple[str, tuple[i
         parser.error(f"--envs: {error}")
 
 
-def parse_row(parser: argparse.ArgumentParser, entry: str) -> tuple[str, str]:
-    label, _, row = entry.partition(":")
-    if label not in LEARNERS or row not in ROWS:
-        parser.error(f"rows look like <learner>:<{'|'.join(ROWS)}> with a learner of {sorted(LEARNERS)}, got {entry!r}")
-    return label, row
-
-
-def make_spec(label: str, row: str, env_id: str, grid: tuple[int, int], seed: int, budget: int) -> RunSpec | None:
-    """One run of a row; None for a tuned row whose config has no entry for ``env_id``."""
-    learner = LEARNERS[label]
-    if row == "defaults":
-        return learner.spec(env_id, grid, seed, budget, label=row_name(label, row), n_envs=1)
-    path = learner.config_path(ROOT)
-    entry = (yaml.safe_load(path.read_text()) or {}).get(env_id) if path.is_file() else None
-    if entry is None:
-        return None
-    return learner.spec(env_id, grid, seed, budget, config=str(path), base=entry, label=row_name(label, row))
-
-
-def solve_values(runs: Sequence[RunResult], budget: int) -> tuple[np.ndarray, np.ndarray]:
-    """Steps-to-solve and wall-clock-to-solve per run; an unsolved run counts as the budget (its whole training)."""
-    steps = np.array([r.steps_to_solve if r.solved else budget for r in runs], float)
-    wall = np.array([r.wall_clock_to_solve if r.solved else r.train_time for r in runs], float)
-    return steps, wall
+def check_row(parser: argparse.ArgumentParser, entry: str) -> tuple[str, str]:
+    try:
+        return parse_row(entry)
+    except ValueError as error:
+        parser.error(str(error))
 
 
 def summarise(groups: dict[str, list[RunResult]], budget: int, reference: str) -> dict[str, dict]:
@@ -210,46 +193,11 @@ def plot_section(groups: dict[str, list[RunResult]], budget: int, tag: str, titl
     return [curves_path, profile_path]
 
 
-def scaling_section(results: list[RunResult], args, figure_folder: Path | None) -> str:
-    """The scaling tables, exponents and plot, from the runs of the scaling rows."""
-    lines = []
-    panels: dict[str, dict[str, list]] = {"steps-to-solve": {}, "wall-clock-to-solve (s)": {}}
-    rows = [
-        "| env | learner | row | sizes in the fit (>= 80% solved) | steps-to-solve exponent [95% CI] "
-        "| wall-clock-to-solve exponent [95% CI] | runs solved per size |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for env_id, grids in args.scaling_grids.items():
-        for name in args.scaling_rows:
-            per_size = []
-            for grid in grids:
-                runs = [r for r in results if r.spec.label == name and r.spec.env_id == env_id and r.spec.grid == grid]
-                runs = [r for r in runs if r.spec.seed < args.seeds_elsewhere]
-                if runs:
-                    per_size.append((grid, runs))
-            if not per_size:
-                continue
-            fitted = [(g, runs) for g, runs in per_size if np.mean([r.solved for r in runs]) >= FIT_SOLVED_SHARE]
-            counts = ", ".join(f"{g[0]}x{g[1]}: {sum(r.solved for r in runs)}/{len(runs)}" for g, runs in per_size)
-            exponents = ["-", "-"]
-            same_runs = len({len(runs) for _, runs in fitted}) == 1
-            if len(fitted) >= 2 and same_runs:
-                values = [solve_values(runs, args.budget) for _, runs in fitted]
-                nodes = [g[0] * g[1] for g, _ in fitted]
-                for k in (0, 1):
-                    estimate = scaling_exponent_ci(np.stack([v[k] for v in values], axis=1), nodes)
-                    exponents[k] = f"{estimate.value:.2f} [{estimate.low:.2f}, {estimate.high:.2f}]"
-            label, row = name.split(":")
-            fit_sizes = ", ".join(f"{g[0]}x{g[1]}" for g, _ in fitted) or "none"
-            rows.append(f"| {env_id} | {label} | {row} | {fit_sizes} | {exponents[0]} | {exponents[1]} | {counts} |")
-            for k, panel in enumerate(panels):
-                points = []
-                for grid, runs in per_size:
-                    estimate = iqm_ci({"x": solve_values(runs, args.budget)[k]})["x"]
-                    points.append((grid[0] * grid[1], estimate, any(grid == g for g, _ in fitted)))
-                panels[panel][f"{name} {env_id}"] = points
-    lines.append("\n".join(rows))
-    if figure_folder is not None and any(panels.values()):
+def scaling_section(specs: list[RunSpec], outcome: Outcome, budget: int, figure_folder: Path | None) -> str:
+    """The scaling table of exponents and its log-log plot (:mod:`sb3_mac.experiments.scaling`)."""
+    table_text, panels = exponent_table(specs, outcome, budget)
+    lines = [table_text]
+    if figure_folder is not None and all(panels.values()):
         from sb3_mac.plotting import plot_scaling
 
         plot_scaling(panels, figure_folder / "comparison_scaling.png", "Scaling with the grid")
@@ -294,27 +242,28 @@ def main() -> None:
         args.reference, args.scaling_rows = "foster_ac_winner:defaults", ["foster_ac_winner:defaults"]
         args.scaling_grids = {"CameraGrid-v0": ((3, 3), (5, 5))}
         args.log_folder = args.log_folder / "quick"
-    parse_row(parser, args.reference)
+    check_row(parser, args.reference)
     for entry in args.scaling_rows:
-        parse_row(parser, entry)
+        check_row(parser, entry)
     tasks = [parse_env(parser, entry) for entry in args.envs]
 
-    specs, missing = [], []
+    specs, missing, scaling = [], [], []
     if "comparison" in args.sections:
         for env_id, grid in tasks:
             seeds = args.seeds if grid in MAIN_GRIDS else args.seeds_elsewhere
             for label, row in pairs:
-                runs = [make_spec(label, row, env_id, grid, seed, args.budget) for seed in range(seeds)]
+                runs = [LEARNERS[label].row_spec(row, env_id, grid, seed, args.budget, ROOT) for seed in range(seeds)]
                 if None in runs:
                     missing.append(f"{row_name(label, row)} on {env_id} (no tuned entry for the env)")
                 specs += [s for s in runs if s is not None]
     if "scaling" in args.sections:
-        for env_id, grids in args.scaling_grids.items():
-            for entry in args.scaling_rows:
-                label, row = entry.split(":")
-                for grid in grids:
-                    runs = [make_spec(label, row, env_id, grid, s, args.budget) for s in range(args.seeds_elsewhere)]
-                    specs += [s for s in runs if s is not None]
+        for entry in args.scaling_rows:
+            for env_id, grids in args.scaling_grids.items():
+                try:
+                    scaling += scaling_specs([entry], {env_id: grids}, range(args.seeds_elsewhere), args.budget, ROOT)
+                except ValueError:
+                    missing.append(f"scaling of {entry} on {env_id} (no tuned entry for the env)")
+        specs += scaling
     specs = sorted(dict.fromkeys(specs), key=run_order)
     if args.report_only:  # the finished runs only, nothing trained
         found = [load_result(args.log_folder / spec.key) for spec in specs]
@@ -351,7 +300,7 @@ def main() -> None:
             f"fitted over the sizes where at least {FIT_SOLVED_SHARE:.0%} of the runs solved (an unsolved run there "
             f"counts as the budget). Steps-to-solve is resolved to the check schedule: a run solved at the first check "
             f"({EVAL_FREQ:,} env steps) may have solved earlier, which flattens a fit that includes such sizes.\n\n"
-            + scaling_section(outcome.results, args, figures)
+            + scaling_section(scaling, outcome, args.budget, figures)
             + "\n"
         )
 

@@ -21,9 +21,11 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
+
+import yaml
 
 from sb3_mac.experiments.runner import RunSpec
 
@@ -118,6 +120,41 @@ class Learner:
             label=label or self.label,
         )
 
+    def row_spec(
+        self,
+        row: str,
+        env_id: str,
+        grid: tuple[int, int],
+        seed: int,
+        n_timesteps: int,
+        root: Path,
+        hyperparams: Mapping[str, Any] | None = None,
+    ) -> RunSpec | None:
+        """A run of one of the learner's :data:`ROWS` (labelled ``<learner>:<row>``), the one way the
+        comparison, its scaling section and ``scripts/scaling_check.py`` build their runs, so that they share them.
+
+        :param row: ``"defaults"`` (the constructor's defaults on one env) or ``"tuned"`` (the entry for
+            ``env_id`` of :meth:`config_path`, on the learner's ``n_envs``).
+        :param root: the repository, whose ``zoo_configs/`` holds the tuned configs.
+        :param hyperparams: overrides on top of the row (the zoo's ``-params`` form); a run with any is
+            labelled ``<learner>:<row>+<overrides>``, so it is never grouped with the row's own runs.
+        :return: the run; None for a tuned row whose config has no entry for ``env_id``.
+        """
+        if row not in ROWS:
+            raise ValueError(f"a learner's row is one of {ROWS}, got {row!r}")
+        extra = dict(hyperparams or {})
+        label = f"{self.label}:{row}" + ("+" + ",".join(f"{k}={v}" for k, v in sorted(extra.items())) if extra else "")
+        if row == "defaults":
+            return self.spec(env_id, grid, seed, n_timesteps, base=extra, label=label, n_envs=1)
+        path = self.config_path(root)
+        entry = (yaml.safe_load(path.read_text()) or {}).get(env_id) if path.is_file() else None
+        if entry is None:
+            return None
+        spec = self.spec(env_id, grid, seed, n_timesteps, config=str(path), base=entry, label=label)
+        if extra:
+            spec = replace(spec, hyperparams={**dict(spec.hyperparams), **extra})
+        return spec
+
 
 LEARNERS: dict[str, Learner] = {
     learner.label: learner
@@ -156,6 +193,16 @@ def parse_task(entry: str) -> tuple[str, tuple[int, int]]:
         return env_id, parse_grid(size)
     except ValueError as error:
         raise ValueError(f"env entries look like CameraGrid-v0:20x20, got {entry!r} ({error})") from None
+
+
+def parse_row(entry: str) -> tuple[str, str]:
+    """A learner's row from the command line: ``"dqn:tuned"`` -> ``("dqn", "tuned")``, or a ValueError naming both."""
+    label, _, row = entry.partition(":")
+    if label not in LEARNERS or row not in ROWS:
+        raise ValueError(
+            f"rows look like <learner>:<{'|'.join(ROWS)}> with a learner of {sorted(LEARNERS)}, got {entry!r}"
+        )
+    return label, row
 
 
 def _class_text(cls: type) -> str:

@@ -5,7 +5,8 @@
 - :func:`iqm_curve_ci`: the IQM over runs at each point of a learning curve, with its CI;
 - :func:`performance_profile`: the fraction of runs whose value is at most ``tau``, with its CI;
 - :func:`solved_fraction_ci`: the fraction of runs that solved, with its Wilson interval (scipy).
-- :func:`scaling_exponent_ci`: the exponent of a power law fitted to the IQMs at several sizes, with its CI.
+- :func:`scaling_exponent_ci`: the exponent of a power law fitted to the IQMs at several sizes, with its CI;
+- :func:`solve_values`: the per-run values all of them take, steps-to-solve and wall-clock-to-solve.
 
 Each takes one-dimensional arrays of per-run values (one task: rliable's stratified bootstrap is
 then the bootstrap over runs). Bootstraps are seeded, so a regenerated document repeats its numbers.
@@ -155,3 +156,11 @@ def scaling_exponent_ci(values: np.ndarray, sizes: Sequence[float], seed: int = 
 
     points, cis = _interval_estimates({"slope": values}, slope, seed)
     return Estimate(float(points["slope"][0]), float(cis["slope"][0, 0]), float(cis["slope"][1, 0]))
+
+
+def solve_values(runs: Sequence, budget: int) -> tuple[np.ndarray, np.ndarray]:
+    """Steps-to-solve and wall-clock-to-solve of each :class:`~sb3_mac.experiments.RunResult`; an unsolved
+    run counts as the budget and its whole training time, so an estimate over unsolved runs is a lower bound."""
+    steps = np.array([r.steps_to_solve if r.solved else budget for r in runs], float)
+    wall = np.array([r.wall_clock_to_solve if r.solved else r.train_time for r in runs], float)
+    return steps, wall

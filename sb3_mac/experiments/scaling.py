@@ -1,0 +1,151 @@
+"""How steps-to-solve and wall-clock-to-solve grow with the grid: one set of runs and its two readings.
+
+The runs are the comparison's rows (``<learner>:<row>``, :meth:`~sb3_mac.experiments.learners.Learner.row_spec`)
+on grids of every size, under the comparison's budget and solve rule. Two scripts read them:
+
+- ``scripts/compare.py`` (its scaling section): :func:`exponent_table`, the IQM per size, the exponent
+  of a fitted power law with its CI, and the points of the log-log plot;
+- ``scripts/scaling_check.py``: :func:`seed_table`, each seed's steps-to-solve and any divergence, e.g.
+  of the shipped FosterAC config from 3x3 to 64x48.
+
+Both build their runs with :func:`scaling_specs`, into the same log folder by default
+(``logs/compare``), so a run that either has made is reused by the other.
+"""
+
+from __future__ import annotations
+
+import statistics
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sb3_mac.experiments.learners import LEARNERS, parse_row
+from sb3_mac.experiments.runner import Outcome, RunResult, RunSpec
+from sb3_mac.experiments.statistics import Estimate, iqm_ci, scaling_exponent_ci, solve_values
+
+#: The comparison's scaling grids per env: the paper's sizes and beyond its largest (33x25).
+SCALING_GRIDS: dict[str, tuple[tuple[int, int], ...]] = {
+    "CameraGrid-v0": ((5, 5), (10, 10), (20, 20), (33, 25), (48, 36), (64, 48)),
+    "NavigationGrid-v0": ((5, 5), (11, 11), (21, 21), (33, 25), (48, 36), (64, 48)),
+}
+#: Every grid the shipped config is checked on: from the smallest to beyond the paper's largest.
+CHECK_GRIDS = ((3, 3), (5, 5), (9, 7), (10, 10), (11, 11), (17, 13), (20, 20), (21, 21), (33, 25), (48, 36), (64, 48))
+#: A size enters the exponent's fit when at least this share of the row's runs solved there.
+FIT_SOLVED_SHARE = 0.8
+
+#: A point of the scaling plot: nodes, the IQM with its CI, and whether the size is in the fit.
+ScalingPoint = tuple[int, Estimate, bool]
+
+
+def scaling_specs(
+    rows: Iterable[str],
+    grids: Mapping[str, Iterable[Sequence[int]]],
+    seeds: Iterable[int],
+    n_timesteps: int,
+    root: Path,
+    hyperparams: Mapping[str, Any] | None = None,
+) -> list[RunSpec]:
+    """One run per row, env, grid and seed; the largest grids first (they take longest).
+
+    :param rows: ``<learner>:<row>`` entries, e.g. ``"foster_ac_population:tuned"``.
+    :param grids: env id -> its grids ``(nx, ny)``.
+    :param seeds: the seeds.
+    :param n_timesteps: the env-step budget of every run.
+    :param root: the repository (its ``zoo_configs/`` holds the tuned rows' configs).
+    :param hyperparams: overrides on top of every row (a row with overrides is a row of its own).
+    :raises ValueError: for a bad row, or a tuned row whose config has no entry for one of the envs.
+    """
+    specs = []
+    for entry in rows:
+        label, row = parse_row(entry)
+        for env_id, env_grids in grids.items():
+            for grid in sorted((tuple(g) for g in env_grids), key=lambda g: -g[0] * g[1]):
+                for seed in seeds:
+                    spec = LEARNERS[label].row_spec(row, env_id, grid, seed, n_timesteps, root, hyperparams)
+                    if spec is None:
+                        raise ValueError(
+                            f"{entry} has no config entry for {env_id} in "
+                            f"{LEARNERS[label].config_path(root).name}: tune it first (scripts/tune.py)"
+                        )
+                    specs.append(spec)
+    return specs
+
+
+def _groups(specs: Sequence[RunSpec]) -> dict[tuple[str, str], dict[tuple[int, int], list]]:
+    """(label, env) -> grid -> the specs of that size, smallest grid first."""
+    groups: dict[tuple[str, str], dict[tuple[int, int], list]] = {}
+    for spec in sorted(specs, key=lambda s: (s.grid[0] * s.grid[1], s.seed)):
+        groups.setdefault((spec.label, spec.env_id), {}).setdefault(spec.grid, []).append(spec)
+    return groups
+
+
+def seed_table(specs: Sequence[RunSpec], outcome: Outcome) -> str:
+    """A markdown table: per row, env and grid, each seed's steps-to-solve, their median and any failed run.
+
+    An unsolved run shows as ``>budget`` (and counts as the budget in the median, a lower bound then);
+    a failed run (a divergence stops training with a ValueError) shows its error.
+    """
+    results = {r.spec: r for r in outcome.results}
+    failures = {f.spec: f.message for f in outcome.failures}
+    lines = [
+        "| row | env | grid | nodes | steps-to-solve per seed | median | final error (max) | failed |",
+        "|---|---|---|---:|---|---:|---:|---|",
+    ]
+    for (label, env_id), sizes in sorted(_groups(specs).items()):
+        for grid, group in sizes.items():
+            done = [results[s] for s in group if s in results]
+            steps = [r.steps_to_solve if r.solved else r.spec.n_timesteps for r in done]
+            shown = [f"{r.steps_to_solve:,}" if r.solved else f">{r.spec.n_timesteps:,}" for r in done]
+            failed = [f"seed {s.seed}: {failures[s][:80]}" for s in group if s in failures]
+            median = f"{statistics.median(steps):,.0f}" if steps else "-"
+            error = f"{max(r.final_error for r in done):.3f}" if done else "-"
+            lines.append(
+                f"| {label} | {env_id} | {grid[0]}x{grid[1]} | {grid[0] * grid[1]} | {', '.join(shown) or '-'} "
+                f"| {median} | {error} | {'; '.join(failed) or 'none'} |"
+            )
+    return "\n".join(lines)
+
+
+def exponent_table(
+    specs: Sequence[RunSpec], outcome: Outcome, budget: int
+) -> tuple[str, dict[str, dict[str, list[ScalingPoint]]]]:
+    """Per row and env: the sizes in the fit, the fitted exponents of steps-to-solve and wall-clock-to-solve
+    with their CIs (:func:`~sb3_mac.experiments.statistics.scaling_exponent_ci`) and the runs solved per size.
+
+    A size is in the fit when at least :data:`FIT_SOLVED_SHARE` of its runs solved (an unsolved run
+    there counts as the budget); a fit needs two sizes with the same number of finished runs.
+
+    :return: the markdown table and the plot's panels (measure -> ``"<row> <env>"`` -> its points).
+    """
+    results: dict[RunSpec, RunResult] = {r.spec: r for r in outcome.results}
+    panels: dict[str, dict[str, list[ScalingPoint]]] = {"steps-to-solve": {}, "wall-clock-to-solve (s)": {}}
+    rows = [
+        "| env | learner | row | sizes in the fit (>= 80% solved) | steps-to-solve exponent [95% CI] "
+        "| wall-clock-to-solve exponent [95% CI] | runs solved per size |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for (name, env_id), sizes in sorted(_groups(specs).items(), key=lambda item: (item[0][1], item[0][0])):
+        per_size = [(g, [results[s] for s in group if s in results]) for g, group in sizes.items()]
+        per_size = [(g, runs) for g, runs in per_size if runs]
+        if not per_size:
+            continue
+        fitted = [(g, runs) for g, runs in per_size if np.mean([r.solved for r in runs]) >= FIT_SOLVED_SHARE]
+        counts = ", ".join(f"{g[0]}x{g[1]}: {sum(r.solved for r in runs)}/{len(runs)}" for g, runs in per_size)
+        exponents = ["-", "-"]
+        if len(fitted) >= 2 and len({len(runs) for _, runs in fitted}) == 1:
+            values = [solve_values(runs, budget) for _, runs in fitted]
+            nodes = [g[0] * g[1] for g, _ in fitted]
+            for k in (0, 1):
+                estimate = scaling_exponent_ci(np.stack([v[k] for v in values], axis=1), nodes)
+                exponents[k] = f"{estimate.value:.2f} [{estimate.low:.2f}, {estimate.high:.2f}]"
+        label, _, row = name.partition(":")
+        fit_sizes = ", ".join(f"{g[0]}x{g[1]}" for g, _ in fitted) or "none"
+        rows.append(f"| {env_id} | {label} | {row} | {fit_sizes} | {exponents[0]} | {exponents[1]} | {counts} |")
+        in_fit = {g for g, _ in fitted}
+        for k, panel in enumerate(panels.values()):
+            panel[f"{name} {env_id}"] = [
+                (g[0] * g[1], iqm_ci({"x": solve_values(runs, budget)[k]})["x"], g in in_fit) for g, runs in per_size
+            ]
+    return "\n".join(rows), panels

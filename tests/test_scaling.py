@@ -1,0 +1,108 @@
+"""The runs of the scaling check and the comparison's scaling section: one way to build them, two readings."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from sb3_mac.experiments import Outcome, RunResult
+from sb3_mac.experiments.learners import LEARNERS, parse_row
+from sb3_mac.experiments.runner import RunFailure
+from sb3_mac.experiments.scaling import exponent_table, scaling_specs, seed_table
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def fake_result(spec, steps: int | None, seconds: float = 1.0) -> RunResult:
+    """A finished run that solved at ``steps`` (None: unsolved at the budget) after ``seconds`` of training."""
+    end = steps or spec.n_timesteps
+    return RunResult(
+        spec=spec,
+        steps_to_solve=steps,
+        wall_clock_to_solve=seconds if steps else None,
+        timesteps=(end,),
+        error=(0.0 if steps else 0.4,),
+        success_rate=(1.0 if steps else 0.5,),
+        train_wall_clock=(seconds,),
+        num_timesteps=end,
+        wall_clock=seconds,
+    )
+
+
+def test_a_row_spec_is_labelled_by_its_row_and_overrides_make_a_row_of_their_own(tmp_path):
+    (tmp_path / "zoo_configs").mkdir()
+    entry = {"n_envs": 8, "n_timesteps": 300_000, "policy": "MlpPolicy", "learning_rate": 0.001}
+    (tmp_path / "zoo_configs" / "ppo.yml").write_text(yaml.safe_dump({"CameraGrid-v0": entry}))
+    ppo = LEARNERS["ppo"]
+
+    defaults = ppo.row_spec("defaults", "CameraGrid-v0", (5, 5), 3, 10_000, tmp_path)
+    assert (defaults.label, defaults.config, defaults.n_envs, defaults.seed) == ("ppo:defaults", "defaults", 1, 3)
+    tuned = ppo.row_spec("tuned", "CameraGrid-v0", (5, 5), 3, 10_000, tmp_path)
+    assert (tuned.label, tuned.n_envs, Path(tuned.config).name) == ("ppo:tuned", 8, "ppo.yml")
+    assert ppo.row_spec("tuned", "NavigationGrid-v0", (5, 5), 3, 10_000, tmp_path) is None  # no entry for the env
+
+    changed = ppo.row_spec("tuned", "CameraGrid-v0", (5, 5), 3, 10_000, tmp_path, {"gamma": 0.9})
+    assert changed.label == "ppo:tuned+gamma=0.9" and dict(changed.hyperparams)["gamma"] == 0.9
+    assert changed.key != tuned.key
+    with pytest.raises(ValueError, match="'best'"):
+        ppo.row_spec("best", "CameraGrid-v0", (5, 5), 3, 10_000, tmp_path)
+
+
+def test_rows_parse_or_name_the_bad_entry():
+    assert parse_row("dqn_placecells:tuned") == ("dqn_placecells", "tuned")
+    for bad in ("dqn", "sac:tuned", "dqn:best"):
+        with pytest.raises(ValueError, match=repr(bad)):
+            parse_row(bad)
+
+
+def test_scaling_specs_put_the_largest_grid_first_and_refuse_a_row_that_has_no_config(tmp_path):
+    specs = scaling_specs(
+        ["foster_ac_winner:defaults"], {"CameraGrid-v0": [(5, 5), (64, 48), (9, 7)]}, [0, 1], 1000, ROOT
+    )
+    assert [(s.grid, s.seed) for s in specs] == [
+        ((64, 48), 0),
+        ((64, 48), 1),
+        ((9, 7), 0),
+        ((9, 7), 1),
+        ((5, 5), 0),
+        ((5, 5), 1),
+    ]
+    assert all(s.label == "foster_ac_winner:defaults" for s in specs)
+    with pytest.raises(ValueError, match="dqn:tuned has no config entry for CameraGrid-v0"):
+        scaling_specs(["dqn:tuned"], {"CameraGrid-v0": [(5, 5)]}, [0], 1000, tmp_path)
+
+
+def test_the_shipped_config_check_builds_the_runs_of_the_comparisons_scaling_section():
+    """scripts/scaling_check.py's default row on a grid of the comparison's scaling is the very same run (same key)."""
+    check = scaling_specs(["foster_ac_population:tuned"], {"NavigationGrid-v0": [(21, 21)]}, [0], 300_000, ROOT)[0]
+    compared = LEARNERS["foster_ac_population"].row_spec("tuned", "NavigationGrid-v0", (21, 21), 0, 300_000, ROOT)
+    assert check.key == compared.key
+
+
+def test_the_exponent_is_fitted_over_the_sizes_most_runs_solved_and_seed_table_shows_every_run():
+    grids = [(5, 5), (10, 10), (20, 20), (64, 48)]
+    specs = scaling_specs(["foster_ac_winner:defaults"], {"CameraGrid-v0": grids}, range(5), 10**6, ROOT)
+    results = []
+    for spec in specs:
+        nodes = spec.grid[0] * spec.grid[1]
+        solved = spec.grid != (64, 48) or spec.seed == 0  # 1/5 solve 64x48: out of the fit
+        results.append(fake_result(spec, int(10 * nodes**1.5) if solved else None, seconds=0.01 * nodes))
+    failure = RunFailure(specs[1], "ValueError: non-finite TD error", Path("log.txt"))
+    outcome = Outcome(results[:1] + results[2:], [failure], 0, 0.0)
+
+    text, panels = exponent_table(specs, outcome, 10**6)
+    row = text.splitlines()[2].split(" | ")
+    assert row[3] == "5x5, 10x10, 20x20"
+    assert row[4].startswith("1.50 [1.50, 1.50]") and row[5].startswith("1.00 [1.00, 1.00]")
+    assert row[6].startswith("5x5: 5/5, 10x10: 5/5, 20x20: 5/5, 64x48: 1/4")
+    points = panels["steps-to-solve"]["foster_ac_winner:defaults CameraGrid-v0"]
+    assert [(p[0], p[2]) for p in points] == [(25, True), (100, True), (400, True), (3072, False)]
+    assert np.isclose(points[0][1].value, 10 * 25**1.5, rtol=1e-6)
+
+    lines = seed_table(specs, outcome).splitlines()
+    large = next(line for line in lines if "64x48" in line)
+    assert f"{int(10 * 3072**1.5):,}, >1,000,000, >1,000,000, >1,000,000" in large
+    assert "seed 1: ValueError: non-finite TD error" in large
