@@ -27,9 +27,10 @@ every check is reported to the median pruner. The objective, minimised, ranks ev
 
 Studies run one after another in chunks of ``--chunk`` trials, round-robin over the studies (so an
 interrupted tuning has tried every learner), each study in a worker process of the experiment
-runner's pool (``--workers``). ``--write-configs`` writes each study's best trial, once one has solved, into the entry
-for its env of ``zoo_configs/<learner>.yml``; DQN's ``exploration_fraction`` is rescaled there so that
-exploration ends at the same env step under the comparison's budget (``--budget``) as in the trial.
+runner's pool (``--workers``). ``--write-configs`` writes each study's best trial (the fastest to solve,
+or, when none solved, the closest) into the entry for its env of ``zoo_configs/<learner>.yml``; DQN's
+``exploration_fraction`` is rescaled there so that exploration ends at the same env step under the
+comparison's budget (``--budget``) as in the trial.
 """
 
 from __future__ import annotations
@@ -195,12 +196,17 @@ def best_entry(learner: Learner, study: optuna.Study, env_id: str, grid: tuple[i
     return entry
 
 
-def write_configs(studies: dict[tuple[str, str], optuna.Study], args) -> list[Path]:
-    """Each study's best trial into the entry for its env of ``zoo_configs/<learner>.yml`` (other entries kept)."""
+def write_configs(studies: dict[tuple[str, str], optuna.Study], args, root: Path = ROOT) -> list[Path]:
+    """Each study's best trial into the entry for its env of ``<root>/zoo_configs/<learner>.yml`` (other
+    entries kept), once the study has ``args.min_trials`` finished trials and one complete one.
+
+    The best trial is the best by the objective, solved or not: a study none of whose trials solved
+    within the cap still found its lowest final error, and the config file says it did not solve.
+    """
     written = []
     for label in dict.fromkeys(label for (label, _), study in studies.items() if finished(study) >= args.min_trials):
         learner = LEARNERS[label]
-        path = learner.config_path(ROOT)
+        path = learner.config_path(root)
         entries = yaml.safe_load(path.read_text()) if path.is_file() else {}
         entries = entries or {}
         notes = []
@@ -213,15 +219,22 @@ def write_configs(studies: dict[tuple[str, str], optuna.Study], args) -> list[Pa
                 notes.append(f"# {env_id}: study {study.study_name} has {finished(study)} finished trials; {kept}.")
                 continue
             complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
-            if not complete or study.best_trial.user_attrs.get("steps_to_solve") is None:
+            if not complete:
                 kept = "the entry is the earlier one, not from this study" if env_id in entries else "no entry written"
-                notes.append(f"# {env_id}: no trial of study {study.study_name} has solved yet; {kept}.")
+                notes.append(f"# {env_id}: no trial of study {study.study_name} has completed; {kept}.")
                 continue
             entries[env_id] = best_entry(learner, study, env_id, grid, args)
             best = study.best_trial
+            steps = best.user_attrs.get("steps_to_solve")
+            outcome = (
+                f"solved in {steps:,} env steps"
+                if steps is not None
+                else f"no trial solved within {args.n_timesteps:,} env steps; this one came closest "
+                f"(final error {best.user_attrs.get('final_error', math.nan):.3f})"
+            )
             notes.append(
                 f"# {env_id}: trial {best.number} of study {study.study_name} ({finished(study)} finished trials, "
-                f"{len(complete)} complete), score {best.value:,.0f}."
+                f"{len(complete)} complete), score {best.value:,.0f}: {outcome}."
             )
         header = [
             f"# RL Baselines3 Zoo hyperparameters for {learner.label} (--algo {learner.algo}) on the paper's grids.",

@@ -3,14 +3,17 @@ the objective, the scaling exponent, and ``scripts/compare.py --quick`` / ``scri
 
 from __future__ import annotations
 
+import argparse
 import importlib.util
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
+import optuna
 import pytest
 import torch as th
+import yaml
 from scipy import stats
 
 from sb3_mac.experiments import RunSpec, run
@@ -135,3 +138,36 @@ def test_grid_and_task_entries_parse_or_name_the_bad_text():
         parse_grid("1x5")
     with pytest.raises(ValueError, match=r"CameraGrid-v0:20x20, got 'CameraGrid-v0'"):
         parse_task("CameraGrid-v0")
+
+
+def _study_with(values: list[tuple[float, int | None, float]]) -> optuna.Study:
+    """An in-memory A2C study whose complete trials have these (score, steps-to-solve, final error)."""
+    study = optuna.create_study(direction="minimize")
+    for k, (value, steps, error) in enumerate(values):
+        study.add_trial(
+            optuna.trial.create_trial(
+                params={"gamma": 0.9 + k / 100},
+                distributions={"gamma": optuna.distributions.FloatDistribution(0.5, 0.999)},
+                value=value,
+                user_attrs={"steps_to_solve": steps, "final_error": error},
+            )
+        )
+    return study
+
+
+def test_write_configs_writes_the_best_trial_and_says_when_none_solved(tmp_path, monkeypatch):
+    tune = script("tune")
+    monkeypatch.setattr(tune, "sampled_hyperparams", lambda learner, params, trial: dict(params))
+    args = argparse.Namespace(min_trials=2, n_timesteps=100_000, budget=300_000, storage_path=tmp_path / "t.db")
+    studies = {
+        ("a2c", "CameraGrid-v0:20x20"): _study_with([(40_000, 40_000, 0.0), (12_000, 12_000, 0.0)]),
+        ("a2c", "NavigationGrid-v0:21x21"): _study_with([(150_000, None, 1.0), (140_000, None, 0.6)]),
+    }
+    (tmp_path / "zoo_configs").mkdir()
+    [path] = tune.write_configs(studies, args, root=tmp_path)
+    entries = yaml.safe_load(path.read_text())
+    assert entries["CameraGrid-v0"]["gamma"] == 0.91 and entries["NavigationGrid-v0"]["gamma"] == 0.91
+    assert entries["NavigationGrid-v0"]["n_timesteps"] == 300_000
+    text = path.read_text()
+    assert "score 12,000: solved in 12,000 env steps" in text
+    assert "no trial solved within 100,000 env steps; this one came closest (final error 0.600)" in text
