@@ -13,8 +13,9 @@ failed; a study that has them already gets no more, so an interrupted tuning res
 stopped), each trial one training of at most ``--n-timesteps`` env steps on seed ``--seed`` (not one
 of the comparison's seeds), the TPE sampler and the median pruner. The search spaces are the zoo's
 own samplers (``rl_zoo3.hyperparams_opt``; FosterAC's is ``sb3_mac/zoo/hyperparams_opt.py``) over
-the learner's defaults; what defines a learner (its ``n_envs``, the place-cell extractor, FosterAC's
-mode) is fixed.
+the learner's defaults, widened where they leave out SB3's default (A2C's ``n_steps``, which the zoo
+starts at 32, goes down to 5: ``Learner.choices``; such a study's name ends in ``-widened``); what
+defines a learner (its ``n_envs``, the place-cell extractor, FosterAC's mode) is fixed.
 
 Each trial is a run of the experiment runner with the comparison's solve rule: the exhaustive error
 is checked every 1,000 env steps below 20,000 and every 5,000 after, and the run stops once solved
@@ -67,7 +68,23 @@ FINISHED = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED, op
 
 
 def study_name(label: str, env_id: str, grid: tuple[int, int]) -> str:
-    return f"{label}-{env_id}-{grid[0]}x{grid[1]}-steps-to-solve"
+    """``<learner>-<env>-<NX>x<NY>-steps-to-solve``, and ``-widened`` for a learner that widens the zoo's space."""
+    widened = "-widened" if LEARNERS[label].choices else ""
+    return f"{label}-{env_id}-{grid[0]}x{grid[1]}-steps-to-solve{widened}"
+
+
+class WidenedTrial:
+    """An Optuna trial whose ``suggest_categorical`` offers ``choices[name]`` in place of the sampler's own
+    choices for those names (:attr:`Learner.choices`); everything else is the trial's."""
+
+    def __init__(self, trial: optuna.Trial, choices: dict[str, tuple]) -> None:
+        self._trial, self._choices = trial, choices
+
+    def suggest_categorical(self, name: str, choices):
+        return self._trial.suggest_categorical(name, list(self._choices.get(name, choices)))
+
+    def __getattr__(self, name: str):
+        return getattr(self._trial, name)
 
 
 def score(steps_to_solve: int | None, final_error: float, cap: int) -> float:
@@ -85,6 +102,7 @@ def sampled_hyperparams(learner: Learner, params: dict[str, Any] | None, trial: 
 
     register()
     if trial is not None:
+        trial = WidenedTrial(trial, dict(learner.choices)) if learner.choices else trial
         hyperparams = opt.HYPERPARAMS_SAMPLER[learner.algo](
             trial, 4, learner.n_envs, {"using_her_replay_buffer": False, "her_kwargs": {}}
         )

@@ -171,3 +171,19 @@ def test_write_configs_writes_the_best_trial_and_says_when_none_solved(tmp_path,
     text = path.read_text()
     assert "score 12,000: solved in 12,000 env steps" in text
     assert "no trial solved within 100,000 env steps; this one came closest (final error 0.600)" in text
+
+
+def test_a2c_tunes_over_a_space_that_holds_its_default_n_steps():
+    """The zoo's A2C space starts n_steps at 32; A2C's tuning widens it down to SB3's default, 5, in a study of its own."""
+    tune = script("tune")
+    a2c = LEARNERS["a2c"]
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+    seen = set()
+    for _ in range(40):
+        trial = study.ask()
+        seen.add(tune.sampled_hyperparams(a2c, None, trial)["n_steps"])
+        study.tell(trial, 0.0)
+    assert 5 in seen and min(seen) == 5 and max(seen) <= 2048
+    assert study.trials[0].distributions["n_steps"].choices[0] == 5
+    assert tune.study_name("a2c", "CameraGrid-v0", (20, 20)).endswith("-steps-to-solve-widened")
+    assert tune.study_name("ppo", "CameraGrid-v0", (20, 20)).endswith("-steps-to-solve")

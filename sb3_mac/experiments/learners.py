@@ -48,6 +48,10 @@ class Learner:
     :param fixed: keyword arguments that define the learner and that no row changes (FosterAC's
         ``policy_kwargs["mode"]``); also the Optuna params fixed for its study.
     :param config_name: ``zoo_configs/<config_name>.yml`` holds its tuned config.
+    :param choices: categorical choices of the zoo's sampler that its tuning widens, name -> choices, so
+        that the space holds SB3's default: the zoo's A2C space has ``n_steps`` from 32 up (256 env steps
+        per update on 8 envs), which leaves out A2C's default of 5. A learner with any tunes in a study
+        of its own (``scripts/tune.py``'s study name says so).
     """
 
     label: str
@@ -56,6 +60,7 @@ class Learner:
     placecells: bool = False
     fixed: Mapping[str, Any] = field(default_factory=dict)
     config_name: str = ""
+    choices: Mapping[str, tuple] = field(default_factory=dict)
 
     def config_path(self, root: Path) -> Path:
         """The file of its tuned config under the repository ``root``."""
@@ -167,7 +172,7 @@ LEARNERS: dict[str, Learner] = {
             config_name="foster_ac",
         ),
         Learner("ppo", "ppo", n_envs=8),
-        Learner("a2c", "a2c", n_envs=8),
+        Learner("a2c", "a2c", n_envs=8, choices={"n_steps": (5, 8, 16, 32, 64, 128, 256, 512, 1024, 2048)}),
         Learner("dqn", "dqn"),
         Learner("ppo_placecells", "ppo", n_envs=8, placecells=True),
         Learner("dqn_placecells", "dqn", placecells=True),
