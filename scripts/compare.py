@@ -43,6 +43,7 @@ from sb3_mac.experiments import Outcome, RunResult, RunSpec, load_result, run_al
 from sb3_mac.experiments.learners import (
     COARSE_EVAL_FREQ,
     COARSE_EVAL_FROM,
+    COMPARED_ROWS,
     EVAL_FREQ,
     LEARNERS,
     ROWS,
@@ -57,7 +58,9 @@ ROOT = Path(__file__).resolve().parents[1]
 ENVS = ("CameraGrid-v0:20x20", "NavigationGrid-v0:21x21", "CameraGrid-v0:33x25", "NavigationGrid-v0:33x25")
 #: Seeds on the paper's main grids; every other size gets ``--seeds-elsewhere``.
 MAIN_GRIDS = ((20, 20), (21, 21))
-SCALING_ROWS = ("foster_ac_winner:defaults", "foster_ac_population:tuned", "dqn:tuned", "ppo:tuned")
+#: FosterAC with the paper's settings and with its shipped config (set for every grid size), and the tuned
+#: DQN and PPO.
+SCALING_ROWS = ("foster_ac_winner:defaults", "foster_ac_population:shipped", "dqn:tuned", "ppo:tuned")
 #: Relative cost of a learner's env step, to start the slowest runs first and keep every worker busy.
 COST = {"ppo_placecells": 8, "dqn_placecells": 8, "dqn": 5, "ppo": 2, "a2c": 1}
 
@@ -216,7 +219,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--sections", nargs="+", default=["comparison", "scaling"], choices=["comparison", "scaling"])
     parser.add_argument("--learners", nargs="+", default=list(LEARNERS), choices=list(LEARNERS))
-    parser.add_argument("--rows", nargs="+", default=list(ROWS), choices=list(ROWS))
+    parser.add_argument("--rows", nargs="+", default=list(COMPARED_ROWS), choices=list(ROWS))
     parser.add_argument("--envs", nargs="+", default=list(ENVS), help="env:NXxNY entries of the comparison")
     parser.add_argument("--seeds", type=int, default=10, help="seeds on 20x20 and 21x21")
     parser.add_argument("--seeds-elsewhere", type=int, default=5, help="seeds on every other size (and in scaling)")
@@ -308,7 +311,7 @@ def main() -> None:
         f"{what}: {', '.join(sorted(set(full) - set(chosen)))}"
         for what, full, chosen in (
             ("learners", LEARNERS, args.learners),
-            ("rows", ROWS, args.rows),
+            ("rows", COMPARED_ROWS, args.rows),
             ("envs", ENVS, args.envs),
             ("sections", ("comparison", "scaling"), args.sections),
         )

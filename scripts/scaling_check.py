@@ -4,7 +4,7 @@
     python scripts/scaling_check.py --grids 5x5 64x48 --seeds 0 1 2 --envs CameraGrid-v0
     python scripts/scaling_check.py --rows foster_ac_winner:defaults --hyperparams gamma=0.98 trace_decay=0.8
 
-The default row, ``foster_ac_population:tuned``, is the zoo's training with ``zoo_configs/foster_ac.yml``
+The default row, ``foster_ac_population:shipped``, is the zoo's training with ``zoo_configs/foster_ac.yml``
 (the entry of its env) and only the env's ``grid`` changed, as ``python -m sb3_mac.train --algo
 foster_ac --env <env> --env-kwargs "grid:(nx,ny)"`` does. Every run is one of the comparison's
 (:mod:`sb3_mac.experiments.scaling`): its budget (``--n-timesteps``, 300k), its exhaustive checks and
@@ -30,6 +30,8 @@ from sb3_mac.experiments.scaling import CHECK_GRIDS, scaling_specs, seed_table
 ROOT = Path(__file__).resolve().parents[1]
 ENVS = ("CameraGrid-v0", "NavigationGrid-v0")
 BUDGET = 300_000
+#: The shipped FosterAC config (``zoo_configs/foster_ac.yml``), one of the comparison's scaling rows.
+DEFAULT_ROWS = ("foster_ac_population:shipped",)
 
 
 def _hyperparam(text: str) -> tuple[str, Any]:
@@ -54,7 +56,7 @@ def _grid(text: str) -> tuple[int, int]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--rows", nargs="+", default=["foster_ac_population:tuned"], help="<learner>:<row> entries")
+    parser.add_argument("--rows", nargs="+", default=list(DEFAULT_ROWS), help="<learner>:<row> entries")
     parser.add_argument("--envs", nargs="+", default=list(ENVS), help="env ids")
     parser.add_argument("--grids", nargs="+", type=_grid, default=list(CHECK_GRIDS), help="grids, e.g. 3x3 64x48")
     parser.add_argument("--seeds", nargs="+", type=int, default=[0], help="seeds")

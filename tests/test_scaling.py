@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +15,13 @@ from sb3_mac.experiments.runner import RunFailure
 from sb3_mac.experiments.scaling import exponent_table, scaling_specs, seed_table
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def script(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def fake_result(spec, steps: int | None, seconds: float = 1.0) -> RunResult:
@@ -53,6 +61,7 @@ def test_a_row_spec_is_labelled_by_its_row_and_overrides_make_a_row_of_their_own
 
 def test_rows_parse_or_name_the_bad_entry():
     assert parse_row("dqn_placecells:tuned") == ("dqn_placecells", "tuned")
+    assert parse_row("foster_ac_population:shipped") == ("foster_ac_population", "shipped")
     for bad in ("dqn", "sac:tuned", "dqn:best"):
         with pytest.raises(ValueError, match=repr(bad)):
             parse_row(bad)
@@ -76,10 +85,16 @@ def test_scaling_specs_put_the_largest_grid_first_and_refuse_a_row_that_has_no_c
 
 
 def test_the_shipped_config_check_builds_the_runs_of_the_comparisons_scaling_section():
-    """scripts/scaling_check.py's default row on a grid of the comparison's scaling is the very same run (same key)."""
-    check = scaling_specs(["foster_ac_population:tuned"], {"NavigationGrid-v0": [(21, 21)]}, [0], 300_000, ROOT)[0]
-    compared = LEARNERS["foster_ac_population"].row_spec("tuned", "NavigationGrid-v0", (21, 21), 0, 300_000, ROOT)
-    assert check.key == compared.key
+    """scripts/scaling_check.py's default row is a row of the comparison's scaling: the very same runs (same keys)."""
+    check = script("scaling_check")
+    compare = script("compare")
+    assert set(check.DEFAULT_ROWS) <= set(compare.SCALING_ROWS)
+    grids = {"NavigationGrid-v0": [(21, 21)]}
+    ours = scaling_specs(["foster_ac_population:shipped"], grids, [0], 300_000, ROOT)[0]
+    theirs = LEARNERS["foster_ac_population"].row_spec("shipped", "NavigationGrid-v0", (21, 21), 0, 300_000, ROOT)
+    assert ours.key == theirs.key and Path(ours.config).name == "foster_ac.yml"  # the zoo's default FosterAC file
+    tuned = LEARNERS["foster_ac_population"].row_spec("tuned", "NavigationGrid-v0", (21, 21), 0, 300_000, ROOT)
+    assert Path(tuned.config).name == "foster_ac_population.yml" and tuned.key != ours.key
 
 
 def test_the_exponent_is_fitted_over_the_sizes_most_runs_solved_and_seed_table_shows_every_run():

@@ -1,7 +1,12 @@
 # RL Baselines3 Zoo hyperparameters for FosterAC (zoo name foster_ac).
 #
-# Hand-chosen, well-posed values (not an Optuna result; scripts/tune.py may re-tune them, keeping these
-# keys). Only the grid differs between runs of one unit; the two units differ where their tasks do:
+# Set by hand for every grid size (not an Optuna result): the config `python -m sb3_mac.train --algo foster_ac`
+# trains with. The Optuna winners of scripts/tune.py, tuned on CameraGrid 20x20 and NavigationGrid 21x21 only,
+# are zoo_configs/foster_ac_population.yml and zoo_configs/foster_ac_winner.yml (the comparison's tuned rows):
+# they solve those grids in fewer steps, but nothing in their tuning made them hold on other sizes: the
+# camera winner (cells a third of a spacing wide in tilt) left half of the 64x48 starts short of the goal,
+# with no progress from 20,000 to 50,000 steps, where this file solves 64x48 (scripts/scaling_check.py).
+# Only the grid differs between runs of one unit; the two units differ where their tasks do:
 # - population place cells (Foster et al.'s graded cells), sigma in node spacings, so it means the same
 #   on every grid (the earlier tuned camera sigma, 0.0818 in observation units on 20x20, is 1.55 spacings);
 # - normalised LMS (population mode's update, see FosterAC): each update moves C(p) by

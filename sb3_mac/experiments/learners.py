@@ -2,13 +2,17 @@
 
 A :class:`Learner` is an algorithm of the zoo's ``ALGOS`` with what makes it a learner of its own:
 its training envs, the place-cell extractor under an SB3 policy, a FosterAC mode. Each has two
-rows in the comparison (:data:`ROWS`):
+rows in the comparison (:data:`COMPARED_ROWS`), and a third row for the scaling (:data:`ROWS`):
 
 - ``defaults``: the algorithm's constructor defaults (SB3's, or the paper's for FosterAC) on one
   env, SB3's own default, with only what defines the learner set (the policy, the extractor, the
   place-cell mode);
 - ``tuned``: its tuned config, ``zoo_configs/<config_name>.yml`` (the entry for the env), written
-  there by ``scripts/tune.py``, on the learner's ``n_envs`` (fixed in its tuning).
+  there by ``scripts/tune.py``, on the learner's ``n_envs`` (fixed in its tuning);
+- ``shipped``: the config ``python -m sb3_mac.train --algo <algo>`` trains with when no ``-conf`` is
+  given, ``zoo_configs/<algo>.yml``. For PPO, A2C and DQN that is the tuned file itself; FosterAC's
+  ``zoo_configs/foster_ac.yml`` is set for every grid size (population mode), where its Optuna winners,
+  tuned on one size, are the ``tuned`` rows.
 
 ``policy_kwargs`` travel as the zoo writes them, a Python expression in a string
 (``"dict(net_arch=[64, 64], activation_fn=th.nn.Tanh)"``); :func:`policy_kwargs_text` writes one
@@ -29,8 +33,9 @@ import yaml
 
 from sb3_mac.experiments.runner import RunSpec
 
-#: The two rows of every learner.
-ROWS = ("defaults", "tuned")
+#: The rows of every learner, and the two the comparison compares (see the module).
+ROWS = ("defaults", "tuned", "shipped")
+COMPARED_ROWS = ("defaults", "tuned")
 #: The evaluation schedule of every comparison run and tuning trial: every ``EVAL_FREQ`` env steps below
 #: ``COARSE_EVAL_FROM``, every ``COARSE_EVAL_FREQ`` from there on.
 EVAL_FREQ, COARSE_EVAL_FREQ, COARSE_EVAL_FROM = 1_000, 5_000, 20_000
@@ -138,12 +143,13 @@ class Learner:
         """A run of one of the learner's :data:`ROWS` (labelled ``<learner>:<row>``), the one way the
         comparison, its scaling section and ``scripts/scaling_check.py`` build their runs, so that they share them.
 
-        :param row: ``"defaults"`` (the constructor's defaults on one env) or ``"tuned"`` (the entry for
-            ``env_id`` of :meth:`config_path`, on the learner's ``n_envs``).
-        :param root: the repository, whose ``zoo_configs/`` holds the tuned configs.
+        :param row: ``"defaults"`` (the constructor's defaults on one env), ``"tuned"`` (the entry for
+            ``env_id`` of :meth:`config_path`, on the learner's ``n_envs``) or ``"shipped"`` (the entry of
+            ``zoo_configs/<algo>.yml``, the zoo's default config).
+        :param root: the repository, whose ``zoo_configs/`` holds the configs.
         :param hyperparams: overrides on top of the row (the zoo's ``-params`` form); a run with any is
             labelled ``<learner>:<row>+<overrides>``, so it is never grouped with the row's own runs.
-        :return: the run; None for a tuned row whose config has no entry for ``env_id``.
+        :return: the run; None for a tuned or shipped row whose config has no entry for ``env_id``.
         """
         if row not in ROWS:
             raise ValueError(f"a learner's row is one of {ROWS}, got {row!r}")
@@ -151,7 +157,7 @@ class Learner:
         label = f"{self.label}:{row}" + ("+" + ",".join(f"{k}={v}" for k, v in sorted(extra.items())) if extra else "")
         if row == "defaults":
             return self.spec(env_id, grid, seed, n_timesteps, base=extra, label=label, n_envs=1)
-        path = self.config_path(root)
+        path = self.config_path(root) if row == "tuned" else root / "zoo_configs" / f"{self.algo}.yml"
         entry = (yaml.safe_load(path.read_text()) or {}).get(env_id) if path.is_file() else None
         if entry is None:
             return None
@@ -165,12 +171,7 @@ LEARNERS: dict[str, Learner] = {
     learner.label: learner
     for learner in (
         Learner("foster_ac_winner", "foster_ac", fixed={"policy_kwargs": {"mode": "winner"}}),
-        Learner(
-            "foster_ac_population",
-            "foster_ac",
-            fixed={"policy_kwargs": {"mode": "population"}},
-            config_name="foster_ac",
-        ),
+        Learner("foster_ac_population", "foster_ac", fixed={"policy_kwargs": {"mode": "population"}}),
         Learner("ppo", "ppo", n_envs=8),
         Learner("a2c", "a2c", n_envs=8, choices={"n_steps": (5, 8, 16, 32, 64, 128, 256, 512, 1024, 2048)}),
         Learner("dqn", "dqn"),

@@ -49,13 +49,13 @@ def scaling_specs(
 ) -> list[RunSpec]:
     """One run per row, env, grid and seed; the largest grids first (they take longest).
 
-    :param rows: ``<learner>:<row>`` entries, e.g. ``"foster_ac_population:tuned"``.
+    :param rows: ``<learner>:<row>`` entries, e.g. ``"foster_ac_population:shipped"``.
     :param grids: env id -> its grids ``(nx, ny)``.
     :param seeds: the seeds.
     :param n_timesteps: the env-step budget of every run.
-    :param root: the repository (its ``zoo_configs/`` holds the tuned rows' configs).
+    :param root: the repository (its ``zoo_configs/`` holds the tuned and shipped rows' configs).
     :param hyperparams: overrides on top of every row (a row with overrides is a row of its own).
-    :raises ValueError: for a bad row, or a tuned row whose config has no entry for one of the envs.
+    :raises ValueError: for a bad row, or a row whose config has no entry for one of the envs.
     """
     specs = []
     for entry in rows:
@@ -66,8 +66,8 @@ def scaling_specs(
                     spec = LEARNERS[label].row_spec(row, env_id, grid, seed, n_timesteps, root, hyperparams)
                     if spec is None:
                         raise ValueError(
-                            f"{entry} has no config entry for {env_id} in "
-                            f"{LEARNERS[label].config_path(root).name}: tune it first (scripts/tune.py)"
+                            f"{entry} has no config entry for {env_id} in zoo_configs/ (a tuned row's "
+                            "file is written by scripts/tune.py --write-configs)"
                         )
                     specs.append(spec)
     return specs
