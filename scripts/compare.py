@@ -298,6 +298,9 @@ def main() -> None:
     if "scaling" in args.sections:
         sections.append(
             "## Scaling with the grid\n\n"
+            f"Rows: {', '.join(args.scaling_rows)}. A `shipped` row is the config `python -m sb3_mac.train` takes "
+            "with no `-conf` (`zoo_configs/<algo>.yml`); FosterAC's is set by hand for every grid size, where its "
+            "`tuned` rows were tuned on one size each. "
             f"{args.seeds_elsewhere} seeds per size, the comparison's budget and solve rule; the exponent is the "
             "slope of log IQM against log nodes, its CI rliable's stratified bootstrap over the runs of each size, "
             f"fitted over the sizes where at least {FIT_SOLVED_SHARE:.0%} of the runs solved (an unsolved run there "
