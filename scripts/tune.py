@@ -287,8 +287,10 @@ def report(tasks: list[tuple[str, str]], studies: dict[tuple[str, str], optuna.S
         counts = [states.count(s) for s in FINISHED]
         complete = counts[0] > 0
         best = study.best_trial if complete else None
-        spans = [
-            t.datetime_complete - t.datetime_start for t in study.trials if t.datetime_start and t.datetime_complete
+        spans = [  # not a trial left running by a killed process: its end is when a later start failed it
+            t.datetime_complete - t.datetime_start
+            for t in study.trials
+            if counted(t) and t.datetime_start and t.datetime_complete
         ]
         wall = sum(span.total_seconds() for span in spans) / 60 if spans else math.nan
         params = (
