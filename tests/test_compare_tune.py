@@ -4,7 +4,6 @@ the objective, the scaling exponent, and ``scripts/compare.py --quick`` / ``scri
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import subprocess
 import sys
 from pathlib import Path
@@ -15,6 +14,7 @@ import pytest
 import torch as th
 import yaml
 from scipy import stats
+from script_module import load_script
 
 from sb3_mac.experiments import RunSpec, run
 from sb3_mac.experiments.learners import LEARNERS, policy_kwargs_text, policy_kwargs_value
@@ -22,13 +22,6 @@ from sb3_mac.experiments.statistics import scaling_exponent_ci
 from sb3_mac.place_cells import PlaceCellExtractor
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def script(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def tiny(**changes) -> RunSpec:
@@ -83,7 +76,7 @@ def test_a_placecell_learner_follows_the_env_grid_and_keeps_the_tuned_network():
 
 
 def test_the_tuning_objective_ranks_solved_trials_by_steps_and_unsolved_ones_by_error():
-    tune = script("tune")
+    tune = load_script("tune")
     cap = 100_000
     solved = [tune.score(s, 0.0, cap) for s in (2_000, 50_000, cap)]
     unsolved = [tune.score(None, e, cap) for e in (0.06, 1.0, 50.0, 1e9)]
@@ -156,7 +149,7 @@ def _study_with(values: list[tuple[float, int | None, float]]) -> optuna.Study:
 
 
 def test_write_configs_writes_the_best_trial_and_says_when_none_solved(tmp_path, monkeypatch):
-    tune = script("tune")
+    tune = load_script("tune")
     monkeypatch.setattr(tune, "sampled_hyperparams", lambda learner, params, trial: dict(params))
     args = argparse.Namespace(min_trials=2, n_timesteps=100_000, budget=300_000, storage_path=tmp_path / "t.db")
     studies = {
@@ -174,8 +167,9 @@ def test_write_configs_writes_the_best_trial_and_says_when_none_solved(tmp_path,
 
 
 def test_a2c_tunes_over_a_space_that_holds_its_default_n_steps():
-    """The zoo's A2C space starts n_steps at 32; A2C's tuning widens it down to SB3's default, 5, in a study of its own."""
-    tune = script("tune")
+    """The zoo's A2C space starts n_steps at 32; A2C's tuning widens it down to SB3's default, 5, in a study of
+    its own."""
+    tune = load_script("tune")
     a2c = LEARNERS["a2c"]
     study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
     seen = set()

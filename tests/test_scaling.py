@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+from script_module import load_script
 
 from sb3_mac.experiments import Outcome, RunResult
 from sb3_mac.experiments.learners import LEARNERS, parse_row
@@ -15,13 +15,6 @@ from sb3_mac.experiments.runner import RunFailure
 from sb3_mac.experiments.scaling import exponent_table, scaling_specs, seed_table
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def script(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def fake_result(spec, steps: int | None, seconds: float = 1.0) -> RunResult:
@@ -86,8 +79,8 @@ def test_scaling_specs_put_the_largest_grid_first_and_refuse_a_row_that_has_no_c
 
 def test_the_shipped_config_check_builds_the_runs_of_the_comparisons_scaling_section():
     """scripts/scaling_check.py's default row is a row of the comparison's scaling: the very same runs (same keys)."""
-    check = script("scaling_check")
-    compare = script("compare")
+    check = load_script("scaling_check")
+    compare = load_script("compare")
     assert set(check.DEFAULT_ROWS) <= set(compare.SCALING_ROWS)
     grids = {"NavigationGrid-v0": [(21, 21)]}
     ours = scaling_specs(["foster_ac_population:shipped"], grids, [0], 300_000, ROOT)[0]
