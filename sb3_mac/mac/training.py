@@ -138,7 +138,8 @@ def mac_unit_training(algo: str, role: str, grid) -> dict[str, Any]:
     keyword arguments for one unit.
 
     - FosterAC: the class defaults (``config="defaults"``: the paper's settings, winner-take-all place
-      cells: the units the paper's robots ran, not the population-mode ``zoo_configs/foster_ac.yml``). Camera: until solved (an exhaustive check every :data:`CAMERA_EVAL_FREQ` steps, at most
+      cells: the units the paper's robots ran, not the population-mode ``zoo_configs/foster_ac.yml``).
+      Camera: until solved (an exhaustive check every :data:`CAMERA_EVAL_FREQ` steps, at most
       :data:`CAMERA_BUDGET`). Navigation: :func:`navigation_budget` steps, with the paper's largest discount,
       ``gamma =`` :data:`NAVIGATION_GAMMA`.
     - Other algorithms (PPO, DQN, ...): our zoo config, its ``n_timesteps`` as the budget, checked ten
