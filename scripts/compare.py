@@ -41,6 +41,7 @@ import numpy as np
 from sb3_mac.evaluation import SOLVED_MAX_ERROR
 from sb3_mac.experiments import Outcome, RunResult, RunSpec, load_result, run_all
 from sb3_mac.experiments.learners import (
+    BUDGET,
     COARSE_EVAL_FREQ,
     COARSE_EVAL_FROM,
     COMPARED_ROWS,
@@ -223,7 +224,7 @@ def main() -> None:
     parser.add_argument("--envs", nargs="+", default=list(ENVS), help="env:NXxNY entries of the comparison")
     parser.add_argument("--seeds", type=int, default=10, help="seeds on 20x20 and 21x21")
     parser.add_argument("--seeds-elsewhere", type=int, default=5, help="seeds on every other size (and in scaling)")
-    parser.add_argument("--budget", type=int, default=300_000, help="the same env-step budget for every run")
+    parser.add_argument("--budget", type=int, default=BUDGET, help="the same env-step budget for every run")
     parser.add_argument(
         "--reference", default="foster_ac_population:tuned", help="the FosterAC row every ratio is taken to"
     )

@@ -50,6 +50,7 @@ import optuna
 import yaml
 
 from sb3_mac.experiments.learners import (
+    BUDGET,
     COARSE_EVAL_FREQ,
     COARSE_EVAL_FROM,
     EVAL_FREQ,
@@ -313,7 +314,7 @@ def main() -> None:
     parser.add_argument("--envs", nargs="+", default=list(TUNING_ENVS), help="env:NXxNY entries")
     parser.add_argument("--n-trials", type=int, default=20, help="finished trials per study")
     parser.add_argument("-n", "--n-timesteps", type=int, default=100_000, help="env-step cap of every trial")
-    parser.add_argument("--budget", type=int, default=300_000, help="the comparison's env-step budget (configs)")
+    parser.add_argument("--budget", type=int, default=BUDGET, help="the comparison's env-step budget (configs)")
     parser.add_argument("--seed", type=int, default=1000, help="the seed of every trial")
     parser.add_argument("--n-startup-trials", type=int, default=5, help="random trials before TPE; pruner start-up")
     parser.add_argument("--n-warmup-steps", type=int, default=10_000, help="no pruning before this many env steps")

@@ -39,6 +39,8 @@ COMPARED_ROWS = ("defaults", "tuned")
 #: The evaluation schedule of every comparison run and tuning trial: every ``EVAL_FREQ`` env steps below
 #: ``COARSE_EVAL_FROM``, every ``COARSE_EVAL_FREQ`` from there on.
 EVAL_FREQ, COARSE_EVAL_FREQ, COARSE_EVAL_FROM = 1_000, 5_000, 20_000
+#: The env-step budget of every comparison run (and of the tuned configs' ``n_timesteps``).
+BUDGET = 300_000
 
 
 @dataclass(frozen=True)
