@@ -233,13 +233,12 @@ def write_configs(studies: dict[tuple[str, str], optuna.Study], args, root: Path
             if study_label != label:
                 continue
             env_id, grid = parse_task(task)
+            kept = "the entry is the earlier one, not from this study" if env_id in entries else "no entry written"
             if finished(study) < args.min_trials:
-                kept = "the entry is the earlier one, not from this study" if env_id in entries else "no entry written"
                 notes.append(f"# {env_id}: study {study.study_name} has {finished(study)} finished trials; {kept}.")
                 continue
             complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
             if not complete:
-                kept = "the entry is the earlier one, not from this study" if env_id in entries else "no entry written"
                 notes.append(f"# {env_id}: no trial of study {study.study_name} has completed; {kept}.")
                 continue
             entries[env_id] = best_entry(learner, study, env_id, grid, args)
