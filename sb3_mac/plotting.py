@@ -604,7 +604,7 @@ ScalingPoint = tuple[float, Estimate, bool]
 def plot_scaling(
     panels: Mapping[str, Mapping[str, Sequence[ScalingPoint]]], path: str | Path | None, title: str
 ) -> Figure:
-    """Scaling curves on log-log axes, one panel per measure (steps-to-solve, wall-clock-to-solve, ...).
+    """Scaling curves on log-log axes, one panel per measure (steps-to-solve, time-to-solve, ...).
 
     Each learner is a line through its IQMs with their 95% CIs as error bars; a filled marker is a
     size in the exponent's fit, a hollow one a size left out of it.

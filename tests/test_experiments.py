@@ -103,6 +103,9 @@ def test_runner_runs_resumes_and_keeps_results_when_a_run_fails(tmp_path):
     assert done.num_timesteps == done.steps_to_solve + good.eval_freq < good.n_timesteps
     assert all(e <= 0.05 for e in done.error[-2:]) and done.final_success_rate == 1.0
     assert 0 < done.wall_clock_to_solve <= done.train_time <= done.wall_clock
+    # CPU time is kept at every check beside the wall clock; training runs on one thread, so it cannot be far more.
+    assert len(done.train_cpu_time) == len(done.timesteps) and list(done.train_cpu_time) == sorted(done.train_cpu_time)
+    assert 0 < done.cpu_time_to_solve <= done.train_cpu <= 1.5 * done.train_time + 0.5
     assert done.timesteps == tuple(range(good.eval_freq, done.num_timesteps + 1, good.eval_freq))
     model = FosterAC.load(tmp_path / good.key / done.model_path)
     assert model.num_timesteps == done.num_timesteps

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +14,7 @@ from sb3_mac.experiments import Outcome, RunResult
 from sb3_mac.experiments.learners import LEARNERS, parse_row
 from sb3_mac.experiments.runner import RunFailure
 from sb3_mac.experiments.scaling import exponent_table, scaling_specs, seed_table
+from sb3_mac.experiments.statistics import solve_values
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -30,6 +32,8 @@ def fake_result(spec, steps: int | None, seconds: float = 1.0) -> RunResult:
         train_wall_clock=(seconds,),
         num_timesteps=end,
         wall_clock=seconds,
+        train_cpu_time=(seconds,),
+        cpu_time_to_solve=seconds if steps else None,
     )
 
 
@@ -114,3 +118,15 @@ def test_the_exponent_is_fitted_over_the_sizes_most_runs_solved_and_seed_table_s
     large = next(line for line in lines if "64x48" in line)
     assert f"{int(10 * 3072**1.5):,}, >1,000,000, >1,000,000, >1,000,000" in large
     assert "seed 1: ValueError: non-finite TD error" in large
+
+
+def test_time_to_solve_is_training_cpu_time_and_a_run_without_it_is_named(tmp_path):
+    spec = LEARNERS["a2c"].row_spec("defaults", "CameraGrid-v0", (5, 5), 0, 10_000, tmp_path)
+    solved, unsolved = fake_result(spec, 2_000, seconds=3.0), fake_result(spec, None, seconds=7.0)
+    # The wall clock differs from the CPU time: the reading must be the CPU time's.
+    solved = dataclasses.replace(solved, wall_clock_to_solve=30.0, train_wall_clock=(30.0,))
+    steps, seconds = solve_values([solved, unsolved], budget=10_000)
+    assert steps.tolist() == [2_000, 10_000] and seconds.tolist() == [3.0, 7.0]
+    old = dataclasses.replace(solved, train_cpu_time=(), cpu_time_to_solve=None)
+    with pytest.raises(ValueError, match=spec.key):
+        solve_values([solved, old], budget=10_000)

@@ -248,6 +248,11 @@ class RunResult:
     :param wall_clock: seconds of the whole run (set-up, training, evaluations, saving).
     :param hyperparams: the hyperparameters the run used, as the zoo saved them (``config.yml``).
     :param model_path: the saved model, relative to the run folder.
+    :param train_cpu_time: CPU seconds of the run's process in training (evaluations excluded) at each
+        check. A run trains on one thread, so on an idle core this is its wall clock; unlike the wall
+        clock, it does not grow when other jobs share the machine, so runs made at different times and
+        loads compare.
+    :param cpu_time_to_solve: ``train_cpu_time`` at the solving check, None if unsolved.
     :param reused: True when this invocation found the run finished and did not run it again.
     """
 
@@ -262,6 +267,8 @@ class RunResult:
     wall_clock: float
     hyperparams: Mapping[str, Any] = field(default_factory=dict)
     model_path: str = ""
+    train_cpu_time: tuple[float, ...] = ()
+    cpu_time_to_solve: float | None = None
     reused: bool = False
 
     @property
@@ -281,6 +288,11 @@ class RunResult:
         """Seconds of training, evaluations excluded."""
         return self.train_wall_clock[-1]
 
+    @property
+    def train_cpu(self) -> float:
+        """CPU seconds of training, evaluations excluded."""
+        return self.train_cpu_time[-1]
+
     def as_dict(self) -> dict[str, Any]:
         data = {f.name: _plain(getattr(self, f.name)) for f in dataclasses.fields(self) if f.name != "reused"}
         data["spec"] = self.spec.as_dict()
@@ -290,8 +302,8 @@ class RunResult:
     def from_dict(cls, data: Mapping[str, Any], reused: bool = False) -> RunResult:
         data = dict(data)
         data["spec"] = RunSpec.from_dict(data["spec"])
-        for name in ("timesteps", "error", "success_rate", "train_wall_clock"):
-            data[name] = tuple(data[name])
+        for name in ("timesteps", "error", "success_rate", "train_wall_clock", "train_cpu_time"):
+            data[name] = tuple(data.get(name, ()))
         return cls(**data, reused=reused)
 
 
@@ -375,9 +387,10 @@ def _make_recorder(evaluator, spec: RunSpec, on_check: CheckHook | None = None):
         def __init__(self) -> None:
             super().__init__()
             self.evaluator = evaluator
-            self.train_clock: list[float] = []
-            self._start = 0.0
-            self._evaluating = 0.0
+            self.train_clock: list[float] = []  # wall-clock seconds of training at each check
+            self.train_cpu: list[float] = []  # the process's CPU seconds of training at each check
+            self._start = self._start_cpu = 0.0
+            self._evaluating = self._evaluating_cpu = 0.0
             self.stopped = False  # True once the solve rule stopped training
 
         def _init_callback(self) -> None:
@@ -385,22 +398,26 @@ def _make_recorder(evaluator, spec: RunSpec, on_check: CheckHook | None = None):
 
         def _on_training_start(self) -> None:
             self.evaluator.on_training_start(self.locals, self.globals)
-            self._start, self._evaluating = time.perf_counter(), 0.0
+            self._start, self._start_cpu = time.perf_counter(), time.process_time()
+            self._evaluating = self._evaluating_cpu = 0.0
 
         def evaluate_now(self) -> None:
             """One more check, outside the schedule (at the end of training)."""
-            before = time.perf_counter()
+            before = time.perf_counter(), time.process_time()
             self.evaluator.num_timesteps = self.model.num_timesteps
             self.evaluator.evaluate()
             self._record(before)
 
-        def _record(self, before: float) -> None:
-            self.train_clock.append(before - self._start - self._evaluating)
-            self._evaluating += time.perf_counter() - before
+        def _record(self, before: tuple[float, float]) -> None:
+            """Note the training time up to the check that started at ``before`` (wall, CPU), and the check's own."""
+            self.train_clock.append(before[0] - self._start - self._evaluating)
+            self.train_cpu.append(before[1] - self._start_cpu - self._evaluating_cpu)
+            self._evaluating += time.perf_counter() - before[0]
+            self._evaluating_cpu += time.process_time() - before[1]
 
         def _on_step(self) -> bool:
             self.evaluator.update_locals(self.locals)
-            checks, before = len(self.evaluator.history), time.perf_counter()
+            checks, before = len(self.evaluator.history), (time.perf_counter(), time.process_time())
             self.evaluator.on_step()
             if len(self.evaluator.history) == checks:
                 return True
@@ -486,6 +503,8 @@ def _train(spec: RunSpec, run_dir: Path, tensorboard: bool, on_check: CheckHook 
         wall_clock=time.perf_counter() - started,
         hyperparams=json.loads(json.dumps(dict(saved_hyperparams), default=str)),
         model_path=os.path.relpath(f"{manager.save_path}/{manager.env_name}.zip", run_dir),
+        train_cpu_time=tuple(recorder.train_cpu),
+        cpu_time_to_solve=recorder.train_cpu[index] if index is not None else None,
     )
 
 

@@ -1,4 +1,4 @@
-"""How steps-to-solve and wall-clock-to-solve grow with the grid: one set of runs and its two readings.
+"""How steps-to-solve and time-to-solve grow with the grid: one set of runs and its two readings.
 
 The runs are the comparison's rows (``<learner>:<row>``, :meth:`~sb3_mac.experiments.learners.Learner.row_spec`)
 on grids of every size, under the comparison's budget and solve rule. Two scripts read them:
@@ -111,7 +111,7 @@ def seed_table(specs: Sequence[RunSpec], outcome: Outcome) -> str:
 def exponent_table(
     specs: Sequence[RunSpec], outcome: Outcome, budget: int
 ) -> tuple[str, dict[str, dict[str, list[ScalingPoint]]]]:
-    """Per row and env: the sizes in the fit, the fitted exponents of steps-to-solve and wall-clock-to-solve
+    """Per row and env: the sizes in the fit, the fitted exponents of steps-to-solve and time-to-solve
     with their CIs (:func:`~sb3_mac.experiments.statistics.scaling_exponent_ci`) and the runs solved per size.
 
     A size is in the fit when at least :data:`FIT_SOLVED_SHARE` of its runs solved (an unsolved run
@@ -120,10 +120,10 @@ def exponent_table(
     :return: the markdown table and the plot's panels (measure -> ``"<row> <env>"`` -> its points).
     """
     results: dict[RunSpec, RunResult] = {r.spec: r for r in outcome.results}
-    panels: dict[str, dict[str, list[ScalingPoint]]] = {"steps-to-solve": {}, "wall-clock-to-solve (s)": {}}
+    panels: dict[str, dict[str, list[ScalingPoint]]] = {"steps-to-solve": {}, "time-to-solve (CPU s)": {}}
     rows = [
         "| env | learner | row | sizes in the fit (>= 80% solved) | steps-to-solve exponent [95% CI] "
-        "| wall-clock-to-solve exponent [95% CI] | runs solved per size |",
+        "| time-to-solve exponent [95% CI] | runs solved per size |",
         "|---|---|---|---|---|---|---|",
     ]
     for (name, env_id), sizes in sorted(_groups(specs).items(), key=lambda item: (item[0][1], item[0][0])):

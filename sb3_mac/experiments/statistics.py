@@ -6,7 +6,7 @@
 - :func:`performance_profile`: the fraction of runs whose value is at most ``tau``, with its CI;
 - :func:`solved_fraction_ci`: the fraction of runs that solved, with its Wilson interval (scipy).
 - :func:`scaling_exponent_ci`: the exponent of a power law fitted to the IQMs at several sizes, with its CI;
-- :func:`solve_values`: the per-run values all of them take, steps-to-solve and wall-clock-to-solve.
+- :func:`solve_values`: the per-run values all of them take, steps-to-solve and time-to-solve (training CPU seconds).
 
 Each takes one-dimensional arrays of per-run values (one task: rliable's stratified bootstrap is
 then the bootstrap over runs). Bootstraps are seeded, so a regenerated document repeats its numbers.
@@ -159,8 +159,18 @@ def scaling_exponent_ci(values: np.ndarray, sizes: Sequence[float], seed: int = 
 
 
 def solve_values(runs: Sequence, budget: int) -> tuple[np.ndarray, np.ndarray]:
-    """Steps-to-solve and wall-clock-to-solve of each :class:`~sb3_mac.experiments.RunResult`; an unsolved
-    run counts as the budget and its whole training time, so an estimate over unsolved runs is a lower bound."""
+    """Steps-to-solve and time-to-solve (training CPU seconds, :attr:`~sb3_mac.experiments.RunResult.train_cpu_time`)
+    of each :class:`~sb3_mac.experiments.RunResult`; an unsolved run counts as the budget and its whole
+    training time, so an estimate over unsolved runs is a lower bound.
+
+    :raises ValueError: for a run recorded without CPU times (made by an older version), naming it.
+    """
+    for r in runs:
+        if not r.train_cpu_time:
+            raise ValueError(
+                f"run {r.spec.key} has no CPU times (it was recorded by an older version); "
+                "delete its folder to run it again"
+            )
     steps = np.array([r.steps_to_solve if r.solved else budget for r in runs], float)
-    wall = np.array([r.wall_clock_to_solve if r.solved else r.train_time for r in runs], float)
-    return steps, wall
+    seconds = np.array([r.cpu_time_to_solve if r.solved else r.train_cpu for r in runs], float)
+    return steps, seconds
