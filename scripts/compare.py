@@ -48,6 +48,7 @@ from sb3_mac.experiments.learners import (
     EVAL_FREQ,
     LEARNERS,
     ROWS,
+    TUNING_CAP,
     parse_row,
     parse_task,
 )
@@ -157,10 +158,17 @@ def verdicts(summary: dict[str, dict], reference: str) -> str:
         if row != "tuned" or default is None:
             continue
         if s["steps"].value > default["steps"].value:
+            why = (
+                f" The defaults need more env steps than a tuning trial has ({TUNING_CAP:,}), so no trial could "
+                "show a config that solves as late as they do; where no trial solved, the tuned config is the trial "
+                "that came closest within the cap."
+                if default["steps"].value > TUNING_CAP
+                else ""
+            )
             lines.append(
                 f"- {label}: the tuned row needs more env steps than the defaults "
                 f"({s['steps'].value:,.0f} against {default['steps'].value:,.0f}): its tuning has not found a config "
-                "that beats the defaults on this env (docs/tuning_results.md gives its trials)."
+                f"that beats the defaults on this env (docs/tuning_results.md gives its trials).{why}"
             )
     return "\n".join(lines)
 

@@ -55,6 +55,7 @@ from sb3_mac.experiments.learners import (
     COARSE_EVAL_FROM,
     EVAL_FREQ,
     LEARNERS,
+    TUNING_CAP,
     Learner,
     parse_task,
 )
@@ -312,7 +313,7 @@ def main() -> None:
     parser.add_argument("--learners", nargs="+", default=list(TUNING_ORDER), choices=list(LEARNERS))
     parser.add_argument("--envs", nargs="+", default=list(TUNING_ENVS), help="env:NXxNY entries")
     parser.add_argument("--n-trials", type=int, default=20, help="finished trials per study")
-    parser.add_argument("-n", "--n-timesteps", type=int, default=100_000, help="env-step cap of every trial")
+    parser.add_argument("-n", "--n-timesteps", type=int, default=TUNING_CAP, help="env-step cap of every trial")
     parser.add_argument("--budget", type=int, default=BUDGET, help="the comparison's env-step budget (configs)")
     parser.add_argument("--seed", type=int, default=1000, help="the seed of every trial")
     parser.add_argument("--n-startup-trials", type=int, default=5, help="random trials before TPE; pruner start-up")

@@ -181,3 +181,36 @@ def test_a2c_tunes_over_a_space_that_holds_its_default_n_steps():
     assert study.trials[0].distributions["n_steps"].choices[0] == 5
     assert tune.study_name("a2c", "CameraGrid-v0", (20, 20)).endswith("-steps-to-solve-widened")
     assert tune.study_name("ppo", "CameraGrid-v0", (20, 20)).endswith("-steps-to-solve")
+
+
+def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
+    from sb3_mac.experiments.learners import TUNING_CAP
+    from sb3_mac.experiments.statistics import Estimate
+
+    compare = load_script("compare")
+
+    def row(value, low, high, solved=10):
+        return {"steps": Estimate(value, low, high), "n": 10, "solved": solved}
+
+    summary = {
+        "foster_ac_population:tuned": row(4_000, 3_000, 5_000),
+        "dqn:tuned": row(13_000, 11_000, 15_000),
+        "dqn:defaults": row(40_000, 30_000, 50_000),
+        "ppo:tuned": row(2 * TUNING_CAP, TUNING_CAP, 3 * TUNING_CAP, solved=4),
+        "ppo:defaults": row(1.5 * TUNING_CAP, TUNING_CAP, 2 * TUNING_CAP),
+        "a2c:tuned": row(60_000, 50_000, 70_000),
+        "a2c:defaults": row(50_000, 40_000, 60_000),
+    }
+    text = compare.verdicts(summary, "foster_ac_population:tuned")
+    lines = text.splitlines()
+    # DQN is the best tuned baseline: 13,000 / 4,000 = 3.25x with CIs apart, so the aim is met.
+    assert "dqn:tuned" in lines[0] and "3.25x" in lines[0] and "is met" in lines[0]
+    # A tuned row behind its defaults is named; the tuning cap is the reason only where the defaults need more.
+    (ppo,) = [line for line in lines if line.startswith("- ppo:")]
+    (a2c,) = [line for line in lines if line.startswith("- a2c:")]
+    assert f"({TUNING_CAP:,})" in ppo and "tuning trial" in ppo
+    assert "60,000 against 50,000" in a2c and "tuning trial" not in a2c
+    assert not any(line.startswith("- dqn:") for line in lines)
+    # Overlapping CIs fail the aim whatever the factor.
+    summary["dqn:tuned"] = row(13_000, 4_500, 15_000)
+    assert "is not met" in compare.verdicts(summary, "foster_ac_population:tuned").splitlines()[0]

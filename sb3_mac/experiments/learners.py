@@ -41,6 +41,8 @@ COMPARED_ROWS = ("defaults", "tuned")
 EVAL_FREQ, COARSE_EVAL_FREQ, COARSE_EVAL_FROM = 1_000, 5_000, 20_000
 #: The env-step budget of every comparison run (and of the tuned configs' ``n_timesteps``).
 BUDGET = 300_000
+#: The env-step cap of every tuning trial (``scripts/tune.py --n-timesteps``).
+TUNING_CAP = 100_000
 
 
 @dataclass(frozen=True)
