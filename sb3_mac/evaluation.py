@@ -226,6 +226,10 @@ def _rollouts_by_tables(
 
     The same episodes as :func:`_rollouts_by_env` (which steps a copy of the env per start, and
     which the tests hold this against), with one ``transition`` call per step for all starts.
+    Each node of the simulator has one observation, so a greedy policy (a model's ``predict`` with
+    ``deterministic=True``, which SB3's policies and FosterAC compute from the observation alone) is
+    one action per node: it is read once, in one ``predict`` over every node, and the episodes
+    follow it. Drawn actions (``deterministic=False``) are predicted at every step.
 
     :return: each start's wrong moves, whether each start reached the goal, and each start's steps.
     """
@@ -237,8 +241,17 @@ def _rollouts_by_tables(
     obs = tables.observations[index].copy()
     elapsed = np.zeros(len(starts), dtype=np.int64)
     active, reached, steps, wrong = _episodes(len(starts))
+    greedy = None
+    if deterministic:  # the greedy action at every node
+        every = np.ones(len(tables.nodes), dtype=bool)
+        greedy = _actions(model, np.asarray(tables.observations), every, deterministic=True)[1]
     for _ in range(limit):
-        if (chosen := _actions(model, obs, active, deterministic)) is None:
+        if greedy is not None:
+            live = np.flatnonzero(active)
+            chosen = (live, greedy[index[live]]) if len(live) else None
+        else:
+            chosen = _actions(model, obs, active, deterministic)
+        if chosen is None:
             break
         live, actions = chosen[0], chosen[1].astype(np.int64)  # int(action), as env.step gets it
         for bad in actions[(actions < 0) | (actions >= tables.batched.n_actions)][:1]:

@@ -88,9 +88,12 @@ def test_navigation_oracle_with_goal_tilt_inside_the_grid():
 
 def test_all_starts_run_side_by_side():
     policy = camera_oracle((9, 7))
-    evaluate_exhaustive(policy, CameraGridEnv(grid=(9, 7)))
-    # The longest shortest path on 9x7 (goal (4, 3)) is 4 + 3 = 7 steps: one batched predict per step.
+    evaluate_exhaustive(policy, CameraGridEnv(grid=(9, 7)), deterministic=False)
+    # The longest shortest path on 9x7 (goal (4, 3)) is 4 + 3 = 7 steps: drawn moves, one batched predict per step.
     assert policy.calls == 7
+    greedy = camera_oracle((9, 7))
+    assert evaluate_exhaustive(greedy, CameraGridEnv(grid=(9, 7))).error == 0.0
+    assert greedy.calls == 1  # greedy: one predict over every node
 
 
 def constant(grid, action):
@@ -199,6 +202,25 @@ def test_batched_rollouts_are_the_per_env_rollouts(env_id, grid):
     assert _rollouts_by_tables(oracle, env, starts, env.max_episode_steps)[1].all()
     with pytest.raises(ValueError):
         evaluate_exhaustive(NodePolicy(grid, lambda x, y: 7), env)
+
+
+@pytest.mark.parametrize("env_id", ["CameraGrid-v0", "NavigationGrid-v0"])
+def test_a_greedy_evaluation_reads_the_policy_once_per_node_and_matches_the_per_env_rollouts(env_id):
+    """Each node has one observation, so the greedy policy is one predict over every node; a real SB3 policy's
+    episodes through it are those of the per-env path, which predicts at every step."""
+    from sb3_mac.evaluation import _rollouts_by_env, _rollouts_by_tables
+
+    env = gym.make(env_id, grid=(7, 6)).unwrapped
+    model = PPO("MlpPolicy", env, seed=3, device="cpu")  # untrained: an arbitrary policy with long episodes
+    starts = env.non_goal_nodes()
+    batched, per_env = _rollouts_by_tables(model, env, starts, 12), _rollouts_by_env(model, env, starts, 12)
+    for a, b in zip(batched, per_env):
+        np.testing.assert_array_equal(a, b)
+    counting = NodePolicy((7, 6), lambda x, y: 0)
+    _rollouts_by_tables(counting, env, starts, 12)
+    assert counting.calls == 1
+    _rollouts_by_tables(counting, env, starts, 12, deterministic=False)  # drawn actions: one predict per step
+    assert counting.calls > 2
 
 
 def test_drawn_moves_are_scored_with_the_models_own_draws():
