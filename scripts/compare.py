@@ -360,7 +360,8 @@ with other jobs, so runs made at different times compare.
 {len(outcome.results)} runs; {outcome.executed} run by this invocation in {outcome.wall_clock / 60:.1f} min
 on {args.workers} worker(s){f", {outcome.reused} reused from earlier invocations" if outcome.reused else ""}.
 All runs together took {worker_minutes:.0f} worker-minutes (about {worker_minutes / max(args.workers, 1):.0f} min
-of wall clock on {args.workers} worker(s)). Logs and models: `{display_path(args.log_folder, ROOT)}`.
+of wall clock on {args.workers} worker(s); a run's wall clock grows with the load of the machine it ran on, its
+CPU time does not). Logs and models: `{display_path(args.log_folder, ROOT)}`.
 {"Not in this document: " + "; ".join(missing) + "." if missing else ""}
 
 {chr(10).join(sections)}
