@@ -54,6 +54,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
 
+import numpy as np
 import yaml
 
 from sb3_mac.evaluation import SOLVED_MAX_ERROR, ExhaustiveResult, solved_at
@@ -302,8 +303,9 @@ class RunResult:
     def from_dict(cls, data: Mapping[str, Any], reused: bool = False) -> RunResult:
         data = dict(data)
         data["spec"] = RunSpec.from_dict(data["spec"])
-        for name in ("timesteps", "error", "success_rate", "train_wall_clock", "train_cpu_time"):
-            data[name] = tuple(data.get(name, ()))
+        for name in ("timesteps", "error", "success_rate", "train_wall_clock"):
+            data[name] = tuple(data[name])
+        data["train_cpu_time"] = tuple(data.get("train_cpu_time", ()))  # absent from runs made before it was kept
         return cls(**data, reused=reused)
 
 
@@ -383,41 +385,48 @@ def _make_recorder(evaluator, spec: RunSpec, on_check: CheckHook | None = None):
     ``on_check`` returns False."""
     from stable_baselines3.common.callbacks import BaseCallback
 
+    def clocks() -> np.ndarray:
+        """Now, on the wall clock and on the process's CPU clock."""
+        return np.array((time.perf_counter(), time.process_time()))
+
     class _Recorder(BaseCallback):
         def __init__(self) -> None:
             super().__init__()
             self.evaluator = evaluator
-            self.train_clock: list[float] = []  # wall-clock seconds of training at each check
-            self.train_cpu: list[float] = []  # the process's CPU seconds of training at each check
-            self._start = self._start_cpu = 0.0
-            self._evaluating = self._evaluating_cpu = 0.0
+            self.trained: list[np.ndarray] = []  # seconds of training at each check, wall clock and CPU
+            self._start = self._evaluating = np.zeros(2)
             self.stopped = False  # True once the solve rule stopped training
+
+        @property
+        def train_clock(self) -> list[float]:
+            return [float(t[0]) for t in self.trained]
+
+        @property
+        def train_cpu(self) -> list[float]:
+            return [float(t[1]) for t in self.trained]
 
         def _init_callback(self) -> None:
             self.evaluator.init_callback(self.model)
 
         def _on_training_start(self) -> None:
             self.evaluator.on_training_start(self.locals, self.globals)
-            self._start, self._start_cpu = time.perf_counter(), time.process_time()
-            self._evaluating = self._evaluating_cpu = 0.0
+            self._start, self._evaluating = clocks(), np.zeros(2)
 
         def evaluate_now(self) -> None:
             """One more check, outside the schedule (at the end of training)."""
-            before = time.perf_counter(), time.process_time()
+            before = clocks()
             self.evaluator.num_timesteps = self.model.num_timesteps
             self.evaluator.evaluate()
             self._record(before)
 
-        def _record(self, before: tuple[float, float]) -> None:
-            """Note the training time up to the check that started at ``before`` (wall, CPU), and the check's own."""
-            self.train_clock.append(before[0] - self._start - self._evaluating)
-            self.train_cpu.append(before[1] - self._start_cpu - self._evaluating_cpu)
-            self._evaluating += time.perf_counter() - before[0]
-            self._evaluating_cpu += time.process_time() - before[1]
+        def _record(self, before: np.ndarray) -> None:
+            """Note the training time up to the check begun at ``before`` (:func:`clocks`), and the check's own."""
+            self.trained.append(before - self._start - self._evaluating)
+            self._evaluating = self._evaluating + clocks() - before
 
         def _on_step(self) -> bool:
             self.evaluator.update_locals(self.locals)
-            checks, before = len(self.evaluator.history), (time.perf_counter(), time.process_time())
+            checks, before = len(self.evaluator.history), clocks()
             self.evaluator.on_step()
             if len(self.evaluator.history) == checks:
                 return True
