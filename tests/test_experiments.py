@@ -134,6 +134,21 @@ def test_statistics_are_rliables_iqm_with_bootstrap_cis():
         iqm_ci({"a": [1.0, np.inf]})
 
 
+def test_bootstrap_cis_repeat_and_leave_numpys_global_generator_alone():
+    """rliable resamples from numpy's global generator: a regenerated document must repeat its CIs anyway."""
+    groups = {"a": [2.5, 3.1, 2.2, 3.4, 2.6], "b": [19, 20, 21, 39, 18, 19, 21, 23, 18, 21]}
+    np.random.seed(123)  # noqa: NPY002
+    first = iqm_ci(groups)
+    after = np.random.random()  # noqa: NPY002
+    np.random.seed(7)  # noqa: NPY002
+    assert iqm_ci(groups) == first
+    spread = {"c": np.random.default_rng(0).normal(size=20)}  # continuous values: another seed moves the CI
+    assert iqm_ci(spread, seed=1) != iqm_ci(spread, seed=0) == iqm_ci(spread, seed=0)
+    np.random.seed(123)  # noqa: NPY002
+    performance_profile({"a": [100, 200, None, 400]}, [0, 100, 250, 1000])
+    assert np.random.random() == after  # noqa: NPY002  (the caller's draws are those it would have had)
+
+
 def test_an_interrupted_run_is_not_recorded_as_finished(tmp_path):
     spec = tiny(n_timesteps=2000, hyperparams={"callback": f"{__name__}.InterruptAt700"})
     outcome = run_all([spec], tmp_path, workers=0, progress=False)

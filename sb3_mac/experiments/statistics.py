@@ -14,8 +14,9 @@ then the bootstrap over runs). Bootstraps are seeded, so a regenerated document 
 
 from __future__ import annotations
 
+import contextlib
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -32,11 +33,25 @@ class Estimate(NamedTuple):
     high: float
 
 
+@contextlib.contextmanager
+def _seeded_bootstrap(seed: int) -> Iterator[None]:
+    """rliable's bootstraps draw their resamples from numpy's global generator (its ``StratifiedBootstrap``
+    ignores the ``random_state`` it is given when it draws indices, and ``create_performance_profile``
+    takes none): seed that generator for the block, and give the caller's state back afterwards."""
+    state = np.random.get_state()  # noqa: NPY002
+    np.random.seed(seed)  # noqa: NPY002
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", FutureWarning)  # arch's notice about RandomState, which rliable passes
+            yield
+    finally:
+        np.random.set_state(state)  # noqa: NPY002
+
+
 def _interval_estimates(score_dict, func, seed: int, reps: int = REPS):
     from rliable import library as rly
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", FutureWarning)  # arch's notice about RandomState, which rliable passes
+    with _seeded_bootstrap(seed):
         return rly.get_interval_estimates(score_dict, func, reps=reps, random_state=np.random.RandomState(seed))
 
 
@@ -110,10 +125,7 @@ def performance_profile(
     scores = {
         name: np.array([np.inf if v is None else float(v) for v in values])[:, None] for name, values in groups.items()
     }
-    # create_performance_profile takes no random state: its bootstrap draws from numpy's global one.
-    np.random.seed(seed)  # noqa: NPY002
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", FutureWarning)
+    with _seeded_bootstrap(seed):
         profiles, cis = rly.create_performance_profile(
             scores, taus, custom_profile_func=lambda x, t: np.array([np.mean(x <= tau) for tau in t]), reps=REPS
         )
