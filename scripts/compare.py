@@ -23,7 +23,8 @@ counted in their own column), the ratio of each row's steps-to-solve IQM to Fost
 with its CI, learning curves and performance profiles; and the scaling section: steps-to-solve and
 time-to-solve against the number of nodes from 5x5 to 64x48 on both envs, on log-log axes,
 with the exponent of a fitted power law and its CI, over the sizes where at least 80% of the
-learner's runs solved.
+learner's runs solved; and the traces section: FosterAC in winner mode at the paper's gamma and at
+0.9, without and with eligibility traces (``sb3_mac.experiments.traces``), on the paper's main grids.
 
 Runs execute in parallel (``--workers``) and are resumable: a finished run is reused, so the
 command can be interrupted and run again; ``--report-only`` writes the report from the runs finished so far.
@@ -55,6 +56,7 @@ from sb3_mac.experiments.learners import (
 from sb3_mac.experiments.runner import add_runner_arguments, display_path
 from sb3_mac.experiments.scaling import FIT_SOLVED_SHARE, SCALING_GRIDS, exponent_table, scaling_specs
 from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, solve_values, solved_fraction_ci
+from sb3_mac.experiments.traces import TRACES_AIM, TRACES_GAMMAS, TRACES_LAMBDA, traces_specs, traces_table
 
 ROOT = Path(__file__).resolve().parents[1]
 ENVS = ("CameraGrid-v0:20x20", "NavigationGrid-v0:21x21", "CameraGrid-v0:33x25", "NavigationGrid-v0:33x25")
@@ -64,6 +66,8 @@ MAIN_GRIDS = ((20, 20), (21, 21))
 #: DQN and PPO.
 SCALING_ROWS = ("foster_ac_winner:defaults", "foster_ac_population:shipped", "dqn:tuned", "ppo:tuned")
 #: Relative cost of a learner's env step, to start the slowest runs first and keep every worker busy.
+#: The report's sections, in order.
+SECTIONS = ("comparison", "scaling", "traces")
 COST = {"ppo_placecells": 8, "dqn_placecells": 8, "dqn": 5, "ppo": 2, "a2c": 1}
 
 
@@ -226,7 +230,7 @@ def run_order(spec: RunSpec) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--sections", nargs="+", default=["comparison", "scaling"], choices=["comparison", "scaling"])
+    parser.add_argument("--sections", nargs="+", default=list(SECTIONS), choices=list(SECTIONS))
     parser.add_argument("--learners", nargs="+", default=list(LEARNERS), choices=list(LEARNERS))
     parser.add_argument("--rows", nargs="+", default=list(COMPARED_ROWS), choices=list(ROWS))
     parser.add_argument("--envs", nargs="+", default=list(ENVS), help="env:NXxNY entries of the comparison")
@@ -276,6 +280,9 @@ def main() -> None:
                 except ValueError:
                     missing.append(f"scaling of {entry} on {env_id} (no tuned entry for the env)")
         specs += scaling
+    traced = [(env_id, grid) for env_id, grid in tasks if grid in MAIN_GRIDS or args.quick]
+    traces = traces_specs(traced, range(args.seeds), args.budget, ROOT) if "traces" in args.sections else []
+    specs += traces
     specs = sorted(dict.fromkeys(specs), key=run_order)
     if args.report_only:  # the finished runs only, nothing trained
         found = [load_result(args.log_folder / spec.key) for spec in specs]
@@ -319,13 +326,23 @@ def main() -> None:
             + "\n"
         )
 
+    if "traces" in args.sections and traces:
+        where = ", ".join(f"{env_id} {grid[0]}x{grid[1]}" for env_id, grid in traced)
+        sections.append(
+            "## Eligibility traces\n\n"
+            f"FosterAC in winner mode, the paper's settings with gamma set to {' and '.join(map(str, TRACES_GAMMAS))} "
+            f"and trace_decay (lambda) to 0 and {TRACES_LAMBDA}, on {where}; "
+            f"{args.seeds} seeds per pair, the comparison's budget and solve rule. The aim: at one gamma, traces cut "
+            f"the median steps-to-solve by >= {TRACES_AIM}x. An unsolved run counts as the budget. The ratio's CI is "
+            "rliable's bootstrap over the seeds of both rows.\n\n" + traces_table(traces, outcome, args.budget) + "\n"
+        )
     left_out = [
         f"{what}: {', '.join(sorted(set(full) - set(chosen)))}"
         for what, full, chosen in (
             ("learners", LEARNERS, args.learners),
             ("rows", COMPARED_ROWS, args.rows),
             ("envs", ENVS, args.envs),
-            ("sections", ("comparison", "scaling"), args.sections),
+            ("sections", SECTIONS, args.sections),
         )
         if set(full) - set(chosen)
     ]

@@ -8,33 +8,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from fake_results import fake_result
 from script_module import load_script
 
-from sb3_mac.experiments import Outcome, RunResult
+from sb3_mac.experiments import Outcome
 from sb3_mac.experiments.learners import LEARNERS, parse_row
 from sb3_mac.experiments.runner import RunFailure
 from sb3_mac.experiments.scaling import exponent_table, scaling_specs, seed_table
 from sb3_mac.experiments.statistics import solve_values
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def fake_result(spec, steps: int | None, seconds: float = 1.0) -> RunResult:
-    """A finished run that solved at ``steps`` (None: unsolved at the budget) after ``seconds`` of training."""
-    end = steps or spec.n_timesteps
-    return RunResult(
-        spec=spec,
-        steps_to_solve=steps,
-        wall_clock_to_solve=seconds if steps else None,
-        timesteps=(end,),
-        error=(0.0 if steps else 0.4,),
-        success_rate=(1.0 if steps else 0.5,),
-        train_wall_clock=(seconds,),
-        num_timesteps=end,
-        wall_clock=seconds,
-        train_cpu_time=(seconds,),
-        cpu_time_to_solve=seconds if steps else None,
-    )
 
 
 def test_a_row_spec_is_labelled_by_its_row_and_overrides_make_a_row_of_their_own(tmp_path):

@@ -1,7 +1,7 @@
 """Aggregate statistics over runs, from rliable (Agarwal et al., 2021): thin wrappers, no statistics of our own.
 
 - :func:`iqm_ci`: the interquartile mean of each group with its 95% stratified-bootstrap CI;
-- :func:`iqm_ratio_ci`: the ratio of two groups' IQMs, with its CI;
+- :func:`iqm_ratio_ci`, :func:`median_ratio_ci`: the ratio of two groups' IQMs (medians), with its CI;
 - :func:`iqm_curve_ci`: the IQM over runs at each point of a learning curve, with its CI;
 - :func:`performance_profile`: the fraction of runs whose value is at most ``tau``, with its CI;
 - :func:`solved_fraction_ci`: the fraction of runs that solved, with its Wilson interval (scipy).
@@ -71,15 +71,25 @@ def iqm_ci(groups: Mapping[str, Sequence[float]], seed: int = 0) -> dict[str, Es
     return {name: Estimate(float(points[name][0]), float(cis[name][0, 0]), float(cis[name][1, 0])) for name in scores}
 
 
+def _ratio_ci(numerator: Sequence[float], denominator: Sequence[float], aggregate, seed: int) -> Estimate:
+    scores = {"ratio": [_runs(numerator, "numerator"), _runs(denominator, "denominator")]}
+    points, cis = _interval_estimates(scores, lambda a, b: np.array([aggregate(a) / aggregate(b)]), seed)
+    return Estimate(float(points["ratio"][0]), float(cis["ratio"][0, 0]), float(cis["ratio"][1, 0]))
+
+
 def iqm_ratio_ci(numerator: Sequence[float], denominator: Sequence[float], seed: int = 0) -> Estimate:
     """IQM(numerator) / IQM(denominator), with its 95% CI (both groups resampled)."""
     from rliable import metrics
 
-    scores = {"ratio": [_runs(numerator, "numerator"), _runs(denominator, "denominator")]}
-    points, cis = _interval_estimates(
-        scores, lambda a, b: np.array([metrics.aggregate_iqm(a) / metrics.aggregate_iqm(b)]), seed
-    )
-    return Estimate(float(points["ratio"][0]), float(cis["ratio"][0, 0]), float(cis["ratio"][1, 0]))
+    return _ratio_ci(numerator, denominator, metrics.aggregate_iqm, seed)
+
+
+def median_ratio_ci(numerator: Sequence[float], denominator: Sequence[float], seed: int = 0) -> Estimate:
+    """median(numerator) / median(denominator), with its 95% CI (both groups resampled).
+
+    The median over runs (rliable's ``aggregate_median`` is the median over tasks of per-task means).
+    """
+    return _ratio_ci(numerator, denominator, np.median, seed)
 
 
 def iqm_per_point(scores: np.ndarray) -> np.ndarray:

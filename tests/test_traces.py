@@ -1,0 +1,60 @@
+"""The traces ablation: its runs (FosterAC winner mode, gamma and lambda over the paper's settings) and its table."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fake_results import fake_result
+
+from sb3_mac.experiments import Outcome
+from sb3_mac.experiments.statistics import median_ratio_ci
+from sb3_mac.experiments.traces import TRACES_GAMMAS, TRACES_LAMBDA, traces_specs, traces_table
+
+ROOT = Path(__file__).resolve().parents[1]
+TASK = ("CameraGrid-v0", (20, 20))
+
+
+def test_traces_runs_are_the_papers_winner_row_with_gamma_and_lambda_set_each_pair_a_row_of_its_own():
+    specs = traces_specs([TASK], range(3), 300_000, ROOT)
+    assert len(specs) == len(TRACES_GAMMAS) * 2 * 3
+    pairs = {(dict(s.hyperparams)["gamma"], dict(s.hyperparams)["trace_decay"]) for s in specs}
+    assert pairs == {(g, lam) for g in TRACES_GAMMAS for lam in (0.0, TRACES_LAMBDA)}
+    assert len({s.label for s in specs}) == len(pairs)  # never grouped with each other nor with the plain defaults
+    assert all(s.label.startswith("foster_ac_winner:defaults+") and s.config == "defaults" for s in specs)
+    assert all("mode='winner'" in dict(s.hyperparams)["policy_kwargs"] for s in specs)
+    assert {s.seed for s in specs} == {0, 1, 2} and all(s.grid == (20, 20) and s.stop_when_solved for s in specs)
+
+
+def test_median_ratio_is_the_ratio_of_the_medians_with_a_ci_around_it():
+    slow, fast = np.array([60_000, 62_000, 64_000, 70_000, 61_000]), np.array([30_000, 32_000, 34_000, 31_000, 90_000])
+    ratio = median_ratio_ci(slow, fast)
+    assert ratio.value == pytest.approx(62_000 / 32_000)
+    assert ratio.low <= ratio.value <= ratio.high
+
+
+def test_traces_table_gives_each_gammas_medians_their_ratio_and_the_verdict():
+    specs = traces_specs([TASK], range(3), 300_000, ROOT)
+    steps = {  # (gamma, lambda) -> steps-to-solve of seeds 0..2; None: unsolved
+        (0.7, 0.0): [20_000, 22_000, 24_000],
+        (0.7, TRACES_LAMBDA): [25_000, 26_000, 28_000],
+        (0.9, 0.0): [60_000, 62_000, None],
+        (0.9, TRACES_LAMBDA): [30_000, 32_000, 34_000],
+    }
+    results = []
+    for spec in specs:
+        params = dict(spec.hyperparams)
+        results.append(fake_result(spec, steps[(params["gamma"], params["trace_decay"])][spec.seed]))
+    text = traces_table(specs, Outcome(results, [], len(results), 0.0), 300_000)
+    lines = text.splitlines()
+    (at_07,) = [line for line in lines if line.startswith("| CameraGrid-v0 20x20 | 0.7 |")]
+    (at_09,) = [line for line in lines if line.startswith("| CameraGrid-v0 20x20 | 0.9 |")]
+    assert "| 3/3, 22,000 | 3/3, 26,000 | 0.85 [" in at_07 and at_07.endswith("| no |")
+    # The unsolved run counts as the budget: the median of 60k, 62k and 300k is 62k.
+    assert "| 2/3, 62,000 | 3/3, 32,000 | 1.94 [" in at_09 and at_09.endswith("| yes |")
+    assert "largest cut is 1.94x, at gamma 0.9" in text and "is met" in text
+    # Traces that only slow learning down fail the aim.
+    slower = [r for r in results if dict(r.spec.hyperparams)["gamma"] == 0.7]
+    only_07 = traces_table(specs, Outcome(slower, [], len(slower), 0.0), 300_000)
+    assert "| 0.9 |" not in only_07 and "is not met" in only_07
