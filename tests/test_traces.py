@@ -53,7 +53,10 @@ def test_traces_table_gives_each_gammas_medians_their_ratio_and_the_verdict():
     assert "| 3/3, 22,000 | 3/3, 26,000 | 0.85 [" in at_07 and at_07.endswith("| no |")
     # The unsolved run counts as the budget: the median of 60k, 62k and 300k is 62k.
     assert "| 2/3, 62,000 | 3/3, 32,000 | 1.94 [" in at_09 and at_09.endswith("| yes |")
-    assert "largest cut is 1.94x, at gamma 0.9" in text and "is met" in text
+    (verdict,) = [line for line in lines if line.startswith("- CameraGrid-v0 20x20")]
+    assert "largest cut is 1.94x [" in verdict and "at gamma 0.9" in verdict and " is met" in verdict
+    low = float(verdict.split("[")[1].split(",")[0])
+    assert ("the CI lies above 1.5x" in verdict) == (low >= 1.5)  # the verdict says whether the CI resolves it
     # Traces that only slow learning down fail the aim.
     slower = [r for r in results if dict(r.spec.hyperparams)["gamma"] == 0.7]
     only_07 = traces_table(specs, Outcome(slower, [], len(slower), 0.0), 300_000)

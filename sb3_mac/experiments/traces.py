@@ -21,7 +21,7 @@ from pathlib import Path
 
 from sb3_mac.experiments.learners import LEARNERS
 from sb3_mac.experiments.runner import Outcome, RunResult, RunSpec
-from sb3_mac.experiments.statistics import median_ratio_ci, solve_values
+from sb3_mac.experiments.statistics import Estimate, median_ratio_ci, solve_values
 
 #: The gammas of the ablation: the paper's, and one at which the goal's value reaches across the grid.
 TRACES_GAMMAS = (0.7, 0.9)
@@ -60,6 +60,17 @@ def _median_text(runs: Sequence[RunResult], budget: int) -> str:
     return f"{sum(r.solved for r in runs)}/{len(runs)}, {statistics.median(steps):,.0f}"
 
 
+def _verdict(env: str, ratio: Estimate, gamma: float) -> str:
+    """Whether the largest cut of an env meets the aim, and whether its CI resolves it."""
+    text = f"- {env}: the largest cut is {ratio.value:.2f}x [{ratio.low:.2f}, {ratio.high:.2f}], at gamma {gamma}; "
+    if ratio.value < TRACES_AIM:
+        return text + f"the aim of >= {TRACES_AIM}x at one gamma is not met."
+    if ratio.low >= TRACES_AIM:
+        return text + f"the aim of >= {TRACES_AIM}x at one gamma is met, and the CI lies above {TRACES_AIM}x."
+    resolved = "below 1x: these seeds do not resolve the cut" if ratio.low < 1 else f"below {TRACES_AIM}x"
+    return text + f"the aim of >= {TRACES_AIM}x at one gamma is met by the medians, but the CI reaches {resolved}."
+
+
 def traces_table(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -> str:
     """A markdown table of the ablation, a row per env and gamma, then one verdict line per env.
 
@@ -78,23 +89,19 @@ def traces_table(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -> str
         f"| median at lambda = 0 / at lambda = {TRACES_LAMBDA} [95% CI] | >= {TRACES_AIM}x |",
         "|---|---:|---|---|---|---|",
     ]
-    best: dict[str, tuple[float, float]] = {}
+    best: dict[str, tuple[Estimate, float]] = {}
     for env_id, grid, gamma in dict.fromkeys((k[0], k[1], k[2]) for k in groups):
         without, with_traces = groups.get((env_id, grid, gamma, 0.0)), groups.get((env_id, grid, gamma, TRACES_LAMBDA))
         if not without or not with_traces:
             continue
         ratio = median_ratio_ci(solve_values(without, budget)[0], solve_values(with_traces, budget)[0])
         env = f"{env_id} {grid[0]}x{grid[1]}"
-        if ratio.value > best.get(env, (0.0, 0.0))[0]:
-            best[env] = (ratio.value, gamma)
+        if env not in best or ratio.value > best[env][0].value:
+            best[env] = (ratio, gamma)
         met = "yes" if ratio.value >= TRACES_AIM else "no"
         lines.append(
             f"| {env} | {gamma} | {_median_text(without, budget)} | {_median_text(with_traces, budget)} "
             f"| {ratio.value:.2f} [{ratio.low:.2f}, {ratio.high:.2f}] | {met} |"
         )
-    verdicts = [
-        f"- {env}: the largest cut is {value:.2f}x, at gamma {gamma}; the aim of >= {TRACES_AIM}x at one gamma "
-        f"is {'met' if value >= TRACES_AIM else 'not met'}."
-        for env, (value, gamma) in best.items()
-    ]
+    verdicts = [_verdict(env, ratio, gamma) for env, (ratio, gamma) in best.items()]
     return "\n".join([*lines, "", *verdicts])
