@@ -235,6 +235,9 @@ def main() -> None:
     parser.add_argument("--rows", nargs="+", default=list(COMPARED_ROWS), choices=list(ROWS))
     parser.add_argument("--envs", nargs="+", default=list(ENVS), help="env:NXxNY entries of the comparison")
     parser.add_argument("--seeds", type=int, default=10, help="seeds on 20x20 and 21x21")
+    parser.add_argument(
+        "--traces-seeds", type=int, default=20, help="seeds per (gamma, lambda) pair of the traces section (cheap runs)"
+    )
     parser.add_argument("--seeds-elsewhere", type=int, default=5, help="seeds on every other size (and in scaling)")
     parser.add_argument("--budget", type=int, default=BUDGET, help="the same env-step budget for every run")
     parser.add_argument(
@@ -255,6 +258,7 @@ def main() -> None:
     if args.quick:  # the cheap rows: the tuned path through FosterAC's shipped config
         pairs = [("foster_ac_winner", "defaults"), ("foster_ac_population", "tuned"), ("a2c", "defaults")]
         args.envs, args.seeds, args.seeds_elsewhere, args.budget = ["CameraGrid-v0:5x5"], 2, 2, 3_000
+        args.traces_seeds = 2
         args.reference, args.scaling_rows = "foster_ac_winner:defaults", ["foster_ac_winner:defaults"]
         args.scaling_grids = {"CameraGrid-v0": ((3, 3), (5, 5))}
         args.log_folder = args.log_folder / "quick"
@@ -281,7 +285,7 @@ def main() -> None:
                     missing.append(f"scaling of {entry} on {env_id} (no tuned entry for the env)")
         specs += scaling
     traced = [(env_id, grid) for env_id, grid in tasks if grid in MAIN_GRIDS or args.quick]
-    traces = traces_specs(traced, range(args.seeds), args.budget, ROOT) if "traces" in args.sections else []
+    traces = traces_specs(traced, range(args.traces_seeds), args.budget, ROOT) if "traces" in args.sections else []
     specs += traces
     specs = sorted(dict.fromkeys(specs), key=run_order)
     if args.report_only:  # the finished runs only, nothing trained
@@ -332,9 +336,11 @@ def main() -> None:
             "## Eligibility traces\n\n"
             f"FosterAC in winner mode, the paper's settings with gamma set to {' and '.join(map(str, TRACES_GAMMAS))} "
             f"and trace_decay (lambda) to 0 and {TRACES_LAMBDA}, on {where}; "
-            f"{args.seeds} seeds per pair, the comparison's budget and solve rule. The aim: at one gamma, traces cut "
-            f"the median steps-to-solve by >= {TRACES_AIM}x. An unsolved run counts as the budget. The ratio's CI is "
-            "rliable's bootstrap over the seeds of both rows.\n\n" + traces_table(traces, outcome, args.budget) + "\n"
+            f"{args.traces_seeds} seeds per pair, the comparison's budget and solve rule. The aim: at one gamma, "
+            f"traces cut the median steps-to-solve by >= {TRACES_AIM}x. An unsolved run counts as the budget. "
+            "The ratio's CI is rliable's bootstrap over the seeds of both rows.\n\n"
+            + traces_table(traces, outcome, args.budget)
+            + "\n"
         )
     left_out = [
         f"{what}: {', '.join(sorted(set(full) - set(chosen)))}"
