@@ -24,7 +24,7 @@ with its CI, learning curves and performance profiles; and the scaling section: 
 time-to-solve against the number of nodes from 5x5 to 64x48 on both envs, on log-log axes,
 with the exponent of a fitted power law and its CI, over the sizes where at least 80% of the
 learner's runs solved; and the traces section: FosterAC in winner mode at the paper's gamma and at
-0.9, without and with eligibility traces (``sb3_mac.experiments.traces``), on the paper's main grids.
+larger ones, without and with eligibility traces (``sb3_mac.experiments.traces``), on the paper's main grids.
 
 Runs execute in parallel (``--workers``) and are resumable: a finished run is reused, so the
 command can be interrupted and run again; ``--report-only`` writes the report from the runs finished so far.
@@ -56,7 +56,7 @@ from sb3_mac.experiments.learners import (
 from sb3_mac.experiments.runner import add_runner_arguments, display_path
 from sb3_mac.experiments.scaling import FIT_SOLVED_SHARE, SCALING_GRIDS, exponent_table, scaling_specs
 from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, solve_values, solved_fraction_ci
-from sb3_mac.experiments.traces import TRACES_AIM, TRACES_GAMMAS, TRACES_LAMBDA, traces_specs, traces_table
+from sb3_mac.experiments.traces import TRACES_AIM, TRACES_GAMMAS, TRACES_LAMBDAS, traces_specs, traces_table
 
 ROOT = Path(__file__).resolve().parents[1]
 ENVS = ("CameraGrid-v0:20x20", "NavigationGrid-v0:21x21", "CameraGrid-v0:33x25", "NavigationGrid-v0:33x25")
@@ -258,7 +258,7 @@ def main() -> None:
     if args.quick:  # the cheap rows: the tuned path through FosterAC's shipped config
         pairs = [("foster_ac_winner", "defaults"), ("foster_ac_population", "tuned"), ("a2c", "defaults")]
         args.envs, args.seeds, args.seeds_elsewhere, args.budget = ["CameraGrid-v0:5x5"], 2, 2, 3_000
-        args.traces_seeds = 2
+        args.traces_seeds = 1
         args.reference, args.scaling_rows = "foster_ac_winner:defaults", ["foster_ac_winner:defaults"]
         args.scaling_grids = {"CameraGrid-v0": ((3, 3), (5, 5))}
         args.log_folder = args.log_folder / "quick"
@@ -334,8 +334,8 @@ def main() -> None:
         where = ", ".join(f"{env_id} {grid[0]}x{grid[1]}" for env_id, grid in traced)
         sections.append(
             "## Eligibility traces\n\n"
-            f"FosterAC in winner mode, the paper's settings with gamma set to {' and '.join(map(str, TRACES_GAMMAS))} "
-            f"and trace_decay (lambda) to 0 and {TRACES_LAMBDA}, on {where}; "
+            f"FosterAC in winner mode, the paper's settings with gamma set to {', '.join(map(str, TRACES_GAMMAS))} "
+            f"and trace_decay (lambda) to 0 and {', '.join(map(str, TRACES_LAMBDAS))}, on {where}; "
             f"{args.traces_seeds} seeds per pair, the comparison's budget and solve rule. The aim: at one gamma, "
             f"traces cut the median steps-to-solve by >= {TRACES_AIM}x. An unsolved run counts as the budget. "
             "The ratio's CI is rliable's bootstrap over the seeds of both rows.\n\n"

@@ -112,7 +112,7 @@ def test_compare_quick_runs_end_to_end(tmp_path):
     assert "| foster_ac_winner | defaults | 2/2 " in report  # FosterAC solves 5x5 within 3,000 steps
     assert "| foster_ac_population | tuned |" in report and "| a2c | defaults |" in report
     assert "| CameraGrid-v0 | foster_ac_winner | defaults |" in report
-    assert "## Eligibility traces" in report and "| CameraGrid-v0 5x5 | 0.9 | 2/2, " in report
+    assert "## Eligibility traces" in report and "| CameraGrid-v0 5x5 | 0.9 | 0.8 | 1/1, " in report
 
 
 def test_tune_quick_runs_two_trials_and_reports_them(tmp_path):

@@ -10,7 +10,7 @@ from fake_results import fake_result
 
 from sb3_mac.experiments import Outcome
 from sb3_mac.experiments.statistics import median_ratio_ci
-from sb3_mac.experiments.traces import TRACES_GAMMAS, TRACES_LAMBDA, traces_specs, traces_table
+from sb3_mac.experiments.traces import TRACES_GAMMAS, TRACES_LAMBDAS, traces_specs, traces_table
 
 ROOT = Path(__file__).resolve().parents[1]
 TASK = ("CameraGrid-v0", (20, 20))
@@ -18,9 +18,9 @@ TASK = ("CameraGrid-v0", (20, 20))
 
 def test_traces_runs_are_the_papers_winner_row_with_gamma_and_lambda_set_each_pair_a_row_of_its_own():
     specs = traces_specs([TASK], range(3), 300_000, ROOT)
-    assert len(specs) == len(TRACES_GAMMAS) * 2 * 3
+    assert len(specs) == len(TRACES_GAMMAS) * (1 + len(TRACES_LAMBDAS)) * 3
     pairs = {(dict(s.hyperparams)["gamma"], dict(s.hyperparams)["trace_decay"]) for s in specs}
-    assert pairs == {(g, lam) for g in TRACES_GAMMAS for lam in (0.0, TRACES_LAMBDA)}
+    assert pairs == {(g, lam) for g in TRACES_GAMMAS for lam in (0.0, *TRACES_LAMBDAS)}
     assert len({s.label for s in specs}) == len(pairs)  # never grouped with each other nor with the plain defaults
     assert all(s.label.startswith("foster_ac_winner:defaults+") and s.config == "defaults" for s in specs)
     assert all("mode='winner'" in dict(s.hyperparams)["policy_kwargs"] for s in specs)
@@ -34,30 +34,46 @@ def test_median_ratio_is_the_ratio_of_the_medians_with_a_ci_around_it():
     assert ratio.low <= ratio.value <= ratio.high
 
 
-def test_traces_table_gives_each_gammas_medians_their_ratio_and_the_verdict():
+def _table(steps: dict[tuple[float, float], list[int | None]]) -> str:
+    """The table of made-up runs: (gamma, lambda) -> steps-to-solve of seeds 0..2 (None: unsolved)."""
     specs = traces_specs([TASK], range(3), 300_000, ROOT)
-    steps = {  # (gamma, lambda) -> steps-to-solve of seeds 0..2; None: unsolved
-        (0.7, 0.0): [20_000, 22_000, 24_000],
-        (0.7, TRACES_LAMBDA): [25_000, 26_000, 28_000],
-        (0.9, 0.0): [60_000, 62_000, None],
-        (0.9, TRACES_LAMBDA): [30_000, 32_000, 34_000],
-    }
     results = []
     for spec in specs:
         params = dict(spec.hyperparams)
-        results.append(fake_result(spec, steps[(params["gamma"], params["trace_decay"])][spec.seed]))
-    text = traces_table(specs, Outcome(results, [], len(results), 0.0), 300_000)
+        if (params["gamma"], params["trace_decay"]) in steps:
+            results.append(fake_result(spec, steps[(params["gamma"], params["trace_decay"])][spec.seed]))
+    return traces_table(specs, Outcome(results, [], len(results), 0.0), 300_000)
+
+
+def test_traces_table_gives_each_pairs_medians_their_ratio_and_the_verdict():
+    g0, g1 = TRACES_GAMMAS[:2]
+    lam = TRACES_LAMBDAS[0]
+    text = _table(
+        {
+            (g0, 0.0): [20_000, 22_000, 24_000],
+            (g0, lam): [25_000, 26_000, 28_000],
+            (g1, 0.0): [60_000, 62_000, None],
+            (g1, lam): [30_000, 32_000, 34_000],
+        }
+    )
     lines = text.splitlines()
-    (at_07,) = [line for line in lines if line.startswith("| CameraGrid-v0 20x20 | 0.7 |")]
-    (at_09,) = [line for line in lines if line.startswith("| CameraGrid-v0 20x20 | 0.9 |")]
-    assert "| 3/3, 22,000 | 3/3, 26,000 | 0.85 [" in at_07 and at_07.endswith("| no |")
+    (slower,) = [line for line in lines if line.startswith(f"| CameraGrid-v0 20x20 | {g0} | {lam} |")]
+    (faster,) = [line for line in lines if line.startswith(f"| CameraGrid-v0 20x20 | {g1} | {lam} |")]
+    assert "| 3/3, 22,000 | 3/3, 26,000 | 0.85 [" in slower and slower.endswith("| no |")
     # The unsolved run counts as the budget: the median of 60k, 62k and 300k is 62k.
-    assert "| 2/3, 62,000 | 3/3, 32,000 | 1.94 [" in at_09 and at_09.endswith("| yes |")
+    assert "| 2/3, 62,000 | 3/3, 32,000 | 1.94 [" in faster and "| yes" in faster
+    assert len([line for line in lines if line.startswith("| CameraGrid")]) == 2  # pairs without runs are left out
     (verdict,) = [line for line in lines if line.startswith("- CameraGrid-v0 20x20")]
-    assert "largest cut is 1.94x [" in verdict and "at gamma 0.9" in verdict and " is met" in verdict
+    assert "largest cut is 1.94x [" in verdict and f"(gamma {g1}, lambda {lam})" in verdict
+    assert "1 of the 2 pairs meet the aim" in verdict
     low = float(verdict.split("[")[1].split(",")[0])
-    assert ("the CI lies above 1.5x" in verdict) == (low >= 1.5)  # the verdict says whether the CI resolves it
+    assert ("the CI lies above 1.5x" in verdict) == (low >= 1.5) == faster.endswith("| yes, CI above |")
     # Traces that only slow learning down fail the aim.
-    slower = [r for r in results if dict(r.spec.hyperparams)["gamma"] == 0.7]
-    only_07 = traces_table(specs, Outcome(slower, [], len(slower), 0.0), 300_000)
-    assert "| 0.9 |" not in only_07 and "is not met" in only_07
+    only_slower = _table({(g0, 0.0): [20_000, 22_000, 24_000], (g0, lam): [25_000, 26_000, 28_000]})
+    assert "no pair meets the aim" in only_slower
+
+
+def test_a_cut_whose_ci_lies_above_the_aim_is_named_as_resolved():
+    g, lam = TRACES_GAMMAS[-1], TRACES_LAMBDAS[-1]
+    text = _table({(g, 0.0): [90_000, 91_000, 92_000], (g, lam): [30_000, 30_000, 31_000]})
+    assert f"the CI lies above 1.5x for gamma {g}, lambda {lam}." in text and "| yes, CI above |" in text
