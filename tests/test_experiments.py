@@ -3,6 +3,11 @@
 from __future__ import annotations
 
 import json
+import shutil
+import subprocess
+import sys
+import threading
+import time
 
 import numpy as np
 import pytest
@@ -10,7 +15,7 @@ from scipy import stats
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_mac.evaluation import ExhaustiveResult, solved_at
-from sb3_mac.experiments import RunSpec, run_all
+from sb3_mac.experiments import RunSpec, run, run_all, runner
 from sb3_mac.experiments.runner import RESULT_FILE
 from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, performance_profile, solved_fraction_ci
 
@@ -154,3 +159,51 @@ def test_an_interrupted_run_is_not_recorded_as_finished(tmp_path):
     outcome = run_all([spec], tmp_path, workers=0, progress=False)
     assert not outcome.results and "700 of 2000" in outcome.failures[0].message
     assert not (tmp_path / spec.key / RESULT_FILE).exists()
+
+
+def _holder(seconds: float) -> tuple[subprocess.Popen, dict]:
+    """Another live process, gone after ``seconds``; ``ended["at"]`` is when it was reaped."""
+    process = subprocess.Popen([sys.executable, "-c", f"import time; time.sleep({seconds})"])
+    ended: dict = {}
+
+    def reap() -> None:
+        process.wait()
+        ended["at"] = time.time()
+
+    threading.Thread(target=reap, daemon=True).start()
+    return process, ended
+
+
+def test_a_run_waits_for_the_live_process_that_holds_it_and_takes_over_a_dead_ones_lock(tmp_path, monkeypatch):
+    """Two invocations sharing a results folder never train one run at once; a killed run's lock is no obstacle."""
+    monkeypatch.setattr(runner, "LOCK_POLL", 0.05)
+    spec = tiny(n_timesteps=1000)
+    lock = tmp_path / f"{spec.key}.lock"
+    process, ended = _holder(1.0)
+    lock.write_text(str(process.pid))
+    done = run(spec, tmp_path)
+    started = (tmp_path / spec.key / "spec.json").stat().st_mtime
+    assert "at" in ended and started >= ended["at"] - 0.05  # it began only once the holder was gone
+    assert done.num_timesteps == 1000 and not lock.exists()
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    other = tiny(n_timesteps=1000, seed=1)
+    (tmp_path / f"{other.key}.lock").write_text(dead.stdout.strip())  # left by a process that is gone
+    assert run(other, tmp_path).num_timesteps == 1000 and not (tmp_path / f"{other.key}.lock").exists()
+
+
+def test_a_run_that_another_process_finishes_while_this_one_waits_is_reused(tmp_path, monkeypatch):
+    monkeypatch.setattr(runner, "LOCK_POLL", 0.05)
+    spec = tiny(n_timesteps=1000)
+    first = run(spec, tmp_path / "elsewhere")
+    process, _ = _holder(30.0)
+    (tmp_path / f"{spec.key}.lock").write_text(str(process.pid))
+
+    def finish_then_exit() -> None:  # the holder's work: the finished run appears, then it lets go
+        time.sleep(0.3)
+        shutil.copytree(tmp_path / "elsewhere" / spec.key, tmp_path / spec.key)
+        process.kill()
+
+    threading.Thread(target=finish_then_exit, daemon=True).start()
+    reused = run(spec, tmp_path)
+    assert reused.as_dict() == first.as_dict()  # loaded, not trained again

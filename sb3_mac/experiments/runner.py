@@ -21,6 +21,10 @@ everywhere:
   last, to a temporary file that is then renamed. A folder without it is an unfinished run
   and is started afresh; a finished one is reused. A failed run leaves its traceback in
   ``train.log`` and touches no other folder.
+- **Safe beside itself.** A run holds ``<results>/<spec.key>.lock`` (its process id) while it
+  trains, so two invocations sharing a results folder (pieces of one comparison run side by
+  side) never train the same run at once: the second waits, then reuses the first's result.
+  A lock whose process is gone (a killed run) is taken over.
 - **Parallel**: :func:`run_all` runs the specs in a pool of worker processes (2 by default),
   one training per process at a time, each with one torch thread.
 
@@ -534,6 +538,55 @@ def run(
     """
     run_dir = Path(results_dir) / spec.key
     finished = load_result(run_dir)
+    if finished is not None:
+        return finished
+    with _run_lock(Path(results_dir) / f"{spec.key}.lock"):
+        return _run_locked(spec, run_dir, tensorboard, on_check)
+
+
+#: Seconds between two looks at a lock that another process holds.
+LOCK_POLL = 5.0
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # alive, another user's
+        return True
+    return True
+
+
+@contextlib.contextmanager
+def _run_lock(path: Path) -> Iterator[None]:
+    """Hold ``path`` (created exclusively, holding this process's id) for the block; wait while a live
+    process holds it, and take it over from a process that is gone."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    while True:
+        try:
+            fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            try:
+                holder = int(path.read_text() or "0")
+            except (OSError, ValueError):
+                holder = 0  # unreadable, or being written this instant: look again
+            if holder and not _pid_alive(holder):
+                path.unlink(missing_ok=True)  # left by a killed run
+                continue
+            time.sleep(LOCK_POLL)
+            continue
+        with os.fdopen(fd, "w") as file:
+            file.write(str(os.getpid()))
+        break
+    try:
+        yield
+    finally:
+        path.unlink(missing_ok=True)
+
+
+def _run_locked(spec: RunSpec, run_dir: Path, tensorboard: bool, on_check: CheckHook | None) -> RunResult:
+    finished = load_result(run_dir)  # another process may have finished it while this one waited
     if finished is not None:
         return finished
     if run_dir.exists():  # an earlier attempt that was interrupted or failed: start afresh
