@@ -143,19 +143,25 @@ def verdicts(summary: dict[str, dict], reference: str) -> str:
         ours = summary[reference]
         best_name, best = min(baselines.items(), key=lambda item: item[1]["steps"].value)
         factor = best["steps"].value / ours["steps"].value
-        overlap = not (ours["steps"].high < best["steps"].low)
-        met = factor >= 3 and not overlap
-        lines.append(
-            f"- The best tuned baseline is {best_name} (steps-to-solve IQM {best['steps'].value:,.0f}); "
-            f"{reference} needs {factor:.2f}x fewer env steps (IQM {ours['steps'].value:,.0f}), "
-            f"{'with overlapping CIs' if overlap else 'with CIs that do not overlap'}. "
+        apart = ours["steps"].high < best["steps"].low or best["steps"].high < ours["steps"].low
+        met = factor >= 3 and ours["steps"].high < best["steps"].low
+        if factor >= 1:
+            lead = f"{reference} needs {factor:.2f}x fewer env steps (IQM {ours['steps'].value:,.0f})"
+        else:
+            lead = f"it needs {1 / factor:.2f}x fewer env steps than {reference} (IQM {ours['steps'].value:,.0f})"
+        line = (
+            f"- The best tuned baseline is {best_name} (steps-to-solve IQM {best['steps'].value:,.0f}); {lead}, "
+            f"{'with CIs that do not overlap' if apart else 'with overlapping CIs'}. "
             f"The aim of a >= 3x lower IQM with non-overlapping CIs is {'met' if met else 'not met'} here."
-            + (
-                f" {best_name}'s IQM is a lower bound: {best['n'] - best['solved']} of its runs did not solve."
-                if best["solved"] < best["n"]
-                else ""
-            )
         )
+        if best["solved"] < best["n"]:
+            line += f" {best_name}'s IQM is a lower bound: {best['n'] - best['solved']} of its runs did not solve."
+        if "time_to_solve" in ours and "time_to_solve" in best:
+            line += (
+                f" In training CPU time, {reference} solves in {ours['time_to_solve'].value:.1f} s (IQM) against "
+                f"{best_name}'s {best['time_to_solve'].value:.1f} s."
+            )
+        lines.append(line)
     for name, s in summary.items():
         label, row = name.split(":")
         default = summary.get(row_name(label, "defaults"))

@@ -215,3 +215,8 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     # Overlapping CIs fail the aim whatever the factor.
     summary["dqn:tuned"] = row(13_000, 4_500, 15_000)
     assert "is not met" in compare.verdicts(summary, "foster_ac_population:tuned").splitlines()[0]
+    # A baseline ahead of FosterAC is said to be ahead, by its own factor, and its CIs apart are apart.
+    summary["dqn:tuned"] = row(1_000, 800, 1_200)
+    first = compare.verdicts(summary, "foster_ac_population:tuned").splitlines()[0]
+    assert "it needs 4.00x fewer env steps than foster_ac_population:tuned" in first
+    assert "with CIs that do not overlap" in first and "is not met" in first
