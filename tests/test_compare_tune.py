@@ -220,3 +220,9 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     first = compare.verdicts(summary, "foster_ac_population:tuned").splitlines()[0]
     assert "it needs 4.00x fewer env steps than foster_ac_population:tuned" in first
     assert "with CIs that do not overlap" in first and "is not met" in first
+
+
+def test_compare_refuses_a_seed_count_below_one_by_name():
+    command = [sys.executable, str(ROOT / "scripts" / "compare.py"), "--report-only", "--traces-seeds", "0"]
+    out = subprocess.run(command, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and "--traces-seeds must be a positive number of seeds, got 0" in out.stderr
