@@ -156,11 +156,10 @@ def verdicts(summary: dict[str, dict], reference: str) -> str:
         )
         if best["solved"] < best["n"]:
             line += f" {best_name}'s IQM is a lower bound: {best['n'] - best['solved']} of its runs did not solve."
-        if "time_to_solve" in ours and "time_to_solve" in best:
-            line += (
-                f" In training CPU time, {reference} solves in {ours['time_to_solve'].value:.1f} s (IQM) against "
-                f"{best_name}'s {best['time_to_solve'].value:.1f} s."
-            )
+        line += (
+            f" In training CPU time, {reference} solves in {ours['time_to_solve'].value:.1f} s (IQM) against "
+            f"{best_name}'s {best['time_to_solve'].value:.1f} s."
+        )
         lines.append(line)
     for name, s in summary.items():
         label, row = name.split(":")

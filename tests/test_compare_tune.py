@@ -191,7 +191,12 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     compare = load_script("compare")
 
     def row(value, low, high, solved=10):
-        return {"steps": Estimate(value, low, high), "n": 10, "solved": solved}
+        return {
+            "steps": Estimate(value, low, high),
+            "n": 10,
+            "solved": solved,
+            "time_to_solve": Estimate(2.0, 1.0, 3.0),
+        }
 
     summary = {
         "foster_ac_population:tuned": row(4_000, 3_000, 5_000),
@@ -220,6 +225,7 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     first = compare.verdicts(summary, "foster_ac_population:tuned").splitlines()[0]
     assert "it needs 4.00x fewer env steps than foster_ac_population:tuned" in first
     assert "with CIs that do not overlap" in first and "is not met" in first
+    assert "In training CPU time, foster_ac_population:tuned solves in 2.0 s (IQM) against dqn:tuned's 2.0 s." in first
 
 
 def test_compare_refuses_a_seed_count_below_one_by_name():
