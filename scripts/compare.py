@@ -50,6 +50,8 @@ from sb3_mac.experiments.learners import (
     LEARNERS,
     ROWS,
     TUNING_CAP,
+    TUNING_SEED,
+    TUNING_STORAGE,
     parse_row,
     parse_task,
 )
@@ -180,6 +182,54 @@ def verdicts(summary: dict[str, dict], reference: str) -> str:
                 f"that beats the defaults on this env (docs/tuning_results.md gives its trials).{why}"
             )
     return "\n".join(lines)
+
+
+def tuning_seed_steps(
+    names: Sequence[str], env_id: str, grid: tuple[int, int], storage_path: Path
+) -> dict[str, int | None]:
+    """Each tuned row's steps-to-solve on the tuning seed: its study's best trial, the one its config holds
+    (``scripts/tune.py --write-configs``); None where that trial did not solve within the cap. Rows whose study
+    is not in the storage (or a storage that does not exist) are left out.
+
+    :param names: ``<learner>:<row>`` names; only the ``tuned`` ones are looked up.
+    :param storage_path: the tuning's SQLite file.
+    """
+    import optuna
+
+    found: dict[str, int | None] = {}
+    if not storage_path.is_file():  # opening a missing SQLite file would create it
+        return found
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    for name in names:
+        label, row = parse_row(name)
+        if row != "tuned":
+            continue
+        try:
+            study = optuna.load_study(
+                study_name=LEARNERS[label].study_name(env_id, grid), storage=f"sqlite:///{storage_path}"
+            )
+            best = study.best_trial
+        except (KeyError, ValueError):  # no such study, or no complete trial in it
+            continue
+        found[name] = best.user_attrs.get("steps_to_solve")
+    return found
+
+
+def tuning_seed_table(summary: dict[str, dict], tuning_steps: dict[str, int | None]) -> str:
+    """The tuned rows' steps-to-solve on the tuning seed beside their IQM on the comparison's seeds, and how
+    many times the one the other is: a large factor means the config fits its tuning seed, not the env."""
+    rows = [
+        f"| tuned row | steps-to-solve on the tuning seed ({TUNING_SEED}) | IQM on these seeds | IQM / tuning seed |",
+        "|---|---:|---:|---:|",
+    ]
+    for name, steps in tuning_steps.items():
+        if name not in summary:
+            continue
+        iqm = summary[name]["steps"].value
+        tuned = f"{steps:,}" if steps else f"unsolved within {TUNING_CAP:,}"
+        factor = f"{iqm / steps:.1f}x" if steps else "-"
+        rows.append(f"| {name} | {tuned} | {iqm:,.0f} | {factor} |")
+    return "\n".join(rows) if len(rows) > 2 else ""
 
 
 def extended_curves(runs: Sequence[RunResult], end: int) -> list[tuple[list, list, list]]:
@@ -318,6 +368,14 @@ def main() -> None:
             summary = summarise(groups, args.budget, args.reference)
             text = f"## {env_id} {grid[0]}x{grid[1]}\n\n{table(summary, args.reference)}\n\n"
             text += verdicts(summary, args.reference) + "\n"
+            gap = tuning_seed_table(summary, tuning_seed_steps(list(groups), env_id, grid, ROOT / TUNING_STORAGE))
+            if gap:
+                text += (
+                    f"\nEach tuned config was chosen by its steps-to-solve on one seed ({TUNING_SEED}, one "
+                    "training per trial). Its IQM on the comparison's seeds, set against that, shows how well the "
+                    "choice carries over to other seeds; a tuning that scored each trial over several seeds would "
+                    "choose for the env rather than for one seed.\n\n" + gap + "\n"
+                )
             if figures is not None:
                 tag = f"{env_id}_{grid[0]}x{grid[1]}"
                 paths = plot_section(groups, args.budget, tag, f"{env_id} {grid[0]}x{grid[1]}", figures)

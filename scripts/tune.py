@@ -56,6 +56,8 @@ from sb3_mac.experiments.learners import (
     EVAL_FREQ,
     LEARNERS,
     TUNING_CAP,
+    TUNING_SEED,
+    TUNING_STORAGE,
     Learner,
     parse_task,
 )
@@ -70,9 +72,8 @@ FINISHED = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED, op
 
 
 def study_name(label: str, env_id: str, grid: tuple[int, int]) -> str:
-    """``<learner>-<env>-<NX>x<NY>-steps-to-solve``, and ``-widened`` for a learner that widens the zoo's space."""
-    widened = "-widened" if LEARNERS[label].choices else ""
-    return f"{label}-{env_id}-{grid[0]}x{grid[1]}-steps-to-solve{widened}"
+    """The study of one learner on one env (:meth:`Learner.study_name`)."""
+    return LEARNERS[label].study_name(env_id, grid)
 
 
 class WidenedTrial:
@@ -315,11 +316,11 @@ def main() -> None:
     parser.add_argument("--n-trials", type=int, default=20, help="finished trials per study")
     parser.add_argument("-n", "--n-timesteps", type=int, default=TUNING_CAP, help="env-step cap of every trial")
     parser.add_argument("--budget", type=int, default=BUDGET, help="the comparison's env-step budget (configs)")
-    parser.add_argument("--seed", type=int, default=1000, help="the seed of every trial")
+    parser.add_argument("--seed", type=int, default=TUNING_SEED, help="the seed of every trial")
     parser.add_argument("--n-startup-trials", type=int, default=5, help="random trials before TPE; pruner start-up")
     parser.add_argument("--n-warmup-steps", type=int, default=10_000, help="no pruning before this many env steps")
     parser.add_argument("--chunk", type=int, default=5, help="trials per study before moving to the next study")
-    parser.add_argument("--storage", type=Path, default=Path("zoo_configs/optuna/tuning.db"), help="SQLite file")
+    parser.add_argument("--storage", type=Path, default=TUNING_STORAGE, help="SQLite file")
     add_runner_arguments(parser, "zoo_configs/optuna/logs")  # --log-folder: the studies' logs
     parser.add_argument("--output", type=Path, default=ROOT / "docs" / "tuning_results.md")
     parser.add_argument("--report-only", action="store_true", help="only regenerate the document from the storage")

@@ -232,3 +232,28 @@ def test_compare_refuses_a_seed_count_below_one_by_name():
     command = [sys.executable, str(ROOT / "scripts" / "compare.py"), "--report-only", "--traces-seeds", "0"]
     out = subprocess.run(command, capture_output=True, text=True, timeout=120)
     assert out.returncode == 2 and "--traces-seeds must be a positive number of seeds, got 0" in out.stderr
+
+
+def test_tuned_rows_are_set_against_their_tuning_seed_from_the_study(tmp_path):
+    """The tuning-seed table reads each tuned row's best trial from the storage: solved, unsolved, or absent."""
+    from sb3_mac.experiments.statistics import Estimate
+
+    compare = load_script("compare")
+    storage = f"sqlite:///{tmp_path / 'tuning.db'}"
+    grid = (20, 20)
+    for label, values in (("dqn", [(7_000, 7_000, 0.0), (5_000, 5_000, 0.0)]), ("ppo", [(140_000, None, 0.6)])):
+        study = optuna.create_study(
+            study_name=LEARNERS[label].study_name("CameraGrid-v0", grid), storage=storage, direction="minimize"
+        )
+        for trial in _study_with(values).trials:
+            study.add_trial(trial)
+    names = ["dqn:tuned", "dqn:defaults", "ppo:tuned", "a2c:tuned"]
+    steps = compare.tuning_seed_steps(names, "CameraGrid-v0", grid, tmp_path / "tuning.db")
+    assert steps == {"dqn:tuned": 5_000, "ppo:tuned": None}  # the best trial; a2c has no study; defaults aren't tuned
+    assert compare.tuning_seed_steps(names, "CameraGrid-v0", grid, tmp_path / "missing.db") == {}
+    assert not (tmp_path / "missing.db").exists()
+    summary = {name: {"steps": Estimate(v, v, v)} for name, v in (("dqn:tuned", 8_500), ("ppo:tuned", 20_000))}
+    lines = compare.tuning_seed_table(summary, steps).splitlines()
+    assert "| dqn:tuned | 5,000 | 8,500 | 1.7x |" in lines
+    assert "| ppo:tuned | unsolved within 100,000 | 20,000 | - |" in lines
+    assert compare.tuning_seed_table(summary, {}) == ""

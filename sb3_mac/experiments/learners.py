@@ -43,6 +43,10 @@ EVAL_FREQ, COARSE_EVAL_FREQ, COARSE_EVAL_FROM = 1_000, 5_000, 20_000
 BUDGET = 300_000
 #: The env-step cap of every tuning trial (``scripts/tune.py --n-timesteps``).
 TUNING_CAP = 100_000
+#: The seed of every tuning trial (``scripts/tune.py --seed``); not one of the comparison's seeds.
+TUNING_SEED = 1000
+#: The Optuna storage of the tuning (``scripts/tune.py --storage``), relative to the repository.
+TUNING_STORAGE = Path("zoo_configs") / "optuna" / "tuning.db"
 
 
 @dataclass(frozen=True)
@@ -70,6 +74,12 @@ class Learner:
     fixed: Mapping[str, Any] = field(default_factory=dict)
     config_name: str = ""
     choices: Mapping[str, tuple] = field(default_factory=dict)
+
+    def study_name(self, env_id: str, grid: tuple[int, int]) -> str:
+        """Its Optuna study on one env: ``<label>-<env>-<NX>x<NY>-steps-to-solve``, and ``-widened`` when it
+        widens the zoo's space (:attr:`choices`)."""
+        widened = "-widened" if self.choices else ""
+        return f"{self.label}-{env_id}-{grid[0]}x{grid[1]}-steps-to-solve{widened}"
 
     def config_path(self, root: Path) -> Path:
         """The file of its tuned config under the repository ``root``."""
