@@ -59,6 +59,7 @@ from sb3_mac.experiments.runner import add_runner_arguments, display_path
 from sb3_mac.experiments.scaling import FIT_SOLVED_SHARE, SCALING_GRIDS, exponent_table, scaling_specs
 from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, solve_values, solved_fraction_ci
 from sb3_mac.experiments.traces import TRACES_AIM, TRACES_GAMMAS, TRACES_LAMBDAS, traces_specs, traces_table
+from sb3_mac.experiments.tuning import choice
 
 ROOT = Path(__file__).resolve().parents[1]
 ENVS = ("CameraGrid-v0:20x20", "NavigationGrid-v0:21x21", "CameraGrid-v0:33x25", "NavigationGrid-v0:33x25")
@@ -187,9 +188,9 @@ def verdicts(summary: dict[str, dict], reference: str) -> str:
 def tuning_seed_steps(
     names: Sequence[str], env_id: str, grid: tuple[int, int], storage_path: Path
 ) -> dict[str, int | None]:
-    """Each tuned row's steps-to-solve on the tuning seed: its study's best trial, the one its config holds
-    (``scripts/tune.py --write-configs``); None where that trial did not solve within the cap. Rows whose study
-    is not in the storage (or a storage that does not exist) are left out.
+    """Each tuned row's steps-to-solve on the tuning seed: its study's choice, the one its config holds
+    (``scripts/tune.py --write-configs``, :func:`~sb3_mac.experiments.tuning.choice`); None where that did not
+    solve within the cap. Rows whose study is not in the storage (or a storage that does not exist) are left out.
 
     :param names: ``<learner>:<row>`` names; only the ``tuned`` ones are looked up.
     :param storage_path: the tuning's SQLite file.
@@ -208,10 +209,11 @@ def tuning_seed_steps(
             study = optuna.load_study(
                 study_name=LEARNERS[label].study_name(env_id, grid), storage=f"sqlite:///{storage_path}"
             )
-            best = study.best_trial
-        except (KeyError, ValueError):  # no such study, or no complete trial in it
+        except KeyError:  # no such study
             continue
-        found[name] = best.user_attrs.get("steps_to_solve")
+        chosen = choice(study)
+        if chosen is not None:
+            found[name] = chosen.steps_to_solve
     return found
 
 

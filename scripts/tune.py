@@ -26,12 +26,17 @@ every check is reported to the median pruner. The objective, minimised, ranks ev
 - an unsolved one scores ``cap * (1 + e / (1 + e))`` with ``e`` its final exhaustive error: above
   every solved trial, and lower the closer it came.
 
+Each study also scores the learner's constructor defaults, on its training envs, under the same
+protocol (once, before its first chunk of trials, or on the next invocation for a study that has its
+trials already); the outcome is kept in the study (``sb3_mac.experiments.tuning``).
+
 Studies run one after another in chunks of ``--chunk`` trials, round-robin over the studies (so an
 interrupted tuning has tried every learner), each study in a worker process of the experiment
-runner's pool (``--workers``). ``--write-configs`` writes each study's best trial (the fastest to solve,
-or, when none solved, the closest) into the entry for its env of ``zoo_configs/<learner>.yml``; DQN's
-``exploration_fraction`` is rescaled there so that exploration ends at the same env step under the
-comparison's budget (``--budget``) as in the trial.
+runner's pool (``--workers``). ``--write-configs`` writes each study's choice into the entry for its
+env of ``zoo_configs/<learner>.yml``: its best trial (the fastest to solve, or, when none solved, the
+closest), or the defaults where they scored lower, so that no tuned config is one the tuning saw do
+worse than the defaults. DQN's ``exploration_fraction`` is rescaled there so that exploration ends at
+the same env step under the comparison's budget (``--budget``) as in the trial.
 """
 
 from __future__ import annotations
@@ -62,6 +67,7 @@ from sb3_mac.experiments.learners import (
     parse_task,
 )
 from sb3_mac.experiments.runner import DEFAULT_POLICIES, add_runner_arguments, display_path, map_in_workers, run
+from sb3_mac.experiments.tuning import DEFAULTS_ATTR, Choice, choice, score
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The envs the learners are tuned on (their configs are reused at every other size).
@@ -88,13 +94,6 @@ class WidenedTrial:
 
     def __getattr__(self, name: str):
         return getattr(self._trial, name)
-
-
-def score(steps_to_solve: int | None, final_error: float, cap: int) -> float:
-    """The objective: steps-to-solve, or for an unsolved trial ``cap * (1 + e / (1 + e))``."""
-    if steps_to_solve is not None:
-        return float(steps_to_solve)
-    return cap * (1.0 + final_error / (1.0 + final_error))
 
 
 def sampled_hyperparams(learner: Learner, params: dict[str, Any] | None, trial: optuna.Trial | None) -> dict[str, Any]:
@@ -149,6 +148,19 @@ def objective(trial: optuna.Trial, learner: Learner, env_id: str, grid: tuple[in
     return score(result.steps_to_solve, result.final_error, args.n_timesteps)
 
 
+def defaults_outcome(learner: Learner, env_id: str, grid: tuple[int, int], args) -> dict[str, Any]:
+    """The learner's constructor defaults, on its training envs, run as a trial is (seed, cap, solve rule)."""
+    spec = learner.spec(env_id, grid, args.seed, args.n_timesteps)
+    with tempfile.TemporaryDirectory(prefix="tune_defaults_") as results:
+        result = run(spec, results)
+    return {
+        "score": score(result.steps_to_solve, result.final_error, args.n_timesteps),
+        "steps_to_solve": result.steps_to_solve,
+        "final_error": result.final_error,
+        "env_steps": result.num_timesteps,
+    }
+
+
 def storage(url: str) -> optuna.storages.RDBStorage:
     """The RDB storage, with heartbeats: a trial left running by a killed process is failed on resume."""
     return optuna.storages.RDBStorage(url, heartbeat_interval=60, grace_period=180)
@@ -182,6 +194,10 @@ def run_chunk(job: tuple[str, str, int, argparse.Namespace]) -> int:
     with open(log, "a") as out, contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
         optuna.logging.set_verbosity(optuna.logging.WARNING)
         study = load_or_create(name, args)
+        if DEFAULTS_ATTR not in study.user_attrs:  # once per study, before its trials or after them
+            print(f"{time.strftime('%H:%M:%S')} {name}: running the defaults", flush=True)
+            study.set_user_attr(DEFAULTS_ATTR, defaults_outcome(learner, env_id, grid, args))
+            print(f"defaults: {study.user_attrs[DEFAULTS_ATTR]}", flush=True)
         done = finished(study)
         todo = min(chunk, args.n_trials - done)
         if todo <= 0:
@@ -204,10 +220,13 @@ def run_chunk(job: tuple[str, str, int, argparse.Namespace]) -> int:
         return finished(study)
 
 
-def best_entry(learner: Learner, study: optuna.Study, env_id: str, grid: tuple[int, int], args) -> dict[str, Any]:
-    """The zoo config entry of a study's best trial, for the comparison's budget."""
-    best = study.best_trial
-    hyperparams = sampled_hyperparams(learner, best.params, None)
+def chosen_entry(learner: Learner, chosen: Choice, env_id: str, grid: tuple[int, int], args) -> dict[str, Any]:
+    """The zoo config entry of a study's choice (a trial's sample, or the constructor's defaults), for the
+    comparison's budget."""
+    if chosen.source == "trial":
+        hyperparams = sampled_hyperparams(learner, chosen.params, None)
+    else:  # the defaults; DQN's exploration_fraction is a fraction of the budget, so it is written out
+        hyperparams = {k: v for k, v in constructor_defaults(learner.algo).items() if k == "exploration_fraction"}
     hyperparams.update(learner.overrides(grid, hyperparams))
     if "exploration_fraction" in hyperparams:  # a fraction of the budget: keep the env step at which it ends
         hyperparams["exploration_fraction"] = hyperparams["exploration_fraction"] * args.n_timesteps / args.budget
@@ -215,6 +234,19 @@ def best_entry(learner: Learner, study: optuna.Study, env_id: str, grid: tuple[i
     entry["policy"] = DEFAULT_POLICIES.get(learner.algo, "MlpPolicy")
     entry.update(hyperparams)
     return entry
+
+
+def constructor_defaults(algo: str) -> dict[str, Any]:
+    """The keyword defaults of a zoo algorithm's constructor."""
+    import inspect
+
+    from rl_zoo3 import ALGOS
+
+    from sb3_mac.zoo import register
+
+    register()
+    parameters = inspect.signature(ALGOS[algo].__init__).parameters.values()
+    return {p.name: p.default for p in parameters if p.default is not inspect.Parameter.empty}
 
 
 def write_configs(studies: dict[tuple[str, str], optuna.Study], args, root: Path = ROOT) -> list[Path]:
@@ -239,23 +271,30 @@ def write_configs(studies: dict[tuple[str, str], optuna.Study], args, root: Path
             if finished(study) < args.min_trials:
                 notes.append(f"# {env_id}: study {study.study_name} has {finished(study)} finished trials; {kept}.")
                 continue
-            complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
-            if not complete:
+            chosen = choice(study)
+            if chosen is None:
                 notes.append(f"# {env_id}: no trial of study {study.study_name} has completed; {kept}.")
                 continue
-            entries[env_id] = best_entry(learner, study, env_id, grid, args)
-            best = study.best_trial
-            steps = best.user_attrs.get("steps_to_solve")
+            entries[env_id] = chosen_entry(learner, chosen, env_id, grid, args)
+            complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
+            steps = chosen.steps_to_solve
             outcome = (
                 f"solved in {steps:,} env steps"
                 if steps is not None
                 else f"no trial solved within {args.n_timesteps:,} env steps; this one came closest "
-                f"(final error {best.user_attrs.get('final_error', math.nan):.3f})"
+                f"(final error {chosen.final_error:.3f})"
             )
-            notes.append(
-                f"# {env_id}: trial {best.number} of study {study.study_name} ({finished(study)} finished trials, "
-                f"{len(complete)} complete), score {best.value:,.0f}: {outcome}."
-            )
+            trials = f"{finished(study)} finished trials, {len(complete)} complete"
+            if chosen.source == "trial":
+                what = f"trial {chosen.number} of study {study.study_name} ({trials})"
+            else:
+                beaten = (
+                    f"its best trial, {chosen.best_trial[0]}, scored {chosen.best_trial[1]:,.0f}"
+                    if (chosen.best_trial)
+                    else "no trial completed"
+                )
+                what = f"the constructor's defaults, scored as a trial of study {study.study_name} ({trials}; {beaten})"
+            notes.append(f"# {env_id}: {what}, score {chosen.value:,.0f}: {outcome}.")
         header = [
             f"# RL Baselines3 Zoo hyperparameters for {learner.label} (--algo {learner.algo}) on the paper's grids.",
             "# Written by `python scripts/tune.py --write-configs` from the Optuna studies in "
@@ -277,14 +316,21 @@ def report(tasks: list[tuple[str, str]], studies: dict[tuple[str, str], optuna.S
     """One row per study (a study not started yet says so)."""
     rows = [
         "| learner | env | trials finished (complete / pruned / failed) | best score | best steps-to-solve "
-        "| best trial | time in trials | best params |",
-        "|---|---|---|---:|---:|---:|---:|---|",
+        "| best trial | time in trials | best params | defaults: score (steps-to-solve) | chosen |",
+        "|---|---|---|---:|---:|---:|---:|---|---:|---|",
     ]
     for label, task in tasks:
         study = studies.get((label, task))
         if study is None:
-            rows.append(f"| {label} | {task} | 0 (not started) | - | - | - | - | - |")
+            rows.append(f"| {label} | {task} | 0 (not started) | - | - | - | - | - | - | - |")
             continue
+        defaults = study.user_attrs.get(DEFAULTS_ATTR)
+        defaults_text = "not run"
+        if defaults:
+            solved = defaults["steps_to_solve"]
+            defaults_text = f"{defaults['score']:,.0f} ({f'{solved:,}' if solved else 'unsolved'})"
+        chosen = choice(study)
+        chosen_text = "-" if chosen is None else "the defaults" if chosen.source == "defaults" else "best trial"
         states = [t.state for t in study.get_trials(deepcopy=False) if counted(t)]
         counts = [states.count(s) for s in FINISHED]
         complete = counts[0] > 0
@@ -304,7 +350,7 @@ def report(tasks: list[tuple[str, str]], studies: dict[tuple[str, str], optuna.S
         rows.append(
             f"| {label} | {task} | {sum(counts)} ({' / '.join(map(str, counts))}) "
             f"| {f'{best.value:,.0f}' if best else '-'} | {f'{steps:,}' if steps else 'unsolved' if best else '-'} "
-            f"| {best.number if best else '-'} | {wall:.0f} min | {params} |"
+            f"| {best.number if best else '-'} | {wall:.0f} min | {params} | {defaults_text} | {chosen_text} |"
         )
     return "\n".join(rows)
 
@@ -399,6 +445,8 @@ learner). The exhaustive error is checked every {EVAL_FREQ:,} env steps below {C
 {COARSE_EVAL_FREQ:,} after, and reported to the pruner; a trial stops once solved (error <= 0.05, every start
 reaching the goal) and confirmed at the next check. Score (minimised): the steps-to-solve; for an unsolved trial
 `cap * (1 + e / (1 + e))`, with `e` its final exhaustive error, so it ranks below every solved trial.
+Each study also scores the constructor's defaults (on the learner's training envs) under the same protocol;
+`zoo_configs/` holds each study's choice: its best trial, or the defaults where they scored lower.
 Studies: `sqlite:///{display_path(args.storage_path, ROOT)}` (study names `<learner>-<env>-<NX>x<NY>-steps-to-solve`).
 A study with fewer than {args.n_trials} finished trials is unfinished: `{continue_command}` continues it.
 

@@ -118,7 +118,8 @@ def test_compare_quick_runs_end_to_end(tmp_path):
 def test_tune_quick_runs_two_trials_and_reports_them(tmp_path):
     out = _quick("tune")
     assert out.returncode == 0, out.stderr[-3000:]
-    assert "| a2c | CameraGrid-v0:5x5 | 2 (" in out.stdout
+    (row,) = [line for line in out.stdout.splitlines() if line.startswith("| a2c | CameraGrid-v0:5x5 | 2 (")]
+    assert row.split(" | ")[-2] != "not run"  # the study scored the defaults too
 
 
 def test_grid_and_task_entries_parse_or_name_the_bad_text():
@@ -257,3 +258,45 @@ def test_tuned_rows_are_set_against_their_tuning_seed_from_the_study(tmp_path):
     assert "| dqn:tuned | 5,000 | 8,500 | 1.7x |" in lines
     assert "| ppo:tuned | unsolved within 100,000 | 20,000 | - |" in lines
     assert compare.tuning_seed_table(summary, {}) == ""
+
+
+def test_a_study_chooses_its_defaults_only_where_they_scored_lower():
+    from sb3_mac.experiments.tuning import DEFAULTS_ATTR, choice
+
+    study = _study_with([(40_000, 40_000, 0.0), (12_000, 12_000, 0.0)])
+    assert choice(study).source == "trial" and choice(study).number == 1  # no defaults run: the best trial
+    study.set_user_attr(DEFAULTS_ATTR, {"score": 12_000.0, "steps_to_solve": 12_000, "final_error": 0.0})
+    assert choice(study).source == "trial"  # a tie keeps the trial
+    study.set_user_attr(DEFAULTS_ATTR, {"score": 9_000.0, "steps_to_solve": 9_000, "final_error": 0.0})
+    chosen = choice(study)
+    assert (chosen.source, chosen.steps_to_solve, chosen.best_trial, chosen.params) == (
+        "defaults",
+        9_000,
+        (1, 12_000),
+        {},
+    )
+    empty = optuna.create_study()
+    assert choice(empty) is None
+    empty.set_user_attr(DEFAULTS_ATTR, {"score": 150_000.0, "steps_to_solve": None, "final_error": 0.6})
+    assert choice(empty).source == "defaults" and choice(empty).best_trial is None
+
+
+def test_write_configs_writes_the_defaults_when_they_beat_every_trial(tmp_path, monkeypatch):
+    from sb3_mac.experiments.tuning import DEFAULTS_ATTR
+
+    tune = load_script("tune")
+    monkeypatch.setattr(tune, "sampled_hyperparams", lambda learner, params, trial: dict(params))
+    args = argparse.Namespace(min_trials=2, n_timesteps=100_000, budget=300_000, storage_path=tmp_path / "t.db")
+    study = _study_with([(40_000, 40_000, 0.0), (12_000, 12_000, 0.0)])
+    study.set_user_attr(DEFAULTS_ATTR, {"score": 9_000.0, "steps_to_solve": 9_000, "final_error": 0.0})
+    (tmp_path / "zoo_configs").mkdir()
+    [path] = tune.write_configs({("dqn", "CameraGrid-v0:20x20"): study}, args, root=tmp_path)
+    entry = yaml.safe_load(path.read_text())["CameraGrid-v0"]
+    # DQN's default exploration (10% of a 100,000-step trial) ends at the same env step under 300,000.
+    assert entry == {
+        "env_kwargs": {"grid": [20, 20]}, "n_envs": 1, "n_timesteps": 300_000, "policy": "MlpPolicy",
+        "exploration_fraction": pytest.approx(0.1 / 3),
+    }  # fmt: skip
+    text = path.read_text()
+    assert "the constructor's defaults, scored as a trial of study" in text
+    assert "its best trial, 1, scored 12,000), score 9,000: solved in 9,000 env steps" in text

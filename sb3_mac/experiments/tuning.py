@@ -1,0 +1,73 @@
+"""What a tuning study chose, for ``scripts/tune.py`` (which writes it into ``zoo_configs/``) and
+``scripts/compare.py`` (which sets it against the comparison's seeds).
+
+A study (one learner on one env) scores each trial with :func:`score`. Beside its trials it scores one
+more candidate under the same protocol (seed, cap, solve rule): the learner's constructor defaults on
+the learner's training envs, kept in the study's user attribute :data:`DEFAULTS_ATTR`. The tuned config
+is the better of the two (:func:`choice`), so a tuned config is never one the tuning saw do worse than
+the defaults: the sampler's space need not hold the defaults (the zoo's DQN space does not), and 20
+trials need not find them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+#: The study user attribute that holds the defaults' outcome: ``score``, ``steps_to_solve``, ``final_error``.
+DEFAULTS_ATTR = "defaults"
+
+
+def score(steps_to_solve: int | None, final_error: float, cap: int) -> float:
+    """The objective, minimised: steps-to-solve, or for an unsolved trial ``cap * (1 + e / (1 + e))``
+    with ``e`` its final exhaustive error, above every solved trial and lower the closer it came."""
+    if steps_to_solve is not None:
+        return float(steps_to_solve)
+    return cap * (1.0 + final_error / (1.0 + final_error))
+
+
+@dataclass(frozen=True)
+class Choice:
+    """The candidate a study chose.
+
+    :param source: ``"trial"`` (its best trial) or ``"defaults"`` (the constructor's defaults).
+    :param value: its score.
+    :param steps_to_solve: its steps-to-solve on the tuning seed; None where it did not solve within the cap.
+    :param final_error: its exhaustive error when it stopped.
+    :param number: the trial's number (None for the defaults).
+    :param params: the trial's Optuna params (empty for the defaults).
+    :param best_trial: the best trial's ``(number, value)`` (None when no trial completed), also when the
+        defaults were chosen over it.
+    """
+
+    source: str
+    value: float
+    steps_to_solve: int | None
+    final_error: float
+    number: int | None = None
+    params: dict[str, Any] = field(default_factory=dict)
+    best_trial: tuple[int, float] | None = None
+
+
+def choice(study: Any) -> Choice | None:
+    """The study's best complete trial, or its defaults where they scored strictly lower.
+
+    :param study: an ``optuna.Study``.
+    :return: None when the study has neither a complete trial nor a defaults outcome.
+    """
+    import optuna
+
+    complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
+    best = study.best_trial if complete else None
+    defaults = study.user_attrs.get(DEFAULTS_ATTR)
+    best_trial = (best.number, float(best.value)) if best else None
+    if defaults is not None and (best is None or defaults["score"] < best.value):
+        steps, error = defaults["steps_to_solve"], defaults["final_error"]
+        return Choice("defaults", float(defaults["score"]), steps, error, best_trial=best_trial)
+    if best is None:
+        return None
+    attrs = best.user_attrs
+    return Choice(
+        "trial", float(best.value), attrs.get("steps_to_solve"), attrs.get("final_error", float("nan")),
+        best.number, dict(best.params), best_trial,
+    )  # fmt: skip
