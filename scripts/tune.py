@@ -250,8 +250,9 @@ def constructor_defaults(algo: str) -> dict[str, Any]:
 
 
 def write_configs(studies: dict[tuple[str, str], optuna.Study], args, root: Path = ROOT) -> list[Path]:
-    """Each study's best trial into the entry for its env of ``<root>/zoo_configs/<learner>.yml`` (other
-    entries kept), once the study has ``args.min_trials`` finished trials and one complete one.
+    """Each study's choice (:func:`~sb3_mac.experiments.tuning.choice`: its best trial, or the defaults where
+    they scored lower) into the entry for its env of ``<root>/zoo_configs/<learner>.yml`` (other entries kept),
+    once the study has ``args.min_trials`` finished trials and a complete trial or a defaults outcome.
 
     The best trial is the best by the objective, solved or not: a study none of whose trials solved
     within the cap still found its lowest final error, and the config file says it did not solve.
