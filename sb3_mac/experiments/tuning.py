@@ -5,8 +5,8 @@ A study (one learner on one env) scores each trial with :func:`score`. Beside it
 more candidate under the same protocol (seed, cap, solve rule): the learner's constructor defaults on
 the learner's training envs, kept in the study's user attribute :data:`DEFAULTS_ATTR`. The tuned config
 is the better of the two (:func:`choice`), so a tuned config is never one the tuning saw do worse than
-the defaults: the sampler's space need not hold the defaults (the zoo's DQN space does not), and 20
-trials need not find them.
+the defaults: in a continuous space the defaults are a single point no sampler lands on, and 20
+trials need not come near them.
 """
 
 from __future__ import annotations
