@@ -147,6 +147,8 @@ def test_bootstrap_cis_repeat_and_leave_numpys_global_generator_alone():
     after = np.random.random()  # noqa: NPY002
     np.random.seed(7)  # noqa: NPY002
     assert iqm_ci(groups) == first
+    # A group's CI is its own: the same whichever other groups share the call (a table's other rows).
+    assert iqm_ci({"b": groups["b"]})["b"] == first["b"] == iqm_ci({"x": [1.0, 7.0, 3.0], **groups})["b"]
     spread = {"c": np.random.default_rng(0).normal(size=20)}  # continuous values: another seed moves the CI
     assert iqm_ci(spread, seed=1) != iqm_ci(spread, seed=0) == iqm_ci(spread, seed=0)
     np.random.seed(123)  # noqa: NPY002

@@ -49,10 +49,18 @@ def _seeded_bootstrap(seed: int) -> Iterator[None]:
 
 
 def _interval_estimates(score_dict, func, seed: int, reps: int = REPS):
+    """rliable's point estimates and bootstrap CIs, one group at a time, each from a generator seeded with
+    ``seed``: a group's CI depends on its own runs only, not on which other groups share the table."""
     from rliable import library as rly
 
-    with _seeded_bootstrap(seed):
-        return rly.get_interval_estimates(score_dict, func, reps=reps, random_state=np.random.RandomState(seed))
+    points, cis = {}, {}
+    for name, scores in score_dict.items():
+        with _seeded_bootstrap(seed):
+            point, ci = rly.get_interval_estimates(
+                {name: scores}, func, reps=reps, random_state=np.random.RandomState(seed)
+            )
+        points[name], cis[name] = point[name], ci[name]
+    return points, cis
 
 
 def _runs(values: Sequence[float] | np.ndarray, name: str) -> np.ndarray:
