@@ -36,6 +36,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -59,7 +60,7 @@ from sb3_mac.experiments.runner import add_runner_arguments, display_path
 from sb3_mac.experiments.scaling import FIT_SOLVED_SHARE, SCALING_GRIDS, exponent_table, scaling_specs
 from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, solve_values, solved_fraction_ci
 from sb3_mac.experiments.traces import TRACES_AIM, TRACES_GAMMAS, TRACES_LAMBDAS, traces_specs, traces_table
-from sb3_mac.experiments.tuning import choice
+from sb3_mac.experiments.tuning import DEFAULTS_ATTR, choice
 
 ROOT = Path(__file__).resolve().parents[1]
 ENVS = ("CameraGrid-v0:20x20", "NavigationGrid-v0:21x21", "CameraGrid-v0:33x25", "NavigationGrid-v0:33x25")
@@ -138,8 +139,9 @@ def table(summary: dict[str, dict], reference: str) -> str:
     return "\n".join(rows)
 
 
-def verdicts(summary: dict[str, dict], reference: str) -> str:
-    """What the table shows: FosterAC against the best tuned baseline, and each tuned row against its defaults."""
+def verdicts(summary: dict[str, dict], reference: str, tuning: dict[str, TuningSeed] | None = None) -> str:
+    """What the table shows: FosterAC against the best tuned baseline, and each tuned row against its defaults
+    (with, from ``tuning``, how the two did on the tuning seed, where the choice between them was made)."""
     lines = []
     baselines = {n: s for n, s in summary.items() if n.endswith(":tuned") and not n.startswith("foster_ac")}
     if reference in summary and baselines:
@@ -177,6 +179,19 @@ def verdicts(summary: dict[str, dict], reference: str) -> str:
                 if default["steps"].value > TUNING_CAP
                 else ""
             )
+            seen = (tuning or {}).get(name)
+            if seen is not None and seen.defaults_run:
+                envs = LEARNERS[label].n_envs
+                where = f" (on its {envs} envs; the defaults row has 1)" if envs > 1 else ""
+
+                def solved_in(steps: int | None) -> str:
+                    return f"solved in {steps:,} env steps" if steps else f"did not solve within {TUNING_CAP:,}"
+
+                why += (
+                    f" On the tuning seed ({TUNING_SEED}) the tuned config {solved_in(seen.chosen)} and the "
+                    f"defaults{where} {solved_in(seen.defaults)}; a config is chosen on that one seed, and the "
+                    "defaults replace the best trial only where they score lower there."
+                )
             lines.append(
                 f"- {label}: the tuned row needs more env steps than the defaults "
                 f"({s['steps'].value:,.0f} against {default['steps'].value:,.0f}): its tuning has not found a config "
@@ -185,19 +200,29 @@ def verdicts(summary: dict[str, dict], reference: str) -> str:
     return "\n".join(lines)
 
 
+class TuningSeed(NamedTuple):
+    """A tuned row's outcome on the tuning seed: the steps-to-solve of its config (the study's choice) and of
+    the learner's defaults under the same protocol (None: not solved within the cap; ``defaults_run`` False:
+    the study never ran them)."""
+
+    chosen: int | None
+    defaults: int | None = None
+    defaults_run: bool = False
+
+
 def tuning_seed_steps(
     names: Sequence[str], env_id: str, grid: tuple[int, int], storage_path: Path
-) -> dict[str, int | None]:
-    """Each tuned row's steps-to-solve on the tuning seed: its study's choice, the one its config holds
-    (``scripts/tune.py --write-configs``, :func:`~sb3_mac.experiments.tuning.choice`); None where that did not
-    solve within the cap. Rows whose study is not in the storage (or a storage that does not exist) are left out.
+) -> dict[str, TuningSeed]:
+    """Each tuned row's outcome on the tuning seed: its study's choice, the one its config holds
+    (``scripts/tune.py --write-configs``, :func:`~sb3_mac.experiments.tuning.choice`), and the defaults'.
+    Rows whose study is not in the storage (or a storage that does not exist) are left out.
 
     :param names: ``<learner>:<row>`` names; only the ``tuned`` ones are looked up.
     :param storage_path: the tuning's SQLite file.
     """
     import optuna
 
-    found: dict[str, int | None] = {}
+    found: dict[str, TuningSeed] = {}
     if not storage_path.is_file():  # opening a missing SQLite file would create it
         return found
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -211,23 +236,24 @@ def tuning_seed_steps(
             )
         except KeyError:  # no such study
             continue
-        chosen = choice(study)
+        chosen, defaults = choice(study), study.user_attrs.get(DEFAULTS_ATTR)
         if chosen is not None:
-            found[name] = chosen.steps_to_solve
+            ran = defaults is not None
+            found[name] = TuningSeed(chosen.steps_to_solve, defaults["steps_to_solve"] if ran else None, ran)
     return found
 
 
-def tuning_seed_table(summary: dict[str, dict], tuning_steps: dict[str, int | None]) -> str:
+def tuning_seed_table(summary: dict[str, dict], tuning_steps: dict[str, TuningSeed]) -> str:
     """The tuned rows' steps-to-solve on the tuning seed beside their IQM on the comparison's seeds, and how
     many times the one the other is: a large factor means the config fits its tuning seed, not the env."""
     rows = [
         f"| tuned row | steps-to-solve on the tuning seed ({TUNING_SEED}) | IQM on these seeds | IQM / tuning seed |",
         "|---|---:|---:|---:|",
     ]
-    for name, steps in tuning_steps.items():
+    for name, outcome in tuning_steps.items():
         if name not in summary:
             continue
-        iqm = summary[name]["steps"].value
+        steps, iqm = outcome.chosen, summary[name]["steps"].value
         tuned = f"{steps:,}" if steps else f"unsolved within {TUNING_CAP:,}"
         factor = f"{iqm / steps:.1f}x" if steps else "-"
         rows.append(f"| {name} | {tuned} | {iqm:,.0f} | {factor} |")
@@ -369,8 +395,9 @@ def main() -> None:
                 continue
             summary = summarise(groups, args.budget, args.reference)
             text = f"## {env_id} {grid[0]}x{grid[1]}\n\n{table(summary, args.reference)}\n\n"
-            text += verdicts(summary, args.reference) + "\n"
-            gap = tuning_seed_table(summary, tuning_seed_steps(list(groups), env_id, grid, ROOT / TUNING_STORAGE))
+            tuning = tuning_seed_steps(list(groups), env_id, grid, ROOT / TUNING_STORAGE)
+            text += verdicts(summary, args.reference, tuning) + "\n"
+            gap = tuning_seed_table(summary, tuning)
             if gap:
                 text += (
                     f"\nEach tuned config was chosen by its steps-to-solve on one seed ({TUNING_SEED}, one "

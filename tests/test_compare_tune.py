@@ -218,6 +218,14 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     assert f"({TUNING_CAP:,})" in ppo and "tuning trial" in ppo
     assert "60,000 against 50,000" in a2c and "tuning trial" not in a2c
     assert not any(line.startswith("- dqn:") for line in lines)
+    # With the tuning seed's outcomes, the line says how the two did there, where the choice was made.
+    tuning = {"a2c:tuned": compare.TuningSeed(45_000, None, True), "ppo:tuned": compare.TuningSeed(12_000)}
+    lines = compare.verdicts(summary, "foster_ac_population:tuned", tuning).splitlines()
+    (a2c,) = [line for line in lines if line.startswith("- a2c:")]
+    assert "On the tuning seed (1000) the tuned config solved in 45,000 env steps and the defaults (on its 8" in a2c
+    assert f"did not solve within {TUNING_CAP:,}" in a2c
+    (ppo,) = [line for line in lines if line.startswith("- ppo:")]
+    assert "On the tuning seed" not in ppo  # its study never ran the defaults
     # Overlapping CIs fail the aim whatever the factor.
     summary["dqn:tuned"] = row(13_000, 4_500, 15_000)
     assert "is not met" in compare.verdicts(summary, "foster_ac_population:tuned").splitlines()[0]
@@ -238,6 +246,7 @@ def test_compare_refuses_a_seed_count_below_one_by_name():
 def test_tuned_rows_are_set_against_their_tuning_seed_from_the_study(tmp_path):
     """The tuning-seed table reads each tuned row's best trial from the storage: solved, unsolved, or absent."""
     from sb3_mac.experiments.statistics import Estimate
+    from sb3_mac.experiments.tuning import DEFAULTS_ATTR
 
     compare = load_script("compare")
     storage = f"sqlite:///{tmp_path / 'tuning.db'}"
@@ -250,7 +259,8 @@ def test_tuned_rows_are_set_against_their_tuning_seed_from_the_study(tmp_path):
             study.add_trial(trial)
     names = ["dqn:tuned", "dqn:defaults", "ppo:tuned", "a2c:tuned"]
     steps = compare.tuning_seed_steps(names, "CameraGrid-v0", grid, tmp_path / "tuning.db")
-    assert steps == {"dqn:tuned": 5_000, "ppo:tuned": None}  # the best trial; a2c has no study; defaults aren't tuned
+    # the best trial; a2c has no study; defaults aren't tuned
+    assert steps == {"dqn:tuned": compare.TuningSeed(5_000), "ppo:tuned": compare.TuningSeed(None)}
     assert compare.tuning_seed_steps(names, "CameraGrid-v0", grid, tmp_path / "missing.db") == {}
     assert not (tmp_path / "missing.db").exists()
     summary = {name: {"steps": Estimate(v, v, v)} for name, v in (("dqn:tuned", 8_500), ("ppo:tuned", 20_000))}
@@ -258,6 +268,12 @@ def test_tuned_rows_are_set_against_their_tuning_seed_from_the_study(tmp_path):
     assert "| dqn:tuned | 5,000 | 8,500 | 1.7x |" in lines
     assert "| ppo:tuned | unsolved within 100,000 | 20,000 | - |" in lines
     assert compare.tuning_seed_table(summary, {}) == ""
+    # The study's defaults outcome comes along with its choice.
+    optuna.load_study(study_name=LEARNERS["dqn"].study_name("CameraGrid-v0", grid), storage=storage).set_user_attr(
+        DEFAULTS_ATTR, {"score": 150_000.0, "steps_to_solve": None, "final_error": 0.6}
+    )
+    again = compare.tuning_seed_steps(names, "CameraGrid-v0", grid, tmp_path / "tuning.db")
+    assert again["dqn:tuned"] == compare.TuningSeed(5_000, None, True)
 
 
 def test_a_study_chooses_its_defaults_only_where_they_scored_lower():
