@@ -60,7 +60,7 @@ from sb3_mac.experiments.runner import add_runner_arguments, display_path
 from sb3_mac.experiments.scaling import FIT_SOLVED_SHARE, SCALING_GRIDS, exponent_table, scaling_specs
 from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, solve_values, solved_fraction_ci
 from sb3_mac.experiments.traces import TRACES_AIM, TRACES_GAMMAS, TRACES_LAMBDAS, traces_specs, traces_table
-from sb3_mac.experiments.tuning import DEFAULTS_ATTR, choice
+from sb3_mac.experiments.tuning import choice
 
 ROOT = Path(__file__).resolve().parents[1]
 ENVS = ("CameraGrid-v0:20x20", "NavigationGrid-v0:21x21", "CameraGrid-v0:33x25", "NavigationGrid-v0:33x25")
@@ -236,10 +236,10 @@ def tuning_seed_steps(
             )
         except KeyError:  # no such study
             continue
-        chosen, defaults = choice(study), study.user_attrs.get(DEFAULTS_ATTR)
+        chosen = choice(study)
         if chosen is not None:
-            ran = defaults is not None
-            found[name] = TuningSeed(chosen.steps_to_solve, defaults["steps_to_solve"] if ran else None, ran)
+            ran = chosen.defaults is not None
+            found[name] = TuningSeed(chosen.steps_to_solve, chosen.defaults["steps_to_solve"] if ran else None, ran)
     return found
 
 

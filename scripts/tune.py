@@ -77,11 +77,6 @@ TUNING_ORDER = ("ppo", "a2c", "dqn", "ppo_placecells", "dqn_placecells", "foster
 FINISHED = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED, optuna.trial.TrialState.FAIL)
 
 
-def study_name(label: str, env_id: str, grid: tuple[int, int]) -> str:
-    """The study of one learner on one env (:meth:`Learner.study_name`)."""
-    return LEARNERS[label].study_name(env_id, grid)
-
-
 class WidenedTrial:
     """An Optuna trial whose ``suggest_categorical`` offers ``choices[name]`` in place of the sampler's own
     choices for those names (:attr:`Learner.choices`); everything else is the trial's."""
@@ -189,7 +184,7 @@ def run_chunk(job: tuple[str, str, int, argparse.Namespace]) -> int:
     """
     label, task, chunk, args = job
     learner, (env_id, grid) = LEARNERS[label], parse_task(task)
-    name = study_name(label, env_id, grid)
+    name = learner.study_name(env_id, grid)
     log = args.log_folder / f"{name}.log"
     with open(log, "a") as out, contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
         optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -291,7 +286,7 @@ def write_configs(studies: dict[tuple[str, str], optuna.Study], args, root: Path
             else:
                 beaten = (
                     f"its best trial, {chosen.best_trial[0]}, scored {chosen.best_trial[1]:,.0f}"
-                    if (chosen.best_trial)
+                    if chosen.best_trial
                     else "no trial completed"
                 )
                 what = f"the constructor's defaults, scored as a trial of study {study.study_name} ({trials}; {beaten})"
@@ -325,12 +320,11 @@ def report(tasks: list[tuple[str, str]], studies: dict[tuple[str, str], optuna.S
         if study is None:
             rows.append(f"| {label} | {task} | 0 (not started) | - | - | - | - | - | - | - |")
             continue
-        defaults = study.user_attrs.get(DEFAULTS_ATTR)
-        defaults_text = "not run"
-        if defaults:
-            solved = defaults["steps_to_solve"]
-            defaults_text = f"{defaults['score']:,.0f} ({f'{solved:,}' if solved else 'unsolved'})"
         chosen = choice(study)
+        defaults_text = "not run"
+        if chosen is not None and chosen.defaults:
+            solved = chosen.defaults["steps_to_solve"]
+            defaults_text = f"{chosen.defaults['score']:,.0f} ({f'{solved:,}' if solved else 'unsolved'})"
         chosen_text = "-" if chosen is None else "the defaults" if chosen.source == "defaults" else "best trial"
         states = [t.state for t in study.get_trials(deepcopy=False) if counted(t)]
         counts = [states.count(s) for s in FINISHED]
@@ -422,7 +416,7 @@ def main() -> None:
     for label, task in tasks:
         with contextlib.suppress(KeyError):
             studies[(label, task)] = optuna.load_study(
-                study_name=study_name(label, *parse_task(task)), storage=args.storage
+                study_name=LEARNERS[label].study_name(*parse_task(task)), storage=args.storage
             )
     if args.write_configs:
         for path in write_configs(studies, args):

@@ -181,8 +181,8 @@ def test_a2c_tunes_over_a_space_that_holds_its_default_n_steps():
         study.tell(trial, 0.0)
     assert 5 in seen and min(seen) == 5 and max(seen) <= 2048
     assert study.trials[0].distributions["n_steps"].choices[0] == 5
-    assert tune.study_name("a2c", "CameraGrid-v0", (20, 20)).endswith("-steps-to-solve-widened")
-    assert tune.study_name("ppo", "CameraGrid-v0", (20, 20)).endswith("-steps-to-solve")
+    assert LEARNERS["a2c"].study_name("CameraGrid-v0", (20, 20)).endswith("-steps-to-solve-widened")
+    assert LEARNERS["ppo"].study_name("CameraGrid-v0", (20, 20)).endswith("-steps-to-solve")
 
 
 def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():

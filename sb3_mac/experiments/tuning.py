@@ -38,6 +38,8 @@ class Choice:
     :param params: the trial's Optuna params (empty for the defaults).
     :param best_trial: the best trial's ``(number, value)`` (None when no trial completed), also when the
         defaults were chosen over it.
+    :param defaults: the defaults' outcome (:data:`DEFAULTS_ATTR`; None when the study never ran them), also
+        when the trial was chosen over them.
     """
 
     source: str
@@ -47,6 +49,7 @@ class Choice:
     number: int | None = None
     params: dict[str, Any] = field(default_factory=dict)
     best_trial: tuple[int, float] | None = None
+    defaults: dict[str, Any] | None = None
 
 
 def choice(study: Any) -> Choice | None:
@@ -63,11 +66,11 @@ def choice(study: Any) -> Choice | None:
     best_trial = (best.number, float(best.value)) if best else None
     if defaults is not None and (best is None or defaults["score"] < best.value):
         steps, error = defaults["steps_to_solve"], defaults["final_error"]
-        return Choice("defaults", float(defaults["score"]), steps, error, best_trial=best_trial)
+        return Choice("defaults", float(defaults["score"]), steps, error, best_trial=best_trial, defaults=defaults)
     if best is None:
         return None
     attrs = best.user_attrs
     return Choice(
         "trial", float(best.value), attrs.get("steps_to_solve"), attrs.get("final_error", float("nan")),
-        best.number, dict(best.params), best_trial,
+        best.number, dict(best.params), best_trial, defaults,
     )  # fmt: skip
