@@ -139,6 +139,11 @@ def table(summary: dict[str, dict], reference: str) -> str:
     return "\n".join(rows)
 
 
+def solved_in(steps: int | None) -> str:
+    """A tuning-seed outcome in words."""
+    return f"solved in {steps:,} env steps" if steps else f"did not solve within {TUNING_CAP:,}"
+
+
 def verdicts(summary: dict[str, dict], reference: str, tuning: dict[str, TuningSeed] | None = None) -> str:
     """What the table shows: FosterAC against the best tuned baseline, and each tuned row against its defaults
     (with, from ``tuning``, how the two did on the tuning seed, where the choice between them was made)."""
@@ -183,10 +188,6 @@ def verdicts(summary: dict[str, dict], reference: str, tuning: dict[str, TuningS
             if seen is not None and seen.defaults_run:
                 envs = LEARNERS[label].n_envs
                 where = f" (on its {envs} envs; the defaults row has 1)" if envs > 1 else ""
-
-                def solved_in(steps: int | None) -> str:
-                    return f"solved in {steps:,} env steps" if steps else f"did not solve within {TUNING_CAP:,}"
-
                 why += (
                     f" On the tuning seed ({TUNING_SEED}) the tuned config {solved_in(seen.chosen)} and the "
                     f"defaults{where} {solved_in(seen.defaults)}; a config is chosen on that one seed, and the "
