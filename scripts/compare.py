@@ -28,6 +28,9 @@ larger ones, without and with eligibility traces (``sb3_mac.experiments.traces``
 
 Runs execute in parallel (``--workers``) and are resumable: a finished run is reused, so the
 command can be interrupted and run again; ``--report-only`` writes the report from the runs finished so far.
+Each finished run's result is also kept in ``docs/data/comparison_runs.jsonl`` (``--record``), which is
+committed: the whole comparison takes more CPU hours than one machine session, so it is built up across
+machines, and the report can be regenerated (``--report-only``) on any of them.
 """
 
 from __future__ import annotations
@@ -41,7 +44,7 @@ from typing import NamedTuple
 import numpy as np
 
 from sb3_mac.evaluation import SOLVED_MAX_ERROR
-from sb3_mac.experiments import Outcome, RunResult, RunSpec, load_result, run_all
+from sb3_mac.experiments import Outcome, RunResult, RunSpec, run_all
 from sb3_mac.experiments.learners import (
     BUDGET,
     COARSE_EVAL_FREQ,
@@ -56,13 +59,16 @@ from sb3_mac.experiments.learners import (
     parse_row,
     parse_task,
 )
-from sb3_mac.experiments.runner import add_runner_arguments, display_path
+from sb3_mac.experiments.record import RunRecord
+from sb3_mac.experiments.runner import add_runner_arguments, display_path, finished_results
 from sb3_mac.experiments.scaling import FIT_SOLVED_SHARE, SCALING_GRIDS, exponent_table, scaling_specs
 from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, solve_values, solved_fraction_ci
 from sb3_mac.experiments.traces import TRACES_AIM, TRACES_GAMMAS, TRACES_LAMBDAS, traces_specs, traces_table
 from sb3_mac.experiments.tuning import choice
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The record of every finished run of the comparison, committed (``sb3_mac.experiments.record``).
+RECORD = Path("docs") / "data" / "comparison_runs.jsonl"
 ENVS = ("CameraGrid-v0:20x20", "NavigationGrid-v0:21x21", "CameraGrid-v0:33x25", "NavigationGrid-v0:33x25")
 #: Seeds on the paper's main grids; every other size gets ``--seeds-elsewhere``.
 MAIN_GRIDS = ((20, 20), (21, 21))
@@ -330,6 +336,13 @@ def main() -> None:
     parser.add_argument("--scaling-rows", nargs="+", default=list(SCALING_ROWS), help="<learner>:<row> entries")
     add_runner_arguments(parser, "logs/compare")
     parser.add_argument("--report", type=Path, default=ROOT / "docs" / "comparison.md")
+    parser.add_argument(
+        "--record",
+        type=Path,
+        default=ROOT / RECORD,
+        help="the committed record of finished runs (their results, no models): runs it holds are reused, "
+        "and every finished run is added to it",
+    )
     parser.add_argument("--report-only", action="store_true", help="report the finished runs only; train nothing")
     parser.add_argument("--no-tensorboard", action="store_true", help="do not write TensorBoard logs")
     parser.add_argument(
@@ -346,6 +359,7 @@ def main() -> None:
         args.reference, args.scaling_rows = "foster_ac_winner:defaults", ["foster_ac_winner:defaults"]
         args.scaling_grids = {"CameraGrid-v0": ((3, 3), (5, 5))}
         args.log_folder = args.log_folder / "quick"
+    record = None if args.quick else RunRecord(args.record)
     for name in ("seeds", "seeds_elsewhere", "traces_seeds"):
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')} must be a positive number of seeds, got {getattr(args, name)}")
@@ -376,12 +390,16 @@ def main() -> None:
     specs += traces
     specs = sorted(dict.fromkeys(specs), key=run_order)
     if args.report_only:  # the finished runs only, nothing trained
-        found = [load_result(args.log_folder / spec.key) for spec in specs]
-        results = [r for r in found if r is not None]
+        results = [r for r in finished_results(specs, args.log_folder, record) if r is not None]
+        if record is not None:  # runs finished in the folder but not yet recorded
+            record.add(results)
+            record.save()
         outcome = Outcome(results, [], len(results), 0.0)
         missing.append(f"{len(specs) - len(results)} of the {len(specs)} runs, not finished yet")
     else:
-        outcome = run_all(specs, args.log_folder, workers=args.workers, tensorboard=not args.no_tensorboard)
+        outcome = run_all(
+            specs, args.log_folder, workers=args.workers, tensorboard=not args.no_tensorboard, record=record
+        )
     figures = None if args.quick else args.report.parent
 
     sections = []
@@ -456,6 +474,12 @@ def main() -> None:
     )
     failed = "\n".join(f"- {f.spec.name}: {f.message} (log: `{display_path(f.log, ROOT)}`)" for f in outcome.failures)
     worker_minutes = sum(r.wall_clock for r in outcome.results) / 60
+    kept = (
+        f"each run's result (spec, evaluation curve, steps- and time-to-solve) is kept in "
+        f"`{display_path(record.path, ROOT)}`, from which this report can be regenerated anywhere."
+        if record is not None
+        else ""
+    )
     report = f"""# FosterAC against SB3 baselines, default and tuned
 
 Generated by `{command}` (do not edit by hand).
@@ -480,7 +504,8 @@ with other jobs, so runs made at different times compare.
 on {args.workers} worker(s){f", {outcome.reused} reused from earlier invocations" if outcome.reused else ""}.
 All runs together took {worker_minutes:.0f} worker-minutes (about {worker_minutes / max(args.workers, 1):.0f} min
 of wall clock on {args.workers} worker(s); a run's wall clock grows with the load of the machine it ran on, its
-CPU time does not). Logs and models: `{display_path(args.log_folder, ROOT)}`.
+CPU time does not). Logs and models: `{display_path(args.log_folder, ROOT)}`, on the machine that trained them;
+{kept}
 {"Not in this document: " + "; ".join(missing) + "." if missing else ""}
 
 {chr(10).join(sections)}

@@ -20,7 +20,9 @@ everywhere:
 - **Resumable.** Each run lives in ``<results>/<spec.key>/``; its ``result.json`` is written
   last, to a temporary file that is then renamed. A folder without it is an unfinished run
   and is started afresh; a finished one is reused. A failed run leaves its traceback in
-  ``train.log`` and touches no other folder.
+  ``train.log`` and touches no other folder. The folders stay on the machine that trained them;
+  :func:`run_all` can also keep every finished result in a :class:`~sb3_mac.experiments.record.RunRecord`
+  (one committed text file), and reuse what it holds, so that results travel with the repository.
 - **Safe beside itself.** A run holds ``<results>/<spec.key>.lock`` (its process id) while it
   trains, so two invocations sharing a results folder (pieces of one comparison run side by
   side) never train the same run at once: the second waits, then reuses the first's result.
@@ -56,12 +58,15 @@ from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 import yaml
 
 from sb3_mac.evaluation import SOLVED_MAX_ERROR, ExhaustiveResult, solved_at
+
+if TYPE_CHECKING:
+    from sb3_mac.experiments.record import RunRecord
 
 #: Algorithms whose training env can be the batched ``GridVecEnv`` (``vec_env="auto"``).
 GRID_VEC_ENV_ALGOS = frozenset({"foster_ac", "ppo", "a2c", "dqn"})
@@ -645,8 +650,9 @@ def run_all(
     workers: int = 2,
     tensorboard: bool = False,
     progress: bool = True,
+    record: RunRecord | None = None,
 ) -> Outcome:
-    """Run every spec (reusing those finished in ``results_dir``), ``workers`` at a time.
+    """Run every spec (reusing those finished in ``results_dir`` or kept in ``record``), ``workers`` at a time.
 
     Specs run in the order given (put the slowest first to keep the pool busy to the end).
     It prints how many finished runs it reused, and shows a progress bar.
@@ -656,6 +662,9 @@ def run_all(
     :param workers: worker processes (0: in this process, one after another).
     :param tensorboard: also write TensorBoard logs per run.
     :param progress: show a progress bar.
+    :param record: a :class:`~sb3_mac.experiments.record.RunRecord`: runs it holds are reused, and every
+        finished run is added to it; it is saved at least every :data:`RECORD_EVERY` seconds and at the end,
+        also when the invocation is interrupted.
     :return: the results (in the order of ``specs``), the failures and how many runs were reused.
     """
     from tqdm import tqdm
@@ -664,28 +673,68 @@ def run_all(
     results_dir = Path(results_dir)
     specs = list(dict.fromkeys(specs))
     keys = {spec: spec.key for spec in specs}
-    done = {spec: load_result(results_dir / keys[spec]) for spec in specs}
-    done = {spec: result for spec, result in done.items() if result is not None}
+    done = {spec: result for spec, result in zip(specs, finished_results(specs, results_dir, record)) if result}
     todo = [spec for spec in specs if spec not in done]
     print(
-        f"{len(specs)} runs in {display_path(results_dir)}: reusing {len(done)} finished, running {len(todo)} "
-        f"on {workers} worker(s)",
+        f"{len(specs)} runs in {display_path(results_dir)}"
+        + (f" and {display_path(record.path)}" if record is not None else "")
+        + f": reusing {len(done)} finished, running {len(todo)} on {workers} worker(s)",
         flush=True,
     )
     failures = []
     jobs = [(spec, str(results_dir), tensorboard) for spec in todo]
     bar = tqdm(total=len(jobs), desc="runs", unit="run", disable=not progress or not jobs)
-    for (spec, *_), output in map_in_workers(_run_in_worker, jobs, workers):
-        bar.update()
-        if isinstance(output, BaseException):
-            log = results_dir / keys[spec] / "train.log"
-            failures.append(RunFailure(spec, f"{type(output).__name__}: {output}", log))
-            bar.write(f"{spec.name} failed ({type(output).__name__}: {output}); see {display_path(log)}")
-        else:
-            done[spec] = output
+    with _recording(record, done) as keep:
+        for (spec, *_), output in map_in_workers(_run_in_worker, jobs, workers):
+            bar.update()
+            if isinstance(output, BaseException):
+                log = results_dir / keys[spec] / "train.log"
+                failures.append(RunFailure(spec, f"{type(output).__name__}: {output}", log))
+                bar.write(f"{spec.name} failed ({type(output).__name__}: {output}); see {display_path(log)}")
+            else:
+                done[spec] = output
+                keep(output)
     bar.close()
     results = [done[spec] for spec in specs if spec in done]
     return Outcome(results, failures, sum(r.reused for r in results), time.perf_counter() - started)
+
+
+#: Seconds between two saves of a :class:`~sb3_mac.experiments.record.RunRecord` while runs finish.
+RECORD_EVERY = 60.0
+
+
+def finished_results(
+    specs: Sequence[RunSpec], results_dir: str | os.PathLike, record: RunRecord | None = None
+) -> list[RunResult | None]:
+    """Each spec's finished result, from its folder in ``results_dir`` or else from ``record``; None where
+    neither holds it. Nothing is trained."""
+    results = [load_result(Path(results_dir) / spec.key) for spec in specs]
+    if record is not None:
+        results = [result or record.get(spec) for spec, result in zip(specs, results)]
+    return results
+
+
+@contextlib.contextmanager
+def _recording(record: RunRecord | None, done: Mapping[RunSpec, RunResult]) -> Iterator[Callable[[RunResult], None]]:
+    """A ``keep(result)`` for the block that adds each finished run to ``record`` and saves it now and then;
+    at the end (also on an interrupt) every result in ``done`` is added and the record saved."""
+    last = time.perf_counter()
+
+    def keep(result: RunResult) -> None:
+        nonlocal last
+        if record is None:
+            return
+        record.add([result])
+        if time.perf_counter() - last >= RECORD_EVERY:
+            record.save()
+            last = time.perf_counter()
+
+    try:
+        yield keep
+    finally:
+        if record is not None:
+            record.add(done.values())
+            record.save()
 
 
 def add_runner_arguments(parser: argparse.ArgumentParser, log_folder: str) -> None:

@@ -1,0 +1,67 @@
+"""The committed record of finished runs: results that travel with the repository, not with a machine."""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+
+from sb3_mac.experiments import RunSpec, run_all
+from sb3_mac.experiments.record import RunRecord
+from tests.fake_results import fake_result
+
+
+def spec(seed: int = 0, **changes) -> RunSpec:
+    fields = dict(algo="foster_ac", env_id="CameraGrid-v0", seed=seed, n_timesteps=4000, env_kwargs={"grid": [3, 3]})
+    return RunSpec(**{**fields, "config": "defaults", "eval_freq": 500, **changes})
+
+
+def test_a_record_keeps_results_exactly_and_sorted_by_key(tmp_path):
+    path = tmp_path / "data" / "runs.jsonl"
+    record = RunRecord(path)
+    assert len(record) == 0 and not path.exists()
+    a, b = fake_result(spec(1), 1500, seconds=0.1 + 0.2), fake_result(spec(0), None, seconds=2.5)
+    assert record.add([a, b, a]) == 2  # a run recorded once
+    record.save()
+    lines = path.read_text().splitlines()
+    assert [line.split('"')[3] for line in lines] == sorted([a.spec.key, b.spec.key])
+    again = RunRecord(path)
+    assert spec(1) in again and spec(2) not in again
+    kept = again.get(spec(1))
+    assert kept.reused and kept.as_dict() == a.as_dict()  # floats round-trip exactly: 0.30000000000000004
+    assert again.get(spec(0)).steps_to_solve is None and again.get(spec(2)) is None
+    # A record of another config (the spec resolves to other hyperparameters) is not found.
+    assert again.get(spec(1, hyperparams={"gamma": 0.9})) is None
+
+
+def test_saving_merges_with_what_another_invocation_saved_meanwhile(tmp_path):
+    path = tmp_path / "runs.jsonl"
+    mine, theirs = RunRecord(path), RunRecord(path)
+    mine.add([fake_result(spec(0), 1000)])
+    theirs.add([fake_result(spec(1), 2000)])
+    theirs.save()
+    mine.save()
+    merged = RunRecord(path)
+    assert len(merged) == 2 and merged.get(spec(1)).steps_to_solve == 2000
+
+
+def test_a_damaged_record_is_refused_with_its_file_and_line(tmp_path):
+    path = tmp_path / "runs.jsonl"
+    record = RunRecord(path)
+    record.add([fake_result(spec(0), 1000)])
+    record.save()
+    path.write_text(path.read_text() + '{"key": "x", "result": {"spec": {}}}\n')
+    with pytest.raises(ValueError, match=r"runs\.jsonl, line 2: expected a recorded run"):
+        RunRecord(path)
+
+
+def test_run_all_records_its_runs_and_reuses_them_without_their_folders(tmp_path):
+    """A run trained on one machine: its folder is gone on the next, the record (committed) is not."""
+    path = tmp_path / "record.jsonl"
+    first = run_all([spec(0)], tmp_path / "here", workers=0, progress=False, record=RunRecord(path))
+    assert first.executed == 1 and len(RunRecord(path)) == 1
+    shutil.rmtree(tmp_path / "here")
+    second = run_all([spec(0)], tmp_path / "elsewhere", workers=0, progress=False, record=RunRecord(path))
+    assert (second.executed, second.reused) == (0, 1)
+    assert second.results[0].as_dict() == first.results[0].as_dict()
+    assert not (tmp_path / "elsewhere" / spec(0).key).exists()  # nothing was trained again
