@@ -58,6 +58,7 @@ from sb3_mac.experiments.learners import (
     TUNING_STORAGE,
     parse_row,
     parse_task,
+    replay_samples_per_step,
 )
 from sb3_mac.experiments.record import RunRecord
 from sb3_mac.experiments.runner import add_runner_arguments, display_path, finished_results
@@ -118,6 +119,7 @@ def summarise(groups: dict[str, list[RunResult]], budget: int, reference: str) -
             "final": finals[name],
             "wall_median": float(np.median([r.wall_clock for r in runs])),
             "fps_median": float(np.median([r.num_timesteps / r.train_cpu for r in runs])),
+            "replay": replay_samples_per_step(runs[0].spec.algo, runs[0].hyperparams),
         }
     return summary
 
@@ -177,6 +179,8 @@ def verdicts(summary: dict[str, dict], reference: str, tuning: dict[str, TuningS
             f"{best_name}'s {best['time_to_solve'].value:.1f} s."
         )
         lines.append(line)
+        if not met:
+            lines.append(gap(reference, ours, best_name, best, (tuning or {}).get(reference)))
     for name, s in summary.items():
         label, row = name.split(":")
         default = summary.get(row_name(label, "defaults"))
@@ -205,6 +209,39 @@ def verdicts(summary: dict[str, dict], reference: str, tuning: dict[str, TuningS
                 f"that beats the defaults on this env (docs/tuning_results.md gives its trials).{why}"
             )
     return "\n".join(lines)
+
+
+def gap(reference: str, ours: dict, best_name: str, best: dict, tuned: TuningSeed | None) -> str:
+    """What would close the gap to the aim: the IQM the reference would need, and what the table shows of
+    why it is not there (the best baseline's sample reuse; the reference's tuning seed against its IQM)."""
+    need = best["steps"].value / 3
+    if ours["steps"].value > need:
+        text = (
+            f"- What would close the gap: {reference}'s steps-to-solve IQM would have to fall to {need:,.0f} "
+            f"({ours['steps'].value / need:.1f}x fewer env steps than its {ours['steps'].value:,.0f}), with its CI "
+            f"below {best_name}'s ({best['steps'].low:,.0f} and up)."
+        )
+    else:
+        text = (
+            f"- What would close the gap: the IQMs are 3x apart already, but the CIs overlap: {reference}'s upper "
+            f"bound ({ours['steps'].high:,.0f}) would have to fall below {best_name}'s lower one "
+            f"({best['steps'].low:,.0f}); more seeds narrow both."
+        )
+    if best.get("replay"):
+        text += (
+            f" {best_name} samples {best['replay']:,.0f} stored transitions from its replay buffer per env step "
+            "(batch_size x gradient_steps / train_freq), where FosterAC makes one online update per env step, as "
+            "in the paper: reuse of experience, which FosterAC does not have, is what buys those env steps; "
+            "FosterAC with replay or planning would be another algorithm than the paper's."
+        )
+    if tuned is not None and tuned.chosen and ours["steps"].value >= 2 * tuned.chosen:
+        text += (
+            f" The tuning leaves room too: {reference}'s tuned config solved its tuning seed ({TUNING_SEED}) in "
+            f"{tuned.chosen:,} env steps, {ours['steps'].value / tuned.chosen:.1f}x fewer than its IQM here; scoring "
+            "every trial over several seeds, for every learner alike, would choose configs for the env rather than "
+            "for one seed."
+        )
+    return text
 
 
 class TuningSeed(NamedTuple):

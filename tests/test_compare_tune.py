@@ -226,9 +226,21 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     assert f"did not solve within {TUNING_CAP:,}" in a2c
     (ppo,) = [line for line in lines if line.startswith("- ppo:")]
     assert "On the tuning seed" not in ppo  # its study never ran the defaults
-    # Overlapping CIs fail the aim whatever the factor.
+    assert not any("close the gap" in line for line in lines)  # the aim is met
+    # Overlapping CIs fail the aim whatever the factor; the gap is then the CIs alone.
     summary["dqn:tuned"] = row(13_000, 4_500, 15_000)
-    assert "is not met" in compare.verdicts(summary, "foster_ac_population:tuned").splitlines()[0]
+    lines = compare.verdicts(summary, "foster_ac_population:tuned").splitlines()
+    assert "is not met" in lines[0]
+    assert "upper bound (5,000) would have to fall below dqn:tuned's lower one (4,500)" in lines[1]
+    # Short of 3x: the IQM FosterAC would need, the best baseline's replay, and the tuning seed's room.
+    summary["dqn:tuned"] = {**row(9_000, 6_000, 12_000), "replay": 1024.0}
+    tuning = {"foster_ac_population:tuned": compare.TuningSeed(1_000)}
+    (gap,) = [
+        line for line in compare.verdicts(summary, "foster_ac_population:tuned", tuning).splitlines() if "gap" in line
+    ]
+    assert "IQM would have to fall to 3,000 (1.3x fewer env steps than its 4,000)" in gap
+    assert "dqn:tuned samples 1,024 stored transitions from its replay buffer per env step" in gap
+    assert "solved its tuning seed (1000) in 1,000 env steps, 4.0x fewer than its IQM here" in gap
     # A baseline ahead of FosterAC is said to be ahead, by its own factor, and its CIs apart are apart.
     summary["dqn:tuned"] = row(1_000, 800, 1_200)
     first = compare.verdicts(summary, "foster_ac_population:tuned").splitlines()[0]
@@ -316,3 +328,13 @@ def test_write_configs_writes_the_defaults_when_they_beat_every_trial(tmp_path, 
     text = path.read_text()
     assert "the constructor's defaults, scored as a trial of study" in text
     assert "its best trial, 1, scored 12,000), score 9,000: solved in 9,000 env steps" in text
+
+
+def test_replay_samples_per_step_follows_the_off_policy_arguments_and_their_defaults():
+    from sb3_mac.experiments.learners import replay_samples_per_step
+
+    assert replay_samples_per_step("dqn", {}) == 32 * 1 / 4  # SB3's DQN defaults: batch 32, one step every 4
+    assert replay_samples_per_step("dqn", {"batch_size": 1024, "gradient_steps": 3, "train_freq": 6}) == 512
+    assert replay_samples_per_step("dqn", {"train_freq": [2, "step"], "gradient_steps": -1, "n_envs": 4}) == 32
+    assert replay_samples_per_step("dqn", {"train_freq": [1, "episode"]}) is None
+    assert replay_samples_per_step("ppo", {"batch_size": 64}) is None

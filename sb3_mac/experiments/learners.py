@@ -195,6 +195,37 @@ LEARNERS: dict[str, Learner] = {
 }
 
 
+def replay_samples_per_step(algo: str, hyperparams: Mapping[str, Any]) -> float | None:
+    """How many stored transitions an off-policy learner samples from its replay buffer per env step:
+    ``batch_size * gradient_steps / (train_freq * n_envs)``, with the algorithm's constructor defaults for
+    what ``hyperparams`` (a run's zoo hyperparameters) leaves out, and ``gradient_steps=-1`` meaning one
+    gradient step per env step collected. None for an on-policy learner (FosterAC, PPO, A2C) and for a
+    ``train_freq`` counted in episodes.
+    """
+    import inspect
+
+    from rl_zoo3 import ALGOS
+    from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+
+    cls = ALGOS.get(algo)
+    if cls is None or not issubclass(cls, OffPolicyAlgorithm):
+        return None
+    defaults = {
+        name: p.default for name, p in inspect.signature(cls.__init__).parameters.items() if p.default is not p.empty
+    }
+    value = {**defaults, **hyperparams}
+    freq = value["train_freq"]
+    if isinstance(freq, (list, tuple)):
+        freq, unit = freq
+        if unit != "step":
+            return None
+    n_envs = int(value.get("n_envs", 1))
+    gradient_steps = int(value["gradient_steps"])
+    if gradient_steps < 0:
+        gradient_steps = int(freq) * n_envs
+    return int(value["batch_size"]) * gradient_steps / (int(freq) * n_envs)
+
+
 def parse_grid(text: str) -> tuple[int, int]:
     """A grid from the command line: ``"64x48"`` -> ``(64, 48)``, or a ValueError saying what a grid looks like."""
     try:
