@@ -3,6 +3,7 @@
     python scripts/compare.py                     # everything; writes docs/comparison.md and its figures
     python scripts/compare.py --sections comparison --envs CameraGrid-v0:20x20
     python scripts/compare.py --quick             # a small end-to-end check (seconds), prints only
+    python scripts/compare.py --status            # how many planned runs are finished, and what is left
     tensorboard --logdir logs/compare             # every run side by side
 
 Every run goes through the experiment runner (``sb3_mac.experiments``), i.e. the zoo's own training
@@ -348,6 +349,39 @@ def scaling_section(specs: list[RunSpec], outcome: Outcome, budget: int, figure_
     return "\n\n".join(lines)
 
 
+def status_table(specs: Sequence[RunSpec], found: Sequence[RunResult | None]) -> str:
+    """How far the planned runs are: per env, grid and row, the runs finished (in the folder or the record) of
+    those planned, the worker-minutes they took, and the minutes the rest would take at their mean (unknown
+    for a row with none finished yet)."""
+    groups: dict[tuple[str, str, str], list[RunResult | None]] = {}
+    for spec, result in zip(specs, found):
+        grid = f"{spec.grid[0]}x{spec.grid[1]}" if spec.grid else "-"
+        groups.setdefault((spec.env_id, grid, spec.label), []).append(result)
+    rows = [
+        "| env | grid | row | finished | worker-min taken | worker-min to go (est.) |",
+        "|---|---|---|---:|---:|---:|",
+    ]
+    total_taken, total_left, unknown = 0.0, 0.0, 0
+    for (env_id, grid, label), results in sorted(groups.items()):
+        done = [r for r in results if r is not None]
+        taken = sum(r.wall_clock for r in done) / 60
+        left = (len(results) - len(done)) * taken / len(done) if done else None
+        total_taken += taken
+        if left is None:
+            unknown += len(results)
+        else:
+            total_left += left
+        rows.append(
+            f"| {env_id} | {grid} | {label} | {len(done)}/{len(results)} | {taken:.1f} "
+            f"| {'?' if left is None else f'{left:.1f}'} |"
+        )
+    finished = sum(r is not None for r in found)
+    return "\n".join(rows) + (
+        f"\n\n{finished} of {len(specs)} runs finished, {total_taken:.0f} worker-minutes taken; the rest: about "
+        f"{total_left:.0f} worker-minutes{f' and {unknown} runs of rows with none finished yet' if unknown else ''}."
+    )
+
+
 def run_order(spec: RunSpec) -> float:
     """The expected cost of a run, to start the slowest first."""
     label = spec.label.split(":")[0]
@@ -381,6 +415,11 @@ def main() -> None:
         "and every finished run is added to it",
     )
     parser.add_argument("--report-only", action="store_true", help="report the finished runs only; train nothing")
+    parser.add_argument(
+        "--status",
+        action="store_true",
+        help="print how many of the planned runs are finished and what is left; train and write nothing",
+    )
     parser.add_argument("--no-tensorboard", action="store_true", help="do not write TensorBoard logs")
     parser.add_argument(
         "--quick", action="store_true", help="FosterAC and A2C, 2 seeds, 3x3 and 5x5, 3,000 steps; prints only"
@@ -426,6 +465,9 @@ def main() -> None:
     traces = traces_specs(traced, range(args.traces_seeds), args.budget, ROOT) if "traces" in args.sections else []
     specs += traces
     specs = sorted(dict.fromkeys(specs), key=run_order)
+    if args.status:
+        print(status_table(specs, finished_results(specs, args.log_folder, record)))
+        return
     if args.report_only:  # the finished runs only, nothing trained
         results = [r for r in finished_results(specs, args.log_folder, record) if r is not None]
         if record is not None:  # runs finished in the folder but not yet recorded

@@ -338,3 +338,15 @@ def test_replay_samples_per_step_follows_the_off_policy_arguments_and_their_defa
     assert replay_samples_per_step("dqn", {"train_freq": [2, "step"], "gradient_steps": -1, "n_envs": 4}) == 32
     assert replay_samples_per_step("dqn", {"train_freq": [1, "episode"]}) is None
     assert replay_samples_per_step("ppo", {"batch_size": 64}) is None
+
+
+def test_status_counts_finished_runs_per_row_and_estimates_the_rest():
+    from fake_results import fake_result
+
+    compare = load_script("compare")
+    specs = [tiny(seed=seed, label="a:tuned") for seed in range(3)] + [tiny(seed=0, label="b:tuned")]
+    found = [fake_result(specs[0], 500, seconds=120.0), fake_result(specs[1], 500, seconds=240.0), None, None]
+    text = compare.status_table(specs, found)
+    assert "| CameraGrid-v0 | 3x3 | a:tuned | 2/3 | 6.0 | 3.0 |" in text  # one more run at the mean, 3 min
+    assert "| CameraGrid-v0 | 3x3 | b:tuned | 0/1 | 0.0 | ? |" in text
+    assert "2 of 4 runs finished, 6 worker-minutes taken; the rest: about 3 worker-minutes and 1 runs" in text
