@@ -233,7 +233,7 @@ def gap(reference: str, ours: dict, best_name: str, best: dict, tuned: TuningSee
             f" {best_name} samples {best['replay']:,.0f} stored transitions from its replay buffer per env step "
             "(batch_size x gradient_steps / train_freq), where FosterAC makes one online update per env step, as "
             "in the paper: reuse of experience, which FosterAC does not have, is what buys those env steps; "
-            "FosterAC with replay or planning would be another algorithm than the paper's."
+            "a FosterAC with replay or planning would no longer be the paper's learner."
         )
     if tuned is not None and tuned.chosen and ours["steps"].value >= 2 * tuned.chosen:
         text += (
