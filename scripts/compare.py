@@ -576,8 +576,10 @@ learner (the place-cell extractor; FosterAC's mode); `tuned` is its entry in `zo
 (docs/tuning_results.md), tuned on CameraGrid-v0 20x20 and NavigationGrid-v0 21x21 with 8 envs for PPO
 and A2C (1 otherwise) and reused at the other sizes. Time-to-solve and env-steps per second count training only, not
 the evaluations, in CPU seconds of the run's process: every run trains on one thread, so on an idle
-core that is its wall clock, and unlike the wall clock it does not grow when runs share the machine
-with other jobs, so runs made at different times compare.
+core that is its wall clock. It grows far less than the wall clock when runs share the machine, but it
+does grow with the contention for caches and memory: the same runs, with the same steps-to-solve, can take
+half as long again in CPU time on a busier machine. Steps-to-solve are exact and repeat bit for bit;
+read CPU times as ratios between rows, which ran side by side under the same load.
 
 {len(outcome.results)} runs; {outcome.executed} run by this invocation in {outcome.wall_clock / 60:.1f} min
 on {args.workers} worker(s){f", {outcome.reused} reused from earlier invocations" if outcome.reused else ""}.
