@@ -78,6 +78,8 @@ MAIN_GRIDS = ((20, 20), (21, 21))
 #: DQN and PPO.
 SCALING_ROWS = ("foster_ac_winner:defaults", "foster_ac_population:shipped", "dqn:tuned", "ppo:tuned")
 #: Relative cost of a learner's env step, to start the slowest runs first and keep every worker busy.
+#: Every ``env:NXxNY`` of the scaling section.
+ALL_SCALING_GRIDS = tuple(f"{env_id}:{nx}x{ny}" for env_id, grids in SCALING_GRIDS.items() for nx, ny in grids)
 #: The report's sections, in order.
 SECTIONS = ("comparison", "scaling", "traces")
 COST = {"ppo_placecells": 8, "dqn_placecells": 8, "dqn": 5, "ppo": 2, "a2c": 1}
@@ -87,11 +89,11 @@ def row_name(label: str, row: str) -> str:
     return f"{label}:{row}"
 
 
-def parse_env(parser: argparse.ArgumentParser, entry: str) -> tuple[str, tuple[int, int]]:
+def parse_env(parser: argparse.ArgumentParser, entry: str, option: str = "--envs") -> tuple[str, tuple[int, int]]:
     try:
         return parse_task(entry)
     except ValueError as error:
-        parser.error(f"--envs: {error}")
+        parser.error(f"{option}: {error}")
 
 
 def check_row(parser: argparse.ArgumentParser, entry: str) -> tuple[str, str]:
@@ -405,6 +407,12 @@ def main() -> None:
         "--reference", default="foster_ac_population:tuned", help="the FosterAC row every ratio is taken to"
     )
     parser.add_argument("--scaling-rows", nargs="+", default=list(SCALING_ROWS), help="<learner>:<row> entries")
+    parser.add_argument(
+        "--scaling-grids",
+        nargs="+",
+        default=list(ALL_SCALING_GRIDS),
+        help="env:NXxNY entries of the scaling section (default: 5x5 to 64x48 on both envs)",
+    )
     add_runner_arguments(parser, "logs/compare")
     parser.add_argument("--report", type=Path, default=ROOT / "docs" / "comparison.md")
     parser.add_argument(
@@ -426,7 +434,11 @@ def main() -> None:
     )
     args = parser.parse_args()
     command = " ".join(["python scripts/compare.py", *sys.argv[1:]])
-    args.scaling_grids = SCALING_GRIDS
+    args.scaling_grids_given = list(args.scaling_grids)
+    scaling_grids: dict[str, tuple[tuple[int, int], ...]] = {}
+    for env_id, grid in (parse_env(parser, entry, "--scaling-grids") for entry in args.scaling_grids):
+        scaling_grids[env_id] = (*scaling_grids.get(env_id, ()), grid)
+    args.scaling_grids = scaling_grids
     pairs = [(label, row) for label in args.learners for row in args.rows]
     if args.quick:  # the cheap rows: the tuned path through FosterAC's shipped config
         pairs = [("foster_ac_winner", "defaults"), ("foster_ac_population", "tuned"), ("a2c", "defaults")]
@@ -535,6 +547,7 @@ def main() -> None:
             + traces_table(traces, outcome, args.budget)
             + "\n"
         )
+    scaling_run = "scaling" in args.sections  # what it leaves out of the scaling section, when it has one
     left_out = [
         f"{what}: {', '.join(sorted(set(full) - set(chosen)))}"
         for what, full, chosen in (
@@ -542,6 +555,8 @@ def main() -> None:
             ("rows", COMPARED_ROWS, args.rows),
             ("envs", ENVS, args.envs),
             ("sections", SECTIONS, args.sections),
+            ("scaling rows", SCALING_ROWS, args.scaling_rows if scaling_run else SCALING_ROWS),
+            ("scaling grids", ALL_SCALING_GRIDS, args.scaling_grids_given if scaling_run else ALL_SCALING_GRIDS),
         )
         if set(full) - set(chosen)
     ]

@@ -133,6 +133,8 @@ def test_grid_and_task_entries_parse_or_name_the_bad_text():
         parse_grid("1x5")
     with pytest.raises(ValueError, match=r"CameraGrid-v0:20x20, got 'CameraGrid-v0'"):
         parse_task("CameraGrid-v0")
+    with pytest.raises(ValueError, match=r"'Camera' is not a registered env"):
+        parse_task("Camera:5x5")
 
 
 def _study_with(values: list[tuple[float, int | None, float]]) -> optuna.Study:

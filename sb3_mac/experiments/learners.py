@@ -239,11 +239,21 @@ def parse_grid(text: str) -> tuple[int, int]:
 
 def parse_task(entry: str) -> tuple[str, tuple[int, int]]:
     """An env and grid from the command line: ``"CameraGrid-v0:20x20"`` -> ``("CameraGrid-v0", (20, 20))``."""
+    import gymnasium as gym
+
+    import mac_envs  # noqa: F401 (registers the grid envs)
+
     env_id, _, size = entry.partition(":")
     try:
-        return env_id, parse_grid(size)
+        grid = parse_grid(size)
     except ValueError as error:
         raise ValueError(f"env entries look like CameraGrid-v0:20x20, got {entry!r} ({error})") from None
+    if env_id not in gym.registry:
+        raise ValueError(
+            f"env entries look like CameraGrid-v0:20x20, got {entry!r}: {env_id!r} is not a registered env "
+            "(the grid envs are CameraGrid-v0 and NavigationGrid-v0)"
+        )
+    return env_id, grid
 
 
 def parse_row(entry: str) -> tuple[str, str]:
