@@ -593,7 +593,7 @@ and A2C (1 otherwise) and reused at the other sizes. Time-to-solve and env-steps
 the evaluations, in CPU seconds of the run's process: every run trains on one thread, so on an idle
 core that is its wall clock. It grows far less than the wall clock when runs share the machine, but it
 does grow with the contention for caches and memory: the same runs, with the same steps-to-solve, can take
-half as long again in CPU time on a busier machine. Steps-to-solve are exact and repeat bit for bit;
+several times as long in CPU time on a busier machine. Steps-to-solve are exact and repeat bit for bit;
 read CPU times as ratios between rows, which ran side by side under the same load.
 
 {len(outcome.results)} runs; {outcome.executed} run by this invocation in {outcome.wall_clock / 60:.1f} min
