@@ -447,7 +447,7 @@ def main() -> None:
         args.reference, args.scaling_rows = "foster_ac_winner:defaults", ["foster_ac_winner:defaults"]
         args.scaling_grids = {"CameraGrid-v0": ((3, 3), (5, 5))}
         args.log_folder = args.log_folder / "quick"
-    record = None if args.quick else RunRecord(args.record)
+    record = None if args.quick else RunRecord(args.record, root=ROOT)
     for name in ("seeds", "seeds_elsewhere", "traces_seeds"):
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')} must be a positive number of seeds, got {getattr(args, name)}")

@@ -65,3 +65,21 @@ def test_run_all_records_its_runs_and_reuses_them_without_their_folders(tmp_path
     assert (second.executed, second.reused) == (0, 1)
     assert second.results[0].as_dict() == first.results[0].as_dict()
     assert not (tmp_path / "elsewhere" / spec(0).key).exists()  # nothing was trained again
+
+
+def test_a_run_keeps_its_key_and_record_in_any_checkout(tmp_path):
+    """A tuned run names its config file by path; the key and the record do not depend on where that lies."""
+    here, there = tmp_path / "here" / "zoo_configs", tmp_path / "there" / "zoo_configs"
+    for folder in (here, there):
+        folder.mkdir(parents=True)
+        (folder / "foster_ac.yml").write_text("CameraGrid-v0:\n  policy: PlaceCellPolicy\n  gamma: 0.9\n")
+    mine, theirs = spec(config=str(here / "foster_ac.yml")), spec(config=str(there / "foster_ac.yml"))
+    assert mine.key == theirs.key
+    (there / "foster_ac.yml").write_text("CameraGrid-v0:\n  policy: PlaceCellPolicy\n  gamma: 0.8\n")
+    assert mine.key != theirs.key  # the content still counts
+    path = tmp_path / "runs.jsonl"
+    record = RunRecord(path, root=tmp_path / "here")
+    record.add([fake_result(mine, 1000)])
+    record.save()
+    assert str(tmp_path) not in path.read_text() and '"config": "zoo_configs/foster_ac.yml"' in path.read_text()
+    assert RunRecord(path, root=tmp_path / "here").get(mine).spec == mine  # read back below its root

@@ -17,24 +17,28 @@ at that moment, so two invocations that share a record lose nothing of each othe
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 from collections.abc import Iterable
 from pathlib import Path
 
-from sb3_mac.experiments.runner import RunResult, RunSpec, atomic_write
+from sb3_mac.experiments.runner import CONFIG_SOURCES, RunResult, RunSpec, atomic_write
 
 
 class RunRecord:
     """The finished runs kept in one JSON-lines file.
 
     :param path: the file; it need not exist yet (an empty record), and is written by :meth:`save` only.
+    :param root: the repository: a run's config file below it is recorded by its path relative to it (so the
+        record names no path of the machine it was made on) and read back below it.
     :raises ValueError: if the file holds a line that is not a recorded run (naming the file and line).
     """
 
-    def __init__(self, path: str | os.PathLike) -> None:
+    def __init__(self, path: str | os.PathLike, root: str | os.PathLike | None = None) -> None:
         self.path = Path(path)
-        self._results: dict[str, RunResult] = _read(self.path)
+        self.root = Path(root).resolve() if root is not None else None
+        self._results: dict[str, RunResult] = _read(self.path, self.root)
         self._added: dict[str, RunResult] = {}
 
     def __len__(self) -> int:
@@ -66,15 +70,25 @@ class RunRecord:
         runs added here, sorted by key, atomically."""
         if not self._added and self.path.exists():
             return
-        merged = {**_read(self.path), **self._results}
+        merged = {**_read(self.path, self.root), **self._results}
         self._results = merged
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        lines = (json.dumps({"key": key, "result": merged[key].as_dict()}) for key in sorted(merged))
+        lines = (json.dumps({"key": key, "result": _portable(merged[key], self.root)}) for key in sorted(merged))
         atomic_write(self.path, "".join(f"{line}\n" for line in lines))
         self._added = {}
 
 
-def _read(path: Path) -> dict[str, RunResult]:
+def _portable(result: RunResult, root: Path | None) -> dict:
+    """``result`` as a dict, its config file relative to ``root`` when it lies below it."""
+    data = result.as_dict()
+    config = data["spec"]["config"]
+    if root is not None and config not in CONFIG_SOURCES and Path(config).is_absolute():
+        with contextlib.suppress(ValueError):
+            data["spec"]["config"] = Path(config).resolve().relative_to(root).as_posix()
+    return data
+
+
+def _read(path: Path, root: Path | None) -> dict[str, RunResult]:
     if not path.exists():
         return {}
     results = {}
@@ -83,6 +97,9 @@ def _read(path: Path) -> dict[str, RunResult]:
             continue
         try:
             entry = json.loads(line)
+            config = entry["result"]["spec"].get("config", "zoo")
+            if root is not None and config not in CONFIG_SOURCES and not Path(config).is_absolute():
+                entry["result"]["spec"]["config"] = str(root / config)
             results[entry["key"]] = RunResult.from_dict(entry["result"], reused=True)
         except (ValueError, KeyError, TypeError) as error:
             raise ValueError(

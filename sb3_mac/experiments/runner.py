@@ -237,9 +237,13 @@ class RunSpec:
         """The results folder name: :attr:`name` and a hash of the spec and the hyperparameters it resolves to.
 
         The hash covers the config's content, so editing ``zoo_configs/`` makes new runs
-        instead of reusing results of the old values.
+        instead of reusing results of the old values; of a config file's path only its name counts,
+        so a run has the same key in every checkout of the repository.
         """
-        payload = json.dumps({"spec": self.as_dict(), "config": self.base_hyperparams()}, sort_keys=True, default=str)
+        spec = self.as_dict()
+        if self.config not in CONFIG_SOURCES:  # where the file lies is no part of the run (its content is hashed)
+            spec["config"] = Path(self.config).name
+        payload = json.dumps({"spec": spec, "config": self.base_hyperparams()}, sort_keys=True, default=str)
         return f"{self.name}-{hashlib.sha1(payload.encode()).hexdigest()[:10]}"
 
 
