@@ -434,19 +434,17 @@ def main() -> None:
     )
     args = parser.parse_args()
     command = " ".join(["python scripts/compare.py", *sys.argv[1:]])
-    args.scaling_grids_given = list(args.scaling_grids)
-    scaling_grids: dict[str, tuple[tuple[int, int], ...]] = {}
-    for env_id, grid in (parse_env(parser, entry, "--scaling-grids") for entry in args.scaling_grids):
-        scaling_grids[env_id] = (*scaling_grids.get(env_id, ()), grid)
-    args.scaling_grids = scaling_grids
     pairs = [(label, row) for label in args.learners for row in args.rows]
     if args.quick:  # the cheap rows: the tuned path through FosterAC's shipped config
         pairs = [("foster_ac_winner", "defaults"), ("foster_ac_population", "tuned"), ("a2c", "defaults")]
         args.envs, args.seeds, args.seeds_elsewhere, args.budget = ["CameraGrid-v0:5x5"], 2, 2, 3_000
         args.traces_seeds = 1
         args.reference, args.scaling_rows = "foster_ac_winner:defaults", ["foster_ac_winner:defaults"]
-        args.scaling_grids = {"CameraGrid-v0": ((3, 3), (5, 5))}
+        args.scaling_grids = ["CameraGrid-v0:3x3", "CameraGrid-v0:5x5"]
         args.log_folder = args.log_folder / "quick"
+    scaling_grids: dict[str, tuple[tuple[int, int], ...]] = {}
+    for env_id, grid in (parse_env(parser, entry, "--scaling-grids") for entry in args.scaling_grids):
+        scaling_grids[env_id] = (*scaling_grids.get(env_id, ()), grid)
     record = None if args.quick else RunRecord(args.record, root=ROOT)
     for name in ("seeds", "seeds_elsewhere", "traces_seeds"):
         if getattr(args, name) < 1:
@@ -467,7 +465,7 @@ def main() -> None:
                 specs += [s for s in runs if s is not None]
     if "scaling" in args.sections:
         for entry in args.scaling_rows:
-            for env_id, grids in args.scaling_grids.items():
+            for env_id, grids in scaling_grids.items():
                 try:
                     scaling += scaling_specs([entry], {env_id: grids}, range(args.seeds_elsewhere), args.budget, ROOT)
                 except ValueError:
@@ -556,7 +554,7 @@ def main() -> None:
             ("envs", ENVS, args.envs),
             ("sections", SECTIONS, args.sections),
             ("scaling rows", SCALING_ROWS, args.scaling_rows if scaling_run else SCALING_ROWS),
-            ("scaling grids", ALL_SCALING_GRIDS, args.scaling_grids_given if scaling_run else ALL_SCALING_GRIDS),
+            ("scaling grids", ALL_SCALING_GRIDS, args.scaling_grids if scaling_run else ALL_SCALING_GRIDS),
         )
         if set(full) - set(chosen)
     ]

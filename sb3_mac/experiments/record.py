@@ -18,6 +18,7 @@ at that moment, so two invocations that share a record lose nothing of each othe
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import os
 from collections.abc import Iterable
@@ -60,7 +61,7 @@ class RunRecord:
         for result in results:
             key = result.spec.key
             if key not in self._results:
-                result = RunResult.from_dict(result.as_dict(), reused=True)
+                result = dataclasses.replace(result, reused=True)
                 self._results[key] = self._added[key] = result
                 new += 1
         return new
