@@ -13,6 +13,11 @@ The key hashes the spec and the config it resolves to, so a record made with oth
 (an edited ``zoo_configs/`` entry) is simply not found, as with run folders. Lines are sorted by key,
 so the file changes only where runs were added. :meth:`RunRecord.save` merges with the file as it is
 at that moment, so two invocations that share a record lose nothing of each other's runs.
+
+Neither the key nor the record hashes the code. A change to a learner, an env or the evaluation that
+changes what a run measures makes the recorded runs stale: delete the record (and ``logs/compare``)
+and run again. A code hash in the key would go stale at every edited comment, and force every run to
+be repeated for nothing.
 """
 
 from __future__ import annotations
