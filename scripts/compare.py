@@ -63,7 +63,13 @@ from sb3_mac.experiments.learners import (
 )
 from sb3_mac.experiments.record import RunRecord
 from sb3_mac.experiments.runner import add_runner_arguments, display_path, finished_results
-from sb3_mac.experiments.scaling import FIT_SOLVED_SHARE, SCALING_GRIDS, exponent_table, scaling_specs
+from sb3_mac.experiments.scaling import (
+    FIT_SOLVED_SHARE,
+    SCALING_GRIDS,
+    exponent_table,
+    exponent_verdicts,
+    scaling_specs,
+)
 from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, solve_values, solved_fraction_ci
 from sb3_mac.experiments.traces import TRACES_AIM, TRACES_GAMMAS, TRACES_LAMBDAS, traces_specs, traces_table
 from sb3_mac.experiments.tuning import choice
@@ -343,6 +349,12 @@ def scaling_section(specs: list[RunSpec], outcome: Outcome, budget: int, figure_
     """The scaling table of exponents and its log-log plot (:mod:`sb3_mac.experiments.scaling`)."""
     table_text, panels = exponent_table(specs, outcome, budget)
     lines = [table_text]
+    verdicts = exponent_verdicts(specs, outcome, budget)
+    if verdicts:
+        lines.append(
+            "The aim: FosterAC's steps-to-solve exponent at most every baseline's. Each pair below is fitted "
+            "again over the sizes in both rows' fits, so that both exponents describe the same grids.\n\n" + verdicts
+        )
     if figure_folder is not None and all(panels.values()):
         from sb3_mac.plotting import plot_scaling
 

@@ -14,7 +14,7 @@ from script_module import load_script
 from sb3_mac.experiments import Outcome
 from sb3_mac.experiments.learners import LEARNERS, parse_row
 from sb3_mac.experiments.runner import RunFailure
-from sb3_mac.experiments.scaling import exponent_table, scaling_specs, seed_table
+from sb3_mac.experiments.scaling import exponent_table, exponent_verdicts, scaling_specs, seed_table
 from sb3_mac.experiments.statistics import solve_values
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -101,6 +101,44 @@ def test_the_exponent_is_fitted_over_the_sizes_most_runs_solved_and_seed_table_s
     large = next(line for line in lines if "64x48" in line)
     assert f"{int(10 * 3072**1.5):,}, >1,000,000, >1,000,000, >1,000,000" in large
     assert "seed 1: ValueError: non-finite TD error" in large
+
+
+def test_exponent_verdicts_compare_each_pair_over_the_sizes_both_solved():
+    """FosterAC grows as nodes**1.0 everywhere; the baseline as nodes**0.5 but solves only up to 20x20, where a
+    fit over its own sizes against FosterAC's own would set 5x5..20x20 against 5x5..64x48."""
+    grids = [(5, 5), (10, 10), (20, 20), (64, 48)]
+    rows = ["foster_ac_winner:defaults", "dqn:tuned"]
+    specs = scaling_specs(rows, {"CameraGrid-v0": grids}, range(5), 10**6, ROOT)
+    specs += scaling_specs(["ppo:tuned"], {"CameraGrid-v0": [(5, 5)]}, range(5), 10**6, ROOT)
+    results = []
+    for spec in specs:
+        nodes = spec.grid[0] * spec.grid[1]
+        if spec.label == "foster_ac_winner:defaults":
+            # The 64x48 point lies off the line, so a fit that kept it would not give 1.00.
+            steps = int(100 * nodes) if spec.grid != (64, 48) else 10 * int(100 * nodes)
+        else:
+            steps = int(1000 * nodes**0.5) if spec.grid != (64, 48) else None
+        results.append(fake_result(spec, steps, seconds=0.01 * nodes))
+    lines = exponent_verdicts(specs, Outcome(results, [], 0, 0.0), 10**6).splitlines()
+    assert lines == [
+        "- CameraGrid-v0, foster_ac_winner:defaults: not met; its exponent is above 1 of 2 baselines'.",
+        "  - against dqn:tuned, over 5x5, 10x10, 20x20: 1.00 [1.00, 1.00] against 0.50 [0.50, 0.50], "
+        "higher, with CIs apart.",
+        "  - against ppo:tuned: not readable, sizes both solved: 5x5.",
+    ]
+
+    def slower_growth(result):
+        if not result.spec.label.startswith("foster"):
+            return result
+        return fake_result(result.spec, int(1000 * (result.spec.grid[0] * result.spec.grid[1]) ** 0.2))
+
+    lines = exponent_verdicts(specs, Outcome([slower_growth(r) for r in results], [], 0, 0.0), 10**6).splitlines()
+    assert lines[0] == (
+        "- CameraGrid-v0, foster_ac_winner:defaults: not readable yet against every baseline; "
+        "its exponent is above 0 of 2 baselines'."
+    )
+    assert lines[1].startswith("  - against dqn:tuned, over 5x5, 10x10, 20x20: 0.20 [")
+    assert lines[1].endswith("against 0.50 [0.50, 0.50], lower, with CIs apart.")
 
 
 def test_time_to_solve_is_training_cpu_time_and_a_run_without_it_is_named(tmp_path):

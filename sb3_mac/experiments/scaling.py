@@ -108,6 +108,37 @@ def seed_table(specs: Sequence[RunSpec], outcome: Outcome) -> str:
     return "\n".join(lines)
 
 
+def _per_size(specs: Sequence[RunSpec], outcome: Outcome) -> dict[tuple[str, str], list[tuple[tuple[int, int], list]]]:
+    """(row, env) -> its sizes with finished runs, smallest first, each with those runs."""
+    results: dict[RunSpec, RunResult] = {r.spec: r for r in outcome.results}
+    sized = {}
+    for key, sizes in _groups(specs).items():
+        per_size = [(g, [results[s] for s in group if s in results]) for g, group in sizes.items()]
+        if any(runs for _, runs in per_size):
+            sized[key] = [(g, runs) for g, runs in per_size if runs]
+    return sized
+
+
+def _in_fit(per_size: Sequence[tuple[tuple[int, int], list]]) -> list[tuple[tuple[int, int], list]]:
+    """The sizes where at least :data:`FIT_SOLVED_SHARE` of the runs solved."""
+    return [(g, runs) for g, runs in per_size if np.mean([r.solved for r in runs]) >= FIT_SOLVED_SHARE]
+
+
+def _fit(sizes: Sequence[tuple[tuple[int, int], list]], budget: int) -> tuple[Estimate, Estimate] | None:
+    """The exponents of steps-to-solve and time-to-solve over ``sizes``, or None where they cannot be fitted
+    (fewer than two sizes, or sizes with different numbers of runs)."""
+    if len(sizes) < 2 or len({len(runs) for _, runs in sizes}) != 1:
+        return None
+    values = [solve_values(runs, budget) for _, runs in sizes]
+    nodes = [g[0] * g[1] for g, _ in sizes]
+    steps, seconds = (scaling_exponent_ci(np.stack([v[k] for v in values], axis=1), nodes) for k in (0, 1))
+    return steps, seconds
+
+
+def _shown(estimate: Estimate) -> str:
+    return f"{estimate.value:.2f} [{estimate.low:.2f}, {estimate.high:.2f}]"
+
+
 def exponent_table(
     specs: Sequence[RunSpec], outcome: Outcome, budget: int
 ) -> tuple[str, dict[str, dict[str, list[ScalingPoint]]]]:
@@ -119,27 +150,19 @@ def exponent_table(
 
     :return: the markdown table and the plot's panels (measure -> ``"<row> <env>"`` -> its points).
     """
-    results: dict[RunSpec, RunResult] = {r.spec: r for r in outcome.results}
     panels: dict[str, dict[str, list[ScalingPoint]]] = {"steps-to-solve": {}, "time-to-solve (CPU s)": {}}
     rows = [
         "| env | learner | row | sizes in the fit (>= 80% solved) | steps-to-solve exponent [95% CI] "
         "| time-to-solve exponent [95% CI] | runs solved per size |",
         "|---|---|---|---|---|---|---|",
     ]
-    for (name, env_id), sizes in sorted(_groups(specs).items(), key=lambda item: (item[0][1], item[0][0])):
-        per_size = [(g, [results[s] for s in group if s in results]) for g, group in sizes.items()]
-        per_size = [(g, runs) for g, runs in per_size if runs]
-        if not per_size:
-            continue
-        fitted = [(g, runs) for g, runs in per_size if np.mean([r.solved for r in runs]) >= FIT_SOLVED_SHARE]
+    for (name, env_id), per_size in sorted(
+        _per_size(specs, outcome).items(), key=lambda item: (item[0][1], item[0][0])
+    ):
+        fitted = _in_fit(per_size)
         counts = ", ".join(f"{g[0]}x{g[1]}: {sum(r.solved for r in runs)}/{len(runs)}" for g, runs in per_size)
-        exponents = ["-", "-"]
-        if len(fitted) >= 2 and len({len(runs) for _, runs in fitted}) == 1:
-            values = [solve_values(runs, budget) for _, runs in fitted]
-            nodes = [g[0] * g[1] for g, _ in fitted]
-            for k in (0, 1):
-                estimate = scaling_exponent_ci(np.stack([v[k] for v in values], axis=1), nodes)
-                exponents[k] = f"{estimate.value:.2f} [{estimate.low:.2f}, {estimate.high:.2f}]"
+        fit = _fit(fitted, budget)
+        exponents = [_shown(e) for e in fit] if fit else ["-", "-"]
         label, _, row = name.partition(":")
         fit_sizes = ", ".join(f"{g[0]}x{g[1]}" for g, _ in fitted) or "none"
         rows.append(f"| {env_id} | {label} | {row} | {fit_sizes} | {exponents[0]} | {exponents[1]} | {counts} |")
@@ -149,3 +172,54 @@ def exponent_table(
                 (g[0] * g[1], iqm_ci({"x": solve_values(runs, budget)[k]})["x"], g in in_fit) for g, runs in per_size
             ]
     return "\n".join(rows), panels
+
+
+def exponent_verdicts(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -> str:
+    """Per env, whether each FosterAC row's steps-to-solve exponent is at most each baseline's.
+
+    Each pair is fitted over the sizes that are in both rows' fits (at least :data:`FIT_SOLVED_SHARE` solved
+    by each), so the two exponents describe the same range of grids: a row's own fit may reach sizes the
+    other does not solve, or start at sizes the other solves at the first check. Each FosterAC row meets
+    the aim when its exponent is at most every baseline's; each pair says whether the two CIs are apart. A
+    pair with fewer than two common sizes (with as many runs) cannot be read, and the verdict says so.
+    """
+    sized = _per_size(specs, outcome)
+    lines = []
+    for env_id in sorted({env for _, env in sized}):
+        rows = {name: _in_fit(per_size) for (name, env), per_size in sized.items() if env == env_id}
+        ours = sorted(n for n in rows if LEARNERS[parse_row(n)[0]].algo == "foster_ac")
+        baselines = sorted(n for n in rows if n not in ours)
+        if not ours or not baselines:
+            continue
+        for name in ours:
+            pairs, verdict = [], []
+            for base in baselines:
+                common = sorted({g for g, _ in rows[name]} & {g for g, _ in rows[base]}, key=lambda g: g[0] * g[1])
+                fits = [_fit([(g, runs) for g, runs in rows[row] if g in common], budget) for row in (name, base)]
+                where = ", ".join(f"{g[0]}x{g[1]}" for g in common) or "none"
+                if fits[0] is None or fits[1] is None:
+                    verdict.append(None)
+                    pairs.append(f"against {base}: not readable, sizes both solved: {where}")
+                    continue
+                ours_fit, theirs = fits[0][0], fits[1][0]
+                if ours_fit.high < theirs.low:
+                    word = "lower, with CIs apart"
+                elif ours_fit.low > theirs.high:
+                    word = "higher, with CIs apart"
+                else:
+                    word = "lower" if ours_fit.value <= theirs.value else "higher"
+                    word += ", within each other's CIs"
+                verdict.append(ours_fit.value <= theirs.value)
+                pairs.append(f"against {base}, over {where}: {_shown(ours_fit)} against {_shown(theirs)}, {word}")
+            if False in verdict:
+                outcome_text = "not met"
+            elif None in verdict:
+                outcome_text = "not readable yet against every baseline"
+            else:
+                outcome_text = "met"
+            above = verdict.count(False)
+            lines.append(
+                f"- {env_id}, {name}: {outcome_text}; its exponent is above {above} of {len(baselines)} baselines'."
+            )
+            lines += [f"  - {pair}." for pair in pairs]
+    return "\n".join(lines)
