@@ -69,6 +69,7 @@ from sb3_mac.experiments.scaling import (
     exponent_table,
     exponent_verdicts,
     scaling_specs,
+    size_table,
 )
 from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, solve_values, solved_fraction_ci
 from sb3_mac.experiments.traces import TRACES_AIM, TRACES_GAMMAS, TRACES_LAMBDAS, traces_specs, traces_table
@@ -348,7 +349,7 @@ def plot_section(groups: dict[str, list[RunResult]], budget: int, tag: str, titl
 def scaling_section(specs: list[RunSpec], outcome: Outcome, budget: int, figure_folder: Path | None) -> str:
     """The scaling table of exponents and its log-log plot (:mod:`sb3_mac.experiments.scaling`)."""
     table_text, panels = exponent_table(specs, outcome, budget)
-    lines = [table_text]
+    lines = [table_text, "The points of each fit, the IQM per size:\n\n" + size_table(specs, outcome, budget)]
     verdicts = exponent_verdicts(specs, outcome, budget)
     if verdicts:
         lines.append(

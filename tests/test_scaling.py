@@ -14,7 +14,7 @@ from script_module import load_script
 from sb3_mac.experiments import Outcome
 from sb3_mac.experiments.learners import LEARNERS, parse_row
 from sb3_mac.experiments.runner import RunFailure
-from sb3_mac.experiments.scaling import exponent_table, exponent_verdicts, scaling_specs, seed_table
+from sb3_mac.experiments.scaling import exponent_table, exponent_verdicts, scaling_specs, seed_table, size_table
 from sb3_mac.experiments.statistics import solve_values
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -96,6 +96,13 @@ def test_the_exponent_is_fitted_over_the_sizes_most_runs_solved_and_seed_table_s
     points = panels["steps-to-solve"]["foster_ac_winner:defaults CameraGrid-v0"]
     assert [(p[0], p[2]) for p in points] == [(25, True), (100, True), (400, True), (3072, False)]
     assert np.isclose(points[0][1].value, 10 * 25**1.5, rtol=1e-6)
+
+    sizes = size_table(specs, outcome, 10**6).splitlines()
+    assert sizes[0] == "| CameraGrid-v0: steps-to-solve IQM (runs solved) | 5x5 | 10x10 | 20x20 | 64x48 |"
+    assert sizes[2] == (
+        f"| foster_ac_winner:defaults | {int(10 * 25**1.5):,} (5/5) | {int(10 * 100**1.5):,} (5/5) "
+        f"| {int(10 * 400**1.5):,} (5/5) | 1,000,000 (1/4) |"
+    )
 
     lines = seed_table(specs, outcome).splitlines()
     large = next(line for line in lines if "64x48" in line)

@@ -23,7 +23,7 @@ import numpy as np
 
 from sb3_mac.experiments.learners import LEARNERS, parse_row
 from sb3_mac.experiments.runner import Outcome, RunResult, RunSpec
-from sb3_mac.experiments.statistics import Estimate, iqm_ci, scaling_exponent_ci, solve_values
+from sb3_mac.experiments.statistics import Estimate, iqm_ci, iqm_per_point, scaling_exponent_ci, solve_values
 
 #: The comparison's scaling grids per env: the paper's sizes and beyond its largest (33x25).
 SCALING_GRIDS: dict[str, tuple[tuple[int, int], ...]] = {
@@ -172,6 +172,32 @@ def exponent_table(
                 (g[0] * g[1], iqm_ci({"x": solve_values(runs, budget)[k]})["x"], g in in_fit) for g, runs in per_size
             ]
     return "\n".join(rows), panels
+
+
+def size_table(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -> str:
+    """Per env, a markdown table of each row's steps-to-solve IQM per size, with its runs solved: the points
+    the exponents are fitted to, to read where a fit bends (an unsolved run counts as the budget)."""
+    sized = _per_size(specs, outcome)
+    tables = []
+    for env_id in sorted({env for _, env in sized}):
+        rows = {name: dict(per_size) for (name, env), per_size in sized.items() if env == env_id}
+        grids = sorted({g for per_size in rows.values() for g in per_size}, key=lambda g: g[0] * g[1])
+        lines = [
+            f"| {env_id}: steps-to-solve IQM (runs solved) | " + " | ".join(f"{g[0]}x{g[1]}" for g in grids) + " |",
+            "|---|" + "---:|" * len(grids),
+        ]
+        for name in sorted(rows):
+            cells = []
+            for grid in grids:
+                runs = rows[name].get(grid)
+                if not runs:
+                    cells.append("-")
+                    continue
+                iqm = iqm_per_point(solve_values(runs, budget)[0].reshape(-1, 1, 1))[0]
+                cells.append(f"{iqm:,.0f} ({sum(r.solved for r in runs)}/{len(runs)})")
+            lines.append(f"| {name} | " + " | ".join(cells) + " |")
+        tables.append("\n".join(lines))
+    return "\n\n".join(tables)
 
 
 def exponent_verdicts(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -> str:
