@@ -349,7 +349,11 @@ def plot_section(groups: dict[str, list[RunResult]], budget: int, tag: str, titl
 def scaling_section(specs: list[RunSpec], outcome: Outcome, budget: int, figure_folder: Path | None) -> str:
     """The scaling table of exponents and its log-log plot (:mod:`sb3_mac.experiments.scaling`)."""
     table_text, panels = exponent_table(specs, outcome, budget)
-    lines = [table_text, "The points of each fit, the IQM per size:\n\n" + size_table(specs, outcome, budget)]
+    lines = [
+        table_text,
+        f"The IQM per size; a fit takes the sizes where at least {FIT_SOLVED_SHARE:.0%} of the runs solved:\n\n"
+        + size_table(specs, outcome, budget),
+    ]
     verdicts = exponent_verdicts(specs, outcome, budget)
     if verdicts:
         lines.append(
