@@ -358,7 +358,9 @@ def scaling_section(specs: list[RunSpec], outcome: Outcome, budget: int, figure_
     if verdicts:
         lines.append(
             "The aim: FosterAC's steps-to-solve exponent at most every baseline's. Each pair below is fitted "
-            "again over the sizes in both rows' fits, so that both exponents describe the same grids.\n\n" + verdicts
+            "again over the sizes both rows resolve (in both fits, and both IQMs above the first check), so that both "
+            "exponents describe the same grids and neither is flattened by sizes solved at the first check.\n\n"
+            + verdicts
         )
     if figure_folder is not None and all(panels.values()):
         from sb3_mac.plotting import plot_scaling

@@ -110,42 +110,39 @@ def test_the_exponent_is_fitted_over_the_sizes_most_runs_solved_and_seed_table_s
     assert "seed 1: ValueError: non-finite TD error" in large
 
 
-def test_exponent_verdicts_compare_each_pair_over_the_sizes_both_solved():
-    """FosterAC grows as nodes**1.0 everywhere; the baseline as nodes**0.5 but solves only up to 20x20, where a
-    fit over its own sizes against FosterAC's own would set 5x5..20x20 against 5x5..64x48."""
-    grids = [(5, 5), (10, 10), (20, 20), (64, 48)]
-    rows = ["foster_ac_winner:defaults", "dqn:tuned"]
-    specs = scaling_specs(rows, {"CameraGrid-v0": grids}, range(5), 10**6, ROOT)
-    specs += scaling_specs(["ppo:tuned"], {"CameraGrid-v0": [(5, 5)]}, range(5), 10**6, ROOT)
-    results = []
-    for spec in specs:
+def test_exponent_verdicts_compare_each_pair_over_the_sizes_both_rows_resolve():
+    """FosterAC grows as nodes**1.0 from 10x10 to 33x25, the baseline as nodes**0.5 up to 33x25. A pair is
+    refitted over the sizes both resolve: not 64x48, which the baseline does not solve (and where FosterAC's
+    point lies off its line), nor 5x5, which FosterAC solves at the first check (1,000 env steps)."""
+    grids = [(5, 5), (10, 10), (20, 20), (33, 25), (64, 48)]
+    specs = scaling_specs(["foster_ac_winner:defaults", "dqn:tuned"], {"CameraGrid-v0": grids}, range(5), 10**8, ROOT)
+    specs += scaling_specs(["ppo:tuned"], {"CameraGrid-v0": [(5, 5), (10, 10)]}, range(5), 10**8, ROOT)
+    planned = scaling_specs(["a2c:tuned"], {"CameraGrid-v0": [(5, 5)]}, range(5), 10**8, ROOT)  # none finished
+
+    def steps(spec, exponent):
         nodes = spec.grid[0] * spec.grid[1]
         if spec.label == "foster_ac_winner:defaults":
-            # The 64x48 point lies off the line, so a fit that kept it would not give 1.00.
-            steps = int(100 * nodes) if spec.grid != (64, 48) else 10 * int(100 * nodes)
-        else:
-            steps = int(1000 * nodes**0.5) if spec.grid != (64, 48) else None
-        results.append(fake_result(spec, steps, seconds=0.01 * nodes))
-    lines = exponent_verdicts(specs, Outcome(results, [], 0, 0.0), 10**6).splitlines()
-    assert lines == [
-        "- CameraGrid-v0, foster_ac_winner:defaults: not met; its exponent is above 1 of 2 baselines'.",
-        "  - against dqn:tuned, over 5x5, 10x10, 20x20: 1.00 [1.00, 1.00] against 0.50 [0.50, 0.50], "
+            return 1_000 if spec.grid == (5, 5) else int(500 * nodes**exponent) * (10 if spec.grid == (64, 48) else 1)
+        return int(1000 * nodes**0.5) if spec.grid != (64, 48) else None
+
+    def verdicts(exponent):
+        results = [fake_result(spec, steps(spec, exponent), seconds=0.01) for spec in specs]
+        return exponent_verdicts(specs + planned, Outcome(results, [], 0, 0.0), 10**8).splitlines()
+
+    assert verdicts(1.0) == [
+        "- CameraGrid-v0, foster_ac_winner:defaults: not met; its exponent is above 1 of 3 baselines'.",
+        "  - against a2c:tuned: not readable, no runs finished yet.",
+        "  - against dqn:tuned, over 10x10, 20x20, 33x25: 1.00 [1.00, 1.00] against 0.50 [0.50, 0.50], "
         "higher, with CIs apart.",
-        "  - against ppo:tuned: not readable, sizes both solved: 5x5.",
+        "  - against ppo:tuned: not readable, sizes both resolve: 10x10.",
     ]
-
-    def slower_growth(result):
-        if not result.spec.label.startswith("foster"):
-            return result
-        return fake_result(result.spec, int(1000 * (result.spec.grid[0] * result.spec.grid[1]) ** 0.2))
-
-    lines = exponent_verdicts(specs, Outcome([slower_growth(r) for r in results], [], 0, 0.0), 10**6).splitlines()
+    lines = verdicts(0.3)
     assert lines[0] == (
         "- CameraGrid-v0, foster_ac_winner:defaults: not readable yet against every baseline; "
-        "its exponent is above 0 of 2 baselines'."
+        "its exponent is above 0 of 3 baselines'."
     )
-    assert lines[1].startswith("  - against dqn:tuned, over 5x5, 10x10, 20x20: 0.20 [")
-    assert lines[1].endswith("against 0.50 [0.50, 0.50], lower, with CIs apart.")
+    assert lines[2].startswith("  - against dqn:tuned, over 10x10, 20x20, 33x25: 0.30 [")
+    assert lines[2].endswith("against 0.50 [0.50, 0.50], lower, with CIs apart.")
 
 
 def test_time_to_solve_is_training_cpu_time_and_a_run_without_it_is_named(tmp_path):

@@ -135,6 +135,16 @@ def _fit(sizes: Sequence[tuple[tuple[int, int], list]], budget: int) -> tuple[Es
     return steps, seconds
 
 
+def _resolved(sizes: Sequence[tuple[tuple[int, int], list]], budget: int) -> set[tuple[int, int]]:
+    """The sizes whose steps-to-solve IQM lies above the first check (``eval_freq``): at the first check, the
+    runs solved at or before it, and how much earlier is not measured."""
+    return {
+        g
+        for g, runs in sizes
+        if iqm_per_point(solve_values(runs, budget)[0].reshape(-1, 1, 1))[0] > min(r.spec.eval_freq for r in runs)
+    }
+
+
 def _shown(estimate: Estimate) -> str:
     return f"{estimate.value:.2f} [{estimate.low:.2f}, {estimate.high:.2f}]"
 
@@ -203,29 +213,34 @@ def size_table(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -> str:
 def exponent_verdicts(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -> str:
     """Per env, whether each FosterAC row's steps-to-solve exponent is at most each baseline's.
 
-    Each pair is fitted over the sizes that are in both rows' fits (at least :data:`FIT_SOLVED_SHARE` solved
-    by each), so the two exponents describe the same range of grids: a row's own fit may reach sizes the
-    other does not solve, or start at sizes the other solves at the first check. Each FosterAC row meets
-    the aim when its exponent is at most every baseline's; each pair says whether the two CIs are apart. A
-    pair with fewer than two common sizes (with as many runs) cannot be read, and the verdict says so.
+    Each pair is fitted again over the sizes that both rows resolve: in both rows' fits (at least
+    :data:`FIT_SOLVED_SHARE` solved) and with both IQMs above the first check. So the two exponents describe
+    the same grids, and neither is flattened by sizes it solved at the first check, where how much earlier it
+    solved is not measured. Each FosterAC row meets the aim when its exponent is at most every baseline's,
+    each pair saying whether the two CIs are apart; a pair with fewer than two such sizes (with as many runs),
+    or a planned baseline with no finished runs, cannot be read, and the verdict says so.
     """
     sized = _per_size(specs, outcome)
     lines = []
-    for env_id in sorted({env for _, env in sized}):
-        rows = {name: _in_fit(per_size) for (name, env), per_size in sized.items() if env == env_id}
-        ours = sorted(n for n in rows if LEARNERS[parse_row(n)[0]].algo == "foster_ac")
-        baselines = sorted(n for n in rows if n not in ours)
-        if not ours or not baselines:
-            continue
+    for env_id in sorted({spec.env_id for spec in specs}):
+        planned = sorted({spec.label for spec in specs if spec.env_id == env_id})
+        ours = [n for n in planned if LEARNERS[parse_row(n)[0]].algo == "foster_ac" and (n, env_id) in sized]
+        baselines = [n for n in planned if LEARNERS[parse_row(n)[0]].algo != "foster_ac"]
+        fitted = {n: _in_fit(sized[n, env_id]) for n in planned if (n, env_id) in sized}
+        resolved = {n: _resolved(sizes, budget) for n, sizes in fitted.items()}
         for name in ours:
             pairs, verdict = [], []
             for base in baselines:
-                common = sorted({g for g, _ in rows[name]} & {g for g, _ in rows[base]}, key=lambda g: g[0] * g[1])
-                fits = [_fit([(g, runs) for g, runs in rows[row] if g in common], budget) for row in (name, base)]
+                if base not in fitted:
+                    verdict.append(None)
+                    pairs.append(f"against {base}: not readable, no runs finished yet")
+                    continue
+                common = sorted(resolved[name] & resolved[base], key=lambda g: g[0] * g[1])
+                fits = [_fit([(g, runs) for g, runs in fitted[row] if g in common], budget) for row in (name, base)]
                 where = ", ".join(f"{g[0]}x{g[1]}" for g in common) or "none"
                 if fits[0] is None or fits[1] is None:
                     verdict.append(None)
-                    pairs.append(f"against {base}: not readable, sizes both solved: {where}")
+                    pairs.append(f"against {base}: not readable, sizes both resolve: {where}")
                     continue
                 ours_fit, theirs = fits[0][0], fits[1][0]
                 if ours_fit.high < theirs.low:
