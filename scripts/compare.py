@@ -617,7 +617,7 @@ read CPU times as ratios between rows, which ran side by side under the same loa
 on {args.workers} worker(s){f", {outcome.reused} reused from earlier invocations" if outcome.reused else ""}.
 All runs together took {worker_minutes:.0f} worker-minutes (about {worker_minutes / max(args.workers, 1):.0f} min
 of wall clock on {args.workers} worker(s); a run's wall clock grows with the load of the machine it ran on, its
-CPU time does not). Logs and models: `{display_path(args.log_folder, ROOT)}`, on the machine that trained them;
+CPU time far less). Logs and models: `{display_path(args.log_folder, ROOT)}`, on the machine that trained them;
 {kept}
 {"Not in this document: " + "; ".join(missing) + "." if missing else ""}
 
