@@ -162,9 +162,14 @@ def solved_in(steps: int | None) -> str:
     return f"solved in {steps:,} env steps" if steps else f"did not solve within {TUNING_CAP:,}"
 
 
-def verdicts(summary: dict[str, dict], reference: str, tuning: dict[str, TuningSeed] | None = None) -> str:
+def verdicts(
+    summary: dict[str, dict], reference: str, tuning: dict[str, TuningSeed] | None = None, tuned_here: bool = True
+) -> str:
     """What the table shows: FosterAC against the best tuned baseline, and each tuned row against its defaults
-    (with, from ``tuning``, how the two did on the tuning seed, where the choice between them was made)."""
+    (with, from ``tuning``, how the two did on the tuning seed, where the choice between them was made).
+
+    :param tuned_here: whether the tuned configs were tuned on this grid; elsewhere they are reused, and a tuned
+        row behind its defaults says that the config does not carry over to this size."""
     lines = []
     baselines = {n: s for n, s in summary.items() if n.endswith(":tuned") and not n.startswith("foster_ac")}
     if reference in summary and baselines:
@@ -213,10 +218,16 @@ def verdicts(summary: dict[str, dict], reference: str, tuning: dict[str, TuningS
                     f"defaults{where} {solved_in(seen.defaults)}; a config is chosen on that one seed, and the "
                     "defaults replace the best trial only where they score lower there."
                 )
+            cause = (
+                "its tuning has not found a config that beats the defaults on this env (docs/tuning_results.md "
+                "gives its trials)"
+                if tuned_here
+                else "its config was tuned on another size of this env and does not carry over to this one (the "
+                "section of the tuning size compares the two rows there)"
+            )
             lines.append(
                 f"- {label}: the tuned row needs more env steps than the defaults "
-                f"({s['steps'].value:,.0f} against {default['steps'].value:,.0f}): its tuning has not found a config "
-                f"that beats the defaults on this env (docs/tuning_results.md gives its trials).{why}"
+                f"({s['steps'].value:,.0f} against {default['steps'].value:,.0f}): {cause}.{why}"
             )
     return "\n".join(lines)
 
@@ -523,7 +534,7 @@ def main() -> None:
             summary = summarise(groups, args.budget, args.reference)
             text = f"## {env_id} {grid[0]}x{grid[1]}\n\n{table(summary, args.reference)}\n\n"
             tuning = tuning_seed_steps(list(groups), env_id, grid, ROOT / TUNING_STORAGE)
-            text += verdicts(summary, args.reference, tuning) + "\n"
+            text += verdicts(summary, args.reference, tuning, tuned_here=grid in MAIN_GRIDS) + "\n"
             gap = tuning_seed_table(summary, tuning)
             if gap:
                 text += (

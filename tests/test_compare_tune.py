@@ -220,6 +220,12 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     assert f"({TUNING_CAP:,})" in ppo and "tuning trial" in ppo
     assert "60,000 against 50,000" in a2c and "tuning trial" not in a2c
     assert not any(line.startswith("- dqn:") for line in lines)
+    assert "its tuning has not found a config" in a2c
+    # On a size the configs were not tuned on, the tuned row behind its defaults is a config that does not carry over.
+    elsewhere = compare.verdicts(summary, "foster_ac_population:tuned", tuned_here=False).splitlines()
+    (a2c_elsewhere,) = [line for line in elsewhere if line.startswith("- a2c:")]
+    assert "tuned on another size of this env and does not carry over" in a2c_elsewhere
+    assert "its tuning has not found" not in a2c_elsewhere
     # With the tuning seed's outcomes, the line says how the two did there, where the choice was made.
     tuning = {"a2c:tuned": compare.TuningSeed(45_000, None, True), "ppo:tuned": compare.TuningSeed(12_000)}
     lines = compare.verdicts(summary, "foster_ac_population:tuned", tuning).splitlines()
