@@ -135,14 +135,15 @@ def _fit(sizes: Sequence[tuple[tuple[int, int], list]], budget: int) -> tuple[Es
     return steps, seconds
 
 
+def _steps_iqm(runs: Sequence[RunResult], budget: int) -> float:
+    """The IQM of the runs' steps-to-solve (an unsolved run counts as the budget)."""
+    return float(iqm_per_point(solve_values(runs, budget)[0].reshape(-1, 1, 1))[0])
+
+
 def _resolved(sizes: Sequence[tuple[tuple[int, int], list]], budget: int) -> set[tuple[int, int]]:
     """The sizes whose steps-to-solve IQM lies above the first check (``eval_freq``): at the first check, the
     runs solved at or before it, and how much earlier is not measured."""
-    return {
-        g
-        for g, runs in sizes
-        if iqm_per_point(solve_values(runs, budget)[0].reshape(-1, 1, 1))[0] > min(r.spec.eval_freq for r in runs)
-    }
+    return {g for g, runs in sizes if _steps_iqm(runs, budget) > min(r.spec.eval_freq for r in runs)}
 
 
 def _shown(estimate: Estimate) -> str:
@@ -203,8 +204,7 @@ def size_table(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -> str:
                 if not runs:
                     cells.append("-")
                     continue
-                iqm = iqm_per_point(solve_values(runs, budget)[0].reshape(-1, 1, 1))[0]
-                cells.append(f"{iqm:,.0f} ({sum(r.solved for r in runs)}/{len(runs)})")
+                cells.append(f"{_steps_iqm(runs, budget):,.0f} ({sum(r.solved for r in runs)}/{len(runs)})")
             lines.append(f"| {name} | " + " | ".join(cells) + " |")
         tables.append("\n".join(lines))
     return "\n\n".join(tables)
