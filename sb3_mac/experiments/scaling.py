@@ -124,15 +124,13 @@ def _in_fit(per_size: Sequence[tuple[tuple[int, int], list]]) -> list[tuple[tupl
     return [(g, runs) for g, runs in per_size if np.mean([r.solved for r in runs]) >= FIT_SOLVED_SHARE]
 
 
-def _fit(sizes: Sequence[tuple[tuple[int, int], list]], budget: int) -> tuple[Estimate, Estimate] | None:
-    """The exponents of steps-to-solve and time-to-solve over ``sizes``, or None where they cannot be fitted
-    (fewer than two sizes, or sizes with different numbers of runs)."""
+def _fit(sizes: Sequence[tuple[tuple[int, int], list]], budget: int, measure: int = 0) -> Estimate | None:
+    """The exponent over ``sizes`` of steps-to-solve (``measure`` 0) or time-to-solve (1), or None where it
+    cannot be fitted (fewer than two sizes, or sizes with different numbers of runs)."""
     if len(sizes) < 2 or len({len(runs) for _, runs in sizes}) != 1:
         return None
-    values = [solve_values(runs, budget) for _, runs in sizes]
-    nodes = [g[0] * g[1] for g, _ in sizes]
-    steps, seconds = (scaling_exponent_ci(np.stack([v[k] for v in values], axis=1), nodes) for k in (0, 1))
-    return steps, seconds
+    values = np.stack([solve_values(runs, budget)[measure] for _, runs in sizes], axis=1)
+    return scaling_exponent_ci(values, [g[0] * g[1] for g, _ in sizes])
 
 
 def _steps_iqm(runs: Sequence[RunResult], budget: int) -> float:
@@ -172,8 +170,7 @@ def exponent_table(
     ):
         fitted = _in_fit(per_size)
         counts = ", ".join(f"{g[0]}x{g[1]}: {sum(r.solved for r in runs)}/{len(runs)}" for g, runs in per_size)
-        fit = _fit(fitted, budget)
-        exponents = [_shown(e) for e in fit] if fit else ["-", "-"]
+        exponents = [_shown(e) if (e := _fit(fitted, budget, k)) else "-" for k in (0, 1)]
         label, _, row = name.partition(":")
         fit_sizes = ", ".join(f"{g[0]}x{g[1]}" for g, _ in fitted) or "none"
         rows.append(f"| {env_id} | {label} | {row} | {fit_sizes} | {exponents[0]} | {exponents[1]} | {counts} |")
@@ -238,11 +235,11 @@ def exponent_verdicts(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -
                 common = sorted(resolved[name] & resolved[base], key=lambda g: g[0] * g[1])
                 fits = [_fit([(g, runs) for g, runs in fitted[row] if g in common], budget) for row in (name, base)]
                 where = ", ".join(f"{g[0]}x{g[1]}" for g in common) or "none"
-                if fits[0] is None or fits[1] is None:
+                ours_fit, theirs = fits
+                if ours_fit is None or theirs is None:
                     verdict.append(None)
                     pairs.append(f"against {base}: not readable, sizes both resolve: {where}")
                     continue
-                ours_fit, theirs = fits[0][0], fits[1][0]
                 if ours_fit.high < theirs.low:
                     word = "lower, with CIs apart"
                 elif ours_fit.low > theirs.high:
