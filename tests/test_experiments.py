@@ -209,3 +209,23 @@ def test_a_run_that_another_process_finishes_while_this_one_waits_is_reused(tmp_
     threading.Thread(target=finish_then_exit, daemon=True).start()
     reused = run(spec, tmp_path)
     assert reused.as_dict() == first.as_dict()  # loaded, not trained again
+
+
+def test_atomic_write_gives_a_new_file_plain_permissions_and_keeps_an_old_files(tmp_path):
+    import os
+    import stat
+
+    old_umask = os.umask(0o022)
+    try:
+        new = tmp_path / "new.json"
+        runner.atomic_write(new, "{}")
+        assert stat.S_IMODE(new.stat().st_mode) == 0o644  # not the 0600 of a temporary file
+        kept = tmp_path / "kept.json"
+        kept.write_text("old")
+        kept.chmod(0o640)
+        runner.atomic_write(kept, "new")
+        assert kept.read_text() == "new"
+        assert stat.S_IMODE(kept.stat().st_mode) == 0o640
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["kept.json", "new.json"]  # no temporary file left
+    finally:
+        os.umask(old_umask)
