@@ -57,6 +57,7 @@ from sb3_mac.experiments.learners import (
     TUNING_CAP,
     TUNING_SEED,
     TUNING_STORAGE,
+    is_foster_ac,
     parse_row,
     parse_task,
     replay_samples_per_step,
@@ -171,7 +172,7 @@ def verdicts(
     :param tuned_here: whether the tuned configs were tuned on this grid; elsewhere they are reused, and a tuned
         row behind its defaults says that the config does not carry over to this size."""
     lines = []
-    baselines = {n: s for n, s in summary.items() if n.endswith(":tuned") and not n.startswith("foster_ac")}
+    baselines = {n: s for n, s in summary.items() if n.endswith(":tuned") and not is_foster_ac(n)}
     if reference in summary and baselines:
         ours = summary[reference]
         best_name, best = min(baselines.items(), key=lambda item: item[1]["steps"].value)

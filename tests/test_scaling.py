@@ -12,7 +12,7 @@ from fake_results import fake_result
 from script_module import load_script
 
 from sb3_mac.experiments import Outcome
-from sb3_mac.experiments.learners import LEARNERS, parse_row
+from sb3_mac.experiments.learners import LEARNERS, is_foster_ac, parse_row
 from sb3_mac.experiments.runner import RunFailure
 from sb3_mac.experiments.scaling import exponent_table, exponent_verdicts, scaling_specs, seed_table, size_table
 from sb3_mac.experiments.statistics import solve_values
@@ -45,6 +45,20 @@ def test_rows_parse_or_name_the_bad_entry():
     for bad in ("dqn", "sac:tuned", "dqn:best"):
         with pytest.raises(ValueError, match=repr(bad)):
             parse_row(bad)
+
+
+def test_fosterac_rows_are_told_by_their_learners_algorithm_with_or_without_overrides():
+    assert [is_foster_ac(n) for n in ("foster_ac_winner:defaults", "foster_ac_population:tuned+gamma=0.9")] == [
+        True,
+        True,
+    ]
+    assert [is_foster_ac(n) for n in ("dqn:tuned", "ppo_placecells:defaults", "dqn_placecells:tuned+gamma=0.9")] == [
+        False,
+        False,
+        False,
+    ]
+    with pytest.raises(ValueError, match="'sac:tuned'"):
+        is_foster_ac("sac:tuned")
 
 
 def test_scaling_specs_put_the_largest_grid_first_and_refuse_a_row_that_has_no_config(tmp_path):

@@ -266,6 +266,13 @@ def parse_row(entry: str) -> tuple[str, str]:
     return label, row
 
 
+def is_foster_ac(entry: str) -> bool:
+    """Whether a ``<learner>:<row>`` entry (with or without ``+<overrides>``) is one of FosterAC's rows, the ones
+    every baseline is measured against: its learner's algorithm is ``foster_ac``."""
+    label, _ = parse_row(entry.partition("+")[0])
+    return LEARNERS[label].algo == "foster_ac"
+
+
 def _class_text(cls: type) -> str:
     if cls.__module__.startswith("torch.nn"):
         return f"th.nn.{cls.__name__}"

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from sb3_mac.experiments.learners import LEARNERS, parse_row
+from sb3_mac.experiments.learners import LEARNERS, is_foster_ac, parse_row
 from sb3_mac.experiments.runner import Outcome, RunResult, RunSpec
 from sb3_mac.experiments.statistics import Estimate, iqm_ci, iqm_per_point, scaling_exponent_ci, solve_values
 
@@ -221,8 +221,8 @@ def exponent_verdicts(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -
     lines = []
     for env_id in sorted({spec.env_id for spec in specs}):
         planned = sorted({spec.label for spec in specs if spec.env_id == env_id})
-        ours = [n for n in planned if LEARNERS[parse_row(n)[0]].algo == "foster_ac" and (n, env_id) in sized]
-        baselines = [n for n in planned if LEARNERS[parse_row(n)[0]].algo != "foster_ac"]
+        ours = [n for n in planned if is_foster_ac(n) and (n, env_id) in sized]
+        baselines = [n for n in planned if not is_foster_ac(n)]
         fitted = {n: _in_fit(sized[n, env_id]) for n in planned if (n, env_id) in sized}
         resolved = {n: _resolved(sizes, budget) for n, sizes in fitted.items()}
         for name in ours:
