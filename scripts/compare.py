@@ -25,7 +25,10 @@ with its CI, learning curves and performance profiles; and the scaling section: 
 time-to-solve against the number of nodes from 5x5 to 64x48 on both envs, on log-log axes,
 with the exponent of a fitted power law and its CI, over the sizes where at least 80% of the
 learner's runs solved; and the traces section: FosterAC in winner mode at the paper's gamma and at
-larger ones, without and with eligibility traces (``sb3_mac.experiments.traces``), on the paper's main grids.
+larger ones, without and with eligibility traces (``sb3_mac.experiments.traces``), on the paper's main grids;
+and the widths section: the shipped FosterAC config with wider place cells on the scaling grids, a sensitivity
+study chosen after the scaling runs were seen, which does not count for the exponent target
+(``sb3_mac.experiments.widths``).
 
 Runs execute in parallel (``--workers``) and are resumable: a finished run is reused, so the
 command can be interrupted and run again; ``--report-only`` writes the report from the runs finished so far.
@@ -75,6 +78,7 @@ from sb3_mac.experiments.scaling import (
 from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, solve_values, solved_fraction_ci
 from sb3_mac.experiments.traces import TRACES_AIM, TRACES_GAMMAS, TRACES_LAMBDAS, traces_specs, traces_table
 from sb3_mac.experiments.tuning import choice
+from sb3_mac.experiments.widths import WIDER_CELLS, WIDTHS_ROW, widths_specs
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The record of every finished run of the comparison, committed (``sb3_mac.experiments.record``).
@@ -89,7 +93,7 @@ SCALING_ROWS = ("foster_ac_winner:defaults", "foster_ac_population:shipped", "dq
 #: Every ``env:NXxNY`` of the scaling section.
 ALL_SCALING_GRIDS = tuple(f"{env_id}:{nx}x{ny}" for env_id, grids in SCALING_GRIDS.items() for nx, ny in grids)
 #: The report's sections, in order.
-SECTIONS = ("comparison", "scaling", "traces")
+SECTIONS = ("comparison", "scaling", "traces", "widths")
 COST = {"ppo_placecells": 8, "dqn_placecells": 8, "dqn": 5, "ppo": 2, "a2c": 1}
 
 
@@ -382,6 +386,33 @@ def scaling_section(specs: list[RunSpec], outcome: Outcome, budget: int, figure_
     return "\n\n".join(lines)
 
 
+def widths_section(widths: list[RunSpec], reference: list[RunSpec], outcome: Outcome, budget: int, seeds: int) -> str:
+    """The place-cell widths study (:mod:`sb3_mac.experiments.widths`), read as the scaling section is."""
+    envs = sorted({spec.env_id for spec in widths})
+    shipped = {s.env_id: dict(s.hyperparams).get("policy_kwargs") for s in reference if s.label == WIDTHS_ROW}
+    shown = "; ".join(
+        f"{env_id}: {', '.join(map(str, WIDER_CELLS[env_id]))}, where the shipped config has `{shipped.get(env_id)}`"
+        for env_id in envs
+    )
+    lines = [
+        "## Place-cell width and scaling (a sensitivity study)\n\n"
+        f"The shipped config ({WIDTHS_ROW}) with its place cells' sigma set wider ({shown}; sigma in node "
+        "spacings, (pan, tilt) where two), on the "
+        f"scaling grids, {seeds} seeds per size, the comparison's budget and solve rule. **This study was chosen "
+        "after the scaling runs were seen**, so it does not count for the exponent target above: it measures how "
+        "much of FosterAC's exponent is the width of its cells, that is, what a width chosen for scale would buy.",
+        exponent_table(widths, outcome, budget)[0],
+        "The IQM per size:\n\n" + size_table(widths + reference, outcome, budget),
+    ]
+    verdicts = exponent_verdicts(widths + reference, outcome, budget)
+    if verdicts:
+        lines.append(
+            "Each width's exponent against the baselines', fitted again over the sizes both rows resolve, as in the "
+            "scaling section:\n\n" + verdicts
+        )
+    return "\n\n".join(lines) + "\n"
+
+
 def status_table(specs: Sequence[RunSpec], found: Sequence[RunResult | None]) -> str:
     """How far the planned runs are: per env, grid and row, the runs finished (in the folder or the record) of
     those planned, the worker-minutes they took, and the minutes the rest would take at their mean (unknown
@@ -505,6 +536,19 @@ def main() -> None:
     traced = [(env_id, grid) for env_id, grid in tasks if grid in MAIN_GRIDS or args.quick]
     traces = traces_specs(traced, range(args.traces_seeds), args.budget, ROOT) if "traces" in args.sections else []
     specs += traces
+    widths, widths_reference = [], []  # the widths study's runs, and the shipped and baseline rows it is read with
+    if "widths" in args.sections:
+        widths_grids = {env_id: grids for env_id, grids in scaling_grids.items() if env_id in WIDER_CELLS}
+        widths = widths_specs(widths_grids, range(args.seeds_elsewhere), args.budget, ROOT)
+        for entry in dict.fromkeys([WIDTHS_ROW, *(e for e in args.scaling_rows if not is_foster_ac(e))]):
+            for env_id, grids in widths_grids.items():
+                try:
+                    widths_reference += scaling_specs(
+                        [entry], {env_id: grids}, range(args.seeds_elsewhere), args.budget, ROOT
+                    )
+                except ValueError:
+                    missing.append(f"{entry} on {env_id} in the widths study (no tuned entry for the env)")
+        specs += widths + widths_reference
     specs = sorted(dict.fromkeys(specs), key=run_order)
     if args.status:
         print(status_table(specs, finished_results(specs, args.log_folder, record)))
@@ -576,6 +620,8 @@ def main() -> None:
             + traces_table(traces, outcome, args.budget)
             + "\n"
         )
+    if "widths" in args.sections and widths:
+        sections.append(widths_section(widths, widths_reference, outcome, args.budget, args.seeds_elsewhere))
     scaling_run = "scaling" in args.sections  # what it leaves out of the scaling section, when it has one
     left_out = [
         f"{what}: {', '.join(sorted(set(full) - set(chosen)))}"

@@ -113,6 +113,9 @@ def test_compare_quick_runs_end_to_end(tmp_path):
     assert "| foster_ac_population | tuned |" in report and "| a2c | defaults |" in report
     assert "| CameraGrid-v0 | foster_ac_winner | defaults |" in report
     assert "## Eligibility traces" in report and "| CameraGrid-v0 5x5 | 0.9 | 0.8 | 1/1, " in report
+    assert "## Place-cell width and scaling (a sensitivity study)" in report
+    wider = "| CameraGrid-v0 | foster_ac_population | shipped+policy_kwargs=dict(mode='population', sigma=3.2) |"
+    assert wider in report
 
 
 def test_tune_quick_runs_two_trials_and_reports_them(tmp_path):
