@@ -150,6 +150,11 @@ def test_exponent_verdicts_compare_each_pair_over_the_sizes_both_rows_resolve():
         "higher, with CIs apart.",
         "  - against ppo:tuned: not readable, sizes both resolve: 10x10.",
     ]
+    alone = [s for s in specs if s.label == "foster_ac_winner:defaults"]
+    results = [fake_result(spec, steps(spec, 1.0), seconds=0.01) for spec in alone]
+    assert exponent_verdicts(alone, Outcome(results, [], 0, 0.0), 10**8).splitlines() == [
+        "- CameraGrid-v0, foster_ac_winner:defaults: not readable, no baseline among the rows to compare with."
+    ]
     lines = verdicts(0.3)
     assert lines[0] == (
         "- CameraGrid-v0, foster_ac_winner:defaults: not readable yet against every baseline; "

@@ -215,7 +215,8 @@ def exponent_verdicts(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -
     the same grids, and neither is flattened by sizes it solved at the first check, where how much earlier it
     solved is not measured. Each FosterAC row meets the aim when its exponent is at most every baseline's,
     each pair saying whether the two CIs are apart; a pair with fewer than two such sizes (with as many runs),
-    or a planned baseline with no finished runs, cannot be read, and the verdict says so.
+    or a planned baseline with no finished runs, cannot be read, and the verdict says so, as it does for a row
+    with no baseline to compare with.
     """
     sized = _per_size(specs, outcome)
     lines = []
@@ -226,6 +227,9 @@ def exponent_verdicts(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -
         fitted = {n: _in_fit(sized[n, env_id]) for n in planned if (n, env_id) in sized}
         resolved = {n: _resolved(sizes, budget) for n, sizes in fitted.items()}
         for name in ours:
+            if not baselines:
+                lines.append(f"- {env_id}, {name}: not readable, no baseline among the rows to compare with.")
+                continue
             pairs, verdict = [], []
             for base in baselines:
                 if base not in fitted:
