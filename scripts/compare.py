@@ -367,8 +367,8 @@ def scaling_section(specs: list[RunSpec], outcome: Outcome, budget: int, figure_
     table_text, panels = exponent_table(specs, outcome, budget)
     lines = [
         table_text,
-        f"The IQM per size; a fit takes the sizes where at least {FIT_SOLVED_SHARE:.0%} of the runs solved:\n\n"
-        + size_table(specs, outcome, budget),
+        "The IQM per size (over the runs finished so far); a fit takes the sizes whose runs have all finished, "
+        f"at least {FIT_SOLVED_SHARE:.0%} of them solved:\n\n" + size_table(specs, outcome, budget),
     ]
     verdicts = exponent_verdicts(specs, outcome, budget)
     if verdicts:
@@ -601,7 +601,8 @@ def main() -> None:
             "`tuned` rows were tuned on one size each. "
             f"{args.seeds_elsewhere} seeds per size, the comparison's budget and solve rule; the exponent is the "
             "slope of log IQM against log nodes, its CI rliable's stratified bootstrap over the runs of each size, "
-            f"fitted over the sizes where at least {FIT_SOLVED_SHARE:.0%} of the runs solved (an unsolved run there "
+            "fitted over the sizes whose runs have all finished, "
+            f"at least {FIT_SOLVED_SHARE:.0%} of them solved (an unsolved run there "
             f"counts as the budget). Steps-to-solve is resolved to the check schedule: a run solved at the first check "
             f"({EVAL_FREQ:,} env steps) may have solved earlier, which flattens a fit that includes such sizes.\n\n"
             + scaling_section(scaling, outcome, args.budget, figures)

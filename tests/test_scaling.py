@@ -145,7 +145,7 @@ def test_exponent_verdicts_compare_each_pair_over_the_sizes_both_rows_resolve():
 
     assert verdicts(1.0) == [
         "- CameraGrid-v0, foster_ac_winner:defaults: not met; its exponent is above 1 of 3 baselines'.",
-        "  - against a2c:tuned: not readable, no runs finished yet.",
+        "  - against a2c:tuned: not readable, no size has all its runs finished yet.",
         "  - against dqn:tuned, over 10x10, 20x20, 33x25: 1.00 [1.00, 1.00] against 0.50 [0.50, 0.50], "
         "higher, with CIs apart.",
         "  - against ppo:tuned: not readable, sizes both resolve: 10x10.",
@@ -174,3 +174,26 @@ def test_time_to_solve_is_training_cpu_time_and_a_run_without_it_is_named(tmp_pa
     old = dataclasses.replace(solved, train_cpu_time=(), cpu_time_to_solve=None)
     with pytest.raises(ValueError, match=spec.key):
         solve_values([solved, old], budget=10_000)
+
+
+def test_a_size_with_runs_still_to_finish_is_shown_but_left_out_of_the_fits():
+    """dqn:tuned grows as nodes**0.5; at 33x25 only its two fastest seeds have finished. A fit over that size
+    would need as many runs at every size; it is left out, and the exponent is the one of the finished sizes."""
+    grids = [(5, 5), (10, 10), (20, 20), (33, 25)]
+    specs = scaling_specs(["foster_ac_winner:defaults", "dqn:tuned"], {"CameraGrid-v0": grids}, range(5), 10**8, ROOT)
+    results = [
+        fake_result(s, int(1000 * (s.grid[0] * s.grid[1]) ** (0.5 if s.label == "dqn:tuned" else 1.0)), seconds=0.01)
+        for s in specs
+        if not (s.label == "dqn:tuned" and s.grid == (33, 25) and s.seed >= 2)
+    ]
+    outcome = Outcome(results, [], 0, 0.0)
+    table, _ = exponent_table(specs, outcome, 10**8)
+    dqn = next(line for line in table.splitlines() if "| dqn | tuned |" in line)
+    assert "| 5x5, 10x10, 20x20 | 0.50 [0.50, 0.50] |" in dqn
+    assert "33x25: 2/2 (unfinished)" in dqn
+    verdict = exponent_verdicts(specs, outcome, 10**8).splitlines()
+    assert verdict[1] == (
+        "  - against dqn:tuned, over 5x5, 10x10, 20x20: 1.00 [1.00, 1.00] against 0.50 [0.50, 0.50], "
+        "higher, with CIs apart."
+    )
+    assert "(2/2)" in size_table(specs, outcome, 10**8)  # the size table shows the runs finished so far

@@ -108,14 +108,19 @@ def seed_table(specs: Sequence[RunSpec], outcome: Outcome) -> str:
     return "\n".join(lines)
 
 
-def _per_size(specs: Sequence[RunSpec], outcome: Outcome) -> dict[tuple[str, str], list[tuple[tuple[int, int], list]]]:
-    """(row, env) -> its sizes with finished runs, smallest first, each with those runs."""
+def _per_size(
+    specs: Sequence[RunSpec], outcome: Outcome, complete: bool = False
+) -> dict[tuple[str, str], list[tuple[tuple[int, int], list]]]:
+    """(row, env) -> its sizes with finished runs, smallest first, each with those runs; with ``complete``, only
+    the sizes where every planned run has finished (the ones a fit may take: a fit's bootstrap draws as many
+    runs at every size, and a size half run would stand for its fastest seeds)."""
     results: dict[RunSpec, RunResult] = {r.spec: r for r in outcome.results}
     sized = {}
     for key, sizes in _groups(specs).items():
-        per_size = [(g, [results[s] for s in group if s in results]) for g, group in sizes.items()]
-        if any(runs for _, runs in per_size):
-            sized[key] = [(g, runs) for g, runs in per_size if runs]
+        per_size = [(g, [results[s] for s in group if s in results], len(group)) for g, group in sizes.items()]
+        kept = [(g, runs) for g, runs, planned in per_size if runs and (len(runs) == planned or not complete)]
+        if kept:
+            sized[key] = kept
     return sized
 
 
@@ -154,12 +159,13 @@ def exponent_table(
     """Per row and env: the sizes in the fit, the fitted exponents of steps-to-solve and time-to-solve
     with their CIs (:func:`~sb3_mac.experiments.statistics.scaling_exponent_ci`) and the runs solved per size.
 
-    A size is in the fit when at least :data:`FIT_SOLVED_SHARE` of its runs solved (an unsolved run
-    there counts as the budget); a fit needs two sizes with the same number of finished runs.
+    A size is in the fit when all its planned runs have finished and at least :data:`FIT_SOLVED_SHARE` of them
+    solved (an unsolved run there counts as the budget); a fit needs two such sizes with as many runs.
 
     :return: the markdown table and the plot's panels (measure -> ``"<row> <env>"`` -> its points).
     """
     panels: dict[str, dict[str, list[ScalingPoint]]] = {"steps-to-solve": {}, "time-to-solve (CPU s)": {}}
+    complete = _per_size(specs, outcome, complete=True)
     rows = [
         "| env | learner | row | sizes in the fit (>= 80% solved) | steps-to-solve exponent [95% CI] "
         "| time-to-solve exponent [95% CI] | runs solved per size |",
@@ -168,8 +174,12 @@ def exponent_table(
     for (name, env_id), per_size in sorted(
         _per_size(specs, outcome).items(), key=lambda item: (item[0][1], item[0][0])
     ):
-        fitted = _in_fit(per_size)
-        counts = ", ".join(f"{g[0]}x{g[1]}: {sum(r.solved for r in runs)}/{len(runs)}" for g, runs in per_size)
+        fitted = _in_fit(complete.get((name, env_id), []))
+        finished = {g for g, _ in complete.get((name, env_id), [])}
+        counts = ", ".join(
+            f"{g[0]}x{g[1]}: {sum(r.solved for r in runs)}/{len(runs)}" + ("" if g in finished else " (unfinished)")
+            for g, runs in per_size
+        )
         exponents = [_shown(e) if (e := _fit(fitted, budget, k)) else "-" for k in (0, 1)]
         label, _, row = name.partition(":")
         fit_sizes = ", ".join(f"{g[0]}x{g[1]}" for g, _ in fitted) or "none"
@@ -218,7 +228,7 @@ def exponent_verdicts(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -
     or a planned baseline with no finished runs, cannot be read, and the verdict says so, as it does for a row
     with no baseline to compare with.
     """
-    sized = _per_size(specs, outcome)
+    sized = _per_size(specs, outcome, complete=True)
     lines = []
     for env_id in sorted({spec.env_id for spec in specs}):
         planned = sorted({spec.label for spec in specs if spec.env_id == env_id})
@@ -234,7 +244,7 @@ def exponent_verdicts(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -
             for base in baselines:
                 if base not in fitted:
                     verdict.append(None)
-                    pairs.append(f"against {base}: not readable, no runs finished yet")
+                    pairs.append(f"against {base}: not readable, no size has all its runs finished yet")
                     continue
                 common = sorted(resolved[name] & resolved[base], key=lambda g: g[0] * g[1])
                 fits = [_fit([(g, runs) for g, runs in fitted[row] if g in common], budget) for row in (name, base)]
