@@ -468,7 +468,12 @@ def main() -> None:
     parser.add_argument(
         "--reference", default="foster_ac_population:tuned", help="the FosterAC row every ratio is taken to"
     )
-    parser.add_argument("--scaling-rows", nargs="+", default=list(SCALING_ROWS), help="<learner>:<row> entries")
+    parser.add_argument(
+        "--scaling-rows",
+        nargs="+",
+        default=list(SCALING_ROWS),
+        help="<learner>:<row> entries; its baselines are also those the widths section is read against",
+    )
     parser.add_argument(
         "--scaling-grids",
         nargs="+",
