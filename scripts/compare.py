@@ -446,6 +446,26 @@ def status_table(specs: Sequence[RunSpec], found: Sequence[RunResult | None]) ->
     )
 
 
+def rows_on_grids(
+    entries: Sequence[str],
+    grids: dict[str, tuple[tuple[int, int], ...]],
+    seeds: int,
+    budget: int,
+    missing: list[str],
+    section: str,
+) -> list[RunSpec]:
+    """The runs of each ``<learner>:<row>`` entry on each env's grids (:func:`scaling_specs`); a row with no
+    config for an env is left out there, and named in ``missing``."""
+    specs = []
+    for entry in entries:
+        for env_id, env_grids in grids.items():
+            try:
+                specs += scaling_specs([entry], {env_id: env_grids}, range(seeds), budget, ROOT)
+            except ValueError:
+                missing.append(f"{entry} on {env_id} in {section} (no tuned entry for the env)")
+    return specs
+
+
 def run_order(spec: RunSpec) -> float:
     """The expected cost of a run, to start the slowest first."""
     label = spec.label.split(":")[0]
@@ -531,12 +551,7 @@ def main() -> None:
                     missing.append(f"{row_name(label, row)} on {env_id} (no tuned entry for the env)")
                 specs += [s for s in runs if s is not None]
     if "scaling" in args.sections:
-        for entry in args.scaling_rows:
-            for env_id, grids in scaling_grids.items():
-                try:
-                    scaling += scaling_specs([entry], {env_id: grids}, range(args.seeds_elsewhere), args.budget, ROOT)
-                except ValueError:
-                    missing.append(f"scaling of {entry} on {env_id} (no tuned entry for the env)")
+        scaling = rows_on_grids(args.scaling_rows, scaling_grids, args.seeds_elsewhere, args.budget, missing, "scaling")
         specs += scaling
     traced = [(env_id, grid) for env_id, grid in tasks if grid in MAIN_GRIDS or args.quick]
     traces = traces_specs(traced, range(args.traces_seeds), args.budget, ROOT) if "traces" in args.sections else []
@@ -545,14 +560,10 @@ def main() -> None:
     if "widths" in args.sections:
         widths_grids = {env_id: grids for env_id, grids in scaling_grids.items() if env_id in WIDER_CELLS}
         widths = widths_specs(widths_grids, range(args.seeds_elsewhere), args.budget, ROOT)
-        for entry in dict.fromkeys([WIDTHS_ROW, *(e for e in args.scaling_rows if not is_foster_ac(e))]):
-            for env_id, grids in widths_grids.items():
-                try:
-                    widths_reference += scaling_specs(
-                        [entry], {env_id: grids}, range(args.seeds_elsewhere), args.budget, ROOT
-                    )
-                except ValueError:
-                    missing.append(f"{entry} on {env_id} in the widths study (no tuned entry for the env)")
+        read_with = dict.fromkeys([WIDTHS_ROW, *(e for e in args.scaling_rows if not is_foster_ac(e))])
+        widths_reference = rows_on_grids(
+            read_with, widths_grids, args.seeds_elsewhere, args.budget, missing, "the widths study"
+        )
         specs += widths + widths_reference
     specs = sorted(dict.fromkeys(specs), key=run_order)
     if args.status:
