@@ -4,6 +4,7 @@ the objective, the scaling exponent, and ``scripts/compare.py --quick`` / ``scri
 from __future__ import annotations
 
 import argparse
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -116,6 +117,8 @@ def test_compare_quick_runs_end_to_end(tmp_path):
     assert "## Place-cell width and scaling (a sensitivity study)" in report
     wider = "| CameraGrid-v0 | foster_ac_population | shipped+policy_kwargs=dict(mode='population', sigma=3.2) |"
     assert wider in report
+    # Every run here was made now, with this checkout's code, and the report says so.
+    assert re.search(r"The code they were made with [^:]*: (git:[0-9a-f]{12}(\+dirty)?|sb3-mac \S+): \d+\.\n", report)
 
 
 def test_tune_quick_runs_two_trials_and_reports_them(tmp_path):

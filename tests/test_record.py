@@ -2,13 +2,20 @@
 
 from __future__ import annotations
 
+import json
+import re
 import shutil
+import subprocess
+from pathlib import Path
 
 import pytest
 
 from sb3_mac.experiments import RunSpec, run_all
 from sb3_mac.experiments.record import RunRecord
+from sb3_mac.experiments.runner import code_version
 from tests.fake_results import fake_result
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def spec(seed: int = 0, **changes) -> RunSpec:
@@ -60,6 +67,7 @@ def test_run_all_records_its_runs_and_reuses_them_without_their_folders(tmp_path
     path = tmp_path / "record.jsonl"
     first = run_all([spec(0)], tmp_path / "here", workers=0, progress=False, record=RunRecord(path))
     assert first.executed == 1 and len(RunRecord(path)) == 1
+    assert first.results[0].code_version == code_version() != ""  # the code it was made with travels with it
     shutil.rmtree(tmp_path / "here")
     second = run_all([spec(0)], tmp_path / "elsewhere", workers=0, progress=False, record=RunRecord(path))
     assert (second.executed, second.reused) == (0, 1)
@@ -83,3 +91,30 @@ def test_a_run_keeps_its_key_and_record_in_any_checkout(tmp_path):
     record.save()
     assert str(tmp_path) not in path.read_text() and '"config": "zoo_configs/foster_ac.yml"' in path.read_text()
     assert RunRecord(path, root=tmp_path / "here").get(mine).spec == mine  # read back below its root
+
+
+def test_code_version_is_the_checkouts_commit_and_marks_uncommitted_changes():
+    """In a git checkout it is the commit (and '+dirty' exactly when tracked files differ from it), as git says."""
+    version = code_version()
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "--short=12", "HEAD"], capture_output=True, text=True, check=True, cwd=ROOT
+        )
+        changed = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True, text=True, cwd=ROOT
+        )
+    except (OSError, subprocess.CalledProcessError):
+        assert re.fullmatch(r"sb3-mac \S+", version), version  # not a checkout: the package's version
+        return
+    assert version == f"git:{head.stdout.strip()}{'+dirty' if changed.stdout.strip() else ''}"
+
+
+def test_a_run_recorded_before_runs_kept_their_code_version_reads_as_unknown(tmp_path):
+    path = tmp_path / "runs.jsonl"
+    record = RunRecord(path)
+    record.add([fake_result(spec(0), 1000)])
+    record.save()
+    entry = json.loads(path.read_text())
+    del entry["result"]["code_version"]  # as the lines written before it was kept
+    path.write_text(json.dumps(entry) + "\n")
+    assert RunRecord(path).get(spec(0)).code_version == ""

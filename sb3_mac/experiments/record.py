@@ -14,10 +14,11 @@ The key hashes the spec and the config it resolves to, so a record made with oth
 so the file changes only where runs were added. :meth:`RunRecord.save` merges with the file as it is
 at that moment, so two invocations that share a record lose nothing of each other's runs.
 
-Neither the key nor the record hashes the code. A change to a learner, an env or the evaluation that
-changes what a run measures makes the recorded runs stale: delete the record (and ``logs/compare``)
-and run again. A code hash in the key would go stale at every edited comment, and force every run to
-be repeated for nothing.
+The key does not hash the code. A change to a learner, an env or the evaluation that changes what a run
+measures makes the recorded runs stale: delete the record (and ``logs/compare``) and run again. A code hash
+in the key would go stale at every edited comment, and force every run to be repeated for nothing. Each
+run records the commit it was made with instead (:attr:`~sb3_mac.experiments.RunResult.code_version`), so
+that the runs made before such a change can be found and dropped.
 """
 
 from __future__ import annotations

@@ -46,11 +46,13 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
+import functools
 import hashlib
 import json
 import multiprocessing
 import os
 import shutil
+import subprocess
 import tempfile
 import time
 import traceback
@@ -79,6 +81,34 @@ RESULT_FILE = "result.json"
 
 Item = TypeVar("Item")
 Output = TypeVar("Output")
+
+
+@functools.cache
+def code_version() -> str:
+    """The code this process trains with, as a run records it (:attr:`RunResult.code_version`).
+
+    ``git:<commit>`` when ``sb3_mac`` is imported from a git checkout (the repository's own top level),
+    with ``+dirty`` when tracked files differ from that commit; otherwise ``sb3-mac <version>`` (an installed
+    copy). It is recorded, not hashed into the run's key (see :mod:`~sb3_mac.experiments.record`), so that a
+    reader can tell which runs were made before a change to a learner, an env or the evaluation.
+    """
+    from sb3_mac import __version__
+
+    checkout = Path(__file__).resolve().parents[2]
+
+    def git(*args: str) -> str:
+        return subprocess.run(
+            ["git", "-C", str(checkout), *args], capture_output=True, text=True, check=True, timeout=30
+        ).stdout.strip()
+
+    try:
+        if Path(git("rev-parse", "--show-toplevel")).resolve() != checkout:  # a copy inside some other repository
+            raise FileNotFoundError(checkout)
+        commit = git("rev-parse", "--short=12", "HEAD")
+        dirty = git("status", "--porcelain", "--untracked-files=no")
+    except (OSError, subprocess.SubprocessError):
+        return f"sb3-mac {__version__}"
+    return f"git:{commit}{'+dirty' if dirty else ''}"
 
 
 def _frozen(value: Any) -> Any:
@@ -267,6 +297,8 @@ class RunResult:
         clock, it does not grow when other jobs share the machine, so runs made at different times and
         loads compare.
     :param cpu_time_to_solve: ``train_cpu_time`` at the solving check, None if unsolved.
+    :param code_version: the code the run was made with (:func:`code_version`); empty for runs made before
+        it was kept.
     :param reused: True when this invocation found the run finished and did not run it again.
     """
 
@@ -283,6 +315,7 @@ class RunResult:
     model_path: str = ""
     train_cpu_time: tuple[float, ...] = ()
     cpu_time_to_solve: float | None = None
+    code_version: str = ""
     reused: bool = False
 
     @property
@@ -544,6 +577,7 @@ def _train(spec: RunSpec, run_dir: Path, tensorboard: bool, on_check: CheckHook 
         model_path=os.path.relpath(f"{manager.save_path}/{manager.env_name}.zip", run_dir),
         train_cpu_time=tuple(recorder.train_cpu),
         cpu_time_to_solve=recorder.train_cpu[index] if index is not None else None,
+        code_version=code_version(),
     )
 
 
