@@ -201,6 +201,7 @@ def verdicts(
         lines.append(line)
         if not met:
             lines.append(gap(reference, ours, best_name, best, (tuning or {}).get(reference)))
+        lines += fewest_steps_line(summary, reference, best_name, best)
     for name, s in summary.items():
         label, row = name.split(":")
         default = summary.get(row_name(label, "defaults"))
@@ -235,6 +236,26 @@ def verdicts(
                 f"({s['steps'].value:,.0f} against {default['steps'].value:,.0f}): {cause}.{why}"
             )
     return "\n".join(lines)
+
+
+def fewest_steps_line(summary: dict[str, dict], reference: str, best_name: str, best: dict) -> list[str]:
+    """When another FosterAC row than the reference has the lowest steps-to-solve IQM, a line that says how it
+    stands against the best tuned baseline; the aim stays read on the reference, the row fixed before the runs."""
+    ours = {n: s for n, s in summary.items() if is_foster_ac(n)}
+    fewest_name, fewest = min(ours.items(), key=lambda item: item[1]["steps"].value)
+    if fewest_name == reference or fewest["steps"].value >= summary[reference]["steps"].value:
+        return []
+    factor = best["steps"].value / fewest["steps"].value
+    apart = fewest["steps"].high < best["steps"].low or best["steps"].high < fewest["steps"].low
+    against = (
+        f"{factor:.2f}x fewer env steps than {best_name}" if factor >= 1 else f"{1 / factor:.2f}x more than {best_name}"
+    )
+    return [
+        f"- Of the FosterAC rows, {fewest_name} needs the fewest env steps here (IQM {fewest['steps'].value:,.0f} "
+        f"[{fewest['steps'].low:,.0f}, {fewest['steps'].high:,.0f}]): {against}, "
+        f"{'with CIs that do not overlap' if apart else 'with overlapping CIs'}. The aim is read on {reference}, "
+        "the row chosen before the runs; picking the best of the FosterAC rows after them would favour FosterAC."
+    ]
 
 
 def gap(reference: str, ours: dict, best_name: str, best: dict, tuned: TuningSeed | None) -> str:

@@ -261,6 +261,15 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     assert "it needs 4.00x fewer env steps than foster_ac_population:tuned" in first
     assert "with CIs that do not overlap" in first and "is not met" in first
     assert "In training CPU time, foster_ac_population:tuned solves in 2.0 s (IQM) against dqn:tuned's 2.0 s." in first
+    assert not any("Of the FosterAC rows" in line for line in compare.verdicts(summary, "foster_ac_population:tuned"))
+    # Another FosterAC row ahead of the reference is shown against the best baseline; the aim stays the reference's.
+    summary["dqn:tuned"] = row(9_000, 6_000, 12_000)
+    summary["foster_ac_population:defaults"] = row(2_500, 2_000, 3_000)
+    lines = compare.verdicts(summary, "foster_ac_population:tuned").splitlines()
+    (fewest,) = [line for line in lines if "Of the FosterAC rows" in line]
+    assert "foster_ac_population:defaults needs the fewest env steps here (IQM 2,500 [2,000, 3,000])" in fewest
+    assert "3.60x fewer env steps than dqn:tuned, with CIs that do not overlap" in fewest
+    assert "is not met" in lines[0]  # 9,000 / 4,000 = 2.25x: the reference's verdict is unchanged
 
 
 def test_compare_refuses_a_seed_count_below_one_by_name():
