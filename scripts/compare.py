@@ -468,6 +468,29 @@ def status_table(specs: Sequence[RunSpec], found: Sequence[RunResult | None]) ->
     )
 
 
+#: The aim for the whole comparison: every planned run within this many minutes on this many cores.
+FULL_RUN_AIM = (90, 2)
+
+
+def full_run_time(results: Sequence[RunResult], planned: int) -> str:
+    """How the whole comparison stands against :data:`FULL_RUN_AIM`: the wall clock its finished runs alone
+    would take on its cores, one run per core, and the rows whose runs cost the most."""
+    minutes, cores = FULL_RUN_AIM
+    need = sum(r.wall_clock for r in results) / 60 / cores
+    rows: dict[str, list[float]] = {}
+    for r in results:
+        grid = f"{r.spec.grid[0]}x{r.spec.grid[1]}" if r.spec.grid else "-"
+        rows.setdefault(f"{r.spec.label} on {r.spec.env_id} {grid}", []).append(r.wall_clock / 60)
+    costliest = sorted(rows.items(), key=lambda item: -sum(item[1]))[:3]
+    named = "; ".join(f"{name}, {sum(m):.0f} worker-minutes over {len(m)} runs" for name, m in costliest)
+    verdict = "met" if need <= minutes and len(results) == planned else "not met"
+    return (
+        f"The aim of the whole comparison within {minutes} min on {cores} cores is {verdict}: the {len(results)} "
+        f"of {planned} planned runs finished so far alone take {need:.0f} min on {cores} cores, one run per core"
+        f"{'' if len(results) == planned else ', and the rest take more'}. What costs most: {named}."
+    )
+
+
 def code_versions(results: Sequence[RunResult]) -> str:
     """Which code the runs were made with (:attr:`RunResult.code_version`): each version and its count,
     the most runs first; runs made before a run kept it are counted as such."""
@@ -728,6 +751,7 @@ of wall clock on {args.workers} worker(s); a run's wall clock grows with the loa
 CPU time far less). Logs and models: `{display_path(args.log_folder, ROOT)}`, on the machine that trained them;
 {kept}
 The code they were made with (the commit, `+dirty` if it had uncommitted changes): {made_with}.
+{full_run_time(outcome.results, len(specs)) if not left_out and not args.quick else ""}
 {"Not in this document: " + "; ".join(missing) + "." if missing else ""}
 
 {chr(10).join(sections)}

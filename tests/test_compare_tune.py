@@ -373,3 +373,25 @@ def test_status_counts_finished_runs_per_row_and_estimates_the_rest():
     assert "| CameraGrid-v0 | 3x3 | a:tuned | 2/3 | 6.0 | 3.0 |" in text  # one more run at the mean, 3 min
     assert "| CameraGrid-v0 | 3x3 | b:tuned | 0/1 | 0.0 | ? |" in text
     assert "2 of 4 runs finished, 6 worker-minutes taken; the rest: about 3 worker-minutes and 1 runs" in text
+
+
+def test_the_full_run_time_is_read_against_its_aim_of_90_minutes_on_2_cores():
+    from tests.fake_results import fake_result
+
+    compare = load_script("compare")
+
+    def result(label, seed, minutes):
+        spec = RunSpec(
+            "dqn", "CameraGrid-v0", seed, 1000, env_kwargs={"grid": [20, 20]}, config="defaults", label=label
+        )
+        return fake_result(spec, 1000, seconds=60 * minutes)
+
+    quick = [result("dqn:defaults", seed, 30) for seed in range(4)] + [result("ppo:tuned", 0, 10)]
+    text = compare.full_run_time(quick, planned=5)  # 130 worker-minutes: 65 min on 2 cores
+    assert text.startswith("The aim of the whole comparison within 90 min on 2 cores is met: the 5 of 5 planned")
+    assert "take 65 min on 2 cores" in text
+    assert "What costs most: dqn:defaults on CameraGrid-v0 20x20, 120 worker-minutes over 4 runs; ppo:tuned" in text
+    slow = [*quick, result("a2c:tuned", 0, 60)]  # 190 worker-minutes: 95 min
+    assert "is not met: the 6 of 6 planned runs finished so far alone take 95 min" in compare.full_run_time(slow, 6)
+    unfinished = compare.full_run_time(quick, planned=7)  # within 90 min so far, but 2 runs are still to run
+    assert "is not met" in unfinished and "and the rest take more" in unfinished
