@@ -19,7 +19,7 @@ from script_module import load_script
 
 from sb3_mac.experiments import RunSpec, run
 from sb3_mac.experiments.learners import LEARNERS, policy_kwargs_text, policy_kwargs_value
-from sb3_mac.experiments.statistics import scaling_exponent_ci
+from sb3_mac.experiments.statistics import scaling_exponent_ci, scaling_exponent_difference_ci
 from sb3_mac.place_cells import PlaceCellExtractor
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -98,6 +98,22 @@ def test_scaling_exponent_is_the_power_law_slope():
         scaling_exponent_ci(np.ones((5, 1)), [25])
     with pytest.raises(ValueError, match="> 0"):
         scaling_exponent_ci(np.zeros((5, 2)), [25, 100])
+
+
+def test_the_difference_of_two_exponents_has_its_own_ci():
+    nodes = np.array([25, 100, 400, 2500])
+    exact = scaling_exponent_difference_ci(np.tile(nodes**1.3, (5, 1)), np.tile(nodes**0.5, (3, 1)), nodes)
+    assert exact == pytest.approx((0.8, 0.8, 0.8))  # rows of 5 and 3 runs: each is resampled on its own
+    rng = np.random.default_rng(0)
+    ours, theirs = (nodes**b * np.exp(rng.normal(0, 0.3, (5, 4))) for b in (1.0, 0.6))
+    difference = scaling_exponent_difference_ci(ours, theirs, nodes)
+    points = scaling_exponent_ci(ours, nodes).value - scaling_exponent_ci(theirs, nodes).value
+    assert difference.value == pytest.approx(points) and difference.low < difference.value < difference.high
+    assert difference.low > 0  # 0.4 apart, with this noise: the CI of the difference lies above 0
+    same = scaling_exponent_difference_ci(ours, ours, nodes)
+    assert same.value == pytest.approx(0.0) and same.low < 0 < same.high
+    with pytest.raises(ValueError, match="two different sizes"):
+        scaling_exponent_difference_ci(ours, theirs[:, :1], nodes)
 
 
 def _quick(name: str, *args: str) -> subprocess.CompletedProcess:

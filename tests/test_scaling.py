@@ -147,7 +147,7 @@ def test_exponent_verdicts_compare_each_pair_over_the_sizes_both_rows_resolve():
         "- CameraGrid-v0, foster_ac_winner:defaults: not met; its exponent is above 1 of 3 baselines'.",
         "  - against a2c:tuned: not readable, no size has all its runs finished yet.",
         "  - against dqn:tuned, over 10x10, 20x20, 33x25: 1.00 [1.00, 1.00] against 0.50 [0.50, 0.50], "
-        "higher, with CIs apart.",
+        "higher; the difference's CI, 0.50 [0.50, 0.50], lies above 0.",
         "  - against ppo:tuned: not readable, sizes both resolve: 10x10.",
     ]
     alone = [s for s in specs if s.label == "foster_ac_winner:defaults"]
@@ -161,7 +161,8 @@ def test_exponent_verdicts_compare_each_pair_over_the_sizes_both_rows_resolve():
         "its exponent is above 0 of 3 baselines'."
     )
     assert lines[2].startswith("  - against dqn:tuned, over 10x10, 20x20, 33x25: 0.30 [")
-    assert lines[2].endswith("against 0.50 [0.50, 0.50], lower, with CIs apart.")
+    assert "against 0.50 [0.50, 0.50], lower; the difference's CI, -0.20 [" in lines[2]
+    assert lines[2].endswith("], lies below 0.")
 
 
 def test_time_to_solve_is_training_cpu_time_and_a_run_without_it_is_named(tmp_path):
@@ -194,6 +195,6 @@ def test_a_size_with_runs_still_to_finish_is_shown_but_left_out_of_the_fits():
     verdict = exponent_verdicts(specs, outcome, 10**8).splitlines()
     assert verdict[1] == (
         "  - against dqn:tuned, over 5x5, 10x10, 20x20: 1.00 [1.00, 1.00] against 0.50 [0.50, 0.50], "
-        "higher, with CIs apart."
+        "higher; the difference's CI, 0.50 [0.50, 0.50], lies above 0."
     )
     assert "(2/2)" in size_table(specs, outcome, 10**8)  # the size table shows the runs finished so far

@@ -23,7 +23,14 @@ import numpy as np
 
 from sb3_mac.experiments.learners import LEARNERS, is_foster_ac, parse_row
 from sb3_mac.experiments.runner import Outcome, RunResult, RunSpec
-from sb3_mac.experiments.statistics import Estimate, iqm_ci, iqm_per_point, scaling_exponent_ci, solve_values
+from sb3_mac.experiments.statistics import (
+    Estimate,
+    iqm_ci,
+    iqm_per_point,
+    scaling_exponent_ci,
+    scaling_exponent_difference_ci,
+    solve_values,
+)
 
 #: The comparison's scaling grids per env: the paper's sizes and beyond its largest (33x25).
 SCALING_GRIDS: dict[str, tuple[tuple[int, int], ...]] = {
@@ -138,6 +145,15 @@ def _fit(sizes: Sequence[tuple[tuple[int, int], list]], budget: int, measure: in
     return scaling_exponent_ci(values, [g[0] * g[1] for g, _ in sizes])
 
 
+def _fit_difference(
+    sizes: Sequence[tuple[tuple[int, int], list]], others: Sequence[tuple[tuple[int, int], list]], budget: int
+) -> Estimate:
+    """The steps-to-solve exponent over ``sizes`` minus that over ``others`` (the same sizes, each fittable by
+    :func:`_fit`), with its CI (:func:`~sb3_mac.experiments.statistics.scaling_exponent_difference_ci`)."""
+    values, other_values = (np.stack([solve_values(runs, budget)[0] for _, runs in s], axis=1) for s in (sizes, others))
+    return scaling_exponent_difference_ci(values, other_values, [g[0] * g[1] for g, _ in sizes])
+
+
 def _steps_iqm(runs: Sequence[RunResult], budget: int) -> float:
     """The IQM of the runs' steps-to-solve (an unsolved run counts as the budget)."""
     return float(iqm_per_point(solve_values(runs, budget)[0].reshape(-1, 1, 1))[0])
@@ -224,9 +240,10 @@ def exponent_verdicts(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -
     :data:`FIT_SOLVED_SHARE` solved) and with both IQMs above the first check. So the two exponents describe
     the same grids, and neither is flattened by sizes it solved at the first check, where how much earlier it
     solved is not measured. Each FosterAC row meets the aim when its exponent is at most every baseline's,
-    each pair saying whether the two CIs are apart; a pair with fewer than two such sizes (with as many runs),
-    or a planned baseline with no finished runs, cannot be read, and the verdict says so, as it does for a row
-    with no baseline to compare with.
+    each pair giving the CI of the difference of the two exponents (both rows' runs resampled), which says
+    whether they differ at the 95% level, as the overlap of their two CIs does not. A pair with fewer than two
+    such sizes (with as many runs), or a planned baseline with no finished runs, cannot be read, and the
+    verdict says so, as it does for a row with no baseline to compare with.
     """
     sized = _per_size(specs, outcome, complete=True)
     lines = []
@@ -254,15 +271,19 @@ def exponent_verdicts(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -
                     verdict.append(None)
                     pairs.append(f"against {base}: not readable, sizes both resolve: {where}")
                     continue
-                if ours_fit.high < theirs.low:
-                    word = "lower, with CIs apart"
-                elif ours_fit.low > theirs.high:
-                    word = "higher, with CIs apart"
+                difference = _fit_difference(
+                    *([(g, runs) for g, runs in fitted[row] if g in common] for row in (name, base)), budget
+                )
+                word = "lower" if ours_fit.value <= theirs.value else "higher"
+                if difference.low > 0 or difference.high < 0:
+                    side = f"lies {'above' if difference.low > 0 else 'below'} 0"
                 else:
-                    word = "lower" if ours_fit.value <= theirs.value else "higher"
-                    word += ", within each other's CIs"
+                    side = "holds 0: the two are not told apart at 95%"
                 verdict.append(ours_fit.value <= theirs.value)
-                pairs.append(f"against {base}, over {where}: {_shown(ours_fit)} against {_shown(theirs)}, {word}")
+                pairs.append(
+                    f"against {base}, over {where}: {_shown(ours_fit)} against {_shown(theirs)}, {word}; "
+                    f"the difference's CI, {_shown(difference)}, {side}"
+                )
             if False in verdict:
                 outcome_text = "not met"
             elif None in verdict:

@@ -6,6 +6,7 @@
 - :func:`performance_profile`: the fraction of runs whose value is at most ``tau``, with its CI;
 - :func:`solved_fraction_ci`: the fraction of runs that solved, with its Wilson interval (scipy).
 - :func:`scaling_exponent_ci`: the exponent of a power law fitted to the IQMs at several sizes, with its CI;
+  :func:`scaling_exponent_difference_ci`: the difference of two such exponents, with its CI;
 - :func:`solve_values`: the per-run values all of them take, steps-to-solve and time-to-solve (training CPU seconds).
 
 Each takes one-dimensional arrays of per-run values (one task: rliable's stratified bootstrap is
@@ -160,6 +161,26 @@ def solved_fraction_ci(solved: int, runs: int) -> Estimate:
     return Estimate(solved / runs, float(interval.low), float(interval.high))
 
 
+def _log_sizes(values: np.ndarray, sizes: Sequence[float]) -> np.ndarray:
+    """``log(sizes)``, after checking ``values`` ``(runs, sizes)`` against them (finite, > 0, two sizes or more)."""
+    log_sizes = np.log(np.asarray(sizes, dtype=float))
+    if values.ndim != 2 or values.shape[1] != len(log_sizes) or len(set(log_sizes)) < 2:
+        raise ValueError(
+            f"expected values of shape (runs, sizes) for at least two different sizes, got shape {values.shape} "
+            f"and sizes {list(sizes)}"
+        )
+    if not np.all(np.isfinite(values)) or np.any(values <= 0):
+        raise ValueError(f"scaling values must be finite and > 0 to take their logarithm, got {values.tolist()}")
+    return log_sizes
+
+
+def _slope(scores: np.ndarray, log_sizes: np.ndarray) -> float:
+    """The least-squares slope of log IQM (SciPy's ``trim_mean``, as rliable's IQM) against log size."""
+    from scipy import stats
+
+    return float(np.polyfit(log_sizes, np.log(stats.trim_mean(scores, 0.25, axis=0)), 1)[0])
+
+
 def scaling_exponent_ci(values: np.ndarray, sizes: Sequence[float], seed: int = 0) -> Estimate:
     """The exponent ``b`` of ``IQM(values) ~ a * size**b``: the least-squares slope of log IQM against log size.
 
@@ -169,23 +190,34 @@ def scaling_exponent_ci(values: np.ndarray, sizes: Sequence[float], seed: int = 
     :param values: per-run values (steps-to-solve, seconds, ...), ``(runs, sizes)``, all > 0.
     :param sizes: the size (number of nodes) of each column, at least two different ones.
     """
-    from scipy import stats
-
     values = np.asarray(values, dtype=float)
-    log_sizes = np.log(np.asarray(sizes, dtype=float))
-    if values.ndim != 2 or values.shape[1] != len(log_sizes) or len(set(log_sizes)) < 2:
-        raise ValueError(
-            f"expected values of shape (runs, sizes) for at least two different sizes, got shape {values.shape} "
-            f"and sizes {list(sizes)}"
-        )
-    if not np.all(np.isfinite(values)) or np.any(values <= 0):
-        raise ValueError(f"scaling values must be finite and > 0 to take their logarithm, got {values.tolist()}")
-
-    def slope(scores: np.ndarray) -> np.ndarray:
-        return np.array([np.polyfit(log_sizes, np.log(stats.trim_mean(scores, 0.25, axis=0)), 1)[0]])
-
-    points, cis = _interval_estimates({"slope": values}, slope, seed)
+    log_sizes = _log_sizes(values, sizes)
+    points, cis = _interval_estimates({"slope": values}, lambda x: np.array([_slope(x, log_sizes)]), seed)
     return Estimate(float(points["slope"][0]), float(cis["slope"][0, 0]), float(cis["slope"][1, 0]))
+
+
+def scaling_exponent_difference_ci(
+    values: np.ndarray, others: np.ndarray, sizes: Sequence[float], seed: int = 0
+) -> Estimate:
+    """``b(values) - b(others)``: how much larger one exponent (:func:`scaling_exponent_ci`) is than another
+    over the same sizes, with its 95% CI, both sets of runs resampled, each within each size.
+
+    Two exponents whose CIs overlap can still differ: the CI of their difference says whether they do
+    (it lies above or below 0) at the 95% level, which the overlap of two CIs does not.
+
+    :param values: one row's per-run values, ``(runs, sizes)``, all > 0.
+    :param others: the other row's, ``(other runs, sizes)``.
+    :param sizes: the size (number of nodes) of each column, at least two different ones.
+    """
+    values, others = np.asarray(values, dtype=float), np.asarray(others, dtype=float)
+    log_sizes = _log_sizes(values, sizes)
+    _log_sizes(others, sizes)
+
+    def difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return np.array([_slope(a, log_sizes) - _slope(b, log_sizes)])
+
+    points, cis = _interval_estimates({"difference": [values, others]}, difference, seed)
+    return Estimate(float(points["difference"][0]), float(cis["difference"][0, 0]), float(cis["difference"][1, 0]))
 
 
 def solve_values(runs: Sequence, budget: int) -> tuple[np.ndarray, np.ndarray]:
