@@ -58,34 +58,60 @@ class ExhaustiveResult:
     wrong_moves: int
 
     def solved(self, max_error: float = SOLVED_MAX_ERROR) -> bool:
-        """Whether the policy counts as solving the grid: ``error <= max_error`` and every start succeeds."""
-        return self.error <= max_error and self.success_rate == 1.0
+        """Whether the policy counts as solving the grid (:func:`is_solved`)."""
+        return is_solved(self.error, self.success_rate, max_error)
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
 
 
+def is_solved(error: float, success_rate: float, max_error: float = SOLVED_MAX_ERROR) -> bool:
+    """Whether a check counts as solving the grid: ``error <= max_error`` and every start reaches the goal."""
+    return error <= max_error and success_rate == 1.0
+
+
 def solved_at(
-    history: Sequence[tuple[int, ExhaustiveResult]], max_error: float = SOLVED_MAX_ERROR, confirm_checks: int = 0
+    history: Sequence[tuple[int, ExhaustiveResult]],
+    max_error: float = SOLVED_MAX_ERROR,
+    confirm_checks: int = 0,
+    budget: int | None = None,
 ) -> int | None:
     """The env step at which a run solved its grid, from its evaluation curve; None if it did not.
 
     That is the step of the first check that is solved (:meth:`ExhaustiveResult.solved`) and is
-    followed by ``confirm_checks`` further checks that are all solved too. With ``confirm_checks=0``
-    it is simply the first solved check; with 1, a solve must be confirmed at the next check, so a
-    policy that is solved once by chance and then unlearns does not count.
+    followed by ``confirm_checks`` further checks that are all solved too (:func:`first_solved_check`).
+    With ``confirm_checks=0`` it is simply the first solved check; with 1, a solve must be confirmed at
+    the next check, so a policy that is solved once by chance and then unlearns does not count.
 
     :param history: ``(env steps, result)`` of each check, in the order they were made.
     :param max_error: the largest error that counts as solved.
     :param confirm_checks: how many following checks must also be solved.
+    :param budget: if given, the checks after this many env steps are left out, to solve and to confirm.
     :return: the env steps of the solving check, or None.
+    """
+    return first_solved_check(
+        [steps for steps, _ in history], [result.solved(max_error) for _, result in history], confirm_checks, budget
+    )
+
+
+def first_solved_check(
+    steps: Sequence[int], solved: Sequence[bool], confirm_checks: int = 0, budget: int | None = None
+) -> int | None:
+    """The env steps of the first solved check followed by ``confirm_checks`` solved checks, or None.
+
+    The rule of :func:`solved_at`, on each check's env steps and whether it was solved (:func:`is_solved`).
+    With a ``budget``, checks after it count for nothing: a learner that collects whole rollouts trains a
+    little past its budget (PPO: to the end of its last rollout) and is checked there once more, a check that
+    a learner stopping at the budget never gets, so it can neither solve nor confirm a solve.
     """
     if confirm_checks < 0:
         raise ValueError(f"confirm_checks must be >= 0, got {confirm_checks}")
-    solved = [result.solved(max_error) for _, result in history]
-    for i in range(len(solved) - confirm_checks):
-        if all(solved[i : i + confirm_checks + 1]):
-            return history[i][0]
+    if len(steps) != len(solved):
+        raise ValueError(f"expected one solved flag per check, got {len(solved)} flags for {len(steps)} checks")
+    checks = [(t, ok) for t, ok in zip(steps, solved) if budget is None or t <= budget]
+    for i in range(len(checks) - confirm_checks):
+        if all(ok for _, ok in checks[i : i + confirm_checks + 1]):
+            return checks[i][0]
     return None
 
 

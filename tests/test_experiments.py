@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 import subprocess
@@ -14,10 +15,11 @@ import pytest
 from scipy import stats
 from stable_baselines3.common.callbacks import BaseCallback
 
-from sb3_mac.evaluation import ExhaustiveResult, solved_at
-from sb3_mac.experiments import RunSpec, run, run_all, runner
+from sb3_mac.evaluation import ExhaustiveResult, first_solved_check, solved_at
+from sb3_mac.experiments import RunResult, RunSpec, run, run_all, runner
 from sb3_mac.experiments.runner import RESULT_FILE
 from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, performance_profile, solved_fraction_ci
+from tests.fake_results import fake_result
 
 
 class InterruptAt700(BaseCallback):
@@ -43,6 +45,37 @@ def test_solved_at_is_the_first_solved_check_confirmed_by_the_next_ones():
     assert solved_at([(1, result(0.0, success=0.96))]) is None
     with pytest.raises(ValueError, match="confirm_checks"):
         solved_at(history, confirm_checks=-1)
+
+
+def test_checks_past_the_budget_neither_solve_nor_confirm():
+    """PPO trains to the end of its last rollout (301,056 of 300,000 env steps) and is checked there once more: a
+    learner that stops at the budget gets no such check, so it must not confirm a solve first seen at the budget."""
+    history = [(295_000, result(5.6, success=0.9)), (300_000, result(0.0)), (301_056, result(0.0))]
+    assert solved_at(history, confirm_checks=1) == 300_000
+    assert solved_at(history, confirm_checks=1, budget=300_000) is None
+    assert solved_at(history, budget=300_000) == 300_000  # unconfirmed, a check at the budget still solves
+    assert solved_at(history[:1] + history[2:], budget=300_000) is None  # nor does a first solve past it
+    with pytest.raises(ValueError, match="one solved flag per check"):
+        first_solved_check([1, 2], [True])
+
+
+def test_a_kept_result_is_read_by_todays_solve_rule(tmp_path):
+    """A run recorded as solved at 300,000, confirmed only past its budget, reads back as unsolved."""
+    spec = tiny(n_timesteps=300_000, confirm_checks=1)
+    kept = fake_result(spec, 300_000, seconds=5.0)
+    kept = dataclasses.replace(
+        kept,
+        timesteps=(295_000, 300_000, 301_056),
+        error=(5.6, 0.0, 0.0),
+        success_rate=(0.9, 1.0, 1.0),
+        train_wall_clock=(4.0, 5.0, 5.1),
+        train_cpu_time=(4.0, 5.0, 5.1),
+    )
+    read = RunResult.from_dict(json.loads(json.dumps(kept.as_dict())))
+    assert (read.steps_to_solve, read.wall_clock_to_solve, read.cpu_time_to_solve) == (None, None, None)
+    later = dataclasses.replace(kept, error=(0.0, 0.0, 0.0), success_rate=(1.0, 1.0, 1.0))  # solved at 295,000
+    read = RunResult.from_dict(later.as_dict())
+    assert (read.steps_to_solve, read.wall_clock_to_solve, read.cpu_time_to_solve) == (295_000, 4.0, 4.0)
 
 
 def tiny(**changes) -> RunSpec:

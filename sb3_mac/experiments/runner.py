@@ -65,7 +65,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 import numpy as np
 import yaml
 
-from sb3_mac.evaluation import SOLVED_MAX_ERROR, ExhaustiveResult, solved_at
+from sb3_mac.evaluation import SOLVED_MAX_ERROR, ExhaustiveResult, first_solved_check, is_solved, solved_at
 
 if TYPE_CHECKING:
     from sb3_mac.experiments.record import RunRecord
@@ -340,6 +340,25 @@ class RunResult:
         """CPU seconds of training, evaluations excluded."""
         return self.train_cpu_time[-1]
 
+    def with_solve_rule(self) -> RunResult:
+        """This result with its steps- and times-to-solve taken from its evaluation curve by the solve rule
+        (:func:`~sb3_mac.evaluation.first_solved_check`, under the spec's ``max_error``, ``confirm_checks`` and
+        budget): the one reading of a run's curve, for the runs trained now and those read back from a
+        ``result.json`` or the record alike, so a run kept under an earlier reading of the same curve reads as
+        one trained today. (A run that stopped once solved cannot be given the checks it did not make: this holds
+        for rules that solve no earlier than the rule it stopped under.)"""
+        solved = [is_solved(e, s, self.spec.max_error) for e, s in zip(self.error, self.success_rate)]
+        steps = first_solved_check(self.timesteps, solved, self.spec.confirm_checks, self.spec.n_timesteps)
+        if steps == self.steps_to_solve:
+            return self
+        index = self.timesteps.index(steps) if steps is not None else None
+        return dataclasses.replace(
+            self,
+            steps_to_solve=steps,
+            wall_clock_to_solve=self.train_wall_clock[index] if index is not None else None,
+            cpu_time_to_solve=self.train_cpu_time[index] if index is not None and self.train_cpu_time else None,
+        )
+
     def as_dict(self) -> dict[str, Any]:
         data = {f.name: _plain(getattr(self, f.name)) for f in dataclasses.fields(self) if f.name != "reused"}
         data["spec"] = self.spec.as_dict()
@@ -352,7 +371,7 @@ class RunResult:
         for name in ("timesteps", "error", "success_rate", "train_wall_clock"):
             data[name] = tuple(data[name])
         data["train_cpu_time"] = tuple(data.get("train_cpu_time", ()))  # absent from runs made before it was kept
-        return cls(**data, reused=reused)
+        return cls(**data, reused=reused).with_solve_rule()
 
 
 @dataclass(frozen=True)
@@ -494,7 +513,7 @@ def _make_recorder(evaluator, spec: RunSpec, on_check: CheckHook | None = None):
             if len(self.evaluator.history) == checks:
                 return True
             self._record(before)
-            solved = solved_at(self.evaluator.history, spec.max_error, spec.confirm_checks)
+            solved = solved_at(self.evaluator.history, spec.max_error, spec.confirm_checks, spec.n_timesteps)
             self.stopped = spec.stop_when_solved and solved is not None
             if not self.stopped and on_check is not None:
                 self.stopped = not on_check(*self.evaluator.history[-1])
@@ -561,12 +580,10 @@ def _train(spec: RunSpec, run_dir: Path, tensorboard: bool, on_check: CheckHook 
         recorder.evaluate_now()  # the final error is always that of the final model
     manager.save_trained_model(model)
     history: Sequence[tuple[int, ExhaustiveResult]] = evaluator.history
-    steps = solved_at(history, spec.max_error, spec.confirm_checks)
-    index = [t for t, _ in history].index(steps) if steps is not None else None
     return RunResult(
         spec=spec,
-        steps_to_solve=steps,
-        wall_clock_to_solve=recorder.train_clock[index] if index is not None else None,
+        steps_to_solve=None,  # read from the curve just below, by the one solve rule
+        wall_clock_to_solve=None,
         timesteps=tuple(int(t) for t, _ in history),
         error=tuple(float(r.error) for _, r in history),
         success_rate=tuple(float(r.success_rate) for _, r in history),
@@ -576,9 +593,9 @@ def _train(spec: RunSpec, run_dir: Path, tensorboard: bool, on_check: CheckHook 
         hyperparams=json.loads(json.dumps(dict(saved_hyperparams), default=str)),
         model_path=os.path.relpath(f"{manager.save_path}/{manager.env_name}.zip", run_dir),
         train_cpu_time=tuple(recorder.train_cpu),
-        cpu_time_to_solve=recorder.train_cpu[index] if index is not None else None,
+        cpu_time_to_solve=None,
         code_version=code_version(),
-    )
+    ).with_solve_rule()
 
 
 def run(
