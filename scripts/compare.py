@@ -75,7 +75,7 @@ from sb3_mac.experiments.scaling import (
     scaling_specs,
     size_table,
 )
-from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, solve_values, solved_fraction_ci
+from sb3_mac.experiments.statistics import Estimate, iqm_ci, iqm_ratio_ci, solve_values, solved_fraction_ci
 from sb3_mac.experiments.traces import TRACES_AIM, TRACES_GAMMAS, TRACES_LAMBDAS, traces_specs, traces_table
 from sb3_mac.experiments.tuning import choice
 from sb3_mac.experiments.widths import WIDER_CELLS, WIDTHS_ROW, widths_specs
@@ -115,7 +115,11 @@ def check_row(parser: argparse.ArgumentParser, entry: str) -> tuple[str, str]:
         parser.error(str(error))
 
 
-def summarise(groups: dict[str, list[RunResult]], budget: int, reference: str) -> dict[str, dict]:
+def summarise(
+    groups: dict[str, list[RunResult]], budget: int, reference: str, planned: int | None = None
+) -> dict[str, dict]:
+    """Per row: its runs solved (with a Wilson interval), its IQMs with CIs, its ratio to ``reference`` and its
+    costs; ``planned`` is the runs planned for every row (default: those it has), to tell an unfinished row."""
     values = {name: solve_values(runs, budget) for name, runs in groups.items()}
     steps = iqm_ci({name: v[0] for name, v in values.items()})
     seconds = iqm_ci({name: v[1] for name, v in values.items()})
@@ -126,6 +130,7 @@ def summarise(groups: dict[str, list[RunResult]], budget: int, reference: str) -
         ratio = iqm_ratio_ci(values[name][0], values[reference][0]) if reference in values else None
         summary[name] = {
             "n": len(runs),
+            "planned": max(planned or 0, len(runs)),
             "solved": solved,
             "wilson": solved_fraction_ci(solved, len(runs)),
             "steps": steps[name],
@@ -139,6 +144,18 @@ def summarise(groups: dict[str, list[RunResult]], budget: int, reference: str) -
     return summary
 
 
+def complete(row: dict) -> bool:
+    """Whether all the runs planned for a row of :func:`summarise` have finished."""
+    return row["n"] >= row.get("planned", row["n"])
+
+
+def _interval(estimate: Estimate, n: int, spec: str) -> str:
+    """An estimate with its CI; with one run there is no spread to bootstrap, so no CI."""
+    if n < 2:
+        return f"{estimate.value:{spec}} (one run, no CI)"
+    return f"{estimate.value:{spec}} [{estimate.low:{spec}}, {estimate.high:{spec}}]"
+
+
 def table(summary: dict[str, dict], reference: str) -> str:
     rows = [
         "| learner | row | runs solved (Wilson 95%) | steps-to-solve IQM [95% CI] "
@@ -148,16 +165,13 @@ def table(summary: dict[str, dict], reference: str) -> str:
     ]
     for name, s in summary.items():
         label, row = name.split(":")
-        ratio = s["ratio"]
-        ratio_text = (
-            "-" if ratio is None or name == reference else f"{ratio.value:.2f} [{ratio.low:.2f}, {ratio.high:.2f}]"
-        )
+        ratio, n = s["ratio"], s["n"]
+        ratio_text = "-" if ratio is None or name == reference or n < 2 else _interval(ratio, n, ".2f")
+        finished = "" if complete(s) else f", of {s['planned']} planned: unfinished"
         rows.append(
-            f"| {label} | {row} | {s['solved']}/{s['n']} [{s['wilson'].low:.2f}, {s['wilson'].high:.2f}] "
-            f"| {s['steps'].value:,.0f} [{s['steps'].low:,.0f}, {s['steps'].high:,.0f}] | {ratio_text} "
-            f"| {s['time_to_solve'].value:.1f} [{s['time_to_solve'].low:.1f}, {s['time_to_solve'].high:.1f}] "
-            f"| {s['final'].value:.3f} [{s['final'].low:.3f}, {s['final'].high:.3f}] "
-            f"| {s['wall_median']:.1f} s | {s['fps_median']:,.0f} |"
+            f"| {label} | {row} | {s['solved']}/{n} [{s['wilson'].low:.2f}, {s['wilson'].high:.2f}]{finished} "
+            f"| {_interval(s['steps'], n, ',.0f')} | {ratio_text} | {_interval(s['time_to_solve'], n, '.1f')} "
+            f"| {_interval(s['final'], n, '.3f')} | {s['wall_median']:.1f} s | {s['fps_median']:,.0f} |"
         )
     return "\n".join(rows)
 
@@ -176,7 +190,8 @@ def verdicts(
     :param tuned_here: whether the tuned configs were tuned on this grid; elsewhere they are reused, and a tuned
         row behind its defaults says that the config does not carry over to this size."""
     lines = []
-    baselines = {n: s for n, s in summary.items() if n.endswith(":tuned") and not is_foster_ac(n)}
+    tuned = {n: s for n, s in summary.items() if n.endswith(":tuned") and not is_foster_ac(n)}
+    baselines = {n: s for n, s in tuned.items() if complete(s)}  # a row half run would stand for its fastest runs
     if reference in summary and baselines:
         ours = summary[reference]
         best_name, best = min(baselines.items(), key=lambda item: item[1]["steps"].value)
@@ -194,6 +209,10 @@ def verdicts(
         )
         if best["solved"] < best["n"]:
             line += f" {best_name}'s IQM is a lower bound: {best['n'] - best['solved']} of its runs did not solve."
+        if ours["solved"] < ours["n"]:
+            line += f" {reference}'s IQM is a lower bound: {ours['n'] - ours['solved']} of its runs did not solve."
+        if not complete(ours):
+            line += f" Provisional: {reference} has {ours['n']} of its {ours['planned']} runs finished."
         line += (
             f" In training CPU time, {reference} solves in {ours['time_to_solve'].value:.1f} s (IQM) against "
             f"{best_name}'s {best['time_to_solve'].value:.1f} s."
@@ -202,6 +221,12 @@ def verdicts(
         if not met:
             lines.append(gap(reference, ours, best_name, best, (tuning or {}).get(reference)))
         lines += fewest_steps_line(summary, reference, best_name, best)
+    for name, s in tuned.items():
+        if not complete(s):
+            lines.append(
+                f"- {name} is left out of the best tuned baseline until all its runs have finished ({s['n']} of "
+                f"{s['planned']}; IQM so far {s['steps'].value:,.0f}): the runs still to finish may be its slowest."
+            )
     for name, s in summary.items():
         label, row = name.split(":")
         default = summary.get(row_name(label, "defaults"))
@@ -231,6 +256,13 @@ def verdicts(
                 else "its config was tuned on another size of this env and does not carry over to this one (the "
                 "section of the tuning size compares the two rows there)"
             )
+            unfinished = [
+                f"{r['n']} of {r['planned']} runs of {label}:{which}"
+                for which, r in (("tuned", s), ("defaults", default))
+                if not complete(r)
+            ]
+            if unfinished:
+                why += f" Provisional: {' and '.join(unfinished)} have finished."
             lines.append(
                 f"- {label}: the tuned row needs more env steps than the defaults "
                 f"({s['steps'].value:,.0f} against {default['steps'].value:,.0f}): {cause}.{why}"
@@ -241,7 +273,9 @@ def verdicts(
 def fewest_steps_line(summary: dict[str, dict], reference: str, best_name: str, best: dict) -> list[str]:
     """When another FosterAC row than the reference has the lowest steps-to-solve IQM, a line that says how it
     stands against the best tuned baseline; the aim stays read on the reference, the row fixed before the runs."""
-    ours = {n: s for n, s in summary.items() if is_foster_ac(n)}
+    ours = {n: s for n, s in summary.items() if is_foster_ac(n) and complete(s)}
+    if not ours:
+        return []
     fewest_name, fewest = min(ours.items(), key=lambda item: item[1]["steps"].value)
     if fewest_name == reference or fewest["steps"].value >= summary[reference]["steps"].value:
         return []
@@ -649,7 +683,7 @@ def main() -> None:
             groups = {n: runs for n, runs in groups.items() if runs}
             if not groups:
                 continue
-            summary = summarise(groups, args.budget, args.reference)
+            summary = summarise(groups, args.budget, args.reference, planned=seeds)
             text = f"## {env_id} {grid[0]}x{grid[1]}\n\n{table(summary, args.reference)}\n\n"
             tuning = tuning_seed_steps(list(groups), env_id, grid, ROOT / TUNING_STORAGE)
             text += verdicts(summary, args.reference, tuning, tuned_here=grid in MAIN_GRIDS) + "\n"

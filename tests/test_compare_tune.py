@@ -286,6 +286,42 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     assert "foster_ac_population:defaults needs the fewest env steps here (IQM 2,500 [2,000, 3,000])" in fewest
     assert "3.60x fewer env steps than dqn:tuned, with CIs that do not overlap" in fewest
     assert "is not met" in lines[0]  # 9,000 / 4,000 = 2.25x: the reference's verdict is unchanged
+    # A tuned baseline with runs still to finish is left out of the best baseline, and said to be; a verdict on
+    # an unfinished row says it is provisional.
+    summary["dqn_placecells:tuned"] = {**row(1_000, 800, 1_200), "n": 5, "planned": 10}
+    summary["a2c:defaults"] = {**row(50_000, 40_000, 60_000), "n": 4, "planned": 10}
+    summary["foster_ac_population:tuned"] = {**row(4_000, 3_000, 5_000, solved=9), "planned": 12}
+    lines = compare.verdicts(summary, "foster_ac_population:tuned").splitlines()
+    assert lines[0].startswith("- The best tuned baseline is dqn:tuned (steps-to-solve IQM 9,000)")
+    assert "foster_ac_population:tuned's IQM is a lower bound: 1 of its runs did not solve." in lines[0]
+    assert "Provisional: foster_ac_population:tuned has 10 of its 12 runs finished." in lines[0]
+    (left_out,) = [line for line in lines if line.startswith("- dqn_placecells:tuned is left out")]
+    assert "(5 of 10; IQM so far 1,000)" in left_out
+    (a2c,) = [line for line in lines if line.startswith("- a2c:")]
+    assert a2c.endswith("Provisional: 4 of 10 runs of a2c:defaults have finished.")
+    assert any("Of the FosterAC rows, foster_ac_population:defaults" in line for line in lines)
+    summary["foster_ac_population:defaults"] = {**summary["foster_ac_population:defaults"], "planned": 11}
+    lines = compare.verdicts(summary, "foster_ac_population:tuned").splitlines()
+    assert not any("Of the FosterAC rows" in line for line in lines)  # nor is an unfinished FosterAC row picked
+    # With one run there is no CI to give; an unfinished row says so in its runs column.
+    shown = compare.table(
+        {
+            "dqn_placecells:tuned": {
+                **summary["dqn_placecells:tuned"],
+                "n": 1,
+                "solved": 1,
+                "ratio": None,
+                "wilson": Estimate(1, 0.2, 1),
+                "final": Estimate(0, 0, 0),
+                "wall_median": 1.0,
+                "fps_median": 1.0,
+            }
+        },
+        "x",
+    ).splitlines()[2]
+    assert (
+        "| 1/1 [0.20, 1.00], of 10 planned: unfinished | 1,000 (one run, no CI) | - | 2.0 (one run, no CI) |" in shown
+    )
 
 
 def test_compare_refuses_a_seed_count_below_one_by_name():
