@@ -429,7 +429,8 @@ def scaling_section(specs: list[RunSpec], outcome: Outcome, budget: int, figure_
     if verdicts:
         lines.append(
             "The aim: FosterAC's steps-to-solve exponent at most every baseline's. Each pair below is fitted "
-            "again over the sizes both rows resolve (in both fits, and both IQMs above the first check), so that both "
+            "again over the sizes both rows resolve (in both fits, and both IQMs above the first check, from above the "
+            "largest size in both fits where one of them is at the first check), so that both "
             "exponents describe the same grids and neither is flattened by sizes solved at the first check. Each pair "
             "also gives the CI of the difference of its two exponents (both rows' runs resampled, within each size): "
             "where it lies above or below 0 the two differ at the 95% level, which the overlap of their own CIs "

@@ -198,3 +198,19 @@ def test_a_size_with_runs_still_to_finish_is_shown_but_left_out_of_the_fits():
         "higher; the difference's CI, 0.50 [0.50, 0.50], lies above 0."
     )
     assert "(2/2)" in size_table(specs, outcome, 10**8)  # the size table shows the runs finished so far
+
+
+def test_a_pair_is_refitted_over_an_unbroken_range_of_sizes():
+    """FosterAC is above the first check at 5x5, at it at 10x10 (1,000) and above it again from 20x20: the pair is
+    fitted from 20x20 up, not over 5x5 and 20x20 with the size between left out."""
+    grids = [(5, 5), (10, 10), (20, 20), (33, 25)]
+    specs = scaling_specs(["foster_ac_winner:defaults", "dqn:tuned"], {"CameraGrid-v0": grids}, range(5), 10**8, ROOT)
+    ours = {(5, 5): 2_000, (10, 10): 1_000, (20, 20): 3_000, (33, 25): 6_000}
+
+    def steps(spec):
+        nodes = spec.grid[0] * spec.grid[1]
+        return ours[spec.grid] if spec.label == "foster_ac_winner:defaults" else int(1000 * nodes**0.5)
+
+    results = [fake_result(spec, steps(spec), seconds=0.01) for spec in specs]
+    verdict = exponent_verdicts(specs, Outcome(results, [], 0, 0.0), 10**8).splitlines()
+    assert verdict[1].startswith("  - against dqn:tuned, over 20x20, 33x25: ")

@@ -165,6 +165,19 @@ def _resolved(sizes: Sequence[tuple[tuple[int, int], list]], budget: int) -> set
     return {g for g, runs in sizes if _steps_iqm(runs, budget) > min(r.spec.eval_freq for r in runs)}
 
 
+def _above_the_floor(
+    sizes: Sequence[tuple[tuple[int, int], list]],
+    others: Sequence[tuple[tuple[int, int], list]],
+    resolved: set[tuple[int, int]],
+) -> list[tuple[int, int]]:
+    """The sizes of a pair's refit, smallest first: those in both fits that both rows resolve, above the largest
+    size in both fits that either does not. A fit over 5x5 and 20x20 with 10x10 (solved at the first check by
+    one row) left out would draw a line across a bend in the curve, where no size between says which way it went."""
+    both = sorted({g for g, _ in sizes} & {g for g, _ in others}, key=lambda g: g[0] * g[1])
+    floor = max((g[0] * g[1] for g in both if g not in resolved), default=0)
+    return [g for g in both if g in resolved and g[0] * g[1] > floor]
+
+
 def _shown(estimate: Estimate) -> str:
     return f"{estimate.value:.2f} [{estimate.low:.2f}, {estimate.high:.2f}]"
 
@@ -237,9 +250,10 @@ def exponent_verdicts(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -
     """Per env, whether each FosterAC row's steps-to-solve exponent is at most each baseline's.
 
     Each pair is fitted again over the sizes that both rows resolve: in both rows' fits (at least
-    :data:`FIT_SOLVED_SHARE` solved) and with both IQMs above the first check. So the two exponents describe
-    the same grids, and neither is flattened by sizes it solved at the first check, where how much earlier it
-    solved is not measured. Each FosterAC row meets the aim when its exponent is at most every baseline's,
+    :data:`FIT_SOLVED_SHARE` solved) and with both IQMs above the first check, from above the largest size in
+    both fits where one of them does not (:func:`_above_the_floor`). So the two exponents describe the same,
+    unbroken range of grids, and neither is flattened by sizes it solved at the first check, where how much
+    earlier it solved is not measured. Each FosterAC row meets the aim when its exponent is at most every baseline's,
     each pair giving the CI of the difference of the two exponents (both rows' runs resampled), which says
     whether they differ at the 95% level, as the overlap of their two CIs does not. A pair with fewer than two
     such sizes (with as many runs), or a planned baseline with no finished runs, cannot be read, and the
@@ -263,7 +277,7 @@ def exponent_verdicts(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -
                     verdict.append(None)
                     pairs.append(f"against {base}: not readable, no size has all its runs finished yet")
                     continue
-                common = sorted(resolved[name] & resolved[base], key=lambda g: g[0] * g[1])
+                common = _above_the_floor(fitted[name], fitted[base], resolved[name] & resolved[base])
                 fits = [_fit([(g, runs) for g, runs in fitted[row] if g in common], budget) for row in (name, base)]
                 where = ", ".join(f"{g[0]}x{g[1]}" for g in common) or "none"
                 ours_fit, theirs = fits
