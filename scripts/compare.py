@@ -40,6 +40,7 @@ machines, and the report can be regenerated (``--report-only``) on any of them.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -144,6 +145,11 @@ def summarise(
     return summary
 
 
+def times(factor: float) -> str:
+    """A factor to two decimals, rounded down: 2.996 reads 2.99x, not 3.00x beside an aim of 3x not met."""
+    return f"{math.floor(factor * 100 + 1e-9) / 100:.2f}x"  # + 1e-9: 0.29 * 100 is 28.999...
+
+
 def complete(row: dict) -> bool:
     """Whether all the runs planned for a row of :func:`summarise` have finished."""
     return row["n"] >= row.get("planned", row["n"])
@@ -199,9 +205,9 @@ def verdicts(
         apart = ours["steps"].high < best["steps"].low or best["steps"].high < ours["steps"].low
         met = factor >= 3 and ours["steps"].high < best["steps"].low
         if factor >= 1:
-            lead = f"{reference} needs {factor:.2f}x fewer env steps (IQM {ours['steps'].value:,.0f})"
+            lead = f"{reference} needs {times(factor)} fewer env steps (IQM {ours['steps'].value:,.0f})"
         else:
-            lead = f"it needs {1 / factor:.2f}x fewer env steps than {reference} (IQM {ours['steps'].value:,.0f})"
+            lead = f"it needs {times(1 / factor)} fewer env steps than {reference} (IQM {ours['steps'].value:,.0f})"
         line = (
             f"- The best tuned baseline is {best_name} (steps-to-solve IQM {best['steps'].value:,.0f}); {lead}, "
             f"{'with CIs that do not overlap' if apart else 'with overlapping CIs'}. "
@@ -282,7 +288,9 @@ def fewest_steps_line(summary: dict[str, dict], reference: str, best_name: str, 
     factor = best["steps"].value / fewest["steps"].value
     apart = fewest["steps"].high < best["steps"].low or best["steps"].high < fewest["steps"].low
     against = (
-        f"{factor:.2f}x fewer env steps than {best_name}" if factor >= 1 else f"{1 / factor:.2f}x more than {best_name}"
+        f"{times(factor)} fewer env steps than {best_name}"
+        if factor >= 1
+        else f"{times(1 / factor)} more than {best_name}"
     )
     return [
         f"- Of the FosterAC rows, {fewest_name} needs the fewest env steps here (IQM {fewest['steps'].value:,.0f} "

@@ -447,3 +447,9 @@ def test_the_full_run_time_is_read_against_its_aim_of_90_minutes_on_2_cores():
     assert "is not met: the 6 of 6 planned runs finished so far alone take 95 min" in compare.full_run_time(slow, 6)
     unfinished = compare.full_run_time(quick, planned=7)  # within 90 min so far, but 2 runs are still to run
     assert "is not met" in unfinished and "and the rest take more" in unfinished
+
+
+def test_factors_are_rounded_down_so_a_3x_aim_missed_never_reads_3_00x():
+    compare = load_script("compare")
+    assert compare.times(2.996) == "2.99x" and compare.times(3.0) == "3.00x" and compare.times(0.29) == "0.29x"
+    assert compare.times(13_000 / 4_000) == "3.25x"

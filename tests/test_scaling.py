@@ -214,3 +214,17 @@ def test_a_pair_is_refitted_over_an_unbroken_range_of_sizes():
     results = [fake_result(spec, steps(spec), seconds=0.01) for spec in specs]
     verdict = exponent_verdicts(specs, Outcome(results, [], 0, 0.0), 10**8).splitlines()
     assert verdict[1].startswith("  - against dqn:tuned, over 20x20, 33x25: ")
+
+
+def test_exponents_show_no_negative_zero_and_ties_are_not_called_lower():
+    from sb3_mac.experiments.scaling import _shown
+    from sb3_mac.experiments.statistics import Estimate
+
+    assert _shown(Estimate(-2.9e-16, -0.001, 0.004)) == "0.00 [0.00, 0.00]"
+    grids = [(10, 10), (20, 20), (33, 25)]
+    specs = scaling_specs(["foster_ac_winner:defaults", "dqn:tuned"], {"CameraGrid-v0": grids}, range(5), 10**8, ROOT)
+    scale = {"foster_ac_winner:defaults": 2000, "dqn:tuned": 3000}  # the same exponent, 0.5, at other heights
+    results = [fake_result(s, int(scale[s.label] * (s.grid[0] * s.grid[1]) ** 0.5), seconds=0.01) for s in specs]
+    verdict = exponent_verdicts(specs, Outcome(results, [], 0, 0.0), 10**8).splitlines()
+    assert "0.50 [0.50, 0.50] against 0.50 [0.50, 0.50], the same to two decimals;" in verdict[1]
+    assert verdict[0].startswith("- CameraGrid-v0, foster_ac_winner:defaults: met;")

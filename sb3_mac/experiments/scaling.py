@@ -178,8 +178,12 @@ def _above_the_floor(
     return [g for g in both if g in resolved and g[0] * g[1] > floor]
 
 
+def _two_decimals(value: float) -> str:
+    return f"{round(value, 2) + 0.0:.2f}"  # + 0.0: a slope of -3e-16 is 0.00, not -0.00
+
+
 def _shown(estimate: Estimate) -> str:
-    return f"{estimate.value:.2f} [{estimate.low:.2f}, {estimate.high:.2f}]"
+    return f"{_two_decimals(estimate.value)} [{_two_decimals(estimate.low)}, {_two_decimals(estimate.high)}]"
 
 
 def exponent_table(
@@ -288,7 +292,10 @@ def exponent_verdicts(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -
                 difference = _fit_difference(
                     *([(g, runs) for g, runs in fitted[row] if g in common] for row in (name, base)), budget
                 )
-                word = "lower" if ours_fit.value <= theirs.value else "higher"
+                if _two_decimals(ours_fit.value) == _two_decimals(theirs.value):
+                    word = "the same to two decimals"
+                else:
+                    word = "lower" if ours_fit.value < theirs.value else "higher"
                 if difference.low > 0 or difference.high < 0:
                     side = f"lies {'above' if difference.low > 0 else 'below'} 0"
                 else:
