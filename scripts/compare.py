@@ -470,7 +470,8 @@ def widths_section(widths: list[RunSpec], reference: list[RunSpec], outcome: Out
         exponent_table(widths, outcome, budget)[0],
         "The IQM per size:\n\n" + size_table(widths + reference, outcome, budget),
     ]
-    verdicts = exponent_verdicts(widths + reference, outcome, budget)
+    wider = sorted({spec.label for spec in widths})  # the shipped row's verdict is the scaling section's
+    verdicts = exponent_verdicts(widths + reference, outcome, budget, rows=wider, post_hoc=True)
     if verdicts:
         lines.append(
             "Each width's exponent against the baselines', fitted again over the sizes both rows resolve, as in the "

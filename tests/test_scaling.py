@@ -228,3 +228,20 @@ def test_exponents_show_no_negative_zero_and_ties_are_not_called_lower():
     verdict = exponent_verdicts(specs, Outcome(results, [], 0, 0.0), 10**8).splitlines()
     assert "0.50 [0.50, 0.50] against 0.50 [0.50, 0.50], the same to two decimals;" in verdict[1]
     assert verdict[0].startswith("- CameraGrid-v0, foster_ac_winner:defaults: met;")
+
+
+def test_post_hoc_rows_are_said_to_be_at_most_the_baselines_not_to_meet_the_aim():
+    grids = [(10, 10), (20, 20), (33, 25)]
+    rows = ["foster_ac_winner:defaults", "foster_ac_population:shipped", "dqn:tuned"]
+    specs = scaling_specs(rows, {"CameraGrid-v0": grids}, range(5), 10**8, ROOT)
+    exponent = {"foster_ac_winner:defaults": 0.3, "foster_ac_population:shipped": 0.8, "dqn:tuned": 0.5}
+    results = [fake_result(s, int(2000 * (s.grid[0] * s.grid[1]) ** exponent[s.label]), seconds=0.01) for s in specs]
+    outcome = Outcome(results, [], 0, 0.0)
+    chosen = exponent_verdicts(specs, outcome, 10**8, rows=["foster_ac_winner:defaults"], post_hoc=True).splitlines()
+    assert chosen[0] == (
+        "- CameraGrid-v0, foster_ac_winner:defaults: at most every baseline's (post hoc: not the aim's verdict); "
+        "its exponent is above 0 of 1 baselines'."
+    )
+    assert not any("foster_ac_population:shipped:" in line for line in chosen)  # only the rows asked for
+    above = exponent_verdicts(specs, outcome, 10**8, rows=["foster_ac_population:shipped"], post_hoc=True)
+    assert above.startswith("- CameraGrid-v0, foster_ac_population:shipped: above a baseline's (post hoc);")

@@ -250,8 +250,14 @@ def size_table(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -> str:
     return "\n\n".join(tables)
 
 
-def exponent_verdicts(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -> str:
+def exponent_verdicts(
+    specs: Sequence[RunSpec], outcome: Outcome, budget: int, rows: Iterable[str] | None = None, post_hoc: bool = False
+) -> str:
     """Per env, whether each FosterAC row's steps-to-solve exponent is at most each baseline's.
+
+    :param rows: the FosterAC rows to give verdicts for (default: every one among ``specs``).
+    :param post_hoc: the rows were chosen after their runs were seen, so none meets the aim: each is said to be
+        at most (or above) the baselines' exponents, not to meet it.
 
     Each pair is fitted again over the sizes that both rows resolve: in both rows' fits (at least
     :data:`FIT_SOLVED_SHARE` solved) and with both IQMs above the first check, from above the largest size in
@@ -267,7 +273,7 @@ def exponent_verdicts(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -
     lines = []
     for env_id in sorted({spec.env_id for spec in specs}):
         planned = sorted({spec.label for spec in specs if spec.env_id == env_id})
-        ours = [n for n in planned if is_foster_ac(n) and (n, env_id) in sized]
+        ours = [n for n in planned if is_foster_ac(n) and (n, env_id) in sized and (rows is None or n in rows)]
         baselines = [n for n in planned if not is_foster_ac(n)]
         fitted = {n: _in_fit(sized[n, env_id]) for n in planned if (n, env_id) in sized}
         resolved = {n: _resolved(sizes, budget) for n, sizes in fitted.items()}
@@ -306,11 +312,11 @@ def exponent_verdicts(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -
                     f"the difference's CI, {_shown(difference)}, {side}"
                 )
             if False in verdict:
-                outcome_text = "not met"
+                outcome_text = "above a baseline's (post hoc)" if post_hoc else "not met"
             elif None in verdict:
                 outcome_text = "not readable yet against every baseline"
             else:
-                outcome_text = "met"
+                outcome_text = "at most every baseline's (post hoc: not the aim's verdict)" if post_hoc else "met"
             above = verdict.count(False)
             lines.append(
                 f"- {env_id}, {name}: {outcome_text}; its exponent is above {above} of {len(baselines)} baselines'."
