@@ -150,6 +150,11 @@ def times(factor: float) -> str:
     return f"{math.floor(factor * 100 + 1e-9) / 100:.2f}x"  # + 1e-9: 0.29 * 100 is 28.999...
 
 
+def cis_apart(a: Estimate, b: Estimate) -> bool:
+    """Whether two estimates' CIs do not overlap."""
+    return a.high < b.low or b.high < a.low
+
+
 def complete(row: dict) -> bool:
     """Whether all the runs planned for a row of :func:`summarise` have finished."""
     return row["n"] >= row.get("planned", row["n"])
@@ -202,7 +207,7 @@ def verdicts(
         ours = summary[reference]
         best_name, best = min(baselines.items(), key=lambda item: item[1]["steps"].value)
         factor = best["steps"].value / ours["steps"].value
-        apart = ours["steps"].high < best["steps"].low or best["steps"].high < ours["steps"].low
+        apart = cis_apart(ours["steps"], best["steps"])
         met = factor >= 3 and ours["steps"].high < best["steps"].low
         if factor >= 1:
             lead = f"{reference} needs {times(factor)} fewer env steps (IQM {ours['steps'].value:,.0f})"
@@ -286,7 +291,7 @@ def fewest_steps_line(summary: dict[str, dict], reference: str, best_name: str, 
     if fewest_name == reference or fewest["steps"].value >= summary[reference]["steps"].value:
         return []
     factor = best["steps"].value / fewest["steps"].value
-    apart = fewest["steps"].high < best["steps"].low or best["steps"].high < fewest["steps"].low
+    apart = cis_apart(fewest["steps"], best["steps"])
     against = (
         f"{times(factor)} fewer env steps than {best_name}"
         if factor >= 1
