@@ -781,6 +781,7 @@ Every run: {args.budget:,} env steps at most, the exhaustive error (every non-go
 every {EVAL_FREQ:,} env steps below {COARSE_EVAL_FROM:,} and every {COARSE_EVAL_FREQ:,} after. A run is
 solved at the first check with error <= {SOLVED_MAX_ERROR} and every start reaching the goal that the next
 check confirms, and stops there; its steps-to-solve and time-to-solve are those of that first check.
+A check past the budget (PPO and A2C end their last rollout a little beyond it) neither solves nor confirms.
 An unsolved run counts as the budget (and its whole training time), so an IQM over unsolved runs is a
 lower bound; the "runs solved" column says how many. IQMs and their 95% CIs are rliable's (stratified
 bootstrap over seeds); the ratio column divides a row's steps-to-solve IQM by {args.reference}'s.
