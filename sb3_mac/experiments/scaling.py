@@ -255,10 +255,6 @@ def exponent_verdicts(
 ) -> str:
     """Per env, whether each FosterAC row's steps-to-solve exponent is at most each baseline's.
 
-    :param rows: the FosterAC rows to give verdicts for (default: every one among ``specs``).
-    :param post_hoc: the rows were chosen after their runs were seen, so none meets the aim: each is said to be
-        at most (or above) the baselines' exponents, not to meet it.
-
     Each pair is fitted again over the sizes that both rows resolve: in both rows' fits (at least
     :data:`FIT_SOLVED_SHARE` solved) and with both IQMs above the first check, from above the largest size in
     both fits where one of them does not (:func:`_above_the_floor`). So the two exponents describe the same,
@@ -268,6 +264,13 @@ def exponent_verdicts(
     whether they differ at the 95% level, as the overlap of their two CIs does not. A pair with fewer than two
     such sizes (with as many runs), or a planned baseline with no finished runs, cannot be read, and the
     verdict says so, as it does for a row with no baseline to compare with.
+
+    :param specs: the planned runs, FosterAC rows and baselines.
+    :param outcome: the finished runs.
+    :param budget: the env-step budget (an unsolved run counts as it).
+    :param rows: the FosterAC rows to give verdicts for (default: every one among ``specs``).
+    :param post_hoc: the rows were chosen after their runs were seen, so none meets the aim: each is said to be
+        at most (or above) the baselines' exponents, not to meet it.
     """
     sized = _per_size(specs, outcome, complete=True)
     lines = []
@@ -306,7 +309,7 @@ def exponent_verdicts(
                     side = f"lies {'above' if difference.low > 0 else 'below'} 0"
                 else:
                     side = "holds 0: the two are not told apart at 95%"
-                verdict.append(ours_fit.value <= theirs.value)
+                verdict.append(word != "higher")  # as the pair reads: equal to two decimals is at most
                 pairs.append(
                     f"against {base}, over {where}: {_shown(ours_fit)} against {_shown(theirs)}, {word}; "
                     f"the difference's CI, {_shown(difference)}, {side}"
