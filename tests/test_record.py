@@ -118,3 +118,15 @@ def test_a_run_recorded_before_runs_kept_their_code_version_reads_as_unknown(tmp
     del entry["result"]["code_version"]  # as the lines written before it was kept
     path.write_text(json.dumps(entry) + "\n")
     assert RunRecord(path).get(spec(0)).code_version == ""
+
+
+def test_a_record_written_by_a_newer_version_is_still_read(tmp_path):
+    """A record travels across checkouts: a field that a newer version keeps is left out here, not refused."""
+    path = tmp_path / "runs.jsonl"
+    record = RunRecord(path)
+    record.add([fake_result(spec(0), 1000)])
+    record.save()
+    entry = json.loads(path.read_text())
+    entry["result"]["kept_by_a_newer_version"] = [1, 2, 3]
+    path.write_text(json.dumps(entry) + "\n")
+    assert RunRecord(path).get(spec(0)).steps_to_solve == 1000

@@ -366,7 +366,11 @@ class RunResult:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], reused: bool = False) -> RunResult:
-        data = dict(data)
+        """The result :meth:`as_dict` wrote, read by today's solve rule (:meth:`with_solve_rule`). Fields this
+        version does not know (written by a newer one, to a record shared across checkouts) are left out, so an
+        older checkout still reads a newer record; a field missing from an older one takes its default."""
+        known = {f.name for f in dataclasses.fields(cls)} - {"reused"}
+        data = {name: value for name, value in data.items() if name in known}
         data["spec"] = RunSpec.from_dict(data["spec"])
         for name in ("timesteps", "error", "success_rate", "train_wall_clock"):
             data[name] = tuple(data[name])
