@@ -109,24 +109,24 @@ def test_code_version_is_the_checkouts_commit_and_marks_uncommitted_changes():
     assert version == f"git:{head.stdout.strip()}{'+dirty' if changed.stdout.strip() else ''}"
 
 
-def test_a_run_recorded_before_runs_kept_their_code_version_reads_as_unknown(tmp_path):
+def one_run_record_edited(tmp_path, edit) -> RunRecord:
+    """A record of one run, its line's result passed through ``edit`` (as another version would have written it)."""
     path = tmp_path / "runs.jsonl"
     record = RunRecord(path)
     record.add([fake_result(spec(0), 1000)])
     record.save()
     entry = json.loads(path.read_text())
-    del entry["result"]["code_version"]  # as the lines written before it was kept
+    edit(entry["result"])
     path.write_text(json.dumps(entry) + "\n")
-    assert RunRecord(path).get(spec(0)).code_version == ""
+    return RunRecord(path)
+
+
+def test_a_run_recorded_before_runs_kept_their_code_version_reads_as_unknown(tmp_path):
+    record = one_run_record_edited(tmp_path, lambda result: result.pop("code_version"))
+    assert record.get(spec(0)).code_version == ""
 
 
 def test_a_record_written_by_a_newer_version_is_still_read(tmp_path):
     """A record travels across checkouts: a field that a newer version keeps is left out here, not refused."""
-    path = tmp_path / "runs.jsonl"
-    record = RunRecord(path)
-    record.add([fake_result(spec(0), 1000)])
-    record.save()
-    entry = json.loads(path.read_text())
-    entry["result"]["kept_by_a_newer_version"] = [1, 2, 3]
-    path.write_text(json.dumps(entry) + "\n")
-    assert RunRecord(path).get(spec(0)).steps_to_solve == 1000
+    record = one_run_record_edited(tmp_path, lambda result: result.update(kept_by_a_newer_version=[1, 2, 3]))
+    assert record.get(spec(0)).steps_to_solve == 1000
