@@ -291,16 +291,16 @@ def exponent_verdicts(
                     pairs.append(f"against {base}: not readable, no size has all its runs finished yet")
                     continue
                 common = _above_the_floor(fitted[name], fitted[base], resolved[name] & resolved[base])
-                fits = [_fit([(g, runs) for g, runs in fitted[row] if g in common], budget) for row in (name, base)]
+                ours_sizes, their_sizes = (
+                    [(g, runs) for g, runs in fitted[row] if g in common] for row in (name, base)
+                )
+                ours_fit, theirs = _fit(ours_sizes, budget), _fit(their_sizes, budget)
                 where = ", ".join(f"{g[0]}x{g[1]}" for g in common) or "none"
-                ours_fit, theirs = fits
                 if ours_fit is None or theirs is None:
                     verdict.append(None)
                     pairs.append(f"against {base}: not readable, sizes both resolve: {where}")
                     continue
-                difference = _fit_difference(
-                    *([(g, runs) for g, runs in fitted[row] if g in common] for row in (name, base)), budget
-                )
+                difference = _fit_difference(ours_sizes, their_sizes, budget)
                 if _two_decimals(ours_fit.value) == _two_decimals(theirs.value):
                     word = "the same to two decimals"
                 else:

@@ -71,6 +71,13 @@ def _runs(values: Sequence[float] | np.ndarray, name: str) -> np.ndarray:
     return array[:, None]  # (runs, 1 task), rliable's layout
 
 
+def _estimate(scores, func, seed: int) -> Estimate:
+    """One estimate ``func(*scores)`` (``scores``: one array of per-run values, or a list of them, each resampled
+    on its own) with its 95% CI, from :func:`_interval_estimates`."""
+    points, cis = _interval_estimates({"x": scores}, func, seed)
+    return Estimate(float(points["x"][0]), float(cis["x"][0, 0]), float(cis["x"][1, 0]))
+
+
 def iqm_ci(groups: Mapping[str, Sequence[float]], seed: int = 0) -> dict[str, Estimate]:
     """The IQM of each group's per-run values, with its 95% stratified-bootstrap CI."""
     from rliable import metrics
@@ -81,9 +88,8 @@ def iqm_ci(groups: Mapping[str, Sequence[float]], seed: int = 0) -> dict[str, Es
 
 
 def _ratio_ci(numerator: Sequence[float], denominator: Sequence[float], aggregate, seed: int) -> Estimate:
-    scores = {"ratio": [_runs(numerator, "numerator"), _runs(denominator, "denominator")]}
-    points, cis = _interval_estimates(scores, lambda a, b: np.array([aggregate(a) / aggregate(b)]), seed)
-    return Estimate(float(points["ratio"][0]), float(cis["ratio"][0, 0]), float(cis["ratio"][1, 0]))
+    scores = [_runs(numerator, "numerator"), _runs(denominator, "denominator")]
+    return _estimate(scores, lambda a, b: np.array([aggregate(a) / aggregate(b)]), seed)
 
 
 def iqm_ratio_ci(numerator: Sequence[float], denominator: Sequence[float], seed: int = 0) -> Estimate:
@@ -192,8 +198,7 @@ def scaling_exponent_ci(values: np.ndarray, sizes: Sequence[float], seed: int = 
     """
     values = np.asarray(values, dtype=float)
     log_sizes = _log_sizes(values, sizes)
-    points, cis = _interval_estimates({"slope": values}, lambda x: np.array([_slope(x, log_sizes)]), seed)
-    return Estimate(float(points["slope"][0]), float(cis["slope"][0, 0]), float(cis["slope"][1, 0]))
+    return _estimate(values, lambda x: np.array([_slope(x, log_sizes)]), seed)
 
 
 def scaling_exponent_difference_ci(
@@ -216,8 +221,7 @@ def scaling_exponent_difference_ci(
     def difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return np.array([_slope(a, log_sizes) - _slope(b, log_sizes)])
 
-    points, cis = _interval_estimates({"difference": [values, others]}, difference, seed)
-    return Estimate(float(points["difference"][0]), float(cis["difference"][0, 0]), float(cis["difference"][1, 0]))
+    return _estimate([values, others], difference, seed)
 
 
 def solve_values(runs: Sequence, budget: int) -> tuple[np.ndarray, np.ndarray]:
