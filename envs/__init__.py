@@ -11,6 +11,7 @@ simulators) are imported on first use, so that ``gym.make`` does not import SB3 
 from gymnasium.envs.registration import register, registry
 
 from mac_envs.camera_grid import CameraGridEnv
+from mac_envs.contract import CAMERA_GRIDS, NAVIGATION_GRIDS  # the paper's sizes (Tables 3 and 4)
 from mac_envs.grid_env import (
     MAX_NODES,
     GridLandmarkEnv,
@@ -20,11 +21,6 @@ from mac_envs.grid_env import (
     transition,
 )
 from mac_envs.navigation_grid import NavigationGridEnv
-
-#: The paper's camera-network sizes (Table 3).
-CAMERA_GRIDS = ((5, 5), (9, 7), (10, 10), (17, 13), (20, 20), (33, 25))
-#: The paper's navigation-network sizes (Table 4).
-NAVIGATION_GRIDS = ((5, 5), (9, 7), (11, 11), (17, 13), (21, 21), (33, 25))
 
 # Time limits are enforced inside the envs (their default depends on the grid), so no
 # TimeLimit wrapper is registered. gym.make(..., max_episode_steps=N) still adds one.

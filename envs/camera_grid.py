@@ -4,9 +4,8 @@ from __future__ import annotations
 
 from typing import ClassVar
 
+from mac_envs.contract import PAN_LEFT, PAN_RIGHT, TILT_DOWN, TILT_UP
 from mac_envs.grid_env import GridLandmarkEnv, Node
-
-TILT_UP, TILT_DOWN, PAN_LEFT, PAN_RIGHT = 0, 1, 2, 3
 
 #: The paper's Fig. 9 rules: the change of the landmark's node (dx, dy) per camera action.
 CAMERA_RULES: dict[int, Node] = {

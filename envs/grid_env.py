@@ -24,6 +24,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from mac_envs.contract import grid_scale
+
 Node = tuple[int, int]
 
 #: Pixels per grid node in ``render_mode="rgb_array"``.
@@ -281,7 +283,7 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
         self.goal = (self.grid[0] // 2, self.grid[1] // 2)
         self._index: int | None = None  # the state: None until the first successful reset
         self._elapsed_steps = 0
-        self._scale = np.array([self.grid[0] - 1, self.grid[1] - 1], dtype=np.float32)
+        self._scale = grid_scale(self.grid)
 
     @property
     def goal(self) -> Node:

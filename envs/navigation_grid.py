@@ -5,9 +5,8 @@ from __future__ import annotations
 import numbers
 from typing import ClassVar
 
+from mac_envs.contract import BACKWARD, FORWARD, ROTATE_LEFT, ROTATE_RIGHT
 from mac_envs.grid_env import GridLandmarkEnv, Node
-
-FORWARD, BACKWARD, ROTATE_LEFT, ROTATE_RIGHT = 0, 1, 2, 3
 
 # Camera moves, as changes of the (pan, tilt) node.
 PAN_LEFT: Node = (-1, 0)

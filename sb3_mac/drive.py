@@ -18,6 +18,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from mac_envs.contract import DRIVE_MAX_TICKS
+
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
@@ -42,7 +44,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--coupling", default="concurrent", choices=("concurrent", "threshold"))
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--max-steps", type=int, default=3000)
+    parser.add_argument("--max-steps", type=int, default=DRIVE_MAX_TICKS)
     parser.add_argument("--output", default="results/drive", help="folder for the units and the picture")
     args = parser.parse_args(argv)
 

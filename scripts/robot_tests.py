@@ -33,6 +33,13 @@ from pathlib import Path
 
 import numpy as np
 
+from mac_envs.contract import (
+    CAMERA_GRIDS,
+    CAMERA_TEST_SECONDS,
+    NAVIGATION_GRIDS,
+    ROBOT_TEST_MAX_TICKS,
+    camera_budget_ticks,
+)
 from sb3_mac.evaluation import drawn_move_error
 from sb3_mac.mac.training import ENV_IDS, NAVIGATION_GAMMA
 
@@ -40,8 +47,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 CAMERA_ANGLES = (-120, -90, -45, 0, 45, 90, 120)
 MAC_ORIENTATIONS = (-90, -45, 0, 45, 90)
-CAMERA_SIZES = ((5, 5), (9, 7), (10, 10), (17, 13), (20, 20), (33, 25))
-NAVIGATION_SIZES = ((5, 5), (9, 7), (11, 11), (17, 13), (21, 21), (33, 25))
+CAMERA_SIZES, NAVIGATION_SIZES = CAMERA_GRIDS, NAVIGATION_GRIDS
 #: The paper's S. error (px): Table 8 (PeopleBot) and Table 11 (Aibo).
 PAPER_S_ERROR = {
     "peoplebot": dict(zip(CAMERA_SIZES, (30.1, 16.6, 19.2, 16.0, 6.5, 14.0))),
@@ -57,7 +63,7 @@ PAPER_MAC = {
         )
     ),
 }
-PAPER_SECONDS = 60.0
+PAPER_SECONDS = CAMERA_TEST_SECONDS
 #: Part of every cached trial's key: a trial run by older controller code is run again.
 TRIALS_VERSION = "v6-hysteresis"
 #: Fine-tuning (RobotNavigation-v0) and the coupling/baseline comparison: these robots, this navigation grid.
@@ -96,7 +102,7 @@ def size_name(grid) -> str:
 def camera_budget(profile) -> int:
     """Ticks equivalent to the paper's 60 s: as many camera steps as the head slews in 60 s."""
     camera = profile.camera
-    return int(PAPER_SECONDS * camera.slew_deg_per_s / max(camera.pan_step_deg, camera.tilt_step_deg))
+    return camera_budget_ticks(camera.slew_deg_per_s, camera.pan_step_deg, camera.tilt_step_deg)
 
 
 # ---------------------------------------------------------------------------- trials (run in workers)
@@ -315,7 +321,7 @@ def parse_args(argv=None):
         "--docs", default=None, help="where robot_tests.md and pictures go (default docs/; quick: <results>/quick)"
     )
     parser.add_argument("--workers", type=int, default=2, help="worker processes for the trials")
-    parser.add_argument("--max-steps", type=int, default=1500, help="tick limit of a full MAC run")
+    parser.add_argument("--max-steps", type=int, default=ROBOT_TEST_MAX_TICKS, help="tick limit of a full MAC run")
     parser.add_argument(
         "--time-limit", type=float, default=None, help="start no trial after this many seconds; report what is done"
     )

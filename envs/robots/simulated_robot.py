@@ -18,13 +18,17 @@ from pathlib import Path
 
 import numpy as np
 
+from mac_envs.contract import (  # the grid envs' own action indices
+    BACKWARD,
+    FORWARD,
+    PAN_LEFT,
+    ROTATE_LEFT,
+    TILT_DOWN,
+    TILT_UP,
+)
 from mac_envs.robots.camera import PinholeCamera, camera_rotation
 from mac_envs.robots.profile import Profile, load_profile
 from mac_envs.robots.world import Box, World
-
-# Action indices: the grid envs' own (CameraGrid-v0, Fig. 9; NavigationGrid-v0, Table 2).
-TILT_UP, TILT_DOWN, PAN_LEFT, PAN_RIGHT = 0, 1, 2, 3
-FORWARD, BACKWARD, ROTATE_LEFT, ROTATE_RIGHT = 0, 1, 2, 3
 
 #: Bisection steps of a blocked translation's contact point: the body stops within 2^-20 of the step of touching.
 CONTACT_BISECTIONS = 20

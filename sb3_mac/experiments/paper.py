@@ -13,9 +13,9 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-CAMERA_SIZES = ((5, 5), (9, 7), (10, 10), (17, 13), (20, 20), (33, 25))
-NAVIGATION_SIZES = ((5, 5), (9, 7), (11, 11), (17, 13), (21, 21), (33, 25))
-GAMMAS = (0.6, 0.7, 0.9)
+from mac_envs.contract import CAMERA_GRIDS as CAMERA_SIZES
+from mac_envs.contract import NAVIGATION_GRIDS as NAVIGATION_SIZES
+
 SEEDS = 5
 #: Table 5 (camera test) and Table 12 (full MAC test): the landmark's bearing / the start orientation (deg).
 CAMERA_TEST_ANGLES = (-120, -90, -45, 0, 45, 90, 120)

@@ -28,12 +28,12 @@ from typing import Any
 
 import numpy as np
 
+from mac_envs.contract import ENV_IDS, ROBOT_TEST_MAX_TICKS
 from sb3_mac.experiments import paper
 from sb3_mac.experiments.runner import RunResult, RunSpec, atomic_write, map_in_workers
 from sb3_mac.mac.training import UNIT_ENVS, navigation_budget
 
 ROOT = Path(__file__).resolve().parents[2]
-ENV_IDS = {"camera": "CameraGrid-v0", "navigation": "NavigationGrid-v0"}
 #: The fixed training budget (env steps) of every network of a size.
 #: - Camera: chosen from a one-seed probe of steps-to-solve (error 0) at gamma 0.6 and 0.9: about the slower
 #:   gamma's steps for the small grids and below it for the large ones, so that some networks of each size are
@@ -58,7 +58,7 @@ BASELINE_EVAL_FREQ = 10_000
 MAC_SEEDS = 2
 #: The tick limit of a full MAC run, as in ``scripts/robot_tests.py`` (150 s of a 10 Hz robot). The slowest
 #: FosterAC pairs take about half of it (Tables 13-14 list each unit's median and most ticks).
-MAC_MAX_STEPS = 1500
+MAC_MAX_STEPS = ROBOT_TEST_MAX_TICKS
 #: Random draws of the paper's test-start protocol per network.
 PROTOCOL_DRAWS = 2_000
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 
+from mac_envs.contract import DRIVE_MAX_TICKS
 from sb3_mac.mac.controller import MACRecord, Trajectory
 from sb3_mac.mac.mappings import CameraMapping
 from sb3_mac.mac.robot import FORWARD, ROTATE_LEFT, ROTATE_RIGHT, check_robot
@@ -38,7 +39,7 @@ class HandCodedController:
         self.max_camera_steps = max(1, int(steps_per_tick))
         self.turn_tolerance_deg = 1.5 * base.rotate_step_deg if turn_tolerance_deg is None else turn_tolerance_deg
 
-    def run(self, robot, max_steps: int = 3000) -> MACRecord:
+    def run(self, robot, max_steps: int = DRIVE_MAX_TICKS) -> MACRecord:
         check_robot(robot)
         tilt_floor = getattr(robot, "floor_cm", None)
         low_tilt = self.profile.camera.tilt_range_deg[0]

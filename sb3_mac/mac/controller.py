@@ -36,6 +36,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from mac_envs.contract import DRIVE_MAX_TICKS
 from sb3_mac.mac.mappings import CameraMapping, NavigationMapping
 from sb3_mac.mac.recognition import Detection, LandmarkRecognizer
 from sb3_mac.mac.robot import FORWARD, check_robot
@@ -58,7 +59,7 @@ STUCK_TICKS = 20
 #: 243 -> 276 (Aibo) and 284 -> 328 (minibot), every run within 2 cm either way.
 NAVIGATION_HYSTERESIS = 0.3
 #: The tick limit of a run when none is given: 300 s of a 10 Hz robot (the PeopleBot's and the minibot's loop).
-DEFAULT_MAX_STEPS = 3000
+DEFAULT_MAX_STEPS = DRIVE_MAX_TICKS
 
 
 @dataclass

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mac_envs import check_grid
+from mac_envs.contract import normalise_node
 
 Node = tuple[int, int]
 
@@ -39,9 +40,8 @@ def _cell_index(value: float, reference: float, cell: float, n: int) -> int:
     return min(max(index, 0), n - 1)
 
 
-def grid_observation(node: Node, grid: Node) -> np.ndarray:
-    """A node's observation as the grid envs give it: ``(x / (nx - 1), y / (ny - 1))``, float32."""
-    return np.array([node[0] / (grid[0] - 1), node[1] / (grid[1] - 1)], dtype=np.float32)
+#: A node's observation as the grid envs give it: ``(x / (nx - 1), y / (ny - 1))``, float32.
+grid_observation = normalise_node
 
 
 #: The camera goal node's width in pan/tilt steps' image shift (see :class:`CameraMapping`).

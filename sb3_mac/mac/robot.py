@@ -47,12 +47,18 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-#: Camera action indices (CameraGrid-v0, Fig. 9).
-TILT_UP, TILT_DOWN, PAN_LEFT, PAN_RIGHT = 0, 1, 2, 3
-#: Base action indices (NavigationGrid-v0, Table 2).
-FORWARD, BACKWARD, ROTATE_LEFT, ROTATE_RIGHT = 0, 1, 2, 3
-CAMERA_ACTION_NAMES = ("tilt up", "tilt down", "pan left", "pan right")
-BASE_ACTION_NAMES = ("forward", "backward", "rotate left", "rotate right")
+from mac_envs.contract import (  # noqa: F401 (re-exported: the action indices are part of the Robot interface)
+    BACKWARD,
+    BASE_ACTION_NAMES,
+    CAMERA_ACTION_NAMES,
+    FORWARD,
+    PAN_LEFT,
+    PAN_RIGHT,
+    ROTATE_LEFT,
+    ROTATE_RIGHT,
+    TILT_DOWN,
+    TILT_UP,
+)
 
 
 @runtime_checkable

@@ -46,6 +46,7 @@ import numpy as np
 from gymnasium import spaces
 
 from mac_envs import check_grid, default_max_episode_steps
+from mac_envs.contract import camera_budget_ticks
 from sb3_mac.mac.mappings import CameraMapping, NavigationMapping
 from sb3_mac.mac.recognition import Detection, LandmarkRecognizer
 from sb3_mac.mac.robot import BACKWARD, FORWARD, PAN_LEFT, PAN_RIGHT, TILT_DOWN, TILT_UP
@@ -170,7 +171,7 @@ class RobotCameraEnv(_RobotGridEnv):
 
     def _default_max_steps(self) -> int:
         camera = self.profile.camera
-        return int(60.0 * camera.slew_deg_per_s / max(camera.pan_step_deg, camera.tilt_step_deg))
+        return camera_budget_ticks(camera.slew_deg_per_s, camera.pan_step_deg, camera.tilt_step_deg)
 
     def start_states(self) -> list[tuple[float, ...]]:
         hfov, steps = (

@@ -14,8 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from mac_envs import check_grid
-
-ENV_IDS = {"camera": "CameraGrid-v0", "navigation": "NavigationGrid-v0"}
+from mac_envs.contract import ENV_IDS
 
 
 def algorithm(algo: str):

@@ -14,9 +14,8 @@ import numpy as np
 from gymnasium import spaces
 
 from mac_envs import check_grid
-
-ROLES = ("camera", "navigation")
-_ENV_IDS = {"camera": "CameraGrid-v0", "navigation": "NavigationGrid-v0"}
+from mac_envs.contract import ENV_IDS as _ENV_IDS
+from mac_envs.contract import ROLES
 
 
 def check_unit(unit: Any, role: str) -> None:

@@ -26,11 +26,12 @@ from importlib import resources
 from pathlib import Path
 
 import mac_envs  # noqa: F401  (registers CameraGrid-v0 and NavigationGrid-v0)
+from mac_envs.contract import ENV_IDS
 
 #: The zoo name of :class:`sb3_mac.foster_ac.FosterAC`.
 ALGO_NAME = "foster_ac"
 #: The env ids this project registers; only for these is ``zoo_configs/<algo>.yml`` the default config.
-OUR_ENV_IDS = ("CameraGrid-v0", "NavigationGrid-v0")
+OUR_ENV_IDS = tuple(ENV_IDS.values())
 #: Environment variable that points at another folder of ``<algo>.yml`` files.
 CONFIG_DIR_VARIABLE = "SB3_MAC_ZOO_CONFIGS"
 
