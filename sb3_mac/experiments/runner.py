@@ -49,7 +49,6 @@ import dataclasses
 import functools
 import hashlib
 import json
-import multiprocessing
 import os
 import shutil
 import subprocess
@@ -57,7 +56,6 @@ import tempfile
 import time
 import traceback
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
@@ -66,6 +64,7 @@ import numpy as np
 import yaml
 
 from sb3_mac.evaluation import SOLVED_MAX_ERROR, ExhaustiveResult, first_solved_check, is_solved, solved_at
+from sb3_mac.experiments.executor import Executor, executor_for
 
 if TYPE_CHECKING:
     from sb3_mac.experiments.record import RunRecord
@@ -692,38 +691,23 @@ def _run_in_worker(job: tuple[RunSpec, str, bool]) -> RunResult:
 
 # --------------------------------------------------------------------------------------- many runs
 def map_in_workers(
-    function: Callable[[Item], Output], items: Sequence[Item], workers: int = 2
+    function: Callable[[Item], Output], items: Sequence[Item], workers: int | Executor = 2
 ) -> Iterator[tuple[Item, Output | BaseException]]:
-    """Apply ``function`` to every item in a pool of ``workers`` processes, yielding ``(item, output)``
-    as each finishes (``output`` is the exception if it raised). ``workers=0`` runs in this process.
+    """Apply ``function`` to every item through an executor, yielding ``(item, output)`` as each finishes
+    (``output`` is the exception if it raised).
 
-    The one way this project runs jobs in parallel: trainings (:func:`run_all`) and tuning studies
-    (``scripts/tune.py``) alike. Workers are started fresh (``spawn``), so nothing of the caller's
-    state (threads, open envs) leaks into them; ``function`` must be importable.
+    The one way this project runs jobs in parallel: trainings (:func:`run_all`), robot trials and tuning
+    studies alike. ``workers`` is a :class:`~sb3_mac.experiments.executor.Executor`, or a number of local
+    worker processes (a :class:`~sb3_mac.experiments.executor.LocalPool`; 0 runs in this process).
+    ``function`` must be importable.
     """
-    if workers < 0:
-        raise ValueError(f"workers must be >= 0 (0: in this process), got {workers}")
-    if workers == 0:
-        for item in items:
-            try:
-                yield item, function(item)
-            except Exception as error:
-                yield item, error
-        return
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        futures = {pool.submit(function, item): item for item in items}
-        for future in as_completed(futures):
-            try:
-                yield futures[future], future.result()
-            except Exception as error:  # the job raised, or its worker died
-                yield futures[future], error
+    yield from executor_for(workers).map(function, items)
 
 
 def run_all(
     specs: Iterable[RunSpec],
     results_dir: str | os.PathLike,
-    workers: int = 2,
+    workers: int | Executor = 2,
     tensorboard: bool = False,
     progress: bool = True,
     record: RunRecord | None = None,
@@ -735,7 +719,8 @@ def run_all(
 
     :param specs: the runs; duplicates are run once.
     :param results_dir: the results folder (see the module docstring for its layout).
-    :param workers: worker processes (0: in this process, one after another).
+    :param workers: an :class:`~sb3_mac.experiments.executor.Executor`, or a number of local worker
+        processes (0: in this process, one after another).
     :param tensorboard: also write TensorBoard logs per run.
     :param progress: show a progress bar.
     :param record: a :class:`~sb3_mac.experiments.record.RunRecord`: runs it holds are reused, and every
@@ -754,7 +739,7 @@ def run_all(
     print(
         f"{len(specs)} runs in {display_path(results_dir)}"
         + (f" and {display_path(record.path)}" if record is not None else "")
-        + f": reusing {len(done)} finished, running {len(todo)} on {workers} worker(s)",
+        + f": reusing {len(done)} finished, running {len(todo)} on {_workers_text(workers)}",
         flush=True,
     )
     failures = []
@@ -773,6 +758,10 @@ def run_all(
     bar.close()
     results = [done[spec] for spec in specs if spec in done]
     return Outcome(results, failures, sum(r.reused for r in results), time.perf_counter() - started)
+
+
+def _workers_text(workers: int | Executor) -> str:
+    return f"{workers} worker(s)" if isinstance(workers, int) else repr(workers)
 
 
 #: Seconds between two saves of a :class:`~sb3_mac.experiments.record.RunRecord` while runs finish.
