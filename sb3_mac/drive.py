@@ -3,7 +3,7 @@
     python -m sb3_mac.drive
 
 trains the camera unit (CameraGrid-v0 20x20) and the navigation unit (NavigationGrid-v0 11x11)
-with FosterAC as the robot tests do (``sb3_mac.mac.training.mac_unit_training``: the class
+with FosterAC as the robot tests do (``sb3_mac.experiments.unit_training.mac_unit_training``: the class
 defaults, the paper's settings; cached: a second run loads them), prints their exhaustive grid
 errors, then drives the same two unit files, with no retraining, on the simulated PeopleBot and
 Aibo from a few start bearings, the navigation unit's moves drawn from its policy (the paper's
@@ -51,8 +51,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     import torch as th
 
     from mac_envs.robots import SimulatedRobot, load_profile
+    from sb3_mac.experiments.unit_training import train_mac_unit
     from sb3_mac.mac import MACController
-    from sb3_mac.mac.training import train_mac_unit
     from sb3_mac.mac.units import file_hash
     from sb3_mac.plotting import plot_trajectories
 

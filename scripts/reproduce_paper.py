@@ -107,7 +107,7 @@ def main(argv=None) -> int:
 
     # 1-2. training and selection
     results, baselines, outcome = train(plan, args)
-    algorithm = __import__("sb3_mac.mac.training", fromlist=["algorithm"]).algorithm
+    algorithm = __import__("sb3_mac.experiments.unit_training", fromlist=["algorithm"]).algorithm
 
     def load(net):
         return algorithm("foster_ac").load(rep.model_path(results[net], args.log_folder / "runs"), device="cpu")

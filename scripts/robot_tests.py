@@ -13,7 +13,7 @@
     the landmark, absolute and over the geometric floor.
 
 The units are trained once on CameraGrid-v0 / NavigationGrid-v0 (FosterAC with the paper's
-settings, PPO and DQN with our zoo configs; ``sb3_mac.mac.training.mac_unit_training``) and cached
+settings, PPO and DQN with our zoo configs; ``sb3_mac.experiments.unit_training.mac_unit_training``) and cached
 under ``--results`` (so a second run, or an interrupted one, reuses them); the same files, shown
 by hash, drive every robot. Trial results are cached there too (``trials.jsonl``), so an
 interrupted run resumes. Writes docs/robot_tests.md and its pictures.
@@ -41,7 +41,7 @@ from mac_envs.contract import (
     camera_budget_ticks,
 )
 from sb3_mac.evaluation import drawn_move_error
-from sb3_mac.mac.training import ENV_IDS, NAVIGATION_GAMMA
+from sb3_mac.experiments.unit_training import ENV_IDS, NAVIGATION_GAMMA
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -82,7 +82,7 @@ COMPARISON_SEEDS = 2
 #: The runs the pictures show.
 PICTURE_SELECTION = "sampled"
 #: The quick set's FosterAC units (the default set's settings, small budgets); the default set trains with
-#: sb3_mac.mac.training.mac_unit_training.
+#: sb3_mac.experiments.unit_training.mac_unit_training.
 QUICK_TRAINING = {
     "camera": dict(n_timesteps=20_000, config="defaults", eval_freq=5_000, stop_when_solved=True),
     "navigation": dict(
@@ -111,7 +111,7 @@ _MODELS: dict[str, object] = {}
 
 def _model(path: str, algo: str, grid):
     if path not in _MODELS:
-        from sb3_mac.mac.training import algorithm
+        from sb3_mac.experiments.unit_training import algorithm
 
         model = algorithm(algo).load(path, device="cpu")
         model.mac_grid = tuple(grid)
@@ -190,8 +190,8 @@ def fine_tune(task: dict) -> dict:
     start states, for the grid unit, the grid unit fine-tuned for ``steps`` on the robot env, and a unit
     trained from scratch on the robot env for the same steps (seeded)."""
     from sb3_mac.experiments.runner import RunSpec
+    from sb3_mac.experiments.unit_training import algorithm
     from sb3_mac.mac.robot_envs import RobotNavigationEnv, robot_error
-    from sb3_mac.mac.training import algorithm
 
     cls = algorithm(task["navigation_algo"])
     grid, steps, seed = tuple(task["navigation_grid"]), int(task["steps"]), int(task["seed"])
@@ -516,8 +516,8 @@ def backward_share(path: str, algo: str, grid) -> float:
 def train_job(job) -> tuple[str, str, float]:
     """Train (or load from the cache) one unit on its grid env: ``(path, hash, exhaustive grid error)``.
     ``job`` is ``(algo, role, grid, train_unit keyword arguments or None, folder)``; None:
-    :func:`sb3_mac.mac.training.mac_unit_training`'s."""
-    from sb3_mac.mac.training import mac_unit_training, train_unit
+    :func:`sb3_mac.experiments.unit_training.mac_unit_training`'s."""
+    from sb3_mac.experiments.unit_training import mac_unit_training, train_unit
     from sb3_mac.mac.units import file_hash
 
     algo, role, grid, settings, folder = job
@@ -615,13 +615,13 @@ def write_report(
     args, robots, rows, units, floors, camera_sizes, navigation_sizes, mac_cameras, camera_angles, seeds, errors=None
 ) -> dict:
     from mac_envs.robots import load_profile
-    from sb3_mac.mac.mappings import GOAL_BAND_STEPS
-    from sb3_mac.mac.training import (
+    from sb3_mac.experiments.unit_training import (
         CAMERA_BUDGET,
         CAMERA_EVAL_FREQ,
         NAVIGATION_MIN_STEPS,
         NAVIGATION_STEPS_PER_NODE,
     )
+    from sb3_mac.mac.mappings import GOAL_BAND_STEPS
 
     seeds, mac_seeds = seeds
     grid_errors = errors or {}
@@ -653,7 +653,7 @@ def write_report(
         f"stay close to uniform) for {NAVIGATION_STEPS_PER_NODE:,} steps per node (at least "
         f"{NAVIGATION_MIN_STEPS:,}: the greedy policy is solved long before, the drawn moves need the longer "
         "training). PPO and DQN: our zoo configs, stopped once "
-        "solved (see `sb3_mac.mac.training.mac_unit_training`). Grid error: the exhaustive error "
+        "solved (see `sb3_mac.experiments.unit_training.mac_unit_training`). Grid error: the exhaustive error "
         "(wrong moves per start node, greedy) on the unit's grid env at the end of training; every unit must be "
         "solved there before it drives a robot. Drawn-move error: the same error with the unit's own drawn moves "
         "(`predict(deterministic=False)`, FosterAC's Eq. 6; seeded), what the MAC's sampled moves make of it. "

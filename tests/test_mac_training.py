@@ -1,8 +1,8 @@
-"""How the MAC's units are trained (sb3_mac.mac.training.mac_unit_training): one rule for every script."""
+"""How the MAC's units are trained (sb3_mac.experiments.unit_training.mac_unit_training): one rule for every script."""
 
 import pytest
 
-from sb3_mac.mac.training import (
+from sb3_mac.experiments.unit_training import (
     NAVIGATION_GAMMA,
     NAVIGATION_MIN_STEPS,
     NAVIGATION_STEPS_PER_NODE,

@@ -31,14 +31,14 @@ import numpy as np
 from mac_envs.contract import ENV_IDS, ROBOT_TEST_MAX_TICKS
 from sb3_mac.experiments import paper
 from sb3_mac.experiments.runner import RunResult, RunSpec, atomic_write, map_in_workers
-from sb3_mac.mac.training import UNIT_ENVS, navigation_budget
+from sb3_mac.experiments.unit_training import UNIT_ENVS, navigation_budget
 
 ROOT = Path(__file__).resolve().parents[2]
 #: The fixed training budget (env steps) of every network of a size.
 #: - Camera: chosen from a one-seed probe of steps-to-solve (error 0) at gamma 0.6 and 0.9: about the slower
 #:   gamma's steps for the small grids and below it for the large ones, so that some networks of each size are
 #:   still imperfect (the spread is real).
-#: - Navigation: the robot tests' budget (:func:`sb3_mac.mac.training.navigation_budget`: 1,000 steps per
+#: - Navigation: the robot tests' budget (:func:`sb3_mac.experiments.unit_training.navigation_budget`: 1,000 steps per
 #:   node, at least 50,000). The greedy policy is solved far sooner, but the robot tests drive the navigation
 #:   unit with its own drawn moves (Eq. 6), which stay close to uniform at rarely visited nodes until about
 #:   this much training (see the drawn-move error).
@@ -144,7 +144,7 @@ class Network:
 
 def training_specs(plan: Plan) -> dict[RunSpec, Network]:
     """FosterAC's class defaults but gamma, a fixed budget per size (never stopped early), on the MAC units'
-    :data:`~sb3_mac.mac.training.UNIT_ENVS` envs stepped together."""
+    :data:`~sb3_mac.experiments.unit_training.UNIT_ENVS` envs stepped together."""
     specs = {}
     for env_id, sizes in plan.sizes.items():
         for grid in sizes:
@@ -169,7 +169,7 @@ def training_specs(plan: Plan) -> dict[RunSpec, Network]:
 
 def baseline_specs(plan: Plan) -> dict[RunSpec, tuple[str, str]]:
     """PPO and DQN units with our zoo configs (``config="zoo"``) on :data:`BASELINE_GRIDS`, seed 0."""
-    from sb3_mac.mac.training import zoo_hyperparameters
+    from sb3_mac.experiments.unit_training import zoo_hyperparameters
 
     specs = {}
     for algo in plan.baselines:

@@ -44,7 +44,7 @@ def unit_grid(unit: Any, role: str, grid: Any = None) -> tuple[int, int]:
     """The grid a unit was trained on: ``grid`` if given, else the unit's own record of it.
 
     FosterAC keeps it in ``policy_kwargs["grid"]``; a model with an env reads the env's
-    ``grid``; :func:`sb3_mac.mac.training.train_unit` stores it as ``unit.mac_grid``. Other
+    ``grid``; :func:`sb3_mac.experiments.unit_training.train_unit` stores it as ``unit.mac_grid``. Other
     models (a loaded PPO, say) need ``grid`` passed.
     """
     if grid is not None:
