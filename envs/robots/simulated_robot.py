@@ -218,6 +218,11 @@ class SimulatedRobot:
         dy = max(abs(fy) - half_w, 0.0)
         return 100.0 * max(math.hypot(dx, dy) - radius, 0.0)
 
+    def in_contact(self) -> bool:
+        """Whether the body touches the landmark: within the precision of a blocked move's contact point
+        (:data:`CONTACT_BISECTIONS` halvings of a step)."""
+        return self.distance_cm() <= 2 * 100.0 * self.profile.base.step_m * 2.0**-CONTACT_BISECTIONS
+
     def floor_cm(self, tilt_deg: float) -> float:
         """
         The front-to-landmark distance (cm) at which the landmark, centred in the image at pan 0, is seen at

@@ -43,6 +43,9 @@ without them.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -95,3 +98,60 @@ def check_robot(robot: Any) -> None:
         raise ValueError(
             f"robot {robot!r} does not implement the Robot interface (sb3_mac.mac.robot.Robot): missing {missing}"
         )
+
+
+# ----------------------------------------------------------------------------- starts and ground truth
+@dataclass(frozen=True)
+class Start:
+    """Where a trial starts: the landmark's bearing from the robot, its distance, and the seed of the robot's
+    noise (and of any draws the trial makes).
+
+    :param bearing_deg: the landmark's bearing from the robot's heading, positive LEFT, in ``[-180, 180]``.
+    :param distance_m: the distance from the robot's pose to the landmark, > 0; None: the platform's default.
+    :param seed: the seed, an integer >= 0.
+    """
+
+    bearing_deg: float
+    distance_m: float | None = None
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if isinstance(self.bearing_deg, bool) or not isinstance(self.bearing_deg, (int, float)):
+            raise ValueError(f"Start.bearing_deg must be a number of degrees, got {self.bearing_deg!r}")
+        if not (math.isfinite(self.bearing_deg) and -180.0 <= self.bearing_deg <= 180.0):
+            raise ValueError(f"Start.bearing_deg must lie in [-180, 180] degrees, got {self.bearing_deg!r}")
+        if self.distance_m is not None and (
+            isinstance(self.distance_m, bool)
+            or not isinstance(self.distance_m, (int, float))
+            or not (math.isfinite(self.distance_m) and self.distance_m > 0)
+        ):
+            raise ValueError(f"Start.distance_m must be a finite number > 0 (metres) or None, got {self.distance_m!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise ValueError(f"Start.seed must be an integer >= 0, got {self.seed!r}")
+
+
+#: Makes the robot a trial runs on, placed for a start: for a simulated robot, a new simulation; for a real
+#: one, a driver that asks the operator to place the landmark (or checks it) before it returns.
+RobotFactory = Callable[[Start], Robot]
+
+
+@runtime_checkable
+class GroundTruth(Protocol):
+    """What a robot may know besides its sensors, only to score a trial (never to control it).
+
+    A simulator knows both; a real robot with a tape measure or a motion-capture system may implement them.
+    A trial on a robot without them reports n/a, never a number.
+    """
+
+    def distance_cm(self) -> float:
+        """The distance (cm) from the robot's front edge to the landmark's near surface (0 at contact)."""
+        ...
+
+    def in_contact(self) -> bool:
+        """Whether the robot's body touches the landmark."""
+        ...
+
+
+def ground_truth(robot: Any) -> GroundTruth | None:
+    """``robot`` as a :class:`GroundTruth` if it implements one, else None."""
+    return robot if isinstance(robot, GroundTruth) else None
