@@ -1,46 +1,50 @@
 """A tiny fake robot for the MAC layer's tests: a point landmark on the floor, a pinhole camera.
 
-It implements sb3_mac.mac.robot.Robot (four operations and a profile) with made-up numbers,
+It implements mac_envs.platform.Robot (four operations and a platform spec) with made-up numbers,
 so the controller's logic is tested on a robot other than the simulated ones.
 """
 
 from __future__ import annotations
 
 import math
-from types import SimpleNamespace
 
 import numpy as np
 
+from mac_envs.platform import platform_from_dict
+
 
 def fake_profile(image_size=(160, 120), hfov=60.0, vfov=45.0, pan_range=(-90.0, 90.0), tilt_range=(-60.0, 20.0)):
-    camera = SimpleNamespace(
-        image_size=image_size,
-        hfov_deg=hfov,
-        vfov_deg=vfov,
-        pan_range_deg=pan_range,
-        tilt_range_deg=tilt_range,
-        pan_step_deg=2.0,
-        tilt_step_deg=2.0,
-        slew_deg_per_s=60.0,
-        height_m=0.3,
-        forward_offset_m=0.1,
+    """A platform spec with made-up numbers, as a real robot's driver fills one: no simulator section."""
+    return platform_from_dict(
+        {
+            "name": "fake",
+            "body": {"length_m": 0.3, "width_m": 0.2, "height_m": 0.4, "occluder_height_m": 0.0},
+            "camera": {
+                "image_size": list(image_size),
+                "hfov_deg": hfov,
+                "vfov_deg": vfov,
+                "pan_range_deg": list(pan_range),
+                "tilt_range_deg": list(tilt_range),
+                "pan_step_deg": 2.0,
+                "tilt_step_deg": 2.0,
+                "slew_deg_per_s": 60.0,
+                "height_m": 0.3,
+                "forward_offset_m": 0.1,
+            },
+            "base": {"step_m": 0.02, "rotate_step_deg": 3.0, "tick_s": 0.2},
+            "landmark": {"hsv_low": [0, 150, 100], "hsv_high": [10, 255, 255]},
+        },
+        source="fake_robot.py",
     )
-    for axis, size, fov in (("pan", image_size[0], hfov), ("tilt", image_size[1], vfov)):
-        focal = (size / 2) / math.tan(math.radians(fov) / 2)
-        setattr(camera, f"pixels_per_{axis}_step", focal * math.tan(math.radians(getattr(camera, f"{axis}_step_deg"))))
-    base = SimpleNamespace(step_m=0.02, rotate_step_deg=3.0, tick_s=0.2)
-    landmark = SimpleNamespace(hsv_low=(0, 150, 100), hsv_high=(10, 255, 255))
-    body = SimpleNamespace(length_m=0.3, width_m=0.2)
-    return SimpleNamespace(name="fake", camera=camera, base=base, landmark=landmark, body=body)
 
 
 class FakeRobot:
     """Landmark at ``bearing``/``distance`` from the robot; red square on a grey image."""
 
     def __init__(
-        self, profile=None, landmark_bearing_deg=0.0, landmark_distance_m=1.0, visible=True, pan=0.0, tilt=-20.0
+        self, platform=None, landmark_bearing_deg=0.0, landmark_distance_m=1.0, visible=True, pan=0.0, tilt=-20.0
     ):
-        self.profile = profile or fake_profile()
+        self.platform = platform or fake_profile()
         b = math.radians(landmark_bearing_deg)
         self.landmark = (landmark_distance_m * math.cos(b), landmark_distance_m * math.sin(b))
         self.x = self.y = self.heading = 0.0
@@ -50,12 +54,12 @@ class FakeRobot:
 
     # ------------------------------------------------------------ geometry
     def _camera_position(self):
-        off = self.profile.camera.forward_offset_m
+        off = self.platform.camera.forward_offset_m
         h = math.radians(self.heading)
         return self.x + off * math.cos(h), self.y + off * math.sin(h)
 
     def landmark_pixel(self):
-        cam = self.profile.camera
+        cam = self.platform.camera
         cx, cy = self._camera_position()
         dx, dy = self.landmark[0] - cx, self.landmark[1] - cy
         dist = math.hypot(dx, dy)
@@ -71,7 +75,7 @@ class FakeRobot:
 
     # ---------------------------------------------------------- interface
     def read_image(self):
-        w, h = self.profile.camera.image_size
+        w, h = self.platform.camera.image_size
         image = np.full((h, w, 3), 90, dtype=np.uint8)
         pixel = self.landmark_pixel() if self.visible else None
         if pixel is not None:
@@ -83,7 +87,7 @@ class FakeRobot:
         return self.pan, self.tilt
 
     def command_pan_tilt(self, action):
-        cam = self.profile.camera
+        cam = self.platform.camera
         self.commands["camera"] += 1
         dp, dt = {
             0: (0, cam.tilt_step_deg),
@@ -101,7 +105,7 @@ class FakeRobot:
         return True
 
     def command_base(self, action):
-        base = self.profile.base
+        base = self.platform.base
         self.commands["base"] += 1
         action = int(action)
         if action in (2, 3):
@@ -110,7 +114,7 @@ class FakeRobot:
         step = base.step_m if action == 0 else -base.step_m
         h = math.radians(self.heading)
         x, y = self.x + step * math.cos(h), self.y + step * math.sin(h)
-        if math.hypot(self.landmark[0] - x, self.landmark[1] - y) < self.profile.body.length_m / 2:
+        if math.hypot(self.landmark[0] - x, self.landmark[1] - y) < self.platform.body.length_m / 2:
             return False
         self.x, self.y = x, y
         return True
@@ -121,12 +125,14 @@ class FakeRobot:
         return self.x, self.y, self.heading
 
     def distance_cm(self):
-        return 100 * (math.hypot(self.landmark[0] - self.x, self.landmark[1] - self.y) - self.profile.body.length_m / 2)
+        return 100 * (
+            math.hypot(self.landmark[0] - self.x, self.landmark[1] - self.y) - self.platform.body.length_m / 2
+        )
 
     def floor_cm(self, tilt_deg):
-        cam = self.profile.camera
+        cam = self.platform.camera
         horizontal = cam.height_m / math.tan(math.radians(-tilt_deg))
-        return max(100 * (horizontal + cam.forward_offset_m - self.profile.body.length_m / 2), 0.0)
+        return max(100 * (horizontal + cam.forward_offset_m - self.platform.body.length_m / 2), 0.0)
 
 
 class OracleUnit:

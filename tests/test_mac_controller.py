@@ -21,11 +21,11 @@ def test_run_reaches_the_landmark_on_two_grid_sizes(bearing, navigation_grid):
     record = controller(navigation_grid=navigation_grid).run(robot)
     assert record.status == "reached"
     assert record.final_distance_cm < 150 - 30
-    mapping = controller(navigation_grid=navigation_grid).mappings(robot.profile)[1]
+    mapping = controller(navigation_grid=navigation_grid).mappings(robot.platform)[1]
     # the landmark's direction ended in the goal node, to within the camera's goal band (1.5 steps), inside
     # which the controller reads the head's own angles
     pan, tilt = mapping.landmark_angles(*record.trajectory.pan_tilt[-1], *record.trajectory.pixels[-1])
-    camera = robot.profile.camera
+    camera = robot.platform.camera
     assert tilt <= mapping.goal_tilt_boundary_deg + 1.5 * camera.tilt_step_deg
     assert abs(pan) <= 180 / navigation_grid[0] / 2 + 1.5 * camera.pan_step_deg  # ended in the centre column
     assert record.search_ticks > 0 if abs(bearing) == 90 else record.search_ticks == 0
@@ -170,7 +170,7 @@ def test_navigation_sees_the_landmarks_direction_not_the_heads_angles():
     on the head's angles alone it would see the landmark straight ahead and drive forward."""
     robot = FrozenHead(landmark_bearing_deg=20.0, landmark_distance_m=1.0)
     ctl = controller(navigation_grid=(11, 11))
-    mapping = ctl.mappings(robot.profile)[1]
+    mapping = ctl.mappings(robot.platform)[1]
     assert mapping.node(0.0, -20.0)[0] == mapping.goal[0]  # the head's angles: straight ahead
     record = ctl.run(robot, max_steps=50)
     turns = [a for a in record.trajectory.base_actions if a is not None]
@@ -200,7 +200,7 @@ def test_navigation_node_has_hysteresis_but_the_goal_does_not(monkeypatch, hyste
     ctl = MACController(  # drawn moves: the unit is asked every tick (greedy ones are asked once per node)
         OracleUnit("camera", (9, 7)), unit, navigation_hysteresis=hysteresis, navigation_deterministic=False
     )
-    mapping = ctl.mappings(FakeRobot().profile)[1]
+    mapping = ctl.mappings(FakeRobot().platform)[1]
     pan_cell, tilt_cell = mapping.cell_deg
     edge, goal_edge = -0.5 * pan_cell, mapping.goal_tilt_boundary_deg
     directions = [(edge + d * pan_cell, -30.0) for d in (0.1, -0.1, 0.1, -0.1, 0.1, -0.1)]

@@ -56,10 +56,10 @@ def test_step_shifts_the_image_by_ten_pixels_at_640_wide(name):
 
 
 def test_walking_robot_has_gait_noise_and_rolling_robots_do_not():
-    aibo = load_profile("aibo").noise
+    aibo = load_profile("aibo").simulator.noise
     assert aibo.gait_sway_m > 0 and aibo.heading_drift_deg > 0 and aibo.camera_shake_deg > 0
     for name in ("peoplebot", "minibot"):
-        noise = load_profile(name).noise
+        noise = load_profile(name).simulator.noise
         assert noise.gait_sway_m == noise.heading_drift_deg == noise.camera_shake_deg == 0
 
 
@@ -111,7 +111,10 @@ def _drop(section, key):
         (_set("camera", "vfov_deg", -35.0), "camera.vfov_deg", "0 < fov < 180"),
         (_set("camera", "hfov_deg", 180), "camera.hfov_deg", "0 < fov < 180"),
         (_drop("camera", "tilt_step_deg"), "camera.tilt_step_deg", "missing field"),
-        (_drop("noise", "camera_shake_deg"), "noise.camera_shake_deg", "missing field"),
+        (lambda d: d["simulator"]["noise"].pop("camera_shake_deg"), "simulator.noise.camera_shake_deg", "missing"),
+        (lambda d: d["simulator"].pop("colour_gain_rgb"), "simulator.colour_gain_rgb", "missing field"),
+        (lambda d: d["simulator"].update(colour_gain_rgb=[1, 0, 1]), "simulator.colour_gain_rgb", "numbers > 0"),
+        (lambda d: d["simulator"]["noise"].update(image_std=11), "simulator.noise.image_std", "<= 10"),
         (_set("base", "step_m", "two centimetres"), "base.step_m", "a number > 0"),
         (_set("base", "tick_s", True), "base.tick_s", "a number > 0"),
         (_set("base", "rotate_step_deg", -5), "base.rotate_step_deg", "a number > 0"),
@@ -136,8 +139,8 @@ def test_bad_profile_names_the_file_and_the_field(tmp_path, edit, field, expecte
 
 
 def test_missing_section_and_name(tmp_path):
-    path = _write_variant(tmp_path, lambda d: d.pop("noise"))
-    with pytest.raises(ValueError, match=r"variant\.yml: missing field 'noise'"):
+    path = _write_variant(tmp_path, lambda d: d.pop("simulator"))
+    with pytest.raises(ValueError, match=r"variant\.yml: missing field 'simulator'"):
         load_profile(path)
     path = _write_variant(tmp_path, lambda d: d.pop("name"))
     with pytest.raises(ValueError, match=r"variant\.yml: missing field 'name'"):
@@ -149,3 +152,16 @@ def test_not_a_mapping(tmp_path):
     path.write_text("- 1\n- 2\n")
     with pytest.raises(ValueError, match=r"list\.yml: a profile must be a mapping"):
         load_profile(path)
+
+
+def test_a_platform_spec_needs_no_simulator_section(tmp_path):
+    """A real robot's driver fills the platform spec alone: the simulator's section is not part of it."""
+    from mac_envs.platform import PlatformSpec, load_platform, platform_from_dict
+
+    path = _write_variant(tmp_path, lambda d: d.pop("simulator"))
+    platform = load_platform(path)
+    assert isinstance(platform, PlatformSpec)
+    assert platform == load_profile("peoplebot").platform
+    assert not hasattr(platform, "simulator") and not hasattr(platform.camera, "colour_gain_rgb")
+    with pytest.raises(ValueError, match="unknown field"):  # simulator-only fields do not belong in it
+        platform_from_dict({**yaml.safe_load(profile_path("peoplebot").read_text())}, source="spec")

@@ -11,7 +11,7 @@ from matplotlib.colors import rgb_to_hsv
 
 from mac_envs.camera_grid import CAMERA_RULES
 from mac_envs.navigation_grid import AHEAD, LEFT, NAVIGATION_RULES, RIGHT
-from mac_envs.robots import NoiseProfile, SimulatedRobot, load_profile, profile_path
+from mac_envs.robots import NoiseProfile, SimulatedRobot, load_profile, profile_path, with_noise
 
 SHIPPED = ("peoplebot", "aibo", "minibot")
 TILT_UP, TILT_DOWN, PAN_LEFT, PAN_RIGHT = 0, 1, 2, 3
@@ -21,8 +21,7 @@ FORWARD, BACKWARD, ROTATE_LEFT, ROTATE_RIGHT = 0, 1, 2, 3
 def quiet(name):
     """The profile with every noise at zero: for exact geometry."""
     profile = load_profile(name)
-    zero = NoiseProfile(**{f.name: 0.0 for f in dataclasses.fields(NoiseProfile)})
-    return dataclasses.replace(profile, noise=zero)
+    return with_noise(profile, **{f.name: 0.0 for f in dataclasses.fields(NoiseProfile)})
 
 
 def landmark_mask(image, profile):
@@ -87,7 +86,7 @@ def test_landmark_appears_where_geometry_says(name, bearing, distance, pan, tilt
 def test_thresholds_find_the_landmark_and_nothing_else(name):
     """With image noise: the profile's thresholds cover the ball and none of the floor, wall, distractors or body."""
     steady = load_profile(name)  # image noise on; the head's error and shake off, to compare pixels with the truth
-    steady = dataclasses.replace(steady, noise=dataclasses.replace(steady.noise, head_deg=0.0, camera_shake_deg=0.0))
+    steady = with_noise(steady, head_deg=0.0, camera_shake_deg=0.0)
     robot = SimulatedRobot(steady, landmark_bearing_deg=0.0, landmark_distance_m=2.0, seed=1, pan_deg=0.0)
     clean = SimulatedRobot(quiet(name), landmark_bearing_deg=0.0, landmark_distance_m=2.0, pan_deg=0.0)
     profile = robot.profile
@@ -263,11 +262,13 @@ def test_distance_is_front_to_near_surface():
 def test_the_body_hides_the_landmark_and_bounds_the_floor(tmp_path):
     """A robot whose camera sits far behind a high deck: close by, the deck hides the landmark, and floor_cm
     is bounded below by that distance."""
-    profile = dataclasses.replace(
-        quiet("minibot"),
-        body=dataclasses.replace(load_profile("minibot").body, occluder_height_m=0.12),
-        camera=dataclasses.replace(load_profile("minibot").camera, forward_offset_m=0.0),
+    quiet_minibot = quiet("minibot")
+    platform = dataclasses.replace(
+        quiet_minibot.platform,
+        body=dataclasses.replace(quiet_minibot.body, occluder_height_m=0.12),
+        camera=dataclasses.replace(quiet_minibot.camera, forward_offset_m=0.0),
     )
+    profile = dataclasses.replace(quiet_minibot, platform=platform)
     robot = SimulatedRobot(profile, landmark_distance_m=1.0)
     # d_hidden = (h_c - h_l) (L/2 - f) / (h_c - h_o) = 0.10 * 0.15 / 0.03 = 0.5 m from the camera
     hidden_cm = 100 * (0.5 + 0.0 - 0.15 - 0.05)
@@ -298,7 +299,7 @@ def test_same_seed_same_images_and_motions(name):
     c = run(SimulatedRobot(name, 20.0, seed=8))
     assert all(np.array_equal(x, y) for x, y in zip(a[0], b[0])) and a[1:] == b[1:]
     assert not np.array_equal(a[0][-1], c[0][-1])
-    if load_profile(name).noise.translation_frac > 0:
+    if load_profile(name).simulator.noise.translation_frac > 0:
         assert a[1] != c[1]
 
 

@@ -11,16 +11,15 @@ Nothing here imports ``sb3_mac``.
 
 from mac_envs.robots.camera import PinholeCamera, camera_rotation
 from mac_envs.robots.profile import (
-    BaseProfile,
-    BodyProfile,
-    CameraProfile,
-    LandmarkProfile,
     NoiseProfile,
     Profile,
+    SimulatorProfile,
     known_profiles,
     load_profile,
     profile_from_dict,
     profile_path,
+    resolve_profile_path,
+    with_noise,
 )
 from mac_envs.robots.simulated_robot import DEFAULT_LANDMARK_DISTANCE_M, SimulatedRobot
 from mac_envs.robots.world import LANDMARK_RADIUS_M, LANDMARK_RGB, Box, Cylinder, Sphere, World
@@ -29,16 +28,13 @@ __all__ = [
     "DEFAULT_LANDMARK_DISTANCE_M",
     "LANDMARK_RADIUS_M",
     "LANDMARK_RGB",
-    "BaseProfile",
-    "BodyProfile",
     "Box",
-    "CameraProfile",
     "Cylinder",
-    "LandmarkProfile",
     "NoiseProfile",
     "PinholeCamera",
     "Profile",
     "SimulatedRobot",
+    "SimulatorProfile",
     "Sphere",
     "World",
     "camera_rotation",
@@ -46,4 +42,6 @@ __all__ = [
     "load_profile",
     "profile_from_dict",
     "profile_path",
+    "resolve_profile_path",
+    "with_noise",
 ]

@@ -26,6 +26,7 @@ from mac_envs.contract import (  # the grid envs' own action indices
     TILT_DOWN,
     TILT_UP,
 )
+from mac_envs.platform import PlatformSpec, goal_entry_distance_cm
 from mac_envs.robots.camera import PinholeCamera, camera_rotation
 from mac_envs.robots.profile import Profile, load_profile
 from mac_envs.robots.world import Box, World
@@ -97,8 +98,8 @@ class SimulatedRobot:
             cam.image_size,
             cam.hfov_deg,
             cam.vfov_deg,
-            cam.colour_gain_rgb,
-            self.profile.noise.image_std,
+            self.profile.simulator.colour_gain_rgb,
+            self.profile.simulator.noise.image_std,
             np.random.default_rng(image_seq),
         )
         self._x, self._y, self._heading = 0.0, 0.0, 0.0
@@ -150,7 +151,7 @@ class SimulatedRobot:
         if abs(new - now) < _EPS:
             return False
         setattr(self, f"_{axis}", new)
-        setattr(self, f"_{axis}_error", float(self._head_rng.normal(0.0, self.profile.noise.head_deg)))
+        setattr(self, f"_{axis}_error", float(self._head_rng.normal(0.0, self.profile.simulator.noise.head_deg)))
         return True
 
     def command_base(self, action: int) -> bool:
@@ -162,7 +163,7 @@ class SimulatedRobot:
             distractor: a translation then stops where the body touches it (a rotation does not move at all).
         """
         action = _check_action(action, "base")
-        base, noise = self.profile.base, self.profile.noise
+        base, noise = self.profile.base, self.profile.simulator.noise
         rng = self._motion_rng
         # Every action draws the same random numbers, so that one refusal does not shift later noise.
         scale, sway, drift = rng.normal(0.0, 1.0, 3)
@@ -226,33 +227,17 @@ class SimulatedRobot:
     def floor_cm(self, tilt_deg: float) -> float:
         """
         The front-to-landmark distance (cm) at which the landmark, centred in the image at pan 0, is seen at
-        camera tilt ``tilt_deg``, bounded below by collision (0) and by the body hiding the landmark's centre.
-
-        With the camera's optical centre at height ``h_c`` and ``f`` ahead of the pose, the body's front at
-        ``L / 2``, the landmark's centre at height ``h_l`` and its radius ``r``: the centred landmark's centre
-        is ``d = (h_c - h_l) / tan(-tilt)`` ahead of the camera, so the front-to-surface distance is
-        ``d + f - L/2 - r``. The body (a box of height ``h_o``) hides the centre while
-        ``d < (h_c - h_l) (L/2 - f) / (h_c - h_o)``. At a tilt >= the landmark's elevation from afar
-        (level or above, for a landmark below the camera) no finite distance centres it: ``inf``.
+        camera tilt ``tilt_deg``: :func:`mac_envs.platform.goal_entry_distance_cm` with this world's landmark.
 
         :param tilt_deg: the camera tilt, degrees (positive up).
         """
-        if not math.isfinite(tilt_deg):
-            raise ValueError(f"tilt_deg must be a finite number, got {tilt_deg!r}")
-        cam, body = self.profile.camera, self.profile.body
         landmark = self.world.landmark
-        radius = landmark.footprint[2]
-        drop = cam.height_m - landmark.centre[2]
-        if drop <= 0 or tilt_deg >= 0:
-            return math.inf
-        ahead = cam.forward_offset_m - body.length_m / 2 - radius
-        d = drop / math.tan(math.radians(-tilt_deg))
-        floor = d + ahead
-        overhang = body.length_m / 2 - cam.forward_offset_m
-        if overhang > 0 and body.occluder_height_m > 0:
-            d_hidden = drop * overhang / (cam.height_m - body.occluder_height_m)
-            floor = max(floor, d_hidden + ahead)
-        return 100.0 * max(floor, 0.0)
+        return goal_entry_distance_cm(self.platform, tilt_deg, landmark.centre[2], landmark.footprint[2])
+
+    @property
+    def platform(self) -> PlatformSpec:
+        """The platform spec (the profile without its simulator section): what the MAC layer reads."""
+        return self.profile.platform
 
     @property
     def landmark_visible_in_principle(self) -> bool:
@@ -307,7 +292,7 @@ class SimulatedRobot:
         yaw = self._heading + self._pan + self._pan_error
         pitch = self._tilt + self._tilt_error
         roll = 0.0
-        shake_deg = self.profile.noise.camera_shake_deg
+        shake_deg = self.profile.simulator.noise.camera_shake_deg
         if shake and shake_deg > 0:
             dyaw, dpitch, droll = self._shake_rng.normal(0.0, shake_deg, 3)
             yaw, pitch, roll = yaw + dyaw, pitch + dpitch, droll

@@ -238,7 +238,7 @@ class MACController:
         floor = getattr(robot, "floor_cm", None)
         if floor is None:
             return math.nan
-        return float(floor(self.mappings(robot.profile)[1].goal_tilt_boundary_deg))
+        return float(floor(self.mappings(robot.platform)[1].goal_tilt_boundary_deg))
 
     @staticmethod
     def _greedy(unit: Any, mapping, deterministic: bool = True) -> Any:
@@ -294,10 +294,10 @@ class MACController:
         """
         check_robot(robot)
         limit = self._limit(max_steps)
-        camera_map, _ = self.mappings(robot.profile)
+        camera_map, _ = self.mappings(robot.platform)
         camera_policy = self._greedy(self.camera_model, camera_map)
-        recognizer = LandmarkRecognizer.from_profile(robot.profile)
-        predictor = LossPredictor(robot.profile)
+        recognizer = LandmarkRecognizer.from_profile(robot.platform)
+        predictor = LossPredictor(robot.platform)
         trajectory = Trajectory()
         detection = recognizer.detect(robot.read_image())
         ticks = vetoes = refused_in_a_row = 0
@@ -337,11 +337,11 @@ class MACController:
         """
         check_robot(robot)
         limit = self._limit(max_steps)
-        camera_map, navigation_map = self.mappings(robot.profile)
+        camera_map, navigation_map = self.mappings(robot.platform)
         camera_policy = self._greedy(self.camera_model, camera_map)
         navigation_policy = self._greedy(self.navigation_model, navigation_map, self.navigation_deterministic)
-        recognizer = LandmarkRecognizer.from_profile(robot.profile)
-        predictor = LossPredictor(robot.profile)
+        recognizer = LandmarkRecognizer.from_profile(robot.platform)
+        predictor = LossPredictor(robot.platform)
         record = MACRecord("step_limit", 0, math.nan, self.floor_cm(robot), Trajectory())
         trajectory = record.trajectory
 

@@ -36,7 +36,7 @@ def _tilt_levels(profile, tilt_deg: float) -> list[float]:
 
 def _plan(robot) -> Iterator[tuple[str, int, Callable[[], bool] | None]]:
     """The search's moves as ``(kind, action, done)``: repeat ``action`` until ``done()`` or refused."""
-    profile = robot.profile
+    profile = robot.platform
     pan_low, pan_high = profile.camera.pan_range_deg
     half_pan = profile.camera.pan_step_deg / 2
     half_tilt = profile.camera.tilt_step_deg / 2

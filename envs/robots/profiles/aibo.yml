@@ -17,19 +17,20 @@ camera:
   slew_deg_per_s: 100.0  # our estimate for the neck servos (no source at hand); bounds a tick budget
   height_m: 0.20  # our estimate: the nose camera about 20 cm above the floor when standing
   forward_offset_m: 0.125  # the camera is in the nose, the robot's front: length / 2
-  colour_gain_rgb: [1.0, 0.95, 1.1]  # our choice: a cooler colour cast than the PeopleBot's, so thresholds differ
 base:
   step_m: 0.03  # our choice: 3 cm per step at 0.2 s per tick is 0.15 m/s, the slow end of 150-300 mm/s gaits
   rotate_step_deg: 5.0  # our choice: 25 deg/s turning on the spot
   tick_s: 0.2  # our choice: one gait step per tick
-noise:
-  image_std: 4.0  # our choice: a small CMOS sensor, noisier than the PeopleBot's CCD
-  translation_frac: 0.10  # our choice: legged odometry, 10 % per step
-  rotation_frac: 0.10  # our choice: 10 % per turn
-  head_deg: 0.3  # our choice: servo backlash in the neck
-  gait_sway_m: 0.005  # our choice: 5 mm sideways per step from the gait
-  heading_drift_deg: 1.0  # our choice: 1 deg of veer per step (a walking robot does not go straight)
-  camera_shake_deg: 0.5  # our choice: fast gaits shake the camera (Saggar et al., RoboCup 2006); 0.5 deg per frame
 landmark:
   hsv_low: [3, 140, 60]  # the orange ball's hue as this camera sees it (OpenCV 11) +- 8, wider for the noise
   hsv_high: [19, 255, 255]  # upper bound of the same interval
+simulator:  # only the simulated hardware reads this section; a real robot's platform spec has none
+  colour_gain_rgb: [1.0, 0.95, 1.1]  # our choice: a cooler colour cast than the PeopleBot's, so thresholds differ
+  noise:
+    image_std: 4.0  # our choice: a small CMOS sensor, noisier than the PeopleBot's CCD
+    translation_frac: 0.10  # our choice: legged odometry, 10 % per step
+    rotation_frac: 0.10  # our choice: 10 % per turn
+    head_deg: 0.3  # our choice: servo backlash in the neck
+    gait_sway_m: 0.005  # our choice: 5 mm sideways per step from the gait
+    heading_drift_deg: 1.0  # our choice: 1 deg of veer per step (a walking robot does not go straight)
+    camera_shake_deg: 0.5  # our choice: fast gaits shake the camera (Saggar et al., RoboCup 2006); 0.5 deg per frame

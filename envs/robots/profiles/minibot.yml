@@ -18,19 +18,20 @@ camera:
   slew_deg_per_s: 120.0  # a hobby servo slowed for a steady image
   height_m: 0.15  # a low webcam, 15 cm up
   forward_offset_m: 0.10  # the mast stands 5 cm behind the front edge
-  colour_gain_rgb: [0.95, 1.0, 0.85]  # a warm, slightly green webcam colour cast
 base:
   step_m: 0.02  # 2 cm per move at 0.1 s per tick is 0.2 m/s
   rotate_step_deg: 5.0  # 50 deg/s turning
   tick_s: 0.1  # a 10 Hz control loop
-noise:
-  image_std: 3.0  # a cheap webcam
-  translation_frac: 0.05  # small wheels on a hard floor, 5 % per move
-  rotation_frac: 0.05  # 5 % per turn
-  head_deg: 0.5  # a hobby servo's dead band
-  gait_sway_m: 0.0  # it rolls: no gait
-  heading_drift_deg: 0.0  # it rolls: no gait
-  camera_shake_deg: 0.0  # it rolls smoothly
 landmark:
   hsv_low: [5, 150, 70]  # the orange ball's hue as this camera sees it (OpenCV 13) +- 8
   hsv_high: [21, 255, 255]  # upper bound of the same interval
+simulator:  # only the simulated hardware reads this section; a real robot's platform spec has none
+  colour_gain_rgb: [0.95, 1.0, 0.85]  # a warm, slightly green webcam colour cast
+  noise:
+    image_std: 3.0  # a cheap webcam
+    translation_frac: 0.05  # small wheels on a hard floor, 5 % per move
+    rotation_frac: 0.05  # 5 % per turn
+    head_deg: 0.5  # a hobby servo's dead band
+    gait_sway_m: 0.0  # it rolls: no gait
+    heading_drift_deg: 0.0  # it rolls: no gait
+    camera_shake_deg: 0.0  # it rolls smoothly
