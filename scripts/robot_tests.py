@@ -142,7 +142,7 @@ def _seed_draws(seed: int) -> None:
 
 def run_trial(task: dict) -> dict:
     from mac_envs.robots import SimulatedRobot, load_profile
-    from sb3_mac.mac.robot_envs import camera_test_robot
+    from sb3_mac.experiments.robot_envs import camera_test_robot
 
     profile = load_profile(task["robot"])
     started = time.perf_counter()
@@ -191,7 +191,7 @@ def fine_tune(task: dict) -> dict:
     trained from scratch on the robot env for the same steps (seeded)."""
     from sb3_mac.experiments.runner import RunSpec
     from sb3_mac.experiments.unit_training import algorithm
-    from sb3_mac.mac.robot_envs import RobotNavigationEnv, robot_error
+    from sb3_mac.experiments.robot_envs import RobotNavigationEnv, robot_error
 
     cls = algorithm(task["navigation_algo"])
     grid, steps, seed = tuple(task["navigation_grid"]), int(task["steps"]), int(task["seed"])

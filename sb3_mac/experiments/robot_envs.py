@@ -8,6 +8,11 @@ recognition unit, the two mappings and the lost-landmark veto, exactly as
 :class:`~sb3_mac.mac.MACController` uses them, on a :class:`mac_envs.robots.SimulatedRobot`
 of the profile ``platform`` (``"peoplebot"``, ``"aibo"``, ``"minibot"`` or a YAML path).
 
+They are an experiment, not part of the MAC layer: they build the simulator (:mod:`mac_envs.robots`)
+and read its ground truth, which the MAC layer never imports (see ``ARCHITECTURE.md``). Importing this
+module registers both ids, so ``gym.make("sb3_mac.experiments.robot_envs:RobotNavigation-v0", platform="aibo")``
+works in a fresh interpreter.
+
 - ``RobotCamera-v0``: the state is the landmark's pixel, mapped onto the camera unit's grid;
   an action is one pan/tilt step; reward 1 and the end on reaching the goal node. A step the
   veto predicts would lose the landmark is not executed (``info["landmark_lost"]``), as in
@@ -44,6 +49,7 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import register, registry
 
 from mac_envs import check_grid, default_max_episode_steps
 from mac_envs.contract import camera_budget_ticks
@@ -427,3 +433,11 @@ def robot_error(model: Any, env: _RobotGridEnv, seed: int = 0, starts=None) -> R
         mean_final_distance_cm=float(np.mean(finals)),
         n_samples=len(starts),
     )
+
+
+for _env_id, _entry_point in (
+    ("RobotCamera-v0", f"{__name__}:RobotCameraEnv"),
+    ("RobotNavigation-v0", f"{__name__}:RobotNavigationEnv"),
+):
+    if _env_id not in registry:
+        register(id=_env_id, entry_point=_entry_point)

@@ -6,10 +6,9 @@ import pytest
 
 pytest.importorskip("mac_envs.robots")
 
-import sb3_mac.mac  # noqa: F401  (registers the robot envs)
 from mac_envs import CameraGridEnv, NavigationGridEnv
+from sb3_mac.experiments.robot_envs import RobotCameraEnv, RobotNavigationEnv, robot_error
 from sb3_mac.mac.robot import BACKWARD, FORWARD, PAN_LEFT, PAN_RIGHT, ROTATE_LEFT, ROTATE_RIGHT
-from sb3_mac.mac.robot_envs import RobotCameraEnv, RobotNavigationEnv, robot_error
 
 
 class Constant:
@@ -37,7 +36,7 @@ class CameraOracle:
 
 
 def test_robot_envs_have_the_grid_envs_spaces_and_a_grid():
-    camera = gym.make("sb3_mac.mac:RobotCamera-v0", platform="aibo", grid=(5, 5))
+    camera = gym.make("sb3_mac.experiments.robot_envs:RobotCamera-v0", platform="aibo", grid=(5, 5))
     navigation = gym.make("RobotNavigation-v0", platform="minibot", grid=(9, 7))
     for env, grid_env in ((camera, CameraGridEnv(grid=(5, 5))), (navigation, NavigationGridEnv(grid=(9, 7)))):
         assert env.observation_space == grid_env.observation_space
