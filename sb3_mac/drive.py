@@ -53,7 +53,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     from mac_envs.robots import SimulatedRobot, load_profile
     from sb3_mac.experiments.unit_training import train_mac_unit
     from sb3_mac.mac import MACController
-    from sb3_mac.mac.units import file_hash
     from sb3_mac.plotting import plot_trajectories
 
     profiles = [load_profile(name) for name in args.robots]  # an unknown name lists the known ones
@@ -62,12 +61,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     navigation, navigation_path = train_mac_unit(
         args.algo, "navigation", tuple(args.navigation_grid), output / "units", args.seed
     )
-    for name, unit in (("camera", camera), ("navigation", navigation)):
-        print(f"{name} unit {'x'.join(map(str, unit.mac_grid))}: exhaustive grid error {unit.mac_grid_error:.3f}")
-    hashes = (
-        f"camera {camera_path.name} {file_hash(camera_path)}, navigation {navigation_path.name} "
-        f"{file_hash(navigation_path)}"
-    )
+    for name, unit, path in (("camera", camera, camera_path), ("navigation", navigation, navigation_path)):
+        print(
+            f"{name} unit {'x'.join(map(str, unit.mac_grid))}: exhaustive grid error {unit.mac_grid_error:.3f}, "
+            f"unit hash {unit.mac_hash} ({path.name})"
+        )
     controller = MACController(
         camera, navigation, coupling=args.coupling, navigation_deterministic=args.navigation_moves == "greedy"
     )
@@ -80,8 +78,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             runs.append((f"{profile.name} {bearing:+.0f} deg", record))
             print(
                 f"{profile.name:>10} landmark at {bearing:+6.1f} deg: {record.status:>10}, final distance "
-                f"{record.final_distance_cm:6.1f} cm (floor {record.floor_cm:4.1f} cm), {record.ticks} ticks, "
-                f"units: {hashes}"
+                f"{record.final_distance_cm:6.1f} cm (floor {record.floor_cm:4.1f} cm), {record.ticks} ticks"
             )
     picture = plot_trajectories(
         runs,

@@ -37,3 +37,22 @@ def test_bad_role_and_grid_are_refused():
         mac_unit_training("foster_ac", "gripper", (5, 5))
     with pytest.raises(ValueError):
         mac_unit_training("foster_ac", "camera", (1, 5))
+
+
+def test_the_unit_hash_is_of_role_grid_and_weights_so_the_same_seed_gives_the_same_hash(tmp_path):
+    from sb3_mac.experiments.unit_training import train_unit
+    from sb3_mac.mac.units import file_hash, unit_hash
+
+    settings = dict(seed=3, n_timesteps=300, config="defaults")
+    first, first_path = train_unit("foster_ac", "camera", (3, 3), tmp_path / "a", **settings)
+    again, again_path = train_unit("foster_ac", "camera", (3, 3), tmp_path / "b", **settings)
+    other, _ = train_unit("foster_ac", "camera", (3, 3), tmp_path / "a", **{**settings, "seed": 4})
+    assert (first.mac_role, first.mac_grid) == ("camera", (3, 3))
+    assert first.mac_hash == again.mac_hash == unit_hash(again, "camera", (3, 3))
+    assert first_path != again_path and file_hash(first_path) != "" and other.mac_hash != first.mac_hash
+    assert unit_hash(first, "navigation", (3, 3)) != first.mac_hash  # the role is part of it
+    assert unit_hash(first, "camera", (3, 4)) != first.mac_hash  # and the grid
+    with pytest.raises(ValueError, match="role must be one of"):
+        unit_hash(first, "arm", (3, 3))
+    with pytest.raises(ValueError, match=r"no policy\.state_dict"):
+        unit_hash(object(), "camera", (3, 3))

@@ -71,10 +71,13 @@ def train_unit(
     :param stop_when_solved: stop training at the first solved evaluation instead of using the whole budget.
     :param hyperparams: overrides on top of the config (:attr:`RunSpec.hyperparams`), e.g. ``{"gamma": 0.9}``.
     :param n_envs: the number of training envs (:attr:`RunSpec.n_envs`); None: the config's.
-    :return: ``(model, path)``; ``model.mac_grid`` is the grid, ``model.mac_grid_error`` the exhaustive grid
-        error at the end of training and ``model.mac_solved`` whether the run solved its grid.
+    :return: ``(model, path)``; ``model.mac_role`` is the role, ``model.mac_grid`` the grid, ``model.mac_hash``
+        its :func:`~sb3_mac.mac.units.unit_hash` (role, grid and weights: the same seed gives the same hash),
+        ``model.mac_grid_error`` the exhaustive grid error at the end of training and ``model.mac_solved``
+        whether the run solved its grid.
     """
     from sb3_mac.experiments import RunSpec, run
+    from sb3_mac.mac.units import unit_hash
 
     if role not in ENV_IDS:
         raise ValueError(f"role must be one of {tuple(ENV_IDS)}, got {role!r}")
@@ -100,7 +103,9 @@ def train_unit(
     result = run(spec, folder)
     path = Path(folder) / spec.key / result.model_path
     model = cls.load(path, device="cpu")
+    model.mac_role = role
     model.mac_grid = grid
+    model.mac_hash = unit_hash(model, role, grid)
     model.mac_grid_error = float(result.final_error)
     model.mac_solved = bool(result.solved)
     return model, path

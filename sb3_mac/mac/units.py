@@ -73,6 +73,32 @@ def act(unit: Any, observation: np.ndarray, deterministic: bool = True) -> int:
     return int(np.asarray(action).reshape(-1)[0])
 
 
+def unit_hash(unit: Any, role: str, grid: Any) -> str:
+    """The unit's identity: the first 12 hex digits of a SHA-256 of its role, its grid and its weights.
+
+    The weights are the policy's ``state_dict`` (every tensor's name, dtype, shape and bytes, in name order), so
+    the same training seed gives the same hash, whatever the saved file's timestamps; a unit trained for another
+    role or grid, or with other weights, gets another.
+
+    :param unit: an SB3 model (anything with ``policy.state_dict()``).
+    :param role: ``"camera"`` or ``"navigation"``.
+    :param grid: the grid it was trained on, ``(nx, ny)``.
+    :raises ValueError: for an unknown role, a bad grid, or a unit without a policy's ``state_dict``.
+    """
+    if role not in ROLES:
+        raise ValueError(f"role must be one of {ROLES}, got {role!r}")
+    nx, ny = check_grid(grid)
+    state_dict = getattr(getattr(unit, "policy", None), "state_dict", None)
+    if not callable(state_dict):
+        raise ValueError(f"cannot hash the {role} unit {type(unit).__name__}: it has no policy.state_dict()")
+    digest = hashlib.sha256(f"{role}\n{nx}x{ny}\n".encode())
+    for name, tensor in sorted(state_dict().items()):
+        array = tensor.detach().cpu().contiguous().numpy()
+        digest.update(f"{name} {array.dtype} {array.shape}\n".encode())
+        digest.update(array.tobytes())
+    return digest.hexdigest()[:12]
+
+
 def file_hash(path: str | Path) -> str:
     """The first 12 hex digits of a file's SHA-256 (to show the same unit file drives every robot)."""
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:12]
