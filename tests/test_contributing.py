@@ -1,0 +1,81 @@
+"""CONTRIBUTING.md's example driver, run as written against a fake SDK: a real robot is one driver class."""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import pytest
+from fake_robot import FakeRobot, OracleUnit
+
+from mac_envs.platform import Robot, check_robot
+from sb3_mac.mac import MACController
+
+CONTRIBUTING = Path(__file__).resolve().parents[1] / "CONTRIBUTING.md"
+
+
+def _driver_class():
+    blocks = re.findall(r"```python\n(.*?)```", CONTRIBUTING.read_text(), flags=re.DOTALL)
+    (block,) = [b for b in blocks if "class SdkRobot" in b]
+    namespace: dict = {}
+    exec(compile(block, str(CONTRIBUTING), "exec"), namespace)
+    return namespace["SdkRobot"]
+
+
+class FakeSdk:
+    """A made-up robot SDK with continuous commands, over the fake robot's geometry."""
+
+    def __init__(self, robot: FakeRobot) -> None:
+        self.robot = robot
+        self.head_moves = 0
+
+    def grab_frame(self):
+        return self.robot.read_image()
+
+    def head_angles(self):
+        return self.robot.pan, self.robot.tilt
+
+    def move_head_to(self, pan, tilt):
+        self.head_moves += 1
+        self.robot.pan, self.robot.tilt = pan, tilt
+
+    def drive(self, metres):
+        h = math.radians(self.robot.heading)
+        x, y = self.robot.x + metres * math.cos(h), self.robot.y + metres * math.sin(h)
+        if math.hypot(self.robot.landmark[0] - x, self.robot.landmark[1] - y) < self.robot.platform.body.length_m / 2:
+            return False  # the bumper
+        self.robot.x, self.robot.y = x, y
+        return True
+
+    def turn(self, degrees):
+        self.robot.heading += degrees
+
+
+@pytest.mark.parametrize("bearing", [-60.0, 0.0, 45.0])
+def test_the_example_driver_drives_the_mac_to_the_landmark(bearing):
+    fake = FakeRobot(landmark_bearing_deg=bearing, landmark_distance_m=1.2)
+    sdk = FakeSdk(fake)
+    driver = _driver_class()(sdk, fake.platform)
+    assert isinstance(driver, Robot)
+    check_robot(driver)
+    controller = MACController(OracleUnit("camera", (9, 7)), OracleUnit("navigation", (11, 11)))
+    record = controller.run(driver, max_steps=1500)
+    assert record.status == "reached"
+    assert sdk.head_moves > 0
+    assert math.isnan(record.final_distance_cm)  # the driver has no ground truth: no number is made up
+    # the same run, tick for tick, as the fake robot driven directly through its own Robot interface
+    direct = FakeRobot(landmark_bearing_deg=bearing, landmark_distance_m=1.2)
+    assert controller.run(direct, max_steps=1500).ticks == record.ticks
+    assert fake.distance_cm() == pytest.approx(direct.distance_cm())
+    # and it ended where the centred landmark enters the navigation unit's goal node, within one base step
+    goal_entry_cm = controller.floor_cm(fake)
+    assert goal_entry_cm - 100 * fake.platform.base.step_m <= fake.distance_cm() <= goal_entry_cm
+
+
+def test_the_example_driver_refuses_moves_past_the_head_range():
+    fake = FakeRobot(pan=90.0)
+    driver = _driver_class()(FakeSdk(fake), fake.platform)
+    assert driver.command_pan_tilt(2) is False  # pan left past +90
+    assert fake.pan == 90.0
+    assert driver.command_pan_tilt(3) is True and fake.pan == 90.0 - fake.platform.camera.pan_step_deg
