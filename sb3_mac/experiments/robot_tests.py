@@ -1,0 +1,205 @@
+"""The paper's robot tests (Tables 5-14) on the simulated robots, with units trained only on the grid envs.
+
+    python scripts/robot_tests.py                                        # the default set
+    python scripts/robot_tests.py --quick                                # a smoke run (seconds)
+    python scripts/robot_tests.py --other-algos ppo dqn --greedy-seeds 1 # docs/robot_tests.md as published
+
+(a) Camera test (Tables 5-11): the landmark at -120 ... 120 deg, five noise seeds each; the camera
+    starts with the landmark in view where the pan range allows it (``align_camera`` never moves
+    the base); the budget is the paper's 60 s at the profile's slew rate. Success, "Dist" (all
+    trials) and "S. error" (successful trials), and the pixel floor per camera size.
+(b) Full MAC test (Tables 12-14): start orientations -90 ... 90 deg, five seeds, the navigation
+    unit's moves drawn from its policy (Eq. 6); the final distance (cm) from the robot's front to
+    the landmark, absolute and over the geometric floor.
+
+The units are trained once on CameraGrid-v0 / NavigationGrid-v0 (FosterAC with the paper's
+settings, PPO and DQN with our zoo configs; ``sb3_mac.experiments.unit_training.mac_unit_training``) and cached
+under ``--results`` (so a second run, or an interrupted one, reuses them); the same files, shown
+by hash, drive every robot. Trial results are kept there too (``trials.jsonl``, a
+:class:`~sb3_mac.experiments.robot_trials.TrialRecord`), so an interrupted run resumes. Writes
+robot_tests.md and its pictures into ``--docs``.
+
+Default folders are relative to the current directory: ``results/robot_tests`` and ``docs`` (run it from the
+repository's root to update the published documents).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from mac_envs.contract import ENV_IDS, ROBOT_TEST_MAX_TICKS
+from sb3_mac.experiments.formatting import size_name
+from sb3_mac.experiments.robot_test_plan import OTHER_ALGOS, plan_from_args, trial_specs, unit_jobs
+from sb3_mac.experiments.robot_trials import TrialRecord, Unit, load_unit, run_trials
+
+#: Where the trials, the units and (quick set) the report go by default: relative to the current directory.
+DEFAULT_RESULTS = Path("results") / "robot_tests"
+#: Where robot_tests.md and its pictures go by default (not for the quick set): relative to the current directory.
+DEFAULT_DOCS = Path("docs")
+#: The trial record's file name in ``--results``.
+TRIALS_FILE = "trials.jsonl"
+
+
+def train_job(job: tuple) -> tuple[str, str, float]:
+    """Train (or load from the cache) one unit on its grid env: ``(path, hash, exhaustive grid error)``.
+
+    :param job: ``(algo, role, grid, train_unit keyword arguments or None, folder)``; None:
+        :func:`sb3_mac.experiments.unit_training.mac_unit_training`'s.
+    """
+    from sb3_mac.experiments.unit_training import mac_unit_training, train_unit
+    from sb3_mac.mac.units import file_hash
+
+    algo, role, grid, settings, folder = job
+    model, path = train_unit(algo, role, grid, folder, seed=0, **(settings or mac_unit_training(algo, role, grid)))
+    return str(path), file_hash(path), model.mac_grid_error
+
+
+def train_units(jobs: Sequence[tuple], workers: int) -> list[tuple[str, str, float]]:
+    """Every job's :func:`train_job` output, in the order of ``jobs``, through the runner's executor
+    (in this process with ``workers <= 1``).
+
+    :param jobs: from :func:`unit_jobs`.
+    :param workers: worker processes.
+    :raises RuntimeError: if a training failed.
+    """
+    from tqdm import tqdm
+
+    from sb3_mac.experiments.executor import LocalPool
+    from sb3_mac.experiments.runner import map_in_workers
+
+    executor = LocalPool(0 if workers <= 1 or len(jobs) < 2 else workers, initializer=None)
+    outputs: list[Any] = [None] * len(jobs)
+    index = {id(job): i for i, job in enumerate(jobs)}
+    bar = tqdm(map_in_workers(train_job, list(jobs), executor), total=len(jobs), desc="train units", leave=False)
+    for job, output in bar:
+        if isinstance(output, BaseException):
+            raise RuntimeError(f"training {job[:3]} failed: {type(output).__name__}: {output}") from output
+        outputs[index[id(job)]] = output
+    return outputs
+
+
+def backward_share(unit: Unit) -> float:
+    """The share of a navigation unit's off-centre nodes (landmark left or right) whose greedy move is
+    "backward", asked through ``predict`` (Table 2: there backward ties with the rotation towards the landmark).
+
+    :param unit: a navigation unit.
+    """
+    from mac_envs.contract import BACKWARD
+    from sb3_mac.mac.mappings import grid_observation
+    from sb3_mac.mac.units import act
+
+    model, grid = load_unit(unit), unit.grid
+    nodes = [(p, t) for p in range(grid[0]) for t in range(grid[1]) if p != grid[0] // 2]
+    return sum(act(model, grid_observation(node, grid)) == BACKWARD for node in nodes) / len(nodes)
+
+
+# ------------------------------------------------------------------------------------------ main
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    """The command line of the robot tests (``scripts/robot_tests.py``).
+
+    :param argv: the arguments; None: ``sys.argv[1:]``.
+    """
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true", help="a smoke run: few sizes, angles and seeds")
+    parser.add_argument("--robots", nargs="+", default=None, help="profiles to test (default: every shipped one)")
+    parser.add_argument("--seeds", type=int, default=None, help="camera-test seeds per bearing (default 5; quick 1)")
+    parser.add_argument(
+        "--mac-seeds",
+        type=int,
+        default=None,
+        help="full-MAC-test seeds per orientation, sampled moves (default 5; quick 1)",
+    )
+    parser.add_argument(
+        "--greedy-seeds",
+        type=int,
+        default=0,
+        help="full-MAC-test seeds per orientation with greedy moves too (default 0: none; docs/robot_tests.md is "
+        "made with 1, to show the backward/rotation tie; quick: 1)",
+    )
+    parser.add_argument(
+        "--fine-tune-steps", type=int, default=None, help="RobotNavigation-v0 steps of fine-tuning (default 1000)"
+    )
+    parser.add_argument("--results", default=str(DEFAULT_RESULTS), help="cache folder (default: %(default)s)")
+    parser.add_argument(
+        "--other-algos",
+        nargs="*",
+        default=[],
+        choices=OTHER_ALGOS,
+        help="PPO/DQN units in the same controller, beside FosterAC's (default: none; docs/robot_tests.md is made "
+        "with both: their training adds minutes)",
+    )
+    parser.add_argument("--units", default=None, help="unit cache folder (default: <results>/units)")
+    parser.add_argument(
+        "--docs", default=None, help="where robot_tests.md and pictures go (default docs/; quick: <results>/quick)"
+    )
+    parser.add_argument("--workers", type=int, default=2, help="worker processes for the trials")
+    parser.add_argument("--max-steps", type=int, default=ROBOT_TEST_MAX_TICKS, help="tick limit of a full MAC run")
+    parser.add_argument(
+        "--time-limit", type=float, default=None, help="start no trial after this many seconds; report what is done"
+    )
+    args = parser.parse_args(argv)
+    if args.docs is None:  # a smoke run never overwrites the published documents
+        args.docs = str(Path(args.results) / "quick") if args.quick else str(DEFAULT_DOCS)
+    return args
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the robot tests and write their report (see the module docstring).
+
+    :param argv: the command line (see :func:`parse_args`); None: ``sys.argv[1:]``.
+    :return: the exit status, 0.
+    """
+    from sb3_mac.evaluation import drawn_move_error
+    from sb3_mac.experiments import robot_tests_report as report
+
+    t0 = time.perf_counter()
+    args = parse_args(argv)
+    plan = plan_from_args(args)
+    results = Path(args.results)
+    units_dir = Path(args.units) if args.units else results / "units"
+
+    # 1. the units (grid envs only), cached; FosterAC: class defaults until solved; PPO/DQN: our zoo configs
+    jobs = unit_jobs(plan, units_dir)
+    units: dict[Any, Unit] = {}
+    other_units: dict[tuple[str, str], Unit] = {}  # PPO and DQN, not in the quick set
+    grid_errors: dict[Any, tuple] = {}
+    trained = train_units(jobs, 1 if plan.quick else args.workers)
+    for (algo, role, grid, _, _), (path, digest, error) in zip(jobs, trained):
+        unit = Unit(algo, role, grid, path, digest)
+        backward = backward_share(unit) if role == "navigation" else None
+        drawn = drawn_move_error(load_unit(unit), ENV_IDS[role], {"grid": tuple(grid)})
+        if algo == "foster_ac":
+            units[role, grid] = unit
+            grid_errors[role, grid] = (error, backward, drawn)
+        else:
+            other_units[algo, role] = unit
+            grid_errors[f"{role} ({algo})", grid] = (error, backward, drawn)
+        print(
+            f"{algo} {role} {size_name(grid)}: exhaustive grid error {error:.3f} (drawn moves {drawn:.2f})"
+            + ("" if backward is None else f", greedy backward at {backward:.0%} of the off-centre nodes")
+        )
+
+    # 2. the trials
+    specs = trial_specs(plan, units, other_units)
+    for (algo, role), unit in other_units.items():  # listed with the FosterAC units in the report
+        units[f"{role} ({algo})", unit.grid] = unit
+    deadline = math.inf if args.time_limit is None else t0 + args.time_limit
+    done = run_trials(specs, TrialRecord(results / TRIALS_FILE), args.workers, deadline)
+    rows = [done[spec].row(spec) for spec in specs if spec in done]
+    missing = len(specs) - len(rows)
+    if missing:
+        print(f"time limit: {missing} of {len(specs)} trials not run; the report covers the rest (run again to resume)")
+
+    # 3. the report
+    command = list(sys.argv[1:] if argv is None else argv)
+    written = report.write_report(args, plan, rows, units, grid_errors, command)
+    report.pictures(args, plan, rows, units)
+    print(written["summary"])
+    print(f"total {time.perf_counter() - t0:.1f} s")
+    return 0

@@ -1,0 +1,708 @@
+"""One robot trial of the paper's robot tests, as data: what it runs (:class:`TrialSpec`), what it measured
+(:class:`TrialResult`), how it runs (:func:`run_trial`, against the :class:`~sb3_mac.mac.robot.Robot`
+protocol) and where finished trials are kept (:class:`TrialRecord`, one append-only JSON-lines file).
+
+A trial is one of four kinds (:data:`KINDS`):
+
+- ``"camera"``: the camera test (Tables 5-11), :meth:`~sb3_mac.mac.MACController.align_camera` within the
+  paper's 60 s (``max_steps`` is the profile's camera budget, :func:`camera_budget`);
+- ``"mac"``: the full MAC test (Tables 12-14), :meth:`~sb3_mac.mac.MACController.run`;
+- ``"baseline"``: the same approach driven by the hand-coded controller (:mod:`sb3_mac.mac.baseline`);
+- ``"finetune"``: the navigation unit fine-tuned on RobotNavigation-v0, before/after/from scratch.
+
+The robot comes from a :data:`~sb3_mac.mac.robot.RobotFactory` (a robot for a
+:class:`~sb3_mac.mac.robot.Start`); the default builds a :class:`mac_envs.robots.SimulatedRobot`
+(:class:`SimulatedRobotFactory`), and a real driver's factory runs the same tests. What only a simulator
+knows (the final distance, the floor, contact) is read through :func:`sb3_mac.mac.robot.ground_truth`:
+a robot without it yields None there, which reports print ``n/a``.
+
+:attr:`TrialSpec.key` hashes every input: the kind, the profile's name and the SHA-256 of its file, the
+start, both units (algorithm, role, grid and file hash; not the path), the controller, coupling and move
+selection, the tick limit, the fine-tuning settings and :data:`TRIALS_VERSION`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import hashlib
+import json
+import math
+import os
+import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mac_envs.contract import ROLES, camera_budget_ticks
+from sb3_mac.experiments.paper import MAC_TEST_ORIENTATIONS
+from sb3_mac.mac.robot import Robot, RobotFactory, Start, ground_truth
+
+#: Part of every trial's key. v7: the key became a hash of the whole :class:`TrialSpec` (the tick limit, the
+#: profile's file content and the camera unit of a fine-tuning were missing before); a ``trials.jsonl`` written
+#: by older code is not reused (its lines are skipped), every trial runs again once.
+TRIALS_VERSION = "v7-trialspec"
+#: The kinds of trial (see the module docstring).
+KINDS = ("camera", "mac", "baseline", "finetune")
+#: How the two units are coupled in the MAC controller (see ``MACController(coupling=...)``).
+COUPLINGS = ("concurrent", "threshold")
+#: The navigation unit's action selection: greedy, or drawn from its policy (FosterAC: the paper's Eq. 6).
+SELECTIONS = ("greedy", "sampled")
+#: Trials fewer than this run in this process (starting worker processes would take longer).
+MIN_TRIALS_FOR_WORKERS = 8
+
+
+def camera_budget(profile: Any) -> int:
+    """Ticks equivalent to the paper's 60 s: as many camera steps as the head slews in 60 s.
+
+    :param profile: a robot profile (its ``camera`` block).
+    """
+    camera = profile.camera
+    return camera_budget_ticks(camera.slew_deg_per_s, camera.pan_step_deg, camera.tilt_step_deg)
+
+
+def _grid(value: Any, what: str) -> tuple[int, int]:
+    try:
+        grid = tuple(int(v) for v in value)
+    except (TypeError, ValueError):
+        grid = ()
+    if len(grid) != 2 or min(grid) < 1 or any(int(v) != v for v in value):
+        raise ValueError(f"{what} must be two positive integers (nx, ny), got {value!r}")
+    return grid  # type: ignore[return-value]
+
+
+def _positive_int(value: Any, what: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{what} must be a positive integer, got {value!r}")
+    return int(value)
+
+
+def _choice(value: Any, choices: Sequence[str], what: str) -> str:
+    if value not in choices:
+        raise ValueError(f"{what} must be one of {', '.join(choices)}, got {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class Unit:
+    """A trained unit driving the trials.
+
+    :param algo: the algorithm (a zoo name, e.g. ``"foster_ac"``).
+    :param role: ``"camera"`` or ``"navigation"``.
+    :param grid: its grid ``(nx, ny)``.
+    :param path: its model file (where it is loaded from; not part of a trial's key or of equality).
+    :param digest: the hash of its file (:func:`sb3_mac.mac.units.file_hash`), part of a trial's key.
+    """
+
+    algo: str
+    role: str
+    grid: tuple[int, int]
+    path: str = field(compare=False)
+    digest: str
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.algo, str) or not self.algo:
+            raise ValueError(f"Unit.algo must be an algorithm name, got {self.algo!r}")
+        _choice(self.role, ROLES, "Unit.role")
+        object.__setattr__(self, "grid", _grid(self.grid, "Unit.grid"))
+        if not isinstance(self.digest, str) or not self.digest:
+            raise ValueError(f"Unit.digest must be the unit file's hash, got {self.digest!r}")
+
+    def describe(self) -> dict[str, Any]:
+        """What a trial's key holds of the unit (no path)."""
+        return {"algo": self.algo, "role": self.role, "grid": list(self.grid), "digest": self.digest}
+
+
+@dataclass(frozen=True)
+class FineTune:
+    """The settings of a fine-tuning trial.
+
+    :param steps: RobotNavigation-v0 steps of fine-tuning (and of the unit trained from scratch), >= 1.
+    :param starts: the env's start states ``(bearing_deg, distance_m)`` the Error is measured over; None:
+        the env's own.
+    :param orientations: the full MAC test's start bearings the tuned unit then drives from.
+    :param max_moves: RobotNavigation-v0's base moves per step.
+    :param max_episode_steps: its episode limit; None: the env's default.
+    """
+
+    steps: int
+    starts: tuple[tuple[float, float], ...] | None = None
+    orientations: tuple[int, ...] = MAC_TEST_ORIENTATIONS
+    max_moves: int = 20
+    max_episode_steps: int | None = None
+
+    def __post_init__(self) -> None:
+        _positive_int(self.steps, "FineTune.steps")
+        _positive_int(self.max_moves, "FineTune.max_moves")
+        if self.max_episode_steps is not None:
+            _positive_int(self.max_episode_steps, "FineTune.max_episode_steps")
+        if self.starts is not None:
+            object.__setattr__(self, "starts", tuple((float(b), float(d)) for b, d in self.starts))
+        object.__setattr__(self, "orientations", tuple(self.orientations))
+        if not self.orientations:
+            raise ValueError("FineTune.orientations must name at least one start bearing, got none")
+
+    def describe(self) -> dict[str, Any]:
+        data = dataclasses.asdict(self)
+        data["starts"] = None if self.starts is None else [list(s) for s in self.starts]
+        data["orientations"] = [float(o) for o in self.orientations]
+        return data
+
+
+def profile_file(profile: str | os.PathLike) -> Path:
+    """The file of a profile given by name (a shipped one) or path, as :func:`mac_envs.robots.load_profile`
+    reads it. An unknown name or a missing file raises ``ValueError``.
+
+    :param profile: a shipped profile's name or a ``.yml`` path.
+    """
+    source = _source(str(profile))
+    if not source or not Path(source).is_file():
+        raise ValueError(f"robot profile {profile!r}: expected a profile loaded from a file, got source {source!r}")
+    return Path(source)
+
+
+@functools.lru_cache(maxsize=256)
+def _source(profile: str) -> str:
+    from mac_envs.robots import load_profile
+
+    return load_profile(profile).source
+
+
+@functools.lru_cache(maxsize=256)
+def _profile_identity(profile: str, mtime_ns: int, size: int) -> tuple[str, str]:
+    from mac_envs.robots import load_profile
+
+    path = profile_file(profile)
+    return load_profile(profile).name, hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def profile_identity(profile: str | os.PathLike) -> tuple[str, str]:
+    """A profile's name and the SHA-256 of its file's content (what a trial's key holds of the robot).
+
+    :param profile: a shipped profile's name or a ``.yml`` path.
+    """
+    path = profile_file(profile)
+    stat = path.stat()
+    return _profile_identity(str(profile), stat.st_mtime_ns, stat.st_size)
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """One trial: frozen and hashable; :attr:`key` hashes every input (see the module docstring).
+
+    :param kind: one of :data:`KINDS`.
+    :param profile: the robot profile, a shipped name or a ``.yml`` path (as ``--robots`` gives it).
+    :param start: the landmark's bearing (and distance) and the seed.
+    :param camera: the camera unit.
+    :param navigation: the navigation unit (for ``"baseline"`` it names the grid whose floor the run has).
+    :param max_steps: the tick limit; for the camera test the profile's camera budget (:func:`camera_budget`).
+    :param coupling: one of :data:`COUPLINGS`.
+    :param selection: the navigation unit's moves, one of :data:`SELECTIONS`.
+    :param keep_poses: also keep the run's poses (for the pictures).
+    :param fine_tune: the settings of a ``"finetune"`` trial (required there, else None).
+    """
+
+    kind: str
+    profile: str
+    start: Start
+    camera: Unit
+    navigation: Unit
+    max_steps: int
+    coupling: str = "concurrent"
+    selection: str = "greedy"
+    keep_poses: bool = False
+    fine_tune: FineTune | None = None
+
+    def __post_init__(self) -> None:
+        _choice(self.kind, KINDS, "TrialSpec.kind")
+        _choice(self.coupling, COUPLINGS, "TrialSpec.coupling")
+        _choice(self.selection, SELECTIONS, "TrialSpec.selection")
+        _positive_int(self.max_steps, "TrialSpec.max_steps")
+        if not isinstance(self.start, Start):
+            raise ValueError(f"TrialSpec.start must be a sb3_mac.mac.robot.Start, got {self.start!r}")
+        for role in ROLES:
+            unit = getattr(self, role)
+            if not isinstance(unit, Unit) or unit.role != role:
+                raise ValueError(f"TrialSpec.{role} must be a Unit of role {role!r}, got {unit!r}")
+        if (self.kind == "finetune") != isinstance(self.fine_tune, FineTune):
+            raise ValueError(
+                f"TrialSpec.fine_tune must be a FineTune exactly for kind 'finetune', got {self.fine_tune!r} "
+                f"for kind {self.kind!r}"
+            )
+        if self.kind == "camera" and self.start.distance_m is not None:
+            raise ValueError(
+                f"the camera test starts at its own distance; expected Start.distance_m None, got {self.start}"
+            )
+        object.__setattr__(self, "profile", str(self.profile))
+        profile_identity(self.profile)  # an unknown profile fails here
+
+    @property
+    def controller(self) -> str:
+        """``"baseline"`` for the hand-coded controller, else ``"mac"``."""
+        return "baseline" if self.kind == "baseline" else "mac"
+
+    @property
+    def test(self) -> str:
+        """The robot test the trial belongs to: ``"camera"``, ``"mac"`` (baseline runs too) or ``"finetune"``."""
+        return "mac" if self.kind == "baseline" else self.kind
+
+    def describe(self) -> dict[str, Any]:
+        """Every input of the trial as plain data (no paths): what :attr:`key` hashes."""
+        name, digest = profile_identity(self.profile)
+        return {
+            "version": TRIALS_VERSION,
+            "kind": self.kind,
+            "profile": {"name": name, "sha256": digest},
+            "start": {
+                "bearing_deg": float(self.start.bearing_deg),
+                "distance_m": None if self.start.distance_m is None else float(self.start.distance_m),
+                "seed": int(self.start.seed),
+            },
+            "camera": self.camera.describe(),
+            "navigation": self.navigation.describe(),
+            "controller": self.controller,
+            "coupling": self.coupling,
+            "selection": self.selection,
+            "max_steps": self.max_steps,
+            "keep_poses": bool(self.keep_poses),
+            "fine_tune": None if self.fine_tune is None else self.fine_tune.describe(),
+        }
+
+    @functools.cached_property
+    def key(self) -> str:
+        """The SHA-256 (32 hex digits) of :meth:`describe`."""
+        text = json.dumps(self.describe(), sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """What one trial measured. Fields a kind does not measure are None; so are the ground-truth fields
+    (``final_distance_cm``, ``floor_cm``, ``contact``) on a robot without ground truth.
+
+    :param key: the trial's :attr:`TrialSpec.key`.
+    :param status: the run's end (``MACRecord.status`` / ``AlignRecord.status``); None for fine-tuning.
+    :param ticks: ticks used.
+    :param vetoes: actions not executed by the lost-landmark veto.
+    :param success: camera test: whether the landmark ended in the goal node.
+    :param pixel_error: camera test: the landmark centre's distance to the image centre (px; NaN out of view).
+    :param final_distance_cm: full test: the robot's front to the landmark at the end (cm).
+    :param floor_cm: full test: the robot's geometric floor for the navigation grid (cm).
+    :param contact: full test: whether the run ended with the base refusing to drive into the landmark.
+    :param lost_events: full test: times the landmark left the image while tracking.
+    :param search_ticks: full test: ticks spent searching.
+    :param poses: the run's poses ``(x, y, heading)`` when the spec asked to keep them.
+    :param landmark_xy: the landmark's position when the poses are kept.
+    :param fine_tune: fine-tuning: ``before``/``after``/``scratch`` errors and the ``mac`` runs.
+    :param seconds: wall clock of the trial (not a result: it differs from run to run).
+    """
+
+    key: str
+    status: str | None = None
+    ticks: int | None = None
+    vetoes: int | None = None
+    success: bool | None = None
+    pixel_error: float | None = None
+    final_distance_cm: float | None = None
+    floor_cm: float | None = None
+    contact: bool | None = None
+    lost_events: int | None = None
+    search_ticks: int | None = None
+    poses: list | None = None
+    landmark_xy: list | None = None
+    fine_tune: dict | None = None
+    seconds: float = 0.0
+
+    def as_dict(self) -> dict[str, Any]:
+        """The result as plain data (one line of a :class:`TrialRecord`)."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> TrialResult:
+        """The result of :meth:`as_dict`; unknown fields raise ``ValueError``.
+
+        :param data: a dict from :meth:`as_dict`.
+        """
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(data) - names
+        if unknown or "key" not in data:
+            raise ValueError(f"expected a TrialResult's fields {sorted(names)}, got {sorted(data)}")
+        return cls(**data)
+
+    def row(self, spec: TrialSpec) -> dict[str, Any]:
+        """The flat view the reports read: the spec's inputs (``kind`` is the spec's :attr:`~TrialSpec.test`,
+        ``controller`` tells the baseline apart) beside what was measured.
+
+        :param spec: the trial's spec (its key must be this result's).
+        """
+        if spec.key != self.key:
+            raise ValueError(f"result {self.key} is not the result of trial {spec.key}")
+        row: dict[str, Any] = {
+            "kind": spec.test,
+            "robot": spec.profile,
+            "angle": None if spec.kind == "finetune" else spec.start.bearing_deg,  # it drives from several
+            "seed": spec.start.seed,
+            "controller": spec.controller,
+            "coupling": spec.coupling,
+            "selection": spec.selection,
+            "max_steps": spec.max_steps,
+            "camera_algo": spec.camera.algo,
+            "camera_grid": spec.camera.grid,
+            "camera_hash": spec.camera.digest,
+            "navigation_algo": spec.navigation.algo,
+            "navigation_grid": spec.navigation.grid,
+            "navigation_hash": spec.navigation.digest,
+            "key": self.key,
+        }
+        if spec.fine_tune is not None:
+            row["steps"] = spec.fine_tune.steps
+            row.update(self.fine_tune or {})
+        measured = {k: v for k, v in self.as_dict().items() if k not in ("key", "fine_tune", "seconds")}
+        row.update({k: v for k, v in measured.items() if v is not None or k in _GROUND_TRUTH_FIELDS})
+        return row
+
+
+#: The fields that hold None on a robot without ground truth (kept in a row as None: reports print n/a).
+_GROUND_TRUTH_FIELDS = ("final_distance_cm", "floor_cm", "contact")
+
+
+# ------------------------------------------------------------------------------------------ robots
+@dataclass(frozen=True)
+class SimulatedRobotFactory:
+    """The default :data:`~sb3_mac.mac.robot.RobotFactory`: a new :class:`mac_envs.robots.SimulatedRobot` for
+    each start; for the camera test, :func:`sb3_mac.experiments.robot_envs.camera_test_robot` (the landmark in view).
+
+    :param profile: the robot profile, a shipped name or a path.
+    :param camera_test: build the camera test's robot.
+    """
+
+    profile: str
+    camera_test: bool = False
+
+    def __call__(self, start: Start) -> Robot:
+        from mac_envs.robots import SimulatedRobot, load_profile
+        from sb3_mac.experiments.robot_envs import camera_test_robot
+
+        profile = load_profile(self.profile)
+        if self.camera_test:
+            return camera_test_robot(profile, start.bearing_deg, start.seed)
+        extra = {} if start.distance_m is None else {"landmark_distance_m": start.distance_m}
+        return SimulatedRobot(profile, landmark_bearing_deg=start.bearing_deg, seed=start.seed, **extra)
+
+
+def default_factory(spec: TrialSpec) -> RobotFactory:
+    """The simulated robot of ``spec``'s profile, set up for its kind of test.
+
+    :param spec: the trial.
+    """
+    return SimulatedRobotFactory(spec.profile, camera_test=spec.kind == "camera")
+
+
+# ------------------------------------------------------------------------------------------ units
+_MODELS: dict[str, Any] = {}
+
+
+def load_unit(unit: Unit) -> Any:
+    """The unit's model (loaded once per process, on the CPU), with its grid set.
+
+    :param unit: the unit.
+    """
+    if unit.path not in _MODELS:
+        from sb3_mac.experiments.unit_training import algorithm
+
+        model = algorithm(unit.algo).load(unit.path, device="cpu")
+        model.mac_grid = tuple(unit.grid)
+        _MODELS[unit.path] = model
+    return _MODELS[unit.path]
+
+
+def controller_for(camera: Unit, navigation: Unit, coupling: str = "concurrent", selection: str = "greedy") -> Any:
+    """A :class:`~sb3_mac.mac.MACController` of two units.
+
+    :param camera: the camera unit.
+    :param navigation: the navigation unit.
+    :param coupling: one of :data:`COUPLINGS`.
+    :param selection: the navigation unit's moves, one of :data:`SELECTIONS`.
+    """
+    from sb3_mac.mac import MACController
+
+    return MACController(
+        load_unit(camera),
+        load_unit(navigation),
+        coupling=_choice(coupling, COUPLINGS, "coupling"),
+        navigation_deterministic=_choice(selection, SELECTIONS, "selection") == "greedy",
+    )
+
+
+def seed_draws(seed: int) -> None:
+    """Seed the generators a unit's drawn actions use (torch for FosterAC and PPO, numpy for DQN's epsilon).
+
+    :param seed: the seed.
+    """
+    import torch as th
+
+    th.manual_seed(seed)
+    np.random.seed(seed)  # noqa: NPY002 (SB3's DQN draws its epsilon from the legacy global generator)
+
+
+# ------------------------------------------------------------------------------------------ one trial
+def _finite_or_none(value: float) -> float | None:
+    return None if value is None or math.isnan(value) else float(value)
+
+
+def _approach(record: Any, robot: Robot) -> dict[str, Any]:
+    """A full run's measurements; the ground-truth ones None without :func:`ground_truth`."""
+    truth = ground_truth(robot)
+    return {
+        "status": record.status,
+        "final_distance_cm": None if truth is None else _finite_or_none(record.final_distance_cm),
+        "floor_cm": None if truth is None else _finite_or_none(record.floor_cm),
+        "ticks": record.ticks,
+        "vetoes": record.vetoes,
+        "lost_events": record.lost_events,
+        "search_ticks": record.search_ticks,
+        "contact": None if truth is None else bool(record.contact),
+    }
+
+
+def run_trial(spec: TrialSpec, make_robot: RobotFactory | None = None) -> TrialResult:
+    """Run one trial.
+
+    :param spec: the trial.
+    :param make_robot: makes the robot for the trial's start; default :func:`default_factory` (the simulated
+        robot of the spec's profile).
+    :return: what it measured.
+    """
+    if not isinstance(spec, TrialSpec):
+        raise ValueError(f"expected a TrialSpec, got {spec!r}")
+    make_robot = make_robot or default_factory(spec)
+    started = time.perf_counter()
+    if spec.kind == "finetune":
+        values: dict[str, Any] = {"fine_tune": fine_tune(spec, make_robot)}
+    elif spec.kind == "camera":
+        robot = make_robot(spec.start)
+        record = controller_for(spec.camera, spec.navigation).align_camera(robot, max_steps=spec.max_steps)
+        values = {
+            "status": record.status,
+            "success": record.success,
+            "pixel_error": float(record.pixel_error),
+            "ticks": record.ticks,
+            "vetoes": record.vetoes,
+        }
+    else:
+        robot = make_robot(spec.start)
+        if spec.kind == "baseline":
+            from sb3_mac.mac.baseline import HandCodedController
+
+            record = HandCodedController(robot.profile).run(robot, max_steps=spec.max_steps)
+        else:
+            seed_draws(spec.start.seed)
+            controller = controller_for(spec.camera, spec.navigation, spec.coupling, spec.selection)
+            record = controller.run(robot, max_steps=spec.max_steps)
+        values = _approach(record, robot)
+        if spec.keep_poses:
+            values["poses"] = [list(p) for p in record.trajectory.poses if p is not None]
+            world = getattr(robot, "world", None)
+            values["landmark_xy"] = None if world is None else [float(v) for v in world.landmark.footprint[:2]]
+    return TrialResult(spec.key, seconds=time.perf_counter() - started, **values)
+
+
+def fine_tune(spec: TrialSpec, make_robot: RobotFactory | None = None) -> dict[str, Any]:
+    """The paper's remedy, measured: the navigation unit's wrong-move Error on RobotNavigation-v0 over its
+    start states, for the grid unit, the grid unit fine-tuned for ``steps`` on the robot env, and a unit
+    trained from scratch on the robot env for the same steps (seeded); then the grid and the tuned unit in the
+    MAC controller from the spec's orientations (greedy, the spec's seed).
+
+    :param spec: a ``"finetune"`` trial.
+    :param make_robot: makes the robot of each MAC run; default the simulated robot.
+    """
+    from sb3_mac.experiments.robot_envs import RobotNavigationEnv, robot_error
+    from sb3_mac.experiments.runner import RunSpec
+    from sb3_mac.experiments.unit_training import ENV_IDS, algorithm
+    from sb3_mac.mac import MACController
+
+    settings = spec.fine_tune
+    if settings is None:
+        raise ValueError(f"expected a 'finetune' trial, got kind {spec.kind!r}")
+    make_robot = make_robot or default_factory(spec)
+    navigation = spec.navigation
+    cls = algorithm(navigation.algo)
+    grid, steps, seed = navigation.grid, settings.steps, int(spec.start.seed)
+    starts = None if settings.starts is None else [list(s) for s in settings.starts]
+
+    def env():
+        return RobotNavigationEnv(
+            spec.profile,
+            grid=grid,
+            camera_grid=spec.camera.grid,
+            max_moves=settings.max_moves,
+            max_episode_steps=settings.max_episode_steps,
+        )
+
+    out, started = {}, time.perf_counter()
+    grid_unit = cls.load(navigation.path, device="cpu")
+    out["before"] = robot_error(grid_unit, env(), seed=seed, starts=starts).as_dict()
+    tuned = cls.load(navigation.path, device="cpu")
+    tuned.set_env(env())
+    tuned.set_random_seed(seed)  # after set_env: seeds the robot env too
+    tuned.learn(steps, reset_num_timesteps=False)
+    out["after"] = robot_error(tuned, env(), seed=seed, starts=starts).as_dict()
+    # The grid unit's own configuration (the class defaults), through the runner's one reading of configs.
+    policy = RunSpec(navigation.algo, ENV_IDS["navigation"], seed, steps, config="defaults")
+    scratch = cls(policy.base_hyperparams()["policy"], env(), seed=seed, device="cpu")
+    scratch.learn(steps)
+    out["scratch"] = robot_error(scratch, env(), seed=seed, starts=starts).as_dict()
+    camera = load_unit(spec.camera)
+    out["mac"] = {}
+    for name, unit in (("before", grid_unit), ("after", tuned)):
+        controller = MACController(camera, unit, navigation_grid=grid)
+        records = []
+        for angle in settings.orientations:
+            robot = make_robot(Start(angle, None, seed))
+            record = controller.run(robot, spec.max_steps)
+            values = _approach(record, robot)
+            records.append({k: values[k] for k in ("status", "final_distance_cm", "floor_cm", "ticks", "lost_events")})
+        out["mac"][name] = records
+    out["fine_tune_seconds"] = time.perf_counter() - started
+    return out
+
+
+def _run_job(job: tuple[TrialSpec, RobotFactory | None]) -> TrialResult:
+    """A worker's job: one trial (importable, for the executor)."""
+    spec, make_robot = job
+    return run_trial(spec, make_robot)
+
+
+# ------------------------------------------------------------------------------------------ the record
+class TrialRecord:
+    """The finished trials, one JSON line each, keyed by :attr:`TrialSpec.key`::
+
+        {"version": TRIALS_VERSION, "key": "<spec.key>", "spec": {<TrialSpec.describe()>}, "result": {...}}
+
+    Append-only and written by one process (the driver, :func:`run_trials`), a line per finished trial,
+    flushed at once, so an interrupted run loses at most the line it was writing. Lines that cannot be read
+    (a line cut by an interruption, or a line of older code: another version) are skipped and counted in
+    :attr:`skipped`.
+
+    :param path: the file; created (with its folder) on the first :meth:`append`.
+    """
+
+    def __init__(self, path: str | os.PathLike) -> None:
+        self.path = Path(path)
+        self.skipped = 0
+        self._results: dict[str, TrialResult] = {}
+        if self.path.is_file():
+            for line in self.path.read_text().splitlines():
+                try:
+                    entry = json.loads(line)
+                    if entry.get("version") != TRIALS_VERSION:
+                        raise ValueError(f"version {entry.get('version')!r}")
+                    result = TrialResult.from_dict(entry["result"])
+                    if result.key != entry["key"]:
+                        raise ValueError("key mismatch")
+                except (ValueError, KeyError, TypeError, AttributeError):
+                    self.skipped += 1
+                    continue
+                self._results[result.key] = result
+
+    def __len__(self) -> int:
+        return len(self._results)
+
+    def __contains__(self, spec: TrialSpec) -> bool:
+        return spec.key in self._results
+
+    def get(self, spec: TrialSpec) -> TrialResult | None:
+        """The recorded result of ``spec``, or None.
+
+        :param spec: the trial.
+        """
+        return self._results.get(spec.key)
+
+    def append(self, spec: TrialSpec, result: TrialResult) -> None:
+        """Keep ``result`` (written at once, one line).
+
+        :param spec: the trial.
+        :param result: its result.
+        """
+        if result.key != spec.key:
+            raise ValueError(f"result {result.key} is not the result of trial {spec.key}")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        line = json.dumps(
+            {"version": TRIALS_VERSION, "key": spec.key, "spec": spec.describe(), "result": result.as_dict()}
+        )
+        with open(self.path, "a") as file:
+            file.write(line + "\n")
+            file.flush()
+        self._results[spec.key] = result
+
+
+def run_order(specs: Iterable[TrialSpec]) -> list[TrialSpec]:
+    """The order trials run in: a first seed of every table first (so a time-limited run covers every
+    table), fine-tuning last; otherwise as given.
+
+    :param specs: the trials.
+    """
+    return sorted(specs, key=lambda s: (s.start.seed > 0, s.kind == "finetune"))
+
+
+def run_trials(
+    specs: Sequence[TrialSpec],
+    record: TrialRecord,
+    workers: int | Any = 2,
+    deadline: float = math.inf,
+    make_robot: RobotFactory | None = None,
+    progress: bool = True,
+    on_result: Callable[[TrialSpec, TrialResult], None] | None = None,
+) -> dict[TrialSpec, TrialResult]:
+    """Every trial's result: those in ``record`` reused, the rest run through the runner's one executor
+    (:func:`sb3_mac.experiments.runner.map_in_workers`) and appended to ``record`` by this process.
+
+    :param specs: the trials (duplicates run once).
+    :param record: the trial record.
+    :param workers: an :class:`~sb3_mac.experiments.executor.Executor`, or a number of local worker
+        processes; with ``workers <= 1`` or fewer than :data:`MIN_TRIALS_FOR_WORKERS` trials to run, they run
+        in this process.
+    :param deadline: a :func:`time.perf_counter` time after which no trial starts (those running in workers
+        are not waited for); the result then lacks the trials not run.
+    :param make_robot: the robot factory of every trial; default each spec's :func:`default_factory`.
+        Must be picklable when trials run in workers.
+    :param progress: show a progress bar.
+    :param on_result: called with each newly finished trial.
+    :raises RuntimeError: if trials failed (the finished ones are kept in the record), naming them.
+    """
+    from tqdm import tqdm
+
+    from sb3_mac.experiments.runner import map_in_workers
+
+    specs = list(dict.fromkeys(specs))
+    done = {spec: record.get(spec) for spec in specs if spec in record}
+    todo = [spec for spec in run_order(specs) if spec not in done]
+    if isinstance(workers, int) and not isinstance(workers, bool):
+        if workers < 0:
+            raise ValueError(f"workers must be an integer >= 0 or an Executor, got {workers!r}")
+        workers = 0 if workers <= 1 or len(todo) < MIN_TRIALS_FOR_WORKERS else workers
+    failures = []
+    if time.perf_counter() > deadline:
+        todo = []
+    with tqdm(total=len(specs), initial=len(done), desc="robot trials", disable=not progress) as bar:
+        jobs = map_in_workers(_run_job, [(spec, make_robot) for spec in todo], workers)
+        try:
+            for (spec, _), output in jobs:
+                if isinstance(output, BaseException):
+                    failures.append(f"{spec.kind} {spec.profile} {spec.start}: {type(output).__name__}: {output}")
+                else:
+                    record.append(spec, output)
+                    done[spec] = output
+                    if on_result is not None:
+                        on_result(spec, output)
+                bar.update()
+                if time.perf_counter() > deadline:
+                    break
+        finally:
+            jobs.close()  # start nothing more
+    if failures:
+        raise RuntimeError("robot trials failed (finished trials are kept):\n" + "\n".join(failures))
+    return {spec: done[spec] for spec in specs if spec in done}
