@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from mac_envs.contract import PAN_LEFT, PAN_RIGHT, TILT_DOWN, TILT_UP
+from mac_envs.contract import CAMERA_ACTION_NAMES, PAN_LEFT, PAN_RIGHT, TILT_DOWN, TILT_UP
 from mac_envs.grid_env import GridLandmarkEnv, Node
 
 #: The paper's Fig. 9 rules: the change of the landmark's node (dx, dy) per camera action.
@@ -108,7 +108,7 @@ class CameraGridEnv(GridLandmarkEnv):
     ```
     """
 
-    action_names: ClassVar[tuple[str, ...]] = ("tilt up", "tilt down", "pan left", "pan right")
+    action_names: ClassVar[tuple[str, ...]] = CAMERA_ACTION_NAMES
     axis_names: ClassVar[tuple[str, str]] = ("x", "y")
 
     def _rule(self, node: Node, action: int) -> Node:

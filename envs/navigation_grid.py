@@ -5,24 +5,24 @@ from __future__ import annotations
 import numbers
 from typing import ClassVar
 
-from mac_envs.contract import BACKWARD, FORWARD, ROTATE_LEFT, ROTATE_RIGHT
+from mac_envs.contract import BACKWARD, BASE_ACTION_NAMES, FORWARD, ROTATE_LEFT, ROTATE_RIGHT
 from mac_envs.grid_env import GridLandmarkEnv, Node
 
-# Camera moves, as changes of the (pan, tilt) node.
-PAN_LEFT: Node = (-1, 0)
-PAN_RIGHT: Node = (+1, 0)
-TILT_DOWN: Node = (0, +1)
-TILT_UP: Node = (0, -1)
+# The camera's tracking moves in Table 2, as changes of the (pan, tilt) node (not camera action indices).
+PAN_LEFT_MOVE: Node = (-1, 0)
+PAN_RIGHT_MOVE: Node = (+1, 0)
+TILT_DOWN_MOVE: Node = (0, +1)
+TILT_UP_MOVE: Node = (0, -1)
 
 LEFT, AHEAD, RIGHT = "left", "ahead", "right"
 
 #: The paper's Table 2: the camera move that keeps the landmark centred, per robot
 #: action and relative location of the landmark.
 NAVIGATION_RULES: dict[int, dict[str, Node]] = {
-    FORWARD: {LEFT: PAN_LEFT, AHEAD: TILT_DOWN, RIGHT: PAN_RIGHT},
-    BACKWARD: {LEFT: PAN_RIGHT, AHEAD: TILT_UP, RIGHT: PAN_LEFT},
-    ROTATE_LEFT: {LEFT: PAN_RIGHT, AHEAD: PAN_RIGHT, RIGHT: PAN_RIGHT},
-    ROTATE_RIGHT: {LEFT: PAN_LEFT, AHEAD: PAN_LEFT, RIGHT: PAN_LEFT},
+    FORWARD: {LEFT: PAN_LEFT_MOVE, AHEAD: TILT_DOWN_MOVE, RIGHT: PAN_RIGHT_MOVE},
+    BACKWARD: {LEFT: PAN_RIGHT_MOVE, AHEAD: TILT_UP_MOVE, RIGHT: PAN_LEFT_MOVE},
+    ROTATE_LEFT: {LEFT: PAN_RIGHT_MOVE, AHEAD: PAN_RIGHT_MOVE, RIGHT: PAN_RIGHT_MOVE},
+    ROTATE_RIGHT: {LEFT: PAN_LEFT_MOVE, AHEAD: PAN_LEFT_MOVE, RIGHT: PAN_LEFT_MOVE},
 }
 
 
@@ -112,7 +112,7 @@ class NavigationGridEnv(GridLandmarkEnv):
     ``max_episode_steps`` behaves as in ``CameraGrid-v0`` (see its note on ``gym.make``).
     """
 
-    action_names: ClassVar[tuple[str, ...]] = ("forward", "backward", "rotate left", "rotate right")
+    action_names: ClassVar[tuple[str, ...]] = BASE_ACTION_NAMES
     axis_names: ClassVar[tuple[str, str]] = ("pan", "tilt")
 
     def __init__(

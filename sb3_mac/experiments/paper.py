@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 from mac_envs.contract import CAMERA_GRIDS as CAMERA_SIZES
 from mac_envs.contract import NAVIGATION_GRIDS as NAVIGATION_SIZES
+from mac_envs.contract import PAPER_GAMMAS as GAMMAS  # noqa: F401 (re-exported: the paper's gammas)
 
 SEEDS = 5
 #: Table 5 (camera test) and Table 12 (full MAC test): the landmark's bearing / the start orientation (deg).
