@@ -9,9 +9,13 @@ reproduction scripts all draw through it.
   action would lose the landmark), :func:`draw_policy_map` draws it, and
   :func:`policy_map_image` does both and returns an RGB array for TensorBoard.
 - :func:`plot_learning_curves` draws the exhaustive error and success rate of several
-  learners over env steps: the IQM over runs with a 95% stratified-bootstrap band (rliable).
+  learners over env steps: each run, and the IQM over runs with its 95% band (a :class:`Band`).
 - :func:`plot_performance_profiles` draws the fraction of runs solved within each env-step count, and
   :func:`plot_scaling` a measure against the grid size on log-log axes.
+
+Plotting takes plain data: the aggregates and their CIs are computed by the caller
+(:mod:`sb3_mac.experiments.curves` computes the bands with rliable), and this module imports nothing of
+``sb3_mac.experiments``.
 
 Figures are :class:`matplotlib.figure.Figure` objects on the Agg canvas, never pyplot's
 global state, so drawing works on machines without a display and from any thread.
@@ -34,8 +38,6 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.quiver import Quiver
 from matplotlib.ticker import MaxNLocator
-
-from sb3_mac.experiments.statistics import Estimate, iqm_curve_ci, performance_profile
 
 #: One colour per action, in action order (colour-blind safe; red is kept for lost-landmark marks).
 ACTION_COLOURS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7")
@@ -420,7 +422,31 @@ def quiver_arrows(figure: Figure) -> dict[str, np.ndarray]:
 Curve = tuple[Sequence[float], Sequence[float], Sequence[float]]
 
 
-def _checked_curve(learner: str, index: int, curve: Curve) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+@dataclass(frozen=True)
+class Band:
+    """An aggregate line with its 95% CI: ``value``, ``low`` and ``high`` at each of ``x`` (all ``(points,)``).
+
+    :param x: the points (env steps, or a performance profile's thresholds), increasing.
+    :param value: the aggregate (an IQM over runs, a fraction of runs).
+    :param low: the CI's lower end at each point.
+    :param high: its upper end.
+    """
+
+    x: np.ndarray
+    value: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+
+
+def checked_curve(learner: str, index: int, curve: Curve) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One run's curve as float arrays, checked.
+
+    :param learner: the learner's name, for the message.
+    :param index: the run's index, for the message.
+    :param curve: ``(steps, errors, success rates)``.
+    :raises ValueError: naming the learner and run, when the parts differ in length or are empty, steps are not
+        increasing, an error is negative or not finite, or a success rate lies outside ``[0, 1]``.
+    """
     try:
         steps, errors, successes = (np.asarray(part, dtype=np.float64).reshape(-1) for part in curve)
     except (TypeError, ValueError):
@@ -461,35 +487,35 @@ def aligned_runs(runs: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> t
 
 def plot_learning_curves(
     curves: Mapping[str, Sequence[Curve]],
+    bands: Mapping[str, tuple[Band, Band]],
     path: str | Path | None,
     title: str,
     budget: int | None = None,
     solved_error: float | None = 0.05,
     linthresh: float = 0.01,
-    reps: int = 2000,
-    seed: int = 0,
 ) -> Figure:
     """Learning curves of every learner: exhaustive error (symlog) above success rate (linear).
 
-    Each learner gets its IQM over runs as a line and a 95% stratified-bootstrap band
-    (rliable, :func:`sb3_mac.experiments.statistics.iqm_curve_ci`), and each run a thin line of its own, which ends at
-    that run's last evaluation. Error 0 lies in the symlog scale's linear part and above
-    the axis, so a learner that is perfect from the start shows as a line at 0.
+    Each learner gets its aggregate over runs as a line with its band (the IQM with a 95%
+    stratified-bootstrap CI from :func:`sb3_mac.experiments.curves.learning_curve_bands`), and each run a thin
+    line of its own, which ends at that run's last evaluation. Error 0 lies in the symlog scale's linear part and
+    above the axis, so a learner that is perfect from the start shows as a line at 0.
 
     :param curves: learner name -> its runs, each ``(steps, errors, success rates)``.
+    :param bands: learner name -> its ``(error band, success-rate band)``, for every learner of ``curves``.
     :param path: where to write the PNG (None: only return the figure).
     :param title: the figure's title.
     :param budget: the env-step budget every run was given, drawn as a vertical line.
     :param solved_error: the error at or below which a grid counts as solved, drawn as a
         dashed line (None: no line).
     :param linthresh: the symlog scale is linear in ``[0, linthresh]`` (stated on the axis).
-    :param reps: bootstrap resamples per learner.
-    :param seed: the bootstrap's seed.
     :return: the figure, on an Agg canvas.
-    :raises ValueError: on an empty mapping, a learner without runs or a malformed curve.
+    :raises ValueError: on an empty mapping, a learner without runs or without bands, or a malformed curve.
     """
     if not curves:
         raise ValueError("plot_learning_curves needs at least one learner, got none")
+    if set(bands) != set(curves):
+        raise ValueError(f"plot_learning_curves needs a band per learner of {sorted(curves)}, got {sorted(bands)}")
     if not linthresh > 0:
         raise ValueError(f"linthresh must be > 0, got {linthresh}")
     figure = Figure(figsize=(8.0, 6.5), dpi=DPI, layout="constrained")
@@ -499,19 +525,18 @@ def plot_learning_curves(
     for index, (learner, runs) in enumerate(curves.items()):
         if len(runs) == 0:
             raise ValueError(f"learner {learner!r} has no runs")
-        checked = [_checked_curve(learner, i, run) for i, run in enumerate(runs)]
+        checked = [checked_curve(learner, i, run) for i, run in enumerate(runs)]
         colour = f"C{index % 10}"
         for steps, errors, successes in checked:
             error_ax.plot(steps, errors, color=colour, linewidth=0.6, alpha=0.3, gid="run")
             success_ax.plot(steps, successes, color=colour, linewidth=0.6, alpha=0.3, gid="run")
             highest = max(highest, float(errors.max()))
-        steps, scores = aligned_runs(checked)
-        for ax, column in ((error_ax, 0), (success_ax, 1)):
-            point, ci = iqm_curve_ci({learner: scores[:, column]}, seed=seed, reps=reps)[learner]
+        for ax, column, band in zip((error_ax, success_ax), (0, 1), bands[learner]):
+            steps = band.x
             label = f"{learner} (IQM of {len(runs)} runs, 95% CI)" if column == 0 else None
             ax.plot(
                 steps,
-                point,
+                band.value,
                 color=colour,
                 linewidth=2,
                 label=label,
@@ -520,7 +545,7 @@ def plot_learning_curves(
                 markersize=5,
                 markevery=max(1, len(steps) // 12),
             )  # fmt: skip (a marker per learner: curves that coincide, e.g. at error 0, stay visible)
-            ax.fill_between(steps, ci[0], ci[1], color=colour, alpha=0.2, linewidth=0)
+            ax.fill_between(steps, band.low, band.high, color=colour, alpha=0.2, linewidth=0)
     if solved_error is not None:
         error_ax.axhline(solved_error, color="grey", linestyle="--", linewidth=0.8, label=f"solved: <= {solved_error}")
     if budget is not None:
@@ -548,43 +573,42 @@ def plot_learning_curves(
 
 
 def plot_performance_profiles(
-    values: Mapping[str, Sequence[float | None]],
-    taus: Sequence[float],
+    profiles: Mapping[str, Band],
+    solved: Mapping[str, tuple[int, int]],
     path: str | Path | None,
     title: str,
     xlabel: str = r"env steps $\tau$",
-    seed: int = 0,
 ) -> Figure:
     """Performance profiles (Agarwal et al., 2021): per learner, the fraction of runs with a value ``<= tau``.
 
     With steps-to-solve as the value, that is the fraction of runs solved within ``tau`` env steps;
-    an unsolved run (None) is never within and stays counted. The bands are rliable's 95% CIs
-    (:func:`sb3_mac.experiments.statistics.performance_profile`).
+    an unsolved run is never within and stays counted. The bands are the profiles' 95% CIs (rliable's, from
+    :func:`sb3_mac.experiments.curves.profile_bands`).
 
-    :param values: learner name -> one value per run (None: never reached).
-    :param taus: the thresholds, increasing.
+    :param profiles: learner name -> its profile, a band over the thresholds ``tau`` (its ``x``, increasing;
+        the same for every learner).
+    :param solved: learner name -> ``(runs solved, runs)``, for the legend.
     :param path: where to write the PNG (None: only return the figure).
     :param title: the figure's title.
     :param xlabel: what ``tau`` measures.
-    :param seed: the bootstrap's seed.
     :return: the figure, on an Agg canvas.
+    :raises ValueError: on no learner, a learner without runs, or thresholds that are not increasing.
     """
-    if not values or any(len(v) == 0 for v in values.values()):
-        raise ValueError(f"plot_performance_profiles needs at least one run per learner, got {dict(values)}")
-    taus = np.asarray(taus, dtype=float)
+    if not profiles or set(solved) != set(profiles) or any(n == 0 for _, n in solved.values()):
+        raise ValueError(f"plot_performance_profiles needs at least one run per learner, got {dict(solved)}")
+    taus = np.asarray(next(iter(profiles.values())).x, dtype=float)
     if taus.ndim != 1 or len(taus) < 2 or np.any(np.diff(taus) <= 0):
         raise ValueError(f"taus must be increasing, got {taus.tolist()}")
     figure = Figure(figsize=(8.0, 4.5), dpi=DPI, layout="constrained")
     FigureCanvasAgg(figure)
     ax = figure.subplots()
-    for index, (learner, (profile, ci)) in enumerate(performance_profile(values, taus, seed=seed).items()):
+    for index, (learner, band) in enumerate(profiles.items()):
         colour = f"C{index % 10}"
-        solved = sum(v is not None for v in values[learner])
-        label = f"{learner} ({solved}/{len(values[learner])} solved)"
+        label = f"{learner} ({solved[learner][0]}/{solved[learner][1]} solved)"
         marker = MARKERS[index % len(MARKERS)]
         every = max(1, len(taus) // 12)
-        ax.plot(taus, profile, color=colour, linewidth=2, marker=marker, markersize=5, markevery=every, label=label)
-        ax.fill_between(taus, ci[0], ci[1], color=colour, alpha=0.2, linewidth=0)
+        ax.plot(taus, band.value, color=colour, linewidth=2, marker=marker, markersize=5, markevery=every, label=label)
+        ax.fill_between(taus, band.low, band.high, color=colour, alpha=0.2, linewidth=0)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(r"fraction of runs within $\tau$ (95% CI)")
     ax.set_ylim(-0.02, 1.02)
@@ -597,8 +621,9 @@ def plot_performance_profiles(
     return figure
 
 
-#: One point of a scaling curve: ``(number of nodes, estimate, in the fit)``.
-ScalingPoint = tuple[float, Estimate, bool]
+#: One point of a scaling curve: ``(number of nodes, (value, low, high), in the fit)``; the middle is an estimate
+#: with its CI (an :class:`~sb3_mac.experiments.statistics.Estimate` is one).
+ScalingPoint = tuple[float, tuple[float, float, float], bool]
 
 
 def plot_scaling(
@@ -609,7 +634,7 @@ def plot_scaling(
     Each learner is a line through its IQMs with their 95% CIs as error bars; a filled marker is a
     size in the exponent's fit, a hollow one a size left out of it.
 
-    :param panels: y-axis label -> learner -> its points ``(nodes, estimate, in the fit)``.
+    :param panels: y-axis label -> learner -> its points ``(nodes, (value, low, high), in the fit)``.
     :param path: where to write the PNG (None: only return the figure).
     :param title: the figure's title.
     :return: the figure, on an Agg canvas.
@@ -623,8 +648,9 @@ def plot_scaling(
         for index, (learner, points) in enumerate(curves.items()):
             colour, marker = f"C{index % 10}", MARKERS[index % len(MARKERS)]
             nodes = np.array([p[0] for p in points], float)
-            values = np.array([p[1].value for p in points], float)
-            errors = np.array([[p[1].value - p[1].low for p in points], [p[1].high - p[1].value for p in points]])
+            estimates = np.array([tuple(p[1]) for p in points], float).reshape(-1, 3)  # (value, low, high) each
+            values = estimates[:, 0]
+            errors = np.array([values - estimates[:, 1], estimates[:, 2] - values])
             ax.errorbar(nodes, values, yerr=errors, color=colour, linewidth=1.5, capsize=3, label=learner)
             fitted = np.array([p[2] for p in points], bool)
             ax.scatter(nodes[fitted], values[fitted], color=colour, marker=marker, zorder=3)

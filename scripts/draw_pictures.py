@@ -25,6 +25,7 @@ import mac_envs  # noqa: F401  (registers the envs)
 from sb3_mac import plotting
 from sb3_mac.callbacks import ExhaustiveEvalCallback
 from sb3_mac.evaluation import evaluate_exhaustive
+from sb3_mac.experiments.curves import learning_curve_bands
 from sb3_mac.foster_ac import FosterAC
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -73,6 +74,7 @@ def main() -> None:
     curves_name = f"learning_curves_CameraGrid-v0_{grid[0]}x{grid[1]}.png"
     plotting.plot_learning_curves(
         learning,
+        learning_curve_bands(learning),
         folder / curves_name,
         f"CameraGrid-v0 {grid[0]}x{grid[1]}: FosterAC and PPO, {seeds} seeds each",
         budget=budget,

@@ -25,11 +25,9 @@ from typing import Any
 from sb3_mac.experiments import run_all
 from sb3_mac.experiments.learners import BUDGET, parse_grid
 from sb3_mac.experiments.runner import add_runner_arguments
-from sb3_mac.experiments.scaling import CHECK_GRIDS, SCALING_GRIDS, scaling_specs, seed_table
+from sb3_mac.experiments.scaling import CHECK_GRIDS, CHECK_ROWS, SCALING_GRIDS, scaling_specs, seed_table
 
 ROOT = Path(__file__).resolve().parents[1]
-#: The shipped FosterAC config (``zoo_configs/foster_ac.yml``), one of the comparison's scaling rows.
-DEFAULT_ROWS = ("foster_ac_population:shipped",)
 
 
 def _hyperparam(text: str) -> tuple[str, Any]:
@@ -54,7 +52,7 @@ def _grid(text: str) -> tuple[int, int]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--rows", nargs="+", default=list(DEFAULT_ROWS), help="<learner>:<row> entries")
+    parser.add_argument("--rows", nargs="+", default=list(CHECK_ROWS), help="<learner>:<row> entries")
     parser.add_argument("--envs", nargs="+", default=list(SCALING_GRIDS), help="env ids")
     parser.add_argument("--grids", nargs="+", type=_grid, default=list(CHECK_GRIDS), help="grids, e.g. 3x3 64x48")
     parser.add_argument("--seeds", nargs="+", type=int, default=[0], help="seeds")

@@ -3,7 +3,6 @@ the objective, the scaling exponent, and ``scripts/compare.py --quick`` / ``scri
 
 from __future__ import annotations
 
-import argparse
 import re
 import subprocess
 import sys
@@ -15,9 +14,9 @@ import pytest
 import torch as th
 import yaml
 from scipy import stats
-from script_module import load_script
 
-from sb3_mac.experiments import RunSpec, run
+from sb3_mac.experiments import RunSpec, comparison, comparison_report, run, tuning_configs, tuning_studies
+from sb3_mac.experiments.learner_runs import learner_spec
 from sb3_mac.experiments.learners import LEARNERS, policy_kwargs_text, policy_kwargs_value
 from sb3_mac.experiments.statistics import scaling_exponent_ci, scaling_exponent_difference_ci
 from sb3_mac.place_cells import PlaceCellExtractor
@@ -67,20 +66,21 @@ def test_policy_kwargs_round_trip_through_the_zoo_string():
 def test_a_placecell_learner_follows_the_env_grid_and_keeps_the_tuned_network():
     tuned = {"policy_kwargs": "dict(net_arch=[8], features_extractor_class=__import__('sb3_mac').PlaceCellExtractor, "
              "features_extractor_kwargs=dict(grid=(20, 20), mode='population'))", "gamma": 0.9}  # fmt: skip
-    spec = LEARNERS["dqn_placecells"].spec("CameraGrid-v0", (64, 48), 0, 1000, config="x.yml", base=tuned)
+    spec = learner_spec(LEARNERS["dqn_placecells"], "CameraGrid-v0", (64, 48), 0, 1000, config="x.yml", base=tuned)
     kwargs = policy_kwargs_value(dict(spec.hyperparams)["policy_kwargs"])
     assert kwargs["net_arch"] == [8] and kwargs["features_extractor_kwargs"]["grid"] == (64, 48)
     assert "gamma" not in dict(spec.hyperparams)  # a config's own values come from the config file
     assert spec.confirm_checks == 1 and spec.stop_when_solved and spec.eval_freq == 1000
-    population = LEARNERS["foster_ac_population"].spec("CameraGrid-v0", (5, 5), 0, 1000)
+    population = learner_spec(LEARNERS["foster_ac_population"], "CameraGrid-v0", (5, 5), 0, 1000)
     assert policy_kwargs_value(dict(population.hyperparams)["policy_kwargs"]) == {"mode": "population"}
 
 
 def test_the_tuning_objective_ranks_solved_trials_by_steps_and_unsolved_ones_by_error():
-    tune = load_script("tune")
+    from sb3_mac.experiments.tuning import score
+
     cap = 100_000
-    solved = [tune.score(s, 0.0, cap) for s in (2_000, 50_000, cap)]
-    unsolved = [tune.score(None, e, cap) for e in (0.06, 1.0, 50.0, 1e9)]
+    solved = [score(s, 0.0, cap) for s in (2_000, 50_000, cap)]
+    unsolved = [score(None, e, cap) for e in (0.06, 1.0, 50.0, 1e9)]
     assert solved == [2_000, 50_000, cap] and solved[-1] < unsolved[0]
     assert unsolved == sorted(unsolved) and unsolved[-1] < 2 * cap and unsolved[1] == 1.5 * cap
 
@@ -159,6 +159,12 @@ def test_grid_and_task_entries_parse_or_name_the_bad_text():
         parse_task("Camera:5x5")
 
 
+def _settings(tmp_path: Path) -> tuning_studies.TuningSettings:
+    """What write_configs reads of a tuning: 2 trials per study suffice, a 100,000-step cap, a 300,000 budget."""
+    path = tmp_path / "t.db"
+    return tuning_studies.TuningSettings(f"sqlite:///{path}", path, tmp_path, n_timesteps=100_000, min_trials=2)
+
+
 def _study_with(values: list[tuple[float, int | None, float]]) -> optuna.Study:
     """An in-memory A2C study whose complete trials have these (score, steps-to-solve, final error)."""
     study = optuna.create_study(direction="minimize")
@@ -175,15 +181,14 @@ def _study_with(values: list[tuple[float, int | None, float]]) -> optuna.Study:
 
 
 def test_write_configs_writes_the_best_trial_and_says_when_none_solved(tmp_path, monkeypatch):
-    tune = load_script("tune")
-    monkeypatch.setattr(tune, "sampled_hyperparams", lambda learner, params, trial: dict(params))
-    args = argparse.Namespace(min_trials=2, n_timesteps=100_000, budget=300_000, storage_path=tmp_path / "t.db")
+    monkeypatch.setattr(tuning_configs, "sampled_hyperparams", lambda learner, params, trial: dict(params))
+    args = _settings(tmp_path)
     studies = {
         ("a2c", "CameraGrid-v0:20x20"): _study_with([(40_000, 40_000, 0.0), (12_000, 12_000, 0.0)]),
         ("a2c", "NavigationGrid-v0:21x21"): _study_with([(150_000, None, 1.0), (140_000, None, 0.6)]),
     }
     (tmp_path / "zoo_configs").mkdir()
-    [path] = tune.write_configs(studies, args, root=tmp_path)
+    [path] = tuning_configs.write_configs(studies, args, root=tmp_path)
     entries = yaml.safe_load(path.read_text())
     assert entries["CameraGrid-v0"]["gamma"] == 0.91 and entries["NavigationGrid-v0"]["gamma"] == 0.91
     assert entries["NavigationGrid-v0"]["n_timesteps"] == 300_000
@@ -195,13 +200,12 @@ def test_write_configs_writes_the_best_trial_and_says_when_none_solved(tmp_path,
 def test_a2c_tunes_over_a_space_that_holds_its_default_n_steps():
     """The zoo's A2C space starts n_steps at 32; A2C's tuning widens it down to SB3's default, 5, in a study of
     its own."""
-    tune = load_script("tune")
     a2c = LEARNERS["a2c"]
     study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
     seen = set()
     for _ in range(40):
         trial = study.ask()
-        seen.add(tune.sampled_hyperparams(a2c, None, trial)["n_steps"])
+        seen.add(tuning_studies.sampled_hyperparams(a2c, None, trial)["n_steps"])
         study.tell(trial, 0.0)
     assert 5 in seen and min(seen) == 5 and max(seen) <= 2048
     assert study.trials[0].distributions["n_steps"].choices[0] == 5
@@ -213,7 +217,7 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     from sb3_mac.experiments.learners import TUNING_CAP
     from sb3_mac.experiments.statistics import Estimate
 
-    compare = load_script("compare")
+    verdicts = comparison_report.verdicts
 
     def row(value, low, high, solved=10):
         return {
@@ -232,7 +236,7 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
         "a2c:tuned": row(60_000, 50_000, 70_000),
         "a2c:defaults": row(50_000, 40_000, 60_000),
     }
-    text = compare.verdicts(summary, "foster_ac_population:tuned")
+    text = verdicts(summary, "foster_ac_population:tuned")
     lines = text.splitlines()
     # DQN is the best tuned baseline: 13,000 / 4,000 = 3.25x with CIs apart, so the aim is met.
     assert "dqn:tuned" in lines[0] and "3.25x" in lines[0] and "is met" in lines[0]
@@ -244,13 +248,13 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     assert not any(line.startswith("- dqn:") for line in lines)
     assert "its tuning has not found a config" in a2c
     # On a size the configs were not tuned on, the tuned row behind its defaults is a config that does not carry over.
-    elsewhere = compare.verdicts(summary, "foster_ac_population:tuned", tuned_here=False).splitlines()
+    elsewhere = verdicts(summary, "foster_ac_population:tuned", tuned_here=False).splitlines()
     (a2c_elsewhere,) = [line for line in elsewhere if line.startswith("- a2c:")]
     assert "tuned on another size of this env and does not carry over" in a2c_elsewhere
     assert "its tuning has not found" not in a2c_elsewhere
     # With the tuning seed's outcomes, the line says how the two did there, where the choice was made.
-    tuning = {"a2c:tuned": compare.TuningSeed(45_000, None, True), "ppo:tuned": compare.TuningSeed(12_000)}
-    lines = compare.verdicts(summary, "foster_ac_population:tuned", tuning).splitlines()
+    tuning = {"a2c:tuned": comparison.TuningSeed(45_000, None, True), "ppo:tuned": comparison.TuningSeed(12_000)}
+    lines = verdicts(summary, "foster_ac_population:tuned", tuning).splitlines()
     (a2c,) = [line for line in lines if line.startswith("- a2c:")]
     assert "On the tuning seed (1000) the tuned config solved in 45,000 env steps and the defaults (on its 8" in a2c
     assert f"did not solve within {TUNING_CAP:,}" in a2c
@@ -259,29 +263,27 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     assert not any("close the gap" in line for line in lines)  # the aim is met
     # Overlapping CIs fail the aim whatever the factor; the gap is then the CIs alone.
     summary["dqn:tuned"] = row(13_000, 4_500, 15_000)
-    lines = compare.verdicts(summary, "foster_ac_population:tuned").splitlines()
+    lines = verdicts(summary, "foster_ac_population:tuned").splitlines()
     assert "is not met" in lines[0]
     assert "upper bound (5,000) would have to fall below dqn:tuned's lower one (4,500)" in lines[1]
     # Short of 3x: the IQM FosterAC would need, the best baseline's replay, and the tuning seed's room.
     summary["dqn:tuned"] = {**row(9_000, 6_000, 12_000), "replay": 1024.0}
-    tuning = {"foster_ac_population:tuned": compare.TuningSeed(1_000)}
-    (gap,) = [
-        line for line in compare.verdicts(summary, "foster_ac_population:tuned", tuning).splitlines() if "gap" in line
-    ]
+    tuning = {"foster_ac_population:tuned": comparison.TuningSeed(1_000)}
+    (gap,) = [line for line in verdicts(summary, "foster_ac_population:tuned", tuning).splitlines() if "gap" in line]
     assert "IQM would have to fall to 3,000 (1.3x fewer env steps than its 4,000)" in gap
     assert "dqn:tuned samples 1,024 stored transitions from its replay buffer per env step" in gap
     assert "solved its tuning seed (1000) in 1,000 env steps, 4.0x fewer than its IQM here" in gap
     # A baseline ahead of FosterAC is said to be ahead, by its own factor, and its CIs apart are apart.
     summary["dqn:tuned"] = row(1_000, 800, 1_200)
-    first = compare.verdicts(summary, "foster_ac_population:tuned").splitlines()[0]
+    first = verdicts(summary, "foster_ac_population:tuned").splitlines()[0]
     assert "it needs 4.00x fewer env steps than foster_ac_population:tuned" in first
     assert "with CIs that do not overlap" in first and "is not met" in first
     assert "In training CPU time, foster_ac_population:tuned solves in 2.0 s (IQM) against dqn:tuned's 2.0 s." in first
-    assert not any("Of the FosterAC rows" in line for line in compare.verdicts(summary, "foster_ac_population:tuned"))
+    assert not any("Of the FosterAC rows" in line for line in verdicts(summary, "foster_ac_population:tuned"))
     # Another FosterAC row ahead of the reference is shown against the best baseline; the aim stays the reference's.
     summary["dqn:tuned"] = row(9_000, 6_000, 12_000)
     summary["foster_ac_population:defaults"] = row(2_500, 2_000, 3_000)
-    lines = compare.verdicts(summary, "foster_ac_population:tuned").splitlines()
+    lines = verdicts(summary, "foster_ac_population:tuned").splitlines()
     (fewest,) = [line for line in lines if "Of the FosterAC rows" in line]
     assert "foster_ac_population:defaults needs the fewest env steps here (IQM 2,500 [2,000, 3,000])" in fewest
     assert "3.60x fewer env steps than dqn:tuned, with CIs that do not overlap" in fewest
@@ -291,7 +293,7 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     summary["dqn_placecells:tuned"] = {**row(1_000, 800, 1_200), "n": 5, "planned": 10}
     summary["a2c:defaults"] = {**row(50_000, 40_000, 60_000), "n": 4, "planned": 10}
     summary["foster_ac_population:tuned"] = {**row(4_000, 3_000, 5_000, solved=9), "planned": 12}
-    lines = compare.verdicts(summary, "foster_ac_population:tuned").splitlines()
+    lines = verdicts(summary, "foster_ac_population:tuned").splitlines()
     assert lines[0].startswith("- The best tuned baseline is dqn:tuned (steps-to-solve IQM 9,000)")
     assert "foster_ac_population:tuned's IQM is a lower bound: 1 of its runs did not solve." in lines[0]
     assert "Provisional: foster_ac_population:tuned has 10 of its 12 runs finished." in lines[0]
@@ -301,10 +303,10 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     assert a2c.endswith("Provisional: 4 of 10 runs of a2c:defaults have finished.")
     assert any("Of the FosterAC rows, foster_ac_population:defaults" in line for line in lines)
     summary["foster_ac_population:defaults"] = {**summary["foster_ac_population:defaults"], "planned": 11}
-    lines = compare.verdicts(summary, "foster_ac_population:tuned").splitlines()
+    lines = verdicts(summary, "foster_ac_population:tuned").splitlines()
     assert not any("Of the FosterAC rows" in line for line in lines)  # nor is an unfinished FosterAC row picked
     # With one run there is no CI to give; an unfinished row says so in its runs column.
-    shown = compare.table(
+    shown = comparison_report.table(
         {
             "dqn_placecells:tuned": {
                 **summary["dqn_placecells:tuned"],
@@ -335,7 +337,6 @@ def test_tuned_rows_are_set_against_their_tuning_seed_from_the_study(tmp_path):
     from sb3_mac.experiments.statistics import Estimate
     from sb3_mac.experiments.tuning import DEFAULTS_ATTR
 
-    compare = load_script("compare")
     storage = f"sqlite:///{tmp_path / 'tuning.db'}"
     grid = (20, 20)
     for label, values in (("dqn", [(7_000, 7_000, 0.0), (5_000, 5_000, 0.0)]), ("ppo", [(140_000, None, 0.6)])):
@@ -345,22 +346,22 @@ def test_tuned_rows_are_set_against_their_tuning_seed_from_the_study(tmp_path):
         for trial in _study_with(values).trials:
             study.add_trial(trial)
     names = ["dqn:tuned", "dqn:defaults", "ppo:tuned", "a2c:tuned"]
-    steps = compare.tuning_seed_steps(names, "CameraGrid-v0", grid, tmp_path / "tuning.db")
+    steps = comparison.tuning_seed_steps(names, "CameraGrid-v0", grid, tmp_path / "tuning.db")
     # the best trial; a2c has no study; defaults aren't tuned
-    assert steps == {"dqn:tuned": compare.TuningSeed(5_000), "ppo:tuned": compare.TuningSeed(None)}
-    assert compare.tuning_seed_steps(names, "CameraGrid-v0", grid, tmp_path / "missing.db") == {}
+    assert steps == {"dqn:tuned": comparison.TuningSeed(5_000), "ppo:tuned": comparison.TuningSeed(None)}
+    assert comparison.tuning_seed_steps(names, "CameraGrid-v0", grid, tmp_path / "missing.db") == {}
     assert not (tmp_path / "missing.db").exists()
     summary = {name: {"steps": Estimate(v, v, v)} for name, v in (("dqn:tuned", 8_500), ("ppo:tuned", 20_000))}
-    lines = compare.tuning_seed_table(summary, steps).splitlines()
+    lines = comparison_report.tuning_seed_table(summary, steps).splitlines()
     assert "| dqn:tuned | 5,000 | 8,500 | 1.7x |" in lines
     assert "| ppo:tuned | unsolved within 100,000 | 20,000 | - |" in lines
-    assert compare.tuning_seed_table(summary, {}) == ""
+    assert comparison_report.tuning_seed_table(summary, {}) == ""
     # The study's defaults outcome comes along with its choice.
     optuna.load_study(study_name=LEARNERS["dqn"].study_name("CameraGrid-v0", grid), storage=storage).set_user_attr(
         DEFAULTS_ATTR, {"score": 150_000.0, "steps_to_solve": None, "final_error": 0.6}
     )
-    again = compare.tuning_seed_steps(names, "CameraGrid-v0", grid, tmp_path / "tuning.db")
-    assert again["dqn:tuned"] == compare.TuningSeed(5_000, None, True)
+    again = comparison.tuning_seed_steps(names, "CameraGrid-v0", grid, tmp_path / "tuning.db")
+    assert again["dqn:tuned"] == comparison.TuningSeed(5_000, None, True)
 
 
 def test_a_study_chooses_its_defaults_only_where_they_scored_lower():
@@ -387,13 +388,12 @@ def test_a_study_chooses_its_defaults_only_where_they_scored_lower():
 def test_write_configs_writes_the_defaults_when_they_beat_every_trial(tmp_path, monkeypatch):
     from sb3_mac.experiments.tuning import DEFAULTS_ATTR
 
-    tune = load_script("tune")
-    monkeypatch.setattr(tune, "sampled_hyperparams", lambda learner, params, trial: dict(params))
-    args = argparse.Namespace(min_trials=2, n_timesteps=100_000, budget=300_000, storage_path=tmp_path / "t.db")
+    monkeypatch.setattr(tuning_configs, "sampled_hyperparams", lambda learner, params, trial: dict(params))
+    args = _settings(tmp_path)
     study = _study_with([(40_000, 40_000, 0.0), (12_000, 12_000, 0.0)])
     study.set_user_attr(DEFAULTS_ATTR, {"score": 9_000.0, "steps_to_solve": 9_000, "final_error": 0.0})
     (tmp_path / "zoo_configs").mkdir()
-    [path] = tune.write_configs({("dqn", "CameraGrid-v0:20x20"): study}, args, root=tmp_path)
+    [path] = tuning_configs.write_configs({("dqn", "CameraGrid-v0:20x20"): study}, args, root=tmp_path)
     entry = yaml.safe_load(path.read_text())["CameraGrid-v0"]
     # DQN's default exploration (10% of a 100,000-step trial) ends at the same env step under 300,000.
     assert entry == {
@@ -418,10 +418,9 @@ def test_replay_samples_per_step_follows_the_off_policy_arguments_and_their_defa
 def test_status_counts_finished_runs_per_row_and_estimates_the_rest():
     from fake_results import fake_result
 
-    compare = load_script("compare")
     specs = [tiny(seed=seed, label="a:tuned") for seed in range(3)] + [tiny(seed=0, label="b:tuned")]
     found = [fake_result(specs[0], 500, seconds=120.0), fake_result(specs[1], 500, seconds=240.0), None, None]
-    text = compare.status_table(specs, found)
+    text = comparison.status_table(specs, found)
     assert "| CameraGrid-v0 | 3x3 | a:tuned | 2/3 | 6.0 | 3.0 |" in text  # one more run at the mean, 3 min
     assert "| CameraGrid-v0 | 3x3 | b:tuned | 0/1 | 0.0 | ? |" in text
     assert "2 of 4 runs finished, 6 worker-minutes taken; the rest: about 3 worker-minutes and 1 runs" in text
@@ -430,8 +429,6 @@ def test_status_counts_finished_runs_per_row_and_estimates_the_rest():
 def test_the_full_run_time_is_read_against_its_aim_of_90_minutes_on_2_cores():
     from tests.fake_results import fake_result
 
-    compare = load_script("compare")
-
     def result(label, seed, minutes):
         spec = RunSpec(
             "dqn", "CameraGrid-v0", seed, 1000, env_kwargs={"grid": [20, 20]}, config="defaults", label=label
@@ -439,17 +436,17 @@ def test_the_full_run_time_is_read_against_its_aim_of_90_minutes_on_2_cores():
         return fake_result(spec, 1000, seconds=60 * minutes)
 
     quick = [result("dqn:defaults", seed, 30) for seed in range(4)] + [result("ppo:tuned", 0, 10)]
-    text = compare.full_run_time(quick, planned=5)  # 130 worker-minutes: 65 min on 2 cores
+    text = comparison.full_run_time(quick, planned=5)  # 130 worker-minutes: 65 min on 2 cores
     assert text.startswith("The aim of the whole comparison within 90 min on 2 cores is met: the 5 of 5 planned")
     assert "take 65 min on 2 cores" in text
     assert "What costs most: dqn:defaults on CameraGrid-v0 20x20, 120 worker-minutes over 4 runs; ppo:tuned" in text
     slow = [*quick, result("a2c:tuned", 0, 60)]  # 190 worker-minutes: 95 min
-    assert "is not met: the 6 of 6 planned runs finished so far alone take 95 min" in compare.full_run_time(slow, 6)
-    unfinished = compare.full_run_time(quick, planned=7)  # within 90 min so far, but 2 runs are still to run
+    assert "is not met: the 6 of 6 planned runs finished so far alone take 95 min" in comparison.full_run_time(slow, 6)
+    unfinished = comparison.full_run_time(quick, planned=7)  # within 90 min so far, but 2 runs are still to run
     assert "is not met" in unfinished and "and the rest take more" in unfinished
 
 
 def test_factors_are_rounded_down_so_a_3x_aim_missed_never_reads_3_00x():
-    compare = load_script("compare")
-    assert compare.times(2.996) == "2.99x" and compare.times(3.0) == "3.00x" and compare.times(0.29) == "0.29x"
-    assert compare.times(13_000 / 4_000) == "3.25x"
+    times = comparison_report.times
+    assert times(2.996) == "2.99x" and times(3.0) == "3.00x" and times(0.29) == "0.29x"
+    assert times(13_000 / 4_000) == "3.25x"

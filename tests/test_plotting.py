@@ -14,6 +14,7 @@ from stable_baselines3 import DQN, PPO
 
 from mac_envs.camera_grid import CAMERA_RULES
 from sb3_mac import plotting
+from sb3_mac.experiments.curves import learning_curve_bands
 from sb3_mac.foster_ac import FosterAC
 
 GRIDS = [(5, 5), (20, 20)]
@@ -170,7 +171,7 @@ def test_learning_curves(tmp_path):
         + [(steps[:4], np.full(4, 31.0), np.zeros(4))],  # one run ends early
     }
     path = tmp_path / "curves.png"
-    figure = plotting.plot_learning_curves(runs, path, "test", budget=6000, reps=100)
+    figure = plotting.plot_learning_curves(runs, learning_curve_bands(runs, reps=100), path, "test", budget=6000)
     assert path.stat().st_size > 0
     error_ax, success_ax = figure.axes
     assert error_ax.get_yscale() == "symlog" and error_ax.get_ylim()[0] < 0 < error_ax.get_ylim()[1]
@@ -213,7 +214,26 @@ def test_iqm_is_rliables():
 )
 def test_learning_curves_bad_input(curves, message):
     with pytest.raises(ValueError, match=message):
-        plotting.plot_learning_curves(curves, None, "bad", reps=10)
+        learning_curve_bands(curves, reps=10)
+    with pytest.raises(ValueError, match=message):
+        plotting.plot_learning_curves(curves, {name: () for name in curves}, None, "bad")
+
+
+def test_plotting_draws_the_bands_it_is_given_and_imports_no_experiments():
+    """Plotting takes plain data: the bands are drawn as given, and importing it loads nothing of the experiments."""
+    steps = np.array([1.0, 2.0, 3.0])
+    band = plotting.Band(steps, np.array([0.5, 0.2, 0.1]), np.array([0.4, 0.1, 0.0]), np.array([0.6, 0.3, 0.2]))
+    runs = {"a": [(steps, [0.5, 0.2, 0.1], [0.0, 0.5, 1.0])]}
+    figure = plotting.plot_learning_curves(runs, {"a": (band, band)}, None, "given")
+    (iqm,) = [line for line in figure.axes[0].lines if line.get_label().startswith("a (IQM")]
+    np.testing.assert_array_equal(iqm.get_ydata(), band.value)
+    profile = plotting.plot_performance_profiles({"a": band}, {"a": (1, 2)}, None, "given")
+    assert [t.get_text() for t in profile.axes[0].get_legend().get_texts()] == ["a (1/2 solved)"]
+    with pytest.raises(ValueError, match="a band per learner"):
+        plotting.plot_learning_curves(runs, {}, None, "no bands")
+    code = "import sys, sb3_mac.plotting; print(any(m.startswith('sb3_mac.experiments') for m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    assert out.stdout.strip() == "False"
 
 
 # ---------------------------------------------------------------------------------------------- the command

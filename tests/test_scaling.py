@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 import yaml
 from fake_results import fake_result
-from script_module import load_script
 
 from sb3_mac.experiments import Outcome
+from sb3_mac.experiments.learner_runs import row_spec
 from sb3_mac.experiments.learners import LEARNERS, is_foster_ac, parse_row
 from sb3_mac.experiments.runner import RunFailure
 from sb3_mac.experiments.scaling import exponent_table, exponent_verdicts, scaling_specs, seed_table, size_table
@@ -26,17 +26,17 @@ def test_a_row_spec_is_labelled_by_its_row_and_overrides_make_a_row_of_their_own
     (tmp_path / "zoo_configs" / "ppo.yml").write_text(yaml.safe_dump({"CameraGrid-v0": entry}))
     ppo = LEARNERS["ppo"]
 
-    defaults = ppo.row_spec("defaults", "CameraGrid-v0", (5, 5), 3, 10_000, tmp_path)
+    defaults = row_spec(ppo, "defaults", "CameraGrid-v0", (5, 5), 3, 10_000, tmp_path)
     assert (defaults.label, defaults.config, defaults.n_envs, defaults.seed) == ("ppo:defaults", "defaults", 1, 3)
-    tuned = ppo.row_spec("tuned", "CameraGrid-v0", (5, 5), 3, 10_000, tmp_path)
+    tuned = row_spec(ppo, "tuned", "CameraGrid-v0", (5, 5), 3, 10_000, tmp_path)
     assert (tuned.label, tuned.n_envs, Path(tuned.config).name) == ("ppo:tuned", 8, "ppo.yml")
-    assert ppo.row_spec("tuned", "NavigationGrid-v0", (5, 5), 3, 10_000, tmp_path) is None  # no entry for the env
+    assert row_spec(ppo, "tuned", "NavigationGrid-v0", (5, 5), 3, 10_000, tmp_path) is None  # no entry for the env
 
-    changed = ppo.row_spec("tuned", "CameraGrid-v0", (5, 5), 3, 10_000, tmp_path, {"gamma": 0.9})
+    changed = row_spec(ppo, "tuned", "CameraGrid-v0", (5, 5), 3, 10_000, tmp_path, {"gamma": 0.9})
     assert changed.label == "ppo:tuned+gamma=0.9" and dict(changed.hyperparams)["gamma"] == 0.9
     assert changed.key != tuned.key
     with pytest.raises(ValueError, match="'best'"):
-        ppo.row_spec("best", "CameraGrid-v0", (5, 5), 3, 10_000, tmp_path)
+        row_spec(ppo, "best", "CameraGrid-v0", (5, 5), 3, 10_000, tmp_path)
 
 
 def test_rows_parse_or_name_the_bad_entry():
@@ -80,14 +80,15 @@ def test_scaling_specs_put_the_largest_grid_first_and_refuse_a_row_that_has_no_c
 
 def test_the_shipped_config_check_builds_the_runs_of_the_comparisons_scaling_section():
     """scripts/scaling_check.py's default row is a row of the comparison's scaling: the very same runs (same keys)."""
-    check = load_script("scaling_check")
-    compare = load_script("compare")
-    assert set(check.DEFAULT_ROWS) <= set(compare.SCALING_ROWS)
+    from sb3_mac.experiments.comparison import SCALING_ROWS
+    from sb3_mac.experiments.scaling import CHECK_ROWS
+
+    assert set(CHECK_ROWS) <= set(SCALING_ROWS)
     grids = {"NavigationGrid-v0": [(21, 21)]}
     ours = scaling_specs(["foster_ac_population:shipped"], grids, [0], 300_000, ROOT)[0]
-    theirs = LEARNERS["foster_ac_population"].row_spec("shipped", "NavigationGrid-v0", (21, 21), 0, 300_000, ROOT)
+    theirs = row_spec(LEARNERS["foster_ac_population"], "shipped", "NavigationGrid-v0", (21, 21), 0, 300_000, ROOT)
     assert ours.key == theirs.key and Path(ours.config).name == "foster_ac.yml"  # the zoo's default FosterAC file
-    tuned = LEARNERS["foster_ac_population"].row_spec("tuned", "NavigationGrid-v0", (21, 21), 0, 300_000, ROOT)
+    tuned = row_spec(LEARNERS["foster_ac_population"], "tuned", "NavigationGrid-v0", (21, 21), 0, 300_000, ROOT)
     assert Path(tuned.config).name == "foster_ac_population.yml" and tuned.key != ours.key
 
 
@@ -166,7 +167,7 @@ def test_exponent_verdicts_compare_each_pair_over_the_sizes_both_rows_resolve():
 
 
 def test_time_to_solve_is_training_cpu_time_and_a_run_without_it_is_named(tmp_path):
-    spec = LEARNERS["a2c"].row_spec("defaults", "CameraGrid-v0", (5, 5), 0, 10_000, tmp_path)
+    spec = row_spec(LEARNERS["a2c"], "defaults", "CameraGrid-v0", (5, 5), 0, 10_000, tmp_path)
     solved, unsolved = fake_result(spec, 2_000, seconds=3.0), fake_result(spec, None, seconds=7.0)
     # The wall clock differs from the CPU time: the reading must be the CPU time's.
     solved = dataclasses.replace(solved, wall_clock_to_solve=30.0, train_wall_clock=(30.0,))

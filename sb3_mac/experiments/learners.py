@@ -1,4 +1,4 @@
-"""The learners that ``scripts/compare.py`` compares and ``scripts/tune.py`` tunes, one table for both.
+"""The learners that the comparison compares, tuning tunes and the runner trains: one table entry per learner.
 
 A :class:`Learner` is an algorithm of the zoo's ``ALGOS`` with what makes it a learner of its own:
 its training envs, the place-cell extractor under an SB3 policy, a FosterAC mode. Each has two
@@ -25,13 +25,9 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
-
-import yaml
-
-from sb3_mac.experiments.runner import RunSpec
 
 #: The rows of every learner, and the two the comparison compares (see the module).
 ROWS = ("defaults", "tuned", "shipped")
@@ -65,12 +61,24 @@ class Learner:
         that the space holds SB3's default: the zoo's A2C space has ``n_steps`` from 32 up (256 env steps
         per update on 8 envs), which leaves out A2C's default of 5. A learner with any tunes in a study
         of its own (``scripts/tune.py``'s study name says so).
+    :param policy: the SB3 policy of its ``defaults`` row and of its tuned config (the runner's policy for a
+        ``config="defaults"`` run of its algorithm).
+    :param grid_vec_env: whether its algorithm trains on the batched ``GridVecEnv`` (the runner's
+        ``vec_env="auto"``); every learner of one algorithm agrees.
+    :param is_foster_ac: whether it is one of FosterAC's modes, the rows every baseline is measured against.
+    :param cost: the relative cost of one of its env steps, to start the slowest runs first.
+    :param tuning_order: its place in the tuning's round-robin (``scripts/tune.py``): the baselines first.
     """
 
     label: str
     algo: str
     n_envs: int = 1
     placecells: bool = False
+    policy: str = "MlpPolicy"
+    grid_vec_env: bool = True
+    is_foster_ac: bool = False
+    cost: float = 0.2
+    tuning_order: int = 0
     fixed: Mapping[str, Any] = field(default_factory=dict)
     config_name: str = ""
     choices: Mapping[str, tuple] = field(default_factory=dict)
@@ -103,96 +111,47 @@ class Learner:
         kwargs = self.policy_kwargs(grid, base_kwargs)
         return {"policy_kwargs": policy_kwargs_text(kwargs)} if kwargs else {}
 
-    def spec(
-        self,
-        env_id: str,
-        grid: tuple[int, int],
-        seed: int,
-        n_timesteps: int,
-        config: str = "defaults",
-        base: Mapping[str, Any] | None = None,
-        label: str = "",
-        n_envs: int | None = None,
-    ) -> RunSpec:
-        """A run of this learner under the comparison's solve rule: the exhaustive error on the schedule
-        above, stopping once solved (error <= 0.05, every start reaching the goal) and confirmed at the
-        next check.
 
-        :param config: the runner's ``config`` (``"defaults"`` or a ``.yml`` path).
-        :param base: hyperparameters the run sets over ``config`` (a tuning trial's sample, or the
-            config's own entry, whose ``policy_kwargs`` the learner's own are merged into).
-        :param label: the name its results are grouped under (default: the learner's).
-        :param n_envs: the training envs (default: the learner's ``n_envs``).
-        """
-        base = dict(base or {})
-        hyperparams = {k: v for k, v in base.items() if config == "defaults" and k != "policy_kwargs"}
-        hyperparams.update(self.overrides(grid, base))
-        return RunSpec(
-            algo=self.algo,
-            env_id=env_id,
-            seed=seed,
-            n_timesteps=n_timesteps,
-            env_kwargs={"grid": tuple(grid)},
-            hyperparams=hyperparams,
-            config=config,
-            n_envs=n_envs or self.n_envs,
-            eval_freq=EVAL_FREQ,
-            coarse_eval_freq=COARSE_EVAL_FREQ,
-            coarse_eval_from=COARSE_EVAL_FROM,
-            confirm_checks=1,
-            stop_when_solved=True,
-            label=label or self.label,
-        )
-
-    def row_spec(
-        self,
-        row: str,
-        env_id: str,
-        grid: tuple[int, int],
-        seed: int,
-        n_timesteps: int,
-        root: Path,
-        hyperparams: Mapping[str, Any] | None = None,
-    ) -> RunSpec | None:
-        """A run of one of the learner's :data:`ROWS` (labelled ``<learner>:<row>``), the one way the
-        comparison, its scaling section and ``scripts/scaling_check.py`` build their runs, so that they share them.
-
-        :param row: ``"defaults"`` (the constructor's defaults on one env), ``"tuned"`` (the entry for
-            ``env_id`` of :meth:`config_path`, on the learner's ``n_envs``) or ``"shipped"`` (the entry of
-            ``zoo_configs/<algo>.yml``, the zoo's default config).
-        :param root: the repository, whose ``zoo_configs/`` holds the configs.
-        :param hyperparams: overrides on top of the row (the zoo's ``-params`` form); a run with any is
-            labelled ``<learner>:<row>+<overrides>``, so it is never grouped with the row's own runs.
-        :return: the run; None for a tuned or shipped row whose config has no entry for ``env_id``.
-        """
-        if row not in ROWS:
-            raise ValueError(f"a learner's row is one of {ROWS}, got {row!r}")
-        extra = dict(hyperparams or {})
-        label = f"{self.label}:{row}" + ("+" + ",".join(f"{k}={v}" for k, v in sorted(extra.items())) if extra else "")
-        if row == "defaults":
-            return self.spec(env_id, grid, seed, n_timesteps, base=extra, label=label, n_envs=1)
-        path = self.config_path(root) if row == "tuned" else root / "zoo_configs" / f"{self.algo}.yml"
-        entry = (yaml.safe_load(path.read_text()) or {}).get(env_id) if path.is_file() else None
-        if entry is None:
-            return None
-        spec = self.spec(env_id, grid, seed, n_timesteps, config=str(path), base=entry, label=label)
-        if extra:
-            spec = replace(spec, hyperparams={**dict(spec.hyperparams), **extra})
-        return spec
-
-
+#: The learners, one entry each: the comparison's rows come in this order. Adding a learner is one entry here
+#: (and, for a new algorithm, its registration with the zoo, ``sb3_mac.zoo.register``).
 LEARNERS: dict[str, Learner] = {
     learner.label: learner
     for learner in (
-        Learner("foster_ac_winner", "foster_ac", fixed={"policy_kwargs": {"mode": "winner"}}),
-        Learner("foster_ac_population", "foster_ac", fixed={"policy_kwargs": {"mode": "population"}}),
-        Learner("ppo", "ppo", n_envs=8),
-        Learner("a2c", "a2c", n_envs=8, choices={"n_steps": (5, 8, 16, 32, 64, 128, 256, 512, 1024, 2048)}),
-        Learner("dqn", "dqn"),
-        Learner("ppo_placecells", "ppo", n_envs=8, placecells=True),
-        Learner("dqn_placecells", "dqn", placecells=True),
+        Learner(
+            "foster_ac_winner", "foster_ac", policy="PlaceCellPolicy", is_foster_ac=True, tuning_order=6,
+            fixed={"policy_kwargs": {"mode": "winner"}},
+        ),
+        Learner(
+            "foster_ac_population", "foster_ac", policy="PlaceCellPolicy", is_foster_ac=True, tuning_order=5,
+            fixed={"policy_kwargs": {"mode": "population"}},
+        ),
+        Learner("ppo", "ppo", n_envs=8, cost=2, tuning_order=0),
+        Learner(
+            "a2c", "a2c", n_envs=8, cost=1, tuning_order=1,
+            choices={"n_steps": (5, 8, 16, 32, 64, 128, 256, 512, 1024, 2048)},
+        ),
+        Learner("dqn", "dqn", cost=5, tuning_order=2),
+        Learner("ppo_placecells", "ppo", n_envs=8, placecells=True, cost=8, tuning_order=3),
+        Learner("dqn_placecells", "dqn", placecells=True, cost=8, tuning_order=4),
     )
-}
+}  # fmt: skip
+#: The order the learners are tuned in (:attr:`Learner.tuning_order`): the baselines first, FosterAC last.
+TUNING_ORDER = tuple(sorted(LEARNERS, key=lambda label: LEARNERS[label].tuning_order))
+
+
+def algorithm_property(algo: str, name: str, default: Any) -> Any:
+    """What every learner of the zoo algorithm ``algo`` has as its :class:`Learner` field ``name`` (``policy``,
+    ``grid_vec_env``); ``default`` for an algorithm no learner uses.
+
+    :param algo: a zoo algorithm name, e.g. ``"foster_ac"``.
+    :param name: a field of :class:`Learner`.
+    :param default: the value for an algorithm with no learner.
+    :raises ValueError: if two learners of ``algo`` disagree on it (the runner reads it per algorithm).
+    """
+    values = {getattr(learner, name) for learner in LEARNERS.values() if learner.algo == algo}
+    if len(values) > 1:
+        raise ValueError(f"the learners of algorithm {algo!r} must agree on {name!r}, got {sorted(map(str, values))}")
+    return values.pop() if values else default
 
 
 def replay_samples_per_step(algo: str, hyperparams: Mapping[str, Any]) -> float | None:
@@ -270,7 +229,7 @@ def is_foster_ac(entry: str) -> bool:
     """Whether a ``<learner>:<row>`` entry (with or without ``+<overrides>``) is one of FosterAC's rows, the ones
     every baseline is measured against: its learner's algorithm is ``foster_ac``."""
     label, _ = parse_row(entry.partition("+")[0])
-    return LEARNERS[label].algo == "foster_ac"
+    return LEARNERS[label].is_foster_ac
 
 
 def _class_text(cls: type) -> str:

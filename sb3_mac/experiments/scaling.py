@@ -1,6 +1,6 @@
 """How steps-to-solve and time-to-solve grow with the grid: one set of runs and its two readings.
 
-The runs are the comparison's rows (``<learner>:<row>``, :meth:`~sb3_mac.experiments.learners.Learner.row_spec`)
+The runs are the comparison's rows (``<learner>:<row>``, :func:`~sb3_mac.experiments.learner_runs.row_spec`)
 on grids of every size, under the comparison's budget and solve rule. Two scripts read them:
 
 - ``scripts/compare.py`` (its scaling section): :func:`exponent_table`, the IQM per size, the exponent
@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from sb3_mac.experiments.learner_runs import row_spec
 from sb3_mac.experiments.learners import LEARNERS, is_foster_ac, parse_row
 from sb3_mac.experiments.runner import Outcome, RunResult, RunSpec
 from sb3_mac.experiments.statistics import (
@@ -39,6 +40,9 @@ SCALING_GRIDS: dict[str, tuple[tuple[int, int], ...]] = {
 }
 #: Every grid the shipped config is checked on: from the smallest to beyond the paper's largest.
 CHECK_GRIDS = ((3, 3), (5, 5), (9, 7), (10, 10), (11, 11), (17, 13), (20, 20), (21, 21), (33, 25), (48, 36), (64, 48))
+#: The rows ``scripts/scaling_check.py`` checks by default: the shipped FosterAC config (``zoo_configs/foster_ac.yml``),
+#: one of the comparison's scaling rows.
+CHECK_ROWS = ("foster_ac_population:shipped",)
 #: A size enters the exponent's fit when at least this share of the row's runs solved there.
 FIT_SOLVED_SHARE = 0.8
 
@@ -70,7 +74,7 @@ def scaling_specs(
         for env_id, env_grids in grids.items():
             for grid in sorted((tuple(g) for g in env_grids), key=lambda g: -g[0] * g[1]):
                 for seed in seeds:
-                    spec = LEARNERS[label].row_spec(row, env_id, grid, seed, n_timesteps, root, hyperparams)
+                    spec = row_spec(LEARNERS[label], row, env_id, grid, seed, n_timesteps, root, hyperparams)
                     if spec is None:
                         raise ValueError(
                             f"{entry} has no config entry for {env_id} in zoo_configs/ (a tuned row's "

@@ -1,7 +1,7 @@
 """Do eligibility traces pay for themselves? FosterAC in winner mode, without and with traces, at several gammas.
 
 The runs are the comparison's ``foster_ac_winner:defaults`` row (the paper's settings, one env) with
-``gamma`` and ``trace_decay`` (lambda) set over it (:meth:`~sb3_mac.experiments.learners.Learner.row_spec`),
+``gamma`` and ``trace_decay`` (lambda) set over it (:func:`~sb3_mac.experiments.learner_runs.row_spec`),
 under the comparison's budget and solve rule; each (gamma, lambda) pair is a row of its own. The gammas
 run from the paper's 0.7, at which the critic's reach is short (0.7**10 is 0.03) and a trace has little
 to carry, to 0.97, at which the value of the goal reaches across the grid and a one-step update spends
@@ -20,6 +20,7 @@ import statistics
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
+from sb3_mac.experiments.learner_runs import row_spec
 from sb3_mac.experiments.learners import LEARNERS
 from sb3_mac.experiments.runner import Outcome, RunResult, RunSpec
 from sb3_mac.experiments.statistics import Estimate, median_ratio_ci, solve_values
@@ -46,8 +47,8 @@ def traces_specs(
     """
     label, row = TRACES_ROW
     return [
-        LEARNERS[label].row_spec(
-            row, env_id, grid, seed, n_timesteps, root, {"gamma": gamma, "trace_decay": trace_decay}
+        row_spec(
+            LEARNERS[label], row, env_id, grid, seed, n_timesteps, root, {"gamma": gamma, "trace_decay": trace_decay}
         )
         for env_id, grid in tasks
         for gamma in TRACES_GAMMAS

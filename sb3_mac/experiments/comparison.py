@@ -1,0 +1,418 @@
+"""The comparison of FosterAC with SB3 baselines (``scripts/compare.py``): its settings, the runs it plans
+(:func:`plan_comparison`), running them (:func:`run_planned`), and the numbers the report is read from
+(:func:`summarise`, :func:`tuning_seed_steps`, :func:`status_table`, :func:`full_run_time`).
+
+The markdown is built by :mod:`~sb3_mac.experiments.comparison_report`. Paths are the caller's: ``root`` is the
+repository whose ``zoo_configs/`` hold the tuned and shipped configs (``Path(".")``, the working directory, by
+default), and the defaults below are relative to it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections import Counter
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from sb3_mac.experiments.learner_runs import row_spec
+from sb3_mac.experiments.learners import (
+    BUDGET,
+    COMPARED_ROWS,
+    LEARNERS,
+    is_foster_ac,
+    parse_row,
+    parse_task,
+    replay_samples_per_step,
+)
+from sb3_mac.experiments.record import RunRecord
+from sb3_mac.experiments.runner import Outcome, RunResult, RunSpec, finished_results, run_all
+from sb3_mac.experiments.scaling import SCALING_GRIDS, scaling_specs
+from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, solve_values, solved_fraction_ci
+from sb3_mac.experiments.traces import traces_specs
+from sb3_mac.experiments.tuning import choice
+from sb3_mac.experiments.widths import WIDER_CELLS, WIDTHS_ROW, widths_specs
+
+#: The record of every finished run of the comparison, committed (``sb3_mac.experiments.record``), relative to
+#: the repository.
+RECORD = Path("docs") / "data" / "comparison_runs.jsonl"
+#: The report, relative to the repository.
+REPORT = Path("docs") / "comparison.md"
+ENVS = ("CameraGrid-v0:20x20", "NavigationGrid-v0:21x21", "CameraGrid-v0:33x25", "NavigationGrid-v0:33x25")
+#: Seeds on the paper's main grids; every other size gets ``--seeds-elsewhere``.
+MAIN_GRIDS = ((20, 20), (21, 21))
+#: FosterAC with the paper's settings and with its shipped config (set for every grid size), and the tuned
+#: DQN and PPO.
+SCALING_ROWS = ("foster_ac_winner:defaults", "foster_ac_population:shipped", "dqn:tuned", "ppo:tuned")
+#: Every ``env:NXxNY`` of the scaling section.
+ALL_SCALING_GRIDS = tuple(f"{env_id}:{nx}x{ny}" for env_id, grids in SCALING_GRIDS.items() for nx, ny in grids)
+#: The report's sections, in order.
+SECTIONS = ("comparison", "scaling", "traces", "widths")
+#: The rows of ``--quick``: the cheap rows, and the tuned path through FosterAC's shipped config.
+QUICK_PAIRS = (("foster_ac_winner", "defaults"), ("foster_ac_population", "tuned"), ("a2c", "defaults"))
+
+
+def row_name(label: str, row: str) -> str:
+    """``<learner>:<row>``.
+
+    :param label: the learner's label.
+    :param row: one of its rows.
+    """
+    return f"{label}:{row}"
+
+
+@dataclass(frozen=True)
+class ComparisonSettings:
+    """What a comparison runs (the command line of ``scripts/compare.py``).
+
+    :param sections: the report's sections (of :data:`SECTIONS`).
+    :param learners: the learners asked for (what a partial run leaves out is read against all of them).
+    :param rows: the rows asked for.
+    :param pairs: the ``(learner, row)`` pairs of the comparison section.
+    :param envs: ``env:NXxNY`` entries of the comparison section.
+    :param seeds: seeds on 20x20 and 21x21.
+    :param traces_seeds: seeds per (gamma, lambda) pair of the traces section.
+    :param seeds_elsewhere: seeds on every other size (and in the scaling section).
+    :param budget: the env-step budget of every run.
+    :param reference: the FosterAC row every ratio is taken to.
+    :param scaling_rows: ``<learner>:<row>`` entries of the scaling section.
+    :param scaling_grids: ``env:NXxNY`` entries of the scaling section.
+    :param quick: the small end-to-end check (:func:`quick_settings`), which prints only.
+    """
+
+    sections: tuple[str, ...] = SECTIONS
+    learners: tuple[str, ...] = tuple(LEARNERS)
+    rows: tuple[str, ...] = COMPARED_ROWS
+    pairs: tuple[tuple[str, str], ...] = tuple((label, row) for label in LEARNERS for row in COMPARED_ROWS)
+    envs: tuple[str, ...] = ENVS
+    seeds: int = 10
+    traces_seeds: int = 20
+    seeds_elsewhere: int = 5
+    budget: int = BUDGET
+    reference: str = "foster_ac_population:tuned"
+    scaling_rows: tuple[str, ...] = SCALING_ROWS
+    scaling_grids: tuple[str, ...] = ALL_SCALING_GRIDS
+    quick: bool = False
+
+
+def quick_settings(settings: ComparisonSettings) -> ComparisonSettings:
+    """``settings`` made the quick check: FosterAC and A2C, 2 seeds, 3x3 and 5x5, 3,000 steps.
+
+    :param settings: the settings asked for (their sections, learners and rows are kept).
+    """
+    return dataclasses.replace(
+        settings, pairs=QUICK_PAIRS, envs=("CameraGrid-v0:5x5",), seeds=2, seeds_elsewhere=2, budget=3_000,
+        traces_seeds=1, reference="foster_ac_winner:defaults", scaling_rows=("foster_ac_winner:defaults",),
+        scaling_grids=("CameraGrid-v0:3x3", "CameraGrid-v0:5x5"), quick=True,
+    )  # fmt: skip
+
+
+def _task(entry: str, option: str) -> tuple[str, tuple[int, int]]:
+    try:
+        return parse_task(entry)
+    except ValueError as error:
+        raise ValueError(f"{option}: {error}") from None
+
+
+@dataclass
+class Plan:
+    """The runs of a comparison, by section.
+
+    :param specs: every run, each once, the costliest first (:func:`run_order`).
+    :param tasks: the comparison section's ``(env_id, grid)``.
+    :param scaling: the scaling section's runs.
+    :param traced: the traces section's ``(env_id, grid)``.
+    :param traces: its runs.
+    :param widths: the widths study's runs.
+    :param widths_reference: the shipped and baseline rows the widths study is read with.
+    :param missing: what the report cannot show, in words (a row without a config for an env, runs unfinished).
+    """
+
+    specs: list[RunSpec]
+    tasks: list[tuple[str, tuple[int, int]]]
+    scaling: list[RunSpec] = field(default_factory=list)
+    traced: list[tuple[str, tuple[int, int]]] = field(default_factory=list)
+    traces: list[RunSpec] = field(default_factory=list)
+    widths: list[RunSpec] = field(default_factory=list)
+    widths_reference: list[RunSpec] = field(default_factory=list)
+    missing: list[str] = field(default_factory=list)
+
+
+def plan_comparison(settings: ComparisonSettings, root: Path = Path(".")) -> Plan:
+    """Every run the settings ask for.
+
+    :param settings: the comparison.
+    :param root: the repository (its ``zoo_configs/`` hold the tuned and shipped configs).
+    :raises ValueError: for a bad env or grid entry (naming its option), a seed count below 1 or a bad row.
+    """
+    scaling_grids: dict[str, tuple[tuple[int, int], ...]] = {}
+    for env_id, grid in (_task(entry, "--scaling-grids") for entry in settings.scaling_grids):
+        scaling_grids[env_id] = (*scaling_grids.get(env_id, ()), grid)
+    for name in ("seeds", "seeds_elsewhere", "traces_seeds"):
+        if getattr(settings, name) < 1:
+            raise ValueError(
+                f"--{name.replace('_', '-')} must be a positive number of seeds, got {getattr(settings, name)}"
+            )
+    parse_row(settings.reference)
+    for entry in settings.scaling_rows:
+        parse_row(entry)
+    tasks = [_task(entry, "--envs") for entry in settings.envs]
+    plan = Plan([], tasks)
+    budget, sections = settings.budget, settings.sections
+    if "comparison" in sections:
+        for env_id, grid in tasks:
+            seeds = settings.seeds if grid in MAIN_GRIDS else settings.seeds_elsewhere
+            for label, row in settings.pairs:
+                runs = [row_spec(LEARNERS[label], row, env_id, grid, seed, budget, root) for seed in range(seeds)]
+                if None in runs:
+                    plan.missing.append(f"{row_name(label, row)} on {env_id} (no tuned entry for the env)")
+                plan.specs += [s for s in runs if s is not None]
+    elsewhere = settings.seeds_elsewhere
+    if "scaling" in sections:
+        plan.scaling = rows_on_grids(
+            settings.scaling_rows, scaling_grids, elsewhere, budget, plan.missing, "scaling", root
+        )
+        plan.specs += plan.scaling
+    plan.traced = [(env_id, grid) for env_id, grid in tasks if grid in MAIN_GRIDS or settings.quick]
+    if "traces" in sections:
+        plan.traces = traces_specs(plan.traced, range(settings.traces_seeds), budget, root)
+    plan.specs += plan.traces
+    if "widths" in sections:
+        widths_grids = {env_id: grids for env_id, grids in scaling_grids.items() if env_id in WIDER_CELLS}
+        plan.widths = widths_specs(widths_grids, range(elsewhere), budget, root)
+        read_with = dict.fromkeys([WIDTHS_ROW, *(e for e in settings.scaling_rows if not is_foster_ac(e))])
+        plan.widths_reference = rows_on_grids(
+            read_with, widths_grids, elsewhere, budget, plan.missing, "the widths study", root
+        )
+        plan.specs += plan.widths + plan.widths_reference
+    plan.specs = sorted(dict.fromkeys(plan.specs), key=run_order)
+    return plan
+
+
+def run_planned(
+    plan: Plan,
+    log_folder: Path,
+    record: RunRecord | None,
+    workers: int,
+    tensorboard: bool = True,
+    report_only: bool = False,
+) -> Outcome:
+    """Run the plan's runs (those finished already are reused), or with ``report_only`` only gather the finished
+    ones: runs finished in ``log_folder`` but not yet in ``record`` are added to it, and the runs not finished
+    are named in :attr:`Plan.missing`.
+
+    :param plan: the runs.
+    :param log_folder: the runs' folders.
+    :param record: the committed record of finished runs, or None.
+    :param workers: worker processes.
+    :param tensorboard: whether the runs write TensorBoard logs.
+    :param report_only: train nothing.
+    """
+    specs = plan.specs
+    if not report_only:
+        return run_all(specs, log_folder, workers=workers, tensorboard=tensorboard, record=record)
+    results = [r for r in finished_results(specs, log_folder, record) if r is not None]
+    if record is not None:  # runs finished in the folder but not yet recorded
+        record.add(results)
+        record.save()
+    plan.missing.append(f"{len(specs) - len(results)} of the {len(specs)} runs, not finished yet")
+    return Outcome(results, [], len(results), 0.0)
+
+
+def summarise(
+    groups: dict[str, list[RunResult]], budget: int, reference: str, planned: int | None = None
+) -> dict[str, dict]:
+    """Per row: its runs solved (with a Wilson interval), its IQMs with CIs, its ratio to ``reference`` and its
+    costs.
+
+    :param groups: ``<learner>:<row>`` -> its runs.
+    :param budget: the env-step budget (an unsolved run counts as it).
+    :param reference: the row every ratio is taken to.
+    :param planned: the runs planned for every row (default: those it has), to tell an unfinished row.
+    """
+    values = {name: solve_values(runs, budget) for name, runs in groups.items()}
+    steps = iqm_ci({name: v[0] for name, v in values.items()})
+    seconds = iqm_ci({name: v[1] for name, v in values.items()})
+    finals = iqm_ci({name: [r.final_error for r in runs] for name, runs in groups.items()})
+    summary = {}
+    for name, runs in groups.items():
+        solved = sum(r.solved for r in runs)
+        ratio = iqm_ratio_ci(values[name][0], values[reference][0]) if reference in values else None
+        summary[name] = {
+            "n": len(runs),
+            "planned": max(planned or 0, len(runs)),
+            "solved": solved,
+            "wilson": solved_fraction_ci(solved, len(runs)),
+            "steps": steps[name],
+            "ratio": ratio,
+            "time_to_solve": seconds[name],
+            "final": finals[name],
+            "wall_median": float(np.median([r.wall_clock for r in runs])),
+            "fps_median": float(np.median([r.num_timesteps / r.train_cpu for r in runs])),
+            "replay": replay_samples_per_step(runs[0].spec.algo, runs[0].hyperparams),
+        }
+    return summary
+
+
+class TuningSeed(NamedTuple):
+    """A tuned row's outcome on the tuning seed: the steps-to-solve of its config (the study's choice) and of
+    the learner's defaults under the same protocol (None: not solved within the cap; ``defaults_run`` False:
+    the study never ran them)."""
+
+    chosen: int | None
+    defaults: int | None = None
+    defaults_run: bool = False
+
+
+def tuning_seed_steps(
+    names: Sequence[str], env_id: str, grid: tuple[int, int], storage_path: Path
+) -> dict[str, TuningSeed]:
+    """Each tuned row's outcome on the tuning seed: its study's choice, the one its config holds
+    (``scripts/tune.py --write-configs``, :func:`~sb3_mac.experiments.tuning.choice`), and the defaults'.
+    Rows whose study is not in the storage (or a storage that does not exist) are left out.
+
+    :param names: ``<learner>:<row>`` names; only the ``tuned`` ones are looked up.
+    :param storage_path: the tuning's SQLite file.
+    """
+    import optuna
+
+    found: dict[str, TuningSeed] = {}
+    if not storage_path.is_file():  # opening a missing SQLite file would create it
+        return found
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    for name in names:
+        label, row = parse_row(name)
+        if row != "tuned":
+            continue
+        try:
+            study = optuna.load_study(
+                study_name=LEARNERS[label].study_name(env_id, grid), storage=f"sqlite:///{storage_path}"
+            )
+        except KeyError:  # no such study
+            continue
+        chosen = choice(study)
+        if chosen is not None:
+            ran = chosen.defaults is not None
+            found[name] = TuningSeed(chosen.steps_to_solve, chosen.defaults["steps_to_solve"] if ran else None, ran)
+    return found
+
+
+def extended_curves(runs: Sequence[RunResult], end: int) -> list[tuple[list, list, list]]:
+    """Each run's curve; a run that stopped once solved is carried on at its last evaluation to ``end`` (the budget):
+    its policy stays the one it stopped with. The longest run comes first: its checks are the curves' common steps."""
+    curves = []
+    for r in sorted(runs, key=lambda r: -len(r.timesteps)):
+        steps, errors, successes = list(r.timesteps), list(r.error), list(r.success_rate)
+        if steps[-1] < end:
+            steps, errors, successes = [*steps, end], [*errors, errors[-1]], [*successes, successes[-1]]
+        curves.append((steps, errors, successes))
+    return curves
+
+
+def status_table(specs: Sequence[RunSpec], found: Sequence[RunResult | None]) -> str:
+    """How far the planned runs are: per env, grid and row, the runs finished (in the folder or the record) of
+    those planned, the worker-minutes they took, and the minutes the rest would take at their mean (unknown
+    for a row with none finished yet)."""
+    groups: dict[tuple[str, str, str], list[RunResult | None]] = {}
+    for spec, result in zip(specs, found):
+        grid = f"{spec.grid[0]}x{spec.grid[1]}" if spec.grid else "-"
+        groups.setdefault((spec.env_id, grid, spec.label), []).append(result)
+    rows = [
+        "| env | grid | row | finished | worker-min taken | worker-min to go (est.) |",
+        "|---|---|---|---:|---:|---:|",
+    ]
+    total_taken, total_left, unknown = 0.0, 0.0, 0
+    for (env_id, grid, label), results in sorted(groups.items()):
+        done = [r for r in results if r is not None]
+        taken = sum(r.wall_clock for r in done) / 60
+        left = (len(results) - len(done)) * taken / len(done) if done else None
+        total_taken += taken
+        if left is None:
+            unknown += len(results)
+        else:
+            total_left += left
+        rows.append(
+            f"| {env_id} | {grid} | {label} | {len(done)}/{len(results)} | {taken:.1f} "
+            f"| {'?' if left is None else f'{left:.1f}'} |"
+        )
+    finished = sum(r is not None for r in found)
+    return "\n".join(rows) + (
+        f"\n\n{finished} of {len(specs)} runs finished, {total_taken:.0f} worker-minutes taken; the rest: about "
+        f"{total_left:.0f} worker-minutes{f' and {unknown} runs of rows with none finished yet' if unknown else ''}."
+        f"\nThe code of the finished runs: {code_versions([r for r in found if r is not None])}."
+    )
+
+
+#: The aim for the whole comparison: every planned run within this many minutes on this many cores.
+FULL_RUN_AIM = (90, 2)
+
+
+def full_run_time(results: Sequence[RunResult], planned: int) -> str:
+    """How the whole comparison stands against :data:`FULL_RUN_AIM`: the wall clock its finished runs alone
+    would take on its cores, one run per core, and the rows whose runs cost the most."""
+    minutes, cores = FULL_RUN_AIM
+    need = sum(r.wall_clock for r in results) / 60 / cores
+    rows: dict[str, list[float]] = {}
+    for r in results:
+        grid = f"{r.spec.grid[0]}x{r.spec.grid[1]}" if r.spec.grid else "-"
+        rows.setdefault(f"{r.spec.label} on {r.spec.env_id} {grid}", []).append(r.wall_clock / 60)
+    costliest = sorted(rows.items(), key=lambda item: -sum(item[1]))[:3]
+    named = "; ".join(f"{name}, {sum(m):.0f} worker-minutes over {len(m)} runs" for name, m in costliest)
+    verdict = "met" if need <= minutes and len(results) == planned else "not met"
+    return (
+        f"The aim of the whole comparison within {minutes} min on {cores} cores is {verdict}: the {len(results)} "
+        f"of {planned} planned runs finished so far alone take {need:.0f} min on {cores} cores, one run per core"
+        f"{'' if len(results) == planned else ', and the rest take more'}. What costs most: {named}."
+    )
+
+
+def code_versions(results: Sequence[RunResult]) -> str:
+    """Which code the runs were made with (:attr:`RunResult.code_version`): each version and its count,
+    the most runs first; runs made before a run kept it are counted as such ("none" for no runs)."""
+    counts = Counter(r.code_version or "not kept (made before runs recorded it)" for r in results)
+    ordered = sorted(counts.items(), key=lambda item: (-item[1], item[0]))
+    return ", ".join(f"{version}: {n}" for version, n in ordered) or "none"
+
+
+def rows_on_grids(
+    entries: Sequence[str],
+    grids: dict[str, tuple[tuple[int, int], ...]],
+    seeds: int,
+    budget: int,
+    missing: list[str],
+    section: str,
+    root: Path = Path("."),
+) -> list[RunSpec]:
+    """The runs of each ``<learner>:<row>`` entry on each env's grids (:func:`scaling_specs`); a row with no
+    config for an env is left out there, and named in ``missing``.
+
+    :param entries: ``<learner>:<row>`` entries.
+    :param grids: env id -> its grids.
+    :param seeds: seeds per grid.
+    :param budget: the env-step budget.
+    :param missing: what the report cannot show; appended to.
+    :param section: the section's name, for ``missing``.
+    :param root: the repository.
+    """
+    specs = []
+    for entry in entries:
+        for env_id, env_grids in grids.items():
+            try:
+                specs += scaling_specs([entry], {env_id: env_grids}, range(seeds), budget, root)
+            except ValueError:
+                missing.append(f"{entry} on {env_id} in {section} (no tuned entry for the env)")
+    return specs
+
+
+def run_order(spec: RunSpec) -> float:
+    """The expected cost of a run, to start the slowest first: its learner's cost per env step
+    (:attr:`~sb3_mac.experiments.learners.Learner.cost`) times its nodes.
+
+    :param spec: the run.
+    """
+    learner = LEARNERS.get(spec.label.split(":")[0])
+    nodes = spec.grid[0] * spec.grid[1] if spec.grid else 1
+    return -(learner.cost if learner is not None else 0.2) * nodes

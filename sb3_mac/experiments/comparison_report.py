@@ -1,0 +1,531 @@
+"""The markdown of the comparison (``docs/comparison.md``): its tables, its verdicts in words, its figures, and
+the whole document (:func:`comparison_report`), from the runs of :mod:`~sb3_mac.experiments.comparison`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sb3_mac.evaluation import SOLVED_MAX_ERROR
+from sb3_mac.experiments.comparison import (
+    ALL_SCALING_GRIDS,
+    ENVS,
+    MAIN_GRIDS,
+    SCALING_ROWS,
+    SECTIONS,
+    ComparisonSettings,
+    Plan,
+    TuningSeed,
+    code_versions,
+    extended_curves,
+    full_run_time,
+    row_name,
+    summarise,
+    tuning_seed_steps,
+)
+from sb3_mac.experiments.curves import learning_curve_bands, profile_bands
+from sb3_mac.experiments.learners import (
+    COARSE_EVAL_FREQ,
+    COARSE_EVAL_FROM,
+    COMPARED_ROWS,
+    EVAL_FREQ,
+    LEARNERS,
+    TUNING_CAP,
+    TUNING_SEED,
+    TUNING_STORAGE,
+    is_foster_ac,
+)
+from sb3_mac.experiments.record import RunRecord
+from sb3_mac.experiments.runner import Outcome, RunResult, RunSpec, display_path
+from sb3_mac.experiments.scaling import FIT_SOLVED_SHARE, exponent_table, exponent_verdicts, size_table
+from sb3_mac.experiments.statistics import Estimate
+from sb3_mac.experiments.traces import TRACES_AIM, TRACES_GAMMAS, TRACES_LAMBDAS, traces_table
+from sb3_mac.experiments.widths import WIDER_CELLS, WIDTHS_ROW
+
+
+def times(factor: float) -> str:
+    """A factor to two decimals, rounded down: 2.996 reads 2.99x, not 3.00x beside an aim of 3x not met."""
+    return f"{math.floor(factor * 100 + 1e-9) / 100:.2f}x"  # + 1e-9: 0.29 * 100 is 28.999...
+
+
+def cis_apart(a: Estimate, b: Estimate) -> bool:
+    """Whether two estimates' CIs do not overlap."""
+    return a.high < b.low or b.high < a.low
+
+
+def complete(row: dict) -> bool:
+    """Whether all the runs planned for a row of :func:`summarise` have finished."""
+    return row["n"] >= row.get("planned", row["n"])
+
+
+def _interval(estimate: Estimate, n: int, spec: str) -> str:
+    """An estimate with its CI; with one run there is no spread to bootstrap, so no CI."""
+    if n < 2:
+        return f"{estimate.value:{spec}} (one run, no CI)"
+    return f"{estimate.value:{spec}} [{estimate.low:{spec}}, {estimate.high:{spec}}]"
+
+
+def table(summary: dict[str, dict], reference: str) -> str:
+    rows = [
+        "| learner | row | runs solved (Wilson 95%) | steps-to-solve IQM [95% CI] "
+        f"| ratio to {reference} [95% CI] | time-to-solve IQM [95% CI] (CPU s) | final error IQM [95% CI] "
+        "| wall clock per run (median) | env-steps per CPU s (median, training only) |",
+        "|---|---|---|---|---|---|---|---:|---:|",
+    ]
+    for name, s in summary.items():
+        label, row = name.split(":")
+        ratio, n = s["ratio"], s["n"]
+        ratio_text = "-" if ratio is None or name == reference or n < 2 else _interval(ratio, n, ".2f")
+        finished = "" if complete(s) else f", of {s['planned']} planned: unfinished"
+        rows.append(
+            f"| {label} | {row} | {s['solved']}/{n} [{s['wilson'].low:.2f}, {s['wilson'].high:.2f}]{finished} "
+            f"| {_interval(s['steps'], n, ',.0f')} | {ratio_text} | {_interval(s['time_to_solve'], n, '.1f')} "
+            f"| {_interval(s['final'], n, '.3f')} | {s['wall_median']:.1f} s | {s['fps_median']:,.0f} |"
+        )
+    return "\n".join(rows)
+
+
+def solved_in(steps: int | None) -> str:
+    """A tuning-seed outcome in words."""
+    return f"solved in {steps:,} env steps" if steps else f"did not solve within {TUNING_CAP:,}"
+
+
+def verdicts(
+    summary: dict[str, dict], reference: str, tuning: dict[str, TuningSeed] | None = None, tuned_here: bool = True
+) -> str:
+    """What the table shows: FosterAC against the best tuned baseline, and each tuned row against its defaults
+    (with, from ``tuning``, how the two did on the tuning seed, where the choice between them was made).
+
+    :param tuned_here: whether the tuned configs were tuned on this grid; elsewhere they are reused, and a tuned
+        row behind its defaults says that the config does not carry over to this size."""
+    lines = []
+    tuned = {n: s for n, s in summary.items() if n.endswith(":tuned") and not is_foster_ac(n)}
+    baselines = {n: s for n, s in tuned.items() if complete(s)}  # a row half run would stand for its fastest runs
+    if reference in summary and baselines:
+        ours = summary[reference]
+        best_name, best = min(baselines.items(), key=lambda item: item[1]["steps"].value)
+        factor = best["steps"].value / ours["steps"].value
+        apart = cis_apart(ours["steps"], best["steps"])
+        met = factor >= 3 and ours["steps"].high < best["steps"].low
+        if factor >= 1:
+            lead = f"{reference} needs {times(factor)} fewer env steps (IQM {ours['steps'].value:,.0f})"
+        else:
+            lead = f"it needs {times(1 / factor)} fewer env steps than {reference} (IQM {ours['steps'].value:,.0f})"
+        line = (
+            f"- The best tuned baseline is {best_name} (steps-to-solve IQM {best['steps'].value:,.0f}); {lead}, "
+            f"{'with CIs that do not overlap' if apart else 'with overlapping CIs'}. "
+            f"The aim of a >= 3x lower IQM with non-overlapping CIs is {'met' if met else 'not met'} here."
+        )
+        if best["solved"] < best["n"]:
+            line += f" {best_name}'s IQM is a lower bound: {best['n'] - best['solved']} of its runs did not solve."
+        if ours["solved"] < ours["n"]:
+            line += f" {reference}'s IQM is a lower bound: {ours['n'] - ours['solved']} of its runs did not solve."
+        if not complete(ours):
+            line += f" Provisional: {reference} has {ours['n']} of its {ours['planned']} runs finished."
+        line += (
+            f" In training CPU time, {reference} solves in {ours['time_to_solve'].value:.1f} s (IQM) against "
+            f"{best_name}'s {best['time_to_solve'].value:.1f} s."
+        )
+        lines.append(line)
+        if not met:
+            lines.append(gap(reference, ours, best_name, best, (tuning or {}).get(reference)))
+        lines += fewest_steps_line(summary, reference, best_name, best)
+    for name, s in tuned.items():
+        if not complete(s):
+            lines.append(
+                f"- {name} is left out of the best tuned baseline until all its runs have finished ({s['n']} of "
+                f"{s['planned']}; IQM so far {s['steps'].value:,.0f}): the runs still to finish may be its slowest."
+            )
+    for name, s in summary.items():
+        label, row = name.split(":")
+        default = summary.get(row_name(label, "defaults"))
+        if row != "tuned" or default is None:
+            continue
+        if s["steps"].value > default["steps"].value:
+            why = (
+                f" The defaults need more env steps than a tuning trial has ({TUNING_CAP:,}), so no trial could "
+                "show a config that solves as late as they do; where no trial solved, the tuned config is the trial "
+                "that came closest within the cap."
+                if default["steps"].value > TUNING_CAP
+                else ""
+            )
+            seen = (tuning or {}).get(name)
+            if seen is not None and seen.defaults_run:
+                envs = LEARNERS[label].n_envs
+                where = f" (on its {envs} envs; the defaults row has 1)" if envs > 1 else ""
+                why += (
+                    f" On the tuning seed ({TUNING_SEED}) the tuned config {solved_in(seen.chosen)} and the "
+                    f"defaults{where} {solved_in(seen.defaults)}; a config is chosen on that one seed, and the "
+                    "defaults replace the best trial only where they score lower there."
+                )
+            cause = (
+                "its tuning has not found a config that beats the defaults on this env (docs/tuning_results.md "
+                "gives its trials)"
+                if tuned_here
+                else "its config was tuned on another size of this env and does not carry over to this one (the "
+                "section of the tuning size compares the two rows there)"
+            )
+            unfinished = [
+                f"{r['n']} of {r['planned']} runs of {label}:{which}"
+                for which, r in (("tuned", s), ("defaults", default))
+                if not complete(r)
+            ]
+            if unfinished:
+                why += f" Provisional: {' and '.join(unfinished)} have finished."
+            lines.append(
+                f"- {label}: the tuned row needs more env steps than the defaults "
+                f"({s['steps'].value:,.0f} against {default['steps'].value:,.0f}): {cause}.{why}"
+            )
+    return "\n".join(lines)
+
+
+def fewest_steps_line(summary: dict[str, dict], reference: str, best_name: str, best: dict) -> list[str]:
+    """When another FosterAC row than the reference has the lowest steps-to-solve IQM, a line that says how it
+    stands against the best tuned baseline; the aim stays read on the reference, the row fixed before the runs."""
+    ours = {n: s for n, s in summary.items() if is_foster_ac(n) and complete(s)}
+    if not ours:
+        return []
+    fewest_name, fewest = min(ours.items(), key=lambda item: item[1]["steps"].value)
+    if fewest_name == reference or fewest["steps"].value >= summary[reference]["steps"].value:
+        return []
+    factor = best["steps"].value / fewest["steps"].value
+    apart = cis_apart(fewest["steps"], best["steps"])
+    against = (
+        f"{times(factor)} fewer env steps than {best_name}"
+        if factor >= 1
+        else f"{times(1 / factor)} more than {best_name}"
+    )
+    return [
+        f"- Of the FosterAC rows, {fewest_name} needs the fewest env steps here (IQM {fewest['steps'].value:,.0f} "
+        f"[{fewest['steps'].low:,.0f}, {fewest['steps'].high:,.0f}]): {against}, "
+        f"{'with CIs that do not overlap' if apart else 'with overlapping CIs'}. The aim is read on {reference}, "
+        "the row chosen before the runs; picking the best of the FosterAC rows after them would favour FosterAC."
+    ]
+
+
+def gap(reference: str, ours: dict, best_name: str, best: dict, tuned: TuningSeed | None) -> str:
+    """What would close the gap to the aim: the IQM the reference would need, and what the table shows of
+    why it is not there (the best baseline's sample reuse; the reference's tuning seed against its IQM)."""
+    need = best["steps"].value / 3
+    if ours["steps"].value > need:
+        text = (
+            f"- What would close the gap: {reference}'s steps-to-solve IQM would have to fall to {need:,.0f} "
+            f"({ours['steps'].value / need:.1f}x fewer env steps than its {ours['steps'].value:,.0f}), with its CI "
+            f"below {best_name}'s ({best['steps'].low:,.0f} and up)."
+        )
+    else:
+        text = (
+            f"- What would close the gap: the IQMs are 3x apart already, but the CIs overlap: {reference}'s upper "
+            f"bound ({ours['steps'].high:,.0f}) would have to fall below {best_name}'s lower one "
+            f"({best['steps'].low:,.0f}); more seeds narrow both."
+        )
+    if best.get("replay"):
+        text += (
+            f" {best_name} samples {best['replay']:,.0f} stored transitions from its replay buffer per env step "
+            "(batch_size x gradient_steps / train_freq), where FosterAC makes one online update per env step, as "
+            "in the paper: reuse of experience, which FosterAC does not have, is what buys those env steps; "
+            "a FosterAC with replay or planning would no longer be the paper's learner."
+        )
+    if tuned is not None and tuned.chosen and ours["steps"].value >= 2 * tuned.chosen:
+        text += (
+            f" The tuning leaves room too: {reference}'s tuned config solved its tuning seed ({TUNING_SEED}) in "
+            f"{tuned.chosen:,} env steps, {ours['steps'].value / tuned.chosen:.1f}x fewer than its IQM here; scoring "
+            "every trial over several seeds, for every learner alike, would choose configs for the env rather than "
+            "for one seed."
+        )
+    return text
+
+
+def tuning_seed_table(summary: dict[str, dict], tuning_steps: dict[str, TuningSeed]) -> str:
+    """The tuned rows' steps-to-solve on the tuning seed beside their IQM on the comparison's seeds, and how
+    many times the one the other is: a large factor means the config fits its tuning seed, not the env."""
+    rows = [
+        f"| tuned row | steps-to-solve on the tuning seed ({TUNING_SEED}) | IQM on these seeds | IQM / tuning seed |",
+        "|---|---:|---:|---:|",
+    ]
+    for name, outcome in tuning_steps.items():
+        if name not in summary:
+            continue
+        steps, iqm = outcome.chosen, summary[name]["steps"].value
+        tuned = f"{steps:,}" if steps else f"unsolved within {TUNING_CAP:,}"
+        factor = f"{iqm / steps:.1f}x" if steps else "-"
+        rows.append(f"| {name} | {tuned} | {iqm:,.0f} | {factor} |")
+    return "\n".join(rows) if len(rows) > 2 else ""
+
+
+def plot_section(groups: dict[str, list[RunResult]], budget: int, tag: str, title: str, folder: Path) -> list[Path]:
+    """Learning curves and performance profiles of one env, with a log env-step axis.
+
+    :param groups: ``<learner>:<row>`` -> its runs.
+    :param budget: the env-step budget (the curves of runs stopped once solved are carried on to it).
+    :param tag: the figures' file-name tag.
+    :param title: the figures' title.
+    :param folder: where the PNGs go.
+    :return: the two PNGs written.
+    """
+    from sb3_mac.plotting import plot_learning_curves, plot_performance_profiles, save_figure
+
+    curves_path, profile_path = folder / f"comparison_{tag}.png", folder / f"comparison_{tag}_profile.png"
+    runs = {name: extended_curves(group, budget) for name, group in groups.items()}
+    curves = plot_learning_curves(runs, learning_curve_bands(runs), None, title, budget=budget)
+    for ax in curves.axes[:2]:
+        ax.set_xscale("log")
+        ax.set_xlim(EVAL_FREQ, budget * 1.05)
+    save_figure(curves, curves_path)
+    steps = {name: [r.steps_to_solve for r in group] for name, group in groups.items()}
+    bands, solved = profile_bands(steps, np.geomspace(EVAL_FREQ, budget, 101))
+    profile = plot_performance_profiles(bands, solved, None, f"Performance profiles, {title}")
+    profile.axes[0].set_xscale("log")
+    save_figure(profile, profile_path)
+    return [curves_path, profile_path]
+
+
+def scaling_section(specs: list[RunSpec], outcome: Outcome, budget: int, figure_folder: Path | None) -> str:
+    """The scaling table of exponents and its log-log plot (:mod:`sb3_mac.experiments.scaling`)."""
+    table_text, panels = exponent_table(specs, outcome, budget)
+    lines = [
+        table_text,
+        "The IQM per size (over the runs finished so far); a fit takes the sizes whose runs have all finished, "
+        f"at least {FIT_SOLVED_SHARE:.0%} of them solved:\n\n" + size_table(specs, outcome, budget),
+    ]
+    verdicts = exponent_verdicts(specs, outcome, budget)
+    if verdicts:
+        lines.append(
+            "The aim: FosterAC's steps-to-solve exponent at most every baseline's. Each pair below is fitted "
+            "again over the sizes both rows resolve (in both fits, and both IQMs above the first check, from above the "
+            "largest size in both fits where one of them is at the first check), so that both "
+            "exponents describe the same grids and neither is flattened by sizes solved at the first check. Each pair "
+            "also gives the CI of the difference of its two exponents (both rows' runs resampled, within each size): "
+            "where it lies above or below 0 the two differ at the 95% level, which the overlap of their own CIs "
+            "does not tell.\n\n" + verdicts
+        )
+    if figure_folder is not None and all(panels.values()):
+        from sb3_mac.plotting import plot_scaling
+
+        plot_scaling(panels, figure_folder / "comparison_scaling.png", "Scaling with the grid")
+        lines.append("![scaling](comparison_scaling.png)")
+    return "\n\n".join(lines)
+
+
+def widths_section(widths: list[RunSpec], reference: list[RunSpec], outcome: Outcome, budget: int, seeds: int) -> str:
+    """The place-cell widths study (:mod:`sb3_mac.experiments.widths`), read as the scaling section is."""
+    envs = sorted({spec.env_id for spec in widths})
+    shipped = {s.env_id: dict(s.hyperparams).get("policy_kwargs") for s in reference if s.label == WIDTHS_ROW}
+    shown = "; ".join(
+        f"{env_id}: {', '.join(map(str, WIDER_CELLS[env_id]))}, where the shipped config has `{shipped.get(env_id)}`"
+        for env_id in envs
+    )
+    lines = [
+        "## Place-cell width and scaling (a sensitivity study)\n\n"
+        f"The shipped config ({WIDTHS_ROW}) with its place cells' sigma set wider ({shown}; sigma in node "
+        "spacings, (pan, tilt) where two), on the "
+        f"scaling grids, {seeds} seeds per size, the comparison's budget and solve rule. **This study was chosen "
+        "after the scaling runs were seen**, so it does not count for the exponent target above: it measures how "
+        "much of FosterAC's exponent is the width of its cells, that is, what a width chosen for scale would buy.",
+        exponent_table(widths, outcome, budget)[0],
+        "The IQM per size:\n\n" + size_table(widths + reference, outcome, budget),
+    ]
+    wider = sorted({spec.label for spec in widths})  # the shipped row's verdict is the scaling section's
+    verdicts = exponent_verdicts(widths + reference, outcome, budget, rows=wider, post_hoc=True)
+    if verdicts:
+        lines.append(
+            "Each width's exponent against the baselines', fitted again over the sizes both rows resolve, as in the "
+            "scaling section:\n\n" + verdicts
+        )
+    return "\n\n".join(lines) + "\n"
+
+
+@dataclass(frozen=True)
+class ReportContext:
+    """How the runs of a report were made, and where its files go.
+
+    :param command: the command line the report says it was generated by.
+    :param workers: the worker processes of the invocation.
+    :param log_folder: the runs' folders.
+    :param record: the committed record of finished runs (None: none kept, as in ``--quick``).
+    :param figures: the folder of the report's figures (None: no figures).
+    :param root: the repository: paths in the report are relative to it, and its ``zoo_configs/optuna/`` holds
+        the tuning's storage.
+    """
+
+    command: str
+    workers: int
+    log_folder: Path
+    record: RunRecord | None = None
+    figures: Path | None = None
+    root: Path = Path(".")
+
+
+def env_section(
+    settings: ComparisonSettings, env_id: str, grid: tuple[int, int], outcome: Outcome, context: ReportContext
+) -> str | None:
+    """The comparison's section of one env and grid: its table, verdicts, tuning-seed table and figures.
+
+    :param settings: the comparison.
+    :param env_id: the env.
+    :param grid: its grid.
+    :param outcome: the runs.
+    :param context: where the figures go, and the repository.
+    :return: the markdown; None when no run of the env has finished.
+    """
+    reference, budget = settings.reference, settings.budget
+    results = [r for r in outcome.results if r.spec.env_id == env_id and r.spec.grid == grid]
+    seeds = settings.seeds if grid in MAIN_GRIDS else settings.seeds_elsewhere
+    names = [row_name(label, row) for label, row in settings.pairs]
+    groups = {n: [r for r in results if r.spec.label == n and r.spec.seed < seeds] for n in names}
+    groups = {n: runs for n, runs in groups.items() if runs}
+    if not groups:
+        return None
+    summary = summarise(groups, budget, reference, planned=seeds)
+    text = f"## {env_id} {grid[0]}x{grid[1]}\n\n{table(summary, reference)}\n\n"
+    tuning = tuning_seed_steps(list(groups), env_id, grid, context.root / TUNING_STORAGE)
+    text += verdicts(summary, reference, tuning, tuned_here=grid in MAIN_GRIDS) + "\n"
+    seed_gap = tuning_seed_table(summary, tuning)
+    if seed_gap:
+        text += (
+            f"\nEach tuned config was chosen by its steps-to-solve on one seed ({TUNING_SEED}, one "
+            "training per trial). Its IQM on the comparison's seeds, set against that, shows how well the "
+            "choice carries over to other seeds; a tuning that scored each trial over several seeds would "
+            "choose for the env rather than for one seed.\n\n" + seed_gap + "\n"
+        )
+    if context.figures is not None:
+        tag = f"{env_id}_{grid[0]}x{grid[1]}"
+        paths = plot_section(groups, budget, tag, f"{env_id} {grid[0]}x{grid[1]}", context.figures)
+        text += "\n" + "\n\n".join(f"![{p.stem}]({p.name})" for p in paths) + "\n"
+    return text
+
+
+def report_sections(settings: ComparisonSettings, plan: Plan, outcome: Outcome, context: ReportContext) -> list[str]:
+    """The report's sections, in :data:`~sb3_mac.experiments.comparison.SECTIONS` order.
+
+    :param settings: the comparison.
+    :param plan: its runs.
+    :param outcome: the finished runs.
+    :param context: where the figures go, and the repository.
+    """
+    sections = []
+    budget, chosen = settings.budget, settings.sections
+    if "comparison" in chosen:
+        for env_id, grid in plan.tasks:
+            text = env_section(settings, env_id, grid, outcome, context)
+            if text is not None:
+                sections.append(text)
+    if "scaling" in chosen:
+        sections.append(
+            "## Scaling with the grid\n\n"
+            f"Rows: {', '.join(settings.scaling_rows)}. A `shipped` row is the config `python -m sb3_mac.train` "
+            "takes with no `-conf` (`zoo_configs/<algo>.yml`); FosterAC's is set by hand for every grid size, where "
+            "its `tuned` rows were tuned on one size each. "
+            f"{settings.seeds_elsewhere} seeds per size, the comparison's budget and solve rule; the exponent is the "
+            "slope of log IQM against log nodes, its CI rliable's stratified bootstrap over the runs of each size, "
+            "fitted over the sizes whose runs have all finished, "
+            f"at least {FIT_SOLVED_SHARE:.0%} of them solved (an unsolved run there "
+            f"counts as the budget). Steps-to-solve is resolved to the check schedule: a run solved at the first check "
+            f"({EVAL_FREQ:,} env steps) may have solved earlier, which flattens a fit that includes such sizes.\n\n"
+            + scaling_section(plan.scaling, outcome, budget, context.figures)
+            + "\n"
+        )
+    if "traces" in chosen and plan.traces:
+        where = ", ".join(f"{env_id} {grid[0]}x{grid[1]}" for env_id, grid in plan.traced)
+        sections.append(
+            "## Eligibility traces\n\n"
+            f"FosterAC in winner mode, the paper's settings with gamma set to {', '.join(map(str, TRACES_GAMMAS))} "
+            f"and trace_decay (lambda) to 0 and {', '.join(map(str, TRACES_LAMBDAS))}, on {where}; "
+            f"{settings.traces_seeds} seeds per pair, the comparison's budget and solve rule. The aim: at one gamma, "
+            f"traces cut the median steps-to-solve by >= {TRACES_AIM}x. An unsolved run counts as the budget. "
+            "The ratio's CI is rliable's bootstrap over the seeds of both rows.\n\n"
+            + traces_table(plan.traces, outcome, budget)
+            + "\n"
+        )
+    if "widths" in chosen and plan.widths:
+        sections.append(widths_section(plan.widths, plan.widths_reference, outcome, budget, settings.seeds_elsewhere))
+    return sections
+
+
+def left_out(settings: ComparisonSettings) -> list[str]:
+    """What a partial run leaves out of the whole comparison, in words (empty for the whole comparison).
+
+    :param settings: the comparison.
+    """
+    scaling_run = "scaling" in settings.sections  # what it leaves out of the scaling section, when it has one
+    return [
+        f"{what}: {', '.join(sorted(set(full) - set(chosen)))}"
+        for what, full, chosen in (
+            ("learners", LEARNERS, settings.learners),
+            ("rows", COMPARED_ROWS, settings.rows),
+            ("envs", ENVS, settings.envs),
+            ("sections", SECTIONS, settings.sections),
+            ("scaling rows", SCALING_ROWS, settings.scaling_rows if scaling_run else SCALING_ROWS),
+            ("scaling grids", ALL_SCALING_GRIDS, settings.scaling_grids if scaling_run else ALL_SCALING_GRIDS),
+        )
+        if set(full) - set(chosen)
+    ]
+
+
+def comparison_report(settings: ComparisonSettings, plan: Plan, outcome: Outcome, context: ReportContext) -> str:
+    """The whole document: how every run was made and read, then :func:`report_sections`, then failed runs.
+
+    :param settings: the comparison.
+    :param plan: its runs (its :attr:`~sb3_mac.experiments.comparison.Plan.missing` are named).
+    :param outcome: the finished runs.
+    :param context: the invocation, and where the figures go.
+    """
+    root, record = context.root, context.record
+    sections = report_sections(settings, plan, outcome, context)
+    omitted = left_out(settings)
+    partial = (
+        f"**A partial run**, which leaves out {'; '.join(omitted)}. The whole comparison is "
+        "`python scripts/compare.py`.\n"
+        if omitted and not settings.quick
+        else ""
+    )
+    failed = "\n".join(f"- {f.spec.name}: {f.message} (log: `{display_path(f.log, root)}`)" for f in outcome.failures)
+    worker_minutes = sum(r.wall_clock for r in outcome.results) / 60
+    kept = (
+        f"each run's result (spec, evaluation curve, steps- and time-to-solve) is kept in "
+        f"`{display_path(record.path, root)}`, from which this report can be regenerated anywhere."
+        if record is not None
+        else ""
+    )
+    made_with = code_versions(outcome.results)
+    workers, missing = context.workers, plan.missing
+    return f"""# FosterAC against SB3 baselines, default and tuned
+
+Generated by `{context.command}` (do not edit by hand).
+{partial}
+Every run: {settings.budget:,} env steps at most, the exhaustive error (every non-goal start, greedy)
+every {EVAL_FREQ:,} env steps below {COARSE_EVAL_FROM:,} and every {COARSE_EVAL_FREQ:,} after. A run is
+solved at the first check with error <= {SOLVED_MAX_ERROR} and every start reaching the goal that the next
+check confirms, and stops there; its steps-to-solve and time-to-solve are those of that first check.
+A check past the budget (PPO and A2C end their last rollout a little beyond it) neither solves nor confirms.
+An unsolved run counts as the budget (and its whole training time), so an IQM over unsolved runs is a
+lower bound; the "runs solved" column says how many. IQMs and their 95% CIs are rliable's (stratified
+bootstrap over seeds); the ratio column divides a row's steps-to-solve IQM by {settings.reference}'s.
+Seeds: {settings.seeds} on 20x20 and 21x21, {settings.seeds_elsewhere} elsewhere. Rows: `defaults` is the
+algorithm's constructor defaults (SB3's; the paper's for FosterAC) on one env, with only what defines the
+learner (the place-cell extractor; FosterAC's mode); `tuned` is its entry in `zoo_configs/`
+(docs/tuning_results.md), tuned on CameraGrid-v0 20x20 and NavigationGrid-v0 21x21 with 8 envs for PPO
+and A2C (1 otherwise) and reused at the other sizes. Time-to-solve and env-steps per second count training only, not
+the evaluations, in CPU seconds of the run's process: every run trains on one thread, so on an idle
+core that is its wall clock. It grows far less than the wall clock when runs share the machine, but it
+does grow with the contention for caches and memory: the same runs, with the same steps-to-solve, can take
+several times as long in CPU time on a busier machine. Steps-to-solve are exact and repeat bit for bit;
+read CPU times as ratios between rows, which ran side by side under the same load.
+
+{len(outcome.results)} runs; {outcome.executed} run by this invocation in {outcome.wall_clock / 60:.1f} min
+on {workers} worker(s){f", {outcome.reused} reused from earlier invocations" if outcome.reused else ""}.
+All runs together took {worker_minutes:.0f} worker-minutes (about {worker_minutes / max(workers, 1):.0f} min
+of wall clock on {workers} worker(s); a run's wall clock grows with the load of the machine it ran on, its
+CPU time far less). Logs and models: `{display_path(context.log_folder, root)}`, on the machine that trained them;
+{kept}
+The code they were made with (the commit, `+dirty` if it had uncommitted changes): {made_with}.
+{full_run_time(outcome.results, len(plan.specs)) if not omitted and not settings.quick else ""}
+{"Not in this document: " + "; ".join(missing) + "." if missing else ""}
+
+{chr(10).join(sections)}
+Failed runs: {failed or "none"}
+"""

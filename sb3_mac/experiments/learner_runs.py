@@ -1,0 +1,109 @@
+"""The runs of a learner (:class:`~sb3_mac.experiments.learners.Learner`): one :class:`RunSpec` per run, under
+the comparison's solve rule, for each of its rows (``defaults``, ``tuned``, ``shipped``).
+
+The learner table (:mod:`~sb3_mac.experiments.learners`) is read by the runner, so it imports nothing of it;
+the specs it makes are built here, one layer above both.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from sb3_mac.experiments.learners import COARSE_EVAL_FREQ, COARSE_EVAL_FROM, EVAL_FREQ, ROWS, Learner
+from sb3_mac.experiments.runner import RunSpec
+
+
+def learner_spec(
+    learner: Learner,
+    env_id: str,
+    grid: tuple[int, int],
+    seed: int,
+    n_timesteps: int,
+    config: str = "defaults",
+    base: Mapping[str, Any] | None = None,
+    label: str = "",
+    n_envs: int | None = None,
+) -> RunSpec:
+    """A run of ``learner`` under the comparison's solve rule: the exhaustive error on the schedule of
+    :mod:`~sb3_mac.experiments.learners`, stopping once solved (error <= 0.05, every start reaching the goal)
+    and confirmed at the next check.
+
+    :param learner: the learner.
+    :param env_id: the env.
+    :param grid: the env's grid ``(nx, ny)``.
+    :param seed: the run's seed.
+    :param n_timesteps: its env-step budget.
+    :param config: the runner's ``config`` (``"defaults"`` or a ``.yml`` path).
+    :param base: hyperparameters the run sets over ``config`` (a tuning trial's sample, or the
+        config's own entry, whose ``policy_kwargs`` the learner's own are merged into).
+    :param label: the name its results are grouped under (default: the learner's).
+    :param n_envs: the training envs (default: the learner's ``n_envs``).
+    """
+    base = dict(base or {})
+    hyperparams = {k: v for k, v in base.items() if config == "defaults" and k != "policy_kwargs"}
+    hyperparams.update(learner.overrides(grid, base))
+    return RunSpec(
+        algo=learner.algo,
+        env_id=env_id,
+        seed=seed,
+        n_timesteps=n_timesteps,
+        env_kwargs={"grid": tuple(grid)},
+        hyperparams=hyperparams,
+        config=config,
+        n_envs=n_envs or learner.n_envs,
+        eval_freq=EVAL_FREQ,
+        coarse_eval_freq=COARSE_EVAL_FREQ,
+        coarse_eval_from=COARSE_EVAL_FROM,
+        confirm_checks=1,
+        stop_when_solved=True,
+        label=label or learner.label,
+    )
+
+
+def row_spec(
+    learner: Learner,
+    row: str,
+    env_id: str,
+    grid: tuple[int, int],
+    seed: int,
+    n_timesteps: int,
+    root: Path,
+    hyperparams: Mapping[str, Any] | None = None,
+) -> RunSpec | None:
+    """A run of one of the learner's rows (:data:`~sb3_mac.experiments.learners.ROWS`, labelled
+    ``<learner>:<row>``), the one way the comparison, its scaling section and ``scripts/scaling_check.py``
+    build their runs, so that they share them.
+
+    :param learner: the learner.
+    :param row: ``"defaults"`` (the constructor's defaults on one env), ``"tuned"`` (the entry for
+        ``env_id`` of :meth:`~sb3_mac.experiments.learners.Learner.config_path`, on the learner's ``n_envs``)
+        or ``"shipped"`` (the entry of ``zoo_configs/<algo>.yml``, the zoo's default config).
+    :param env_id: the env.
+    :param grid: the env's grid ``(nx, ny)``.
+    :param seed: the run's seed.
+    :param n_timesteps: its env-step budget.
+    :param root: the repository, whose ``zoo_configs/`` holds the configs.
+    :param hyperparams: overrides on top of the row (the zoo's ``-params`` form); a run with any is
+        labelled ``<learner>:<row>+<overrides>``, so it is never grouped with the row's own runs.
+    :return: the run; None for a tuned or shipped row whose config has no entry for ``env_id``.
+    :raises ValueError: for a row not in ``ROWS``.
+    """
+    if row not in ROWS:
+        raise ValueError(f"a learner's row is one of {ROWS}, got {row!r}")
+    extra = dict(hyperparams or {})
+    label = f"{learner.label}:{row}" + ("+" + ",".join(f"{k}={v}" for k, v in sorted(extra.items())) if extra else "")
+    if row == "defaults":
+        return learner_spec(learner, env_id, grid, seed, n_timesteps, base=extra, label=label, n_envs=1)
+    path = learner.config_path(root) if row == "tuned" else root / "zoo_configs" / f"{learner.algo}.yml"
+    entry = (yaml.safe_load(path.read_text()) or {}).get(env_id) if path.is_file() else None
+    if entry is None:
+        return None
+    spec = learner_spec(learner, env_id, grid, seed, n_timesteps, config=str(path), base=entry, label=label)
+    if extra:
+        spec = replace(spec, hyperparams={**dict(spec.hyperparams), **extra})
+    return spec

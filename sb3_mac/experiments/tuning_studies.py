@@ -1,0 +1,243 @@
+"""Tuning's studies (``scripts/tune.py``): one Optuna study per learner and env, each trial one run of the
+experiment runner under the comparison's solve rule, scored by :func:`~sb3_mac.experiments.tuning.score`, and the
+round-robin over the studies in the runner's worker pool (:func:`tune`).
+
+The zoo configs written from the studies are :mod:`~sb3_mac.experiments.tuning_configs`'s, their document
+:mod:`~sb3_mac.experiments.tuning_report`'s.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import tempfile
+import time
+import zlib
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import optuna
+
+from sb3_mac.experiments.learner_runs import learner_spec
+from sb3_mac.experiments.learners import BUDGET, LEARNERS, TUNING_CAP, TUNING_SEED, Learner, parse_task
+from sb3_mac.experiments.runner import map_in_workers, run
+from sb3_mac.experiments.tuning import DEFAULTS_ATTR, score
+
+#: The envs the learners are tuned on (their configs are reused at every other size).
+TUNING_ENVS = ("CameraGrid-v0:20x20", "NavigationGrid-v0:21x21")
+#: The states of a finished trial: complete, pruned, failed.
+FINISHED = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED, optuna.trial.TrialState.FAIL)
+
+
+@dataclass(frozen=True)
+class TuningSettings:
+    """How every study is tuned (the command line of ``scripts/tune.py``).
+
+    :param storage: the Optuna storage's URL (``sqlite:///<storage_path>``).
+    :param storage_path: its SQLite file.
+    :param log_folder: where each study's log goes.
+    :param n_trials: finished trials per study.
+    :param n_timesteps: the env-step cap of every trial.
+    :param budget: the comparison's env-step budget (the configs' ``n_timesteps``).
+    :param seed: the seed of every trial.
+    :param n_startup_trials: random trials before TPE, and the pruner's start-up trials.
+    :param n_warmup_steps: no pruning before this many env steps.
+    :param chunk: trials per study before moving to the next study.
+    :param min_trials: ``write_configs`` writes only studies with this many finished trials (None: ``n_trials``).
+    """
+
+    storage: str
+    storage_path: Path
+    log_folder: Path
+    n_trials: int = 20
+    n_timesteps: int = TUNING_CAP
+    budget: int = BUDGET
+    seed: int = TUNING_SEED
+    n_startup_trials: int = 5
+    n_warmup_steps: int = 10_000
+    chunk: int = 5
+    min_trials: int | None = None
+
+    @property
+    def configs_min_trials(self) -> int:
+        """The finished trials a study needs before its choice is written."""
+        return self.n_trials if self.min_trials is None else self.min_trials
+
+
+class WidenedTrial:
+    """An Optuna trial whose ``suggest_categorical`` offers ``choices[name]`` in place of the sampler's own
+    choices for those names (:attr:`Learner.choices`); everything else is the trial's."""
+
+    def __init__(self, trial: optuna.Trial, choices: dict[str, tuple]) -> None:
+        self._trial, self._choices = trial, choices
+
+    def suggest_categorical(self, name: str, choices):
+        return self._trial.suggest_categorical(name, list(self._choices.get(name, choices)))
+
+    def __getattr__(self, name: str):
+        return getattr(self._trial, name)
+
+
+def sampled_hyperparams(learner: Learner, params: dict[str, Any] | None, trial: optuna.Trial | None) -> dict[str, Any]:
+    """The learner's hyperparameters from a trial being sampled (``trial``) or a finished trial's ``params``."""
+    import rl_zoo3.hyperparams_opt as opt
+
+    from sb3_mac.zoo import register
+
+    register()
+    if trial is not None:
+        trial = WidenedTrial(trial, dict(learner.choices)) if learner.choices else trial
+        hyperparams = opt.HYPERPARAMS_SAMPLER[learner.algo](
+            trial, 4, learner.n_envs, {"using_her_replay_buffer": False, "her_kwargs": {}}
+        )
+    else:
+        hyperparams = opt.HYPERPARAMS_CONVERTER[learner.algo](dict(params or {}))
+    return dict(hyperparams)
+
+
+def fixed_params(learner: Learner) -> dict[str, Any]:
+    """The Optuna params the learner fixes (FosterAC's ``mode``)."""
+    return {k: v for k, v in learner.fixed.get("policy_kwargs", {}).items() if k == "mode"}
+
+
+def objective(trial: optuna.Trial, learner: Learner, env_id: str, grid: tuple[int, int], settings) -> float:
+    """One trial: a run with the solve rule; every check's error goes to the pruner."""
+    base = sampled_hyperparams(learner, None, trial)
+    spec = learner_spec(learner, env_id, grid, settings.seed, settings.n_timesteps, base=base)
+    pruned = []
+
+    def on_check(steps: int, result) -> bool:
+        trial.report(result.error, steps)
+        if trial.should_prune():
+            pruned.append(steps)
+            return False
+        return True
+
+    with tempfile.TemporaryDirectory(prefix="tune_trial_") as results:  # the trial's run: only its result is kept
+        try:
+            result = run(spec, results, on_check=on_check)
+        except Exception as error:
+            trial.set_user_attr("error", f"{type(error).__name__}: {error}")  # a failed trial counts as tried
+            raise
+    trial.set_user_attr("steps_to_solve", result.steps_to_solve)
+    trial.set_user_attr("final_error", result.final_error)
+    trial.set_user_attr("env_steps", result.num_timesteps)
+    trial.set_user_attr("train_seconds", result.train_time)
+    stop = f", pruned at {pruned[0]}" if pruned else ""
+    print(f"trial {trial.number}: {spec.hyperparams} -> steps-to-solve {result.steps_to_solve}, "
+          f"final error {result.final_error:.3f}{stop}", flush=True)  # fmt: skip
+    if pruned:
+        raise optuna.TrialPruned(f"error {result.final_error:.3f} at {pruned[0]} env steps")
+    return score(result.steps_to_solve, result.final_error, settings.n_timesteps)
+
+
+def defaults_outcome(learner: Learner, env_id: str, grid: tuple[int, int], settings) -> dict[str, Any]:
+    """The learner's constructor defaults, on its training envs, run as a trial is (seed, cap, solve rule)."""
+    spec = learner_spec(learner, env_id, grid, settings.seed, settings.n_timesteps)
+    with tempfile.TemporaryDirectory(prefix="tune_defaults_") as results:
+        result = run(spec, results)
+    return {
+        "score": score(result.steps_to_solve, result.final_error, settings.n_timesteps),
+        "steps_to_solve": result.steps_to_solve,
+        "final_error": result.final_error,
+        "env_steps": result.num_timesteps,
+    }
+
+
+def storage(url: str) -> optuna.storages.RDBStorage:
+    """The RDB storage, with heartbeats: a trial left running by a killed process is failed on resume."""
+    return optuna.storages.RDBStorage(url, heartbeat_interval=60, grace_period=180)
+
+
+def load_or_create(name: str, settings) -> optuna.Study:
+    return optuna.create_study(
+        study_name=name, storage=storage(settings.storage), direction="minimize", load_if_exists=True
+    )
+
+
+def counted(trial: optuna.trial.FrozenTrial) -> bool:
+    """Whether a trial counts against the study's budget: complete, pruned, or failed by its training
+    (not one left running by a killed process, which Optuna's heartbeat marks failed: that one is run again)."""
+    return trial.state in FINISHED[:2] or (trial.state == FINISHED[2] and "error" in trial.user_attrs)
+
+
+def finished(study: optuna.Study) -> int:
+    return sum(counted(t) for t in study.get_trials(deepcopy=False))
+
+
+def run_chunk(job: tuple[str, str, int, TuningSettings]) -> int:
+    """Up to ``chunk`` more trials of one study (in a worker, output appended to its log).
+
+    :return: the study's finished trials.
+    """
+    label, task, chunk, settings = job
+    learner, (env_id, grid) = LEARNERS[label], parse_task(task)
+    name = learner.study_name(env_id, grid)
+    log = settings.log_folder / f"{name}.log"
+    with open(log, "a") as out, contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
+        optuna.logging.set_verbosity(optuna.logging.WARNING)
+        study = load_or_create(name, settings)
+        if DEFAULTS_ATTR not in study.user_attrs:  # once per study, before its trials or after them
+            print(f"{time.strftime('%H:%M:%S')} {name}: running the defaults", flush=True)
+            study.set_user_attr(DEFAULTS_ATTR, defaults_outcome(learner, env_id, grid, settings))
+            print(f"defaults: {study.user_attrs[DEFAULTS_ATTR]}", flush=True)
+        done = finished(study)
+        todo = min(chunk, settings.n_trials - done)
+        if todo <= 0:
+            return done
+        study.sampler = optuna.samplers.TPESampler(
+            n_startup_trials=settings.n_startup_trials, seed=zlib.crc32(name.encode()) + done
+        )
+        if fixed_params(learner):
+            study.sampler = optuna.samplers.PartialFixedSampler(fixed_params(learner), study.sampler)
+        study.pruner = optuna.pruners.MedianPruner(
+            n_startup_trials=settings.n_startup_trials, n_warmup_steps=settings.n_warmup_steps
+        )
+        print(f"{time.strftime('%H:%M:%S')} {name}: {done} trials finished, running {todo} more", flush=True)
+        study.optimize(
+            lambda trial: objective(trial, learner, env_id, grid, settings),
+            n_trials=todo,
+            catch=(Exception,),
+            gc_after_trial=True,
+        )
+        return finished(study)
+
+
+def tune(tasks: Sequence[tuple[str, str]], settings: TuningSettings, workers: int) -> None:
+    """Run every study to ``settings.n_trials`` finished trials, round-robin, one chunk of every unfinished study
+    per round, each chunk in a worker process (a study whose chunk fails is reported and left).
+
+    :param tasks: ``(learner, env:NXxNY)`` pairs.
+    :param settings: the tuning.
+    :param workers: worker processes.
+    """
+    from sb3_mac.zoo.train import prepare_optuna_storage
+
+    prepare_optuna_storage(settings.storage)
+    pending = list(tasks)
+    while pending:  # round-robin, one chunk of every unfinished study per round
+        jobs = [(label, task, settings.chunk, settings) for label, task in pending]
+        pending = []
+        for (label, task, *_), output in map_in_workers(run_chunk, jobs, workers):
+            if isinstance(output, BaseException):
+                print(f"{label} {task}: {type(output).__name__}: {output}", flush=True)
+                continue
+            print(f"{time.strftime('%H:%M:%S')} {label} {task}: {output} finished trials", flush=True)
+            if output < settings.n_trials:
+                pending.append((label, task))
+
+
+def load_studies(tasks: Sequence[tuple[str, str]], storage: str) -> dict[tuple[str, str], optuna.Study]:
+    """The studies of ``tasks`` that exist in the storage.
+
+    :param tasks: ``(learner, env:NXxNY)`` pairs.
+    :param storage: the storage's URL.
+    """
+    studies = {}
+    for label, task in tasks:
+        with contextlib.suppress(KeyError):
+            studies[(label, task)] = optuna.load_study(
+                study_name=LEARNERS[label].study_name(*parse_task(task)), storage=storage
+            )
+    return studies
