@@ -65,14 +65,21 @@ import yaml
 
 from sb3_mac.evaluation import SOLVED_MAX_ERROR, ExhaustiveResult, first_solved_check, is_solved, solved_at
 from sb3_mac.experiments.executor import Executor, executor_for
+from sb3_mac.experiments.learners import LEARNERS, algorithm_property
 
 if TYPE_CHECKING:
     from sb3_mac.experiments.record import RunRecord
 
-#: Algorithms whose training env can be the batched ``GridVecEnv`` (``vec_env="auto"``).
-GRID_VEC_ENV_ALGOS = frozenset({"foster_ac", "ppo", "a2c", "dqn"})
-#: The policy a ``config="defaults"`` run uses for each algorithm (any other: ``MlpPolicy``).
-DEFAULT_POLICIES = {"foster_ac": "PlaceCellPolicy"}
+#: Algorithms whose training env can be the batched ``GridVecEnv`` (``vec_env="auto"``): those of the learners
+#: (:data:`~sb3_mac.experiments.learners.LEARNERS`) with ``grid_vec_env``.
+GRID_VEC_ENV_ALGOS = frozenset(
+    learner.algo for learner in LEARNERS.values() if algorithm_property(learner.algo, "grid_vec_env", False)
+)
+#: The policy a ``config="defaults"`` run uses for each algorithm, its learners' ``policy`` (any other algorithm:
+#: ``MlpPolicy``).
+DEFAULT_POLICIES = {
+    learner.algo: algorithm_property(learner.algo, "policy", "MlpPolicy") for learner in LEARNERS.values()
+}
 #: Where a spec's hyperparameters can come from (or a path to a zoo-format ``.yml``).
 CONFIG_SOURCES = ("zoo", "defaults")
 VEC_ENVS = ("auto", "grid", "dummy")
