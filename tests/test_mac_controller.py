@@ -217,3 +217,17 @@ def test_navigation_hysteresis_must_be_a_fraction_of_a_node():
     for bad in (-0.1, 1.0, "0.3", True):
         with pytest.raises(ValueError, match="navigation_hysteresis"):
             MACController(OracleUnit("camera", (9, 7)), OracleUnit("navigation", (11, 11)), navigation_hysteresis=bad)
+
+
+@pytest.mark.parametrize("max_steps", [40, 100000])
+def test_the_baseline_and_the_controller_end_a_failed_search_by_one_rule(max_steps):
+    """A search cut short by the run's tick limit ends in "step_limit"; one that ran its whole plan, in
+    "not_found": the hand-coded baseline reads the same rule as the MAC controller."""
+    from sb3_mac.mac.baseline import HandCodedController
+
+    mac = controller().run(FakeRobot(visible=False), max_steps=max_steps)
+    baseline_robot = FakeRobot(visible=False)
+    baseline = HandCodedController(baseline_robot.platform).run(baseline_robot, max_steps=max_steps)
+    expected = "step_limit" if max_steps == 40 else "not_found"
+    assert mac.status == baseline.status == expected
+    assert mac.ticks == baseline.ticks == (40 if max_steps == 40 else mac.search_ticks)

@@ -19,7 +19,7 @@ from mac_envs.contract import DRIVE_MAX_TICKS
 from sb3_mac.mac.controller import MACRecord, Trajectory
 from sb3_mac.mac.mappings import CameraMapping
 from sb3_mac.mac.robot import FORWARD, ROTATE_LEFT, ROTATE_RIGHT, check_robot
-from sb3_mac.mac.search import search
+from sb3_mac.mac.search import failed_search_status, search, search_budget
 from sb3_mac.mac.tracking import ProportionalTracker
 
 
@@ -51,12 +51,13 @@ class HandCodedController:
         seen = False
         while record.ticks < max_steps:
             if not detection.visible:
-                result = search(robot, recognizer, max_steps - record.ticks)
+                ticks_left = max_steps - record.ticks
+                result = search(robot, recognizer, search_budget(ticks_left))
                 record.ticks += result.ticks
                 record.search_ticks += result.ticks
                 detection = result.detection
                 if not result.found:
-                    record.status = "lost" if seen else "not_found"
+                    record.status = failed_search_status(result, seen, ticks_left)
                     break
             seen = True
             pan_steps, tilt_steps = self.tracker.steps(detection)

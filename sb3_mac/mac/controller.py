@@ -40,7 +40,7 @@ from mac_envs.contract import DRIVE_MAX_TICKS
 from sb3_mac.mac.mappings import CameraMapping, NavigationMapping
 from sb3_mac.mac.recognition import Detection, LandmarkRecognizer
 from sb3_mac.mac.robot import FORWARD, check_robot
-from sb3_mac.mac.search import search
+from sb3_mac.mac.search import SEARCH_TICKS, failed_search_status, search, search_budget
 from sb3_mac.mac.units import act, check_unit, unit_grid
 from sb3_mac.mac.veto import LossPredictor
 
@@ -186,7 +186,7 @@ class MACController:
         camera_grid: tuple[int, int] | None = None,
         navigation_grid: tuple[int, int] | None = None,
         threshold_nodes: int = 1,
-        search_ticks: int = 5000,
+        search_ticks: int = SEARCH_TICKS,
         default_max_steps: int = DEFAULT_MAX_STEPS,
         navigation_deterministic: bool = True,
         navigation_hysteresis: float = NAVIGATION_HYSTERESIS,
@@ -359,14 +359,13 @@ class MACController:
         navigation_node = None  # the unit's node of the last tick (its hysteresis)
         while True:
             if not detection.visible:
-                result = search(robot, recognizer, min(self.search_ticks, limit - record.ticks), on_search_tick)
+                ticks_left = limit - record.ticks
+                result = search(robot, recognizer, search_budget(ticks_left, self.search_ticks), on_search_tick)
                 record.ticks += result.ticks
                 record.search_ticks += result.ticks
                 detection = result.detection
                 if not result.found:
-                    record.status = "lost" if seen else "not_found"
-                    if record.ticks >= limit and result.ticks < self.search_ticks:
-                        record.status = "step_limit"
+                    record.status = failed_search_status(result, seen, ticks_left, self.search_ticks)
                     break
             seen = True
             pan, tilt = robot.read_pan_tilt()

@@ -51,6 +51,32 @@ def _plan(robot) -> Iterator[tuple[str, int, Callable[[], bool] | None]]:
             yield "base", ROTATE_LEFT, None
 
 
+#: The most ticks one search may spend, in every controller (the whole plan of a robot with fine steps fits).
+SEARCH_TICKS = 5000
+
+
+def search_budget(ticks_left: int, budget: int = SEARCH_TICKS) -> int:
+    """The ticks the next search may spend: its own budget, or what is left of the run's tick limit."""
+    return max(0, min(budget, ticks_left))
+
+
+def failed_search_status(result: SearchResult, seen: bool, ticks_left: int, budget: int = SEARCH_TICKS) -> str:
+    """Why a run ends after a search that did not find the landmark, the same rule in every controller.
+
+    :param result: the failed search.
+    :param seen: whether the landmark was seen earlier in the run.
+    :param ticks_left: the run's ticks left when the search began.
+    :param budget: the search's own budget.
+    :return: ``"step_limit"`` if the run's tick limit cut the search short of its own budget; else ``"lost"``
+        (the landmark was seen before) or ``"not_found"``.
+    """
+    if result.found:
+        raise ValueError("failed_search_status needs a search that did not find the landmark")
+    if result.ticks >= ticks_left and result.ticks < budget:
+        return "step_limit"
+    return "lost" if seen else "not_found"
+
+
 def search(
     robot,
     recognizer: LandmarkRecognizer,
