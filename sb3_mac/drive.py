@@ -48,11 +48,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--output", default="results/drive", help="folder for the units and the picture")
     args = parser.parse_args(argv)
 
-    import torch as th
-
     from mac_envs.robots import SimulatedRobot, load_profile
     from sb3_mac.experiments.unit_training import train_mac_unit
     from sb3_mac.mac import MACController
+    from sb3_mac.mac.units import seed_draws
     from sb3_mac.plotting import plot_trajectories
 
     profiles = [load_profile(name) for name in args.robots]  # an unknown name lists the known ones
@@ -72,7 +71,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     runs = []
     for profile in profiles:
         for bearing in args.bearings:
-            th.manual_seed(args.seed)  # the drawn moves' generator (FosterAC, PPO)
+            seed_draws(args.seed, (camera, navigation))  # the drawn moves' generators, DQN's included
             robot = SimulatedRobot(profile, landmark_bearing_deg=bearing, seed=args.seed)
             record = controller.run(robot, max_steps=args.max_steps)
             runs.append((f"{profile.name} {bearing:+.0f} deg", record))

@@ -56,3 +56,31 @@ def test_the_unit_hash_is_of_role_grid_and_weights_so_the_same_seed_gives_the_sa
         unit_hash(first, "arm", (3, 3))
     with pytest.raises(ValueError, match=r"no policy\.state_dict"):
         unit_hash(object(), "camera", (3, 3))
+
+
+def test_seed_draws_makes_every_learners_drawn_actions_depend_on_the_seed_only():
+    """DQN's random actions come from numpy's global generator and its action space: both are seeded, so a
+    run's draws do not depend on the runs made before it in the process."""
+    import gymnasium as gym
+    import numpy as np
+    from stable_baselines3 import DQN, PPO
+
+    from sb3_mac.mac.units import seed_draws
+
+    env = gym.make("mac_envs:CameraGrid-v0", grid=(5, 5))
+    obs = np.array([0.25, 0.5], dtype=np.float32)
+    dqn = DQN("MlpPolicy", env, seed=0, learning_starts=0)
+    dqn.exploration_rate = 0.5  # as during training: half its actions are the action space's random samples
+    for unit in (dqn, PPO("MlpPolicy", env, seed=0, n_steps=64)):
+
+        def draws(unit=unit):
+            return [int(unit.predict(obs, deterministic=False)[0]) for _ in range(40)]
+
+        seed_draws(7, [unit])
+        first = draws()
+        draws()  # another run in between
+        seed_draws(7, [unit])
+        assert draws() == first
+        assert len(set(first)) > 1  # they are draws, not one greedy action
+    with pytest.raises(ValueError, match="seed must be an integer >= 0, got -1"):
+        seed_draws(-1)

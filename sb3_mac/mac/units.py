@@ -7,6 +7,7 @@ a ``Box(0, 1, (2,))`` observation and a ``Discrete(4)`` action space.
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -71,6 +72,27 @@ def act(unit: Any, observation: np.ndarray, deterministic: bool = True) -> int:
     stochastic policy (``deterministic=False``; for FosterAC the roulette wheel of the paper's Eq. 6)."""
     action, _ = unit.predict(observation, deterministic=deterministic)
     return int(np.asarray(action).reshape(-1)[0])
+
+
+def seed_draws(seed: int, units: Sequence[Any] = ()) -> None:
+    """Seed the generators a unit's drawn actions use: torch's (FosterAC's roulette wheel, PPO's and A2C's
+    distributions), numpy's legacy global one (SB3's DQN draws its epsilon from it) and each unit's action
+    space (DQN's random actions are ``action_space.sample()``), so that a run's draws depend on its seed only,
+    not on the runs before it in the process.
+
+    :param seed: the seed, an integer >= 0.
+    :param units: the units whose action spaces to seed.
+    """
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    import torch as th
+
+    th.manual_seed(int(seed))
+    np.random.seed(int(seed))  # noqa: NPY002 (SB3's DQN reads the legacy global generator)
+    for unit in units:
+        space = getattr(unit, "action_space", None)
+        if callable(getattr(space, "seed", None)):
+            space.seed(int(seed))
 
 
 def unit_hash(unit: Any, role: str, grid: Any) -> str:
