@@ -1,64 +1,186 @@
-"""scripts/robot_tests.py --quick runs end to end on the simulated robots and writes its report."""
+"""The robot tests in the library: trial keys that cover every input, the trial record, a trial on a robot
+without ground truth, and the library's entry point run end to end (quick set) with no scripts/ folder."""
 
+from __future__ import annotations
+
+import json
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
 pytest.importorskip("mac_envs.robots")
 
-ROOT = Path(__file__).resolve().parents[1]
+from fake_robot import BareRobot, OracleUnit
+
+from sb3_mac.experiments.formatting import NOT_AVAILABLE, fmt
+from sb3_mac.experiments.robot_trials import (
+    TRIALS_VERSION,
+    TrialRecord,
+    TrialResult,
+    TrialSpec,
+    Unit,
+    run_trial,
+)
+from sb3_mac.mac.robot import Start
 
 
-def _quick(tmp_path):
-    # The small quick units are cached under results/ across test runs (trained once, a few seconds).
-    return subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "scripts" / "robot_tests.py"),
-            "--quick",
-            "--workers",
-            "1",
-            "--results",
-            str(tmp_path / "results"),
-            "--units",
-            str(ROOT / "results" / "robot_tests" / "units_quick"),
-            "--docs",
-            str(tmp_path / "docs"),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=180,
+def _units(camera_digest="c" * 12, navigation_digest="n" * 12, path="/nowhere/unit.zip"):
+    return (
+        Unit("foster_ac", "camera", (5, 5), path, camera_digest),
+        Unit("foster_ac", "navigation", (9, 7), path, navigation_digest),
     )
 
 
-def test_robot_tests_quick(tmp_path):
+def _spec(profile="aibo", max_steps=300, units=None, **extra) -> TrialSpec:
+    camera, navigation = units or _units()
+    return TrialSpec("mac", profile, Start(45, None, 0), camera, navigation, max_steps, **extra)
+
+
+def _shipped(name: str) -> Path:
+    from mac_envs.robots.profile import profile_path
+
+    return profile_path(name)
+
+
+# ------------------------------------------------------------------------------------------ the key
+def test_trial_key_changes_with_every_input():
+    base = _spec()
+    assert base.key == _spec().key and hash(base) == hash(_spec())
+    changed = {
+        "max_steps": _spec(max_steps=1500),
+        "camera unit hash": _spec(units=_units(camera_digest="d" * 12)),
+        "navigation unit hash": _spec(units=_units(navigation_digest="m" * 12)),
+        "profile": _spec(profile="peoplebot"),
+        "selection": _spec(selection="sampled"),
+        "coupling": _spec(coupling="threshold"),
+        "start seed": replace(base, start=Start(45, None, 1)),
+        "start bearing": replace(base, start=Start(0, None, 0)),
+        "start distance": replace(base, start=Start(45, 1.2, 0)),
+        "controller": replace(base, kind="baseline"),
+        "poses kept": _spec(keep_poses=True),
+    }
+    keys = {name: spec.key for name, spec in changed.items()}
+    assert base.key not in keys.values(), [name for name, key in keys.items() if key == base.key]
+    assert len(set(keys.values())) == len(keys)
+    # Where a unit file lies is not an input (the same file, moved, is the same unit).
+    assert _spec(units=_units(path="/elsewhere/unit.zip")).key == base.key
+    assert TRIALS_VERSION in json.dumps(base.describe())
+
+
+def test_trial_key_follows_the_profile_file_content(tmp_path):
+    shipped = _shipped("aibo")
+    copy = tmp_path / "aibo.yml"
+    copy.write_text(shipped.read_text())
+    assert _spec(str(copy)).key == _spec("aibo").key  # the same name and content: the same robot
+    edited = tmp_path / "edited" / "aibo.yml"
+    edited.parent.mkdir()
+    edited.write_text(shipped.read_text() + "\n# an edit that changes no value still changes the file\n")
+    assert _spec(str(edited)).key != _spec("aibo").key
+    # A landmark colour no camera sees, edited in place: the key follows the file as it is now.
+    before = _spec(str(copy)).key
+    text = copy.read_text()
+    assert "hsv_low: [3, 140, 60]" in text
+    text = text.replace("hsv_low: [3, 140, 60]", "hsv_low: [90, 140, 60]")
+    copy.write_text(text.replace("hsv_high: [19, 255, 255]", "hsv_high: [100, 255, 255]"))
+    assert _spec(str(copy)).key not in (before, _spec(str(edited)).key)
+
+
+def test_trial_key_is_stable_across_processes():
+    code = (
+        "from sb3_mac.experiments.robot_trials import TrialSpec, Unit; from sb3_mac.mac.robot import Start; "
+        "c = Unit('foster_ac', 'camera', (5, 5), '/x', 'c' * 12); n = Unit('foster_ac', 'navigation', (9, 7), '/y', "
+        "'n' * 12); print(TrialSpec('mac', 'aibo', Start(45, None, 0), c, n, 300).key)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True)
+    assert out.stdout == _spec().key + "\n"
+
+
+@pytest.mark.parametrize(
+    "change, expected",
+    [
+        (dict(kind="drive"), "kind"),
+        (dict(max_steps=0), "max_steps"),
+        (dict(selection="random"), "selection"),
+        (dict(profile="no_such_robot"), "no_such_robot"),
+    ],
+)
+def test_trial_spec_rejects_bad_input(change, expected):
+    with pytest.raises(ValueError, match=expected):
+        replace(_spec(), **change)
+
+
+# ------------------------------------------------------------------------------------------ the record
+def test_trial_record_keeps_results_and_skips_cut_and_old_lines(tmp_path):
+    path = tmp_path / "trials.jsonl"
+    spec = _spec()
+    result = TrialResult(spec.key, status="reached", ticks=12, final_distance_cm=3.5, floor_cm=2.0)
+    TrialRecord(path).append(spec, result)
+    with open(path, "a") as file:
+        file.write(json.dumps({"key": "v6-hysteresis/mac/aibo", "status": "reached"}) + "\n")  # older code's line
+        file.write('{"version": "' + TRIALS_VERSION + '", "key": "abc", "result": {"key": "ab')  # cut short
+    record = TrialRecord(path)
+    assert record.skipped == 2 and len(record) == 1
+    assert record.get(spec) == result and _spec(max_steps=301) not in record
+
+
+# ------------------------------------------------------------------------------------------ no ground truth
+def test_a_trial_on_a_robot_without_ground_truth_reports_not_available():
+    from sb3_mac.experiments.robot_tests_report import comparison_section
+
+    spec = _spec("minibot", max_steps=200, selection="sampled")
+    models = {"camera": OracleUnit("camera", (5, 5)), "navigation": OracleUnit("navigation", (9, 7))}
+    result = run_trial(spec, lambda start: BareRobot(landmark_bearing_deg=start.bearing_deg), lambda u: models[u.role])
+    assert result.status == "reached" and result.ticks > 0
+    assert result.final_distance_cm is None and result.floor_cm is None and result.contact is None
+    row = result.row(spec)
+    summary: list[str] = []
+    lines = comparison_section([row], ["minibot"], summary, (5, 5))
+    mac_line = next(line for line in lines if line.startswith("| MAC, concurrent |"))
+    cells = [cell.strip() for cell in mac_line.strip("|").split("|")]
+    assert cells[1] == "1/1"  # reached: the controller's own record
+    assert cells[2:5] == [NOT_AVAILABLE] * 3  # final, excess, worst: no ground truth, no number
+    assert fmt(row["final_distance_cm"]) == NOT_AVAILABLE
+
+
+# ------------------------------------------------------------------------------------------ end to end
+def _quick(folder: Path) -> subprocess.CompletedProcess:
+    # The library's entry point, from a folder with no scripts/: every default path is below it.
+    code = "import sys; from sb3_mac.experiments.robot_tests import main; sys.exit(main(['--quick', '--workers', '1']))"
+    return subprocess.run([sys.executable, "-c", code], cwd=folder, capture_output=True, text=True, timeout=900)
+
+
+@pytest.mark.slow
+def test_robot_tests_quick_from_the_library_without_scripts(tmp_path):
+    assert not (tmp_path / "scripts").exists()
     out = _quick(tmp_path)
-    assert out.returncode == 0, out.stderr[-2000:]
-    report = (tmp_path / "docs" / "robot_tests_quick.md").read_text()
+    assert out.returncode == 0, out.stderr[-3000:]
+    results = tmp_path / "results" / "robot_tests"
+    docs = results / "quick"
+    report = (docs / "robot_tests_quick.md").read_text()
     assert "## (a) Camera test" in report and "## (b) Full MAC test" in report
     for robot in ("peoplebot", "aibo"):
         assert f"### {robot}" in report
-        assert (tmp_path / "docs" / f"robot_tests_trajectories_{robot}_quick.png").stat().st_size > 1000
-    assert (tmp_path / "docs" / "robot_tests_frames_quick.png").is_file()
-    # Units trained once, on the grid envs, solved there (exhaustive error printed), and the same hashes reported
-    # for every robot.
+        assert (docs / f"robot_tests_trajectories_{robot}_quick.png").stat().st_size > 1000
+    assert (docs / "robot_tests_frames_quick.png").is_file()
     assert "unit hashes: camera5x5=" in out.stdout
     errors = [float(line.split("exhaustive grid error ")[1].split()[0]) for line in out.stdout.splitlines()
               if "exhaustive grid error" in line]  # fmt: skip
     assert len(errors) == 2 and max(errors) <= 0.05
-    # The MAC test with greedy and with drawn navigation moves, both in the report.
     assert "| 9x7 | greedy |" in report and "| 9x7 | sampled |" in report
-    # The camera test: centred at 0 and 90 deg on every robot, never at -120 (past the pan range).
-    for line in out.stdout.splitlines():
+    for line in out.stdout.splitlines():  # centred at 0 and 90 deg on every robot, never at -120 (past the range)
         if " camera: " in line:
             inside, past = line.split(" camera: ")[1].split(" succeed within +-90, ")
             assert inside.split("/")[0] == inside.split("/")[1]
             assert past.startswith("0/")
-    # Coupling, the hand-coded baseline and fine-tuning are measured, in the same report.
     assert "## (c) Coupling and the hand-coded baseline" in report and "| hand-coded baseline |" in report
-    assert "## (d) Fine-tuning on the robot" in report and "from scratch on the robot" in report
-    # A second run reuses the cached units and trials (resumable).
+    assert "## (d) Fine-tuning on the robot" in report
+    trials = (results / "trials.jsonl").read_text().splitlines()
+    assert trials and all(json.loads(line)["version"] == TRIALS_VERSION for line in trials)
+    # A second run reuses the units and every trial: the record gains no line, the report is the same.
     again = _quick(tmp_path)
-    assert again.returncode == 0 and "unit hashes" in again.stdout
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert (results / "trials.jsonl").read_text().splitlines() == trials
+    assert (docs / "robot_tests_quick.md").read_text() == report

@@ -1,5 +1,6 @@
-"""scripts/reproduce_paper.py: the paper's numbers and their checks, the two test-start protocols, and the
-quick run end to end, killed (SIGKILL) half-way and restarted, giving byte-identical tables."""
+"""The reproduction (sb3_mac.experiments.reproduce_paper): the paper's numbers and their checks, the two
+test-start protocols, and the quick run end to end, killed (SIGKILL) half-way and restarted, giving byte-identical
+tables."""
 
 from __future__ import annotations
 
@@ -17,8 +18,6 @@ import mac_envs  # noqa: F401  (registers the envs)
 from sb3_mac.evaluation import evaluate_exhaustive, greedy_from_every_start
 from sb3_mac.experiments import paper
 from sb3_mac.experiments.reproduction import protocol_errors, select_best
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 class Constant:
@@ -106,7 +105,8 @@ def test_selection_breaks_ties_by_the_drawn_move_error_asking_only_the_tied_netw
 def _command(folder: Path) -> list[str]:
     return [
         sys.executable,
-        str(ROOT / "scripts" / "reproduce_paper.py"),
+        "-m",
+        "sb3_mac.experiments.reproduce_paper",
         "--quick",
         "--workers",
         "0",
@@ -143,14 +143,14 @@ def test_quick_run_killed_and_restarted_gives_identical_tables(tmp_path):
     assert (folder / "tables.md").read_bytes() == (tmp_path / "clean" / "tables.md").read_bytes()
 
 
-def test_a_cut_chunk_file_counts_as_unfinished(tmp_path):
-    from sb3_mac.experiments.reproduction import load_chunk
+def test_a_cut_trial_line_counts_as_unfinished(tmp_path):
+    from sb3_mac.experiments.reproduction import TRIALS_FILE, run_robot_trials
+    from sb3_mac.experiments.robot_trials import TRIALS_VERSION, TrialRecord
 
-    path = tmp_path / "mac_aibo_0123.json"
-    path.write_text('[{"status": "reached", "final_distance_cm": 1.')  # a write cut short
-    assert load_chunk(path) is None
-    path.write_text('[{"status": "reached"}]')
-    assert load_chunk(path) == [{"status": "reached"}]
+    (tmp_path / TRIALS_FILE).write_text('{"version": "' + TRIALS_VERSION + '", "key": "0123", "result": {"st')
+    record = TrialRecord(tmp_path / TRIALS_FILE)
+    assert len(record) == 0 and record.skipped == 1
+    assert run_robot_trials([], tmp_path, workers=0) == []
 
 
 def test_plan_rejects_bad_counts():

@@ -8,32 +8,27 @@
 2. **Selection**: the best network per size (:func:`select_best`), as the paper did.
 3. **Tables 3-4** under two test-start protocols (:func:`protocol_errors`): exhaustive (every non-goal
    start) and the paper's (a random ceil(nx*ny/2) of them, many draws).
-4. **Robot tests** (Tables 5-14) with the selected units on every robot, through the robot-test
-   trial functions (:func:`robot_test_functions`, the one seam to them), in chunks that are cached
-   atomically (:func:`run_trial_chunks`), so a killed run resumes where it stopped.
+4. **Robot tests** (Tables 5-14) with the selected units on every robot, as
+   :class:`~sb3_mac.experiments.robot_trials.TrialSpec` trials (:func:`robot_trial_specs`) kept in one
+   trial record (:func:`run_robot_trials`), so a killed run resumes where it stopped.
 """
 
 from __future__ import annotations
 
-import hashlib
-import importlib.util
-import json
-import math
-import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import ModuleType
 from typing import Any
 
 import numpy as np
 
 from mac_envs.contract import ENV_IDS, ROBOT_TEST_MAX_TICKS
 from sb3_mac.experiments import paper
-from sb3_mac.experiments.runner import RunResult, RunSpec, atomic_write, map_in_workers
+from sb3_mac.experiments.robot_trials import TrialRecord, TrialSpec, Unit, camera_budget, run_trials
+from sb3_mac.experiments.runner import RunResult, RunSpec
 from sb3_mac.experiments.unit_training import UNIT_ENVS, navigation_budget
+from sb3_mac.mac.robot import Start
 
-ROOT = Path(__file__).resolve().parents[2]
 #: The fixed training budget (env steps) of every network of a size.
 #: - Camera: chosen from a one-seed probe of steps-to-solve (error 0) at gamma 0.6 and 0.9: about the slower
 #:   gamma's steps for the small grids and below it for the large ones, so that some networks of each size are
@@ -54,9 +49,9 @@ BASELINE_GRIDS = {"CameraGrid-v0": (20, 20), "NavigationGrid-v0": (21, 21)}
 BASELINE_EVAL_FREQ = 10_000
 #: Full-MAC-test trials per start orientation (the paper's cells are means of 5 orientations x 5 trials). Two
 #: keep all 36 camera x navigation pairs on three robots (1,080 runs) inside the 30-minute budget on 2 cores;
-#: ``scripts/robot_tests.py`` runs five for its 12 pairs per robot.
+#: the robot tests (:mod:`sb3_mac.experiments.robot_tests`) run five for its 12 pairs per robot.
 MAC_SEEDS = 2
-#: The tick limit of a full MAC run, as in ``scripts/robot_tests.py`` (150 s of a 10 Hz robot). The slowest
+#: The tick limit of a full MAC run, as in the robot tests (150 s of a 10 Hz robot). The slowest
 #: FosterAC pairs take about half of it (Tables 13-14 list each unit's median and most ticks).
 MAC_MAX_STEPS = ROBOT_TEST_MAX_TICKS
 #: Random draws of the paper's test-start protocol per network.
@@ -271,156 +266,70 @@ def protocol_errors(model: Any, env_id: str, grid: tuple[int, int], draws: int, 
 
 
 # ------------------------------------------------------------------------------------------ robot tests
-def robot_test_functions() -> ModuleType:
-    """THE seam to the robot tests: the module providing ``trial``, ``run_trial``, ``task_key``,
-    ``camera_budget`` and ``TRIALS_VERSION`` (``scripts/robot_tests.py`` today). If those move into the
-    library, this is the one function to change."""
-    name = "sb3_mac_robot_tests"
-    if name not in sys.modules:
-        path = ROOT / "scripts" / "robot_tests.py"
-        spec = importlib.util.spec_from_file_location(name, path)
-        if spec is None or spec.loader is None:
-            raise ImportError(f"cannot load the robot tests from {path}")
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        spec.loader.exec_module(module)
-    return sys.modules[name]
+#: The trial record's file name in the log folder.
+TRIALS_FILE = "robot_trials.jsonl"
 
 
-@dataclass(frozen=True)
-class Unit:
-    """A trained unit for the robot tests: algorithm, role, grid, model file and its hash."""
-
-    algo: str
-    role: str
-    grid: tuple[int, int]
-    path: str
-    digest: str
-
-
-def _task(kind: str, robot: str, angle: int, seed: int, camera: Unit, navigation: Unit, **extra) -> dict:
-    tasks = robot_test_functions()
-    task = tasks.trial(kind, robot, angle, seed, camera.grid, navigation.grid, algo=camera.algo, **extra)
-    task.update(
-        navigation_algo=navigation.algo,
-        camera_path=camera.path,
-        camera_hash=camera.digest,
-        navigation_path=navigation.path,
-        navigation_hash=navigation.digest,
-    )
-    return task
-
-
-def robot_chunks(
+def robot_trial_specs(
     plan: Plan,
     cameras: Mapping[tuple[int, int], Unit],
     navigations: Mapping[tuple[int, int], Unit],
     baselines: Mapping[str, tuple[Unit, Unit]],
-) -> list[list[dict]]:
-    """The robot-test trials, in chunks (one per robot, test and unit pair): the camera test of every camera
-    unit (Tables 5-11), the full MAC test of all camera x navigation combinations (Tables 12-14), and both
-    tests with each baseline's pair of units. The navigation unit's moves are drawn from its policy
-    (``selection="sampled"``: FosterAC's Eq. 6, the paper's action selection; see the robot tests)."""
-    chunks = []
+) -> list[TrialSpec]:
+    """The robot-test trials: the camera test of every camera unit (Tables 5-11), the full MAC test of all
+    camera x navigation combinations (Tables 12-14), and both tests with each baseline's pair of units. The
+    navigation unit's moves are drawn from its policy (``selection="sampled"``: FosterAC's Eq. 6, the paper's
+    action selection; see the robot tests).
+
+    :param plan: the plan (robots, bearings, seeds, tick limit).
+    :param cameras: the selected camera units by grid.
+    :param navigations: the selected navigation units by grid.
+    :param baselines: each baseline's ``(camera, navigation)`` units by algorithm.
+    """
+    from mac_envs.robots import load_profile
+
+    specs: list[TrialSpec] = []
     nav0 = navigations[min(navigations, key=lambda g: g[0] * g[1])]
+
+    def camera_test(robot: str, camera: Unit, navigation: Unit, budget: int) -> list[TrialSpec]:
+        return [
+            TrialSpec("camera", robot, Start(a, None, s), camera, navigation, budget)
+            for a in plan.camera_angles
+            for s in range(plan.camera_seeds)
+        ]
+
+    def mac_test(robot: str, camera: Unit, navigation: Unit) -> list[TrialSpec]:
+        return [
+            TrialSpec("mac", robot, Start(a, None, s), camera, navigation, plan.max_steps, selection="sampled")
+            for a in plan.orientations
+            for s in range(plan.mac_seeds)
+        ]
+
     for robot in plan.robots:
+        budget = camera_budget(load_profile(robot))
         for camera in cameras.values():
-            chunks.append(
-                [
-                    _task("camera", robot, a, s, camera, nav0)
-                    for a in plan.camera_angles
-                    for s in range(plan.camera_seeds)
-                ]
-            )
+            specs += camera_test(robot, camera, nav0, budget)
         for camera in cameras.values():
             for navigation in navigations.values():
-                chunks.append(
-                    [
-                        _task("mac", robot, a, s, camera, navigation, max_steps=plan.max_steps, selection="sampled")
-                        for a in plan.orientations
-                        for s in range(plan.mac_seeds)
-                    ]
-                )
+                specs += mac_test(robot, camera, navigation)
         for camera, navigation in baselines.values():
-            chunks.append(
-                [
-                    _task("camera", robot, a, s, camera, navigation)
-                    for a in plan.camera_angles
-                    for s in range(plan.camera_seeds)
-                ]
-            )
-            chunks.append(
-                [
-                    _task("mac", robot, a, s, camera, navigation, max_steps=plan.max_steps, selection="sampled")
-                    for a in plan.orientations
-                    for s in range(plan.mac_seeds)
-                ]
-            )
-    return chunks
+            specs += camera_test(robot, camera, navigation, budget)
+            specs += mac_test(robot, camera, navigation)
+    return specs
 
 
-def chunk_file(chunk: Sequence[dict], folder: str | Path) -> Path:
-    """Where a chunk's results are kept: named by the hash of its trials' keys (code version and unit hashes)."""
-    tasks = robot_test_functions()
-    keys = [f"{tasks.task_key(t)}/max_steps={t.get('max_steps')}" for t in chunk]  # the tick limit changes a run
-    digest = hashlib.sha1("\n".join(keys).encode()).hexdigest()[:16]
-    return Path(folder) / f"{chunk[0]['kind']}_{chunk[0]['robot']}_{digest}.json"
+def run_robot_trials(specs: Sequence[TrialSpec], folder: str | Path, workers: int) -> list[dict]:
+    """Every trial's row (:meth:`~sb3_mac.experiments.robot_trials.TrialResult.row`), in the order of ``specs``:
+    those in the trial record ``<folder>/``:data:`TRIALS_FILE` reused, the rest run in ``workers`` processes
+    and added to it (:func:`~sb3_mac.experiments.robot_trials.run_trials`).
 
-
-def load_chunk(path: Path) -> list[dict] | None:
-    """A finished chunk's trial results, or None if it is missing or unreadable."""
-    try:
-        rows = json.loads(path.read_text())
-    except (OSError, ValueError):
-        return None
-    return rows if isinstance(rows, list) else None
-
-
-def run_chunk(job: tuple[list[dict], str]) -> list[dict]:
-    """Run one chunk of trials (in a worker) and write its results atomically; return them."""
-    chunk, path = job
-    tasks = robot_test_functions()
-    rows = [tasks.run_trial(task) for task in chunk]
-    for row in rows:
-        row.pop("seconds", None)  # wall clock: not part of the result, so a re-run is byte-identical
-    atomic_write(Path(path), json.dumps(rows, sort_keys=True))
-    return rows
-
-
-def run_trial_chunks(chunks: Sequence[list[dict]], folder: str | Path, workers: int) -> list[list[dict]]:
-    """Every chunk's results, reusing the finished ones in ``folder``, the rest in ``workers`` processes,
-    with a progress bar (trials, with time left). Raises if a chunk failed (the others are kept)."""
-    from tqdm import tqdm
-
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = [chunk_file(chunk, folder) for chunk in chunks]
-    done = {i: load_chunk(p) for i, p in enumerate(paths)}
-    done = {i: rows for i, rows in done.items() if rows is not None}
-    todo = [i for i in range(len(chunks)) if i not in done]
-    total = sum(len(c) for c in chunks)
-    print(f"{total} robot trials: reusing {total - sum(len(chunks[i]) for i in todo)}, running the rest", flush=True)
-    # The slowest first (MAC chunks), so the pool stays busy to the end.
-    todo.sort(key=lambda i: (chunks[i][0]["kind"] != "mac", i))
-    failures = []
-    index = {str(paths[i]): i for i in todo}
-    with tqdm(total=total, initial=total - sum(len(chunks[i]) for i in todo), desc="robot trials", unit="trial") as bar:
-        for (chunk, path), output in map_in_workers(run_chunk, [(chunks[i], str(paths[i])) for i in todo], workers):
-            bar.update(len(chunk))
-            if isinstance(output, BaseException):
-                failures.append(f"{chunk[0]['kind']} {chunk[0]['robot']}: {type(output).__name__}: {output}")
-            else:
-                done[index[path]] = output
-    if failures:
-        raise RuntimeError("robot trials failed (finished chunks are kept):\n" + "\n".join(failures))
-    return [done[i] for i in range(len(chunks))]
-
-
-# ------------------------------------------------------------------------------------------ small helpers
-def finite(values) -> list[float]:
-    return [float(v) for v in values if v is not None and not (isinstance(v, float) and math.isnan(v))]
-
-
-def mean(values) -> float:
-    values = finite(values)
-    return float(np.mean(values)) if values else math.nan
+    :param specs: the trials.
+    :param folder: the log folder holding the trial record.
+    :param workers: worker processes (0 or 1: in this process).
+    :raises RuntimeError: if trials failed (the finished ones are kept).
+    """
+    record = TrialRecord(Path(folder) / TRIALS_FILE)
+    reused = sum(spec in record for spec in dict.fromkeys(specs))
+    print(f"{len(specs)} robot trials: reusing {reused}, running the rest", flush=True)
+    done = run_trials(specs, record, workers)
+    return [done[spec].row(spec) for spec in specs]

@@ -203,3 +203,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(written["summary"])
     print(f"total {time.perf_counter() - t0:.1f} s")
     return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

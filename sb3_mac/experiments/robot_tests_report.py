@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from sb3_mac.experiments import paper
-from sb3_mac.experiments.formatting import difference, fmt, mean, size_name, yes
+from sb3_mac.experiments.formatting import fmt, mean, size_name, yes
 from sb3_mac.experiments.robot_test_plan import (
     COMPARISON_SEEDS,
     FINE_TUNE_GRID,
@@ -27,7 +27,7 @@ from sb3_mac.experiments.robot_test_plan import (
     PICTURE_SELECTION,
     RobotTestPlan,
 )
-from sb3_mac.experiments.robot_trials import SELECTIONS, Unit, camera_budget, controller_for, seed_draws
+from sb3_mac.experiments.robot_trials import SELECTIONS, Unit, camera_budget, controller_for, excess, seed_draws
 from sb3_mac.experiments.unit_training import NAVIGATION_GAMMA
 
 #: The paper's S. error (px) per camera size: Table 8 (PeopleBot) and Table 11 (Aibo).
@@ -40,11 +40,6 @@ PAPER_MAC = {
     robot: {n: (table["cm"][n, (5, 5)], table["cm"][n, (20, 20)]) for n in paper.NAVIGATION_SIZES}
     for robot, table in paper.MAC_TABLES.items()
 }
-
-
-def excess(row: dict) -> float | None:
-    """A full run's final distance over its floor (cm); None without ground truth."""
-    return difference(row["final_distance_cm"], row["floor_cm"])
 
 
 def _within(rows: Sequence[dict], cm: float = 2.0) -> int:

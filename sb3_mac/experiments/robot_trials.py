@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from mac_envs.contract import ROLES, camera_budget_ticks
+from sb3_mac.experiments.formatting import difference
 from sb3_mac.experiments.paper import MAC_TEST_ORIENTATIONS
 from sb3_mac.mac.robot import Robot, RobotFactory, Start, ground_truth
 
@@ -369,6 +370,15 @@ class TrialResult:
 _GROUND_TRUTH_FIELDS = ("final_distance_cm", "floor_cm", "contact")
 
 
+def excess(row: Mapping[str, Any]) -> float | None:
+    """A full run's final distance over its floor (cm), from its :meth:`TrialResult.row`; None without
+    ground truth.
+
+    :param row: a full-MAC-test or baseline trial's row.
+    """
+    return difference(row["final_distance_cm"], row["floor_cm"])
+
+
 # ------------------------------------------------------------------------------------------ robots
 @dataclass(frozen=True)
 class SimulatedRobotFactory:
@@ -419,19 +429,26 @@ def load_unit(unit: Unit) -> Any:
     return _MODELS[unit.path]
 
 
-def controller_for(camera: Unit, navigation: Unit, coupling: str = "concurrent", selection: str = "greedy") -> Any:
+def controller_for(
+    camera: Unit,
+    navigation: Unit,
+    coupling: str = "concurrent",
+    selection: str = "greedy",
+    load_model: Callable[[Unit], Any] = load_unit,
+) -> Any:
     """A :class:`~sb3_mac.mac.MACController` of two units.
 
     :param camera: the camera unit.
     :param navigation: the navigation unit.
     :param coupling: one of :data:`COUPLINGS`.
     :param selection: the navigation unit's moves, one of :data:`SELECTIONS`.
+    :param load_model: gives a unit's model (default :func:`load_unit`, from its file).
     """
     from sb3_mac.mac import MACController
 
     return MACController(
-        load_unit(camera),
-        load_unit(navigation),
+        load_model(camera),
+        load_model(navigation),
         coupling=_choice(coupling, COUPLINGS, "coupling"),
         navigation_deterministic=_choice(selection, SELECTIONS, "selection") == "greedy",
     )
@@ -468,12 +485,15 @@ def _approach(record: Any, robot: Robot) -> dict[str, Any]:
     }
 
 
-def run_trial(spec: TrialSpec, make_robot: RobotFactory | None = None) -> TrialResult:
+def run_trial(
+    spec: TrialSpec, make_robot: RobotFactory | None = None, load_model: Callable[[Unit], Any] = load_unit
+) -> TrialResult:
     """Run one trial.
 
     :param spec: the trial.
     :param make_robot: makes the robot for the trial's start; default :func:`default_factory` (the simulated
         robot of the spec's profile).
+    :param load_model: gives a unit's model (default :func:`load_unit`, from its file; camera and full tests).
     :return: what it measured.
     """
     if not isinstance(spec, TrialSpec):
@@ -484,7 +504,8 @@ def run_trial(spec: TrialSpec, make_robot: RobotFactory | None = None) -> TrialR
         values: dict[str, Any] = {"fine_tune": fine_tune(spec, make_robot)}
     elif spec.kind == "camera":
         robot = make_robot(spec.start)
-        record = controller_for(spec.camera, spec.navigation).align_camera(robot, max_steps=spec.max_steps)
+        controller = controller_for(spec.camera, spec.navigation, load_model=load_model)
+        record = controller.align_camera(robot, max_steps=spec.max_steps)
         values = {
             "status": record.status,
             "success": record.success,
@@ -497,10 +518,10 @@ def run_trial(spec: TrialSpec, make_robot: RobotFactory | None = None) -> TrialR
         if spec.kind == "baseline":
             from sb3_mac.mac.baseline import HandCodedController
 
-            record = HandCodedController(robot.profile).run(robot, max_steps=spec.max_steps)
+            record = HandCodedController(robot.platform).run(robot, max_steps=spec.max_steps)
         else:
             seed_draws(spec.start.seed)
-            controller = controller_for(spec.camera, spec.navigation, spec.coupling, spec.selection)
+            controller = controller_for(spec.camera, spec.navigation, spec.coupling, spec.selection, load_model)
             record = controller.run(robot, max_steps=spec.max_steps)
         values = _approach(record, robot)
         if spec.keep_poses:

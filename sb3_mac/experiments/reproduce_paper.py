@@ -1,0 +1,175 @@
+"""Reproduce Muse & Wermter (2009) end to end: every table and figure, ours beside the paper's, in docs/RESULTS.md.
+
+    python scripts/reproduce_paper.py                  # the full reproduction (writes docs/RESULTS.md, figures)
+    python scripts/reproduce_paper.py --quick          # a reduced set (seconds; writes into --log-folder)
+
+1. Trains 90 FosterAC networks per unit (six paper sizes x gamma 0.6/0.7/0.9 x 5 seeds), FosterAC's
+   class defaults (the paper's learner), a fixed budget per size, through the experiment runner; and
+   PPO and DQN units with our zoo configs at 20x20 / 21x21.
+2. Selects the best network per size (Tables 3-4) and scores it under two test-start protocols.
+3. Runs the camera test (Tables 5-11) and the full MAC test (Tables 12-14, all 36 combinations) on
+   every simulated robot with the selected units, and the baselines' units in the same controller.
+4. Writes docs/RESULTS.md (the tables also to ``<log-folder>/tables.md``), the figures and the
+   README's headline block.
+
+Parallel (``--workers``) and resumable: finished trainings and robot trials (one trial record) in ``--log-folder``
+are reused, and every result is written atomically, so a killed run restarts where it stopped and
+produces the same tables.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import sb3_mac
+from sb3_mac.evaluation import drawn_move_error
+from sb3_mac.experiments import reproduction as rep
+from sb3_mac.experiments import run_all
+from sb3_mac.experiments.reproduction_report import report, update_readme
+from sb3_mac.experiments.runner import add_runner_arguments, atomic_write, display_path
+
+#: Where docs/RESULTS.md goes by default (not for the quick set): relative to the current directory.
+DEFAULT_DOCS = Path("docs")
+
+
+# ------------------------------------------------------------------------------------------ the run
+def train(plan: rep.Plan, args: argparse.Namespace):
+    """Train (or reuse) every network and baseline of ``plan`` through the runner; exit 1 if one failed.
+
+    :param plan: the plan.
+    :param args: the command line (``log_folder``, ``workers``).
+    :return: ``(results by network, baseline results by (algo, role), the runner's outcome)``.
+    """
+    specs = rep.training_specs(plan)
+    baselines = rep.baseline_specs(plan)
+    order = list(baselines) + sorted(specs, key=lambda s: -s.n_timesteps)  # slowest first
+    outcome = run_all(order, args.log_folder / "runs", workers=args.workers)
+    if outcome.failures:
+        for failure in outcome.failures:
+            print(f"failed: {failure.spec.name}: {failure.message} (see {display_path(failure.log)})", file=sys.stderr)
+        sys.exit(1)
+    by_spec = {r.spec: r for r in outcome.results}
+    return {net: by_spec[s] for s, net in specs.items()}, {key: by_spec[s] for s, key in baselines.items()}, outcome
+
+
+def unit_of(algo: str, role: str, grid, result, args: argparse.Namespace) -> rep.Unit:
+    """The unit of a finished run: its model file and that file's hash.
+
+    :param algo: the algorithm.
+    :param role: ``"camera"`` or ``"navigation"``.
+    :param grid: the grid.
+    :param result: the run's result.
+    :param args: the command line (``log_folder``).
+    """
+    from sb3_mac.mac.units import file_hash
+
+    path = rep.model_path(result, args.log_folder / "runs")
+    return rep.Unit(algo, role, tuple(grid), str(path), file_hash(path))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Reproduce the paper (see the module docstring) and write the document.
+
+    :param argv: the command line; None: ``sys.argv[1:]``.
+    :return: the exit status, 0.
+    """
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true", help="a reduced set for the test suite (seconds)")
+    parser.add_argument(
+        "--mac-seeds", type=int, default=rep.MAC_SEEDS, help="full-MAC-test trials per orientation (paper: 5)"
+    )
+    parser.add_argument("--camera-seeds", type=int, default=5, help="camera-test trials per bearing (paper: 5)")
+    parser.add_argument("--max-steps", type=int, default=rep.MAC_MAX_STEPS, help="tick limit of a full MAC run")
+    add_runner_arguments(parser, "results/reproduction")  # --quick: results/reproduction_quick unless given
+    parser.add_argument(
+        "--output",
+        type=Path,
+        default=None,
+        help="default docs/RESULTS.md below the current directory (quick: in --log-folder)",
+    )
+    args = parser.parse_args(argv)
+    if args.quick and not any(a.startswith("--log-folder") for a in (sys.argv[1:] if argv is None else argv)):
+        args.log_folder = Path("results/reproduction_quick")
+    started = time.perf_counter()
+    plan = rep.quick_plan() if args.quick else rep.full_plan(args.mac_seeds, args.camera_seeds, args.max_steps)
+    docs = DEFAULT_DOCS
+    output = args.output or (args.log_folder / "RESULTS.md" if args.quick else docs / "RESULTS.md")
+    figures = output.parent
+
+    # 1-2. training and selection
+    results, baselines, outcome = train(plan, args)
+    from sb3_mac.experiments.unit_training import algorithm
+
+    def load(net):
+        return algorithm("foster_ac").load(rep.model_path(results[net], args.log_folder / "runs"), device="cpu")
+
+    drawn = {}
+
+    def drawn_error(net):  # asked for the networks tied at the top of their size
+        if net not in drawn:
+            drawn[net] = drawn_move_error(load(net), net.env_id, {"grid": net.grid})
+        return drawn[net]
+
+    best = rep.select_best(results, drawn_error)
+    protocols = {}
+    for (env_id, grid), net in sorted(best.items()):
+        protocols[env_id, grid] = rep.protocol_errors(load(net), env_id, grid, plan.draws)
+        drawn_error(net)
+
+    # 3. robot tests
+    cameras = {
+        g: unit_of("foster_ac", "camera", g, results[best["CameraGrid-v0", g]], args)
+        for g in plan.sizes["CameraGrid-v0"]
+    }
+    navigations = {
+        g: unit_of("foster_ac", "navigation", g, results[best["NavigationGrid-v0", g]], args)
+        for g in plan.sizes["NavigationGrid-v0"]
+    }
+    pairs = {}
+    for algo in plan.baselines:
+        pairs[algo] = tuple(
+            unit_of(algo, role, rep.BASELINE_GRIDS[rep.ENV_IDS[role]], baselines[algo, role], args)
+            for role in ("camera", "navigation")
+        )
+    specs = rep.robot_trial_specs(plan, cameras, navigations, pairs)
+    rows = rep.run_robot_trials(specs, args.log_folder, args.workers)
+
+    # 4. the document
+    tables, headline, discussion = report(
+        plan, results, best, protocols, drawn, rows, cameras, navigations, pairs, baselines, figures
+    )
+    args.log_folder.mkdir(parents=True, exist_ok=True)
+    atomic_write(args.log_folder / "tables.md", tables)
+    elapsed = time.perf_counter() - started
+    command = "python scripts/reproduce_paper.py" + (" --quick" if args.quick else "")
+    if not args.quick and (args.mac_seeds, args.camera_seeds, args.max_steps) != (rep.MAC_SEEDS, 5, rep.MAC_MAX_STEPS):
+        command += f" --mac-seeds {args.mac_seeds} --camera-seeds {args.camera_seeds} --max-steps {args.max_steps}"
+    text = (
+        f"# Results: the paper beside ours\n\nGenerated by `{command}` (do not edit by hand), sb3-mac "
+        f"{sb3_mac.__version__}. Muse & Wermter, *Actor-Critic Learning for Platform-Independent Robot "
+        "Navigation* (Cognitive Computation, 2009): every table of the paper, its numbers beside ours.\n\n"
+        + headline
+        + "\n\n"
+        + tables
+        + "\n"
+        + discussion
+        + f"\n\n## This run\n\n{outcome.executed} trainings run and {outcome.reused} reused; the trainings' recorded "
+        f"wall clock sums to {sum(r.wall_clock for r in outcome.results) / 60:.1f} worker-minutes (from their result "
+        f"files, whenever they ran); this invocation took {elapsed / 60:.1f} min on {args.workers} worker "
+        "process(es). Timings depend on the machine's load.\n"
+    )
+    output.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(output, text)
+    if not args.quick:
+        update_readme(headline)
+    print(headline)
+    print(f"wrote {display_path(output)} in {elapsed:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
