@@ -65,7 +65,7 @@ def test_train_writes_the_zoo_log_layout(trained):
         "evaluations.npz",
         "rl_model_1000_steps.zip",  # CheckpointCallback
         "rl_model_2000_steps.zip",
-        "0.monitor.csv",
+        "monitor.csv",  # GridVecEnv's VecMonitor: one file for the training envs (the zoo's Monitor: 0.monitor.csv)
         "CameraGrid-v0/config.yml",
         "CameraGrid-v0/args.yml",
         "CameraGrid-v0/command.txt",
@@ -74,6 +74,59 @@ def test_train_writes_the_zoo_log_layout(trained):
     evaluations = np.load(run_dir / "evaluations.npz")
     np.testing.assert_array_equal(evaluations["timesteps"], [500, 1000, 1500, 2000])
     assert evaluations["results"].shape == (4, 2)  # 4 evaluations of --eval-episodes 2
+    assert not (run_dir / "0.monitor.csv").exists()  # trained on the batched GridVecEnv, not make_vec_env
+
+
+def manager(tmp_path: Path, env_id: str = "CameraGrid-v0", **kwargs):
+    """A MacExperimentManager as the runner builds one (nothing trained or written yet)."""
+    import argparse
+
+    from sb3_mac.zoo import register
+    from sb3_mac.zoo.manager import MacExperimentManager
+
+    register()
+    return MacExperimentManager(argparse.Namespace(), "ppo", env_id, log_folder=str(tmp_path), **kwargs)
+
+
+def test_the_one_manager_trains_our_grid_envs_batched_unless_the_zoo_wraps_them(tmp_path):
+    assert manager(tmp_path).trains_on_grid_vec_env()
+    assert not manager(tmp_path).trains_on_grid_vec_env(eval_env=True)  # evaluation envs: the zoo's own
+    assert not manager(tmp_path, vec_env_type="subproc").trains_on_grid_vec_env()
+    assert not manager(tmp_path, "CartPole-v1").trains_on_grid_vec_env()  # not a grid simulator
+    told = manager(tmp_path)
+    told.use_grid_vec_env = False  # the runner's RunSpec(vec_env="dummy")
+    assert not told.trains_on_grid_vec_env()
+    wrapped = manager(tmp_path)
+    wrapped.normalize = True
+    assert not wrapped.trains_on_grid_vec_env()
+
+
+def test_the_runner_trains_with_the_zoo_manager_and_its_checks(tmp_path):
+    """A run of the experiment runner goes through the same config checks as ``python -m sb3_mac.train``."""
+    from sb3_mac.experiments.runner import RunSpec, run
+    from sb3_mac.zoo.manager import ZooConfigError
+
+    config = tmp_path / "bad.yml"
+    config.write_text(HEAD.replace("1000", "64") + TINY_ENTRY + "  learning_rat: 0.3\n")
+    spec = RunSpec("foster_ac", "CameraGrid-v0", seed=0, n_timesteps=64, config=str(config), eval_freq=64)
+    with pytest.raises(ZooConfigError, match=r"unknown hyperparameter 'learning_rat'.*did you mean 'learning_rate'"):
+        run(spec, tmp_path / "runs")
+
+
+def test_the_runner_and_the_cli_find_a_config_entry_by_one_rule(tmp_path):
+    from sb3_mac.experiments.runner import RunSpec
+    from sb3_mac.zoo.manager import default_config_for, read_config_entry
+
+    for algo, env_id in (("foster_ac", "CameraGrid-v0"), ("ppo", "NavigationGrid-v0")):
+        spec = RunSpec(algo, env_id, seed=0, n_timesteps=1)
+        assert spec.config_path() == default_config_for(algo, env_id)
+        assert spec.base_hyperparams() == read_config_entry(str(spec.config_path()), env_id, algo)[1]
+    config = tmp_path / "fallback.yml"
+    config.write_text("default:\n  policy: MlpPolicy\n  n_timesteps: 7\n")  # no entry for the env: 'default'
+    spec = RunSpec("ppo", "CameraGrid-v0", seed=0, n_timesteps=1, config=str(config))
+    assert spec.base_hyperparams() == {"policy": "MlpPolicy", "n_timesteps": 7}
+    with pytest.raises(ValueError, match=r"no zoo_configs/ppo\.yml is shipped for CartPole-v1"):
+        RunSpec("ppo", "CartPole-v1", seed=0, n_timesteps=1).config_path()
 
 
 def test_default_config_is_ours_when_conf_is_omitted(trained):

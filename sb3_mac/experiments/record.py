@@ -30,7 +30,7 @@ import os
 from collections.abc import Iterable
 from pathlib import Path
 
-from sb3_mac.experiments.runner import CONFIG_SOURCES, RunResult, RunSpec, atomic_write
+from sb3_mac.experiments.spec import CONFIG_SOURCES, RunResult, RunSpec, atomic_write
 
 
 class RunRecord:
