@@ -11,6 +11,7 @@ import inspect
 import math
 import re
 from collections import defaultdict
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -27,15 +28,25 @@ from sb3_mac.mac.controller import NAVIGATION_HYSTERESIS
 README_START, README_END = "<!-- results:start -->", "<!-- results:end -->"
 
 
-def iqm_estimate(values, seed=0) -> tuple[float, float, float]:
+def iqm_estimate(values: Sequence[float], seed: int = 0) -> tuple[float, float, float]:
     """IQM of per-run values with its 95% stratified-bootstrap CI (rliable, through the statistics module's
-    vectorised IQM: a one-point curve); a single value is its own CI."""
+    vectorised IQM: a one-point curve); a single value is its own CI.
+
+    :param values: the per-run values (at least one).
+    :param seed: the bootstrap's seed.
+    :return: ``(iqm, low, high)``.
+    """
     point, ci = iqm_curve_ci({"x": np.asarray(values, dtype=float)[:, None]}, seed=seed)["x"]
     return float(point[0]), float(ci[0, 0]), float(ci[1, 0])
 
 
-def ci_text(values, digits=1, seed=0) -> str:
-    """IQM [95% CI] of per-trial values, or '-' when there are none."""
+def ci_text(values: Iterable[float | None], digits: int = 1, seed: int = 0) -> str:
+    """IQM [95% CI] of per-trial values (None and NaN left out), or '-' when there are none.
+
+    :param values: the per-trial values.
+    :param digits: decimals.
+    :param seed: the bootstrap's seed.
+    """
     values = finite(values)
     if not values:
         return "-"

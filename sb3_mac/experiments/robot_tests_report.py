@@ -55,7 +55,12 @@ def _worst(values) -> float | None:
 
 
 def pixel_floors(robots: Sequence[str], camera_sizes: Sequence[tuple[int, int]]) -> dict:
-    """The pixel floor per robot and camera grid: the mean error at which an ideal camera unit stops."""
+    """The pixel floor per robot and camera grid: the mean error at which an ideal camera unit stops.
+
+    :param robots: the robot profiles.
+    :param camera_sizes: the camera grids.
+    :return: ``{(robot, grid): px}``.
+    """
     from mac_envs.robots import load_profile
     from sb3_mac.mac import CameraMapping
     from sb3_mac.mac.floors import pixel_floor
@@ -347,8 +352,17 @@ def _stats(trials) -> dict:
     }
 
 
-def comparison_section(rows, robots, summary, camera_grid) -> list[str]:
-    """Concurrent vs threshold coupling, and the hand-coded baseline, on the same starts."""
+def comparison_section(
+    rows: Sequence[dict], robots: Sequence[str], summary: list[str], camera_grid: tuple[int, int]
+) -> list[str]:
+    """Section (c): concurrent vs threshold coupling, and the hand-coded baseline, on the same starts.
+
+    :param rows: the trial rows.
+    :param robots: the robots, in report order.
+    :param summary: the summary lines; this section's are appended.
+    :param camera_grid: the camera unit's grid of the MAC runs compared.
+    :return: the section's lines.
+    """
     grid = FINE_TUNE_GRID
     lines = [
         "",
@@ -405,7 +419,13 @@ def comparison_section(rows, robots, summary, camera_grid) -> list[str]:
     return lines
 
 
-def fine_tuning_section(rows, summary) -> list[str]:
+def fine_tuning_section(rows: Sequence[dict], summary: list[str]) -> list[str]:
+    """Section (d): the navigation unit fine-tuned on RobotNavigation-v0 (none without fine-tuning rows).
+
+    :param rows: the trial rows.
+    :param summary: the summary lines; this section's are appended.
+    :return: the section's lines.
+    """
     tuned = [r for r in rows if r["kind"] == "finetune"]
     if not tuned:
         return []
@@ -460,8 +480,14 @@ def fine_tuning_section(rows, summary) -> list[str]:
     return lines
 
 
-def other_learners_section(rows, robots, summary) -> list[str]:
-    """PPO and DQN units in the same controller, with FosterAC's units of the same grids alongside."""
+def other_learners_section(rows: Sequence[dict], robots: Sequence[str], summary: list[str]) -> list[str]:
+    """Section (e): PPO and DQN units in the same controller, with FosterAC's units of the same grids alongside.
+
+    :param rows: the trial rows.
+    :param robots: the robots, in report order.
+    :param summary: the summary lines; this section's are appended.
+    :return: the section's lines (none without other learners' rows).
+    """
     others = [r for r in rows if r["kind"] != "finetune" and r["camera_algo"] != "foster_ac"]
     if not others:
         return []

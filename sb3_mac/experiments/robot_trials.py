@@ -362,7 +362,8 @@ class TrialResult:
             row["steps"] = spec.fine_tune.steps
             row.update(self.fine_tune or {})
         measured = {k: v for k, v in self.as_dict().items() if k not in ("key", "fine_tune", "seconds")}
-        row.update({k: v for k, v in measured.items() if v is not None or k in _GROUND_TRUTH_FIELDS})
+        kept = _GROUND_TRUTH_FIELDS if spec.test == "mac" else ()  # None there: measured, but not available
+        row.update({k: v for k, v in measured.items() if v is not None or k in kept})
         return row
 
 
