@@ -12,8 +12,6 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from sb3_mac.experiments.learners import COARSE_EVAL_FREQ, COARSE_EVAL_FROM, EVAL_FREQ, ROWS, Learner
 from sb3_mac.experiments.runner import RunSpec
 
@@ -99,8 +97,11 @@ def row_spec(
     label = f"{learner.label}:{row}" + ("+" + ",".join(f"{k}={v}" for k, v in sorted(extra.items())) if extra else "")
     if row == "defaults":
         return learner_spec(learner, env_id, grid, seed, n_timesteps, base=extra, label=label, n_envs=1)
+    from sb3_mac.zoo.manager import find_config_entry
+
     path = learner.config_path(root) if row == "tuned" else root / "zoo_configs" / f"{learner.algo}.yml"
-    entry = (yaml.safe_load(path.read_text()) or {}).get(env_id) if path.is_file() else None
+    found = find_config_entry(path, env_id, learner.algo) if path.is_file() else None  # the zoo's one rule
+    entry = found[1] if found is not None else None
     if entry is None:
         return None
     spec = learner_spec(learner, env_id, grid, seed, n_timesteps, config=str(path), base=entry, label=label)

@@ -95,13 +95,18 @@ def default_config_for(algo: str, env_id: str) -> Path | None:
     return default_config(algo)
 
 
-def read_config_entry(path: str, env_id: str, algo: str) -> tuple[str, dict[str, Any]]:
-    """The entry of a YAML hyperparameter file that the zoo will use for ``env_id``, checked.
+def find_config_entry(path: str | os.PathLike, env_id: str, algo: str) -> tuple[str, dict[str, Any]] | None:
+    """The entry of a YAML hyperparameter file that the zoo will use for ``env_id``, or None if it has none.
 
-    The zoo takes the entry named ``env_id``, else ``atari`` for an Atari env, else ``default``.
+    The one rule by which an entry is found, for the zoo's training, the runner's specs and the comparison's
+    rows alike: the entry named ``env_id``, else ``atari`` for an Atari env, else ``default`` (the zoo's own
+    order). An empty file has no entry.
 
-    :return: ``(entry name, entry)``.
-    :raises ZooConfigError: the file is missing, is not YAML, is not a mapping, or has no usable entry.
+    :param path: the ``.yml`` file.
+    :param env_id: the Gymnasium id.
+    :param algo: the zoo name of the algorithm (named in the errors).
+    :return: ``(entry name, entry)``, or None.
+    :raises ZooConfigError: the file is missing, is not YAML, is not a mapping, or its entry is not a mapping.
     """
     try:
         with open(path) as f:
@@ -110,6 +115,8 @@ def read_config_entry(path: str, env_id: str, algo: str) -> tuple[str, dict[str,
         raise ZooConfigError(f"hyperparameter file {path} cannot be read: {exc.strerror}") from exc
     except yaml.YAMLError as exc:
         raise ZooConfigError(f"hyperparameter file {path} is not valid YAML: {exc}") from exc
+    if data is None:
+        return None
     if not isinstance(data, dict):
         raise ZooConfigError(
             f"hyperparameter file {path} must map env ids (or 'default') to hyperparameters, "
@@ -118,15 +125,32 @@ def read_config_entry(path: str, env_id: str, algo: str) -> tuple[str, dict[str,
     candidates = [env_id, *(["atari"] if ExperimentManager.is_atari(env_id) else []), "default"]
     name = next((c for c in candidates if c in data), None)
     if name is None:
-        raise ZooConfigError(
-            f"hyperparameter file {path} has no entry for --algo {algo} --env {env_id}: expected a key "
-            f"'{env_id}' or 'default', found {sorted(map(str, data))}"
-        )
+        return None
     if not isinstance(data[name], dict):
         raise ZooConfigError(
             f"entry '{name}' of hyperparameter file {path} must be a mapping of hyperparameters, got {data[name]!r}"
         )
     return name, data[name]
+
+
+def read_config_entry(path: str | os.PathLike, env_id: str, algo: str) -> tuple[str, dict[str, Any]]:
+    """The entry of a YAML hyperparameter file that the zoo will use for ``env_id`` (:func:`find_config_entry`).
+
+    :param path: the ``.yml`` file.
+    :param env_id: the Gymnasium id.
+    :param algo: the zoo name of the algorithm (named in the errors).
+    :return: ``(entry name, entry)``.
+    :raises ZooConfigError: as :func:`find_config_entry`, and when the file has no entry for ``env_id``.
+    """
+    found = find_config_entry(path, env_id, algo)
+    if found is None:
+        with open(path) as f:
+            keys = sorted(map(str, yaml.safe_load(f) or {}))
+        raise ZooConfigError(
+            f"hyperparameter file {path} has no entry for --algo {algo} --env {env_id}: expected a key "
+            f"'{env_id}' or 'default', found {keys}"
+        )
+    return found
 
 
 def accepted_keys(algo_class: type) -> tuple[set[str], set[str], bool]:
