@@ -126,6 +126,17 @@ def test_trial_record_keeps_results_and_skips_cut_and_old_lines(tmp_path):
     assert record.get(spec) == result and _spec(max_steps=301) not in record
 
 
+def test_run_trials_reuses_the_record_and_starts_nothing_after_the_deadline(tmp_path):
+    from sb3_mac.experiments.robot_trials import run_trials
+
+    record = TrialRecord(tmp_path / "trials.jsonl")
+    kept, other = _spec(), _spec(max_steps=301)  # their unit files do not exist: running either would fail
+    record.append(kept, TrialResult(kept.key, status="reached", ticks=3, final_distance_cm=1.0, floor_cm=0.5))
+    done = run_trials([kept, other], record, workers=0, deadline=0.0, progress=False)
+    assert list(done) == [kept] and done[kept].ticks == 3
+    assert len((tmp_path / "trials.jsonl").read_text().splitlines()) == 1
+
+
 # ------------------------------------------------------------------------------------------ no ground truth
 def test_a_trial_on_a_robot_without_ground_truth_reports_not_available():
     from sb3_mac.experiments.robot_tests_report import comparison_section
