@@ -194,12 +194,6 @@ def test_a_bad_image_raises_a_value_error_naming_what_was_expected(image):
         _red().mask(image)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="an empty (0, 0, 3) or (1, 0, 3) uint8 image passes mask()'s ndim/shape[2]/dtype check and reaches "
-    "cv2.cvtColor, which raises cv2.error '(-215:Assertion failed) !_src.empty()' instead of the ValueError "
-    "naming the expected (height, width, 3) uint8 RGB array",
-)
 @pytest.mark.parametrize("shape", [(0, 0, 3), (1, 0, 3)])
 def test_an_empty_image_raises_a_value_error(shape):
     with pytest.raises(ValueError, match=r"\(height, width, 3\) uint8 RGB"):

@@ -156,11 +156,6 @@ def test_a_bad_base_action_raises_a_value_error_naming_the_range():
             predictor.loses(_detection(CX, CY), None, action, -20.0)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="LossPredictor.after_camera looks the action up in a dict, so a camera action outside 0..3 raises "
-    "KeyError (e.g. KeyError: 4), not a ValueError naming 0..3 as after_base does for a bad base action",
-)
 def test_a_bad_camera_action_raises_a_value_error_naming_the_range():
     predictor = LossPredictor(PROFILE)
     with pytest.raises(ValueError, match=r"0\.\.3"):

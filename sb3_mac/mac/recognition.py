@@ -83,7 +83,14 @@ class LandmarkRecognizer:
 
     def mask(self, image: np.ndarray) -> np.ndarray:
         """The binary landmark mask (uint8, 255 = landmark colour) of an RGB image."""
-        if not (isinstance(image, np.ndarray) and image.ndim == 3 and image.shape[2] == 3 and image.dtype == np.uint8):
+        if not (
+            isinstance(image, np.ndarray)
+            and image.ndim == 3
+            and image.shape[2] == 3
+            and image.dtype == np.uint8
+            and image.shape[0] > 0
+            and image.shape[1] > 0
+        ):
             raise ValueError(
                 "image must be an (height, width, 3) uint8 RGB array, got "
                 f"{type(image).__name__} {getattr(image, 'shape', None)} {getattr(image, 'dtype', None)}"

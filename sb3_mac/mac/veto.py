@@ -48,12 +48,15 @@ class LossPredictor:
 
     def after_camera(self, x: float, y: float, action: int) -> tuple[float, float]:
         dx, dy = self.camera_shift_px
-        return {
+        moves = {
             TILT_UP: (x, y + dy),
             TILT_DOWN: (x, y - dy),
             PAN_LEFT: (x + dx, y),
             PAN_RIGHT: (x - dx, y),
-        }[int(action)]
+        }
+        if int(action) not in moves:
+            raise ValueError(f"camera action must be 0..3, got {action}")
+        return moves[int(action)]
 
     def after_base(self, x: float, y: float, action: int, tilt_deg: float) -> tuple[float, float]:
         action = int(action)
