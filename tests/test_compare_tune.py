@@ -450,3 +450,32 @@ def test_factors_are_rounded_down_so_a_3x_aim_missed_never_reads_3_00x():
     times = comparison_report.times
     assert times(2.996) == "2.99x" and times(3.0) == "3.00x" and times(0.29) == "0.29x"
     assert times(13_000 / 4_000) == "3.25x"
+
+
+def test_one_table_entry_defines_a_learner_for_the_runner_the_tuning_and_the_comparison(monkeypatch):
+    import dataclasses
+
+    from sb3_mac.experiments import learners
+    from sb3_mac.experiments.runner import DEFAULT_POLICIES, GRID_VEC_ENV_ALGOS
+
+    table = learners.LEARNERS
+    assert {learner.algo for learner in table.values() if learner.grid_vec_env} == GRID_VEC_ENV_ALGOS
+    assert all(DEFAULT_POLICIES[learner.algo] == learner.policy for learner in table.values())
+    assert sorted(learners.TUNING_ORDER) == sorted(table)
+    orders = [table[label].tuning_order for label in learners.TUNING_ORDER]
+    assert orders == sorted(orders)
+    assert [learners.is_foster_ac(f"{label}:defaults") for label in table] == [
+        learner.is_foster_ac for learner in table.values()
+    ]
+    # The slowest learner per env step starts first: the cost of its entry, times the grid's nodes.
+    costly = max(table.values(), key=lambda learner: learner.cost)
+    cheap = min(table.values(), key=lambda learner: learner.cost)
+    specs = [learner_spec(learner, "CameraGrid-v0", (5, 5), 0, 1000, label=f"{learner.label}:defaults")
+             for learner in (cheap, costly)]  # fmt: skip
+    assert comparison.run_order(specs[1]) < comparison.run_order(specs[0])
+    # Learners of one algorithm must agree on what the runner reads per algorithm.
+    odd = dataclasses.replace(table["ppo"], label="ppo_odd", policy="CnnPolicy")
+    monkeypatch.setitem(learners.LEARNERS, "ppo_odd", odd)
+    with pytest.raises(ValueError, match=r"'ppo' must agree on 'policy'"):
+        learners.algorithm_property("ppo", "policy", "MlpPolicy")
+    assert learners.algorithm_property("no_such_algo", "policy", "MlpPolicy") == "MlpPolicy"

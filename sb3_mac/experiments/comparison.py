@@ -276,6 +276,8 @@ def tuning_seed_steps(
 
     :param names: ``<learner>:<row>`` names; only the ``tuned`` ones are looked up.
     :param storage_path: the tuning's SQLite file.
+    :param env_id: the env.
+    :param grid: its grid.
     """
     import optuna
 
@@ -302,7 +304,11 @@ def tuning_seed_steps(
 
 def extended_curves(runs: Sequence[RunResult], end: int) -> list[tuple[list, list, list]]:
     """Each run's curve; a run that stopped once solved is carried on at its last evaluation to ``end`` (the budget):
-    its policy stays the one it stopped with. The longest run comes first: its checks are the curves' common steps."""
+    its policy stays the one it stopped with. The longest run comes first: its checks are the curves' common steps.
+
+    :param runs: one row's runs.
+    :param end: the env step the curves are carried on to (the budget).
+    """
     curves = []
     for r in sorted(runs, key=lambda r: -len(r.timesteps)):
         steps, errors, successes = list(r.timesteps), list(r.error), list(r.success_rate)
@@ -315,7 +321,11 @@ def extended_curves(runs: Sequence[RunResult], end: int) -> list[tuple[list, lis
 def status_table(specs: Sequence[RunSpec], found: Sequence[RunResult | None]) -> str:
     """How far the planned runs are: per env, grid and row, the runs finished (in the folder or the record) of
     those planned, the worker-minutes they took, and the minutes the rest would take at their mean (unknown
-    for a row with none finished yet)."""
+    for a row with none finished yet).
+
+    :param specs: the planned runs.
+    :param found: each one's result, or None where it has not finished.
+    """
     groups: dict[tuple[str, str, str], list[RunResult | None]] = {}
     for spec, result in zip(specs, found):
         grid = f"{spec.grid[0]}x{spec.grid[1]}" if spec.grid else "-"
@@ -352,7 +362,11 @@ FULL_RUN_AIM = (90, 2)
 
 def full_run_time(results: Sequence[RunResult], planned: int) -> str:
     """How the whole comparison stands against :data:`FULL_RUN_AIM`: the wall clock its finished runs alone
-    would take on its cores, one run per core, and the rows whose runs cost the most."""
+    would take on its cores, one run per core, and the rows whose runs cost the most.
+
+    :param results: the finished runs.
+    :param planned: how many runs are planned.
+    """
     minutes, cores = FULL_RUN_AIM
     need = sum(r.wall_clock for r in results) / 60 / cores
     rows: dict[str, list[float]] = {}
@@ -371,7 +385,10 @@ def full_run_time(results: Sequence[RunResult], planned: int) -> str:
 
 def code_versions(results: Sequence[RunResult]) -> str:
     """Which code the runs were made with (:attr:`RunResult.code_version`): each version and its count,
-    the most runs first; runs made before a run kept it are counted as such ("none" for no runs)."""
+    the most runs first; runs made before a run kept it are counted as such ("none" for no runs).
+
+    :param results: the runs.
+    """
     counts = Counter(r.code_version or "not kept (made before runs recorded it)" for r in results)
     ordered = sorted(counts.items(), key=lambda item: (-item[1], item[0]))
     return ", ".join(f"{version}: {n}" for version, n in ordered) or "none"

@@ -48,17 +48,27 @@ from sb3_mac.experiments.widths import WIDER_CELLS, WIDTHS_ROW
 
 
 def times(factor: float) -> str:
-    """A factor to two decimals, rounded down: 2.996 reads 2.99x, not 3.00x beside an aim of 3x not met."""
+    """A factor to two decimals, rounded down: 2.996 reads 2.99x, not 3.00x beside an aim of 3x not met.
+
+    :param factor: a ratio, > 0.
+    """
     return f"{math.floor(factor * 100 + 1e-9) / 100:.2f}x"  # + 1e-9: 0.29 * 100 is 28.999...
 
 
 def cis_apart(a: Estimate, b: Estimate) -> bool:
-    """Whether two estimates' CIs do not overlap."""
+    """Whether two estimates' CIs do not overlap.
+
+    :param a: one estimate.
+    :param b: the other.
+    """
     return a.high < b.low or b.high < a.low
 
 
 def complete(row: dict) -> bool:
-    """Whether all the runs planned for a row of :func:`summarise` have finished."""
+    """Whether all the runs planned for a row of :func:`summarise` have finished.
+
+    :param row: a row of :func:`~sb3_mac.experiments.comparison.summarise`.
+    """
     return row["n"] >= row.get("planned", row["n"])
 
 
@@ -70,6 +80,11 @@ def _interval(estimate: Estimate, n: int, spec: str) -> str:
 
 
 def table(summary: dict[str, dict], reference: str) -> str:
+    """The comparison table of one env: a row per learner and row of the summary.
+
+    :param summary: :func:`~sb3_mac.experiments.comparison.summarise`.
+    :param reference: the row the ratios are taken to.
+    """
     rows = [
         "| learner | row | runs solved (Wilson 95%) | steps-to-solve IQM [95% CI] "
         f"| ratio to {reference} [95% CI] | time-to-solve IQM [95% CI] (CPU s) | final error IQM [95% CI] "
@@ -90,7 +105,10 @@ def table(summary: dict[str, dict], reference: str) -> str:
 
 
 def solved_in(steps: int | None) -> str:
-    """A tuning-seed outcome in words."""
+    """A tuning-seed outcome in words.
+
+    :param steps: the steps-to-solve on the tuning seed (None: not solved within the cap).
+    """
     return f"solved in {steps:,} env steps" if steps else f"did not solve within {TUNING_CAP:,}"
 
 
@@ -101,7 +119,12 @@ def verdicts(
     (with, from ``tuning``, how the two did on the tuning seed, where the choice between them was made).
 
     :param tuned_here: whether the tuned configs were tuned on this grid; elsewhere they are reused, and a tuned
-        row behind its defaults says that the config does not carry over to this size."""
+        row behind its defaults says that the config does not carry over to this size.
+    :param summary: :func:`~sb3_mac.experiments.comparison.summarise`.
+    :param reference: the FosterAC row the aim is read on.
+    :param tuning: each tuned row's outcome on the tuning seed
+        (:func:`~sb3_mac.experiments.comparison.tuning_seed_steps`).
+    """
     lines = []
     tuned = {n: s for n, s in summary.items() if n.endswith(":tuned") and not is_foster_ac(n)}
     baselines = {n: s for n, s in tuned.items() if complete(s)}  # a row half run would stand for its fastest runs
@@ -185,7 +208,13 @@ def verdicts(
 
 def fewest_steps_line(summary: dict[str, dict], reference: str, best_name: str, best: dict) -> list[str]:
     """When another FosterAC row than the reference has the lowest steps-to-solve IQM, a line that says how it
-    stands against the best tuned baseline; the aim stays read on the reference, the row fixed before the runs."""
+    stands against the best tuned baseline; the aim stays read on the reference, the row fixed before the runs.
+
+    :param summary: :func:`~sb3_mac.experiments.comparison.summarise`.
+    :param reference: the FosterAC row the aim is read on.
+    :param best_name: the best tuned baseline.
+    :param best: its row of the summary.
+    """
     ours = {n: s for n, s in summary.items() if is_foster_ac(n) and complete(s)}
     if not ours:
         return []
@@ -209,7 +238,14 @@ def fewest_steps_line(summary: dict[str, dict], reference: str, best_name: str, 
 
 def gap(reference: str, ours: dict, best_name: str, best: dict, tuned: TuningSeed | None) -> str:
     """What would close the gap to the aim: the IQM the reference would need, and what the table shows of
-    why it is not there (the best baseline's sample reuse; the reference's tuning seed against its IQM)."""
+    why it is not there (the best baseline's sample reuse; the reference's tuning seed against its IQM).
+
+    :param reference: the FosterAC row the aim is read on.
+    :param ours: its row of the summary.
+    :param best_name: the best tuned baseline.
+    :param best: its row of the summary.
+    :param tuned: the reference's outcome on the tuning seed (None: not known).
+    """
     need = best["steps"].value / 3
     if ours["steps"].value > need:
         text = (
@@ -242,7 +278,11 @@ def gap(reference: str, ours: dict, best_name: str, best: dict, tuned: TuningSee
 
 def tuning_seed_table(summary: dict[str, dict], tuning_steps: dict[str, TuningSeed]) -> str:
     """The tuned rows' steps-to-solve on the tuning seed beside their IQM on the comparison's seeds, and how
-    many times the one the other is: a large factor means the config fits its tuning seed, not the env."""
+    many times the one the other is: a large factor means the config fits its tuning seed, not the env.
+
+    :param summary: :func:`~sb3_mac.experiments.comparison.summarise`.
+    :param tuning_steps: :func:`~sb3_mac.experiments.comparison.tuning_seed_steps`.
+    """
     rows = [
         f"| tuned row | steps-to-solve on the tuning seed ({TUNING_SEED}) | IQM on these seeds | IQM / tuning seed |",
         "|---|---:|---:|---:|",
@@ -285,7 +325,13 @@ def plot_section(groups: dict[str, list[RunResult]], budget: int, tag: str, titl
 
 
 def scaling_section(specs: list[RunSpec], outcome: Outcome, budget: int, figure_folder: Path | None) -> str:
-    """The scaling table of exponents and its log-log plot (:mod:`sb3_mac.experiments.scaling`)."""
+    """The scaling table of exponents and its log-log plot (:mod:`sb3_mac.experiments.scaling`).
+
+    :param specs: the scaling section's runs.
+    :param outcome: the finished runs.
+    :param budget: the env-step budget.
+    :param figure_folder: where its plot goes (None: no plot).
+    """
     table_text, panels = exponent_table(specs, outcome, budget)
     lines = [
         table_text,
@@ -312,7 +358,14 @@ def scaling_section(specs: list[RunSpec], outcome: Outcome, budget: int, figure_
 
 
 def widths_section(widths: list[RunSpec], reference: list[RunSpec], outcome: Outcome, budget: int, seeds: int) -> str:
-    """The place-cell widths study (:mod:`sb3_mac.experiments.widths`), read as the scaling section is."""
+    """The place-cell widths study (:mod:`sb3_mac.experiments.widths`), read as the scaling section is.
+
+    :param widths: the widths study's runs.
+    :param reference: the shipped and baseline rows it is read with.
+    :param outcome: the finished runs.
+    :param budget: the env-step budget.
+    :param seeds: seeds per size.
+    """
     envs = sorted({spec.env_id for spec in widths})
     shipped = {s.env_id: dict(s.hyperparams).get("policy_kwargs") for s in reference if s.label == WIDTHS_ROW}
     shown = "; ".join(

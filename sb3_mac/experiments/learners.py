@@ -85,16 +85,27 @@ class Learner:
 
     def study_name(self, env_id: str, grid: tuple[int, int]) -> str:
         """Its Optuna study on one env: ``<label>-<env>-<NX>x<NY>-steps-to-solve``, and ``-widened`` when it
-        widens the zoo's space (:attr:`choices`)."""
+        widens the zoo's space (:attr:`choices`).
+
+        :param env_id: the env.
+        :param grid: its grid.
+        """
         widened = "-widened" if self.choices else ""
         return f"{self.label}-{env_id}-{grid[0]}x{grid[1]}-steps-to-solve{widened}"
 
     def config_path(self, root: Path) -> Path:
-        """The file of its tuned config under the repository ``root``."""
+        """The file of its tuned config under the repository ``root``.
+
+        :param root: the repository.
+        """
         return root / "zoo_configs" / f"{self.config_name or self.label}.yml"
 
     def policy_kwargs(self, grid: tuple[int, int], base: Mapping[str, Any] | None = None) -> dict[str, Any]:
-        """``base`` (a config's ``policy_kwargs``) with what the learner fixes, for an env on ``grid``."""
+        """``base`` (a config's ``policy_kwargs``) with what the learner fixes, for an env on ``grid``.
+
+        :param grid: the env's grid.
+        :param base: a config's ``policy_kwargs``.
+        """
         kwargs = dict(base or {})
         kwargs.update(self.fixed.get("policy_kwargs", {}))
         if self.placecells:
@@ -106,7 +117,11 @@ class Learner:
 
     def overrides(self, grid: tuple[int, int], base: Mapping[str, Any] | None = None) -> dict[str, Any]:
         """The ``-params`` a run of this learner on ``grid`` sets over its config (``base``: that config's
-        entry): its ``policy_kwargs``, as a string, when it has any."""
+        entry): its ``policy_kwargs``, as a string, when it has any.
+
+        :param grid: the env's grid.
+        :param base: the config's entry.
+        """
         base_kwargs = policy_kwargs_value((base or {}).get("policy_kwargs"))
         kwargs = self.policy_kwargs(grid, base_kwargs)
         return {"policy_kwargs": policy_kwargs_text(kwargs)} if kwargs else {}
@@ -160,6 +175,9 @@ def replay_samples_per_step(algo: str, hyperparams: Mapping[str, Any]) -> float 
     what ``hyperparams`` (a run's zoo hyperparameters) leaves out, and ``gradient_steps=-1`` meaning one
     gradient step per env step collected. None for an on-policy learner (FosterAC, PPO, A2C) and for a
     ``train_freq`` counted in episodes.
+
+    :param algo: a zoo algorithm name.
+    :param hyperparams: a run's zoo hyperparameters.
     """
     import inspect
 
@@ -186,7 +204,10 @@ def replay_samples_per_step(algo: str, hyperparams: Mapping[str, Any]) -> float 
 
 
 def parse_grid(text: str) -> tuple[int, int]:
-    """A grid from the command line: ``"64x48"`` -> ``(64, 48)``, or a ValueError saying what a grid looks like."""
+    """A grid from the command line: ``"64x48"`` -> ``(64, 48)``, or a ValueError saying what a grid looks like.
+
+    :param text: ``NXxNY``.
+    """
     try:
         nx, ny = (int(v) for v in text.lower().split("x"))
     except ValueError:
@@ -197,7 +218,10 @@ def parse_grid(text: str) -> tuple[int, int]:
 
 
 def parse_task(entry: str) -> tuple[str, tuple[int, int]]:
-    """An env and grid from the command line: ``"CameraGrid-v0:20x20"`` -> ``("CameraGrid-v0", (20, 20))``."""
+    """An env and grid from the command line: ``"CameraGrid-v0:20x20"`` -> ``("CameraGrid-v0", (20, 20))``.
+
+    :param entry: ``<env id>:NXxNY``.
+    """
     import gymnasium as gym
 
     import mac_envs  # noqa: F401 (registers the grid envs)
@@ -216,7 +240,10 @@ def parse_task(entry: str) -> tuple[str, tuple[int, int]]:
 
 
 def parse_row(entry: str) -> tuple[str, str]:
-    """A learner's row from the command line: ``"dqn:tuned"`` -> ``("dqn", "tuned")``, or a ValueError naming both."""
+    """A learner's row from the command line: ``"dqn:tuned"`` -> ``("dqn", "tuned")``, or a ValueError naming both.
+
+    :param entry: ``<learner>:<row>``.
+    """
     label, _, row = entry.partition(":")
     if label not in LEARNERS or row not in ROWS:
         raise ValueError(
@@ -227,7 +254,10 @@ def parse_row(entry: str) -> tuple[str, str]:
 
 def is_foster_ac(entry: str) -> bool:
     """Whether a ``<learner>:<row>`` entry (with or without ``+<overrides>``) is one of FosterAC's rows, the ones
-    every baseline is measured against: its learner's algorithm is ``foster_ac``."""
+    every baseline is measured against: its learner's algorithm is ``foster_ac``.
+
+    :param entry: ``<learner>:<row>``, with or without ``+<overrides>``.
+    """
     label, _ = parse_row(entry.partition("+")[0])
     return LEARNERS[label].is_foster_ac
 
@@ -256,13 +286,19 @@ def _value_text(value: Any) -> str:
 
 
 def policy_kwargs_text(kwargs: Mapping[str, Any]) -> str:
-    """``kwargs`` as the zoo's ``policy_kwargs`` string; :func:`policy_kwargs_value` reads it back."""
+    """``kwargs`` as the zoo's ``policy_kwargs`` string; :func:`policy_kwargs_value` reads it back.
+
+    :param kwargs: the policy's keyword arguments.
+    """
     return _value_text(dict(kwargs))
 
 
 def policy_kwargs_value(text: str | Mapping[str, Any] | None) -> dict[str, Any]:
     """A zoo ``policy_kwargs`` string (or dict, or None) as a dict, evaluated with ``th`` and ``nn`` in
-    scope as the zoo does."""
+    scope as the zoo does.
+
+    :param text: the zoo's string (or a dict, or None).
+    """
     if text is None:
         return {}
     if isinstance(text, Mapping):

@@ -16,9 +16,18 @@ from sb3_mac.experiments.tuning import Choice, choice
 from sb3_mac.experiments.tuning_studies import TuningSettings, finished, sampled_hyperparams
 
 
-def chosen_entry(learner: Learner, chosen: Choice, env_id: str, grid: tuple[int, int], settings) -> dict[str, Any]:
+def chosen_entry(
+    learner: Learner, chosen: Choice, env_id: str, grid: tuple[int, int], settings: TuningSettings
+) -> dict[str, Any]:
     """The zoo config entry of a study's choice (a trial's sample, or the constructor's defaults), for the
-    comparison's budget."""
+    comparison's budget.
+
+    :param learner: the learner.
+    :param chosen: the study's choice.
+    :param env_id: the env.
+    :param grid: its grid.
+    :param settings: the tuning (its cap and the comparison's budget).
+    """
     if chosen.source == "trial":
         hyperparams = sampled_hyperparams(learner, chosen.params, None)
     else:  # the defaults; DQN's exploration_fraction is a fraction of the budget, so it is written out
@@ -34,7 +43,10 @@ def chosen_entry(learner: Learner, chosen: Choice, env_id: str, grid: tuple[int,
 
 
 def constructor_defaults(algo: str) -> dict[str, Any]:
-    """The keyword defaults of a zoo algorithm's constructor."""
+    """The keyword defaults of a zoo algorithm's constructor.
+
+    :param algo: a zoo algorithm name.
+    """
     import inspect
 
     from rl_zoo3 import ALGOS
@@ -55,6 +67,11 @@ def write_configs(
 
     The best trial is the best by the objective, solved or not: a study none of whose trials solved
     within the cap still found its lowest final error, and the config file says it did not solve.
+
+    :param studies: ``(learner, env:NXxNY)`` -> its study.
+    :param settings: the tuning.
+    :param root: the repository, whose ``zoo_configs/`` the files go to, and which the storage's path is given
+        relative to.
     """
     written = []
     enough = settings.configs_min_trials

@@ -80,7 +80,12 @@ class WidenedTrial:
 
 
 def sampled_hyperparams(learner: Learner, params: dict[str, Any] | None, trial: optuna.Trial | None) -> dict[str, Any]:
-    """The learner's hyperparameters from a trial being sampled (``trial``) or a finished trial's ``params``."""
+    """The learner's hyperparameters from a trial being sampled (``trial``) or a finished trial's ``params``.
+
+    :param learner: the learner.
+    :param params: a finished trial's Optuna params (when ``trial`` is None).
+    :param trial: a trial being sampled, or None.
+    """
     import rl_zoo3.hyperparams_opt as opt
 
     from sb3_mac.zoo import register
@@ -97,12 +102,24 @@ def sampled_hyperparams(learner: Learner, params: dict[str, Any] | None, trial: 
 
 
 def fixed_params(learner: Learner) -> dict[str, Any]:
-    """The Optuna params the learner fixes (FosterAC's ``mode``)."""
+    """The Optuna params the learner fixes (FosterAC's ``mode``).
+
+    :param learner: the learner.
+    """
     return {k: v for k, v in learner.fixed.get("policy_kwargs", {}).items() if k == "mode"}
 
 
-def objective(trial: optuna.Trial, learner: Learner, env_id: str, grid: tuple[int, int], settings) -> float:
-    """One trial: a run with the solve rule; every check's error goes to the pruner."""
+def objective(
+    trial: optuna.Trial, learner: Learner, env_id: str, grid: tuple[int, int], settings: TuningSettings
+) -> float:
+    """One trial: a run with the solve rule; every check's error goes to the pruner.
+
+    :param trial: the trial.
+    :param learner: the learner.
+    :param env_id: the env.
+    :param grid: its grid.
+    :param settings: the tuning.
+    """
     base = sampled_hyperparams(learner, None, trial)
     spec = learner_spec(learner, env_id, grid, settings.seed, settings.n_timesteps, base=base)
     pruned = []
@@ -132,8 +149,14 @@ def objective(trial: optuna.Trial, learner: Learner, env_id: str, grid: tuple[in
     return score(result.steps_to_solve, result.final_error, settings.n_timesteps)
 
 
-def defaults_outcome(learner: Learner, env_id: str, grid: tuple[int, int], settings) -> dict[str, Any]:
-    """The learner's constructor defaults, on its training envs, run as a trial is (seed, cap, solve rule)."""
+def defaults_outcome(learner: Learner, env_id: str, grid: tuple[int, int], settings: TuningSettings) -> dict[str, Any]:
+    """The learner's constructor defaults, on its training envs, run as a trial is (seed, cap, solve rule).
+
+    :param learner: the learner.
+    :param env_id: the env.
+    :param grid: its grid.
+    :param settings: the tuning.
+    """
     spec = learner_spec(learner, env_id, grid, settings.seed, settings.n_timesteps)
     with tempfile.TemporaryDirectory(prefix="tune_defaults_") as results:
         result = run(spec, results)
@@ -146,11 +169,19 @@ def defaults_outcome(learner: Learner, env_id: str, grid: tuple[int, int], setti
 
 
 def storage(url: str) -> optuna.storages.RDBStorage:
-    """The RDB storage, with heartbeats: a trial left running by a killed process is failed on resume."""
+    """The RDB storage, with heartbeats: a trial left running by a killed process is failed on resume.
+
+    :param url: the storage's URL.
+    """
     return optuna.storages.RDBStorage(url, heartbeat_interval=60, grace_period=180)
 
 
-def load_or_create(name: str, settings) -> optuna.Study:
+def load_or_create(name: str, settings: TuningSettings) -> optuna.Study:
+    """The study named ``name`` in the tuning's storage, created if it is not there yet.
+
+    :param name: the study's name.
+    :param settings: the tuning (its storage).
+    """
     return optuna.create_study(
         study_name=name, storage=storage(settings.storage), direction="minimize", load_if_exists=True
     )
@@ -158,17 +189,25 @@ def load_or_create(name: str, settings) -> optuna.Study:
 
 def counted(trial: optuna.trial.FrozenTrial) -> bool:
     """Whether a trial counts against the study's budget: complete, pruned, or failed by its training
-    (not one left running by a killed process, which Optuna's heartbeat marks failed: that one is run again)."""
+    (not one left running by a killed process, which Optuna's heartbeat marks failed: that one is run again).
+
+    :param trial: a trial of a study.
+    """
     return trial.state in FINISHED[:2] or (trial.state == FINISHED[2] and "error" in trial.user_attrs)
 
 
 def finished(study: optuna.Study) -> int:
+    """How many of the study's trials count against its budget (:func:`counted`).
+
+    :param study: the study.
+    """
     return sum(counted(t) for t in study.get_trials(deepcopy=False))
 
 
 def run_chunk(job: tuple[str, str, int, TuningSettings]) -> int:
     """Up to ``chunk`` more trials of one study (in a worker, output appended to its log).
 
+    :param job: ``(learner, env:NXxNY, chunk, settings)``.
     :return: the study's finished trials.
     """
     label, task, chunk, settings = job
