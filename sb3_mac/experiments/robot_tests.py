@@ -73,6 +73,7 @@ def train_units(jobs: Sequence[tuple], workers: int) -> list[tuple[str, str, flo
     from sb3_mac.experiments.executor import LocalPool
     from sb3_mac.experiments.runner import map_in_workers
 
+    # No single-thread initializer: a training keeps torch's threads, as these units were always trained.
     executor = LocalPool(0 if workers <= 1 or len(jobs) < 2 else workers, initializer=None)
     outputs: list[Any] = [None] * len(jobs)
     index = {id(job): i for i, job in enumerate(jobs)}
@@ -198,8 +199,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     # 3. the report
     command = list(sys.argv[1:] if argv is None else argv)
-    written = report.write_report(args, plan, rows, units, grid_errors, command)
-    report.pictures(args, plan, rows, units)
+    written = report.write_report(args.docs, plan, rows, units, grid_errors, command)
+    report.pictures(args.docs, plan, rows, units)
     print(written["summary"])
     print(f"total {time.perf_counter() - t0:.1f} s")
     return 0

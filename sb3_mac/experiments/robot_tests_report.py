@@ -8,7 +8,6 @@ A measurement a robot could not make (no ground truth: final distance, floor) is
 
 from __future__ import annotations
 
-import argparse
 import math
 from collections import defaultdict
 from collections.abc import Sequence
@@ -89,16 +88,16 @@ def _camera_key(robot, camera_grid, navigation_grid, angle) -> tuple:
 
 
 def write_report(
-    args: argparse.Namespace,
+    docs: str | Path,
     plan: RobotTestPlan,
     rows: Sequence[dict],
     units: dict[Any, Unit],
     errors: dict[Any, tuple] | None = None,
     command: Sequence[str] = (),
 ) -> dict[str, str]:
-    """Write robot_tests.md (robot_tests_quick.md for the quick set) into ``args.docs``.
+    """Write robot_tests.md (robot_tests_quick.md for the quick set) into ``docs``.
 
-    :param args: the command line (``docs``, ``quick``).
+    :param docs: the folder the document goes into (created if missing).
     :param plan: the plan the rows come from.
     :param rows: the finished trials' rows (:meth:`~sb3_mac.experiments.robot_trials.TrialResult.row`).
     :param units: the units by ``(role, grid)`` (other learners' by ``("<role> (<algo>)", grid)``).
@@ -174,7 +173,7 @@ def write_report(
         key = row["kind"], row["robot"], tuple(row["camera_grid"]), tuple(row["navigation_grid"]), row["angle"]
         by[(*key, row.get("selection", "greedy"))].append(row)
     summary = [
-        f"robot tests ({'quick' if args.quick else 'default'} set), unit hashes: "
+        f"robot tests ({'quick' if plan.quick else 'default'} set), unit hashes: "
         + ", ".join(f"{r}{size_name(g)}={d}" for (r, g), d in ((k, u.digest) for k, u in units.items()))
     ]
     nav0 = navigation_sizes[0]
@@ -335,9 +334,9 @@ def write_report(
         lines.append(f"![{robot} trajectories](robot_tests_trajectories_{robot}.png)")
     lines += ["", "![camera frames](robot_tests_frames.png)", ""]
     text = "\n".join(lines) + "\n"
-    docs = Path(args.docs)
+    docs = Path(docs)
     docs.mkdir(parents=True, exist_ok=True)
-    (docs / ("robot_tests_quick.md" if args.quick else "robot_tests.md")).write_text(text)
+    (docs / ("robot_tests_quick.md" if plan.quick else "robot_tests.md")).write_text(text)
     return {"text": text, "summary": "\n".join(summary)}
 
 
@@ -563,10 +562,10 @@ class _FrameKeeper:
         return frame
 
 
-def pictures(args: argparse.Namespace, plan: RobotTestPlan, rows: Sequence[dict], units: dict[Any, Unit]) -> None:
+def pictures(docs: str | Path, plan: RobotTestPlan, rows: Sequence[dict], units: dict[Any, Unit]) -> None:
     """The trajectories of the runs that kept their poses (one picture per robot) and one run's camera frames.
 
-    :param args: the command line (``docs``, ``quick``).
+    :param docs: the folder the pictures go into.
     :param plan: the plan.
     :param rows: the finished trials' rows.
     :param units: the units by ``(role, grid)``.
@@ -576,8 +575,8 @@ def pictures(args: argparse.Namespace, plan: RobotTestPlan, rows: Sequence[dict]
     from sb3_mac.plotting import frame_strip, plot_trajectories
 
     robots, mac_cameras, navigation_sizes = plan.robots, plan.mac_cameras, plan.navigation_sizes
-    docs = Path(args.docs)
-    suffix = "_quick" if args.quick else ""
+    docs = Path(docs)
+    suffix = "_quick" if plan.quick else ""
     for robot in robots:
         kept = [r for r in rows if r["kind"] == "mac" and r["robot"] == robot and r.get("poses")]
         runs = [(f"{r['angle']} deg", _PosesRecord(r)) for r in sorted(kept, key=lambda r: r["angle"])]
