@@ -67,7 +67,7 @@ def test_two_runs_started_together_get_two_run_folders(tmp_path):
             assert yaml.load(f, Loader=yaml.UnsafeLoader)["seed"] == seed  # the folder holds this run's record
         model = FosterAC.load(run_dir / "CameraGrid-v0.zip")
         assert model.num_timesteps == N_TIMESTEPS and model.policy.grid == (5, 5)
-        lines = (run_dir / "0.monitor.csv").read_text().splitlines()
+        lines = (run_dir / "monitor.csv").read_text().splitlines()  # GridVecEnv's VecMonitor log
         assert lines[0].startswith("#{") and lines[1] == "r,l,t", lines[:3]
         rows = [line.split(",") for line in lines[2:]]
         assert rows and all(len(row) == 3 for row in rows), lines  # one writer: no header or half-row mixed in
