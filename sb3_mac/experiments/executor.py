@@ -24,10 +24,17 @@ class Executor(Protocol):
     """Runs ``function`` over ``items``; see the module docstring."""
 
     def map(
-        self, function: Callable[[Item], Output], items: Sequence[Item]
+        self,
+        function: Callable[[Item], Output],
+        items: Sequence[Item],
+        should_stop: Callable[[], bool] | None = None,
     ) -> Iterator[tuple[Item, Output | BaseException]]:
         """Yield ``(item, function(item))`` for every item, in the order they finish; a job that raised
-        yields its exception instead of an output. ``function`` must be importable (picklable by name)."""
+        yields its exception instead of an output. ``function`` must be importable (picklable by name).
+
+        Once ``should_stop()`` returns True (it is asked before each job starts and after each one finishes),
+        no further job starts; the jobs already running are still waited for and yielded, so nothing that
+        was computed is lost."""
         ...
 
 
@@ -65,11 +72,17 @@ class LocalPool:
         return f"LocalPool(workers={self.workers})"
 
     def map(
-        self, function: Callable[[Item], Output], items: Sequence[Item]
+        self,
+        function: Callable[[Item], Output],
+        items: Sequence[Item],
+        should_stop: Callable[[], bool] | None = None,
     ) -> Iterator[tuple[Item, Output | BaseException]]:
         """See :meth:`Executor.map`."""
+        stop = should_stop or (lambda: False)
         if self.workers == 0:
             for item in items:
+                if stop():
+                    return
                 try:
                     yield item, function(item)
                 except Exception as error:
@@ -79,12 +92,19 @@ class LocalPool:
         with ProcessPoolExecutor(max_workers=self.workers, mp_context=context, initializer=self.initializer) as pool:
             futures = {pool.submit(function, item): item for item in items}
             try:
+                stopped = False
                 for future in as_completed(futures):
+                    if future.cancelled():
+                        continue
                     try:
                         yield futures[future], future.result()
                     except Exception as error:  # the job raised, or its worker died
                         yield futures[future], error
-            finally:  # the caller stopped early (an interrupt, a deadline): start nothing more
+                    if not stopped and stop():  # start nothing more; the running ones still arrive
+                        stopped = True
+                        for pending in futures:
+                            pending.cancel()
+            finally:  # the caller stopped early (an interrupt): start nothing more
                 for future in futures:
                     future.cancel()
 

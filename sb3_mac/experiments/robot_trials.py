@@ -687,8 +687,8 @@ def run_trials(
     :param workers: an :class:`~sb3_mac.experiments.executor.Executor`, or a number of local worker
         processes; with ``workers <= 1`` or fewer than :data:`MIN_TRIALS_FOR_WORKERS` trials to run, they run
         in this process.
-    :param deadline: a :func:`time.perf_counter` time after which no trial starts (those running in workers
-        are not waited for); the result then lacks the trials not run.
+    :param deadline: a :func:`time.perf_counter` time after which no trial starts (those running then are
+        finished and kept); the result then lacks the trials not run.
     :param make_robot: the robot factory of every trial; default each spec's :func:`default_factory`.
         Must be picklable when trials run in workers.
     :param progress: show a progress bar.
@@ -710,7 +710,9 @@ def run_trials(
     if time.perf_counter() > deadline:
         todo = []
     with tqdm(total=len(specs), initial=len(done), desc="robot trials", disable=not progress) as bar:
-        jobs = map_in_workers(_run_job, [(spec, make_robot) for spec in todo], workers)
+        jobs = map_in_workers(
+            _run_job, [(spec, make_robot) for spec in todo], workers, lambda: time.perf_counter() > deadline
+        )
         try:
             for (spec, _), output in jobs:
                 if isinstance(output, BaseException):
@@ -721,8 +723,6 @@ def run_trials(
                     if on_result is not None:
                         on_result(spec, output)
                 bar.update()
-                if time.perf_counter() > deadline:
-                    break
         finally:
             jobs.close()  # start nothing more
     if failures:

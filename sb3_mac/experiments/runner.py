@@ -350,7 +350,10 @@ def _run_in_worker(job: tuple[RunSpec, str, bool]) -> RunResult:
 
 # --------------------------------------------------------------------------------------- many runs
 def map_in_workers(
-    function: Callable[[Item], Output], items: Sequence[Item], workers: int | Executor = 2
+    function: Callable[[Item], Output],
+    items: Sequence[Item],
+    workers: int | Executor = 2,
+    should_stop: Callable[[], bool] | None = None,
 ) -> Iterator[tuple[Item, Output | BaseException]]:
     """Apply ``function`` to every item through an executor, yielding ``(item, output)`` as each finishes
     (``output`` is the exception if it raised).
@@ -358,9 +361,10 @@ def map_in_workers(
     The one way this project runs jobs in parallel: trainings (:func:`run_all`), robot trials and tuning
     studies alike. ``workers`` is a :class:`~sb3_mac.experiments.executor.Executor`, or a number of local
     worker processes (a :class:`~sb3_mac.experiments.executor.LocalPool`; 0 runs in this process).
-    ``function`` must be importable.
+    ``function`` must be importable. Once ``should_stop()`` is True no further job starts, and the running
+    ones are still yielded.
     """
-    yield from executor_for(workers).map(function, items)
+    yield from executor_for(workers).map(function, items, should_stop)
 
 
 def run_all(
