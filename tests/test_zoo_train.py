@@ -125,6 +125,9 @@ def test_the_runner_and_the_cli_find_a_config_entry_by_one_rule(tmp_path):
     config.write_text("default:\n  policy: MlpPolicy\n  n_timesteps: 7\n")  # no entry for the env: 'default'
     spec = RunSpec("ppo", "CameraGrid-v0", seed=0, n_timesteps=1, config=str(config))
     assert spec.base_hyperparams() == {"policy": "MlpPolicy", "n_timesteps": 7}
+    config.write_text("CameraGrid-v0:\n  policy: MlpPolicy\n")
+    with pytest.raises(ValueError, match=r"has no entry for --algo ppo --env NoSuch-v0"):  # also for an unknown env
+        RunSpec("ppo", "NoSuch-v0", seed=0, n_timesteps=1, config=str(config)).base_hyperparams()
     with pytest.raises(ValueError, match=r"no zoo_configs/ppo\.yml is shipped for CartPole-v1"):
         RunSpec("ppo", "CartPole-v1", seed=0, n_timesteps=1).config_path()
 

@@ -95,6 +95,14 @@ def default_config_for(algo: str, env_id: str) -> Path | None:
     return default_config(algo)
 
 
+def _is_atari(env_id: str) -> bool:
+    """The zoo's ``is_atari``; False for an id Gymnasium does not know (the zoo names an unknown env itself)."""
+    try:
+        return ExperimentManager.is_atari(env_id)
+    except KeyError:
+        return False
+
+
 def find_config_entry(path: str | os.PathLike, env_id: str, algo: str) -> tuple[str, dict[str, Any]] | None:
     """The entry of a YAML hyperparameter file that the zoo will use for ``env_id``, or None if it has none.
 
@@ -122,7 +130,7 @@ def find_config_entry(path: str | os.PathLike, env_id: str, algo: str) -> tuple[
             f"hyperparameter file {path} must map env ids (or 'default') to hyperparameters, "
             f"got a {type(data).__name__}"
         )
-    candidates = [env_id, *(["atari"] if ExperimentManager.is_atari(env_id) else []), "default"]
+    candidates = [env_id, *(["atari"] if _is_atari(env_id) else []), "default"]
     name = next((c for c in candidates if c in data), None)
     if name is None:
         return None
