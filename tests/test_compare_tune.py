@@ -24,6 +24,13 @@ from sb3_mac.place_cells import PlaceCellExtractor
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def _says(text: str, *facts: str) -> bool:
+    """Whether ``text`` holds each of ``facts``: short fragments (numbers, names, a phrase), never a whole sentence,
+    so that rewording the report's prose does not break the test while its numbers are checked."""
+    assert all(len(fact) < 40 for fact in facts), [fact for fact in facts if len(fact) >= 40]
+    return all(fact in text for fact in facts)
+
+
 def tiny(**changes) -> RunSpec:
     fields = dict(
         algo="foster_ac", env_id="CameraGrid-v0", seed=0, n_timesteps=1500, env_kwargs={"grid": [3, 3]},
@@ -130,7 +137,7 @@ def test_compare_quick_runs_end_to_end(tmp_path):
     assert "| foster_ac_population | tuned |" in report and "| a2c | defaults |" in report
     assert "| CameraGrid-v0 | foster_ac_winner | defaults |" in report
     assert "## Eligibility traces" in report and "| CameraGrid-v0 5x5 | 0.9 | 0.8 | 1/1, " in report
-    assert "## Place-cell width and scaling (a sensitivity study)" in report
+    assert "## Place-cell width and scaling" in report
     wider = "| CameraGrid-v0 | foster_ac_population | shipped+policy_kwargs=dict(mode='population', sigma=3.2) |"
     assert wider in report
     # Every run here was made now, with this checkout's code, and the report says so.
@@ -193,8 +200,8 @@ def test_write_configs_writes_the_best_trial_and_says_when_none_solved(tmp_path,
     assert entries["CameraGrid-v0"]["gamma"] == 0.91 and entries["NavigationGrid-v0"]["gamma"] == 0.91
     assert entries["NavigationGrid-v0"]["n_timesteps"] == 300_000
     text = path.read_text()
-    assert "score 12,000: solved in 12,000 env steps" in text
-    assert "no trial solved within 100,000 env steps; this one came closest (final error 0.600)" in text
+    assert _says(text, "score 12,000", "solved in 12,000")
+    assert _says(text, "no trial solved within 100,000", "came closest", "(final error 0.600)")
 
 
 def test_a2c_tunes_over_a_space_that_holds_its_default_n_steps():
@@ -250,13 +257,13 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     # On a size the configs were not tuned on, the tuned row behind its defaults is a config that does not carry over.
     elsewhere = verdicts(summary, "foster_ac_population:tuned", tuned_here=False).splitlines()
     (a2c_elsewhere,) = [line for line in elsewhere if line.startswith("- a2c:")]
-    assert "tuned on another size of this env and does not carry over" in a2c_elsewhere
+    assert _says(a2c_elsewhere, "tuned on another size", "does not carry over")
     assert "its tuning has not found" not in a2c_elsewhere
     # With the tuning seed's outcomes, the line says how the two did there, where the choice was made.
     tuning = {"a2c:tuned": comparison.TuningSeed(45_000, None, True), "ppo:tuned": comparison.TuningSeed(12_000)}
     lines = verdicts(summary, "foster_ac_population:tuned", tuning).splitlines()
     (a2c,) = [line for line in lines if line.startswith("- a2c:")]
-    assert "On the tuning seed (1000) the tuned config solved in 45,000 env steps and the defaults (on its 8" in a2c
+    assert _says(a2c, "tuning seed (1000)", "solved in 45,000", "(on its 8")
     assert f"did not solve within {TUNING_CAP:,}" in a2c
     (ppo,) = [line for line in lines if line.startswith("- ppo:")]
     assert "On the tuning seed" not in ppo  # its study never ran the defaults
@@ -265,28 +272,28 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     summary["dqn:tuned"] = row(13_000, 4_500, 15_000)
     lines = verdicts(summary, "foster_ac_population:tuned").splitlines()
     assert "is not met" in lines[0]
-    assert "upper bound (5,000) would have to fall below dqn:tuned's lower one (4,500)" in lines[1]
+    assert _says(lines[1], "upper bound (5,000)", "dqn:tuned's lower one (4,500)")
     # Short of 3x: the IQM FosterAC would need, the best baseline's replay, and the tuning seed's room.
     summary["dqn:tuned"] = {**row(9_000, 6_000, 12_000), "replay": 1024.0}
     tuning = {"foster_ac_population:tuned": comparison.TuningSeed(1_000)}
     (gap,) = [line for line in verdicts(summary, "foster_ac_population:tuned", tuning).splitlines() if "gap" in line]
-    assert "IQM would have to fall to 3,000 (1.3x fewer env steps than its 4,000)" in gap
-    assert "dqn:tuned samples 1,024 stored transitions from its replay buffer per env step" in gap
-    assert "solved its tuning seed (1000) in 1,000 env steps, 4.0x fewer than its IQM here" in gap
+    assert _says(gap, "fall to 3,000", "(1.3x fewer", "its 4,000)")
+    assert _says(gap, "dqn:tuned samples 1,024", "replay buffer per env step")
+    assert _says(gap, "tuning seed (1000) in 1,000", "4.0x fewer than its IQM")
     # A baseline ahead of FosterAC is said to be ahead, by its own factor, and its CIs apart are apart.
     summary["dqn:tuned"] = row(1_000, 800, 1_200)
     first = verdicts(summary, "foster_ac_population:tuned").splitlines()[0]
-    assert "it needs 4.00x fewer env steps than foster_ac_population:tuned" in first
+    assert _says(first, "it needs 4.00x fewer env steps", "than foster_ac_population:tuned")
     assert "with CIs that do not overlap" in first and "is not met" in first
-    assert "In training CPU time, foster_ac_population:tuned solves in 2.0 s (IQM) against dqn:tuned's 2.0 s." in first
+    assert _says(first, "In training CPU time", "solves in 2.0 s (IQM)", "dqn:tuned's 2.0 s.")
     assert not any("Of the FosterAC rows" in line for line in verdicts(summary, "foster_ac_population:tuned"))
     # Another FosterAC row ahead of the reference is shown against the best baseline; the aim stays the reference's.
     summary["dqn:tuned"] = row(9_000, 6_000, 12_000)
     summary["foster_ac_population:defaults"] = row(2_500, 2_000, 3_000)
     lines = verdicts(summary, "foster_ac_population:tuned").splitlines()
     (fewest,) = [line for line in lines if "Of the FosterAC rows" in line]
-    assert "foster_ac_population:defaults needs the fewest env steps here (IQM 2,500 [2,000, 3,000])" in fewest
-    assert "3.60x fewer env steps than dqn:tuned, with CIs that do not overlap" in fewest
+    assert _says(fewest, "foster_ac_population:defaults", "the fewest env steps", "(IQM 2,500 [2,000, 3,000])")
+    assert _says(fewest, "3.60x fewer env steps than dqn:tuned", "CIs that do not overlap")
     assert "is not met" in lines[0]  # 9,000 / 4,000 = 2.25x: the reference's verdict is unchanged
     # A tuned baseline with runs still to finish is left out of the best baseline, and said to be; a verdict on
     # an unfinished row says it is provisional.
@@ -294,14 +301,15 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     summary["a2c:defaults"] = {**row(50_000, 40_000, 60_000), "n": 4, "planned": 10}
     summary["foster_ac_population:tuned"] = {**row(4_000, 3_000, 5_000, solved=9), "planned": 12}
     lines = verdicts(summary, "foster_ac_population:tuned").splitlines()
-    assert lines[0].startswith("- The best tuned baseline is dqn:tuned (steps-to-solve IQM 9,000)")
-    assert "foster_ac_population:tuned's IQM is a lower bound: 1 of its runs did not solve." in lines[0]
-    assert "Provisional: foster_ac_population:tuned has 10 of its 12 runs finished." in lines[0]
+    assert lines[0].startswith("- The best tuned baseline")
+    assert _says(lines[0], "is dqn:tuned", "(steps-to-solve IQM 9,000)")
+    assert _says(lines[0], "tuned's IQM is a lower bound: 1 of", "did not solve")
+    assert _says(lines[0], "Provisional:", "has 10 of its 12 runs finished")
     (left_out,) = [line for line in lines if line.startswith("- dqn_placecells:tuned is left out")]
     assert "(5 of 10; IQM so far 1,000)" in left_out
     (a2c,) = [line for line in lines if line.startswith("- a2c:")]
-    assert a2c.endswith("Provisional: 4 of 10 runs of a2c:defaults have finished.")
-    assert any("Of the FosterAC rows, foster_ac_population:defaults" in line for line in lines)
+    assert a2c.endswith("have finished.") and _says(a2c, "Provisional: 4 of 10 runs", "of a2c:defaults")
+    assert any(_says(line, "Of the FosterAC rows", "foster_ac_population:defaults") for line in lines)
     summary["foster_ac_population:defaults"] = {**summary["foster_ac_population:defaults"], "planned": 11}
     lines = verdicts(summary, "foster_ac_population:tuned").splitlines()
     assert not any("Of the FosterAC rows" in line for line in lines)  # nor is an unfinished FosterAC row picked
@@ -321,9 +329,7 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
         },
         "x",
     ).splitlines()[2]
-    assert (
-        "| 1/1 [0.20, 1.00], of 10 planned: unfinished | 1,000 (one run, no CI) | - | 2.0 (one run, no CI) |" in shown
-    )
+    assert _says(shown, "| 1/1 [0.20, 1.00], of 10 planned", "| 1,000 (one run, no CI) |", "| 2.0 (one run, no CI) |")
 
 
 def test_compare_refuses_a_seed_count_below_one_by_name():
@@ -401,8 +407,8 @@ def test_write_configs_writes_the_defaults_when_they_beat_every_trial(tmp_path, 
         "exploration_fraction": pytest.approx(0.1 / 3),
     }  # fmt: skip
     text = path.read_text()
-    assert "the constructor's defaults, scored as a trial of study" in text
-    assert "its best trial, 1, scored 12,000), score 9,000: solved in 9,000 env steps" in text
+    assert _says(text, "the constructor's defaults", "scored as a trial of study")
+    assert _says(text, "its best trial, 1, scored 12,000", "score 9,000: solved in 9,000")
 
 
 def test_replay_samples_per_step_follows_the_off_policy_arguments_and_their_defaults():
@@ -423,7 +429,7 @@ def test_status_counts_finished_runs_per_row_and_estimates_the_rest():
     text = comparison.status_table(specs, found)
     assert "| CameraGrid-v0 | 3x3 | a:tuned | 2/3 | 6.0 | 3.0 |" in text  # one more run at the mean, 3 min
     assert "| CameraGrid-v0 | 3x3 | b:tuned | 0/1 | 0.0 | ? |" in text
-    assert "2 of 4 runs finished, 6 worker-minutes taken; the rest: about 3 worker-minutes and 1 runs" in text
+    assert _says(text, "2 of 4 runs finished", "6 worker-minutes taken", "about 3 worker-minutes and 1 runs")
 
 
 def test_the_full_run_time_is_read_against_its_aim_of_90_minutes_on_2_cores():
@@ -437,11 +443,13 @@ def test_the_full_run_time_is_read_against_its_aim_of_90_minutes_on_2_cores():
 
     quick = [result("dqn:defaults", seed, 30) for seed in range(4)] + [result("ppo:tuned", 0, 10)]
     text = comparison.full_run_time(quick, planned=5)  # 130 worker-minutes: 65 min on 2 cores
-    assert text.startswith("The aim of the whole comparison within 90 min on 2 cores is met: the 5 of 5 planned")
+    assert text.startswith("The aim of the whole comparison")
+    assert _says(text, "within 90 min on 2 cores is met", "the 5 of 5 planned")
     assert "take 65 min on 2 cores" in text
-    assert "What costs most: dqn:defaults on CameraGrid-v0 20x20, 120 worker-minutes over 4 runs; ppo:tuned" in text
+    costs = ("What costs most: dqn:defaults", "CameraGrid-v0 20x20, 120 worker-minutes", "over 4 runs; ppo:tuned")
+    assert _says(text, *costs)
     slow = [*quick, result("a2c:tuned", 0, 60)]  # 190 worker-minutes: 95 min
-    assert "is not met: the 6 of 6 planned runs finished so far alone take 95 min" in comparison.full_run_time(slow, 6)
+    assert _says(comparison.full_run_time(slow, 6), "is not met", "the 6 of 6 planned runs", "take 95 min")
     unfinished = comparison.full_run_time(quick, planned=7)  # within 90 min so far, but 2 runs are still to run
     assert "is not met" in unfinished and "and the rest take more" in unfinished
 
