@@ -55,6 +55,7 @@ def copy_of_the_packages(tmp_path: Path) -> Path:
         ("sb3_mac/foster_ac/equations.py", "import sb3_mac.experiments", "Layers:"),  # a unit imports experiments
         ("sb3_mac/mac/search.py", "import mac_envs.robots", "MAC layer knows nothing"),
         ("mac_envs/contract.py", "import sb3_mac.place_cells", "imports nothing of sb3_mac"),
+        ("sb3_mac/experiments/record.py", "import sb3_mac.experiments.runner", "nothing of the runner"),  # a loop
     ],
 )
 def test_one_wrong_way_import_breaks_its_contract(tmp_path, module, line, broken):
