@@ -57,7 +57,7 @@ def train(plan: rep.Plan, args: argparse.Namespace):
 
 
 def unit_of(algo: str, role: str, grid, result, args: argparse.Namespace) -> rep.Unit:
-    """The unit of a finished run: its model file and that file's hash.
+    """The unit of a finished run: its model file and its unit hash (role, grid and weights).
 
     :param algo: the algorithm.
     :param role: ``"camera"`` or ``"navigation"``.
@@ -65,10 +65,12 @@ def unit_of(algo: str, role: str, grid, result, args: argparse.Namespace) -> rep
     :param result: the run's result.
     :param args: the command line (``log_folder``).
     """
-    from sb3_mac.mac.units import file_hash
+    from sb3_mac.experiments.unit_training import algorithm
+    from sb3_mac.mac.units import unit_hash
 
     path = rep.model_path(result, args.log_folder / "runs")
-    return rep.Unit(algo, role, tuple(grid), str(path), file_hash(path))
+    digest = unit_hash(algorithm(algo).load(path, device="cpu"), role, tuple(grid))
+    return rep.Unit(algo, role, tuple(grid), str(path), digest)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

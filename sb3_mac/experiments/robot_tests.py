@@ -53,11 +53,10 @@ def train_job(job: tuple) -> tuple[str, str, float]:
         :func:`sb3_mac.experiments.unit_training.mac_unit_training`'s.
     """
     from sb3_mac.experiments.unit_training import mac_unit_training, train_unit
-    from sb3_mac.mac.units import file_hash
 
     algo, role, grid, settings, folder = job
     model, path = train_unit(algo, role, grid, folder, seed=0, **(settings or mac_unit_training(algo, role, grid)))
-    return str(path), file_hash(path), model.mac_grid_error
+    return str(path), model.mac_hash, model.mac_grid_error
 
 
 def train_units(jobs: Sequence[tuple], workers: int) -> list[tuple[str, str, float]]:

@@ -26,8 +26,9 @@ from sb3_mac.experiments.robot_test_plan import (
     PICTURE_SELECTION,
     RobotTestPlan,
 )
-from sb3_mac.experiments.robot_trials import SELECTIONS, Unit, camera_budget, controller_for, excess, seed_draws
+from sb3_mac.experiments.robot_trials import SELECTIONS, Unit, camera_budget, controller_for, excess, load_unit
 from sb3_mac.experiments.unit_training import NAVIGATION_GAMMA
+from sb3_mac.mac.units import seed_draws
 
 #: The paper's S. error (px) per camera size: Table 8 (PeopleBot) and Table 11 (Aibo).
 PAPER_S_ERROR = {
@@ -593,10 +594,9 @@ def pictures(docs: str | Path, plan: RobotTestPlan, rows: Sequence[dict], units:
     robot_name = "aibo" if "aibo" in robots else robots[0]
     profile = load_profile(robot_name)
     robot = _FrameKeeper(SimulatedRobot(profile, landmark_bearing_deg=45.0, seed=0))
-    seed_draws(0)
-    controller = controller_for(
-        units["camera", mac_cameras[-1]], units["navigation", navigation_sizes[-1]], selection=PICTURE_SELECTION
-    )
+    camera_unit, navigation_unit = units["camera", mac_cameras[-1]], units["navigation", navigation_sizes[-1]]
+    seed_draws(0, (load_unit(camera_unit), load_unit(navigation_unit)))
+    controller = controller_for(camera_unit, navigation_unit, selection=PICTURE_SELECTION)
     record = controller.run(robot, max_steps=plan.max_steps)
     recognizer = LandmarkRecognizer.from_profile(profile)
     picks = np.linspace(0, len(robot.frames) - 1, 6).round().astype(int)

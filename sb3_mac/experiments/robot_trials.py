@@ -41,11 +41,14 @@ from mac_envs.contract import ROLES, camera_budget_ticks
 from sb3_mac.experiments.formatting import difference
 from sb3_mac.experiments.paper import MAC_TEST_ORIENTATIONS
 from sb3_mac.mac.robot import Robot, RobotFactory, Start, ground_truth
+from sb3_mac.mac.units import seed_draws
 
 #: Part of every trial's key. v7: the key became a hash of the whole :class:`TrialSpec` (the tick limit, the
 #: profile's file content and the camera unit of a fine-tuning were missing before); a ``trials.jsonl`` written
-#: by older code is not reused (its lines are skipped), every trial runs again once.
-TRIALS_VERSION = "v7-trialspec"
+#: by older code is not reused (its lines are skipped), every trial runs again once. v8: a unit is keyed by its
+#: :func:`~sb3_mac.mac.units.unit_hash` (role, grid, weights) instead of its file's bytes, and a trial seeds its
+#: units' action spaces too (DQN's random actions), so its draws no longer depend on the trials run before it.
+TRIALS_VERSION = "v8-unit-hash"
 #: The kinds of trial (see the module docstring).
 KINDS = ("camera", "mac", "baseline", "finetune")
 #: How the two units are coupled in the MAC controller (see ``MACController(coupling=...)``).
@@ -95,7 +98,8 @@ class Unit:
     :param role: ``"camera"`` or ``"navigation"``.
     :param grid: its grid ``(nx, ny)``.
     :param path: its model file (where it is loaded from; not part of a trial's key or of equality).
-    :param digest: the hash of its file (:func:`sb3_mac.mac.units.file_hash`), part of a trial's key.
+    :param digest: the unit's hash (:func:`sb3_mac.mac.units.unit_hash`: its role, grid and weights, so the
+        same training seed gives the same hash), part of a trial's key.
     """
 
     algo: str
@@ -110,7 +114,7 @@ class Unit:
         _choice(self.role, ROLES, "Unit.role")
         object.__setattr__(self, "grid", _grid(self.grid, "Unit.grid"))
         if not isinstance(self.digest, str) or not self.digest:
-            raise ValueError(f"Unit.digest must be the unit file's hash, got {self.digest!r}")
+            raise ValueError(f"Unit.digest must be the unit's hash (sb3_mac.mac.units.unit_hash), got {self.digest!r}")
 
     def describe(self) -> dict[str, Any]:
         """What a trial's key holds of the unit (no path)."""
@@ -455,17 +459,6 @@ def controller_for(
     )
 
 
-def seed_draws(seed: int) -> None:
-    """Seed the generators a unit's drawn actions use (torch for FosterAC and PPO, numpy for DQN's epsilon).
-
-    :param seed: the seed.
-    """
-    import torch as th
-
-    th.manual_seed(seed)
-    np.random.seed(seed)  # noqa: NPY002 (SB3's DQN draws its epsilon from the legacy global generator)
-
-
 # ------------------------------------------------------------------------------------------ one trial
 def _finite_or_none(value: float) -> float | None:
     return None if value is None or math.isnan(value) else float(value)
@@ -521,7 +514,7 @@ def run_trial(
 
             record = HandCodedController(robot.platform).run(robot, max_steps=spec.max_steps)
         else:
-            seed_draws(spec.start.seed)
+            seed_draws(spec.start.seed, (load_model(spec.camera), load_model(spec.navigation)))
             controller = controller_for(spec.camera, spec.navigation, spec.coupling, spec.selection, load_model)
             record = controller.run(robot, max_steps=spec.max_steps)
         values = _approach(record, robot)
