@@ -126,7 +126,10 @@ def main() -> None:
         parser.error(str(error))
     record = None if args.quick else RunRecord(args.record, root=ROOT)
     if args.status:
-        print(status_table(plan.specs, finished_results(plan.specs, args.log_folder, record)))
+        reusable = finished_results(plan.specs, args.log_folder, record)
+        print(status_table(plan.specs, reusable))
+        recorded = finished_results(plan.specs, args.log_folder, record, any_code=True)
+        print(f"{sum(a is None and b is not None for a, b in zip(reusable, recorded))} more are recorded by other code")
         return
     outcome = run_planned(plan, args.log_folder, record, args.workers, not args.no_tensorboard, args.report_only)
     figures = None if args.quick else args.report.parent

@@ -20,4 +20,5 @@ def fake_result(spec, steps: int | None, seconds: float = 1.0) -> RunResult:
         wall_clock=seconds,
         train_cpu_time=(seconds,),
         cpu_time_to_solve=seconds if steps else None,
+        code_key=spec.code_key,  # made by this code, as the runner records it
     )

@@ -31,7 +31,7 @@ def test_a_record_keeps_results_exactly_and_sorted_by_key(tmp_path):
     assert record.add([a, b, a]) == 2  # a run recorded once
     record.save()
     lines = path.read_text().splitlines()
-    assert [line.split('"')[3] for line in lines] == sorted([a.spec.key, b.spec.key])
+    assert [line.split('"')[3] for line in lines] == sorted([a.spec.spec_key, b.spec.spec_key])
     again = RunRecord(path)
     assert spec(1) in again and spec(2) not in again
     kept = again.get(spec(1))
@@ -130,3 +130,29 @@ def test_a_record_written_by_a_newer_version_is_still_read(tmp_path):
     """A record travels across checkouts: a field that a newer version keeps is left out here, not refused."""
     record = one_run_record_edited(tmp_path, lambda result: result.update(kept_by_a_newer_version=[1, 2, 3]))
     assert record.get(spec(0)).steps_to_solve == 1000
+
+
+def test_only_a_run_made_by_the_same_code_is_reused_but_reports_read_every_recorded_run(tmp_path):
+    import dataclasses
+
+    path = tmp_path / "runs.jsonl"
+    record = RunRecord(path)
+    same = fake_result(spec(0), 1000)
+    older = dataclasses.replace(fake_result(spec(1), 2000), code_key="0" * 12)  # made by other code
+    unknown = dataclasses.replace(fake_result(spec(2), 3000), code_key="")  # recorded before code keys
+    record.add([same, older, unknown])
+    record.save()
+    again = RunRecord(path)
+    assert again.get(spec(0)).steps_to_solve == 1000 and spec(0) in again
+    assert again.get(spec(1)) is None and spec(1) not in again and again.get(spec(2)) is None  # trained again
+    assert again.get_any(spec(1)).steps_to_solve == 2000 and again.get_any(spec(2)).steps_to_solve == 3000
+    # the run made again by today's code replaces the older one
+    assert again.add([fake_result(spec(1), 1500)]) == 1
+    again.save()
+    assert RunRecord(path).get(spec(1)).steps_to_solve == 1500 and len(RunRecord(path)) == 3
+
+
+def test_the_run_key_holds_the_code_key():
+    run = spec(0)
+    assert run.key == f"{run.spec_key}-{run.code_key[:8]}" and len(run.code_key) == 12
+    assert run.spec_key != spec(1).spec_key and run.code_key == spec(1).code_key

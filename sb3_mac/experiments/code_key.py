@@ -27,6 +27,15 @@ LIBRARIES = ("stable-baselines3", "torch", "numpy", "gymnasium")
 #: The modules every training run depends on besides its learner: the grid envs (and their batched VecEnv),
 #: the exhaustive evaluation that decides "solved", and the callback that runs it.
 RUN_MODULES = ("mac_envs", "mac_envs.grid_vec_env", "sb3_mac.evaluation", "sb3_mac.callbacks")
+#: The roots of a training run's code key: the zoo manager that builds and trains every learner (its closure
+#: holds FosterAC, the place cells and the zoo registration) and :data:`RUN_MODULES`.
+TRAINING_MODULES = ("sb3_mac.zoo.manager", *RUN_MODULES)
+
+
+@functools.cache
+def training_code_key() -> str:
+    """The code key of a training run (:data:`TRAINING_MODULES`), computed once per process."""
+    return code_key(TRAINING_MODULES)
 
 
 def _is_own(name: str) -> bool:

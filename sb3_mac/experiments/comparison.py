@@ -209,12 +209,13 @@ def run_planned(
     :param record: the committed record of finished runs, or None.
     :param workers: worker processes.
     :param tensorboard: whether the runs write TensorBoard logs.
-    :param report_only: train nothing.
+    :param report_only: train nothing; the report reads every recorded run, whatever code made it (it counts
+        them per code version).
     """
     specs = plan.specs
     if not report_only:
         return run_all(specs, log_folder, workers=workers, tensorboard=tensorboard, record=record)
-    results = [r for r in finished_results(specs, log_folder, record) if r is not None]
+    results = [r for r in finished_results(specs, log_folder, record, any_code=True) if r is not None]
     if record is not None:  # runs finished in the folder but not yet recorded
         record.add(results)
         record.save()

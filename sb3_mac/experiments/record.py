@@ -7,18 +7,23 @@ is made of must travel with the repository: each finished run's :class:`~sb3_mac
 (its spec, its evaluation curve, steps- and time-to-solve; no model) is kept as one line of a
 text file, under the run's :attr:`~sb3_mac.experiments.RunSpec.key`::
 
-    {"key": "<spec.key>", "result": {<RunResult.as_dict()>}}
+    {"key": "<spec.spec_key>", "result": {<RunResult.as_dict()>}}
 
-The key hashes the spec and the config it resolves to, so a record made with other hyperparameters
-(an edited ``zoo_configs/`` entry) is simply not found, as with run folders. Lines are sorted by key,
-so the file changes only where runs were added. :meth:`RunRecord.save` merges with the file as it is
+The key (:attr:`~sb3_mac.experiments.RunSpec.spec_key`) hashes the spec and the config it resolves to, so a
+record made with other hyperparameters (an edited ``zoo_configs/`` entry) is simply not found. Lines are sorted
+by key, so the file changes only where runs were added. :meth:`RunRecord.save` merges with the file as it is
 at that moment, so two invocations that share a record lose nothing of each other's runs.
 
-The key does not hash the code. A change to a learner, an env or the evaluation that changes what a run
-measures makes the recorded runs stale: delete the record (and ``logs/compare``) and run again. A code hash
-in the key would go stale at every edited comment, and force every run to be repeated for nothing. Each
-run records the commit it was made with instead (:attr:`~sb3_mac.experiments.RunResult.code_version`), so
-that the runs made before such a change can be found and dropped.
+Each result also holds the code it was made by: :attr:`~sb3_mac.experiments.RunResult.code_key` (the hash of
+the learner's and the envs' import closure and of the library versions, :mod:`~sb3_mac.experiments.code_key`)
+and the commit (``code_version``). Two readings follow:
+
+- :meth:`RunRecord.get`, what the runner reuses instead of training: only a result made by the same code
+  (the same code key). A run made by other code is trained again, and its new result replaces the old one.
+- :meth:`RunRecord.get_any`, what a report reads: the recorded result whatever code made it. The comparison
+  report counts its runs per code version, so that runs made before a change can be seen.
+
+Results recorded before code keys were kept have an empty one: reports read them, the runner never reuses them.
 """
 
 from __future__ import annotations
@@ -52,21 +57,29 @@ class RunRecord:
         return len(self._results)
 
     def __contains__(self, spec: RunSpec) -> bool:
-        return spec.key in self._results
+        return self.get(spec) is not None
 
     def get(self, spec: RunSpec) -> RunResult | None:
-        """The recorded result of ``spec`` (marked ``reused``), or None."""
-        return self._results.get(spec.key)
+        """The recorded result of ``spec`` made by the code that would make it now (marked ``reused``), or None:
+        what may stand in for training it."""
+        result = self._results.get(spec.spec_key)
+        return result if result is not None and result.code_key == spec.code_key else None
+
+    def get_any(self, spec: RunSpec) -> RunResult | None:
+        """The recorded result of ``spec`` whatever code made it (marked ``reused``), or None: what a report reads."""
+        return self._results.get(spec.spec_key)
 
     def add(self, results: Iterable[RunResult]) -> int:
-        """Keep ``results`` (written at the next :meth:`save`); a run recorded already is left as it is.
+        """Keep ``results`` (written at the next :meth:`save`). A run recorded already by the same code is left as
+        it is; one recorded by other code is replaced by the new result.
 
-        :return: how many were new.
+        :return: how many were new or replaced.
         """
         new = 0
         for result in results:
-            key = result.spec.key
-            if key not in self._results:
+            key = result.spec.spec_key
+            recorded = self._results.get(key)
+            if recorded is None or (recorded.code_key != result.code_key and result.code_key):
                 result = dataclasses.replace(result, reused=True)
                 self._results[key] = self._added[key] = result
                 new += 1
@@ -77,7 +90,7 @@ class RunRecord:
         runs added here, sorted by key, atomically."""
         if not self._added and self.path.exists():
             return
-        merged = {**_read(self.path, self.root), **self._results}
+        merged = {**self._results, **_read(self.path, self.root), **self._added}  # what this invocation added wins
         self._results = merged
         self.path.parent.mkdir(parents=True, exist_ok=True)
         lines = (json.dumps({"key": key, "result": _portable(merged[key], self.root)}) for key in sorted(merged))

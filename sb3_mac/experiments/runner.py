@@ -257,6 +257,7 @@ def _train(spec: RunSpec, run_dir: Path, tensorboard: bool, on_check: CheckHook 
         train_cpu_time=tuple(recorder.train_cpu),
         cpu_time_to_solve=None,
         code_version=code_version(),
+        code_key=spec.code_key,
     ).with_solve_rule()
 
 
@@ -432,13 +433,21 @@ RECORD_EVERY = 60.0
 
 
 def finished_results(
-    specs: Sequence[RunSpec], results_dir: str | os.PathLike, record: RunRecord | None = None
+    specs: Sequence[RunSpec],
+    results_dir: str | os.PathLike,
+    record: RunRecord | None = None,
+    any_code: bool = False,
 ) -> list[RunResult | None]:
     """Each spec's finished result, from its folder in ``results_dir`` or else from ``record``; None where
-    neither holds it. Nothing is trained."""
+    neither holds it. Nothing is trained.
+
+    :param any_code: also take a recorded result made by other code than this (a report's reading,
+        :meth:`~sb3_mac.experiments.record.RunRecord.get_any`); by default only one the runner may reuse.
+    """
     results = [load_result(Path(results_dir) / spec.key) for spec in specs]
     if record is not None:
-        results = [result or record.get(spec) for spec, result in zip(specs, results)]
+        lookup = record.get_any if any_code else record.get
+        results = [result or lookup(spec) for spec, result in zip(specs, results)]
     return results
 
 

@@ -223,8 +223,9 @@ class RunSpec:
         return dict(read_config_entry(str(path), self.env_id, self.algo)[1])
 
     @property
-    def key(self) -> str:
-        """The results folder name: :attr:`name` and a hash of the spec and the hyperparameters it resolves to.
+    def spec_key(self) -> str:
+        """:attr:`name` and a hash of the spec and the hyperparameters it resolves to: what the run is, whatever
+        code makes it (the key a :class:`~sb3_mac.experiments.record.RunRecord` files it under).
 
         The hash covers the config's content, so editing ``zoo_configs/`` makes new runs
         instead of reusing results of the old values; of a config file's path only its name counts,
@@ -235,6 +236,20 @@ class RunSpec:
             spec["config"] = Path(self.config).name
         payload = json.dumps({"spec": spec, "config": self.base_hyperparams()}, sort_keys=True, default=str)
         return f"{self.name}-{hashlib.sha1(payload.encode()).hexdigest()[:10]}"
+
+    @property
+    def code_key(self) -> str:
+        """The hash of the code the run is made by (:func:`~sb3_mac.experiments.code_key.training_code_key`: the
+        learner's and the envs' import closure, and the SB3, torch, numpy and gymnasium versions)."""
+        from sb3_mac.experiments.code_key import training_code_key
+
+        return training_code_key()
+
+    @property
+    def key(self) -> str:
+        """The run's folder name and cache key: :attr:`spec_key` and :attr:`code_key`, so a finished run is
+        reused only by the same spec made by the same code."""
+        return f"{self.spec_key}-{self.code_key[:8]}"
 
 
 @dataclass(frozen=True)
@@ -259,6 +274,8 @@ class RunResult:
     :param cpu_time_to_solve: ``train_cpu_time`` at the solving check, None if unsolved.
     :param code_version: the code the run was made with (:func:`code_version`); empty for runs made before
         it was kept.
+    :param code_key: the hash of that code (:attr:`RunSpec.code_key`); empty for runs made before it was kept,
+        which are never reused for a run, only read by reports.
     :param reused: True when this invocation found the run finished and did not run it again.
     """
 
@@ -276,6 +293,7 @@ class RunResult:
     train_cpu_time: tuple[float, ...] = ()
     cpu_time_to_solve: float | None = None
     code_version: str = ""
+    code_key: str = ""
     reused: bool = False
 
     @property
