@@ -11,7 +11,8 @@ every robot. A robot is a :class:`PlatformSpec` (data) and four operations (:cla
   section (noise, colour response) that only the simulator reads.
 - :class:`Robot`: ``platform``, ``read_image``, ``read_pan_tilt``, ``command_pan_tilt``, ``command_base``.
 - :class:`Start` and :data:`RobotFactory`: where a trial starts, and what makes a robot for it.
-- :class:`GroundTruth`: what a robot may know only to score a trial (distance to the landmark, contact).
+- :class:`GroundTruth`: what a robot may know only to score a trial (distance to the landmark, contact,
+  goal-entry distance).
 - :func:`goal_entry_distance_cm`: the distance at which the centred landmark first maps into the
   navigation unit's goal node, from the platform's geometry alone.
 
@@ -487,8 +488,8 @@ RobotFactory = Callable[[Start], Robot]
 class GroundTruth(Protocol):
     """What a robot may know besides its sensors, only to score a trial (never to control it).
 
-    A simulator knows both; a real robot with a tape measure or a motion-capture system may implement them.
-    A trial on a robot without them reports n/a, never a number.
+    A simulator knows all three; a real robot with a tape measure or a motion-capture system may implement
+    them. A trial on a robot without them reports n/a, never a number.
     """
 
     def distance_cm(self) -> float:
@@ -497,6 +498,13 @@ class GroundTruth(Protocol):
 
     def in_contact(self) -> bool:
         """Whether the robot's body touches the landmark."""
+        ...
+
+    def goal_entry_distance_cm(self, tilt_deg: float) -> float:
+        """The front-to-landmark distance (cm) at which the landmark, centred in the image at pan 0, is seen at
+        camera tilt ``tilt_deg``: the goal-entry distance when ``tilt_deg`` is the tilt at which the centred
+        landmark first maps into the navigation unit's goal node (:func:`goal_entry_distance_cm` with this
+        robot's landmark)."""
         ...
 
 

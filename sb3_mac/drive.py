@@ -77,7 +77,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             runs.append((f"{profile.name} {bearing:+.0f} deg", record))
             print(
                 f"{profile.name:>10} landmark at {bearing:+6.1f} deg: {record.status:>10}, final distance "
-                f"{record.final_distance_cm:6.1f} cm (floor {record.floor_cm:4.1f} cm), {record.ticks} ticks"
+                f"{record.final_distance_cm:6.1f} cm (goal entry {record.goal_entry_cm:4.1f} cm), {record.ticks} ticks"
             )
     picture = plot_trajectories(
         runs,

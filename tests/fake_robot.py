@@ -129,7 +129,7 @@ class FakeRobot:
             math.hypot(self.landmark[0] - self.x, self.landmark[1] - self.y) - self.platform.body.length_m / 2
         )
 
-    def floor_cm(self, tilt_deg):
+    def goal_entry_distance_cm(self, tilt_deg):
         cam = self.platform.camera
         horizontal = cam.height_m / math.tan(math.radians(-tilt_deg))
         return max(100 * (horizontal + cam.forward_offset_m - self.platform.body.length_m / 2), 0.0)
@@ -168,4 +168,4 @@ class BareRobot(FakeRobot):
 
     pose = None
     distance_cm = None
-    floor_cm = None
+    goal_entry_distance_cm = None

@@ -69,7 +69,7 @@ def test_the_example_driver_drives_the_mac_to_the_landmark(bearing):
     assert controller.run(direct, max_steps=1500).ticks == record.ticks
     assert fake.distance_cm() == pytest.approx(direct.distance_cm())
     # and it ended where the centred landmark enters the navigation unit's goal node, within one base step
-    goal_entry_cm = controller.floor_cm(fake)
+    goal_entry_cm = controller.goal_entry_cm(fake)
     assert goal_entry_cm - 100 * fake.platform.base.step_m <= fake.distance_cm() <= goal_entry_cm
 
 

@@ -30,7 +30,7 @@ def test_run_reaches_the_landmark_on_two_grid_sizes(bearing, navigation_grid):
     assert abs(pan) <= 180 / navigation_grid[0] / 2 + 1.5 * camera.pan_step_deg  # ended in the centre column
     assert record.search_ticks > 0 if abs(bearing) == 90 else record.search_ticks == 0
     assert len(record.trajectory) == record.ticks + 1
-    assert not math.isnan(record.floor_cm)
+    assert not math.isnan(record.goal_entry_cm)
 
 
 def test_never_visible_landmark_ends_not_found_after_the_search():
@@ -45,7 +45,7 @@ def test_never_visible_landmark_ends_not_found_after_the_search():
 def test_step_limit_and_robot_without_ground_truth():
     record = controller().run(BareRobot(landmark_bearing_deg=20), max_steps=5)
     assert record.status == "step_limit" and record.ticks == 5
-    assert math.isnan(record.final_distance_cm) and math.isnan(record.floor_cm)
+    assert math.isnan(record.final_distance_cm) and math.isnan(record.goal_entry_cm)
     assert record.trajectory.poses[0] is None
 
 
@@ -195,7 +195,7 @@ class RecordingUnit(OracleUnit):
 def test_navigation_node_has_hysteresis_but_the_goal_does_not(monkeypatch, hysteresis):
     """The landmark's direction hovers at the centre column's edge, then drops just into the goal row: with
     hysteresis the unit's node stays put instead of flipping every tick, and the run is "reached" as soon as
-    the direction is in the goal node (no margin there: the robot's floor is the goal node's edge)."""
+    the direction is in the goal node (no margin there: the robot's goal-entry distance is the goal node's edge)."""
     unit = RecordingUnit((11, 11))
     ctl = MACController(  # drawn moves: the unit is asked every tick (greedy ones are asked once per node)
         OracleUnit("camera", (9, 7)), unit, navigation_hysteresis=hysteresis, navigation_deterministic=False

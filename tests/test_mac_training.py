@@ -32,6 +32,33 @@ def test_other_algorithms_use_their_zoo_config_stopped_when_solved():
     assert ppo["n_timesteps"] == int(zoo_hyperparameters("ppo", "navigation")["n_timesteps"])
 
 
+def test_the_learner_table_decides_the_training_and_which_units_are_fosterac(monkeypatch):
+    """No branch on the name "foster_ac": how a unit trains (Learner.paper_unit_training) and whether its units
+    are FosterAC's (Learner.is_foster_ac, read per algorithm by algo_is_foster_ac) come from the learner table."""
+    import dataclasses
+
+    from sb3_mac.experiments import learners
+
+    assert [learners.algo_is_foster_ac(a) for a in ("foster_ac", "ppo", "dqn", "a2c", "no_such_algo")] == [
+        True,
+        False,
+        False,
+        False,
+        False,
+    ]
+    assert {(x.algo, x.paper_unit_training) for x in learners.LEARNERS.values() if x.algo in ("foster_ac", "ppo")} == {
+        ("foster_ac", True),
+        ("ppo", False),
+    }
+    # a table whose PPO entries train as the paper's units do: PPO's MAC units take the class defaults
+    table = {
+        k: dataclasses.replace(x, paper_unit_training=True) if x.algo == "ppo" else x
+        for k, x in learners.LEARNERS.items()
+    }
+    monkeypatch.setattr(learners, "LEARNERS", table)
+    assert mac_unit_training("ppo", "camera", (5, 5)) == mac_unit_training("foster_ac", "camera", (5, 5))
+
+
 def test_bad_role_and_grid_are_refused():
     with pytest.raises(ValueError, match="role must be one of"):
         mac_unit_training("foster_ac", "gripper", (5, 5))

@@ -50,6 +50,21 @@ def test_robot_envs_have_the_grid_envs_spaces_and_a_grid():
         camera.unwrapped.step(7)
 
 
+@pytest.mark.parametrize("env_class", [RobotCameraEnv, RobotNavigationEnv])
+def test_robot_envs_check_max_episode_steps_as_the_grid_envs_do(env_class):
+    """One check (mac_envs.grid_env.check_max_episode_steps): a positive integer, numpy's too; a float such as
+    2.5, a bool, zero or a negative number is refused, naming the value."""
+    for bad in (2.5, 3.0, True, 0, -1, "7"):
+        with pytest.raises(ValueError, match="max_episode_steps") as caught:
+            env_class("aibo", grid=(5, 5), max_episode_steps=bad)
+        assert repr(bad) in str(caught.value)
+        with pytest.raises(ValueError, match="max_episode_steps"):
+            CameraGridEnv(grid=(5, 5), max_episode_steps=bad)  # the grid envs refuse the same values
+    assert env_class("aibo", grid=(5, 5), max_episode_steps=np.int64(7)).max_episode_steps == 7
+    default = env_class("aibo", grid=(5, 5)).max_episode_steps
+    assert isinstance(default, int) and default >= 1
+
+
 def test_robot_camera_env_reaches_its_goal_with_the_optimal_grid_policy():
     env = RobotCameraEnv("aibo", grid=(5, 5), max_episode_steps=60)
     starts = env.start_states()[2:8]  # -45, 0 and 45 deg, the camera off to either side
@@ -109,5 +124,5 @@ def test_the_hand_coded_baseline_reaches_the_landmark():
 
     robot = SimulatedRobot("minibot", landmark_bearing_deg=30.0, landmark_distance_m=0.8, seed=0)
     record = HandCodedController(load_profile("minibot")).run(robot, max_steps=400)
-    assert record.status == "reached" and record.final_distance_cm <= record.floor_cm + 2.0
+    assert record.status == "reached" and record.final_distance_cm <= record.goal_entry_cm + 2.0
     assert abs(robot.read_pan_tilt()[0]) <= 1.5 * robot.profile.base.rotate_step_deg  # facing it

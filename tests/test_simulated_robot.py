@@ -1,5 +1,5 @@
 """SimulatedRobot: images of the right shape with the landmark where geometry puts it, the grid envs' rules
-(Fig. 9, Table 2) in the large, limits, collisions, visibility, the geometric floor, and seeding."""
+(Fig. 9, Table 2) in the large, limits, collisions, visibility, the goal-entry distance, and seeding."""
 
 import dataclasses
 import math
@@ -242,14 +242,43 @@ def test_landmark_behind_the_robot_is_not_visible(name):
 
 @pytest.mark.parametrize("name", SHIPPED)
 @pytest.mark.parametrize("distance", [0.5, 1.0, 2.0])
-def test_floor_cm_is_the_distance_at_which_the_centred_landmark_is_seen_at_that_tilt(name, distance):
+def test_goal_entry_distance_cm_is_the_distance_at_which_the_centred_landmark_is_seen_at_that_tilt(name, distance):
     robot = SimulatedRobot(quiet(name), landmark_bearing_deg=0.0, landmark_distance_m=distance)
     tilt = robot.read_pan_tilt()[1]  # the default head aims at the landmark's centre
     assert robot.profile.camera.tilt_range_deg[0] < tilt < 0
-    assert robot.floor_cm(tilt) == pytest.approx(robot.distance_cm(), abs=1e-6)
+    assert robot.goal_entry_distance_cm(tilt) == pytest.approx(robot.distance_cm(), abs=1e-6)
     lowest = robot.profile.camera.tilt_range_deg[0]
-    assert robot.floor_cm(lowest) <= robot.floor_cm(tilt) < robot.floor_cm(tilt + 5.0)
-    assert robot.floor_cm(0.0) == math.inf
+    goal_entry = robot.goal_entry_distance_cm
+    assert goal_entry(lowest) <= goal_entry(tilt) < goal_entry(tilt + 5.0)
+    assert goal_entry(0.0) == math.inf
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_goal_entry_distance_cm_is_the_platform_geometry_and_part_of_ground_truth(name):
+    """The robot's goal-entry distance is :func:`mac_envs.platform.goal_entry_distance_cm` on its platform and
+    landmark, and it is a member of the optional GroundTruth protocol: a robot without it is not one."""
+    from mac_envs.platform import GroundTruth, goal_entry_distance_cm, ground_truth
+
+    robot = SimulatedRobot(name, seed=0)
+    landmark = robot.world.landmark
+    low = robot.platform.camera.tilt_range_deg[0]
+    for tilt in (low, low / 2, -10.0, 0.0):
+        expected = goal_entry_distance_cm(robot.platform, tilt, landmark.centre[2], landmark.footprint[2])
+        assert robot.goal_entry_distance_cm(tilt) == expected
+    assert isinstance(robot, GroundTruth) and ground_truth(robot) is robot
+
+    class DistanceAndContactOnly:  # the two other members, not the goal-entry distance
+        def distance_cm(self):
+            return 10.0
+
+        def in_contact(self):
+            return False
+
+    class NoGroundTruth:
+        platform = robot.platform
+
+    for other in (DistanceAndContactOnly(), NoGroundTruth()):
+        assert not isinstance(other, GroundTruth) and ground_truth(other) is None
 
 
 def test_distance_is_front_to_near_surface():
@@ -259,9 +288,9 @@ def test_distance_is_front_to_near_surface():
     assert robot.pose == (0.0, 0.0, 0.0)
 
 
-def test_the_body_hides_the_landmark_and_bounds_the_floor(tmp_path):
-    """A robot whose camera sits far behind a high deck: close by, the deck hides the landmark, and floor_cm
-    is bounded below by that distance."""
+def test_the_body_hides_the_landmark_and_bounds_the_goal_entry_distance(tmp_path):
+    """A robot whose camera sits far behind a high deck: close by, the deck hides the landmark, and the
+    goal-entry distance is bounded below by that distance."""
     quiet_minibot = quiet("minibot")
     platform = dataclasses.replace(
         quiet_minibot.platform,
@@ -272,7 +301,7 @@ def test_the_body_hides_the_landmark_and_bounds_the_floor(tmp_path):
     robot = SimulatedRobot(profile, landmark_distance_m=1.0)
     # d_hidden = (h_c - h_l) (L/2 - f) / (h_c - h_o) = 0.10 * 0.15 / 0.03 = 0.5 m from the camera
     hidden_cm = 100 * (0.5 + 0.0 - 0.15 - 0.05)
-    assert robot.floor_cm(-40.0) == pytest.approx(hidden_cm)
+    assert robot.goal_entry_distance_cm(-40.0) == pytest.approx(hidden_cm)
     near = SimulatedRobot(profile, landmark_distance_m=0.4, tilt_deg=-40.0)  # the landmark 0.4 m away
     assert near.landmark_pixel() is not None
     assert not landmark_mask(near.read_image(), profile).any()

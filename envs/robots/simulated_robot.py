@@ -6,7 +6,7 @@ profile, in the simulated :class:`~mac_envs.robots.world.World`, with the profil
 noise. A real robot (for example a ROS 2 driver) would be one more class with the same
 four operations; nothing here is imported by the MAC layer.
 
-Ground truth for evaluation (``distance_cm``, ``floor_cm``, ``pose``,
+Ground truth for evaluation (``distance_cm``, ``in_contact``, ``goal_entry_distance_cm``, ``pose``,
 ``landmark_visible_in_principle``, ``landmark_pixel``) is extra: a real robot need not
 have it.
 """
@@ -224,15 +224,21 @@ class SimulatedRobot:
         (:data:`CONTACT_BISECTIONS` halvings of a step)."""
         return self.distance_cm() <= 2 * 100.0 * self.profile.base.step_m * 2.0**-CONTACT_BISECTIONS
 
-    def floor_cm(self, tilt_deg: float) -> float:
+    def goal_entry_distance_cm(self, tilt_deg: float) -> float:
         """
         The front-to-landmark distance (cm) at which the landmark, centred in the image at pan 0, is seen at
-        camera tilt ``tilt_deg``: :func:`mac_envs.platform.goal_entry_distance_cm` with this world's landmark.
+        camera tilt ``tilt_deg``: :func:`mac_envs.platform.goal_entry_distance_cm` with this world's landmark
+        (part of :class:`mac_envs.platform.GroundTruth`). At the tilt where the centred landmark first maps
+        into the navigation unit's goal node, it is the robot's goal-entry distance for that grid.
 
         :param tilt_deg: the camera tilt, degrees (positive up).
         """
         landmark = self.world.landmark
         return goal_entry_distance_cm(self.platform, tilt_deg, landmark.centre[2], landmark.footprint[2])
+
+    #: The old name of :meth:`goal_entry_distance_cm`, kept only for ``sb3_mac/experiments/platforms_report.py``
+    #: (``docs/platforms.md``) until it uses the new name; nothing else may call it.
+    floor_cm = goal_entry_distance_cm
 
     @property
     def platform(self) -> PlatformSpec:

@@ -65,7 +65,12 @@ class Learner:
         ``config="defaults"`` run of its algorithm).
     :param grid_vec_env: whether its algorithm trains on the batched ``GridVecEnv`` (the runner's
         ``vec_env="auto"``); every learner of one algorithm agrees.
-    :param is_foster_ac: whether it is one of FosterAC's modes, the rows every baseline is measured against.
+    :param is_foster_ac: whether it is one of FosterAC's modes, the rows every baseline is measured against
+        (read per algorithm by :func:`algo_is_foster_ac`: the robot tests' and the reproduction's own units).
+    :param paper_unit_training: whether the MAC's units of its algorithm (the robot tests, ``sb3_mac.drive``) are
+        trained as the paper's are: with the class defaults (FosterAC's are the paper's settings), the camera
+        unit until solved, the navigation unit for its grid's budget at the paper's largest discount
+        (:func:`sb3_mac.experiments.unit_training.mac_unit_training`); otherwise with our zoo config.
     :param cost: the relative cost of one of its env steps, to start the slowest runs first.
     :param tuning_order: its place in the tuning's round-robin (``scripts/tune.py``): the baselines first.
     """
@@ -77,6 +82,7 @@ class Learner:
     policy: str = "MlpPolicy"
     grid_vec_env: bool = True
     is_foster_ac: bool = False
+    paper_unit_training: bool = False
     cost: float = 0.2
     tuning_order: int = 0
     fixed: Mapping[str, Any] = field(default_factory=dict)
@@ -133,12 +139,12 @@ LEARNERS: dict[str, Learner] = {
     learner.label: learner
     for learner in (
         Learner(
-            "foster_ac_winner", "foster_ac", policy="PlaceCellPolicy", is_foster_ac=True, tuning_order=6,
-            fixed={"policy_kwargs": {"mode": "winner"}},
+            "foster_ac_winner", "foster_ac", policy="PlaceCellPolicy", is_foster_ac=True, paper_unit_training=True,
+            tuning_order=6, fixed={"policy_kwargs": {"mode": "winner"}},
         ),
         Learner(
-            "foster_ac_population", "foster_ac", policy="PlaceCellPolicy", is_foster_ac=True, tuning_order=5,
-            fixed={"policy_kwargs": {"mode": "population"}},
+            "foster_ac_population", "foster_ac", policy="PlaceCellPolicy", is_foster_ac=True,
+            paper_unit_training=True, tuning_order=5, fixed={"policy_kwargs": {"mode": "population"}},
         ),
         Learner("ppo", "ppo", n_envs=8, cost=2, tuning_order=0),
         Learner(
@@ -167,6 +173,15 @@ def algorithm_property(algo: str, name: str, default: Any) -> Any:
     if len(values) > 1:
         raise ValueError(f"the learners of algorithm {algo!r} must agree on {name!r}, got {sorted(map(str, values))}")
     return values.pop() if values else default
+
+
+def algo_is_foster_ac(algo: str) -> bool:
+    """Whether the zoo algorithm ``algo`` is FosterAC's (its learners' :attr:`Learner.is_foster_ac`): the units
+    every baseline's are measured against; False for an algorithm no learner uses.
+
+    :param algo: a zoo algorithm name, e.g. ``"ppo"``.
+    """
+    return bool(algorithm_property(algo, "is_foster_ac", False))
 
 
 def replay_samples_per_step(algo: str, hyperparams: Mapping[str, Any]) -> float | None:

@@ -19,6 +19,7 @@ import numpy as np
 from sb3_mac.experiments import paper
 from sb3_mac.experiments import reproduction as rep
 from sb3_mac.experiments.formatting import finite, fmt, mean, size_name
+from sb3_mac.experiments.learners import algo_is_foster_ac
 from sb3_mac.experiments.robot_trials import camera_budget, excess
 from sb3_mac.experiments.runner import atomic_write
 from sb3_mac.experiments.statistics import iqm_curve_ci, solved_fraction_ci
@@ -329,10 +330,10 @@ def report(plan, results, best, protocols, drawn, rows, cameras, navigations, pa
         "the navigation unit's moves drawn from its policy (Eq. 6 and Table 1's roulette wheel, the paper's "
         "action selection; seeded per trial). "
         "Final distance: the robot's front to the landmark (cm), mean over the trials of a cell (the paper's "
-        "measure). Floor: the robot's geometric floor for the navigation grid (the distance at which the "
-        "centred landmark first maps into the goal node, bounded below by collision and occlusion).",
+        "measure). Goal entry: the robot's goal-entry distance for the navigation grid (the distance at which "
+        "the centred landmark first maps into the goal node, bounded below by collision and occlusion).",
     ]
-    floor_ok = {}
+    goal_entry_ok = {}
     for robot in plan.robots:
         ptable = paper.MAC_TABLES.get(robot)
         lines += [
@@ -359,12 +360,12 @@ def report(plan, results, best, protocols, drawn, rows, cameras, navigations, pa
             lines.append(f"| {size_name(n)} | " + " | ".join(out) + " |")
         lines += [
             "",
-            "Per navigation unit, pooled over the camera units: floor, final distance IQM [95% CI], excess over the "
-            f"floor, ticks per run (median and most, of the limit {plan.max_steps}), and whether every run ended "
-            "within 2 cm of the floor:",
+            "Per navigation unit, pooled over the camera units: goal-entry distance, final distance IQM [95% CI], "
+            f"excess (final minus goal entry), ticks per run (median and most, of the limit {plan.max_steps}), and "
+            "whether every run ended within 2 cm of the goal-entry distance:",
             "",
-            "| navigation | floor (cm) | final IQM [CI] (cm) | mean excess (cm) | worst excess (cm) | ticks median / "
-            "most | reached | within 2 cm of floor |",
+            "| navigation | goal entry (cm) | final IQM [CI] (cm) | mean excess (cm) | worst excess (cm) | ticks "
+            "median / most | reached | within 2 cm of goal entry |",
             "|---|---:|---|---:|---:|---:|---|---|",
         ]
         for n in nav_sizes:
@@ -372,9 +373,9 @@ def report(plan, results, best, protocols, drawn, rows, cameras, navigations, pa
             excesses = [excess(r) for r in trials]
             within = all(e is not None and e <= 2.0 for e in excesses)
             if n[0] * n[1] >= 63:
-                floor_ok[robot, n] = within
+                goal_entry_ok[robot, n] = within
             lines.append(
-                f"| {size_name(n)} | {fmt(mean(r['floor_cm'] for r in trials))} | "
+                f"| {size_name(n)} | {fmt(mean(r['goal_entry_cm'] for r in trials))} | "
                 f"{ci_text([r['final_distance_cm'] for r in trials])} | {fmt(mean(excesses))} | "
                 f"{fmt(max(finite(excesses), default=math.nan))} | {np.median([r['ticks'] for r in trials]):.0f} / "
                 f"{max(r['ticks'] for r in trials)} | {sum(r['status'] == 'reached' for r in trials)}/{len(trials)} "
@@ -404,11 +405,11 @@ def report(plan, results, best, protocols, drawn, rows, cameras, navigations, pa
             panels, "final distance (cm), by navigation unit", figures / name, f"full MAC test on {robot}"
         )
         lines += ["", f"![full MAC test on {robot}]({name})"]
-    if floor_ok:
+    if goal_entry_ok:
         headline.append(
             f"- **Tables 13-14** (full MAC test, {len(plan.robots)} robots): every run ends within 2 cm of the "
-            f"robot's floor for {sum(floor_ok.values())}/{len(floor_ok)} robot x navigation-unit pairs of 9x7 and "
-            "larger."
+            f"robot's goal-entry distance for {sum(goal_entry_ok.values())}/{len(goal_entry_ok)} robot x "
+            "navigation-unit pairs of 9x7 and larger."
         )
 
     # ---- baselines
@@ -422,7 +423,7 @@ def report(plan, results, best, protocols, drawn, rows, cameras, navigations, pa
             "seed 0, in the same controller and the same trials as FosterAC's 20x20 / 21x21 units above.",
             "",
             "| robot | units | grid error (camera / navigation) | camera test: successes | S. error (px) | "
-            "MAC: reached | final (cm) | excess over floor (cm) |",
+            "MAC: reached | final (cm) | excess over goal entry (cm) |",
             "|---|---|---|---|---:|---|---:|---:|",
         ]
         c20, n21 = rep.BASELINE_GRIDS["CameraGrid-v0"], rep.BASELINE_GRIDS["NavigationGrid-v0"]
@@ -431,10 +432,10 @@ def report(plan, results, best, protocols, drawn, rows, cameras, navigations, pa
             if c20 in cameras and n21 in navigations:
                 entries.insert(0, ("foster_ac", c20, n21, "FosterAC (selected)"))
             for algo, cg, ng, label in entries:
-                cam_trials = by["camera", robot, algo, cg, ng if algo != "foster_ac" else nav0]
+                cam_trials = by["camera", robot, algo, cg, nav0 if algo_is_foster_ac(algo) else ng]
                 mac_trials = [r for r in by["mac", robot, algo, cg, ng]][: len(plan.orientations) * plan.mac_seeds]
                 ok = [r for r in cam_trials if r["success"]]
-                if algo == "foster_ac":
+                if algo_is_foster_ac(algo):
                     errs = (best["CameraGrid-v0", cg], best["NavigationGrid-v0", ng])
                     grid_err = f"{results[errs[0]].final_error:.4f} / {results[errs[1]].final_error:.4f}"
                 else:
@@ -498,13 +499,13 @@ def discussion(plan, protocols, rows, bad) -> str:
         for table in paper.SIMULATED_ERROR.values()
         for g, v in table.items()
     )
-    floors = defaultdict(list)
+    goal_entries = defaultdict(list)
     for r in rows:
-        if r["kind"] == "mac" and r["camera_algo"] == "foster_ac":
-            floors[r["robot"], tuple(r["navigation_grid"])].append(r["floor_cm"])
-    floor_text = "; ".join(
+        if r["kind"] == "mac" and algo_is_foster_ac(r["camera_algo"]):
+            goal_entries[r["robot"], tuple(r["navigation_grid"])].append(r["goal_entry_cm"])
+    goal_entry_text = "; ".join(
         f"{robot} "
-        + ", ".join(f"{size_name(n)} {fmt(mean(v))}" for (rb, n), v in sorted(floors.items()) if rb == robot)
+        + ", ".join(f"{size_name(n)} {fmt(mean(v))}" for (rb, n), v in sorted(goal_entries.items()) if rb == robot)
         for robot in plan.robots
     )
     spread = {k: (p.interval()[1] - p.interval()[0]) for k, p in protocols.items()}
@@ -528,13 +529,14 @@ def discussion(plan, protocols, rows, bad) -> str:
         f"{defaults['lost_penalty']} times the firing rate (1 at the winning node in winner mode), and the move "
         "counts as wrong in the error. The MAC controller applies the same veto at run time."
     )
-    floors_text = (
-        "**Geometric floors.** The full MAC test stops once the landmark's direction maps into the navigation "
+    goal_entry_para = (
+        "**Goal-entry distances.** The full MAC test stops once the landmark's direction maps into the navigation "
         "unit's goal node, so "
         "the closest approach is set by the robot's camera height, tilt range and body and by the grid; mean "
-        f"floors (cm): {floor_text}. A final distance is only comparable with the paper's against that floor."
+        f"goal-entry distances (cm): {goal_entry_text}. A final distance is only comparable with the paper's "
+        "against that distance."
     )
-    mac = [r for r in rows if r["kind"] == "mac" and r["camera_algo"] == "foster_ac"]
+    mac = [r for r in rows if r["kind"] == "mac" and algo_is_foster_ac(r["camera_algo"])]
     large = [r for r in mac if r["navigation_grid"][0] * r["navigation_grid"][1] >= 9 * 7]
     misses = [r for r in large if excess(r) is None or excess(r) > 2.0]
     statuses = defaultdict(int)
@@ -542,7 +544,7 @@ def discussion(plan, protocols, rows, bad) -> str:
         statuses[r["status"]] += 1
     shortfall = (
         "**The full MAC test.** With the navigation units of 9x7 and larger, "
-        f"{len(large) - len(misses)}/{len(large)} runs ended within 2 cm of the robot's floor ("
+        f"{len(large) - len(misses)}/{len(large)} runs ended within 2 cm of the robot's goal-entry distance ("
         + "; ".join(
             f"{robot} {sum(r['robot'] == robot for r in large) - sum(r['robot'] == robot for r in misses)}/"
             f"{sum(r['robot'] == robot for r in large)}"
@@ -552,7 +554,7 @@ def discussion(plan, protocols, rows, bad) -> str:
         + (
             "; the others ended "
             + ", ".join(f"{n} {status}" for status, n in sorted(statuses.items()))
-            + " or short of the floor"
+            + " or short of the goal-entry distance"
             if misses
             else ""
         )
@@ -579,7 +581,7 @@ def discussion(plan, protocols, rows, bad) -> str:
         + ", ".join(sorted({c.table for c in bad}, key=lambda t: [int(x) for x in re.findall(r"\d+", t)]))
         + ": each row there states what the paper prints and what its own numbers give.",
     ]
-    body = [protocol, rates, lost, floors_text, shortfall, beyond]
+    body = [protocol, rates, lost, goal_entry_para, shortfall, beyond]
     return "## Discussion\n\n" + "\n\n".join(body) + "\n\n" + "\n".join(inconsistencies) + "\n"
 
 

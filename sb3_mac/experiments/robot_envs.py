@@ -34,8 +34,8 @@ works in a fresh interpreter.
 
 Both give ``info["goal_distance"]``, the robot's analogue of the grid's Manhattan distance (the
 fewest moves to the goal): the camera: the pixels outside the goal band over one step's image
-shift; the navigation: the rotations to face the landmark plus the steps to the geometric
-floor (ground truth of the simulation). :func:`robot_error` counts the paper's wrong moves with
+shift; the navigation: the rotations to face the landmark plus the steps to the robot's
+goal-entry distance (ground truth of the simulation). :func:`robot_error` counts the paper's wrong moves with
 it: a step is wrong when it does not bring the robot closer to the goal (and does not end the
 episode there).
 """
@@ -53,6 +53,7 @@ from gymnasium.envs.registration import register, registry
 
 from mac_envs import check_grid, default_max_episode_steps
 from mac_envs.contract import camera_budget_ticks
+from mac_envs.grid_env import check_max_episode_steps
 from sb3_mac.mac.mappings import CameraMapping, NavigationMapping
 from sb3_mac.mac.recognition import Detection, LandmarkRecognizer
 from sb3_mac.mac.robot import BACKWARD, FORWARD, PAN_LEFT, PAN_RIGHT, TILT_DOWN, TILT_UP
@@ -114,9 +115,9 @@ class _RobotGridEnv(gym.Env[np.ndarray, np.int64]):
 
         self.profile = load_profile(platform)  # an unknown name lists the known ones
         self.grid = check_grid(grid)
-        if max_episode_steps is not None and (isinstance(max_episode_steps, bool) or int(max_episode_steps) < 1):
-            raise ValueError(f"max_episode_steps must be a positive integer, got {max_episode_steps!r}")
-        self.max_episode_steps = int(max_episode_steps or self._default_max_steps())
+        self.max_episode_steps = (
+            self._default_max_steps() if max_episode_steps is None else check_max_episode_steps(max_episode_steps)
+        )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         self.render_mode = render_mode
@@ -291,13 +292,14 @@ class RobotNavigationEnv(_RobotGridEnv):
 
     def goal_distance(self) -> float:
         """The moves an ideal robot still needs (ground truth): rotations to face the landmark plus
-        steps to the floor, ``|bearing| / rotate_step + (distance - floor) / step``. Backing away adds a step;
-        the node distance would not show it, since backward moves the pan node to the centre (Table 2)."""
+        steps to the goal-entry distance, ``|bearing| / rotate_step + (distance - goal entry) / step``. Backing
+        away adds a step; the node distance would not show it, since backward moves the pan node to the centre
+        (Table 2)."""
         x, y, heading = self.robot.pose
         lx, ly, _ = self.robot.world.landmark.footprint
         bearing = (math.degrees(math.atan2(ly - y, lx - x)) - heading + 180.0) % 360.0 - 180.0
         base = self.profile.base
-        excess_cm = max(self.robot.distance_cm() - self._floor_cm, 0.0)
+        excess_cm = max(self.robot.distance_cm() - self._goal_entry_cm, 0.0)
         return abs(bearing) / base.rotate_step_deg + excess_cm / (100.0 * base.step_m)
 
     def _observe(self, landmark_lost: bool, contact: bool = False) -> tuple[np.ndarray, dict[str, Any]]:
@@ -338,7 +340,7 @@ class RobotNavigationEnv(_RobotGridEnv):
             seed=self._seed_for_robot(),
             pan_deg=float(np.clip(bearing, low, high)),
         )
-        self._floor_cm = float(self.robot.floor_cm(self.mapping.goal_tilt_boundary_deg))
+        self._goal_entry_cm = float(self.robot.goal_entry_distance_cm(self.mapping.goal_tilt_boundary_deg))
         if not self._find():
             raise RuntimeError(f"the landmark at bearing {bearing} deg, {distance} m, cannot be found")
         self._elapsed = 0

@@ -10,7 +10,7 @@
     trials) and "S. error" (successful trials), and the pixel floor per camera size.
 (b) Full MAC test (Tables 12-14): start orientations -90 ... 90 deg, five seeds, the navigation
     unit's moves drawn from its policy (Eq. 6); the final distance (cm) from the robot's front to
-    the landmark, absolute and over the geometric floor.
+    the landmark, absolute and minus the robot's goal-entry distance (the excess).
 
 The units are trained once on CameraGrid-v0 / NavigationGrid-v0 (FosterAC with the paper's
 settings, PPO and DQN with our zoo configs; ``sb3_mac.experiments.unit_training.mac_unit_training``) and cached
@@ -35,6 +35,7 @@ from typing import Any
 
 from mac_envs.contract import ENV_IDS, ROBOT_TEST_MAX_TICKS
 from sb3_mac.experiments.formatting import size_name
+from sb3_mac.experiments.learners import algo_is_foster_ac
 from sb3_mac.experiments.robot_test_plan import OTHER_ALGOS, plan_from_args, trial_specs, unit_jobs
 from sb3_mac.experiments.robot_trials import TrialRecord, Unit, load_unit, run_trials
 
@@ -174,7 +175,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         unit = Unit(algo, role, grid, path, digest)
         backward = backward_share(unit) if role == "navigation" else None
         drawn = drawn_move_error(load_unit(unit), ENV_IDS[role], {"grid": tuple(grid)})
-        if algo == "foster_ac":
+        if algo_is_foster_ac(algo):
             units[role, grid] = unit
             grid_errors[role, grid] = (error, backward, drawn)
         else:

@@ -2,7 +2,7 @@
 hand-coded baseline, (d) fine-tuning, (e) other learners) and its pictures, from the trial rows
 (:meth:`sb3_mac.experiments.robot_trials.TrialResult.row`).
 
-A measurement a robot could not make (no ground truth: final distance, floor) is None in a row and printed
+A measurement a robot could not make (no ground truth: final distance, goal-entry distance) is None in a row and printed
 ``n/a`` (:func:`sb3_mac.experiments.formatting.fmt`); it never enters a count as a number.
 """
 
@@ -18,6 +18,7 @@ import numpy as np
 
 from sb3_mac.experiments import paper
 from sb3_mac.experiments.formatting import fmt, mean, size_name, yes
+from sb3_mac.experiments.learners import algo_is_foster_ac
 from sb3_mac.experiments.robot_test_plan import (
     COMPARISON_SEEDS,
     FINE_TUNE_GRID,
@@ -169,7 +170,7 @@ def write_report(
     for row in rows:
         if row["kind"] == "finetune" or row.get("controller", "mac") != "mac" or row.get("coupling") == "threshold":
             continue
-        if row["camera_algo"] != "foster_ac":
+        if not algo_is_foster_ac(row["camera_algo"]):
             continue
         key = row["kind"], row["robot"], tuple(row["camera_grid"]), tuple(row["navigation_grid"]), row["angle"]
         by[(*key, row.get("selection", "greedy"))].append(row)
@@ -270,11 +271,13 @@ def write_report(
         + f" deg, {mac_seeds} seed(s) each with sampled moves, {plan.greedy_seeds} with greedy moves (reached: runs "
         "that ended 'reached' / runs). "
         "Final distance: the robot's front to the landmark's near surface (cm), "
-        "mean over the trials. Floor: the robot's geometric floor for that navigation grid (the distance at "
-        "which the centred landmark first maps into the goal node, bounded below by collision and occlusion). "
+        "mean over the trials. Goal entry: the robot's goal-entry distance for that navigation grid (the "
+        "distance at which the centred landmark first maps into the goal node, bounded below by collision and "
+        "occlusion). "
         "The run stops at the first tick at which the landmark's direction (the head's pan/tilt corrected by the "
         "landmark's pixel offset: the angles at which the camera would have it centred) maps into the navigation "
-        "unit's goal node. Excess = final - floor; negative when the last move took the robot past the floor "
+        "unit's goal node. Excess = final - goal entry; negative when the last move took the robot past the "
+        "goal-entry distance "
         "(up to one forward translation, plus gait noise). Within 2 cm: runs whose excess is at most 2 cm. "
         f"Tick limit {plan.max_steps}.",
         "",
@@ -293,7 +296,7 @@ def write_report(
             "",
             f"### {robot}",
             "",
-            "| navigation | move | floor (cm) | "
+            "| navigation | move | goal entry (cm) | "
             + " | ".join(f"camera {size_name(c)}: final / excess (cm), reached, within 2 cm" for c in mac_cameras)
             + " | paper (5x5 / 20x20) |",
             "|---|---|---|" + "---|" * len(mac_cameras) + "---|",
@@ -301,10 +304,10 @@ def write_report(
         for n, selection in ((n, sel) for n in navigation_sizes for sel in SELECTIONS):
             if not any(by["mac", robot, c, n, a, selection] for c in mac_cameras for a in paper.MAC_TEST_ORIENTATIONS):
                 continue  # e.g. no greedy runs asked for
-            cells, floor = [], math.nan
+            cells, goal_entry = [], math.nan
             for c in mac_cameras:
                 trials = [r for a in {r.get("angle") for r in rows} for r in by["mac", robot, c, n, a, selection]]
-                floor = mean(r["floor_cm"] for r in trials)
+                goal_entry = mean(r["goal_entry_cm"] for r in trials)
                 final = mean(r["final_distance_cm"] for r in trials)
                 excess_cm = mean(map(excess, trials))
                 reached = sum(r["status"] == "reached" for r in trials)
@@ -315,13 +318,13 @@ def write_report(
                     f"{within}/{len(trials)}"
                 )
                 summary.append(
-                    f"{robot} MAC nav {size_name(n)} {selection} cam {size_name(c)}: final {fmt(final)} cm, floor "
-                    f"{fmt(floor)}, excess mean {fmt(excess_cm)} worst {fmt(worst)}, reached "
+                    f"{robot} MAC nav {size_name(n)} {selection} cam {size_name(c)}: final {fmt(final)} cm, goal "
+                    f"entry {fmt(goal_entry)}, excess mean {fmt(excess_cm)} worst {fmt(worst)}, reached "
                     f"{reached}/{len(trials)}, within 2 cm {within}/{len(trials)}"
                 )
             printed = PAPER_MAC.get(robot, {}).get(n)
             lines.append(
-                f"| {size_name(n)} | {selection} | {fmt(floor)} | "
+                f"| {size_name(n)} | {selection} | {fmt(goal_entry)} | "
                 + " | ".join(cells)
                 + " | "
                 + (f"{printed[0]} / {printed[1]}" if printed else "-")
@@ -374,14 +377,15 @@ def comparison_section(
         "is within one camera node of the goal node), and the hand-coded, robot-specific controller "
         "(`sb3_mac.mac.baseline`: a proportional pan/tilt tracker slewing as far as the head can per tick, and a "
         "bearing-driven base: turn while |pan| > 1.5 rotation steps, else forward), tuned per robot from its profile. "
-        "The baseline's floor is the robot's floor at its lowest tilt; lost: landmark-lost events per run.",
+        "The baseline's goal-entry distance is the robot's at its lowest tilt; lost: landmark-lost events per run.",
     ]
     for robot in robots:
         lines += [
             "",
             f"### {robot}",
             "",
-            "| controller | reached | final (cm) | excess over floor (cm) | worst final (cm) | ticks | lost events |",
+            "| controller | reached | final (cm) | excess over goal entry (cm) | worst final (cm) | ticks | "
+            "lost events |",
             "|---|---|---|---|---|---|---|",
         ]
         for label, match in (
@@ -402,7 +406,7 @@ def comparison_section(
                 for r in rows
                 if r["kind"] == "mac"
                 and r["robot"] == robot
-                and r["navigation_algo"] == "foster_ac"
+                and algo_is_foster_ac(r["navigation_algo"])
                 and tuple(r["navigation_grid"]) == grid
                 and (r.get("controller") == "baseline" or tuple(r["camera_grid"]) == tuple(camera_grid))
                 and match(r)
@@ -437,9 +441,9 @@ def fine_tuning_section(rows: Sequence[dict], summary: list[str]) -> list[str]:
         "`RobotNavigation-v0` has NavigationGrid-v0's spaces; one step repeats a base move until the navigation node "
         "changes, the camera is kept centred by the proportional tracker, the reward is 1 at the goal minus 0.01 per "
         "base move. Error: the paper's wrong moves per start state (a step is wrong when it does not bring the robot "
-        "closer to its goal: fewer rotations to face the landmark plus steps to the floor), greedy, over the env's "
-        "start states (bearings -90 ... 90 deg at 1.0 and 1.5 m). Backward: the fraction of steps that were "
-        "'backward' (the grid-trained units' habit: in Table 2 backward ties with rotation). Seeded.",
+        "closer to its goal: fewer rotations to face the landmark plus steps to the goal-entry distance), greedy, "
+        "over the env's start states (bearings -90 ... 90 deg at 1.0 and 1.5 m). Backward: the fraction of steps "
+        "that were 'backward' (the grid-trained units' habit: in Table 2 backward ties with rotation). Seeded.",
         "",
         "| robot | navigation unit | steps on the robot | Error | reached | backward | final distance (cm) |",
         "|---|---|---|---|---|---|---|",
@@ -463,7 +467,8 @@ def fine_tuning_section(rows: Sequence[dict], summary: list[str]) -> list[str]:
         "",
         "The same navigation units in the MAC controller (camera unit as in (c)), from the orientations of (b):",
         "",
-        "| robot | navigation unit | reached | final (cm) | excess over floor (cm) | worst final (cm) | ticks | lost |",
+        "| robot | navigation unit | reached | final (cm) | excess over goal entry (cm) | worst final (cm) | ticks | "
+        "lost |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for r in tuned:
@@ -488,7 +493,7 @@ def other_learners_section(rows: Sequence[dict], robots: Sequence[str], summary:
     :param summary: the summary lines; this section's are appended.
     :return: the section's lines (none without other learners' rows).
     """
-    others = [r for r in rows if r["kind"] != "finetune" and r["camera_algo"] != "foster_ac"]
+    others = [r for r in rows if r["kind"] != "finetune" and not algo_is_foster_ac(r["camera_algo"])]
     if not others:
         return []
     cam, nav = OTHER_CAMERA_GRID, OTHER_NAVIGATION_GRID
@@ -502,8 +507,8 @@ def other_learners_section(rows: Sequence[dict], robots: Sequence[str], summary:
         "greedy and sampled navigation moves. FosterAC's rows are its units of the same grids, from (a) and (b) "
         "(camera test: its 5 seeds).",
         "",
-        "| robot | units | move | camera: aligned | S. error (px) | MAC: reached | within 2 cm of floor | final (cm) "
-        "| excess (cm) | ticks | lost |",
+        "| robot | units | move | camera: aligned | S. error (px) | MAC: reached | within 2 cm of goal entry | "
+        "final (cm) | excess (cm) | ticks | lost |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for robot in robots:

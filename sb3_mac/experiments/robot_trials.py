@@ -13,7 +13,7 @@ A trial is one of four kinds (:data:`KINDS`):
 The robot comes from a :data:`~sb3_mac.mac.robot.RobotFactory` (a robot for a
 :class:`~sb3_mac.mac.robot.Start`); the default builds a :class:`mac_envs.robots.SimulatedRobot`
 (:class:`SimulatedRobotFactory`), and a real driver's factory runs the same tests. What only a simulator
-knows (the final distance, the floor, contact) is read through :func:`sb3_mac.mac.robot.ground_truth`:
+knows (the final distance, the goal-entry distance, contact) is read through :func:`sb3_mac.mac.robot.ground_truth`:
 a robot without it yields None there, which reports print ``n/a``.
 
 :attr:`TrialSpec.key` hashes every input: the kind, the profile's name and the SHA-256 of its file, the
@@ -48,7 +48,9 @@ from sb3_mac.mac.units import seed_draws
 #: by older code is not reused (its lines are skipped), every trial runs again once. v8: a unit is keyed by its
 #: :func:`~sb3_mac.mac.units.unit_hash` (role, grid, weights) instead of its file's bytes, and a trial seeds its
 #: units' action spaces too (DQN's random actions), so its draws no longer depend on the trials run before it.
-TRIALS_VERSION = "v8-unit-hash"
+#: v9: the result field ``floor_cm`` is ``goal_entry_cm`` (the goal-entry distance; numbers unchanged), so a
+#: line of v8 is not read with that field missing: its trials run again once.
+TRIALS_VERSION = "v9-goal-entry"
 #: The kinds of trial (see the module docstring).
 KINDS = ("camera", "mac", "baseline", "finetune")
 #: How the two units are coupled in the MAC controller (see ``MACController(coupling=...)``).
@@ -202,7 +204,8 @@ class TrialSpec:
     :param profile: the robot profile, a shipped name or a ``.yml`` path (as ``--robots`` gives it).
     :param start: the landmark's bearing (and distance) and the seed.
     :param camera: the camera unit.
-    :param navigation: the navigation unit (for ``"baseline"`` it names the grid whose floor the run has).
+    :param navigation: the navigation unit (for ``"baseline"`` it names the grid whose goal-entry distance the
+        run has).
     :param max_steps: the tick limit; for the camera test the profile's camera budget (:func:`camera_budget`).
     :param coupling: one of :data:`COUPLINGS`.
     :param selection: the navigation unit's moves, one of :data:`SELECTIONS`.
@@ -286,7 +289,7 @@ class TrialSpec:
 @dataclass(frozen=True)
 class TrialResult:
     """What one trial measured. Fields a kind does not measure are None; so are the ground-truth fields
-    (``final_distance_cm``, ``floor_cm``, ``contact``) on a robot without ground truth.
+    (``final_distance_cm``, ``goal_entry_cm``, ``contact``) on a robot without ground truth.
 
     :param key: the trial's :attr:`TrialSpec.key`.
     :param status: the run's end (``MACRecord.status`` / ``AlignRecord.status``); None for fine-tuning.
@@ -295,7 +298,8 @@ class TrialResult:
     :param success: camera test: whether the landmark ended in the goal node.
     :param pixel_error: camera test: the landmark centre's distance to the image centre (px; NaN out of view).
     :param final_distance_cm: full test: the robot's front to the landmark at the end (cm).
-    :param floor_cm: full test: the robot's geometric floor for the navigation grid (cm).
+    :param goal_entry_cm: full test: the robot's goal-entry distance for the navigation grid (cm): the
+        distance at which the centred landmark first maps into the navigation unit's goal node.
     :param contact: full test: whether the run ended with the base refusing to drive into the landmark.
     :param lost_events: full test: times the landmark left the image while tracking.
     :param search_ticks: full test: ticks spent searching.
@@ -312,7 +316,7 @@ class TrialResult:
     success: bool | None = None
     pixel_error: float | None = None
     final_distance_cm: float | None = None
-    floor_cm: float | None = None
+    goal_entry_cm: float | None = None
     contact: bool | None = None
     lost_events: int | None = None
     search_ticks: int | None = None
@@ -372,16 +376,16 @@ class TrialResult:
 
 
 #: The fields that hold None on a robot without ground truth (kept in a row as None: reports print n/a).
-_GROUND_TRUTH_FIELDS = ("final_distance_cm", "floor_cm", "contact")
+_GROUND_TRUTH_FIELDS = ("final_distance_cm", "goal_entry_cm", "contact")
 
 
 def excess(row: Mapping[str, Any]) -> float | None:
-    """A full run's final distance over its floor (cm), from its :meth:`TrialResult.row`; None without
-    ground truth.
+    """A full run's excess: its final distance minus its goal-entry distance (cm), from its
+    :meth:`TrialResult.row`; None without ground truth.
 
     :param row: a full-MAC-test or baseline trial's row.
     """
-    return difference(row["final_distance_cm"], row["floor_cm"])
+    return difference(row["final_distance_cm"], row["goal_entry_cm"])
 
 
 # ------------------------------------------------------------------------------------------ robots
@@ -470,7 +474,7 @@ def _approach(record: Any, robot: Robot) -> dict[str, Any]:
     return {
         "status": record.status,
         "final_distance_cm": None if truth is None else _finite_or_none(record.final_distance_cm),
-        "floor_cm": None if truth is None else _finite_or_none(record.floor_cm),
+        "goal_entry_cm": None if truth is None else _finite_or_none(record.goal_entry_cm),
         "ticks": record.ticks,
         "vetoes": record.vetoes,
         "lost_events": record.lost_events,
@@ -579,7 +583,9 @@ def fine_tune(spec: TrialSpec, make_robot: RobotFactory | None = None) -> dict[s
             robot = make_robot(Start(angle, None, seed))
             record = controller.run(robot, spec.max_steps)
             values = _approach(record, robot)
-            records.append({k: values[k] for k in ("status", "final_distance_cm", "floor_cm", "ticks", "lost_events")})
+            records.append(
+                {k: values[k] for k in ("status", "final_distance_cm", "goal_entry_cm", "ticks", "lost_events")}
+            )
         out["mac"][name] = records
     out["fine_tune_seconds"] = time.perf_counter() - started
     return out

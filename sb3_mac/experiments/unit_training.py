@@ -15,6 +15,7 @@ from typing import Any
 
 from mac_envs import check_grid
 from mac_envs.contract import ENV_IDS
+from sb3_mac.experiments.learners import algorithm_property
 
 
 def algorithm(algo: str):
@@ -152,7 +153,7 @@ def mac_unit_training(algo: str, role: str, grid) -> dict[str, Any]:
     if role not in ENV_IDS:
         raise ValueError(f"role must be one of {tuple(ENV_IDS)}, got {role!r}")
     grid = check_grid(grid)
-    if algo != "foster_ac":
+    if not algorithm_property(algo, "paper_unit_training", False):
         steps = int(zoo_hyperparameters(algo, role)["n_timesteps"])
         return dict(n_timesteps=steps, config="zoo", eval_freq=max(steps // 10, 1), stop_when_solved=True)
     if role == "camera":

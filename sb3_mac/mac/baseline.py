@@ -8,7 +8,7 @@ refuses to drive into the landmark) or when the camera cannot tilt further down 
 landmark centred and ahead. The gains are the robot's own (its profile's slew rate, tick and
 rotation step): the point of the baseline is that it is tuned per platform, unlike the MAC.
 It returns the controller's :class:`~sb3_mac.mac.controller.MACRecord`, so it goes in the same
-tables; its floor is the robot's floor at its lowest tilt.
+tables; its goal-entry distance is the robot's goal-entry distance at its lowest tilt.
 """
 
 from __future__ import annotations
@@ -41,10 +41,10 @@ class HandCodedController:
 
     def run(self, robot, max_steps: int = DRIVE_MAX_TICKS) -> MACRecord:
         check_robot(robot)
-        tilt_floor = getattr(robot, "floor_cm", None)
+        goal_entry = getattr(robot, "goal_entry_distance_cm", None)
         low_tilt = self.profile.camera.tilt_range_deg[0]
         record = MACRecord(
-            "step_limit", 0, math.nan, math.nan if tilt_floor is None else tilt_floor(low_tilt), Trajectory()
+            "step_limit", 0, math.nan, math.nan if goal_entry is None else goal_entry(low_tilt), Trajectory()
         )
         recognizer = self.tracker.recognizer
         detection = recognizer.detect(robot.read_image())

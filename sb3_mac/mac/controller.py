@@ -18,8 +18,8 @@ One tick of :meth:`MACController.run`:
    (``navigation_hysteresis`` node widths past a node's edge), so that it does not flip back
    and forth while the direction hovers at a node's edge;
 3. the run ends ``"reached"`` when the landmark's direction is in the navigation unit's goal
-   node (straight ahead at the lowest tilt; no hysteresis here, so the robot's floor is that
-   node's edge), or when the base refuses to drive forward into the landmark (its front is at
+   node (straight ahead at the lowest tilt; no hysteresis here, so the robot's goal-entry distance
+   is that node's edge), or when the base refuses to drive forward into the landmark (its front is at
    the landmark);
 4. the camera unit acts, unless its node is the goal: it has no "stay" action, so the
    controller holds the camera there, as the paper's camera unit stops at its goal;
@@ -54,7 +54,7 @@ STUCK_TICKS = 20
 #: node back and forth at a column edge (forward pushes the landmark off-centre, backward brings it back) for
 #: hundreds of ticks. Measured on the full MAC test with the five gamma-0.9 33x25 units of the reproduction,
 #: five orientations, camera 10x10: median ticks 485 -> 309 on the minibot and 532 -> 418 on the PeopleBot,
-#: the most 3,000 (the limit; 24/25 within 2 cm of the floor) -> 532 and 2,614 -> 743 (25/25 on both). On
+#: the most 3,000 (the limit; 24/25 within 2 cm of the goal-entry distance) -> 532 and 2,614 -> 743 (25/25 on both). On
 #: coarse grids a node is wide and the margin costs a little: camera 5x5 x navigation 9x7, median ticks
 #: 243 -> 276 (Aibo) and 284 -> 328 (minibot), every run within 2 cm either way.
 NAVIGATION_HYSTERESIS = 0.3
@@ -96,7 +96,8 @@ class MACRecord:
         found again by the search) or ``"step_limit"``.
     :param ticks: ticks used (search ticks included).
     :param final_distance_cm: the robot's front to the landmark at the end (NaN without ground truth).
-    :param floor_cm: the robot's geometric floor for this navigation grid (NaN without ground truth).
+    :param goal_entry_cm: the robot's goal-entry distance for this navigation grid: the front-to-landmark
+        distance at which the centred landmark first maps into the goal node (NaN without ground truth).
     :param trajectory: the :class:`Trajectory`.
     :param camera_vetoes: camera actions not executed by the lost-landmark veto.
     :param base_vetoes: base actions not executed by the veto.
@@ -109,7 +110,7 @@ class MACRecord:
     status: str
     ticks: int
     final_distance_cm: float
-    floor_cm: float
+    goal_entry_cm: float
     trajectory: Trajectory
     camera_vetoes: int = 0
     base_vetoes: int = 0
@@ -124,8 +125,8 @@ class MACRecord:
 
     @property
     def excess_cm(self) -> float:
-        """``final_distance_cm - floor_cm``."""
-        return self.final_distance_cm - self.floor_cm
+        """The final distance minus the goal-entry distance: ``final_distance_cm - goal_entry_cm``."""
+        return self.final_distance_cm - self.goal_entry_cm
 
 
 @dataclass
@@ -232,13 +233,14 @@ class MACController:
             profile, self.navigation_grid
         )
 
-    def floor_cm(self, robot) -> float:
-        """The robot's geometric floor for the navigation unit's grid: the front-to-landmark distance at
-        which the centred landmark first maps into the goal node (NaN if the robot has no ground truth)."""
-        floor = getattr(robot, "floor_cm", None)
-        if floor is None:
+    def goal_entry_cm(self, robot) -> float:
+        """The robot's goal-entry distance for the navigation unit's grid: the front-to-landmark distance at
+        which the centred landmark first maps into the goal node (NaN if the robot cannot tell it:
+        no :meth:`~mac_envs.platform.GroundTruth.goal_entry_distance_cm`)."""
+        goal_entry = getattr(robot, "goal_entry_distance_cm", None)
+        if goal_entry is None:
             return math.nan
-        return float(floor(self.mappings(robot.platform)[1].goal_tilt_boundary_deg))
+        return float(goal_entry(self.mappings(robot.platform)[1].goal_tilt_boundary_deg))
 
     @staticmethod
     def _greedy(unit: Any, mapping, deterministic: bool = True) -> Any:
@@ -342,7 +344,7 @@ class MACController:
         navigation_policy = self._greedy(self.navigation_model, navigation_map, self.navigation_deterministic)
         recognizer = LandmarkRecognizer.from_profile(robot.platform)
         predictor = LossPredictor(robot.platform)
-        record = MACRecord("step_limit", 0, math.nan, self.floor_cm(robot), Trajectory())
+        record = MACRecord("step_limit", 0, math.nan, self.goal_entry_cm(robot), Trajectory())
         trajectory = record.trajectory
 
         def on_search_tick(kind: str, action: int, executed: bool, detection: Detection) -> None:

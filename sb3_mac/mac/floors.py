@@ -1,8 +1,9 @@
-"""The floors of the robot tests: the best a MAC run can do, given the geometry and the grids.
+"""The bounds of the robot tests: the best a MAC run can do, given the geometry and the grids.
 
-- The geometric floor (cm) is the robot's: :meth:`MACController.floor_cm` asks the robot
-  (``robot.floor_cm(tilt)``) at the tilt where the centred landmark first maps into the
-  navigation unit's goal row, :attr:`NavigationMapping.goal_tilt_boundary_deg`.
+- The goal-entry distance (cm) is the robot's (a run's excess is its final distance minus it):
+  :meth:`MACController.goal_entry_cm` asks the robot (``robot.goal_entry_distance_cm(tilt)``,
+  :func:`mac_envs.platform.goal_entry_distance_cm`) at the tilt where the centred landmark first maps into
+  the navigation unit's goal row, :attr:`NavigationMapping.goal_tilt_boundary_deg`.
 - The pixel floor (:func:`pixel_floor`) is the camera test's: the camera unit stops as soon as
   the landmark's centre is inside the goal node, so the mean final pixel error is set by the
   goal node's region in the mapping (:meth:`CameraMapping.goal_region_px`; on a robot a band

@@ -215,7 +215,7 @@ class NavigationMapping:
         """:meth:`node` with hysteresis: on each axis, the ``previous`` node's index is kept while the angle is
         within ``margin`` node widths beyond that node's edges (a Schmitt trigger), so that the node does not
         flip back and forth while the angle hovers at an edge. The goal node has no hysteresis: the result is
-        the goal exactly when :meth:`node` is (so the robot's floor stays the goal node's edge).
+        the goal exactly when :meth:`node` is (so the robot's goal-entry distance stays the goal node's edge).
         ``previous=None`` or ``margin=0``: :meth:`node`.
         """
         node = self.node(pan_deg, tilt_deg)
