@@ -236,10 +236,6 @@ class SimulatedRobot:
         landmark = self.world.landmark
         return goal_entry_distance_cm(self.platform, tilt_deg, landmark.centre[2], landmark.footprint[2])
 
-    #: The old name of :meth:`goal_entry_distance_cm`, kept only for ``sb3_mac/experiments/platforms_report.py``
-    #: (``docs/platforms.md``) until it uses the new name; nothing else may call it.
-    floor_cm = goal_entry_distance_cm
-
     @property
     def platform(self) -> PlatformSpec:
         """The platform spec (the profile without its simulator section): what the MAC layer reads."""

@@ -35,17 +35,17 @@ def profile_rows(name: str) -> list[tuple[str, str, str]]:
 
     :param name: a known robot's name (or a profile file's path).
     """
-    rows, section = [], ""
+    rows, sections = [], []  # the open sections, (indent, key), outermost first
     for line in profile_path(name).read_text().splitlines():
         match = _LINE.match(line)
         if not match:
             continue
-        key, value = match["key"], match["value"].strip()
-        if not match["indent"]:
-            section = key if not value else ""
-            if not value:
-                continue
-        rows.append((f"{section}.{key}" if section else key, value, (match["why"] or "").strip()))
+        key, value, indent = match["key"], match["value"].strip(), len(match["indent"])
+        sections = [(depth, section) for depth, section in sections if depth < indent]
+        if not value:  # a section header, at any depth (simulator: noise:)
+            sections.append((indent, key))
+            continue
+        rows.append((".".join([*(s for _, s in sections), key]), value, (match["why"] or "").strip()))
     return rows
 
 
@@ -69,11 +69,11 @@ def hue_of(rgb: np.ndarray) -> float:
 
 def derived_rows() -> list[str]:
     """The derived numbers' table, one row per robot: pixels per camera step, the ball's size and hue as seen,
-    the tilt at contact and the geometric floors."""
+    the tilt at contact and the goal-entry distances."""
     lines = [
         "| robot | px per pan step | px per tilt step | pixel floor (half a step) | ball at "
         f"{DEFAULT_LANDMARK_DISTANCE_M:g} m (px across) | landmark hue seen (OpenCV) | tilt at contact | "
-        "floor_cm at the lowest tilt | body hides the ball below (cm) |",
+        "goal-entry distance at the lowest tilt (cm) | body hides the ball below (cm) |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for name in known_profiles():
@@ -85,11 +85,11 @@ def derived_rows() -> list[str]:
         seen = math.hypot(DEFAULT_LANDMARK_DISTANCE_M - cam.forward_offset_m, drop)
         across = 2 * robot.camera.fx * math.tan(math.asin(LANDMARK_RADIUS_M / seen))
         hue = hue_of(robot.camera.colour(LANDMARK_RGB))
-        hidden = robot.floor_cm(-89.999)
+        hidden = robot.goal_entry_distance_cm(-89.999)
         lines.append(
             f"| {name} | {cam.pixels_per_pan_step:.1f} | {cam.pixels_per_tilt_step:.1f} | "
             f"{cam.pixels_per_pan_step / 2:.1f} x {cam.pixels_per_tilt_step / 2:.1f} | {across:.0f} | {hue:.1f} | "
-            f"{contact_tilt:.1f} deg | {robot.floor_cm(cam.tilt_range_deg[0]):.1f} | "
+            f"{contact_tilt:.1f} deg | {robot.goal_entry_distance_cm(cam.tilt_range_deg[0]):.1f} | "
             f"{'none' if hidden == 0 else f'{hidden:.1f}'} |"
         )
     return lines
@@ -173,32 +173,35 @@ def document() -> str:
         "filled by rows; each solid is ray-cast exactly (sphere, cylinder with its top, box) only inside the "
         "pixel rectangle its bounding box projects to, with a depth buffer for overlaps, so the ball looks right "
         "at the image's edge and from above at close range. Shading is Lambertian from a fixed light, "
-        f"between {AMBIENT:g} and 1 of the colour. The camera's `colour_gain_rgb` tints every colour, so each "
-        "robot's thresholds are its own, as the paper says they must be tuned per camera.",
+        f"between {AMBIENT:g} and 1 of the colour. The simulated camera's `simulator.colour_gain_rgb` tints every "
+        "colour, so each robot's thresholds are its own, as the paper says they must be tuned per camera.",
         "",
-        "**Noise.** Image: Gaussian per pixel and channel (`noise.image_std` grey levels, clipped at 3 std; a "
-        "frame is a window at a seeded random offset into one noise bank per image size). Head: after each move "
-        "the actual angle differs from the reported one by `noise.head_deg` (std). Base: each move's length and "
-        "each turn's angle are off by `translation_frac` / `rotation_frac` (relative std); walking robots "
+        "**Noise.** Image: Gaussian per pixel and channel (`simulator.noise.image_std` grey levels, clipped at "
+        "3 std; a frame is a window at a seeded random offset into one noise bank per image size). Head: after "
+        "each move the actual angle differs from the reported one by `simulator.noise.head_deg` (std). "
+        "Base: each move's length and each turn's angle are off by `translation_frac` / `rotation_frac` "
+        "(relative std); walking robots "
         "also sway sideways (`gait_sway_m`) and veer (`heading_drift_deg` per step), and their camera shakes "
         "(`camera_shake_deg` per frame in yaw, pitch and roll). One seed drives separate streams for the image, "
         "the base, the head and the shake, so the same seed and the same commands give the same images and "
         "motions.",
         "",
-        "**Evaluation members** (ground truth; a real robot need not have them): `distance_cm()` (front edge to "
-        "the landmark's near surface), `floor_cm(tilt_deg)`, `pose`, `landmark_visible_in_principle`, "
+        "**Evaluation members** (ground truth, `mac_envs.platform.GroundTruth`; a real robot need not have them): "
+        "`distance_cm()` (front edge to the landmark's near surface), `in_contact()`, "
+        "`goal_entry_distance_cm(tilt_deg)`, `pose`, `landmark_visible_in_principle`, "
         "`landmark_pixel()` (where the ball's centre projects now).",
         "",
-        "## The geometric floor",
+        "## The goal-entry distance",
         "",
-        "`floor_cm(tilt_deg)` is the front-to-landmark distance at which the landmark, centred in the image at "
+        "`goal_entry_distance_cm(tilt_deg)` (the geometry is `mac_envs.platform.goal_entry_distance_cm`) is the "
+        "front-to-landmark distance at which the landmark, centred in the image at "
         "pan 0, is seen at camera tilt `tilt_deg`. With camera height `h_c`, forward offset `f`, body length `L`, "
         "the ball's centre height `h_l` and radius `r`, the centred ball's centre lies "
         "`d = (h_c - h_l) / tan(-tilt)` ahead of the camera, so the distance is `d + f - L/2 - r`. It is bounded "
         "below by collision (0) and by the body hiding the ball's centre, which happens while "
         "`d < (h_c - h_l)(L/2 - f) / (h_c - h_o)` (`h_o` the occluder's height). At a tilt of 0 or above "
         "no finite distance centres a ball below the camera: `inf`. The MAC layer evaluates it at the tilt where "
-        "the centred landmark first maps into the navigation unit's goal node, which makes the floor a property "
+        "the centred landmark first maps into the navigation unit's goal node, which makes it a property "
         "of the robot and of the navigation grid.",
         "",
         "## Derived numbers",
