@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
+import re
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +12,7 @@ import pytest
 import yaml
 from fake_results import fake_result
 
-from sb3_mac.experiments import Outcome
+from sb3_mac.experiments import Outcome, statistics
 from sb3_mac.experiments.learner_runs import row_spec
 from sb3_mac.experiments.learners import LEARNERS, is_foster_ac, parse_row
 from sb3_mac.experiments.runner import RunFailure
@@ -18,6 +20,39 @@ from sb3_mac.experiments.scaling import exponent_table, exponent_verdicts, scali
 from sb3_mac.experiments.statistics import solve_values
 
 ROOT = Path(__file__).resolve().parents[1]
+ESTIMATE = re.compile(r"(-?\d+\.\d\d) \[(-?\d+\.\d\d), (-?\d+\.\d\d)\]")  # "1.00 [0.90, 1.10]"
+SIZE = re.compile(r"\b\d+x\d+\b")
+
+
+@pytest.fixture(autouse=True)
+def few_resamples(monkeypatch):
+    """Every run of a row at a size here takes the same steps, so every bootstrap resample is the data itself and
+    each CI is its point, whatever the number of resamples: 50 give the same numbers as the library's 2,000 (which
+    took 15-85 s a test on a loaded 2-core machine) and keep these tests in the fast tier."""
+    fewer = functools.partial(statistics._interval_estimates, reps=50)
+    monkeypatch.setattr(statistics, "_interval_estimates", fewer)
+
+
+def _says(text: str, *facts: str) -> bool:
+    """Whether ``text`` holds each of ``facts``: short fragments (names, the verdict words, counts), never a whole
+    sentence, so that rewording the report's prose does not break a test while its facts are checked."""
+    assert all(len(fact) <= 30 for fact in facts), [fact for fact in facts if len(fact) > 30]
+    return all(fact in text for fact in facts)
+
+
+def _estimates(text: str) -> list[tuple[float, float, float]]:
+    """The estimates a line states, in order: each as (value, low, high)."""
+    return [tuple(float(x) for x in found) for found in ESTIMATE.findall(text)]
+
+
+def _sizes(text: str) -> list[str]:
+    """The grid sizes a line names, in order ("10x10")."""
+    return SIZE.findall(text)
+
+
+def _cells(line: str) -> list[str]:
+    """The cells of a Markdown table row."""
+    return [cell.strip() for cell in line.strip().strip("|").split("|")]
 
 
 def test_a_row_spec_is_labelled_by_its_row_and_overrides_make_a_row_of_their_own(tmp_path):
@@ -107,21 +142,26 @@ def test_the_exponent_is_fitted_over_the_sizes_most_runs_solved_and_seed_table_s
     row = text.splitlines()[2].split(" | ")
     assert row[3] == "5x5, 10x10, 20x20"
     assert row[4].startswith("1.50 [1.50, 1.50]") and row[5].startswith("1.00 [1.00, 1.00]")
-    assert row[6].startswith("5x5: 5/5, 10x10: 5/5, 20x20: 5/5, 64x48: 1/4")
+    solved_per_size = re.findall(r"(\d+x\d+): (\d+/\d+)", row[6])
+    assert solved_per_size == [("5x5", "5/5"), ("10x10", "5/5"), ("20x20", "5/5"), ("64x48", "1/4")]
     points = panels["steps-to-solve"]["foster_ac_winner:defaults CameraGrid-v0"]
     assert [(p[0], p[2]) for p in points] == [(25, True), (100, True), (400, True), (3072, False)]
     assert np.isclose(points[0][1].value, 10 * 25**1.5, rtol=1e-6)
 
     sizes = size_table(specs, outcome, 10**6).splitlines()
-    assert sizes[0] == "| CameraGrid-v0: steps-to-solve IQM (runs solved) | 5x5 | 10x10 | 20x20 | 64x48 |"
-    assert sizes[2] == (
-        f"| foster_ac_winner:defaults | {int(10 * 25**1.5):,} (5/5) | {int(10 * 100**1.5):,} (5/5) "
-        f"| {int(10 * 400**1.5):,} (5/5) | 1,000,000 (1/4) |"
-    )
+    header = _cells(sizes[0])
+    assert _says(header[0], "CameraGrid-v0", "steps-to-solve") and header[1:] == ["5x5", "10x10", "20x20", "64x48"]
+    assert _cells(sizes[2]) == [
+        "foster_ac_winner:defaults",
+        f"{int(10 * 25**1.5):,} (5/5)",
+        f"{int(10 * 100**1.5):,} (5/5)",
+        f"{int(10 * 400**1.5):,} (5/5)",
+        "1,000,000 (1/4)",
+    ]
 
     lines = seed_table(specs, outcome).splitlines()
     large = next(line for line in lines if "64x48" in line)
-    assert f"{int(10 * 3072**1.5):,}, >1,000,000, >1,000,000, >1,000,000" in large
+    assert _cells(large)[4].split(", ") == [f"{int(10 * 3072**1.5):,}", ">1,000,000", ">1,000,000", ">1,000,000"]
     assert "seed 1: ValueError: non-finite TD error" in large
 
 
@@ -144,26 +184,21 @@ def test_exponent_verdicts_compare_each_pair_over_the_sizes_both_rows_resolve():
         results = [fake_result(spec, steps(spec, exponent), seconds=0.01) for spec in specs]
         return exponent_verdicts(specs + planned, Outcome(results, [], 0, 0.0), 10**8).splitlines()
 
-    assert verdicts(1.0) == [
-        "- CameraGrid-v0, foster_ac_winner:defaults: not met; its exponent is above 1 of 3 baselines'.",
-        "  - against a2c:tuned: not readable, no size has all its runs finished yet.",
-        "  - against dqn:tuned, over 10x10, 20x20, 33x25: 1.00 [1.00, 1.00] against 0.50 [0.50, 0.50], "
-        "higher; the difference's CI, 0.50 [0.50, 0.50], lies above 0.",
-        "  - against ppo:tuned: not readable, sizes both resolve: 10x10.",
-    ]
+    verdict, a2c, dqn, ppo = verdicts(1.0)  # the row's verdict, then one line per baseline
+    assert _says(verdict, "CameraGrid-v0", "foster_ac_winner:defaults", "not met", "1 of 3")
+    assert _says(a2c, "a2c:tuned", "not readable") and _estimates(a2c) == [] and "finished" in a2c
+    assert _says(dqn, "dqn:tuned", "higher", "above 0") and _sizes(dqn) == ["10x10", "20x20", "33x25"]
+    assert _estimates(dqn) == [(1.0, 1.0, 1.0), (0.5, 0.5, 0.5), (0.5, 0.5, 0.5)]  # ours, theirs, the difference
+    assert _says(ppo, "ppo:tuned", "not readable") and _sizes(ppo) == ["10x10"] and _estimates(ppo) == []
     alone = [s for s in specs if s.label == "foster_ac_winner:defaults"]
     results = [fake_result(spec, steps(spec, 1.0), seconds=0.01) for spec in alone]
-    assert exponent_verdicts(alone, Outcome(results, [], 0, 0.0), 10**8).splitlines() == [
-        "- CameraGrid-v0, foster_ac_winner:defaults: not readable, no baseline among the rows to compare with."
-    ]
+    (only,) = exponent_verdicts(alone, Outcome(results, [], 0, 0.0), 10**8).splitlines()
+    assert _says(only, "foster_ac_winner:defaults", "not readable", "no baseline") and _estimates(only) == []
     lines = verdicts(0.3)
-    assert lines[0] == (
-        "- CameraGrid-v0, foster_ac_winner:defaults: not readable yet against every baseline; "
-        "its exponent is above 0 of 3 baselines'."
-    )
-    assert lines[2].startswith("  - against dqn:tuned, over 10x10, 20x20, 33x25: 0.30 [")
-    assert "against 0.50 [0.50, 0.50], lower; the difference's CI, -0.20 [" in lines[2]
-    assert lines[2].endswith("], lies below 0.")
+    assert _says(lines[0], "foster_ac_winner:defaults", "not readable yet", "0 of 3") and "not met" not in lines[0]
+    assert _says(lines[2], "dqn:tuned", "lower", "below 0") and _sizes(lines[2]) == ["10x10", "20x20", "33x25"]
+    (ours, _, _), theirs, (difference, _, high) = _estimates(lines[2])
+    assert (ours, theirs, difference) == (0.3, (0.5, 0.5, 0.5), -0.2) and high < 0
 
 
 def test_time_to_solve_is_training_cpu_time_and_a_run_without_it_is_named(tmp_path):
@@ -191,13 +226,13 @@ def test_a_size_with_runs_still_to_finish_is_shown_but_left_out_of_the_fits():
     outcome = Outcome(results, [], 0, 0.0)
     table, _ = exponent_table(specs, outcome, 10**8)
     dqn = next(line for line in table.splitlines() if "| dqn | tuned |" in line)
-    assert "| 5x5, 10x10, 20x20 | 0.50 [0.50, 0.50] |" in dqn
+    cells = _cells(dqn)
+    fitted = cells.index("5x5, 10x10, 20x20")  # the sizes of the fit, then its exponent
+    assert _estimates(cells[fitted + 1]) == [(0.5, 0.5, 0.5)]
     assert "33x25: 2/2 (unfinished)" in dqn
     verdict = exponent_verdicts(specs, outcome, 10**8).splitlines()
-    assert verdict[1] == (
-        "  - against dqn:tuned, over 5x5, 10x10, 20x20: 1.00 [1.00, 1.00] against 0.50 [0.50, 0.50], "
-        "higher; the difference's CI, 0.50 [0.50, 0.50], lies above 0."
-    )
+    assert _says(verdict[1], "dqn:tuned", "higher", "above 0") and _sizes(verdict[1]) == ["5x5", "10x10", "20x20"]
+    assert _estimates(verdict[1]) == [(1.0, 1.0, 1.0), (0.5, 0.5, 0.5), (0.5, 0.5, 0.5)]
     assert "(2/2)" in size_table(specs, outcome, 10**8)  # the size table shows the runs finished so far
 
 
@@ -214,7 +249,7 @@ def test_a_pair_is_refitted_over_an_unbroken_range_of_sizes():
 
     results = [fake_result(spec, steps(spec), seconds=0.01) for spec in specs]
     verdict = exponent_verdicts(specs, Outcome(results, [], 0, 0.0), 10**8).splitlines()
-    assert verdict[1].startswith("  - against dqn:tuned, over 20x20, 33x25: ")
+    assert _says(verdict[1], "dqn:tuned") and _sizes(verdict[1]) == ["20x20", "33x25"]
 
 
 def test_exponents_show_no_negative_zero_and_ties_are_not_called_lower():
@@ -227,8 +262,9 @@ def test_exponents_show_no_negative_zero_and_ties_are_not_called_lower():
     scale = {"foster_ac_winner:defaults": 2000, "dqn:tuned": 3000}  # the same exponent, 0.5, at other heights
     results = [fake_result(s, int(scale[s.label] * (s.grid[0] * s.grid[1]) ** 0.5), seconds=0.01) for s in specs]
     verdict = exponent_verdicts(specs, Outcome(results, [], 0, 0.0), 10**8).splitlines()
-    assert "0.50 [0.50, 0.50] against 0.50 [0.50, 0.50], the same to two decimals;" in verdict[1]
-    assert verdict[0].startswith("- CameraGrid-v0, foster_ac_winner:defaults: met;")
+    assert _estimates(verdict[1])[:2] == [(0.5, 0.5, 0.5), (0.5, 0.5, 0.5)]
+    assert _says(verdict[1], "the same to two decimals") and not _says(verdict[1], "lower")
+    assert _says(verdict[0], "foster_ac_winner:defaults: met", "0 of 1")
 
 
 def test_post_hoc_rows_are_said_to_be_at_most_the_baselines_not_to_meet_the_aim():
@@ -239,10 +275,9 @@ def test_post_hoc_rows_are_said_to_be_at_most_the_baselines_not_to_meet_the_aim(
     results = [fake_result(s, int(2000 * (s.grid[0] * s.grid[1]) ** exponent[s.label]), seconds=0.01) for s in specs]
     outcome = Outcome(results, [], 0, 0.0)
     chosen = exponent_verdicts(specs, outcome, 10**8, rows=["foster_ac_winner:defaults"], post_hoc=True).splitlines()
-    assert chosen[0] == (
-        "- CameraGrid-v0, foster_ac_winner:defaults: at most every baseline's (post hoc: not the aim's verdict); "
-        "its exponent is above 0 of 1 baselines'."
-    )
+    assert _says(chosen[0], "foster_ac_winner:defaults", "at most every baseline's", "post hoc", "0 of 1")
+    assert not _says(chosen[0], ": met")  # post hoc: never the aim's verdict
     assert not any("foster_ac_population:shipped:" in line for line in chosen)  # only the rows asked for
     above = exponent_verdicts(specs, outcome, 10**8, rows=["foster_ac_population:shipped"], post_hoc=True)
-    assert above.startswith("- CameraGrid-v0, foster_ac_population:shipped: above a baseline's (post hoc);")
+    first = above.splitlines()[0]
+    assert _says(first, "foster_ac_population:shipped", "above a baseline's", "post hoc", "1 of 1")
