@@ -258,7 +258,8 @@ class TrialSpec:
         return "mac" if self.kind == "baseline" else self.kind
 
     def describe(self) -> dict[str, Any]:
-        """Every input of the trial as plain data (no paths): what :attr:`key` hashes."""
+        """Every input of the trial as plain data (no paths): what :attr:`key` hashes, the code that runs it
+        included (:func:`trial_code_key`)."""
         name, digest = profile_identity(self.profile)
         return {
             "version": TRIALS_VERSION,
@@ -277,6 +278,7 @@ class TrialSpec:
             "max_steps": self.max_steps,
             "keep_poses": bool(self.keep_poses),
             "fine_tune": None if self.fine_tune is None else self.fine_tune.describe(),
+            "code": trial_code_key(),
         }
 
     @functools.cached_property
@@ -284,6 +286,16 @@ class TrialSpec:
         """The SHA-256 (32 hex digits) of :meth:`describe`."""
         text = json.dumps(self.describe(), sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+@functools.cache
+def trial_code_key() -> str:
+    """The code key of a robot trial: the import closure of this module (the controller, the baseline, the
+    simulator, the units' loading and the fine-tuning's runner) and the library versions
+    (:func:`~sb3_mac.experiments.code_key.code_key`), so a trial made by other code is run again."""
+    from sb3_mac.experiments.code_key import code_key
+
+    return code_key([__name__])
 
 
 @dataclass(frozen=True)
