@@ -31,6 +31,11 @@ def _says(text: str, *facts: str) -> bool:
     return all(fact in text for fact in facts)
 
 
+def _rows(text: str) -> list[list[str]]:
+    """The cells of each Markdown table row in ``text``: a row is checked by its cells, not as one long line."""
+    return [[cell.strip() for cell in line.strip()[1:-1].split("|")] for line in text.splitlines() if line[:1] == "|"]
+
+
 def tiny(**changes) -> RunSpec:
     fields = dict(
         algo="foster_ac", env_id="CameraGrid-v0", seed=0, n_timesteps=1500, env_kwargs={"grid": [3, 3]},
@@ -135,13 +140,15 @@ def test_compare_quick_runs_end_to_end(tmp_path):
     assert "## CameraGrid-v0 5x5" in report and "## Scaling with the grid" in report
     assert "| foster_ac_winner | defaults | 2/2 " in report  # FosterAC solves 5x5 within 3,000 steps
     assert "| foster_ac_population | tuned |" in report and "| a2c | defaults |" in report
-    assert "| CameraGrid-v0 | foster_ac_winner | defaults |" in report
+    assert any(row[:3] == ["CameraGrid-v0", "foster_ac_winner", "defaults"] for row in _rows(report))
     assert "## Eligibility traces" in report and "| CameraGrid-v0 5x5 | 0.9 | 0.8 | 1/1, " in report
     assert "## Place-cell width and scaling" in report
-    wider = "| CameraGrid-v0 | foster_ac_population | shipped+policy_kwargs=dict(mode='population', sigma=3.2) |"
-    assert wider in report
-    # Every run here was made now, with this checkout's code, and the report says so.
-    assert re.search(r"The code they were made with [^:]*: (git:[0-9a-f]{12}(\+dirty)?|sb3-mac \S+): \d+\.\n", report)
+    wider = [row for row in _rows(report) if row[:2] == ["CameraGrid-v0", "foster_ac_population"]]
+    assert any(_says(row[2], "shipped+", "mode='population'", "sigma=3.2") for row in wider)
+    # Every run here was made now, with this checkout's code, and the report says so: one code version, counted.
+    version = r"git:[0-9a-f]{12}(?:\+dirty)?|sb3-mac [^\s:]+"
+    made_with = re.findall(rf"({version}): (\d+)", report)
+    assert len(made_with) == 1 and int(made_with[0][1]) > 0 and "not kept" not in report, made_with
 
 
 def test_tune_quick_runs_two_trials_and_reports_them(tmp_path):
@@ -360,7 +367,7 @@ def test_tuned_rows_are_set_against_their_tuning_seed_from_the_study(tmp_path):
     summary = {name: {"steps": Estimate(v, v, v)} for name, v in (("dqn:tuned", 8_500), ("ppo:tuned", 20_000))}
     lines = comparison_report.tuning_seed_table(summary, steps).splitlines()
     assert "| dqn:tuned | 5,000 | 8,500 | 1.7x |" in lines
-    assert "| ppo:tuned | unsolved within 100,000 | 20,000 | - |" in lines
+    assert ["ppo:tuned", "unsolved within 100,000", "20,000", "-"] in _rows("\n".join(lines))
     assert comparison_report.tuning_seed_table(summary, {}) == ""
     # The study's defaults outcome comes along with its choice.
     optuna.load_study(study_name=LEARNERS["dqn"].study_name("CameraGrid-v0", grid), storage=storage).set_user_attr(
@@ -427,8 +434,9 @@ def test_status_counts_finished_runs_per_row_and_estimates_the_rest():
     specs = [tiny(seed=seed, label="a:tuned") for seed in range(3)] + [tiny(seed=0, label="b:tuned")]
     found = [fake_result(specs[0], 500, seconds=120.0), fake_result(specs[1], 500, seconds=240.0), None, None]
     text = comparison.status_table(specs, found)
-    assert "| CameraGrid-v0 | 3x3 | a:tuned | 2/3 | 6.0 | 3.0 |" in text  # one more run at the mean, 3 min
-    assert "| CameraGrid-v0 | 3x3 | b:tuned | 0/1 | 0.0 | ? |" in text
+    rows = _rows(text)
+    assert ["CameraGrid-v0", "3x3", "a:tuned", "2/3", "6.0", "3.0"] in rows  # one more run at the mean, 3 min
+    assert ["CameraGrid-v0", "3x3", "b:tuned", "0/1", "0.0", "?"] in rows
     assert _says(text, "2 of 4 runs finished", "6 worker-minutes taken", "about 3 worker-minutes and 1 runs")
 
 

@@ -76,4 +76,6 @@ def test_traces_table_gives_each_pairs_medians_their_ratio_and_the_verdict():
 def test_a_cut_whose_ci_lies_above_the_aim_is_named_as_resolved():
     g, lam = TRACES_GAMMAS[-1], TRACES_LAMBDAS[-1]
     text = _table({(g, 0.0): [90_000, 91_000, 92_000], (g, lam): [30_000, 30_000, 31_000]})
-    assert f"the CI lies above 1.5x for gamma {g}, lambda {lam}." in text and "| yes, CI above |" in text
+    (verdict,) = [line for line in text.splitlines() if line.startswith("- CameraGrid-v0 20x20")]
+    resolved = verdict.split("CI lies above 1.5x")[1]  # the pairs the verdict names after it
+    assert f"gamma {g}, lambda {lam}" in resolved and "| yes, CI above |" in text
