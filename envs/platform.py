@@ -58,19 +58,6 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 import yaml
 
-from mac_envs.contract import (  # noqa: F401 (re-exported: the action indices are part of the Robot interface)
-    BACKWARD,
-    BASE_ACTION_NAMES,
-    CAMERA_ACTION_NAMES,
-    FORWARD,
-    PAN_LEFT,
-    PAN_RIGHT,
-    ROTATE_LEFT,
-    ROTATE_RIGHT,
-    TILT_DOWN,
-    TILT_UP,
-)
-
 # The kinds of value a field may hold; each field names its kind in its metadata.
 POSITIVE = "a number > 0"
 NON_NEGATIVE = "a number >= 0"

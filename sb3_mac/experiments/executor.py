@@ -17,18 +17,19 @@ from typing import Protocol, TypeVar, runtime_checkable
 
 Item = TypeVar("Item")
 Output = TypeVar("Output")
+#: A job: an importable function of one item.
+Job = Callable[[Item], Output]
+#: Asked before each job starts: True once no further job may start.
+StopAsking = Callable[[], bool] | None
+#: ``(item, output)`` pairs as the jobs finish, the exception in place of the output where one raised.
+Results = Iterator[tuple[Item, Output | BaseException]]
 
 
 @runtime_checkable
 class Executor(Protocol):
     """Runs ``function`` over ``items``; see the module docstring."""
 
-    def map(
-        self,
-        function: Callable[[Item], Output],
-        items: Sequence[Item],
-        should_stop: Callable[[], bool] | None = None,
-    ) -> Iterator[tuple[Item, Output | BaseException]]:
+    def map(self, function: Job, items: Sequence[Item], should_stop: StopAsking = None) -> Results:
         """Yield ``(item, function(item))`` for every item, in the order they finish; a job that raised
         yields its exception instead of an output. ``function`` must be importable (picklable by name).
 
@@ -71,12 +72,7 @@ class LocalPool:
     def __repr__(self) -> str:
         return f"LocalPool(workers={self.workers})"
 
-    def map(
-        self,
-        function: Callable[[Item], Output],
-        items: Sequence[Item],
-        should_stop: Callable[[], bool] | None = None,
-    ) -> Iterator[tuple[Item, Output | BaseException]]:
+    def map(self, function: Job, items: Sequence[Item], should_stop: StopAsking = None) -> Results:
         """See :meth:`Executor.map`."""
         stop = should_stop or (lambda: False)
         if self.workers == 0:

@@ -8,7 +8,7 @@ Read :mod:`mac_envs.platform` for how to write a driver for a real robot.
 
 from __future__ import annotations
 
-from mac_envs.platform import (  # noqa: F401 (re-exported)
+from mac_envs.contract import (  # noqa: F401 (re-exported: the action indices the Robot interface takes)
     BACKWARD,
     BASE_ACTION_NAMES,
     CAMERA_ACTION_NAMES,
@@ -19,6 +19,8 @@ from mac_envs.platform import (  # noqa: F401 (re-exported)
     ROTATE_RIGHT,
     TILT_DOWN,
     TILT_UP,
+)
+from mac_envs.platform import (  # noqa: F401 (re-exported)
     GroundTruth,
     PlatformSpec,
     Robot,
