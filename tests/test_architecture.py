@@ -34,6 +34,7 @@ def lint_imports(cwd: Path, env: dict[str, str] | None = None) -> subprocess.Com
     )
 
 
+@pytest.mark.integration
 def test_the_import_contracts_hold():
     proc = lint_imports(ROOT)
     assert proc.returncode == 0, proc.stdout + proc.stderr
@@ -49,6 +50,7 @@ def copy_of_the_packages(tmp_path: Path) -> Path:
     return tmp_path
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize(
     ("module", "line", "broken"),
     [

@@ -3,6 +3,7 @@ the objective, the scaling exponent, and ``scripts/compare.py --quick`` / ``scri
 
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
@@ -128,13 +129,17 @@ def test_the_difference_of_two_exponents_has_its_own_ci():
         scaling_exponent_difference_ci(ours, theirs[:, :1], nodes)
 
 
-def _quick(name: str, *args: str) -> subprocess.CompletedProcess:
+def _quick(name: str, tmp_path: Path, *args: str) -> subprocess.CompletedProcess:
+    """``scripts/<name>.py --quick``; its temporary folders (tune's storage and runs) go under ``tmp_path``."""
     command = [sys.executable, str(ROOT / "scripts" / f"{name}.py"), "--quick", "--workers", "0", *args]
-    return subprocess.run(command, capture_output=True, text=True, timeout=240)
+    env = dict(os.environ, TMPDIR=str(tmp_path))
+    return subprocess.run(command, capture_output=True, text=True, timeout=240, env=env)
 
 
+@pytest.mark.slow
+@pytest.mark.integration
 def test_compare_quick_runs_end_to_end(tmp_path):
-    out = _quick("compare", "--log-folder", str(tmp_path), "--no-tensorboard")
+    out = _quick("compare", tmp_path, "--log-folder", str(tmp_path), "--no-tensorboard")
     assert out.returncode == 0, out.stderr[-3000:]
     report = out.stdout
     assert "## CameraGrid-v0 5x5" in report and "## Scaling with the grid" in report
@@ -151,8 +156,10 @@ def test_compare_quick_runs_end_to_end(tmp_path):
     assert len(made_with) == 1 and int(made_with[0][1]) > 0 and "not kept" not in report, made_with
 
 
+@pytest.mark.slow
+@pytest.mark.integration
 def test_tune_quick_runs_two_trials_and_reports_them(tmp_path):
-    out = _quick("tune")
+    out = _quick("tune", tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
     (row,) = [line for line in out.stdout.splitlines() if line.startswith("| a2c | CameraGrid-v0:5x5 | 2 (")]
     assert row.split(" | ")[-2] != "not run"  # the study scored the defaults too
@@ -339,6 +346,7 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     assert _says(shown, "| 1/1 [0.20, 1.00], of 10 planned", "| 1,000 (one run, no CI) |", "| 2.0 (one run, no CI) |")
 
 
+@pytest.mark.integration
 def test_compare_refuses_a_seed_count_below_one_by_name():
     command = [sys.executable, str(ROOT / "scripts" / "compare.py"), "--report-only", "--traces-seeds", "0"]
     out = subprocess.run(command, capture_output=True, text=True, timeout=120)

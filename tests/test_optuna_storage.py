@@ -33,12 +33,14 @@ def worker(cwd, seed: int) -> subprocess.Popen:
     return proc
 
 
+@pytest.mark.slow
+@pytest.mark.integration
 def test_two_workers_share_one_sqlite_study(tmp_path):
     # Different seeds, or both workers' TPE samplers would propose the same random start-up trials.
     workers = {seed: worker(tmp_path, seed) for seed in (1, 2)}
     for seed, proc in workers.items():
         try:
-            code = proc.wait(timeout=180)
+            code = proc.wait(timeout=400)  # the whole test took 71 s on a loaded 2-core machine (load 4.7): > 3x
         finally:
             proc.log.close()
         assert code == 0, (tmp_path / f"worker_{seed}.log").read_text()[-4000:]

@@ -237,6 +237,8 @@ def test_plotting_draws_the_bands_it_is_given_and_imports_no_experiments():
 
 
 # ---------------------------------------------------------------------------------------------- the command
+@pytest.mark.slow
+@pytest.mark.integration
 def test_value_map_command_on_a_trained_run(tmp_path, monkeypatch, capsys):
     """The command on a run of ``python -m sb3_mac.train`` (a subprocess); the command itself in-process (fast)."""
     from PIL import Image
@@ -245,7 +247,7 @@ def test_value_map_command_on_a_trained_run(tmp_path, monkeypatch, capsys):
 
     train = [sys.executable, "-m", "sb3_mac.train", "--algo", "foster_ac", "--env", "CameraGrid-v0", "-n", "2000"]
     train += ["--env-kwargs", "grid:(5,5)", "--eval-freq", "-1", "-f", "logs", "--seed", "0"]
-    subprocess.run(train, check=True, capture_output=True, cwd=tmp_path)
+    subprocess.run(train, check=True, capture_output=True, cwd=tmp_path, timeout=300)  # the test: 24 s under load
     monkeypatch.chdir(tmp_path)
     main(["value_map", "-f", "logs", "--algo", "foster_ac", "--env", "CameraGrid-v0"])  # returns: exit status 0
     run = tmp_path / "logs/foster_ac/CameraGrid-v0_1"

@@ -9,6 +9,7 @@ import sys
 import time
 
 import gymnasium as gym
+import pytest
 
 import mac_envs  # noqa: F401
 from sb3_mac.foster_ac import FosterAC
@@ -22,6 +23,8 @@ def _default_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
+@pytest.mark.slow
+@pytest.mark.integration
 def test_sigint_saves_a_model_that_loads_and_keeps_learning(tmp_path):
     log_path = tmp_path / "train.log"
     command = [sys.executable, "-m", "sb3_mac.train", "--algo", "foster_ac", "--env", "CameraGrid-v0",
@@ -34,10 +37,11 @@ def test_sigint_saves_a_model_that_loads_and_keeps_learning(tmp_path):
         )  # fmt: skip
         try:
             # FosterAC prints its first log table after 100 episodes: it is stepping.
-            deadline = time.monotonic() + 60
+            # A deadline: the whole test took 28 s on a loaded 2-core machine (load 4.7), 6 s on an idle one.
+            deadline = time.monotonic() + 180
             while "ep_rew_mean" not in log_path.read_text():
                 assert proc.poll() is None, f"training exited early ({proc.returncode}): {log_path.read_text()[-3000:]}"
-                assert time.monotonic() < deadline, f"no training log after 60 s: {log_path.read_text()[-3000:]}"
+                assert time.monotonic() < deadline, f"no training log after 180 s: {log_path.read_text()[-3000:]}"
                 time.sleep(0.2)
             proc.send_signal(signal.SIGINT)
             code = proc.wait(timeout=60)

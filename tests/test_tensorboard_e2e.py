@@ -17,6 +17,8 @@ import urllib.parse
 import urllib.request
 from pathlib import Path
 
+import pytest
+
 TINY = ["--env-kwargs", "grid:(5,5)"]
 RUNS = {"CameraGrid-v0/FosterAC_1", "CameraGrid-v0/FosterAC_2", "CameraGrid-v0/PPO_1"}
 FOSTER_TAGS = {
@@ -26,7 +28,7 @@ FOSTER_TAGS = {
     "train/critic_value",
     "train/entropy",
 }
-TIMEOUT = 60.0
+TIMEOUT = 180.0  # for tensorboard to show every run: a deadline, so a larger one costs nothing when it does
 
 # Never go through a proxy for 127.0.0.1, whatever the environment says.
 _OPENER = urllib.request.build_opener(urllib.request.ProxyHandler({}))
@@ -51,6 +53,8 @@ def train(cwd: Path, algo: str, seed: int, *extra: str) -> None:
     assert proc.returncode == 0, f"{command} exited {proc.returncode}: {proc.stdout[-2000:]}{proc.stderr[-2000:]}"
 
 
+@pytest.mark.slow
+@pytest.mark.integration
 def test_tensorboard_serves_several_algos_and_seeds_as_runs(tmp_path):
     # Two FosterAC seeds (runs FosterAC_1 and FosterAC_2 of one env folder) and a PPO run, in one -tb folder.
     train(tmp_path, "foster_ac", 1, "-n", "2000")

@@ -15,6 +15,7 @@ import re
 import subprocess
 import sys
 
+import pytest
 import yaml
 
 import mac_envs  # noqa: F401
@@ -40,6 +41,8 @@ runpy.run_module("sb3_mac.train", run_name="__main__", alter_sys=True)
 """
 
 
+@pytest.mark.slow
+@pytest.mark.integration
 def test_two_runs_started_together_get_two_run_folders(tmp_path):
     barrier = tmp_path / "barrier"
     barrier.mkdir()

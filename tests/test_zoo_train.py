@@ -56,6 +56,8 @@ def trained(tmp_path_factory):
     return cwd, proc
 
 
+@pytest.mark.slow
+@pytest.mark.integration
 def test_train_writes_the_zoo_log_layout(trained):
     cwd, _ = trained
     run_dir = cwd / RUN
@@ -132,6 +134,8 @@ def test_the_runner_and_the_cli_find_a_config_entry_by_one_rule(tmp_path):
         RunSpec("ppo", "CartPole-v1", seed=0, n_timesteps=1).config_path()
 
 
+@pytest.mark.slow
+@pytest.mark.integration
 def test_default_config_is_ours_when_conf_is_omitted(trained):
     cwd, proc = trained
     config_file = CONFIGS / "foster_ac.yml"
@@ -144,6 +148,8 @@ def test_default_config_is_ours_when_conf_is_omitted(trained):
     assert config["env_kwargs"] == {"grid": (5, 5)}  # --env-kwargs replaces the file's 20x20
 
 
+@pytest.mark.slow
+@pytest.mark.integration
 def test_saved_models_load_with_fosterac(trained):
     from sb3_mac.evaluation import evaluate_exhaustive
     from sb3_mac.foster_ac import FosterAC
@@ -158,6 +164,8 @@ def test_saved_models_load_with_fosterac(trained):
     assert checkpoint.num_timesteps == 1000
 
 
+@pytest.mark.slow
+@pytest.mark.integration
 def test_enjoy_replays_last_and_best_model(trained, monkeypatch, capsys):
     cwd, _ = trained
     base = ["--algo", "foster_ac", "--env", "CameraGrid-v0", "-f", "tmp", *TINY, "-n", "50", "--no-render"]
@@ -173,6 +181,8 @@ def test_enjoy_replays_last_and_best_model(trained, monkeypatch, capsys):
     assert f"Loading {RUN}/best_model.zip" in capsys.readouterr().out
 
 
+@pytest.mark.slow
+@pytest.mark.integration
 def test_enjoy_refuses_a_model_on_another_grid(trained, monkeypatch, capsys):
     """The zoo's enjoy loads the model without the env; our check compares the grid the model was built for
     (its saved env_grid) with the grid of the env the zoo built (the run's env_kwargs, then --env-kwargs)."""
@@ -192,6 +202,8 @@ def test_enjoy_refuses_a_model_on_another_grid(trained, monkeypatch, capsys):
     assert "Mean reward" in capsys.readouterr().out
 
 
+@pytest.mark.slow
+@pytest.mark.integration
 def test_enjoy_grid_error_is_one_line_on_the_command_line(trained, monkeypatch, capsys):
     """``python -m sb3_mac.enjoy`` runs :func:`sb3_mac.zoo.enjoy.cli` (in-process here, one interpreter start less)."""
     from sb3_mac.zoo.enjoy import cli
@@ -210,6 +222,8 @@ def test_enjoy_grid_error_is_one_line_on_the_command_line(trained, monkeypatch, 
     ]
 
 
+@pytest.mark.slow
+@pytest.mark.integration
 def test_zoo_plots_read_our_logs(trained, monkeypatch, capsys):
     """The zoo's plot_train (monitor files) and all_plots (evaluations.npz), in-process to keep it fast."""
     from sb3_mac.zoo.plots import main
@@ -227,6 +241,8 @@ def test_zoo_plots_read_our_logs(trained, monkeypatch, capsys):
     assert all((cwd / "plots" / name).stat().st_size > 1000 for name in figures)
 
 
+@pytest.mark.slow
+@pytest.mark.integration
 def test_ppo_runs_through_our_entry_point_on_our_env(tmp_path):
     from stable_baselines3 import PPO
 
@@ -243,6 +259,8 @@ def test_ppo_runs_through_our_entry_point_on_our_env(tmp_path):
     assert saved_env_grid(str(tmp_path / "tmp/ppo/CameraGrid-v0_1/CameraGrid-v0.zip")) is None  # not checked
 
 
+@pytest.mark.slow
+@pytest.mark.integration
 def test_unknown_algo_gets_the_zoo_message(tmp_path):
     proc = run(["sb3_mac.train", "--algo", "not_an_algo", "--env", "CameraGrid-v0"], tmp_path, check=False)
     assert proc.returncode != 0
@@ -260,6 +278,8 @@ def test_unknown_env_gets_the_zoo_message(tmp_path, monkeypatch):
         main(["--algo", "foster_ac", "--env", "CamraGrid-v0"])
 
 
+@pytest.mark.slow
+@pytest.mark.integration
 def test_config_with_an_unknown_key_is_one_error_line(tmp_path):
     """On the command line a ZooConfigError is one ``sb3_mac.train: error: ...`` line and exit status 2."""
     (tmp_path / "bad.yml").write_text(
