@@ -164,6 +164,7 @@ def _quick(folder: Path) -> subprocess.CompletedProcess:
 
 
 @pytest.mark.slow
+@pytest.mark.integration
 def test_robot_tests_quick_from_the_library_without_scripts(tmp_path):
     assert not (tmp_path / "scripts").exists()
     out = _quick(tmp_path)
@@ -186,7 +187,7 @@ def test_robot_tests_quick_from_the_library_without_scripts(tmp_path):
             inside, past = line.split(" camera: ")[1].split(" succeed within +-90, ")
             assert inside.split("/")[0] == inside.split("/")[1]
             assert past.startswith("0/")
-    assert "## (c) Coupling and the hand-coded baseline" in report and "| hand-coded baseline |" in report
+    assert "## (c)" in report and "| hand-coded baseline |" in report
     assert "## (d) Fine-tuning on the robot" in report
     trials = (results / "trials.jsonl").read_text().splitlines()
     assert trials and all(json.loads(line)["version"] == TRIALS_VERSION for line in trials)

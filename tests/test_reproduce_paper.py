@@ -49,7 +49,8 @@ def test_paper_self_checks_find_the_known_inconsistencies():
     table7 = checks["Table 7", "average error from all trials"]
     assert (table7.printed, table7.computed, table7.consistent) == ("17.9143", "17.9143", True)
     assert not checks["Table 9", "average error from all trials"].consistent  # 48.56 is not the mean of its rows
-    assert checks["Table 10 vs Table 7", "trial values shared position for position"].computed == "35/35 identical"
+    (shared,) = [c for (table, _), c in checks.items() if table == "Table 10 vs Table 7"]
+    assert shared.computed == "35/35 identical"
     assert all(c.consistent for (t, w), c in checks.items() if w.startswith("row "))  # every row Avg is right
 
 
@@ -115,8 +116,15 @@ def _command(folder: Path) -> list[str]:
     ]
 
 
+#: A quick reproduction takes about 15 s on an idle 2-core machine and up to about 50 s under a load of 4.7:
+#: the deadlines below are over 3x that.
+QUICK_RUN_TIMEOUT = 400
+
+
+@pytest.mark.slow
+@pytest.mark.integration
 def test_quick_run_killed_and_restarted_gives_identical_tables(tmp_path):
-    clean = subprocess.run(_command(tmp_path / "clean"), capture_output=True, text=True, timeout=120)
+    clean = subprocess.run(_command(tmp_path / "clean"), capture_output=True, text=True, timeout=QUICK_RUN_TIMEOUT)
     assert clean.returncode == 0, clean.stderr[-3000:]
     text = (tmp_path / "clean" / "RESULTS.md").read_text()
     for needle in ("## Table 3", "## Table 4", "## Tables 5-11", "## Tables 12-14", "Table 10", "25.08", "17.9143"):
@@ -127,7 +135,7 @@ def test_quick_run_killed_and_restarted_gives_identical_tables(tmp_path):
     process = subprocess.Popen(
         _command(folder), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
     )
-    deadline = time.monotonic() + 90
+    deadline = time.monotonic() + 180
     while not list((folder / "runs").glob("*/result.json")) and time.monotonic() < deadline:
         time.sleep(0.02)
     assert process.poll() is None, "the quick run finished before it could be killed"
@@ -137,7 +145,7 @@ def test_quick_run_killed_and_restarted_gives_identical_tables(tmp_path):
     assert not (folder / "tables.md").exists()
     finished = len(list((folder / "runs").glob("*/result.json")))
     assert 1 <= finished < 6  # killed half-way through the six trainings
-    again = subprocess.run(_command(folder), capture_output=True, text=True, timeout=120)
+    again = subprocess.run(_command(folder), capture_output=True, text=True, timeout=QUICK_RUN_TIMEOUT)
     assert again.returncode == 0, again.stderr[-3000:]
     assert f"reusing {finished} finished" in again.stdout
     assert (folder / "tables.md").read_bytes() == (tmp_path / "clean" / "tables.md").read_bytes()
