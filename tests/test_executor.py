@@ -9,7 +9,6 @@ import pytest
 
 from sb3_mac.experiments.executor import Executor, LocalPool, executor_for
 
-
 #: In this process, and in two spawned workers (slow: each worker imports torch before its first job).
 WORKERS = [0, pytest.param(2, marks=pytest.mark.slow)]
 
