@@ -117,7 +117,7 @@ def test_trial_record_keeps_results_and_skips_cut_and_old_lines(tmp_path):
     path = tmp_path / "trials.jsonl"
     spec = _spec()
     result = TrialResult(spec.key, status="reached", ticks=12, final_distance_cm=3.5, goal_entry_cm=2.0)
-    TrialRecord(path).append(spec, result)
+    TrialRecord(path).add(spec, result)
     with open(path, "a") as file:
         file.write(json.dumps({"key": "v6-hysteresis/mac/aibo", "status": "reached"}) + "\n")  # older code's line
         file.write('{"version": "' + TRIALS_VERSION + '", "key": "abc", "result": {"key": "ab')  # cut short
@@ -131,7 +131,7 @@ def test_run_trials_reuses_the_record_and_starts_nothing_after_the_deadline(tmp_
 
     record = TrialRecord(tmp_path / "trials.jsonl")
     kept, other = _spec(), _spec(max_steps=301)  # their unit files do not exist: running either would fail
-    record.append(kept, TrialResult(kept.key, status="reached", ticks=3, final_distance_cm=1.0, goal_entry_cm=0.5))
+    record.add(kept, TrialResult(kept.key, status="reached", ticks=3, final_distance_cm=1.0, goal_entry_cm=0.5))
     done = run_trials([kept, other], record, workers=0, deadline=0.0, progress=False)
     assert list(done) == [kept] and done[kept].ticks == 3
     assert len((tmp_path / "trials.jsonl").read_text().splitlines()) == 1

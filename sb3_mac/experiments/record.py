@@ -32,14 +32,90 @@ import contextlib
 import dataclasses
 import json
 import os
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from pathlib import Path
+from typing import Generic, TypeVar
 
 from sb3_mac.experiments.spec import CONFIG_SOURCES, RunResult, RunSpec, atomic_write
 
+Value = TypeVar("Value")
 
-class RunRecord:
-    """The finished runs kept in one JSON-lines file.
+
+class KeyedLines(Generic[Value]):
+    """A file of JSON lines, one entry per key: the one implementation of the experiments' records (the runs'
+    :class:`RunRecord` and the robot trials' :class:`~sb3_mac.experiments.robot_trials.TrialRecord`).
+
+    A subclass says how an entry is read (:meth:`decode`) and written (:meth:`encode`). Entries are written
+    either one line at a time, appended and flushed at once (:meth:`append`: an interrupted writer loses at
+    most the line it was writing), or all together, sorted by key and merged with what the file holds at
+    that moment, atomically (:meth:`rewrite`: a committed file that changes only where entries were added).
+
+    :param path: the file; it need not exist yet.
+    :param strict: a line that cannot be read raises a ValueError naming the file and the line; otherwise it is
+        skipped (a line cut by an interruption, or one written by older code) and counted in :attr:`skipped`.
+    :param what: what a line holds, for that error message.
+    """
+
+    def __init__(self, path: str | os.PathLike, strict: bool, what: str) -> None:
+        self.path = Path(path)
+        self.strict = strict
+        self.what = what
+        self.skipped = 0
+        self._entries: dict[str, Value] = self.read()
+
+    def decode(self, entry: dict) -> tuple[str, Value]:
+        """``(key, value)`` of one line's JSON object; raises ValueError, KeyError or TypeError if it is not one."""
+        raise NotImplementedError
+
+    def encode(self, key: str, value: Value) -> dict:
+        """One line's JSON object for ``value`` under ``key``."""
+        raise NotImplementedError
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+    def read(self) -> dict[str, Value]:
+        """The entries the file holds now (a later line of a key wins)."""
+        if not self.path.is_file():
+            return {}
+        entries: dict[str, Value] = {}
+        for number, line in enumerate(self.path.read_text().splitlines(), start=1):
+            if not line.strip():
+                continue
+            try:
+                key, value = self.decode(json.loads(line))
+            except (ValueError, KeyError, TypeError, AttributeError) as error:
+                if self.strict:
+                    raise ValueError(
+                        f"{self.path}, line {number}: expected {self.what}, but could not read it "
+                        f"({type(error).__name__}: {error})"
+                    ) from error
+                self.skipped += 1
+                continue
+            entries[key] = value
+        return entries
+
+    def append(self, key: str, value: Value, **extra: object) -> None:
+        """Keep ``value`` under ``key``, written at once as one appended line (with ``extra`` fields beside it,
+        kept in the file for its readers, not read back)."""
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        with open(self.path, "a") as file:
+            file.write(json.dumps({**self.encode(key, value), **extra}) + "\n")
+            file.flush()
+        self._entries[key] = value
+
+    def rewrite(self, added: Mapping[str, Value]) -> None:
+        """Write every entry, sorted by key, atomically: those read at the start, then what the file holds now
+        (another writer's), then ``added``, each later one winning."""
+        merged = {**self._entries, **self.read(), **added}
+        self._entries = merged
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        lines = (json.dumps(self.encode(key, merged[key])) for key in sorted(merged))
+        atomic_write(self.path, "".join(f"{line}\n" for line in lines))
+
+
+class RunRecord(KeyedLines[RunResult]):
+    """The finished runs kept in one JSON-lines file, sorted by key and rewritten by :meth:`save`.
 
     :param path: the file; it need not exist yet (an empty record), and is written by :meth:`save` only.
     :param root: the repository: a run's config file below it is recorded by its path relative to it (so the
@@ -48,13 +124,18 @@ class RunRecord:
     """
 
     def __init__(self, path: str | os.PathLike, root: str | os.PathLike | None = None) -> None:
-        self.path = Path(path)
         self.root = Path(root).resolve() if root is not None else None
-        self._results: dict[str, RunResult] = _read(self.path, self.root)
         self._added: dict[str, RunResult] = {}
+        super().__init__(path, strict=True, what="a recorded run, {'key': ..., 'result': ...}")
 
-    def __len__(self) -> int:
-        return len(self._results)
+    def decode(self, entry: dict) -> tuple[str, RunResult]:
+        config = entry["result"]["spec"].get("config", "zoo")
+        if self.root is not None and config not in CONFIG_SOURCES and not Path(config).is_absolute():
+            entry["result"]["spec"]["config"] = str(self.root / config)
+        return entry["key"], RunResult.from_dict(entry["result"], reused=True)
+
+    def encode(self, key: str, value: RunResult) -> dict:
+        return {"key": key, "result": _portable(value, self.root)}
 
     def __contains__(self, spec: RunSpec) -> bool:
         return self.get(spec) is not None
@@ -62,12 +143,12 @@ class RunRecord:
     def get(self, spec: RunSpec) -> RunResult | None:
         """The recorded result of ``spec`` made by the code that would make it now (marked ``reused``), or None:
         what may stand in for training it."""
-        result = self._results.get(spec.spec_key)
+        result = self._entries.get(spec.spec_key)
         return result if result is not None and result.code_key == spec.code_key else None
 
     def get_any(self, spec: RunSpec) -> RunResult | None:
         """The recorded result of ``spec`` whatever code made it (marked ``reused``), or None: what a report reads."""
-        return self._results.get(spec.spec_key)
+        return self._entries.get(spec.spec_key)
 
     def add(self, results: Iterable[RunResult]) -> int:
         """Keep ``results`` (written at the next :meth:`save`). A run recorded already by the same code is left as
@@ -78,10 +159,10 @@ class RunRecord:
         new = 0
         for result in results:
             key = result.spec.spec_key
-            recorded = self._results.get(key)
+            recorded = self._entries.get(key)
             if recorded is None or (recorded.code_key != result.code_key and result.code_key):
                 result = dataclasses.replace(result, reused=True)
-                self._results[key] = self._added[key] = result
+                self._entries[key] = self._added[key] = result
                 new += 1
         return new
 
@@ -90,11 +171,7 @@ class RunRecord:
         runs added here, sorted by key, atomically."""
         if not self._added and self.path.exists():
             return
-        merged = {**self._results, **_read(self.path, self.root), **self._added}  # what this invocation added wins
-        self._results = merged
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        lines = (json.dumps({"key": key, "result": _portable(merged[key], self.root)}) for key in sorted(merged))
-        atomic_write(self.path, "".join(f"{line}\n" for line in lines))
+        self.rewrite(self._added)
         self._added = {}
 
 
@@ -106,24 +183,3 @@ def _portable(result: RunResult, root: Path | None) -> dict:
         with contextlib.suppress(ValueError):
             data["spec"]["config"] = Path(config).resolve().relative_to(root).as_posix()
     return data
-
-
-def _read(path: Path, root: Path | None) -> dict[str, RunResult]:
-    if not path.exists():
-        return {}
-    results = {}
-    for number, line in enumerate(path.read_text().splitlines(), start=1):
-        if not line.strip():
-            continue
-        try:
-            entry = json.loads(line)
-            config = entry["result"]["spec"].get("config", "zoo")
-            if root is not None and config not in CONFIG_SOURCES and not Path(config).is_absolute():
-                entry["result"]["spec"]["config"] = str(root / config)
-            results[entry["key"]] = RunResult.from_dict(entry["result"], reused=True)
-        except (ValueError, KeyError, TypeError) as error:
-            raise ValueError(
-                f"{path}, line {number}: expected a recorded run, {{'key': ..., 'result': ...}}, "
-                f"but could not read it ({type(error).__name__}: {error})"
-            ) from error
-    return results

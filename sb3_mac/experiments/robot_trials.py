@@ -40,6 +40,7 @@ import numpy as np
 from mac_envs.contract import ROLES, camera_budget_ticks
 from sb3_mac.experiments.formatting import difference
 from sb3_mac.experiments.paper import MAC_TEST_ORIENTATIONS
+from sb3_mac.experiments.record import KeyedLines
 from sb3_mac.mac.robot import Robot, RobotFactory, Start, ground_truth
 from sb3_mac.mac.units import seed_draws
 
@@ -610,7 +611,7 @@ def _run_job(job: tuple[TrialSpec, RobotFactory | None]) -> TrialResult:
 
 
 # ------------------------------------------------------------------------------------------ the record
-class TrialRecord:
+class TrialRecord(KeyedLines[TrialResult]):
     """The finished trials, one JSON line each, keyed by :attr:`TrialSpec.key`::
 
         {"version": TRIALS_VERSION, "key": "<spec.key>", "spec": {<TrialSpec.describe()>}, "result": {...}}
@@ -618,58 +619,44 @@ class TrialRecord:
     Append-only and written by one process (the driver, :func:`run_trials`), a line per finished trial,
     flushed at once, so an interrupted run loses at most the line it was writing. Lines that cannot be read
     (a line cut by an interruption, or a line of older code: another version) are skipped and counted in
-    :attr:`skipped`.
+    :attr:`skipped`. The line-file mechanics are the runs' record's (:class:`~sb3_mac.experiments.record.KeyedLines`).
 
     :param path: the file; created (with its folder) on the first :meth:`append`.
     """
 
     def __init__(self, path: str | os.PathLike) -> None:
-        self.path = Path(path)
-        self.skipped = 0
-        self._results: dict[str, TrialResult] = {}
-        if self.path.is_file():
-            for line in self.path.read_text().splitlines():
-                try:
-                    entry = json.loads(line)
-                    if entry.get("version") != TRIALS_VERSION:
-                        raise ValueError(f"version {entry.get('version')!r}")
-                    result = TrialResult.from_dict(entry["result"])
-                    if result.key != entry["key"]:
-                        raise ValueError("key mismatch")
-                except (ValueError, KeyError, TypeError, AttributeError):
-                    self.skipped += 1
-                    continue
-                self._results[result.key] = result
+        super().__init__(path, strict=False, what="a recorded trial")
 
-    def __len__(self) -> int:
-        return len(self._results)
+    def decode(self, entry: dict) -> tuple[str, TrialResult]:
+        if entry.get("version") != TRIALS_VERSION:
+            raise ValueError(f"version {entry.get('version')!r}")
+        result = TrialResult.from_dict(entry["result"])
+        if result.key != entry["key"]:
+            raise ValueError("key mismatch")
+        return result.key, result
+
+    def encode(self, key: str, value: TrialResult) -> dict:
+        return {"version": TRIALS_VERSION, "key": key, "result": value.as_dict()}
 
     def __contains__(self, spec: TrialSpec) -> bool:
-        return spec.key in self._results
+        return spec.key in self._entries
 
     def get(self, spec: TrialSpec) -> TrialResult | None:
         """The recorded result of ``spec``, or None.
 
         :param spec: the trial.
         """
-        return self._results.get(spec.key)
+        return self._entries.get(spec.key)
 
-    def append(self, spec: TrialSpec, result: TrialResult) -> None:
-        """Keep ``result`` (written at once, one line).
+    def add(self, spec: TrialSpec, result: TrialResult) -> None:
+        """Keep ``result`` (written at once, one line, with the spec it was made by).
 
         :param spec: the trial.
         :param result: its result.
         """
         if result.key != spec.key:
             raise ValueError(f"result {result.key} is not the result of trial {spec.key}")
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        line = json.dumps(
-            {"version": TRIALS_VERSION, "key": spec.key, "spec": spec.describe(), "result": result.as_dict()}
-        )
-        with open(self.path, "a") as file:
-            file.write(line + "\n")
-            file.flush()
-        self._results[spec.key] = result
+        self.append(spec.key, result, spec=spec.describe())
 
 
 def run_order(specs: Iterable[TrialSpec]) -> list[TrialSpec]:
@@ -729,7 +716,7 @@ def run_trials(
                 if isinstance(output, BaseException):
                     failures.append(f"{spec.kind} {spec.profile} {spec.start}: {type(output).__name__}: {output}")
                 else:
-                    record.append(spec, output)
+                    record.add(spec, output)
                     done[spec] = output
                     if on_result is not None:
                         on_result(spec, output)
