@@ -142,6 +142,7 @@ class OracleUnit:
         from gymnasium import spaces
 
         self.role, self.mac_grid = role, grid
+        self.mac_role = role  # as train_unit's units record their role
         self.observation_space = spaces.Box(0.0, 1.0, (2,), np.float32)
         self.action_space = spaces.Discrete(4)
 

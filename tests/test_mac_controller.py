@@ -231,3 +231,37 @@ def test_the_baseline_and_the_controller_end_a_failed_search_by_one_rule(max_ste
     expected = "step_limit" if max_steps == 40 else "not_found"
     assert mac.status == baseline.status == expected
     assert mac.ticks == baseline.ticks == (40 if max_steps == 40 else mac.search_ticks)
+
+
+def test_swapped_units_are_refused_by_their_recorded_roles():
+    camera, navigation = OracleUnit("camera", (9, 7)), OracleUnit("navigation", (11, 11))
+    with pytest.raises(ValueError, match=r"the camera unit \(the first argument\) is a navigation unit"):
+        MACController(navigation, camera)
+    with pytest.raises(ValueError, match=r"the navigation unit \(the second argument\) is a camera unit"):
+        MACController(OracleUnit("camera", (9, 7)), OracleUnit("camera", (11, 11)))
+    unrecorded = OracleUnit("navigation", (11, 11))
+    del unrecorded.mac_role  # a unit without a record of its role: its spaces are all there is to check
+    assert MACController(camera, unrecorded).navigation_grid == (11, 11)
+
+
+def test_a_passed_grid_that_disagrees_with_the_units_own_is_refused_naming_both():
+    camera, navigation = OracleUnit("camera", (9, 7)), OracleUnit("navigation", (11, 11))
+    with pytest.raises(ValueError, match=r"navigation_grid=\(5, 5\).*records 11x11 \(mac_grid\)"):
+        MACController(camera, navigation, navigation_grid=(5, 5))
+    with pytest.raises(ValueError, match=r"camera_grid=\(9, 9\).*records 9x7 \(mac_grid\)"):
+        MACController(camera, navigation, camera_grid=(9, 9))
+    agreed = MACController(camera, navigation, camera_grid=[9, 7], navigation_grid=(11, 11))
+    assert (agreed.camera_grid, agreed.navigation_grid) == ((9, 7), (11, 11))
+
+
+def test_a_units_own_records_of_its_grid_must_agree():
+    """FosterAC records the grid of the env it was built for (``env_grid``); a ``mac_grid`` set to another one
+    (a 5x5 unit filed as 11x11) is refused, naming both; a unit with only FosterAC's record needs no grid."""
+    navigation = OracleUnit("navigation", (11, 11))
+    navigation.env_grid = (5, 5)
+    with pytest.raises(ValueError, match=r"navigation unit records two grids: 11x11 \(mac_grid\) and 5x5 \(env_grid\)"):
+        MACController(OracleUnit("camera", (9, 7)), navigation)
+    del navigation.mac_grid
+    assert MACController(OracleUnit("camera", (9, 7)), navigation).navigation_grid == (5, 5)
+    with pytest.raises(ValueError, match=r"navigation_grid=\(11, 11\).*records 5x5 \(env_grid\)"):
+        MACController(OracleUnit("camera", (9, 7)), navigation, navigation_grid=(11, 11))

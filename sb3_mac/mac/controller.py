@@ -161,8 +161,12 @@ class MACController:
     :param navigation_model: the navigation unit, trained on NavigationGrid-v0.
     :param coupling: ``"concurrent"`` (both units act every tick) or ``"threshold"`` (the
         navigation unit acts only while the landmark is within ``threshold_nodes`` of the goal node).
-    :param camera_grid: the camera unit's grid; default read from the unit (see :func:`unit_grid`).
-    :param navigation_grid: the navigation unit's grid; default read from the unit.
+    :param camera_grid: the camera unit's grid, for a unit that keeps no record of it; default read from the unit
+        (see :func:`unit_grid`). A unit's records (``mac_grid``, FosterAC's ``env_grid``) are checked: a grid
+        passed here that disagrees with them is refused, naming both.
+    :param navigation_grid: the navigation unit's grid, likewise.
+
+    A unit that records its role (``mac_role``) must record the role it is given: swapped units are refused.
     :param threshold_nodes: the threshold of ``"threshold"`` coupling, in camera nodes (Chebyshev).
     :param search_ticks: the most ticks one search may spend (default: the whole search plan).
     :param default_max_steps: the tick limit when ``run``/``align_camera`` get none.

@@ -19,13 +19,33 @@ from mac_envs.contract import ENV_IDS as _ENV_IDS
 from mac_envs.contract import ROLES
 
 
+class UnitMismatch(ValueError):
+    """A unit (a model, or a unit file) that is not the unit asked for: another role, another grid, other weights."""
+
+
+def _grid_text(grid: Sequence[int]) -> str:
+    return "x".join(str(int(v)) for v in grid)
+
+
 def check_unit(unit: Any, role: str) -> None:
-    """Raise a ValueError naming the role and the space if ``unit`` cannot play ``role``."""
+    """Raise a ValueError naming the role and the space if ``unit`` cannot play ``role``.
+
+    A unit that records its role (``unit.mac_role``, set by
+    :func:`sb3_mac.experiments.unit_training.train_unit`) must record this one: a :class:`UnitMismatch` for a
+    camera unit given as the navigation unit (their spaces are the same, so nothing else tells them apart).
+    """
     if role not in ROLES:
         raise ValueError(f"role must be one of {ROLES}, got {role!r}")
     env_id = _ENV_IDS[role]
     if not callable(getattr(unit, "predict", None)):
         raise ValueError(f"the {role} unit must have SB3's predict(observation, deterministic=True), got {unit!r}")
+    recorded_role = getattr(unit, "mac_role", None)
+    if recorded_role is not None and recorded_role != role:
+        place = "first" if role == ROLES[0] else "second"
+        raise UnitMismatch(
+            f"the {role} unit (the {place} argument) is a {recorded_role} unit (its mac_role is {recorded_role!r}); "
+            f"pass the units in the order (camera, navigation)"
+        )
     obs_space = getattr(unit, "observation_space", None)
     if obs_space is not None and not (
         isinstance(obs_space, spaces.Box)
@@ -41,26 +61,58 @@ def check_unit(unit: Any, role: str) -> None:
         raise ValueError(f"the {role} unit's action space is {action_space}; expected {env_id}'s Discrete(4)")
 
 
-def unit_grid(unit: Any, role: str, grid: Any = None) -> tuple[int, int]:
-    """The grid a unit was trained on: ``grid`` if given, else the unit's own record of it.
+def recorded_grids(unit: Any) -> list[tuple[str, tuple[int, int]]]:
+    """Every record a unit keeps of the grid it was trained on, as ``(where, grid)``.
 
-    FosterAC keeps it in ``policy_kwargs["grid"]``; a model with an env reads the env's
-    ``grid``; :func:`sb3_mac.experiments.unit_training.train_unit` stores it as ``unit.mac_grid``. Other
-    models (a loaded PPO, say) need ``grid`` passed.
+    ``mac_grid`` (set by :func:`sb3_mac.experiments.unit_training.train_unit`); FosterAC's ``env_grid`` (the grid
+    of the env it was built for, saved with it), or, for a model without that attribute, its
+    ``policy_kwargs["grid"]`` (FosterAC's place cells; a coarse place-cell grid differs from the env's, so
+    ``env_grid`` is read first); and the grid of the env a model holds (``get_env()``).
     """
-    if grid is not None:
-        return check_grid(grid)
-    for source in (
-        lambda: getattr(unit, "mac_grid", None),
-        lambda: (getattr(unit, "policy_kwargs", None) or {}).get("grid"),
-        lambda: unit.get_env().get_attr("grid")[0] if unit.get_env() is not None else None,
+    found: list[tuple[str, tuple[int, int]]] = []
+
+    def policy_grid():
+        if hasattr(unit, "env_grid"):
+            return unit.env_grid
+        return (getattr(unit, "policy_kwargs", None) or {}).get("grid")
+
+    for where, source in (
+        ("mac_grid", lambda: getattr(unit, "mac_grid", None)),
+        ("env_grid" if hasattr(unit, "env_grid") else 'policy_kwargs["grid"]', policy_grid),
+        ("its env's grid", lambda: unit.get_env().get_attr("grid")[0] if unit.get_env() is not None else None),
     ):
         try:
             value = source()
         except (AttributeError, TypeError, IndexError):
             value = None
         if value is not None:
-            return check_grid(tuple(value))
+            found.append((where, check_grid(tuple(value))))
+    return found
+
+
+def unit_grid(unit: Any, role: str, grid: Any = None) -> tuple[int, int]:
+    """The grid a unit was trained on: its own record of it (:func:`recorded_grids`), or ``grid`` for a unit
+    that keeps none (a loaded PPO, say).
+
+    :raises UnitMismatch: if the unit's records disagree with each other, or ``grid`` disagrees with them
+        (naming both).
+    :raises ValueError: if the unit keeps no record and no ``grid`` is given.
+    """
+    records = recorded_grids(unit)
+    if len({g for _, g in records}) > 1:
+        listed = " and ".join(f"{_grid_text(g)} ({where})" for where, g in records)
+        raise UnitMismatch(f"the {role} unit records two grids: {listed}; it is not one unit for one grid")
+    if grid is not None:
+        grid = check_grid(grid)
+        if records and records[0][1] != grid:
+            where, own = records[0]
+            raise UnitMismatch(
+                f"{role}_grid={grid} disagrees with the {role} unit's own grid: it records {_grid_text(own)} "
+                f"({where}); drop {role}_grid= or pass the unit trained on {_grid_text(grid)}"
+            )
+        return grid
+    if records:
+        return records[0][1]
     raise ValueError(
         f"cannot tell the {role} unit's grid size from {type(unit).__name__}; "
         f"pass {role}_grid=(nx, ny) to MACController"
