@@ -64,7 +64,15 @@ NON_NEGATIVE = "a number >= 0"
 NUMBER = "a number"
 FOV = "an angle in degrees, 0 < fov < 180"
 RANGE = "a list [min, max] of two numbers with min < max"
-SIZE = "a list [width, height] of two integers >= 8"
+#: The largest image a camera may have: each side at most this many pixels ...
+MAX_IMAGE_SIDE = 4096
+#: ... and at most this many pixels in all (4096 x 2048, 8.4 Mpx: a 24 MiB RGB frame; the simulator renders
+#: several float arrays of that size per frame, so a larger camera would take gigabytes).
+MAX_IMAGE_PIXELS = 4096 * 2048
+SIZE = (
+    f"a list [width, height] of two integers >= 8, each at most {MAX_IMAGE_SIDE} and width x height at most "
+    f"{MAX_IMAGE_PIXELS} pixels ({MAX_IMAGE_PIXELS / 1e6:.1f} Mpx)"
+)
 HSV = "a list [H, S, V] of integers, H in 0..179, S and V in 0..255"
 GAIN = "a list [r, g, b] of three numbers > 0"
 
@@ -199,15 +207,70 @@ PLATFORM_SECTIONS: dict[str, type] = {
 }
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """YAML's safe loader that refuses a key given twice in one mapping (plain YAML keeps the last silently)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
+        seen: dict[Any, int] = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            line = key_node.start_mark.line + 1
+            try:
+                first = seen.get(key)
+            except TypeError:  # an unhashable key: the base class reports it
+                break
+            if first is not None:
+                problem = f"duplicate key {key!r} on line {line} (first given on line {first})"
+                raise yaml.constructor.ConstructorError(None, None, problem, key_node.start_mark)
+            seen[key] = line
+        return super().construct_mapping(node, deep=deep)
+
+
 def read_yaml(path: str | Path) -> Any:
-    """The data of a YAML file; a missing file or invalid YAML raises a ValueError naming the file."""
+    """The data of a YAML file; a missing file, invalid YAML or a key given twice in one mapping raises a
+    ValueError naming the file (and the key and its line)."""
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"robot profile file {str(path)!r} does not exist")
+    text = path.read_text()
     try:
-        return yaml.safe_load(path.read_text())
+        return yaml.load(text, Loader=_UniqueKeyLoader)
+    except yaml.constructor.ConstructorError as error:
+        if error.problem and error.problem.startswith("duplicate key"):
+            raise ValueError(f"{path}: {error.problem}; each key may be given once") from error
+        raise ValueError(f"{path}: not valid YAML: {error}") from error
     except yaml.YAMLError as error:
         raise ValueError(f"{path}: not valid YAML: {error}") from error
+
+
+#: The top-level key that states a profile file is a copy of a named profile (see :func:`check_file_name`).
+COPY_OF = "copy_of"
+
+
+def check_file_name(data: Any, path: str | Path) -> None:
+    """A profile file's ``name`` must be its file's name without ``.yml`` (``peoplebot.yml`` holds
+    ``name: peoplebot``), so a name always finds its file and two files never pass for one robot; or the
+    file states it is a copy: ``copy_of: <name>``, equal to its ``name`` (a variant of a robot kept under
+    another file name, e.g. ``dim_light.yml`` with ``name: peoplebot`` and ``copy_of: peoplebot``).
+
+    :raises ValueError: naming the file, its name and both fixes.
+    """
+    if not isinstance(data, dict) or not isinstance(data.get("name"), str):
+        return  # platform_from_dict names what is wrong
+    path = Path(path)
+    name, copy_of = data["name"], data.get(COPY_OF)
+    if copy_of is not None:
+        if copy_of != name:
+            raise ValueError(
+                f"{path}: field '{COPY_OF}' must be the profile's own name {name!r} (this file is a copy of the "
+                f"robot {name!r}), got {copy_of!r}"
+            )
+        return
+    if name != path.stem:
+        raise ValueError(
+            f"{path}: field 'name' is {name!r} but the file is named {path.name!r}: name the file {name}.yml, "
+            f"set 'name: {path.stem}', or state that it is a copy with '{COPY_OF}: {name}'"
+        )
 
 
 def load_platform(path: str | Path, ignore: tuple[str, ...] = ("simulator",)) -> PlatformSpec:
@@ -221,6 +284,7 @@ def load_platform(path: str | Path, ignore: tuple[str, ...] = ("simulator",)) ->
         the file and the field.
     """
     data = read_yaml(path)
+    check_file_name(data, path)
     if isinstance(data, dict):
         data = {key: value for key, value in data.items() if key not in ignore}
     return platform_from_dict(data, source=str(path))
@@ -230,14 +294,15 @@ def platform_from_dict(data: Any, source: str = "<dict>", extra: tuple[str, ...]
     """
     Build and validate a :class:`PlatformSpec` from a mapping shaped like the YAML files.
 
-    :param data: ``{"name": ..., "body": {...}, "camera": {...}, "base": {...}, "landmark": {...}}``.
+    :param data: ``{"name": ..., "body": {...}, "camera": {...}, "base": {...}, "landmark": {...}}``, and
+        optionally ``"copy_of": <name>`` (see :func:`check_file_name`; a file's loader checks it).
     :param source: what to call the data in error messages (the file's path).
     :param extra: further top-level keys the caller reads itself (they are not checked here).
     :raises ValueError: naming ``source`` and the bad field.
     """
     if not isinstance(data, dict):
         raise ValueError(f"{source}: a profile must be a mapping of sections, got {type(data).__name__}")
-    expected = {"name", *PLATFORM_SECTIONS, *extra}
+    expected = {"name", COPY_OF, *PLATFORM_SECTIONS, *extra}
     unknown = sorted(set(data) - expected)
     if unknown:
         raise ValueError(f"{source}: unknown field(s) {unknown}; expected {sorted(expected)}")
@@ -246,6 +311,8 @@ def platform_from_dict(data: Any, source: str = "<dict>", extra: tuple[str, ...]
     name = data["name"]
     if not isinstance(name, str) or not name:
         raise ValueError(f"{source}: field 'name' must be a non-empty string, got {name!r}")
+    if COPY_OF in data and data[COPY_OF] != name:
+        raise ValueError(f"{source}: field '{COPY_OF}' must be the profile's own name {name!r}, got {data[COPY_OF]!r}")
     sections = {key: section(cls, key, data.get(key), source) for key, cls in PLATFORM_SECTIONS.items()}
     platform = PlatformSpec(name=name, source=source, **sections)
     _check_platform(platform, source)
@@ -306,8 +373,10 @@ def convert(value: Any, kind: str, where: str, source: str) -> Any:
             raise bad
         return (float(value[0]), float(value[1]))
     if kind == SIZE:
-        if len(value) != 2 or not all(_is_int(v) and v >= 8 for v in value):
+        if len(value) != 2 or not all(_is_int(v) and 8 <= v <= MAX_IMAGE_SIDE for v in value):
             raise bad
+        if value[0] * value[1] > MAX_IMAGE_PIXELS:
+            raise ValueError(f"{source}: field '{where}' must be {kind}, got {value!r} ({value[0] * value[1]} pixels)")
         return (int(value[0]), int(value[1]))
     if kind == HSV:
         if len(value) != 3 or not all(_is_int(v) for v in value):

@@ -82,6 +82,7 @@ def test_missing_file_is_named(tmp_path):
 
 def _write_variant(tmp_path: Path, edit) -> Path:
     data = yaml.safe_load(profile_path("peoplebot").read_text())
+    data["copy_of"] = "peoplebot"  # variant.yml is a copy of the PeopleBot, so it says so
     edit(data)
     path = tmp_path / "variant.yml"
     path.write_text(yaml.safe_dump(data))
@@ -119,6 +120,9 @@ def _drop(section, key):
         (_set("base", "tick_s", True), "base.tick_s", "a number > 0"),
         (_set("base", "rotate_step_deg", -5), "base.rotate_step_deg", "a number > 0"),
         (_set("camera", "image_size", [460.5, 350]), "camera.image_size", "integers"),
+        (_set("camera", "image_size", [20000, 15000]), "camera.image_size", "each at most 4096"),
+        (_set("camera", "image_size", [4097, 8]), "camera.image_size", "each at most 4096"),
+        (_set("camera", "image_size", [4096, 4096]), "camera.image_size", "at most 8388608 pixels (8.4 Mpx)"),
         (_set("landmark", "hsv_high", [200, 255, 255]), "landmark.hsv_high", "H in 0..179"),
         (_set("landmark", "hsv_low", [30, 150, 70]), "landmark.hsv_high", "element-wise >="),
         (_set("camera", "pan_range_deg", [10, 100]), "camera.pan_range_deg", "must contain 0"),
@@ -165,3 +169,65 @@ def test_a_platform_spec_needs_no_simulator_section(tmp_path):
     assert not hasattr(platform, "simulator") and not hasattr(platform.camera, "colour_gain_rgb")
     with pytest.raises(ValueError, match="unknown field"):  # simulator-only fields do not belong in it
         platform_from_dict({**yaml.safe_load(profile_path("peoplebot").read_text())}, source="spec")
+
+
+def test_the_image_size_is_bounded_so_a_profile_cannot_ask_for_gigabytes_a_frame(tmp_path):
+    """[20000, 15000] once passed and then allocated 6.7 GiB; the largest allowed image still loads."""
+    from mac_envs.platform import MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE
+
+    assert MAX_IMAGE_SIDE == 4096 and MAX_IMAGE_PIXELS == 4096 * 2048
+    for size in ([4096, 2048], [2048, 4096], [8, 8]):
+        assert load_profile(_write_variant(tmp_path, _set("camera", "image_size", size))).camera.image_size == tuple(
+            size
+        )
+    with pytest.raises(ValueError, match=r"camera\.image_size.*at most 4096.*got \[4096, 2049\] \(8392704 pixels\)"):
+        load_profile(_write_variant(tmp_path, _set("camera", "image_size", [4096, 2049])))
+
+
+def test_a_key_given_twice_is_refused_naming_the_file_the_key_and_the_line(tmp_path):
+    from mac_envs.platform import load_platform
+
+    text = profile_path("peoplebot").read_text()
+    lines = text.splitlines()
+    first = next(i for i, line in enumerate(lines) if line.startswith("  tick_s:")) + 1
+    path = tmp_path / "peoplebot.yml"
+    path.write_text(text.replace("  tick_s: 0.1", "  tick_s: 0.1\n  tick_s: 0.5"))
+    for load in (load_profile, load_platform):
+        with pytest.raises(ValueError) as info:
+            load(path)
+        message = str(info.value)
+        assert str(path) in message and "duplicate key 'tick_s'" in message
+        assert f"on line {first + 1} (first given on line {first})" in message
+    path.write_text(text + "name: aibo\n")  # at the top level too
+    with pytest.raises(ValueError, match=r"duplicate key 'name' on line \d+ \(first given on line 3\)"):
+        load_profile(path)
+    # the same key in two different mappings is no duplicate
+    assert load_profile(profile_path("peoplebot")).body.height_m == 1.24
+
+
+def test_a_profile_name_must_be_its_file_name_or_stated_as_a_copy(tmp_path):
+    from mac_envs.platform import load_platform
+
+    text = profile_path("peoplebot").read_text()
+    renamed = tmp_path / "myrobot.yml"
+    renamed.write_text(text)
+    for load in (load_profile, load_platform):
+        with pytest.raises(ValueError) as info:
+            load(renamed)
+        message = str(info.value)
+        assert str(renamed) in message and "'peoplebot'" in message and "'myrobot.yml'" in message
+        assert "copy_of: peoplebot" in message and "name: myrobot" in message
+    # stated as a copy: it loads, as the PeopleBot
+    renamed.write_text(text.replace("name: peoplebot", "name: peoplebot\ncopy_of: peoplebot"))
+    assert load_profile(renamed) == load_profile("peoplebot") and load_profile(renamed).name == "peoplebot"
+    assert load_platform(renamed) == load_profile("peoplebot").platform
+    # a copy of another robot than its own name says is refused
+    renamed.write_text(text.replace("name: peoplebot", "name: peoplebot\ncopy_of: aibo"))
+    with pytest.raises(ValueError, match=r"myrobot\.yml: field 'copy_of' must be the profile's own name 'peoplebot'"):
+        load_profile(renamed)
+    # renamed in the file too: its own robot
+    renamed.write_text(text.replace("name: peoplebot", "name: myrobot"))
+    assert load_profile(renamed).name == "myrobot"
+    # the shipped files keep their names
+    for name in SHIPPED:
+        assert yaml.safe_load(profile_path(name).read_text())["name"] == name

@@ -8,6 +8,11 @@ colour response and the motion and image noise. A new robot is one more YAML fil
 
 Units: metres, degrees, seconds; image sizes ``(width, height)`` in pixels; colour thresholds in OpenCV's
 HSV (H 0-179, S and V 0-255).
+
+A profile file's ``name`` is its file's name (``aibo.yml`` holds ``name: aibo``). A variant of a robot
+kept under another file name states that it is a copy: ``copy_of: aibo`` beside ``name: aibo``
+(:func:`mac_envs.platform.check_file_name`). A key given twice in one mapping is refused, naming the
+file, the key and its line.
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ from mac_envs.platform import (
     CameraSpec,
     LandmarkSpec,
     PlatformSpec,
+    check_file_name,
     platform_from_dict,
     read_yaml,
     section,
@@ -147,13 +153,16 @@ def load_profile(name_or_path: str | Path | Profile) -> Profile:
         file (anything ending in ``.yml``/``.yaml`` or containing a path separator), or a ``Profile``
         (returned as it is).
     :return: the validated, frozen ``Profile``.
-    :raises ValueError: for an unknown name (listing the known ones), a missing file, or any missing,
-        unknown, mistyped or out-of-range field (naming the file and the field).
+    :raises ValueError: for an unknown name (listing the known ones), a missing file, a key given twice, a
+        ``name`` that is not the file's (without ``copy_of``), or any missing, unknown, mistyped or
+        out-of-range field (naming the file and the field).
     """
     if isinstance(name_or_path, Profile):
         return name_or_path
     path = resolve_profile_path(name_or_path)
-    return profile_from_dict(read_yaml(path), source=str(path))
+    data = read_yaml(path)
+    check_file_name(data, path)
+    return profile_from_dict(data, source=str(path))
 
 
 def profile_from_dict(data: Any, source: str = "<dict>") -> Profile:
