@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import shutil
 import subprocess
@@ -196,9 +197,21 @@ def test_an_interrupted_run_is_not_recorded_as_finished(tmp_path):
     assert not (tmp_path / spec.key / RESULT_FILE).exists()
 
 
-def _holder(seconds: float) -> tuple[subprocess.Popen, dict]:
-    """Another live process, gone after ``seconds``; ``ended["at"]`` is when it was reaped."""
-    process = subprocess.Popen([sys.executable, "-c", f"import time; time.sleep({seconds})"])
+_HOLD = (
+    "import fcntl, sys, time\n"
+    "file = open(sys.argv[1], 'a+')\n"
+    "fcntl.flock(file.fileno(), fcntl.LOCK_EX)\n"
+    "print('held', flush=True)\n"
+    "time.sleep(float(sys.argv[2]))\n"
+)
+
+
+def _holder(lock, seconds: float) -> tuple[subprocess.Popen, dict]:
+    """Another live process that holds ``lock`` (with the OS, as a run does) until it ends after ``seconds``;
+    ``ended["at"]`` is when it was reaped."""
+    command = [sys.executable, "-c", _HOLD, str(lock), str(seconds)]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
+    assert process.stdout.readline().strip() == "held"
     ended: dict = {}
 
     def reap() -> None:
@@ -209,17 +222,17 @@ def _holder(seconds: float) -> tuple[subprocess.Popen, dict]:
     return process, ended
 
 
-def test_a_run_waits_for_the_live_process_that_holds_it_and_takes_over_a_dead_ones_lock(tmp_path, monkeypatch):
+def test_a_run_waits_for_the_live_process_that_holds_it_and_takes_over_a_dead_ones_lock(tmp_path, capsys):
     """Two invocations sharing a results folder never train one run at once; a killed run's lock is no obstacle."""
-    monkeypatch.setattr(runner, "LOCK_POLL", 0.05)
     spec = tiny(n_timesteps=1000)
     lock = tmp_path / f"{spec.key}.lock"
-    process, ended = _holder(1.0)
-    lock.write_text(str(process.pid))
+    _, ended = _holder(lock, 1.0)
     done = run(spec, tmp_path)
     started = (tmp_path / spec.key / "spec.json").stat().st_mtime
     assert "at" in ended and started >= ended["at"] - 0.05  # it began only once the holder was gone
     assert done.num_timesteps == 1000 and not lock.exists()
+    waits = [line for line in capsys.readouterr().err.splitlines() if "waiting for another process" in line]
+    assert waits == [f"waiting for another process's run of {spec.key}: it holds the lock {lock}"]  # once
 
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
     other = tiny(n_timesteps=1000, seed=1)
@@ -227,12 +240,59 @@ def test_a_run_waits_for_the_live_process_that_holds_it_and_takes_over_a_dead_on
     assert run(other, tmp_path).num_timesteps == 1000 and not (tmp_path / f"{other.key}.lock").exists()
 
 
-def test_a_run_that_another_process_finishes_while_this_one_waits_is_reused(tmp_path, monkeypatch):
-    monkeypatch.setattr(runner, "LOCK_POLL", 0.05)
+def test_a_stale_lock_file_naming_a_live_unrelated_process_does_not_block(tmp_path, capsys):
+    """A lock file left by a killed run whose process id is now another live process's (pids are reused):
+    it once blocked drive forever, with no output. The OS holds nobody's lock on it: the run goes ahead."""
+    import os
+
+    spec = tiny(n_timesteps=1000)
+    lock = tmp_path / f"{spec.key}.lock"
+    sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)"])
+    try:
+        for pid in (sleeper.pid, os.getpid(), os.getppid()):  # live, and none holds the lock
+            lock.write_text(f"{pid}\n")
+            outcome: dict = {}
+
+            def take(outcome=outcome) -> None:
+                with runner._run_lock(lock):
+                    outcome["done"] = True
+
+            worker = threading.Thread(target=take, daemon=True)
+            worker.start()
+            worker.join(10)
+            assert "done" in outcome, f"a stale lock naming live process {pid} blocked"
+        done = run(dataclasses.replace(spec, seed=3), tmp_path)
+        assert done.num_timesteps == 1000
+    finally:
+        sleeper.kill()
+        sleeper.wait()
+    assert "waiting" not in capsys.readouterr().err
+
+
+def test_two_processes_never_hold_one_run_lock_at_once(tmp_path):
+    """Four processes take one lock in turn, each noting when it holds it: no two holds overlap."""
+    lock, log = tmp_path / "k.lock", tmp_path / "holds.txt"
+    code = (
+        "import sys, time\n"
+        "from pathlib import Path\n"
+        "from sb3_mac.experiments import runner\n"
+        "for _ in range(5):\n"
+        "    with runner._run_lock(Path(sys.argv[1])):\n"
+        "        start = time.time(); time.sleep(0.02)\n"
+        "        with open(sys.argv[2], 'a') as f: f.write(f'{start} {time.time()}\\n')\n"
+    )
+    processes = [subprocess.Popen([sys.executable, "-c", code, str(lock), str(log)]) for _ in range(4)]
+    assert all(p.wait(timeout=120) == 0 for p in processes)
+    holds = sorted(tuple(map(float, line.split())) for line in log.read_text().splitlines())
+    assert len(holds) == 20
+    assert all(end <= next_start for (_, end), (next_start, _) in itertools.pairwise(holds))
+    assert not lock.exists()
+
+
+def test_a_run_that_another_process_finishes_while_this_one_waits_is_reused(tmp_path):
     spec = tiny(n_timesteps=1000)
     first = run(spec, tmp_path / "elsewhere")
-    process, _ = _holder(30.0)
-    (tmp_path / f"{spec.key}.lock").write_text(str(process.pid))
+    process, _ = _holder(tmp_path / f"{spec.key}.lock", 30.0)
 
     def finish_then_exit() -> None:  # the holder's work: the finished run appears, then it lets go
         time.sleep(0.3)

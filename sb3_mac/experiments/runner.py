@@ -24,10 +24,11 @@ everywhere:
   ``train.log`` and touches no other folder. The folders stay on the machine that trained them;
   :func:`run_all` can also keep every finished result in a :class:`~sb3_mac.experiments.record.RunRecord`
   (one committed text file), and reuse what it holds, so that results travel with the repository.
-- **Safe beside itself.** A run holds ``<results>/<spec.key>.lock`` (its process id) while it
-  trains, so two invocations sharing a results folder (pieces of one comparison run side by
-  side) never train the same run at once: the second waits, then reuses the first's result.
-  A lock whose process is gone (a killed run) is taken over.
+- **Safe beside itself.** A run holds ``<results>/<spec.key>.lock``, locked with the OS
+  (``fcntl.flock``), while it trains, so two invocations sharing a results folder (pieces of one
+  comparison run side by side) never train the same run at once: the second prints once that it
+  waits, then reuses the first's result. The kernel lets go of a killed run's lock; a lock file
+  left behind (whatever process id it names) is no obstacle.
 - **Parallel**: :func:`run_all` runs the specs in a pool of worker processes (2 by default),
   one training per process at a time, each with one torch thread.
 
@@ -49,6 +50,7 @@ import contextlib
 import json
 import os
 import shutil
+import sys
 import time
 import traceback
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
@@ -284,45 +286,60 @@ def run(
         return _run_locked(spec, run_dir, tensorboard, on_check)
 
 
-#: Seconds between two looks at a lock that another process holds.
-LOCK_POLL = 5.0
-
-
-def _pid_alive(pid: int) -> bool:
+def _run_lock_note(path: Path) -> str:
+    """What a process waiting for ``path`` prints, once."""
     try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # alive, another user's
-        return True
-    return True
+        holder = path.read_text().strip()
+    except OSError:
+        holder = ""
+    by = f" (process {holder} wrote it)" if holder.isdigit() else ""
+    return f"waiting for another process's run of {path.stem}: it holds the lock {path}{by}"
 
 
 @contextlib.contextmanager
 def _run_lock(path: Path) -> Iterator[None]:
-    """Hold ``path`` (created exclusively, holding this process's id) for the block; wait while a live
-    process holds it, and take it over from a process that is gone."""
+    """Hold ``path`` for the block, locked with the OS (``fcntl.flock``), so the kernel lets go when the holder
+    ends however it ends (a kill -9 too). A process that finds it held prints once that it waits (naming the
+    lock), then waits. What the file holds (the holder's process id, for people) is never read to decide: a
+    stale file, whatever pid it names, live or reused, is no obstacle.
+
+    The holder removes the file before it lets go; a waiter that then gets the removed file's lock sees that
+    the path no longer names the file it locked, and locks the path afresh, so two processes never hold it."""
+    import fcntl
+
     path.parent.mkdir(parents=True, exist_ok=True)
+    noted = False
     while True:
+        file = open(path, "a+")
         try:
-            fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-        except FileExistsError:
             try:
-                holder = int(path.read_text() or "0")
-            except (OSError, ValueError):
-                holder = 0  # unreadable, or being written this instant: look again
-            if holder and not _pid_alive(holder):
-                path.unlink(missing_ok=True)  # left by a killed run
+                fcntl.flock(file.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                if not noted:
+                    print(_run_lock_note(path), file=sys.stderr, flush=True)
+                    noted = True
+                fcntl.flock(file.fileno(), fcntl.LOCK_EX)
+            try:
+                same = os.path.samestat(os.fstat(file.fileno()), os.stat(path))
+            except FileNotFoundError:
+                same = False
+            if not same:  # the holder removed it as it let go: lock the path's new file
+                file.close()
                 continue
-            time.sleep(LOCK_POLL)
-            continue
-        with os.fdopen(fd, "w") as file:
-            file.write(str(os.getpid()))
+        except BaseException:
+            file.close()
+            raise
         break
     try:
+        file.truncate(0)
+        file.write(f"{os.getpid()}\n")
+        file.flush()
         yield
     finally:
-        path.unlink(missing_ok=True)
+        try:
+            path.unlink(missing_ok=True)  # before letting go: see the docstring
+        finally:
+            file.close()
 
 
 def _run_locked(spec: RunSpec, run_dir: Path, tensorboard: bool, on_check: CheckHook | None) -> RunResult:
