@@ -2,39 +2,37 @@
 
     python scripts/compare.py                     # everything; writes docs/comparison.md and its figures
     python scripts/compare.py --sections comparison --envs CameraGrid-v0:20x20
-    python scripts/compare.py --quick             # a small end-to-end check (seconds), prints only
+    python scripts/compare.py --quick             # a small end-to-end check (seconds), prints only (QUICK below)
     python scripts/compare.py --status            # how many planned runs are finished, and what is left
     tensorboard --logdir logs/compare             # every run side by side
 
-Every run goes through the experiment runner (``sb3_mac.experiments``), i.e. the zoo's own training
-on the batched ``GridVecEnv``, for the learners of ``sb3_mac.experiments.learners``: FosterAC in
-winner mode (the paper) and in population mode, PPO and A2C (``MlpPolicy``), DQN, and PPO and DQN
-over the place-cell extractor (the features FosterAC sees, on the env's grid). Each learner has two
-rows: ``defaults`` (the constructor's defaults, on one env as SB3's own default) and ``tuned`` (its
-entry for the env in ``zoo_configs/``, written by ``scripts/tune.py``; the configs tuned on 20x20 and
-21x21 are reused at every other size). The comparison does not tune.
+Every run goes through the experiment runner (``sb3_mac.experiments``), i.e. the zoo's own training on the batched
+``GridVecEnv``, for the learners of ``sb3_mac.experiments.learners``: FosterAC in winner mode (the paper) and in
+population mode, PPO and A2C (``MlpPolicy``), DQN, and PPO and DQN over the place-cell extractor (the features
+FosterAC sees, on the env's grid). Each learner has two rows: ``defaults`` (the constructor's defaults, on one env as
+SB3's own default) and ``tuned`` (its entry for the env in ``zoo_configs/``, written by ``scripts/tune.py``; the
+configs tuned on 20x20 and 21x21 are reused at every other size). The comparison does not tune.
 
-Every run has the same budget (``--budget``, 300,000 env steps) and the same solve rule: the
-exhaustive error is checked every 1,000 env steps below 20,000 and every 5,000 after; a run is
-solved at the first check with error <= 0.05 and every start reaching the goal that the next check
-confirms, and it stops there. The report gives, per env and row, rliable's IQM with a 95%
-stratified-bootstrap CI of steps-to-solve and of time-to-solve (the training's CPU seconds, on one thread;
-unsolved runs count as the budget and their whole training time, so an IQM with unsolved runs is a lower bound; they are
-counted in their own column), the ratio of each row's steps-to-solve IQM to FosterAC's (``--reference``)
-with its CI, learning curves and performance profiles; and the scaling section: steps-to-solve and
-time-to-solve against the number of nodes from 5x5 to 64x48 on both envs, on log-log axes,
-with the exponent of a fitted power law and its CI, over the sizes where at least 80% of the
-learner's runs solved; and the traces section: FosterAC in winner mode at the paper's gamma and at
-larger ones, without and with eligibility traces (``sb3_mac.experiments.traces``), on the paper's main grids;
-and the widths section: the shipped FosterAC config with wider place cells on the scaling grids, a sensitivity
-study chosen after the scaling runs were seen, which does not count for the exponent target
-(``sb3_mac.experiments.widths``).
+Every run has the same budget (``--budget``, 300,000 env steps) and the same solve rule: the exhaustive error is
+checked every 1,000 env steps below 20,000 and every 5,000 after; a run is solved at the first check with error <=
+0.05 and every start reaching the goal that the next check confirms, and it stops there. The report gives, per env and
+row, rliable's IQM with a 95% stratified-bootstrap CI of steps-to-solve and of time-to-solve (the training's CPU
+seconds, on one thread; unsolved runs count as the budget and their whole training time, so an IQM with unsolved runs
+is a lower bound; they are counted in their own column), the ratio of each row's steps-to-solve IQM to FosterAC's
+(``--reference``) with its CI, learning curves and performance profiles; and the scaling section: steps-to-solve and
+time-to-solve against the number of nodes from 5x5 to 64x48 on both envs, on log-log axes, with the exponent of a
+fitted power law and its CI, over the sizes where at least 80% of the learner's runs solved; and the traces section:
+FosterAC in winner mode at the paper's gamma and at larger ones, without and with eligibility traces
+(``sb3_mac.experiments.traces``), on the paper's main grids; and the widths section: the shipped FosterAC config with
+wider place cells on the scaling grids, a sensitivity study chosen after the scaling runs were seen, which does not
+count for the exponent target (``sb3_mac.experiments.widths``).
 
-Runs execute in parallel (``--workers``) and are resumable: a finished run is reused, so the
-command can be interrupted and run again; ``--report-only`` writes the report from the runs finished so far.
-Each finished run's result is also kept in ``docs/data/comparison_runs.jsonl`` (``--record``), which is
-committed: the whole comparison takes more CPU hours than one machine session, so it is built up across
-machines, and the report can be regenerated (``--report-only``) on any of them.
+Runs execute in parallel (``--workers``) and are resumable: a finished run is reused, so the command can be
+interrupted and run again; ``--report-only`` writes the report from the runs finished so far. Each finished run's
+result is also kept in ``docs/data/comparison_runs.jsonl`` (``--record``), which is committed: the whole comparison
+takes more CPU hours than one machine session, so it is built up across machines, and the report can be regenerated
+(``--report-only``) on any of them. QUICK: ``--quick`` sets its own small plan and refuses the flags it sets (the
+learners, rows, envs, seeds, budget, reference and scaling flags): given with it, they end the command with an error.
 """
 
 from __future__ import annotations
@@ -51,6 +49,7 @@ from sb3_mac.experiments.comparison import (
     SCALING_ROWS,
     SECTIONS,
     ComparisonSettings,
+    check_arguments,
     plan_comparison,
     quick_settings,
     run_planned,
@@ -108,19 +107,21 @@ def main() -> None:
     )
     parser.add_argument("--no-tensorboard", action="store_true", help="do not write TensorBoard logs")
     parser.add_argument(
-        "--quick", action="store_true", help="FosterAC and A2C, 2 seeds, 3x3 and 5x5, 3,000 steps; prints only"
+        "--quick", action="store_true", help="FosterAC and A2C, 3x3/5x5, 3,000 steps; prints only; see QUICK below"
     )
     args = parser.parse_args()
     command = " ".join(["python scripts/compare.py", *sys.argv[1:]])
-    settings = ComparisonSettings(
-        sections=tuple(args.sections), learners=tuple(args.learners), rows=tuple(args.rows),
-        pairs=tuple((label, row) for label in args.learners for row in args.rows), envs=tuple(args.envs),
-        seeds=args.seeds, traces_seeds=args.traces_seeds, seeds_elsewhere=args.seeds_elsewhere, budget=args.budget,
-        reference=args.reference, scaling_rows=tuple(args.scaling_rows), scaling_grids=tuple(args.scaling_grids),
-    )  # fmt: skip
-    if args.quick:
-        settings, args.log_folder = quick_settings(settings), args.log_folder / "quick"
-    try:
+    try:  # every argument is checked before any work starts, --quick included
+        check_arguments(parser, args)
+        settings = ComparisonSettings(
+            sections=tuple(args.sections), learners=tuple(args.learners), rows=tuple(args.rows),
+            pairs=tuple((label, row) for label in args.learners for row in args.rows), envs=tuple(args.envs),
+            seeds=args.seeds, traces_seeds=args.traces_seeds, seeds_elsewhere=args.seeds_elsewhere,
+            budget=args.budget, reference=args.reference, scaling_rows=tuple(args.scaling_rows),
+            scaling_grids=tuple(args.scaling_grids),
+        )  # fmt: skip
+        if args.quick:
+            settings, args.log_folder = quick_settings(settings), args.log_folder / "quick"
         plan = plan_comparison(settings, ROOT)
     except ValueError as error:
         parser.error(str(error))

@@ -59,7 +59,7 @@ from sb3_mac.experiments.learners import (
 from sb3_mac.experiments.runner import add_runner_arguments, display_path
 from sb3_mac.experiments.tuning_configs import write_configs
 from sb3_mac.experiments.tuning_report import tuning_document, tuning_table
-from sb3_mac.experiments.tuning_studies import TUNING_ENVS, TuningSettings, load_studies, tune
+from sb3_mac.experiments.tuning_studies import TUNING_ENVS, TuningSettings, check_arguments, load_studies, tune
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -85,9 +85,19 @@ def main() -> None:
         type=int,
         help="--write-configs: only studies with this many finished trials (default --n-trials)",
     )
-    parser.add_argument("--quick", action="store_true", help="2 trials of A2C on 5x5, 2,000 steps, temporary storage")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="2 trials of A2C on 5x5, 2,000 steps, temporary storage; it sets --learners, --envs, --n-trials, "
+        "--n-timesteps, --chunk, --n-startup-trials, --storage, --output, --log-folder and --write-configs, "
+        "so these are refused with it",
+    )
     args = parser.parse_args()
     command = " ".join(["python scripts/tune.py", *sys.argv[1:]])
+    try:  # every argument is checked before any work starts, --quick included
+        check_arguments(parser, args, ROOT)
+    except ValueError as error:
+        parser.error(str(error))
     if args.quick:
         quick = Path(tempfile.mkdtemp(prefix="tune_quick_"))
         args.learners, args.envs, args.n_trials, args.n_timesteps = ["a2c"], ["CameraGrid-v0:5x5"], 2, 2000

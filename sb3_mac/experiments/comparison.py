@@ -9,6 +9,7 @@ default), and the defaults below are relative to it.
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 from collections import Counter
 from collections.abc import Sequence
@@ -18,6 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from sb3_mac.experiments.arguments import at_least, existing_input, quick_fixes
 from sb3_mac.experiments.learner_runs import row_spec
 from sb3_mac.experiments.learners import (
     BUDGET,
@@ -108,6 +110,33 @@ def quick_settings(settings: ComparisonSettings) -> ComparisonSettings:
         traces_seeds=1, reference="foster_ac_winner:defaults", scaling_rows=("foster_ac_winner:defaults",),
         scaling_grids=("CameraGrid-v0:3x3", "CameraGrid-v0:5x5"), quick=True,
     )  # fmt: skip
+
+
+#: The flags ``--quick`` sets itself (see :func:`quick_settings`): given with ``--quick``, they are refused.
+QUICK_FIXES = {
+    "--learners": "foster_ac_winner, foster_ac_population, a2c", "--rows": "their rows of QUICK_PAIRS",
+    "--envs": "CameraGrid-v0:5x5", "--seeds": "2", "--seeds-elsewhere": "2", "--traces-seeds": "1",
+    "--budget": "3,000", "--reference": "foster_ac_winner:defaults", "--scaling-rows": "foster_ac_winner:defaults",
+    "--scaling-grids": "CameraGrid-v0:3x3 and 5x5",
+}  # fmt: skip
+
+
+def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Refuse a bad command line of ``scripts/compare.py`` before any work starts, ``--quick`` included: seeds and
+    the budget below 1, workers below 0, an ``env:NXxNY`` entry that names no grid env, a flag ``--quick`` fixes
+    (:data:`QUICK_FIXES`), and ``--report-only``/``--status`` over a ``--record`` that does not exist.
+
+    :raises ValueError: one line naming the flag and its value.
+    """
+    at_least(args, 1, "--seeds", "--traces-seeds", "--seeds-elsewhere", what="seeds")
+    at_least(args, 1, "--budget", what="env steps")
+    at_least(args, 0, "--workers")
+    for flag in ("--envs", "--scaling-grids"):
+        for entry in getattr(args, flag[2:].replace("-", "_")):
+            _task(entry, flag)
+    quick_fixes(parser, args, QUICK_FIXES)
+    if (args.report_only or args.status) and not args.quick:
+        existing_input(args.record, "--record", "the record of finished runs the report is made from")
 
 
 def _task(entry: str, option: str) -> tuple[str, tuple[int, int]]:

@@ -8,6 +8,7 @@ The zoo configs written from the studies are :mod:`~sb3_mac.experiments.tuning_c
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import tempfile
 import time
@@ -19,6 +20,7 @@ from typing import Any
 
 import optuna
 
+from sb3_mac.experiments.arguments import at_least, existing_input, quick_fixes
 from sb3_mac.experiments.learner_runs import learner_spec
 from sb3_mac.experiments.learners import BUDGET, LEARNERS, TUNING_CAP, TUNING_SEED, Learner, parse_task
 from sb3_mac.experiments.runner import map_in_workers, run
@@ -28,6 +30,35 @@ from sb3_mac.experiments.tuning import DEFAULTS_ATTR, score
 TUNING_ENVS = ("CameraGrid-v0:20x20", "NavigationGrid-v0:21x21")
 #: The states of a finished trial: complete, pruned, failed.
 FINISHED = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED, optuna.trial.TrialState.FAIL)
+
+
+#: The flags ``scripts/tune.py --quick`` sets itself: given with ``--quick``, they are refused.
+QUICK_FIXES = {
+    "--learners": "a2c", "--envs": "CameraGrid-v0:5x5", "--n-trials": "2", "--n-timesteps": "2,000", "--chunk": "2",
+    "--n-startup-trials": "1", "--storage": "a temporary file", "--output": "a temporary file",
+    "--log-folder": "a temporary folder", "--write-configs": "off",
+}  # fmt: skip
+
+
+def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace, root: Path) -> None:
+    """Refuse a bad command line of ``scripts/tune.py`` before any work starts, ``--quick`` included: trials,
+    steps, the budget, the chunk and ``--min-trials`` below 1, workers, start-up trials, warm-up steps and the seed
+    below 0, an ``env:NXxNY`` entry that names no grid env, a flag ``--quick`` fixes (:data:`QUICK_FIXES`), and
+    ``--report-only`` over a ``--storage`` that does not exist (relative paths are below ``root``).
+
+    :raises ValueError: one line naming the flag and its value.
+    """
+    at_least(args, 1, "--n-trials", "--n-timesteps", "--budget", "--chunk", "--min-trials")
+    at_least(args, 0, "--workers", "--n-startup-trials", "--n-warmup-steps", "--seed")
+    for entry in args.envs:
+        try:
+            parse_task(entry)
+        except ValueError as error:
+            raise ValueError(f"--envs: {error}") from None
+    quick_fixes(parser, args, QUICK_FIXES)
+    storage_path = args.storage if args.storage.is_absolute() else root / args.storage
+    if args.report_only and not args.quick:
+        existing_input(storage_path, "--storage", "the studies' SQLite storage the report is made from")
 
 
 @dataclass(frozen=True)
