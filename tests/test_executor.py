@@ -52,3 +52,75 @@ def test_bad_workers_are_refused_and_an_executor_passes_through():
         executor_for("two")
     pool = LocalPool(0)
     assert executor_for(pool) is pool and isinstance(pool, Executor)
+
+
+def _sleep_job(folder: str) -> int:
+    """A job that notes its worker's process id, then sleeps long past the test."""
+    import os
+
+    (Path(folder) / f"{os.getpid()}.pid").write_text(str(os.getpid()))
+    time.sleep(120)
+    return os.getpid()
+
+
+_DRIVER = """
+import sys
+from sb3_mac.experiments.executor import LocalPool
+from tests.test_executor import _sleep_job
+
+if __name__ == "__main__":
+    for item, output in LocalPool(2, initializer=None).map(_sleep_job, [sys.argv[1]] * 4):
+        print(item, output, flush=True)
+"""
+
+
+def _alive(pid: int) -> bool:
+    import os
+
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def test_a_driver_killed_with_sigkill_takes_its_workers_with_it(tmp_path):
+    """kill -9 runs no clean-up in the driver: its workers once kept running (reproduce_paper.py's too)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parent.parent
+    driver = subprocess.Popen([sys.executable, "-c", _DRIVER, str(tmp_path)], cwd=root)
+    try:
+        deadline = time.monotonic() + 120  # each spawned worker imports the package first
+        while len(list(tmp_path.glob("*.pid"))) < 2 and time.monotonic() < deadline:
+            time.sleep(0.1)
+        workers = sorted(int(p.read_text()) for p in tmp_path.glob("*.pid"))
+        assert len(workers) == 2 and all(_alive(pid) for pid in workers)
+    finally:
+        driver.send_signal(signal.SIGKILL)
+        driver.wait()
+    deadline = time.monotonic() + 5
+    while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    left = [pid for pid in workers if _alive(pid)]
+    for pid in left:  # do not leave them to the rest of the suite
+        os.kill(pid, signal.SIGKILL)
+    assert left == [], f"workers {left} outlived their killed driver"
+
+
+def test_die_with_parent_ends_a_worker_whose_parent_is_already_gone():
+    """The portable guard: a worker started for a parent that is not its parent (gone, re-parented) exits."""
+    import subprocess
+    import sys
+
+    code = (
+        "import os\n"
+        "from sb3_mac.experiments.executor import die_with_parent\n"
+        "die_with_parent(os.getppid() + 10**7)\n"
+        "print('survived')\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 1 and "survived" not in done.stdout

@@ -5,12 +5,18 @@ finish, ``output`` being the exception where a job raised (or its worker died). 
 any result file: the caller (the runner, one writer) does that, in its own process.
 
 :class:`LocalPool` is the first executor: a pool of fresh ("spawn") worker processes on this machine, or this
-process itself with ``workers=0``.
+process itself with ``workers=0``. Its workers die with the process that started them: a driver killed
+with ``kill -9`` (which runs no clean-up) takes its workers with it (:func:`die_with_parent`).
 """
 
 from __future__ import annotations
 
+import functools
 import multiprocessing
+import os
+import sys
+import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Protocol, TypeVar, runtime_checkable
@@ -52,11 +58,57 @@ def single_thread() -> None:
     cv2.setNumThreads(1)
 
 
+#: Seconds between a worker's looks at whether the process that started it is still there (the portable way).
+PARENT_POLL = 0.5
+#: Linux's prctl option that asks the kernel for a signal when the parent ends.
+_PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent(parent_pid: int) -> None:
+    """Make this process end when ``parent_pid``, the process that started it, ends, however it ends.
+
+    On Linux the kernel sends it SIGKILL then (``prctl(PR_SET_PDEATHSIG, SIGKILL)``). Everywhere, and as a
+    second guard, a daemon thread ends it once its parent process id is no longer ``parent_pid`` (an orphan
+    is re-parented). A parent that ended before this call is caught by the same check, at once.
+
+    The kernel's signal follows the parent *thread* that started the worker; :class:`LocalPool` starts its
+    workers from the thread that iterates its ``map``, which lives as long as the pool does.
+    """
+    import signal
+
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):  # pragma: no cover (no libc prctl: the thread below does it)
+            pass
+    if os.getppid() != parent_pid:  # gone already, before the kernel was asked
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(PARENT_POLL)
+            if os.getppid() != parent_pid:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="die-with-parent", daemon=True).start()
+
+
+def _start_worker(parent_pid: int, initializer: Callable[[], None] | None) -> None:
+    """Every worker's first act: :func:`die_with_parent`, then the pool's own initializer."""
+    die_with_parent(parent_pid)
+    if initializer is not None:
+        initializer()
+
+
 class LocalPool:
     """The local executor: ``workers`` fresh processes (``spawn``), or this process with ``workers=0``.
 
     Workers are started fresh, so nothing of the caller's state (threads, open envs, torch's thread pool)
-    leaks into them, and each runs :func:`single_thread` first.
+    leaks into them, and each runs :func:`single_thread` first. Each dies with this process
+    (:func:`die_with_parent`), so a killed driver leaves no worker running.
 
     :param workers: worker processes; 0 runs every job in this process, one after another.
     :param initializer: run once in each worker before its first job (default :func:`single_thread`);
@@ -85,7 +137,8 @@ class LocalPool:
                     yield item, error
             return
         context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=self.workers, mp_context=context, initializer=self.initializer) as pool:
+        initializer = functools.partial(_start_worker, os.getpid(), self.initializer)
+        with ProcessPoolExecutor(max_workers=self.workers, mp_context=context, initializer=initializer) as pool:
             futures = {pool.submit(function, item): item for item in items}
             try:
                 stopped = False
