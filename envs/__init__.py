@@ -4,6 +4,12 @@ Importing this package (installed as ``mac_envs``) registers ``CameraGrid-v0`` a
 ``NavigationGrid-v0``, so ``gym.make("mac_envs:CameraGrid-v0")`` works in a fresh
 interpreter without any import first.
 
+The robot envs ``RobotCamera-v0`` and ``RobotNavigation-v0`` are an experiment built on the MAC layer, which
+this package never imports: they live in ``sb3_mac.experiments.robot_envs``, and
+``gym.make("sb3_mac.experiments.robot_envs:RobotCamera-v0")`` makes one. Here the two ids hold placeholders
+whose entry point raises an error naming that id (:data:`ROBOT_ENV_IDS`); importing
+``sb3_mac.experiments.robot_envs`` replaces them with the envs.
+
 :class:`GridVecEnv` and :func:`make_grid_vec_env` (a batched SB3 VecEnv of the
 simulators) are imported on first use, so that ``gym.make`` does not import SB3 and torch.
 """
@@ -38,6 +44,30 @@ for _env_id, _entry_point in (
     if _env_id not in registry:
         register(id=_env_id, entry_point=_entry_point, disable_env_checker=True)
 
+#: The robot envs' ids, each with the ``gym.make`` id that makes it (the module that registers it).
+ROBOT_ENV_IDS = {
+    "RobotCamera-v0": "sb3_mac.experiments.robot_envs:RobotCamera-v0",
+    "RobotNavigation-v0": "sb3_mac.experiments.robot_envs:RobotNavigation-v0",
+}
+#: The placeholders' entry point (each id passes itself as ``env_id``).
+ROBOT_ENV_PLACEHOLDER = "mac_envs:_robot_env_elsewhere"
+
+
+def _robot_env_elsewhere(*_args, env_id: str = "", **_kwargs):
+    """The placeholder entry point of a robot env's id: an error that names the id that works."""
+    import gymnasium as gym
+
+    raise gym.error.NameNotFound(
+        f"{env_id} is not a mac_envs env: the robot envs are built on the MAC layer (sb3_mac), which mac_envs "
+        f"never imports. Make it with gym.make({ROBOT_ENV_IDS[env_id]!r}, ...), or import "
+        f"sb3_mac.experiments.robot_envs first."
+    )
+
+
+for _env_id in ROBOT_ENV_IDS:
+    if _env_id not in registry:
+        register(id=_env_id, entry_point=ROBOT_ENV_PLACEHOLDER, kwargs={"env_id": _env_id}, disable_env_checker=True)
+
 _LAZY = {"GridVecEnv", "make_grid_vec_env"}
 
 
@@ -53,6 +83,7 @@ __all__ = [
     "CAMERA_GRIDS",
     "MAX_NODES",
     "NAVIGATION_GRIDS",
+    "ROBOT_ENV_IDS",
     "CameraGridEnv",
     "GridLandmarkEnv",
     "GridTables",

@@ -126,3 +126,59 @@ def test_the_hand_coded_baseline_reaches_the_landmark():
     record = HandCodedController(load_profile("minibot")).run(robot, max_steps=400)
     assert record.status == "reached" and record.final_distance_cm <= record.goal_entry_cm + 2.0
     assert abs(robot.read_pan_tilt()[0]) <= 1.5 * robot.profile.base.rotate_step_deg  # facing it
+
+
+def test_gym_make_of_a_robot_env_by_mac_envs_names_the_id_that_works():
+    """mac_envs never imports the MAC layer, so it cannot make the robot envs: it once said only "doesn't exist".
+    In a fresh interpreter its placeholders name the right id; importing the robot envs replaces them."""
+    import subprocess
+    import sys
+
+    code = """
+import sys
+import gymnasium as gym
+for env_id in ("mac_envs:RobotCamera-v0", "mac_envs:RobotNavigation-v0", "RobotCamera-v0"):
+    try:
+        gym.make(env_id)
+    except gym.error.Error as error:
+        print(type(error).__name__, error)
+assert not any(name.startswith("sb3_mac") for name in sys.modules), "mac_envs imported sb3_mac"
+env = gym.make("sb3_mac.experiments.robot_envs:RobotNavigation-v0", platform="minibot", grid=(5, 5))
+print("made", type(env.unwrapped).__name__)
+env = gym.make("mac_envs:RobotCamera-v0", platform="minibot", grid=(5, 5))  # once imported, either id works
+print("made", type(env.unwrapped).__name__)
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert lines[0].startswith("NameNotFound RobotCamera-v0 is not a mac_envs env")
+    assert "gym.make('sb3_mac.experiments.robot_envs:RobotCamera-v0', ...)" in lines[0]
+    assert "gym.make('sb3_mac.experiments.robot_envs:RobotNavigation-v0', ...)" in lines[1]
+    assert "sb3_mac.experiments.robot_envs:RobotCamera-v0" in lines[2]
+    assert lines[3:] == ["made RobotNavigationEnv", "made RobotCameraEnv"]
+
+
+@pytest.mark.parametrize(
+    ("env_class", "options", "expected"),
+    [
+        (RobotCameraEnv, {"strat": (0.0, 5.0, 1)}, r"unknown reset option\(s\) 'strat'; the accepted option is"),
+        (RobotNavigationEnv, {"start": (0.0, 1.0), "seed": 3}, r"unknown reset option\(s\) 'seed'"),
+        (RobotNavigationEnv, [("start", (0.0, 1.0))], r"must be a dict such as \{'start': \(45.0, 1.5\)\}"),
+        (RobotCameraEnv, {"start": (0.0, 1.0)}, r"3 values, got 2"),
+        (RobotCameraEnv, {"start": (0.0, 5.0, 1.5)}, r"its tilt_steps is 1.5"),
+        (RobotCameraEnv, {"start": (200.0, 5.0, 1)}, r"its bearing_deg is 200.0"),
+        (RobotNavigationEnv, {"start": 45.0}, r"a start state \(bearing_deg in \[-180, 180\], distance_m > 0\)"),
+        (RobotNavigationEnv, {"start": ("a", 1.0)}, r"its bearing_deg is 'a', not a finite number"),
+        (RobotNavigationEnv, {"start": (45.0, -1.0)}, r"its distance_m is -1.0"),
+        (RobotNavigationEnv, {"start": (45.0, float("nan"))}, r"its distance_m is nan, not a finite number"),
+        (RobotNavigationEnv, {"start": (True, 1.0)}, r"its bearing_deg is True"),
+    ],
+)
+def test_robot_env_reset_refuses_unknown_options_and_explains_a_bad_start(env_class, options, expected):
+    env = env_class("minibot", grid=(5, 5))
+    with pytest.raises(ValueError, match=expected):
+        env.reset(seed=0, options=options)
+    assert env.robot is None  # checked before anything changed
+    env.reset(seed=0, options={"start": None})  # a random start
+    fixed = (30.0, 10.0, -2) if env_class is RobotCameraEnv else (45.0, 1.5)
+    env.reset(seed=0, options={"start": np.array(fixed)})

@@ -43,6 +43,8 @@ episode there).
 from __future__ import annotations
 
 import math
+import numbers
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from typing import Any, ClassVar
 
@@ -51,7 +53,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.envs.registration import register, registry
 
-from mac_envs import check_grid, default_max_episode_steps
+from mac_envs import ROBOT_ENV_PLACEHOLDER, check_grid, default_max_episode_steps
 from mac_envs.contract import camera_budget_ticks
 from mac_envs.grid_env import check_max_episode_steps
 from sb3_mac.mac.mappings import CameraMapping, NavigationMapping
@@ -147,6 +149,60 @@ class _RobotGridEnv(gym.Env[np.ndarray, np.int64]):
             raise ValueError(f"action must be one of 0, 1, 2, 3 ({self.role} actions), got {action!r}")
         return value
 
+    #: What a start state is, for messages: ``(name, check)`` per value, ``check`` None for any finite number.
+    start_fields: ClassVar[tuple[tuple[str, str], ...]] = ()
+
+    def start_option(self, options: Any) -> tuple[float, ...] | None:
+        """Check ``reset``'s ``options`` before anything changes, as the grid envs do: None, or a dict whose only
+        key is ``"start"``: a start state (see the class docstring) or None for a random start.
+
+        :raises ValueError: for anything else, naming the value and what was expected."""
+        if options is None:
+            return None
+        if not isinstance(options, Mapping):
+            raise ValueError(
+                f"reset options must be a dict such as {{'start': {self._start_example()}}}, or None; "
+                f"got {options!r} ({type(options).__name__})"
+            )
+        unknown = [key for key in options if key != "start"]
+        if unknown:
+            raise ValueError(
+                f"unknown reset option(s) {', '.join(map(repr, unknown))}; the accepted option is 'start' "
+                f"({self._start_expected()}, or None for a random start)"
+            )
+        start = options.get("start")
+        if start is None:
+            return None
+        expected = self._start_expected()
+        try:
+            values = tuple(start.tolist() if isinstance(start, np.ndarray) else start)
+        except TypeError:
+            raise ValueError(f"options['start'] must be {expected}, got {start!r}") from None
+        if len(values) != len(self.start_fields):
+            raise ValueError(
+                f"options['start'] must be {expected}: {len(self.start_fields)} values, got {len(values)}: {start!r}"
+            )
+        for (name, rule), value in zip(self.start_fields, values, strict=True):
+            if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
+                raise ValueError(f"options['start'] must be {expected}; its {name} is {value!r}, not a finite number")
+            ok = {
+                "": True,
+                "bearing": -180.0 <= value <= 180.0,
+                "positive": value > 0,
+                "integer": float(value).is_integer(),
+            }[rule]
+            if not ok:
+                raise ValueError(f"options['start'] must be {expected}; its {name} is {value!r}")
+        return tuple(float(v) for v in values)
+
+    def _start_expected(self) -> str:
+        rules = {"": "", "bearing": " in [-180, 180]", "positive": " > 0", "integer": " (an integer)"}
+        names = ", ".join(f"{name}{rules[rule]}" for name, rule in self.start_fields)
+        return f"a start state ({names})"
+
+    def _start_example(self) -> tuple[float, ...]:
+        raise NotImplementedError
+
     def _seed_for_robot(self) -> int:
         return int(self.np_random.integers(2**31 - 1))
 
@@ -170,6 +226,10 @@ class RobotCameraEnv(_RobotGridEnv):
     """
 
     role = "camera"
+    start_fields = (("bearing_deg", "bearing"), ("pan_offset_deg", ""), ("tilt_steps", "integer"))
+
+    def _start_example(self) -> tuple[float, ...]:
+        return (30.0, 10.0, -2)
 
     def __init__(self, platform: Any = "peoplebot", grid=(20, 20), max_episode_steps=None, render_mode=None):
         super().__init__(platform, grid, max_episode_steps, render_mode)
@@ -206,8 +266,8 @@ class RobotCameraEnv(_RobotGridEnv):
         return self.mapping.observation(node), info
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        start = self.start_option(options)  # checked before anything changes
         super().reset(seed=seed)
-        start = None if options is None else options.get("start")
         for _ in range(20):
             robot_seed = self._seed_for_robot()
             if start is None:
@@ -215,7 +275,7 @@ class RobotCameraEnv(_RobotGridEnv):
                 bearing = float(self.np_random.uniform(max(low, -90.0), min(high, 90.0)))
                 self.robot = camera_test_robot(self.profile, bearing, robot_seed)
             else:
-                bearing, pan_offset, tilt_steps = (float(v) for v in start)
+                bearing, pan_offset, tilt_steps = start
                 self.robot = camera_test_robot(self.profile, bearing, robot_seed, int(tilt_steps), pan_offset)
             self._detection = self.recognizer.detect(self.robot.read_image())
             node = self.mapping.node(self._detection.x_px, self._detection.y_px) if self._detection.visible else None
@@ -261,6 +321,10 @@ class RobotNavigationEnv(_RobotGridEnv):
     """
 
     role = "navigation"
+    start_fields = (("bearing_deg", "bearing"), ("distance_m", "positive"))
+
+    def _start_example(self) -> tuple[float, ...]:
+        return (45.0, 1.5)
 
     def __init__(
         self,
@@ -326,12 +390,12 @@ class RobotNavigationEnv(_RobotGridEnv):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         from mac_envs.robots import SimulatedRobot
 
+        start = self.start_option(options)  # checked before anything changes
         super().reset(seed=seed)
-        start = None if options is None else options.get("start")
         if start is None:
             bearing, distance = float(self.np_random.uniform(-90, 90)), float(self.np_random.uniform(0.8, 2.0))
         else:
-            bearing, distance = (float(v) for v in start)
+            bearing, distance = start
         low, high = self.profile.camera.pan_range_deg
         self.robot = SimulatedRobot(
             self.profile,
@@ -441,5 +505,7 @@ for _env_id, _entry_point in (
     ("RobotCamera-v0", f"{__name__}:RobotCameraEnv"),
     ("RobotNavigation-v0", f"{__name__}:RobotNavigationEnv"),
 ):
+    if _env_id in registry and registry[_env_id].entry_point == ROBOT_ENV_PLACEHOLDER:
+        del registry[_env_id]  # mac_envs' placeholder, which names this module's id
     if _env_id not in registry:
         register(id=_env_id, entry_point=_entry_point)
