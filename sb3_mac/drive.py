@@ -14,11 +14,40 @@ landmark and the units' hashes, and writes a top-down picture of the trajectorie
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 from mac_envs.contract import DRIVE_MAX_TICKS
+
+
+def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> list:
+    """Check every argument (``parser.error``, exit 2, naming the bad one) before any training; return the
+    robots' profiles. Sets ``args.camera_grid`` and ``args.navigation_grid`` to checked tuples."""
+    from mac_envs import check_grid
+    from mac_envs.robots import load_profile
+    from sb3_mac.experiments.unit_training import mac_algorithms
+
+    algorithms = mac_algorithms()
+    if args.algo not in algorithms:
+        parser.error(f"--algo {args.algo!r} is not one of the MAC's algorithms: {', '.join(algorithms)}")
+    for name in ("camera_grid", "navigation_grid"):
+        try:
+            setattr(args, name, check_grid(tuple(getattr(args, name))))
+        except ValueError as error:
+            parser.error(f"--{name.replace('_', '-')}: {error}")
+    bad = [b for b in args.bearings if not (math.isfinite(b) and -180.0 <= b <= 180.0)]
+    if bad:
+        parser.error(f"--bearings must be angles in [-180, 180] deg, got {', '.join(f'{b:g}' for b in bad)}")
+    if args.max_steps < 1:
+        parser.error(f"--max-steps must be a number of ticks >= 1, got {args.max_steps}")
+    if not 0 <= args.seed < 2**32:
+        parser.error(f"--seed must be an integer >= 0 (and < 2**32), got {args.seed}")
+    try:
+        return [load_profile(name) for name in args.robots]  # an unknown name lists the known ones
+    except (OSError, ValueError) as error:
+        parser.error(f"--robots: {error}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -33,7 +62,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=[-45.0, 0.0, 45.0],
         help="the landmark's start bearings (deg, positive = left)",
     )
-    parser.add_argument("--algo", default="foster_ac", help="foster_ac, ppo or dqn (zoo configs)")
+    parser.add_argument(
+        "--algo", default="foster_ac", help="foster_ac (the paper's settings), or ppo, a2c, dqn (our zoo configs)"
+    )
     parser.add_argument("--camera-grid", type=int, nargs=2, default=(20, 20))
     parser.add_argument("--navigation-grid", type=int, nargs=2, default=(11, 11))
     parser.add_argument(
@@ -47,19 +78,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--max-steps", type=int, default=DRIVE_MAX_TICKS)
     parser.add_argument("--output", default="results/drive", help="folder for the units and the picture")
     args = parser.parse_args(argv)
+    profiles = check_arguments(parser, args)  # every argument, before any training
 
-    from mac_envs.robots import SimulatedRobot, load_profile
+    from mac_envs.robots import SimulatedRobot
     from sb3_mac.experiments.unit_training import train_mac_unit
     from sb3_mac.mac import MACController
-    from sb3_mac.mac.units import seed_draws
+    from sb3_mac.mac.units import UnitMismatch, seed_draws
     from sb3_mac.plotting import plot_trajectories
 
-    profiles = [load_profile(name) for name in args.robots]  # an unknown name lists the known ones
     output = Path(args.output)
-    camera, camera_path = train_mac_unit(args.algo, "camera", tuple(args.camera_grid), output / "units", args.seed)
-    navigation, navigation_path = train_mac_unit(
-        args.algo, "navigation", tuple(args.navigation_grid), output / "units", args.seed
-    )
+    try:
+        camera, camera_path = train_mac_unit(args.algo, "camera", args.camera_grid, output / "units", args.seed)
+        navigation, navigation_path = train_mac_unit(
+            args.algo, "navigation", args.navigation_grid, output / "units", args.seed
+        )
+    except UnitMismatch as error:  # a cached unit file that is not the unit asked for
+        print(f"{parser.prog}: error: {error}", file=sys.stderr)
+        return 1
     for name, unit, path in (("camera", camera, camera_path), ("navigation", navigation, navigation_path)):
         print(
             f"{name} unit {'x'.join(map(str, unit.mac_grid))}: exhaustive grid error {unit.mac_grid_error:.3f}, "

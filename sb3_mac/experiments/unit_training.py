@@ -10,6 +10,8 @@ never leaves a half-written one looking finished.
 
 from __future__ import annotations
 
+import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +32,27 @@ def algorithm(algo: str):
         return ALGOS[algo]
     except KeyError:
         raise ValueError(f"algo must be one of the zoo's algorithms {sorted(ALGOS)}; got {algo!r}") from None
+
+
+def mac_algorithms() -> tuple[str, ...]:
+    """The algorithms the MAC's units can be trained with (:func:`mac_unit_training`), sorted: those of the learner
+    table (:data:`~sb3_mac.experiments.learners.LEARNERS`) that are in the zoo's ``ALGOS`` and either train as the
+    paper's units do or have a zoo config for both grid envs."""
+    from sb3_mac.experiments.learners import LEARNERS
+
+    algorithm("foster_ac")  # the zoo's table, FosterAC registered
+    from rl_zoo3 import ALGOS
+
+    usable = []
+    for algo in sorted({learner.algo for learner in LEARNERS.values()} & set(ALGOS)):
+        if not algorithm_property(algo, "paper_unit_training", False):
+            try:
+                for role in ENV_IDS:
+                    zoo_hyperparameters(algo, role)["n_timesteps"]
+            except (ValueError, KeyError, OSError):
+                continue
+        usable.append(algo)
+    return tuple(usable)
 
 
 def zoo_hyperparameters(algo: str, role: str) -> dict[str, Any]:
@@ -76,14 +99,16 @@ def train_unit(
         its :func:`~sb3_mac.mac.units.unit_hash` (role, grid and weights: the same seed gives the same hash),
         ``model.mac_grid_error`` the exhaustive grid error at the end of training and ``model.mac_solved``
         whether the run solved its grid.
+    :raises UnitMismatch: if the cached file is not this unit (:func:`load_unit`). The unit is recorded
+        (:data:`UNIT_RECORD`, beside its model) the first time; a cached run from before records were kept is
+        checked by its exhaustive grid error (it must be the one its ``result.json`` holds), then recorded.
     """
     from sb3_mac.experiments import RunSpec, run
-    from sb3_mac.mac.units import unit_hash
 
     if role not in ENV_IDS:
         raise ValueError(f"role must be one of {tuple(ENV_IDS)}, got {role!r}")
     grid = check_grid(grid)
-    cls = algorithm(algo)
+    algorithm(algo)
     if n_timesteps is None:
         if config != "zoo":
             raise ValueError(f"n_timesteps must be given with config={config!r} (only the zoo configs carry one)")
@@ -103,13 +128,137 @@ def train_unit(
     )
     result = run(spec, folder)
     path = Path(folder) / spec.key / result.model_path
-    model = cls.load(path, device="cpu")
-    model.mac_role = role
-    model.mac_grid = grid
-    model.mac_hash = unit_hash(model, role, grid)
+    record = unit_record_path(path)
+    if record.exists():
+        model = load_unit(path, algo, role, grid)
+    else:  # trained just now, or cached before units were recorded: check the file, then record it
+        model = load_unit(path, algo, role, grid, recorded=False)
+        if result.reused:
+            _check_grid_error(model, path, role, grid, float(result.final_error))
+        write_unit_record(path, algo, role, grid, model.mac_hash)
     model.mac_grid_error = float(result.final_error)
     model.mac_solved = bool(result.solved)
     return model, path
+
+
+#: The record of a unit, beside its model file: ``{"algo", "role", "grid", "unit_hash", "model"}``.
+UNIT_RECORD = "unit.json"
+
+
+def unit_record_path(path: str | Path) -> Path:
+    """Where the record of the unit in model file ``path`` is kept: :data:`UNIT_RECORD` in its folder."""
+    return Path(path).parent / UNIT_RECORD
+
+
+def write_unit_record(path: str | Path, algo: str, role: str, grid, digest: str) -> Path:
+    """Record the unit in model file ``path`` (its algorithm, role, grid and unit hash) beside it, atomically.
+
+    :return: the record's path.
+    """
+    from sb3_mac.experiments.spec import atomic_write
+
+    record = unit_record_path(path)
+    fields = {"algo": algo, "role": role, "grid": list(check_grid(grid)), "unit_hash": digest, "model": Path(path).name}
+    atomic_write(record, json.dumps(fields, indent=1) + "\n")
+    return record
+
+
+def read_unit_record(path: str | Path) -> dict[str, Any] | None:
+    """The record of the unit in model file ``path``, or None if it has none.
+
+    :raises UnitMismatch: if the record is unreadable or incomplete.
+    """
+    from sb3_mac.mac.units import UnitMismatch
+
+    record = unit_record_path(path)
+    if not record.exists():
+        return None
+    try:
+        fields = json.loads(record.read_text())
+        fields["grid"] = check_grid(tuple(fields["grid"]))
+        if not all(isinstance(fields[k], str) for k in ("algo", "role", "unit_hash", "model")):
+            raise TypeError("a field is not a string")
+    except (OSError, ValueError, KeyError, TypeError) as error:
+        message = f"{record}: not a readable unit record ({error}); delete its run folder to retrain"
+        raise UnitMismatch(message) from None
+    return fields
+
+
+def _describe(algo: str, role: str, grid) -> str:
+    return f"a {role} unit {'x'.join(map(str, grid))} ({algo})"
+
+
+def load_unit(path: str | Path, algo: str, role: str, grid=None, recorded: bool = True) -> Any:
+    """Load the unit in model file ``path`` as the ``algo`` ``role`` unit of ``grid``, checked; set its
+    ``mac_role``, ``mac_grid`` and ``mac_hash``.
+
+    Checked: its record (:data:`UNIT_RECORD`, beside it) names this algorithm, role and grid (``grid`` None:
+    the record's), and this file; the model has the role's spaces, and the grid it was built for (FosterAC's
+    ``env_grid``) is ``grid``; its weights' :func:`~sb3_mac.mac.units.unit_hash` is the recorded one. A
+    swapped file (another unit's weights), a unit filed under another grid, or one asked for in another role
+    (a camera unit as a navigation unit, even of the same grid) is refused.
+
+    :param recorded: whether the file must have a record (False: a unit not recorded yet; the hash is then the
+        file's own, and ``grid`` must be given).
+    :raises UnitMismatch: naming the file, what was expected and what was found.
+    """
+    from sb3_mac.mac.units import UnitMismatch, check_unit, recorded_grids, unit_hash
+
+    path = Path(path)
+    if role not in ENV_IDS:
+        raise ValueError(f"role must be one of {tuple(ENV_IDS)}, got {role!r}")
+    record = read_unit_record(path) if recorded else None
+    if recorded and record is None:
+        raise UnitMismatch(f"{path}: no unit record ({unit_record_path(path).name}) beside it; cannot check it")
+    if grid is None:
+        if record is None:
+            raise ValueError(f"load_unit({path}): pass the unit's grid")
+        grid = record["grid"]
+    grid = check_grid(grid)
+    asked = _describe(algo, role, grid)
+    if record is not None:
+        filed = _describe(record["algo"], record["role"], record["grid"])
+        if filed != asked:
+            raise UnitMismatch(f"{unit_record_path(path)} records {filed}; asked for {asked} ({path})")
+        if record["model"] != path.name:
+            raise UnitMismatch(f"{unit_record_path(path)} records the model {record['model']}, not {path.name}")
+    try:
+        model = algorithm(algo).load(path, device="cpu")
+    except Exception as error:  # any reason it does not load is the file's
+        raise UnitMismatch(f"{path}: cannot load it as {asked}: {error}") from None
+    try:
+        check_unit(model, role)
+    except ValueError as error:
+        raise UnitMismatch(f"{path}: {error}; expected {asked}") from None
+    for where, own in recorded_grids(model):
+        if own != grid:
+            raise UnitMismatch(
+                f"{path} holds a unit of grid {'x'.join(map(str, own))} ({where}); expected {'x'.join(map(str, grid))}"
+                f" ({asked}): the file is another unit's; delete its run folder to retrain"
+            )
+    digest = unit_hash(model, role, grid)
+    if record is not None and digest != record["unit_hash"]:
+        raise UnitMismatch(
+            f"{path} is not the unit recorded in {unit_record_path(path)}: its weights' unit hash as {asked} is "
+            f"{digest}; expected {record['unit_hash']}. The file was replaced; delete its run folder to retrain"
+        )
+    model.mac_role, model.mac_grid, model.mac_hash = role, grid, digest
+    return model
+
+
+def _check_grid_error(model: Any, path: Path, role: str, grid, recorded_error: float) -> None:
+    """For a cached unit with no record (trained before units were recorded): the file's exhaustive error on its
+    grid must be the one its run recorded, else the file is not the run's unit."""
+    from sb3_mac.evaluation import evaluate_exhaustive
+    from sb3_mac.mac.units import UnitMismatch
+
+    error = float(evaluate_exhaustive(model, ENV_IDS[role], {"grid": grid}).error)
+    if not math.isclose(error, recorded_error, rel_tol=1e-9, abs_tol=1e-9):
+        raise UnitMismatch(
+            f"{path}: its exhaustive grid error on {ENV_IDS[role]} {'x'.join(map(str, grid))} is {error:.4f}, but "
+            f"its run recorded {recorded_error:.4f} (result.json): the file is not the run's unit; delete its run "
+            "folder to retrain"
+        )
 
 
 #: FosterAC's navigation units: training steps per grid node (the budget grows with the grid), at least
