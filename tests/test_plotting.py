@@ -273,3 +273,45 @@ def test_value_map_command_errors(tmp_path, capsys, arguments, message):
         main(["value_map", "-f", str(tmp_path), *arguments])
     assert exit_info.value.code == 2
     assert message in capsys.readouterr().err
+
+
+def _zoo_run(folder, model, env_kwargs, algo="foster_ac", env_id="CameraGrid-v0"):
+    """A zoo run folder as ``python -m sb3_mac.train`` lays it out: the model and its config.yml."""
+    import yaml
+
+    run = folder / algo / f"{env_id}_1"
+    (run / env_id).mkdir(parents=True)
+    model.save(run / f"{env_id}.zip")
+    (run / env_id / "config.yml").write_text(yaml.safe_dump({"env_kwargs": env_kwargs}))
+    return run
+
+
+@pytest.mark.parametrize("algo", ["foster_ac", "ppo"])
+def test_value_map_refuses_a_grid_other_than_the_runs_own(tmp_path, capsys, algo):
+    """``--env-kwargs grid:(9,9)`` on a 5x5 run: refused, naming both (the run's grid from the model's own
+    record, FosterAC's ``env_grid``, or else from the run's saved config); the run's own grid is drawn."""
+    from sb3_mac.zoo.plots import main
+
+    env = gym.make("CameraGrid-v0", grid=(5, 5))
+    model = random_unit((5, 5)) if algo == "foster_ac" else PPO("MlpPolicy", env, n_steps=64, seed=0)
+    run = _zoo_run(tmp_path, model, {"grid": [5, 5]}, algo)
+    base = ["value_map", "-f", str(tmp_path), "--algo", algo, "--env", "CameraGrid-v0"]
+    with pytest.raises(SystemExit) as exit_info:
+        main([*base, "--env-kwargs", "grid:(9,9)", "-o", str(tmp_path / "nine.png")])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert "--env-kwargs grid (9, 9) is not the run's own grid 5x5" in err and str(run) in err
+    assert not (tmp_path / "nine.png").exists()
+    main([*base, "--env-kwargs", "grid:(5,5)", "-o", str(tmp_path / "five.png")])  # the run's own: drawn
+    assert (tmp_path / "five.png").exists()
+
+
+def test_value_map_refuses_a_run_whose_model_and_config_disagree(tmp_path, capsys):
+    from sb3_mac.zoo.plots import main
+
+    run = _zoo_run(tmp_path, random_unit((5, 5)), {"grid": [9, 9]})  # a 5x5 model filed in a 9x9 run
+    with pytest.raises(SystemExit) as exit_info:
+        main(["value_map", "-f", str(tmp_path), "--algo", "foster_ac", "--env", "CameraGrid-v0"])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert "was built for grid 5x5 (its env_grid), but the run's config.yml says 9x9" in err and str(run) in err

@@ -86,7 +86,12 @@ def value_map_parser() -> argparse.ArgumentParser:
     which.add_argument("--load-checkpoint", type=int, help="draw the checkpoint rl_model_<N>_steps.zip")
     which.add_argument("--load-last-checkpoint", action="store_true", help="draw the latest checkpoint")
     parser.add_argument(
-        "--env-kwargs", type=str, nargs="+", action=StoreDict, help="override the run's env kwargs, e.g. grid:(9,7)"
+        "--env-kwargs",
+        type=str,
+        nargs="+",
+        action=StoreDict,
+        help="override the run's env kwargs (a grid other than the run's own is refused: a unit's maps are drawn "
+        "on its own grid)",
     )
     parser.add_argument("-o", "--output", type=Path, help="the PNG to write (default: <run folder>/value_map.png)")
     return parser
@@ -110,6 +115,53 @@ def saved_env_kwargs(log_path: str, env_name: str) -> dict[str, Any]:
         if loaded.get("env_kwargs") is not None:
             env_kwargs = dict(loaded["env_kwargs"])
     return env_kwargs
+
+
+def model_grid(model: Any) -> tuple[tuple[int, ...], str] | None:
+    """The grid a model records it was built for, and where: ``mac_grid`` (a MAC unit), FosterAC's ``env_grid``
+    (the grid of its env, saved with it), or, for a model without that attribute, ``policy_kwargs["grid"]``;
+    None for a model that keeps no grid (PPO, DQN, ...)."""
+    candidates = [("mac_grid", getattr(model, "mac_grid", None))]
+    if hasattr(model, "env_grid"):
+        candidates.append(("its env_grid", model.env_grid))
+    else:
+        candidates.append(('its policy_kwargs["grid"]', (getattr(model, "policy_kwargs", None) or {}).get("grid")))
+    for where, grid in candidates:
+        if grid is not None:
+            return tuple(int(v) for v in grid), where
+    return None
+
+
+def _grid_text(grid: Sequence[int]) -> str:
+    return "x".join(str(int(v)) for v in grid)
+
+
+def _check_run_grid(parser, args, model, model_path: str, log_path: str, env_name, drawn: tuple[int, ...]) -> None:
+    """Refuse to draw a run's model on a grid other than the run's own (naming both): the grid its model records
+    (:func:`model_grid`), else its saved env kwargs'; and a run whose model and saved config disagree."""
+    import gymnasium as gym
+
+    overrides = args.env_kwargs or {}
+    saved_grid = drawn
+    if "grid" in overrides:
+        try:
+            saved_grid = tuple(gym.make(args.env, **saved_env_kwargs(log_path, env_name)).unwrapped.grid)
+        except (TypeError, ValueError):
+            saved_grid = None
+    recorded = model_grid(model)
+    if recorded is not None and saved_grid is not None and recorded[0] != saved_grid:
+        parser.error(
+            f"{model_path} was built for grid {_grid_text(recorded[0])} ({recorded[1]}), but the run's config.yml "
+            f"says {_grid_text(saved_grid)}: the run folder {log_path} holds another run's model"
+        )
+    own, where = recorded if recorded is not None else (saved_grid, "its saved env_kwargs")
+    if own is not None and tuple(drawn) != tuple(own):
+        asked = overrides.get("grid")
+        asked_text = tuple(asked) if isinstance(asked, (list, tuple)) else asked
+        parser.error(
+            f"--env-kwargs grid {asked_text} is not the run's own grid {_grid_text(own)} ({where}, {log_path}); "
+            "a unit's maps are drawn on the grid it was trained on: drop grid from --env-kwargs"
+        )
 
 
 def value_map(argv: Sequence[str]) -> Path:
@@ -170,6 +222,7 @@ def value_map(argv: Sequence[str]) -> Path:
             f"{model_path} takes observations of shape {model.observation_space.shape}, but {args.env} with "
             f"{env_kwargs} gives {env.observation_space.shape}"
         )
+    _check_run_grid(parser, args, model, model_path, log_path, env_name, tuple(env.unwrapped.grid))
     nx, ny = env.unwrapped.grid
     run = os.path.basename(log_path)
     kind = name_prefix.split(f"-{args.algo}-")[0]  # final-model, best-model, checkpoint-<N>
