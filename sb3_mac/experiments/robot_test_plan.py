@@ -9,13 +9,14 @@ import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
-from mac_envs.contract import CAMERA_GRIDS, NAVIGATION_GRIDS
+from mac_envs.contract import CAMERA_GRIDS, NAVIGATION_GRIDS, ROBOT_TEST_MAX_TICKS
 from sb3_mac.experiments import paper
 from sb3_mac.experiments.robot_trials import SELECTIONS, FineTune, TrialSpec, Unit, camera_budget
 from sb3_mac.experiments.unit_training import NAVIGATION_GAMMA
 from sb3_mac.mac.robot import Start
 
-#: Fine-tuning (RobotNavigation-v0) and the coupling/baseline comparison: these robots, this navigation grid.
+#: Fine-tuning (RobotNavigation-v0) and the coupling/baseline comparison: these robots (by the profile's name, so
+#: a profile file of that name given by path too), this navigation grid.
 FINE_TUNE_ROBOTS = ("aibo", "peoplebot")
 FINE_TUNE_GRID = (9, 7)
 #: PPO and DQN units (our zoo configs) in the same controller: camera 20x20, navigation 21x21.
@@ -90,6 +91,8 @@ class RobotTestPlan:
 
 def plan_from_args(args: argparse.Namespace) -> RobotTestPlan:
     """The plan of a command line (:func:`parse_args`); an unknown robot raises ``ValueError`` listing the known.
+    A number not given (None) takes the default of its set (default or quick); one given is used as it is, 0
+    included (``--fine-tune-steps 0``: no fine-tuning).
 
     :param args: the parsed arguments.
     """
@@ -99,6 +102,10 @@ def plan_from_args(args: argparse.Namespace) -> RobotTestPlan:
     for name in robots:
         load_profile(name)  # an unknown name fails here, listing the known ones
     quick = bool(args.quick)
+
+    def given(value, default: int, quick_default: int) -> int:  # None: not given; 0 is a value, never the default
+        return (quick_default if quick else default) if value is None else value
+
     if quick:
         sizes = dict(camera_sizes=((5, 5),), navigation_sizes=((9, 7),), mac_cameras=((5, 5),))
         angles = dict(camera_angles=(-120, 0, 90), orientations=(0,))
@@ -110,11 +117,11 @@ def plan_from_args(args: argparse.Namespace) -> RobotTestPlan:
         quick=quick,
         **sizes,
         **angles,
-        seeds=args.seeds or (1 if quick else 5),
-        mac_seeds=args.mac_seeds or (1 if quick else 5),
-        greedy_seeds=1 if quick else args.greedy_seeds,  # the smoke run covers both move selections
-        fine_tune_steps=args.fine_tune_steps or (12 if quick else 1000),
-        max_steps=min(args.max_steps, 300) if quick else args.max_steps,
+        seeds=given(args.seeds, 5, 1),
+        mac_seeds=given(args.mac_seeds, 5, 1),
+        greedy_seeds=given(args.greedy_seeds, 0, 1),  # the smoke run covers both move selections
+        fine_tune_steps=given(args.fine_tune_steps, 1000, 12),
+        max_steps=given(args.max_steps, ROBOT_TEST_MAX_TICKS, 300),
         other_algos=() if quick else tuple(args.other_algos),
     )
 
@@ -192,7 +199,8 @@ def trial_specs(
         compare_nav = units["navigation", FINE_TUNE_GRID]
         specs += mac_trials(robot, last_camera, compare_nav, compare_seeds, coupling="threshold", selection="sampled")
         specs += mac_trials(robot, last_camera, compare_nav, compare_seeds, kind="baseline")
-        if robot in FINE_TUNE_ROBOTS[: 1 if plan.quick else None] and plan.fine_tune_steps > 0:
+        fine_tuned = load_profile(robot).name in FINE_TUNE_ROBOTS[: 1 if plan.quick else None]  # a path too
+        if fine_tuned and plan.fine_tune_steps > 0:
             settings = FineTune(
                 steps=plan.fine_tune_steps,
                 starts=((0.0, 1.0), (45.0, 1.0)) if plan.quick else None,

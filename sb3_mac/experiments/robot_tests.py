@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from mac_envs.contract import ENV_IDS, ROBOT_TEST_MAX_TICKS
+from sb3_mac.experiments.arguments import at_least
 from sb3_mac.experiments.formatting import size_name
 from sb3_mac.experiments.learners import algo_is_foster_ac
 from sb3_mac.experiments.robot_test_plan import OTHER_ALGOS, plan_from_args, trial_specs, unit_jobs
@@ -109,22 +110,27 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="a smoke run: few sizes, angles and seeds")
     parser.add_argument("--robots", nargs="+", default=None, help="profiles to test (default: every shipped one)")
-    parser.add_argument("--seeds", type=int, default=None, help="camera-test seeds per bearing (default 5; quick 1)")
+    parser.add_argument(
+        "--seeds", type=int, default=None, help="camera-test seeds per bearing, at least 1 (default 5; quick 1)"
+    )
     parser.add_argument(
         "--mac-seeds",
         type=int,
         default=None,
-        help="full-MAC-test seeds per orientation, sampled moves (default 5; quick 1)",
+        help="full-MAC-test seeds per orientation, sampled moves, at least 1 (default 5; quick 1)",
     )
     parser.add_argument(
         "--greedy-seeds",
         type=int,
-        default=0,
-        help="full-MAC-test seeds per orientation with greedy moves too (default 0: none; docs/robot_tests.md is "
-        "made with 1, to show the backward/rotation tie; quick: 1)",
+        default=None,
+        help="full-MAC-test seeds per orientation with greedy moves too (0: none, the default; docs/robot_tests.md "
+        "is made with 1, to show the backward/rotation tie; quick: 1)",
     )
     parser.add_argument(
-        "--fine-tune-steps", type=int, default=None, help="RobotNavigation-v0 steps of fine-tuning (default 1000)"
+        "--fine-tune-steps",
+        type=int,
+        default=None,
+        help="RobotNavigation-v0 steps of fine-tuning (0: no fine-tuning; default 1000; quick 12)",
     )
     parser.add_argument("--results", default=str(DEFAULT_RESULTS), help="cache folder (default: %(default)s)")
     parser.add_argument(
@@ -139,12 +145,26 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--docs", default=None, help="where robot_tests.md and pictures go (default docs/; quick: <results>/quick)"
     )
-    parser.add_argument("--workers", type=int, default=2, help="worker processes for the trials")
-    parser.add_argument("--max-steps", type=int, default=ROBOT_TEST_MAX_TICKS, help="tick limit of a full MAC run")
+    parser.add_argument("--workers", type=int, default=2, help="worker processes for the trials (0: this process)")
     parser.add_argument(
-        "--time-limit", type=float, default=None, help="start no trial after this many seconds; report what is done"
+        "--max-steps",
+        type=int,
+        default=None,
+        help=f"tick limit of a full MAC run, at least 1 (default {ROBOT_TEST_MAX_TICKS}; quick 300)",
+    )
+    parser.add_argument(
+        "--time-limit",
+        type=float,
+        default=None,
+        help="start no trial after this many seconds (0: none, report the recorded ones); report what is done",
     )
     args = parser.parse_args(argv)
+    try:  # every number is checked before any work starts, --quick included; a value given is never the default
+        at_least(args, 1, "--seeds", "--mac-seeds", what="seeds")
+        at_least(args, 1, "--max-steps", what="ticks")
+        at_least(args, 0, "--greedy-seeds", "--fine-tune-steps", "--workers", "--time-limit")
+    except ValueError as error:
+        parser.error(str(error))
     if args.docs is None:  # a smoke run never overwrites the published documents
         args.docs = str(Path(args.results) / "quick") if args.quick else str(DEFAULT_DOCS)
     return args

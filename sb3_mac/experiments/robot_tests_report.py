@@ -9,7 +9,7 @@ A measurement a robot could not make (no ground truth: final distance, goal-entr
 from __future__ import annotations
 
 import math
-from collections import defaultdict
+from collections import Counter, defaultdict
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from sb3_mac.experiments import paper
-from sb3_mac.experiments.formatting import fmt, mean, size_name, yes
+from sb3_mac.experiments.formatting import NOT_AVAILABLE, fmt, mean, size_name, yes
 from sb3_mac.experiments.learners import algo_is_foster_ac
 from sb3_mac.experiments.robot_test_plan import (
     COMPARISON_SEEDS,
@@ -82,6 +82,17 @@ def _run_name(path) -> str:
         if (parent / "spec.json").is_file():
             return parent.name
     return Path(path).name
+
+
+def _not_reached(trials: Sequence[dict]) -> str:
+    """How the runs that did not reach the landmark ended (`` step_limit 2, not_found 1``), or nothing."""
+    ends = Counter(r["status"] for r in trials if r["status"] != "reached")
+    return "".join(f" {status} {n}" for status, n in sorted(ends.items()))
+
+
+def picture_label(robot: str) -> str:
+    """A robot's name in picture file names: a shipped profile's name, or a profile file's stem (no path)."""
+    return Path(robot).stem if robot.endswith((".yml", ".yaml")) or "/" in robot or "\\" in robot else robot
 
 
 def _camera_key(robot, camera_grid, navigation_grid, angle) -> tuple:
@@ -313,14 +324,15 @@ def write_report(
                 reached = sum(r["status"] == "reached" for r in trials)
                 worst = _worst(map(excess, trials))
                 within = _within(trials)
+                ends = _not_reached(trials)  # e.g. " not_found 1": a landmark never seen
                 cells.append(
-                    f"{fmt(final)} / {fmt(excess_cm)} (worst {fmt(worst)}), {reached}/{len(trials)}, "
+                    f"{fmt(final)} / {fmt(excess_cm)} (worst {fmt(worst)}), {reached}/{len(trials)}{ends}, "
                     f"{within}/{len(trials)}"
                 )
                 summary.append(
                     f"{robot} MAC nav {size_name(n)} {selection} cam {size_name(c)}: final {fmt(final)} cm, goal "
                     f"entry {fmt(goal_entry)}, excess mean {fmt(excess_cm)} worst {fmt(worst)}, reached "
-                    f"{reached}/{len(trials)}, within 2 cm {within}/{len(trials)}"
+                    f"{reached}/{len(trials)}{ends}, within 2 cm {within}/{len(trials)}"
                 )
             printed = PAPER_MAC.get(robot, {}).get(n)
             lines.append(
@@ -335,7 +347,7 @@ def write_report(
     lines += other_learners_section(rows, robots, summary)
     lines += ["", "## Pictures", ""]
     for robot in robots:
-        lines.append(f"![{robot} trajectories](robot_tests_trajectories_{robot}.png)")
+        lines.append(f"![{robot} trajectories](robot_tests_trajectories_{picture_label(robot)}.png)")
     lines += ["", "![camera frames](robot_tests_frames.png)", ""]
     text = "\n".join(lines) + "\n"
     docs = Path(docs)
@@ -449,6 +461,11 @@ def fine_tuning_section(rows: Sequence[dict], summary: list[str]) -> list[str]:
         "|---|---|---|---|---|---|---|",
     ]
     for r in tuned:
+        if r.get("status") == "not_found":  # the landmark is never seen: nothing was fine-tuned or measured
+            cells = " | ".join([NOT_AVAILABLE] * 4)
+            lines.append(f"| {r['robot']} | {size_name(r['navigation_grid'])} grid-trained | 0 | {cells} |")
+            summary.append(f"{r['robot']} fine-tuning: not run, the landmark is never seen (not_found)")
+            continue
         for label, key, steps in (
             ("grid-trained (transfer)", "before", 0),
             ("grid-trained, fine-tuned", "after", r["steps"]),
@@ -463,6 +480,13 @@ def fine_tuning_section(rows: Sequence[dict], summary: list[str]) -> list[str]:
                 f"{r['robot']} fine-tuning {label}: Error {fmt(e['error'])}, reached {e['success_rate']:.0%}, "
                 f"backward {e['backward_fraction']:.0%}, final {fmt(e['mean_final_distance_cm'])} cm"
             )
+    if any(r.get("status") == "not_found" for r in tuned):
+        lines += [
+            "",
+            "Not fine-tuned: "
+            + ", ".join(r["robot"] for r in tuned if r.get("status") == "not_found")
+            + " (the landmark is never seen by the camera, status not_found: no start state to train or measure on).",
+        ]
     lines += [
         "",
         "The same navigation units in the MAC controller (camera unit as in (c)), from the orientations of (b):",
@@ -471,7 +495,7 @@ def fine_tuning_section(rows: Sequence[dict], summary: list[str]) -> list[str]:
         "lost |",
         "|---|---|---|---|---|---|---|---|",
     ]
-    for r in tuned:
+    for r in (r for r in tuned if r.get("status") != "not_found"):
         for label, key in (("grid-trained", "before"), (f"fine-tuned ({r['steps']} steps)", "after")):
             st = _stats(r.get("mac", {}).get(key, []))
             lines.append(
@@ -590,7 +614,7 @@ def pictures(docs: str | Path, plan: RobotTestPlan, rows: Sequence[dict], units:
         grid = size_name(kept[0]["navigation_grid"]) if kept else "?"
         plot_trajectories(
             runs,
-            docs / f"robot_tests_trajectories_{robot}{suffix}.png",
+            docs / f"robot_tests_trajectories_{picture_label(robot)}{suffix}.png",
             f"{robot}: camera {size_name(mac_cameras[-1])}, navigation {grid} ({PICTURE_SELECTION} moves)\n"
             "(each run rotated by its start bearing)",
             landmark,

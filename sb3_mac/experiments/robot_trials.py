@@ -305,11 +305,13 @@ class TrialResult:
     (``final_distance_cm``, ``goal_entry_cm``, ``contact``) on a robot without ground truth.
 
     :param key: the trial's :attr:`TrialSpec.key`.
-    :param status: the run's end (``MACRecord.status`` / ``AlignRecord.status``); None for fine-tuning.
+    :param status: the run's end (``MACRecord.status`` / ``AlignRecord.status``); None for fine-tuning, or
+        ``"not_found"`` for a fine-tuning not run because the landmark cannot be seen (:func:`landmark_in_view`).
     :param ticks: ticks used.
     :param vetoes: actions not executed by the lost-landmark veto.
     :param success: camera test: whether the landmark ended in the goal node.
-    :param pixel_error: camera test: the landmark centre's distance to the image centre (px; NaN out of view).
+    :param pixel_error: camera test: the landmark centre's distance to the image centre (px; None out of view,
+        reported ``n/a``).
     :param final_distance_cm: full test: the robot's front to the landmark at the end (cm).
     :param goal_entry_cm: full test: the robot's goal-entry distance for the navigation grid (cm): the
         distance at which the centred landmark first maps into the navigation unit's goal node.
@@ -383,7 +385,8 @@ class TrialResult:
             row["steps"] = spec.fine_tune.steps
             row.update(self.fine_tune or {})
         measured = {k: v for k, v in self.as_dict().items() if k not in ("key", "fine_tune", "seconds")}
-        kept = _GROUND_TRUTH_FIELDS if spec.test == "mac" else ()  # None there: measured, but not available
+        # None there: measured, but not available
+        kept = {"mac": _GROUND_TRUTH_FIELDS, "camera": ("pixel_error",)}.get(spec.test, ())
         row.update({k: v for k, v in measured.items() if v is not None or k in kept})
         return row
 
@@ -512,7 +515,9 @@ def run_trial(
     make_robot = make_robot or default_factory(spec)
     started = time.perf_counter()
     if spec.kind == "finetune":
-        values: dict[str, Any] = {"fine_tune": fine_tune(spec, make_robot)}
+        # A landmark the camera cannot see leaves nothing to fine-tune on: a failed trial, not the env's error.
+        found = landmark_in_view(spec.profile, spec.start.seed)
+        values: dict[str, Any] = {"fine_tune": fine_tune(spec, make_robot)} if found else {"status": "not_found"}
     elif spec.kind == "camera":
         robot = make_robot(spec.start)
         controller = controller_for(spec.camera, spec.navigation, load_model=load_model)
@@ -520,7 +525,7 @@ def run_trial(
         values = {
             "status": record.status,
             "success": record.success,
-            "pixel_error": float(record.pixel_error),
+            "pixel_error": _finite_or_none(record.pixel_error),
             "ticks": record.ticks,
             "vetoes": record.vetoes,
         }
@@ -540,6 +545,22 @@ def run_trial(
             world = getattr(robot, "world", None)
             values["landmark_xy"] = None if world is None else [float(v) for v in world.landmark.footprint[:2]]
     return TrialResult(spec.key, seconds=time.perf_counter() - started, **values)
+
+
+def landmark_in_view(profile: str, seed: int = 0) -> bool:
+    """Whether the profile's camera recognises the landmark straight ahead, in view (the camera test's start at
+    bearing 0): False for a landmark colour no camera sees, where every search would fail.
+
+    :param profile: a shipped profile's name or a ``.yml`` path.
+    :param seed: the robot's noise seed.
+    """
+    from mac_envs.robots import load_profile
+    from sb3_mac.experiments.robot_envs import camera_test_robot
+    from sb3_mac.mac import LandmarkRecognizer
+
+    loaded = load_profile(profile)
+    image = camera_test_robot(loaded, 0.0, int(seed)).read_image()
+    return bool(LandmarkRecognizer.from_profile(loaded).detect(image).visible)
 
 
 def fine_tune(spec: TrialSpec, make_robot: RobotFactory | None = None) -> dict[str, Any]:

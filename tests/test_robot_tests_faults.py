@@ -1,0 +1,116 @@
+"""Issue 27, the robot tests: bad numbers are refused before any work (0 is a value, never "the default"), and a
+landmark the camera can never see makes failed trials and a report that says so, not a traceback."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("mac_envs.robots")
+
+from fake_robot import OracleUnit
+
+from sb3_mac.experiments.robot_test_plan import plan_from_args
+from sb3_mac.experiments.robot_tests import parse_args
+
+
+def _plan(*args: str):
+    return plan_from_args(parse_args(["--robots", "aibo", *args]))
+
+
+# ------------------------------------------------------------------------------------------ arguments
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--seeds", "0"], ["--seeds", "0"]),
+        (["--mac-seeds", "0"], ["--mac-seeds", "0"]),
+        (["--quick", "--seeds", "-2"], ["--seeds", "-2"]),
+        (["--fine-tune-steps", "-1"], ["--fine-tune-steps", "-1"]),
+        (["--greedy-seeds", "-1"], ["--greedy-seeds", "-1"]),
+        (["--quick", "--max-steps", "0"], ["--max-steps", "0"]),
+        (["--workers", "-1"], ["--workers", "-1"]),
+        (["--time-limit", "-5"], ["--time-limit", "-5"]),
+        (["--time-limit", "nan"], ["--time-limit", "nan"]),
+    ],
+)
+def test_robot_tests_refuse_bad_numbers_by_name(capsys, args, words):
+    with pytest.raises(SystemExit) as stopped:
+        parse_args(["--robots", "aibo", *args])
+    assert stopped.value.code == 2
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert all(word in last for word in words), last
+
+
+def test_robot_tests_read_zero_as_zero_and_honour_given_values_under_quick():
+    assert _plan("--fine-tune-steps", "0").fine_tune_steps == 0  # no fine-tuning, not the default 1000
+    assert _plan("--quick", "--fine-tune-steps", "0").fine_tune_steps == 0
+    assert _plan("--quick", "--greedy-seeds", "0").greedy_seeds == 0
+    assert _plan("--quick", "--max-steps", "500").max_steps == 500
+    default, quick = _plan(), _plan("--quick")
+    assert (default.seeds, default.mac_seeds, default.greedy_seeds, default.fine_tune_steps) == (5, 5, 0, 1000)
+    assert (quick.seeds, quick.mac_seeds, quick.greedy_seeds, quick.fine_tune_steps, quick.max_steps) == (
+        1, 1, 1, 12, 300
+    )  # fmt: skip
+
+
+# ------------------------------------------------------------------------------------------ a landmark never seen
+def _blind_profile(folder: Path) -> Path:
+    """aibo's profile with a landmark colour no camera sees (its own folder: the file is named after the robot)."""
+    from mac_envs.robots.profile import profile_path
+
+    text = profile_path("aibo").read_text()
+    assert "hsv_low: [3, 140, 60]" in text and "hsv_high: [19, 255, 255]" in text
+    text = text.replace("hsv_low: [3, 140, 60]", "hsv_low: [90, 140, 60]")
+    text = text.replace("hsv_high: [19, 255, 255]", "hsv_high: [100, 255, 255]")
+    path = folder / "blind" / "aibo.yml"
+    path.parent.mkdir(parents=True)
+    path.write_text(text)
+    return path
+
+
+def test_a_landmark_never_seen_makes_failed_trials_and_the_report_says_so(tmp_path):
+    from sb3_mac.experiments import robot_tests_report as report
+    from sb3_mac.experiments.robot_trials import FineTune, TrialSpec, Unit, run_trial
+    from sb3_mac.mac.robot import Start
+
+    blind = str(_blind_profile(tmp_path))
+    camera = Unit("foster_ac", "camera", (5, 5), "/nowhere/camera.zip", "c" * 12)
+    navigation = Unit("foster_ac", "navigation", (9, 7), "/nowhere/navigation.zip", "n" * 12)
+    models = {"camera": OracleUnit("camera", (5, 5)), "navigation": OracleUnit("navigation", (9, 7))}
+    specs = [
+        TrialSpec("camera", blind, Start(0, None, 0), camera, navigation, 200),
+        TrialSpec("mac", blind, Start(0, None, 0), camera, navigation, 6000, selection="sampled"),
+        TrialSpec("finetune", blind, Start(0, None, 0), camera, navigation, 300, fine_tune=FineTune(12)),
+    ]
+    results = [run_trial(spec, load_model=lambda unit: models[unit.role]) for spec in specs]
+    cam, mac, tuned = results
+    assert cam.status == "not_found" and cam.success is False and cam.pixel_error is None
+    assert mac.status == "not_found" and mac.final_distance_cm is not None
+    assert tuned.status == "not_found" and tuned.fine_tune is None  # nothing to fine-tune on: never seen
+    rows = [result.row(spec) for spec, result in zip(specs, results)]
+    assert rows[0]["pixel_error"] is None
+    summary: list[str] = []
+    lines = report.fine_tuning_section(rows, summary)
+    assert any("never seen" in line and "not_found" in line for line in lines), lines
+    assert any("not_found" in line for line in summary), summary
+    json.dumps([r.as_dict() for r in results])  # recordable
+
+
+@pytest.mark.slow
+def test_robot_tests_quick_on_a_robot_that_never_sees_the_landmark(tmp_path, monkeypatch):
+    from sb3_mac.experiments.robot_tests import main
+
+    blind = _blind_profile(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    argv = ["--quick", "--robots", str(blind), "--workers", "1", "--max-steps", "6000"]
+    assert main(argv) == 0
+    docs = tmp_path / "results" / "robot_tests" / "quick"
+    text = (docs / "robot_tests_quick.md").read_text()
+    assert "| 0 | 0/1, n/a (not_found) |" in text  # the camera test: not centred, no pixel error
+    assert "0/1 not_found" in text  # the full MAC test: not reached, never found
+    assert "never seen" in text  # fine-tuning: nothing to tune on
+    assert [p.name for p in docs.iterdir() if p.is_dir()] == []  # picture names hold no path
+    statuses = {json.loads(line)["result"]["status"] for line in (tmp_path / "results/robot_tests/trials.jsonl").open()}
+    assert statuses == {"not_found"}
