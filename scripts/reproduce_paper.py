@@ -2,10 +2,11 @@
 :func:`sb3_mac.experiments.reproduce_paper.main` (see there, or ``--help``, for what it trains and writes).
 
     python scripts/reproduce_paper.py                  # the full reproduction (writes docs/RESULTS.md, figures)
+    python scripts/reproduce_paper.py --update-readme  # the same, and the README's headline block
     python scripts/reproduce_paper.py --quick          # a reduced set (seconds; writes into --log-folder)
 
 Run it from the repository's root: its default folders (``results/reproduction``, ``docs``) and the README it
-updates are relative to the current directory.
+updates (with ``--update-readme`` only) are relative to the current directory.
 """
 
 from __future__ import annotations

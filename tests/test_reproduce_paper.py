@@ -166,3 +166,45 @@ def test_plan_rejects_bad_counts():
 
     with pytest.raises(ValueError, match="mac_seeds"):
         full_plan(mac_seeds=0)
+
+
+# ------------------------------------------------------------------------------------------ issue 27
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--mac-seeds", "0"], ["--mac-seeds", "0"]),
+        (["--camera-seeds", "-1"], ["--camera-seeds", "-1"]),
+        (["--max-steps", "0"], ["--max-steps", "0"]),
+        (["--workers", "-1"], ["--workers", "-1"]),
+        (["--quick", "--mac-seeds", "0"], ["--mac-seeds", "0"]),
+        (["--quick", "--mac-seeds", "3"], ["--mac-seeds", "--quick fixes it"]),
+        (["--quick", "--max-steps", "900"], ["--max-steps", "--quick fixes it"]),
+        (["--quick", "--update-readme"], ["--update-readme", "--quick fixes it"]),
+    ],
+)
+def test_reproduction_refuses_bad_numbers_before_any_work(capsys, args, words):
+    from sb3_mac.experiments.reproduce_paper import parse_args
+
+    with pytest.raises(SystemExit) as stopped:
+        parse_args(args)
+    assert stopped.value.code == 2
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert all(word in last for word in words), last
+
+
+def test_reproduction_touches_the_readme_only_when_asked(tmp_path, monkeypatch):
+    from sb3_mac.experiments.reproduce_paper import parse_args, publish
+    from sb3_mac.experiments.reproduction_report import README_END, README_START
+
+    monkeypatch.chdir(tmp_path)
+    readme = tmp_path / "README.md"
+    before = f"# a README\n{README_START}\n  - the published headline\n{README_END}\n"
+    readme.write_text(before)
+    headline = "- a new headline"
+    args = parse_args(["--output", str(tmp_path / "elsewhere" / "RESULTS.md")])
+    assert args.update_readme is False
+    publish(args.output, "document\n", headline, args.update_readme)
+    assert readme.read_text() == before and args.output.read_text() == "document\n"
+    asked = parse_args(["--update-readme"])
+    publish(tmp_path / "RESULTS.md", "document\n", headline, asked.update_readme)
+    assert "  - a new headline" in readme.read_text() and "the published headline" not in readme.read_text()

@@ -9,8 +9,12 @@
 2. Selects the best network per size (Tables 3-4) and scores it under two test-start protocols.
 3. Runs the camera test (Tables 5-11) and the full MAC test (Tables 12-14, all 36 combinations) on
    every simulated robot with the selected units, and the baselines' units in the same controller.
-4. Writes docs/RESULTS.md (the tables also to ``<log-folder>/tables.md``), the figures and the
-   README's headline block.
+4. Writes docs/RESULTS.md (the tables also to ``<log-folder>/tables.md``) and the figures; with
+   ``--update-readme`` (off by default, never with ``--quick``) also the README's headline block
+   (``README.md`` in the current directory).
+
+Every number is checked before any work starts: ``--mac-seeds``, ``--camera-seeds`` and ``--max-steps`` at least 1,
+``--workers`` at least 0; ``--quick`` sets its own plan, so those three given with it are refused.
 
 Parallel (``--workers``) and resumable: finished trainings and robot trials (one trial record) in ``--log-folder``
 are reused, and every result is written atomically, so a killed run restarts where it stopped and
@@ -29,7 +33,9 @@ import sb3_mac
 from sb3_mac.evaluation import drawn_move_error
 from sb3_mac.experiments import reproduction as rep
 from sb3_mac.experiments import run_all
-from sb3_mac.experiments.reproduction_report import report, update_readme
+from sb3_mac.experiments.arguments import at_least, quick_fixes
+from sb3_mac.experiments.reproduction_report import report
+from sb3_mac.experiments.reproduction_report import update_readme as update_readme_block
 from sb3_mac.experiments.runner import add_runner_arguments, atomic_write, display_path
 
 #: Where docs/RESULTS.md goes by default (not for the quick set): relative to the current directory.
@@ -73,11 +79,16 @@ def unit_of(algo: str, role: str, grid, result, args: argparse.Namespace) -> rep
     return rep.Unit(algo, role, tuple(grid), str(path), digest)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Reproduce the paper (see the module docstring) and write the document.
+#: The flags ``--quick`` sets itself (its plan, :func:`~sb3_mac.experiments.reproduction.quick_plan`): refused
+#: with it.
+QUICK_FIXES = {"--mac-seeds": "1", "--camera-seeds": "1", "--max-steps": "300", "--update-readme": "off"}
 
-    :param argv: the command line; None: ``sys.argv[1:]``.
-    :return: the exit status, 0.
+
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    """The command line of the reproduction (``scripts/reproduce_paper.py``), checked before any work starts (see
+    the module docstring); a bad one exits 2 with one line naming the flag and its value.
+
+    :param argv: the arguments; None: ``sys.argv[1:]``.
     """
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="a reduced set for the test suite (seconds)")
@@ -93,7 +104,44 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=None,
         help="default docs/RESULTS.md below the current directory (quick: in --log-folder)",
     )
+    parser.add_argument(
+        "--update-readme",
+        action="store_true",
+        help="also rewrite the headline block of README.md in the current directory (off by default; not with --quick)",
+    )
     args = parser.parse_args(argv)
+    try:
+        at_least(args, 1, "--mac-seeds", "--camera-seeds", what="seeds")
+        at_least(args, 1, "--max-steps", what="ticks")
+        at_least(args, 0, "--workers")
+        quick_fixes(parser, args, QUICK_FIXES)
+    except ValueError as error:
+        parser.error(str(error))
+    return args
+
+
+def publish(output: Path, text: str, headline: str, update_readme: bool, readme: str | Path = "README.md") -> None:
+    """Write the document, and the README's headline block only when asked (``--update-readme``).
+
+    :param output: the document's path.
+    :param text: the document.
+    :param headline: the headline (its bullets go into the README).
+    :param update_readme: rewrite the README's headline block.
+    :param readme: the README.
+    """
+    output.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(output, text)
+    if update_readme:
+        update_readme_block(headline, readme)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Reproduce the paper (see the module docstring) and write the document.
+
+    :param argv: the command line; None: ``sys.argv[1:]``.
+    :return: the exit status, 0.
+    """
+    args = parse_args(argv)
     if args.quick and not any(a.startswith("--log-folder") for a in (sys.argv[1:] if argv is None else argv)):
         args.log_folder = Path("results/reproduction_quick")
     started = time.perf_counter()
@@ -148,6 +196,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     atomic_write(args.log_folder / "tables.md", tables)
     elapsed = time.perf_counter() - started
     command = "python scripts/reproduce_paper.py" + (" --quick" if args.quick else "")
+    command += " --update-readme" if args.update_readme else ""
     if not args.quick and (args.mac_seeds, args.camera_seeds, args.max_steps) != (rep.MAC_SEEDS, 5, rep.MAC_MAX_STEPS):
         command += f" --mac-seeds {args.mac_seeds} --camera-seeds {args.camera_seeds} --max-steps {args.max_steps}"
     text = (
@@ -164,10 +213,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"files, whenever they ran); this invocation took {elapsed / 60:.1f} min on {args.workers} worker "
         "process(es). Timings depend on the machine's load.\n"
     )
-    output.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write(output, text)
-    if not args.quick:
-        update_readme(headline)
+    publish(output, text, headline, args.update_readme)
     print(headline)
     print(f"wrote {display_path(output)} in {elapsed:.0f} s")
     return 0
