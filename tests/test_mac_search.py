@@ -1,8 +1,9 @@
 """Direct tests of the search unit (sb3_mac.mac.search, Fig. 5): the plan its docstring defines.
 
-"A pan sweep over the whole pan range at a few tilt levels (the current tilt first, then downwards, ... then
-upwards), then half a turn of the base and the same sweep again, until the landmark is seen or ``max_ticks``
-actions have been spent. It always ends."
+"Tilt level by tilt level (the current tilt first, then downwards, ... then upwards), a pan sweep over the whole
+pan range at every heading of the base: a pan sweep at the current heading, then the base turns (half a turn ...)
+and the camera sweeps again ... Every turn is followed by a sweep ... It stops when the landmark is seen or
+``max_ticks`` actions have been spent, and always ends."
 """
 
 import itertools
@@ -107,21 +108,37 @@ def test_a_landmark_behind_the_robot_is_found_by_turning_the_base_after_the_swee
     assert all(kind == "base" for kind, *_ in log[first_base : first_base + robot.commands["base"]])
 
 
+def _sweeps(log):
+    """The log cut into its sweeps: ``(heading, tilt, pans)`` for each run of pan moves between base turns and
+    tilt changes (heading counted in turns so far); ``pans`` begins with the pan the sweep started from (seen
+    in the image of the tick before)."""
+    sweeps, turns, previous, last_pan = [], 0, None, 0.0
+    for kind, action, _, pan, tilt in log:
+        if kind == "base":
+            turns += previous != "base"  # one turn: a run of base moves
+        previous = kind
+        if kind == "camera" and action in (PAN_LEFT, PAN_RIGHT):
+            if not sweeps or sweeps[-1][:2] != (turns, tilt):
+                sweeps.append((turns, tilt, [last_pan]))
+            sweeps[-1][2].append(pan)
+        last_pan = pan
+    return sweeps
+
+
 def test_the_sweep_covers_the_tilt_range_current_tilt_first_then_down_then_up_and_stays_in_range():
     robot = FakeRobot(visible=False, tilt=-20.0)  # never seen: the whole plan runs
     cam = robot.platform.camera
     (pan_low, pan_high), (tilt_low, tilt_high) = cam.pan_range_deg, cam.tilt_range_deg
     result, log, _ = _search(robot)
     assert not result.found
-    first_base = next(i for i, entry in enumerate(log) if entry[0] == "base")
-    sweep = log[:first_base]
     # the fake's ranges are whole numbers of steps from the start: no command is refused (none goes past a range)
     assert [entry for entry in log if not entry[2]] == []
     assert all(pan_low <= p <= pan_high and tilt_low <= t <= tilt_high for *_, p, t in log)
     # the tilt levels: the tilts at which the pan sweeps run, in order
+    sweeps = _sweeps(log)
     levels = []
-    for _kind, action, _, _, tilt in sweep:
-        if action in (PAN_LEFT, PAN_RIGHT) and (not levels or levels[-1] != tilt):
+    for _, tilt, _ in sweeps:
+        if not levels or levels[-1] != tilt:
             levels.append(tilt)
     assert levels[0] == -20.0  # the current tilt first
     lowest = levels.index(min(levels))
@@ -131,10 +148,11 @@ def test_the_sweep_covers_the_tilt_range_current_tilt_first_then_down_then_up_an
     assert min(levels) <= tilt_low + cam.tilt_step_deg / 2 and max(levels) >= tilt_high - cam.tilt_step_deg / 2
     ordered = sorted(levels)
     assert all(b - a <= cam.vfov_deg for a, b in itertools.pairwise(ordered))  # no tilt band is skipped
-    # at every level the pan runs to both ends of its range
+    # at every level the pan runs to both ends of its range, at both headings (front, and after a half-turn)
     for level in levels:
-        pans = [p for kind, action, _, p, t in sweep if t == level and action in (PAN_LEFT, PAN_RIGHT)]
-        assert max(pans) >= pan_high - cam.pan_step_deg / 2 and min(pans) <= pan_low + cam.pan_step_deg / 2
+        for heading in (0, 1):
+            pans = [p for turns, t, ps in sweeps if t == level and turns % 2 == heading for p in ps]
+            assert max(pans) >= pan_high - cam.pan_step_deg / 2 and min(pans) <= pan_low + cam.pan_step_deg / 2
 
 
 def test_a_refused_command_at_a_range_end_ends_that_sweep_direction():
@@ -150,7 +168,7 @@ def test_a_refused_command_at_a_range_end_ends_that_sweep_direction():
         kind, action, _, pan, _ = log[i]
         assert kind == "camera" and action in (PAN_LEFT, PAN_RIGHT)
         assert abs(pan) + cam.pan_step_deg > cam.pan_range_deg[1]  # it was the step past the end
-        assert i + 1 == len(log) or log[i + 1][1] != action  # never repeated after a refusal
+        assert i + 1 == len(log) or log[i + 1][:2] != ("camera", action)  # never repeated after a refusal
     assert all(cam.pan_range_deg[0] <= p <= cam.pan_range_deg[1] for *_, p, _ in log)
 
 
@@ -191,17 +209,38 @@ def test_a_landmark_never_seen_ends_not_found_after_the_plan():
     assert robot.commands["base"] >= half_turn  # the sweep again after half a turn of the base
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="search's docstring: sweep, half a turn of the base, the same sweep again, then (not found) it ends; "
-    "_plan loops `for _turn in range(2)` over sweep + half turn, so after the second sweep it turns the base "
-    "another ceil(180/rotate_step) steps (120 base commands on the fake robot, not 60) before reporting not found",
-)
-def test_a_failed_search_turns_the_base_half_a_turn_once():
-    robot = FakeRobot(platform=fake_profile(pan_range=(-40.0, 40.0)), visible=False)
-    result, _, _ = _search(robot, 10**6)
+@pytest.mark.parametrize(("pan_range", "n_headings"), [((-90.0, 90.0), 2), ((-40.0, 40.0), 4)])
+def test_a_failed_search_turns_the_base_only_to_sweep_at_the_next_heading(pan_range, n_headings):
+    """No wasted turn (the old plan turned the base another half-turn after its last sweep, 120 base commands
+    on the fake robot, not 60): each tilt level is swept at every heading, each turn is followed by a sweep,
+    and the search ends with a sweep. A narrow view (80 deg of pan + 30 of half the field) needs 4 headings."""
+    from sb3_mac.mac.search import _tilt_levels, headings
+
+    robot = FakeRobot(platform=fake_profile(pan_range=pan_range), visible=False)
+    assert headings(robot.platform) == n_headings
+    levels = _tilt_levels(robot.platform, robot.read_pan_tilt()[1])
+    result, log, _ = _search(robot, 10**6)
     assert not result.found
-    assert robot.commands["base"] == math.ceil(180.0 / robot.platform.base.rotate_step_deg)
+    turn_steps = math.ceil(360.0 / n_headings / robot.platform.base.rotate_step_deg)
+    assert robot.commands["base"] == len(levels) * (n_headings - 1) * turn_steps
+    assert log[-1][0] == "camera"  # it ends with a sweep
+    base_at = [i for i, entry in enumerate(log) if entry[0] == "base"]
+    runs = [i for i in base_at if i + 1 < len(log) and log[i + 1][0] == "camera"]  # the last step of each turn
+    assert len(runs) == len(levels) * (n_headings - 1)
+    assert all(log[i + 1][1] in (PAN_LEFT, PAN_RIGHT) for i in runs)  # a turn is followed by a pan sweep
+
+
+@pytest.mark.parametrize("robot_name", ["peoplebot", "aibo", "minibot"])
+@pytest.mark.parametrize("bearing", [180.0, 135.0, -135.0])
+def test_a_landmark_behind_a_shipped_robot_is_found_well_within_drive_s_tick_limit(robot_name, bearing):
+    """The PeopleBot once swept every tilt level in front before turning: 4921 ticks for a landmark at 180 deg,
+    2 m, past drive's 3,000 (mac_envs.contract.DRIVE_MAX_TICKS). Now one sweep, a half-turn, and part of a sweep."""
+    from mac_envs.contract import DRIVE_MAX_TICKS
+
+    robot = SimulatedRobot(robot_name, landmark_bearing_deg=bearing, landmark_distance_m=2.0, seed=0)
+    result = search(robot, LandmarkRecognizer.from_profile(robot.platform), DRIVE_MAX_TICKS)
+    assert result.found and result.ticks <= DRIVE_MAX_TICKS // 3
+    assert robot.pose[2] != 0.0  # the base turned
 
 
 def test_search_on_the_simulated_peoplebot_pans_to_a_landmark_out_of_view():

@@ -1,9 +1,16 @@
 """The search unit (Fig. 5): move the camera, then the robot, until the landmark is in view.
 
-A pan sweep over the whole pan range at a few tilt levels (the current tilt first, then
-downwards, since the landmark is lower than the camera, then upwards), then half a turn of
-the base and the same sweep again, until the landmark is seen or ``max_ticks`` actions have
-been spent. It always ends.
+Tilt level by tilt level (the current tilt first, then downwards, since the landmark is lower
+than the camera, then upwards), a pan sweep over the whole pan range at every heading of the
+base: a pan sweep at the current heading, then the base turns (half a turn on a robot whose
+pan range and field of view cover half the circle, as every shipped robot's do; a third or
+less of a turn on one with a narrower view, :func:`headings`) and the camera sweeps again, so
+the whole circle is seen at one tilt before the next tilt is tried. A landmark behind the
+robot is thus found after one sweep and one half-turn when it shows at the current tilt, not
+after every tilt level in front. The first sweep runs from the current pan to both ends of the
+range; each later one is one pass to the far end. Every turn is followed by a sweep: a failed
+search ends with a sweep, never with a turn. It stops when the landmark is seen or
+``max_ticks`` actions have been spent, and always ends.
 """
 
 from __future__ import annotations
@@ -34,24 +41,51 @@ def _tilt_levels(profile, tilt_deg: float) -> list[float]:
     return [tilt_deg, *(max(t, low) for t in down), *(min(t, high) for t in up)]
 
 
+def headings(profile) -> int:
+    """The base headings a search sweeps at each tilt level so that the camera sees the whole circle: a sweep
+    sees the pan range plus half the field of view for sure (the landmark in the image's middle half), so
+    ``ceil(360 / (pan range + hfov / 2))``; 2 (a half-turn) on every shipped robot."""
+    camera = profile.camera
+    low, high = camera.pan_range_deg
+    return max(1, math.ceil(360.0 / (high - low + camera.hfov_deg / 2) - 1e-9))
+
+
 def _plan(robot) -> Iterator[tuple[str, int, Callable[[], bool] | None]]:
-    """The search's moves as ``(kind, action, done)``: repeat ``action`` until ``done()`` or refused."""
+    """The search's moves as ``(kind, action, done)``: repeat ``action`` until ``done()`` or refused.
+
+    A generator, resumed only once the previous move is done, so each pass reads where the head is then."""
     profile = robot.platform
     pan_low, pan_high = profile.camera.pan_range_deg
     half_pan = profile.camera.pan_step_deg / 2
     half_tilt = profile.camera.tilt_step_deg / 2
-    for _turn in range(2):
-        for level in _tilt_levels(profile, robot.read_pan_tilt()[1]):
+    n_headings = headings(profile)
+    turn_steps = math.ceil(360.0 / n_headings / profile.base.rotate_step_deg)
+
+    def to_left() -> bool:
+        return robot.read_pan_tilt()[0] >= pan_high - half_pan
+
+    def to_right() -> bool:
+        return robot.read_pan_tilt()[0] <= pan_low + half_pan
+
+    first = True
+    for level in _tilt_levels(profile, robot.read_pan_tilt()[1]):
+        for heading in range(n_headings):
+            if heading > 0:  # the next heading: turn, then sweep there
+                for _ in range(turn_steps):
+                    yield "base", ROTATE_LEFT, None
             yield "camera", TILT_DOWN, (lambda lv=level: robot.read_pan_tilt()[1] <= lv + half_tilt)
             yield "camera", TILT_UP, (lambda lv=level: robot.read_pan_tilt()[1] >= lv - half_tilt)
-            yield "camera", PAN_LEFT, (lambda: robot.read_pan_tilt()[0] >= pan_high - half_pan)
-            yield "camera", PAN_RIGHT, (lambda: robot.read_pan_tilt()[0] <= pan_low + half_pan)
-        turn_steps = math.ceil(180.0 / profile.base.rotate_step_deg)
-        for _ in range(turn_steps):
-            yield "base", ROTATE_LEFT, None
+            if first:  # from wherever the head is: to both ends
+                first = False
+                yield "camera", PAN_LEFT, to_left
+                yield "camera", PAN_RIGHT, to_right
+            elif robot.read_pan_tilt()[0] - pan_low <= pan_high - robot.read_pan_tilt()[0]:
+                yield "camera", PAN_LEFT, to_left  # one pass, to the far end
+            else:
+                yield "camera", PAN_RIGHT, to_right
 
 
-#: The most ticks one search may spend, in every controller (the whole plan of a robot with fine steps fits).
+#: The most ticks one search may spend, in every controller (the whole plan of a shipped robot fits).
 SEARCH_TICKS = 5000
 
 
