@@ -119,8 +119,9 @@ def test_die_with_parent_ends_a_worker_whose_parent_is_already_gone():
     code = (
         "import os\n"
         "from sb3_mac.experiments.executor import die_with_parent\n"
+        "print('imported', flush=True)\n"
         "die_with_parent(os.getppid() + 10**7)\n"
         "print('survived')\n"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
-    assert done.returncode == 1 and "survived" not in done.stdout
+    assert done.returncode == 1 and done.stdout.split() == ["imported"], done.stderr
