@@ -3,8 +3,9 @@ does not exist writes nothing. Every report path here is under tmp_path; docs/ i
 
 from __future__ import annotations
 
-import subprocess
+import runpy
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -12,14 +13,31 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _script(name: str, *args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, str(ROOT / "scripts" / name), *args], cwd=cwd, capture_output=True, text=True, timeout=600
-    )
+class _Out:
+    def __init__(self, returncode: int, stdout: str, stderr: str) -> None:
+        self.returncode, self.stdout, self.stderr = returncode, stdout, stderr
 
 
-def _refused(out: subprocess.CompletedProcess, *words: str) -> str:
-    assert out.returncode != 0, out.stdout[-2000:]
+@pytest.fixture
+def script(capsys, monkeypatch):
+    """Run ``scripts/<name>`` in this process as ``__main__`` (the checks come before any work, so a refusal takes
+    no import time of its own): its exit status and output."""
+
+    def run(name: str, *args: str) -> _Out:
+        monkeypatch.setattr(sys, "argv", [str(ROOT / "scripts" / name), *args])
+        code = 0
+        try:
+            runpy.run_path(str(ROOT / "scripts" / name), run_name="__main__")
+        except SystemExit as stopped:
+            code = stopped.code if isinstance(stopped.code, int) else 1
+        out = capsys.readouterr()
+        return _Out(code, out.out, out.err)
+
+    return run
+
+
+def _refused(out: _Out, *words: str) -> str:
+    assert out.returncode == 2, out.stdout[-2000:]
     last = out.stderr.strip().splitlines()[-1]
     assert "Traceback" not in out.stderr, out.stderr[-2000:]
     for word in words:
@@ -28,25 +46,25 @@ def _refused(out: subprocess.CompletedProcess, *words: str) -> str:
 
 
 # ------------------------------------------------------------------------------------------ data loss
-def test_compare_report_only_refuses_a_missing_record(tmp_path):
+def test_compare_report_only_refuses_a_missing_record(script, tmp_path):
     report, record = tmp_path / "comparison.md", tmp_path / "no_such_runs.jsonl"
     report.write_text("the good document\n")
-    out = _script("compare.py", "--report-only", "--record", str(record), "--report", str(report),
+    out = script("compare.py", "--report-only", "--record", str(record), "--report", str(report),
                   "--log-folder", str(tmp_path / "logs"))  # fmt: skip
     _refused(out, "--record", str(record))
     assert report.read_text() == "the good document\n" and not record.exists()
 
 
-def test_compare_status_refuses_a_missing_record(tmp_path):
+def test_compare_status_refuses_a_missing_record(script, tmp_path):
     record = tmp_path / "typo.jsonl"
-    out = _script("compare.py", "--status", "--record", str(record), "--log-folder", str(tmp_path / "logs"))
+    out = script("compare.py", "--status", "--record", str(record), "--log-folder", str(tmp_path / "logs"))
     _refused(out, "--record", str(record))
 
 
-def test_tune_report_only_refuses_a_missing_storage(tmp_path):
+def test_tune_report_only_refuses_a_missing_storage(script, tmp_path):
     output, storage = tmp_path / "tuning.md", tmp_path / "typo" / "tuning.db"
     output.write_text("the good document\n")
-    out = _script("tune.py", "--report-only", "--storage", str(storage), "--output", str(output),
+    out = script("tune.py", "--report-only", "--storage", str(storage), "--output", str(output),
                   "--log-folder", str(tmp_path / "logs"))  # fmt: skip
     _refused(out, "--storage", str(storage))
     assert output.read_text() == "the good document\n" and not storage.exists() and not storage.parent.exists()
@@ -66,8 +84,8 @@ def test_tune_report_only_refuses_a_missing_storage(tmp_path):
         (["--budget", "0", "--report-only"], ["--budget", "0"]),
     ],
 )
-def test_compare_refuses_bad_numbers_before_any_work(tmp_path, args, words):
-    out = _script("compare.py", *args, "--report", str(tmp_path / "c.md"), "--log-folder", str(tmp_path / "logs"))
+def test_compare_refuses_bad_numbers_before_any_work(script, tmp_path, args, words):
+    out = script("compare.py", *args, "--report", str(tmp_path / "c.md"), "--log-folder", str(tmp_path / "logs"))
     _refused(out, *words)
     assert not (tmp_path / "c.md").exists() and not (tmp_path / "logs").exists()
 
@@ -85,9 +103,9 @@ def test_compare_refuses_bad_numbers_before_any_work(tmp_path, args, words):
         (["--n-startup-trials", "-1"], ["--n-startup-trials", "-1"]),
     ],
 )
-def test_tune_refuses_bad_numbers_before_any_work(tmp_path, args, words):
+def test_tune_refuses_bad_numbers_before_any_work(script, tmp_path, args, words):
     storage = tmp_path / "t.db"
-    out = _script("tune.py", *args, "--storage", str(storage), "--output", str(tmp_path / "t.md"),
+    out = script("tune.py", *args, "--storage", str(storage), "--output", str(tmp_path / "t.md"),
                   "--log-folder", str(tmp_path / "logs"))  # fmt: skip
     _refused(out, *words)
     assert not storage.exists() and not (tmp_path / "t.md").exists() and not (tmp_path / "logs").exists()
@@ -102,7 +120,8 @@ def test_tune_refuses_bad_numbers_before_any_work(tmp_path, args, words):
         (["--storage", "elsewhere.db"], ["--storage", "--quick fixes it"]),
     ],
 )
-def test_tune_quick_refuses_the_flags_it_sets_and_bad_numbers(tmp_path, monkeypatch, args, words):
-    monkeypatch.setenv("TMPDIR", str(tmp_path))  # where --quick would make its storage, were it not refused
-    _refused(_script("tune.py", "--quick", *args, cwd=tmp_path), *words)
+def test_tune_quick_refuses_the_flags_it_sets_and_bad_numbers(script, tmp_path, monkeypatch, args, words):
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # where --quick would make its storage, were it not refused
+    monkeypatch.chdir(tmp_path)
+    _refused(script("tune.py", "--quick", *args), *words)
     assert list(tmp_path.iterdir()) == []
