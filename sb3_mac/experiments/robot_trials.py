@@ -441,15 +441,24 @@ _MODELS: dict[str, Any] = {}
 
 
 def load_unit(unit: Unit) -> Any:
-    """The unit's model (loaded once per process, on the CPU), with its grid set.
+    """The unit's model (loaded once per process, on the CPU), checked as every unit load is
+    (:func:`sb3_mac.experiments.unit_training.load_unit`: its record where it has one, its spaces, its own grid)
+    and against the trial's unit hash, so a file swapped since the trial was planned is refused.
 
     :param unit: the unit.
+    :raises sb3_mac.mac.units.UnitMismatch: naming the file, what was expected and what was found.
     """
     if unit.path not in _MODELS:
-        from sb3_mac.experiments.unit_training import algorithm
+        from sb3_mac.experiments.unit_training import load_unit as load_checked
+        from sb3_mac.experiments.unit_training import read_unit_record
+        from sb3_mac.mac.units import UnitMismatch
 
-        model = algorithm(unit.algo).load(unit.path, device="cpu")
-        model.mac_grid = tuple(unit.grid)
+        recorded = read_unit_record(unit.path) is not None
+        model = load_checked(unit.path, unit.algo, unit.role, tuple(unit.grid), recorded=recorded)
+        if model.mac_hash != unit.digest:
+            raise UnitMismatch(
+                f"{unit.path}: its unit hash is {model.mac_hash}, but the trial was planned for {unit.digest}"
+            )
         _MODELS[unit.path] = model
     return _MODELS[unit.path]
 
