@@ -84,7 +84,8 @@ def _copies(path: Path) -> list[str]:
             isinstance(a, ast.Constant) and str(a.value) in ("--max-steps", "--max-ticks") for a in node.args
         ):
             for keyword in node.keywords:
-                if keyword.arg == "default" and isinstance(keyword.value, ast.Constant):
+                value = keyword.value.value if isinstance(keyword.value, ast.Constant) else None
+                if keyword.arg == "default" and isinstance(value, (int, float)) and not isinstance(value, bool):
                     found.append(f"{path.relative_to(ROOT)}:{node.lineno} writes a tick limit as a literal")
     return found
 
