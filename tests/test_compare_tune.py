@@ -113,6 +113,7 @@ def test_scaling_exponent_is_the_power_law_slope():
         scaling_exponent_ci(np.zeros((5, 2)), [25, 100])
 
 
+@pytest.mark.slow
 def test_the_difference_of_two_exponents_has_its_own_ci():
     nodes = np.array([25, 100, 400, 2500])
     exact = scaling_exponent_difference_ci(np.tile(nodes**1.3, (5, 1)), np.tile(nodes**0.5, (3, 1)), nodes)

@@ -84,6 +84,8 @@ def _alive(pid: int) -> bool:
     return True
 
 
+@pytest.mark.slow
+@pytest.mark.integration
 def test_a_driver_killed_with_sigkill_takes_its_workers_with_it(tmp_path):
     """kill -9 runs no clean-up in the driver: its workers once kept running (reproduce_paper.py's too)."""
     import os

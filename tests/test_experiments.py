@@ -122,6 +122,7 @@ def test_bad_specs_are_refused_by_name(changes, message):
         tiny(**changes)
 
 
+@pytest.mark.slow
 def test_runner_runs_resumes_and_keeps_results_when_a_run_fails(tmp_path):
     """A tiny job end to end: a run that solves and stops once confirmed, a run that fails, then a re-invocation."""
     from sb3_mac.foster_ac import FosterAC
@@ -269,6 +270,7 @@ def test_a_stale_lock_file_naming_a_live_unrelated_process_does_not_block(tmp_pa
     assert "waiting" not in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_two_processes_never_hold_one_run_lock_at_once(tmp_path):
     """Four processes take one lock in turn, each noting when it holds it: no two holds overlap."""
     lock, log = tmp_path / "k.lock", tmp_path / "holds.txt"

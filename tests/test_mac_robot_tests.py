@@ -88,6 +88,7 @@ def test_trial_key_follows_the_profile_file_content(tmp_path):
     assert _spec(str(copy)).key not in (before, _spec(str(edited)).key)
 
 
+@pytest.mark.slow
 def test_trial_key_is_stable_across_processes():
     code = (
         "from sb3_mac.experiments.robot_trials import TrialSpec, Unit; from sb3_mac.mac.robot import Start; "
