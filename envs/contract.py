@@ -39,15 +39,11 @@ CAMERA, NAVIGATION = "camera", "navigation"
 ROLES = (CAMERA, NAVIGATION)
 #: The env each role's unit trains on.
 ENV_IDS = MappingProxyType({CAMERA: "CameraGrid-v0", NAVIGATION: "NavigationGrid-v0"})
-#: The role of each of our env ids (the inverse of :data:`ENV_IDS`).
-ROLE_OF_ENV = MappingProxyType({env_id: role for role, env_id in ENV_IDS.items()})
 
 # -------------------------------------------------------------------------------------- the paper
 #: The paper's camera-network sizes (Table 3) and navigation-network sizes (Table 4), ``(nx, ny)``.
 CAMERA_GRIDS = ((5, 5), (9, 7), (10, 10), (17, 13), (20, 20), (33, 25))
 NAVIGATION_GRIDS = ((5, 5), (9, 7), (11, 11), (17, 13), (21, 21), (33, 25))
-#: The grid sizes of each role.
-PAPER_GRIDS = MappingProxyType({CAMERA: CAMERA_GRIDS, NAVIGATION: NAVIGATION_GRIDS})
 #: The paper's gammas ("Testing of the MAC Architecture"), five networks each.
 PAPER_GAMMAS = (0.6, 0.7, 0.9)
 

@@ -24,7 +24,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from mac_envs.contract import grid_scale
+from mac_envs.contract import N_ACTIONS, grid_scale
 
 Node = tuple[int, int]
 
@@ -278,7 +278,7 @@ class GridLandmarkEnv(gym.Env[np.ndarray, np.int64]):
         self.render_mode = render_mode
 
         self.observation_space = spaces.Box(low=0.0, high=1.0, shape=(2,), dtype=np.float32)
-        self.action_space = spaces.Discrete(4)
+        self.action_space = spaces.Discrete(N_ACTIONS)
         self._tables: GridTables | None = None
         self.goal = (self.grid[0] // 2, self.grid[1] // 2)
         self._index: int | None = None  # the state: None until the first successful reset

@@ -54,7 +54,7 @@ from gymnasium import spaces
 from gymnasium.envs.registration import register, registry
 
 from mac_envs import ROBOT_ENV_PLACEHOLDER, check_grid, default_max_episode_steps
-from mac_envs.contract import camera_budget_ticks
+from mac_envs.contract import N_ACTIONS, camera_budget_ticks
 from mac_envs.grid_env import check_max_episode_steps
 from sb3_mac.mac.mappings import CameraMapping, NavigationMapping
 from sb3_mac.mac.recognition import Detection, LandmarkRecognizer
@@ -124,7 +124,7 @@ class _RobotGridEnv(gym.Env[np.ndarray, np.int64]):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         self.render_mode = render_mode
         self.observation_space = spaces.Box(low=0.0, high=1.0, shape=(2,), dtype=np.float32)
-        self.action_space = spaces.Discrete(4)
+        self.action_space = spaces.Discrete(N_ACTIONS)
         self.recognizer = LandmarkRecognizer.from_profile(self.profile)
         self.predictor = LossPredictor(self.profile)
         self.robot = None

@@ -16,7 +16,7 @@ from gymnasium import spaces
 
 from mac_envs import check_grid
 from mac_envs.contract import ENV_IDS as _ENV_IDS
-from mac_envs.contract import ROLES
+from mac_envs.contract import N_ACTIONS, ROLES
 
 
 class UnitMismatch(ValueError):
@@ -57,7 +57,9 @@ def check_unit(unit: Any, role: str) -> None:
             f"the {role} unit's observation space is {obs_space}; expected {env_id}'s Box(0.0, 1.0, (2,), float32)"
         )
     action_space = getattr(unit, "action_space", None)
-    if action_space is not None and not (isinstance(action_space, spaces.Discrete) and int(action_space.n) == 4):
+    if action_space is not None and not (
+        isinstance(action_space, spaces.Discrete) and int(action_space.n) == N_ACTIONS
+    ):
         raise ValueError(f"the {role} unit's action space is {action_space}; expected {env_id}'s Discrete(4)")
 
 
