@@ -450,11 +450,9 @@ def load_unit(unit: Unit) -> Any:
     """
     if unit.path not in _MODELS:
         from sb3_mac.experiments.unit_training import load_unit as load_checked
-        from sb3_mac.experiments.unit_training import read_unit_record
         from sb3_mac.mac.units import UnitMismatch
 
-        recorded = read_unit_record(unit.path) is not None
-        model = load_checked(unit.path, unit.algo, unit.role, tuple(unit.grid), recorded=recorded)
+        model = load_checked(unit.path, unit.algo, unit.role, tuple(unit.grid), recorded=None)
         if model.mac_hash != unit.digest:
             raise UnitMismatch(
                 f"{unit.path}: its unit hash is {model.mac_hash}, but the trial was planned for {unit.digest}"

@@ -128,11 +128,9 @@ def train_unit(
     )
     result = run(spec, folder)
     path = Path(folder) / spec.key / result.model_path
-    record = unit_record_path(path)
-    if record.exists():
-        model = load_unit(path, algo, role, grid)
-    else:  # trained just now, or cached before units were recorded: check the file, then record it
-        model = load_unit(path, algo, role, grid, recorded=False)
+    recorded = unit_record_path(path).exists()
+    model = load_unit(path, algo, role, grid, recorded=recorded)
+    if not recorded:  # trained just now, or cached before units were recorded: check the file, then record it
         if result.reused:
             _check_grid_error(model, path, role, grid, float(result.final_error))
         write_unit_record(path, algo, role, grid, model.mac_hash)
@@ -188,7 +186,7 @@ def _describe(algo: str, role: str, grid) -> str:
     return f"a {role} unit {'x'.join(map(str, grid))} ({algo})"
 
 
-def load_unit(path: str | Path, algo: str, role: str, grid=None, recorded: bool = True) -> Any:
+def load_unit(path: str | Path, algo: str, role: str, grid=None, recorded: bool | None = True) -> Any:
     """Load the unit in model file ``path`` as the ``algo`` ``role`` unit of ``grid``, checked; set its
     ``mac_role``, ``mac_grid`` and ``mac_hash``.
 
@@ -198,8 +196,9 @@ def load_unit(path: str | Path, algo: str, role: str, grid=None, recorded: bool 
     swapped file (another unit's weights), a unit filed under another grid, or one asked for in another role
     (a camera unit as a navigation unit, even of the same grid) is refused.
 
-    :param recorded: whether the file must have a record (False: a unit not recorded yet; the hash is then the
-        file's own, and ``grid`` must be given).
+    :param recorded: whether the file must have a record (True), has none yet (False: a unit not recorded yet;
+        the hash is then the file's own, and ``grid`` must be given), or is checked against its record where it
+        has one (None: a unit of a run that may not record its units).
     :raises UnitMismatch: naming the file, what was expected and what was found.
     """
     from sb3_mac.mac.units import UnitMismatch, check_unit, recorded_grids, unit_hash
@@ -207,8 +206,8 @@ def load_unit(path: str | Path, algo: str, role: str, grid=None, recorded: bool 
     path = Path(path)
     if role not in ENV_IDS:
         raise ValueError(f"role must be one of {tuple(ENV_IDS)}, got {role!r}")
-    record = read_unit_record(path) if recorded else None
-    if recorded and record is None:
+    record = None if recorded is False else read_unit_record(path)
+    if recorded is True and record is None:
         raise UnitMismatch(f"{path}: no unit record ({unit_record_path(path).name}) beside it; cannot check it")
     if grid is None:
         if record is None:
