@@ -12,6 +12,15 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 
+def _value(args: argparse.Namespace, flag: str) -> object:
+    """The parsed value of ``flag`` as written on the command line (``"--n-trials"`` is ``args.n_trials``)."""
+    return getattr(args, _dest(flag))
+
+
+def _dest(flag: str) -> str:
+    return flag.lstrip("-").replace("-", "_")
+
+
 def at_least(args: argparse.Namespace, minimum: float, *flags: str, what: str | None = None) -> None:
     """Refuse a flag below ``minimum`` (None, the flag's "not given", passes; NaN never does).
 
@@ -22,7 +31,7 @@ def at_least(args: argparse.Namespace, minimum: float, *flags: str, what: str | 
     :raises ValueError: naming the first flag out of range and its value.
     """
     for flag in flags:
-        value = getattr(args, flag.lstrip("-").replace("-", "_"))
+        value = _value(args, flag)
         if value is not None and not (value >= minimum):  # NaN fails every comparison
             shown = int(minimum) if float(minimum).is_integer() else minimum
             bound = "a positive number" if shown == 1 else f"a number >= {shown}"
@@ -32,14 +41,14 @@ def at_least(args: argparse.Namespace, minimum: float, *flags: str, what: str | 
 def finite(args: argparse.Namespace, *flags: str) -> None:
     """Refuse a float flag that is infinite or NaN (None passes)."""
     for flag in flags:
-        value = getattr(args, flag.lstrip("-").replace("-", "_"))
+        value = _value(args, flag)
         if value is not None and not math.isfinite(value):
             raise ValueError(f"{flag} must be a finite number, got {value!r}")
 
 
 def given(parser: argparse.ArgumentParser, args: argparse.Namespace, flags: Iterable[str]) -> list[str]:
     """The flags whose value differs from the parser's default (those given on the command line, in effect)."""
-    return [f for f in flags if getattr(args, d := f.lstrip("-").replace("-", "_")) != parser.get_default(d)]
+    return [f for f in flags if _value(args, f) != parser.get_default(_dest(f))]
 
 
 def quick_fixes(parser: argparse.ArgumentParser, args: argparse.Namespace, fixed: Mapping[str, str]) -> None:

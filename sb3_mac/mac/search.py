@@ -79,7 +79,7 @@ def _plan(robot) -> Iterator[tuple[str, int, Callable[[], bool] | None]]:
                 first = False
                 yield "camera", PAN_LEFT, to_left
                 yield "camera", PAN_RIGHT, to_right
-            elif robot.read_pan_tilt()[0] - pan_low <= pan_high - robot.read_pan_tilt()[0]:
+            elif (pan := robot.read_pan_tilt()[0]) - pan_low <= pan_high - pan:
                 yield "camera", PAN_LEFT, to_left  # one pass, to the far end
             else:
                 yield "camera", PAN_RIGHT, to_right
