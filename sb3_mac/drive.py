@@ -81,6 +81,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     profiles = check_arguments(parser, args)  # every argument, before any training
 
     from mac_envs.robots import SimulatedRobot
+    from sb3_mac.experiments.paper import size_name
     from sb3_mac.experiments.unit_training import train_mac_unit
     from sb3_mac.mac import MACController
     from sb3_mac.mac.units import UnitMismatch, seed_draws
@@ -97,7 +98,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
     for name, unit, path in (("camera", camera, camera_path), ("navigation", navigation, navigation_path)):
         print(
-            f"{name} unit {'x'.join(map(str, unit.mac_grid))}: exhaustive grid error {unit.mac_grid_error:.3f}, "
+            f"{name} unit {size_name(unit.mac_grid)}: exhaustive grid error {unit.mac_grid_error:.3f}, "
             f"unit hash {unit.mac_hash} ({path.name})"
         )
     controller = MACController(

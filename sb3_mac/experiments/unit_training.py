@@ -18,6 +18,7 @@ from typing import Any
 from mac_envs import check_grid
 from mac_envs.contract import ENV_IDS
 from sb3_mac.experiments.learners import algorithm_property
+from sb3_mac.experiments.paper import size_name
 
 
 def algorithm(algo: str):
@@ -183,7 +184,7 @@ def read_unit_record(path: str | Path) -> dict[str, Any] | None:
 
 
 def _describe(algo: str, role: str, grid) -> str:
-    return f"a {role} unit {'x'.join(map(str, grid))} ({algo})"
+    return f"a {role} unit {size_name(grid)} ({algo})"
 
 
 def load_unit(path: str | Path, algo: str, role: str, grid=None, recorded: bool | None = True) -> Any:
@@ -232,7 +233,7 @@ def load_unit(path: str | Path, algo: str, role: str, grid=None, recorded: bool 
     for where, own in recorded_grids(model):
         if own != grid:
             raise UnitMismatch(
-                f"{path} holds a unit of grid {'x'.join(map(str, own))} ({where}); expected {'x'.join(map(str, grid))}"
+                f"{path} holds a unit of grid {size_name(own)} ({where}); expected {size_name(grid)}"
                 f" ({asked}): the file is another unit's; delete its run folder to retrain"
             )
     digest = unit_hash(model, role, grid)
@@ -254,7 +255,7 @@ def _check_grid_error(model: Any, path: Path, role: str, grid, recorded_error: f
     error = float(evaluate_exhaustive(model, ENV_IDS[role], {"grid": grid}).error)
     if not math.isclose(error, recorded_error, rel_tol=1e-9, abs_tol=1e-9):
         raise UnitMismatch(
-            f"{path}: its exhaustive grid error on {ENV_IDS[role]} {'x'.join(map(str, grid))} is {error:.4f}, but "
+            f"{path}: its exhaustive grid error on {ENV_IDS[role]} {size_name(grid)} is {error:.4f}, but "
             f"its run recorded {recorded_error:.4f} (result.json): the file is not the run's unit; delete its run "
             "folder to retrain"
         )
