@@ -204,20 +204,24 @@ _HOLD = (
     "fcntl.flock(file.fileno(), fcntl.LOCK_EX)\n"
     "print('held', flush=True)\n"
     "time.sleep(float(sys.argv[2]))\n"
+    "print(time.time(), flush=True)\n"  # the moment before it lets go: the OS frees the lock only at exit
 )
 
 
 def _holder(lock, seconds: float) -> tuple[subprocess.Popen, dict]:
     """Another live process that holds ``lock`` (with the OS, as a run does) until it ends after ``seconds``;
-    ``ended["at"]`` is when it was reaped."""
+    ``ended["at"]`` is the time it printed just before it let go (the reaper thread's own clock can run late
+    under load, after the waiting run has already taken the lock)."""
     command = [sys.executable, "-c", _HOLD, str(lock), str(seconds)]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
     assert process.stdout.readline().strip() == "held"
     ended: dict = {}
 
     def reap() -> None:
+        last = process.stdout.readline().strip()  # printed before the lock is let go, so read before it is
+        if last:
+            ended["at"] = float(last)
         process.wait()
-        ended["at"] = time.time()
 
     threading.Thread(target=reap, daemon=True).start()
     return process, ended
