@@ -6,8 +6,9 @@ trains the camera unit (CameraGrid-v0 20x20) and the navigation unit (Navigation
 with FosterAC as the robot tests do (``sb3_mac.experiments.unit_training.mac_unit_training``: the class
 defaults, the paper's settings; cached: a second run loads them), prints their exhaustive grid
 errors, then drives the same two unit files, with no retraining, on the simulated PeopleBot and
-Aibo from a few start bearings, the navigation unit's moves drawn from its policy (the paper's
-Eq. 6; ``--navigation-moves greedy`` for argmax). It prints each robot's final distance to the
+Aibo from a few start bearings, with the paper's controller (both units' moves drawn from their
+policies by Eq. 6, none of our additions; ``--controller ours`` switches every addition on, see
+``sb3_mac.mac.options``). It prints each robot's final distance to the
 landmark and the units' hashes, and writes a top-down picture of the trajectories.
 """
 
@@ -20,6 +21,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from mac_envs.contract import DRIVE_MAX_TICKS
+from sb3_mac.mac.options import ADDITIONS, options_named
 
 
 def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> list:
@@ -42,6 +44,10 @@ def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -
         parser.error(f"--bearings must be angles in [-180, 180] deg, got {', '.join(f'{b:g}' for b in bad)}")
     if args.max_steps < 1:
         parser.error(f"--max-steps must be a number of ticks >= 1, got {args.max_steps}")
+    try:
+        args.options = options_named(args.controller)
+    except ValueError as error:
+        parser.error(f"--controller: {error}")
     if not 0 <= args.seed < 2**32:
         parser.error(f"--seed must be an integer >= 0 (and < 2**32), got {args.seed}")
     try:
@@ -68,10 +74,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--camera-grid", type=int, nargs=2, default=(20, 20))
     parser.add_argument("--navigation-grid", type=int, nargs=2, default=(11, 11))
     parser.add_argument(
-        "--navigation-moves",
-        default="sampled",
-        choices=("sampled", "greedy"),
-        help="the navigation unit's moves: drawn from its policy (Eq. 6) or greedy",
+        "--controller",
+        default="paper",
+        help="the controller's options: 'paper' (the paper's protocol), 'ours' (every addition of ours), or "
+        "'paper+<addition>+...' with additions from " + ", ".join(ADDITIONS),
     )
     parser.add_argument("--coupling", default="concurrent", choices=("concurrent", "threshold"))
     parser.add_argument("--seed", type=int, default=0)
@@ -101,9 +107,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"{name} unit {size_name(unit.mac_grid)}: exhaustive grid error {unit.mac_grid_error:.3f}, "
             f"unit hash {unit.mac_hash} ({path.name})"
         )
-    controller = MACController(
-        camera, navigation, coupling=args.coupling, navigation_deterministic=args.navigation_moves == "greedy"
-    )
+    controller = MACController(camera, navigation, coupling=args.coupling, options=args.options)
     runs = []
     for profile in profiles:
         for bearing in args.bearings:

@@ -8,26 +8,31 @@ from fake_robot import BareRobot, FakeRobot, OracleUnit, fake_profile
 from gymnasium import spaces
 
 from sb3_mac.mac import MACController
+from sb3_mac.mac.options import OURS, PAPER
 
 
 def controller(camera_grid=(9, 7), navigation_grid=(11, 11), **kwargs):
     return MACController(OracleUnit("camera", camera_grid), OracleUnit("navigation", navigation_grid), **kwargs)
 
 
+@pytest.mark.parametrize("options", [PAPER, OURS], ids=["paper", "ours"])
 @pytest.mark.parametrize("navigation_grid", [(5, 5), (11, 11)])
 @pytest.mark.parametrize("bearing", [0.0, 90.0, -90.0])
-def test_run_reaches_the_landmark_on_two_grid_sizes(bearing, navigation_grid):
+def test_run_reaches_the_landmark_on_two_grid_sizes(bearing, navigation_grid, options):
     robot = FakeRobot(landmark_bearing_deg=bearing, landmark_distance_m=1.5)
-    record = controller(navigation_grid=navigation_grid).run(robot)
+    record = controller(navigation_grid=navigation_grid, options=options).run(robot)
     assert record.status == "reached"
     assert record.final_distance_cm < 150 - 30
-    mapping = controller(navigation_grid=navigation_grid).mappings(robot.platform)[1]
-    # the landmark's direction ended in the goal node, to within the camera's goal band (1.5 steps), inside
-    # which the controller reads the head's own angles
-    pan, tilt = mapping.landmark_angles(*record.trajectory.pan_tilt[-1], *record.trajectory.pixels[-1])
+    mapping = controller(navigation_grid=navigation_grid, options=options).mappings(robot.platform)[1]
     camera = robot.platform.camera
-    assert tilt <= mapping.goal_tilt_boundary_deg + 1.5 * camera.tilt_step_deg
-    assert abs(pan) <= 180 / navigation_grid[0] / 2 + 1.5 * camera.pan_step_deg  # ended in the centre column
+    if options.head_lag_correction:
+        # the landmark's direction ended in the goal node, to within the goal band (1.5 steps), inside which
+        # the controller reads the head's own angles
+        pan, tilt = mapping.landmark_angles(*record.trajectory.pan_tilt[-1], *record.trajectory.pixels[-1])
+        assert tilt <= mapping.goal_tilt_boundary_deg + 1.5 * camera.tilt_step_deg
+        assert abs(pan) <= 180 / navigation_grid[0] / 2 + 1.5 * camera.pan_step_deg  # ended in the centre column
+    else:  # the paper's: the head's angles are the direction, and they ended in the goal node
+        assert mapping.node(*record.trajectory.pan_tilt[-1]) == mapping.goal
     assert record.search_ticks > 0 if abs(bearing) == 90 else record.search_ticks == 0
     assert len(record.trajectory) == record.ticks + 1
     assert not math.isnan(record.goal_entry_cm)
@@ -84,12 +89,15 @@ class AlwaysUnit(OracleUnit):
 def test_lost_landmark_veto_keeps_the_landmark_in_view():
     # A camera unit that always pans left pushes the landmark to the right edge; the veto stops it there.
     robot = FakeRobot(landmark_bearing_deg=-10.0)
-    record = MACController(AlwaysUnit("camera", (9, 7), 2), OracleUnit("navigation", (11, 11))).align_camera(
-        robot, max_steps=200
-    )
+    veto = PAPER.with_(veto=True)
+    units = AlwaysUnit("camera", (9, 7), 2), OracleUnit("navigation", (11, 11))
+    record = MACController(*units, options=veto).align_camera(robot, max_steps=200)
     assert record.vetoes >= 1 and record.status == "at_limit"
     assert record.trajectory.pixels[-1][0] > 160 - 1 - 160 / 60 * 2 * 1.1  # held at the right edge
     assert not math.isnan(record.pixel_error)  # still in view
+    # the paper's protocol executes the move: the landmark leaves the image
+    paper = MACController(*units).align_camera(FakeRobot(landmark_bearing_deg=-10.0), max_steps=200)
+    assert paper.vetoes == 0 and paper.status == "lost" and math.isnan(paper.pixel_error)
 
 
 def test_threshold_coupling_reaches_too():
@@ -144,16 +152,20 @@ class TieUnit(OracleUnit):
 
 @pytest.mark.parametrize("deterministic", [True, False])
 def test_navigation_moves_greedy_or_drawn(deterministic):
+    """Drawn moves (Eq. 6) are the paper's and the default; greedy ones are an option of ours."""
     unit = TieUnit((11, 11))
-    c = MACController(OracleUnit("camera", (9, 7)), unit, navigation_deterministic=deterministic)
+    options = PAPER.with_(navigation_greedy=deterministic)
+    c = MACController(OracleUnit("camera", (9, 7)), unit, options=options)
     record = c.run(FakeRobot(landmark_bearing_deg=45.0, landmark_distance_m=1.2), max_steps=400)
     assert set(unit.flags) == {deterministic}
     if deterministic:  # asked once per node; it backs away instead of turning
         assert len(unit.flags) < record.ticks and record.status != "reached"
     else:  # asked every tick the navigation unit acts
         assert len(unit.flags) == record.ticks - record.search_ticks and record.status == "reached"
-    with pytest.raises(ValueError, match="navigation_deterministic"):
-        MACController(OracleUnit("camera", (9, 7)), unit, navigation_deterministic="yes")
+    with pytest.raises(ValueError, match="ControllerOptions.navigation_greedy must be True or False, got 'yes'"):
+        PAPER.with_(navigation_greedy="yes")
+    with pytest.raises(ValueError, match="options must be a sb3_mac.mac.options.ControllerOptions, got 'ours'"):
+        MACController(OracleUnit("camera", (9, 7)), unit, options="ours")
 
 
 class FrozenHead(FakeRobot):
@@ -164,18 +176,20 @@ class FrozenHead(FakeRobot):
         return False
 
 
-def test_navigation_sees_the_landmarks_direction_not_the_heads_angles():
-    """With the head stuck at pan 0 and the landmark 20 deg to the left (in view, off-centre), the navigation
-    unit is given the landmark's direction (the head's angles corrected by its pixel offset), so it turns left;
-    on the head's angles alone it would see the landmark straight ahead and drive forward."""
-    robot = FrozenHead(landmark_bearing_deg=20.0, landmark_distance_m=1.0)
-    ctl = controller(navigation_grid=(11, 11))
-    mapping = ctl.mappings(robot.platform)[1]
-    assert mapping.node(0.0, -20.0)[0] == mapping.goal[0]  # the head's angles: straight ahead
-    record = ctl.run(robot, max_steps=50)
-    turns = [a for a in record.trajectory.base_actions if a is not None]
-    assert turns[:3] == [2, 2, 2]  # rotate left, towards the landmark
-    assert record.trajectory.pan_tilt[-1] == (0.0, -20.0)  # the head never moved
+def test_head_lag_correction_gives_the_landmarks_direction_and_the_paper_the_heads_angles():
+    """With the head stuck at pan 0 and the landmark 20 deg to the left (in view, off-centre): with the head-lag
+    correction (ours) the navigation unit is given the landmark's direction (the head's angles corrected by its
+    pixel offset), so it turns left; the paper's protocol gives it the head's angles, straight ahead, and it
+    drives forward."""
+    for correction, first in ((True, 2), (False, 0)):
+        robot = FrozenHead(landmark_bearing_deg=20.0, landmark_distance_m=1.0)
+        ctl = controller(navigation_grid=(11, 11), options=PAPER.with_(head_lag_correction=correction))
+        mapping = ctl.mappings(robot.platform)[1]
+        assert mapping.node(0.0, -20.0)[0] == mapping.goal[0]  # the head's angles: straight ahead
+        record = ctl.run(robot, max_steps=50)
+        moves = [a for a in record.trajectory.base_actions if a is not None]
+        assert moves[:3] == [first] * 3  # rotate left towards the landmark, or forward
+        assert record.trajectory.pan_tilt[-1] == (0.0, -20.0)  # the head never moved
 
 
 class RecordingUnit(OracleUnit):
@@ -197,8 +211,8 @@ def test_navigation_node_has_hysteresis_but_the_goal_does_not(monkeypatch, hyste
     hysteresis the unit's node stays put instead of flipping every tick, and the run is "reached" as soon as
     the direction is in the goal node (no margin there: the robot's goal-entry distance is the goal node's edge)."""
     unit = RecordingUnit((11, 11))
-    ctl = MACController(  # drawn moves: the unit is asked every tick (greedy ones are asked once per node)
-        OracleUnit("camera", (9, 7)), unit, navigation_hysteresis=hysteresis, navigation_deterministic=False
+    ctl = MACController(  # drawn moves (the paper's): the unit is asked every tick (greedy: once per node)
+        OracleUnit("camera", (9, 7)), unit, options=PAPER.with_(hysteresis=bool(hysteresis))
     )
     mapping = ctl.mappings(FakeRobot().platform)[1]
     pan_cell, tilt_cell = mapping.cell_deg
@@ -206,17 +220,25 @@ def test_navigation_node_has_hysteresis_but_the_goal_does_not(monkeypatch, hyste
     directions = [(edge + d * pan_cell, -30.0) for d in (0.1, -0.1, 0.1, -0.1, 0.1, -0.1)]
     directions.append((0.0, goal_edge - 0.05 * tilt_cell))  # 0.05 rows into the goal row
     ticks = iter(directions)
-    monkeypatch.setattr(MACController, "_landmark_direction", staticmethod(lambda *args: next(ticks)))
+    monkeypatch.setattr(MACController, "_landmark_direction", lambda *args: next(ticks))
     record = ctl.run(FakeRobot(landmark_bearing_deg=0.0, landmark_distance_m=1.5), max_steps=50)
     columns = [node[0] for node in unit.nodes]
     assert columns == ([5] * 6 if hysteresis else [5, 6, 5, 6, 5, 6])
     assert record.status == "reached" and record.ticks == 6
 
 
-def test_navigation_hysteresis_must_be_a_fraction_of_a_node():
-    for bad in (-0.1, 1.0, "0.3", True):
-        with pytest.raises(ValueError, match="navigation_hysteresis"):
-            MACController(OracleUnit("camera", (9, 7)), OracleUnit("navigation", (11, 11)), navigation_hysteresis=bad)
+def test_the_options_name_what_is_on_and_parse_back():
+    from sb3_mac.mac.options import ADDITIONS, ablation, options_named
+
+    assert PAPER.additions == () and OURS.additions == ADDITIONS and PAPER.name == "paper" and OURS.name == "ours"
+    assert [o.name for o in ablation()] == ["paper", *(f"paper+{a}" for a in ADDITIONS), "ours"]
+    for options in (*ablation(), PAPER.with_(tilt_cut="uniform"), OURS.with_(tilt_cut="uniform", veto=False)):
+        assert options_named(options.name) == options
+    assert controller(options=OURS).navigation_hysteresis == 0.3 and controller().navigation_hysteresis == 0.0
+    for bad, match in (("paper+band", "additions from goal_band"), ("greedy", "expected 'paper', 'ours'"),
+                       ("paper/equal tilt cut", "cut of")):  # fmt: skip
+        with pytest.raises(ValueError, match=match):
+            options_named(bad)
 
 
 @pytest.mark.parametrize("max_steps", [40, 100000])

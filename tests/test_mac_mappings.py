@@ -6,7 +6,7 @@ import pytest
 from mac_envs import CameraGridEnv, NavigationGridEnv
 from sb3_mac.mac import CameraMapping, LandmarkRecognizer, NavigationMapping
 from sb3_mac.mac.floors import pixel_floor
-from sb3_mac.mac.mappings import GOAL_BAND_STEPS
+from sb3_mac.mac.mappings import GOAL_BAND_STEPS, PAPER_TILT_CUT_EXPONENT, TILT_CUT_EXPONENTS
 
 
 @pytest.mark.parametrize("grid", [(3, 3), (5, 5), (9, 7), (10, 10), (20, 20), (33, 25)])
@@ -30,15 +30,43 @@ def test_camera_mapping_is_monotone_and_its_goal_band_straddles_the_centre(grid,
     assert mapping.node(cx - 0.51 * band[0], cy)[0] == mapping.goal[0] - 1
 
 
-def test_camera_mapping_from_a_profile_makes_the_goal_band_one_and_a_half_steps_wide():
+def test_camera_mapping_from_a_profile_is_the_papers_uniform_cut_and_the_band_only_when_asked():
     from fake_robot import fake_profile
 
     profile = fake_profile()
+    width, height = profile.camera.image_size
     for grid in ((5, 5), (20, 20)):
         left, top, right, bottom = CameraMapping.from_profile(profile, grid).goal_region_px()
+        assert (right - left, bottom - top) == pytest.approx((width / grid[0], height / grid[1]))  # the paper's
+        if grid[0] % 2:  # odd: every node is the same cell, the paper's 40x40 px of 640x480 on 16x12
+            edges = [next(x for x in np.arange(0, width, 0.25) if CameraMapping.from_profile(profile, grid).node(
+                x, 0)[0] == k) for k in range(grid[0])]  # fmt: skip
+            assert np.diff(edges) == pytest.approx([width / grid[0]] * (grid[0] - 1), abs=0.5)
+        left, top, right, bottom = CameraMapping.from_profile(profile, grid, goal_band=True).goal_region_px()
         assert right - left == pytest.approx(GOAL_BAND_STEPS * profile.camera.pixels_per_pan_step)
         assert bottom - top == pytest.approx(GOAL_BAND_STEPS * profile.camera.pixels_per_tilt_step)
     assert 1.0 < GOAL_BAND_STEPS <= 2.0  # wider than a step (always landable), narrow (a low pixel floor)
+    with pytest.raises(ValueError, match="goal_band must be True or False, got 'yes'"):
+        CameraMapping.from_profile(profile, (5, 5), goal_band="yes")
+
+
+def test_the_tilt_cut_is_a_power_law_from_the_lowest_tilt_and_equal_rows_at_exponent_one():
+    equal = NavigationMapping((-100.0, 100.0), (-90.0, 30.0), (9, 7), tilt_exponent=1.0)
+    paper = NavigationMapping((-100.0, 100.0), (-90.0, 30.0), (9, 7))
+    assert paper.tilt_exponent == PAPER_TILT_CUT_EXPONENT and TILT_CUT_EXPONENTS["uniform"] == 1.0
+    assert equal.goal_tilt_boundary_deg == pytest.approx(-90.0 + 120.0 / 7)
+    assert paper.goal_tilt_boundary_deg == pytest.approx(-90.0 + 120.0 * (1 / 7) ** PAPER_TILT_CUT_EXPONENT)
+    for k in range(1, 7):  # the edge between rows 7 - k and 6 - k (counted from the top), k rows from the bottom
+        for mapping in (equal, paper):
+            edge = -90.0 + 120.0 * (k / 7) ** mapping.tilt_exponent
+            assert mapping.node(0.0, edge - 1e-6)[1] == 7 - k and mapping.node(0.0, edge + 1e-6)[1] == 6 - k
+    assert paper.node(0.0, 30.0)[1] == 0 and paper.node(0.0, -90.0)[1] == 6
+    with pytest.raises(ValueError, match="tilt_exponent must be a number in"):
+        NavigationMapping((-100.0, 100.0), (-90.0, 30.0), (9, 7), tilt_exponent=0.0)
+    with pytest.raises(ValueError, match="tilt_cut must be one of paper, uniform, got 'equal'"):
+        from mac_envs.robots import load_profile
+
+        NavigationMapping.from_profile(load_profile("peoplebot"), (9, 7), tilt_cut="equal")
 
 
 def test_pixel_floor_follows_the_goal_band_not_the_grid():
@@ -64,7 +92,7 @@ def test_camera_mapping_scales_and_matches_the_grid_env_observation():
 def test_navigation_mapping_directions_follow_the_grid_env():
     for grid in ((5, 5), (21, 21)):
         env = NavigationGridEnv(grid=grid)
-        mapping = NavigationMapping((-100.0, 100.0), (-90.0, 30.0), grid)
+        mapping = NavigationMapping((-100.0, 100.0), (-90.0, 30.0), grid)  # the paper's tilt cut
         assert mapping.goal == env.goal
         assert mapping.node(0.0, -90.0) == env.goal  # straight ahead, lowest tilt
         assert mapping.node(100.0, 30.0) == (0, 0)  # fully left (p = 0), fully up (t = 0)
@@ -154,7 +182,7 @@ def test_recognition_rejects_bad_input():
 def test_sticky_node_keeps_a_node_within_the_margin_past_its_edges():
     """Hysteresis (a Schmitt trigger): the previous node stays while the direction is less than ``margin`` node
     widths past its edge, on each axis; past that, or with no previous node or margin 0, it is :meth:`node`."""
-    mapping = NavigationMapping((-100.0, 100.0), (-90.0, 30.0), (11, 11))  # 18.18 deg columns, 10.9 deg rows
+    mapping = NavigationMapping((-100.0, 100.0), (-90.0, 30.0), (11, 11), tilt_exponent=1.0)  # 18.18 x 10.9 deg
     pan_cell, tilt_cell = mapping.cell_deg
     edge = -0.5 * pan_cell  # the centre column's right edge (pan is positive to the left)
     previous = mapping.node(0.0, -30.0)

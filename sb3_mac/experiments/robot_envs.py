@@ -74,7 +74,8 @@ _UNDO = {TILT_UP: TILT_DOWN, TILT_DOWN: TILT_UP, PAN_LEFT: PAN_RIGHT, PAN_RIGHT:
 def camera_test_robot(profile, bearing_deg: float, seed: int, tilt_steps: int | None = None, pan_offset=None):
     """A simulated robot set up for the camera test: the landmark at ``bearing_deg`` seen from the pan axis,
     1.5 m away, the camera panned so the landmark is in view off-centre (where the pan range allows) and a
-    number of tilt steps off it (both drawn from ``seed`` unless given).
+    number of tilt steps off it (both drawn from ``seed`` and ``bearing_deg`` together unless given: every
+    (bearing, seed) is a start of its own, so no two bearings share their trials).
 
     Bearings are about the pan axis because the camera test is about the head: a camera mounted forward of
     the body centre (the Aibo's nose, 12.5 cm) sees a landmark at 90 deg from the body centre at 95 deg.
@@ -84,7 +85,7 @@ def camera_test_robot(profile, bearing_deg: float, seed: int, tilt_steps: int | 
 
     profile = load_profile(profile)
     camera = profile.camera
-    rng = np.random.default_rng(10_000 + seed)
+    rng = np.random.default_rng([10_000 + int(seed), round((float(bearing_deg) + 360.0) * 1000)])
     side = np.sign(bearing_deg) if bearing_deg else rng.choice((-1.0, 1.0))
     offset = side * rng.uniform(0.15, 0.4) * camera.hfov_deg if pan_offset is None else pan_offset
     n = int(0.35 * camera.vfov_deg / camera.tilt_step_deg)

@@ -17,8 +17,9 @@ knows (the final distance, the goal-entry distance, contact) is read through :fu
 a robot without it yields None there, which reports print ``n/a``.
 
 :attr:`TrialSpec.key` hashes every input: the kind, the profile's name and the SHA-256 of its file, the
-start, both units (algorithm, role, grid and file hash; not the path), the controller, coupling and move
-selection, the tick limit, the fine-tuning settings and :data:`TRIALS_VERSION`.
+start, both units (algorithm, role, grid and file hash; not the path), the controller, its coupling and its
+options (:class:`~sb3_mac.mac.options.ControllerOptions`: which of our additions are on), the tick limit, the
+fine-tuning settings and :data:`TRIALS_VERSION`.
 """
 
 from __future__ import annotations
@@ -38,9 +39,9 @@ from typing import Any
 import numpy as np
 
 from mac_envs.contract import ROLES, camera_budget_ticks
-from sb3_mac.experiments.formatting import difference
 from sb3_mac.experiments.paper import MAC_TEST_ORIENTATIONS
 from sb3_mac.experiments.record import KeyedLines
+from sb3_mac.mac.options import PAPER, ControllerOptions
 from sb3_mac.mac.robot import Robot, RobotFactory, Start, ground_truth
 from sb3_mac.mac.units import seed_draws
 
@@ -51,13 +52,14 @@ from sb3_mac.mac.units import seed_draws
 #: units' action spaces too (DQN's random actions), so its draws no longer depend on the trials run before it.
 #: v9: the result field ``floor_cm`` is ``goal_entry_cm`` (the goal-entry distance; numbers unchanged), so a
 #: line of v8 is not read with that field missing: its trials run again once.
-TRIALS_VERSION = "v9-goal-entry"
+#: v10: a trial names its controller's options (the paper's protocol by default) instead of the navigation unit's
+#: move selection; a run ending by contact has status ``"contact"``; the camera test's start offset is drawn per
+#: (bearing, seed).
+TRIALS_VERSION = "v10-options"
 #: The kinds of trial (see the module docstring).
 KINDS = ("camera", "mac", "baseline", "finetune")
 #: How the two units are coupled in the MAC controller (see ``MACController(coupling=...)``).
 COUPLINGS = ("concurrent", "threshold")
-#: The navigation unit's action selection: greedy, or drawn from its policy (FosterAC: the paper's Eq. 6).
-SELECTIONS = ("greedy", "sampled")
 #: Trials fewer than this run in this process (starting worker processes would take longer).
 MIN_TRIALS_FOR_WORKERS = 8
 
@@ -209,7 +211,7 @@ class TrialSpec:
         run has).
     :param max_steps: the tick limit; for the camera test the profile's camera budget (:func:`camera_budget`).
     :param coupling: one of :data:`COUPLINGS`.
-    :param selection: the navigation unit's moves, one of :data:`SELECTIONS`.
+    :param options: the MAC controller's options (default the paper's protocol; not read by the baseline).
     :param keep_poses: also keep the run's poses (for the pictures).
     :param fine_tune: the settings of a ``"finetune"`` trial (required there, else None).
     """
@@ -221,14 +223,15 @@ class TrialSpec:
     navigation: Unit
     max_steps: int
     coupling: str = "concurrent"
-    selection: str = "greedy"
+    options: ControllerOptions = PAPER
     keep_poses: bool = False
     fine_tune: FineTune | None = None
 
     def __post_init__(self) -> None:
         _choice(self.kind, KINDS, "TrialSpec.kind")
         _choice(self.coupling, COUPLINGS, "TrialSpec.coupling")
-        _choice(self.selection, SELECTIONS, "TrialSpec.selection")
+        if not isinstance(self.options, ControllerOptions):
+            raise ValueError(f"TrialSpec.options must be a sb3_mac.mac.options.ControllerOptions, got {self.options!r}")
         _positive_int(self.max_steps, "TrialSpec.max_steps")
         if not isinstance(self.start, Start):
             raise ValueError(f"TrialSpec.start must be a sb3_mac.mac.robot.Start, got {self.start!r}")
@@ -275,7 +278,7 @@ class TrialSpec:
             "navigation": self.navigation.describe(),
             "controller": self.controller,
             "coupling": self.coupling,
-            "selection": self.selection,
+            "options": self.options.describe(),
             "max_steps": self.max_steps,
             "keep_poses": bool(self.keep_poses),
             "fine_tune": None if self.fine_tune is None else self.fine_tune.describe(),
@@ -371,7 +374,8 @@ class TrialResult:
             "seed": spec.start.seed,
             "controller": spec.controller,
             "coupling": spec.coupling,
-            "selection": spec.selection,
+            "options": spec.options.name,
+            "distance_m": spec.start.distance_m,
             "max_steps": spec.max_steps,
             "camera_algo": spec.camera.algo,
             "camera_grid": spec.camera.grid,
@@ -393,15 +397,6 @@ class TrialResult:
 
 #: The fields that hold None on a robot without ground truth (kept in a row as None: reports print n/a).
 _GROUND_TRUTH_FIELDS = ("final_distance_cm", "goal_entry_cm", "contact")
-
-
-def excess(row: Mapping[str, Any]) -> float | None:
-    """A full run's excess: its final distance minus its goal-entry distance (cm), from its
-    :meth:`TrialResult.row`; None without ground truth.
-
-    :param row: a full-MAC-test or baseline trial's row.
-    """
-    return difference(row["final_distance_cm"], row["goal_entry_cm"])
 
 
 # ------------------------------------------------------------------------------------------ robots
@@ -465,7 +460,7 @@ def controller_for(
     camera: Unit,
     navigation: Unit,
     coupling: str = "concurrent",
-    selection: str = "greedy",
+    options: ControllerOptions = PAPER,
     load_model: Callable[[Unit], Any] = load_unit,
 ) -> Any:
     """A :class:`~sb3_mac.mac.MACController` of two units.
@@ -473,16 +468,13 @@ def controller_for(
     :param camera: the camera unit.
     :param navigation: the navigation unit.
     :param coupling: one of :data:`COUPLINGS`.
-    :param selection: the navigation unit's moves, one of :data:`SELECTIONS`.
+    :param options: the controller's options.
     :param load_model: gives a unit's model (default :func:`load_unit`, from its file).
     """
     from sb3_mac.mac import MACController
 
     return MACController(
-        load_model(camera),
-        load_model(navigation),
-        coupling=_choice(coupling, COUPLINGS, "coupling"),
-        navigation_deterministic=_choice(selection, SELECTIONS, "selection") == "greedy",
+        load_model(camera), load_model(navigation), coupling=_choice(coupling, COUPLINGS, "coupling"), options=options
     )
 
 
@@ -527,7 +519,8 @@ def run_trial(
         values: dict[str, Any] = {"fine_tune": fine_tune(spec, make_robot)} if found else {"status": "not_found"}
     elif spec.kind == "camera":
         robot = make_robot(spec.start)
-        controller = controller_for(spec.camera, spec.navigation, load_model=load_model)
+        seed_draws(spec.start.seed, (load_model(spec.camera), load_model(spec.navigation)))
+        controller = controller_for(spec.camera, spec.navigation, options=spec.options, load_model=load_model)
         record = controller.align_camera(robot, max_steps=spec.max_steps)
         values = {
             "status": record.status,
@@ -544,7 +537,7 @@ def run_trial(
             record = HandCodedController(robot.platform).run(robot, max_steps=spec.max_steps)
         else:
             seed_draws(spec.start.seed, (load_model(spec.camera), load_model(spec.navigation)))
-            controller = controller_for(spec.camera, spec.navigation, spec.coupling, spec.selection, load_model)
+            controller = controller_for(spec.camera, spec.navigation, spec.coupling, spec.options, load_model)
             record = controller.run(robot, max_steps=spec.max_steps)
         values = _approach(record, robot)
         if spec.keep_poses:
@@ -618,7 +611,7 @@ def fine_tune(spec: TrialSpec, make_robot: RobotFactory | None = None) -> dict[s
     camera = load_unit(spec.camera)
     out["mac"] = {}
     for name, unit in (("before", grid_unit), ("after", tuned)):
-        controller = MACController(camera, unit, navigation_grid=grid)
+        controller = MACController(camera, unit, navigation_grid=grid, options=spec.options)
         records = []
         for angle in settings.orientations:
             robot = make_robot(Start(angle, None, seed))

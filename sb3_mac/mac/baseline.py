@@ -34,7 +34,7 @@ class HandCodedController:
         camera, base = profile.camera, profile.base
         self.profile = profile
         steps_per_tick = camera.slew_deg_per_s * base.tick_s / max(camera.pan_step_deg, camera.tilt_step_deg)
-        self.mapping = CameraMapping.from_profile(profile, (5, 5))  # only its goal band (centred) is used
+        self.mapping = CameraMapping.from_profile(profile, (5, 5), goal_band=True)  # only its goal band (centred)
         self.tracker = ProportionalTracker(profile, self.mapping, max_rounds=1)
         self.max_camera_steps = max(1, int(steps_per_tick))
         self.turn_tolerance_deg = 1.5 * base.rotate_step_deg if turn_tolerance_deg is None else turn_tolerance_deg
@@ -76,7 +76,7 @@ class HandCodedController:
             record.ticks += 1
             record.trajectory.append(robot, detection, None, action if executed else None, "track")
             if not executed and action == FORWARD:
-                record.status, record.contact = "reached", True
+                record.status, record.contact = "contact", True
                 break
             detection = recognizer.detect(robot.read_image())
             if not detection.visible:

@@ -10,24 +10,28 @@ One tick of :meth:`MACController.run`:
    looks for it (and the run ends ``"not_found"``/``"lost"`` if the search fails);
 2. the camera mapping turns the pixel into the camera unit's node, the navigation mapping
    turns the landmark's direction into the navigation unit's node: the orientation at which
-   the camera has the landmark centred, the one Table 2's simulator records. That is the
-   head's pan/tilt while the camera keeps up, and, on an axis where the landmark is more than
-   the camera's goal band from the image centre, the head's angle corrected by the landmark's
-   pixel offset (a camera slewing a step per tick lags a turning base; uncorrected, a unit
-   keeps turning past the landmark). The unit's node changes with hysteresis
-   (``navigation_hysteresis`` node widths past a node's edge), so that it does not flip back
-   and forth while the direction hovers at a node's edge;
+   the camera has the landmark centred, the one Table 2's simulator records, read as the head's
+   pan/tilt (the paper's). With ``head_lag_correction`` (ours), on an axis where the landmark is more
+   than :data:`~sb3_mac.mac.mappings.GOAL_BAND_STEPS` steps' image shift from the image centre, the
+   head's angle is corrected by the landmark's pixel offset (a camera slewing a step per tick lags a
+   turning base; uncorrected, a unit keeps turning past the landmark). With ``hysteresis`` (ours), the
+   unit's node changes only :data:`NAVIGATION_HYSTERESIS` node widths past a node's edge, so that it does
+   not flip back and forth while the direction hovers at a node's edge;
 3. the run ends ``"reached"`` when the landmark's direction is in the navigation unit's goal
    node (straight ahead at the lowest tilt; no hysteresis here, so the robot's goal-entry distance
-   is that node's edge), or when the base refuses to drive forward into the landmark (its front is at
-   the landmark);
+   is that node's edge), or ``"contact"`` when the base refuses to drive forward into the landmark (its
+   front is at the landmark): a run of its own, which reaches the goal only where the goal-entry distance
+   is itself contact;
 4. the camera unit acts, unless its node is the goal: it has no "stay" action, so the
    controller holds the camera there, as the paper's camera unit stops at its goal;
 5. the navigation unit acts: every tick (``coupling="concurrent"``, the paper's option i) or
    only while the landmark is within ``threshold_nodes`` camera nodes of the goal node
    (``"threshold"``, option ii);
-6. the lost-landmark veto: an action that the recognition's prediction says would move the
-   landmark out of the image is not executed (counted in the record).
+6. with ``veto`` (ours), an action that the recognition's prediction says would move the landmark out of
+   the image is not executed (counted in the record).
+
+Which of our additions are on is a :class:`~sb3_mac.mac.options.ControllerOptions` (default
+:data:`~sb3_mac.mac.options.PAPER`: none, both units' moves drawn by Eq. 6, the paper's cuts).
 """
 
 from __future__ import annotations
@@ -37,7 +41,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from mac_envs.contract import DRIVE_MAX_TICKS
-from sb3_mac.mac.mappings import CameraMapping, NavigationMapping
+from sb3_mac.mac.mappings import CameraMapping, NavigationMapping, goal_band_px
+from sb3_mac.mac.options import PAPER, ControllerOptions
 from sb3_mac.mac.recognition import Detection, LandmarkRecognizer
 from sb3_mac.mac.robot import FORWARD, check_robot
 from sb3_mac.mac.search import SEARCH_TICKS, failed_search_status, search, search_budget
@@ -48,7 +53,8 @@ COUPLINGS = ("concurrent", "threshold")
 #: Consecutive refused camera actions after which align_camera gives up (the unit keeps
 #: asking for a move past the pan/tilt range: the landmark cannot be centred).
 STUCK_TICKS = 20
-#: The navigation node's hysteresis, in node widths: the unit's node stays while the landmark's direction is
+#: The navigation node's hysteresis where it is on (``ControllerOptions.hysteresis``), in node widths: the unit's
+#: node stays while the landmark's direction is
 #: within this much past its edges. Translating moves the direction only a little per tick (parallax), so
 #: without it a unit that resolves Table 2's tie of "backward" with the rotation by backing away can flip a
 #: node back and forth at a column edge (forward pushes the landmark off-centre, backward brings it back) for
@@ -92,7 +98,8 @@ class Trajectory:
 class MACRecord:
     """The outcome of :meth:`MACController.run`.
 
-    :param status: ``"reached"``, ``"not_found"`` (never seen), ``"lost"`` (lost and not
+    :param status: ``"reached"`` (the landmark's direction in the goal node), ``"contact"`` (the base
+        refused to drive forward into the landmark), ``"not_found"`` (never seen), ``"lost"`` (lost and not
         found again by the search) or ``"step_limit"``.
     :param ticks: ticks used (search ticks included).
     :param final_distance_cm: the robot's front to the landmark at the end (NaN without ground truth).
@@ -103,7 +110,8 @@ class MACRecord:
     :param base_vetoes: base actions not executed by the veto.
     :param lost_events: times the landmark left the image while tracking.
     :param search_ticks: ticks spent searching.
-    :param contact: whether the run ended with the base refusing to drive into the landmark.
+    :param contact: whether the run ended with the base refusing to drive into the landmark (status
+        ``"contact"``).
     :param final_pixel_error: the landmark's distance from the image centre at the end, px.
     """
 
@@ -170,17 +178,11 @@ class MACController:
     :param threshold_nodes: the threshold of ``"threshold"`` coupling, in camera nodes (Chebyshev).
     :param search_ticks: the most ticks one search may spend (default: the whole search plan).
     :param default_max_steps: the tick limit when ``run``/``align_camera`` get none.
-    :param navigation_deterministic: how the navigation unit picks its move each tick: ``True``, greedy
-        (``predict(deterministic=True)``); ``False``, drawn from the unit's own policy
+    :param options: which of our additions are on (:class:`~sb3_mac.mac.options.ControllerOptions`); default
+        :data:`~sb3_mac.mac.options.PAPER`, the paper's protocol. A unit's moves are drawn from its own policy
         (``predict(deterministic=False)``: for FosterAC the paper's action selection, Eq. 6 and the roulette
-        wheel of Table 1, the only one the paper describes). A greedy unit repeats its move at a node for as
-        long as the node lasts; in Table 2 "backward" ties with a rotation at every off-centre node, so a
-        grid-trained greedy unit may back away for as long as the robot's bearing takes to change node. Drawn
-        moves mix the tied actions. The camera unit is always greedy. Draws use the unit's random generator
-        (torch's, for FosterAC and PPO): seed it for a reproducible run.
-    :param navigation_hysteresis: how far past its edges (in node widths, ``0 <= h < 1``) the landmark's
-        direction may go before the navigation unit's node changes (see :data:`NAVIGATION_HYSTERESIS`);
-        0: none.
+        wheel of Table 1) unless the options make it greedy. Draws use the unit's random generator (torch's,
+        for FosterAC and PPO): seed it for a reproducible run.
     """
 
     def __init__(
@@ -193,8 +195,7 @@ class MACController:
         threshold_nodes: int = 1,
         search_ticks: int = SEARCH_TICKS,
         default_max_steps: int = DEFAULT_MAX_STEPS,
-        navigation_deterministic: bool = True,
-        navigation_hysteresis: float = NAVIGATION_HYSTERESIS,
+        options: ControllerOptions = PAPER,
     ) -> None:
         if coupling not in COUPLINGS:
             raise ValueError(f"coupling must be one of {COUPLINGS}, got {coupling!r}")
@@ -205,6 +206,8 @@ class MACController:
         for name, value in (("search_ticks", search_ticks), ("default_max_steps", default_max_steps)):
             if value < 1:
                 raise ValueError(f"{name} must be a positive number of ticks, got {value}")
+        if not isinstance(options, ControllerOptions):
+            raise ValueError(f"options must be a sb3_mac.mac.options.ControllerOptions, got {options!r}")
         self.camera_model = camera_model
         self.navigation_model = navigation_model
         self.coupling = coupling
@@ -213,16 +216,8 @@ class MACController:
         self.threshold_nodes = int(threshold_nodes)
         self.search_ticks = int(search_ticks)
         self.default_max_steps = int(default_max_steps)
-        if not isinstance(navigation_deterministic, bool):
-            raise ValueError(f"navigation_deterministic must be True or False, got {navigation_deterministic!r}")
-        self.navigation_deterministic = navigation_deterministic
-        if isinstance(navigation_hysteresis, bool) or not (
-            isinstance(navigation_hysteresis, (int, float)) and 0 <= navigation_hysteresis < 1
-        ):
-            raise ValueError(
-                f"navigation_hysteresis must be a number of node widths in [0, 1), got {navigation_hysteresis!r}"
-            )
-        self.navigation_hysteresis = float(navigation_hysteresis)
+        self.options = options
+        self.navigation_hysteresis = NAVIGATION_HYSTERESIS if options.hysteresis else 0.0
 
     # ----------------------------------------------------------------- helpers
     def _limit(self, max_steps: int | None) -> int:
@@ -232,9 +227,11 @@ class MACController:
         return limit
 
     def mappings(self, profile) -> tuple[CameraMapping, NavigationMapping]:
-        """The two mappings for a robot's profile (the only platform-specific things read)."""
-        return CameraMapping.from_profile(profile, self.camera_grid), NavigationMapping.from_profile(
-            profile, self.navigation_grid
+        """The two mappings for a robot's profile (the only platform-specific things read), with the options'
+        goal band and tilt cut."""
+        return (
+            CameraMapping.from_profile(profile, self.camera_grid, goal_band=self.options.goal_band),
+            NavigationMapping.from_profile(profile, self.navigation_grid, tilt_cut=self.options.tilt_cut),
         )
 
     def goal_entry_cm(self, robot) -> float:
@@ -247,10 +244,10 @@ class MACController:
         return float(goal_entry(self.mappings(robot.platform)[1].goal_tilt_boundary_deg))
 
     @staticmethod
-    def _greedy(unit: Any, mapping, deterministic: bool = True) -> Any:
+    def _policy(unit: Any, mapping, greedy: bool) -> Any:
         """The unit's action per node: greedy, asked once per node (a run's units do not change), or drawn
-        from the unit's policy every tick (``deterministic=False``)."""
-        if not deterministic:
+        from the unit's policy every tick (``greedy=False``: Eq. 6 for FosterAC)."""
+        if not greedy:
             return lambda node: act(unit, mapping.observation(node), deterministic=False)
         memo: dict[tuple[int, int], int] = {}
 
@@ -268,22 +265,23 @@ class MACController:
             return None  # no "stay" action: hold the camera at its goal
         return camera_policy(node)
 
-    @staticmethod
     def _landmark_direction(
-        camera_map: CameraMapping, navigation_map: NavigationMapping, pan: float, tilt: float, detection: Detection
+        self, profile, navigation_map: NavigationMapping, pan: float, tilt: float, detection: Detection
     ) -> tuple[float, float]:
         """The landmark's direction ``(pan, tilt)`` for the navigation unit: the orientation at which the camera
         has the landmark centred (Table 2's).
 
-        That is the head's own angles while the camera keeps up with the landmark. On an axis where the landmark
-        is farther from the image centre than the camera's goal band is wide (1.5 steps' image shift: more than
-        the head takes back in a tick), the head lags (a turning base outruns a head slewing one step per tick),
-        and that axis's angle is corrected by the landmark's pixel offset
-        (:meth:`NavigationMapping.landmark_angles`). Near the centre the head's angles are used as they are: they
-        change only when the camera moves, so the node does not flicker with each tick's pixel noise and
-        parallax at a cell edge.
+        That is the head's own angles (the paper's reading, and ours while the camera keeps up with the
+        landmark). With ``head_lag_correction``, on an axis where the landmark is farther from the image centre
+        than :data:`~sb3_mac.mac.mappings.GOAL_BAND_STEPS` steps' image shift (more than the head takes back in a
+        tick), the head lags (a turning base outruns a head slewing one step per tick), and that axis's angle is
+        corrected by the landmark's pixel offset (:meth:`NavigationMapping.landmark_angles`). Near the centre
+        the head's angles are used as they are: they change only when the camera moves, so the node does not
+        flicker with each tick's pixel noise and parallax at a cell edge.
         """
-        (width, height), (band_x, band_y) = camera_map.image_size, camera_map.goal_band_px
+        if not self.options.head_lag_correction:
+            return pan, tilt
+        (width, height), (band_x, band_y) = profile.camera.image_size, goal_band_px(profile)
         lag_x = abs(detection.x_px + 0.5 - width / 2) > band_x
         lag_y = abs(detection.y_px + 0.5 - height / 2) > band_y
         if lag_x or lag_y:
@@ -301,7 +299,7 @@ class MACController:
         check_robot(robot)
         limit = self._limit(max_steps)
         camera_map, _ = self.mappings(robot.platform)
-        camera_policy = self._greedy(self.camera_model, camera_map)
+        camera_policy = self._policy(self.camera_model, camera_map, self.options.camera_greedy)
         recognizer = LandmarkRecognizer.from_profile(robot.platform)
         predictor = LossPredictor(robot.platform)
         trajectory = Trajectory()
@@ -317,7 +315,7 @@ class MACController:
                 break
             if ticks >= limit:
                 break
-            if predictor.loses(detection, action, None, robot.read_pan_tilt()[1])[0]:
+            if self.options.veto and predictor.loses(detection, action, None, robot.read_pan_tilt()[1])[0]:
                 vetoes += 1
                 executed, done = False, None
             else:
@@ -344,8 +342,8 @@ class MACController:
         check_robot(robot)
         limit = self._limit(max_steps)
         camera_map, navigation_map = self.mappings(robot.platform)
-        camera_policy = self._greedy(self.camera_model, camera_map)
-        navigation_policy = self._greedy(self.navigation_model, navigation_map, self.navigation_deterministic)
+        camera_policy = self._policy(self.camera_model, camera_map, self.options.camera_greedy)
+        navigation_policy = self._policy(self.navigation_model, navigation_map, self.options.navigation_greedy)
         recognizer = LandmarkRecognizer.from_profile(robot.platform)
         predictor = LossPredictor(robot.platform)
         record = MACRecord("step_limit", 0, math.nan, self.goal_entry_cm(robot), Trajectory())
@@ -376,7 +374,7 @@ class MACController:
             seen = True
             pan, tilt = robot.read_pan_tilt()
             camera_node = camera_map.node(detection.x_px, detection.y_px)
-            direction = self._landmark_direction(camera_map, navigation_map, pan, tilt, detection)
+            direction = self._landmark_direction(robot.platform, navigation_map, pan, tilt, detection)
             navigation_node = navigation_map.sticky_node(*direction, navigation_node, self.navigation_hysteresis)
             if navigation_node == navigation_map.goal:  # no hysteresis into the goal node
                 record.status = "reached"
@@ -388,7 +386,9 @@ class MACController:
             near = max(abs(camera_node[0] - camera_map.goal[0]), abs(camera_node[1] - camera_map.goal[1]))
             if self.coupling == "concurrent" or near <= self.threshold_nodes:
                 base_action = navigation_policy(navigation_node)
-            camera_vetoed, base_vetoed = predictor.loses(detection, camera_action, base_action, tilt)
+            camera_vetoed, base_vetoed = (
+                predictor.loses(detection, camera_action, base_action, tilt) if self.options.veto else (False, False)
+            )
             executed_camera = executed_base = None
             if camera_action is not None:
                 if camera_vetoed:
@@ -406,7 +406,7 @@ class MACController:
             record.ticks += 1
             trajectory.append(robot, detection, executed_camera, executed_base, "track")
             if contact:
-                record.status, record.contact = "reached", True
+                record.status, record.contact = "contact", True
                 break
             detection = recognizer.detect(robot.read_image())
             if not detection.visible:

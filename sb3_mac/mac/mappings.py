@@ -16,9 +16,15 @@ exactly the inputs it was trained on.
 
 Centring. On an even grid (10x10, 20x20) a naive cut would start the goal node ``n // 2`` at
 the centre line, leaving the centred landmark on the edge of two nodes. Here the goal node
-always straddles the reference value: the camera's goal node is a narrow band around the image
-centre (see :class:`CameraMapping`); the navigation grid's columns are equal cells with the goal
-column centred on pan 0 (the two edge columns half a cell narrower and wider on even grids).
+always straddles the reference value: the camera's goal node is the uniform cut's cell (the paper's)
+or a narrow band (ours), centred on the image centre (see :class:`CameraMapping`); the navigation grid's
+columns are equal cells with the goal column centred on pan 0 (the two edge columns half a cell narrower
+and wider on even grids).
+
+The tilt cut. The navigation grid's rows cut the tilt range with a power law (:class:`NavigationMapping`):
+row edges, counted from the lowest tilt, at fractions ``(k / ny) ** exponent`` of the range. The paper does
+not give its cut; its absolute distances (Table 13) constrain it, and :data:`PAPER_TILT_CUT_EXPONENT` is
+calibrated on them (:mod:`sb3_mac.experiments.tilt_cut_calibration`). Exponent 1 is equal rows (``"uniform"``).
 """
 
 from __future__ import annotations
@@ -44,8 +50,17 @@ def _cell_index(value: float, reference: float, cell: float, n: int) -> int:
 grid_observation = normalise_node
 
 
-#: The camera goal node's width in pan/tilt steps' image shift (see :class:`CameraMapping`).
+#: The camera goal node's width in pan/tilt steps' image shift, where the goal band is on (our addition, see
+#: :class:`CameraMapping` and :class:`sb3_mac.mac.options.ControllerOptions`); also the offset beyond which the
+#: head-lag correction applies.
 GOAL_BAND_STEPS = 1.5
+#: The exponent of the paper's tilt cut, a calibration: the value minimising the squared difference between the
+#: PeopleBot profile's goal-entry distances and Table 13's row means over the six navigation sizes
+#: (:func:`sb3_mac.experiments.tilt_cut_calibration.calibrate`; a test holds this constant to it). Only Table 13
+#: is read; Table 14 (the Aibo) tests it.
+PAPER_TILT_CUT_EXPONENT = 1.13
+#: The navigation mapping's tilt cuts by name: the paper's (calibrated) and equal rows.
+TILT_CUT_EXPONENTS = {"paper": PAPER_TILT_CUT_EXPONENT, "uniform": 1.0}
 
 
 def _band_index(u: float, size: float, half_band: float, n: int) -> int:
@@ -63,19 +78,27 @@ def _band_index(u: float, size: float, half_band: float, n: int) -> int:
     return min(max(goal + 1 + math.floor((offset - half_band) / width), goal + 1), n - 1)
 
 
+def goal_band_px(profile) -> tuple[float, float]:
+    """:data:`GOAL_BAND_STEPS` pan and tilt steps' image shift of a robot's camera, ``(x, y)`` pixels."""
+    camera = profile.camera
+    return GOAL_BAND_STEPS * camera.pixels_per_pan_step, GOAL_BAND_STEPS * camera.pixels_per_tilt_step
+
+
 @dataclass(frozen=True)
 class CameraMapping:
     """Pixels -> the camera unit's grid.
 
-    The goal node ``(nx // 2, ny // 2)`` is a narrow band around the image centre,
-    ``goal_band_px`` wide on each axis; the other nodes share the rest of the image equally on
-    either side, so the mapping is monotone and the goal node straddles the centre on any grid,
-    odd or even. :meth:`from_profile` makes the band :data:`GOAL_BAND_STEPS` (1.5) pan/tilt
-    steps' image shift wide: wider than one step, so a camera stepping towards the centre
-    always lands in it without oscillating, and no wider, so the pixel error at which the unit
-    stops is set by the step, not by the grid (a uniform cut would make the goal node of a 5x5
-    unit a fifth of the image). The grid's size only sets how many camera moves a node spans
-    (the paper's remark on 640x480 images on a 16x12 net).
+    The goal node ``(nx // 2, ny // 2)`` is a region around the image centre, ``goal_band_px`` wide
+    on each axis; the other nodes share the rest of the image equally on either side, so the mapping
+    is monotone and the goal node straddles the centre on any grid, odd or even.
+
+    - The paper's cut (the default, ``goal_band_px=None``): the goal node is the uniform cut's cell,
+      ``image_size / grid`` ("each node covers a region of the image 40x40 pixels" for 640x480 on
+      16x12); on an odd grid every node is that cell. The pixel error at which a unit stops then
+      falls with the grid's size, as in Table 8.
+    - Our goal band (``from_profile(..., goal_band=True)``): :data:`GOAL_BAND_STEPS` (1.5) pan/tilt
+      steps' image shift, at every size: wider than one step, so a camera stepping towards the centre
+      always lands in it, and no wider, so the pixel error is set by the step, not by the grid.
 
     :param image_size: ``(width, height)`` in pixels.
     :param grid: the camera unit's ``(nx, ny)``.
@@ -104,11 +127,13 @@ class CameraMapping:
         object.__setattr__(self, "goal_band_px", band)
 
     @classmethod
-    def from_profile(cls, profile, grid: Node) -> CameraMapping:
-        """The mapping for a robot: the goal band :data:`GOAL_BAND_STEPS` steps' image shift wide."""
-        camera = profile.camera
-        band = (GOAL_BAND_STEPS * camera.pixels_per_pan_step, GOAL_BAND_STEPS * camera.pixels_per_tilt_step)
-        return cls(tuple(int(v) for v in camera.image_size), grid, band)
+    def from_profile(cls, profile, grid: Node, goal_band: bool = False) -> CameraMapping:
+        """The mapping for a robot: the paper's uniform cut, or with ``goal_band`` ours (the goal node
+        :data:`GOAL_BAND_STEPS` steps' image shift wide, :func:`goal_band_px`)."""
+        if not isinstance(goal_band, bool):
+            raise ValueError(f"goal_band must be True or False, got {goal_band!r}")
+        band = goal_band_px(profile) if goal_band else None
+        return cls(tuple(int(v) for v in profile.camera.image_size), grid, band)
 
     @property
     def goal(self) -> Node:
@@ -139,6 +164,9 @@ class NavigationMapping:
     :param tilt_range_deg: ``(min, max)`` tilt (positive up); row ``0`` is the top of the range,
         row ``ny - 1`` (the goal row) the bottom.
     :param grid: the navigation unit's ``(nx, ny)``.
+    :param tilt_exponent: the tilt cut: the edges between rows, counted from the lowest tilt, at fractions
+        ``(k / ny) ** tilt_exponent`` of the tilt range (1: equal rows; above 1 the rows near the goal are
+        narrower). Default the paper's, :data:`PAPER_TILT_CUT_EXPONENT`.
     :param image_size: the camera's ``(width, height)`` in pixels, for :meth:`landmark_angles`; None: the
         head's angles are used as they are.
     :param fov_deg: the camera's ``(horizontal, vertical)`` field of view, with ``image_size``.
@@ -149,9 +177,13 @@ class NavigationMapping:
     grid: Node
     image_size: tuple[int, int] | None = None
     fov_deg: tuple[float, float] | None = None
+    tilt_exponent: float = PAPER_TILT_CUT_EXPONENT
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "grid", check_grid(self.grid))
+        exponent = self.tilt_exponent
+        if isinstance(exponent, bool) or not isinstance(exponent, (int, float)) or not 0.25 <= exponent <= 4:
+            raise ValueError(f"tilt_exponent must be a number in [0.25, 4], got {exponent!r}")
         for name, (low, high) in (("pan_range_deg", self.pan_range_deg), ("tilt_range_deg", self.tilt_range_deg)):
             if not low < high:
                 raise ValueError(f"{name} must be (min, max) with min < max, got {(low, high)}")
@@ -166,7 +198,10 @@ class NavigationMapping:
                 raise ValueError(f"fov_deg must be two angles in (0, 180) degrees, got {self.fov_deg}")
 
     @classmethod
-    def from_profile(cls, profile, grid: Node) -> NavigationMapping:
+    def from_profile(cls, profile, grid: Node, tilt_cut: str = "paper") -> NavigationMapping:
+        """The mapping for a robot, with the tilt cut of that name (:data:`TILT_CUT_EXPONENTS`)."""
+        if tilt_cut not in TILT_CUT_EXPONENTS:
+            raise ValueError(f"tilt_cut must be one of {', '.join(TILT_CUT_EXPONENTS)}, got {tilt_cut!r}")
         camera = profile.camera
         return cls(
             tuple(camera.pan_range_deg),
@@ -174,6 +209,7 @@ class NavigationMapping:
             grid,
             tuple(int(v) for v in camera.image_size),
             (float(camera.hfov_deg), float(camera.vfov_deg)),
+            TILT_CUT_EXPONENTS[tilt_cut],
         )
 
     def landmark_angles(self, pan_deg: float, tilt_deg: float, x_px: float, y_px: float) -> tuple[float, float]:
@@ -200,15 +236,22 @@ class NavigationMapping:
 
     @property
     def cell_deg(self) -> tuple[float, float]:
-        """One node's extent ``(pan, tilt)`` in degrees."""
+        """One node's extent ``(pan, tilt)`` in degrees: the tilt one the mean row's (rows differ unless
+        ``tilt_exponent`` is 1)."""
         (p0, p1), (t0, t1) = self.pan_range_deg, self.tilt_range_deg
         return (p1 - p0) / self.grid[0], (t1 - t0) / self.grid[1]
 
+    def _tilt_position(self, tilt_deg: float) -> float:
+        """The tilt in row units, unrounded: row ``t`` spans ``[t, t + 1)``, row 0 at the top of the range."""
+        low, high = self.tilt_range_deg
+        fraction = min(max((tilt_deg - low) / (high - low), 0.0), 1.0)  # from the lowest tilt
+        return self.grid[1] * (1.0 - fraction ** (1.0 / self.tilt_exponent))
+
     def node(self, pan_deg: float, tilt_deg: float) -> Node:
-        pan_cell, tilt_cell = self.cell_deg
+        pan_cell, _ = self.cell_deg
         nx, ny = self.grid
         p = _cell_index(-pan_deg, 0.0, pan_cell, nx)  # index grows to the right (negative pan)
-        t = min(max(math.floor((self.tilt_range_deg[1] - tilt_deg) / tilt_cell), 0), ny - 1)
+        t = min(max(math.floor(self._tilt_position(tilt_deg)), 0), ny - 1)
         return p, t
 
     def sticky_node(self, pan_deg: float, tilt_deg: float, previous: Node | None, margin: float) -> Node:
@@ -230,13 +273,14 @@ class NavigationMapping:
 
     def continuous_node(self, pan_deg: float, tilt_deg: float) -> tuple[float, float]:
         """The angles in node units, unrounded (centre of the goal column at pan 0; row ``t`` spans [t, t+1))."""
-        pan_cell, tilt_cell = self.cell_deg
-        return -pan_deg / pan_cell + self.grid[0] // 2, (self.tilt_range_deg[1] - tilt_deg) / tilt_cell
+        pan_cell, _ = self.cell_deg
+        return -pan_deg / pan_cell + self.grid[0] // 2, self._tilt_position(tilt_deg)
 
     @property
     def goal_tilt_boundary_deg(self) -> float:
         """The tilt below which the camera's orientation maps into the goal row (the row's upper edge)."""
-        return self.tilt_range_deg[0] + self.cell_deg[1]
+        low, high = self.tilt_range_deg
+        return low + (high - low) * (1.0 / self.grid[1]) ** self.tilt_exponent
 
     def observation(self, node: Node) -> np.ndarray:
         return grid_observation(node, self.grid)

@@ -1,0 +1,136 @@
+"""The MAC controller's test-time choices, as one record: the paper's protocol, and each addition of ours as a
+named option that can be switched on alone (:class:`ControllerOptions`).
+
+The paper describes one controller: the camera unit's node is the landmark's pixel cut uniformly into the
+network's nodes ("each node covers a region of the image 40x40 pixels"), the navigation unit's node is the
+camera's pan and tilt, both units pick their moves by Eq. 6 (the only action selection it describes), and an
+action is executed as it is chosen. :data:`PAPER` is that controller. Our additions (:data:`ADDITIONS`), each
+off there:
+
+- ``goal_band``: the camera unit's goal node is a band :data:`~sb3_mac.mac.mappings.GOAL_BAND_STEPS` camera
+  steps' image shift wide, at every grid size, instead of the uniform cut's cell;
+- ``head_lag_correction``: where the landmark is more than that many steps' image shift off-centre, its
+  direction is the head's angle corrected by its pixel offset (a head slewing a step per tick lags a turning
+  base), instead of the head's angles alone;
+- ``hysteresis``: the navigation node changes only once the direction is
+  :data:`~sb3_mac.mac.controller.NAVIGATION_HYSTERESIS` node widths past its edge;
+- ``veto``: an action the recognition predicts would lose the landmark is not executed;
+- ``camera_greedy`` / ``navigation_greedy``: a unit's moves are its greedy ones
+  (``predict(deterministic=True)``) instead of drawn by Eq. 6.
+
+:data:`OURS` has every addition on. The navigation mapping's tilt cut (``tilt_cut``) is not an addition: it is
+the paper's, calibrated (:data:`~sb3_mac.mac.mappings.PAPER_TILT_CUT_EXPONENT`), in both; ``"uniform"`` is the
+equal-rows cut this project used before, kept for comparison.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+#: The additions of ours, each a boolean field of :class:`ControllerOptions` that is False in :data:`PAPER`.
+ADDITIONS = ("goal_band", "head_lag_correction", "hysteresis", "veto", "camera_greedy", "navigation_greedy")
+#: The navigation mapping's tilt cuts (see :class:`~sb3_mac.mac.mappings.NavigationMapping`).
+TILT_CUTS = ("paper", "uniform")
+
+
+@dataclass(frozen=True)
+class ControllerOptions:
+    """The controller's test-time choices (see the module docstring); the defaults are the paper's protocol.
+
+    :param goal_band: the camera goal node a band of fixed width in camera steps (ours) instead of the uniform
+        cut's cell (the paper's).
+    :param head_lag_correction: correct the landmark's direction by its pixel offset where the head lags.
+    :param hysteresis: keep the navigation node for a margin past its edges.
+    :param veto: do not execute an action predicted to lose the landmark.
+    :param camera_greedy: the camera unit's greedy moves instead of Eq. 6's draws.
+    :param navigation_greedy: the navigation unit's greedy moves instead of Eq. 6's draws.
+    :param tilt_cut: the navigation mapping's cut of the tilt range into rows, one of :data:`TILT_CUTS`.
+    """
+
+    goal_band: bool = False
+    head_lag_correction: bool = False
+    hysteresis: bool = False
+    veto: bool = False
+    camera_greedy: bool = False
+    navigation_greedy: bool = False
+    tilt_cut: str = "paper"
+
+    def __post_init__(self) -> None:
+        for name in ADDITIONS:
+            value = getattr(self, name)
+            if not isinstance(value, bool):
+                raise ValueError(f"ControllerOptions.{name} must be True or False, got {value!r}")
+        if self.tilt_cut not in TILT_CUTS:
+            raise ValueError(f"ControllerOptions.tilt_cut must be one of {', '.join(TILT_CUTS)}, got {self.tilt_cut!r}")
+
+    @property
+    def additions(self) -> tuple[str, ...]:
+        """The additions switched on, in :data:`ADDITIONS` order."""
+        return tuple(name for name in ADDITIONS if getattr(self, name))
+
+    @property
+    def name(self) -> str:
+        """A short name: ``"paper"``, ``"ours"`` (every addition), or ``"paper+<addition>+..."``; a tilt cut other
+        than the paper's is appended as ``"/<cut> tilt cut"``."""
+        on = self.additions
+        base = "ours" if on == ADDITIONS else "+".join(("paper", *on))
+        return base if self.tilt_cut == "paper" else f"{base}/{self.tilt_cut} tilt cut"
+
+    def describe(self) -> dict[str, Any]:
+        """Every field as plain data (part of a robot trial's key)."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> ControllerOptions:
+        """The options of :meth:`describe`; unknown fields raise ``ValueError`` naming them.
+
+        :param data: a dict from :meth:`describe`.
+        """
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(data) - names
+        if unknown:
+            raise ValueError(f"ControllerOptions: unknown fields {sorted(unknown)}; expected some of {sorted(names)}")
+        return cls(**data)
+
+    def with_(self, **changes: Any) -> ControllerOptions:
+        """A copy with ``changes`` (field names of this class)."""
+        return dataclasses.replace(self, **changes)
+
+
+#: The paper's protocol: uniform camera cut, the head's angles, no hysteresis, no veto, both units' moves by Eq. 6,
+#: the calibrated tilt cut.
+PAPER = ControllerOptions()
+#: Every addition of ours on.
+OURS = ControllerOptions(**{name: True for name in ADDITIONS})
+
+
+def ablation() -> list[ControllerOptions]:
+    """The ablation's controllers: the paper's protocol, each addition switched on alone, then all of them."""
+    return [PAPER, *(PAPER.with_(**{name: True}) for name in ADDITIONS), OURS]
+
+
+def options_named(name: str) -> ControllerOptions:
+    """The options of a :attr:`ControllerOptions.name`: ``"paper"``, ``"ours"``, or ``"paper+<addition>+..."``
+    (additions from :data:`ADDITIONS`), optionally followed by ``"/uniform tilt cut"``.
+
+    :param name: the name.
+    :raises ValueError: naming the part that is not understood and what is expected.
+    """
+    text, _, cut = str(name).partition("/")
+    tilt_cut = "paper"
+    if cut:
+        tilt_cut = cut.removesuffix(" tilt cut")
+        if tilt_cut not in TILT_CUTS:
+            raise ValueError(f"controller {name!r}: expected '/<cut> tilt cut' with a cut of {TILT_CUTS}")
+    if text == "ours":
+        return OURS.with_(tilt_cut=tilt_cut)
+    base, *added = text.split("+")
+    unknown = [a for a in added if a not in ADDITIONS]
+    if base != "paper" or unknown:
+        raise ValueError(
+            f"controller {name!r}: expected 'paper', 'ours' or 'paper+<addition>+...' with additions from "
+            f"{', '.join(ADDITIONS)}"
+        )
+    return PAPER.with_(tilt_cut=tilt_cut, **{a: True for a in added})
