@@ -97,6 +97,11 @@ class PinholeCamera:
         self._rng = rng if rng is not None else np.random.default_rng()
         self._backgrounds: dict[tuple, np.ndarray] = {}
         self._plain: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
+        # The depth buffer, kept between frames: only the pixel windows a frame wrote are reset to inf.
+        self._depth = np.full((self.height, self.width), np.inf)
+        self._dirty: list[tuple[int, int, int, int]] = []
+        # Each solid colour times the gain (float64), per colour.
+        self._gained: dict[tuple, np.ndarray] = {}
         # Colours are kept inside [margin, 255 - margin], so that adding the noise in uint8
         # (modular arithmetic) never wraps: one pass per frame, no clipping.
         self._margin = math.ceil(3 * noise_std)
@@ -213,12 +218,14 @@ class PinholeCamera:
         :param wall_rgb: the colour above the horizon.
         :return: ``(height, width, 3)`` uint8, row 0 at the top.
         """
-        h, w = self.height, self.width
         rot = np.asarray(rotation, dtype=np.float64)
         image = self._background(rot, floor_rgb, wall_rgb).copy()
-        depth = None
         corners = np.stack([solid.corners for solid, _ in solids]) if solids else np.zeros((0, 8, 3))
         windows = self._pixel_windows((corners - position) @ rot)
+        depth, dirty = self._depth, self._dirty
+        for r0, r1, c0, c1 in dirty:
+            depth[r0:r1, c0:c1] = np.inf
+        dirty.clear()
         for (solid, rgb), window in zip(solids, windows):
             if window is None:
                 continue
@@ -226,16 +233,17 @@ class PinholeCamera:
             ry, rz = self._ray_y[c0:c1], self._ray_z[r0:r1]
             dirs = rot[:, 0] + rz[:, None, None] * rot[:, 2] + ry[None, :, None] * rot[:, 1]
             t, shade = solid.intersect(position, dirs)
-            if depth is None:
-                depth = np.full((h, w), np.inf)
             window_depth = depth[r0:r1, c0:c1]
             hit = t < window_depth
             if not hit.any():
                 continue
+            dirty.append(window)
             window_depth[hit] = t[hit]
-            patch = image[r0:r1, c0:c1]
-            shaded = np.asarray(rgb, dtype=np.float64) * self.gain * shade[hit][:, None]
-            patch[hit] = np.clip(np.rint(shaded), self._margin, 255 - self._margin).astype(np.uint8)
+            gained = self._gained.get(key := tuple(rgb))
+            if gained is None:
+                gained = self._gained[key] = np.asarray(rgb, dtype=np.float64) * self.gain
+            shaded = gained * shade[hit][:, None]
+            image[r0:r1, c0:c1][hit] = np.clip(np.rint(shaded), self._margin, 255 - self._margin).astype(np.uint8)
         if self._noise is not None:
             n = image.size
             start = int(self._rng.integers(0, self._noise.size - n))

@@ -75,6 +75,8 @@ class LandmarkRecognizer:
         if min_area_px < 1:
             raise ValueError(f"min_area_px must be >= 1, got {min_area_px}")
         self.min_area_px = int(min_area_px)
+        self._bounds_key: tuple | None = None
+        self._bounds: list[tuple[np.ndarray, np.ndarray]] = []
 
     @classmethod
     def from_profile(cls, profile) -> LandmarkRecognizer:
@@ -96,16 +98,68 @@ class LandmarkRecognizer:
                 f"{type(image).__name__} {getattr(image, 'shape', None)} {getattr(image, 'dtype', None)}"
             )
         hsv = cv2.cvtColor(image, cv2.COLOR_RGB2HSV)
+        height, width = hsv.shape[:2]
+        mask = None
+        for low, high in self._channel_bounds(height, width):
+            # Each channel against its own bound in one single-channel pass (OpenCV's three-channel inRange is
+            # several times slower), then a pixel is in only if all three channels are: 255 in every channel.
+            channels = cv2.inRange(hsv.reshape(height, width * 3), low, high).reshape(height, width, 3)
+            _, inside = cv2.threshold(cv2.cvtColor(channels, cv2.COLOR_RGB2GRAY), 254, 255, cv2.THRESH_BINARY)
+            mask = inside if mask is None else cv2.bitwise_or(mask, inside)
+        return mask
+
+    def _channel_bounds(self, height: int, width: int) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The HSV intervals (one, or two for a hue range through 0) as per-element bounds of a
+        ``(height, width * 3)`` view of the HSV image; kept per image size and thresholds.
+
+        The grey of a pixel whose three channels are each 0 or 255 is 255 only when all three are 255
+        (OpenCV's integer weights sum to 2^14; two channels give at most 226): a threshold at 254 reads it
+        as the three-channel ``inRange``.
+        """
         low, high = self.hsv_low, self.hsv_high
-        if low[0] <= high[0]:
-            return cv2.inRange(hsv, low, high)
-        upper = cv2.inRange(hsv, low, np.array([179, high[1], high[2]], dtype=np.uint8))
-        lower = cv2.inRange(hsv, np.array([0, low[1], low[2]], dtype=np.uint8), high)
-        return cv2.bitwise_or(upper, lower)
+        key = (height, width, low.tobytes(), high.tobytes())
+        if self._bounds_key != key:
+            if low[0] <= high[0]:
+                intervals = [(low, high)]
+            else:
+                intervals = [(low, np.array([179, high[1], high[2]])), (np.array([0, low[1], low[2]]), high)]
+            self._bounds = [
+                tuple(np.tile(np.asarray(b, dtype=np.uint8), (height, width)) for b in interval)
+                for interval in intervals
+            ]
+            self._bounds_key = key
+        return self._bounds
 
     def detect(self, image: np.ndarray) -> Detection:
-        """The landmark's centre in ``image`` (the largest blob of the landmark colour), or not visible."""
+        """The landmark's centre in ``image`` (the largest blob of the landmark colour), or not visible.
+
+        The components are labelled only inside the rectangle that holds every mask pixel: labelling the
+        whole frame costs about a millisecond even when it is empty. The result is the whole frame's: the
+        components, their areas and boxes are the same; the centroid is the whole frame's exactly (the
+        rectangle's pixel-coordinate sums are integers, shifted by the rectangle's corner before dividing,
+        as OpenCV divides them); a tie for the largest blob is settled on the whole frame, in its label order.
+        """
         mask = self.mask(image)
+        height, width = mask.shape
+        left, top, w, h = cv2.boundingRect(mask)
+        if w == 0 or h == 0:
+            return Detection(False, math.nan, math.nan, 0, (width, height))
+        _, _, stats, centroids = cv2.connectedComponentsWithStats(mask[top : top + h, left : left + w], connectivity=8)
+        areas = stats[1:, cv2.CC_STAT_AREA]
+        best = int(np.argmax(areas)) + 1
+        area = int(stats[best, cv2.CC_STAT_AREA])
+        if area < self.min_area_px:
+            return Detection(False, math.nan, math.nan, 0, (width, height))
+        if np.count_nonzero(areas == area) > 1:
+            return self._detect_in_frame(mask)
+        x0, y0, bw, bh = (int(v) for v in stats[best, :4])
+        # The rectangle's centroid is sum / area, correctly rounded: sum is recovered exactly (far below 2^52).
+        sum_x = round(float(centroids[best, 0]) * area) + left * area
+        sum_y = round(float(centroids[best, 1]) * area) + top * area
+        return Detection(True, sum_x / area, sum_y / area, area, (width, height), (x0 + left, y0 + top, bw, bh))
+
+    def _detect_in_frame(self, mask: np.ndarray) -> Detection:
+        """:meth:`detect` on the whole frame's mask (the components labelled in the frame's order)."""
         height, width = mask.shape
         count, _, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
         if count <= 1:
