@@ -228,10 +228,12 @@ def test_navigation_node_has_hysteresis_but_the_goal_does_not(monkeypatch, hyste
 
 
 def test_the_options_name_what_is_on_and_parse_back():
-    from sb3_mac.mac.options import ADDITIONS, ablation, options_named
+    from sb3_mac.mac.options import ADDITIONS, OURS_ADDITIONS, ablation, options_named
 
-    assert PAPER.additions == () and OURS.additions == ADDITIONS and PAPER.name == "paper" and OURS.name == "ours"
+    assert PAPER.additions == () and OURS.additions == OURS_ADDITIONS and PAPER.name == "paper" and OURS.name == "ours"
+    assert set(ADDITIONS) - set(OURS_ADDITIONS) == {"navigation_greedy"}  # measured, and left off
     assert [o.name for o in ablation()] == ["paper", *(f"paper+{a}" for a in ADDITIONS), "ours"]
+    assert options_named("ours+navigation_greedy").additions == ADDITIONS
     for options in (*ablation(), PAPER.with_(tilt_cut="uniform"), OURS.with_(tilt_cut="uniform", veto=False)):
         assert options_named(options.name) == options
     assert controller(options=OURS).navigation_hysteresis == 0.3 and controller().navigation_hysteresis == 0.0
@@ -287,3 +289,42 @@ def test_a_units_own_records_of_its_grid_must_agree():
     assert MACController(OracleUnit("camera", (9, 7)), navigation).navigation_grid == (5, 5)
     with pytest.raises(ValueError, match=r"navigation_grid=\(11, 11\).*records 5x5 \(env_grid\)"):
         MACController(OracleUnit("camera", (9, 7)), navigation, navigation_grid=(11, 11))
+
+
+def test_base_waits_for_camera_holds_the_base_until_the_camera_has_caught_up():
+    """The landmark starts off-centre: the paper's controller moves the base on the first tick, with
+    base_waits_for_camera the camera centres the landmark first; with the head refusing every command
+    (caught up as far as it can be) the base moves at once either way."""
+    first_base_tick = {}
+    for waits in (False, True):
+        ctl = controller(options=PAPER.with_(base_waits_for_camera=waits))
+        record = ctl.run(FakeRobot(landmark_bearing_deg=12.0, landmark_distance_m=1.5, pan=0.0), max_steps=60)
+        moves = record.trajectory.base_actions
+        first_base_tick[waits] = next(i for i, a in enumerate(moves) if a is not None)
+        if waits:  # no base move while the camera still had a move to make
+            camera_moves = [i for i, a in enumerate(record.trajectory.camera_actions) if a is not None]
+            assert camera_moves and first_base_tick[waits] > camera_moves[0]
+    assert first_base_tick[False] == 0 and first_base_tick[True] > 0
+    frozen = controller(options=PAPER.with_(base_waits_for_camera=True))
+    record = frozen.run(FrozenHead(landmark_bearing_deg=12.0, landmark_distance_m=1.0), max_steps=20)
+    assert record.trajectory.base_actions[1] is not None  # refused on tick 0: stuck, so caught up
+
+
+def test_goal_step_rounding_ends_one_step_early_only_where_that_step_overshoots_more():
+    from sb3_mac.mac.mappings import NavigationMapping
+
+    profile = fake_profile()
+    mapping = NavigationMapping((-90.0, 90.0), (-80.0, 30.0), (11, 11))
+    edge = -mapping.goal_tilt_boundary_deg  # depression of the goal row's edge
+    height, step = profile.camera.height_m, profile.base.step_m
+    at_edge = height / math.tan(math.radians(edge))
+    node = (mapping.goal[0], mapping.goal[1] - 1)
+
+    def depression(short_m: float) -> float:  # the depression at which the landmark is short_m short of the edge
+        return math.degrees(math.atan(height / (at_edge + short_m)))
+
+    rounds = MACController._rounds_into_goal
+    assert rounds(mapping, profile, (0.0, -depression(0.4 * step)), node)  # the step overshoots by 0.6: stop
+    assert not rounds(mapping, profile, (0.0, -depression(0.6 * step)), node)  # it overshoots by 0.4: drive on
+    assert not rounds(mapping, profile, (0.0, -depression(0.1 * step)), (node[0] + 1, node[1]))  # another column
+    assert not rounds(mapping, profile, (0.0, -depression(0.1 * step)), (node[0], node[1] - 1))  # two rows above

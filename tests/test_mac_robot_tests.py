@@ -24,6 +24,7 @@ from sb3_mac.experiments.robot_trials import (
     Unit,
     run_trial,
 )
+from sb3_mac.mac.options import OURS, PAPER
 from sb3_mac.mac.robot import Start
 
 
@@ -54,7 +55,9 @@ def test_trial_key_changes_with_every_input():
         "camera unit hash": _spec(units=_units(camera_digest="d" * 12)),
         "navigation unit hash": _spec(units=_units(navigation_digest="m" * 12)),
         "profile": _spec(profile="peoplebot"),
-        "selection": _spec(selection="sampled"),
+        "options": _spec(options=PAPER.with_(veto=True)),
+        "all options": _spec(options=OURS),
+        "tilt cut": _spec(options=PAPER.with_(tilt_cut="uniform")),
         "coupling": _spec(coupling="threshold"),
         "start seed": replace(base, start=Start(45, None, 1)),
         "start bearing": replace(base, start=Start(0, None, 0)),
@@ -104,7 +107,7 @@ def test_trial_key_is_stable_across_processes():
     [
         (dict(kind="drive"), "kind"),
         (dict(max_steps=0), "max_steps"),
-        (dict(selection="random"), "selection"),
+        (dict(options="ours"), "TrialSpec.options must be a sb3_mac.mac.options.ControllerOptions, got 'ours'"),
         (dict(profile="no_such_robot"), "no_such_robot"),
     ],
 )
@@ -140,20 +143,18 @@ def test_run_trials_reuses_the_record_and_starts_nothing_after_the_deadline(tmp_
 
 # ------------------------------------------------------------------------------------------ no ground truth
 def test_a_trial_on_a_robot_without_ground_truth_reports_not_available():
-    from sb3_mac.experiments.robot_tests_report import comparison_section
+    from sb3_mac.experiments.robot_tests_report import _mac_cells
+    from sb3_mac.experiments.trial_outcomes import on_target, reaches
 
-    spec = _spec("minibot", max_steps=200, selection="sampled")
+    spec = _spec("minibot", max_steps=200)
     models = {"camera": OracleUnit("camera", (5, 5)), "navigation": OracleUnit("navigation", (9, 7))}
     result = run_trial(spec, lambda start: BareRobot(landmark_bearing_deg=start.bearing_deg), lambda u: models[u.role])
     assert result.status == "reached" and result.ticks > 0
     assert result.final_distance_cm is None and result.goal_entry_cm is None and result.contact is None
     row = result.row(spec)
-    summary: list[str] = []
-    lines = comparison_section([row], ["minibot"], summary, (5, 5))
-    mac_line = next(line for line in lines if line.startswith("| MAC, concurrent |"))
-    cells = [cell.strip() for cell in mac_line.strip("|").split("|")]
-    assert cells[1] == "1/1"  # reached: the controller's own record
-    assert cells[2:5] == [NOT_AVAILABLE] * 3  # final, excess, worst: no ground truth, no number
+    assert row["options"] == "paper" and reaches(row) and not on_target(row)  # no distance: never "within 2 cm"
+    cell = _mac_cells([row])
+    assert cell.startswith(f"{NOT_AVAILABLE} / {NOT_AVAILABLE}, on target 0/1; reached 1")  # no number made up
     assert fmt(row["final_distance_cm"]) == NOT_AVAILABLE
 
 
@@ -173,23 +174,21 @@ def test_robot_tests_quick_from_the_library_without_scripts(tmp_path):
     results = tmp_path / "results" / "robot_tests"
     docs = results / "quick"
     report = (docs / "robot_tests_quick.md").read_text()
-    assert "## (a) Camera test" in report and "## (b) Full MAC test" in report
-    for robot in ("peoplebot", "aibo"):
-        assert f"### {robot}" in report
+    for section in ("(a) Camera test", "(b) Full MAC test on the paper's starts", "(c) Our controller on held-out",
+                    "(d) Ablation", "(e) Coupling and the hand-coded baseline", "(f) Fine-tuning on the robot"):  # fmt: skip
+        assert f"## {section}" in report, section
+    for robot in ("peoplebot", "aibo", "minibot"):
+        assert f"### {robot} (simulated)" in report
         assert (docs / f"robot_tests_trajectories_{robot}_quick.png").stat().st_size > 1000
     assert (docs / "robot_tests_frames_quick.png").is_file()
-    assert "unit hashes: camera5x5=" in out.stdout
     errors = [float(line.split("exhaustive grid error ")[1].split()[0]) for line in out.stdout.splitlines()
               if "exhaustive grid error" in line]  # fmt: skip
-    assert len(errors) == 2 and max(errors) <= 0.05
-    assert "| 9x7 | greedy |" in report and "| 9x7 | sampled |" in report
-    for line in out.stdout.splitlines():  # centred at 0 and 90 deg on every robot, never at -120 (past the range)
-        if " camera: " in line:
-            inside, past = line.split(" camera: ")[1].split(" succeed within +-90, ")
-            assert inside.split("/")[0] == inside.split("/")[1]
-            assert past.startswith("0/")
-    assert "## (c)" in report and "| hand-coded baseline |" in report
-    assert "## (d) Fine-tuning on the robot" in report
+    assert len(errors) == 3 and max(errors) <= 0.05  # camera 5x5, navigation 9x7 at gamma 0.7 and 0.9
+    assert "| paper+veto | lost-landmark veto |" in report and "| ours | all of the above |" in report
+    assert "| peoplebot | hand-coded baseline |" in report
+    rows = [json.loads(line) for line in (docs / "data" / "robot_tests_trials.jsonl").read_text().splitlines()]
+    assert {r["part"] for r in rows} == {"camera", "paper", "held_out", "ablation", "baseline", "finetune"}
+    assert all("poses" not in r for r in rows) and {r["options"] for r in rows if r["part"] == "paper"} == {"paper"}
     trials = (results / "trials.jsonl").read_text().splitlines()
     assert trials and all(json.loads(line)["version"] == TRIALS_VERSION for line in trials)
     # A second run reuses the units and every trial: the record gains no line, the report is the same.

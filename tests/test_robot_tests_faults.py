@@ -28,7 +28,10 @@ def _plan(*args: str):
         (["--mac-seeds", "0"], ["--mac-seeds", "0"]),
         (["--quick", "--seeds", "-2"], ["--seeds", "-2"]),
         (["--fine-tune-steps", "-1"], ["--fine-tune-steps", "-1"]),
-        (["--greedy-seeds", "-1"], ["--greedy-seeds", "-1"]),
+        (["--unit-seeds", "0"], ["--unit-seeds", "0"]),
+        (["--comparison-seeds", "0"], ["--comparison-seeds", "0"]),
+        (["--fine-tune-seeds", "0"], ["--fine-tune-seeds", "0"]),
+        (["--other-seeds", "-1"], ["--other-seeds", "-1"]),
         (["--quick", "--max-steps", "0"], ["--max-steps", "0"]),
         (["--workers", "-1"], ["--workers", "-1"]),
         (["--time-limit", "-5"], ["--time-limit", "-5"]),
@@ -46,13 +49,15 @@ def test_robot_tests_refuse_bad_numbers_by_name(capsys, args, words):
 def test_robot_tests_read_zero_as_zero_and_honour_given_values_under_quick():
     assert _plan("--fine-tune-steps", "0").fine_tune_steps == 0  # no fine-tuning, not the default 1000
     assert _plan("--quick", "--fine-tune-steps", "0").fine_tune_steps == 0
-    assert _plan("--quick", "--greedy-seeds", "0").greedy_seeds == 0
+    assert _plan("--quick", "--unit-seeds", "2").unit_seeds == (0, 1)
     assert _plan("--quick", "--max-steps", "500").max_steps == 500
     default, quick = _plan(), _plan("--quick")
-    assert (default.seeds, default.mac_seeds, default.greedy_seeds, default.fine_tune_steps) == (5, 5, 0, 1000)
-    assert (quick.seeds, quick.mac_seeds, quick.greedy_seeds, quick.fine_tune_steps, quick.max_steps) == (
-        1, 1, 1, 12, 300
+    assert (default.seeds, default.mac_seeds, default.unit_seeds, default.fine_tune_steps) == (5, 5, (0, 1, 2), 1000)
+    assert (default.comparison_seeds, default.fine_tune_seeds, default.other_seeds) == (3, 3, 3)
+    assert (quick.seeds, quick.mac_seeds, quick.unit_seeds, quick.fine_tune_steps, quick.max_steps) == (
+        1, 1, (0,), 12, 300
     )  # fmt: skip
+    assert len(default.held_out) == 48 and _plan("--no-held-out").held_out == ()
 
 
 # ------------------------------------------------------------------------------------------ a landmark never seen
@@ -81,7 +86,7 @@ def test_a_landmark_never_seen_makes_failed_trials_and_the_report_says_so(tmp_pa
     models = {"camera": OracleUnit("camera", (5, 5)), "navigation": OracleUnit("navigation", (9, 7))}
     specs = [
         TrialSpec("camera", blind, Start(0, None, 0), camera, navigation, 200),
-        TrialSpec("mac", blind, Start(0, None, 0), camera, navigation, 6000, selection="sampled"),
+        TrialSpec("mac", blind, Start(0, None, 0), camera, navigation, 6000),
         TrialSpec("finetune", blind, Start(0, None, 0), camera, navigation, 300, fine_tune=FineTune(12)),
     ]
     results = [run_trial(spec, load_model=lambda unit: models[unit.role]) for spec in specs]
@@ -89,7 +94,7 @@ def test_a_landmark_never_seen_makes_failed_trials_and_the_report_says_so(tmp_pa
     assert cam.status == "not_found" and cam.success is False and cam.pixel_error is None
     assert mac.status == "not_found" and mac.final_distance_cm is not None
     assert tuned.status == "not_found" and tuned.fine_tune is None  # nothing to fine-tune on: never seen
-    rows = [result.row(spec) for spec, result in zip(specs, results)]
+    rows = [result.row(spec) | {"part": spec.kind} for spec, result in zip(specs, results)]
     assert rows[0]["pixel_error"] is None
     summary: list[str] = []
     lines = report.fine_tuning_section(rows, summary)
@@ -108,9 +113,9 @@ def test_robot_tests_quick_on_a_robot_that_never_sees_the_landmark(tmp_path, mon
     assert main(argv) == 0
     docs = tmp_path / "results" / "robot_tests" / "quick"
     text = (docs / "robot_tests_quick.md").read_text()
-    assert "| 0 | 0/1, n/a (not_found) |" in text  # the camera test: not centred, no pixel error
-    assert "0/1 not_found" in text  # the full MAC test: not reached, never found
+    assert "| 0 | 0/1, 86.0 (not_found) |" in text  # the camera test: not centred, Dist half the image width
+    assert "on target 0/1; reached 0, not_found 1" in text  # the full MAC test: not reached, never found
     assert "never seen" in text  # fine-tuning: nothing to tune on
-    assert [p.name for p in docs.iterdir() if p.is_dir()] == []  # picture names hold no path
+    assert [p.name for p in docs.iterdir() if p.is_dir()] == ["data"]  # the rows; picture names hold no path
     statuses = {json.loads(line)["result"]["status"] for line in (tmp_path / "results/robot_tests/trials.jsonl").open()}
     assert statuses == {"not_found"}

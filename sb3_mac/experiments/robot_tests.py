@@ -1,23 +1,23 @@
-"""The paper's robot tests (Tables 5-14) on the simulated robots, with units trained only on the grid envs.
+"""The paper's robot tests (Tables 5-14) on the simulated robots, our controller's additions measured against the
+paper's protocol, and held-out starts; units trained only on the grid envs.
 
-    python scripts/robot_tests.py                                        # the default set
-    python scripts/robot_tests.py --quick                                # a smoke run (seconds)
-    python scripts/robot_tests.py --other-algos ppo dqn --greedy-seeds 1 # docs/robot_tests.md as published
+    python scripts/robot_tests.py           # docs/robot_tests.md and docs/data/robot_tests_trials.jsonl
+    python scripts/robot_tests.py --quick   # a smoke run (seconds)
 
-(a) Camera test (Tables 5-11): the landmark at -120 ... 120 deg, five noise seeds each; the camera
-    starts with the landmark in view where the pan range allows it (``align_camera`` never moves
-    the base); the budget is the paper's 60 s at the profile's slew rate. Success, "Dist" (all
-    trials) and "S. error" (successful trials), and the pixel floor per camera size.
-(b) Full MAC test (Tables 12-14): start orientations -90 ... 90 deg, five seeds, the navigation
-    unit's moves drawn from its policy (Eq. 6); the final distance (cm) from the robot's front to
-    the landmark, absolute and minus the robot's goal-entry distance (the excess).
+(a) Camera test (Tables 5-11): the landmark at -120 ... 120 deg, five trials each, every (bearing, trial) a start
+    of its own; the budget is the paper's 60 s at the profile's slew rate. Success, "Dist" (all trials) and
+    "S. error" (successful trials), under the paper's protocol and ours.
+(b) Full MAC test (Tables 12-14) on the paper's starts, the paper's protocol: five orientations x five trials;
+    the final distance (cm), absolute and as the signed excess over the goal-entry distance.
+(c) Our controller on the held-out starts (``sb3_mac.experiments.start_sets``), units of several training seeds.
+(d) The ablation: each addition of ours switched on alone against the paper's protocol, then all together.
+(e) Threshold coupling and the hand-coded baseline; (f) fine-tuning; (g) PPO and DQN units.
 
-The units are trained once on CameraGrid-v0 / NavigationGrid-v0 (FosterAC with the paper's
-settings, PPO and DQN with our zoo configs; ``sb3_mac.experiments.unit_training.mac_unit_training``) and cached
-under ``--results`` (so a second run, or an interrupted one, reuses them); the same files, shown
-by hash, drive every robot. Trial results are kept there too (``trials.jsonl``, a
-:class:`~sb3_mac.experiments.robot_trials.TrialRecord`), so an interrupted run resumes. Writes
-robot_tests.md and its pictures into ``--docs``.
+The units are trained once on CameraGrid-v0 / NavigationGrid-v0 (FosterAC with the paper's settings, PPO and DQN
+with our zoo configs; ``sb3_mac.experiments.unit_training.mac_unit_training``) and cached under ``--results`` (so a
+second run, or an interrupted one, reuses them); the same files, shown by hash, drive every robot. Trial results
+are kept there too (``trials.jsonl``, a :class:`~sb3_mac.experiments.robot_trials.TrialRecord`), so an
+interrupted run resumes. Writes robot_tests.md, its pictures and ``data/robot_tests_trials.jsonl`` into ``--docs``.
 
 Default folders are relative to the current directory: ``results/robot_tests`` and ``docs`` (run it from the
 repository's root to update the published documents).
@@ -36,8 +36,7 @@ from typing import Any
 from mac_envs.contract import ENV_IDS, ROBOT_TEST_MAX_TICKS
 from sb3_mac.experiments.arguments import at_least
 from sb3_mac.experiments.formatting import size_name
-from sb3_mac.experiments.learners import algo_is_foster_ac
-from sb3_mac.experiments.robot_test_plan import OTHER_ALGOS, plan_from_args, trial_specs, unit_jobs
+from sb3_mac.experiments.robot_test_plan import OTHER_ALGOS, UnitKey, plan_from_args, trial_specs, unit_jobs
 from sb3_mac.experiments.robot_trials import TrialRecord, Unit, load_unit, run_trials
 
 #: Where the trials, the units and (quick set) the report go by default: relative to the current directory.
@@ -46,18 +45,40 @@ DEFAULT_RESULTS = Path("results") / "robot_tests"
 DEFAULT_DOCS = Path("docs")
 #: The trial record's file name in ``--results``.
 TRIALS_FILE = "trials.jsonl"
+#: The per-trial rows the report is made of, in ``<docs>/data/``: committed beside the documents.
+ROWS_FILE = "robot_tests_trials.jsonl"
+
+
+def report_row(part: str, name: str, spec: Any, result: Any, unit_of: dict[str, Any]) -> dict[str, Any]:
+    """A trial's row for the report: :meth:`~sb3_mac.experiments.robot_trials.TrialResult.row`, its part of the
+    report and its controller's name (:func:`~sb3_mac.experiments.robot_test_plan.trial_specs`), and its units'
+    training seeds and discount.
+
+    :param part: the part (:data:`~sb3_mac.experiments.robot_test_plan.PARTS`).
+    :param name: the controller's name.
+    :param spec: the trial.
+    :param result: its result.
+    :param unit_of: each unit's key by its hash.
+    """
+    row = result.row(spec)
+    row.update(part=part, controller_name=name)
+    for role in ("camera", "navigation"):
+        key = unit_of.get(getattr(spec, role).digest)
+        row[f"{role}_seed"] = None if key is None else key.seed
+        if role == "navigation":
+            row["navigation_gamma"] = None if key is None else key.gamma
+    return row
 
 
 def train_job(job: tuple) -> tuple[str, str, float]:
     """Train (or load from the cache) one unit on its grid env: ``(path, hash, exhaustive grid error)``.
 
-    :param job: ``(algo, role, grid, train_unit keyword arguments or None, folder)``; None:
-        :func:`sb3_mac.experiments.unit_training.mac_unit_training`'s.
+    :param job: ``(UnitKey, train_unit keyword arguments, folder)`` (:func:`unit_jobs`).
     """
-    from sb3_mac.experiments.unit_training import mac_unit_training, train_unit
+    from sb3_mac.experiments.unit_training import train_unit
 
-    algo, role, grid, settings, folder = job
-    model, path = train_unit(algo, role, grid, folder, seed=0, **(settings or mac_unit_training(algo, role, grid)))
+    key, settings, folder = job
+    model, path = train_unit(key.algo, key.role, key.grid, folder, seed=key.seed, **settings)
     return str(path), model.mac_hash, model.mac_grid_error
 
 
@@ -81,7 +102,7 @@ def train_units(jobs: Sequence[tuple], workers: int) -> list[tuple[str, str, flo
     bar = tqdm(map_in_workers(train_job, list(jobs), executor), total=len(jobs), desc="train units", leave=False)
     for job, output in bar:
         if isinstance(output, BaseException):
-            raise RuntimeError(f"training {job[:3]} failed: {type(output).__name__}: {output}") from output
+            raise RuntimeError(f"training {job[0]} failed: {type(output).__name__}: {output}") from output
         outputs[index[id(job)]] = output
     return outputs
 
@@ -117,14 +138,20 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         "--mac-seeds",
         type=int,
         default=None,
-        help="full-MAC-test seeds per orientation, sampled moves, at least 1 (default 5; quick 1)",
+        help="full-MAC-test trials per orientation on the paper's starts, at least 1 (default 5, the paper's; quick 1)",
     )
     parser.add_argument(
-        "--greedy-seeds",
+        "--unit-seeds",
         type=int,
         default=None,
-        help="full-MAC-test seeds per orientation with greedy moves too (0: none, the default; docs/robot_tests.md "
-        "is made with 1, to show the backward/rotation tie; quick: 1)",
+        help="training seeds of the held-out runs' units, at least 1 (default 3; quick 1)",
+    )
+    parser.add_argument("--no-held-out", action="store_true", help="leave out the held-out starts and the ablation")
+    parser.add_argument(
+        "--comparison-seeds",
+        type=int,
+        default=None,
+        help="trials per orientation of threshold coupling and the hand-coded baseline (default 3; quick 1)",
     )
     parser.add_argument(
         "--fine-tune-steps",
@@ -132,14 +159,20 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         default=None,
         help="RobotNavigation-v0 steps of fine-tuning (0: no fine-tuning; default 1000; quick 12)",
     )
+    parser.add_argument(
+        "--fine-tune-seeds", type=int, default=None, help="fine-tuning seeds per robot (default 3; quick 1)"
+    )
     parser.add_argument("--results", default=str(DEFAULT_RESULTS), help="cache folder (default: %(default)s)")
     parser.add_argument(
         "--other-algos",
         nargs="*",
-        default=[],
+        default=list(OTHER_ALGOS),
         choices=OTHER_ALGOS,
-        help="PPO/DQN units in the same controller, beside FosterAC's (default: none; docs/robot_tests.md is made "
-        "with both: their training adds minutes)",
+        help="PPO/DQN units in the same controller, beside FosterAC's (default: both; none in the quick set; "
+        "'--other-algos' alone: none)",
+    )
+    parser.add_argument(
+        "--other-seeds", type=int, default=None, help="training seeds of each PPO/DQN unit (default 3; quick 1)"
     )
     parser.add_argument("--units", default=None, help="unit cache folder (default: <results>/units)")
     parser.add_argument(
@@ -160,9 +193,10 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     )
     args = parser.parse_args(argv)
     try:  # every number is checked before any work starts, --quick included; a value given is never the default
-        at_least(args, 1, "--seeds", "--mac-seeds", what="seeds")
+        at_least(args, 1, "--seeds", "--mac-seeds", "--unit-seeds", "--comparison-seeds", what="seeds")
+        at_least(args, 1, "--fine-tune-seeds", "--other-seeds", what="seeds")
         at_least(args, 1, "--max-steps", what="ticks")
-        at_least(args, 0, "--greedy-seeds", "--fine-tune-steps", "--workers", "--time-limit")
+        at_least(args, 0, "--fine-tune-steps", "--workers", "--time-limit")
     except ValueError as error:
         parser.error(str(error))
     if args.docs is None:  # a smoke run never overwrites the published documents
@@ -185,41 +219,41 @@ def main(argv: Sequence[str] | None = None) -> int:
     results = Path(args.results)
     units_dir = Path(args.units) if args.units else results / "units"
 
-    # 1. the units (grid envs only), cached; FosterAC: class defaults until solved; PPO/DQN: our zoo configs
+    # 1. the units (grid envs only), cached; FosterAC: class defaults; PPO/DQN: our zoo configs
     jobs = unit_jobs(plan, units_dir)
-    units: dict[Any, Unit] = {}
-    other_units: dict[tuple[str, str], Unit] = {}  # PPO and DQN, not in the quick set
-    grid_errors: dict[Any, tuple] = {}
+    units: dict[UnitKey, Unit] = {}
+    grid_errors: dict[UnitKey, tuple] = {}
     trained = train_units(jobs, 1 if plan.quick else args.workers)
-    for (algo, role, grid, _, _), (path, digest, error) in zip(jobs, trained):
-        unit = Unit(algo, role, grid, path, digest)
-        backward = backward_share(unit) if role == "navigation" else None
-        drawn = drawn_move_error(load_unit(unit), ENV_IDS[role], {"grid": tuple(grid)})
-        if algo_is_foster_ac(algo):
-            units[role, grid] = unit
-            grid_errors[role, grid] = (error, backward, drawn)
-        else:
-            other_units[algo, role] = unit
-            grid_errors[f"{role} ({algo})", grid] = (error, backward, drawn)
+    for (key, _, _), (path, digest, error) in zip(jobs, trained):
+        unit = units[key] = Unit(key.algo, key.role, key.grid, path, digest)
+        backward = backward_share(unit) if key.role == "navigation" else None
+        drawn = drawn_move_error(load_unit(unit), ENV_IDS[key.role], {"grid": tuple(key.grid)})
+        grid_errors[key] = (error, backward, drawn)
         print(
-            f"{algo} {role} {size_name(grid)}: exhaustive grid error {error:.3f} (drawn moves {drawn:.2f})"
+            f"{key.algo} {key.role} {size_name(key.grid)} seed {key.seed}"
+            + ("" if key.gamma is None else f" gamma {key.gamma}")
+            + f": exhaustive grid error {error:.3f} (drawn moves {drawn:.2f})"
             + ("" if backward is None else f", greedy backward at {backward:.0%} of the off-centre nodes")
         )
+    unsolved = frozenset(key for key, (error, _, _) in grid_errors.items() if error > 0)
 
     # 2. the trials
-    specs = trial_specs(plan, units, other_units)
-    for (algo, role), unit in other_units.items():  # listed with the FosterAC units in the report
-        units[f"{role} ({algo})", unit.grid] = unit
+    tagged = trial_specs(plan, units, unsolved)
+    specs = [spec for _, _, spec in tagged]
     deadline = math.inf if args.time_limit is None else t0 + args.time_limit
     done = run_trials(specs, TrialRecord(results / TRIALS_FILE), args.workers, deadline)
-    rows = [done[spec].row(spec) for spec in specs if spec in done]
-    missing = len(specs) - len(rows)
+    unit_of = {unit.digest: key for key, unit in units.items()}
+    rows = [report_row(part, name, spec, done[spec], unit_of) for part, name, spec in tagged if spec in done]
+    missing = len(tagged) - len(rows)
     if missing:
-        print(f"time limit: {missing} of {len(specs)} trials not run; the report covers the rest (run again to resume)")
+        print(
+            f"time limit: {missing} of {len(tagged)} trials not run; the report covers the rest (run again to resume)"
+        )
 
     # 3. the report
     command = list(sys.argv[1:] if argv is None else argv)
     written = report.write_report(args.docs, plan, rows, units, grid_errors, command)
+    report.write_rows(Path(args.docs) / "data" / ROWS_FILE, rows)
     report.pictures(args.docs, plan, rows, units)
     print(written["summary"])
     print(f"total {time.perf_counter() - t0:.1f} s")

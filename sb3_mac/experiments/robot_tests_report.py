@@ -1,79 +1,116 @@
-"""The robot tests' report: robot_tests.md (units, (a) camera test, (b) full MAC test, (c) coupling and the
-hand-coded baseline, (d) fine-tuning, (e) other learners) and its pictures, from the trial rows
-(:meth:`sb3_mac.experiments.robot_trials.TrialResult.row`).
+"""The robot tests' report: robot_tests.md and its pictures, from the trial rows (:func:`sb3_mac.experiments.
+robot_tests.report_row`), and :func:`results_summary`, the lines RESULTS.md quotes from the same rows.
 
-A measurement a robot could not make (no ground truth: final distance, goal-entry distance) is None in a row and printed
-``n/a`` (:func:`sb3_mac.experiments.formatting.fmt`); it never enters a count as a number.
+Every outcome is read through :mod:`sb3_mac.experiments.trial_outcomes` (the signed excess, reaching, contact, the
+two-sided "within 2 cm", the camera test's Dist). A measurement a robot could not make (no ground truth) is None in
+a row and printed ``n/a``; it never enters a count as a number.
 """
 
 from __future__ import annotations
 
+import json
 import math
-from collections import Counter, defaultdict
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from sb3_mac.experiments import paper
-from sb3_mac.experiments.formatting import NOT_AVAILABLE, fmt, mean, size_name, yes
-from sb3_mac.experiments.learners import algo_is_foster_ac
+from sb3_mac.experiments.formatting import NOT_AVAILABLE, fmt, mean, size_name
 from sb3_mac.experiments.robot_test_plan import (
-    COMPARISON_SEEDS,
     FINE_TUNE_GRID,
+    GAMMA_ADDITION,
     OTHER_CAMERA_GRID,
     OTHER_NAVIGATION_GRID,
-    PICTURE_SELECTION,
+    PICTURE_UNITS,
     RobotTestPlan,
+    UnitKey,
+    ablation_controllers,
 )
-from sb3_mac.experiments.robot_trials import SELECTIONS, Unit, camera_budget, controller_for, excess, load_unit
-from sb3_mac.experiments.unit_training import NAVIGATION_GAMMA
+from sb3_mac.experiments.robot_trials import Unit, camera_budget, controller_for, load_unit
+from sb3_mac.experiments.start_sets import HELD_OUT_DIGEST
+from sb3_mac.experiments.statistics import rate_difference_ci, solved_fraction_ci
+from sb3_mac.experiments.trial_outcomes import (
+    NOT_IN_VIEW_DIST,
+    WITHIN_CM,
+    camera_dist,
+    counts,
+    excess,
+    on_target,
+)
+from sb3_mac.mac.options import OURS, OURS_ADDITIONS, PAPER
 from sb3_mac.mac.units import seed_draws
 
-#: The paper's S. error (px) per camera size: Table 8 (PeopleBot) and Table 11 (Aibo).
-PAPER_S_ERROR = {
-    robot: {grid: float(value) for grid, value in table["s_error"].items()}
-    for robot, table in paper.CAMERA_SUMMARY.items()
+#: Our controller's goal on the held-out starts: at least this share of runs per robot and navigation unit on
+#: target, and no contact where the goal-entry distance is not contact.
+GOAL_SHARE = 0.95
+#: What each addition is, in a few words (the ablation's rows).
+ADDITION_WORDS = {
+    "goal_band": "camera goal node 1.5 steps wide (not the uniform cut)",
+    "head_lag_correction": "direction corrected by the landmark's pixel offset",
+    "hysteresis": "navigation node hysteresis (0.3 node widths)",
+    "veto": "lost-landmark veto",
+    "camera_greedy": "greedy camera moves (not Eq. 6)",
+    "navigation_greedy": "greedy navigation moves (not Eq. 6; not in ours)",
+    "base_waits_for_camera": "the base waits until the camera has caught up",
+    "goal_step_rounding": "stop one step early where that step overshoots more",
+    GAMMA_ADDITION: "gamma-0.9 navigation units (not 0.7)",
 }
-#: The paper's final distances (cm) as printed, camera 5x5 and 20x20 columns: Table 13 (PeopleBot), Table 14 (Aibo).
-PAPER_MAC = {
-    robot: {n: (table["cm"][n, (5, 5)], table["cm"][n, (20, 20)]) for n in paper.NAVIGATION_SIZES}
-    for robot, table in paper.MAC_TABLES.items()
-}
 
 
-def _within(rows: Sequence[dict], cm: float = 2.0) -> int:
-    return sum(e is not None and e <= cm for e in map(excess, rows))
+# ------------------------------------------------------------------------------------------ helpers
+def _select(rows: Sequence[dict], **match: Any) -> list[dict]:
+    """The rows whose fields equal ``match`` (grids compared as tuples)."""
+
+    def same(value, wanted) -> bool:
+        return tuple(value) == tuple(wanted) if isinstance(wanted, tuple) else value == wanted
+
+    return [r for r in rows if all(same(r.get(k), v) for k, v in match.items())]
 
 
-def _worst(values) -> float | None:
-    values = list(values)
-    kept = [v for v in values if v is not None]
-    if values and not kept:
-        return None
-    return max(kept, default=math.nan)
+def _rate(hits: int, runs: int) -> str:
+    """``k/n (share) [Wilson 95%]``."""
+    if runs == 0:
+        return NOT_AVAILABLE
+    ci = solved_fraction_ci(hits, runs)
+    return f"{hits}/{runs} ({ci.value:.0%}) [{ci.low:.2f}, {ci.high:.2f}]"
 
 
-def pixel_floors(robots: Sequence[str], camera_sizes: Sequence[tuple[int, int]]) -> dict:
-    """The pixel floor per robot and camera grid: the mean error at which an ideal camera unit stops.
+def _ends(rows: Sequence[dict]) -> str:
+    """How runs ended: ``reached 20, contact 3 (1 before the goal), step_limit 2``."""
+    c = counts(rows)
+    others = {}
+    for r in rows:
+        if r.get("status") not in ("reached", "contact", "step_limit"):
+            others[r.get("status")] = others.get(r.get("status"), 0) + 1
+    parts = [f"reached {sum(r.get('status') == 'reached' for r in rows)}"]
+    if c["contact"]:
+        parts.append(f"contact {c['contact']} ({c['bad_contact']} before the goal)")
+    if c["step_limit"]:
+        parts.append(f"step_limit {c['step_limit']}")
+    parts += [f"{status} {n}" for status, n in sorted(others.items(), key=lambda kv: str(kv[0]))]
+    return ", ".join(parts)
 
-    :param robots: the robot profiles.
-    :param camera_sizes: the camera grids.
-    :return: ``{(robot, grid): px}``.
-    """
-    from mac_envs.robots import load_profile
-    from sb3_mac.mac import CameraMapping
-    from sb3_mac.mac.floors import pixel_floor
 
-    floors = {}
-    for robot in robots:
-        profile = load_profile(robot)
-        for grid in camera_sizes:
-            mapping = CameraMapping.from_profile(profile, grid)
-            shift = (profile.camera.pixels_per_pan_step, profile.camera.pixels_per_tilt_step)
-            floors[robot, grid] = pixel_floor(mapping, shift)
-    return floors
+def _excess_range(rows: Sequence[dict]) -> str:
+    values = [e for e in map(excess, rows) if e is not None]
+    if not values:
+        return NOT_AVAILABLE
+    return f"{fmt(float(np.mean(values)))} [{fmt(min(values))}, {fmt(max(values))}]"
+
+
+def _mac_cells(rows: Sequence[dict]) -> str:
+    """A full-test cell: mean final (cm) / mean signed excess [range], on target, how runs ended."""
+    if not rows:
+        return NOT_AVAILABLE
+    final = mean(r.get("final_distance_cm") for r in rows)
+    return f"{fmt(final)} / {_excess_range(rows)}, on target {sum(map(on_target, rows))}/{len(rows)}; {_ends(rows)}"
+
+
+def picture_label(robot: str) -> str:
+    """A robot's name in picture file names: a shipped profile's name, or a profile file's stem (no path)."""
+    return Path(robot).stem if robot.endswith((".yml", ".yaml")) or "/" in robot or "\\" in robot else robot
 
 
 def _run_name(path) -> str:
@@ -84,269 +121,516 @@ def _run_name(path) -> str:
     return Path(path).name
 
 
-def _not_reached(trials: Sequence[dict]) -> str:
-    """How the runs that did not reach the landmark ended (`` step_limit 2, not_found 1``), or nothing."""
-    ends = Counter(r["status"] for r in trials if r["status"] != "reached")
-    return "".join(f" {status} {n}" for status, n in sorted(ends.items()))
+def write_rows(path: str | Path, rows: Sequence[dict]) -> Path:
+    """Write the rows, one JSON line each, without the kept poses (the per-trial record committed beside the
+    documents); replaced whole (atomically).
+
+    :param path: the file.
+    :param rows: the rows.
+    """
+    from sb3_mac.experiments.runner import atomic_write
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    lines = [
+        json.dumps({k: v for k, v in r.items() if k not in ("poses", "landmark_xy")}, sort_keys=True) for r in rows
+    ]
+    atomic_write(path, "".join(line + "\n" for line in lines))
+    return path
 
 
-def picture_label(robot: str) -> str:
-    """A robot's name in picture file names: a shipped profile's name, or a profile file's stem (no path)."""
-    return Path(robot).stem if robot.endswith((".yml", ".yaml")) or "/" in robot or "\\" in robot else robot
+def read_rows(path: str | Path) -> list[dict]:
+    """The rows of :func:`write_rows`.
+
+    :param path: the file.
+    """
+    return [json.loads(line) for line in Path(path).read_text().splitlines() if line.strip()]
 
 
-def _camera_key(robot, camera_grid, navigation_grid, angle) -> tuple:
-    """The report's grouping key of a camera-test trial (greedy camera unit)."""
-    return "camera", robot, camera_grid, navigation_grid, angle, "greedy"
+# ------------------------------------------------------------------------------------------ sections
+def units_section(units: dict[UnitKey, Unit], errors: dict[UnitKey, tuple]) -> list[str]:
+    from sb3_mac.experiments.unit_training import (
+        CAMERA_BUDGET,
+        CAMERA_EVAL_FREQ,
+        NAVIGATION_GAMMA,
+        NAVIGATION_MIN_STEPS,
+        NAVIGATION_STEPS_PER_NODE,
+        PAPER_NAVIGATION_GAMMA,
+    )
+
+    lines = [
+        "## The units (the same files on every robot)",
+        "",
+        "FosterAC: the class defaults (the paper's settings: winner-take-all place cells, beta 2); camera units "
+        f"trained until solved (an exhaustive check every {CAMERA_EVAL_FREQ:,} steps, at most {CAMERA_BUDGET:,}); "
+        f"navigation units for {NAVIGATION_STEPS_PER_NODE:,} steps per node (at least {NAVIGATION_MIN_STEPS:,}), "
+        f"with gamma {PAPER_NAVIGATION_GAMMA} (the class default: the paper protocol's units) or {NAVIGATION_GAMMA} "
+        "(our addition: what the actor learns d moves from the goal scales with gamma^d). PPO and DQN: our zoo "
+        "configs, stopped once solved. Grid error: the exhaustive error (wrong moves per start node, greedy) at the "
+        "end of training; **a unit that is not solved (error above 0) drives no robot** and is marked so. Drawn-move "
+        "error: the same error with the unit's own drawn moves (Eq. 6 for FosterAC; seeded). Backward: the share of "
+        "off-centre navigation nodes whose greedy move is 'backward' (it ties with the rotation in Table 2).",
+        "",
+        "| unit | grid | seed | gamma | run (unit cache) | hash | grid error | drawn-move error | backward |",
+        "|---|---|---:|---|---|---|---:|---:|---:|",
+    ]
+    for key, unit in units.items():
+        error, backward, drawn = errors.get(key, (math.nan, None, math.nan))
+        solved = "" if error == 0 else " (unsolved: not driven)"
+        lines.append(
+            f"| {key.role} ({key.algo}) | {size_name(key.grid)} | {key.seed} | "
+            f"{'-' if key.gamma is None else key.gamma} | `{_run_name(unit.path)}` | `{unit.digest}` | "
+            f"{fmt(error, 2)}{solved} | {fmt(drawn, 2)} | {'-' if backward is None else f'{backward:.0%}'} |"
+        )
+    return lines
 
 
+def camera_section(rows: Sequence[dict], plan: RobotTestPlan, summary: list[str]) -> list[str]:
+    from mac_envs.robots import load_profile
+    from sb3_mac.mac import CameraMapping
+    from sb3_mac.mac.floors import pixel_floor
+
+    lines = [
+        "",
+        "## (a) Camera test (Tables 5-11), simulated robots",
+        "",
+        f"Landmark bearings {', '.join(str(a) for a in plan.camera_angles)} deg, {plan.seeds} trials each; every "
+        "(bearing, trial) is a start of its own (its pan offset and tilt steps are drawn from both). A trial "
+        "succeeds when the landmark's centre is in the camera unit's goal node within the paper's 60 s. "
+        "**Dist**: the mean pixel distance of the landmark's centre from the image centre over *all* trials, as the "
+        f"paper's; a trial whose landmark is never in view counts {NOT_IN_VIEW_DIST} (the same rule for every "
+        "robot). **S. error**: over the successful trials. **paper**: the uniform cut of the image into the unit's "
+        "nodes, moves drawn by Eq. 6. **ours**: every addition on (the goal node a band 1.5 steps wide, greedy "
+        "camera moves, the veto). Pixel floor: the mean error at which an ideal unit stops in that goal node.",
+    ]
+    for robot in plan.robots:
+        profile = load_profile(robot)
+        cam = profile.camera
+        width = int(cam.image_size[0])
+        name = profile.name
+        lines += [
+            "",
+            f"### {robot} (simulated): {cam.image_size[0]}x{cam.image_size[1]} px, pan {tuple(cam.pan_range_deg)} "
+            f"deg, one step {cam.pixels_per_pan_step:.1f} px, budget {camera_budget(profile)} ticks",
+            "",
+            "| protocol | | " + " | ".join(size_name(g) for g in plan.camera_sizes) + " |",
+            "|---|---|" + "---|" * len(plan.camera_sizes),
+        ]
+        table = paper.CAMERA_SUMMARY.get(name)
+        if table:
+            lines.append(
+                f"| paper ({table['name']}) | Dist / S. error (px) | "
+                + " | ".join(f"{table['error'][g]} / {table['s_error'][g]}" for g in plan.camera_sizes)
+                + " |"
+            )
+        for protocol, options in (("paper", PAPER), ("ours", OURS)):
+            cells, floors, worse = [], [], []
+            for grid in plan.camera_sizes:
+                trials = _select(rows, part="camera", robot=robot, controller_name=protocol, camera_grid=grid)
+                ok = [r for r in trials if r.get("success")]
+                dist = mean(camera_dist(r, width) for r in trials)
+                s_error = mean(r["pixel_error"] for r in ok)
+                cells.append(f"{len(ok)}/{len(trials)}: {fmt(dist)} / {fmt(s_error)}")
+                mapping = CameraMapping.from_profile(profile, grid, goal_band=options.goal_band)
+                floors.append(fmt(pixel_floor(mapping, (cam.pixels_per_pan_step, cam.pixels_per_tilt_step))))
+                if table and dist is not None and s_error is not None:
+                    worse.append((dist > float(table["error"][grid])) + (s_error > float(table["s_error"][grid])))
+            lines.append(f"| {protocol} | succeeded: Dist / S. error (px) | " + " | ".join(cells) + " |")
+            lines.append(f"| {protocol} | pixel floor (px) | " + " | ".join(floors) + " |")
+            if table:
+                summary.append(
+                    f"{robot} camera test ({protocol}): Dist and S. error worse than the paper's in "
+                    f"{sum(worse)} of {2 * len(worse)} size cells"
+                )
+        lines += ["", "Per bearing, the paper's protocol (successes / trials, Dist px):", ""]
+        lines += ["| bearing | " + " | ".join(size_name(g) for g in plan.camera_sizes) + " |"]
+        lines += ["|---|" + "---|" * len(plan.camera_sizes)]
+        for angle in plan.camera_angles:
+            cells = []
+            for grid in plan.camera_sizes:
+                trials = _select(
+                    rows, part="camera", robot=robot, controller_name="paper", camera_grid=grid, angle=angle
+                )
+                ends = sorted({r["status"] for r in trials if not r.get("success")})
+                cells.append(
+                    f"{sum(bool(r.get('success')) for r in trials)}/{len(trials)}, "
+                    f"{fmt(mean(camera_dist(r, width) for r in trials))}" + (f" ({', '.join(ends)})" if ends else "")
+                )
+            lines.append(f"| {angle} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def paper_mac_section(rows: Sequence[dict], plan: RobotTestPlan, summary: list[str]) -> list[str]:
+    lines = [
+        "",
+        "## (b) Full MAC test on the paper's starts (Tables 12-14), simulated robots, the paper's protocol",
+        "",
+        f"Start orientations {', '.join(str(a) for a in plan.orientations)} deg, {plan.mac_seeds} trials each "
+        f"({len(plan.orientations) * plan.mac_seeds} runs per cell, the paper's 25), tick limit {plan.max_steps}; "
+        "gamma-0.7 navigation units, seed 0; both units' moves drawn by Eq. 6, the uniform camera cut, the paper's "
+        "(calibrated) tilt cut, no addition of ours. Each cell: the mean final distance (cm, the robot's front to "
+        "the landmark: the paper's measure) / the mean signed excess over the goal-entry distance [its range] "
+        f"(negative: closer than the goal node begins); on target: reached and |excess| <= {WITHIN_CM:g} cm; how "
+        "the runs ended (contact: the base refused to drive into the landmark; 'before the goal': where the "
+        "goal-entry distance is above contact, so the run did not stop at its goal).",
+    ]
+    for robot in plan.robots:
+        table = paper.MAC_TABLES.get(Path(robot).stem)
+        lines += [
+            "",
+            f"### {robot} (simulated)" + (f" beside {table['name']}" if table else " (no paper table)"),
+            "",
+            "| navigation | goal entry (cm) | "
+            + " | ".join(f"camera {size_name(c)}" for c in plan.mac_cameras)
+            + (" | paper (" + " / ".join(size_name(c) for c in plan.mac_cameras) + ") |" if table else " |"),
+            "|---|---:|" + "---|" * len(plan.mac_cameras) + ("---|" if table else ""),
+        ]
+        for grid in plan.navigation_sizes:
+            cells, goal, finals = [], None, []
+            for camera in plan.mac_cameras:
+                trials = _select(rows, part="paper", robot=robot, camera_grid=camera, navigation_grid=grid)
+                goal = mean(r.get("goal_entry_cm") for r in trials) if trials else goal
+                finals.append(mean(r.get("final_distance_cm") for r in trials))
+                cells.append(_mac_cells(trials))
+            printed = [table["cm"].get((grid, c), "-") for c in plan.mac_cameras] if table else []
+            lines.append(
+                f"| {size_name(grid)} | {fmt(goal)} | "
+                + " | ".join(cells)
+                + (" | " + " / ".join(printed) + " |" if table else " |")
+            )
+            if table:
+                paper_mean = float(np.mean([float(v) for v in printed]))
+                ours = mean(finals)
+                if ours is not None:
+                    verdict = "farther than" if ours > paper_mean + WITHIN_CM else (
+                        "closer than" if ours < paper_mean - WITHIN_CM else "within 2 cm of"
+                    )  # fmt: skip
+                    summary.append(
+                        f"{robot} full test, navigation {size_name(grid)}: ours {fmt(ours)} cm, {verdict} the paper's "
+                        f"{paper_mean:.2f}"
+                    )
+    return lines
+
+
+def held_out_section(rows: Sequence[dict], plan: RobotTestPlan, summary: list[str]) -> list[str]:
+    if not plan.held_out:
+        return []
+    lines = [
+        "",
+        "## (c) Our controller on held-out starts, simulated robots",
+        "",
+        f"{len(plan.held_out)} starts per robot drawn once from a fixed seed and frozen in "
+        f"`sb3_mac.experiments.start_sets` (digest `{HELD_OUT_DIGEST}`; bearings -110 ... 110 deg, distances "
+        "0.8 ... 2.5 m): no choice of ours was made on them. Our controller (every addition on), gamma-0.9 "
+        f"navigation units of training seeds {', '.join(map(str, plan.unit_seeds))} (the documented rule, "
+        "`mac_unit_training`), the starts alternating the 5x5 and 20x20 camera units of the same seed. "
+        f"**Goal**: at least {GOAL_SHARE:.0%} of the runs of every robot and navigation unit on target (reached, "
+        f"|excess| <= {WITHIN_CM:g} cm), and no run ending by contact before its goal. Rates with their Wilson "
+        "95% interval.",
+        "",
+        "| robot | navigation | on target [95% CI] | per training seed | excess mean [range] (cm) | ends | goal met |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for robot in plan.robots:
+        failing = []
+        for grid in plan.held_out_navigation:
+            trials = _select(rows, part="held_out", robot=robot, navigation_grid=grid)
+            if not trials:
+                continue
+            c = counts(trials)
+            met = c["on_target"] >= GOAL_SHARE * c["runs"] and c["bad_contact"] == 0
+            if not met:
+                failing.append(size_name(grid))
+            per_seed = ", ".join(
+                f"{s}: {sum(map(on_target, t))}/{len(t)}"
+                for s in plan.unit_seeds
+                if (t := [r for r in trials if r.get("navigation_seed") == s])
+            )
+            lines.append(
+                f"| {robot} | {size_name(grid)} | {_rate(c['on_target'], c['runs'])} | {per_seed} | "
+                f"{_excess_range(trials)} | {_ends(trials)} | {'yes' if met else '**no**'} |"
+            )
+        summary.append(
+            f"{robot} held-out goal (ours, >= {GOAL_SHARE:.0%} on target, no contact before the goal): "
+            + ("met for every navigation unit" if not failing else f"NOT met for {', '.join(failing)}")
+        )
+    return lines
+
+
+def ablation_section(rows: Sequence[dict], plan: RobotTestPlan, errors: dict, summary: list[str]) -> list[str]:
+    if not plan.held_out:
+        return []
+    navs = plan.ablation_navigation
+    lines = [
+        "",
+        "## (d) Ablation of our additions, on the held-out starts",
+        "",
+        "Each addition switched on alone against the paper's protocol, then all together (ours), per robot: "
+        f"navigation units {', '.join(size_name(g) for g in navs)} of training seed {plan.unit_seeds[0]}, the "
+        "held-out starts alternating the 5x5 and 20x20 camera units. Effect: the on-target rate minus the paper "
+        "protocol's, with its 95% interval (Newcombe's hybrid score interval). The drawn-move tie-break (in the "
+        "reproduction's network selection) is read here on the paper protocol's runs of every training seed: the "
+        "unit of the seed with the lowest drawn-move error per size against the seed-0 unit.",
+    ]
+    for robot in plan.robots:
+        lines += [
+            "",
+            f"### {robot} (simulated)",
+            "",
+            "| controller | what is on | on target [95% CI] | effect vs the paper's protocol [95% CI] | "
+            "excess mean [range] (cm) | ends |",
+            "|---|---|---|---|---|---|",
+        ]
+
+        def rows_of(
+            name: str, seed: int | Callable[[tuple[int, int]], int] = plan.unit_seeds[0], robot: str = robot
+        ) -> list[dict]:
+            part = "held_out" if name == "ours" else "ablation"
+            out = []
+            for grid in navs:
+                s = seed(grid) if callable(seed) else seed
+                out += _select(
+                    rows, part=part, robot=robot, controller_name=name, navigation_grid=grid, navigation_seed=s
+                )
+            return out
+
+        base = rows_of("paper")
+        base_hits = sum(map(on_target, base))
+        entries = [(name, rows_of(name)) for name, _, _ in ablation_controllers()]
+
+        def best_seed(grid: tuple[int, int]) -> int:
+            from sb3_mac.experiments.unit_training import PAPER_NAVIGATION_GAMMA
+
+            drawn = {
+                s: errors.get(UnitKey("foster_ac", "navigation", grid, s, PAPER_NAVIGATION_GAMMA), (0, 0, math.inf))[2]
+                for s in plan.unit_seeds
+            }
+            return min(drawn, key=lambda s: (drawn[s], s))
+
+        entries.insert(-1, ("paper+drawn_move_tie_break", rows_of("paper", best_seed)))
+        for name, trials in entries:
+            hits = sum(map(on_target, trials))
+            added = name.removeprefix("paper+") if name.startswith("paper+") else None
+            what = {None: "none" if name == "paper" else "all of the above"}.get(added) or ADDITION_WORDS.get(
+                added, "the seed of lowest drawn-move error per size"
+            )
+            if name == "paper" or not trials or not base:
+                effect = "-"
+            else:
+                d = rate_difference_ci(hits, len(trials), base_hits, len(base))
+                effect = f"{d.value:+.2f} [{d.low:+.2f}, {d.high:+.2f}]"
+                summary.append(f"{robot} ablation {name}: on target {hits}/{len(trials)}, effect {effect}")
+            lines.append(
+                f"| {name} | {what} | {_rate(hits, len(trials))} | {effect} | {_excess_range(trials)} | "
+                f"{_ends(trials) if trials else NOT_AVAILABLE} |"
+            )
+    return lines
+
+
+def _stats_line(trials: Sequence[dict]) -> str:
+    return (
+        f"{sum(map(on_target, trials))}/{len(trials)} | {fmt(mean(r.get('final_distance_cm') for r in trials))} | "
+        f"{_excess_range(trials)} | {fmt(mean(r.get('ticks') for r in trials), 0)} | {_ends(trials)}"
+    )
+
+
+def baseline_section(rows: Sequence[dict], plan: RobotTestPlan, summary: list[str]) -> list[str]:
+    lines = [
+        "",
+        "## (e) Coupling and the hand-coded baseline, simulated robots",
+        "",
+        f"The paper's starts, {plan.comparison_seeds} trials per orientation, camera {size_name(plan.mac_cameras[-1])}"
+        f" and navigation {size_name(FINE_TUNE_GRID)} (gamma 0.7, seed 0), the paper's protocol: concurrent "
+        "coupling (the paper's), threshold coupling (the navigation unit acts only while the landmark is within one "
+        "camera node of the goal), and the hand-coded, robot-specific controller (`sb3_mac.mac.baseline`: a "
+        "proportional tracker and a bearing-driven base), which drives until its lowest tilt or contact.",
+        "",
+        "| robot | controller | on target | final (cm) | excess mean [range] (cm) | ticks | ends |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for robot in plan.robots:
+        concurrent = [
+            r
+            for r in _select(
+                rows, part="paper", robot=robot, camera_grid=plan.mac_cameras[-1], navigation_grid=FINE_TUNE_GRID
+            )
+            if r["seed"] < plan.comparison_seeds
+        ]
+        for label, trials in (
+            ("MAC, concurrent", concurrent),
+            ("MAC, threshold", _select(rows, part="baseline", robot=robot, controller="mac")),
+            ("hand-coded baseline", _select(rows, part="baseline", robot=robot, controller="baseline")),
+        ):
+            if trials:
+                lines.append(f"| {robot} | {label} | {_stats_line(trials)} |")
+                summary.append(
+                    f"{robot} {label}: on target {sum(map(on_target, trials))}/{len(trials)}, final "
+                    f"{fmt(mean(r.get('final_distance_cm') for r in trials))} cm"
+                )
+    return lines
+
+
+def fine_tuning_section(rows: Sequence[dict], summary: list[str]) -> list[str]:
+    tuned = _select(rows, part="finetune")
+    if not tuned:
+        return []
+    lines = [
+        "",
+        "## (f) Fine-tuning on the robot (RobotNavigation-v0), simulated robots",
+        "",
+        "The paper's remedy for units that transfer imperfectly: further training on the robot, one seed per row. "
+        "`RobotNavigation-v0` has NavigationGrid-v0's spaces; one step repeats a base move until the navigation node "
+        "changes, the camera kept centred by a proportional tracker. Error: the paper's wrong moves per start state "
+        "(greedy, the env's starts). Then the grid-trained and the tuned unit in the MAC controller (the paper's "
+        "protocol) from the paper's orientations.",
+        "",
+        "| robot | seed | unit | steps on the robot | Error | reached | backward | MAC: on target | MAC: final (cm) |",
+        "|---|---:|---|---:|---:|---:|---:|---|---:|",
+    ]
+    for r in tuned:
+        if r.get("status") == "not_found":
+            lines.append(
+                f"| {r['robot']} | {r['seed']} | not run: the landmark is never seen (not_found) | 0 | "
+                + " | ".join([NOT_AVAILABLE] * 5)
+                + " |"
+            )
+            summary.append(
+                f"{r['robot']} fine-tuning seed {r['seed']}: not run, the landmark is never seen (not_found)"
+            )
+            continue
+        for label, key, steps in (
+            ("grid-trained", "before", 0),
+            ("fine-tuned", "after", r["steps"]),
+            ("from scratch", "scratch", r["steps"]),
+        ):
+            e = r[key]
+            runs = r.get("mac", {}).get(key, [])
+            mac_cells = (
+                f"{sum(map(on_target, runs))}/{len(runs)} | {fmt(mean(x.get('final_distance_cm') for x in runs))}"
+            )
+            lines.append(
+                f"| {r['robot']} | {r['seed']} | {label} | {steps} | {fmt(e['error'])} | {e['success_rate']:.0%} | "
+                f"{e['backward_fraction']:.0%} | {mac_cells if runs else ' - | -'} |"
+            )
+        summary.append(
+            f"{r['robot']} fine-tuning seed {r['seed']}: Error {fmt(r['before']['error'])} -> "
+            f"{fmt(r['after']['error'])} (from scratch {fmt(r['scratch']['error'])})"
+        )
+    return lines
+
+
+def other_learners_section(
+    rows: Sequence[dict], plan: RobotTestPlan, units: dict, errors: dict, summary: list[str]
+) -> list[str]:
+    if not plan.other_algos:
+        return []
+    lines = [
+        "",
+        "## (g) PPO and DQN units in the same controller, simulated robots",
+        "",
+        f"Units on the grid envs (camera {size_name(OTHER_CAMERA_GRID)}, navigation {size_name(OTHER_NAVIGATION_GRID)})"
+        f" with our zoo configs, training seeds 0-{plan.other_seeds - 1}; a pair drives only if both units solved "
+        "their grid. Camera test at -90 ... 90 deg (one trial per bearing, the paper's protocol); the full MAC test "
+        "on the paper's starts under the paper's protocol and ours.",
+        "",
+        "| robot | units | seed | camera: aligned | S. error (px) | controller | MAC: on target | final (cm) | "
+        "excess mean [range] (cm) | ends |",
+        "|---|---|---:|---|---:|---|---|---:|---|---|",
+    ]
+    for algo in plan.other_algos:
+        for seed in range(plan.other_seeds):
+            keys = [
+                UnitKey(algo, role, g, seed)
+                for role, g in (("camera", OTHER_CAMERA_GRID), ("navigation", OTHER_NAVIGATION_GRID))
+            ]
+            bad = [k.role for k in keys if errors.get(k, (math.nan,))[0] != 0]
+            if bad:
+                lines.append(f"| all | {algo} | {seed} | unsolved ({', '.join(bad)} unit): not driven | | | | | | |")
+                summary.append(f"{algo} seed {seed}: unsolved {', '.join(bad)} unit, not driven")
+    for robot in plan.robots:
+        for algo in plan.other_algos:
+            for seed in range(plan.other_seeds):
+                mine = _select(rows, part="other", robot=robot, camera_algo=algo, camera_seed=seed)
+                if not mine:
+                    continue
+                camera = [r for r in mine if r["kind"] == "camera"]
+                ok = [r for r in camera if r.get("success")]
+                for name in ("paper", "ours"):
+                    mac = [r for r in mine if r["kind"] == "mac" and r["controller_name"] == name]
+                    lines.append(
+                        f"| {robot} | {algo} | {seed} | {len(ok)}/{len(camera)} | "
+                        f"{fmt(mean(r['pixel_error'] for r in ok))} | {name} | {sum(map(on_target, mac))}/{len(mac)} | "
+                        f"{fmt(mean(r.get('final_distance_cm') for r in mac))} | {_excess_range(mac)} | {_ends(mac)} |"
+                    )
+        for algo in plan.other_algos:
+            for name in ("paper", "ours"):
+                mac = [r for r in _select(rows, part="other", robot=robot, camera_algo=algo) if r["kind"] == "mac"]
+                mac = [r for r in mac if r["controller_name"] == name]
+                if mac:
+                    summary.append(
+                        f"{robot} {algo} units ({name}): on target {sum(map(on_target, mac))}/{len(mac)} over "
+                        f"{len({r['camera_seed'] for r in mac})} seeds"
+                    )
+    return lines
+
+
+# ------------------------------------------------------------------------------------------ the document
 def write_report(
     docs: str | Path,
     plan: RobotTestPlan,
     rows: Sequence[dict],
-    units: dict[Any, Unit],
-    errors: dict[Any, tuple] | None = None,
+    units: dict[UnitKey, Unit],
+    errors: dict[UnitKey, tuple] | None = None,
     command: Sequence[str] = (),
 ) -> dict[str, str]:
     """Write robot_tests.md (robot_tests_quick.md for the quick set) into ``docs``.
 
     :param docs: the folder the document goes into (created if missing).
     :param plan: the plan the rows come from.
-    :param rows: the finished trials' rows (:meth:`~sb3_mac.experiments.robot_trials.TrialResult.row`).
-    :param units: the units by ``(role, grid)`` (other learners' by ``("<role> (<algo>)", grid)``).
+    :param rows: the finished trials' rows (:func:`sb3_mac.experiments.robot_tests.report_row`).
+    :param units: the units by key.
     :param errors: per unit key: ``(exhaustive grid error, backward share or None, drawn-move error)``.
     :param command: the command's arguments, shown in the document (absolute paths left out).
-    :return: ``{"text": the document, "summary": one line per table}``.
+    :return: ``{"text": the document, "summary": one line per finding}``.
     """
-    from mac_envs.robots import load_profile
-    from sb3_mac.experiments.unit_training import (
-        CAMERA_BUDGET,
-        CAMERA_EVAL_FREQ,
-        NAVIGATION_MIN_STEPS,
-        NAVIGATION_STEPS_PER_NODE,
-    )
-    from sb3_mac.mac.mappings import GOAL_BAND_STEPS
-
-    robots, camera_sizes, navigation_sizes = plan.robots, plan.camera_sizes, plan.navigation_sizes
-    mac_cameras, camera_angles, seeds, mac_seeds = plan.mac_cameras, plan.camera_angles, plan.seeds, plan.mac_seeds
-    floors = pixel_floors(robots, camera_sizes)
-    grid_errors = errors or {}
-
+    errors = errors or {}
+    summary: list[str] = []
+    shown = "".join(f" {'<path>' if a.startswith('/') else a}" for a in command)  # no machine path in a document
+    body = [
+        *units_section(units, errors),
+        *camera_section(rows, plan, summary),
+        *paper_mac_section(rows, plan, summary),
+        *held_out_section(rows, plan, summary),
+        *ablation_section(rows, plan, errors, summary),
+        *baseline_section(rows, plan, summary),
+        *fine_tuning_section(rows, summary),
+        *other_learners_section(rows, plan, units, errors, summary),
+    ]
     lines = [
-        "# The paper's robot tests on the simulated robots",
+        "# The paper's robot tests, our additions and held-out starts, on simulated robots",
         "",
-        "Generated by `python scripts/robot_tests.py"
-        + "".join(f" {'<path>' if a.startswith('/') else a}" for a in command)  # no machine path in a document
-        + "`; do not edit.",
-        "Units trained only on the grid envs (FosterAC with the paper's settings; PPO and DQN with our zoo configs) "
-        "drive every robot with no retraining.",
-        "Orientations and landmark bearings are in this project's convention: positive = left.",
+        f"Generated by `python scripts/robot_tests.py{shown}`; do not edit. The per-trial rows are in "
+        "[`data/robot_tests_trials.jsonl`](data/robot_tests_trials.jsonl).",
+        "Every robot here is simulated (our ray-cast simulator, `mac_envs.robots`). Units trained only on the grid "
+        "envs drive every robot with no retraining. Bearings are positive to the left.",
         "",
-        "The camera mapping (`sb3_mac.mac.mappings.CameraMapping`): the camera unit's goal node is a band "
-        f"{GOAL_BAND_STEPS} pan/tilt steps' image shift wide around the image centre, on each axis; the other nodes "
-        "share the rest of the image equally, on either side, so the mapping is monotone and the goal node "
-        "straddles the centre on every grid, odd or even. The band is wider than one step, so a camera stepping "
-        "towards the centre always lands in it, and narrow, so the pixel error at which a unit stops is set by "
-        "the step's image shift, not by the grid. The navigation mapping cuts the pan and tilt ranges into equal "
-        "cells, the goal column centred on pan 0 and the goal row the lowest tilts.",
+        "**The paper's protocol is the default** (`sb3_mac.mac.options.PAPER`): the camera image cut uniformly into "
+        "the camera unit's nodes, the navigation unit's node read from the head's pan and tilt (the tilt range cut "
+        "with the calibrated power law, `PAPER_TILT_CUT_EXPONENT`), both units' moves drawn by Eq. 6 (the only "
+        "action selection the paper describes), every action executed as chosen. **Ours** (`OURS`) switches on "
+        f"{', '.join(OURS_ADDITIONS)}, and uses gamma-0.9 navigation units (greedy navigation moves are measured "
+        "in the ablation and left off). The paper's numbers are set "
+        "only beside runs made under its protocol on its starts; claims about our controller are read on the "
+        "held-out starts.",
         "",
-        "## The units (the same files on every robot)",
+        "## Findings",
         "",
-        "FosterAC: the class defaults (the paper's settings: winner-take-all place cells, beta 2), camera units "
-        f"trained until solved (an exhaustive check every {CAMERA_EVAL_FREQ:,} steps, at most {CAMERA_BUDGET:,}), "
-        f"navigation units with gamma {NAVIGATION_GAMMA} (the largest of the paper's three: what the actor learns d "
-        "moves from the goal scales with gamma^d, and with 0.7 the drawn moves far from the goal on the large grids "
-        f"stay close to uniform) for {NAVIGATION_STEPS_PER_NODE:,} steps per node (at least "
-        f"{NAVIGATION_MIN_STEPS:,}: the greedy policy is solved long before, the drawn moves need the longer "
-        "training). PPO and DQN: our zoo configs, stopped once "
-        "solved (see `sb3_mac.experiments.unit_training.mac_unit_training`). Grid error: the exhaustive error "
-        "(wrong moves per start node, greedy) on the unit's grid env at the end of training; every unit must be "
-        "solved there before it drives a robot. Drawn-move error: the same error with the unit's own drawn moves "
-        "(`predict(deterministic=False)`, FosterAC's Eq. 6; seeded), what the MAC's sampled moves make of it. "
-        "Backward: the share of off-centre navigation nodes whose greedy "
-        "move is 'backward' (ties with the rotation in Table 2).",
+        *[f"- {line}" for line in summary],
         "",
-        "| unit | grid | run (unit cache) | SHA-256 (12) | grid error | drawn-move error | backward |",
-        "|---|---|---|---|---|---|---|",
+        *body,
     ]
-    for (role, grid), unit in units.items():
-        path, digest = unit.path, unit.digest
-        error, backward, drawn = grid_errors.get((role, grid), (math.nan, None, math.nan))
-        lines.append(
-            f"| {role} | {size_name(grid)} | `{_run_name(path)}` | `{digest}` | {fmt(error, 2)} | {fmt(drawn, 2)} | "
-            + ("-" if backward is None else f"{backward:.0%}")
-            + " |"
-        )
-    by = defaultdict(list)
-    for row in rows:
-        if row["kind"] == "finetune" or row.get("controller", "mac") != "mac" or row.get("coupling") == "threshold":
-            continue
-        if not algo_is_foster_ac(row["camera_algo"]):
-            continue
-        key = row["kind"], row["robot"], tuple(row["camera_grid"]), tuple(row["navigation_grid"]), row["angle"]
-        by[(*key, row.get("selection", "greedy"))].append(row)
-    summary = [
-        f"robot tests ({'quick' if plan.quick else 'default'} set), unit hashes: "
-        + ", ".join(f"{r}{size_name(g)}={d}" for (r, g), d in ((k, u.digest) for k, u in units.items()))
-    ]
-    nav0 = navigation_sizes[0]
-    # (a) camera test
-    lines += [
-        "",
-        "## (a) Camera test (Tables 5-11)",
-        "",
-        f"Landmark bearings {', '.join(str(a) for a in camera_angles)} deg, {seeds} seed(s) each. "
-        "A trial succeeds when the landmark's centre is in the camera unit's goal node within the paper's 60 s "
-        "(ticks = 60 s x slew rate / step angle). Dist: mean pixel distance from the landmark's centre to the "
-        "image centre over all trials (NaN-free: trials with the landmark out of view are left out); "
-        "S. error: over the successful trials; pixel floor: the mean error at which an ideal unit stops, "
-        "given the goal node's size and one step's image shift.",
-    ]
-    for robot in robots:
-        profile = load_profile(robot)
-        cam = profile.camera
-        lines += [
-            "",
-            f"### {robot}: {cam.image_size[0]}x{cam.image_size[1]} px, pan {cam.pan_range_deg} deg, "
-            f"step {cam.pan_step_deg}/{cam.tilt_step_deg} deg = {cam.pixels_per_pan_step:.1f}/"
-            f"{cam.pixels_per_tilt_step:.1f} px, budget {camera_budget(profile)} ticks",
-            "",
-        ]
-        header = "| | " + " | ".join(size_name(g) for g in camera_sizes) + " |"
-        lines += [header, "|---|" + "---|" * len(camera_sizes)]
-        per_size = {g: [r for a in camera_angles for r in by[_camera_key(robot, g, nav0, a)]] for g in camera_sizes}
-        succ = {g: [r for r in per_size[g] if r["success"]] for g in camera_sizes}
-        lines.append("| successes | " + " | ".join(f"{len(succ[g])}/{len(per_size[g])}" for g in camera_sizes) + " |")
-        lines.append(
-            "| Dist (px) | " + " | ".join(fmt(mean(r["pixel_error"] for r in per_size[g])) for g in camera_sizes) + " |"
-        )
-        lines.append(
-            "| S. error (px) | " + " | ".join(fmt(mean(r["pixel_error"] for r in succ[g])) for g in camera_sizes) + " |"
-        )
-        lines.append("| pixel floor (px) | " + " | ".join(fmt(floors[robot, g]) for g in camera_sizes) + " |")
-        s_error = {g: mean(r["pixel_error"] for r in succ[g]) for g in camera_sizes}
-        if robot in PAPER_S_ERROR:
-            lines.append(
-                "| paper's S. error | " + " | ".join(fmt(PAPER_S_ERROR[robot][g]) for g in camera_sizes) + " |"
-            )
-            lines.append(
-                "| S. error <= paper's | "
-                + " | ".join(yes(s_error[g] <= PAPER_S_ERROR[robot][g]) for g in camera_sizes)
-                + " |"
-            )
-        else:
-            lines.append(
-                "| S. error within 1 px of the floor | "
-                + " | ".join(yes(abs(s_error[g] - floors[robot, g]) <= 1.0) for g in camera_sizes)
-                + " |"
-            )
-        lines += [
-            "",
-            "Per bearing (successes / trials, mean Dist px):",
-            "",
-            "| bearing | " + " | ".join(size_name(g) for g in camera_sizes) + " |",
-            "|---|" + "---|" * len(camera_sizes),
-        ]
-        for angle in camera_angles:
-            cells = []
-            for g in camera_sizes:
-                trials = by[_camera_key(robot, g, nav0, angle)]
-                ok = sum(r["success"] for r in trials)
-                statuses = sorted({r["status"] for r in trials if not r["success"]})
-                cells.append(
-                    f"{ok}/{len(trials)}, {fmt(mean(r['pixel_error'] for r in trials))}"
-                    + (f" ({', '.join(statuses)})" if statuses else "")
-                )
-            lines.append(f"| {angle} | " + " | ".join(cells) + " |")
-        inside = [
-            r for g in camera_sizes for a in camera_angles if abs(a) <= 90 for r in by[_camera_key(robot, g, nav0, a)]
-        ]
-        outside = [
-            r for g in camera_sizes for a in camera_angles if abs(a) > 90 for r in by[_camera_key(robot, g, nav0, a)]
-        ]
-        summary.append(
-            f"{robot} camera: {sum(r['success'] for r in inside)}/{len(inside)} succeed within +-90, "
-            f"{sum(r['success'] for r in outside)}/{len(outside)} past it; S. error "
-            + ", ".join(
-                f"{size_name(g)} {fmt(mean(r['pixel_error'] for r in succ[g]))} (floor {fmt(floors[robot, g])})"
-                for g in camera_sizes
-            )
-        )
-    # (b) MAC test
-    lines += [
-        "",
-        "## (b) Full MAC test (Tables 12-14)",
-        "",
-        "Start with the landmark at bearing "
-        + ", ".join(str(a) for a in sorted({r["angle"] for r in rows if r["kind"] == "mac"}))
-        + f" deg, {mac_seeds} seed(s) each with sampled moves, {plan.greedy_seeds} with greedy moves (reached: runs "
-        "that ended 'reached' / runs). "
-        "Final distance: the robot's front to the landmark's near surface (cm), "
-        "mean over the trials. Goal entry: the robot's goal-entry distance for that navigation grid (the "
-        "distance at which the centred landmark first maps into the goal node, bounded below by collision and "
-        "occlusion). "
-        "The run stops at the first tick at which the landmark's direction (the head's pan/tilt corrected by the "
-        "landmark's pixel offset: the angles at which the camera would have it centred) maps into the navigation "
-        "unit's goal node. Excess = final - goal entry; negative when the last move took the robot past the "
-        "goal-entry distance "
-        "(up to one forward translation, plus gait noise). Within 2 cm: runs whose excess is at most 2 cm. "
-        f"Tick limit {plan.max_steps}.",
-        "",
-        "Navigation unit's move: **greedy** (`predict(deterministic=True)`) or **sampled** "
-        "(`predict(deterministic=False)`: FosterAC's Eq. 6 softmax with the roulette wheel of Table 1, the only "
-        "action selection the paper describes; seeded per run). In Table 2 'backward' moves the pan node towards "
-        "the centre exactly as the rotation towards the landmark does, so on the grid the two tie at every "
-        "off-centre node and a grid-trained unit's greedy choice between them is arbitrary (about half of the "
-        "off-centre nodes pick backward, see the units table). On a robot, backward hardly turns the bearing and "
-        "adds distance, and a greedy unit repeats it for as long as its node lasts: some runs back away until the "
-        "tick limit. A sampled move mixes the tied actions, so no node repeats backward for long; it also makes "
-        "wrong moves where the unit's policy is still flat (the larger grids, fewer visits per node).",
-    ]
-    for robot in robots:
-        lines += [
-            "",
-            f"### {robot}",
-            "",
-            "| navigation | move | goal entry (cm) | "
-            + " | ".join(f"camera {size_name(c)}: final / excess (cm), reached, within 2 cm" for c in mac_cameras)
-            + " | paper (5x5 / 20x20) |",
-            "|---|---|---|" + "---|" * len(mac_cameras) + "---|",
-        ]
-        for n, selection in ((n, sel) for n in navigation_sizes for sel in SELECTIONS):
-            if not any(by["mac", robot, c, n, a, selection] for c in mac_cameras for a in paper.MAC_TEST_ORIENTATIONS):
-                continue  # e.g. no greedy runs asked for
-            cells, goal_entry = [], math.nan
-            for c in mac_cameras:
-                trials = [r for a in {r.get("angle") for r in rows} for r in by["mac", robot, c, n, a, selection]]
-                goal_entry = mean(r["goal_entry_cm"] for r in trials)
-                final = mean(r["final_distance_cm"] for r in trials)
-                excess_cm = mean(map(excess, trials))
-                reached = sum(r["status"] == "reached" for r in trials)
-                worst = _worst(map(excess, trials))
-                within = _within(trials)
-                ends = _not_reached(trials)  # e.g. " not_found 1": a landmark never seen
-                cells.append(
-                    f"{fmt(final)} / {fmt(excess_cm)} (worst {fmt(worst)}), {reached}/{len(trials)}{ends}, "
-                    f"{within}/{len(trials)}"
-                )
-                summary.append(
-                    f"{robot} MAC nav {size_name(n)} {selection} cam {size_name(c)}: final {fmt(final)} cm, goal "
-                    f"entry {fmt(goal_entry)}, excess mean {fmt(excess_cm)} worst {fmt(worst)}, reached "
-                    f"{reached}/{len(trials)}{ends}, within 2 cm {within}/{len(trials)}"
-                )
-            printed = PAPER_MAC.get(robot, {}).get(n)
-            lines.append(
-                f"| {size_name(n)} | {selection} | {fmt(goal_entry)} | "
-                + " | ".join(cells)
-                + " | "
-                + (f"{printed[0]} / {printed[1]}" if printed else "-")
-                + " |"
-            )
-    lines += comparison_section(rows, robots, summary, mac_cameras[-1])
-    lines += fine_tuning_section(rows, summary)
-    lines += other_learners_section(rows, robots, summary)
     lines += ["", "## Pictures", ""]
-    for robot in robots:
+    for robot in plan.robots:
         lines.append(f"![{robot} trajectories](robot_tests_trajectories_{picture_label(robot)}.png)")
     lines += ["", "![camera frames](robot_tests_frames.png)", ""]
     text = "\n".join(lines) + "\n"
@@ -356,227 +640,54 @@ def write_report(
     return {"text": text, "summary": "\n".join(summary)}
 
 
-def _stats(trials) -> dict:
-    return {
-        "reached": f"{sum(r['status'] == 'reached' for r in trials)}/{len(trials)}",
-        "final": mean(r["final_distance_cm"] for r in trials),
-        "excess": mean(map(excess, trials)),
-        "ticks": mean(r["ticks"] for r in trials),
-        "lost": mean(r["lost_events"] for r in trials),
-        "worst": _worst(r["final_distance_cm"] for r in trials),
-    }
+def results_summary(rows: Sequence[dict]) -> list[str]:
+    """The robot tests' findings RESULTS.md quotes, as markdown lines, from the committed rows (one set of numbers
+    in both documents): our controller on the held-out starts, the ablation's effects, the hand-coded baseline,
+    fine-tuning, PPO and DQN.
 
-
-def comparison_section(
-    rows: Sequence[dict], robots: Sequence[str], summary: list[str], camera_grid: tuple[int, int]
-) -> list[str]:
-    """Section (c): concurrent vs threshold coupling, and the hand-coded baseline, on the same starts.
-
-    :param rows: the trial rows.
-    :param robots: the robots, in report order.
-    :param summary: the summary lines; this section's are appended.
-    :param camera_grid: the camera unit's grid of the MAC runs compared.
-    :return: the section's lines.
+    :param rows: the rows of ``docs/data/robot_tests_trials.jsonl`` (:func:`read_rows`).
     """
-    grid = FINE_TUNE_GRID
-    lines = [
-        "",
-        "## (c) Coupling and the hand-coded baseline",
-        "",
-        f"Starts of (b) with seeds below {COMPARISON_SEEDS}, navigation unit {size_name(grid)}, sampled moves: the MAC "
-        "with concurrent coupling (both units "
-        "every tick, the paper's choice), with threshold coupling (the navigation unit acts only while the landmark "
-        "is within one camera node of the goal node), and the hand-coded, robot-specific controller "
-        "(`sb3_mac.mac.baseline`: a proportional pan/tilt tracker slewing as far as the head can per tick, and a "
-        "bearing-driven base: turn while |pan| > 1.5 rotation steps, else forward), tuned per robot from its profile. "
-        "The baseline's goal-entry distance is the robot's at its lowest tilt; lost: landmark-lost events per run.",
-    ]
+    robots = list(dict.fromkeys(r["robot"] for r in rows))
+    lines = []
     for robot in robots:
-        lines += [
-            "",
-            f"### {robot}",
-            "",
-            "| controller | reached | final (cm) | excess over goal entry (cm) | worst final (cm) | ticks | "
-            "lost events |",
-            "|---|---|---|---|---|---|---|",
-        ]
-        for label, match in (
-            (
-                "MAC, concurrent",
-                lambda r: (
-                    r.get("controller", "mac") == "mac"
-                    and r.get("coupling", "concurrent") == "concurrent"
-                    and r.get("selection", "greedy") == "sampled"
-                    and r["seed"] < COMPARISON_SEEDS
-                ),
-            ),
-            ("MAC, threshold", lambda r: r.get("controller", "mac") == "mac" and r.get("coupling") == "threshold"),
-            ("hand-coded baseline", lambda r: r.get("controller") == "baseline"),
-        ):
-            trials = [
-                r
-                for r in rows
-                if r["kind"] == "mac"
-                and r["robot"] == robot
-                and algo_is_foster_ac(r["navigation_algo"])
-                and tuple(r["navigation_grid"]) == grid
-                and (r.get("controller") == "baseline" or tuple(r["camera_grid"]) == tuple(camera_grid))
-                and match(r)
-            ]
-            st = _stats(trials)
+        held = _select(rows, part="held_out", robot=robot)
+        if held:
+            navs = sorted({tuple(r["navigation_grid"]) for r in held})
+            cells = []
+            for grid in navs:
+                c = counts(_select(held, navigation_grid=grid))
+                cells.append(
+                    f"{size_name(grid)} {c['on_target']}/{c['runs']} (contact before the goal {c['bad_contact']})"
+                )
             lines.append(
-                f"| {label} | {st['reached']} | {fmt(st['final'])} | {fmt(st['excess'])} | {fmt(st['worst'])} | "
-                f"{fmt(st['ticks'], 0)} | {fmt(st['lost'])} |"
+                f"- **{robot} (simulated), ours on held-out starts**, on target per navigation unit: "
+                + "; ".join(cells)
             )
-            summary.append(
-                f"{robot} {label}: reached {st['reached']}, final {fmt(st['final'])} cm, excess {fmt(st['excess'])}, "
-                f"ticks {fmt(st['ticks'], 0)}, lost {fmt(st['lost'])}"
-            )
-    return lines
-
-
-def fine_tuning_section(rows: Sequence[dict], summary: list[str]) -> list[str]:
-    """Section (d): the navigation unit fine-tuned on RobotNavigation-v0 (none without fine-tuning rows).
-
-    :param rows: the trial rows.
-    :param summary: the summary lines; this section's are appended.
-    :return: the section's lines.
-    """
-    tuned = [r for r in rows if r["kind"] == "finetune"]
-    if not tuned:
-        return []
-    lines = [
-        "",
-        "## (d) Fine-tuning on the robot (RobotNavigation-v0)",
-        "",
-        "The paper's remedy for units that transfer imperfectly: further training on the robot. "
-        "`RobotNavigation-v0` has NavigationGrid-v0's spaces; one step repeats a base move until the navigation node "
-        "changes, the camera is kept centred by the proportional tracker, the reward is 1 at the goal minus 0.01 per "
-        "base move. Error: the paper's wrong moves per start state (a step is wrong when it does not bring the robot "
-        "closer to its goal: fewer rotations to face the landmark plus steps to the goal-entry distance), greedy, "
-        "over the env's start states (bearings -90 ... 90 deg at 1.0 and 1.5 m). Backward: the fraction of steps "
-        "that were 'backward' (the grid-trained units' habit: in Table 2 backward ties with rotation). Seeded.",
-        "",
-        "| robot | navigation unit | steps on the robot | Error | reached | backward | final distance (cm) |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for r in tuned:
-        if r.get("status") == "not_found":  # the landmark is never seen: nothing was fine-tuned or measured
-            cells = " | ".join([NOT_AVAILABLE] * 4)
-            lines.append(f"| {r['robot']} | {size_name(r['navigation_grid'])} grid-trained | 0 | {cells} |")
-            summary.append(f"{r['robot']} fine-tuning: not run, the landmark is never seen (not_found)")
-            continue
-        for label, key, steps in (
-            ("grid-trained (transfer)", "before", 0),
-            ("grid-trained, fine-tuned", "after", r["steps"]),
-            ("from scratch on the robot", "scratch", r["steps"]),
-        ):
-            e = r[key]
+        base = _select(rows, part="baseline", robot=robot, controller="baseline")
+        if base:
             lines.append(
-                f"| {r['robot']} | {size_name(r['navigation_grid'])} {label} | {steps} | {fmt(e['error'])} | "
-                f"{e['success_rate']:.0%} | {e['backward_fraction']:.0%} | {fmt(e['mean_final_distance_cm'])} |"
+                f"- {robot} (simulated), hand-coded baseline: on target {sum(map(on_target, base))}/{len(base)}, mean "
+                f"final {fmt(mean(r.get('final_distance_cm') for r in base))} cm"
             )
-            summary.append(
-                f"{r['robot']} fine-tuning {label}: Error {fmt(e['error'])}, reached {e['success_rate']:.0%}, "
-                f"backward {e['backward_fraction']:.0%}, final {fmt(e['mean_final_distance_cm'])} cm"
-            )
-    if any(r.get("status") == "not_found" for r in tuned):
-        lines += [
-            "",
-            "Not fine-tuned: "
-            + ", ".join(r["robot"] for r in tuned if r.get("status") == "not_found")
-            + " (the landmark is never seen by the camera, status not_found: no start state to train or measure on).",
-        ]
-    lines += [
-        "",
-        "The same navigation units in the MAC controller (camera unit as in (c)), from the orientations of (b):",
-        "",
-        "| robot | navigation unit | reached | final (cm) | excess over goal entry (cm) | worst final (cm) | ticks | "
-        "lost |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for r in (r for r in tuned if r.get("status") != "not_found"):
-        for label, key in (("grid-trained", "before"), (f"fine-tuned ({r['steps']} steps)", "after")):
-            st = _stats(r.get("mac", {}).get(key, []))
-            lines.append(
-                f"| {r['robot']} | {size_name(r['navigation_grid'])} {label} | {st['reached']} | {fmt(st['final'])} | "
-                f"{fmt(st['excess'])} | {fmt(st['worst'])} | {fmt(st['ticks'], 0)} | {fmt(st['lost'])} |"
-            )
-            summary.append(
-                f"{r['robot']} MAC with the {label} navigation unit: reached {st['reached']}, final "
-                f"{fmt(st['final'])} cm, worst {fmt(st['worst'])} cm"
-            )
-    return lines
-
-
-def other_learners_section(rows: Sequence[dict], robots: Sequence[str], summary: list[str]) -> list[str]:
-    """Section (e): PPO and DQN units in the same controller, with FosterAC's units of the same grids alongside.
-
-    :param rows: the trial rows.
-    :param robots: the robots, in report order.
-    :param summary: the summary lines; this section's are appended.
-    :return: the section's lines (none without other learners' rows).
-    """
-    others = [r for r in rows if r["kind"] != "finetune" and not algo_is_foster_ac(r["camera_algo"])]
-    if not others:
-        return []
-    cam, nav = OTHER_CAMERA_GRID, OTHER_NAVIGATION_GRID
-    lines = [
-        "",
-        "## (e) PPO and DQN units in the same controller",
-        "",
-        f"Units trained on the grid envs (camera {size_name(cam)}, navigation {size_name(nav)}) with our zoo configs "
-        "(their `n_timesteps` as the budget, stopped once solved; exhaustive grid errors in the units table), one "
-        "seed, the camera test at -90 ... 90 deg (1 seed) and the full MAC test from the orientations of (b), with "
-        "greedy and sampled navigation moves. FosterAC's rows are its units of the same grids, from (a) and (b) "
-        "(camera test: its 5 seeds).",
-        "",
-        "| robot | units | move | camera: aligned | S. error (px) | MAC: reached | within 2 cm of goal entry | "
-        "final (cm) | excess (cm) | ticks | lost |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for robot in robots:
-        for algo in ["foster_ac", *sorted({r["camera_algo"] for r in others})]:
-            mine = [
-                r
-                for r in rows
-                if r["kind"] != "finetune"
-                and r["robot"] == robot
-                and r["camera_algo"] == algo
-                and r.get("controller", "mac") == "mac"
-                and r.get("coupling", "concurrent") == "concurrent"
-                and tuple(r["camera_grid"]) == cam
-            ]
-            camera = [r for r in mine if r["kind"] == "camera" and abs(r["angle"]) <= 90]
-            ok = [r for r in camera if r["success"]]
-            s_err = mean(r["pixel_error"] for r in ok)
-            shown = False  # the camera cells go on the algorithm's first row
-            for selection in SELECTIONS:
-                mac = [
-                    r
-                    for r in mine
-                    if r["kind"] == "mac"
-                    and tuple(r["navigation_grid"]) == nav
-                    and r.get("selection", "greedy") == selection
-                ]
-                if not mac:
-                    continue  # e.g. no greedy runs asked for
-                st = _stats(mac)
-                within = _within(mac)
-                camera_cells = "|" if shown else f"{len(ok)}/{len(camera)} | {fmt(s_err)}"
-                shown = True
+        for r in _select(rows, part="finetune", robot=robot):
+            if r.get("status") != "not_found":
                 lines.append(
-                    f"| {robot} | {algo} | {selection} | {camera_cells} | {st['reached']} | {within}/{len(mac)} | "
-                    f"{fmt(st['final'])} | {fmt(st['excess'])} | {fmt(st['ticks'], 0)} | {fmt(st['lost'])} |"
+                    f"- {robot} (simulated), fine-tuning seed {r['seed']}: Error {fmt(r['before']['error'])} -> "
+                    f"{fmt(r['after']['error'])} after {r['steps']} steps (from scratch {fmt(r['scratch']['error'])})"
                 )
-                summary.append(
-                    f"{robot} {algo} units ({selection}): camera {len(ok)}/{len(camera)} S. error {fmt(s_err)}; MAC "
-                    f"reached {st['reached']}, within 2 cm {within}/{len(mac)}, final {fmt(st['final'])} cm, "
-                    f"excess {fmt(st['excess'])}"
-                )
+        for algo in sorted({r["camera_algo"] for r in _select(rows, part="other", robot=robot)}):
+            mac = [r for r in _select(rows, part="other", robot=robot, camera_algo=algo) if r["kind"] == "mac"]
+            for name in ("paper", "ours"):
+                mine = [r for r in mac if r["controller_name"] == name]
+                if mine:
+                    lines.append(
+                        f"- {robot} (simulated), {algo} units, {name} controller: on target "
+                        f"{sum(map(on_target, mine))}/{len(mine)} over {len({r['camera_seed'] for r in mine})} seeds"
+                    )
     return lines
 
 
+# ------------------------------------------------------------------------------------------ pictures
 class _FrameKeeper:
     """Wraps a robot and keeps every frame it is asked for (for the frame strip)."""
 
@@ -592,55 +703,6 @@ class _FrameKeeper:
         return frame
 
 
-def pictures(docs: str | Path, plan: RobotTestPlan, rows: Sequence[dict], units: dict[Any, Unit]) -> None:
-    """The trajectories of the runs that kept their poses (one picture per robot) and one run's camera frames.
-
-    :param docs: the folder the pictures go into.
-    :param plan: the plan.
-    :param rows: the finished trials' rows.
-    :param units: the units by ``(role, grid)``.
-    """
-    from mac_envs.robots import SimulatedRobot, load_profile
-    from sb3_mac.mac import LandmarkRecognizer
-    from sb3_mac.plotting import frame_strip, plot_trajectories
-
-    robots, mac_cameras, navigation_sizes = plan.robots, plan.mac_cameras, plan.navigation_sizes
-    docs = Path(docs)
-    suffix = "_quick" if plan.quick else ""
-    for robot in robots:
-        kept = [r for r in rows if r["kind"] == "mac" and r["robot"] == robot and r.get("poses")]
-        runs = [(f"{r['angle']} deg", _PosesRecord(r)) for r in sorted(kept, key=lambda r: r["angle"])]
-        landmark = (math.hypot(*kept[0]["landmark_xy"]), 0.0) if kept else None
-        grid = size_name(kept[0]["navigation_grid"]) if kept else "?"
-        plot_trajectories(
-            runs,
-            docs / f"robot_tests_trajectories_{picture_label(robot)}{suffix}.png",
-            f"{robot}: camera {size_name(mac_cameras[-1])}, navigation {grid} ({PICTURE_SELECTION} moves)\n"
-            "(each run rotated by its start bearing)",
-            landmark,
-        )
-    # One run's camera frames, with the detected centre marked.
-    robot_name = "aibo" if "aibo" in robots else robots[0]
-    profile = load_profile(robot_name)
-    robot = _FrameKeeper(SimulatedRobot(profile, landmark_bearing_deg=45.0, seed=0))
-    camera_unit, navigation_unit = units["camera", mac_cameras[-1]], units["navigation", navigation_sizes[-1]]
-    seed_draws(0, (load_unit(camera_unit), load_unit(navigation_unit)))
-    controller = controller_for(camera_unit, navigation_unit, selection=PICTURE_SELECTION)
-    record = controller.run(robot, max_steps=plan.max_steps)
-    recognizer = LandmarkRecognizer.from_profile(profile)
-    picks = np.linspace(0, len(robot.frames) - 1, 6).round().astype(int)
-    frames = [robot.frames[i] for i in picks]
-    centres = [(d.x_px, d.y_px) for d in map(recognizer.detect, frames)]
-    frame_strip(
-        frames,
-        centres,
-        [f"frame {i}" for i in picks],
-        docs / f"robot_tests_frames{suffix}.png",
-        f"{robot_name}, landmark at 45 deg: {record.status}, final {record.final_distance_cm:.1f} cm "
-        "(x: detected centre, +: image centre)",
-    )
-
-
 class _PosesRecord:
     def __init__(self, row):
         from sb3_mac.mac import Trajectory
@@ -651,3 +713,52 @@ class _PosesRecord:
         self.trajectory = Trajectory(
             poses=[(c * x - s * y, s * x + c * y, h - row["angle"]) for x, y, h in row["poses"]]
         )
+
+
+def pictures(docs: str | Path, plan: RobotTestPlan, rows: Sequence[dict], units: dict[UnitKey, Unit]) -> None:
+    """The trajectories of the paper-start runs that kept their poses (one picture per robot) and one run's
+    camera frames.
+
+    :param docs: the folder the pictures go into.
+    :param plan: the plan.
+    :param rows: the finished trials' rows.
+    :param units: the units by key.
+    """
+    from mac_envs.robots import SimulatedRobot, load_profile
+    from sb3_mac.experiments.unit_training import PAPER_NAVIGATION_GAMMA
+    from sb3_mac.mac import LandmarkRecognizer
+    from sb3_mac.plotting import frame_strip, plot_trajectories
+
+    docs = Path(docs)
+    suffix = "_quick" if plan.quick else ""
+    for robot in plan.robots:
+        kept = [r for r in _select(rows, part="paper", robot=robot) if r.get("poses")]
+        runs = [(f"{r['angle']} deg: {r['status']}", _PosesRecord(r)) for r in sorted(kept, key=lambda r: r["angle"])]
+        landmark = (math.hypot(*kept[0]["landmark_xy"]), 0.0) if kept else None
+        grids = (size_name(kept[0]["camera_grid"]), size_name(kept[0]["navigation_grid"])) if kept else ("?", "?")
+        plot_trajectories(
+            runs,
+            docs / f"robot_tests_trajectories_{picture_label(robot)}{suffix}.png",
+            f"{robot} (simulated), the paper's protocol: camera {grids[0]}, navigation {grids[1]}\n"
+            "(each run rotated by its start bearing)",
+            landmark,
+        )
+    robot_name = "aibo" if "aibo" in plan.robots else plan.robots[0]
+    profile = load_profile(robot_name)
+    robot = _FrameKeeper(SimulatedRobot(profile, landmark_bearing_deg=45.0, seed=0))
+    camera_grid, navigation_grid = PICTURE_UNITS if not plan.quick else (plan.mac_cameras[0], plan.navigation_sizes[0])
+    camera_unit = units[UnitKey("foster_ac", "camera", camera_grid)]
+    navigation_unit = units[UnitKey("foster_ac", "navigation", navigation_grid, 0, PAPER_NAVIGATION_GAMMA)]
+    seed_draws(0, (load_unit(camera_unit), load_unit(navigation_unit)))
+    record = controller_for(camera_unit, navigation_unit, options=PAPER).run(robot, max_steps=plan.max_steps)
+    recognizer = LandmarkRecognizer.from_profile(profile)
+    picks = np.linspace(0, len(robot.frames) - 1, 6).round().astype(int)
+    frames = [robot.frames[i] for i in picks]
+    frame_strip(
+        frames,
+        [(d.x_px, d.y_px) for d in map(recognizer.detect, frames)],
+        [f"frame {i}" for i in picks],
+        docs / f"robot_tests_frames{suffix}.png",
+        f"{robot_name} (simulated), landmark at 45 deg, the paper's protocol: {record.status}, final "
+        f"{record.final_distance_cm:.1f} cm (x: detected centre, +: image centre)",
+    )

@@ -240,3 +240,19 @@ def solve_values(runs: Sequence, budget: int) -> tuple[np.ndarray, np.ndarray]:
     steps = np.array([r.steps_to_solve if r.solved else budget for r in runs], float)
     seconds = np.array([r.cpu_time_to_solve if r.solved else r.train_cpu for r in runs], float)
     return steps, seconds
+
+
+def rate_difference_ci(hits_a: int, runs_a: int, hits_b: int, runs_b: int) -> Estimate:
+    """The difference of two rates ``hits_a / runs_a - hits_b / runs_b`` with its 95% interval: Newcombe's
+    hybrid score interval (his method 10), built from the two rates' Wilson intervals; for independent samples.
+
+    :param hits_a: successes of the first sample.
+    :param runs_a: its size, >= 1.
+    :param hits_b: successes of the second sample.
+    :param runs_b: its size, >= 1.
+    """
+    a, b = solved_fraction_ci(hits_a, runs_a), solved_fraction_ci(hits_b, runs_b)
+    d = a.value - b.value
+    low = d - float(np.hypot(a.value - a.low, b.high - b.value))
+    high = d + float(np.hypot(a.high - a.value, b.value - b.low))
+    return Estimate(d, low, high)

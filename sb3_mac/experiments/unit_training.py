@@ -273,6 +273,9 @@ NAVIGATION_MIN_STEPS = 50_000
 #: but with 0.7 the drawn moves (Eq. 6) far from the goal stay close to uniform, and a robot driven by them
 #: wanders (see docs/robot_tests.md, the units' drawn-move error).
 NAVIGATION_GAMMA = 0.9
+#: The discount of the paper protocol's navigation units in the robot tests: FosterAC's class default, the middle of
+#: the paper's three. :data:`NAVIGATION_GAMMA` is our addition, measured against it.
+PAPER_NAVIGATION_GAMMA = 0.7
 #: FosterAC's units: training envs, stepped together (``GridVecEnv``); FosterAC learns from each env's transition
 #: in turn, so the per-step cost of Python is shared by this many transitions.
 UNIT_ENVS = 8
@@ -287,20 +290,27 @@ def navigation_budget(grid) -> int:
     return max(NAVIGATION_MIN_STEPS, -(-NAVIGATION_STEPS_PER_NODE * grid[0] * grid[1] // 10_000) * 10_000)
 
 
-def mac_unit_training(algo: str, role: str, grid) -> dict[str, Any]:
+def mac_unit_training(algo: str, role: str, grid, navigation_gamma: float = NAVIGATION_GAMMA) -> dict[str, Any]:
     """How the MAC's units are trained (the robot tests, ``python -m sb3_mac.drive``): :func:`train_unit`'s
     keyword arguments for one unit.
 
     - FosterAC: the class defaults (``config="defaults"``: the paper's settings, winner-take-all place
       cells: the units the paper's robots ran, not the population-mode ``zoo_configs/foster_ac.yml``).
       Camera: until solved (an exhaustive check every :data:`CAMERA_EVAL_FREQ` steps, at most
-      :data:`CAMERA_BUDGET`). Navigation: :func:`navigation_budget` steps, with the paper's largest discount,
-      ``gamma =`` :data:`NAVIGATION_GAMMA`.
+      :data:`CAMERA_BUDGET`). Navigation: :func:`navigation_budget` steps, with ``navigation_gamma`` (default
+      the paper's largest discount, :data:`NAVIGATION_GAMMA`; the robot tests' paper protocol trains with
+      :data:`PAPER_NAVIGATION_GAMMA`).
     - Other algorithms (PPO, DQN, ...): our zoo config, its ``n_timesteps`` as the budget, checked ten
       times, stopped once solved.
     """
     if role not in ENV_IDS:
         raise ValueError(f"role must be one of {tuple(ENV_IDS)}, got {role!r}")
+    if (
+        isinstance(navigation_gamma, bool)
+        or not isinstance(navigation_gamma, (int, float))
+        or not 0 < navigation_gamma < 1
+    ):
+        raise ValueError(f"navigation_gamma must be a discount in (0, 1), got {navigation_gamma!r}")
     grid = check_grid(grid)
     if not algorithm_property(algo, "paper_unit_training", False):
         steps = int(zoo_hyperparameters(algo, role)["n_timesteps"])
@@ -318,7 +328,7 @@ def mac_unit_training(algo: str, role: str, grid) -> dict[str, Any]:
         n_timesteps=steps,
         config="defaults",
         n_envs=UNIT_ENVS,
-        hyperparams={"gamma": NAVIGATION_GAMMA},
+        hyperparams={"gamma": float(navigation_gamma)},
         eval_freq=steps,
         stop_when_solved=False,
     )

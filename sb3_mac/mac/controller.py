@@ -19,14 +19,16 @@ One tick of :meth:`MACController.run`:
    not flip back and forth while the direction hovers at a node's edge;
 3. the run ends ``"reached"`` when the landmark's direction is in the navigation unit's goal
    node (straight ahead at the lowest tilt; no hysteresis here, so the robot's goal-entry distance
-   is that node's edge), or ``"contact"`` when the base refuses to drive forward into the landmark (its
-   front is at the landmark): a run of its own, which reaches the goal only where the goal-entry distance
-   is itself contact;
+   is that node's edge), with ``goal_step_rounding`` (ours) also one forward step before it where that step
+   would overshoot the node's edge by more than the landmark is short of it, or ``"contact"`` when the
+   base refuses to drive forward into the landmark (its front is at the landmark): a run of its own, which
+   reaches the goal only where the goal-entry distance is itself contact;
 4. the camera unit acts, unless its node is the goal: it has no "stay" action, so the
    controller holds the camera there, as the paper's camera unit stops at its goal;
 5. the navigation unit acts: every tick (``coupling="concurrent"``, the paper's option i) or
    only while the landmark is within ``threshold_nodes`` camera nodes of the goal node
-   (``"threshold"``, option ii);
+   (``"threshold"``, option ii); with ``base_waits_for_camera`` (ours), only once the camera has caught up
+   with the landmark (in its goal node, or its last action refused or vetoed);
 6. with ``veto`` (ours), an action that the recognition's prediction says would move the landmark out of
    the image is not executed (counted in the record).
 
@@ -289,6 +291,20 @@ class MACController:
             pan, tilt = (landmark_pan if lag_x else pan), (landmark_tilt if lag_y else tilt)
         return pan, tilt
 
+    @staticmethod
+    def _rounds_into_goal(navigation_map: NavigationMapping, profile, direction, node) -> bool:
+        """Whether one forward step would carry the landmark's direction farther past the goal row's edge than it
+        is now short of it (``goal_step_rounding``), by the veto's floor model (a landmark on the floor seen from
+        the camera's height); only at the goal column's node one row above the goal row."""
+        if node != (navigation_map.goal[0], navigation_map.goal[1] - 1):
+            return False
+        depression, edge = -direction[1], -navigation_map.goal_tilt_boundary_deg
+        if not 0 < depression < edge:
+            return False
+        height, step = float(profile.camera.height_m), float(profile.base.step_m)
+        short_m = height / math.tan(math.radians(depression)) - height / math.tan(math.radians(edge))
+        return short_m < step / 2
+
     # --------------------------------------------------------------- the tests
     def align_camera(self, robot, max_steps: int | None = None) -> AlignRecord:
         """The camera test alone (Tables 5-11): centre the landmark with the camera unit; never moves the base.
@@ -361,6 +377,8 @@ class MACController:
         detection = recognizer.detect(robot.read_image())
         seen = False
         navigation_node = None  # the unit's node of the last tick (its hysteresis)
+        camera_stuck = False  # the camera's last action was refused or vetoed (base_waits_for_camera)
+        options = self.options
         while True:
             if not detection.visible:
                 ticks_left = limit - record.ticks
@@ -379,22 +397,36 @@ class MACController:
             if navigation_node == navigation_map.goal:  # no hysteresis into the goal node
                 record.status = "reached"
                 break
+            camera_action = self._camera_action(camera_policy, camera_map, detection)
+            caught_up = camera_action is None or camera_stuck
+            if (
+                options.goal_step_rounding
+                and caught_up
+                and self._rounds_into_goal(navigation_map, robot.platform, direction, navigation_node)
+            ):
+                record.status = "reached"
+                break
             if record.ticks >= limit:
                 break
-            camera_action = self._camera_action(camera_policy, camera_map, detection)
             base_action = None
             near = max(abs(camera_node[0] - camera_map.goal[0]), abs(camera_node[1] - camera_map.goal[1]))
-            if self.coupling == "concurrent" or near <= self.threshold_nodes:
+            if (self.coupling == "concurrent" or near <= self.threshold_nodes) and (
+                caught_up or not options.base_waits_for_camera
+            ):
                 base_action = navigation_policy(navigation_node)
             camera_vetoed, base_vetoed = (
-                predictor.loses(detection, camera_action, base_action, tilt) if self.options.veto else (False, False)
+                predictor.loses(detection, camera_action, base_action, tilt) if options.veto else (False, False)
             )
             executed_camera = executed_base = None
+            camera_stuck = False
             if camera_action is not None:
                 if camera_vetoed:
                     record.camera_vetoes += 1
+                    camera_stuck = True
                 elif robot.command_pan_tilt(camera_action):
                     executed_camera = camera_action
+                else:
+                    camera_stuck = True
             contact = False
             if base_action is not None:
                 if base_vetoed:

@@ -16,9 +16,25 @@ off there:
   :data:`~sb3_mac.mac.controller.NAVIGATION_HYSTERESIS` node widths past its edge;
 - ``veto``: an action the recognition predicts would lose the landmark is not executed;
 - ``camera_greedy`` / ``navigation_greedy``: a unit's moves are its greedy ones
-  (``predict(deterministic=True)``) instead of drawn by Eq. 6.
+  (``predict(deterministic=True)``) instead of drawn by Eq. 6;
+- ``base_waits_for_camera``: the navigation unit's move waits until the camera has caught up with the
+  landmark (the landmark in the camera's goal node, or the camera's last action refused at a limit or
+  vetoed). Near the landmark one base step turns its direction faster than a head slewing a step per tick
+  follows (an Aibo step turns it by about 8 deg at its goal-entry distance, its head 0.9 deg per tick): the
+  landmark's blob is cut by the image's edge, its detected centre is too high, the goal row is missed and the
+  robot drives on to contact. Waiting starts every step from a centred landmark;
+- ``goal_step_rounding``: the run also ends ``"reached"`` one step early, when the camera has caught up, the
+  navigation node is the goal column one row above the goal row, and one forward step is predicted (the veto's
+  floor model: the camera's height and the base's step from the platform spec) to carry the landmark's direction
+  farther past the goal row's edge than it is now short of it: the run ends at the step nearest the goal-entry
+  distance rather than the first step past it (a base step longer than the tolerance, the Aibo's 3 cm, would
+  otherwise end up to a whole step inside it).
 
-:data:`OURS` has every addition on. The navigation mapping's tilt cut (``tilt_cut``) is not an addition: it is
+:data:`OURS` has every addition on except ``navigation_greedy`` (:data:`OURS_ADDITIONS`): greedy navigation moves
+repeat Table 2's tie of "backward" with the rotation for as long as a node lasts, and a robot backs away for
+metres; they are measured in the ablation and left off. ``base_waits_for_camera`` and ``goal_step_rounding`` were
+chosen on development starts only (the paper's orientations and draws of our own), never on the held-out set.
+The navigation mapping's tilt cut (``tilt_cut``) is not an addition: it is
 the paper's, calibrated (:data:`~sb3_mac.mac.mappings.PAPER_TILT_CUT_EXPONENT`), in both; ``"uniform"`` is the
 equal-rows cut this project used before, kept for comparison.
 """
@@ -30,7 +46,18 @@ from dataclasses import dataclass
 from typing import Any
 
 #: The additions of ours, each a boolean field of :class:`ControllerOptions` that is False in :data:`PAPER`.
-ADDITIONS = ("goal_band", "head_lag_correction", "hysteresis", "veto", "camera_greedy", "navigation_greedy")
+ADDITIONS = (
+    "goal_band",
+    "head_lag_correction",
+    "hysteresis",
+    "veto",
+    "camera_greedy",
+    "navigation_greedy",
+    "base_waits_for_camera",
+    "goal_step_rounding",
+)
+#: The additions our controller (:data:`OURS`) has on: all but greedy navigation moves.
+OURS_ADDITIONS = tuple(name for name in ADDITIONS if name != "navigation_greedy")
 #: The navigation mapping's tilt cuts (see :class:`~sb3_mac.mac.mappings.NavigationMapping`).
 TILT_CUTS = ("paper", "uniform")
 
@@ -46,6 +73,9 @@ class ControllerOptions:
     :param veto: do not execute an action predicted to lose the landmark.
     :param camera_greedy: the camera unit's greedy moves instead of Eq. 6's draws.
     :param navigation_greedy: the navigation unit's greedy moves instead of Eq. 6's draws.
+    :param base_waits_for_camera: the navigation unit's move waits until the camera has caught up.
+    :param goal_step_rounding: end one forward step early where that step would overshoot the goal row's edge
+        by more than the landmark is short of it.
     :param tilt_cut: the navigation mapping's cut of the tilt range into rows, one of :data:`TILT_CUTS`.
     """
 
@@ -55,6 +85,8 @@ class ControllerOptions:
     veto: bool = False
     camera_greedy: bool = False
     navigation_greedy: bool = False
+    base_waits_for_camera: bool = False
+    goal_step_rounding: bool = False
     tilt_cut: str = "paper"
 
     def __post_init__(self) -> None:
@@ -72,10 +104,15 @@ class ControllerOptions:
 
     @property
     def name(self) -> str:
-        """A short name: ``"paper"``, ``"ours"`` (every addition), or ``"paper+<addition>+..."``; a tilt cut other
-        than the paper's is appended as ``"/<cut> tilt cut"``."""
+        """A short name: ``"paper"``, ``"ours"`` (:data:`OURS_ADDITIONS`), ``"ours+navigation_greedy"``, or
+        ``"paper+<addition>+..."``; a tilt cut other than the paper's is appended as ``"/<cut> tilt cut"``."""
         on = self.additions
-        base = "ours" if on == ADDITIONS else "+".join(("paper", *on))
+        if on == OURS_ADDITIONS:
+            base = "ours"
+        elif on == ADDITIONS:
+            base = "ours+navigation_greedy"
+        else:
+            base = "+".join(("paper", *on))
         return base if self.tilt_cut == "paper" else f"{base}/{self.tilt_cut} tilt cut"
 
     def describe(self) -> dict[str, Any]:
@@ -102,18 +139,18 @@ class ControllerOptions:
 #: The paper's protocol: uniform camera cut, the head's angles, no hysteresis, no veto, both units' moves by Eq. 6,
 #: the calibrated tilt cut.
 PAPER = ControllerOptions()
-#: Every addition of ours on.
-OURS = ControllerOptions(**{name: True for name in ADDITIONS})
+#: Our controller: the additions of :data:`OURS_ADDITIONS` on.
+OURS = ControllerOptions(**{name: True for name in OURS_ADDITIONS})
 
 
 def ablation() -> list[ControllerOptions]:
-    """The ablation's controllers: the paper's protocol, each addition switched on alone, then all of them."""
+    """The ablation's controllers: the paper's protocol, each addition switched on alone, then ours."""
     return [PAPER, *(PAPER.with_(**{name: True}) for name in ADDITIONS), OURS]
 
 
 def options_named(name: str) -> ControllerOptions:
-    """The options of a :attr:`ControllerOptions.name`: ``"paper"``, ``"ours"``, or ``"paper+<addition>+..."``
-    (additions from :data:`ADDITIONS`), optionally followed by ``"/uniform tilt cut"``.
+    """The options of a :attr:`ControllerOptions.name`: ``"paper"``, ``"ours"``, ``"ours+navigation_greedy"``, or
+    ``"paper+<addition>+..."`` (additions from :data:`ADDITIONS`), optionally followed by ``"/uniform tilt cut"``.
 
     :param name: the name.
     :raises ValueError: naming the part that is not understood and what is expected.
@@ -124,8 +161,8 @@ def options_named(name: str) -> ControllerOptions:
         tilt_cut = cut.removesuffix(" tilt cut")
         if tilt_cut not in TILT_CUTS:
             raise ValueError(f"controller {name!r}: expected '/<cut> tilt cut' with a cut of {TILT_CUTS}")
-    if text == "ours":
-        return OURS.with_(tilt_cut=tilt_cut)
+    if text in ("ours", "ours+navigation_greedy"):
+        return OURS.with_(tilt_cut=tilt_cut, navigation_greedy=text != "ours")
     base, *added = text.split("+")
     unknown = [a for a in added if a not in ADDITIONS]
     if base != "paper" or unknown:
