@@ -166,3 +166,23 @@ def code_key(roots: Iterable[str], length: int = 12) -> str:
     closure = import_closure(roots)
     payload = "\n".join([*(f"{m} {module_hash(m)}" for m in closure), *map(str, sorted(library_versions().items()))])
     return hashlib.sha256(payload.encode()).hexdigest()[:length]
+
+
+def source_commit(folder: str | Path | None = None) -> str | None:
+    """The git commit the running code was checked out at, with ``+dirty`` when the work tree differs from it,
+    or None outside a git checkout (an installed wheel): recorded beside results, never part of a key.
+
+    :param folder: a folder inside the checkout; default this package's.
+    """
+    import subprocess
+
+    where = Path(folder) if folder is not None else Path(__file__).resolve().parent
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=where, capture_output=True, text=True, timeout=10)
+        if head.returncode != 0:
+            return None
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=where,
+                               capture_output=True, text=True, timeout=10)  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return head.stdout.strip()[:12] + ("+dirty" if dirty.stdout.strip() else "")

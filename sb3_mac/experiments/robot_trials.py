@@ -325,6 +325,8 @@ class TrialResult:
     :param landmark_xy: the landmark's position when the poses are kept.
     :param fine_tune: fine-tuning: ``before``/``after``/``scratch`` errors and the ``mac`` runs.
     :param seconds: wall clock of the trial (not a result: it differs from run to run).
+    :param commit: the git commit of the code that ran it (:func:`~sb3_mac.experiments.code_key.source_commit`),
+        set by the driver that recorded it; not a result and not part of the key (the code key is).
     """
 
     key: str
@@ -342,6 +344,7 @@ class TrialResult:
     landmark_xy: list | None = None
     fine_tune: dict | None = None
     seconds: float = 0.0
+    commit: str | None = None
 
     def as_dict(self) -> dict[str, Any]:
         """The result as plain data (one line of a :class:`TrialRecord`)."""
@@ -389,6 +392,7 @@ class TrialResult:
             row["steps"] = spec.fine_tune.steps
             row.update(self.fine_tune or {})
         measured = {k: v for k, v in self.as_dict().items() if k not in ("key", "fine_tune", "seconds")}
+        measured["commit"] = self.commit  # which code ran it (kept even when unknown)
         # None there: measured, but not available
         kept = {"mac": _GROUND_TRUTH_FIELDS, "camera": ("pixel_error",)}.get(spec.test, ())
         row.update({k: v for k, v in measured.items() if v is not None or k in kept})
@@ -716,9 +720,11 @@ def run_trials(
     """
     from tqdm import tqdm
 
+    from sb3_mac.experiments.code_key import source_commit
     from sb3_mac.experiments.runner import map_in_workers
 
     specs = list(dict.fromkeys(specs))
+    commit = source_commit()
     done = {spec: record.get(spec) for spec in specs if spec in record}
     todo = [spec for spec in run_order(specs) if spec not in done]
     if isinstance(workers, int) and not isinstance(workers, bool):
@@ -737,6 +743,7 @@ def run_trials(
                 if isinstance(output, BaseException):
                     failures.append(f"{spec.kind} {spec.profile} {spec.start}: {type(output).__name__}: {output}")
                 else:
+                    output = dataclasses.replace(output, commit=commit)
                     record.add(spec, output)
                     done[spec] = output
                     if on_result is not None:
