@@ -87,7 +87,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     profiles = check_arguments(parser, args)  # every argument, before any training
 
     from mac_envs.robots import SimulatedRobot
-    from sb3_mac.experiments.paper import size_name
+    from sb3_mac.experiments.formatting import size_name
     from sb3_mac.experiments.unit_training import train_mac_unit
     from sb3_mac.mac import MACController
     from sb3_mac.mac.units import UnitMismatch, seed_draws

@@ -87,7 +87,7 @@ def test_a_landmark_never_seen_makes_failed_trials_and_the_report_says_so(tmp_pa
     specs = [
         TrialSpec("camera", blind, Start(0, None, 0), camera, navigation, 200),
         TrialSpec("mac", blind, Start(0, None, 0), camera, navigation, 6000),
-        TrialSpec("finetune", blind, Start(0, None, 0), camera, navigation, 300, fine_tune=FineTune(12)),
+        TrialSpec("finetune", blind, Start(0, None, 0), camera, navigation, 300, fine_tune=FineTune(12, (0,))),
     ]
     results = [run_trial(spec, load_model=lambda unit: models[unit.role]) for spec in specs]
     cam, mac, tuned = results

@@ -13,12 +13,15 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from sb3_mac.experiments.paper import size_name
-
 __all__ = ["NOT_AVAILABLE", "count", "difference", "finite", "fmt", "mean", "size_name", "yes"]
 
 #: How a value that could not be measured (None) is printed.
 NOT_AVAILABLE = "n/a"
+
+
+def size_name(grid: Sequence[int]) -> str:
+    """A grid's name as the paper prints it: ``(9, 7)`` -> ``"9x7"``."""
+    return f"{grid[0]}x{grid[1]}"
 
 
 def _missing(value: object) -> bool:

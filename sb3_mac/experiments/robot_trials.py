@@ -39,7 +39,6 @@ from typing import Any
 import numpy as np
 
 from mac_envs.contract import ROLES, camera_budget_ticks
-from sb3_mac.experiments.paper import MAC_TEST_ORIENTATIONS
 from sb3_mac.experiments.record import KeyedLines
 from sb3_mac.mac.options import PAPER, ControllerOptions
 from sb3_mac.mac.robot import Robot, RobotFactory, Start, ground_truth
@@ -131,16 +130,17 @@ class FineTune:
     """The settings of a fine-tuning trial.
 
     :param steps: RobotNavigation-v0 steps of fine-tuning (and of the unit trained from scratch), >= 1.
+    :param orientations: the full MAC test's start bearings the tuned unit then drives from (the plan's; the
+        paper's are :data:`sb3_mac.experiments.paper.MAC_TEST_ORIENTATIONS`).
     :param starts: the env's start states ``(bearing_deg, distance_m)`` the Error is measured over; None:
         the env's own.
-    :param orientations: the full MAC test's start bearings the tuned unit then drives from.
     :param max_moves: RobotNavigation-v0's base moves per step.
     :param max_episode_steps: its episode limit; None: the env's default.
     """
 
     steps: int
+    orientations: tuple[int, ...]
     starts: tuple[tuple[float, float], ...] | None = None
-    orientations: tuple[int, ...] = MAC_TEST_ORIENTATIONS
     max_moves: int = 20
     max_episode_steps: int | None = None
 

@@ -17,8 +17,8 @@ from typing import Any
 
 from mac_envs import check_grid
 from mac_envs.contract import ENV_IDS
+from sb3_mac.experiments.formatting import size_name
 from sb3_mac.experiments.learners import algorithm_property
-from sb3_mac.experiments.paper import size_name
 
 
 def algorithm(algo: str):
