@@ -1,10 +1,20 @@
-"""The numbers of Muse & Wermter (2009), Tables 3-14, transcribed as data, and checks of their consistency.
+"""The numbers of Muse & Wermter (2009), Tables 2-14 and Fig. 10's caption, transcribed as data, and checks of
+their consistency.
 
 Everything here is the paper's, entry for entry (``None`` nowhere: every table is complete).
 :func:`consistency_checks` recomputes what the paper's tables say of themselves (row averages,
 "average error from all trials", the summary tables against the trial tables, the claims the
-text makes about a table) and reports each as a :class:`Check`, so a document states the
+text and the captions make about a table) and reports each as a :class:`Check`, so a document states the
 paper's inconsistencies from its own numbers, not from a hand-typed conclusion.
+
+Two kinds of check (:attr:`Check.kind`):
+
+- ``"defect"``: the paper against itself. Each names the independent defect it tests (:attr:`Check.defect`):
+  one defect can fail several checks (the Aibo's all-trials average, divided by the 25 successful trials
+  instead of all 35, fails in Tables 9 and 10 and again in Table 11), and :func:`independent_defects` counts it
+  once.
+- ``"protocol guess"``: our guess at the paper's test protocol (its simulated errors are whole numbers of wrong
+  moves over ceil(nx*ny/2) starts). A miss there is a miss of our guess, not a defect of the paper.
 """
 
 from __future__ import annotations
@@ -28,6 +38,31 @@ CAMERA_TEST_LOCATIONS_IN_TEXT = 9
 TABLE_3 = dict(zip(CAMERA_SIZES, ("0.0769", "0.0938", "0.18", "0.0991", "0.125", "0.0779")))
 TABLE_4 = dict(zip(NAVIGATION_SIZES, ("0.1538", "0.1875", "0.1639", "0.1892", "0.19", "0.0799")))
 SIMULATED_ERROR = {"CameraGrid-v0": TABLE_3, "NavigationGrid-v0": TABLE_4}
+
+#: Table 2 ("Rules incorporated into the simulator for the training of the navigation control network"): the
+#: camera's move per base action and landmark side.
+TABLE_2 = {
+    ("forward", "left"): "pan left",
+    ("forward", "ahead"): "tilt down",
+    ("forward", "right"): "pan right",
+    ("backward", "left"): "pan right",
+    ("backward", "ahead"): "tilt up",
+    ("backward", "right"): "pan left",
+    ("left", "left"): "pan right",
+    ("left", "ahead"): "pan right",
+    ("left", "right"): "pan right",
+    ("right", "left"): "pan left",
+    ("right", "ahead"): "pan left",
+    ("right", "right"): "pan left",
+}
+#: The text before Table 2 on moving forward: "With the landmark to the left, when the robot moved forward the
+#: camera needs to pan left [...] With the landmark to the right, the camera needs to pan right when the agent
+#: moved forward".
+FORWARD_IN_TEXT = {"left": "pan left", "right": "pan right"}
+#: Fig. 10's caption on moving forward: "if the landmark is to the left of the robot, moving forward causes the
+#: camera to pan to the right. If the landmark is to the right, moving the robot forward causes the camera to pan
+#: to the left."
+FORWARD_IN_FIG_10_CAPTION = {"left": "pan right", "right": "pan left"}
 
 
 @dataclass(frozen=True)
@@ -233,6 +268,8 @@ class Check:
     :param printed: what the paper prints (or claims).
     :param computed: what its own numbers give.
     :param consistent: whether the two agree (to the printed precision).
+    :param defect: the independent defect the check tests (several checks can test one defect).
+    :param kind: ``"defect"`` (the paper against itself) or ``"protocol guess"`` (our guess at its protocol).
     """
 
     table: str
@@ -240,6 +277,8 @@ class Check:
     printed: str
     computed: str
     consistent: bool
+    defect: str = ""
+    kind: str = "defect"
 
 
 def _mean(values: Sequence[float]) -> float:
@@ -258,6 +297,7 @@ def trial_table_checks(table: TrialTable) -> list[Check]:
                 table.row_avg[angle],
                 f"{mean:.4g}",
                 rounds_to(mean, table.row_avg[angle]),
+                f"{table.name}: the row average at {angle} deg",
             )
         )
     every = [d for a in CAMERA_TEST_ANGLES for d in table.dist[a]]
@@ -268,8 +308,9 @@ def trial_table_checks(table: TrialTable) -> list[Check]:
             table.name,
             f"average error from all trials (mean of the {len(every)} trials; of the printed row averages: {rows:.4f})",
             table.all_trials,
-            f"{_mean(every):.4f}",
+            f"{_mean(every):.4f}" + _over_successes(every, ok, table.all_trials),
             rounds_to(_mean(every), table.all_trials),
+            _all_trials_defect(table.name, every, ok, table.all_trials),
         )
     )
     checks.append(
@@ -279,9 +320,29 @@ def trial_table_checks(table: TrialTable) -> list[Check]:
             table.successful,
             f"{_mean(ok):.4f}",
             rounds_to(_mean(ok), table.successful),
+            f"{table.name}: the average error from successful trials",
         )
     )
     return checks
+
+
+#: The defect of an all-trials average that is the sum of every trial over the successful trials' count.
+OVER_SUCCESSES = "the Aibo's 'average error from all trials' is the sum of all 35 trials over the 25 successful ones"
+
+
+def _divided_by_successes(every: Sequence[float], ok: Sequence[float], printed: str) -> bool:
+    return not rounds_to(_mean(every), printed) and rounds_to(sum(every) / len(ok), printed)
+
+
+def _over_successes(every: Sequence[float], ok: Sequence[float], printed: str) -> str:
+    """`` (= sum / 25 ...)`` where the printed number is the sum over the successful trials' count."""
+    if not _divided_by_successes(every, ok, printed):
+        return ""
+    return f"; the printed value is their sum {sum(every):g} / {len(ok)} = {sum(every) / len(ok):.4f}"
+
+
+def _all_trials_defect(name: str, every: Sequence[float], ok: Sequence[float], printed: str) -> str:
+    return OVER_SUCCESSES if _divided_by_successes(every, ok, printed) else f"{name}: the average error from all trials"
 
 
 def identical_entries(a: TrialTable, b: TrialTable) -> int:
@@ -309,6 +370,8 @@ def consistency_checks() -> list[Check]:
                     printed,
                     computed,
                     k is not None,
+                    "our guess at the test protocol (ceil(nx*ny/2) test starts)",
+                    "protocol guess",
                 )
             )
         values = [float(v) for v in table.values()]
@@ -320,6 +383,7 @@ def consistency_checks() -> list[Check]:
                 f"{spread}",
                 f"max - min = {max(values) - min(values):.4f}",
                 max(values) - min(values) <= spread,
+                f"{name}: the text's claim that all errors are within {spread} of each other",
             )
         )
         checks.append(
@@ -329,6 +393,7 @@ def consistency_checks() -> list[Check]:
                 f"< {SIMULATED_TEXT_WORST}",
                 f"worst {max(values):.4f}",
                 max(values) < SIMULATED_TEXT_WORST,
+                f"{name}: the text's claim of at most one wrong move per five samples",
             )
         )
     checks.append(
@@ -338,6 +403,7 @@ def consistency_checks() -> list[Check]:
             f"{CAMERA_TEST_LOCATIONS_IN_TEXT}",
             f"{len(CAMERA_TEST_ANGLES)} listed",
             CAMERA_TEST_LOCATIONS_IN_TEXT == len(CAMERA_TEST_ANGLES),
+            "Table 5: the text's nine starting locations against the seven listed",
         )
     )
     # Tables 6, 7, 9, 10 against themselves.
@@ -353,6 +419,7 @@ def consistency_checks() -> list[Check]:
                 "independent trials on another robot",
                 f"{same}/35 identical",
                 same < 30,
+                f"{b.name} ({b.robot}) repeats {a.name}'s trials ({a.robot})",
             )
         )
     # The summary tables (8, 11) against the trial tables.
@@ -360,15 +427,21 @@ def consistency_checks() -> list[Check]:
         summary = CAMERA_SUMMARY[table.robot]
         every = _mean([d for a in CAMERA_TEST_ANGLES for d in table.dist[a]])
         ok = _mean([d for a in CAMERA_TEST_ANGLES for d, s in zip(table.dist[a], table.success[a]) if s])
+        trials = [d for a in CAMERA_TEST_ANGLES for d in table.dist[a]]
+        successes = [d for a in CAMERA_TEST_ANGLES for d, s in zip(table.dist[a], table.success[a]) if s]
         for key, value, label in (("error", every, "Error (all trials)"), ("s_error", ok, "S. error")):
             printed = summary[key][table.grid]
+            defect = f"{summary['name']}: the {size_name(table.grid)} {label} against {table.name}"
+            if key == "error" and _divided_by_successes(trials, successes, printed):
+                defect = OVER_SUCCESSES
             checks.append(
                 Check(
                     f"{summary['name']} vs {table.name}",
                     f"{size_name(table.grid)} {label}",
                     printed,
-                    f"{value:.2f} from the trials",
+                    f"{value:.2f} from the trials" + _over_successes(trials, successes, printed),
                     rounds_to(value, printed),
+                    defect,
                 )
             )
     same = [
@@ -381,6 +454,7 @@ def consistency_checks() -> list[Check]:
             "independent measurements",
             f"identical for {len(same)}/6 sizes ({', '.join(map(size_name, same))})",
             len(same) <= 1,
+            "Table 11's S. error repeats Table 8's (the PeopleBot's)",
         )
     )
     # Tables 13-14: 25 trials per cell, and the text's bounds.
@@ -398,6 +472,7 @@ def consistency_checks() -> list[Check]:
                 "mean of all tests",
                 "all 36 cells are multiples of 0.04" if not off else f"not multiples of 0.04: {', '.join(off)}",
                 not off,
+                f"{table['name']}: cells that are not means of 25 whole-cm trials",
             )
         )
         bound = MAC_TEXT_BOUND_CM[robot]
@@ -409,6 +484,33 @@ def consistency_checks() -> list[Check]:
                 f"{bound}",
                 f"worst {worst}",
                 worst <= bound,
+                f"{table['name']}: the text's bound of {bound} cm",
+            )
+        )
+    # Fig. 10's caption against Table 2 and the text (moving forward with the landmark to one side).
+    for side in ("left", "right"):
+        caption, rule, text = FORWARD_IN_FIG_10_CAPTION[side], TABLE_2["forward", side], FORWARD_IN_TEXT[side]
+        checks.append(
+            Check(
+                "Fig. 10",
+                f"caption: moving forward with the landmark to the {side}, the camera",
+                f"{caption} (caption)",
+                f"{rule} (Table 2: Forward / {side.capitalize()}); {text} (the text before Table 2)",
+                caption == rule == text,
+                "Fig. 10's caption swaps the pan directions of Table 2 and the text for moving forward",
             )
         )
     return checks
+
+
+def independent_defects(checks: Sequence[Check]) -> dict[str, list[Check]]:
+    """The failing defect checks grouped by the independent defect they test (in the order first failed); the
+    protocol-guess checks are left out (see the module docstring).
+
+    :param checks: checks from :func:`consistency_checks`.
+    """
+    defects: dict[str, list[Check]] = {}
+    for c in checks:
+        if c.kind == "defect" and not c.consistent:
+            defects.setdefault(c.defect or f"{c.table}: {c.what}", []).append(c)
+    return defects
