@@ -1,10 +1,12 @@
 """The reproduction (sb3_mac.experiments.reproduce_paper): the paper's numbers and their checks, the two
-test-start protocols, and the quick run end to end, killed (SIGKILL) half-way and restarted, giving byte-identical
-tables."""
+test-start protocols, the paper's selection rule and our tie-break, and the quick run end to end, killed (SIGKILL)
+half-way and restarted, giving byte-identical tables (the protocol's defaults: test_reproduction_protocol.py)."""
 
 from __future__ import annotations
 
+import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -45,7 +47,8 @@ def test_paper_errors_are_counts_over_half_the_nodes_but_camera_33x25():
 def test_paper_self_checks_find_the_known_inconsistencies():
     checks = {(c.table, c.what.split(" (")[0]): c for c in paper.consistency_checks()}
     table10 = checks["Table 10", "average error from all trials"]
-    assert (table10.printed, table10.computed, table10.consistent) == ("25.08", "17.9143", False)
+    assert (table10.printed, table10.consistent) == ("25.08", False)
+    assert table10.computed == "17.9143; the printed value is their sum 627 / 25 = 25.0800"  # over 25, not 35
     table7 = checks["Table 7", "average error from all trials"]
     assert (table7.printed, table7.computed, table7.consistent) == ("17.9143", "17.9143", True)
     assert not checks["Table 9", "average error from all trials"].consistent  # 48.56 is not the mean of its rows
@@ -68,7 +71,7 @@ def test_paper_protocol_is_unbiased_and_exhaustive_is_exact():
     assert p.interval()[0] < exhaustive.error < p.interval()[1]
 
 
-def test_selection_takes_the_lowest_error_and_breaks_ties_by_gamma_then_seed():
+def test_selection_by_the_papers_rule_takes_the_lowest_error_and_breaks_ties_by_gamma_then_seed():
     from types import SimpleNamespace
 
     from sb3_mac.experiments.reproduction import Network
@@ -81,7 +84,21 @@ def test_selection_takes_the_lowest_error_and_breaks_ties_by_gamma_then_seed():
     assert select_best(nets)["CameraGrid-v0", (5, 5)] == Network("CameraGrid-v0", (5, 5), 0.6, 1)
 
 
-def test_selection_breaks_ties_by_the_drawn_move_error_asking_only_the_tied_networks():
+def test_a_higher_success_rate_wins_a_tie_on_error_before_gamma():
+    from types import SimpleNamespace
+
+    from sb3_mac.experiments.reproduction import Network, tied_at_top
+
+    low_gamma, high_gamma = Network("CameraGrid-v0", (5, 5), 0.6, 0), Network("CameraGrid-v0", (5, 5), 0.9, 0)
+    nets = {
+        low_gamma: SimpleNamespace(final_error=0.0, final_success_rate=0.9),
+        high_gamma: SimpleNamespace(final_error=0.0, final_success_rate=1.0),
+    }
+    assert select_best(nets)["CameraGrid-v0", (5, 5)] == high_gamma
+    assert tied_at_top(nets)["CameraGrid-v0", (5, 5)] == [high_gamma]
+
+
+def test_our_tie_break_is_an_option_breaking_ties_by_the_drawn_move_error_asking_only_the_tied_networks():
     from types import SimpleNamespace
 
     from sb3_mac.experiments.reproduction import Network
@@ -100,7 +117,7 @@ def test_selection_breaks_ties_by_the_drawn_move_error_asking_only_the_tied_netw
 
     assert select_best(nets, drawn)["NavigationGrid-v0", (9, 7)] == tied_high  # gamma 0.9: its drawn moves are sharper
     assert sorted(asked, key=lambda n: n.gamma) == [tied_low, tied_high]  # never the worse network
-    assert select_best(nets)["NavigationGrid-v0", (9, 7)] == tied_low  # without it: the lower gamma
+    assert select_best(nets)["NavigationGrid-v0", (9, 7)] == tied_low  # the paper's rule: the lower gamma
 
 
 def _command(folder: Path) -> list[str]:
@@ -129,7 +146,13 @@ def test_quick_run_killed_and_restarted_gives_identical_tables(tmp_path):
     text = (tmp_path / "clean" / "RESULTS.md").read_text()
     for needle in ("## Table 3", "## Table 4", "## Tables 5-11", "## Tables 12-14", "Table 10", "25.08", "17.9143"):
         assert needle in text
+    for needle in ("simulated", "## The tilt cut", "Table 13 row mean (calibration)", "independent defects"):
+        assert needle in text
+    assert "floor" not in text.lower() and "within 2 cm of" not in text
     assert (tmp_path / "clean" / "fig12_CameraGrid_simulated.png").stat().st_size > 1000
+    trials = [json.loads(line) for line in (tmp_path / "clean" / "data" / "reproduction_trials.jsonl").open()]
+    assert len(trials) == int(re.search(r"(\d+) robot trials", text).group(1)) and not any("poses" in r for r in trials)
+    assert {r["options"] for r in trials} == {"paper", "paper/uniform tilt cut"}
 
     folder = tmp_path / "killed"
     process = subprocess.Popen(
@@ -180,6 +203,8 @@ def test_plan_rejects_bad_counts():
         (["--quick", "--mac-seeds", "3"], ["--mac-seeds", "--quick fixes it"]),
         (["--quick", "--max-steps", "900"], ["--max-steps", "--quick fixes it"]),
         (["--quick", "--update-readme"], ["--update-readme", "--quick fixes it"]),
+        (["--quick", "--robots", "minibot"], ["--robots", "--quick fixes it"]),
+        (["--robots", "nosuchrobot"], ["nosuchrobot"]),
     ],
 )
 def test_reproduction_refuses_bad_numbers_before_any_work(capsys, args, words):

@@ -1,20 +1,27 @@
-"""Reproduce Muse & Wermter (2009) end to end: every table and figure, ours beside the paper's, in docs/RESULTS.md.
+"""Reproduce Muse & Wermter (2009) end to end under the paper's protocol: every table and figure, ours beside the
+paper's, on the simulated robots, in docs/RESULTS.md.
 
-    python scripts/reproduce_paper.py                  # the full reproduction (writes docs/RESULTS.md, figures)
+    python scripts/reproduce_paper.py                  # the full reproduction (writes docs/RESULTS.md, figures, data)
     python scripts/reproduce_paper.py --quick          # a reduced set (seconds; writes into --log-folder)
 
 1. Trains 90 FosterAC networks per unit (six paper sizes x gamma 0.6/0.7/0.9 x 5 seeds), FosterAC's
-   class defaults (the paper's learner), a fixed budget per size, through the experiment runner; and
-   PPO and DQN units with our zoo configs at 20x20 / 21x21.
-2. Selects the best network per size (Tables 3-4) and scores it under two test-start protocols.
-3. Runs the camera test (Tables 5-11) and the full MAC test (Tables 12-14, all 36 combinations) on
-   every simulated robot with the selected units, and the baselines' units in the same controller.
-4. Writes docs/RESULTS.md (the tables also to ``<log-folder>/tables.md``) and the figures; with
-   ``--update-readme`` (off by default, never with ``--quick``) also the README's headline block
-   (``README.md`` in the current directory).
+   class defaults (the paper's learner), a fixed budget per size, through the experiment runner.
+2. Selects the best network per size by the paper's rule (the lowest exhaustive error, then the success rate,
+   then the lowest gamma and seed; ``--drawn-tie-break``: our tie-break on the drawn-move error first) and
+   scores it under two test-start protocols (Tables 3-4).
+3. Runs the camera test (Tables 5-11: 7 bearings x 5 trials, each an independent start) and the full MAC test
+   (Tables 12-14: all 36 combinations, 5 orientations x 5 trials = 25 runs per cell) on the paper's two
+   simulated robots with the selected units and the paper's controller (``sb3_mac.mac.options.PAPER``); and
+   the camera 20x20 x every navigation unit with the former uniform tilt cut beside it.
+4. Writes docs/RESULTS.md (the tables also to ``<log-folder>/tables.md``), the figures and the per-trial rows
+   (``docs/data/reproduction_trials.jsonl``); with ``--update-readme`` (off by default, never with ``--quick``)
+   also the README's headline block (``README.md`` in the current directory).
+
+Our controller's options, PPO/DQN units, the hand-coded baseline, fine-tuning and the held-out starts are the
+robot tests' (``scripts/robot_tests.py``), which RESULTS.md links to.
 
 Every number is checked before any work starts: ``--mac-seeds``, ``--camera-seeds`` and ``--max-steps`` at least 1,
-``--workers`` at least 0; ``--quick`` sets its own plan, so those three given with it are refused.
+``--workers`` at least 0; ``--quick`` sets its own plan, so those given with it are refused.
 
 Parallel (``--workers``) and resumable: finished trainings and robot trials (one trial record) in ``--log-folder``
 are reused, and every result is written atomically, so a killed run restarts where it stopped and
@@ -24,6 +31,8 @@ produces the same tables.
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
 import sys
 import time
 from collections.abc import Sequence
@@ -34,7 +43,7 @@ from sb3_mac.evaluation import drawn_move_error
 from sb3_mac.experiments import reproduction as rep
 from sb3_mac.experiments import run_all
 from sb3_mac.experiments.arguments import at_least, quick_fixes
-from sb3_mac.experiments.reproduction_report import report
+from sb3_mac.experiments.reproduction_report import ROBOT_TESTS_ROWS, report
 from sb3_mac.experiments.reproduction_report import update_readme as update_readme_block
 from sb3_mac.experiments.runner import add_runner_arguments, atomic_write, display_path
 
@@ -42,30 +51,32 @@ from sb3_mac.experiments.runner import add_runner_arguments, atomic_write, displ
 DEFAULT_DOCS = Path("docs")
 
 
+#: Where the per-trial rows go, below the document's folder.
+TRIALS_DATA = Path("data") / "reproduction_trials.jsonl"
+
+
 # ------------------------------------------------------------------------------------------ the run
 def train(plan: rep.Plan, args: argparse.Namespace):
-    """Train (or reuse) every network and baseline of ``plan`` through the runner; exit 1 if one failed.
+    """Train (or reuse) every network of ``plan`` through the runner; exit 1 if one failed.
 
     :param plan: the plan.
     :param args: the command line (``log_folder``, ``workers``).
-    :return: ``(results by network, baseline results by (algo, role), the runner's outcome)``.
+    :return: ``(results by network, the runner's outcome)``.
     """
     specs = rep.training_specs(plan)
-    baselines = rep.baseline_specs(plan)
-    order = list(baselines) + sorted(specs, key=lambda s: -s.n_timesteps)  # slowest first
+    order = sorted(specs, key=lambda s: -s.n_timesteps)  # slowest first
     outcome = run_all(order, args.log_folder / "runs", workers=args.workers)
     if outcome.failures:
         for failure in outcome.failures:
             print(f"failed: {failure.spec.name}: {failure.message} (see {display_path(failure.log)})", file=sys.stderr)
         sys.exit(1)
     by_spec = {r.spec: r for r in outcome.results}
-    return {net: by_spec[s] for s, net in specs.items()}, {key: by_spec[s] for s, key in baselines.items()}, outcome
+    return {net: by_spec[s] for s, net in specs.items()}, outcome
 
 
-def unit_of(algo: str, role: str, grid, result, args: argparse.Namespace) -> rep.Unit:
-    """The unit of a finished run: its model file and its unit hash (role, grid and weights).
+def unit_of(role: str, grid, result, args: argparse.Namespace) -> rep.Unit:
+    """The FosterAC unit of a finished run: its model file and its unit hash (role, grid and weights).
 
-    :param algo: the algorithm.
     :param role: ``"camera"`` or ``"navigation"``.
     :param grid: the grid.
     :param result: the run's result.
@@ -75,13 +86,19 @@ def unit_of(algo: str, role: str, grid, result, args: argparse.Namespace) -> rep
     from sb3_mac.mac.units import unit_hash
 
     path = rep.model_path(result, args.log_folder / "runs")
-    digest = unit_hash(algorithm(algo).load(path, device="cpu"), role, tuple(grid))
-    return rep.Unit(algo, role, tuple(grid), str(path), digest)
+    digest = unit_hash(algorithm("foster_ac").load(path, device="cpu"), role, tuple(grid))
+    return rep.Unit("foster_ac", role, tuple(grid), str(path), digest)
 
 
 #: The flags ``--quick`` sets itself (its plan, :func:`~sb3_mac.experiments.reproduction.quick_plan`): refused
 #: with it.
-QUICK_FIXES = {"--mac-seeds": "1", "--camera-seeds": "1", "--max-steps": "300", "--update-readme": "off"}
+QUICK_FIXES = {
+    "--mac-seeds": "1",
+    "--camera-seeds": "1",
+    "--max-steps": "300",
+    "--robots": "peoplebot aibo",
+    "--update-readme": "off",
+}
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
@@ -93,9 +110,22 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="a reduced set for the test suite (seconds)")
     parser.add_argument(
-        "--mac-seeds", type=int, default=rep.MAC_SEEDS, help="full-MAC-test trials per orientation (paper: 5)"
+        "--mac-seeds", type=int, default=rep.MAC_TRIALS, help="full-MAC-test trials per orientation (paper: 5)"
     )
-    parser.add_argument("--camera-seeds", type=int, default=5, help="camera-test trials per bearing (paper: 5)")
+    parser.add_argument(
+        "--camera-seeds", type=int, default=rep.CAMERA_TRIALS, help="camera-test trials per bearing (paper: 5)"
+    )
+    parser.add_argument(
+        "--robots",
+        nargs="+",
+        default=list(rep.PAPER_ROBOTS),
+        help="the simulated robots (default the paper's two: peoplebot aibo; minibot has no paper table)",
+    )
+    parser.add_argument(
+        "--drawn-tie-break",
+        action="store_true",
+        help="select networks tied on the paper's rule by their drawn-move error (ours); default the paper's rule",
+    )
     parser.add_argument("--max-steps", type=int, default=rep.MAC_MAX_STEPS, help="tick limit of a full MAC run")
     add_runner_arguments(parser, "results/reproduction")  # --quick: results/reproduction_quick unless given
     parser.add_argument(
@@ -115,6 +145,10 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         at_least(args, 1, "--max-steps", what="ticks")
         at_least(args, 0, "--workers")
         quick_fixes(parser, args, QUICK_FIXES)
+        from mac_envs.robots import load_profile
+
+        for robot in args.robots:
+            load_profile(robot)
     except ValueError as error:
         parser.error(str(error))
     return args
@@ -135,6 +169,19 @@ def publish(output: Path, text: str, headline: str, update_readme: bool, readme:
         update_readme_block(headline, readme)
 
 
+def write_rows(path: Path, rows: Sequence[dict]) -> None:
+    """The per-trial rows as JSON lines (one a trial, in the trials' order, without poses), written atomically.
+
+    :param path: the file.
+    :param rows: the trials' rows.
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    lines = [
+        json.dumps({k: v for k, v in r.items() if k not in ("poses", "landmark_xy")}, sort_keys=True) for r in rows
+    ]
+    atomic_write(path, "\n".join(lines) + "\n")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Reproduce the paper (see the module docstring) and write the document.
 
@@ -145,13 +192,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.quick and not any(a.startswith("--log-folder") for a in (sys.argv[1:] if argv is None else argv)):
         args.log_folder = Path("results/reproduction_quick")
     started = time.perf_counter()
-    plan = rep.quick_plan() if args.quick else rep.full_plan(args.mac_seeds, args.camera_seeds, args.max_steps)
-    docs = DEFAULT_DOCS
-    output = args.output or (args.log_folder / "RESULTS.md" if args.quick else docs / "RESULTS.md")
+    if args.quick:
+        plan = rep.quick_plan()
+        if args.drawn_tie_break:
+            plan = dataclasses.replace(plan, drawn_tie_break=True)
+    else:
+        plan = rep.full_plan(args.mac_seeds, args.camera_seeds, args.max_steps, args.robots, args.drawn_tie_break)
+    output = args.output or (args.log_folder / "RESULTS.md" if args.quick else DEFAULT_DOCS / "RESULTS.md")
     figures = output.parent
 
     # 1-2. training and selection
-    results, baselines, outcome = train(plan, args)
+    results, outcome = train(plan, args)
     from sb3_mac.experiments.unit_training import algorithm
 
     def load(net):
@@ -164,45 +215,52 @@ def main(argv: Sequence[str] | None = None) -> int:
             drawn[net] = drawn_move_error(load(net), net.env_id, {"grid": net.grid})
         return drawn[net]
 
-    best = rep.select_best(results, drawn_error)
+    paper_rule = rep.select_best(results)
+    tie_break = rep.select_best(results, drawn_error)  # what our tie-break would choose (listed in the document)
+    best = tie_break if plan.drawn_tie_break else paper_rule
     protocols = {}
     for (env_id, grid), net in sorted(best.items()):
         protocols[env_id, grid] = rep.protocol_errors(load(net), env_id, grid, plan.draws)
         drawn_error(net)
 
     # 3. robot tests
-    cameras = {
-        g: unit_of("foster_ac", "camera", g, results[best["CameraGrid-v0", g]], args)
-        for g in plan.sizes["CameraGrid-v0"]
-    }
+    cameras = {g: unit_of("camera", g, results[best["CameraGrid-v0", g]], args) for g in plan.sizes["CameraGrid-v0"]}
     navigations = {
-        g: unit_of("foster_ac", "navigation", g, results[best["NavigationGrid-v0", g]], args)
+        g: unit_of("navigation", g, results[best["NavigationGrid-v0", g]], args)
         for g in plan.sizes["NavigationGrid-v0"]
     }
-    pairs = {}
-    for algo in plan.baselines:
-        pairs[algo] = tuple(
-            unit_of(algo, role, rep.BASELINE_GRIDS[rep.ENV_IDS[role]], baselines[algo, role], args)
-            for role in ("camera", "navigation")
-        )
-    specs = rep.robot_trial_specs(plan, cameras, navigations, pairs)
+    specs = rep.robot_trial_specs(plan, cameras, navigations)
     rows = rep.run_robot_trials(specs, args.log_folder, args.workers)
+    write_rows(figures / TRIALS_DATA, rows)
 
     # 4. the document
+    robot_tests_rows = None
+    committed = DEFAULT_DOCS / ROBOT_TESTS_ROWS
+    if not args.quick and committed.is_file():
+        robot_tests_rows = [json.loads(line) for line in committed.read_text().splitlines() if line.strip()]
+    selections = {"paper": paper_rule, "tie_break": tie_break}
     tables, headline, discussion = report(
-        plan, results, best, protocols, drawn, rows, cameras, navigations, pairs, baselines, figures
+        plan, results, best, selections, protocols, drawn, rows, cameras, navigations, figures, robot_tests_rows
     )
     args.log_folder.mkdir(parents=True, exist_ok=True)
     atomic_write(args.log_folder / "tables.md", tables)
     elapsed = time.perf_counter() - started
     command = "python scripts/reproduce_paper.py" + (" --quick" if args.quick else "")
     command += " --update-readme" if args.update_readme else ""
-    if not args.quick and (args.mac_seeds, args.camera_seeds, args.max_steps) != (rep.MAC_SEEDS, 5, rep.MAC_MAX_STEPS):
+    command += " --drawn-tie-break" if args.drawn_tie_break else ""
+    if not args.quick and (args.mac_seeds, args.camera_seeds, args.max_steps) != (
+        rep.MAC_TRIALS,
+        rep.CAMERA_TRIALS,
+        rep.MAC_MAX_STEPS,
+    ):
         command += f" --mac-seeds {args.mac_seeds} --camera-seeds {args.camera_seeds} --max-steps {args.max_steps}"
+    if not args.quick and tuple(args.robots) != rep.PAPER_ROBOTS:
+        command += " --robots " + " ".join(args.robots)
     text = (
-        f"# Results: the paper beside ours\n\nGenerated by `{command}` (do not edit by hand), sb3-mac "
-        f"{sb3_mac.__version__}. Muse & Wermter, *Actor-Critic Learning for Platform-Independent Robot "
-        "Navigation* (Cognitive Computation, 2009): every table of the paper, its numbers beside ours.\n\n"
+        f"# Results: the paper beside ours, on simulated robots\n\nGenerated by `{command}` (do not edit by hand), "
+        f"sb3-mac {sb3_mac.__version__}. Muse & Wermter, *Actor-Critic Learning for Platform-Independent Robot "
+        "Navigation* (Cognitive Computation, 2009): every table of the paper, its numbers beside ours. The paper's "
+        "robots were real; ours are simulated (`mac_envs.robots`), from profiles of the paper's robots.\n\n"
         + headline
         + "\n\n"
         + tables
@@ -210,8 +268,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         + discussion
         + f"\n\n## This run\n\n{outcome.executed} trainings run and {outcome.reused} reused; the trainings' recorded "
         f"wall clock sums to {sum(r.wall_clock for r in outcome.results) / 60:.1f} worker-minutes (from their result "
-        f"files, whenever they ran); this invocation took {elapsed / 60:.1f} min on {args.workers} worker "
-        "process(es). Timings depend on the machine's load.\n"
+        f"files, whenever they ran); {len(rows)} robot trials; this invocation took {elapsed / 60:.1f} min on "
+        f"{args.workers} worker process(es). Timings depend on the machine's load.\n"
     )
     publish(output, text, headline, args.update_readme)
     print(headline)

@@ -1,16 +1,23 @@
-"""The paper end to end (``scripts/reproduce_paper.py``): train, select, evaluate under two protocols, robot tests.
+"""The paper end to end (``scripts/reproduce_paper.py``): train, select, evaluate under two protocols, robot tests,
+all under the paper's protocol.
 
 1. **Training** through the one experiment runner (:func:`sb3_mac.experiments.run_all`, the zoo's own
    training, as ``python -m sb3_mac.train``): every paper size of both units x gamma in {0.6, 0.7, 0.9}
    x 5 seeds, FosterAC's class defaults otherwise (``config="defaults"``: winner mode, beta = 2), each
-   for a fixed budget per size (:data:`BUDGETS`), never stopped early. PPO and DQN units with our zoo
-   configs at 20x20 / 21x21 are the baselines.
-2. **Selection**: the best network per size (:func:`select_best`), as the paper did.
+   for a fixed budget per size (:data:`BUDGETS`), never stopped early.
+2. **Selection**: the best network per size (:func:`select_best`), by the paper's rule (the lowest error);
+   our drawn-move tie-break is an option.
 3. **Tables 3-4** under two test-start protocols (:func:`protocol_errors`): exhaustive (every non-goal
    start) and the paper's (a random ceil(nx*ny/2) of them, many draws).
-4. **Robot tests** (Tables 5-14) with the selected units on every robot, as
+4. **Robot tests** (Tables 5-14) with the selected units on the paper's two robots, as
    :class:`~sb3_mac.experiments.robot_trials.TrialSpec` trials (:func:`robot_trial_specs`) kept in one
-   trial record (:func:`run_robot_trials`), so a killed run resumes where it stopped.
+   trial record (:func:`run_robot_trials`), so a killed run resumes where it stopped. Every trial runs the
+   paper's controller (:data:`~sb3_mac.mac.options.PAPER`) at the paper's counts: 7 bearings x 5 trials per
+   camera unit (each (bearing, trial) an independent start), 5 orientations x 5 trials per camera x navigation
+   cell; and a reduced set with the former uniform tilt cut beside it (:data:`UNIFORM_CUT_CAMERAS`).
+
+Our own controller (:data:`~sb3_mac.mac.options.OURS`), PPO/DQN units, the hand-coded baseline, fine-tuning and
+the held-out starts are the robot tests' (``scripts/robot_tests.py``, ``docs/robot_tests.md``), not this run's.
 """
 
 from __future__ import annotations
@@ -22,11 +29,12 @@ from typing import Any
 
 import numpy as np
 
-from mac_envs.contract import ENV_IDS, ROBOT_TEST_MAX_TICKS
+from mac_envs.contract import ROBOT_TEST_MAX_TICKS
 from sb3_mac.experiments import paper
 from sb3_mac.experiments.robot_trials import TrialRecord, TrialSpec, Unit, camera_budget, run_trials
 from sb3_mac.experiments.runner import RunResult, RunSpec
 from sb3_mac.experiments.unit_training import UNIT_ENVS, navigation_budget
+from sb3_mac.mac.options import PAPER, ControllerOptions
 from sb3_mac.mac.robot import Start
 
 #: The fixed training budget (env steps) of every network of a size.
@@ -43,86 +51,116 @@ BUDGETS = {
 }
 #: Exhaustive checks per run (the learning curve); the last is at the end of the budget.
 CHECKS_PER_RUN = 4
-#: The baseline units: PPO and DQN with our zoo configs, on these grids (the tuned ones).
-BASELINE_GRIDS = {"CameraGrid-v0": (20, 20), "NavigationGrid-v0": (21, 21)}
-#: Baselines are trained up to their config's budget, stopped once solved and confirmed at the next check.
-BASELINE_EVAL_FREQ = 10_000
-#: Full-MAC-test trials per start orientation (the paper's cells are means of 5 orientations x 5 trials). Two
-#: keep all 36 camera x navigation pairs on three robots (1,080 runs) inside the 30-minute budget on 2 cores;
-#: the robot tests (:mod:`sb3_mac.experiments.robot_tests`) run five for its 12 pairs per robot.
-MAC_SEEDS = 2
-#: The tick limit of a full MAC run, as in the robot tests (150 s of a 10 Hz robot). The slowest
-#: FosterAC pairs take about half of it (Tables 13-14 list each unit's median and most ticks).
+#: The robots of the reproduction: the paper's two (Tables 8, 11, 13 and 14). The third shipped robot (the
+#: minibot) has no paper table; the robot tests drive it.
+PAPER_ROBOTS = ("peoplebot", "aibo")
+#: Camera-test trials per bearing (Tables 6, 7, 9, 10: five trials per bearing).
+CAMERA_TRIALS = 5
+#: Full-MAC-test trials per start orientation: the paper's cells are means of 5 orientations x 5 trials = 25 runs
+#: (every cell of Tables 13-14 is a multiple of 1/25 cm).
+MAC_TRIALS = 5
+#: The tick limit of a full MAC run, as in the robot tests (150 s of a 10 Hz robot).
 MAC_MAX_STEPS = ROBOT_TEST_MAX_TICKS
 #: Random draws of the paper's test-start protocol per network.
 PROTOCOL_DRAWS = 2_000
+#: The camera units of the reduced run set with the former uniform tilt cut (``PAPER.with_(tilt_cut="uniform")``),
+#: beside the paper cut's runs of the same cells: every navigation unit with these camera units. The camera unit
+#: hardly changes the final distance (the paper's Tables 13-14).
+UNIFORM_CUT_CAMERAS = ((20, 20),)
+#: Trials per orientation of that reduced set (not a paper table: below the paper's five, to fit the time budget).
+UNIFORM_CUT_TRIALS = 2
 
 
 @dataclass(frozen=True)
 class Plan:
-    """What one reproduction runs.
+    """What one reproduction runs; the defaults are the paper's protocol.
 
     :param sizes: the grid sizes per env id.
     :param gammas: the discount factors.
     :param seeds: seeds per size and gamma.
     :param budgets: env steps per env id and size.
-    :param baselines: the baseline algorithms (zoo names), trained on :data:`BASELINE_GRIDS`.
-    :param baseline_steps: the baselines' step budget; None: their zoo config's ``n_timesteps``.
     :param robots: the robot profiles of the robot tests.
     :param camera_angles: the camera test's landmark bearings (Table 5).
-    :param camera_seeds: camera-test trials per bearing.
+    :param camera_seeds: camera-test trials per bearing (each (bearing, trial) an independent start).
     :param orientations: the full MAC test's start orientations (Table 12).
     :param mac_seeds: MAC-test trials per orientation.
     :param max_steps: the tick limit of a full MAC run.
     :param draws: random draws of the paper's test-start protocol.
+    :param options: the controller of every robot trial (default the paper's, :data:`~sb3_mac.mac.options.PAPER`).
+    :param uniform_cut_cameras: the camera grids of the reduced uniform-tilt-cut run set (empty: none).
+    :param uniform_cut_trials: that set's trials per orientation.
+    :param drawn_tie_break: select networks tied on the paper's rule by their drawn-move error (ours) instead of
+        the lowest gamma and seed (the paper's rule, the default).
     """
 
     sizes: Mapping[str, tuple[tuple[int, int], ...]]
     gammas: tuple[float, ...] = paper.GAMMAS
     seeds: int = paper.SEEDS
     budgets: Mapping[str, Mapping[tuple[int, int], int]] = field(default_factory=lambda: BUDGETS)
-    baselines: tuple[str, ...] = ("ppo", "dqn")
-    baseline_steps: int | None = None
-    robots: tuple[str, ...] = ("peoplebot", "aibo", "minibot")
+    robots: tuple[str, ...] = PAPER_ROBOTS
     camera_angles: tuple[int, ...] = paper.CAMERA_TEST_ANGLES
-    camera_seeds: int = 5
+    camera_seeds: int = CAMERA_TRIALS
     orientations: tuple[int, ...] = paper.MAC_TEST_ORIENTATIONS
-    mac_seeds: int = MAC_SEEDS
+    mac_seeds: int = MAC_TRIALS
     max_steps: int = MAC_MAX_STEPS
     draws: int = PROTOCOL_DRAWS
+    options: ControllerOptions = PAPER
+    uniform_cut_cameras: tuple[tuple[int, int], ...] = UNIFORM_CUT_CAMERAS
+    uniform_cut_trials: int = UNIFORM_CUT_TRIALS
+    drawn_tie_break: bool = False
 
     def __post_init__(self) -> None:
-        for name in ("seeds", "camera_seeds", "mac_seeds", "max_steps", "draws"):
+        for name in ("seeds", "camera_seeds", "mac_seeds", "max_steps", "draws", "uniform_cut_trials"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"Plan.{name} must be a positive integer, got {value!r}")
         for env_id, sizes in self.sizes.items():
             if env_id not in self.budgets or any(grid not in self.budgets[env_id] for grid in sizes):
                 raise ValueError(f"Plan: no budget for every size of {env_id} in {sizes}; budgets: {self.budgets}")
+        if not isinstance(self.options, ControllerOptions):
+            raise ValueError(f"Plan.options must be a ControllerOptions, got {self.options!r}")
+        cameras = self.sizes.get("CameraGrid-v0", ())
+        missing = [g for g in self.uniform_cut_cameras if g not in cameras]
+        if missing:
+            raise ValueError(f"Plan.uniform_cut_cameras {missing} are not camera sizes of the plan {cameras}")
+
+    @property
+    def uniform_cut_options(self) -> ControllerOptions:
+        """The controller of the uniform-tilt-cut run set: the plan's, with the former equal-rows cut."""
+        return self.options.with_(tilt_cut="uniform")
 
 
-def full_plan(mac_seeds: int = MAC_SEEDS, camera_seeds: int = 5, max_steps: int = MAC_MAX_STEPS) -> Plan:
-    """The paper's grid: six sizes per unit, three gammas, five seeds; every robot; PPO and DQN baselines."""
+def full_plan(
+    mac_seeds: int = MAC_TRIALS,
+    camera_seeds: int = CAMERA_TRIALS,
+    max_steps: int = MAC_MAX_STEPS,
+    robots: Sequence[str] = PAPER_ROBOTS,
+    drawn_tie_break: bool = False,
+) -> Plan:
+    """The paper's grid: six sizes per unit, three gammas, five seeds; the paper's robots and trial counts."""
     return Plan(
         sizes={"CameraGrid-v0": paper.CAMERA_SIZES, "NavigationGrid-v0": paper.NAVIGATION_SIZES},
+        robots=tuple(robots),
         mac_seeds=mac_seeds,
         camera_seeds=camera_seeds,
         max_steps=max_steps,
+        drawn_tie_break=drawn_tie_break,
     )
 
 
 def quick_plan() -> Plan:
-    """A reduced set for the test suite (seconds): 5x5 units, one seed per gamma, few bearings, no baselines."""
+    """A reduced set for the test suite (seconds): 5x5 units, one seed per gamma, few bearings."""
     return Plan(
         sizes={"CameraGrid-v0": ((5, 5),), "NavigationGrid-v0": ((5, 5),)},
         seeds=1,
-        baselines=(),
-        camera_angles=(-120, 0, 90),
+        camera_angles=(-120, -45, 0, 90),
         camera_seeds=1,
         orientations=(45,),
         mac_seeds=1,
         max_steps=300,
         draws=200,
+        uniform_cut_cameras=((5, 5),),
+        uniform_cut_trials=1,
     )
 
 
@@ -162,28 +200,6 @@ def training_specs(plan: Plan) -> dict[RunSpec, Network]:
     return specs
 
 
-def baseline_specs(plan: Plan) -> dict[RunSpec, tuple[str, str]]:
-    """PPO and DQN units with our zoo configs (``config="zoo"``) on :data:`BASELINE_GRIDS`, seed 0."""
-    from sb3_mac.experiments.unit_training import zoo_hyperparameters
-
-    specs = {}
-    for algo in plan.baselines:
-        for role, env_id in ENV_IDS.items():
-            steps = plan.baseline_steps or int(zoo_hyperparameters(algo, role)["n_timesteps"])
-            spec = RunSpec(
-                algo=algo,
-                env_id=env_id,
-                seed=0,
-                n_timesteps=steps,
-                env_kwargs={"grid": BASELINE_GRIDS[env_id]},
-                eval_freq=min(BASELINE_EVAL_FREQ, steps),
-                confirm_checks=1,
-                stop_when_solved=True,
-            )
-            specs[spec] = (algo, role)
-    return specs
-
-
 def model_path(result: RunResult, results_dir: str | Path) -> Path:
     """The saved model of a finished run."""
     return Path(results_dir) / result.spec.key / result.model_path
@@ -192,28 +208,41 @@ def model_path(result: RunResult, results_dir: str | Path) -> Path:
 def select_best(
     results: Mapping[Network, RunResult], drawn_error: Callable[[Network], float] | None = None
 ) -> dict[tuple[str, tuple[int, int]], Network]:
-    """The best network of each env and size, as the paper's tables report: the lowest final exhaustive error,
-    then the highest success rate. Networks tied on both (often all at error 0) are told apart by
-    ``drawn_error`` when given: the lowest error with the network's own drawn moves
-    (:func:`sb3_mac.evaluation.drawn_move_error`),
-    what the robot tests drive. Remaining ties go to the lowest gamma, then the lowest seed (so the choice
-    does not depend on the order runs finished in).
+    """The best network of each env and size. The paper's rule (the default): the lowest final exhaustive error,
+    then the highest success rate, then the lowest gamma, then the lowest seed (so the choice does not depend on
+    the order runs finished in).
+
+    Our tie-break (an option, ``--drawn-tie-break``): with ``drawn_error``, networks tied on error and success
+    (often all at error 0) are first told apart by the lowest error with the network's own drawn moves
+    (:func:`sb3_mac.evaluation.drawn_move_error`, what the robot tests drive), then by gamma and seed.
 
     :param results: each network's run result.
-    :param drawn_error: a network's drawn-move error; asked only for the networks tied at the top.
+    :param drawn_error: a network's drawn-move error, asked only for the networks tied at the top; None: the
+        paper's rule.
     """
-    groups: dict[tuple[str, tuple[int, int]], list[Network]] = {}
-    for net in sorted(results, key=lambda n: (n.env_id, n.grid, n.gamma, n.seed)):
-        groups.setdefault((net.env_id, net.grid), []).append(net)
     best = {}
-    for key, nets in groups.items():
-        top = min((results[n].final_error, -results[n].final_success_rate) for n in nets)
-        tied = [n for n in nets if (results[n].final_error, -results[n].final_success_rate) == top]
+    for key, tied in tied_at_top(results).items():
         if drawn_error is not None and len(tied) > 1:
             scores = {n: drawn_error(n) for n in tied}
             tied = [n for n in tied if scores[n] == min(scores.values())]
         best[key] = tied[0]
     return best
+
+
+def tied_at_top(results: Mapping[Network, RunResult]) -> dict[tuple[str, tuple[int, int]], list[Network]]:
+    """Per env and size, the networks tied at the top of the paper's rule (the lowest error, then the highest
+    success rate), in the order of its last keys (gamma, then seed).
+
+    :param results: each network's run result.
+    """
+    groups: dict[tuple[str, tuple[int, int]], list[Network]] = {}
+    for net in sorted(results, key=lambda n: (n.env_id, n.grid, n.gamma, n.seed)):
+        groups.setdefault((net.env_id, net.grid), []).append(net)
+    tied = {}
+    for key, nets in groups.items():
+        top = min((results[n].final_error, -results[n].final_success_rate) for n in nets)
+        tied[key] = [n for n in nets if (results[n].final_error, -results[n].final_success_rate) == top]
+    return tied
 
 
 # ------------------------------------------------------------------------------------------ protocols
@@ -271,50 +300,45 @@ TRIALS_FILE = "robot_trials.jsonl"
 
 
 def robot_trial_specs(
-    plan: Plan,
-    cameras: Mapping[tuple[int, int], Unit],
-    navigations: Mapping[tuple[int, int], Unit],
-    baselines: Mapping[str, tuple[Unit, Unit]],
+    plan: Plan, cameras: Mapping[tuple[int, int], Unit], navigations: Mapping[tuple[int, int], Unit]
 ) -> list[TrialSpec]:
-    """The robot-test trials: the camera test of every camera unit (Tables 5-11), the full MAC test of all
-    camera x navigation combinations (Tables 12-14), and both tests with each baseline's pair of units. The
-    navigation unit's moves are drawn from its policy (``selection="sampled"``: FosterAC's Eq. 6, the paper's
-    action selection; see the robot tests).
+    """The robot-test trials, every one with the plan's controller (:attr:`Plan.options`, the paper's by default:
+    both units' moves drawn by Eq. 6, seeded per trial): the camera test of every camera unit (Tables 5-11:
+    every bearing x :attr:`Plan.camera_seeds` trials, each (bearing, trial) its own start), the full MAC test of
+    all camera x navigation combinations (Tables 12-14: every orientation x :attr:`Plan.mac_seeds` trials), and
+    the full MAC test of :attr:`Plan.uniform_cut_cameras` x every navigation unit with the former uniform tilt
+    cut (:attr:`Plan.uniform_cut_options`, every orientation x :attr:`Plan.uniform_cut_trials` trials).
 
-    :param plan: the plan (robots, bearings, seeds, tick limit).
+    :param plan: the plan (robots, bearings, trial counts, tick limit, controller).
     :param cameras: the selected camera units by grid.
     :param navigations: the selected navigation units by grid.
-    :param baselines: each baseline's ``(camera, navigation)`` units by algorithm.
     """
     from mac_envs.robots import load_profile
 
     specs: list[TrialSpec] = []
     nav0 = navigations[min(navigations, key=lambda g: g[0] * g[1])]
 
-    def camera_test(robot: str, camera: Unit, navigation: Unit, budget: int) -> list[TrialSpec]:
+    def mac_test(robot: str, camera: Unit, navigation: Unit, options: ControllerOptions, trials: int):
         return [
-            TrialSpec("camera", robot, Start(a, None, s), camera, navigation, budget)
-            for a in plan.camera_angles
-            for s in range(plan.camera_seeds)
-        ]
-
-    def mac_test(robot: str, camera: Unit, navigation: Unit) -> list[TrialSpec]:
-        return [
-            TrialSpec("mac", robot, Start(a, None, s), camera, navigation, plan.max_steps, selection="sampled")
+            TrialSpec("mac", robot, Start(a, None, s), camera, navigation, plan.max_steps, options=options)
             for a in plan.orientations
-            for s in range(plan.mac_seeds)
+            for s in range(trials)
         ]
 
     for robot in plan.robots:
         budget = camera_budget(load_profile(robot))
         for camera in cameras.values():
-            specs += camera_test(robot, camera, nav0, budget)
+            specs += [
+                TrialSpec("camera", robot, Start(a, None, s), camera, nav0, budget, options=plan.options)
+                for a in plan.camera_angles
+                for s in range(plan.camera_seeds)
+            ]
         for camera in cameras.values():
             for navigation in navigations.values():
-                specs += mac_test(robot, camera, navigation)
-        for camera, navigation in baselines.values():
-            specs += camera_test(robot, camera, navigation, budget)
-            specs += mac_test(robot, camera, navigation)
+                specs += mac_test(robot, camera, navigation, plan.options, plan.mac_seeds)
+        for grid in plan.uniform_cut_cameras:
+            for navigation in navigations.values():
+                specs += mac_test(robot, cameras[grid], navigation, plan.uniform_cut_options, plan.uniform_cut_trials)
     return specs
 
 

@@ -1,8 +1,12 @@
-"""The reproduction's document (docs/RESULTS.md): training, Tables 3-4 under both protocols, the robot tests
-(Tables 5-14), the baselines, the paper's self-consistency checks, the headline and the discussion, from
-what :mod:`sb3_mac.experiments.reproduction` measured; and the README's headline block.
+"""The reproduction's document (docs/RESULTS.md): the protocol, training, Tables 3-4 under both test-start
+protocols and the selection, the robot tests on the simulated robots under the paper's protocol (Tables 5-14), the
+tilt cut's calibration and the goal-entry distance's sensitivity, the robot tests' summary, the paper's own
+defects, the headline and the discussion, from what :mod:`sb3_mac.experiments.reproduction` measured; and the
+README's headline block.
 
-A measurement a robot could not make (no ground truth) is None in a trial row and printed ``n/a``.
+Every outcome of a trial is read through :mod:`sb3_mac.experiments.trial_outcomes` (the camera test's Dist over
+all trials, the signed excess, reaching, contact, the two-sided "within 2 cm"). A measurement a robot could not
+make (no ground truth) is None in a trial row and printed ``n/a``.
 """
 
 from __future__ import annotations
@@ -11,19 +15,19 @@ import inspect
 import math
 import re
 from collections import defaultdict
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from sb3_mac.experiments import paper
 from sb3_mac.experiments import reproduction as rep
 from sb3_mac.experiments.formatting import finite, fmt, mean, size_name
-from sb3_mac.experiments.learners import algo_is_foster_ac
-from sb3_mac.experiments.robot_trials import camera_budget, excess
+from sb3_mac.experiments.robot_trials import camera_budget
 from sb3_mac.experiments.runner import atomic_write
 from sb3_mac.experiments.statistics import iqm_curve_ci, solved_fraction_ci
-from sb3_mac.mac.controller import NAVIGATION_HYSTERESIS
+from sb3_mac.experiments.trial_outcomes import NOT_IN_VIEW_DIST, WITHIN_CM, camera_dist, counts, excess
 
 #: The markers of the README's headline block.
 README_START, README_END = "<!-- results:start -->", "<!-- results:end -->"
@@ -78,29 +82,217 @@ def update_readme(headline: str, readme: str | Path = Path("README.md")) -> None
         atomic_write(readme, text)
 
 
-def report(plan, results, best, protocols, drawn, rows, cameras, navigations, pairs, baselines, figures):
+#: What each unit's test-time action selection is, in words.
+SELECTION_WORDS = {False: "drawn by Eq. 6 (Table 1's roulette wheel over the actor's probabilities; seeded per trial)",
+                   True: "greedy (the highest-probability move)"}  # fmt: skip
+#: The robot tests' document and committed rows, relative to the docs folder.
+ROBOT_TESTS_DOC = "robot_tests.md"
+ROBOT_TESTS_ROWS = Path("data") / "robot_tests_trials.jsonl"
+#: The heading of the robot tests' summary in RESULTS.md.
+ROBOT_TESTS_HEADING = "## Our controller, the baselines and held-out starts (from the robot tests)"
+
+
+# ------------------------------------------------------------------------------------------ figures
+def bar_figure(panels, ylabel: str, path: Path, title: str | None = None) -> Path:
+    """Grouped bars, one panel per ``(title, categories, series)``, every panel on the same y-scale, each legend
+    below its panel (outside the axes), saved with ``bbox_inches="tight"`` so nothing is clipped.
+
+    :param panels: ``(panel title, category labels, [BarSeries])`` per panel.
+    :param ylabel: the y-axis label.
+    :param path: the PNG.
+    :param title: the figure's title.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from sb3_mac.plotting import DPI
+
+    figure = Figure(figsize=(max(5.5, 5.2 * len(panels)), 4.2), dpi=DPI, layout="constrained")
+    FigureCanvasAgg(figure)
+    axes = figure.subplots(1, len(panels), squeeze=False, sharey=True)[0]
+    for ax, (panel_title, categories, series) in zip(axes, panels):
+        x = np.arange(len(categories))
+        width = 0.8 / max(1, len(series))
+        for i, s in enumerate(series):
+            values = np.asarray(s.values, dtype=float)
+            errors = None
+            if s.low is not None and s.high is not None:
+                errors = np.vstack([values - np.asarray(s.low, float), np.asarray(s.high, float) - values])
+                errors = np.where(np.isfinite(errors), np.maximum(errors, 0.0), 0.0)
+            ax.bar(
+                x + (i - (len(series) - 1) / 2) * width,
+                np.nan_to_num(values),
+                width,
+                yerr=errors,
+                capsize=2,
+                label=s.label,
+                hatch=s.hatch,
+                edgecolor="black",
+                linewidth=0.4,
+            )
+        ax.set_xticks(x, categories, fontsize=8)
+        ax.set_title(panel_title, fontsize=9)
+        ax.set_ylabel(ylabel)
+        ax.yaxis.set_tick_params(labelleft=True)
+        ax.grid(axis="y", alpha=0.3)
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=min(3, len(series)))
+    if title:
+        figure.suptitle(title, fontsize=10)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=DPI, bbox_inches="tight")
+    return path
+
+
+# ------------------------------------------------------------------------------------------ helpers
+def _grid(value) -> tuple[int, int]:
+    return tuple(int(v) for v in value)  # type: ignore[return-value]
+
+
+def group_rows(rows: Sequence[Mapping[str, Any]]) -> dict[tuple, list[Mapping[str, Any]]]:
+    """Rows by ``(kind, robot, options name, camera grid, navigation grid)``."""
+    by = defaultdict(list)
+    for r in rows:
+        by[r["kind"], r["robot"], r["options"], _grid(r["camera_grid"]), _grid(r["navigation_grid"])].append(r)
+    return by
+
+
+def count_text(rows: Sequence[Mapping[str, Any]]) -> str:
+    """``reaches a/n, on target b/n, contact c (d before the goal), step limit e``."""
+    c = counts(rows)
+    n = c["runs"]
+    return (
+        f"reaches {c['reached']}/{n}, on target {c['on_target']}/{n}, contact {c['contact']} "
+        f"(bad contact {c['bad_contact']}), step limit {c['step_limit']}"
+    )
+
+
+def _range(values: Sequence[float], digits: int = 1) -> str:
+    values = finite(values)
+    return "-" if not values else f"{min(values):.{digits}f}-{max(values):.{digits}f}"
+
+
+def dist_over_all_trials(trials: Sequence[Mapping[str, Any]], image_width: int) -> float:
+    """The camera test's Dist, as the paper's: the mean over all trials of
+    :func:`~sb3_mac.experiments.trial_outcomes.camera_dist` (a landmark not in view counts half the image width).
+
+    :param trials: camera-test rows.
+    :param image_width: the robot's image width, px.
+    """
+    return mean(camera_dist(r, image_width) for r in trials)
+
+
+def worse_sizes(ours: Mapping[Any, float], papers: Mapping[Any, float]) -> list:
+    """The keys where ours is larger (worse: farther, more pixels) than the paper's."""
+    return [k for k in ours if not math.isnan(ours[k]) and ours[k] > papers[k]]
+
+
+def options_text(options) -> str:
+    """The controller's choices in words (the protocol section)."""
+    from sb3_mac.mac.mappings import GOAL_BAND_STEPS, TILT_CUT_EXPONENTS
+
+    band = (
+        f"our goal band ({GOAL_BAND_STEPS} camera steps' image shift)"
+        if options.goal_band
+        else "the uniform cut (each node an equal share of the image, the paper's 'each node covers a region of the "
+        "image 40x40 pixels')"
+    )
+    direction = (
+        "the head's angles, corrected by the landmark's pixel offset where the head lags (ours)"
+        if options.head_lag_correction
+        else "the head's pan and tilt as they are"
+    )
+    return (
+        f"`{options.name}` (`sb3_mac.mac.options`): the camera unit's node is the landmark's pixel under {band}; "
+        f"the navigation unit's node is {direction}, its rows cut from the tilt range with the "
+        f"{options.tilt_cut} tilt cut (exponent {TILT_CUT_EXPONENTS[options.tilt_cut]}, see the calibration below); "
+        f"{'with' if options.hysteresis else 'no'} node hysteresis; {'with' if options.veto else 'no'} "
+        f"lost-landmark veto at run time; the camera unit's moves {SELECTION_WORDS[options.camera_greedy]}; the "
+        f"navigation unit's moves {SELECTION_WORDS[options.navigation_greedy]}."
+    )
+
+
+def selection_rule_text(plan) -> str:
+    rule = (
+        "the paper's rule: the lowest final exhaustive error, then the highest success rate, then the lowest gamma, "
+        "then the lowest seed (the paper reports its best network per size)"
+    )
+    if plan.drawn_tie_break:
+        return (
+            "our tie-break (`--drawn-tie-break`): networks tied on the lowest exhaustive error and success rate "
+            "are told apart by the lowest error with their own drawn moves (Eq. 6, seeded), then by "
+            + rule.split(": ", 1)[1].split("then the lowest gamma", 1)[0].rstrip(", ")
+            + " gamma and seed"
+        )
+    return rule + "; our drawn-move tie-break is an option (`--drawn-tie-break`), not used here"
+
+
+# ------------------------------------------------------------------------------------------ the document
+def report(
+    plan,
+    results,
+    best,
+    selections,
+    protocols,
+    drawn,
+    rows,
+    cameras,
+    navigations,
+    figures,
+    robot_tests_rows: Sequence[Mapping[str, Any]] | None = None,
+):
     """The document's tables, its headline and its discussion: ``(tables, headline, discussion)``.
 
     :param plan: the :class:`~sb3_mac.experiments.reproduction.Plan`.
     :param results: every network's run result.
-    :param best: the selected network per env and size.
+    :param best: the selected network per env and size (the plan's rule).
+    :param selections: ``{"paper": ..., "tie_break": ...}``: what each rule selects, per env and size.
     :param protocols: the selected networks' :class:`~sb3_mac.experiments.reproduction.ProtocolErrors`.
     :param drawn: drawn-move errors of the networks asked.
     :param rows: the robot trials' rows (:meth:`~sb3_mac.experiments.robot_trials.TrialResult.row`).
     :param cameras: the camera units by grid.
     :param navigations: the navigation units by grid.
-    :param pairs: the baselines' ``(camera, navigation)`` units by algorithm.
-    :param baselines: the baselines' run results by ``(algo, role)``.
     :param figures: the folder the figures go into.
+    :param robot_tests_rows: the robot tests' committed rows (``docs/data/robot_tests_trials.jsonl``), or None.
     """
-    from sb3_mac.plotting import BarSeries, plot_grouped_bars
+    from sb3_mac.experiments.tilt_cut_calibration import calibrate, profiled_values, sensitivity
+    from sb3_mac.plotting import BarSeries
 
     lines: list[str] = []
     headline: list[str] = []
     checks = paper.consistency_checks()
+    calibration = calibrate()
+    by = group_rows(rows)
+    options = plan.options.name
+    cam_sizes, nav_sizes = list(cameras), list(navigations)
+    nav0 = min(navigations, key=lambda g: g[0] * g[1])
+
+    # ---- the protocol
+    lines += [
+        "## The protocol (the paper's, for every number beside a paper number)",
+        "",
+        f"- **Robots**: the paper's two, {', '.join(plan.robots)}, simulated (`mac_envs.robots`, profiles in "
+        "`docs/platforms.md`). The third shipped profile (the minibot) has no table in the paper and is not run "
+        f"here, to keep the run within its time budget; the robot tests ([{ROBOT_TESTS_DOC}]({ROBOT_TESTS_DOC})) "
+        "drive it.",
+        f"- **Controller**: {options_text(plan.options)} Eq. 6 is the only action selection the paper describes; "
+        "greedy moves are one of our options, measured in the robot tests' ablation.",
+        f"- **Network selection**: {selection_rule_text(plan)}.",
+        f"- **Camera test** (Tables 5-11): the landmark at {', '.join(map(str, plan.camera_angles))} deg, "
+        f"{plan.camera_seeds} trials each; every (bearing, trial) is an independent start (the camera's start "
+        "offset and tilt steps are drawn from the bearing and the trial's seed together). Dist: the mean over all "
+        "trials (the paper's 'Error' row, which its text calls 'Dist'), a trial whose landmark is not in view at "
+        f"the end counting {NOT_IN_VIEW_DIST} (the same rule on every robot); S. error: the mean over the "
+        "successful trials.",
+        f"- **Full MAC test** (Tables 12-14): start orientations {', '.join(map(str, plan.orientations))} deg, "
+        f"{plan.mac_seeds} trials each: {len(plan.orientations) * plan.mac_seeds} runs per camera x navigation "
+        f"cell, every cell; tick limit {plan.max_steps}. Final distance: the robot's front to the landmark (cm), "
+        "the paper's measure.",
+    ]
 
     # ---- training
     lines += [
+        "",
         "## Training",
         "",
         f"FosterAC with its class defaults (the paper's learner; only gamma varies): {len(plan.gammas)} gammas "
@@ -120,7 +312,7 @@ def report(plan, results, best, protocols, drawn, rows, cameras, navigations, pa
             )
 
     # ---- Tables 3-4
-    fig_paths = {}
+    tie_changes = {}
     for env_id, table_name, fig in (
         ("CameraGrid-v0", "Table 3", "Fig. 12"),
         ("NavigationGrid-v0", "Table 4", "Fig. 13"),
@@ -128,25 +320,29 @@ def report(plan, results, best, protocols, drawn, rows, cameras, navigations, pa
         sizes = plan.sizes[env_id]
         lines += [
             "",
-            f"## {table_name} ({'camera' if env_id.startswith('Camera') else 'navigation'} unit, simulated), {fig}",
+            f"## {table_name} ({'camera' if env_id.startswith('Camera') else 'navigation'} unit, simulated grid), "
+            f"{fig}",
             "",
             "Error = wrong moves per test sample (a move is wrong if it does not reduce the Manhattan distance to the "
             "goal). Columns by protocol: **paper** = the paper's number (its protocol: evidently ceil(nx*ny/2) test "
             "starts, see the fit); **exhaustive** = ours over every non-goal start, one greedy episode each (no "
             f"sampling noise); **paper's protocol** = ours over random draws of ceil(nx*ny/2) distinct starts "
             f"({plan.draws} draws): mean, central 95% of draws, and the share of draws <= the paper's number. "
-            "The selected network is the best of its size (lowest exhaustive error; ties to the lowest error with the "
-            "network's own drawn moves, Eq. 6, seeded, which is what the robot tests drive, then to the lower gamma, "
-            "seed); its drawn-move error is shown beside the greedy one. "
-            f"All networks: IQM of the final exhaustive error over the {len(plan.gammas) * plan.seeds} networks of "
-            "the size with its 95% stratified-bootstrap CI (rliable), and how many reached error 0 (Wilson 95%).",
+            f"The selected network is the best of its size by {selection_rule_text(plan)}; its drawn-move error "
+            "(the same error with its own drawn moves, Eq. 6, seeded: what the robots drive) is shown beside the "
+            "greedy one, and the last columns say which network our drawn-move tie-break would have chosen among "
+            f"those tied at the top. All networks: IQM of the final exhaustive error over the "
+            f"{len(plan.gammas) * plan.seeds} networks of the size with its 95% stratified-bootstrap CI (rliable), "
+            "and how many reached error 0 (Wilson 95%).",
             "",
             "| size | paper | paper as k/ceil(nx*ny/2) | ours, exhaustive | ours, paper's protocol | draws <= paper "
-            "| selected (gamma, seed) | selected: drawn-move error | all networks: IQM error [CI] | error 0 [CI] | "
+            "| selected (gamma, seed) | selected: drawn-move error | tied at the top | tie-break would select "
+            "(gamma, seed; drawn-move error) | all networks: IQM error [CI] | error 0 [CI] | "
             + " | ".join(f"best at gamma {g}" for g in plan.gammas)
             + " |",
-            "|---|---:|---|---:|---|---:|---|---:|---|---|" + "---:|" * len(plan.gammas),
+            "|---|---:|---|---:|---|---:|---|---:|---:|---|---|---|" + "---:|" * len(plan.gammas),
         ]
+        tied = rep.tied_at_top(results)
         for grid in sizes:
             printed = paper.SIMULATED_ERROR[env_id][grid]
             half = paper.half_nodes(grid)
@@ -159,12 +355,19 @@ def report(plan, results, best, protocols, drawn, rows, cameras, navigations, pa
             zero = sum(e == 0 for e in errors)
             solved = solved_fraction_ci(zero, len(errors))
             sel = best[env_id, grid]
+            rule, alt = selections["paper"][env_id, grid], selections["tie_break"][env_id, grid]
+            tie_changes[env_id, grid] = rule != alt
+            other = f"{alt.gamma}, {alt.seed}; {drawn[alt]:.4f}" + (
+                " (another network)" if rule != alt else " (the same)"
+            )
             per_gamma = [min(results[n].final_error for n in nets if n.gamma == g) for g in plan.gammas]
             lines.append(
                 f"| {size_name(grid)} | {printed} | {fit} | {p.exhaustive:.4f} (success {p.success_rate:.2f}) | "
                 f"{p.mean:.4f} [{low:.4f}, {high:.4f}] | {p.share_at_most(float(printed)):.0%} | "
-                f"{sel.gamma}, {sel.seed} | {drawn[sel]:.4f} | {ci_text(errors, 4)} | {zero}/{len(errors)} "
-                f"[{solved.low:.2f}, {solved.high:.2f}] | " + " | ".join(f"{e:.4f}" for e in per_gamma) + " |"
+                f"{sel.gamma}, {sel.seed} | {drawn[sel]:.4f} | {len(tied[env_id, grid])} | {other} | "
+                f"{ci_text(errors, 4)} | {zero}/{len(errors)} [{solved.low:.2f}, {solved.high:.2f}] | "
+                + " | ".join(f"{e:.4f}" for e in per_gamma)
+                + " |"
             )
         at_most = sum(
             protocols[env_id, g].exhaustive <= float(paper.SIMULATED_ERROR[env_id][g])
@@ -174,11 +377,11 @@ def report(plan, results, best, protocols, drawn, rows, cameras, navigations, pa
         worst_exh = max(protocols[env_id, g].exhaustive for g in sizes)
         worst_draw = max(protocols[env_id, g].interval()[1] for g in sizes)
         headline.append(
-            f"- **{table_name}** ({env_id}): ours <= the paper's for {at_most}/{len(sizes)} sizes under both protocols "
-            "(exhaustive, and 97.5% of the paper's-protocol draws); the best network of every size has exhaustive "
-            "error <= "
-            f"{worst_exh:.4f} and, under the paper's protocol, <= {worst_draw:.4f} in 97.5% of draws; the paper's "
-            f"range is {min(float(v) for v in paper.SIMULATED_ERROR[env_id].values()):.4f}-"
+            f"- **{table_name}** ({env_id}, the simulated grid): ours <= the paper's for {at_most}/{len(sizes)} sizes "
+            "under both test-start protocols (exhaustive, and 97.5% of the paper's-protocol draws); the selected "
+            f"network of every size has exhaustive error <= {worst_exh:.4f} and, under the paper's protocol, <= "
+            f"{worst_draw:.4f} in 97.5% of draws; the paper's range is "
+            f"{min(float(v) for v in paper.SIMULATED_ERROR[env_id].values()):.4f}-"
             f"{max(float(v) for v in paper.SIMULATED_ERROR[env_id].values()):.4f}."
         )
         cats = [size_name(g) for g in sizes]
@@ -187,9 +390,9 @@ def report(plan, results, best, protocols, drawn, rows, cameras, navigations, pa
         iqm = {g: iqm_estimate(v) for g, v in nets_err.items()}
         series = [
             BarSeries("paper", [float(paper.SIMULATED_ERROR[env_id][g]) for g in sizes], hatch="//"),
-            BarSeries("ours, exhaustive (best)", [protocols[env_id, g].exhaustive for g in sizes]),
+            BarSeries("ours, exhaustive (selected)", [protocols[env_id, g].exhaustive for g in sizes]),
             BarSeries(
-                "ours, paper's protocol (best)",
+                "ours, paper's protocol (selected)",
                 [protocols[env_id, g].mean for g in sizes],
                 [i[0] for i in ivals],
                 [i[1] for i in ivals],
@@ -202,92 +405,96 @@ def report(plan, results, best, protocols, drawn, rows, cameras, navigations, pa
             ),
         ]
         name = f"fig{12 if env_id.startswith('Camera') else 13}_{env_id.split('-')[0]}_simulated.png"
-        fig_paths[fig] = plot_grouped_bars(
-            [(f"{table_name}: {env_id}", cats, series)], "wrong moves per sample", figures / name
-        )
+        bar_figure([(f"{table_name}: {env_id}", cats, series)], "wrong moves per sample", figures / name)
         lines += ["", f"![{fig}: {table_name}, ours beside the paper's]({name})"]
+    changed = [f"{env.split('-')[0]} {size_name(g)}" for (env, g), c in tie_changes.items() if c]
+    headline.append(
+        f"- **Selection**: {selection_rule_text(plan)}. Our drawn-move tie-break would have chosen another network "
+        f"for {len(changed)} of {len(tie_changes)} sizes" + (f" ({', '.join(changed)})" if changed else "") + "."
+    )
 
     # ---- camera test
     from mac_envs.robots import load_profile
     from sb3_mac.mac import CameraMapping
     from sb3_mac.mac.floors import pixel_floor
 
-    cam_sizes = list(cameras)
-    nav0 = min(navigations, key=lambda g: g[0] * g[1])
-    by = defaultdict(list)
-    for r in rows:
-        key = (r["kind"], r["robot"], r["camera_algo"], tuple(r["camera_grid"]), tuple(r["navigation_grid"]))
-        by[key].append(r)
     lines += [
         "",
-        "## Tables 5-11: the camera test on the robots, Figs. 14-15",
+        "## Tables 5-11: the camera test on the simulated robots, Figs. 14-15",
         "",
         f"The landmark at {', '.join(map(str, plan.camera_angles))} deg (Table 5), {plan.camera_seeds} trials "
-        "each (noise seeds); the camera starts with the landmark in view where the pan range allows; a trial "
-        "succeeds when the landmark's centre is in the camera unit's goal node within the paper's 60 s (ticks = "
-        "60 s x slew rate / step angle). Dist: pixel distance from the landmark's centre to the image centre, "
-        "mean over all trials with the landmark in view (the paper's 'Error' row, which its text calls 'Dist'); "
-        "S. error: over the successful trials, mean and IQM [95% CI]; pixel floor: the mean error at which an "
-        "ideal unit stops, given the goal node and one step's image shift. Our units are the selected networks "
-        "of Table 3 (FosterAC, paper defaults), the same files on every robot.",
+        "each, every (bearing, trial) an independent start; the camera starts with the landmark in view where the "
+        "pan range allows; a trial succeeds when the landmark's centre is in the camera unit's goal node (the "
+        "uniform cut's centre cell) within the paper's 60 s (ticks = 60 s x slew rate / step angle). Dist: pixel "
+        "distance from the landmark's centre to the image centre, mean over **all** trials (a trial whose landmark "
+        f"is not in view at the end counts {NOT_IN_VIEW_DIST}; the paper's 'Error' row); S. error: over the "
+        "successful trials, mean and IQM [95% CI]; ideal unit's error: the mean pixel error at which an ideal unit "
+        "stops, given the goal node and one step's image shift. Ends: how the trials ended (aligned: in the goal "
+        "node; at_limit: the head at its pan/tilt limit; lost: the landmark left the image; not_found: never in "
+        "view). Our units are the selected networks of Table 3 (FosterAC, paper defaults), the same files on "
+        "every robot.",
     ]
-    s_error_ok = {}
+    camera_summary = {}
     for robot in plan.robots:
         profile = load_profile(robot)
         cam = profile.camera
+        width = int(cam.image_size[0])
         summary = paper.CAMERA_SUMMARY.get(robot)
         lines += [
             "",
-            f"### {robot} ({cam.image_size[0]}x{cam.image_size[1]} px, budget {camera_budget(profile)} ticks)"
-            + (f" beside {summary['name']}" if summary else " (no paper table: the third robot)"),
+            f"### {robot}, simulated ({cam.image_size[0]}x{cam.image_size[1]} px, budget {camera_budget(profile)} "
+            "ticks)" + (f" beside {summary['name']}" if summary else " (no paper table)"),
             "",
-            "| camera unit | successes | within +-90 deg | Dist (px) | S. error mean (px) | S. error IQM [CI] "
-            "| pixel floor (px) | paper Error | paper S. error | S. error <= paper |",
-            "|---|---|---|---:|---:|---|---:|---:|---:|---|",
+            "| camera unit | successes | within +-90 deg | ends | Dist (px) | paper Dist | S. error mean (px) "
+            "| S. error IQM [CI] | paper S. error | ideal unit's error (px) |",
+            "|---|---|---|---|---:|---:|---:|---|---:|---:|",
         ]
         dist_means, s_means = [], []
         for g in cam_sizes:
-            trials = by["camera", robot, "foster_ac", g, nav0]
+            trials = by["camera", robot, options, g, nav0]
             ok = [r for r in trials if r["success"]]
             inside = [r for r in trials if abs(r["angle"]) <= 90]
             floor = pixel_floor(
                 CameraMapping.from_profile(profile, g), (cam.pixels_per_pan_step, cam.pixels_per_tilt_step)
             )
-            dist = mean(r["pixel_error"] for r in trials)
+            dist = dist_over_all_trials(trials, width)
             s_err = mean(r["pixel_error"] for r in ok)
+            ends = defaultdict(int)
+            for r in trials:
+                ends[r["status"]] += 1
             p_err = summary["error"].get(g, "-") if summary else "-"
             p_s = summary["s_error"].get(g, "-") if summary else "-"
-            verdict = ("yes" if s_err <= float(p_s) else "no") if p_s != "-" and not math.isnan(s_err) else "-"
-            if verdict != "-":
-                s_error_ok[robot, g] = verdict == "yes"
+            camera_summary[robot, g] = (dist, s_err, p_err, p_s)
             lines.append(
                 f"| {size_name(g)} | {len(ok)}/{len(trials)} | {sum(r['success'] for r in inside)}/{len(inside)} | "
-                f"{fmt(dist)} | {fmt(s_err)} | {ci_text([r['pixel_error'] for r in ok])} | {fmt(floor)} | {p_err} | "
-                f"{p_s} | {verdict} |"
+                + ", ".join(f"{k} {v}" for k, v in sorted(ends.items()))
+                + f" | {fmt(dist)} | {p_err} | {fmt(s_err)} | {ci_text([r['pixel_error'] for r in ok])} | {p_s} | "
+                f"{fmt(floor)} |"
             )
             dist_means.append(dist)
             s_means.append(s_err)
-        # per bearing, like Tables 6/7/9/10, for the paper's two detailed sizes
         detailed = {t.grid: t for t in paper.TRIAL_TABLES if t.robot == robot}
         for g in [g for g in cam_sizes if g in ((5, 5), (20, 20))]:
             t = detailed.get(g)
             lines += [
                 "",
-                f"Per bearing, camera unit {size_name(g)}" + (f" (beside {t.name})" if t else "") + ":",
+                f"Per bearing, camera unit {size_name(g)}" + (f" (beside {t.name})" if t else "") + "; * marks a "
+                f"trial whose landmark is not in view at the end ({NOT_IN_VIEW_DIST}, {width / 2:g} px):",
                 "",
                 "| bearing (deg) | successes | Dist per trial (px) | mean | paper: Suc | paper: Dist | paper: Avg |",
                 "|---|---|---|---:|---|---|---:|",
             ]
             for angle in plan.camera_angles:
                 trials = sorted(
-                    [r for r in by["camera", robot, "foster_ac", g, nav0] if r["angle"] == angle],
-                    key=lambda r: r["seed"],
+                    [r for r in by["camera", robot, options, g, nav0] if r["angle"] == angle], key=lambda r: r["seed"]
                 )
-                values = ", ".join(fmt(r["pixel_error"]) for r in trials)
+                values = ", ".join(
+                    fmt(camera_dist(r, width)) + ("*" if r.get("pixel_error") is None else "") for r in trials
+                )
                 pt = t and angle in t.dist
                 lines.append(
                     f"| {angle} | {sum(r['success'] for r in trials)}/{len(trials)} | {values} | "
-                    f"{fmt(mean(r['pixel_error'] for r in trials))} | "
+                    f"{fmt(mean(camera_dist(r, width) for r in trials))} | "
                     + (
                         f"{''.join('Y' if s else 'N' for s in t.success[angle])} | "
                         f"{', '.join(f'{d:g}' for d in t.dist[angle])} | {t.row_avg[angle]} |"
@@ -296,51 +503,66 @@ def report(plan, results, best, protocols, drawn, rows, cameras, navigations, pa
                     )
                 )
         name = f"fig14-15_camera_test_{robot}.png"
-        series = [BarSeries("ours: Dist", dist_means), BarSeries("ours: S. error", s_means)]
+        cats = [size_name(g) for g in cam_sizes]
+        ours = (f"ours, simulated {robot}", cats, [BarSeries("Dist", dist_means), BarSeries("S. error", s_means)])
+        panels = [ours]
         if summary:
-            series = [
-                BarSeries(
-                    f"paper ({summary['name']}): Error", [float(summary["error"][g]) for g in cam_sizes], hatch="//"
+            panels.insert(
+                0,
+                (
+                    f"paper ({summary['name']})",
+                    cats,
+                    [
+                        BarSeries("Dist ('Error')", [float(summary["error"][g]) for g in cam_sizes], hatch="//"),
+                        BarSeries("S. error", [float(summary["s_error"][g]) for g in cam_sizes], hatch="\\\\"),
+                    ],
                 ),
-                BarSeries(
-                    f"paper ({summary['name']}): S. error",
-                    [float(summary["s_error"][g]) for g in cam_sizes],
-                    hatch="\\\\",
-                ),
-                *series,
-            ]
-        plot_grouped_bars(
-            [(f"camera test on {robot}", [size_name(g) for g in cam_sizes], series)], "pixels", figures / name
-        )
-        lines += ["", f"![camera test on {robot}]({name})"]
-    if s_error_ok:
+            )
+        bar_figure(panels, "pixels", figures / name, f"camera test on the {robot}")
+        lines += ["", f"![camera test on the simulated {robot}]({name})"]
+    for robot in plan.robots:
+        cells = {g: v for (rb, g), v in camera_summary.items() if rb == robot}
+        if not paper.CAMERA_SUMMARY.get(robot):
+            continue
+        dist = {g: v[0] for g, v in cells.items()}
+        s_err = {g: v[1] for g, v in cells.items()}
+        worse_d = worse_sizes(dist, {g: float(v[2]) for g, v in cells.items()})
+        worse_s = worse_sizes(s_err, {g: float(v[3]) for g, v in cells.items()})
         headline.append(
-            f"- **Tables 8 and 11** (camera test): our S. error is <= the paper's for "
-            f"{sum(s_error_ok.values())}/{len(s_error_ok)} robot x size cells at the paper's image sizes."
+            f"- **Camera test, simulated {robot}** ({paper.CAMERA_SUMMARY[robot]['name']}, paper protocol): Dist "
+            f"{_range(dist.values())} px (paper {_range(float(v[2]) for v in cells.values())}), S. error "
+            f"{_range(s_err.values())} px (paper {_range(float(v[3]) for v in cells.values())}); ours is worse than "
+            f"the paper's on Dist for {len(worse_d)}/{len(cells)} sizes"
+            + (f" ({', '.join(map(size_name, worse_d))})" if worse_d else "")
+            + f" and on S. error for {len(worse_s)}/{len(cells)}"
+            + (f" ({', '.join(map(size_name, worse_s))})" if worse_s else "")
+            + "."
         )
 
     # ---- MAC test
-    nav_sizes = list(navigations)
     lines += [
         "",
-        "## Tables 12-14: the full MAC test on the robots, Figs. 16-17",
+        "## Tables 12-14: the full MAC test on the simulated robots, Figs. 16-17",
         "",
-        f"Start orientations {', '.join(map(str, plan.orientations))} deg (Table 12), {plan.mac_seeds} trial(s) "
-        f"each (the paper's cells are means of 25 trials: 5 orientations x 5), tick limit {plan.max_steps}; "
-        "the navigation unit's moves drawn from its policy (Eq. 6 and Table 1's roulette wheel, the paper's "
-        "action selection; seeded per trial). "
-        "Final distance: the robot's front to the landmark (cm), mean over the trials of a cell (the paper's "
-        "measure). Goal entry: the robot's goal-entry distance for the navigation grid (the distance at which "
-        "the centred landmark first maps into the goal node, bounded below by collision and occlusion).",
+        f"Start orientations {', '.join(map(str, plan.orientations))} deg (Table 12), {plan.mac_seeds} trials each: "
+        f"{len(plan.orientations) * plan.mac_seeds} runs per cell (the paper's cells are means of 25), tick limit "
+        f"{plan.max_steps}; both units' moves drawn by Eq. 6 (seeded per trial). Final distance: the robot's front "
+        "to the landmark (cm), mean over the runs of a cell (the paper's measure), beside the paper's. Goal-entry "
+        "distance: the robot's front-to-landmark distance at which the centred landmark first maps into the "
+        "navigation unit's goal node (bounded below by contact and by the body hiding the landmark): where a run "
+        "that stops at its goal ends. Excess: final minus goal-entry distance, signed (negative: closer than the "
+        "goal-entry distance). Reaches: the run ended in the goal node, or by contact where the goal-entry distance "
+        f"is itself contact; on target: it reaches and |excess| <= {WITHIN_CM:g} cm (two-sided); contact: ended with "
+        "the base against the landmark; bad contact: contact where the goal node begins before contact.",
     ]
-    goal_entry_ok = {}
+    mac_rows_by_robot = {}
     for robot in plan.robots:
         ptable = paper.MAC_TABLES.get(robot)
         lines += [
             "",
-            f"### {robot}" + (f" beside {ptable['name']}" if ptable else " (no paper table: the third robot)"),
+            f"### {robot}, simulated" + (f", beside {ptable['name']}" if ptable else " (no paper table)"),
             "",
-            "Mean final distance (cm), ours" + (" / paper" if ptable else "") + "; reached runs in brackets:",
+            "Mean final distance (cm), ours" + (" / paper" if ptable else "") + " (on target / runs):",
             "",
             "| navigation \\ camera | " + " | ".join(size_name(c) for c in cam_sizes) + " |",
             "|---|" + "---|" * len(cam_sizes),
@@ -349,38 +571,43 @@ def report(plan, results, best, protocols, drawn, rows, cameras, navigations, pa
         for n in nav_sizes:
             out = []
             for c in cam_sizes:
-                trials = by["mac", robot, "foster_ac", c, n]
+                trials = by["mac", robot, options, c, n]
                 cells[n, c] = mean(r["final_distance_cm"] for r in trials)
-                reached = sum(r["status"] == "reached" for r in trials)
+                k = counts(trials)
                 out.append(
                     f"{fmt(cells[n, c])}"
                     + (f" / {ptable['cm'][n, c]}" if ptable else "")
-                    + f" ({reached}/{len(trials)})"
+                    + f" ({k['on_target']}/{k['runs']})"
                 )
             lines.append(f"| {size_name(n)} | " + " | ".join(out) + " |")
         lines += [
             "",
-            "Per navigation unit, pooled over the camera units: goal-entry distance, final distance IQM [95% CI], "
-            f"excess (final minus goal entry), ticks per run (median and most, of the limit {plan.max_steps}), and "
-            "whether every run ended within 2 cm of the goal-entry distance:",
+            "Per navigation unit, pooled over the camera units:",
             "",
-            "| navigation | goal entry (cm) | final IQM [CI] (cm) | mean excess (cm) | worst excess (cm) | ticks "
-            "median / most | reached | within 2 cm of goal entry |",
-            "|---|---:|---|---:|---:|---:|---|---|",
+            "| navigation | goal entry (cm) | final, ours: mean (cm) | final IQM [CI] (cm) | paper: row mean (cm) "
+            "| excess mean [min, max] (cm) | runs | reaches | on target | contact | bad contact | step limit "
+            "| ticks median / most |",
+            "|---|---:|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---:|",
         ]
+        all_rows, row_means, paper_means = [], {}, {}
         for n in nav_sizes:
-            trials = [r for c in cam_sizes for r in by["mac", robot, "foster_ac", c, n]]
-            excesses = [excess(r) for r in trials]
-            within = all(e is not None and e <= 2.0 for e in excesses)
-            if n[0] * n[1] >= 63:
-                goal_entry_ok[robot, n] = within
+            trials = [r for c in cam_sizes for r in by["mac", robot, options, c, n]]
+            all_rows += trials
+            ex = finite(excess(r) for r in trials)
+            k = counts(trials)
+            row_means[n] = mean(r["final_distance_cm"] for r in trials)
+            paper_means[n] = float(np.mean([float(ptable["cm"][n, c]) for c in cam_sizes])) if ptable else math.nan
             lines.append(
-                f"| {size_name(n)} | {fmt(mean(r['goal_entry_cm'] for r in trials))} | "
-                f"{ci_text([r['final_distance_cm'] for r in trials])} | {fmt(mean(excesses))} | "
-                f"{fmt(max(finite(excesses), default=math.nan))} | {np.median([r['ticks'] for r in trials]):.0f} / "
-                f"{max(r['ticks'] for r in trials)} | {sum(r['status'] == 'reached' for r in trials)}/{len(trials)} "
-                f"| {'yes' if within else 'no'} |"
+                f"| {size_name(n)} | {fmt(mean(r['goal_entry_cm'] for r in trials))} | {fmt(row_means[n])} | "
+                f"{ci_text([r['final_distance_cm'] for r in trials])} | "
+                f"{fmt(paper_means[n], 2) if ptable else '-'} | "
+                f"{fmt(mean(ex))} [{fmt(min(ex, default=math.nan))}, {fmt(max(ex, default=math.nan))}] | "
+                f"{k['runs']} | {k['reached']} | {k['on_target']} | {k['contact']} | {k['bad_contact']} | "
+                f"{k['step_limit']} | {np.median([r['ticks'] for r in trials]):.0f} / "
+                f"{max(r['ticks'] for r in trials)} |"
             )
+        mac_rows_by_robot[robot] = all_rows
+        lines += ["", f"All {robot} runs: {count_text(all_rows)}."]
         name = f"fig16-17_mac_test_{robot}.png"
         panels = []
         if ptable:
@@ -396,96 +623,254 @@ def report(plan, results, best, protocols, drawn, rows, cameras, navigations, pa
             )
         panels.append(
             (
-                f"ours on {robot}",
+                f"ours, simulated {robot}",
                 [size_name(n) for n in nav_sizes],
                 [BarSeries(f"camera {size_name(c)}", [cells[n, c] for n in nav_sizes]) for c in cam_sizes],
             )
         )
-        plot_grouped_bars(
-            panels, "final distance (cm), by navigation unit", figures / name, f"full MAC test on {robot}"
-        )
-        lines += ["", f"![full MAC test on {robot}]({name})"]
-    if goal_entry_ok:
-        headline.append(
-            f"- **Tables 13-14** (full MAC test, {len(plan.robots)} robots): every run ends within 2 cm of the "
-            f"robot's goal-entry distance for {sum(goal_entry_ok.values())}/{len(goal_entry_ok)} robot x "
-            "navigation-unit pairs of 9x7 and larger."
-        )
+        bar_figure(panels, "final distance (cm), by navigation unit", figures / name, f"full MAC test on the {robot}")
+        lines += ["", f"![full MAC test on the simulated {robot}]({name})"]
+        if ptable:
+            worse = worse_sizes(row_means, paper_means)
+            k = counts(all_rows)
+            headline.append(
+                f"- **Full MAC test, simulated {robot}** ({ptable['name']}, paper protocol, "
+                f"{len(plan.orientations) * plan.mac_seeds} runs per cell): mean final distance per navigation unit, "
+                "ours / paper (cm): "
+                + ", ".join(f"{size_name(n)} {fmt(row_means[n])} / {paper_means[n]:.2f}" for n in nav_sizes)
+                + "; ours is farther from the landmark than the paper's at "
+                + (", ".join(map(size_name, worse)) if worse else "no size")
+                + f". On target (|excess| <= {WITHIN_CM:g} cm) {k['on_target']}/{k['runs']}, contact {k['contact']} "
+                f"(bad contact {k['bad_contact']}), step limit {k['step_limit']}."
+            )
 
-    # ---- baselines
-    if pairs:
+    # ---- the tilt cut
+    lines += [
+        "",
+        "## The tilt cut: calibration on Table 13, test on Table 14",
+        "",
+        "The paper does not say how its navigation grid cuts the tilt range into rows. Our navigation mapping cuts "
+        "it with a power law: row edges, from the lowest tilt, at fractions (k / ny)^exponent of the range "
+        "(exponent 1: equal rows, the uniform cut this project used before). The exponent is fitted by least "
+        "squares (0.80 to 2.00 in steps of 0.01, `sb3_mac/experiments/tilt_cut_calibration.py`) to the PeopleBot "
+        "profile's goal-entry distances against Table 13's row means (over the six camera sizes) at the six "
+        f"navigation sizes: exponent **{calibration.exponent:.2f}** (root mean square residual "
+        f"{calibration.rms_cm:.1f} cm). Table 13 is the calibration; Table 14 (the Aibo) is a test it never saw. "
+        "Goal-entry distances (cm):",
+        "",
+        *calibration.markdown(),
+    ]
+    worst_cal = max(calibration.rows, key=lambda r: abs(r.peoplebot_paper_cut - r.table_13))
+    close = [size_name(r.grid) for r in calibration.rows if r.peoplebot_paper_cut < r.table_13 - 0.05]
+    far = [size_name(r.grid) for r in calibration.rows if r.peoplebot_paper_cut > r.table_13 + 0.05]
+    aibo_gap = [r.table_14 - r.aibo_paper_cut for r in calibration.rows]
+    aibo_side = "closer than" if min(aibo_gap) > 0 else ("farther than" if max(aibo_gap) < 0 else "on both sides of")
+    aibo_fits = max(abs(g) for g in aibo_gap) <= WITHIN_CM
+    lines += [
+        "",
+        f"The largest PeopleBot residual is at {size_name(worst_cal.grid)} ({worst_cal.peoplebot_paper_cut:.1f} cm "
+        f"against {worst_cal.table_13:.2f}); the calibrated cut is closer than Table 13 at "
+        f"{', '.join(close) or 'no size'} and farther at {', '.join(far) or 'no size'}"
+        + (": no power law fits every row." if close and far else ".")
+        + f" On the Aibo (the test) the calibrated cut's goal-entry distances are {aibo_side} Table 14's row means, "
+        f"by {min(aibo_gap):.1f} to {max(aibo_gap):.1f} cm (Table 14 minus ours): "
+        + (
+            f"within {WITHIN_CM:g} cm at every size."
+            if aibo_fits
+            else "the test does not confirm the cut together with the Aibo profile's geometry."
+        ),
+    ]
+    uniform = plan.uniform_cut_options.name
+    if plan.uniform_cut_cameras:
         lines += [
             "",
-            "## Baselines: PPO and DQN units in the same MAC controller",
+            "Measured final distances under the paper cut and under the former uniform cut (a reduced set: camera "
+            f"unit{'s' if len(plan.uniform_cut_cameras) > 1 else ''} "
+            f"{', '.join(map(size_name, plan.uniform_cut_cameras))} x every navigation unit, "
+            f"{len(plan.orientations) * plan.uniform_cut_trials} runs per cell under the uniform cut "
+            f"({plan.uniform_cut_trials} per orientation, below the paper's 25 per cell to fit the time budget; the "
+            f"paper cut's column is the full test's {len(plan.orientations) * plan.mac_seeds} runs of the same "
+            f"cells), otherwise the paper's protocol; controller `{uniform}`):",
             "",
-            "Units trained with our zoo configs on CameraGrid-v0 20x20 and NavigationGrid-v0 21x21 (up to the config's "
-            f"budget, stopped once solved and confirmed at the next check, every {rep.BASELINE_EVAL_FREQ:,} steps), "
-            "seed 0, in the same controller and the same trials as FosterAC's 20x20 / 21x21 units above.",
-            "",
-            "| robot | units | grid error (camera / navigation) | camera test: successes | S. error (px) | "
-            "MAC: reached | final (cm) | excess over goal entry (cm) |",
-            "|---|---|---|---|---:|---|---:|---:|",
+            "| robot | navigation | paper cut: goal entry (cm) | paper cut: final mean (cm) | paper cut: on target "
+            "| uniform cut: goal entry (cm) | uniform cut: final mean (cm) | uniform cut: on target "
+            "| paper's cell (cm) |",
+            "|---|---|---:|---:|---:|---:|---:|---:|---:|",
         ]
-        c20, n21 = rep.BASELINE_GRIDS["CameraGrid-v0"], rep.BASELINE_GRIDS["NavigationGrid-v0"]
         for robot in plan.robots:
-            entries = [(algo, pair[0].grid, pair[1].grid, algo) for algo, pair in pairs.items()]
-            if c20 in cameras and n21 in navigations:
-                entries.insert(0, ("foster_ac", c20, n21, "FosterAC (selected)"))
-            for algo, cg, ng, label in entries:
-                cam_trials = by["camera", robot, algo, cg, nav0 if algo_is_foster_ac(algo) else ng]
-                mac_trials = [r for r in by["mac", robot, algo, cg, ng]][: len(plan.orientations) * plan.mac_seeds]
-                ok = [r for r in cam_trials if r["success"]]
-                if algo_is_foster_ac(algo):
-                    errs = (best["CameraGrid-v0", cg], best["NavigationGrid-v0", ng])
-                    grid_err = f"{results[errs[0]].final_error:.4f} / {results[errs[1]].final_error:.4f}"
-                else:
-                    grid_err = (
-                        f"{baselines[algo, 'camera'].final_error:.4f} / {baselines[algo, 'navigation'].final_error:.4f}"
-                    )
-                lines.append(
-                    f"| {robot} | {label} | {grid_err} | {len(ok)}/{len(cam_trials)} | "
-                    f"{fmt(mean(r['pixel_error'] for r in ok))} | "
-                    f"{sum(r['status'] == 'reached' for r in mac_trials)}/{len(mac_trials)} | "
-                    f"{fmt(mean(r['final_distance_cm'] for r in mac_trials))} | "
-                    f"{fmt(mean(excess(r) for r in mac_trials))} |"
+            ptable = paper.MAC_TABLES.get(robot)
+            for n in nav_sizes:
+                cut = [r for c in plan.uniform_cut_cameras for r in by["mac", robot, options, c, n]]
+                uni = [r for c in plan.uniform_cut_cameras for r in by["mac", robot, uniform, c, n]]
+                paper_cell = (
+                    fmt(float(np.mean([float(ptable["cm"][n, c]) for c in plan.uniform_cut_cameras])), 2)
+                    if ptable
+                    else "-"
                 )
+                lines.append(
+                    f"| {robot} | {size_name(n)} | {fmt(mean(r['goal_entry_cm'] for r in cut))} | "
+                    f"{fmt(mean(r['final_distance_cm'] for r in cut))} | {counts(cut)['on_target']}/{len(cut)} | "
+                    f"{fmt(mean(r['goal_entry_cm'] for r in uni))} | {fmt(mean(r['final_distance_cm'] for r in uni))} "
+                    f"| {counts(uni)['on_target']}/{len(uni)} | {paper_cell} |"
+                )
+    headline.append(
+        f"- **Tilt cut**: calibrated on Table 13 alone (exponent {calibration.exponent:.2f}, rms residual "
+        f"{calibration.rms_cm:.1f} cm"
+        + ("; no power law fits every row" if close and far else "")
+        + ") and tested on Table 14: the simulated Aibo's goal-entry distances are "
+        + (
+            f"within {WITHIN_CM:g} cm of the paper's Aibo row means."
+            if aibo_fits
+            else f"{aibo_side} the paper's Aibo row means by {min(aibo_gap):.1f} to {max(aibo_gap):.1f} cm: the test "
+            "fails."
+        )
+    )
+
+    # ---- sensitivity
+    lines += [
+        "",
+        "## How the goal-entry distance moves with the estimated profile values",
+        "",
+        "Two values of each profile are our estimates, not the paper's: the camera's forward offset from the pose "
+        "and the height of the body part it looks over ("
+        + "; ".join(f"{robot}: {profiled_values(robot)}" for robot in plan.robots)
+        + "). The goal-entry distance (cm, the paper cut) with each moved alone, on a copy of the platform spec (no "
+        "profile file changes); in brackets the change:",
+        "",
+        *sensitivity(plan.robots),
+        "",
+        sensitivity_text(plan.robots),
+    ]
+
+    # ---- the robot tests
+    lines += ["", ROBOT_TESTS_HEADING, ""]
+    lines += robot_tests_lines(robot_tests_rows)
 
     # ---- the paper's own consistency
-    bad = [c for c in checks if not c.consistent]
+    defects = paper.independent_defects(checks)
+    failing = [c for c in checks if c.kind == "defect" and not c.consistent]
+    guesses = [c for c in checks if c.kind == "protocol guess"]
     lines += [
         "",
         "## The paper's numbers checked against themselves",
         "",
-        f"{len(checks)} checks of the paper's tables against their own entries and against what the text says of "
-        f"them (`sb3_mac/experiments/paper.py`, computed from the transcribed tables); {len(bad)} fail:",
+        f"{sum(c.kind == 'defect' for c in checks)} checks of the paper's tables and captions against their own "
+        "entries and against what the text says of them (`sb3_mac/experiments/paper.py`, computed from the "
+        f"transcribed tables); {len(failing)} fail, from **{len(defects)} independent defects** (a defect that "
+        "fails several checks counts once):",
         "",
-        "| where | what | printed / claimed | computed from the paper's own numbers |",
-        "|---|---|---|---|",
+        "| # | defect | where | what | printed / claimed | computed from the paper's own numbers |",
+        "|---|---|---|---|---|---|",
     ]
-    for c in bad:
-        lines.append(f"| {c.table} | {c.what} | {c.printed} | {c.computed} |")
+    for i, (defect, failed) in enumerate(defects.items(), 1):
+        for j, c in enumerate(failed):
+            lines.append(
+                f"| {i if j == 0 else ''} | {defect if j == 0 else '(the same)'} | {c.table} | {c.what} | {c.printed} "
+                f"| {c.computed} |"
+            )
     agree = defaultdict(int)
     for c in checks:
-        agree[c.table] += c.consistent
+        if c.kind == "defect":
+            agree[c.table] += c.consistent
     lines += [
         "",
-        f"The other {len(checks) - len(bad)} checks agree: "
-        + ", ".join(f"{table} {n}/{sum(c.table == table for c in checks)}" for table, n in agree.items() if n)
+        f"The other {sum(agree.values())} checks agree: "
+        + ", ".join(
+            f"{table} {n}/{sum(c.table == table and c.kind == 'defect' for c in checks)}"
+            for table, n in agree.items()
+            if n
+        )
         + ".",
+        "",
+        "Apart from the defects, the check of **our guess at the paper's test protocol** for Tables 3-4 (its "
+        "errors are whole numbers of wrong moves over ceil(nx*ny/2) test starts): "
+        f"{sum(c.consistent for c in guesses)}/{len(guesses)} of the printed errors fit it; "
+        + "; ".join(
+            f"{c.table} {c.what.split(':')[0]} does not ({c.printed}: {c.computed})"
+            for c in guesses
+            if not c.consistent
+        )
+        + ". A miss there is a miss of our guess, not a defect of the paper.",
     ]
     headline.append(
-        f"- **The paper's tables**: {len(bad)} of {len(checks)} self-consistency checks fail (listed in the document)."
+        f"- **The paper's tables**: {len(defects)} independent defects ({len(failing)} of "
+        f"{sum(c.kind == 'defect' for c in checks)} self-consistency checks fail), listed in the document, among "
+        "them the Aibo's camera-test trials repeating the PeopleBot's and Fig. 10's caption contradicting Table 2; "
+        "the check of our guess at its test protocol is listed apart."
     )
-    return "\n".join(lines) + "\n", "## Headline\n\n" + "\n".join(headline), discussion(plan, protocols, rows, bad)
+    headline.append(
+        f"- **Our controller** (its options on), PPO/DQN units, the hand-coded baseline, fine-tuning, the ablation of "
+        f"our additions and the held-out starts: [{ROBOT_TESTS_DOC}]({ROBOT_TESTS_DOC}) (summarised below)."
+    )
+    return (
+        "\n".join(lines) + "\n",
+        "## Headline (simulated robots, the paper's protocol)\n\n" + "\n".join(headline),
+        discussion(plan, protocols, rows, len(defects), mac_rows_by_robot),
+    )
 
 
-def discussion(plan, protocols, rows, bad) -> str:
+def sensitivity_text(robots: Sequence[str]) -> str:
+    """The sensitivity table's reading: the largest change each estimated value makes at its largest move."""
+    from sb3_mac.experiments.tilt_cut_calibration import (
+        SENSITIVITY_DELTAS_M,
+        SENSITIVITY_FIELDS,
+        goal_entry_cm,
+        modified_platform,
+    )
+    from sb3_mac.mac.mappings import PAPER_TILT_CUT_EXPONENT
+
+    parts = []
+    for block, name in SENSITIVITY_FIELDS:
+        moves = [
+            abs(
+                goal_entry_cm(robot, n, PAPER_TILT_CUT_EXPONENT, modified_platform(robot, block, name, d))
+                - goal_entry_cm(robot, n, PAPER_TILT_CUT_EXPONENT)
+            )
+            for robot in robots
+            for n in paper.NAVIGATION_SIZES
+            for d in SENSITIVITY_DELTAS_M
+        ]
+        parts.append(f"{name} moves it by up to {max(moves):.1f} cm")
+    largest = max(abs(d) for d in SENSITIVITY_DELTAS_M) * 100
+    return (
+        f"At moves of up to {largest:.0f} cm: " + "; ".join(parts) + ". The forward offset shifts the goal-entry "
+        "distance one for one wherever the goal node begins before contact; the occluder height matters only where "
+        "the camera sits behind the body's front and the body hides the landmark from the camera."
+    )
+
+
+def robot_tests_lines(rows: Sequence[Mapping[str, Any]] | None) -> list[str]:
+    """The robot tests' section of RESULTS.md: the link, and the summary of their committed rows when both the rows
+    and :func:`sb3_mac.experiments.robot_tests_report.results_summary` exist.
+
+    :param rows: the robot tests' rows, or None (not found).
+    """
+    from sb3_mac.experiments import robot_tests_report
+
+    lines = [
+        "The paper's protocol above is what is compared with the paper. Everything about our own controller is "
+        f"measured by the robot tests (`python scripts/robot_tests.py`, [{ROBOT_TESTS_DOC}]({ROBOT_TESTS_DOC})): "
+        "our controller with every addition on, the ablation of each addition of ours against the paper's "
+        "protocol, the held-out starts (frozen in `sb3_mac/experiments/start_sets.py`), PPO and DQN units (at "
+        "least 3 seeds each), the hand-coded baseline and fine-tuning on the robot.",
+        "",
+    ]
+    # THE CALL SITE of the robot tests' summary, guarded: the function may be missing in an older checkout.
+    if not hasattr(robot_tests_report, "results_summary"):
+        return [*lines, "(The robot tests' summary, `robot_tests_report.results_summary`, is not available.)"]
+    if not rows:
+        return [*lines, f"(The robot tests' committed rows, `docs/{ROBOT_TESTS_ROWS.as_posix()}`, are not there yet.)"]
+    return [*lines, *robot_tests_report.results_summary(list(rows))]
+
+
+def discussion(plan, protocols, rows, defects: int, mac_rows_by_robot) -> str:
     """The document's discussion section, from the measurements.
 
     :param plan: the plan.
     :param protocols: the selected networks' protocol errors.
     :param rows: the robot trials' rows.
-    :param bad: the paper's failed consistency checks.
+    :param defects: the number of the paper's independent defects.
+    :param mac_rows_by_robot: the paper protocol's full-MAC-test rows per robot.
     """
     from sb3_mac.foster_ac import FosterAC
 
@@ -499,24 +884,15 @@ def discussion(plan, protocols, rows, bad) -> str:
         for table in paper.SIMULATED_ERROR.values()
         for g, v in table.items()
     )
-    goal_entries = defaultdict(list)
-    for r in rows:
-        if r["kind"] == "mac" and algo_is_foster_ac(r["camera_algo"]):
-            goal_entries[r["robot"], tuple(r["navigation_grid"])].append(r["goal_entry_cm"])
-    goal_entry_text = "; ".join(
-        f"{robot} "
-        + ", ".join(f"{size_name(n)} {fmt(mean(v))}" for (rb, n), v in sorted(goal_entries.items()) if rb == robot)
-        for robot in plan.robots
-    )
     spread = {k: (p.interval()[1] - p.interval()[0]) for k, p in protocols.items()}
     widest = max(spread, key=spread.get)
     protocol = (
         f"**Test-start protocol.** {fits} of the paper's 12 simulated errors are a whole number of wrong moves over "
         "ceil(nx*ny/2) starts, so the paper evidently tested about half of the nodes; its camera 33x25 figure fits "
-        "no such count. A random half is a noisy measure: over our draws, the widest central 95% range of the best "
-        f"networks is {spread[widest]:.4f} ({widest[0]} {size_name(widest[1])}). We report the exhaustive error over "
-        "every start (exact) beside the paper's protocol (mean and spread over draws); with one reported draw per "
-        "network, as in the paper, the best-of-15 selection also picks up that noise."
+        "no such count. A random half is a noisy measure: over our draws, the widest central 95% range of the "
+        f"selected networks is {spread[widest]:.4f} ({widest[0]} {size_name(widest[1])}). We report the exhaustive "
+        "error over every start (exact) beside the paper's protocol (mean and spread over draws); with one reported "
+        "draw per network, as in the paper, the best-of-15 selection also picks up that noise."
     )
     rates = (
         "**Learning rates.** The paper gives none. FosterAC's class defaults are what we train: "
@@ -524,72 +900,56 @@ def discussion(plan, protocols, rows, bad) -> str:
         + " (gamma overridden per run); winner-take-all place cells (the node of the highest firing rate acts)."
     )
     lost = (
-        "**Lost-landmark update.** The paper: an action that would lose the landmark is not executed and its "
-        "weight is decreased by 0.1. Ours: not executed, its actor weights lowered by lost_penalty = "
+        "**Lost-landmark update.** The paper: in training, an action that would lose the landmark is not executed "
+        "and its weight is decreased by 0.1. Ours: not executed, its actor weights lowered by lost_penalty = "
         f"{defaults['lost_penalty']} times the firing rate (1 at the winning node in winner mode), and the move "
-        "counts as wrong in the error. The MAC controller applies the same veto at run time."
+        "counts as wrong in the error. On the robots, the paper's protocol executes every chosen action (the "
+        "paper describes no run-time veto); our run-time veto is an option, measured in the robot tests."
     )
+    goal = []
+    for robot, trials in mac_rows_by_robot.items():
+        per = defaultdict(list)
+        for r in trials:
+            per[_grid(r["navigation_grid"])].append(r["goal_entry_cm"])
+        goal.append(f"{robot} " + ", ".join(f"{size_name(n)} {fmt(mean(v))}" for n, v in sorted(per.items())))
     goal_entry_para = (
         "**Goal-entry distances.** The full MAC test stops once the landmark's direction maps into the navigation "
-        "unit's goal node, so "
-        "the closest approach is set by the robot's camera height, tilt range and body and by the grid; mean "
-        f"goal-entry distances (cm): {goal_entry_text}. A final distance is only comparable with the paper's "
-        "against that distance."
+        "unit's goal node, so the closest approach a run that stops at its goal can make is set by the robot's "
+        "camera height, tilt range, body and the tilt cut, and by the grid; mean goal-entry distances (cm, the "
+        f"paper cut): {'; '.join(goal)}. A final distance is comparable with the paper's only against that "
+        "distance, which rests on the calibrated tilt cut and on two estimated profile values (see the sensitivity "
+        "table)."
     )
-    mac = [r for r in rows if r["kind"] == "mac" and algo_is_foster_ac(r["camera_algo"])]
-    large = [r for r in mac if r["navigation_grid"][0] * r["navigation_grid"][1] >= 9 * 7]
-    misses = [r for r in large if excess(r) is None or excess(r) > 2.0]
-    statuses = defaultdict(int)
-    for r in misses:
-        statuses[r["status"]] += 1
+    mac_text = []
+    for robot, trials in mac_rows_by_robot.items():
+        large = [r for r in trials if r["navigation_grid"][0] * r["navigation_grid"][1] >= 9 * 7]
+        mac_text.append(f"{robot}: {count_text(large)}")
     shortfall = (
-        "**The full MAC test.** With the navigation units of 9x7 and larger, "
-        f"{len(large) - len(misses)}/{len(large)} runs ended within 2 cm of the robot's goal-entry distance ("
-        + "; ".join(
-            f"{robot} {sum(r['robot'] == robot for r in large) - sum(r['robot'] == robot for r in misses)}/"
-            f"{sum(r['robot'] == robot for r in large)}"
-            for robot in plan.robots
-        )
-        + ")"
-        + (
-            "; the others ended "
-            + ", ".join(f"{n} {status}" for status, n in sorted(statuses.items()))
-            + " or short of the goal-entry distance"
-            if misses
-            else ""
-        )
-        + ". Four things matter there. The navigation unit's moves are drawn from its policy (Eq. 6, the paper's "
-        "action selection): in Table 2 'backward' ties with the rotation towards the landmark, so a greedy grid "
-        "policy may back away on a robot. Its drawn moves must be sharp far from the goal too, which a greedy "
-        "error of 0 does not show: hence the selection's tie-break on the drawn-move error (Table 4 lists the "
-        "selected gamma and that error; what the actor learns d moves out scales with gamma^d). And the navigation "
-        "node is the landmark's direction, the head's angles corrected by the landmark's pixel offset: a camera "
-        "slewing one step per tick lags a turning base, and on the head's angles alone a unit keeps turning past "
-        "the landmark. Last, the unit's node changes with hysteresis (the controller's navigation_hysteresis, "
-        f"{NAVIGATION_HYSTERESIS} node widths past a node's edge): a translation moves the landmark's direction only a "
-        "little per tick, and a unit that resolves Table 2's tie by backing away would otherwise flip a node at a "
-        "column edge back and forth (driving on pushes the landmark off-centre, backing away brings it back) for "
-        "hundreds of ticks." + slowest_text(large, plan.max_steps)
+        "**The full MAC test under the paper's protocol.** With the navigation units of 9x7 and larger: "
+        + "; ".join(mac_text)
+        + ". Under the paper's protocol both units draw their moves by Eq. 6, the navigation unit's node is the "
+        "head's angles as they are (a camera slewing one step per tick lags a turning base), and nothing keeps a "
+        "node from flipping at an edge: our additions address these, and the robot tests measure each of them "
+        "against this protocol." + slowest_text([r for t in mac_rows_by_robot.values() for r in t], plan.max_steps)
     )
     beyond = (
         "**What we can show that the paper could not.** Exhaustive evaluation (no sampling noise), every network "
-        "of the grid with seeds and bootstrap CIs (not only the best one), a third robot from a profile file "
-        "alone, and PPO/DQN units in the same controller."
+        "of the grid with seeds and bootstrap CIs (not only the best one), the robots' goal-entry distances and "
+        "the sensitivity to their estimated values, and per-trial records (`docs/data/reproduction_trials.jsonl`)."
     )
-    inconsistencies = [
-        f"**The paper's inconsistencies.** {len(bad)} of the checks in the previous section fail, in "
-        + ", ".join(sorted({c.table for c in bad}, key=lambda t: [int(x) for x in re.findall(r"\d+", t)]))
-        + ": each row there states what the paper prints and what its own numbers give.",
-    ]
-    body = [protocol, rates, lost, goal_entry_para, shortfall, beyond]
-    return "## Discussion\n\n" + "\n\n".join(body) + "\n\n" + "\n".join(inconsistencies) + "\n"
+    inconsistencies = (
+        f"**The paper's inconsistencies.** {defects} independent defects, each with the checks it fails, in the "
+        "previous section: each row states what the paper prints and what its own numbers give."
+    )
+    body = [protocol, rates, lost, goal_entry_para, shortfall, beyond, inconsistencies]
+    return "## Discussion\n\n" + "\n\n".join(body) + "\n"
 
 
 def slowest_text(runs, limit) -> str:
     """A sentence on the robot x navigation-unit pair with the most ticks per run (from the runs)."""
     ticks = defaultdict(list)
     for r in runs:
-        ticks[r["robot"], tuple(r["navigation_grid"])].append(r["ticks"])
+        ticks[r["robot"], _grid(r["navigation_grid"])].append(r["ticks"])
     if not ticks:
         return ""
     medians = {k: float(np.median(v)) for k, v in ticks.items()}
