@@ -79,11 +79,15 @@ def compare(name: str, rounds: int, max_steps: int) -> dict[str, float]:
     }
 
 
+#: Each benchmarked run's tick limit: short, the runs are timed, not judged.
+RUN_TICKS = 300
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", nargs="*", default=None, help="profile names (default: all shipped)")
     parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds of plain and fast (default 3)")
-    parser.add_argument("--max-steps", type=int, default=300, help="tick limit of each run (default 300)")
+    parser.add_argument("--max-steps", type=int, default=RUN_TICKS, help="tick limit of each run (default %(default)s)")
     args = parser.parse_args(argv)
     if args.rounds < 1 or args.max_steps < 1:
         parser.error(f"--rounds and --max-steps must be >= 1, got {args.rounds} and {args.max_steps}")

@@ -11,6 +11,7 @@ from fake_robot import FakeRobot, OracleUnit
 
 from mac_envs.platform import Robot, check_robot
 from sb3_mac.mac import MACController
+from sb3_mac.mac.options import OURS
 
 CONTRIBUTING = Path(__file__).resolve().parents[1] / "CONTRIBUTING.md"
 
@@ -59,7 +60,8 @@ def test_the_example_driver_drives_the_mac_to_the_landmark(bearing):
     driver = _driver_class()(sdk, fake.platform)
     assert isinstance(driver, Robot)
     check_robot(driver)
-    controller = MACController(OracleUnit("camera", (9, 7)), OracleUnit("navigation", (11, 11)))
+    # our controller (its goal band and head-lag correction stop the run where the centred landmark enters the goal)
+    controller = MACController(OracleUnit("camera", (9, 7)), OracleUnit("navigation", (11, 11)), options=OURS)
     record = controller.run(driver, max_steps=1500)
     assert record.status == "reached"
     assert sdk.head_moves > 0
@@ -68,9 +70,10 @@ def test_the_example_driver_drives_the_mac_to_the_landmark(bearing):
     direct = FakeRobot(landmark_bearing_deg=bearing, landmark_distance_m=1.2)
     assert controller.run(direct, max_steps=1500).ticks == record.ticks
     assert fake.distance_cm() == pytest.approx(direct.distance_cm())
-    # and it ended where the centred landmark enters the navigation unit's goal node, within one base step
+    # and it ended where the centred landmark enters the navigation unit's goal node, within one base step either
+    # side (goal_step_rounding stops at the step nearest it)
     goal_entry_cm = controller.goal_entry_cm(fake)
-    assert goal_entry_cm - 100 * fake.platform.base.step_m <= fake.distance_cm() <= goal_entry_cm
+    assert abs(fake.distance_cm() - goal_entry_cm) <= 100 * fake.platform.base.step_m
 
 
 def test_the_example_driver_refuses_moves_past_the_head_range():

@@ -162,9 +162,9 @@ def test_navigation_moves_greedy_or_drawn(deterministic):
         assert len(unit.flags) < record.ticks and record.status != "reached"
     else:  # asked every tick the navigation unit acts
         assert len(unit.flags) == record.ticks - record.search_ticks and record.status == "reached"
-    with pytest.raises(ValueError, match="ControllerOptions.navigation_greedy must be True or False, got 'yes'"):
+    with pytest.raises(ValueError, match=r"ControllerOptions\.navigation_greedy must be True or False, got 'yes'"):
         PAPER.with_(navigation_greedy="yes")
-    with pytest.raises(ValueError, match="options must be a sb3_mac.mac.options.ControllerOptions, got 'ours'"):
+    with pytest.raises(ValueError, match=r"options must be a sb3_mac\.mac\.options\.ControllerOptions, got 'ours'"):
         MACController(OracleUnit("camera", (9, 7)), unit, options="ours")
 
 

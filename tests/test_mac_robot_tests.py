@@ -174,8 +174,9 @@ def test_robot_tests_quick_from_the_library_without_scripts(tmp_path):
     results = tmp_path / "results" / "robot_tests"
     docs = results / "quick"
     report = (docs / "robot_tests_quick.md").read_text()
-    for section in ("(a) Camera test", "(b) Full MAC test on the paper's starts", "(c) Our controller on held-out",
-                    "(d) Ablation", "(e) Coupling and the hand-coded baseline", "(f) Fine-tuning on the robot"):  # fmt: skip
+    sections = ("(a) Camera test", "(b) Full MAC test on the paper's starts", "(c) Our controller on held-out",
+                "(d) Ablation", "(e) Coupling and the hand-coded baseline", "(f) Fine-tuning on the robot")  # fmt: skip
+    for section in sections:
         assert f"## {section}" in report, section
     for robot in ("peoplebot", "aibo", "minibot"):
         assert f"### {robot} (simulated)" in report

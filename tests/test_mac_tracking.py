@@ -27,7 +27,7 @@ assert STEP == PROFILE.camera.tilt_step_deg
 
 
 def _tracker(gain=1.0, max_rounds=4, grid=(9, 9)):
-    return ProportionalTracker(PROFILE, CameraMapping.from_profile(PROFILE, grid), gain, max_rounds)
+    return ProportionalTracker(PROFILE, CameraMapping.from_profile(PROFILE, grid, goal_band=True), gain, max_rounds)
 
 
 def _at_angles(right_deg, down_deg):

@@ -124,7 +124,8 @@ def test_the_hand_coded_baseline_reaches_the_landmark():
 
     robot = SimulatedRobot("minibot", landmark_bearing_deg=30.0, landmark_distance_m=0.8, seed=0)
     record = HandCodedController(load_profile("minibot")).run(robot, max_steps=400)
-    assert record.status == "reached" and record.final_distance_cm <= record.goal_entry_cm + 2.0
+    # it drives on until the base touches the landmark (its lowest tilt's goal-entry distance is 1.9 cm): contact
+    assert record.status == "contact" and record.contact and record.final_distance_cm < record.goal_entry_cm
     assert abs(robot.read_pan_tilt()[0]) <= 1.5 * robot.profile.base.rotate_step_deg  # facing it
 
 
