@@ -88,7 +88,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from mac_envs.robots import SimulatedRobot
     from sb3_mac.experiments.formatting import size_name
-    from sb3_mac.experiments.unit_training import train_mac_unit
+    from sb3_mac.experiments.unit_training import (
+        NAVIGATION_GAMMA,
+        PAPER_NAVIGATION_GAMMA,
+        mac_unit_training,
+        train_mac_unit,
+        train_unit,
+    )
     from sb3_mac.mac import MACController
     from sb3_mac.mac.units import UnitMismatch, seed_draws
     from sb3_mac.plotting import plot_trajectories
@@ -96,8 +102,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     output = Path(args.output)
     try:
         camera, camera_path = train_mac_unit(args.algo, "camera", args.camera_grid, output / "units", args.seed)
-        navigation, navigation_path = train_mac_unit(
-            args.algo, "navigation", args.navigation_grid, output / "units", args.seed
+        # the paper's protocol drives units of the paper's discount; ours, gamma-0.9 units (an addition of ours)
+        gamma = NAVIGATION_GAMMA if args.options.additions else PAPER_NAVIGATION_GAMMA
+        settings = mac_unit_training(args.algo, "navigation", args.navigation_grid, navigation_gamma=gamma)
+        navigation, navigation_path = train_unit(
+            args.algo, "navigation", args.navigation_grid, output / "units", seed=args.seed, **settings
         )
     except UnitMismatch as error:  # a cached unit file that is not the unit asked for
         print(f"{parser.prog}: error: {error}", file=sys.stderr)

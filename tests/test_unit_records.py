@@ -116,7 +116,7 @@ def test_a_cache_from_before_the_records_is_checked_by_its_grid_error_then_recor
 def quick_training(monkeypatch):
     """drive's units trained for 200 steps (class defaults), so that a test can run the whole command."""
     settings = dict(n_timesteps=200, config="defaults")
-    monkeypatch.setattr(unit_training, "mac_unit_training", lambda algo, role, grid: settings)
+    monkeypatch.setattr(unit_training, "mac_unit_training", lambda algo, role, grid, **gamma: settings)
 
 
 def test_drive_refuses_a_swapped_cached_unit_instead_of_printing_its_old_grid_error(tmp_path, quick_training, capsys):
@@ -145,6 +145,7 @@ def test_drive_refuses_a_swapped_cached_unit_instead_of_printing_its_old_grid_er
         (["--navigation-grid", "5", "0"], "--navigation-grid: grid ny must be an integer >= 3, got 0"),
         (["--robots", "nosuchbot"], "unknown robot profile 'nosuchbot'"),
         (["--algo", "unknown"], "--algo 'unknown' is not one of the MAC's algorithms: a2c, dqn, foster_ac, ppo"),
+        (["--controller", "greedy"], "--controller: controller 'greedy': expected 'paper', 'ours'"),
     ],
 )
 def test_drive_checks_every_argument_before_any_training(monkeypatch, tmp_path, capsys, arguments, message):

@@ -6,8 +6,9 @@
   the navigation unit's goal row, :attr:`NavigationMapping.goal_tilt_boundary_deg`.
 - The pixel floor (:func:`pixel_floor`) is the camera test's: the camera unit stops as soon as
   the landmark's centre is inside the goal node, so the mean final pixel error is set by the
-  goal node's region in the mapping (:meth:`CameraMapping.goal_region_px`; on a robot a band
-  1.5 steps' image shift wide, whatever the grid) and by how far one pan/tilt step shifts the image.
+  goal node's region in the mapping (:meth:`CameraMapping.goal_region_px`: the paper's uniform cut's
+  cell, which shrinks with the grid, or our goal band, 1.5 steps' image shift wide whatever the grid) and by
+  how far one pan/tilt step shifts the image.
 """
 
 from __future__ import annotations
