@@ -119,3 +119,37 @@ def test_robot_tests_quick_on_a_robot_that_never_sees_the_landmark(tmp_path, mon
     assert [p.name for p in docs.iterdir() if p.is_dir()] == ["data"]  # the rows; picture names hold no path
     statuses = {json.loads(line)["result"]["status"] for line in (tmp_path / "results/robot_tests/trials.jsonl").open()}
     assert statuses == {"not_found"}
+
+
+# ------------------------------------------------------------------------------------------ the default protocol
+def test_the_robot_tests_default_plan_is_the_papers_protocol():
+    """The default set's paper parts run the paper's protocol with the paper's trial counts; our controller runs
+    only on the held-out starts (and the ablation); every camera-test trial is a start of its own."""
+    from collections import Counter
+
+    from sb3_mac.experiments.robot_envs import camera_test_robot
+    from sb3_mac.experiments.robot_test_plan import trial_specs, unit_keys
+    from sb3_mac.experiments.robot_trials import Unit
+    from sb3_mac.mac.options import OURS, PAPER
+
+    plan = plan_from_args(parse_args(["--robots", "aibo"]))
+    units = {k: Unit(k.algo, k.role, k.grid, "/x", f"{i:012d}") for i, k in enumerate(unit_keys(plan))}
+    tagged = trial_specs(plan, units)
+    paper_runs = [s for part, _, s in tagged if part == "paper"]
+    assert {s.options for s in paper_runs} == {PAPER} and {s.max_steps for s in paper_runs} == {1500}
+    cells = Counter((s.camera.grid, s.navigation.grid) for s in paper_runs)
+    assert set(cells.values()) == {25} and len(cells) == 2 * 6  # 5 orientations x 5 trials, every cell
+    camera = [(name, s) for part, name, s in tagged if part == "camera"]
+    assert {s.options for name, s in camera if name == "paper"} == {PAPER}
+    per_bearing = Counter((name, s.camera.grid, s.start.bearing_deg) for name, s in camera)
+    assert set(per_bearing.values()) == {5} and len(per_bearing) == 2 * 6 * 7
+    assert {s.options for part, _, s in tagged if part == "held_out"} == {OURS}
+    assert len({s.start for part, _, s in tagged if part == "held_out"}) == 48
+    # No two camera-test bearings share a trial: the same seed at -90/-45 (and +45/+90) starts differently.
+    for seed in range(plan.seeds):
+        starts = {}
+        for bearing in (-90, -45, 45, 90):
+            robot = camera_test_robot("aibo", bearing, seed)
+            pan, tilt = robot.read_pan_tilt()
+            starts[bearing] = (round(pan - bearing, 6), round(tilt, 6))
+        assert len(set(starts.values())) == 4, starts
