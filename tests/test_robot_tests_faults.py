@@ -153,3 +153,20 @@ def test_the_robot_tests_default_plan_is_the_papers_protocol():
             pan, tilt = robot.read_pan_tilt()
             starts[bearing] = (round(pan - bearing, 6), round(tilt, 6))
         assert len(set(starts.values())) == 4, starts
+
+
+def test_the_robot_tests_run_the_claims_first():
+    """A run cut short keeps our controller's held-out runs of the first unit seed, then the paper-start tests."""
+    from sb3_mac.experiments.robot_test_plan import trial_specs, unit_keys
+    from sb3_mac.experiments.robot_tests import run_priority
+    from sb3_mac.experiments.robot_trials import Unit
+
+    plan = plan_from_args(parse_args(["--robots", "aibo"]))
+    units = {k: Unit(k.algo, k.role, k.grid, "/x", f"{i:012d}") for i, k in enumerate(unit_keys(plan))}
+    unit_of = {u.digest: k for k, u in units.items()}
+    ordered = sorted(trial_specs(plan, units), key=lambda t: run_priority(t, unit_of))
+    first = ordered[: 5 * 48]  # five navigation units x 48 held-out starts
+    assert {part for part, _, _ in first} == {"held_out"}
+    assert {unit_of[s.navigation.digest].seed for _, _, s in first} == {0}
+    assert [part for part, _, _ in ordered].index("paper") == 3 * 5 * 48  # after every held-out seed
+    assert ordered[-1][0] == "finetune"

@@ -49,6 +49,22 @@ TRIALS_FILE = "trials.jsonl"
 ROWS_FILE = "robot_tests_trials.jsonl"
 
 
+#: The order the parts run in, so that a run cut short by ``--time-limit`` (or an interruption) has the claims first:
+#: our controller on the held-out starts (units of the first seed first), the paper-start tests, then the rest.
+PART_PRIORITY = ("held_out", "paper", "camera", "baseline", "ablation", "other", "finetune")
+
+
+def run_priority(tagged: tuple[str, str, Any], unit_of: dict[str, Any]) -> tuple[int, int]:
+    """A trial's place in the run order: its part's (:data:`PART_PRIORITY`), then its navigation unit's seed.
+
+    :param tagged: ``(part, controller name, spec)`` from :func:`~sb3_mac.experiments.robot_test_plan.trial_specs`.
+    :param unit_of: each unit's key by its hash.
+    """
+    part, _, spec = tagged
+    key = unit_of.get(spec.navigation.digest)
+    return PART_PRIORITY.index(part), 0 if key is None else key.seed
+
+
 def report_row(part: str, name: str, spec: Any, result: Any, unit_of: dict[str, Any]) -> dict[str, Any]:
     """A trial's row for the report: :meth:`~sb3_mac.experiments.robot_trials.TrialResult.row`, its part of the
     report and its controller's name (:func:`~sb3_mac.experiments.robot_test_plan.trial_specs`), and its units'
@@ -239,10 +255,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     # 2. the trials
     tagged = trial_specs(plan, units, unsolved)
-    specs = [spec for _, _, spec in tagged]
-    deadline = math.inf if args.time_limit is None else t0 + args.time_limit
-    done = run_trials(specs, TrialRecord(results / TRIALS_FILE), args.workers, deadline)
     unit_of = {unit.digest: key for key, unit in units.items()}
+    specs = [spec for _, _, spec in sorted(tagged, key=lambda t: run_priority(t, unit_of))]
+    deadline = math.inf if args.time_limit is None else t0 + args.time_limit
+    done = run_trials(specs, TrialRecord(results / TRIALS_FILE), args.workers, deadline, keep_order=True)
     rows = [report_row(part, name, spec, done[spec], unit_of) for part, name, spec in tagged if spec in done]
     missing = len(tagged) - len(rows)
     if missing:

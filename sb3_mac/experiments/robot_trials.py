@@ -701,6 +701,7 @@ def run_trials(
     make_robot: RobotFactory | None = None,
     progress: bool = True,
     on_result: Callable[[TrialSpec, TrialResult], None] | None = None,
+    keep_order: bool = False,
 ) -> dict[TrialSpec, TrialResult]:
     """Every trial's result: those in ``record`` reused, the rest run through the runner's one executor
     (:func:`sb3_mac.experiments.runner.map_in_workers`) and appended to ``record`` by this process.
@@ -716,6 +717,7 @@ def run_trials(
         Must be picklable when trials run in workers.
     :param progress: show a progress bar.
     :param on_result: called with each newly finished trial.
+    :param keep_order: run the trials in the order given (the caller's priorities) instead of :func:`run_order`.
     :raises RuntimeError: if trials failed (the finished ones are kept in the record), naming them.
     """
     from tqdm import tqdm
@@ -726,7 +728,7 @@ def run_trials(
     specs = list(dict.fromkeys(specs))
     commit = source_commit()
     done = {spec: record.get(spec) for spec in specs if spec in record}
-    todo = [spec for spec in run_order(specs) if spec not in done]
+    todo = [spec for spec in (specs if keep_order else run_order(specs)) if spec not in done]
     if isinstance(workers, int) and not isinstance(workers, bool):
         if workers < 0:
             raise ValueError(f"workers must be an integer >= 0 or an Executor, got {workers!r}")
