@@ -268,7 +268,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     # 3. the report
     command = list(sys.argv[1:] if argv is None else argv)
-    written = report.write_report(args.docs, plan, rows, units, grid_errors, command)
+    written = report.write_report(args.docs, plan, rows, units, grid_errors, command, planned=len(tagged))
     report.write_rows(Path(args.docs) / "data" / ROWS_FILE, rows)
     report.pictures(args.docs, plan, rows, units)
     print(written["summary"])

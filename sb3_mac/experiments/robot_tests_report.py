@@ -582,6 +582,7 @@ def write_report(
     units: dict[UnitKey, Unit],
     errors: dict[UnitKey, tuple] | None = None,
     command: Sequence[str] = (),
+    planned: int | None = None,
 ) -> dict[str, str]:
     """Write robot_tests.md (robot_tests_quick.md for the quick set) into ``docs``.
 
@@ -591,10 +592,21 @@ def write_report(
     :param units: the units by key.
     :param errors: per unit key: ``(exhaustive grid error, backward share or None, drawn-move error)``.
     :param command: the command's arguments, shown in the document (absolute paths left out).
+    :param planned: the number of trials the plan has; where ``rows`` holds fewer (a run cut short), the document
+        says how many are missing, and which parts they belong to.
     :return: ``{"text": the document, "summary": one line per finding}``.
     """
     errors = errors or {}
     summary: list[str] = []
+    if planned is not None and len(rows) < planned:
+        summary.append(
+            f"**Incomplete: {len(rows)} of {planned} planned trials are in this report** (the run was cut short; the "
+            "same command resumes it). Tables without rows print n/a; a part with fewer runs than its text says is "
+            "partial: read its counts."
+        )
+    commits = sorted({r.get("commit") for r in rows if r.get("part") == "held_out" and r.get("commit")})
+    if commits:
+        summary.append(f"The held-out runs were made by commit(s) {', '.join(f'`{c}`' for c in commits)}.")
     shown = "".join(f" {'<path>' if a.startswith('/') else a}" for a in command)  # no machine path in a document
     body = [
         *units_section(units, errors),
