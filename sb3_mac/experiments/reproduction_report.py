@@ -28,6 +28,7 @@ from sb3_mac.experiments.robot_trials import camera_budget
 from sb3_mac.experiments.runner import atomic_write
 from sb3_mac.experiments.statistics import iqm_curve_ci, solved_fraction_ci
 from sb3_mac.experiments.trial_outcomes import NOT_IN_VIEW_DIST, WITHIN_CM, camera_dist, counts, excess
+from sb3_mac.mac.options import PAPER
 
 #: The markers of the README's headline block.
 README_START, README_END = "<!-- results:start -->", "<!-- results:end -->"
@@ -213,18 +214,18 @@ def options_text(options) -> str:
 
 
 def selection_rule_text(plan) -> str:
-    rule = (
-        "the paper's rule: the lowest final exhaustive error, then the highest success rate, then the lowest gamma, "
-        "then the lowest seed (the paper reports its best network per size)"
-    )
+    """The network selection rule of the plan, in words."""
     if plan.drawn_tie_break:
         return (
-            "our tie-break (`--drawn-tie-break`): networks tied on the lowest exhaustive error and success rate "
-            "are told apart by the lowest error with their own drawn moves (Eq. 6, seeded), then by "
-            + rule.split(": ", 1)[1].split("then the lowest gamma", 1)[0].rstrip(", ")
-            + " gamma and seed"
+            "our tie-break (`--drawn-tie-break`, not the paper's rule): the lowest final exhaustive error, then the "
+            "highest success rate, then the lowest error with the network's own drawn moves (Eq. 6, seeded), then "
+            "the lowest gamma, then the lowest seed"
         )
-    return rule + "; our drawn-move tie-break is an option (`--drawn-tie-break`), not used here"
+    return (
+        "the paper's rule: the lowest final exhaustive error, then the highest success rate, then the lowest gamma, "
+        "then the lowest seed (the paper reports its best network per size); our drawn-move tie-break is an option "
+        "(`--drawn-tie-break`), not used here"
+    )
 
 
 # ------------------------------------------------------------------------------------------ the document
@@ -268,6 +269,14 @@ def report(
     nav0 = min(navigations, key=lambda g: g[0] * g[1])
 
     # ---- the protocol
+    headline.append(
+        f"- **Protocol**: the paper's (`{options}`): the uniform camera cut, the calibrated tilt cut, the head's "
+        "angles as they are, no hysteresis, no run-time veto, and both units' moves drawn by Eq. 6; "
+        f"{plan.camera_seeds} camera-test trials per bearing and {len(plan.orientations) * plan.mac_seeds} full-MAC "
+        f"runs per cell, on the simulated {' and '.join(plan.robots)}."
+        if plan.options == PAPER
+        else f"- **Protocol**: NOT the paper's: the controller `{options}` ({options_text(plan.options)})"
+    )
     lines += [
         "## The protocol (the paper's, for every number beside a paper number)",
         "",
@@ -805,7 +814,7 @@ def report(
     return (
         "\n".join(lines) + "\n",
         "## Headline (simulated robots, the paper's protocol)\n\n" + "\n".join(headline),
-        discussion(plan, protocols, rows, len(defects), mac_rows_by_robot),
+        discussion(plan, protocols, rows, len(defects), mac_rows_by_robot, selections, drawn),
     )
 
 
@@ -863,7 +872,7 @@ def robot_tests_lines(rows: Sequence[Mapping[str, Any]] | None) -> list[str]:
     return [*lines, *robot_tests_report.results_summary(list(rows))]
 
 
-def discussion(plan, protocols, rows, defects: int, mac_rows_by_robot) -> str:
+def discussion(plan, protocols, rows, defects: int, mac_rows_by_robot, selections=None, drawn=None) -> str:
     """The document's discussion section, from the measurements.
 
     :param plan: the plan.
@@ -871,6 +880,8 @@ def discussion(plan, protocols, rows, defects: int, mac_rows_by_robot) -> str:
     :param rows: the robot trials' rows.
     :param defects: the number of the paper's independent defects.
     :param mac_rows_by_robot: the paper protocol's full-MAC-test rows per robot.
+    :param selections: what the paper's rule and our tie-break select, per env and size (for the units' text).
+    :param drawn: the drawn-move errors of the networks asked.
     """
     from sb3_mac.foster_ac import FosterAC
 
@@ -927,7 +938,9 @@ def discussion(plan, protocols, rows, defects: int, mac_rows_by_robot) -> str:
     shortfall = (
         "**The full MAC test under the paper's protocol.** With the navigation units of 9x7 and larger: "
         + "; ".join(mac_text)
-        + ". Under the paper's protocol both units draw their moves by Eq. 6, the navigation unit's node is the "
+        + ". "
+        + units_text(selections, drawn)
+        + "Under the paper's protocol both units draw their moves by Eq. 6, the navigation unit's node is the "
         "head's angles as they are (a camera slewing one step per tick lags a turning base), and nothing keeps a "
         "node from flipping at an edge: our additions address these, and the robot tests measure each of them "
         "against this protocol." + slowest_text([r for t in mac_rows_by_robot.values() for r in t], plan.max_steps)
@@ -943,6 +956,27 @@ def discussion(plan, protocols, rows, defects: int, mac_rows_by_robot) -> str:
     )
     body = [protocol, rates, lost, goal_entry_para, shortfall, beyond, inconsistencies]
     return "## Discussion\n\n" + "\n\n".join(body) + "\n"
+
+
+def units_text(selections, drawn) -> str:
+    """A sentence on the navigation units the paper's rule selects and their drawn-move errors, beside our
+    tie-break's choices (empty without them)."""
+    if not selections or drawn is None:
+        return ""
+    keys = sorted(k for k in selections["paper"] if k[0] == "NavigationGrid-v0")
+    if not keys:
+        return ""
+
+    def unit(net) -> str:
+        return f"gamma {net.gamma}, drawn-move error {drawn[net]:.2f}" if net in drawn else f"gamma {net.gamma}"
+
+    return (
+        "The paper's rule selects, among the navigation networks tied at the top, the lowest gamma: "
+        + "; ".join(f"{size_name(g)} {unit(selections['paper'][e, g])}" for e, g in keys)
+        + " (our tie-break's choices: "
+        + "; ".join(f"{size_name(g)} {unit(selections['tie_break'][e, g])}" for e, g in keys)
+        + "). A unit's drawn moves (what Eq. 6 drives on the robot) are only as sharp as its drawn-move error says. "
+    )
 
 
 def slowest_text(runs, limit) -> str:
