@@ -233,3 +233,5 @@ def test_reproduction_touches_the_readme_only_when_asked(tmp_path, monkeypatch):
     asked = parse_args(["--update-readme"])
     publish(tmp_path / "RESULTS.md", "document\n", headline, asked.update_readme)
     assert "  - a new headline" in readme.read_text() and "the published headline" not in readme.read_text()
+    publish(tmp_path / "RESULTS.md", "document\n", "- see [robot_tests.md](robot_tests.md) (summarised below)", True)
+    assert "  - see [robot_tests.md](docs/robot_tests.md) (summarised in RESULTS.md)" in readme.read_text()

@@ -62,7 +62,9 @@ def ci_text(values: Iterable[float | None], digits: int = 1, seed: int = 0) -> s
 
 def update_readme(headline: str, readme: str | Path = Path("README.md")) -> None:
     """Replace the README's headline block (between :data:`README_START` and :data:`README_END`) by
-    ``headline``'s bullets; a README without the markers is left as it is.
+    ``headline``'s bullets; a README without the markers is left as it is. A link to a document beside RESULTS.md
+    (``](robot_tests.md)``) is made relative to the README (``](docs/robot_tests.md)``), and "below" (RESULTS.md's
+    sections) names RESULTS.md.
 
     :param headline: the headline (its ``- `` lines are the bullets).
     :param readme: the README (default: ``README.md`` in the current directory, the repository's root).
@@ -70,7 +72,14 @@ def update_readme(headline: str, readme: str | Path = Path("README.md")) -> None
     readme = Path(readme)
     text = readme.read_text()
     if README_START in text and README_END in text:
-        bullets = [f"  {line}" for line in headline.splitlines() if line.startswith("- ")]
+        bullets = [
+            "  "
+            + re.sub(r"\]\(([\w.-]+\.md)\)", r"](docs/\1)", line).replace(
+                "(summarised below)", "(summarised in RESULTS.md)"
+            )
+            for line in headline.splitlines()
+            if line.startswith("- ")
+        ]
         block = "\n".join(
             [
                 README_START,
@@ -337,11 +346,11 @@ def report(
             "starts, see the fit); **exhaustive** = ours over every non-goal start, one greedy episode each (no "
             f"sampling noise); **paper's protocol** = ours over random draws of ceil(nx*ny/2) distinct starts "
             f"({plan.draws} draws): mean, central 95% of draws, and the share of draws <= the paper's number. "
-            f"The selected network is the best of its size by {selection_rule_text(plan)}; its drawn-move error "
-            "(the same error with its own drawn moves, Eq. 6, seeded: what the robots drive) is shown beside the "
-            "greedy one, and the last columns say which network our drawn-move tie-break would have chosen among "
-            f"those tied at the top. All networks: IQM of the final exhaustive error over the "
-            f"{len(plan.gammas) * plan.seeds} networks of the size with its 95% stratified-bootstrap CI (rliable), "
+            f"The selected network is the best of its size by {selection_rule_text(plan)}. The selected network's "
+            "drawn-move error (the same error with its own drawn moves, Eq. 6, seeded: what the robots drive) is "
+            "shown beside the greedy one, and the next columns say how many networks tie at the top and which one our "
+            "drawn-move tie-break would have chosen among them. All networks: IQM of the final exhaustive error over "
+            f"the {len(plan.gammas) * plan.seeds} networks of the size with its 95% stratified-bootstrap CI (rliable), "
             "and how many reached error 0 (Wilson 95%).",
             "",
             "| size | paper | paper as k/ceil(nx*ny/2) | ours, exhaustive | ours, paper's protocol | draws <= paper "
@@ -987,6 +996,12 @@ def slowest_text(runs, limit) -> str:
     if not ticks:
         return ""
     medians = {k: float(np.median(v)) for k, v in ticks.items()}
+    at_limit = [k for k, m in medians.items() if m >= limit]
+    if at_limit:
+        return (
+            f" {len(at_limit)} of the {len(medians)} robot x navigation-unit pairs have a median of {limit} ticks per "
+            "run, the tick limit: most of their runs end at the step limit, not at the goal."
+        )
     (robot, grid), slowest = max(medians.items(), key=lambda kv: kv[1])
     typical = float(np.median(list(medians.values())))
     return (
