@@ -312,21 +312,34 @@ def paper_mac_section(rows: Sequence[dict], plan: RobotTestPlan, summary: list[s
     return lines
 
 
-def held_out_section(rows: Sequence[dict], plan: RobotTestPlan, summary: list[str]) -> list[str]:
+def held_out_section(
+    rows: Sequence[dict], plan: RobotTestPlan, summary: list[str], errors: dict | None = None
+) -> list[str]:
     if not plan.held_out:
         return []
+    unsolved = sorted(
+        f"{key.role} {size_name(key.grid)} seed {key.seed}"
+        for key, (error, *_) in (errors or {}).items()
+        if key.algo == "foster_ac" and key.seed in plan.unit_seeds and error != 0
+    )
     lines = [
         "",
         "## (c) Our controller on held-out starts, simulated robots",
         "",
         f"{len(plan.held_out)} starts per robot drawn once from a fixed seed and frozen in "
         f"`sb3_mac.experiments.start_sets` (digest `{HELD_OUT_DIGEST}`; bearings -110 ... 110 deg, distances "
-        "0.8 ... 2.5 m): no choice of ours was made on them. Our controller (every addition on), gamma-0.9 "
+        "0.8 ... 2.5 m): no choice of ours was made on them. Our controller (`OURS`), gamma-0.9 "
         f"navigation units of training seeds {', '.join(map(str, plan.unit_seeds))} (the documented rule, "
         "`mac_unit_training`), the starts alternating the 5x5 and 20x20 camera units of the same seed. "
         f"**Goal**: at least {GOAL_SHARE:.0%} of the runs of every robot and navigation unit on target (reached, "
         f"|excess| <= {WITHIN_CM:g} cm), and no run ending by contact before its goal. Rates with their Wilson "
-        "95% interval.",
+        "95% interval."
+        + (
+            f" Units that did not solve their grid drive nothing: {', '.join(unsolved)}; the starts they would have "
+            "driven are left out (hence fewer runs for those seeds)."
+            if unsolved
+            else ""
+        ),
         "",
         "| robot | navigation | on target [95% CI] | per training seed | excess mean [range] (cm) | ends | goal met |",
         "|---|---|---|---|---|---|---|",
@@ -612,7 +625,7 @@ def write_report(
         *units_section(units, errors),
         *camera_section(rows, plan, summary),
         *paper_mac_section(rows, plan, summary),
-        *held_out_section(rows, plan, summary),
+        *held_out_section(rows, plan, summary, errors),
         *ablation_section(rows, plan, errors, summary),
         *baseline_section(rows, plan, summary),
         *fine_tuning_section(rows, summary),
