@@ -130,8 +130,53 @@ def test_drive_refuses_a_swapped_cached_unit_instead_of_printing_its_old_grid_er
     capsys.readouterr()
     assert main(args) == 1
     captured = capsys.readouterr()
-    assert "navigation unit 3x3: exhaustive grid error" not in captured.out
+    assert "exhaustive grid error" not in captured.out  # no unit is reported, the swapped one least
     assert str(zips["NavigationGrid-v0.zip"]) in captured.err and "unit hash" in captured.err
+
+
+def test_drive_prints_a_short_header_one_short_line_per_run_and_a_summary(tmp_path, quick_training, capsys):
+    """The default robots and bearings (small units, few ticks): at most 25 lines, stdout and stderr together,
+    none over 100 characters; the unit hashes once each, the same for a second training of the same seed."""
+    from sb3_mac.drive import WIDTH, main
+
+    small = ["--camera-grid", "3", "3", "--navigation-grid", "3", "3", "--max-steps", "5"]
+    assert main([*small, "--output", str(tmp_path / "a")]) == 0
+    captured = capsys.readouterr()
+    lines = (captured.out + captured.err).splitlines()
+    assert len(lines) <= 25 and max(map(len, lines)) <= WIDTH, "\n".join(lines)
+    units = [line for line in lines if "unit hash" in line]
+    assert [line.split()[0] for line in units] == ["camera", "navigation"]
+    runs = [line for line in lines if line.startswith(("peoplebot", "aibo"))]
+    assert len(runs) == 6 and all(" deg " in line and "step_limit" in line for line in runs)
+    assert any("goal entry cm" in line for line in lines) and any("goal-entry distance" in line for line in lines)
+    assert lines[-1] == f"trajectories: {tmp_path / 'a' / 'trajectories.png'}"
+    assert any(line.startswith("summary: 6 runs") for line in lines)
+    assert (tmp_path / "a" / "trajectories.png").stat().st_size > 1000
+    assert main([*small, "--output", str(tmp_path / "b")]) == 0  # trained again, elsewhere: the same hashes
+    again = [line for line in capsys.readouterr().out.splitlines() if "unit hash" in line]
+    assert again == units
+
+
+def test_drive_shows_a_progress_bar_only_on_a_terminal(tmp_path):
+    import io
+
+    from sb3_mac.drive import progress_bar
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    settings = {**SETTINGS, "n_timesteps": 2000}
+    for stream, shown in ((Terminal(), True), (io.StringIO(), False)):
+        bar, hook = progress_bar("camera", (3, 3), 2000, stream)
+        told = []
+        model, _ = train_unit("foster_ac", "camera", (3, 3), tmp_path / str(shown), progress=told.append, **settings)
+        for steps in told:
+            hook(steps)
+        assert told[-1] == 2000 == model.num_timesteps and told == sorted(told) and len(told) >= 2
+        assert bar.n == (2000 if shown else 0)  # a bar not shown counts nothing
+        bar.close()
+        assert ("training the camera unit 3x3" in stream.getvalue()) is shown
 
 
 @pytest.mark.parametrize(

@@ -122,12 +122,16 @@ def load_result(run_dir: Path) -> RunResult | None:
 
 #: Called after every exhaustive check with ``(env steps, result)``; returning False stops training.
 CheckHook = Callable[[int, ExhaustiveResult], bool]
+#: Called with the env steps trained so far, as training goes (e.g. to move a progress bar); its result is ignored.
+ProgressHook = Callable[[int], object]
+#: A :data:`ProgressHook` is called once at least this many env steps have passed since its last call.
+PROGRESS_STEPS = 1000
 
 
-def _make_recorder(evaluator, spec: RunSpec, on_check: CheckHook | None = None):
+def _make_recorder(evaluator, spec: RunSpec, on_check: CheckHook | None = None, on_steps: ProgressHook | None = None):
     """A callback that runs ``evaluator`` (the exhaustive evaluation), times training apart from it,
     and stops training once the spec's solve rule is met (when ``spec.stop_when_solved``) or
-    ``on_check`` returns False."""
+    ``on_check`` returns False; it tells ``on_steps`` the env steps every :data:`PROGRESS_STEPS` or so."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     def clocks() -> np.ndarray:
@@ -141,6 +145,7 @@ def _make_recorder(evaluator, spec: RunSpec, on_check: CheckHook | None = None):
             self.trained: list[np.ndarray] = []  # seconds of training at each check, wall clock and CPU
             self._start = self._evaluating = np.zeros(2)
             self.stopped = False  # True once the solve rule stopped training
+            self._told = 0  # the env steps on_steps was last told
 
         @property
         def train_clock(self) -> list[float]:
@@ -170,6 +175,9 @@ def _make_recorder(evaluator, spec: RunSpec, on_check: CheckHook | None = None):
             self._evaluating = self._evaluating + clocks() - before
 
         def _on_step(self) -> bool:
+            if on_steps is not None and self.model.num_timesteps - self._told >= PROGRESS_STEPS:
+                self._told = self.model.num_timesteps
+                on_steps(self._told)
             self.evaluator.update_locals(self.locals)
             checks, before = len(self.evaluator.history), clocks()
             self.evaluator.on_step()
@@ -185,7 +193,13 @@ def _make_recorder(evaluator, spec: RunSpec, on_check: CheckHook | None = None):
     return _Recorder()
 
 
-def _train(spec: RunSpec, run_dir: Path, tensorboard: bool, on_check: CheckHook | None = None) -> RunResult:
+def _train(
+    spec: RunSpec,
+    run_dir: Path,
+    tensorboard: bool,
+    on_check: CheckHook | None = None,
+    on_steps: ProgressHook | None = None,
+) -> RunResult:
     """Train ``spec`` in this process, in ``run_dir`` (output already redirected)."""
     import torch as th
     from stable_baselines3.common.utils import set_random_seed
@@ -232,7 +246,7 @@ def _train(spec: RunSpec, run_dir: Path, tensorboard: bool, on_check: CheckHook 
         max_error=spec.max_error,
         log_path=manager.save_path,
     )
-    recorder = _make_recorder(evaluator, spec, on_check)
+    recorder = _make_recorder(evaluator, spec, on_check, on_steps)
     manager.callbacks.append(recorder)
     manager.learn(model)  # the zoo swallows KeyboardInterrupt here: a short run is caught just below
     if model.num_timesteps < spec.n_timesteps and not recorder.stopped:
@@ -243,6 +257,8 @@ def _train(spec: RunSpec, run_dir: Path, tensorboard: bool, on_check: CheckHook 
     if not evaluator.history or evaluator.history[-1][0] != model.num_timesteps:
         recorder.evaluate_now()  # the final error is always that of the final model
     manager.save_trained_model(model)
+    if on_steps is not None:
+        on_steps(int(model.num_timesteps))
     history: Sequence[tuple[int, ExhaustiveResult]] = evaluator.history
     return RunResult(
         spec=spec,
@@ -264,7 +280,11 @@ def _train(spec: RunSpec, run_dir: Path, tensorboard: bool, on_check: CheckHook 
 
 
 def run(
-    spec: RunSpec, results_dir: str | os.PathLike, tensorboard: bool = False, on_check: CheckHook | None = None
+    spec: RunSpec,
+    results_dir: str | os.PathLike,
+    tensorboard: bool = False,
+    on_check: CheckHook | None = None,
+    on_steps: ProgressHook | None = None,
 ) -> RunResult:
     """Run one training, or return its result if ``results_dir`` holds it finished already.
 
@@ -274,6 +294,9 @@ def run(
     :param on_check: called after every exhaustive check with ``(env steps, result)``; when it returns
         False training stops there (an Optuna pruner's hook). The run is then recorded as finished,
         short of its budget.
+    :param on_steps: called with the env steps trained so far, every :data:`PROGRESS_STEPS` or so and once at the
+        end (a progress bar's hook; not called for a run found finished). It runs while the run's output goes to
+        its ``train.log``: a bar must hold its own stream (tqdm's ``file=``), made before the call.
     :return: the result (``reused=True`` if it was found finished).
     :raises Exception: whatever the training raised; its traceback is also in the run's ``train.log``,
         and nothing is left that looks finished.
@@ -283,7 +306,7 @@ def run(
     if finished is not None:
         return finished
     with _run_lock(Path(results_dir) / f"{spec.key}.lock"):
-        return _run_locked(spec, run_dir, tensorboard, on_check)
+        return _run_locked(spec, run_dir, tensorboard, on_check, on_steps)
 
 
 def _run_lock_note(path: Path) -> str:
@@ -342,7 +365,9 @@ def _run_lock(path: Path) -> Iterator[None]:
             file.close()
 
 
-def _run_locked(spec: RunSpec, run_dir: Path, tensorboard: bool, on_check: CheckHook | None) -> RunResult:
+def _run_locked(
+    spec: RunSpec, run_dir: Path, tensorboard: bool, on_check: CheckHook | None, on_steps: ProgressHook | None = None
+) -> RunResult:
     finished = load_result(run_dir)  # another process may have finished it while this one waited
     if finished is not None:
         return finished
@@ -354,7 +379,7 @@ def _run_locked(spec: RunSpec, run_dir: Path, tensorboard: bool, on_check: Check
     )
     with open(run_dir / "train.log", "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
         try:
-            result = _train(spec, run_dir, tensorboard, on_check)
+            result = _train(spec, run_dir, tensorboard, on_check, on_steps)
         except BaseException:
             traceback.print_exc(file=log)
             raise

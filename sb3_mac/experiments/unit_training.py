@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -77,6 +78,7 @@ def train_unit(
     stop_when_solved: bool = False,
     hyperparams: dict[str, Any] | None = None,
     n_envs: int | None = None,
+    progress: Callable[[int], object] | None = None,
 ) -> tuple[Any, Path]:
     """Train a unit on its grid env with the zoo config through the experiment runner, or load it if it is cached.
 
@@ -96,6 +98,8 @@ def train_unit(
     :param stop_when_solved: stop training at the first solved evaluation instead of using the whole budget.
     :param hyperparams: overrides on top of the config (:attr:`RunSpec.hyperparams`), e.g. ``{"gamma": 0.9}``.
     :param n_envs: the number of training envs (:attr:`RunSpec.n_envs`); None: the config's.
+    :param progress: called with the env steps trained so far while the unit trains (a progress bar's hook,
+        :func:`sb3_mac.experiments.runner.run`'s ``on_steps``); never called for a cached unit.
     :return: ``(model, path)``; ``model.mac_role`` is the role, ``model.mac_grid`` the grid, ``model.mac_hash``
         its :func:`~sb3_mac.mac.units.unit_hash` (role, grid and weights: the same seed gives the same hash),
         ``model.mac_grid_error`` the exhaustive grid error at the end of training and ``model.mac_solved``
@@ -127,7 +131,7 @@ def train_unit(
         eval_freq=int(eval_freq or steps),
         stop_when_solved=stop_when_solved,
     )
-    result = run(spec, folder)
+    result = run(spec, folder, on_steps=progress)
     path = Path(folder) / spec.key / result.model_path
     recorded = unit_record_path(path).exists()
     model = load_unit(path, algo, role, grid, recorded=recorded)
@@ -334,6 +338,8 @@ def mac_unit_training(algo: str, role: str, grid, navigation_gamma: float = NAVI
     )
 
 
-def train_mac_unit(algo: str, role: str, grid, folder: str | Path, seed: int = 0) -> tuple[Any, Path]:
+def train_mac_unit(
+    algo: str, role: str, grid, folder: str | Path, seed: int = 0, progress: Callable[[int], object] | None = None
+) -> tuple[Any, Path]:
     """:func:`train_unit` with :func:`mac_unit_training`'s settings: the units the MAC's scripts drive."""
-    return train_unit(algo, role, grid, folder, seed=seed, **mac_unit_training(algo, role, grid))
+    return train_unit(algo, role, grid, folder, seed=seed, progress=progress, **mac_unit_training(algo, role, grid))
