@@ -12,6 +12,15 @@ reproduction scripts all draw through it.
   learners over env steps: each run, and the IQM over runs with its 95% band (a :class:`Band`).
 - :func:`plot_performance_profiles` draws the fraction of runs solved within each env-step count, and
   :func:`plot_scaling` a measure against the grid size on log-log axes.
+- :func:`plot_trajectories`, :func:`frame_strip` and :func:`frame_grid` draw robot runs and camera frames, and
+  :func:`plot_grouped_bars` the paper's bar charts beside ours.
+
+One style for every picture (:func:`learner_styles`, :func:`learner_panels`, :func:`save_figure`): legends
+outside the axes; every file saved with ``bbox_inches="tight"``, so no title, label or legend is clipped; one
+colour and line style per learner, FosterAC's strong and thick, the baselines' muted; above
+:data:`MAX_CURVES` learners, one panel per learner family, each baseline family beside FosterAC's reference
+curve on shared axes; panels that set ours beside the paper's share their y-axis; a zero bar is labelled "0",
+and a floor is a line, not a bar.
 
 Plotting takes plain data: the aggregates and their CIs are computed by the caller
 (:mod:`sb3_mac.experiments.curves` computes the bands with rliable), and this module imports nothing of
@@ -23,6 +32,8 @@ global state, so drawing works on machines without a display and from any thread
 
 from __future__ import annotations
 
+import math
+import textwrap
 import time
 import weakref
 from collections.abc import Mapping, Sequence
@@ -56,11 +67,157 @@ VALUE_DECADES = 6
 #: The colour of nodes whose value is at or below the scale's floor (including every value <= 0).
 BELOW_FLOOR_COLOUR = "#BBBBBB"
 
+#: FosterAC's learners (highlighted): strong colours (Okabe-Ito, colour-blind safe), thick lines, drawn on top.
+HIGHLIGHT_COLOURS = ("#0072B2", "#D55E00", "#009E73", "#CC79A7")
+#: The baselines (muted): Paul Tol's "muted" scheme, thinner lines, drawn below FosterAC's.
+MUTED_COLOURS = ("#CC6677", "#332288", "#DDCC77", "#117733", "#88CCEE", "#882255", "#44AA99", "#999933", "#AA4499")
+#: Line styles, cycled with the colours so that no two learners of a figure share both.
+LINE_STYLES: tuple[Any, ...] = ("-", "--", "-.", ":")
+#: At most this many learners share a panel; more are drawn one panel per learner family (:func:`learner_panels`).
+MAX_CURVES = 6
+#: Legends: small, frameless, always outside the axes.
+LEGEND_STYLE: dict[str, Any] = {"fontsize": 8, "frameon": False}
+#: Titles wrap at this many characters an inch of figure width, at 10 points (:func:`wrapped_title`).
+TITLE_CHARS_PER_INCH = 12
+
 #: Axis labels for the envs' coordinate names (``env.axis_names``), in the env's own terms.
 AXIS_LABELS: dict[tuple[str, str], tuple[str, str]] = {
     ("x", "y"): ("landmark x in the image (node, 0 = left)", "landmark y in the image (node, 0 = top)"),
     ("pan", "tilt"): ("camera pan (node, 0 = fully left)", "camera tilt (node, 0 = fully up)"),
 }
+
+
+# ---------------------------------------------------------------------------------------------- the shared style
+@dataclass(frozen=True)
+class LearnerStyle:
+    """How one learner is drawn: its colour, line style and marker, and whether it is highlighted (FosterAC).
+
+    :param colour: a matplotlib colour.
+    :param linestyle: a matplotlib line style.
+    :param marker: a matplotlib marker.
+    :param linewidth: the aggregate line's width (points).
+    :param zorder: the drawing order (FosterAC's on top).
+    :param highlighted: whether it is one of FosterAC's learners.
+    """
+
+    colour: str
+    linestyle: Any
+    marker: str
+    linewidth: float
+    zorder: float
+    highlighted: bool
+
+    def line(self) -> dict[str, Any]:
+        """The keyword arguments of ``Axes.plot`` for this learner's aggregate line."""
+        return {"color": self.colour, "linestyle": self.linestyle, "linewidth": self.linewidth, "zorder": self.zorder}
+
+
+def is_highlighted(learner: str) -> bool:
+    """Whether ``learner`` (a name or label, e.g. ``"foster_ac_winner:defaults"``) is FosterAC's: drawn highlighted."""
+    return learner.strip().lower().replace(" ", "_").startswith(("foster_ac", "fosterac"))
+
+
+def learner_family(learner: str) -> str:
+    """The family of a learner name or label, the panel it goes to: ``"FosterAC"`` for FosterAC's learners, else
+    the algorithm before any ``_variant``, ``:row`` or `` env`` suffix, upper-cased (``"ppo_placecells:tuned"`` ->
+    ``"PPO"``)."""
+    if is_highlighted(learner):
+        return "FosterAC"
+    name = learner.strip().split(":")[0].split()[0] if learner.strip() else learner
+    return name.split("_")[0].upper()
+
+
+def learner_styles(learners: Sequence[str]) -> dict[str, LearnerStyle]:
+    """One style per learner, distinct within the figure: FosterAC's learners (:func:`is_highlighted`) take the
+    strong :data:`HIGHLIGHT_COLOURS` and thick lines, drawn on top; the baselines the :data:`MUTED_COLOURS` and
+    thinner lines. Colours and :data:`LINE_STYLES` cycle together, so no two learners share both.
+
+    :param learners: the learners, in drawing order (duplicates are drawn once).
+    :return: learner -> its :class:`LearnerStyle`.
+    """
+    styles: dict[str, LearnerStyle] = {}
+    counts = {True: 0, False: 0}
+    for index, learner in enumerate(dict.fromkeys(learners)):
+        strong = is_highlighted(learner)
+        colours = HIGHLIGHT_COLOURS if strong else MUTED_COLOURS
+        k = counts[strong]
+        counts[strong] += 1
+        # strong: a new line style each round of colours; muted: colour and style cycle together (9 x 4 apart)
+        style = LINE_STYLES[(k // len(colours) if strong else k) % len(LINE_STYLES)]
+        styles[learner] = LearnerStyle(
+            colour=colours[k % len(colours)],
+            linestyle=style,
+            marker=MARKERS[index % len(MARKERS)],
+            linewidth=2.6 if strong else 1.4,
+            zorder=6.0 - 0.01 * k if strong else 3.0 - 0.01 * k,
+            highlighted=strong,
+        )
+    return styles
+
+
+def reference_learners(learners: Sequence[str]) -> list[str]:
+    """The learners every baseline family's panel shows beside its own (:func:`learner_panels`' default): the
+    first FosterAC learner, with every label that begins with its first word (its other envs, e.g.
+    ``"foster_ac_winner:defaults CameraGrid-v0"`` and ``"... NavigationGrid-v0"``); none without FosterAC."""
+    strong = [learner for learner in learners if is_highlighted(learner)]
+    if not strong:
+        return []
+    first = strong[0].split()[0]
+    return [learner for learner in strong if learner.split()[0] == first]
+
+
+def learner_panels(learners: Sequence[str], references: Sequence[str] | None = None) -> list[tuple[str, list[str]]]:
+    """How a figure of ``learners`` is split into panels: one panel (title ``""``) for up to :data:`MAX_CURVES`
+    learners; above that one per learner family (:func:`learner_family`, in order of first appearance), each
+    baseline family's panel with the ``references`` drawn beside its own learners, for comparison.
+
+    :param learners: the learners, in drawing order.
+    :param references: the learners shown in every baseline panel; default :func:`reference_learners`.
+    :return: ``(panel title, its learners)`` per panel.
+    :raises ValueError: if a reference is not one of ``learners``.
+    """
+    learners = list(dict.fromkeys(learners))
+    if len(learners) <= MAX_CURVES:
+        return [("", learners)]
+    references = reference_learners(learners) if references is None else list(references)
+    unknown = [r for r in references if r not in learners]
+    if unknown:
+        raise ValueError(f"references {unknown} are not among the learners {learners}")
+    families: dict[str, list[str]] = {}
+    for learner in learners:
+        families.setdefault(learner_family(learner), []).append(learner)
+    panels = []
+    for family, members in families.items():
+        shown = members if family == "FosterAC" else [*[r for r in references if r not in members], *members]
+        beside = ", ".join(dict.fromkeys(r.split()[0] for r in references))
+        title = family if family == "FosterAC" or not references else f"{family}, beside {beside}"
+        panels.append((title, shown))
+    return panels
+
+
+def unique_legend(handles: Sequence[Any], labels: Sequence[str]) -> tuple[list[Any], list[str]]:
+    """The legend entries with each label once (its first handle), in order."""
+    seen: dict[str, Any] = {}
+    for handle, label in zip(handles, labels):
+        if label and not label.startswith("_"):
+            seen.setdefault(label, handle)
+    return list(seen.values()), list(seen)
+
+
+def legend_right(ax: Any, handles: Sequence[Any] | None = None, labels: Sequence[str] | None = None, **kwargs) -> Any:
+    """The axes' legend (or the given entries), outside the axes at their right, labels unique."""
+    if handles is None or labels is None:
+        handles, labels = ax.get_legend_handles_labels()
+    handles, labels = unique_legend(handles, labels)
+    style = {**LEGEND_STYLE, **kwargs}
+    return ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, **style)
+
+
+def wrapped_title(title: str, width_inches: float, fontsize: float = 10) -> str:
+    """``title`` wrapped to ``width_inches`` at ``fontsize`` points (:data:`TITLE_CHARS_PER_INCH` characters an
+    inch at 10 points), so that it is never wider than its figure or panel."""
+    width = max(20, int(width_inches * TITLE_CHARS_PER_INCH * 10 / fontsize))
+    return "\n".join(textwrap.fill(line, width, break_on_hyphens=False) for line in title.splitlines())
 
 
 # ---------------------------------------------------------------------------------------------- policy maps
@@ -395,11 +552,19 @@ def throttled_policy_map_image(model: Any, env: Any, title: str | None = None, s
     return image
 
 
+#: The margin around what is drawn, in inches, of every saved figure.
+SAVE_PAD_INCHES = 0.1
+
+
 def save_figure(figure: Figure, path: str | Path) -> Path:
-    """Write the figure as a PNG at its own size (``DPI``), creating the folder; return the path."""
+    """Write the figure as a PNG at ``DPI``, cropped to what is drawn and a :data:`SAVE_PAD_INCHES` margin
+    (``bbox_inches="tight"``: no title, label or legend outside the canvas is clipped), creating the folder.
+
+    :return: the path.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=DPI)
+    figure.savefig(path, dpi=DPI, bbox_inches="tight", pad_inches=SAVE_PAD_INCHES)
     return path
 
 
@@ -493,13 +658,19 @@ def plot_learning_curves(
     budget: int | None = None,
     solved_error: float | None = 0.05,
     linthresh: float = 0.01,
+    log_steps: bool = False,
+    first_step: float | None = None,
+    references: Sequence[str] | None = None,
 ) -> Figure:
-    """Learning curves of every learner: exhaustive error (symlog) above success rate (linear).
+    """Learning curves of every learner: exhaustive error (symlog) beside or above success rate (linear).
 
     Each learner gets its aggregate over runs as a line with its band (the IQM with a 95%
     stratified-bootstrap CI from :func:`sb3_mac.experiments.curves.learning_curve_bands`), and each run a thin
     line of its own, which ends at that run's last evaluation. Error 0 lies in the symlog scale's linear part and
-    above the axis, so a learner that is perfect from the start shows as a line at 0.
+    above the axis, so a learner that is perfect from the start shows as a line at 0. Up to :data:`MAX_CURVES`
+    learners share one pair of axes (error above success rate, one legend at the right); more are drawn one row per
+    learner family (:func:`learner_panels`: error and success rate side by side, every row on the same axes, each
+    baseline family beside FosterAC's reference, a legend right of each row).
 
     :param curves: learner name -> its runs, each ``(steps, errors, success rates)``.
     :param bands: learner name -> its ``(error band, success-rate band)``, for every learner of ``curves``.
@@ -509,6 +680,9 @@ def plot_learning_curves(
     :param solved_error: the error at or below which a grid counts as solved, drawn as a
         dashed line (None: no line).
     :param linthresh: the symlog scale is linear in ``[0, linthresh]`` (stated on the axis).
+    :param log_steps: a log env-step axis.
+    :param first_step: the env-step axis starts here (default 0, or the first evaluation on a log axis).
+    :param references: the learners drawn in every baseline family's row (:func:`learner_panels`).
     :return: the figure, on an Agg canvas.
     :raises ValueError: on an empty mapping, a learner without runs or without bands, or a malformed curve.
     """
@@ -518,55 +692,89 @@ def plot_learning_curves(
         raise ValueError(f"plot_learning_curves needs a band per learner of {sorted(curves)}, got {sorted(bands)}")
     if not linthresh > 0:
         raise ValueError(f"linthresh must be > 0, got {linthresh}")
-    figure = Figure(figsize=(8.0, 6.5), dpi=DPI, layout="constrained")
-    FigureCanvasAgg(figure)
-    error_ax, success_ax = figure.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": (3, 2)})
-    highest = 0.0
-    for index, (learner, runs) in enumerate(curves.items()):
+    checked = {}
+    for learner, runs in curves.items():
         if len(runs) == 0:
             raise ValueError(f"learner {learner!r} has no runs")
-        checked = [checked_curve(learner, i, run) for i, run in enumerate(runs)]
-        colour = f"C{index % 10}"
-        for steps, errors, successes in checked:
-            error_ax.plot(steps, errors, color=colour, linewidth=0.6, alpha=0.3, gid="run")
-            success_ax.plot(steps, successes, color=colour, linewidth=0.6, alpha=0.3, gid="run")
-            highest = max(highest, float(errors.max()))
-        for ax, column, band in zip((error_ax, success_ax), (0, 1), bands[learner]):
-            steps = band.x
-            label = f"{learner} (IQM of {len(runs)} runs, 95% CI)" if column == 0 else None
-            ax.plot(
-                steps,
-                band.value,
-                color=colour,
-                linewidth=2,
-                label=label,
-                zorder=3 + len(curves) - index,
-                marker=MARKERS[index % len(MARKERS)],
-                markersize=5,
-                markevery=max(1, len(steps) // 12),
-            )  # fmt: skip (a marker per learner: curves that coincide, e.g. at error 0, stay visible)
-            ax.fill_between(steps, band.low, band.high, color=colour, alpha=0.2, linewidth=0)
-    if solved_error is not None:
-        error_ax.axhline(solved_error, color="grey", linestyle="--", linewidth=0.8, label=f"solved: <= {solved_error}")
-    if budget is not None:
+        checked[learner] = [checked_curve(learner, i, run) for i, run in enumerate(runs)]
+    styles = learner_styles(list(curves))
+    panels = learner_panels(list(curves), references)
+    rows = len(panels)
+    if rows == 1:
+        figure = Figure(figsize=(10.0, 6.5), dpi=DPI, layout="constrained")
+        FigureCanvasAgg(figure)
+        pairs = [tuple(figure.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": (3, 2)}))]
+    else:
+        figure = Figure(figsize=(12.0, 2.6 * rows + 0.8), dpi=DPI, layout="constrained")
+        FigureCanvasAgg(figure)
+        grid = figure.subplots(rows, 2, sharex=True, squeeze=False)
+        for ax in grid[1:, 0]:
+            ax.sharey(grid[0, 0])
+        for ax in grid[1:, 1]:
+            ax.sharey(grid[0, 1])
+        pairs = [tuple(row) for row in grid]
+    highest = max(float(errors.max()) for runs in checked.values() for _, errors, _ in runs)
+    first = min(float(steps[0]) for runs in checked.values() for steps, _, _ in runs)
+    for (panel_title, learners), (error_ax, success_ax) in zip(panels, pairs):
+        own = {learner for learner in learners if rows == 1 or learner_family(learner) == learner_family(learners[-1])}
+        for learner in learners:
+            style = styles[learner]
+            if learner in own:
+                for steps, errors, successes in checked[learner]:
+                    for ax, values in ((error_ax, errors), (success_ax, successes)):
+                        ax.plot(steps, values, color=style.colour, linewidth=0.6, alpha=0.3, gid="run")
+            for ax, column, band in zip((error_ax, success_ax), (0, 1), bands[learner]):
+                label = f"{learner} (IQM of {len(curves[learner])} runs, 95% CI)" if column == 0 else None
+                ax.plot(
+                    band.x,
+                    band.value,
+                    label=label,
+                    marker=style.marker,
+                    markersize=4,
+                    markevery=max(1, len(band.x) // 12),
+                    **style.line(),
+                )  # fmt: skip (a marker per learner: curves that coincide, e.g. at error 0, stay visible)
+                ax.fill_between(
+                    band.x, band.low, band.high, color=style.colour, alpha=0.18 if style.highlighted else 0.1,
+                    linewidth=0,
+                )  # fmt: skip
+        if solved_error is not None:
+            error_ax.axhline(
+                solved_error, color="grey", linestyle="--", linewidth=0.8, label=f"solved: <= {solved_error}"
+            )
+        if budget is not None:
+            for ax in (error_ax, success_ax):
+                ax.axvline(budget, color="black", linestyle=":", linewidth=1)
+            error_ax.plot([], [], color="black", linestyle=":", linewidth=1, label=f"budget: {budget:,} steps")
+        error_ax.set_yscale("symlog", linthresh=linthresh, linscale=0.5)
+        error_ax.axhline(0, color="black", linewidth=0.5)
+        success_ax.set_ylim(-0.04, 1.04)
         for ax in (error_ax, success_ax):
-            ax.axvline(budget, color="black", linestyle=":", linewidth=1)
-        error_ax.plot([], [], color="black", linestyle=":", linewidth=1, label=f"budget: {budget:,} steps")
-    error_ax.set_yscale("symlog", linthresh=linthresh, linscale=0.5)
-    error_ax.set_ylim(-0.25 * linthresh, 3 * max(highest, linthresh * 10))  # 0 sits above the axis, in the linear part
-    error_ax.set_ylabel(f"exhaustive error\n(wrong moves per start;\nsymlog, linear below {linthresh:g})")
-    error_ax.axhline(0, color="black", linewidth=0.5)
-    success_ax.set_ylim(-0.04, 1.04)
-    success_ax.set_ylabel("success rate\n(starts reaching the goal)")
-    success_ax.set_xlabel("env steps")
-    success_ax.set_xlim(left=0)
-    for ax in (error_ax, success_ax):
-        ax.grid(True, color="#EEEEEE", linewidth=0.6)
-    handles, labels = error_ax.get_legend_handles_labels()
-    handles.append(Line2D([], [], color="grey", linewidth=0.6))
-    labels.append("thin lines: single runs")
-    figure.legend(handles, labels, loc="outside lower center", ncol=min(3, len(labels)), fontsize=8, frameon=False)
-    error_ax.set_title(title, fontsize=11)
+            ax.grid(True, color="#EEEEEE", linewidth=0.6)
+        if panel_title:
+            error_ax.set_title(panel_title, fontsize=10, loc="left")
+        handles, labels = error_ax.get_legend_handles_labels()
+        handles.append(Line2D([], [], color="grey", linewidth=0.6))
+        labels.append("thin lines: single runs")
+        if rows == 1:
+            handles, labels = unique_legend(handles, labels)
+            figure.legend(handles, labels, loc="outside right upper", **LEGEND_STYLE)
+        else:
+            legend_right(success_ax, handles, labels)
+    error_axes, success_axes = [pair[0] for pair in pairs], [pair[1] for pair in pairs]
+    error_axes[0].set_ylim(-0.25 * linthresh, 3 * max(highest, linthresh * 10))  # 0 above the axis, in the linear part
+    error_label = f"exhaustive error\n(wrong moves per start;\nsymlog, linear below {linthresh:g})"
+    for ax in error_axes:
+        ax.set_ylabel(error_label, fontsize=9 if rows > 1 else None)
+    for ax in success_axes:
+        ax.set_ylabel("success rate\n(starts reaching the goal)", fontsize=9 if rows > 1 else None)
+    for ax in (success_axes[-1], error_axes[-1]) if rows > 1 else (success_axes[-1],):
+        ax.set_xlabel("env steps")
+    if log_steps:
+        error_axes[0].set_xscale("log")
+    left = first_step if first_step is not None else (first if log_steps else 0)
+    error_axes[0].set_xlim(left, None if budget is None else (budget * 1.05 if log_steps else None))
+    figure.suptitle(wrapped_title(title, figure.get_figwidth(), 11), fontsize=11)
     if path is not None:
         save_figure(figure, path)
     return figure
@@ -578,12 +786,15 @@ def plot_performance_profiles(
     path: str | Path | None,
     title: str,
     xlabel: str = r"env steps $\tau$",
+    log_x: bool = False,
+    references: Sequence[str] | None = None,
 ) -> Figure:
     """Performance profiles (Agarwal et al., 2021): per learner, the fraction of runs with a value ``<= tau``.
 
     With steps-to-solve as the value, that is the fraction of runs solved within ``tau`` env steps;
     an unsolved run is never within and stays counted. The bands are the profiles' 95% CIs (rliable's, from
-    :func:`sb3_mac.experiments.curves.profile_bands`).
+    :func:`sb3_mac.experiments.curves.profile_bands`). Up to :data:`MAX_CURVES` learners share one panel; more are
+    drawn one panel per learner family on shared axes (:func:`learner_panels`), each with its legend at its right.
 
     :param profiles: learner name -> its profile, a band over the thresholds ``tau`` (its ``x``, increasing;
         the same for every learner).
@@ -591,6 +802,8 @@ def plot_performance_profiles(
     :param path: where to write the PNG (None: only return the figure).
     :param title: the figure's title.
     :param xlabel: what ``tau`` measures.
+    :param log_x: a log ``tau`` axis.
+    :param references: the learners drawn in every baseline family's panel (:func:`learner_panels`).
     :return: the figure, on an Agg canvas.
     :raises ValueError: on no learner, a learner without runs, or thresholds that are not increasing.
     """
@@ -599,23 +812,30 @@ def plot_performance_profiles(
     taus = np.asarray(next(iter(profiles.values())).x, dtype=float)
     if taus.ndim != 1 or len(taus) < 2 or np.any(np.diff(taus) <= 0):
         raise ValueError(f"taus must be increasing, got {taus.tolist()}")
-    figure = Figure(figsize=(8.0, 4.5), dpi=DPI, layout="constrained")
+    styles = learner_styles(list(profiles))
+    panels = learner_panels(list(profiles), references)
+    figure = Figure(figsize=(9.0, 4.5 if len(panels) == 1 else 2.4 * len(panels) + 0.8), dpi=DPI, layout="constrained")
     FigureCanvasAgg(figure)
-    ax = figure.subplots()
-    for index, (learner, band) in enumerate(profiles.items()):
-        colour = f"C{index % 10}"
-        label = f"{learner} ({solved[learner][0]}/{solved[learner][1]} solved)"
-        marker = MARKERS[index % len(MARKERS)]
-        every = max(1, len(taus) // 12)
-        ax.plot(taus, band.value, color=colour, linewidth=2, marker=marker, markersize=5, markevery=every, label=label)
-        ax.fill_between(taus, band.low, band.high, color=colour, alpha=0.2, linewidth=0)
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(r"fraction of runs within $\tau$ (95% CI)")
-    ax.set_ylim(-0.02, 1.02)
-    ax.set_xlim(taus[0], taus[-1])
-    ax.grid(True, color="#EEEEEE", linewidth=0.6)
-    ax.legend(fontsize=8)
-    ax.set_title(title, fontsize=11)
+    axes = figure.subplots(len(panels), 1, sharex=True, sharey=True, squeeze=False)[:, 0]
+    every = max(1, len(taus) // 12)
+    for ax, (panel_title, learners) in zip(axes, panels):
+        for learner in learners:
+            style, band = styles[learner], profiles[learner]
+            label = f"{learner} ({solved[learner][0]}/{solved[learner][1]} solved)"
+            ax.plot(taus, band.value, marker=style.marker, markersize=4, markevery=every, label=label, **style.line())
+            alpha = 0.18 if style.highlighted else 0.1
+            ax.fill_between(taus, band.low, band.high, color=style.colour, alpha=alpha, linewidth=0)
+        ax.set_ylabel(r"runs within $\tau$" + "\n(fraction, 95% CI)")
+        ax.grid(True, color="#EEEEEE", linewidth=0.6)
+        if panel_title:
+            ax.set_title(panel_title, fontsize=10, loc="left")
+        legend_right(ax)
+    axes[0].set_ylim(-0.02, 1.02)
+    if log_x:
+        axes[0].set_xscale("log")
+    axes[0].set_xlim(taus[0], taus[-1])
+    axes[-1].set_xlabel(xlabel)
+    figure.suptitle(wrapped_title(title, figure.get_figwidth(), 11), fontsize=11)
     if path is not None:
         save_figure(figure, path)
     return figure
@@ -627,51 +847,99 @@ ScalingPoint = tuple[float, tuple[float, float, float], bool]
 
 
 def plot_scaling(
-    panels: Mapping[str, Mapping[str, Sequence[ScalingPoint]]], path: str | Path | None, title: str
+    panels: Mapping[str, Mapping[str, Sequence[ScalingPoint]]],
+    path: str | Path | None,
+    title: str,
+    references: Sequence[str] | None = None,
 ) -> Figure:
-    """Scaling curves on log-log axes, one panel per measure (steps-to-solve, time-to-solve, ...).
+    """Scaling curves on log-log axes, one row per measure (steps-to-solve, time-to-solve, ...).
 
     Each learner is a line through its IQMs with their 95% CIs as error bars; a filled marker is a
-    size in the exponent's fit, a hollow one a size left out of it.
+    size in the exponent's fit, a hollow one a size left out of it. Up to :data:`MAX_CURVES` learners share a
+    measure's panel; more are drawn one column per learner family (:func:`learner_panels`), every panel of a
+    measure on the same axes. One legend, right of the panels.
 
     :param panels: y-axis label -> learner -> its points ``(nodes, (value, low, high), in the fit)``.
     :param path: where to write the PNG (None: only return the figure).
     :param title: the figure's title.
+    :param references: the learners drawn in every baseline family's panel (:func:`learner_panels`).
     :return: the figure, on an Agg canvas.
     """
     if not panels or any(not curves for curves in panels.values()):
         raise ValueError(f"plot_scaling needs at least one learner per panel, got {dict(panels)}")
-    figure = Figure(figsize=(5.0 * len(panels), 4.5), dpi=DPI, layout="constrained")
+    learners = list(dict.fromkeys(learner for curves in panels.values() for learner in curves))
+    styles = learner_styles(learners)
+    columns = learner_panels(learners, references)
+    single = len(columns) == 1
+    width = 5.0 * len(panels) if single else 4.0 * len(columns)
+    height = 4.5 if single else 3.4 * len(panels)
+    figure = Figure(figsize=(width + 3.0, height + 0.6), dpi=DPI, layout="constrained")
     FigureCanvasAgg(figure)
-    axes = np.atleast_1d(figure.subplots(1, len(panels)))
-    for ax, (ylabel, curves) in zip(axes, panels.items()):
-        for index, (learner, points) in enumerate(curves.items()):
-            colour, marker = f"C{index % 10}", MARKERS[index % len(MARKERS)]
+    if single:  # the measures side by side
+        grid = figure.subplots(1, len(panels), squeeze=False)
+        cells = [((ylabel, curves), columns[0], grid[0, i]) for i, (ylabel, curves) in enumerate(panels.items())]
+    else:  # one row per measure, one column per family; a row shares its y-axis
+        grid = figure.subplots(len(panels), len(columns), sharex=True, sharey="row", squeeze=False)
+        cells = [
+            ((ylabel, curves), column, grid[i, j])
+            for i, (ylabel, curves) in enumerate(panels.items())
+            for j, column in enumerate(columns)
+        ]
+    for (ylabel, curves), (column_title, shown), ax in cells:
+        for learner in shown:
+            if learner not in curves:
+                continue
+            style, points = styles[learner], curves[learner]
             nodes = np.array([p[0] for p in points], float)
             estimates = np.array([tuple(p[1]) for p in points], float).reshape(-1, 3)  # (value, low, high) each
             values = estimates[:, 0]
             errors = np.array([values - estimates[:, 1], estimates[:, 2] - values])
-            ax.errorbar(nodes, values, yerr=errors, color=colour, linewidth=1.5, capsize=3, label=learner)
+            ax.errorbar(
+                nodes,
+                values,
+                yerr=errors,
+                capsize=3,
+                label=learner,
+                **{**style.line(), "linewidth": style.linewidth * 0.7},
+            )
             fitted = np.array([p[2] for p in points], bool)
-            ax.scatter(nodes[fitted], values[fitted], color=colour, marker=marker, zorder=3)
-            ax.scatter(nodes[~fitted], values[~fitted], facecolors="none", edgecolors=colour, marker=marker, zorder=3)
+            ax.scatter(nodes[fitted], values[fitted], color=style.colour, marker=style.marker, zorder=style.zorder + 1)
+            ax.scatter(
+                nodes[~fitted], values[~fitted], facecolors="white", edgecolors=style.colour, marker=style.marker,
+                zorder=style.zorder + 1,
+            )  # fmt: skip
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("nodes (grid size)")
         ax.set_ylabel(ylabel)
         ax.grid(True, which="both", color="#EEEEEE", linewidth=0.6)
-    axes[0].legend(fontsize=7)
-    figure.suptitle(f"{title} (IQM, 95% CI; hollow: not in the fit)", fontsize=11)
+        if column_title:
+            ax.set_title(wrapped_title(column_title, width / len(columns), 9), fontsize=9, loc="left")
+    handles, labels = [], []
+    for ax in grid.ravel():
+        h, lab = ax.get_legend_handles_labels()
+        handles += h
+        labels += lab
+    handles, labels = unique_legend(handles, labels)
+    figure.legend(handles, labels, loc="outside right upper", **LEGEND_STYLE)
+    figure.suptitle(wrapped_title(f"{title} (IQM, 95% CI; hollow: not in the fit)", width + 3.0, 11), fontsize=11)
     if path is not None:
         save_figure(figure, path)
     return figure
 
 
 # ------------------------------------------------------------------------------------------- robot runs
+#: Colours of robot runs (Okabe-Ito, then Tol's muted), cycled with :data:`LINE_STYLES` so no two runs share both.
+RUN_COLOURS = (*HIGHLIGHT_COLOURS, "#E69F00", "#56B4E9", "#000000", *MUTED_COLOURS[:3])
+
+
 def plot_trajectories(
     runs: Sequence[tuple[str, Any]], path: str | Path, title: str, landmark_xy: tuple[float, float] | None = None
 ) -> Path:
     """A top-down plot of robot paths (MAC runs): start dot, path, final heading arrow, landmark square.
+
+    Each run has its own colour and line style; the legend (one entry per run, with its status) is right of the
+    axes, and the title wraps to the figure's width.
 
     :param runs: ``(label, record)`` pairs; each record's ``trajectory.poses`` are ``(x, y, heading_deg)``.
     :param path: the PNG to write.
@@ -679,28 +947,70 @@ def plot_trajectories(
     :param landmark_xy: where to mark the landmark (world metres), if known.
     :return: the path written.
     """
-    import math
-
-    figure = Figure(figsize=(5.5, 5), dpi=110, layout="constrained")
+    figure = Figure(figsize=(7.5, 5), dpi=DPI, layout="constrained")
     FigureCanvasAgg(figure)
     ax = figure.subplots()
-    for label, record in runs:
+    for index, (label, record) in enumerate(runs):
         poses = np.array([p for p in record.trajectory.poses if p is not None], dtype=float)
         if len(poses) == 0:
             continue
-        (line,) = ax.plot(poses[:, 0], poses[:, 1], lw=1.4, label=f"{label}: {record.status}")
-        ax.plot(poses[0, 0], poses[0, 1], "o", color=line.get_color(), ms=4)
+        colour = RUN_COLOURS[index % len(RUN_COLOURS)]
+        style = LINE_STYLES[(index // len(RUN_COLOURS)) % len(LINE_STYLES)]
+        ax.plot(poses[:, 0], poses[:, 1], lw=1.4, color=colour, linestyle=style, label=f"{label}: {record.status}")
+        ax.plot(poses[0, 0], poses[0, 1], "o", color=colour, ms=4)
         x, y, heading = poses[-1]
         dx, dy = 0.05 * math.cos(math.radians(heading)), 0.05 * math.sin(math.radians(heading))
-        ax.arrow(x, y, dx, dy, head_width=0.03, color=line.get_color())
+        ax.arrow(x, y, dx, dy, head_width=0.03, color=colour)
     if landmark_xy is not None:
         ax.plot(*landmark_xy, "s", color="red", ms=9, label="landmark")
+    ax.plot([], [], "o", color="grey", ms=4, label="start (dot); arrow: final heading")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title(title)
+    ax.set_title(wrapped_title(title, 5.0, 10), fontsize=10)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
+    legend_right(ax, fontsize=7)
+    return save_figure(figure, path)
+
+
+def frame_grid(
+    columns: Sequence[tuple[str, Sequence[tuple[str, np.ndarray]]]],
+    path: str | Path,
+    title: str,
+    marks: Sequence[Sequence[tuple[float, float] | None]] | None = None,
+) -> Path:
+    """Camera frames in a grid, one column per ``(column title, [(caption, frame), ...])``, every frame captioned.
+
+    :param columns: per column its title (e.g. the robot) and its frames with their captions, top to bottom.
+    :param path: the PNG to write.
+    :param title: the figure title (wrapped to the figure's width).
+    :param marks: per column, per frame, a detected landmark centre to mark (x), or None; the image centre is
+        marked (+) on every frame that has a mark entry.
+    :return: the path written.
+    """
+    if not columns or any(not frames for _, frames in columns):
+        raise ValueError("frame_grid needs at least one column, each with at least one frame")
+    rows = max(len(frames) for _, frames in columns)
+    figure = Figure(figsize=(2.9 * len(columns), 2.5 * rows + 0.5), dpi=DPI, layout="constrained")
+    FigureCanvasAgg(figure)
+    axes = figure.subplots(rows, len(columns), squeeze=False)
+    for j, (column_title, frames) in enumerate(columns):
+        for i in range(rows):
+            ax = axes[i, j]
+            ax.axis("off")
+            if i >= len(frames):
+                continue
+            caption, frame = frames[i]
+            ax.imshow(frame)
+            h, w = frame.shape[:2]
+            mark = None if marks is None else marks[j][i]
+            if marks is not None:
+                ax.plot((w - 1) / 2, (h - 1) / 2, "+", color="white", ms=10, mew=1.5)
+            if mark is not None and not (math.isnan(mark[0]) or math.isnan(mark[1])):
+                ax.plot(*mark, "x", color="yellow", ms=10, mew=2)
+            text = f"{column_title}: {caption}" if column_title else caption
+            ax.set_title(wrapped_title(text, 2.7, 8), fontsize=8)
+    figure.suptitle(wrapped_title(title, figure.get_figwidth(), 10), fontsize=10)
     return save_figure(figure, path)
 
 
@@ -711,30 +1021,20 @@ def frame_strip(
     path: str | Path,
     title: str,
 ) -> Path:
-    """Camera frames side by side, each with the detected landmark centre (x) and the image centre (+).
+    """Camera frames side by side, each captioned, with the detected landmark centre (x) and the image centre (+).
 
     :param frames: RGB frames.
     :param centres: the detected centre per frame (NaN: not visible).
     :param labels: a caption per frame.
     :param path: the PNG to write.
-    :param title: the figure title.
+    :param title: the figure title (wrapped to the figure's width).
     :return: the path written.
     """
-    import math
-
-    figure = Figure(figsize=(2.6 * len(frames), 2.6), dpi=100, layout="constrained")
-    FigureCanvasAgg(figure)
-    axes = figure.subplots(1, len(frames), squeeze=False)
-    for ax, frame, (x, y), label in zip(axes[0], frames, centres, labels):
-        ax.imshow(frame)
-        h, w = frame.shape[:2]
-        ax.plot((w - 1) / 2, (h - 1) / 2, "+", color="white", ms=10, mew=1.5)
-        if not (math.isnan(x) or math.isnan(y)):
-            ax.plot(x, y, "x", color="yellow", ms=10, mew=2)
-        ax.set_title(label, fontsize=8)
-        ax.axis("off")
-    figure.suptitle(title, fontsize=10)
-    return save_figure(figure, path)
+    if not len(frames) == len(centres) == len(labels):
+        raise ValueError(f"frame_strip needs a centre and a caption per frame, got {len(frames)}, {len(centres)}, "
+                         f"{len(labels)}")  # fmt: skip
+    columns = [("", [(label, frame)]) for frame, label in zip(frames, labels)]
+    return frame_grid(columns, path, title, marks=[[tuple(c)] for c in centres])
 
 
 # ------------------------------------------------------------------------------------------- paper figures
@@ -761,19 +1061,35 @@ def plot_grouped_bars(
     ylabel: str,
     path: str | Path,
     title: str | None = None,
+    floors: Sequence[Sequence[float] | None] | None = None,
+    floor_label: str = "floor",
+    sharey: bool = True,
 ) -> Path:
     """Grouped bar charts side by side, in the manner of the paper's Figs. 12-17 (one panel per table).
+
+    The panels share their y-axis (``sharey``), so that ours beside the paper's compares by height; a bar of
+    exactly 0 is labelled "0" (otherwise it would not show); a floor (e.g. a robot's goal-entry distance) is a
+    black line across its category's bars, not a bar; each panel's legend is right of it.
 
     :param panels: ``(panel title, category labels, series)`` per panel; every series has a value per category.
     :param ylabel: the y-axis label (shared).
     :param path: the PNG to write.
     :param title: the figure title.
+    :param floors: per panel, a floor per category (NaN: none), or None for a panel without; None: no floors.
+    :param floor_label: the floors' legend entry.
+    :param sharey: one y-axis for every panel.
     :return: the path written.
+    :raises ValueError: naming the series or panel, when a series or a floor list does not have one value per
+        category, or ``floors`` does not have one entry per panel.
     """
-    figure = Figure(figsize=(max(5.0, 4.8 * len(panels)), 3.8), dpi=DPI, layout="constrained")
+    if floors is not None and len(floors) != len(panels):
+        raise ValueError(f"floors needs one entry per panel ({len(panels)}), got {len(floors)}")
+    width_inches = max(5.5, 5.6 * len(panels))
+    figure = Figure(figsize=(width_inches, 4.0), dpi=DPI, layout="constrained")
     FigureCanvasAgg(figure)
-    axes = figure.subplots(1, len(panels), squeeze=False)[0]
-    for ax, (panel_title, categories, series) in zip(axes, panels):
+    axes = figure.subplots(1, len(panels), squeeze=False, sharey=sharey)[0]
+    zeros = []
+    for index, (ax, (panel_title, categories, series)) in enumerate(zip(axes, panels)):
         x = np.arange(len(categories))
         width = 0.8 / max(1, len(series))
         for i, s in enumerate(series):
@@ -784,22 +1100,33 @@ def plot_grouped_bars(
             if s.low is not None and s.high is not None:
                 errors = np.vstack([values - np.asarray(s.low, float), np.asarray(s.high, float) - values])
                 errors = np.where(np.isfinite(errors), np.maximum(errors, 0.0), 0.0)
+            where = x + (i - (len(series) - 1) / 2) * width
             ax.bar(
-                x + (i - (len(series) - 1) / 2) * width,
-                np.nan_to_num(values),
-                width,
-                yerr=errors,
-                capsize=2,
-                label=s.label,
-                hatch=s.hatch,
-                edgecolor="black",
-                linewidth=0.4,
-            )
+                where, np.nan_to_num(values), width, yerr=errors, capsize=2, label=s.label, hatch=s.hatch,
+                edgecolor="black", linewidth=0.4,
+            )  # fmt: skip
+            for position, value in zip(where, values):
+                if value == 0:
+                    zeros.append((ax, position))
+        floor = None if floors is None else floors[index]
+        if floor is not None:
+            if len(floor) != len(categories):
+                raise ValueError(f"panel {panel_title!r}: {len(floor)} floors for {len(categories)} categories")
+            for position, value in zip(x, np.asarray(floor, dtype=float)):
+                if math.isfinite(value):
+                    ax.hlines(value, position - 0.45, position + 0.45, colors="black", linewidth=1.6, zorder=4)
+            ax.plot([], [], color="black", linewidth=1.6, label=floor_label)
         ax.set_xticks(x, categories, fontsize=8)
-        ax.set_title(panel_title, fontsize=9)
+        ax.set_title(wrapped_title(panel_title, 4.0, 9), fontsize=9)
         ax.set_ylabel(ylabel)
+        ax.yaxis.set_tick_params(labelleft=True)
         ax.grid(axis="y", alpha=0.3)
-        ax.legend(fontsize=7)
+        legend_right(ax, fontsize=7)
+    for ax, position in zeros:  # after every panel: the shared scale is known
+        ax.annotate(
+            "0", (position, 0), xytext=(0, 2), textcoords="offset points", ha="center", va="bottom", fontsize=7,
+            color="black",
+        )  # fmt: skip
     if title:
-        figure.suptitle(title, fontsize=10)
+        figure.suptitle(wrapped_title(title, width_inches, 10), fontsize=10)
     return save_figure(figure, path)

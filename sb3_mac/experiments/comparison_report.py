@@ -307,20 +307,15 @@ def plot_section(groups: dict[str, list[RunResult]], budget: int, tag: str, titl
     :param folder: where the PNGs go.
     :return: the two PNGs written.
     """
-    from sb3_mac.plotting import plot_learning_curves, plot_performance_profiles, save_figure
+    from sb3_mac.plotting import plot_learning_curves, plot_performance_profiles
 
     curves_path, profile_path = folder / f"comparison_{tag}.png", folder / f"comparison_{tag}_profile.png"
     runs = {name: extended_curves(group, budget) for name, group in groups.items()}
-    curves = plot_learning_curves(runs, learning_curve_bands(runs), None, title, budget=budget)
-    for ax in curves.axes[:2]:
-        ax.set_xscale("log")
-        ax.set_xlim(EVAL_FREQ, budget * 1.05)
-    save_figure(curves, curves_path)
+    bands = learning_curve_bands(runs)
+    plot_learning_curves(runs, bands, curves_path, title, budget=budget, log_steps=True, first_step=EVAL_FREQ)
     steps = {name: [r.steps_to_solve for r in group] for name, group in groups.items()}
-    bands, solved = profile_bands(steps, np.geomspace(EVAL_FREQ, budget, 101))
-    profile = plot_performance_profiles(bands, solved, None, f"Performance profiles, {title}")
-    profile.axes[0].set_xscale("log")
-    save_figure(profile, profile_path)
+    profiles, solved = profile_bands(steps, np.geomspace(EVAL_FREQ, budget, 101))
+    plot_performance_profiles(profiles, solved, profile_path, f"Performance profiles, {title}", log_x=True)
     return [curves_path, profile_path]
 
 

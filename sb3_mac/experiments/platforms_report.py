@@ -12,7 +12,6 @@ import math
 import re
 from pathlib import Path
 
-import imageio.v2 as imageio
 import numpy as np
 
 from mac_envs.robots import (
@@ -96,19 +95,28 @@ def derived_rows() -> list[str]:
 
 
 def write_frames(path: Path) -> None:
-    """Each robot's first frame (landmark 20 deg left) above a close-up looking down at it.
+    """Each robot's first frame (landmark 20 deg left, at the start distance) above a close-up looking down at it,
+    one column per robot, every frame captioned (:func:`sb3_mac.plotting.frame_grid`).
 
     :param path: the PNG to write.
     """
-    tiles = []
+    from sb3_mac.plotting import frame_grid
+
+    columns = []
     for name in known_profiles():
         far = SimulatedRobot(name, landmark_bearing_deg=20.0, seed=0).read_image()
         near = SimulatedRobot(name, landmark_distance_m=0.45, seed=0).read_image()
-        column = np.concatenate([far, np.full((4, far.shape[1], 3), 255, np.uint8), near])
-        tiles.append(column)
-    height = max(t.shape[0] for t in tiles)
-    padded = [np.pad(t, ((0, height - t.shape[0]), (0, 8), (0, 0)), constant_values=255) for t in tiles]
-    imageio.imwrite(path, np.concatenate(padded, axis=1))
+        size = f"{far.shape[1]}x{far.shape[0]} px"
+        columns.append(
+            (
+                name,
+                [
+                    (f"first frame ({size}), landmark 20 deg left at {DEFAULT_LANDMARK_DISTANCE_M:g} m", far),
+                    ("close-up: landmark straight ahead, 0.45 m from the centre", near),
+                ],
+            )
+        )
+    frame_grid(columns, path, "Each robot's camera as the simulator renders it (docs/platforms.md)")
 
 
 def document() -> str:
