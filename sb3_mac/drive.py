@@ -122,8 +122,8 @@ def header_lines(
     lines = wrapped(f"units: {args.algo}, {settings}, cached in {folder}")
     lines += [unit_line(role, ENV_IDS[role], unit) for role, unit in units.items()]
     lines += wrapped(
-        f"controller: {args.controller}, coupling {args.coupling}; a run: at most {args.max_steps} ticks, "
-        "each one camera + one base command"
+        f"controller: {args.controller}, coupling {args.coupling}; a run: at most {args.max_steps} ticks of one "
+        "camera + one base command"
     )
     lines += wrapped(f"robots: {robots}; landmark bearings {bearings} deg (+: left)")
     lines += wrapped("final cm: the robot's front to the landmark at the end of the run")

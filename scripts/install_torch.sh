@@ -36,6 +36,9 @@ else
     python -m pip install --quiet "torch==$torch_version" || exit 1
 fi
 python - <<'EOF' || exit 1
+import warnings
+
+warnings.filterwarnings("ignore", message="Failed to initialize NumPy")  # numpy comes with sb3-mac, just after
 import torch
 
 build = "the CPU build" if torch.version.cuda is None else "a CUDA build"
