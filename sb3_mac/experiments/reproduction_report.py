@@ -103,55 +103,21 @@ ROBOT_TESTS_HEADING = "## Our controller, the baselines and held-out starts (fro
 
 
 # ------------------------------------------------------------------------------------------ figures
-def bar_figure(panels, ylabel: str, path: Path, title: str | None = None) -> Path:
-    """Grouped bars, one panel per ``(title, categories, series)``, every panel on the same y-scale, each legend
-    below its panel (outside the axes), saved with ``bbox_inches="tight"`` so nothing is clipped.
+def bar_figure(panels, ylabel: str, path: Path, title: str | None = None, floors=None, floor_label: str = "") -> Path:
+    """Grouped bars, one panel per ``(title, categories, series)``, in the shared style of
+    :func:`sb3_mac.plotting.plot_grouped_bars`: every panel on the same y-scale, legends outside the axes, zero bars
+    labelled "0", floors drawn as lines, saved with ``bbox_inches="tight"`` so nothing is clipped.
 
     :param panels: ``(panel title, category labels, [BarSeries])`` per panel.
     :param ylabel: the y-axis label.
     :param path: the PNG.
     :param title: the figure's title.
+    :param floors: per panel a floor per category, or None (no floors).
+    :param floor_label: the floors' legend entry.
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    from sb3_mac.plotting import plot_grouped_bars
 
-    from sb3_mac.plotting import DPI
-
-    figure = Figure(figsize=(max(5.5, 5.2 * len(panels)), 4.2), dpi=DPI, layout="constrained")
-    FigureCanvasAgg(figure)
-    axes = figure.subplots(1, len(panels), squeeze=False, sharey=True)[0]
-    for ax, (panel_title, categories, series) in zip(axes, panels):
-        x = np.arange(len(categories))
-        width = 0.8 / max(1, len(series))
-        for i, s in enumerate(series):
-            values = np.asarray(s.values, dtype=float)
-            errors = None
-            if s.low is not None and s.high is not None:
-                errors = np.vstack([values - np.asarray(s.low, float), np.asarray(s.high, float) - values])
-                errors = np.where(np.isfinite(errors), np.maximum(errors, 0.0), 0.0)
-            ax.bar(
-                x + (i - (len(series) - 1) / 2) * width,
-                np.nan_to_num(values),
-                width,
-                yerr=errors,
-                capsize=2,
-                label=s.label,
-                hatch=s.hatch,
-                edgecolor="black",
-                linewidth=0.4,
-            )
-        ax.set_xticks(x, categories, fontsize=8)
-        ax.set_title(panel_title, fontsize=9)
-        ax.set_ylabel(ylabel)
-        ax.yaxis.set_tick_params(labelleft=True)
-        ax.grid(axis="y", alpha=0.3)
-        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=min(3, len(series)))
-    if title:
-        figure.suptitle(title, fontsize=10)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=DPI, bbox_inches="tight")
-    return path
+    return plot_grouped_bars(panels, ylabel, path, title, floors=floors, floor_label=floor_label or "floor")
 
 
 # ------------------------------------------------------------------------------------------ helpers
@@ -607,9 +573,10 @@ def report(
             "| ticks median / most |",
             "|---|---:|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---:|",
         ]
-        all_rows, row_means, paper_means = [], {}, {}
+        all_rows, row_means, paper_means, goal_entries = [], {}, {}, {}
         for n in nav_sizes:
             trials = [r for c in cam_sizes for r in by["mac", robot, options, c, n]]
+            goal_entries[n] = mean(r["goal_entry_cm"] for r in trials)
             all_rows += trials
             ex = finite(excess(r) for r in trials)
             k = counts(trials)
@@ -646,7 +613,17 @@ def report(
                 [BarSeries(f"camera {size_name(c)}", [cells[n, c] for n in nav_sizes]) for c in cam_sizes],
             )
         )
-        bar_figure(panels, "final distance (cm), by navigation unit", figures / name, f"full MAC test on the {robot}")
+        floors = [None] * (len(panels) - 1) + [
+            [math.nan if goal_entries[n] is None else goal_entries[n] for n in nav_sizes]
+        ]
+        bar_figure(
+            panels,
+            "final distance (cm), by navigation unit",
+            figures / name,
+            f"full MAC test on the {robot}",
+            floors=floors,
+            floor_label="goal-entry distance (ours)",
+        )
         lines += ["", f"![full MAC test on the simulated {robot}]({name})"]
         if ptable:
             worse = worse_sizes(row_means, paper_means)
