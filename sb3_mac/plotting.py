@@ -169,7 +169,8 @@ def reference_learners(learners: Sequence[str]) -> list[str]:
 def learner_panels(learners: Sequence[str], references: Sequence[str] | None = None) -> list[tuple[str, list[str]]]:
     """How a figure of ``learners`` is split into panels: one panel (title ``""``) for up to :data:`MAX_CURVES`
     learners; above that one per learner family (:func:`learner_family`, in order of first appearance), each
-    baseline family's panel with the ``references`` drawn beside its own learners, for comparison.
+    baseline family's panel with the ``references`` drawn beside its own learners, for comparison; FosterAC's
+    panel first.
 
     :param learners: the learners, in drawing order.
     :param references: the learners shown in every baseline panel; default :func:`reference_learners`.
@@ -183,9 +184,11 @@ def learner_panels(learners: Sequence[str], references: Sequence[str] | None = N
     unknown = [r for r in references if r not in learners]
     if unknown:
         raise ValueError(f"references {unknown} are not among the learners {learners}")
-    families: dict[str, list[str]] = {}
+    families: dict[str, list[str]] = {"FosterAC": []}  # FosterAC's panel first
     for learner in learners:
         families.setdefault(learner_family(learner), []).append(learner)
+    if not families["FosterAC"]:
+        del families["FosterAC"]
     panels = []
     for family, members in families.items():
         shown = members if family == "FosterAC" else [*[r for r in references if r not in members], *members]
@@ -910,8 +913,10 @@ def plot_scaling(
             )  # fmt: skip
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel("nodes (grid size)")
-        ax.set_ylabel(ylabel)
+        if single or ax in grid[-1]:
+            ax.set_xlabel("nodes (grid size)")
+        if single or ax is grid[list(panels).index(ylabel), 0]:
+            ax.set_ylabel(ylabel)
         ax.grid(True, which="both", color="#EEEEEE", linewidth=0.6)
         if column_title:
             ax.set_title(wrapped_title(column_title, width / len(columns), 9), fontsize=9, loc="left")
