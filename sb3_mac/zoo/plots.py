@@ -61,7 +61,7 @@ def _figure_saver(script: str, folder: Path):
             figure = plt.figure(number)
             name = re.sub(r"[^A-Za-z0-9_.-]+", "_", figure.get_label() or f"figure{number}").strip("_")
             path = folder / f"{script}-{name}.png"
-            figure.savefig(path, dpi=100)
+            figure.savefig(path, dpi=100, bbox_inches="tight")  # the shared style: nothing clipped
             print(f"Saved {path}")
         plt.close("all")  # as after a blocking show(): the next script starts with no figure
 
