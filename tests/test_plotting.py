@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import subprocess
 import sys
 
@@ -254,8 +255,11 @@ def test_value_map_command_on_a_trained_run(tmp_path, monkeypatch, capsys):
     assert f"Saved {run.relative_to(tmp_path)}/value_map.png" in capsys.readouterr().out
     model = FosterAC.load(run / "CameraGrid-v0.zip")
     figure = plotting.draw_policy_map(plotting.policy_map(model, gym.make("CameraGrid-v0", grid=(5, 5))))
-    with Image.open(run / "value_map.png") as picture:  # drawn on the run's 5x5 grid, not the default 20x20
-        assert picture.size == tuple(round(v) for v in figure.get_size_inches() * plotting.DPI)
+    expected = io.BytesIO()  # the same maps saved as the command saves them (bbox_inches="tight")
+    figure.savefig(expected, format="png", dpi=plotting.DPI, bbox_inches="tight", pad_inches=plotting.SAVE_PAD_INCHES)
+    with Image.open(run / "value_map.png") as picture, Image.open(expected) as drawn:
+        # drawn on the run's 5x5 grid, not the default 20x20: the same width (the command adds a title above)
+        assert picture.size[0] == drawn.size[0] and drawn.size[1] <= picture.size[1] <= 1.25 * drawn.size[1]
 
 
 @pytest.mark.parametrize(

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from pathlib import Path
 
 import pytest
 
@@ -134,13 +135,18 @@ def test_drive_refuses_a_swapped_cached_unit_instead_of_printing_its_old_grid_er
     assert str(zips["NavigationGrid-v0.zip"]) in captured.err and "unit hash" in captured.err
 
 
-def test_drive_prints_a_short_header_one_short_line_per_run_and_a_summary(tmp_path, quick_training, capsys):
+def test_drive_prints_a_short_header_one_short_line_per_run_and_a_summary(
+    tmp_path, quick_training, capsys, monkeypatch
+):
     """The default robots and bearings (small units, few ticks): at most 25 lines, stdout and stderr together,
-    none over 100 characters; the unit hashes once each, the same for a second training of the same seed."""
+    none over 100 characters; the unit hashes once each, the same for a second training of the same seed. Run
+    from its own folder with a short output path, as a user runs it (a temporary folder's long path would be the
+    only long line)."""
     from sb3_mac.drive import WIDTH, main
 
+    monkeypatch.chdir(tmp_path)
     small = ["--camera-grid", "3", "3", "--navigation-grid", "3", "3", "--max-steps", "5"]
-    assert main([*small, "--output", str(tmp_path / "a")]) == 0
+    assert main([*small, "--output", "a"]) == 0
     captured = capsys.readouterr()
     lines = (captured.out + captured.err).splitlines()
     assert len(lines) <= 25 and max(map(len, lines)) <= WIDTH, "\n".join(lines)
@@ -149,10 +155,10 @@ def test_drive_prints_a_short_header_one_short_line_per_run_and_a_summary(tmp_pa
     runs = [line for line in lines if line.startswith(("peoplebot", "aibo"))]
     assert len(runs) == 6 and all(" deg " in line and "step_limit" in line for line in runs)
     assert any("goal entry cm" in line for line in lines) and any("goal-entry distance" in line for line in lines)
-    assert lines[-1] == f"trajectories: {tmp_path / 'a' / 'trajectories.png'}"
+    assert lines[-1] == f"trajectories: {Path('a') / 'trajectories.png'}"
     assert any(line.startswith("summary: 6 runs") for line in lines)
     assert (tmp_path / "a" / "trajectories.png").stat().st_size > 1000
-    assert main([*small, "--output", str(tmp_path / "b")]) == 0  # trained again, elsewhere: the same hashes
+    assert main([*small, "--output", "b"]) == 0  # trained again, elsewhere: the same hashes
     again = [line for line in capsys.readouterr().out.splitlines() if "unit hash" in line]
     assert again == units
 
