@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from mac_envs.contract import CAMERA_GRIDS as CAMERA_SIZES
 from mac_envs.contract import NAVIGATION_GRIDS as NAVIGATION_SIZES
 from mac_envs.contract import PAPER_GAMMAS as GAMMAS  # noqa: F401 (re-exported: the paper's gammas)
+from sb3_mac.experiments.formatting import size_name
 
 SEEDS = 5
 #: Table 5 (camera test) and Table 12 (full MAC test): the landmark's bearing / the start orientation (deg).
@@ -223,10 +224,6 @@ MAC_TEXT_BOUND_CM = {"peoplebot": 5.0, "aibo": 11.0}
 #: (navigation), and "no network produced results worse than making one wrong move for every five test samples".
 SIMULATED_TEXT_SPREAD = {"CameraGrid-v0": 0.1, "NavigationGrid-v0": 0.12}
 SIMULATED_TEXT_WORST = 0.2
-
-
-def size_name(grid: Sequence[int]) -> str:
-    return f"{grid[0]}x{grid[1]}"
 
 
 def decimals(printed: str) -> int:

@@ -119,18 +119,6 @@ class ControllerOptions:
         """Every field as plain data (part of a robot trial's key)."""
         return dataclasses.asdict(self)
 
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> ControllerOptions:
-        """The options of :meth:`describe`; unknown fields raise ``ValueError`` naming them.
-
-        :param data: a dict from :meth:`describe`.
-        """
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = set(data) - names
-        if unknown:
-            raise ValueError(f"ControllerOptions: unknown fields {sorted(unknown)}; expected some of {sorted(names)}")
-        return cls(**data)
-
     def with_(self, **changes: Any) -> ControllerOptions:
         """A copy with ``changes`` (field names of this class)."""
         return dataclasses.replace(self, **changes)
