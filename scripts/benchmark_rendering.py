@@ -1,95 +1,55 @@
-"""Frames per second of the simulated robots' cameras (``mac_envs.robots.SimulatedRobot.read_image``).
+"""Frames per second of the robots' cameras, our own simulator's and MuJoCo's side by side, and their base actions/s.
 
-Each frame is one camera action (cycling tilt up, pan left, tilt down, pan right, so the head really
-moves) and one rendered image with the profile's noise. With OpenCV installed, ``--recognition`` adds an
-HSV threshold and image moments per frame (what the MAC layer's recognition does). The machine may be
-shared: every measurement is repeated and reported as median, min and max.
+Each frame is one camera action (cycling tilt up, pan left, tilt down, pan right, so the head really moves) and one
+rendered image; the second column adds the MAC layer's landmark recognition per frame. Our simulator's robots
+(``mac_envs.robots.SimulatedRobot``) and the MuJoCo robots (``mac_envs.mujoco_robots.MujocoRobot``, with their
+profiles' cheap visual settings) are measured in one run; a MuJoCo robot's ratio to ours is at the same image size.
+The machine may be shared: every measurement is repeated and reported as median, min and max
+(:mod:`sb3_mac.experiments.rendering_benchmark`).
 
 Usage::
 
-    python scripts/benchmark_rendering.py [--frames 500] [--repeats 5] [--recognition] [--markdown FILE]
+    python scripts/benchmark_rendering.py [--frames 500] [--repeats 5] [--robots NAME ...] [--markdown FILE]
 """
 
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
-from collections.abc import Callable
 from pathlib import Path
 
-import numpy as np
-
-from mac_envs.robots import SimulatedRobot, known_profiles, load_profile
-
-#: The targets: frames/s of rendering (plus recognition) per robot.
-TARGETS = {"aibo": 1000.0, "peoplebot": 200.0}
-_HEAD_CYCLE = (0, 2, 1, 3)
-
-
-def _recogniser(profile_name: str) -> Callable[[np.ndarray], object]:
-    import cv2  # only with --recognition
-
-    landmark = load_profile(profile_name).landmark
-    low, high = np.array(landmark.hsv_low, np.uint8), np.array(landmark.hsv_high, np.uint8)
-
-    def recognise(image: np.ndarray) -> object:
-        mask = cv2.inRange(cv2.cvtColor(image, cv2.COLOR_RGB2HSV), low, high)
-        return cv2.moments(mask, binaryImage=True)
-
-    return recognise
-
-
-def frames_per_second(profile_name: str, frames: int, recognition: bool, seed: int = 0) -> float:
-    """One measurement: ``frames`` camera actions and images on a fresh robot, in frames per second."""
-    robot = SimulatedRobot(profile_name, landmark_bearing_deg=5.0, seed=seed)
-    recognise = _recogniser(profile_name) if recognition else None
-    robot.read_image()  # warm-up (first background)
-    start = time.perf_counter()
-    for i in range(frames):
-        robot.command_pan_tilt(_HEAD_CYCLE[i % 4])
-        image = robot.read_image()
-        if recognise is not None:
-            recognise(image)
-    return frames / (time.perf_counter() - start)
+from mac_envs.mujoco_robots import known_mujoco_profiles
+from mac_envs.robots import known_profiles
+from sb3_mac.experiments.rendering_benchmark import measure, rendering_document, results_table
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--frames", type=int, default=500, help="frames per measurement (default 500)")
-    parser.add_argument("--repeats", type=int, default=5, help="measurements per robot (default 5)")
-    parser.add_argument("--recognition", action="store_true", help="add OpenCV threshold + moments per frame")
-    parser.add_argument("--robots", nargs="*", default=None, help="profile names (default: all shipped)")
-    parser.add_argument("--markdown", type=Path, default=None, help="also write the table to this file")
+    parser.add_argument("--frames", type=int, default=500, help="frames (and base actions) per measurement")
+    parser.add_argument("--repeats", type=int, default=5, help="measurements per robot and kind (default 5)")
+    parser.add_argument(
+        "--robots", nargs="*", default=None, help="profile names, ours or MuJoCo's (default: every shipped one)"
+    )
+    parser.add_argument("--markdown", type=Path, default=None, help="also write the document to this file")
     args = parser.parse_args(argv)
     if args.frames < 1 or args.repeats < 1:
         parser.error(f"--frames and --repeats must be >= 1, got {args.frames} and {args.repeats}")
-    names = args.robots or list(known_profiles())
-    what = "rendering + recognition" if args.recognition else "rendering"
-    header = f"| robot | image | {what}: frames/s median | min | max | target |"
-    lines = [header, "|---|---|---:|---:|---:|---:|"]
-    print(f"{what}, {args.frames} frames x {args.repeats} repeats per robot")
-    for name in names:
-        runs = [frames_per_second(name, args.frames, args.recognition, seed=r) for r in range(args.repeats)]
-        width, height = load_profile(name).camera.image_size
-        target = TARGETS.get(name)
-        target_text = f">= {target:.0f}" if target else "-"
-        line = (
-            f"| {name} | {width}x{height} | {statistics.median(runs):.0f} | {min(runs):.0f} | {max(runs):.0f} "
-            f"| {target_text} |"
-        )
+    names = args.robots or [*known_profiles(), *known_mujoco_profiles()]
+    print(f"{args.frames} frames x {args.repeats} repeats per robot and kind: {', '.join(names)}")
+    try:
+        results = measure(names, args.frames, args.repeats, progress=print)
+    except ValueError as error:
+        parser.error(str(error))
+    for line in results_table(results):
         print(line)
-        lines.append(line)
     if args.markdown is not None:
-        text = (
-            f"# Rendering speed of the simulated robots\n\n"
-            f"Generated by `python scripts/benchmark_rendering.py --frames {args.frames} --repeats {args.repeats}"
-            f"{' --recognition' if args.recognition else ''} --markdown {args.markdown}`: {what}, one camera action "
-            f"and one noisy image per frame, on a machine shared with other jobs (so the spread).\n\n"
-            + "\n".join(lines)
-            + "\n"
-        )
-        args.markdown.write_text(text)
+        command = "python scripts/benchmark_rendering.py"
+        for flag, value, default in (("--frames", args.frames, 500), ("--repeats", args.repeats, 5)):
+            if value != default:
+                command += f" {flag} {value}"
+        if args.robots:
+            command += " --robots " + " ".join(args.robots)
+        command += f" --markdown {args.markdown}"
+        args.markdown.write_text(rendering_document(results, command, args.frames, args.repeats))
         print(f"wrote {args.markdown}")
 
 

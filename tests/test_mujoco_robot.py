@@ -515,3 +515,21 @@ def test_the_rendered_landmark_is_recognised_where_it_projects_and_the_near_hue_
     assert abs(rendered - 2.0 * np.median(image[..., 0][ball])) <= 20
     assert not recognizer.detect(frame).visible
     robot.close()
+
+
+def test_the_rendering_benchmark_measures_ours_and_mujocos_robots_side_by_side(mujoco):
+    from sb3_mac.experiments.rendering_benchmark import measure, rendering_document, results_table, simulator_of
+
+    results = measure(["aibo", MINIBOT], frames=3, repeats=1)
+    assert [(m.robot, m.simulator, m.image_size) for m in results] == [
+        ("aibo", "ours", (172, 143)),
+        (MINIBOT, "MuJoCo", (172, 143)),
+    ]
+    assert all(min(m.rendering + m.recognition + m.stepping) > 0 for m in results)
+    table = results_table(results)
+    assert table[-1].startswith(f"| {MINIBOT} | MuJoCo | 172x143 |") and "(vs aibo)" in table[-1]
+    assert ">= 200, rendering + recognition" in table[-1]
+    document = rendering_document(results, "python scripts/benchmark_rendering.py", 3, 1)
+    assert "OpenGL renderer" in document and f"mujoco: {mujoco.__version__}" in document
+    with pytest.raises(ValueError, match=r"unknown robot 'atlas': expected one of our simulator's \(aibo"):
+        simulator_of("atlas")

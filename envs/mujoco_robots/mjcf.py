@@ -230,7 +230,9 @@ def scene_mjcf(profile: MujocoProfile, scene: Scene) -> str:
         castshadow="false",
     )
     half = scene.room_half_m
-    _sub(world, "geom", name="floor", type="plane", size=_vec(half, half, 0.1), material="floor", conaffinity="3")
+    # The plane's third size is its rendering grid: 1 m squares, few vertices to light (0.1 m costs a software
+    # rasteriser a third more per frame at 460x350).
+    _sub(world, "geom", name="floor", type="plane", size=_vec(half, half, 1.0), material="floor", conaffinity="3")
     for name, pos, size in (
         ("wall_front", (half, 0.0), (0.05, half, WALL_HEIGHT_M / 2)),
         ("wall_back", (-half, 0.0), (0.05, half, WALL_HEIGHT_M / 2)),
