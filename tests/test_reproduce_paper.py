@@ -153,6 +153,11 @@ def test_quick_run_killed_and_restarted_gives_identical_tables(tmp_path):
     trials = [json.loads(line) for line in (tmp_path / "clean" / "data" / "reproduction_trials.jsonl").open()]
     assert len(trials) == int(re.search(r"(\d+) robot trials", text).group(1)) and not any("poses" in r for r in trials)
     assert {r["options"] for r in trials} == {"paper", "paper/uniform tilt cut"}
+    from sb3_mac.experiments.reproduction_report import committed_results_table
+
+    headline = text.split("## Headline")[1].split("\n## ")[0]
+    table = [line for line in headline.splitlines() if line.startswith("|")]
+    assert len(table) == 2 + 6 and table == committed_results_table(tmp_path / "clean")  # both paths, one table
 
     folder = tmp_path / "killed"
     process = subprocess.Popen(
@@ -219,19 +224,57 @@ def test_reproduction_refuses_bad_numbers_before_any_work(capsys, args, words):
 
 def test_reproduction_touches_the_readme_only_when_asked(tmp_path, monkeypatch):
     from sb3_mac.experiments.reproduce_paper import parse_args, publish
-    from sb3_mac.experiments.reproduction_report import README_END, README_START
+    from sb3_mac.experiments.reproduction_report import README_END, README_START, README_TABLE_NOTE
 
     monkeypatch.chdir(tmp_path)
     readme = tmp_path / "README.md"
-    before = f"# a README\n{README_START}\n  - the published headline\n{README_END}\n"
+    before = f"# a README\n{README_START}\n| the published table |\n{README_END}\n"
     readme.write_text(before)
-    headline = "- a new headline"
+    headline = "- a bullet that stays in RESULTS.md\n\n| a | new |\n|---|---|\n| results | table |"
     args = parse_args(["--output", str(tmp_path / "elsewhere" / "RESULTS.md")])
     assert args.update_readme is False
     publish(args.output, "document\n", headline, args.update_readme)
     assert readme.read_text() == before and args.output.read_text() == "document\n"
     asked = parse_args(["--update-readme"])
     publish(tmp_path / "RESULTS.md", "document\n", headline, asked.update_readme)
-    assert "  - a new headline" in readme.read_text() and "the published headline" not in readme.read_text()
-    publish(tmp_path / "RESULTS.md", "document\n", "- see [robot_tests.md](robot_tests.md) (summarised below)", True)
-    assert "  - see [robot_tests.md](docs/robot_tests.md) (summarised in RESULTS.md)" in readme.read_text()
+    text = readme.read_text()
+    assert "| results | table |" in text and "the published table" not in text and "a bullet" not in text
+    assert f"| results | table |\n\n{README_TABLE_NOTE}\n{README_END}" in text
+    assert "](docs/RESULTS.md)" in README_TABLE_NOTE and "](docs/robot_tests.md)" in README_TABLE_NOTE
+    with pytest.raises(ValueError, match="no results table"):
+        publish(tmp_path / "RESULTS.md", "document\n", "- bullets only", True)
+
+
+def test_readme_only_rewrites_the_results_table_from_the_committed_documents_and_runs_nothing(tmp_path, monkeypatch):
+    """``--readme-only``: the table from RESULTS.md's Tables 3-4 and the committed trial rows, into README.md; no
+    training folder is made. A RESULTS.md without Table 3 is refused, naming it."""
+    from sb3_mac.experiments.reproduce_paper import main, parse_args
+    from sb3_mac.experiments.reproduction_report import README_END, README_START, committed_grid_errors
+
+    root = Path(__file__).resolve().parents[1]
+    (tmp_path / "docs" / "data").mkdir(parents=True)
+    for name in ("RESULTS.md", "data/reproduction_trials.jsonl"):
+        (tmp_path / "docs" / name).write_bytes((root / "docs" / name).read_bytes())
+    (tmp_path / "README.md").write_text(f"# a README\n{README_START}\nold\n{README_END}\nthe rest\n")
+    monkeypatch.chdir(tmp_path)
+    assert main(["--readme-only"]) == 0
+    text = (tmp_path / "README.md").read_text()
+    table = [line for line in text.split(README_START)[1].split(README_END)[0].splitlines() if line.startswith("|")]
+    assert [line.split(" | ")[0] for line in table[2:]] == [
+        f"| Table {n}" + rest
+        for n, rest in (
+            (3, ": camera unit, on its grid"),
+            (4, ": navigation unit, on its grid"),
+            (8, ": camera test, peoplebot"),
+            (11, ": camera test, aibo"),
+            (13, ": full MAC test, peoplebot"),
+            (14, ": full MAC test, aibo"),
+        )
+    ]
+    assert "old" not in text and text.endswith(f"{README_END}\nthe rest\n") and not (tmp_path / "results").exists()
+    errors = committed_grid_errors((root / "docs" / "RESULTS.md").read_text())
+    assert {env: len(sizes) for env, sizes in errors.items()} == {"CameraGrid-v0": 6, "NavigationGrid-v0": 6}
+    with pytest.raises(ValueError, match="Table 3"):
+        committed_grid_errors("# no tables\n")
+    with pytest.raises(SystemExit):
+        parse_args(["--quick", "--readme-only"])

@@ -3,6 +3,7 @@ paper's, on the simulated robots, in docs/RESULTS.md.
 
     python scripts/reproduce_paper.py                  # the full reproduction (writes docs/RESULTS.md, figures, data)
     python scripts/reproduce_paper.py --quick          # a reduced set (seconds; writes into --log-folder)
+    python scripts/reproduce_paper.py --readme-only    # only the README's results table, from the committed docs
 
 1. Trains 90 FosterAC networks per unit (six paper sizes x gamma 0.6/0.7/0.9 x 5 seeds), FosterAC's
    class defaults (the paper's learner), a fixed budget per size, through the experiment runner.
@@ -15,7 +16,11 @@ paper's, on the simulated robots, in docs/RESULTS.md.
    the camera 20x20 x every navigation unit with the former uniform tilt cut beside it.
 4. Writes docs/RESULTS.md (the tables also to ``<log-folder>/tables.md``), the figures and the per-trial rows
    (``docs/data/reproduction_trials.jsonl``); with ``--update-readme`` (off by default, never with ``--quick``)
-   also the README's headline block (``README.md`` in the current directory).
+   also the README's results block (``README.md`` in the current directory): the headline's results table.
+
+``--readme-only`` trains and runs nothing: it writes the README's results table from the committed documents
+(``docs/RESULTS.md``'s Tables 3-4 and ``docs/data/reproduction_trials.jsonl``, below ``--output``'s folder), the
+same table a full run writes (``sb3_mac.experiments.reproduction_report.committed_results_table``).
 
 Our controller's options, PPO/DQN units, the hand-coded baseline, fine-tuning and the held-out starts are the
 robot tests' (``scripts/robot_tests.py``), which RESULTS.md links to.
@@ -43,7 +48,7 @@ from sb3_mac.evaluation import drawn_move_error
 from sb3_mac.experiments import reproduction as rep
 from sb3_mac.experiments import run_all
 from sb3_mac.experiments.arguments import at_least, quick_fixes
-from sb3_mac.experiments.reproduction_report import ROBOT_TESTS_ROWS, report
+from sb3_mac.experiments.reproduction_report import REPRODUCTION_ROWS, ROBOT_TESTS_ROWS, committed_results_table, report
 from sb3_mac.experiments.reproduction_report import update_readme as update_readme_block
 from sb3_mac.experiments.runner import add_runner_arguments, atomic_write, display_path
 
@@ -52,7 +57,7 @@ DEFAULT_DOCS = Path("docs")
 
 
 #: Where the per-trial rows go, below the document's folder.
-TRIALS_DATA = Path("data") / "reproduction_trials.jsonl"
+TRIALS_DATA = REPRODUCTION_ROWS
 
 
 # ------------------------------------------------------------------------------------------ the run
@@ -98,6 +103,7 @@ QUICK_FIXES = {
     "--max-steps": "300",
     "--robots": "peoplebot aibo",
     "--update-readme": "off",
+    "--readme-only": "off",
 }
 
 
@@ -137,7 +143,13 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--update-readme",
         action="store_true",
-        help="also rewrite the headline block of README.md in the current directory (off by default; not with --quick)",
+        help="also rewrite the results block of README.md in the current directory (off by default; not with --quick)",
+    )
+    parser.add_argument(
+        "--readme-only",
+        action="store_true",
+        help="train and run nothing: only rewrite the README's results table from the committed RESULTS.md and "
+        "data/reproduction_trials.jsonl in --output's folder (default docs/); seconds",
     )
     args = parser.parse_args(argv)
     try:
@@ -155,12 +167,12 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
 
 
 def publish(output: Path, text: str, headline: str, update_readme: bool, readme: str | Path = "README.md") -> None:
-    """Write the document, and the README's headline block only when asked (``--update-readme``).
+    """Write the document, and the README's results block only when asked (``--update-readme``).
 
     :param output: the document's path.
     :param text: the document.
-    :param headline: the headline (its bullets go into the README).
-    :param update_readme: rewrite the README's headline block.
+    :param headline: the headline (its results table goes into the README).
+    :param update_readme: rewrite the README's results block.
     :param readme: the README.
     """
     output.parent.mkdir(parents=True, exist_ok=True)
@@ -189,6 +201,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     :return: the exit status, 0.
     """
     args = parse_args(argv)
+    if args.readme_only:
+        docs = (args.output or DEFAULT_DOCS / "RESULTS.md").parent
+        table = "\n".join(committed_results_table(docs))
+        update_readme_block(table, "README.md")
+        print(table)
+        sources = f"{display_path(docs / 'RESULTS.md')} and {display_path(docs / TRIALS_DATA)}"
+        print(f"wrote README.md's results table from {sources}")
+        return 0
     if args.quick and not any(a.startswith("--log-folder") for a in (sys.argv[1:] if argv is None else argv)):
         args.log_folder = Path("results/reproduction_quick")
     started = time.perf_counter()

@@ -2,7 +2,7 @@
 protocols and the selection, the robot tests on the simulated robots under the paper's protocol (Tables 5-14), the
 tilt cut's calibration and the goal-entry distance's sensitivity, the robot tests' summary, the paper's own
 defects, the headline and the discussion, from what :mod:`sb3_mac.experiments.reproduction` measured; and the
-README's headline block.
+README's results table.
 
 Every outcome of a trial is read through :mod:`sb3_mac.experiments.trial_outcomes` (the camera test's Dist over
 all trials, the signed excess, reaching, contact, the two-sided "within 2 cm"). A measurement a robot could not
@@ -30,7 +30,7 @@ from sb3_mac.experiments.statistics import iqm_curve_ci, solved_fraction_ci
 from sb3_mac.experiments.trial_outcomes import NOT_IN_VIEW_DIST, WITHIN_CM, camera_dist, counts, excess
 from sb3_mac.mac.options import PAPER
 
-#: The markers of the README's headline block.
+#: The markers of the README's results block.
 README_START, README_END = "<!-- results:start -->", "<!-- results:end -->"
 
 
@@ -61,35 +61,156 @@ def ci_text(values: Iterable[float | None], digits: int = 1, seed: int = 0) -> s
 
 
 def update_readme(headline: str, readme: str | Path = Path("README.md")) -> None:
-    """Replace the README's headline block (between :data:`README_START` and :data:`README_END`) by
-    ``headline``'s bullets; a README without the markers is left as it is. A link to a document beside RESULTS.md
-    (``](robot_tests.md)``) is made relative to the README (``](docs/robot_tests.md)``), and "below" (RESULTS.md's
-    sections) names RESULTS.md.
+    """Replace the README's results block (between :data:`README_START` and :data:`README_END`) by ``headline``'s
+    results table (its ``|`` lines, :func:`results_table`) and :data:`README_TABLE_NOTE`; a README without the markers
+    is left as it is. The headline's bullets stay in RESULTS.md.
 
-    :param headline: the headline (its ``- `` lines are the bullets).
+    :param headline: the headline (:func:`report`'s, or :func:`committed_results_table`'s lines joined).
     :param readme: the README (default: ``README.md`` in the current directory, the repository's root).
+    :raises ValueError: the headline has no results table.
     """
     readme = Path(readme)
     text = readme.read_text()
     if README_START in text and README_END in text:
-        bullets = [
-            "  "
-            + re.sub(r"\]\(([\w.-]+\.md)\)", r"](docs/\1)", line).replace(
-                "(summarised below)", "(summarised in RESULTS.md)"
-            )
-            for line in headline.splitlines()
-            if line.startswith("- ")
-        ]
-        block = "\n".join(
-            [
-                README_START,
-                *bullets,
-                "  - All tables, figures and the discussion: [docs/RESULTS.md](docs/RESULTS.md).",
-                README_END,
-            ]
-        )
+        table = [line for line in headline.splitlines() if line.startswith("|")]
+        if not table:
+            raise ValueError("the headline has no results table (its '|' lines) for the README")
+        block = "\n".join([README_START, *table, "", README_TABLE_NOTE, README_END])
         text = re.sub(re.escape(README_START) + ".*?" + re.escape(README_END), lambda _: block, text, flags=re.S)
         atomic_write(readme, text)
+
+
+#: The line under the README's results table.
+README_TABLE_NOTE = (
+    "Each cell is the range over the paper's six sizes of that unit (Tables 13-14: per navigation unit, over the "
+    "camera units); *ours worse at*: the sizes where ours is above the paper's number (Tables 3-4: the exhaustive "
+    "error or the 97.5th percentile of the paper's-protocol draws). Written by `python scripts/reproduce_paper.py "
+    "--update-readme`, or from the committed docs/RESULTS.md and docs/data/reproduction_trials.jsonl by `python "
+    "scripts/reproduce_paper.py --readme-only`. Every table, figure and the discussion: "
+    "[docs/RESULTS.md](docs/RESULTS.md); our own controller, PPO/DQN units, the hand-coded baseline and the held-out "
+    "starts: [docs/robot_tests.md](docs/robot_tests.md)."
+)
+#: The measure of each row of the results table, by the paper's table.
+TABLE_MEASURES = {
+    "grid": "wrong moves per test start",
+    "camera": "Dist: landmark to image centre (px)",
+    "mac": "mean final distance to the landmark (cm)",
+}
+#: The grid rows' decimals: RESULTS.md's (the committed rows are read back from there).
+GRID_DIGITS = 4
+
+
+def results_table(
+    grid_errors: Mapping[str, Mapping[tuple[int, int], tuple[float, float]]],
+    rows: Sequence[Mapping[str, Any]],
+    options: str = PAPER.name,
+) -> list[str]:
+    """The results table of the README and of RESULTS.md's headline: one row per table of the paper compared with
+    ours (Tables 3 and 4 on the grids; per simulated robot with a paper table, the camera test's Dist, Tables 8 and
+    11, and the full MAC test's final distance, Tables 13 and 14): the paper's range over its sizes, ours, and at how
+    many sizes ours is worse. The same lines from the run's measurements (:func:`report`) and from the committed
+    documents (:func:`committed_results_table`): the grid errors are rounded to RESULTS.md's decimals first.
+
+    :param grid_errors: per env id and grid, the selected network's ``(exhaustive error, 97.5th percentile of the
+        paper's-protocol draws)``.
+    :param rows: the robot trials' rows (:meth:`~sb3_mac.experiments.robot_trials.TrialResult.row`); those of the
+        controller ``options`` are used.
+    :param options: the controller's options name (the paper's protocol: ``"paper"``).
+    """
+    from mac_envs.robots import load_profile
+
+    def rounded(value: float) -> float:
+        return float(f"{value:.{GRID_DIGITS}f}")
+
+    protocol = "the paper's protocol" if options == PAPER.name else f"controller `{options}`, NOT the paper's protocol"
+    lines = [
+        f"| Muse & Wermter 2009, ours simulated ({protocol}) | measure | the paper | ours | ours worse at |",
+        "|---|---|---:|---:|---:|",
+    ]
+
+    def row(name, kind, papers: Sequence[float], ours: Sequence[float], worse: int, digits: int, paper_digits=None):
+        lines.append(
+            f"| {name} | {TABLE_MEASURES[kind]} | {_range(papers, paper_digits or digits)} | {_range(ours, digits)} "
+            f"| {worse}/{len(ours)} sizes |"
+        )
+
+    for env_id, name in (("CameraGrid-v0", "Table 3: camera unit"), ("NavigationGrid-v0", "Table 4: navigation unit")):
+        errors = {g: tuple(map(rounded, v)) for g, v in sorted(grid_errors.get(env_id, {}).items())}
+        papers = {g: float(paper.SIMULATED_ERROR[env_id][g]) for g in errors}
+        worse = sum(max(errors[g]) > papers[g] for g in errors)
+        if errors:
+            row(f"{name}, on its grid", "grid", list(papers.values()), [e[0] for e in errors.values()], worse, 4)
+    mine = [r for r in rows if r["options"] == options]
+    robots = list(dict.fromkeys(r["robot"] for r in mine))
+    by = group_rows(mine)
+
+    def sizes(kind: str, robot: str, index: int) -> list[tuple[int, int]]:  # ascending by nodes
+        return sorted({k[index] for k in by if k[:2] == (kind, robot)}, key=lambda g: (g[0] * g[1], g))
+
+    for robot in robots:  # the camera test: Tables 8 and 11
+        summary, cams = paper.CAMERA_SUMMARY.get(robot), sizes("camera", robot, 3)
+        if summary and cams:
+            nav0 = sizes("camera", robot, 4)[0]
+            width = int(load_profile(robot).camera.image_size[0])
+            dist = {g: dist_over_all_trials(by["camera", robot, options, g, nav0], width) for g in cams}
+            papers = {g: float(summary["error"][g]) for g in cams}
+            row(f"{summary['name']}: camera test, {robot}", "camera", list(papers.values()), list(dist.values()),
+                len(worse_sizes(dist, papers)), 1)  # fmt: skip
+    for robot in robots:  # the full MAC test: Tables 13 and 14, per navigation unit over the camera units
+        ptable, navs, cams = paper.MAC_TABLES.get(robot), sizes("mac", robot, 4), sizes("mac", robot, 3)
+        if ptable and navs:
+            final = {n: mean(r["final_distance_cm"] for c in cams for r in by["mac", robot, options, c, n])
+                     for n in navs}  # fmt: skip
+            papers = {n: float(np.mean([float(ptable["cm"][n, c]) for c in cams])) for n in navs}
+            row(f"{ptable['name']}: full MAC test, {robot}", "mac", list(papers.values()), list(final.values()),
+                len(worse_sizes(final, papers)), 1, paper_digits=2)  # fmt: skip
+    return lines
+
+
+def committed_grid_errors(results_md: str) -> dict[str, dict[tuple[int, int], tuple[float, float]]]:
+    """The selected networks' grid errors as RESULTS.md prints them (Tables 3 and 4: the columns ``ours,
+    exhaustive`` and ``ours, paper's protocol``), for :func:`results_table`.
+
+    :param results_md: the text of docs/RESULTS.md.
+    :raises ValueError: a table or one of its columns is not there.
+    """
+    errors: dict[str, dict[tuple[int, int], tuple[float, float]]] = {}
+    for env_id, table_name in (("CameraGrid-v0", "Table 3"), ("NavigationGrid-v0", "Table 4")):
+        section = re.search(rf"^## {table_name} \(.*?(?=^## )", results_md, flags=re.S | re.M)
+        if section is None:
+            raise ValueError(f"RESULTS.md has no '## {table_name}' section")
+        table = [line.strip().strip("|").split(" | ") for line in section.group(0).splitlines() if line.startswith("|")]
+        if not table:
+            raise ValueError(f"RESULTS.md's {table_name} section has no table")
+        header = [cell.strip() for cell in table[0]]
+        try:
+            exhaustive, drawn = header.index("ours, exhaustive"), header.index("ours, paper's protocol")
+        except ValueError as error:
+            raise ValueError(f"RESULTS.md's {table_name} misses a column of ours: {error}") from None
+        errors[env_id] = {}
+        for cells in table[2:]:
+            nx, ny = (int(v) for v in cells[0].strip().split("x"))
+            upper = re.fullmatch(r"\S+ \[\S+, (\S+)\]", cells[drawn].strip())
+            if upper is None:
+                raise ValueError(f"RESULTS.md's {table_name}, size {cells[0].strip()}: no draws' interval")
+            errors[env_id][nx, ny] = (float(cells[exhaustive].split()[0]), float(upper.group(1)))
+    return errors
+
+
+def committed_results_table(docs: str | Path = Path("docs")) -> list[str]:
+    """:func:`results_table` from the committed documents, with nothing trained or run: the grid errors from
+    ``<docs>/RESULTS.md`` (:func:`committed_grid_errors`), the robot trials from
+    ``<docs>/data/reproduction_trials.jsonl``; the paper's protocol's rows.
+
+    :param docs: the documents' folder.
+    """
+    import json
+
+    docs = Path(docs)
+    grid_errors = committed_grid_errors((docs / "RESULTS.md").read_text())
+    text = (docs / REPRODUCTION_ROWS).read_text()
+    rows = [json.loads(line) for line in text.splitlines() if line.strip()]
+    return results_table(grid_errors, rows)
 
 
 #: What each unit's test-time action selection is, in words.
@@ -98,6 +219,8 @@ SELECTION_WORDS = {False: "drawn by Eq. 6 (Table 1's roulette wheel over the act
 #: The robot tests' document and committed rows, relative to the docs folder.
 ROBOT_TESTS_DOC = "robot_tests.md"
 ROBOT_TESTS_ROWS = Path("data") / "robot_tests_trials.jsonl"
+#: The reproduction's per-trial rows, relative to the docs folder.
+REPRODUCTION_ROWS = Path("data") / "reproduction_trials.jsonl"
 #: The heading of the robot tests' summary in RESULTS.md.
 ROBOT_TESTS_HEADING = "## Our controller, the baselines and held-out starts (from the robot tests)"
 
@@ -797,6 +920,10 @@ def report(
         f"- **Our controller** (its options on), PPO/DQN units, the hand-coded baseline, fine-tuning, the ablation of "
         f"our additions and the held-out starts: [{ROBOT_TESTS_DOC}]({ROBOT_TESTS_DOC}) (summarised below)."
     )
+    grid_errors: dict[str, dict[tuple[int, int], tuple[float, float]]] = defaultdict(dict)
+    for (env_id, grid), errors in protocols.items():
+        grid_errors[env_id][grid] = (errors.exhaustive, errors.interval()[1])
+    headline += ["", *results_table(grid_errors, rows, options)]  # the README's table (update_readme)
     return (
         "\n".join(lines) + "\n",
         "## Headline (simulated robots, the paper's protocol)\n\n" + "\n".join(headline),
