@@ -36,6 +36,8 @@ TARGETS: dict[str, tuple[float, str]] = {
     "mujoco-peoplebot": (100.0, "rendering + recognition"),
 }
 _HEAD_CYCLE = (0, 2, 1, 3)
+#: Frames each measurement renders before it starts the clock.
+WARM_UP_FRAMES = 20
 _TURNS = (2, 3)
 
 
@@ -81,7 +83,9 @@ def frames_per_second(name: str, frames: int, recognition: bool, seed: int = 0) 
     robot = make_robot(name, seed)
     recognizer = LandmarkRecognizer.from_profile(robot.platform)
     recognise: Callable[[Any], object] | None = recognizer.detect if recognition else None
-    recognizer.detect(robot.read_image())  # warm-up (the first frame opens the renderer)
+    for i in range(WARM_UP_FRAMES):  # the first frames open the renderer and compile its shaders: not timed
+        robot.command_pan_tilt(_HEAD_CYCLE[i % 4])
+        recognizer.detect(robot.read_image())
     start = time.perf_counter()
     for i in range(frames):
         robot.command_pan_tilt(_HEAD_CYCLE[i % 4])
@@ -128,7 +132,8 @@ def measure(
     names: Sequence[str], frames: int, repeats: int, progress: Callable[[str], None] | None = None
 ) -> list[Measurement]:
     """Every robot's measurements, ``repeats`` of each, in this process. The repeats go round the robots in turn (one
-    of each robot's kinds, then the next robot's, ...), so that a load on a shared machine falls on all of them alike.
+    of each robot's kinds, then the next robot's, ...; rendering and rendering + recognition first in turn), so that a
+    load on a shared machine falls on all of them alike.
 
     :param names: profile names (ours or MuJoCo's, see :func:`simulator_of`).
     :param frames: frames (and base actions) per measurement, >= 1.
@@ -151,8 +156,10 @@ def measure(
         if progress is not None:
             progress(f"round {seed + 1} of {repeats}")
         for name in names:
-            runs[name]["rendering"].append(frames_per_second(name, frames, False, seed))
-            runs[name]["recognition"].append(frames_per_second(name, frames, True, seed))
+            for recognition in (False, True) if seed % 2 == 0 else (True, False):  # neither kind always first
+                runs[name]["recognition" if recognition else "rendering"].append(
+                    frames_per_second(name, frames, recognition, seed)
+                )
             runs[name]["stepping"].append(base_actions_per_second(name, frames, seed))
     return [
         Measurement(name, simulators[name], sizes[name], *(tuple(runs[name][kind]) for kind in runs[name]))
@@ -208,6 +215,8 @@ def _cpu_name() -> str:
 def environment() -> dict[str, str]:
     """What the numbers were measured on: the CPU, MuJoCo's version, its headless backend and its OpenGL renderer."""
     info = {"CPU": f"{_cpu_name()}, {os.cpu_count()} logical cores ({platform.machine()})"}
+    if hasattr(os, "getloadavg"):
+        info["load average when it ended"] = ", ".join(f"{v:.1f}" for v in os.getloadavg()) + " (1, 5, 15 min)"
     try:
         from mac_envs.mujoco_robots import MujocoRobot
         from mac_envs.mujoco_robots.backend import load_mujoco, mujoco_backend
