@@ -207,6 +207,39 @@ PLATFORM_SECTIONS: dict[str, type] = {
 }
 
 
+class PlatformView:
+    """The platform's sections read through an object that holds a :class:`PlatformSpec` as ``platform`` (a
+    simulator's robot profile, which adds its own section beside them), so that it can be passed wherever a
+    platform spec is expected."""
+
+    platform: PlatformSpec
+
+    @property
+    def name(self) -> str:
+        """The robot's name."""
+        return self.platform.name
+
+    @property
+    def body(self) -> BodySpec:
+        """The platform's body."""
+        return self.platform.body
+
+    @property
+    def camera(self) -> CameraSpec:
+        """The platform's camera."""
+        return self.platform.camera
+
+    @property
+    def base(self) -> BaseSpec:
+        """The platform's base."""
+        return self.platform.base
+
+    @property
+    def landmark(self) -> LandmarkSpec:
+        """The landmark's colour thresholds."""
+        return self.platform.landmark
+
+
 class _UniqueKeyLoader(yaml.SafeLoader):
     """YAML's safe loader that refuses a key given twice in one mapping (plain YAML keeps the last silently)."""
 
@@ -319,9 +352,11 @@ def platform_from_dict(data: Any, source: str = "<dict>", extra: tuple[str, ...]
     return platform
 
 
-def section(cls: type, key: str, data: Any, source: str) -> Any:
+def section(cls: type, key: str, data: Any, source: str, converter: Callable[..., Any] | None = None) -> Any:
     """One section of a profile: ``cls`` built from the mapping ``data`` (found under ``key`` in ``source``),
-    every field converted and checked by the kind its metadata names."""
+    every field converted and checked by the kind its metadata names (by :func:`convert`, or by ``converter``,
+    called as ``converter(value, kind, where, source)``, for a profile with kinds of its own)."""
+    converter = convert if converter is None else converter
     if data is None:
         raise ValueError(
             f"{source}: missing field '{key}' (a section with {[f.name for f in dataclasses.fields(cls)]})"
@@ -337,7 +372,7 @@ def section(cls: type, key: str, data: Any, source: str) -> Any:
         where = f"{key}.{f.name}"
         if f.name not in data:
             raise ValueError(f"{source}: missing field '{where}' ({f.metadata['kind']})")
-        values[f.name] = convert(data[f.name], f.metadata["kind"], where, source)
+        values[f.name] = converter(data[f.name], f.metadata["kind"], where, source)
     return cls(**values)
 
 

@@ -21,7 +21,6 @@ Units: metres, degrees, seconds, kilograms, newton-metres; colour thresholds in 
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import numbers
 from dataclasses import dataclass, field
@@ -32,15 +31,13 @@ from typing import Any
 from mac_envs.platform import (
     NON_NEGATIVE,
     POSITIVE,
-    BaseSpec,
-    BodySpec,
-    CameraSpec,
-    LandmarkSpec,
     PlatformSpec,
+    PlatformView,
     check_file_name,
     convert,
     platform_from_dict,
     read_yaml,
+    section,
     spec_field,
 )
 
@@ -164,7 +161,7 @@ class MujocoSpec:
 
 
 @dataclass(frozen=True)
-class MujocoProfile:
+class MujocoProfile(PlatformView):
     """One MuJoCo robot, as data: its platform spec and its ``mujoco`` section (load one with
     :func:`load_mujoco_profile`). The platform's sections are read through it, so it can be passed wherever a
     :class:`~mac_envs.platform.PlatformSpec` or a robot profile is expected.
@@ -177,31 +174,6 @@ class MujocoProfile:
     platform: PlatformSpec
     mujoco: MujocoSpec
     source: str = field(default="", compare=False)
-
-    @property
-    def name(self) -> str:
-        """The robot's name."""
-        return self.platform.name
-
-    @property
-    def body(self) -> BodySpec:
-        """The platform's body."""
-        return self.platform.body
-
-    @property
-    def camera(self) -> CameraSpec:
-        """The platform's camera."""
-        return self.platform.camera
-
-    @property
-    def base(self) -> BaseSpec:
-        """The platform's base."""
-        return self.platform.base
-
-    @property
-    def landmark(self) -> LandmarkSpec:
-        """The landmark's colour thresholds."""
-        return self.platform.landmark
 
     @property
     def camera_action_s(self) -> float:
@@ -282,32 +254,13 @@ def mujoco_profile_from_dict(data: Any, source: str = "<dict>") -> MujocoProfile
     timestep = _convert(raw["timestep_s"], TIMESTEP, f"{MUJOCO}.timestep_s", source)
     spec = MujocoSpec(
         timestep_s=timestep,
-        base=_section(MujocoBase, f"{MUJOCO}.base", raw.get("base"), source),
-        head=_section(MujocoHead, f"{MUJOCO}.head", raw.get("head"), source),
-        visual=_section(MujocoVisual, f"{MUJOCO}.visual", raw.get("visual"), source),
+        base=section(MujocoBase, f"{MUJOCO}.base", raw.get("base"), source, _convert),
+        head=section(MujocoHead, f"{MUJOCO}.head", raw.get("head"), source, _convert),
+        visual=section(MujocoVisual, f"{MUJOCO}.visual", raw.get("visual"), source, _convert),
     )
     profile = MujocoProfile(platform=platform, mujoco=spec, source=source)
     _check_profile(profile, source)
     return profile
-
-
-def _section(cls: type, key: str, data: Any, source: str) -> Any:
-    """One section: ``cls`` built from the mapping ``data`` (found under ``key``), every field converted by its kind."""
-    names = [f.name for f in dataclasses.fields(cls)]
-    if data is None:
-        raise ValueError(f"{source}: missing field '{key}' (a section with {names})")
-    if not isinstance(data, dict):
-        raise ValueError(f"{source}: field '{key}' must be a mapping, got {data!r}")
-    unknown = sorted(set(data) - set(names))
-    if unknown:
-        raise ValueError(f"{source}: unknown field(s) {[f'{key}.{u}' for u in unknown]}; expected {names}")
-    values = {}
-    for f in dataclasses.fields(cls):
-        where = f"{key}.{f.name}"
-        if f.name not in data:
-            raise ValueError(f"{source}: missing field '{where}' ({f.metadata['kind']})")
-        values[f.name] = _convert(data[f.name], f.metadata["kind"], where, source)
-    return cls(**values)
 
 
 def _convert(value: Any, kind: str, where: str, source: str) -> Any:

@@ -26,11 +26,8 @@ from typing import Any
 from mac_envs.platform import (
     GAIN,
     NON_NEGATIVE,
-    BaseSpec,
-    BodySpec,
-    CameraSpec,
-    LandmarkSpec,
     PlatformSpec,
+    PlatformView,
     check_file_name,
     platform_from_dict,
     read_yaml,
@@ -81,7 +78,7 @@ class SimulatorProfile:
 
 
 @dataclass(frozen=True)
-class Profile:
+class Profile(PlatformView):
     """
     One simulated robot, as data: its platform spec and its simulator section. Load it with :func:`load_profile`.
 
@@ -96,31 +93,6 @@ class Profile:
     platform: PlatformSpec
     simulator: SimulatorProfile
     source: str = field(default="", compare=False)
-
-    @property
-    def name(self) -> str:
-        """The robot's name."""
-        return self.platform.name
-
-    @property
-    def body(self) -> BodySpec:
-        """The platform's body."""
-        return self.platform.body
-
-    @property
-    def camera(self) -> CameraSpec:
-        """The platform's camera."""
-        return self.platform.camera
-
-    @property
-    def base(self) -> BaseSpec:
-        """The platform's base."""
-        return self.platform.base
-
-    @property
-    def landmark(self) -> LandmarkSpec:
-        """The landmark's colour thresholds."""
-        return self.platform.landmark
 
 
 def known_profiles() -> tuple[str, ...]:
