@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import shutil
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -68,3 +70,186 @@ def test_a_learner_key_covers_the_envs_and_the_evaluation():
     for module in ("mac_envs.grid_env", "mac_envs.contract", "sb3_mac.evaluation", "sb3_mac.place_cells"):
         assert module in closure
     assert not any(m.startswith(("sb3_mac.experiments", "sb3_mac.mac", "mac_envs.robots")) for m in closure)
+
+
+def test_a_parent_package_is_hashed_but_its_own_imports_are_not_followed(package):
+    """``from keypkg.b import g`` runs keypkg's __init__ (hashed) but uses b alone: what keypkg imports is not
+    followed; ``from keypkg import NAME`` takes a name from the package itself, so its imports are."""
+    (package / "__init__.py").write_text("from keypkg.c import X\n")
+    (package / "a.py").write_text("from keypkg.b import g\n")
+    ck._parsed.cache_clear()
+    assert ck.import_closure(["keypkg.a"]) == ("keypkg", "keypkg.a", "keypkg.b")
+    before = _key()
+    (package / "c.py").write_text("X = 2\n")
+    assert _key() == before  # a sibling the package re-exports is no part of a's key
+    (package / "__init__.py").write_text("from keypkg.c import X\nY = 1\n")
+    assert _key() != before  # the package's own code is
+    (package / "a.py").write_text("from keypkg import X\n")
+    ck._parsed.cache_clear()
+    assert "keypkg.c" in ck.import_closure(["keypkg.a"])
+    (package / "a.py").write_text("from keypkg import b\n")  # a submodule by name: the package is only its parent
+    ck._parsed.cache_clear()
+    assert ck.import_closure(["keypkg.a"]) == ("keypkg", "keypkg.a", "keypkg.b")
+
+
+# ---------------------------------------------------------------- per-learner run keys on a copy of the tree
+ROOT = Path(__file__).resolve().parents[1]
+#: The runs whose keys the edits below move or keep: a zoo algorithm and the modules its hyperparameters name.
+RUNS = {
+    "foster_ac": ("foster_ac", ()),
+    "ppo": ("ppo", ()),
+    "dqn": ("dqn", ()),
+    "ppo_placecells": ("ppo", ("sb3_mac.place_cells",)),
+    "q_learning": ("q_learning", ()),
+    "q_lambda": ("q_lambda", ()),
+    "dyna_q": ("dyna_q", ()),
+    "rmax": ("rmax", ()),
+}
+
+
+#: Parsed sources and module hashes by (module, source text), shared by the tests below: what the code key
+#: computes from a module's source alone, so an edited copy is parsed and hashed again and nothing else is.
+_BY_SOURCE: dict[tuple[str, str, bytes], object] = {}
+
+
+def _by_source(what: str, compute):
+    def cached(module: str):
+        path = ck._source_file(module)
+        if path is None:
+            return compute(module)
+        key = (what, module, path.read_bytes())
+        if key not in _BY_SOURCE:
+            _BY_SOURCE[key] = compute(module)
+        return _BY_SOURCE[key]
+
+    return cached
+
+
+def _clear_key_caches() -> None:
+    from sb3_mac.experiments import robot_trials
+
+    for cached in (ck.run_code_key, robot_trials.trial_code_key):
+        cached.cache_clear()
+
+
+@pytest.fixture
+def tree(tmp_path, monkeypatch):
+    """A copy of ``sb3_mac/`` and ``envs/`` (``mac_envs``) that the code keys read instead of the checkout's:
+    edit a file of the copy and the keys see the edit (nothing is imported from the copy)."""
+    copy = tmp_path / "tree"
+    for folder in ("sb3_mac", "envs"):
+        shutil.copytree(ROOT / folder, copy / folder, ignore=shutil.ignore_patterns("__pycache__", "*.nbc", "*.nbi"))
+    real = ck._source_file
+
+    def source_in_copy(module: str) -> Path | None:
+        path = real(module)
+        if path is None or not path.resolve().is_relative_to(ROOT):  # a library's module: as it is
+            return path
+        return copy / path.resolve().relative_to(ROOT)
+
+    monkeypatch.setattr(ck, "_source_file", source_in_copy)
+    monkeypatch.setattr(ck, "_parsed", _by_source("parsed", ck._parsed.__wrapped__))
+    monkeypatch.setattr(ck, "module_hash", _by_source("hash", ck.module_hash.__wrapped__))
+    _clear_key_caches()
+    yield copy
+    _clear_key_caches()  # keys of the copy: never those of the checkout
+
+
+def _edit(path: Path) -> None:
+    path.write_text(path.read_text() + "\n_EDITED_FOR_A_TEST = 1\n")  # a change to what the module does
+    _clear_key_caches()
+
+
+def _keys() -> dict[str, str]:
+    from sb3_mac.experiments.robot_trials import trial_code_key
+
+    keys = {name: ck.run_code_key(algo, modules) for name, (algo, modules) in RUNS.items()}
+    keys["trial_foster_ac"] = trial_code_key(("foster_ac",))
+    return keys
+
+
+def _moved(before: dict[str, str]) -> set[str]:
+    after = _keys()
+    return {name for name in before if after[name] != before[name]}
+
+
+def test_the_keys_read_the_copy_and_differ_per_learner(tree):
+    keys = _keys()
+    assert keys["ppo"] == keys["dqn"]  # SB3's algorithms: the shared modules and the versions only
+    assert len({keys[name] for name in RUNS if name != "dqn"}) == len(RUNS) - 1
+
+
+def test_editing_one_tabular_learner_moves_its_own_runs_keys_only(tree):
+    before = _keys()
+    _edit(tree / "sb3_mac" / "tabular" / "rmax.py")
+    assert _moved(before) == {"rmax"}
+    before = _keys()
+    _edit(tree / "sb3_mac" / "tabular" / "q_learning.py")
+    # Q(lambda) and Dyna-Q import Q-learning's module (its optimistic initial value): their keys move with it
+    assert _moved(before) == {"q_learning", "q_lambda", "dyna_q"}
+
+
+def test_editing_the_tabular_machinery_moves_every_tabular_key_and_no_other(tree):
+    before = _keys()
+    _edit(tree / "sb3_mac" / "tabular" / "updates.py")
+    assert _moved(before) == {"q_learning", "q_lambda", "dyna_q", "rmax"}
+
+
+def test_editing_foster_ac_moves_its_runs_and_trials_and_no_other_learners_runs(tree):
+    before = _keys()
+    _edit(tree / "sb3_mac" / "foster_ac" / "foster_ac.py")
+    assert _moved(before) == {"foster_ac", "trial_foster_ac"}
+
+
+def test_editing_the_place_cells_moves_the_learners_over_them(tree):
+    before = _keys()
+    _edit(tree / "sb3_mac" / "place_cells.py")
+    # the tabular node index reads the place cells' grid geometry; plain PPO and DQN see no place cell
+    assert _moved(before) == set(before) - {"ppo", "dqn"}
+
+
+@pytest.mark.parametrize(
+    "shared", ["sb3_mac/evaluation.py", "sb3_mac/callbacks.py", "sb3_mac/zoo/manager.py", "envs/grid_env.py"]
+)
+def test_editing_a_shared_run_module_moves_every_key(tree, shared):
+    before = _keys()
+    _edit(tree / shared)
+    assert _moved(before) == set(before)
+
+
+def test_no_learner_is_in_the_shared_closure_of_the_runs():
+    """The zoo registers our learners by name: the manager's closure (and so every run's shared part) holds none,
+    nor the samplers; each run's key adds its own learner's module."""
+    from sb3_mac.zoo import SAMPLERS_MODULE, ZOO_ALGORITHMS, algorithm_module
+
+    shared = ck.import_closure(ck.TRAINING_MODULES)
+    learners = ("sb3_mac.foster_ac", "sb3_mac.tabular", "sb3_mac.place_cells", SAMPLERS_MODULE)
+    assert not [m for m in shared if m.startswith(learners)], shared
+    for algo in ZOO_ALGORITHMS:
+        own = algorithm_module(algo)
+        assert own not in shared and own in ck.import_closure(ck.run_roots(algo))
+    assert ck.run_roots("ppo") == ck.TRAINING_MODULES and ck.learner_module("ppo") is None
+
+
+def test_the_trials_key_holds_what_a_trial_runs_and_no_tabular_learner():
+    from sb3_mac.zoo import algorithm_module
+
+    closure = ck.import_closure(["sb3_mac.experiments.robot_trials"])
+    assert not [m for m in closure if m.startswith("sb3_mac.tabular")], closure
+    for module in (
+        "sb3_mac.foster_ac.foster_ac",  # the paper's units
+        "sb3_mac.experiments.runner",  # the fine-tuning's and the units' training
+        "sb3_mac.experiments.unit_training",
+        "sb3_mac.mac.controller",
+        "mac_envs.robots.simulated_robot",
+    ):
+        assert module in closure, module
+    with_rmax = ck.import_closure(["sb3_mac.experiments.robot_trials", algorithm_module("rmax")])
+    assert "sb3_mac.tabular.rmax" in with_rmax and "sb3_mac.tabular.q_learning" not in with_rmax
+
+
+def test_bad_algorithm_names_are_refused_by_name():
+    with pytest.raises(ValueError, match=r"algo must be a zoo algorithm name \(a non-empty string\), got ''"):
+        ck.run_code_key("")
+    with pytest.raises(ValueError, match=r"'sb3_mac.nothing' is not a module of sb3_mac or mac_envs"):
+        ck.run_code_key("ppo", ("sb3_mac.nothing",))

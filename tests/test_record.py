@@ -152,7 +152,46 @@ def test_only_a_run_made_by_the_same_code_is_reused_but_reports_read_every_recor
     assert RunRecord(path).get(spec(1)).steps_to_solve == 1500 and len(RunRecord(path)) == 3
 
 
-def test_the_run_key_holds_the_code_key():
+def test_the_run_key_holds_the_code_key_of_its_own_learner():
+    from sb3_mac.experiments.code_key import run_code_key
+
     run = spec(0)
     assert run.key == f"{run.spec_key}-{run.code_key[:8]}" and len(run.code_key) == 12
     assert run.spec_key != spec(1).spec_key and run.code_key == spec(1).code_key
+    assert run.code_key == run_code_key("foster_ac") and run.code_modules() == ()
+    tabular, sb3 = spec(0, algo="q_learning"), spec(0, algo="ppo")
+    assert len({run.code_key, tabular.code_key, sb3.code_key}) == 3
+    assert spec(0, algo="dqn").code_key == sb3.code_key == run_code_key("ppo")  # SB3's: the shared modules only
+
+
+def test_a_run_over_our_classes_holds_their_modules_in_its_key():
+    """An SB3 policy over the place-cell extractor (the ``*_placecells`` rows) is made by our extractor's code."""
+    from sb3_mac.experiments.code_key import run_code_key
+
+    extractor = "dict(features_extractor_class=__import__('sb3_mac').PlaceCellExtractor)"
+    over_cells = spec(0, algo="ppo", hyperparams={"policy_kwargs": extractor})
+    assert over_cells.code_modules() == ("sb3_mac.place_cells",)
+    assert over_cells.code_key == run_code_key("ppo", ("sb3_mac.place_cells",)) != spec(0, algo="ppo").code_key
+    assert spec(0, algo="ppo", hyperparams={"policy_kwargs": "dict(net_arch=[64])"}).code_modules() == ()
+    wrapped = spec(0, algo="ppo", hyperparams={"callback": ["sb3_mac.callbacks.ExhaustiveEvalCallback"]})
+    assert wrapped.code_modules() == ("sb3_mac.callbacks",)
+    with pytest.raises(ValueError, match=r"policy_kwargs 'dict\(' is not a Python expression"):
+        spec(0, algo="ppo", hyperparams={"policy_kwargs": "dict("}).code_modules()
+
+
+def test_a_run_recorded_under_the_one_training_key_or_another_learners_is_trained_again(tmp_path):
+    """Records made when every run had one code key (``training_code_key()``) hold a key no run has now: they are
+    read as made by other code (trained again, never a crash) and stay readable for reports."""
+    import dataclasses
+
+    path = tmp_path / "runs.jsonl"
+    tabular = spec(0, algo="q_learning")
+    older = dataclasses.replace(fake_result(tabular, 2000), code_key="790183d9b904")  # every run's one key before
+    under_fosters = dataclasses.replace(fake_result(spec(1, algo="rmax"), 3000), code_key=spec(1).code_key)
+    record = RunRecord(path)
+    record.add([older, under_fosters])
+    record.save()
+    again = RunRecord(path)
+    assert again.get(tabular) is None and again.get(spec(1, algo="rmax")) is None
+    assert again.get_any(tabular).steps_to_solve == 2000 and again.get_any(spec(1, algo="rmax")).steps_to_solve == 3000
+    assert again.add([fake_result(tabular, 1500)]) == 1 and again.get(tabular).steps_to_solve == 1500

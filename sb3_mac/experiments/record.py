@@ -24,6 +24,8 @@ and the commit (``code_version``). Two readings follow:
   report counts its runs per code version, so that runs made before a change can be seen.
 
 Results recorded before code keys were kept have an empty one: reports read them, the runner never reuses them.
+So do results recorded under an earlier form of the key (every run had one key, before each learner had its own,
+:func:`~sb3_mac.experiments.code_key.run_code_key`): no run has that key now, so they are trained again once.
 """
 
 from __future__ import annotations

@@ -282,7 +282,7 @@ class TrialSpec:
             "max_steps": self.max_steps,
             "keep_poses": bool(self.keep_poses),
             "fine_tune": None if self.fine_tune is None else self.fine_tune.describe(),
-            "code": trial_code_key(),
+            "code": trial_code_key(tuple(sorted({self.camera.algo, self.navigation.algo}))),
         }
 
     @functools.cached_property
@@ -293,13 +293,19 @@ class TrialSpec:
 
 
 @functools.cache
-def trial_code_key() -> str:
-    """The code key of a robot trial: the import closure of this module (the controller, the baseline, the
-    simulator, the units' loading and the fine-tuning's runner) and the library versions
-    (:func:`~sb3_mac.experiments.code_key.code_key`), so a trial made by other code is run again."""
-    from sb3_mac.experiments.code_key import code_key
+def trial_code_key(algos: tuple[str, ...] = ()) -> str:
+    """The code key of a robot trial whose units are of the zoo algorithms ``algos``: the import closure of this
+    module (the controller, the baseline, the simulator, the units' loading and the fine-tuning's runner) and of
+    the units' learners' modules (:func:`~sb3_mac.experiments.code_key.learner_module`: FosterAC's; SB3's PPO
+    and DQN have none of ours), and the library versions (:func:`~sb3_mac.experiments.code_key.code_key`), so a
+    trial made by other code is run again. The zoo imports our learners by name, so no other learner is in it.
 
-    return code_key([__name__])
+    :param algos: the algorithms of the trial's camera and navigation units.
+    """
+    from sb3_mac.experiments.code_key import code_key, learner_module
+
+    modules = [module for module in map(learner_module, algos) if module]
+    return code_key([__name__, *modules])
 
 
 @dataclass(frozen=True)

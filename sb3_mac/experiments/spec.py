@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from sb3_mac.evaluation import SOLVED_MAX_ERROR, first_solved_check, is_solved
-from sb3_mac.experiments.learners import LEARNERS, algorithm_property
+from sb3_mac.experiments.learners import LEARNERS, algorithm_property, policy_kwargs_value
 
 #: Where a spec's hyperparameters can come from (or a path to a zoo-format ``.yml``).
 CONFIG_SOURCES = ("zoo", "defaults")
@@ -78,6 +78,48 @@ def _items(value: Mapping[str, Any] | Iterable[tuple[str, Any]], name: str) -> t
         return tuple(sorted((str(k), _frozen(v)) for k, v in pairs))
     except (TypeError, ValueError) as error:
         raise ValueError(f"{name} must be a mapping of names to scalars or sequences, got {value!r}") from error
+
+
+#: The zoo's hyperparameter keys that name classes or functions by their dotted path.
+_NAMED_KEYS = ("env_wrapper", "vec_env_wrapper", "callback")
+
+
+def named_modules(hyperparams: Mapping[str, Any]) -> tuple[str, ...]:
+    """Our modules (:func:`~sb3_mac.experiments.code_key.is_own_module`) that zoo hyperparameters name, sorted:
+    those defining the classes and functions in ``policy_kwargs`` (a dict or the zoo's string, evaluated as the
+    zoo does) and the dotted names in ``env_wrapper``, ``vec_env_wrapper`` and ``callback``.
+
+    :param hyperparams: a run's zoo hyperparameters.
+    :raises ValueError: for a ``policy_kwargs`` string that the zoo could not evaluate either.
+    """
+    from sb3_mac.experiments.code_key import is_own_module
+
+    found: set[str] = set()
+
+    def objects(value: Any) -> None:
+        if isinstance(value, Mapping):
+            for item in value.values():
+                objects(item)
+        elif isinstance(value, (list, tuple)):
+            for item in value:
+                objects(item)
+        elif isinstance(value, type) or callable(value):
+            found.add(str(getattr(value, "__module__", "") or ""))
+
+    def names(value: Any) -> None:
+        if isinstance(value, str):
+            found.add(value.rpartition(".")[0])
+        elif isinstance(value, Mapping):
+            for key in value:
+                names(key)
+        elif isinstance(value, (list, tuple)):
+            for item in value:
+                names(item)
+
+    objects(policy_kwargs_value(hyperparams.get("policy_kwargs")))
+    for key in _NAMED_KEYS:
+        names(hyperparams.get(key))
+    return tuple(sorted(m for m in found if m and is_own_module(m)))
 
 
 def _plain(value: Any) -> Any:
@@ -237,13 +279,21 @@ class RunSpec:
         payload = json.dumps({"spec": spec, "config": self.base_hyperparams()}, sort_keys=True, default=str)
         return f"{self.name}-{hashlib.sha1(payload.encode()).hexdigest()[:10]}"
 
+    def code_modules(self) -> tuple[str, ...]:
+        """Our modules that the run's hyperparameters (the config's entry with the spec's overrides) name, sorted:
+        the modules of our classes in ``policy_kwargs`` (the place-cell extractor under an SB3 policy) and of our
+        names in the zoo's ``env_wrapper``, ``vec_env_wrapper`` and ``callback``; part of :attr:`code_key`."""
+        return named_modules({**self.base_hyperparams(), **dict(self.hyperparams)})
+
     @property
     def code_key(self) -> str:
-        """The hash of the code the run is made by (:func:`~sb3_mac.experiments.code_key.training_code_key`: the
-        learner's and the envs' import closure, and the SB3, torch, numpy and gymnasium versions)."""
-        from sb3_mac.experiments.code_key import training_code_key
+        """The hash of the code the run is made by (:func:`~sb3_mac.experiments.code_key.run_code_key`): the import
+        closure of its learner's module, of the modules every run shares (the zoo manager, the grid envs, the
+        evaluation, the callbacks) and of :meth:`code_modules`, and the SB3, torch, numpy and gymnasium versions.
+        Runs of other learners do not share it: editing one learner retrains its own runs only."""
+        from sb3_mac.experiments.code_key import run_code_key
 
-        return training_code_key()
+        return run_code_key(self.algo, self.code_modules())
 
     @property
     def key(self) -> str:
