@@ -235,6 +235,45 @@ def test_a2c_tunes_over_a_space_that_holds_its_default_n_steps():
     assert LEARNERS["ppo"].study_name("CameraGrid-v0", (20, 20)).endswith("-steps-to-solve")
 
 
+def test_every_learner_has_a_sampler_whose_params_its_class_takes_and_converts_back():
+    """No learner of the table is missing from the zoo's HYPERPARAMS_SAMPLER (tune.py would stop on a KeyError);
+    a stored trial's params convert back to what was sampled; what a learner fixes is never sampled."""
+    import inspect
+
+    from rl_zoo3 import ALGOS
+
+    from sb3_mac.zoo.hyperparams_opt import KNOWN_THRESHOLDS, TABULAR_EPSILONS
+
+    for learner in LEARNERS.values():
+        study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+        for _ in range(5):
+            trial = study.ask()
+            sampled = tuning_studies.sampled_hyperparams(learner, None, trial)
+            arguments = inspect.signature(ALGOS[learner.algo].__init__).parameters
+            assert set(sampled) - {"policy_kwargs", "n_envs"} <= set(arguments), learner.label
+            assert tuning_studies.sampled_hyperparams(learner, trial.params, None) == sampled, learner.label
+            assert not set(learner.fixed) & set(trial.params) - {"policy_kwargs"}, learner.label
+            study.tell(trial, 0.0)
+    rmax = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+    seen = set()
+    for _ in range(30):
+        trial = rmax.ask()
+        seen.add(tuning_studies.sampled_hyperparams(LEARNERS["rmax"], None, trial)["known_threshold"])
+        rmax.tell(trial, 0.0)
+    assert seen == set(KNOWN_THRESHOLDS) == {1, 2, 3}
+    q = tuning_studies.sampled_hyperparams(
+        LEARNERS["q_learning"], {"learning_rate": 1.0, "epsilon": 0.0, "gamma": 0.9}, None
+    )
+    assert q == {"learning_rate": 1.0, "exploration_final_eps": 0.0, "gamma": 0.9} and 0.1 in TABULAR_EPSILONS
+
+
+def test_each_dyna_q_row_fixes_its_planning_steps_over_the_sampled_params():
+    sampled = {"learning_rate": 0.5, "exploration_final_eps": 0.1, "gamma": 0.95}
+    for label, n in (("dyna_q_10", 10), ("dyna_q_100", 100)):
+        run = learner_spec(LEARNERS[label], "CameraGrid-v0", (5, 5), 0, 1000, base=sampled)
+        assert dict(run.hyperparams) == {**sampled, "planning_steps": n} and run.algo == "dyna_q"
+
+
 def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     from sb3_mac.experiments.learners import TUNING_CAP
     from sb3_mac.experiments.statistics import Estimate

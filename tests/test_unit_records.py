@@ -195,7 +195,11 @@ def test_drive_shows_a_progress_bar_only_on_a_terminal(tmp_path):
         (["--camera-grid", "1", "5"], "--camera-grid: grid nx must be an integer >= 3, got 1"),
         (["--navigation-grid", "5", "0"], "--navigation-grid: grid ny must be an integer >= 3, got 0"),
         (["--robots", "nosuchbot"], "unknown robot profile 'nosuchbot'"),
-        (["--algo", "unknown"], "--algo 'unknown' is not one of the MAC's algorithms: a2c, dqn, foster_ac, ppo"),
+        (
+            ["--algo", "unknown"],
+            "--algo 'unknown' is not one of the MAC's algorithms: "
+            "a2c, dqn, dyna_q, foster_ac, ppo, q_lambda, q_learning, rmax",  # the learner table's, tabular ones too
+        ),
         (["--controller", "greedy"], "--controller: controller 'greedy': expected 'paper', 'ours'"),
     ],
 )

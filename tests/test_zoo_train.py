@@ -469,6 +469,31 @@ def test_register_shares_one_algos_dict_across_the_zoo():
     assert rl_zoo3.exp_manager.HYPERPARAMS_SAMPLER is rl_zoo3.hyperparams_opt.HYPERPARAMS_SAMPLER
 
 
+def test_register_adds_our_learners_by_module_name_from_one_table(monkeypatch):
+    """The zoo's table names each of our algorithms by the module that defines it (the learner's part of its runs'
+    code key), with its sampler; the tabular baselines are all in it."""
+    import rl_zoo3.hyperparams_opt
+    import rl_zoo3.utils
+
+    from sb3_mac import tabular, zoo
+    from sb3_mac.zoo import SAMPLERS, ZOO_ALGORITHMS, algorithm_module, load_algorithm, register
+
+    register()
+    assert set(SAMPLERS) == set(ZOO_ALGORITHMS) and set(tabular.ALGOS) < set(ZOO_ALGORITHMS)
+    for algo in ZOO_ALGORITHMS:
+        cls = rl_zoo3.utils.ALGOS[algo]
+        assert cls is load_algorithm(algo) and cls.__module__ == algorithm_module(algo), algo
+        assert callable(rl_zoo3.hyperparams_opt.HYPERPARAMS_SAMPLER[algo])
+        assert callable(rl_zoo3.hyperparams_opt.HYPERPARAMS_CONVERTER[algo])
+    assert all(rl_zoo3.utils.ALGOS[name] is cls for name, cls in tabular.ALGOS.items())
+    assert algorithm_module("ppo") is None
+    with pytest.raises(ValueError, match=r"sb3-mac's zoo algorithms \[.*'rmax'\], got 'ppo'"):
+        load_algorithm("ppo")
+    monkeypatch.setitem(zoo.ZOO_ALGORITHMS, "foster_ac", "sb3_mac.foster_ac:FosterAC")  # a re-export
+    with pytest.raises(ValueError, match=r"must name the module that defines FosterAC, 'sb3_mac.foster_ac.foster_ac'"):
+        load_algorithm("foster_ac")
+
+
 @pytest.mark.parametrize(
     ("algo", "env_id", "expected"),
     [

@@ -55,7 +55,8 @@ class Learner:
     :param placecells: whether its SB3 policy sees the observation through a population-mode
         :class:`~sb3_mac.place_cells.PlaceCellExtractor` on the env's grid (the features FosterAC sees).
     :param fixed: keyword arguments that define the learner and that no row changes (FosterAC's
-        ``policy_kwargs["mode"]``); also the Optuna params fixed for its study.
+        ``policy_kwargs["mode"]``, Dyna-Q's ``planning_steps``): every run of it sets them (:meth:`overrides`).
+        Its study fixes FosterAC's ``mode`` (an Optuna param); its sampler never samples the others.
     :param config_name: ``zoo_configs/<config_name>.yml`` holds its tuned config.
     :param choices: categorical choices of the zoo's sampler that its tuning widens, name -> choices, so
         that the space holds SB3's default: the zoo's A2C space has ``n_steps`` from 32 up (256 env steps
@@ -123,28 +124,31 @@ class Learner:
 
     def overrides(self, grid: tuple[int, int], base: Mapping[str, Any] | None = None) -> dict[str, Any]:
         """The ``-params`` a run of this learner on ``grid`` sets over its config (``base``: that config's
-        entry): its ``policy_kwargs``, as a string, when it has any.
+        entry): what it fixes besides ``policy_kwargs`` (Dyna-Q's ``planning_steps``), and its ``policy_kwargs``,
+        as a string, when it has any.
 
         :param grid: the env's grid.
         :param base: the config's entry.
         """
         base_kwargs = policy_kwargs_value((base or {}).get("policy_kwargs"))
         kwargs = self.policy_kwargs(grid, base_kwargs)
-        return {"policy_kwargs": policy_kwargs_text(kwargs)} if kwargs else {}
+        fixed = {key: value for key, value in self.fixed.items() if key != "policy_kwargs"}  # Dyna-Q's planning_steps
+        return {**fixed, **({"policy_kwargs": policy_kwargs_text(kwargs)} if kwargs else {})}
 
 
 #: The learners, one entry each: the comparison's rows come in this order. Adding a learner is one entry here
-#: (and, for a new algorithm, its registration with the zoo, ``sb3_mac.zoo.register``).
+#: (and, for a new algorithm of ours, one in the zoo's table ``sb3_mac.zoo.ZOO_ALGORITHMS``, whose module is the
+#: learner's part of its runs' code key, and its sampler in ``sb3_mac.zoo.SAMPLERS``).
 LEARNERS: dict[str, Learner] = {
     learner.label: learner
     for learner in (
         Learner(
             "foster_ac_winner", "foster_ac", policy="PlaceCellPolicy", is_foster_ac=True, paper_unit_training=True,
-            tuning_order=6, fixed={"policy_kwargs": {"mode": "winner"}},
+            tuning_order=11, fixed={"policy_kwargs": {"mode": "winner"}},
         ),
         Learner(
             "foster_ac_population", "foster_ac", policy="PlaceCellPolicy", is_foster_ac=True,
-            paper_unit_training=True, tuning_order=5, fixed={"policy_kwargs": {"mode": "population"}},
+            paper_unit_training=True, tuning_order=10, fixed={"policy_kwargs": {"mode": "population"}},
         ),
         Learner("ppo", "ppo", n_envs=8, cost=2, tuning_order=0),
         Learner(
@@ -154,6 +158,13 @@ LEARNERS: dict[str, Learner] = {
         Learner("dqn", "dqn", cost=5, tuning_order=2),
         Learner("ppo_placecells", "ppo", n_envs=8, placecells=True, cost=8, tuning_order=3),
         Learner("dqn_placecells", "dqn", placecells=True, cost=8, tuning_order=4),
+        Learner("q_learning", "q_learning", policy="TabularPolicy", cost=0.2, tuning_order=5),
+        Learner("q_lambda", "q_lambda", policy="TabularPolicy", cost=0.3, tuning_order=6),
+        Learner("dyna_q_10", "dyna_q", policy="TabularPolicy", cost=0.3, tuning_order=7, fixed={"planning_steps": 10}),
+        Learner(
+            "dyna_q_100", "dyna_q", policy="TabularPolicy", cost=0.5, tuning_order=8, fixed={"planning_steps": 100},
+        ),
+        Learner("rmax", "rmax", policy="TabularPolicy", cost=0.3, tuning_order=9),
     )
 }  # fmt: skip
 #: The order the learners are tuned in (:attr:`Learner.tuning_order`): the baselines first, FosterAC last.

@@ -83,9 +83,10 @@ each trial one training of at most {settings.n_timesteps:,} env steps on seed {s
 comparison's seeds), the TPE sampler ({settings.n_startup_trials} random start-up trials) and the median pruner
 (no pruning before {settings.n_warmup_steps:,} env steps). Search spaces: the zoo's samplers for PPO, A2C and DQN
 (also under the place-cell extractor), `sb3_mac/zoo/hyperparams_opt.py` for FosterAC (its mode fixed per
-learner). The exhaustive error is checked every {EVAL_FREQ:,} env steps below {COARSE_EVAL_FROM:,} and every
-{COARSE_EVAL_FREQ:,} after, and reported to the pruner; a trial stops once solved (error <= 0.05, every start
-reaching the goal) and confirmed at the next check. Score (minimised): the steps-to-solve; for an unsolved trial
+learner) and the tabular baselines (Dyna-Q's planning steps fixed per learner). The exhaustive error is checked
+every {EVAL_FREQ:,} env steps below {COARSE_EVAL_FROM:,} and every {COARSE_EVAL_FREQ:,} after, and reported to the
+pruner; a trial stops once solved (error <= 0.05, every start reaching the goal) and confirmed at the next check.
+Score (minimised): the steps-to-solve; for an unsolved trial
 `cap * (1 + e / (1 + e))`, with `e` its final exhaustive error, so it ranks below every solved trial.
 Each study also scores the constructor's defaults (on the learner's training envs) under the same protocol;
 `zoo_configs/` holds each study's choice: its best trial, or the defaults where they scored lower.

@@ -54,6 +54,10 @@ SAMPLERS_MODULE = "sb3_mac.zoo.hyperparams_opt"
 #: ``HYPERPARAMS_SAMPLER`` and ``HYPERPARAMS_CONVERTER`` entries.
 SAMPLERS: dict[str, tuple[str, str]] = {
     ALGO_NAME: ("sample_foster_ac_params", "convert_foster_ac_params"),
+    "q_learning": ("sample_q_learning_params", "convert_tabular_params"),
+    "q_lambda": ("sample_q_lambda_params", "convert_tabular_params"),
+    "dyna_q": ("sample_dyna_q_params", "convert_tabular_params"),
+    "rmax": ("sample_rmax_params", "convert_tabular_params"),
 }
 #: The env ids this project registers; only for these is ``zoo_configs/<algo>.yml`` the default config.
 OUR_ENV_IDS = tuple(ENV_IDS.values())
@@ -91,8 +95,8 @@ def load_algorithm(algo: str) -> type:
 
 def register() -> None:
     """Add our algorithms (:data:`ZOO_ALGORITHMS`: FosterAC, ``q_learning``, ``q_lambda``, ``dyna_q``, ``rmax``)
-    to the zoo's ``ALGOS``, and the Optuna samplers we have (:data:`SAMPLERS`: FosterAC's) to
-    ``HYPERPARAMS_SAMPLER`` and ``HYPERPARAMS_CONVERTER``.
+    to the zoo's ``ALGOS``, and their Optuna samplers (:data:`SAMPLERS`) to ``HYPERPARAMS_SAMPLER`` and
+    ``HYPERPARAMS_CONVERTER``.
 
     Idempotent. Afterwards ``rl_zoo3.ALGOS``, ``rl_zoo3.train.ALGOS``,
     ``rl_zoo3.exp_manager.ALGOS`` (and ``rl_zoo3.enjoy.ALGOS`` once that is imported)
