@@ -531,5 +531,5 @@ def test_the_rendering_benchmark_measures_ours_and_mujocos_robots_side_by_side(m
     assert ">= 200, rendering + recognition" in table[-1]
     document = rendering_document(results, "python scripts/benchmark_rendering.py", 3, 1)
     assert "OpenGL renderer" in document and f"mujoco: {mujoco.__version__}" in document
-    with pytest.raises(ValueError, match=r"unknown robot 'atlas': expected one of our simulator's \(aibo"):
+    with pytest.raises(ValueError, match=r"unknown robot profile 'atlas': expected one of our simulator's \(aibo"):
         simulator_of("atlas")

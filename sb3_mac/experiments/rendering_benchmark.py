@@ -11,7 +11,9 @@ Per robot, in one process and one run, every measurement repeated (the machine m
 
 A shipped profile of our simulator (:func:`mac_envs.robots.known_profiles`) runs a
 :class:`mac_envs.robots.SimulatedRobot`; a MuJoCo profile (:func:`mac_envs.mujoco_robots.known_mujoco_profiles`) a
-:class:`mac_envs.mujoco_robots.MujocoRobot`, with the profile's own cheap visual settings. The MuJoCo robots' ratio
+:class:`mac_envs.mujoco_robots.MujocoRobot`, with the profile's own cheap visual settings: both made by
+:func:`sb3_mac.experiments.simulators.make_robot` (and :func:`~sb3_mac.experiments.simulators.simulator_of` says
+which), as every experiment makes them. The MuJoCo robots' ratio
 to ours is taken at the same image size (the MuJoCo minibot's 172x143 against the Aibo's, the MuJoCo PeopleBot's
 460x350 against the PeopleBot's).
 """
@@ -27,6 +29,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from sb3_mac.experiments.simulators import close_robot, make_robot, simulator_of
+
 #: The targets, frames/s, and what they are of: our simulator's of rendering alone, MuJoCo's of rendering plus
 #: recognition (issue 31).
 TARGETS: dict[str, tuple[float, str]] = {
@@ -41,46 +45,16 @@ WARM_UP_FRAMES = 20
 _TURNS = (2, 3)
 
 
-def simulator_of(name: str) -> str:
-    """``"MuJoCo"`` for a MuJoCo profile's name, ``"ours"`` for a profile of our simulator.
-
-    :raises ValueError: for a name that is neither, listing both kinds' names.
-    """
-    from mac_envs.mujoco_robots import known_mujoco_profiles
-    from mac_envs.robots import known_profiles
-
-    if name in known_mujoco_profiles():
-        return "MuJoCo"
-    if name in known_profiles():
-        return "ours"
-    raise ValueError(
-        f"unknown robot {name!r}: expected one of our simulator's ({', '.join(known_profiles())}) or a MuJoCo "
-        f"profile ({', '.join(known_mujoco_profiles())})"
-    )
-
-
-def make_robot(name: str, seed: int = 0) -> Any:
-    """The robot of profile ``name`` (see :func:`simulator_of`), the landmark 1.5 m ahead, 5 degrees left."""
-    if simulator_of(name) == "MuJoCo":
-        from mac_envs.mujoco_robots import MujocoRobot
-
-        return MujocoRobot(name, landmark_bearing_deg=5.0, seed=seed)
-    from mac_envs.robots import SimulatedRobot
-
-    return SimulatedRobot(name, landmark_bearing_deg=5.0, seed=seed)
-
-
-def _close(robot: Any) -> None:
-    close = getattr(robot, "close", None)
-    if close is not None:
-        close()
+def _robot(name: str, seed: int = 0) -> Any:
+    """The robot of profile ``name`` in its simulator, the landmark 1.5 m ahead, 5 degrees left."""
+    return make_robot(name, bearing_deg=5.0, seed=seed)
 
 
 def frames_per_second(name: str, frames: int, recognition: bool, seed: int = 0) -> float:
     """One measurement: ``frames`` camera actions and images (and recognitions) on a fresh robot, per second."""
     from sb3_mac.mac import LandmarkRecognizer
 
-    robot = make_robot(name, seed)
+    robot = _robot(name, seed)
     recognizer = LandmarkRecognizer.from_profile(robot.platform)
     recognise: Callable[[Any], object] | None = recognizer.detect if recognition else None
     for i in range(WARM_UP_FRAMES):  # the first frames open the renderer and compile its shaders: not timed
@@ -93,18 +67,18 @@ def frames_per_second(name: str, frames: int, recognition: bool, seed: int = 0) 
         if recognise is not None:
             recognise(image)
     seconds = time.perf_counter() - start
-    _close(robot)
+    close_robot(robot)
     return frames / seconds
 
 
 def base_actions_per_second(name: str, actions: int, seed: int = 0) -> float:
     """One measurement: ``actions`` base actions (turning left and right in turn) on a fresh robot, per second."""
-    robot = make_robot(name, seed)
+    robot = _robot(name, seed)
     start = time.perf_counter()
     for i in range(actions):
         robot.command_base(_TURNS[i % 2])
     seconds = time.perf_counter() - start
-    _close(robot)
+    close_robot(robot)
     return actions / seconds
 
 
@@ -146,9 +120,9 @@ def measure(
     simulators = {name: simulator_of(name) for name in names}  # an unknown name fails before any measurement
     sizes = {}
     for name in names:
-        robot = make_robot(name)
+        robot = _robot(name)
         sizes[name] = tuple(robot.platform.camera.image_size)
-        _close(robot)
+        close_robot(robot)
     runs: dict[str, dict[str, list[float]]] = {
         name: {"rendering": [], "recognition": [], "stepping": []} for name in names
     }

@@ -5,11 +5,16 @@ observations, ``Discrete(4)`` actions with the same meanings) and a ``grid`` att
 unit trained on CameraGrid-v0 / NavigationGrid-v0 is fine-tuned with
 ``model.set_env(env); model.learn(n)``. They are built on the MAC layer's own parts: the
 recognition unit, the two mappings and the lost-landmark veto, exactly as
-:class:`~sb3_mac.mac.MACController` uses them, on a :class:`mac_envs.robots.SimulatedRobot`
-of the profile ``platform`` (``"peoplebot"``, ``"aibo"``, ``"minibot"`` or a YAML path).
+:class:`~sb3_mac.mac.MACController` uses them, on a robot of the profile ``platform`` from either
+simulator (:func:`sb3_mac.experiments.simulators.make_robot`): our own simulator's
+:class:`mac_envs.robots.SimulatedRobot` (``"peoplebot"``, ``"aibo"``, ``"minibot"``) or a
+:class:`mac_envs.mujoco_robots.MujocoRobot` (``"mujoco-peoplebot"``, ``"mujoco-minibot"``), or a YAML path
+of either kind. A new robot is made at every ``reset`` and the previous one closed (a MuJoCo robot's
+renderer); ``close()`` frees the last.
 
-They are an experiment, not part of the MAC layer: they build the simulator (:mod:`mac_envs.robots`)
-and read its ground truth, which the MAC layer never imports (see ``ARCHITECTURE.md``). Importing this
+They are an experiment, not part of the MAC layer: they build the simulators (:mod:`mac_envs.robots`,
+:mod:`mac_envs.mujoco_robots`) and read their ground truth, which the MAC layer never imports (see
+``ARCHITECTURE.md``). Importing this
 module registers both ids, so ``gym.make("sb3_mac.experiments.robot_envs:RobotNavigation-v0", platform="aibo")``
 works in a fresh interpreter.
 
@@ -56,6 +61,13 @@ from gymnasium.envs.registration import register, registry
 from mac_envs import ROBOT_ENV_PLACEHOLDER, check_grid, default_max_episode_steps
 from mac_envs.contract import N_ACTIONS, camera_budget_ticks
 from mac_envs.grid_env import check_max_episode_steps
+from sb3_mac.experiments.simulators import (  # the camera test's robot and its distance, named here too
+    CAMERA_TEST_DISTANCE_M,  # noqa: F401
+    camera_test_robot,
+    close_robot,
+    load_robot_profile,
+    make_robot,
+)
 from sb3_mac.mac.mappings import CameraMapping, NavigationMapping
 from sb3_mac.mac.recognition import Detection, LandmarkRecognizer
 from sb3_mac.mac.robot import BACKWARD, FORWARD, PAN_LEFT, PAN_RIGHT, TILT_DOWN, TILT_UP
@@ -64,41 +76,9 @@ from sb3_mac.mac.tracking import ProportionalTracker
 from sb3_mac.mac.units import act
 from sb3_mac.mac.veto import LossPredictor
 
-#: The landmark's distance from the pan axis in the camera test (m).
-CAMERA_TEST_DISTANCE_M = 1.5
 #: The start bearings (deg) of the robot envs' fixed start states (the paper's MAC-test orientations).
 START_BEARINGS = (-90.0, -45.0, 0.0, 45.0, 90.0)
 _UNDO = {TILT_UP: TILT_DOWN, TILT_DOWN: TILT_UP, PAN_LEFT: PAN_RIGHT, PAN_RIGHT: PAN_LEFT}
-
-
-def camera_test_robot(profile, bearing_deg: float, seed: int, tilt_steps: int | None = None, pan_offset=None):
-    """A simulated robot set up for the camera test: the landmark at ``bearing_deg`` seen from the pan axis,
-    1.5 m away, the camera panned so the landmark is in view off-centre (where the pan range allows) and a
-    number of tilt steps off it (both drawn from ``seed`` and ``bearing_deg`` together unless given: every
-    (bearing, seed) is a start of its own, so no two bearings share their trials).
-
-    Bearings are about the pan axis because the camera test is about the head: a camera mounted forward of
-    the body centre (the Aibo's nose, 12.5 cm) sees a landmark at 90 deg from the body centre at 95 deg.
-    """
-    from mac_envs.robots import SimulatedRobot, load_profile
-    from mac_envs.robots.world import World
-
-    profile = load_profile(profile)
-    camera = profile.camera
-    rng = np.random.default_rng([10_000 + int(seed), round((float(bearing_deg) + 360.0) * 1000)])
-    side = np.sign(bearing_deg) if bearing_deg else rng.choice((-1.0, 1.0))
-    offset = side * rng.uniform(0.15, 0.4) * camera.hfov_deg if pan_offset is None else pan_offset
-    n = int(0.35 * camera.vfov_deg / camera.tilt_step_deg)
-    steps = int(rng.integers(-n, n + 1)) if tilt_steps is None else int(tilt_steps)
-    rad = math.radians(bearing_deg)
-    world = World.around(
-        camera.forward_offset_m + CAMERA_TEST_DISTANCE_M * math.cos(rad), CAMERA_TEST_DISTANCE_M * math.sin(rad)
-    )
-    low, high = camera.pan_range_deg
-    robot = SimulatedRobot(profile, seed=seed, pan_deg=float(np.clip(bearing_deg - offset, low, high)), world=world)
-    for _ in range(abs(steps)):
-        robot.command_pan_tilt(TILT_UP if steps > 0 else TILT_DOWN)
-    return robot
 
 
 class _RobotGridEnv(gym.Env[np.ndarray, np.int64]):
@@ -114,9 +94,7 @@ class _RobotGridEnv(gym.Env[np.ndarray, np.int64]):
         max_episode_steps: int | None = None,
         render_mode: str | None = None,
     ) -> None:
-        from mac_envs.robots import load_profile
-
-        self.profile = load_profile(platform)  # an unknown name lists the known ones
+        self.profile = load_robot_profile(platform)  # either simulator's; an unknown name lists the known ones
         self.grid = check_grid(grid)
         self.max_episode_steps = (
             self._default_max_steps() if max_episode_steps is None else check_max_episode_steps(max_episode_steps)
@@ -212,11 +190,25 @@ class _RobotGridEnv(gym.Env[np.ndarray, np.int64]):
             raise RuntimeError("call reset() before render()")
         return self.robot.read_image()
 
+    def _replace_robot(self, robot: Any) -> None:
+        """Make ``robot`` the env's, freeing the previous one (a MuJoCo robot's renderer)."""
+        previous, self.robot = self.robot, robot
+        if previous is not None and previous is not robot:
+            close_robot(previous)
+
+    def close(self) -> None:
+        """Free the robot (a MuJoCo robot's renderer); a later ``reset`` makes a new one."""
+        if self.robot is not None:
+            close_robot(self.robot)
+            self.robot = None
+        super().close()
+
 
 class RobotCameraEnv(_RobotGridEnv):
     """``RobotCamera-v0``: CameraGrid-v0 on a robot's rendered camera (see the module docstring).
 
-    :param platform: a profile name or path, or a :class:`~mac_envs.robots.Profile`.
+    :param platform: a profile name or path of either simulator, or a loaded profile
+        (:func:`~sb3_mac.experiments.simulators.load_robot_profile`).
     :param grid: the camera unit's grid.
     :param max_episode_steps: truncation limit; default the paper's 60 s at the profile's slew rate.
     :param render_mode: ``None`` or ``"rgb_array"`` (the camera frame).
@@ -274,10 +266,10 @@ class RobotCameraEnv(_RobotGridEnv):
             if start is None:
                 low, high = self.profile.camera.pan_range_deg
                 bearing = float(self.np_random.uniform(max(low, -90.0), min(high, 90.0)))
-                self.robot = camera_test_robot(self.profile, bearing, robot_seed)
+                self._replace_robot(camera_test_robot(self.profile, bearing, robot_seed))
             else:
                 bearing, pan_offset, tilt_steps = start
-                self.robot = camera_test_robot(self.profile, bearing, robot_seed, int(tilt_steps), pan_offset)
+                self._replace_robot(camera_test_robot(self.profile, bearing, robot_seed, int(tilt_steps), pan_offset))
             self._detection = self.recognizer.detect(self.robot.read_image())
             node = self.mapping.node(self._detection.x_px, self._detection.y_px) if self._detection.visible else None
             if node is not None and (node != self.goal or start is not None):
@@ -306,9 +298,10 @@ class RobotCameraEnv(_RobotGridEnv):
 
 
 class RobotNavigationEnv(_RobotGridEnv):
-    """``RobotNavigation-v0``: NavigationGrid-v0 on a simulated robot (see the module docstring).
+    """``RobotNavigation-v0``: NavigationGrid-v0 on a robot of either simulator (see the module docstring).
 
-    :param platform: a profile name or path, or a :class:`~mac_envs.robots.Profile`.
+    :param platform: a profile name or path of either simulator, or a loaded profile
+        (:func:`~sb3_mac.experiments.simulators.load_robot_profile`).
     :param grid: the navigation unit's grid.
     :param camera_grid: the camera mapping's grid, whose goal node counts as "centred".
     :param max_moves: the most base moves one step repeats its action for.
@@ -389,8 +382,6 @@ class RobotNavigationEnv(_RobotGridEnv):
         return self._detection.visible
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        from mac_envs.robots import SimulatedRobot
-
         start = self.start_option(options)  # checked before anything changes
         super().reset(seed=seed)
         if start is None:
@@ -398,13 +389,10 @@ class RobotNavigationEnv(_RobotGridEnv):
         else:
             bearing, distance = start
         low, high = self.profile.camera.pan_range_deg
-        self.robot = SimulatedRobot(
-            self.profile,
-            landmark_bearing_deg=bearing,
-            landmark_distance_m=distance,
-            seed=self._seed_for_robot(),
-            pan_deg=float(np.clip(bearing, low, high)),
+        robot = make_robot(
+            self.profile, bearing, distance, self._seed_for_robot(), pan_deg=float(np.clip(bearing, low, high))
         )
+        self._replace_robot(robot)  # the previous episode's robot is closed
         self._goal_entry_cm = float(self.robot.goal_entry_distance_cm(self.mapping.goal_tilt_boundary_deg))
         if not self._find():
             raise RuntimeError(f"the landmark at bearing {bearing} deg, {distance} m, cannot be found")

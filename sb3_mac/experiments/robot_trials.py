@@ -11,8 +11,11 @@ A trial is one of four kinds (:data:`KINDS`):
 - ``"finetune"``: the navigation unit fine-tuned on RobotNavigation-v0, before/after/from scratch.
 
 The robot comes from a :data:`~sb3_mac.mac.robot.RobotFactory` (a robot for a
-:class:`~sb3_mac.mac.robot.Start`); the default builds a :class:`mac_envs.robots.SimulatedRobot`
-(:class:`SimulatedRobotFactory`), and a real driver's factory runs the same tests. What only a simulator
+:class:`~sb3_mac.mac.robot.Start`); the default (:class:`ProfileRobotFactory`) builds the profile's robot in its
+simulator (:func:`sb3_mac.experiments.simulators.make_robot`: a :class:`mac_envs.robots.SimulatedRobot`, or a
+:class:`mac_envs.mujoco_robots.MujocoRobot` for a MuJoCo profile), and a real driver's factory runs the same tests.
+Every robot a trial makes is closed when the trial is done (:func:`~sb3_mac.experiments.simulators.close_robot`: a
+MuJoCo robot's renderer). What only a simulator
 knows (the final distance, the goal-entry distance, contact) is read through :func:`sb3_mac.mac.robot.ground_truth`:
 a robot without it yields None there, which reports print ``n/a``.
 
@@ -163,10 +166,11 @@ class FineTune:
 
 
 def profile_file(profile: str | os.PathLike) -> Path:
-    """The file of a profile given by name (a shipped one) or path, as :func:`mac_envs.robots.load_profile`
-    reads it. An unknown name or a missing file raises ``ValueError``.
+    """The file of a profile of either simulator given by name (a shipped one) or path, as
+    :func:`sb3_mac.experiments.simulators.load_robot_profile` reads it. An unknown name or a missing file raises
+    ``ValueError``.
 
-    :param profile: a shipped profile's name or a ``.yml`` path.
+    :param profile: a shipped profile's name (ours or MuJoCo's) or a ``.yml`` path.
     """
     source = _source(str(profile))
     if not source or not Path(source).is_file():
@@ -176,23 +180,23 @@ def profile_file(profile: str | os.PathLike) -> Path:
 
 @functools.lru_cache(maxsize=256)
 def _source(profile: str) -> str:
-    from mac_envs.robots import load_profile
+    from sb3_mac.experiments.simulators import load_robot_profile
 
-    return load_profile(profile).source
+    return load_robot_profile(profile).source
 
 
 @functools.lru_cache(maxsize=256)
 def _profile_identity(profile: str, mtime_ns: int, size: int) -> tuple[str, str]:
-    from mac_envs.robots import load_profile
+    from sb3_mac.experiments.simulators import load_robot_profile
 
     path = profile_file(profile)
-    return load_profile(profile).name, hashlib.sha256(path.read_bytes()).hexdigest()
+    return load_robot_profile(profile).name, hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def profile_identity(profile: str | os.PathLike) -> tuple[str, str]:
     """A profile's name and the SHA-256 of its file's content (what a trial's key holds of the robot).
 
-    :param profile: a shipped profile's name or a ``.yml`` path.
+    :param profile: a shipped profile's name (ours or MuJoCo's) or a ``.yml`` path.
     """
     path = profile_file(profile)
     stat = path.stat()
@@ -411,11 +415,12 @@ _GROUND_TRUTH_FIELDS = ("final_distance_cm", "goal_entry_cm", "contact")
 
 # ------------------------------------------------------------------------------------------ robots
 @dataclass(frozen=True)
-class SimulatedRobotFactory:
-    """The default :data:`~sb3_mac.mac.robot.RobotFactory`: a new :class:`mac_envs.robots.SimulatedRobot` for
-    each start; for the camera test, :func:`sb3_mac.experiments.robot_envs.camera_test_robot` (the landmark in view).
+class ProfileRobotFactory:
+    """The default :data:`~sb3_mac.mac.robot.RobotFactory`: a new robot of the profile for each start, in the
+    profile's simulator (:func:`sb3_mac.experiments.simulators.make_robot`: ours, or MuJoCo for a MuJoCo profile);
+    for the camera test, :func:`sb3_mac.experiments.simulators.camera_test_robot` (the landmark in view).
 
-    :param profile: the robot profile, a shipped name or a path.
+    :param profile: the robot profile, a shipped name (ours or MuJoCo's) or a path.
     :param camera_test: build the camera test's robot.
     """
 
@@ -423,22 +428,24 @@ class SimulatedRobotFactory:
     camera_test: bool = False
 
     def __call__(self, start: Start) -> Robot:
-        from mac_envs.robots import SimulatedRobot, load_profile
-        from sb3_mac.experiments.robot_envs import camera_test_robot
+        from sb3_mac.experiments.simulators import camera_test_robot, load_robot_profile, make_robot
 
-        profile = load_profile(self.profile)
+        profile = load_robot_profile(self.profile)
         if self.camera_test:
             return camera_test_robot(profile, start.bearing_deg, start.seed)
-        extra = {} if start.distance_m is None else {"landmark_distance_m": start.distance_m}
-        return SimulatedRobot(profile, landmark_bearing_deg=start.bearing_deg, seed=start.seed, **extra)
+        return make_robot(profile, start.bearing_deg, start.distance_m, start.seed)
+
+
+#: The factory's name from when it built our simulator's robots only.
+SimulatedRobotFactory = ProfileRobotFactory
 
 
 def default_factory(spec: TrialSpec) -> RobotFactory:
-    """The simulated robot of ``spec``'s profile, set up for its kind of test.
+    """The robot of ``spec``'s profile in its simulator, set up for its kind of test.
 
     :param spec: the trial.
     """
-    return SimulatedRobotFactory(spec.profile, camera_test=spec.kind == "camera")
+    return ProfileRobotFactory(spec.profile, camera_test=spec.kind == "camera")
 
 
 # ------------------------------------------------------------------------------------------ units
@@ -514,11 +521,14 @@ def run_trial(
     """Run one trial.
 
     :param spec: the trial.
-    :param make_robot: makes the robot for the trial's start; default :func:`default_factory` (the simulated
-        robot of the spec's profile).
+    :param make_robot: makes the robot for the trial's start; default :func:`default_factory` (the robot of the
+        spec's profile in its simulator). The robot is closed when the trial is done
+        (:func:`~sb3_mac.experiments.simulators.close_robot`).
     :param load_model: gives a unit's model (default :func:`load_unit`, from its file; camera and full tests).
     :return: what it measured.
     """
+    from sb3_mac.experiments.simulators import close_robot
+
     if not isinstance(spec, TrialSpec):
         raise ValueError(f"expected a TrialSpec, got {spec!r}")
     make_robot = make_robot or default_factory(spec)
@@ -529,9 +539,12 @@ def run_trial(
         values: dict[str, Any] = {"fine_tune": fine_tune(spec, make_robot)} if found else {"status": "not_found"}
     elif spec.kind == "camera":
         robot = make_robot(spec.start)
-        seed_draws(spec.start.seed, (load_model(spec.camera), load_model(spec.navigation)))
-        controller = controller_for(spec.camera, spec.navigation, options=spec.options, load_model=load_model)
-        record = controller.align_camera(robot, max_steps=spec.max_steps)
+        try:
+            seed_draws(spec.start.seed, (load_model(spec.camera), load_model(spec.navigation)))
+            controller = controller_for(spec.camera, spec.navigation, options=spec.options, load_model=load_model)
+            record = controller.align_camera(robot, max_steps=spec.max_steps)
+        finally:
+            close_robot(robot)
         values = {
             "status": record.status,
             "success": record.success,
@@ -541,19 +554,22 @@ def run_trial(
         }
     else:
         robot = make_robot(spec.start)
-        if spec.kind == "baseline":
-            from sb3_mac.mac.baseline import HandCodedController
+        try:
+            if spec.kind == "baseline":
+                from sb3_mac.mac.baseline import HandCodedController
 
-            record = HandCodedController(robot.platform).run(robot, max_steps=spec.max_steps)
-        else:
-            seed_draws(spec.start.seed, (load_model(spec.camera), load_model(spec.navigation)))
-            controller = controller_for(spec.camera, spec.navigation, spec.coupling, spec.options, load_model)
-            record = controller.run(robot, max_steps=spec.max_steps)
-        values = _approach(record, robot)
-        if spec.keep_poses:
-            values["poses"] = [list(p) for p in record.trajectory.poses if p is not None]
-            world = getattr(robot, "world", None)
-            values["landmark_xy"] = None if world is None else [float(v) for v in world.landmark.footprint[:2]]
+                record = HandCodedController(robot.platform).run(robot, max_steps=spec.max_steps)
+            else:
+                seed_draws(spec.start.seed, (load_model(spec.camera), load_model(spec.navigation)))
+                controller = controller_for(spec.camera, spec.navigation, spec.coupling, spec.options, load_model)
+                record = controller.run(robot, max_steps=spec.max_steps)
+            values = _approach(record, robot)
+            if spec.keep_poses:
+                values["poses"] = [list(p) for p in record.trajectory.poses if p is not None]
+                world = getattr(robot, "world", None)
+                values["landmark_xy"] = None if world is None else [float(v) for v in world.landmark.footprint[:2]]
+        finally:
+            close_robot(robot)
     return TrialResult(spec.key, seconds=time.perf_counter() - started, **values)
 
 
@@ -561,15 +577,18 @@ def landmark_in_view(profile: str, seed: int = 0) -> bool:
     """Whether the profile's camera recognises the landmark straight ahead, in view (the camera test's start at
     bearing 0): False for a landmark colour no camera sees, where every search would fail.
 
-    :param profile: a shipped profile's name or a ``.yml`` path.
+    :param profile: a shipped profile's name (ours or MuJoCo's) or a ``.yml`` path.
     :param seed: the robot's noise seed.
     """
-    from mac_envs.robots import load_profile
-    from sb3_mac.experiments.robot_envs import camera_test_robot
+    from sb3_mac.experiments.simulators import camera_test_robot, close_robot, load_robot_profile
     from sb3_mac.mac import LandmarkRecognizer
 
-    loaded = load_profile(profile)
-    image = camera_test_robot(loaded, 0.0, int(seed)).read_image()
+    loaded = load_robot_profile(profile)
+    robot = camera_test_robot(loaded, 0.0, int(seed))
+    try:
+        image = robot.read_image()
+    finally:
+        close_robot(robot)
     return bool(LandmarkRecognizer.from_profile(loaded).detect(image).visible)
 
 
@@ -580,10 +599,12 @@ def fine_tune(spec: TrialSpec, make_robot: RobotFactory | None = None) -> dict[s
     MAC controller from the spec's orientations (greedy, the spec's seed).
 
     :param spec: a ``"finetune"`` trial.
-    :param make_robot: makes the robot of each MAC run; default the simulated robot.
+    :param make_robot: makes the robot of each MAC run; default the profile's robot in its simulator. Every robot
+        and env made here is closed before it returns (a MuJoCo robot's renderer).
     """
     from sb3_mac.experiments.robot_envs import RobotNavigationEnv, robot_error
     from sb3_mac.experiments.runner import RunSpec
+    from sb3_mac.experiments.simulators import close_robot
     from sb3_mac.experiments.unit_training import ENV_IDS, algorithm
     from sb3_mac.mac import MACController
 
@@ -595,29 +616,37 @@ def fine_tune(spec: TrialSpec, make_robot: RobotFactory | None = None) -> dict[s
     cls = algorithm(navigation.algo)
     grid, steps, seed = navigation.grid, settings.steps, int(spec.start.seed)
     starts = None if settings.starts is None else [list(s) for s in settings.starts]
+    made: list[RobotNavigationEnv] = []
 
-    def env():
-        return RobotNavigationEnv(
-            spec.profile,
-            grid=grid,
-            camera_grid=spec.camera.grid,
-            max_moves=settings.max_moves,
-            max_episode_steps=settings.max_episode_steps,
+    def env() -> RobotNavigationEnv:
+        made.append(
+            RobotNavigationEnv(
+                spec.profile,
+                grid=grid,
+                camera_grid=spec.camera.grid,
+                max_moves=settings.max_moves,
+                max_episode_steps=settings.max_episode_steps,
+            )
         )
+        return made[-1]
 
     out, started = {}, time.perf_counter()
-    grid_unit = cls.load(navigation.path, device="cpu")
-    out["before"] = robot_error(grid_unit, env(), seed=seed, starts=starts).as_dict()
-    tuned = cls.load(navigation.path, device="cpu")
-    tuned.set_env(env())
-    tuned.set_random_seed(seed)  # after set_env: seeds the robot env too
-    tuned.learn(steps, reset_num_timesteps=False)
-    out["after"] = robot_error(tuned, env(), seed=seed, starts=starts).as_dict()
-    # The grid unit's own configuration (the class defaults), through the runner's one reading of configs.
-    policy = RunSpec(navigation.algo, ENV_IDS["navigation"], seed, steps, config="defaults")
-    scratch = cls(policy.base_hyperparams()["policy"], env(), seed=seed, device="cpu")
-    scratch.learn(steps)
-    out["scratch"] = robot_error(scratch, env(), seed=seed, starts=starts).as_dict()
+    try:
+        grid_unit = cls.load(navigation.path, device="cpu")
+        out["before"] = robot_error(grid_unit, env(), seed=seed, starts=starts).as_dict()
+        tuned = cls.load(navigation.path, device="cpu")
+        tuned.set_env(env())
+        tuned.set_random_seed(seed)  # after set_env: seeds the robot env too
+        tuned.learn(steps, reset_num_timesteps=False)
+        out["after"] = robot_error(tuned, env(), seed=seed, starts=starts).as_dict()
+        # The grid unit's own configuration (the class defaults), through the runner's one reading of configs.
+        policy = RunSpec(navigation.algo, ENV_IDS["navigation"], seed, steps, config="defaults")
+        scratch = cls(policy.base_hyperparams()["policy"], env(), seed=seed, device="cpu")
+        scratch.learn(steps)
+        out["scratch"] = robot_error(scratch, env(), seed=seed, starts=starts).as_dict()
+    finally:
+        for made_env in made:
+            made_env.close()  # its robot
     camera = load_unit(spec.camera)
     out["mac"] = {}
     for name, unit in (("before", grid_unit), ("after", tuned)):
@@ -625,8 +654,11 @@ def fine_tune(spec: TrialSpec, make_robot: RobotFactory | None = None) -> dict[s
         records = []
         for angle in settings.orientations:
             robot = make_robot(Start(angle, None, seed))
-            record = controller.run(robot, spec.max_steps)
-            values = _approach(record, robot)
+            try:
+                record = controller.run(robot, spec.max_steps)
+                values = _approach(record, robot)
+            finally:
+                close_robot(robot)
             records.append(
                 {k: values[k] for k in ("status", "final_distance_cm", "goal_entry_cm", "ticks", "lost_events")}
             )
