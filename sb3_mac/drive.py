@@ -1,14 +1,17 @@
 """The whole mission in one command: train the two units on the grid envs, then drive simulated robots.
 
     python -m sb3_mac.drive
+    python -m sb3_mac.drive --robots mujoco-peoplebot mujoco-minibot    # the same units on robots in MuJoCo
 
 trains the camera unit (CameraGrid-v0 20x20) and the navigation unit (NavigationGrid-v0 11x11)
 with FosterAC as the robot tests do (``sb3_mac.experiments.unit_training.mac_unit_training``: the class
 defaults, the paper's settings; cached: a second run loads them), prints their exhaustive grid
 errors, then drives the same two unit files, with no retraining, on the simulated PeopleBot and
-Aibo from a few start bearings, with the paper's controller (both units' moves drawn from their
-policies by Eq. 6, none of our additions; ``--controller ours`` switches every addition on, see
-``sb3_mac.mac.options``), and writes a top-down picture of the trajectories.
+Aibo (``--robots``: any of our simulator's profiles, or MuJoCo's, ``mujoco-peoplebot`` and ``mujoco-minibot``,
+robots simulated in MuJoCo by ``mac_envs.mujoco_robots``; a profile file's path of either kind) from a few start
+bearings, with the paper's controller (both units' moves drawn from their policies by Eq. 6, none of our
+additions; ``--controller ours`` switches every addition on, see ``sb3_mac.mac.options``), and writes a top-down
+picture of the trajectories.
 
 It prints a short header (the units, their exhaustive grid errors and unit hashes, the controller and
 the robots), one line per run (robot, the landmark's start bearing, status, the final distance from
@@ -60,7 +63,7 @@ def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -
     """Check every argument (``parser.error``, exit 2, naming the bad one) before any training; return the
     robots' profiles. Sets ``args.camera_grid`` and ``args.navigation_grid`` to checked tuples."""
     from mac_envs import check_grid
-    from mac_envs.robots import load_profile
+    from sb3_mac.experiments.simulators import load_robot_profile
     from sb3_mac.experiments.unit_training import mac_algorithms
 
     algorithms = mac_algorithms()
@@ -83,7 +86,7 @@ def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -
     if not 0 <= args.seed < 2**32:
         parser.error(f"--seed must be an integer >= 0 (and < 2**32), got {args.seed}")
     try:
-        return [load_profile(name) for name in args.robots]  # an unknown name lists the known ones
+        return [load_robot_profile(name) for name in args.robots]  # either simulator's; an unknown name lists both
     except (OSError, ValueError) as error:
         parser.error(f"--robots: {error}")
 
@@ -216,7 +219,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m sb3_mac.drive", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--robots", nargs="+", default=["peoplebot", "aibo"], help="profile names or YAML paths")
+    parser.add_argument(
+        "--robots",
+        nargs="+",
+        default=["peoplebot", "aibo"],
+        help="profile names or YAML paths: our simulator's (peoplebot, aibo, minibot) or MuJoCo's (mujoco-peoplebot, "
+        "mujoco-minibot)",
+    )
     parser.add_argument(
         "--bearings",
         nargs="+",
@@ -242,7 +251,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     profiles = check_arguments(parser, args)  # every argument, before any training
 
-    from mac_envs.robots import SimulatedRobot
+    from sb3_mac.experiments.simulators import close_robot, make_robot
     from sb3_mac.experiments.unit_training import (
         NAVIGATION_GAMMA,
         PAPER_NAVIGATION_GAMMA,
@@ -279,9 +288,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     for profile in profiles:
         for bearing in args.bearings:
             seed_draws(args.seed, (units["camera"], units["navigation"]))  # the drawn moves' generators, DQN's too
-            robot = SimulatedRobot(profile, landmark_bearing_deg=bearing, seed=args.seed)
+            robot = make_robot(profile, bearing, seed=args.seed)  # ours, or a MuJoCo robot for a MuJoCo profile
             begun = time.perf_counter()
-            record = controller.run(robot, max_steps=args.max_steps)
+            try:
+                record = controller.run(robot, max_steps=args.max_steps)
+            finally:
+                close_robot(robot)  # a MuJoCo robot's renderer
             runs.append((f"{profile.name} {bearing:+.0f} deg", record))
             print(run_line(profile.name, bearing, record, profile.base.tick_s, time.perf_counter() - begun))
     for line in summary_lines([record for _, record in runs], time.perf_counter() - started):

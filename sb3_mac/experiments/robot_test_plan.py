@@ -132,17 +132,19 @@ class RobotTestPlan:
 
 
 def plan_from_args(args: argparse.Namespace) -> RobotTestPlan:
-    """The plan of a command line (:func:`sb3_mac.experiments.robot_tests.parse_args`); an unknown robot raises
-    ``ValueError`` listing the known. A number not given (None) takes the default of its set (default or quick);
-    one given is used as it is, 0 included (``--fine-tune-steps 0``: no fine-tuning).
+    """The plan of a command line (:func:`sb3_mac.experiments.robot_tests.parse_args`): robots of either simulator
+    (:func:`sb3_mac.experiments.simulators.load_robot_profile`; by default our simulator's shipped ones); an unknown
+    robot raises ``ValueError`` listing the known. A number not given (None) takes the default of its set (default
+    or quick); one given is used as it is, 0 included (``--fine-tune-steps 0``: no fine-tuning).
 
     :param args: the parsed arguments.
     """
-    from mac_envs.robots import known_profiles, load_profile
+    from mac_envs.robots import known_profiles
+    from sb3_mac.experiments.simulators import load_robot_profile
 
-    robots = tuple(args.robots or known_profiles())
+    robots = tuple(args.robots or known_profiles())  # by default our simulator's; MuJoCo's by name (--robots)
     for name in robots:
-        load_profile(name)  # an unknown name fails here, listing the known ones
+        load_robot_profile(name)  # either simulator's; an unknown name fails here, listing the known ones
     quick = bool(args.quick)
 
     def given(value, default: int, quick_default: int) -> int:  # None: not given; 0 is a value, never the default
@@ -246,7 +248,7 @@ def trial_specs(
     :param units: every unit of :func:`unit_keys` by its key.
     :param unsolved: the units whose exhaustive grid error at the end of training was not 0.
     """
-    from mac_envs.robots import load_profile
+    from sb3_mac.experiments.simulators import load_robot_profile
 
     out: list[tuple[str, str, TrialSpec]] = []
     paper_gamma = PAPER_NAVIGATION_GAMMA
@@ -267,7 +269,7 @@ def trial_specs(
     starts = [s for s in starts if s.bearing_deg in plan.orientations]
     nav_for_camera_test = unit("navigation", plan.navigation_sizes[0], 0, paper_gamma)
     for robot in plan.robots:
-        budget = camera_budget(load_profile(robot))
+        budget = camera_budget(load_robot_profile(robot))
         for name, options in (("paper", PAPER), ("ours", OURS)):
             for grid in plan.camera_sizes:
                 for angle in plan.camera_angles:
@@ -305,7 +307,7 @@ def trial_specs(
         compare_starts = [s for s in starts if s.seed < plan.comparison_seeds]
         mac("baseline", "paper", robot, compare_camera, compare_nav, compare_starts, PAPER, coupling="threshold")
         mac("baseline", "hand-coded", robot, compare_camera, compare_nav, compare_starts, PAPER, kind="baseline")
-        fine_tuned = load_profile(robot).name in FINE_TUNE_ROBOTS[: 1 if plan.quick else None]  # a path too
+        fine_tuned = load_robot_profile(robot).name in FINE_TUNE_ROBOTS[: 1 if plan.quick else None]  # a path too
         if fine_tuned and plan.fine_tune_steps > 0:
             settings = FineTune(
                 steps=plan.fine_tune_steps,

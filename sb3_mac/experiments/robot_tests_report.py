@@ -108,6 +108,30 @@ def _mac_cells(rows: Sequence[dict]) -> str:
     return f"{fmt(final)} / {_excess_range(rows)}, on target {sum(map(on_target, rows))}/{len(rows)}; {_ends(rows)}"
 
 
+def simulated(robot: str) -> str:
+    """How the report says where a robot ran: ``"simulated"`` (our simulator) or ``"simulated in MuJoCo"``
+    (:func:`sb3_mac.experiments.simulators.robot_label`). A profile file that is gone since its rows were made is
+    read as ours (the rows do not say)."""
+    from sb3_mac.experiments.simulators import LABELS, OURS, robot_label
+
+    try:
+        return robot_label(robot)
+    except ValueError:
+        return LABELS[OURS]
+
+
+def in_mujoco(robot: str) -> bool:
+    """Whether the robot ran in MuJoCo (see :func:`simulated`)."""
+    from sb3_mac.experiments.simulators import LABELS, MUJOCO
+
+    return simulated(robot) == LABELS[MUJOCO]
+
+
+def robot_cell(robot: str) -> str:
+    """A robot in a table's robot column: its name, and for a MuJoCo robot "(simulated in MuJoCo)"."""
+    return f"{robot} ({simulated(robot)})" if in_mujoco(robot) else robot
+
+
 def picture_label(robot: str) -> str:
     """A robot's name in picture file names: a shipped profile's name, or a profile file's stem (no path)."""
     return Path(robot).stem if robot.endswith((".yml", ".yaml")) or "/" in robot or "\\" in robot else robot
@@ -186,7 +210,7 @@ def units_section(units: dict[UnitKey, Unit], errors: dict[UnitKey, tuple]) -> l
 
 
 def camera_section(rows: Sequence[dict], plan: RobotTestPlan, summary: list[str]) -> list[str]:
-    from mac_envs.robots import load_profile
+    from sb3_mac.experiments.simulators import load_robot_profile
     from sb3_mac.mac import CameraMapping
     from sb3_mac.mac.floors import pixel_floor
 
@@ -204,14 +228,15 @@ def camera_section(rows: Sequence[dict], plan: RobotTestPlan, summary: list[str]
         "camera moves, the veto). Pixel floor: the mean error at which an ideal unit stops in that goal node.",
     ]
     for robot in plan.robots:
-        profile = load_profile(robot)
+        profile = load_robot_profile(robot)
         cam = profile.camera
         width = int(cam.image_size[0])
         name = profile.name
         lines += [
             "",
-            f"### {robot} (simulated): {cam.image_size[0]}x{cam.image_size[1]} px, pan {tuple(cam.pan_range_deg)} "
-            f"deg, one step {cam.pixels_per_pan_step:.1f} px, budget {camera_budget(profile)} ticks",
+            f"### {robot} ({simulated(robot)}): {cam.image_size[0]}x{cam.image_size[1]} px, pan "
+            f"{tuple(cam.pan_range_deg)} deg, one step {cam.pixels_per_pan_step:.1f} px, budget "
+            f"{camera_budget(profile)} ticks",
             "",
             "| protocol | | " + " | ".join(size_name(g) for g in plan.camera_sizes) + " |",
             "|---|---|" + "---|" * len(plan.camera_sizes),
@@ -278,7 +303,7 @@ def paper_mac_section(rows: Sequence[dict], plan: RobotTestPlan, summary: list[s
         table = paper.MAC_TABLES.get(Path(robot).stem)
         lines += [
             "",
-            f"### {robot} (simulated)" + (f" beside {table['name']}" if table else " (no paper table)"),
+            f"### {robot} ({simulated(robot)})" + (f" beside {table['name']}" if table else " (no paper table)"),
             "",
             "| navigation | goal entry (cm) | "
             + " | ".join(f"camera {size_name(c)}" for c in plan.mac_cameras)
@@ -360,7 +385,7 @@ def held_out_section(
                 if (t := [r for r in trials if r.get("navigation_seed") == s])
             )
             lines.append(
-                f"| {robot} | {size_name(grid)} | {_rate(c['on_target'], c['runs'])} | {per_seed} | "
+                f"| {robot_cell(robot)} | {size_name(grid)} | {_rate(c['on_target'], c['runs'])} | {per_seed} | "
                 f"{_excess_range(trials)} | {_ends(trials)} | {'yes' if met else '**no**'} |"
             )
         summary.append(
@@ -388,7 +413,7 @@ def ablation_section(rows: Sequence[dict], plan: RobotTestPlan, errors: dict, su
     for robot in plan.robots:
         lines += [
             "",
-            f"### {robot} (simulated)",
+            f"### {robot} ({simulated(robot)})",
             "",
             "| controller | what is on | on target [95% CI] | effect vs the paper's protocol [95% CI] | "
             "excess mean [range] (cm) | ends |",
@@ -475,7 +500,7 @@ def baseline_section(rows: Sequence[dict], plan: RobotTestPlan, summary: list[st
             ("hand-coded baseline", _select(rows, part="baseline", robot=robot, controller="baseline")),
         ):
             if trials:
-                lines.append(f"| {robot} | {label} | {_stats_line(trials)} |")
+                lines.append(f"| {robot_cell(robot)} | {label} | {_stats_line(trials)} |")
                 summary.append(
                     f"{robot} {label}: on target {sum(map(on_target, trials))}/{len(trials)}, final "
                     f"{fmt(mean(r.get('final_distance_cm') for r in trials))} cm"
@@ -503,7 +528,7 @@ def fine_tuning_section(rows: Sequence[dict], summary: list[str]) -> list[str]:
     for r in tuned:
         if r.get("status") == "not_found":
             lines.append(
-                f"| {r['robot']} | {r['seed']} | not run: the landmark is never seen (not_found) | 0 | "
+                f"| {robot_cell(r['robot'])} | {r['seed']} | not run: the landmark is never seen (not_found) | 0 | "
                 + " | ".join([NOT_AVAILABLE] * 5)
                 + " |"
             )
@@ -522,8 +547,8 @@ def fine_tuning_section(rows: Sequence[dict], summary: list[str]) -> list[str]:
                 f"{sum(map(on_target, runs))}/{len(runs)} | {fmt(mean(x.get('final_distance_cm') for x in runs))}"
             )
             lines.append(
-                f"| {r['robot']} | {r['seed']} | {label} | {steps} | {fmt(e['error'])} | {e['success_rate']:.0%} | "
-                f"{e['backward_fraction']:.0%} | {mac_cells if runs else ' - | -'} |"
+                f"| {robot_cell(r['robot'])} | {r['seed']} | {label} | {steps} | {fmt(e['error'])} | "
+                f"{e['success_rate']:.0%} | {e['backward_fraction']:.0%} | {mac_cells if runs else ' - | -'} |"
             )
         summary.append(
             f"{r['robot']} fine-tuning seed {r['seed']}: Error {fmt(r['before']['error'])} -> "
@@ -571,7 +596,7 @@ def other_learners_section(
                 for name in ("paper", "ours"):
                     mac = [r for r in mine if r["kind"] == "mac" and r["controller_name"] == name]
                     lines.append(
-                        f"| {robot} | {algo} | {seed} | {len(ok)}/{len(camera)} | "
+                        f"| {robot_cell(robot)} | {algo} | {seed} | {len(ok)}/{len(camera)} | "
                         f"{fmt(mean(r['pixel_error'] for r in ok))} | {name} | {sum(map(on_target, mac))}/{len(mac)} | "
                         f"{fmt(mean(r.get('final_distance_cm') for r in mac))} | {_excess_range(mac)} | {_ends(mac)} |"
                     )
@@ -588,6 +613,21 @@ def other_learners_section(
 
 
 # ------------------------------------------------------------------------------------------ the document
+def simulators_sentence(robots: Sequence[str]) -> str:
+    """The document's sentence on where its robots ran: our ray-cast simulator, and MuJoCo for the robots labelled
+    "simulated in MuJoCo"."""
+    mujoco = [robot for robot in robots if in_mujoco(robot)]
+    if not mujoco:
+        return "Every robot here is simulated (our ray-cast simulator, `mac_envs.robots`)."
+    ours = [robot for robot in robots if robot not in mujoco]
+    where = f"{', '.join(ours)} in our ray-cast simulator (`mac_envs.robots`); " if ours else ""
+    return (
+        f"Every robot here is simulated: {where}{', '.join(mujoco)} **simulated in MuJoCo** (`mac_envs.mujoco_robots`, "
+        "a physics engine we did not write: wheel-ground contact, actuators with inertia, a rendered and shaded "
+        "camera), labelled so in every table."
+    )
+
+
 def write_report(
     docs: str | Path,
     plan: RobotTestPlan,
@@ -636,7 +676,7 @@ def write_report(
         "",
         f"Generated by `python scripts/robot_tests.py{shown}`; do not edit. The per-trial rows are in "
         "[`data/robot_tests_trials.jsonl`](data/robot_tests_trials.jsonl).",
-        "Every robot here is simulated (our ray-cast simulator, `mac_envs.robots`). Units trained only on the grid "
+        simulators_sentence(plan.robots) + " Units trained only on the grid "
         "envs drive every robot with no retraining. Bearings are positive to the left.",
         "",
         "**The paper's protocol is the default** (`sb3_mac.mac.options.PAPER`): the camera image cut uniformly into "
@@ -685,20 +725,22 @@ def results_summary(rows: Sequence[dict]) -> list[str]:
                     f"{size_name(grid)} {c['on_target']}/{c['runs']} (contact before the goal {c['bad_contact']})"
                 )
             lines.append(
-                f"- **{robot} (simulated), ours on held-out starts**, on target per navigation unit: "
+                f"- **{robot} ({simulated(robot)}), ours on held-out starts**, on target per navigation unit: "
                 + "; ".join(cells)
             )
         base = _select(rows, part="baseline", robot=robot, controller="baseline")
         if base:
             lines.append(
-                f"- {robot} (simulated), hand-coded baseline: on target {sum(map(on_target, base))}/{len(base)}, mean "
-                f"final {fmt(mean(r.get('final_distance_cm') for r in base))} cm"
+                f"- {robot} ({simulated(robot)}), hand-coded baseline: on target "
+                f"{sum(map(on_target, base))}/{len(base)}, mean final "
+                f"{fmt(mean(r.get('final_distance_cm') for r in base))} cm"
             )
         for r in _select(rows, part="finetune", robot=robot):
             if r.get("status") != "not_found":
                 lines.append(
-                    f"- {robot} (simulated), fine-tuning seed {r['seed']}: Error {fmt(r['before']['error'])} -> "
-                    f"{fmt(r['after']['error'])} after {r['steps']} steps (from scratch {fmt(r['scratch']['error'])})"
+                    f"- {robot} ({simulated(robot)}), fine-tuning seed {r['seed']}: Error "
+                    f"{fmt(r['before']['error'])} -> {fmt(r['after']['error'])} after {r['steps']} steps (from "
+                    f"scratch {fmt(r['scratch']['error'])})"
                 )
         for algo in sorted({r["camera_algo"] for r in _select(rows, part="other", robot=robot)}):
             mac = [r for r in _select(rows, part="other", robot=robot, camera_algo=algo) if r["kind"] == "mac"]
@@ -706,7 +748,7 @@ def results_summary(rows: Sequence[dict]) -> list[str]:
                 mine = [r for r in mac if r["controller_name"] == name]
                 if mine:
                     lines.append(
-                        f"- {robot} (simulated), {algo} units, {name} controller: on target "
+                        f"- {robot} ({simulated(robot)}), {algo} units, {name} controller: on target "
                         f"{sum(map(on_target, mine))}/{len(mine)} over {len({r['camera_seed'] for r in mine})} seeds"
                     )
     return lines
@@ -749,7 +791,7 @@ def pictures(docs: str | Path, plan: RobotTestPlan, rows: Sequence[dict], units:
     :param rows: the finished trials' rows.
     :param units: the units by key.
     """
-    from mac_envs.robots import SimulatedRobot, load_profile
+    from sb3_mac.experiments.simulators import close_robot, load_robot_profile, make_robot
     from sb3_mac.experiments.unit_training import PAPER_NAVIGATION_GAMMA
     from sb3_mac.mac import LandmarkRecognizer
     from sb3_mac.plotting import frame_strip, plot_trajectories
@@ -764,18 +806,21 @@ def pictures(docs: str | Path, plan: RobotTestPlan, rows: Sequence[dict], units:
         plot_trajectories(
             runs,
             docs / f"robot_tests_trajectories_{picture_label(robot)}{suffix}.png",
-            f"{robot} (simulated), the paper's protocol: camera {grids[0]}, navigation {grids[1]}\n"
+            f"{robot} ({simulated(robot)}), the paper's protocol: camera {grids[0]}, navigation {grids[1]}\n"
             "(each run rotated by its start bearing)",
             landmark,
         )
     robot_name = "aibo" if "aibo" in plan.robots else plan.robots[0]
-    profile = load_profile(robot_name)
-    robot = _FrameKeeper(SimulatedRobot(profile, landmark_bearing_deg=45.0, seed=0))
+    profile = load_robot_profile(robot_name)
+    robot = _FrameKeeper(make_robot(profile, 45.0, seed=0))
     camera_grid, navigation_grid = PICTURE_UNITS if not plan.quick else (plan.mac_cameras[0], plan.navigation_sizes[0])
     camera_unit = units[UnitKey("foster_ac", "camera", camera_grid)]
     navigation_unit = units[UnitKey("foster_ac", "navigation", navigation_grid, 0, PAPER_NAVIGATION_GAMMA)]
     seed_draws(0, (load_unit(camera_unit), load_unit(navigation_unit)))
-    record = controller_for(camera_unit, navigation_unit, options=PAPER).run(robot, max_steps=plan.max_steps)
+    try:
+        record = controller_for(camera_unit, navigation_unit, options=PAPER).run(robot, max_steps=plan.max_steps)
+    finally:
+        close_robot(robot)  # a MuJoCo robot's renderer (the frames are kept)
     recognizer = LandmarkRecognizer.from_profile(profile)
     picks = np.linspace(0, len(robot.frames) - 1, 6).round().astype(int)
     frames = [robot.frames[i] for i in picks]
@@ -784,6 +829,6 @@ def pictures(docs: str | Path, plan: RobotTestPlan, rows: Sequence[dict], units:
         [(d.x_px, d.y_px) for d in map(recognizer.detect, frames)],
         [f"frame {i}" for i in picks],
         docs / f"robot_tests_frames{suffix}.png",
-        f"{robot_name} (simulated), landmark at 45 deg, the paper's protocol: {record.status}, final "
+        f"{robot_name} ({simulated(robot_name)}), landmark at 45 deg, the paper's protocol: {record.status}, final "
         f"{record.final_distance_cm:.1f} cm (x: detected centre, +: image centre)",
     )
