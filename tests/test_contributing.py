@@ -82,3 +82,39 @@ def test_the_example_driver_refuses_moves_past_the_head_range():
     assert driver.command_pan_tilt(2) is False  # pan left past +90
     assert fake.pan == 90.0
     assert driver.command_pan_tilt(3) is True and fake.pan == 90.0 - fake.platform.camera.pan_step_deg
+
+
+def _mujoco_recipe() -> str:
+    text = CONTRIBUTING.read_text()
+    return text[text.index("## 2. A new MuJoCo robot") : text.index("## 3. ")]
+
+
+def test_the_mujoco_recipe_names_every_field_of_the_mujoco_section():
+    import dataclasses
+
+    from mac_envs.mujoco_robots.profile import MujocoBase, MujocoHead, MujocoVisual
+
+    named = set(re.findall(r"`([a-z_]+)`", _mujoco_recipe()))
+    for section in (MujocoBase, MujocoHead, MujocoVisual):
+        missing = {f.name for f in dataclasses.fields(section)} - named
+        assert not missing, (section.__name__, missing)
+    assert "timestep_s" in named
+
+
+def test_the_mujoco_recipes_checks_run_as_written(tmp_path, monkeypatch, capsys):
+    """Copy the shipped profile as the recipe says, then run its two ``python -c`` checks in that folder."""
+    from mac_envs.mujoco_robots import mujoco_profile_path
+
+    recipe = _mujoco_recipe()
+    source = mujoco_profile_path("mujoco-minibot")
+    assert f"`{source.relative_to(CONTRIBUTING.parent).as_posix()}`" in recipe.replace("\n", " ")
+    text = source.read_text().replace("name: mujoco-minibot", "name: my-mujoco-robot")
+    (tmp_path / "my-mujoco-robot.yml").write_text(text)
+    monkeypatch.chdir(tmp_path)
+    commands = re.findall(r'`python -c "(.*?)"`', recipe, flags=re.DOTALL)
+    assert len(commands) == 2
+    for command in commands:
+        exec(compile(command, "CONTRIBUTING.md", "exec"), {})
+    loaded, in_view = capsys.readouterr().out.splitlines()
+    assert "name='my-mujoco-robot'" in loaded and "MujocoSpec(" in loaded
+    assert in_view == "True"
