@@ -5,7 +5,7 @@ the Q-table (:class:`~sb3_mac.tabular.policies.TabularPolicy`), the model of the
 (:class:`~sb3_mac.tabular.model.TransitionModel`), epsilon-greedy action selection
 (:func:`~sb3_mac.tabular.updates.act`), the loop of ``learn()`` over a VecEnv of any number of envs, episode
 bookkeeping, logging, seeding and save/load. A learner adds only its update of one vectorized step
-(:meth:`TabularAlgorithm._learn_step`) and its constants.
+(:meth:`TabularAlgorithm._learn_step`, from :class:`Transitions`) and its constants.
 """
 
 from __future__ import annotations
@@ -57,6 +57,29 @@ class LearnState:
     greedy: np.ndarray
     stats: np.ndarray
     extra: dict[str, Any]
+
+
+@dataclass
+class Transitions:
+    """The transitions of one vectorized step, one per env, as a learner's update
+    (:meth:`TabularAlgorithm._learn_step`) takes them; built by each ``train_step``.
+
+    :param states: ``s``, the state each env was in, ``(n_envs,)`` int64.
+    :param actions: ``a``, ``(n_envs,)`` int64.
+    :param rewards: ``r``, ``(n_envs,)`` float64.
+    :param next_states: ``s'``, the true next state (after a truncation, of the final observation).
+    :param terminated: whether ``s'`` ended the episode by termination (nothing is bootstrapped from it).
+    :param dones: whether the episode ended (terminated or truncated).
+    :param new_states: the state each env is in now (after an episode's end, its new start).
+    """
+
+    states: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    next_states: np.ndarray
+    terminated: np.ndarray
+    dones: np.ndarray
+    new_states: np.ndarray
 
 
 class TabularAlgorithm(BaseAlgorithm):
@@ -304,8 +327,9 @@ class TabularAlgorithm(BaseAlgorithm):
 
         new_states = self.policy.state_of(new_obs)
         next_states, terminated = self._end_episodes(new_states, dones, infos)
-        self._learn_step(state, actions, np.asarray(rewards, dtype=np.float64), next_states, terminated, dones,
-                         new_states)  # fmt: skip
+        transitions = Transitions(state.states, actions, np.asarray(rewards, dtype=np.float64), next_states,
+                                  terminated, dones, new_states)  # fmt: skip
+        self._learn_step(state, transitions)
         state.states = new_states
 
         self._last_obs = new_obs
@@ -319,25 +343,11 @@ class TabularAlgorithm(BaseAlgorithm):
         updates.act(state.q, state.states, self.exploration_rate, uniforms, state.actions, state.greedy)
         return state.actions.copy()
 
-    def _learn_step(
-        self,
-        state: LearnState,
-        actions: np.ndarray,
-        rewards: np.ndarray,
-        next_states: np.ndarray,
-        terminated: np.ndarray,
-        dones: np.ndarray,
-        new_states: np.ndarray,
-    ) -> None:
+    def _learn_step(self, state: LearnState, step: Transitions) -> None:
         """The learner's update from one vectorized step.
 
-        :param state: the learn state (``state.states``: each env's ``s``).
-        :param actions: ``a``, ``(n_envs,)`` int64.
-        :param rewards: ``r``, ``(n_envs,)`` float64.
-        :param next_states: ``s'``, the true next state (after a truncation, of the final observation).
-        :param terminated: whether ``s'`` ended the episode by termination (nothing is bootstrapped from it).
-        :param dones: whether the episode ended (terminated or truncated).
-        :param new_states: the state each env is in now (after an episode's end, its new start).
+        :param state: the learn state (the table, the model, the running sums, the learner's ``extra``).
+        :param step: this step's transitions, ``(s, a, r, s', terminated)`` and more, one per env.
         """
         raise NotImplementedError
 

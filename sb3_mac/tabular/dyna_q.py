@@ -3,18 +3,15 @@
 from __future__ import annotations
 
 import numbers
-from typing import Any, ClassVar, TypeVar
+from typing import Any
 
-import numpy as np
 import torch as th
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.type_aliases import GymEnv, Schedule
 
 from sb3_mac.tabular import updates
-from sb3_mac.tabular.base import LearnState, TabularAlgorithm
+from sb3_mac.tabular.base import LearnState, TabularAlgorithm, Transitions
 from sb3_mac.tabular.policies import TabularPolicy
 from sb3_mac.tabular.q_learning import OPTIMISTIC_Q
-
-SelfDynaQ = TypeVar("SelfDynaQ", bound="DynaQ")
 
 
 class DynaQ(TabularAlgorithm):
@@ -55,8 +52,6 @@ class DynaQ(TabularAlgorithm):
     :param _init_setup_model: whether or not to build the table at the creation of the instance.
     """
 
-    policy_aliases: ClassVar[dict[str, type[TabularPolicy]]] = {"TabularPolicy": TabularPolicy}
-
     def __init__(
         self,
         policy: str | type[TabularPolicy],
@@ -87,38 +82,11 @@ class DynaQ(TabularAlgorithm):
             _init_setup_model=_init_setup_model,
         )  # fmt: skip
 
-    def learn(
-        self: SelfDynaQ,
-        total_timesteps: int,
-        callback: MaybeCallback = None,
-        log_interval: int | None = 100,
-        tb_log_name: str = "DynaQ",
-        reset_num_timesteps: bool = True,
-        progress_bar: bool = False,
-    ) -> SelfDynaQ:
-        return super().learn(
-            total_timesteps=total_timesteps,
-            callback=callback,
-            log_interval=log_interval,
-            tb_log_name=tb_log_name,
-            reset_num_timesteps=reset_num_timesteps,
-            progress_bar=progress_bar,
-        )
-
-    def _learn_step(
-        self,
-        state: LearnState,
-        actions: np.ndarray,
-        rewards: np.ndarray,
-        next_states: np.ndarray,
-        terminated: np.ndarray,
-        dones: np.ndarray,
-        new_states: np.ndarray,
-    ) -> None:
-        uniforms = self._rng.random((len(actions), 2 * self.planning_steps))
+    def _learn_step(self, state: LearnState, step: Transitions) -> None:
+        uniforms = self._rng.random((len(step.actions), 2 * self.planning_steps))
         updates.dyna_q_step(
-            state.q, *state.model, state.states, actions, rewards, next_states, terminated, self._alpha(), self.gamma,
-            self.planning_steps, uniforms, state.stats,
+            state.q, *state.model, step.states, step.actions, step.rewards, step.next_states, step.terminated,
+            self._alpha(), self.gamma, self.planning_steps, uniforms, state.stats,
         )  # fmt: skip
 
     def _record_train_logs(self) -> None:

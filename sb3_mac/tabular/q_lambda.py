@@ -2,18 +2,16 @@
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, TypeVar
+from typing import Any
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.type_aliases import GymEnv, Schedule
 
 from sb3_mac.tabular import updates
-from sb3_mac.tabular.base import LearnState, TabularAlgorithm, checked_number
+from sb3_mac.tabular.base import LearnState, TabularAlgorithm, Transitions, checked_number
 from sb3_mac.tabular.policies import TabularPolicy
 from sb3_mac.tabular.q_learning import OPTIMISTIC_Q
-
-SelfQLambda = TypeVar("SelfQLambda", bound="QLambda")
 
 
 class QLambda(TabularAlgorithm):
@@ -56,8 +54,6 @@ class QLambda(TabularAlgorithm):
     :param _init_setup_model: whether or not to build the table at the creation of the instance.
     """
 
-    policy_aliases: ClassVar[dict[str, type[TabularPolicy]]] = {"TabularPolicy": TabularPolicy}
-
     def __init__(
         self,
         policy: str | type[TabularPolicy],
@@ -90,24 +86,6 @@ class QLambda(TabularAlgorithm):
             _init_setup_model=_init_setup_model,
         )  # fmt: skip
 
-    def learn(
-        self: SelfQLambda,
-        total_timesteps: int,
-        callback: MaybeCallback = None,
-        log_interval: int | None = 100,
-        tb_log_name: str = "QLambda",
-        reset_num_timesteps: bool = True,
-        progress_bar: bool = False,
-    ) -> SelfQLambda:
-        return super().learn(
-            total_timesteps=total_timesteps,
-            callback=callback,
-            log_interval=log_interval,
-            tb_log_name=tb_log_name,
-            reset_num_timesteps=reset_num_timesteps,
-            progress_bar=progress_bar,
-        )
-
     def _new_extra(self, n_envs: int) -> dict[str, Any]:
         """Each env's traces (dense, with the list of traced pairs) and the next actions, chosen at each update."""
         n_pairs = self.policy.n_states * self.policy.n_actions
@@ -123,26 +101,17 @@ class QLambda(TabularAlgorithm):
         chosen = state.extra["next_actions"]
         return super()._choose_actions(state) if chosen is None else chosen
 
-    def _learn_step(
-        self,
-        state: LearnState,
-        actions: np.ndarray,
-        rewards: np.ndarray,
-        next_states: np.ndarray,
-        terminated: np.ndarray,
-        dones: np.ndarray,
-        new_states: np.ndarray,
-    ) -> None:
-        extra, n_envs = state.extra, len(actions)
+    def _learn_step(self, state: LearnState, step: Transitions) -> None:
+        extra, n_envs = state.extra, len(step.actions)
         next_actions, next_greedy = np.zeros(n_envs, dtype=np.int64), np.zeros(n_envs, dtype=bool)
         # Step 2: a' at the state each env is in now (a new start after an episode's end, where the traces are
         # emptied whatever a' is), from the table before this step's update.
-        updates.act(state.q, new_states, self.exploration_rate, self._rng.random((n_envs, 3)), next_actions,
+        updates.act(state.q, step.new_states, self.exploration_rate, self._rng.random((n_envs, 3)), next_actions,
                     next_greedy)  # fmt: skip
         updates.watkins_step(
-            state.q, extra["traces"], extra["traced"], extra["n_traced"], *state.model, state.states, actions,
-            rewards, next_states, terminated, dones, next_greedy, self._alpha(), self.gamma, self.trace_decay,
-            self.replacing_traces, state.stats,
+            state.q, extra["traces"], extra["traced"], extra["n_traced"], *state.model, step.states, step.actions,
+            step.rewards, step.next_states, step.terminated, step.dones, next_greedy, self._alpha(), self.gamma,
+            self.trace_decay, self.replacing_traces, state.stats,
         )  # fmt: skip
         extra["next_actions"] = next_actions
 

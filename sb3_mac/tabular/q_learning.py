@@ -2,17 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, TypeVar
+from typing import Any
 
-import numpy as np
 import torch as th
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.type_aliases import GymEnv, Schedule
 
 from sb3_mac.tabular import updates
-from sb3_mac.tabular.base import LearnState, TabularAlgorithm
+from sb3_mac.tabular.base import LearnState, TabularAlgorithm, Transitions
 from sb3_mac.tabular.policies import TabularPolicy
-
-SelfQLearning = TypeVar("SelfQLearning", bound="QLearning")
 
 #: The optimistic initial value of every ``Q(s, a)``: 1, the largest return an episode of our grid envs can give
 #: (one reward of 1, on the step that reaches the goal and ends the episode), so every untried action looks at least
@@ -55,8 +52,6 @@ class QLearning(TabularAlgorithm):
     :param _init_setup_model: whether or not to build the table at the creation of the instance.
     """
 
-    policy_aliases: ClassVar[dict[str, type[TabularPolicy]]] = {"TabularPolicy": TabularPolicy}
-
     def __init__(
         self,
         policy: str | type[TabularPolicy],
@@ -83,35 +78,8 @@ class QLearning(TabularAlgorithm):
             _init_setup_model=_init_setup_model,
         )  # fmt: skip
 
-    def learn(
-        self: SelfQLearning,
-        total_timesteps: int,
-        callback: MaybeCallback = None,
-        log_interval: int | None = 100,
-        tb_log_name: str = "QLearning",
-        reset_num_timesteps: bool = True,
-        progress_bar: bool = False,
-    ) -> SelfQLearning:
-        return super().learn(
-            total_timesteps=total_timesteps,
-            callback=callback,
-            log_interval=log_interval,
-            tb_log_name=tb_log_name,
-            reset_num_timesteps=reset_num_timesteps,
-            progress_bar=progress_bar,
-        )
-
-    def _learn_step(
-        self,
-        state: LearnState,
-        actions: np.ndarray,
-        rewards: np.ndarray,
-        next_states: np.ndarray,
-        terminated: np.ndarray,
-        dones: np.ndarray,
-        new_states: np.ndarray,
-    ) -> None:
+    def _learn_step(self, state: LearnState, step: Transitions) -> None:
         updates.q_learning_step(
-            state.q, *state.model, state.states, actions, rewards, next_states, terminated, self._alpha(), self.gamma,
-            state.stats,
+            state.q, *state.model, step.states, step.actions, step.rewards, step.next_states, step.terminated,
+            self._alpha(), self.gamma, state.stats,
         )  # fmt: skip

@@ -3,17 +3,15 @@
 from __future__ import annotations
 
 import numbers
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
+from stable_baselines3.common.type_aliases import GymEnv
 
 from sb3_mac.tabular import updates
-from sb3_mac.tabular.base import LearnState, TabularAlgorithm, checked_number
+from sb3_mac.tabular.base import LearnState, TabularAlgorithm, Transitions, checked_number
 from sb3_mac.tabular.policies import TabularPolicy
-
-SelfRMax = TypeVar("SelfRMax", bound="RMax")
 
 #: R-max's known-count threshold ``m``: a state-action is *known* once it has been tried this many times. One try
 #: gives the outcome of a deterministic env exactly (ours are); a stochastic env needs more.
@@ -62,7 +60,6 @@ class RMax(TabularAlgorithm):
     :param _init_setup_model: whether or not to build the table at the creation of the instance.
     """
 
-    policy_aliases: ClassVar[dict[str, type[TabularPolicy]]] = {"TabularPolicy": TabularPolicy}
     gamma_may_be_one: ClassVar[bool] = False
     _has_td_errors: ClassVar[bool] = False
 
@@ -109,24 +106,6 @@ class RMax(TabularAlgorithm):
     def _initial_value(self) -> float:
         return self.v_max
 
-    def learn(
-        self: SelfRMax,
-        total_timesteps: int,
-        callback: MaybeCallback = None,
-        log_interval: int | None = 100,
-        tb_log_name: str = "RMax",
-        reset_num_timesteps: bool = True,
-        progress_bar: bool = False,
-    ) -> SelfRMax:
-        return super().learn(
-            total_timesteps=total_timesteps,
-            callback=callback,
-            log_interval=log_interval,
-            tb_log_name=tb_log_name,
-            reset_num_timesteps=reset_num_timesteps,
-            progress_bar=progress_bar,
-        )
-
     def _new_learn_state(self, observations: np.ndarray) -> LearnState:
         state = super()._new_learn_state(observations)
         self._plan(state)  # the table follows the model, e.g. after load() with a changed gamma or r_max
@@ -141,19 +120,11 @@ class RMax(TabularAlgorithm):
         )  # fmt: skip
         self.value_iterations += 1
 
-    def _learn_step(
-        self,
-        state: LearnState,
-        actions: np.ndarray,
-        rewards: np.ndarray,
-        next_states: np.ndarray,
-        terminated: np.ndarray,
-        dones: np.ndarray,
-        new_states: np.ndarray,
-    ) -> None:
+    def _learn_step(self, state: LearnState, step: Transitions) -> None:
         became_known = updates.rmax_record(
-            *state.model, state.states, actions, rewards, next_states, terminated, self.known_threshold, state.stats
-        )
+            *state.model, step.states, step.actions, step.rewards, step.next_states, step.terminated,
+            self.known_threshold, state.stats,
+        )  # fmt: skip
         if became_known:
             self._plan(state)
 
