@@ -185,8 +185,8 @@ def test_editing_one_tabular_learner_moves_its_own_runs_keys_only(tree):
     assert _moved(before) == {"rmax"}
     before = _keys()
     _edit(tree / "sb3_mac" / "tabular" / "q_learning.py")
-    # Q(lambda) and Dyna-Q import Q-learning's module (its optimistic initial value): their keys move with it
-    assert _moved(before) == {"q_learning", "q_lambda", "dyna_q"}
+    # no learner imports another's module (the optimistic initial value Q(lambda) and Dyna-Q share is the base's)
+    assert _moved(before) == {"q_learning"}
 
 
 def test_editing_the_tabular_machinery_moves_every_tabular_key_and_no_other(tree):

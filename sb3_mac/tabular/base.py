@@ -4,12 +4,15 @@ One SB3 ``BaseAlgorithm`` holds the machinery: the states of the observations (:
 the Q-table (:class:`~sb3_mac.tabular.policies.TabularPolicy`), the model of the transitions seen
 (:class:`~sb3_mac.tabular.model.TransitionModel`), epsilon-greedy action selection
 (:func:`~sb3_mac.tabular.updates.act`), the loop of ``learn()`` over a VecEnv of any number of envs, episode
-bookkeeping, logging, seeding and save/load. A learner adds only its update of one vectorized step
-(:meth:`TabularAlgorithm._learn_step`, from :class:`Transitions`) and its constants.
+bookkeeping, logging, seeding and save/load, and the constructor's arguments with their checks. A learner adds
+only its update of one vectorized step (:meth:`TabularAlgorithm._learn_step`, from :class:`Transitions`), its
+hyperparameters and its constants. Its constructor checks its own hyperparameters and hands the shared ones on with
+``super().__init__(**shared_arguments(locals()))``.
 """
 
 from __future__ import annotations
 
+import inspect
 import math
 import numbers
 import sys
@@ -34,6 +37,12 @@ from sb3_mac.tabular.states import env_grid
 from sb3_mac.tabular.updates import N_STATS, STAT_ABS_TD_ERROR, STAT_BACKUPS, STAT_Q, STAT_STEPS
 
 SelfTabularAlgorithm = TypeVar("SelfTabularAlgorithm", bound="TabularAlgorithm")
+
+#: The optimistic initial value of every ``Q(s, a)`` (``initial_q``'s default): 1, the largest return an episode of
+#: our grid envs can give (one reward of 1, on the step that reaches the goal and ends the episode), so every untried
+#: action looks at least as good as the best real one. For an env with rewards in ``[0, R]`` on every step,
+#: ``R / (1 - gamma)`` is the bound that is optimistic everywhere.
+OPTIMISTIC_Q = 1.0
 
 
 @dataclass
@@ -100,7 +109,7 @@ class TabularAlgorithm(BaseAlgorithm):
         ``policy_kwargs=dict(grid=...)``), and a ``Discrete`` action space.
     :param learning_rate: the step size ``alpha``, in ``(0, 1]``; a float or a schedule of the remaining progress.
     :param gamma: the discount factor, in ``[0, 1]``.
-    :param initial_q: every ``Q(s, a)`` before learning (the learner's stated default).
+    :param initial_q: every ``Q(s, a)`` before learning (:data:`OPTIMISTIC_Q`).
     :param exploration_initial_eps: epsilon at the start, in ``[0, 1]``.
     :param exploration_final_eps: epsilon at the end of ``exploration_fraction``, in ``[0, 1]``.
     :param exploration_fraction: the fraction of ``learn()``'s steps over which epsilon goes linearly from its
@@ -126,7 +135,7 @@ class TabularAlgorithm(BaseAlgorithm):
         env: GymEnv | str | None,
         learning_rate: float | Schedule = 0.5,
         gamma: float = 0.95,
-        initial_q: float = 1.0,
+        initial_q: float = OPTIMISTIC_Q,
         exploration_initial_eps: float = 0.1,
         exploration_final_eps: float = 0.1,
         exploration_fraction: float = 0.0,
@@ -469,6 +478,24 @@ class TabularAlgorithm(BaseAlgorithm):
                 self.logger.record(
                     "train/value_and_policy", Image(image, "HWC"), exclude=("stdout", "log", "json", "csv")
                 )
+
+
+def shared_arguments(arguments: dict[str, Any]) -> dict[str, Any]:
+    """Those of a learner constructor's ``arguments`` (its ``locals()``) that :class:`TabularAlgorithm`'s
+    constructor takes, by name: ``super().__init__(**shared_arguments(locals()))`` hands them on and leaves the
+    learner's own hyperparameters (and ``self``) behind."""
+    return {name: arguments[name] for name in _SHARED_PARAMETERS if name in arguments}
+
+
+#: The parameters of :class:`TabularAlgorithm`'s constructor, after ``self``.
+_SHARED_PARAMETERS = tuple(inspect.signature(TabularAlgorithm.__init__).parameters)[1:]
+
+
+def checked_integer(name: str, value: Any, low: int) -> int:
+    """``value`` as an int if it is an integer (not a bool) ``>= low``, else a ValueError naming it."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
+        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    return int(value)
 
 
 def checked_number(

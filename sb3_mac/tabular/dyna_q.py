@@ -2,16 +2,21 @@
 
 from __future__ import annotations
 
-import numbers
 from typing import Any
 
 import torch as th
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
 
 from sb3_mac.tabular import updates
-from sb3_mac.tabular.base import LearnState, TabularAlgorithm, Transitions
+from sb3_mac.tabular.base import (
+    OPTIMISTIC_Q,
+    LearnState,
+    TabularAlgorithm,
+    Transitions,
+    checked_integer,
+    shared_arguments,
+)
 from sb3_mac.tabular.policies import TabularPolicy
-from sb3_mac.tabular.q_learning import OPTIMISTIC_Q
 
 
 class DynaQ(TabularAlgorithm):
@@ -31,25 +36,13 @@ class DynaQ(TabularAlgorithm):
     The model is deterministic (the last next state seen), as in the book; our grid envs are deterministic.
     ``planning_steps = 0`` is one-step Q-learning exactly (:class:`~sb3_mac.tabular.q_learning.QLearning`'s
     update). The table starts at the optimistic ``initial_q`` =
-    :data:`~sb3_mac.tabular.q_learning.OPTIMISTIC_Q` = 1 (see there). ``1 + n`` updates per env step
+    :data:`~sb3_mac.tabular.base.OPTIMISTIC_Q` = 1 (see there). ``1 + n`` updates per env step
     (:attr:`updates_per_step`).
 
-    :param policy: ``"TabularPolicy"``.
-    :param env: the environment (see :class:`~sb3_mac.tabular.base.TabularAlgorithm`).
     :param learning_rate: ``alpha`` in ``(0, 1]``, a float or a schedule, for the direct and the planning updates.
-    :param gamma: the discount factor in ``[0, 1]``.
     :param planning_steps: ``n``, planning updates per env step (the comparison runs 10 and 100).
-    :param initial_q: every ``Q(s, a)`` before learning.
-    :param exploration_initial_eps: epsilon at the start.
-    :param exploration_final_eps: epsilon after ``exploration_fraction`` of the steps (the constant epsilon).
-    :param exploration_fraction: the fraction of the steps over which epsilon falls linearly; 0: constant.
-    :param stats_window_size: window size for the rollout logging (episodes).
-    :param tensorboard_log: the log location for TensorBoard (if None, no logging).
-    :param policy_kwargs: ``grid`` for a ``Box`` observation space (default the env's ``grid``).
-    :param verbose: 0 no output, 1 info messages, 2 debug messages.
-    :param seed: seed for the pseudo random generators.
-    :param device: accepted for SB3's signature; the learner runs on the CPU.
-    :param _init_setup_model: whether or not to build the table at the creation of the instance.
+
+    The other parameters, and their defaults, are :class:`~sb3_mac.tabular.base.TabularAlgorithm`'s.
     """
 
     def __init__(
@@ -71,16 +64,8 @@ class DynaQ(TabularAlgorithm):
         device: th.device | str = "cpu",
         _init_setup_model: bool = True,
     ) -> None:
-        if isinstance(planning_steps, bool) or not isinstance(planning_steps, numbers.Integral) or planning_steps < 0:
-            raise ValueError(f"planning_steps must be an integer >= 0, got {planning_steps!r}")
-        self.planning_steps = int(planning_steps)
-        super().__init__(
-            policy, env, learning_rate=learning_rate, gamma=gamma, initial_q=initial_q,
-            exploration_initial_eps=exploration_initial_eps, exploration_final_eps=exploration_final_eps,
-            exploration_fraction=exploration_fraction, stats_window_size=stats_window_size,
-            tensorboard_log=tensorboard_log, policy_kwargs=policy_kwargs, verbose=verbose, seed=seed, device=device,
-            _init_setup_model=_init_setup_model,
-        )  # fmt: skip
+        self.planning_steps = checked_integer("planning_steps", planning_steps, 0)
+        super().__init__(**shared_arguments(locals()))
 
     def _learn_step(self, state: LearnState, step: Transitions) -> None:
         uniforms = self._rng.random((len(step.actions), 2 * self.planning_steps))

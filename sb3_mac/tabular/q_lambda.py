@@ -9,9 +9,15 @@ import torch as th
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
 
 from sb3_mac.tabular import updates
-from sb3_mac.tabular.base import LearnState, TabularAlgorithm, Transitions, checked_number
+from sb3_mac.tabular.base import (
+    OPTIMISTIC_Q,
+    LearnState,
+    TabularAlgorithm,
+    Transitions,
+    checked_number,
+    shared_arguments,
+)
 from sb3_mac.tabular.policies import TabularPolicy
-from sb3_mac.tabular.q_learning import OPTIMISTIC_Q
 
 
 class QLambda(TabularAlgorithm):
@@ -32,26 +38,13 @@ class QLambda(TabularAlgorithm):
     Each env has its own traces; they are empty at the start of each ``learn()``. A trace below
     :data:`~sb3_mac.tabular.updates.TRACE_CUTOFF` (1e-8) is dropped. With ``n_envs > 1``, every env's ``a'`` is
     chosen before any env's update of that step. ``trace_decay = 0`` is one-step Q-learning. The table starts at the
-    optimistic ``initial_q`` = :data:`~sb3_mac.tabular.q_learning.OPTIMISTIC_Q` = 1. Each step updates every traced
+    optimistic ``initial_q`` = :data:`~sb3_mac.tabular.base.OPTIMISTIC_Q` = 1. Each step updates every traced
     pair: :attr:`updates_per_step` is the mean number of traced pairs.
 
-    :param policy: ``"TabularPolicy"``.
-    :param env: the environment (see :class:`~sb3_mac.tabular.base.TabularAlgorithm`).
-    :param learning_rate: ``alpha`` in ``(0, 1]``, a float or a schedule.
-    :param gamma: the discount factor in ``[0, 1]``.
     :param trace_decay: ``lambda`` in ``[0, 1]``.
     :param replacing_traces: replacing traces (``e(s, a) = 1`` on a visit) or accumulating ones (``+= 1``).
-    :param initial_q: every ``Q(s, a)`` before learning.
-    :param exploration_initial_eps: epsilon at the start.
-    :param exploration_final_eps: epsilon after ``exploration_fraction`` of the steps (the constant epsilon).
-    :param exploration_fraction: the fraction of the steps over which epsilon falls linearly; 0: constant.
-    :param stats_window_size: window size for the rollout logging (episodes).
-    :param tensorboard_log: the log location for TensorBoard (if None, no logging).
-    :param policy_kwargs: ``grid`` for a ``Box`` observation space (default the env's ``grid``).
-    :param verbose: 0 no output, 1 info messages, 2 debug messages.
-    :param seed: seed for the pseudo random generators.
-    :param device: accepted for SB3's signature; the learner runs on the CPU.
-    :param _init_setup_model: whether or not to build the table at the creation of the instance.
+
+    The other parameters, and their defaults, are :class:`~sb3_mac.tabular.base.TabularAlgorithm`'s.
     """
 
     def __init__(
@@ -78,13 +71,7 @@ class QLambda(TabularAlgorithm):
         if not isinstance(replacing_traces, (bool, np.bool_)):
             raise ValueError(f"replacing_traces must be True or False, got {replacing_traces!r}")
         self.replacing_traces = bool(replacing_traces)
-        super().__init__(
-            policy, env, learning_rate=learning_rate, gamma=gamma, initial_q=initial_q,
-            exploration_initial_eps=exploration_initial_eps, exploration_final_eps=exploration_final_eps,
-            exploration_fraction=exploration_fraction, stats_window_size=stats_window_size,
-            tensorboard_log=tensorboard_log, policy_kwargs=policy_kwargs, verbose=verbose, seed=seed, device=device,
-            _init_setup_model=_init_setup_model,
-        )  # fmt: skip
+        super().__init__(**shared_arguments(locals()))
 
     def _new_extra(self, n_envs: int) -> dict[str, Any]:
         """Each env's traces (dense, with the list of traced pairs) and the next actions, chosen at each update."""

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numbers
 from typing import Any, ClassVar
 
 import numpy as np
@@ -10,7 +9,14 @@ import torch as th
 from stable_baselines3.common.type_aliases import GymEnv
 
 from sb3_mac.tabular import updates
-from sb3_mac.tabular.base import LearnState, TabularAlgorithm, Transitions, checked_number
+from sb3_mac.tabular.base import (
+    LearnState,
+    TabularAlgorithm,
+    Transitions,
+    checked_integer,
+    checked_number,
+    shared_arguments,
+)
 from sb3_mac.tabular.policies import TabularPolicy
 
 #: R-max's known-count threshold ``m``: a state-action is *known* once it has been tried this many times. One try
@@ -44,20 +50,14 @@ class RMax(TabularAlgorithm):
     the goal is tried (``tests/test_tabular.py`` bounds the steps it takes on 5x5). :attr:`updates_per_step` counts
     the known pairs backed up by every sweep.
 
-    :param policy: ``"TabularPolicy"``.
-    :param env: the environment (see :class:`~sb3_mac.tabular.base.TabularAlgorithm`).
     :param gamma: the discount factor in ``[0, 1)``.
     :param known_threshold: ``m``, the tries after which a state-action is known (:data:`KNOWN_THRESHOLD`).
     :param r_max: the largest reward of one step (:data:`R_MAX`); ``v_max = r_max / (1 - gamma)``.
     :param vi_tolerance: value iteration stops once no value changes by more than this.
     :param vi_max_sweeps: and after at most this many sweeps.
-    :param stats_window_size: window size for the rollout logging (episodes).
-    :param tensorboard_log: the log location for TensorBoard (if None, no logging).
-    :param policy_kwargs: ``grid`` for a ``Box`` observation space (default the env's ``grid``).
-    :param verbose: 0 no output, 1 info messages, 2 debug messages.
-    :param seed: seed for the pseudo random generators.
-    :param device: accepted for SB3's signature; the learner runs on the CPU.
-    :param _init_setup_model: whether or not to build the table at the creation of the instance.
+
+    The other parameters, and their defaults, are :class:`~sb3_mac.tabular.base.TabularAlgorithm`'s; it has no
+    ``learning_rate``, ``initial_q`` or epsilon (its table is set by value iteration, and it acts greedily).
     """
 
     gamma_may_be_one: ClassVar[bool] = False
@@ -80,17 +80,15 @@ class RMax(TabularAlgorithm):
         device: th.device | str = "cpu",
         _init_setup_model: bool = True,
     ) -> None:
-        self.known_threshold = _checked_count("known_threshold", known_threshold)
+        self.known_threshold = checked_integer("known_threshold", known_threshold, 1)
         self.r_max = checked_number("r_max", r_max, 0.0, float("inf"))
         self.vi_tolerance = checked_number("vi_tolerance", vi_tolerance, 0.0, float("inf"), low_open=True)
-        self.vi_max_sweeps = _checked_count("vi_max_sweeps", vi_max_sweeps)
+        self.vi_max_sweeps = checked_integer("vi_max_sweeps", vi_max_sweeps, 1)
         #: Value iterations run and their sweeps, over every ``learn()`` (saved).
         self.value_iterations, self.vi_sweeps = 0, 0
         super().__init__(
-            policy, env, learning_rate=1.0, gamma=gamma, initial_q=0.0, exploration_initial_eps=0.0,
-            exploration_final_eps=0.0, exploration_fraction=0.0, stats_window_size=stats_window_size,
-            tensorboard_log=tensorboard_log, policy_kwargs=policy_kwargs, verbose=verbose, seed=seed, device=device,
-            _init_setup_model=_init_setup_model,
+            **shared_arguments(locals()), learning_rate=1.0, initial_q=0.0, exploration_initial_eps=0.0,
+            exploration_final_eps=0.0, exploration_fraction=0.0,
         )  # fmt: skip
 
     @property
@@ -132,9 +130,3 @@ class RMax(TabularAlgorithm):
         self.logger.record("train/known_fraction", float(self.known.mean()))
         self.logger.record("train/value_iterations", self.value_iterations)
         self.logger.record("train/vi_sweeps", self.vi_sweeps)
-
-
-def _checked_count(name: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
-        raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
-    return int(value)
