@@ -12,13 +12,15 @@ A block with neither marker fails :func:`test_every_block_is_marked`. Python blo
 interpreter (the venv's python), bash blocks with ``bash -e -o pipefail``, each in its own copy of the checkout in a
 temporary folder: the code (``sb3_mac``, ``envs``) and ``.venv`` are linked, everything else tracked-looking is
 copied, so every relative path of the README works and everything a block writes lands in the copy. Each block
-must leave the copy's files as they were (a block that rewrites a committed document fails). A block that sources
+must leave the copy's files as they were (a block that rewrites a committed document fails), and may add only
+files that .gitignore ignores (what it leaves would otherwise show in a user's ``git status``). A block that sources
 ``scripts/setup.sh`` runs only when the venv's install marker is current (otherwise sourcing it would install the
 copy into the venv).
 """
 
 from __future__ import annotations
 
+import fnmatch
 import hashlib
 import inspect
 import os
@@ -143,6 +145,17 @@ def tree_digest(folder: Path) -> dict[str, str]:
     return digests
 
 
+def gitignore_patterns() -> list[str]:
+    """The checkout's .gitignore patterns (its negations left out: they only re-include test data)."""
+    lines = (ROOT / ".gitignore").read_text().splitlines()
+    return [line.strip().rstrip("/") for line in lines if line.strip() and not line.startswith(("#", "!"))]
+
+
+def git_ignores(path: str) -> bool:
+    """Whether git ignores ``path`` (relative to the checkout): one of its parts matches a .gitignore pattern."""
+    return any(fnmatch.fnmatch(part, pattern) for part in Path(path).parts for pattern in gitignore_patterns())
+
+
 def setup_marker_is_current() -> bool:
     """Whether sourcing scripts/setup.sh would install nothing: its marker in .venv is newer than pyproject.toml."""
     marker = ROOT / ".venv" / ".sb3_mac_installed"
@@ -218,6 +231,8 @@ def test_a_marked_block_runs_as_written(block, tmp_path):
     after = tree_digest(folder)
     changed = sorted(path for path, digest in before.items() if after.get(path) != digest)
     assert not changed, f"README.md line {block.line} changed or removed files of the checkout: {changed}"
+    unignored = sorted(path for path in after.keys() - before.keys() if not git_ignores(path))
+    assert not unignored, f"README.md line {block.line} left files that git status would show: {unignored}"
     example = example_output_of(block)
     if example is not None:
         shown, real = masked(example.code.splitlines()), masked(done.stdout.splitlines())
