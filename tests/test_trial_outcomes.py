@@ -56,3 +56,28 @@ def test_rate_difference_interval_is_newcombes_and_covers_zero_for_equal_rates()
     # Newcombe (1998), Table II, example (a): 56/70 - 48/80 = 0.2, method 10 gives [0.0524, 0.3339]
     example = rate_difference_ci(56, 70, 48, 80)
     assert (round(example.low, 4), round(example.high, 4)) == (0.0524, 0.3339)
+
+
+def _held(robot, grid, n_on, n_off, bad=0):
+    """Held-out rows of one cell: ``n_on`` on target, ``n_off`` reached 3 cm inside, ``bad`` contacts before it."""
+    row = {"part": "held_out", "robot": robot, "navigation_grid": list(grid), "goal_entry_cm": 5.0}
+    return (
+        [{**row, "status": "reached", "final_distance_cm": 5.5}] * n_on
+        + [{**row, "status": "reached", "final_distance_cm": 2.0}] * n_off
+        + [{**row, "status": "contact", "final_distance_cm": 0.0}] * bad
+    )
+
+
+def test_the_held_out_goal_is_95_percent_on_target_and_no_contact_before_the_goal_per_cell():
+    from sb3_mac.experiments.robot_tests_report import goal_met, held_out_goal_line
+
+    assert goal_met(_held("aibo", (9, 7), 19, 1))  # 95% exactly
+    assert not goal_met(_held("aibo", (9, 7), 18, 2))  # 90%
+    assert not goal_met(_held("aibo", (9, 7), 40, 0, bad=1))  # 40/41 on target, but one contact before the goal
+    rows = _held("aibo", (9, 7), 20, 0) + _held("aibo", (21, 21), 18, 2) + _held("minibot", (9, 7), 30, 0, bad=1)
+    line = held_out_goal_line(rows)
+    failing = line.split("fails for ")[1].split(" (")[0]
+    assert "**not met**" in line and failing == "aibo 21x21, minibot 9x7" and "(1 of 3 " in line
+    everywhere = held_out_goal_line(_held("aibo", (9, 7), 20, 0))
+    assert "not met" not in everywhere and "(1 of 1 " in everywhere
+    assert held_out_goal_line([{**r, "part": "ablation"} for r in rows]) is None

@@ -376,7 +376,7 @@ def held_out_section(
             if not trials:
                 continue
             c = counts(trials)
-            met = c["on_target"] >= GOAL_SHARE * c["runs"] and c["bad_contact"] == 0
+            met = goal_met(trials)
             if not met:
                 failing.append(size_name(grid))
             per_seed = ", ".join(
@@ -705,6 +705,36 @@ def write_report(
     return {"text": text, "summary": "\n".join(summary)}
 
 
+def goal_met(trials: Sequence[dict]) -> bool:
+    """Whether one robot and navigation unit's held-out runs meet our controller's goal: at least
+    :data:`GOAL_SHARE` of them on target and none ending by contact before its goal.
+
+    :param trials: the rows of those runs (not empty).
+    """
+    c = counts(trials)
+    return c["on_target"] >= GOAL_SHARE * c["runs"] and c["bad_contact"] == 0
+
+
+def held_out_goal_line(rows: Sequence[dict]) -> str | None:
+    """One sentence on the held-out goal over every robot and navigation unit in ``rows`` (None without held-out
+    rows): how many of the cells meet it, and which do not.
+
+    :param rows: the rows of ``docs/data/robot_tests_trials.jsonl``.
+    """
+    held = _select(rows, part="held_out")
+    cells = sorted({(r["robot"], tuple(r["navigation_grid"])) for r in held})
+    if not cells:
+        return None
+    failing = [f"{robot} {size_name(grid)}" for robot, grid in cells
+               if not goal_met(_select(held, robot=robot, navigation_grid=grid))]  # fmt: skip
+    verdict = "met in every cell" if not failing else f"**not met**: it fails for {', '.join(failing)}"
+    return (
+        f"Our controller's goal on the held-out starts (at least {GOAL_SHARE:.0%} of the runs of every robot and "
+        f"navigation unit within {WITHIN_CM:g} cm of the goal-entry distance, none ending by contact before it) is "
+        f"{verdict} ({len(cells) - len(failing)} of {len(cells)} robot x navigation cells meet it)."
+    )
+
+
 def results_summary(rows: Sequence[dict]) -> list[str]:
     """The robot tests' findings RESULTS.md quotes, as markdown lines, from the committed rows (one set of numbers
     in both documents): our controller on the held-out starts, the ablation's effects, the hand-coded baseline,
@@ -713,7 +743,8 @@ def results_summary(rows: Sequence[dict]) -> list[str]:
     :param rows: the rows of ``docs/data/robot_tests_trials.jsonl`` (:func:`read_rows`).
     """
     robots = list(dict.fromkeys(r["robot"] for r in rows))
-    lines = []
+    goal = held_out_goal_line(rows)
+    lines = [f"- {goal}"] if goal else []
     for robot in robots:
         held = _select(rows, part="held_out", robot=robot)
         if held:
