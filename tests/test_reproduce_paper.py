@@ -278,3 +278,43 @@ def test_readme_only_rewrites_the_results_table_from_the_committed_documents_and
         committed_grid_errors("# no tables\n")
     with pytest.raises(SystemExit):
         parse_args(["--quick", "--readme-only"])
+
+
+def test_robot_tests_summary_rewrites_only_results_robot_test_parts_from_the_committed_rows(tmp_path, monkeypatch):
+    """``--robot-tests-summary``: RESULTS.md's headline bullet on our controller and its robot-tests section come
+    from ``data/robot_tests_trials.jsonl`` (the held-out goal's verdict included); every other line is kept, nothing
+    is trained; a missing rows file or a document without those parts is refused, and nothing is written."""
+    from sb3_mac.experiments.reproduce_paper import main
+    from sb3_mac.experiments.reproduction_report import ROBOT_TESTS_HEADING
+
+    monkeypatch.chdir(tmp_path)
+    docs = tmp_path / "docs"
+    (docs / "data").mkdir(parents=True)
+    results = docs / "RESULTS.md"
+    before = (
+        "# Results\n\n## Headline\n\n- a kept bullet\n- **Our controller** (old words)\n\n## Table 3\n\nkept table\n\n"
+        f"{ROBOT_TESTS_HEADING}\n\n- an old summary line\n\n## Discussion\n\nkept discussion\n"
+    )
+    results.write_text(before)
+    with pytest.raises(SystemExit, match=r"robot_tests_trials\.jsonl: no such file; nothing written"):
+        main(["--robot-tests-summary"])
+    assert results.read_text() == before
+    row = {"part": "held_out", "robot": "aibo", "navigation_grid": [9, 7], "goal_entry_cm": 5.0}
+    rows = [{**row, "status": "reached", "final_distance_cm": 5.5}] * 18 + [
+        {**row, "status": "reached", "final_distance_cm": 1.0}
+    ] * 2
+    (docs / "data" / "robot_tests_trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    assert main(["--robot-tests-summary"]) == 0
+    text = results.read_text()
+    for kept in ("- a kept bullet", "kept table", "## Discussion\n\nkept discussion"):
+        assert kept in text
+    assert "old words" not in text and "an old summary line" not in text
+    bullet = next(line for line in text.splitlines() if line.startswith("- **Our controller**"))
+    assert "**not met**" in bullet and "aibo 9x7" in bullet and "(0 of 1 " in bullet
+    section = text.split(ROBOT_TESTS_HEADING)[1].split("## Discussion")[0]
+    assert "aibo (simulated), ours on held-out starts" in section and "9x7 18/20" in section
+    assert not (tmp_path / "results").exists()  # nothing trained or run
+    results.write_text("# Results without the parts\n")
+    with pytest.raises(SystemExit, match="expected one headline bullet"):
+        main(["--robot-tests-summary"])
+    assert results.read_text() == "# Results without the parts\n"

@@ -104,6 +104,7 @@ QUICK_FIXES = {
     "--robots": "peoplebot aibo",
     "--update-readme": "off",
     "--readme-only": "off",
+    "--robot-tests-summary": "off",
 }
 
 
@@ -150,6 +151,12 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         action="store_true",
         help="train and run nothing: only rewrite the README's results table from the committed RESULTS.md and "
         "data/reproduction_trials.jsonl in --output's folder (default docs/); seconds",
+    )
+    parser.add_argument(
+        "--robot-tests-summary",
+        action="store_true",
+        help="train and run nothing: only rewrite RESULTS.md's robot-test summary (its headline bullet on our "
+        "controller and its section) from the committed data/robot_tests_trials.jsonl in --output's folder; seconds",
     )
     args = parser.parse_args(argv)
     try:
@@ -201,6 +208,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     :return: the exit status, 0.
     """
     args = parse_args(argv)
+    if args.robot_tests_summary:
+        from sb3_mac.experiments.reproduction_report import refresh_robot_tests_summary
+        from sb3_mac.experiments.robot_tests_report import read_rows
+
+        results_md = args.output or DEFAULT_DOCS / "RESULTS.md"
+        rows_file = results_md.parent / ROBOT_TESTS_ROWS
+        if not rows_file.is_file():
+            raise SystemExit(f"--robot-tests-summary: {display_path(rows_file)}: no such file; nothing written")
+        try:
+            refresh_robot_tests_summary(results_md, read_rows(rows_file))
+        except ValueError as error:
+            raise SystemExit(f"--robot-tests-summary: {error}; nothing written") from None
+        print(f"wrote {display_path(results_md)}'s robot-test summary from {display_path(rows_file)}")
+        return 0
     if args.readme_only:
         docs = (args.output or DEFAULT_DOCS / "RESULTS.md").parent
         table = "\n".join(committed_results_table(docs))

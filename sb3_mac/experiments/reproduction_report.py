@@ -916,10 +916,7 @@ def report(
         "them the Aibo's camera-test trials repeating the PeopleBot's and Fig. 10's caption contradicting Table 2; "
         "the check of our guess at its test protocol is listed apart."
     )
-    headline.append(
-        f"- **Our controller** (its options on), PPO/DQN units, the hand-coded baseline, fine-tuning, the ablation of "
-        f"our additions and the held-out starts: [{ROBOT_TESTS_DOC}]({ROBOT_TESTS_DOC}) (summarised below)."
-    )
+    headline.append(controller_headline(robot_tests_rows))
     grid_errors: dict[str, dict[tuple[int, int], tuple[float, float]]] = defaultdict(dict)
     for (env_id, grid), errors in protocols.items():
         grid_errors[env_id][grid] = (errors.exhaustive, errors.interval()[1])
@@ -959,6 +956,51 @@ def sensitivity_text(robots: Sequence[str]) -> str:
         "distance one for one wherever the goal node begins before contact; the occluder height matters only where "
         "the camera sits behind the body's front and the body hides the landmark from the camera."
     )
+
+
+def controller_headline(rows: Sequence[Mapping[str, Any]] | None) -> str:
+    """RESULTS.md's headline bullet on our own controller: the link to the robot tests, and whether our controller
+    meets its goal on the held-out starts (from their committed rows, where there are any).
+
+    :param rows: the robot tests' rows, or None (not found).
+    """
+    from sb3_mac.experiments.robot_tests_report import held_out_goal_line
+
+    goal = held_out_goal_line(list(rows)) if rows else None
+    return (
+        f"- **Our controller** (its options on), PPO/DQN units, the hand-coded baseline, fine-tuning, the ablation of "
+        f"our additions and the held-out starts: [{ROBOT_TESTS_DOC}]({ROBOT_TESTS_DOC}) (summarised below)."
+        + (f" {goal}" if goal else "")
+    )
+
+
+def refresh_robot_tests_summary(results_md: str | Path, rows: Sequence[Mapping[str, Any]]) -> str:
+    """Rewrite RESULTS.md's robot-test parts from the robot tests' committed rows, with nothing trained or run: its
+    headline bullet on our controller (:func:`controller_headline`) and the section under
+    :data:`ROBOT_TESTS_HEADING` (:func:`robot_tests_lines`); the rest of the document is kept as it is.
+
+    :param results_md: the document (it must exist and hold both parts).
+    :param rows: the robot tests' rows.
+    :return: the new text (also written, atomically).
+    :raises ValueError: naming the file and the part it lacks.
+    """
+    path = Path(results_md)
+    if not path.is_file():
+        raise ValueError(f"{path}: no such file (the reproduction's document whose robot-test summary is rewritten)")
+    text = path.read_text()
+    lines = text.split("\n")
+    bullet = [i for i, line in enumerate(lines) if line.startswith("- **Our controller**")]
+    if len(bullet) != 1 or ROBOT_TESTS_HEADING not in lines:
+        raise ValueError(
+            f"{path}: expected one headline bullet '- **Our controller** ...' and the heading {ROBOT_TESTS_HEADING!r}"
+        )
+    lines[bullet[0]] = controller_headline(rows)
+    start = lines.index(ROBOT_TESTS_HEADING)
+    end = next((i for i in range(start + 1, len(lines)) if lines[i].startswith("## ")), len(lines))
+    lines[start:end] = [ROBOT_TESTS_HEADING, "", *robot_tests_lines(rows), ""]
+    new = "\n".join(lines)
+    atomic_write(path, new)
+    return new
 
 
 def robot_tests_lines(rows: Sequence[Mapping[str, Any]] | None) -> list[str]:
