@@ -17,7 +17,8 @@ reproduction scripts all draw through it.
 
 One style for every picture (:func:`learner_styles`, :func:`learner_panels`, :func:`save_figure`): legends
 outside the axes; every file saved with ``bbox_inches="tight"``, so no title, label or legend is clipped; one
-colour and line style per learner, FosterAC's strong and thick, the baselines' muted; above
+colour and line style per learner, given by its name (:func:`learner_style`: the same in every figure), FosterAC's
+strong and thick, the baselines' muted and far from FosterAC's; above
 :data:`MAX_CURVES` learners, one panel per learner family, each baseline family beside FosterAC's reference
 curve on shared axes; panels that set ours beside the paper's share their y-axis; a zero bar is labelled "0",
 and a floor is a line, not a bar.
@@ -33,11 +34,13 @@ global state, so drawing works on machines without a display and from any thread
 from __future__ import annotations
 
 import math
+import re
 import textwrap
 import time
 import weakref
+import zlib
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -52,7 +55,7 @@ from matplotlib.ticker import MaxNLocator
 
 #: One colour per action, in action order (colour-blind safe; red is kept for lost-landmark marks).
 ACTION_COLOURS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7")
-#: One marker per learner in learning curves.
+#: The markers of learners (:data:`LEARNER_STYLES`), one on every few points of a curve.
 MARKERS = ("o", "s", "^", "D", "v", "P", "X")
 #: The mark of a node whose greedy action would lose the landmark.
 LOST_COLOUR = "#D55E00"
@@ -67,12 +70,38 @@ VALUE_DECADES = 6
 #: The colour of nodes whose value is at or below the scale's floor (including every value <= 0).
 BELOW_FLOOR_COLOUR = "#BBBBBB"
 
-#: FosterAC's learners (highlighted): strong colours (Okabe-Ito, colour-blind safe), thick lines, drawn on top.
-HIGHLIGHT_COLOURS = ("#0072B2", "#D55E00", "#009E73", "#CC79A7")
-#: The baselines (muted): Paul Tol's "muted" scheme, thinner lines, drawn below FosterAC's.
-MUTED_COLOURS = ("#CC6677", "#332288", "#DDCC77", "#117733", "#88CCEE", "#882255", "#44AA99", "#999933", "#AA4499")
-#: Line styles, cycled with the colours so that no two learners of a figure share both.
-LINE_STYLES: tuple[Any, ...] = ("-", "--", "-.", ":")
+# Every palette below is colour-blind safe (Okabe-Ito's and Paul Tol's colours) and spread out: within a palette,
+# and between FosterAC's colours and the baselines', no two colours are closer than tests/test_plotting_style.py
+# states (a CIELAB distance, for normal vision and for simulated deuteranopia and protanopia).
+#: FosterAC's learners (highlighted): Okabe-Ito's blue and vermillion, thick lines, drawn on top.
+HIGHLIGHT_COLOURS = ("#0072B2", "#D55E00")
+#: The baselines (muted): five of Paul Tol's colours, none near FosterAC's (no blue, no orange): green, wine and
+#: indigo of his "muted" scheme, yellow of "bright", light red of "medium contrast"; thinner lines, drawn below.
+MUTED_COLOURS = ("#117733", "#882255", "#332288", "#CCBB44", "#EE99AA")
+#: Line styles: a learner's row and env pick one (:func:`learner_style`); robot runs cycle them with their colours.
+LINE_STYLES: tuple[Any, ...] = ("-", "--", "-.", ":", (0, (4, 1.5, 1, 1.5, 1, 1.5)), (0, (8, 3)))
+#: Each learner's place in the style, by name: ``(its colour, the first of its line styles, its marker)``. A
+#: learner's row (``defaults``, ``tuned``, ``shipped``) takes the next line styles from that first one, and a
+#: navigation env three further on. The deep baselines and the tabular learners share the five muted colours, the
+#: tabular learners from the fourth line style on, so that no two learners of a figure share colour and line style;
+#: the members of a family (:func:`learner_family`, one panel) have colours of their own.
+LEARNER_STYLES: dict[str, tuple[str, int, str]] = {
+    "foster_ac": (HIGHLIGHT_COLOURS[0], 0, "o"),
+    "foster_ac_winner": (HIGHLIGHT_COLOURS[0], 0, "o"),
+    "foster_ac_population": (HIGHLIGHT_COLOURS[1], 0, "s"),
+    "ppo": (MUTED_COLOURS[0], 0, "^"),
+    "a2c": (MUTED_COLOURS[1], 0, "D"),
+    "dqn": (MUTED_COLOURS[2], 0, "v"),
+    "ppo_placecells": (MUTED_COLOURS[3], 0, "P"),
+    "dqn_placecells": (MUTED_COLOURS[4], 0, "X"),
+    "q_learning": (MUTED_COLOURS[0], 3, "v"),
+    "q_lambda": (MUTED_COLOURS[1], 3, "P"),
+    "dyna_q_10": (MUTED_COLOURS[2], 3, "^"),
+    "dyna_q_100": (MUTED_COLOURS[4], 3, "D"),
+    "rmax": (MUTED_COLOURS[3], 3, "X"),
+}
+#: The line style a row adds to its learner's first one (another row: one of the three, by name).
+ROW_LINE_STYLES = {"": 0, "defaults": 0, "tuned": 1, "shipped": 2}
 #: At most this many learners share a panel; more are drawn one panel per learner family (:func:`learner_panels`).
 MAX_CURVES = 6
 #: Legends: small, frameless, always outside the axes.
@@ -127,32 +156,74 @@ def learner_family(learner: str) -> str:
     return name.split("_")[0].upper()
 
 
+def _stable_hash(text: str) -> int:
+    """A hash of ``text`` that is the same in every process (``hash()`` of a str is salted per process)."""
+    return zlib.crc32(text.encode())
+
+
+def learner_parts(learner: str) -> tuple[str, str, str]:
+    """A learner name or label split into ``(learner, row, env)``, lower-cased: ``"ppo:tuned CameraGrid-v0"`` ->
+    ``("ppo", "tuned", "cameragrid-v0")``; a part that is absent is ``""``."""
+    name, _, env = learner.strip().lower().partition(" ")
+    name, _, row = name.partition(":")
+    return name, row, env.strip()
+
+
+def learner_style(learner: str) -> LearnerStyle:
+    """How ``learner`` (a name or label) is drawn, a function of its name alone, so the same in every figure.
+
+    Its colour and marker are its learner's (:data:`LEARNER_STYLES`; a learner not listed there takes one of the
+    palette's by a hash of its name), FosterAC's (:func:`is_highlighted`) from :data:`HIGHLIGHT_COLOURS` with thick
+    lines drawn on top, a baseline's from :data:`MUTED_COLOURS` with thinner lines drawn below. Its line style is
+    its learner's first one moved on by its row (:data:`ROW_LINE_STYLES`) and, for a navigation env, three more.
+    """
+    name, row, env = learner_parts(learner)
+    strong = is_highlighted(learner)
+    known = LEARNER_STYLES.get(name)
+    if known is None:
+        colours, key = HIGHLIGHT_COLOURS if strong else MUTED_COLOURS, _stable_hash(name)
+        known = (colours[key % len(colours)], 3 * (key // 7 % 2), MARKERS[key % len(MARKERS)])
+    colour, first, marker = known
+    step = ROW_LINE_STYLES.get(row, _stable_hash(row) % 3) + (3 if "navigation" in env else 0)
+    dash = (first + step) % len(LINE_STYLES)
+    return LearnerStyle(
+        colour=colour,
+        linestyle=LINE_STYLES[dash],
+        marker=marker,
+        linewidth=2.6 if strong else 1.4,
+        zorder=(6.0 if strong else 3.0) - 0.01 * dash,
+        highlighted=strong,
+    )
+
+
 def learner_styles(learners: Sequence[str]) -> dict[str, LearnerStyle]:
-    """One style per learner, distinct within the figure: FosterAC's learners (:func:`is_highlighted`) take the
-    strong :data:`HIGHLIGHT_COLOURS` and thick lines, drawn on top; the baselines the :data:`MUTED_COLOURS` and
-    thinner lines. Colours and :data:`LINE_STYLES` cycle together, so no two learners share both.
+    """One style per learner of a figure, each its :func:`learner_style` (the same in every figure), distinct
+    within the figure: where two learners would share colour and line style (two names that are not in
+    :data:`LEARNER_STYLES` and hash alike, say), the later in alphabetical order takes the next free line style of
+    its colour, then of the palette's next colours, so that the outcome does not depend on the list's order.
 
     :param learners: the learners, in drawing order (duplicates are drawn once).
     :return: learner -> its :class:`LearnerStyle`.
     """
     styles: dict[str, LearnerStyle] = {}
-    counts = {True: 0, False: 0}
-    for index, learner in enumerate(dict.fromkeys(learners)):
-        strong = is_highlighted(learner)
-        colours = HIGHLIGHT_COLOURS if strong else MUTED_COLOURS
-        k = counts[strong]
-        counts[strong] += 1
-        # strong: a new line style each round of colours; muted: colour and style cycle together (9 x 4 apart)
-        style = LINE_STYLES[(k // len(colours) if strong else k) % len(LINE_STYLES)]
-        styles[learner] = LearnerStyle(
-            colour=colours[k % len(colours)],
-            linestyle=style,
-            marker=MARKERS[index % len(MARKERS)],
-            linewidth=2.6 if strong else 1.4,
-            zorder=6.0 - 0.01 * k if strong else 3.0 - 0.01 * k,
-            highlighted=strong,
-        )
-    return styles
+    taken: set[tuple[str, int]] = set()
+    for learner in sorted(dict.fromkeys(learners)):
+        style = learner_style(learner)
+        colours = HIGHLIGHT_COLOURS if style.highlighted else MUTED_COLOURS
+        start = colours.index(style.colour) if style.colour in colours else 0
+        dash = LINE_STYLES.index(style.linestyle)
+        free = [
+            (colours[(start + c) % len(colours)], (dash + d) % len(LINE_STYLES))
+            for c in range(len(colours))
+            for d in range(len(LINE_STYLES))
+            if (colours[(start + c) % len(colours)], (dash + d) % len(LINE_STYLES)) not in taken
+        ]
+        if free and free[0] != (style.colour, dash):
+            colour, dash = free[0]
+            style = replace(style, colour=colour, linestyle=LINE_STYLES[dash])
+        taken.add((style.colour, dash))
+        styles[learner] = style
+    return {learner: styles[learner] for learner in dict.fromkeys(learners)}
 
 
 def reference_learners(learners: Sequence[str]) -> list[str]:
@@ -214,6 +285,11 @@ def legend_right(ax: Any, handles: Sequence[Any] | None = None, labels: Sequence
     handles, labels = unique_legend(handles, labels)
     style = {**LEGEND_STYLE, **kwargs}
     return ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, **style)
+
+
+def counted(count: int, noun: str) -> str:
+    """``count`` and ``noun``, plural unless one: ``"1 run"``, ``"3 runs"``, ``"0 nodes"``."""
+    return f"{count} {noun}" if count == 1 else f"{count} {noun}s"
 
 
 def wrapped_title(title: str, width_inches: float, fontsize: float = 10) -> str:
@@ -474,7 +550,9 @@ def draw_policy_map(pmap: PolicyMap, title: str | None = None) -> Figure:
             )
             bar.ax.minorticks_off()
         bar.set_label(
-            f"{pmap.value_label}\ngrey: {floor_text(pmap.values, norm)} ({below} nodes)" if below else pmap.value_label,
+            f"{pmap.value_label}\ngrey: {floor_text(pmap.values, norm)} ({counted(below, 'node')})"
+            if below
+            else pmap.value_label,
             fontsize=9,
         )
 
@@ -494,11 +572,11 @@ def draw_policy_map(pmap: PolicyMap, title: str | None = None) -> Figure:
             width=0.12 / max(nx, ny), headwidth=3.5, headlength=3.5, headaxislength=3.2,
         )  # fmt: skip
         handles.append(Line2D([], [], color=colour, marker=r"$\rightarrow$", markersize=14, linestyle="none"))
-        handles[-1].set_label(f"{name} ({int(np.sum(pmap.actions == action))} nodes)")
+        handles[-1].set_label(f"{name} ({counted(int(np.sum(pmap.actions == action)), 'node')})")
     ys, xs = np.nonzero(pmap.lost)
     lost_style = {"marker": "x", "color": LOST_COLOUR, "markeredgewidth": 2, "linestyle": "none"}
     ax.plot(xs, ys, markersize=0.6 * cell_points, **lost_style)
-    handles.append(Line2D([], [], markersize=8, label=f"loses the landmark ({len(xs)} nodes)", **lost_style))
+    handles.append(Line2D([], [], markersize=8, label=f"loses the landmark ({counted(len(xs), 'node')})", **lost_style))
     _mark_goal(ax, pmap, 0.8 * cell_points)
     handles.append(_goal_handle())
     ax.legend(
@@ -727,7 +805,7 @@ def plot_learning_curves(
                     for ax, values in ((error_ax, errors), (success_ax, successes)):
                         ax.plot(steps, values, color=style.colour, linewidth=0.6, alpha=0.3, gid="run")
             for ax, column, band in zip((error_ax, success_ax), (0, 1), bands[learner]):
-                label = f"{learner} (IQM of {len(curves[learner])} runs, 95% CI)" if column == 0 else None
+                label = f"{learner} (IQM of {counted(len(curves[learner]), 'run')}, 95% CI)" if column == 0 else None
                 ax.plot(
                     band.x,
                     band.value,
@@ -934,8 +1012,19 @@ def plot_scaling(
 
 
 # ------------------------------------------------------------------------------------------- robot runs
-#: Colours of robot runs (Okabe-Ito, then Tol's muted), cycled with :data:`LINE_STYLES` so no two runs share both.
-RUN_COLOURS = (*HIGHLIGHT_COLOURS, "#E69F00", "#56B4E9", "#000000", *MUTED_COLOURS[:3])
+#: The colours of robot runs and of bar series: seven (one per start bearing of the paper's tests), no two alike,
+#: none near the landmark's red: Okabe-Ito's blue, orange, bluish green and black, Tol's light red, wine and indigo.
+#: Runs cycle them with :data:`LINE_STYLES`, so no two runs share both.
+RUN_COLOURS = ("#0072B2", "#E69F00", "#009E73", "#EE99AA", "#882255", "#332288", "#000000")
+
+
+def run_label(label: str, status: str) -> str:
+    """A run's legend entry: ``"<label>: <status>"``, or ``label`` alone when it already ends with its status
+    (``"45 deg: step_limit"``), so that the status is not said twice."""
+    status = str(status).strip()
+    if not status or re.search(rf"(?<!\w){re.escape(status)}$", label.rstrip()):
+        return label
+    return f"{label}: {status}"
 
 
 def plot_trajectories(
@@ -943,10 +1032,11 @@ def plot_trajectories(
 ) -> Path:
     """A top-down plot of robot paths (MAC runs): start dot, path, final heading arrow, landmark square.
 
-    Each run has its own colour and line style; the legend (one entry per run, with its status) is right of the
-    axes, and the title wraps to the figure's width.
+    Each run has its own colour and line style; the legend (one entry per run, with its status:
+    :func:`run_label`) is right of the axes, and the title wraps to the figure's width.
 
-    :param runs: ``(label, record)`` pairs; each record's ``trajectory.poses`` are ``(x, y, heading_deg)``.
+    :param runs: ``(label, record)`` pairs; each record's ``trajectory.poses`` are ``(x, y, heading_deg)`` and its
+        ``status`` is said after the label, unless the label already ends with it.
     :param path: the PNG to write.
     :param title: the figure title.
     :param landmark_xy: where to mark the landmark (world metres), if known.
@@ -961,7 +1051,7 @@ def plot_trajectories(
             continue
         colour = RUN_COLOURS[index % len(RUN_COLOURS)]
         style = LINE_STYLES[(index // len(RUN_COLOURS)) % len(LINE_STYLES)]
-        ax.plot(poses[:, 0], poses[:, 1], lw=1.4, color=colour, linestyle=style, label=f"{label}: {record.status}")
+        ax.plot(poses[:, 0], poses[:, 1], lw=1.4, color=colour, linestyle=style, label=run_label(label, record.status))
         ax.plot(poses[0, 0], poses[0, 1], "o", color=colour, ms=4)
         x, y, heading = poses[-1]
         dx, dy = 0.05 * math.cos(math.radians(heading)), 0.05 * math.sin(math.radians(heading))
@@ -1061,6 +1151,18 @@ class BarSeries:
     hatch: str = ""
 
 
+#: A grid size as the paper names it, ``"9x7"`` (columns x rows of nodes).
+GRID_SIZE = re.compile(r"\d+x\d+")
+
+
+def category_label(categories: Sequence[str]) -> str:
+    """The default x label of a bar chart: ``"grid size (nodes, columns x rows)"`` when every category is a grid
+    size (``"9x7"``), else ``""`` (no label: a caller that knows what the categories are says so)."""
+    if categories and all(GRID_SIZE.fullmatch(str(category).strip()) for category in categories):
+        return "grid size (nodes, columns x rows)"
+    return ""
+
+
 def plot_grouped_bars(
     panels: Sequence[tuple[str, Sequence[str], Sequence[BarSeries]]],
     ylabel: str,
@@ -1069,12 +1171,15 @@ def plot_grouped_bars(
     floors: Sequence[Sequence[float] | None] | None = None,
     floor_label: str = "floor",
     sharey: bool = True,
+    xlabel: str | None = None,
 ) -> Path:
     """Grouped bar charts side by side, in the manner of the paper's Figs. 12-17 (one panel per table).
 
     The panels share their y-axis (``sharey``), so that ours beside the paper's compares by height; a bar of
     exactly 0 is labelled "0" (otherwise it would not show); a floor (e.g. a robot's goal-entry distance) is a
-    black line across its category's bars, not a bar; each panel's legend is right of it.
+    black line across its category's bars, not a bar; each panel's legend is right of it. The ``i``-th series of
+    every panel takes the ``i``-th of :data:`RUN_COLOURS`, so that a series beside its counterpart of another panel
+    (ours beside the paper's) has its colour.
 
     :param panels: ``(panel title, category labels, series)`` per panel; every series has a value per category.
     :param ylabel: the y-axis label (shared).
@@ -1083,12 +1188,16 @@ def plot_grouped_bars(
     :param floors: per panel, a floor per category (NaN: none), or None for a panel without; None: no floors.
     :param floor_label: the floors' legend entry.
     :param sharey: one y-axis for every panel.
+    :param xlabel: what the categories are (e.g. ``"navigation unit (grid size)"``); by default
+        :func:`category_label`'s.
     :return: the path written.
     :raises ValueError: naming the series or panel, when a series or a floor list does not have one value per
         category, or ``floors`` does not have one entry per panel.
     """
     if floors is not None and len(floors) != len(panels):
         raise ValueError(f"floors needs one entry per panel ({len(panels)}), got {len(floors)}")
+    if xlabel is None:
+        xlabel = category_label([category for _, categories, _ in panels for category in categories])
     width_inches = max(5.5, 5.6 * len(panels))
     figure = Figure(figsize=(width_inches, 4.0), dpi=DPI, layout="constrained")
     FigureCanvasAgg(figure)
@@ -1108,7 +1217,7 @@ def plot_grouped_bars(
             where = x + (i - (len(series) - 1) / 2) * width
             ax.bar(
                 where, np.nan_to_num(values), width, yerr=errors, capsize=2, label=s.label, hatch=s.hatch,
-                edgecolor="black", linewidth=0.4,
+                color=RUN_COLOURS[i % len(RUN_COLOURS)], edgecolor="black", linewidth=0.4,
             )  # fmt: skip
             for position, value in zip(where, values):
                 if value == 0:
@@ -1124,6 +1233,8 @@ def plot_grouped_bars(
         ax.set_xticks(x, categories, fontsize=8)
         ax.set_title(wrapped_title(panel_title, 4.0, 9), fontsize=9)
         ax.set_ylabel(ylabel)
+        if xlabel:
+            ax.set_xlabel(xlabel)
         ax.yaxis.set_tick_params(labelleft=True)
         ax.grid(axis="y", alpha=0.3)
         legend_right(ax, fontsize=7)

@@ -144,7 +144,8 @@ def test_the_exponent_is_fitted_over_the_sizes_most_runs_solved_and_seed_table_s
     assert row[4].startswith("1.50 [1.50, 1.50]") and row[5].startswith("1.00 [1.00, 1.00]")
     solved_per_size = re.findall(r"(\d+x\d+): (\d+/\d+)", row[6])
     assert solved_per_size == [("5x5", "5/5"), ("10x10", "5/5"), ("20x20", "5/5"), ("64x48", "1/4")]
-    points = panels["steps-to-solve"]["foster_ac_winner:defaults CameraGrid-v0"]
+    assert list(panels) == ["steps-to-solve (env steps)", "time-to-solve (CPU s)"]  # the plot's y labels, with units
+    points = panels["steps-to-solve (env steps)"]["foster_ac_winner:defaults CameraGrid-v0"]
     assert [(p[0], p[2]) for p in points] == [(25, True), (100, True), (400, True), (3072, False)]
     assert np.isclose(points[0][1].value, 10 * 25**1.5, rtol=1e-6)
 

@@ -45,6 +45,8 @@ CHECK_GRIDS = ((3, 3), (5, 5), (9, 7), (10, 10), (11, 11), (17, 13), (20, 20), (
 CHECK_ROWS = ("foster_ac_population:shipped",)
 #: A size enters the exponent's fit when at least this share of the row's runs solved there.
 FIT_SOLVED_SHARE = 0.8
+#: The scaling plot's y labels, with their units: steps-to-solve, then time-to-solve (:func:`exponent_table`'s panels).
+MEASURE_LABELS = ("steps-to-solve (env steps)", "time-to-solve (CPU s)")
 
 #: A point of the scaling plot: nodes, the IQM with its CI, and whether the size is in the fit.
 ScalingPoint = tuple[int, Estimate, bool]
@@ -199,9 +201,10 @@ def exponent_table(
     A size is in the fit when all its planned runs have finished and at least :data:`FIT_SOLVED_SHARE` of them
     solved (an unsolved run there counts as the budget); a fit needs two such sizes with as many runs.
 
-    :return: the markdown table and the plot's panels (measure -> ``"<row> <env>"`` -> its points).
+    :return: the markdown table and the plot's panels (measure's y label, :data:`MEASURE_LABELS` -> ``"<row> <env>"``
+        -> its points).
     """
-    panels: dict[str, dict[str, list[ScalingPoint]]] = {"steps-to-solve": {}, "time-to-solve (CPU s)": {}}
+    panels: dict[str, dict[str, list[ScalingPoint]]] = {label: {} for label in MEASURE_LABELS}
     complete = _per_size(specs, outcome, complete=True)
     rows = [
         "| env | learner | row | sizes in the fit (>= 80% solved) | steps-to-solve exponent [95% CI] "
