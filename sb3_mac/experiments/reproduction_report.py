@@ -226,7 +226,9 @@ ROBOT_TESTS_HEADING = "## Our controller, the baselines and held-out starts (fro
 
 
 # ------------------------------------------------------------------------------------------ figures
-def bar_figure(panels, ylabel: str, path: Path, title: str | None = None, floors=None, floor_label: str = "") -> Path:
+def bar_figure(
+    panels, ylabel: str, path: Path, title: str | None = None, floors=None, floor_label: str = "", xlabel=None
+) -> Path:
     """Grouped bars, one panel per ``(title, categories, series)``, in the shared style of
     :func:`sb3_mac.plotting.plot_grouped_bars`: every panel on the same y-scale, legends outside the axes, zero bars
     labelled "0", floors drawn as lines, saved with ``bbox_inches="tight"`` so nothing is clipped.
@@ -237,10 +239,13 @@ def bar_figure(panels, ylabel: str, path: Path, title: str | None = None, floors
     :param title: the figure's title.
     :param floors: per panel a floor per category, or None (no floors).
     :param floor_label: the floors' legend entry.
+    :param xlabel: the x-axis label (what the categories are); default :func:`~sb3_mac.plotting.plot_grouped_bars`'s.
     """
     from sb3_mac.plotting import plot_grouped_bars
 
-    return plot_grouped_bars(panels, ylabel, path, title, floors=floors, floor_label=floor_label or "floor")
+    return plot_grouped_bars(
+        panels, ylabel, path, title, floors=floors, floor_label=floor_label or "floor", xlabel=xlabel
+    )
 
 
 # ------------------------------------------------------------------------------------------ helpers
@@ -512,7 +517,12 @@ def report(
             ),
         ]
         name = f"fig{12 if env_id.startswith('Camera') else 13}_{env_id.split('-')[0]}_simulated.png"
-        bar_figure([(f"{table_name}: {env_id}", cats, series)], "wrong moves per sample", figures / name)
+        bar_figure(
+            [(f"{table_name}: {env_id}", cats, series)],
+            "wrong moves per sample",
+            figures / name,
+            xlabel=f"{env_id} grid (nodes, columns x rows)",
+        )
         lines += ["", f"![{fig}: {table_name}, ours beside the paper's]({name})"]
     changed = [f"{env.split('-')[0]} {size_name(g)}" for (env, g), c in tie_changes.items() if c]
     headline.append(
@@ -625,7 +635,7 @@ def report(
                     ],
                 ),
             )
-        bar_figure(panels, "pixels", figures / name, f"camera test on the {robot}")
+        bar_figure(panels, "pixels", figures / name, f"camera test on the {robot}", xlabel="camera unit (grid size)")
         lines += ["", f"![camera test on the simulated {robot}]({name})"]
     for robot in plan.robots:
         cells = {g: v for (rb, g), v in camera_summary.items() if rb == robot}
@@ -741,11 +751,12 @@ def report(
         ]
         bar_figure(
             panels,
-            "final distance (cm), by navigation unit",
+            "final distance (cm)",
             figures / name,
             f"full MAC test on the {robot}",
             floors=floors,
             floor_label="goal-entry distance (ours)",
+            xlabel="navigation unit (grid size)",
         )
         lines += ["", f"![full MAC test on the simulated {robot}]({name})"]
         if ptable:
