@@ -376,7 +376,7 @@ def held_out_section(
             if not trials:
                 continue
             c = counts(trials)
-            met = goal_met(trials)
+            met = goal_met(trials, c)
             if not met:
                 failing.append(size_name(grid))
             per_seed = ", ".join(
@@ -705,13 +705,14 @@ def write_report(
     return {"text": text, "summary": "\n".join(summary)}
 
 
-def goal_met(trials: Sequence[dict]) -> bool:
+def goal_met(trials: Sequence[dict], ends: dict[str, int] | None = None) -> bool:
     """Whether one robot and navigation unit's held-out runs meet our controller's goal: at least
     :data:`GOAL_SHARE` of them on target and none ending by contact before its goal.
 
     :param trials: the rows of those runs (not empty).
+    :param ends: their :func:`~sb3_mac.experiments.trial_outcomes.counts`, where the caller has them already.
     """
-    c = counts(trials)
+    c = counts(trials) if ends is None else ends
     return c["on_target"] >= GOAL_SHARE * c["runs"] and c["bad_contact"] == 0
 
 
