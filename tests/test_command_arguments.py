@@ -45,6 +45,13 @@ def _refused(out: _Out, *words: str) -> str:
     return last
 
 
+def test_the_robot_tests_script_is_the_librarys_command(script):
+    """scripts/robot_tests.py hands its arguments to sb3_mac.experiments.robot_tests.main (the function the quick
+    set's end-to-end test runs): a bad count is refused by name, before any unit is trained."""
+    _refused(script("robot_tests.py", "--quick", "--seeds", "0"), "--seeds", "0")
+    _refused(script("robot_tests.py", "--robots", "no-such-robot"), "no-such-robot")
+
+
 # ------------------------------------------------------------------------------------------ data loss
 def test_compare_report_only_refuses_a_missing_record(script, tmp_path):
     report, record = tmp_path / "comparison.md", tmp_path / "no_such_runs.jsonl"

@@ -5,6 +5,7 @@ labels. Oracle units (``tests/fake_robot.py``) and a few ticks: seconds in all."
 
 from __future__ import annotations
 
+import argparse
 import re
 import shutil
 from pathlib import Path
@@ -298,8 +299,10 @@ def test_the_robot_tests_document_labels_the_mujoco_robots_simulated_in_mujoco(t
         f"{MINIBOT} (simulated in MuJoCo)",
         "peoplebot",
     )
-    with pytest.raises(ValueError, match=r"unknown robot profile 'mujoco-atlas'"):
-        plan_from_args(parse_args(["--quick", "--robots", "mujoco-atlas"]))
+    with pytest.raises(SystemExit):  # the command line refuses it by name (tests/test_command_arguments.py) ...
+        parse_args(["--quick", "--robots", "mujoco-atlas"])
+    with pytest.raises(ValueError, match=r"unknown robot profile 'mujoco-atlas'"):  # ... and so does the plan
+        plan_from_args(argparse.Namespace(**{**vars(parse_args(["--quick"])), "robots": ["mujoco-atlas"]}))
 
 
 # ------------------------------------------------------------------------------------------ pictures

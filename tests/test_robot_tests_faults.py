@@ -58,6 +58,7 @@ def test_robot_tests_read_zero_as_zero_and_honour_given_values_under_quick():
         1, 1, (0,), 12, 300
     )  # fmt: skip
     assert len(default.held_out) == 48 and _plan("--no-held-out").held_out == ()
+    assert len(_plan("--quick").held_out) == 2 and _plan("--quick", "--no-held-out").held_out == ()  # quick too
 
 
 # ------------------------------------------------------------------------------------------ a landmark never seen
@@ -109,7 +110,8 @@ def test_robot_tests_quick_on_a_robot_that_never_sees_the_landmark(tmp_path, mon
 
     blind = _blind_profile(tmp_path)
     monkeypatch.chdir(tmp_path)
-    argv = ["--quick", "--robots", str(blind), "--workers", "1", "--max-steps", "6000"]
+    # The held-out runs and the ablation are left out: their trials would search as the full MAC test's does.
+    argv = ["--quick", "--robots", str(blind), "--workers", "1", "--max-steps", "6000", "--no-held-out"]
     assert main(argv) == 0
     docs = tmp_path / "results" / "robot_tests" / "quick"
     text = (docs / "robot_tests_quick.md").read_text()

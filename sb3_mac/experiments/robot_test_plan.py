@@ -153,7 +153,8 @@ def plan_from_args(args: argparse.Namespace) -> RobotTestPlan:
     unit_seeds = given(args.unit_seeds, 3, 1)
     if quick:
         sizes = dict(camera_sizes=((5, 5),), navigation_sizes=((9, 7),), mac_cameras=((5, 5),))
-        more = dict(held_out_navigation=((9, 7),), ablation_navigation=((9, 7),), held_out=tuple(held_out_starts()[:2]))
+        held_out = () if args.no_held_out else tuple(held_out_starts()[:2])
+        more = dict(held_out_navigation=((9, 7),), ablation_navigation=((9, 7),), held_out=held_out)
         angles = dict(camera_angles=(-120, 0, 90), orientations=(0,))
     else:
         sizes = dict(camera_sizes=CAMERA_GRIDS, navigation_sizes=NAVIGATION_GRIDS, mac_cameras=MAC_CAMERAS)

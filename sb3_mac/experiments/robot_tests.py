@@ -216,6 +216,11 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         at_least(args, 1, "--max-steps", what="ticks")
         at_least(args, 0, "--fine-tune-steps", "--workers", "--time-limit")
         args.executor = executor_from_args(args)  # what the trials run on: a number of local workers or Ray
+        if args.robots:
+            from sb3_mac.experiments.simulators import load_robot_profile
+
+            for name in args.robots:  # an unknown name or an unreadable file: one line naming it and the known ones
+                load_robot_profile(name)
     except ValueError as error:
         parser.error(str(error))
     if args.docs is None:  # a smoke run never overwrites the published documents
