@@ -305,6 +305,39 @@ def test_the_robot_tests_document_labels_the_mujoco_robots_simulated_in_mujoco(t
         plan_from_args(argparse.Namespace(**{**vars(parse_args(["--quick"])), "robots": ["mujoco-atlas"]}))
 
 
+def test_a_robot_in_mujoco_runs_the_camera_test_the_paper_starts_and_the_held_out_starts_only(tmp_path):
+    """The same units drive both simulators' robots; a MuJoCo robot's trials are those of parts (a)-(c), with the
+    counts of our simulator's robots, and the document says which parts ran where."""
+    from collections import Counter
+
+    from sb3_mac.experiments import robot_tests_report as report
+    from sb3_mac.experiments.robot_test_plan import (
+        MUJOCO_PARTS,
+        PARTS,
+        plan_from_args,
+        robot_parts,
+        trial_specs,
+        unit_keys,
+    )
+    from sb3_mac.experiments.robot_tests import parse_args
+    from sb3_mac.experiments.robot_trials import Unit
+
+    assert robot_parts(MINIBOT) == MUJOCO_PARTS == ("camera", "paper", "held_out") and robot_parts("aibo") == PARTS
+    plan = plan_from_args(parse_args(["--robots", "aibo", MINIBOT]))
+    units = {k: Unit(k.algo, k.role, k.grid, "/x", f"{i:012d}") for i, k in enumerate(unit_keys(plan))}
+    tagged = trial_specs(plan, units)
+    per_robot = {robot: Counter(part for part, _, s in tagged if s.profile == robot) for robot in plan.robots}
+    assert set(per_robot["aibo"]) == set(PARTS) and set(per_robot[MINIBOT]) == set(MUJOCO_PARTS)
+    assert all(per_robot[MINIBOT][part] == per_robot["aibo"][part] for part in MUJOCO_PARTS), per_robot
+    assert per_robot[MINIBOT] == {"camera": 2 * 6 * 7 * 5, "paper": 2 * 6 * 25, "held_out": 3 * 5 * 48}
+    used = {s.camera.digest for _, _, s in tagged if s.profile == MINIBOT}
+    assert used <= {s.camera.digest for _, _, s in tagged if s.profile == "aibo"}  # the same unit files
+    text = report.write_report(tmp_path, plan, [], {})["text"]
+    assert "The robots in MuJoCo run parts (a), (b), (c) with the same unit files" in text
+    ablation = text.split("## (d) Ablation")[1].split("\n## ")[0]
+    assert "### aibo (simulated)" in ablation and MINIBOT not in ablation
+
+
 # ------------------------------------------------------------------------------------------ pictures
 def test_the_frame_keeper_keeps_evenly_spaced_frames_and_the_last():
     from sb3_mac.experiments.run_pictures import FrameKeeper

@@ -14,6 +14,10 @@ Every trial is tagged with the part of the report it belongs to (:data:`PARTS`):
 - ``"baseline"``: threshold coupling and the hand-coded controller beside the paper-start MAC runs;
 - ``"finetune"``: the navigation unit fine-tuned on RobotNavigation-v0;
 - ``"other"``: PPO and DQN units (several seeds) in the same controller.
+
+A robot in MuJoCo runs the parts that test platform independence (:data:`MUJOCO_PARTS`: the camera test, the
+paper-start MAC test and our controller on the held-out starts, with the same unit files); the ablation, the
+baselines, fine-tuning and the PPO/DQN units run on our simulator's robots (:func:`robot_parts`).
 """
 
 from __future__ import annotations
@@ -32,6 +36,9 @@ from sb3_mac.mac.robot import Start
 
 #: The parts of the report a trial belongs to (see the module docstring).
 PARTS = ("camera", "paper", "held_out", "ablation", "baseline", "finetune", "other")
+#: The parts a robot in MuJoCo runs: the same unit files through the camera test, the paper-start MAC test and our
+#: controller's held-out starts (what a second simulator can confirm or refute of the platform-independence claim).
+MUJOCO_PARTS = ("camera", "paper", "held_out")
 #: Fine-tuning (RobotNavigation-v0) and the coupling/baseline comparison: these robots (by the profile's name, so
 #: a profile file of that name given by path too), this navigation grid.
 FINE_TUNE_ROBOTS = ("aibo", "peoplebot")
@@ -182,6 +189,17 @@ def plan_from_args(args: argparse.Namespace) -> RobotTestPlan:
     )
 
 
+def robot_parts(robot: str) -> tuple[str, ...]:
+    """The parts of the report (:data:`PARTS`) a robot runs: every part in our simulator, :data:`MUJOCO_PARTS` in
+    MuJoCo.
+
+    :param robot: a profile's name or path (:func:`sb3_mac.experiments.simulators.simulator_of`).
+    """
+    from sb3_mac.experiments.simulators import MUJOCO, simulator_of
+
+    return MUJOCO_PARTS if simulator_of(robot) == MUJOCO else PARTS
+
+
 # ------------------------------------------------------------------------------------------ units
 def unit_keys(plan: RobotTestPlan) -> list[UnitKey]:
     """Every unit a plan drives, each once, in a stable order."""
@@ -330,4 +348,9 @@ def trial_specs(
                 mac("other", "paper", robot, camera, navigation, starts, PAPER)
                 mac("other", "ours", robot, camera, navigation, starts, OURS)
     left_out = {units[key].digest for key in unsolved}
-    return [t for t in out if t[2].camera.digest not in left_out and t[2].navigation.digest not in left_out]
+    parts = {robot: robot_parts(robot) for robot in plan.robots}
+    return [
+        t
+        for t in out
+        if t[0] in parts[t[2].profile] and t[2].camera.digest not in left_out and t[2].navigation.digest not in left_out
+    ]

@@ -21,12 +21,15 @@ from sb3_mac.experiments.formatting import NOT_AVAILABLE, fmt, mean, size_name
 from sb3_mac.experiments.robot_test_plan import (
     FINE_TUNE_GRID,
     GAMMA_ADDITION,
+    MUJOCO_PARTS,
     OTHER_CAMERA_GRID,
     OTHER_NAVIGATION_GRID,
+    PARTS,
     PICTURE_UNITS,
     RobotTestPlan,
     UnitKey,
     ablation_controllers,
+    robot_parts,
 )
 from sb3_mac.experiments.robot_trials import Unit, camera_budget, controller_for, load_unit
 from sb3_mac.experiments.start_sets import HELD_OUT_DIGEST
@@ -106,6 +109,11 @@ def _mac_cells(rows: Sequence[dict]) -> str:
         return NOT_AVAILABLE
     final = mean(r.get("final_distance_cm") for r in rows)
     return f"{fmt(final)} / {_excess_range(rows)}, on target {sum(map(on_target, rows))}/{len(rows)}; {_ends(rows)}"
+
+
+def _running(plan: RobotTestPlan, part: str) -> list[str]:
+    """The plan's robots that run ``part`` (:func:`~sb3_mac.experiments.robot_test_plan.robot_parts`)."""
+    return [robot for robot in plan.robots if part in robot_parts(robot)]
 
 
 def simulated(robot: str) -> str:
@@ -410,7 +418,7 @@ def ablation_section(rows: Sequence[dict], plan: RobotTestPlan, errors: dict, su
         "reproduction's network selection) is read here on the paper protocol's runs of every training seed: the "
         "unit of the seed with the lowest drawn-move error per size against the seed-0 unit.",
     ]
-    for robot in plan.robots:
+    for robot in _running(plan, "ablation"):
         lines += [
             "",
             f"### {robot} ({simulated(robot)})",
@@ -486,7 +494,7 @@ def baseline_section(rows: Sequence[dict], plan: RobotTestPlan, summary: list[st
         "| robot | controller | on target | final (cm) | excess mean [range] (cm) | ticks | ends |",
         "|---|---|---|---|---|---|---|",
     ]
-    for robot in plan.robots:
+    for robot in _running(plan, "baseline"):
         concurrent = [
             r
             for r in _select(
@@ -585,7 +593,7 @@ def other_learners_section(
             if bad:
                 lines.append(f"| all | {algo} | {seed} | unsolved ({', '.join(bad)} unit): not driven | | | | | | |")
                 summary.append(f"{algo} seed {seed}: unsolved {', '.join(bad)} unit, not driven")
-    for robot in plan.robots:
+    for robot in _running(plan, "other"):
         for algo in plan.other_algos:
             for seed in range(plan.other_seeds):
                 mine = _select(rows, part="other", robot=robot, camera_algo=algo, camera_seed=seed)
@@ -621,10 +629,12 @@ def simulators_sentence(robots: Sequence[str]) -> str:
         return "Every robot here is simulated (our ray-cast simulator, `mac_envs.robots`)."
     ours = [robot for robot in robots if robot not in mujoco]
     where = f"{', '.join(ours)} in our ray-cast simulator (`mac_envs.robots`); " if ours else ""
+    parts = ", ".join(f"({chr(ord('a') + PARTS.index(part))})" for part in MUJOCO_PARTS)
     return (
         f"Every robot here is simulated: {where}{', '.join(mujoco)} **simulated in MuJoCo** (`mac_envs.mujoco_robots`, "
         "a physics engine we did not write: wheel-ground contact, actuators with inertia, a rendered and shaded "
-        "camera), labelled so in every table."
+        f"camera), labelled so in every table. The robots in MuJoCo run parts {parts} with the same unit files; "
+        "the ablation, the baselines, fine-tuning and the PPO/DQN units run in our simulator."
     )
 
 
