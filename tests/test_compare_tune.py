@@ -302,17 +302,22 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
 
     verdicts = comparison_report.verdicts
 
-    def row(value, low, high, solved=10):
+    def row(value, low, high, solved=10, ratio=None):
+        """A summary row; ``ratio``: its IQM over the reference's (4,000) with that ratio's CI ``(low, high)``."""
+        bound = solved < 8  # of 10 runs, the IQM trims 2 from the top: 3 unsolved make it a lower bound
         return {
             "steps": Estimate(value, low, high),
+            "steps_bound": bound,
             "n": 10,
             "solved": solved,
             "time_to_solve": Estimate(2.0, 1.0, 3.0),
+            "ratio": None if ratio is None else Estimate(value / 4_000, *ratio),
+            "ratio_bound": "lower" if bound else "exact",
         }
 
     summary = {
         "foster_ac_population:tuned": row(4_000, 3_000, 5_000),
-        "dqn:tuned": row(13_000, 11_000, 15_000),
+        "dqn:tuned": row(13_000, 11_000, 15_000, ratio=(3.05, 3.6)),
         "dqn:defaults": row(40_000, 30_000, 50_000),
         "ppo:tuned": row(2 * TUNING_CAP, TUNING_CAP, 3 * TUNING_CAP, solved=4),
         "ppo:defaults": row(1.5 * TUNING_CAP, TUNING_CAP, 2 * TUNING_CAP),
@@ -321,8 +326,9 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     }
     text = verdicts(summary, "foster_ac_population:tuned")
     lines = text.splitlines()
-    # DQN is the best tuned baseline: 13,000 / 4,000 = 3.25x with CIs apart, so the aim is met.
+    # DQN is the best tuned baseline: 13,000 / 4,000 = 3.25x, its CI's lower bound 3.05, so the aim is met.
     assert "dqn:tuned" in lines[0] and "3.25x" in lines[0] and "is met" in lines[0]
+    assert "the ratio of its IQM to foster_ac_population:tuned's is 3.25 [3.05, 3.60]" in lines[0]
     # A tuned row behind its defaults is named; the tuning cap is the reason only where the defaults need more.
     (ppo,) = [line for line in lines if line.startswith("- ppo:")]
     (a2c,) = [line for line in lines if line.startswith("- a2c:")]
@@ -344,27 +350,37 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     (ppo,) = [line for line in lines if line.startswith("- ppo:")]
     assert "On the tuning seed" not in ppo  # its study never ran the defaults
     assert not any("close the gap" in line for line in lines)  # the aim is met
-    # Overlapping CIs fail the aim whatever the factor; the gap is then the CIs alone.
-    summary["dqn:tuned"] = row(13_000, 4_500, 15_000)
+    # A ratio whose CI reaches below 3x fails the aim whatever its point; the gap is then the CI alone.
+    summary["dqn:tuned"] = row(13_000, 4_500, 15_000, ratio=(2.4, 3.9))
     lines = verdicts(summary, "foster_ac_population:tuned").splitlines()
     assert "is not met" in lines[0]
-    assert _says(lines[1], "upper bound (5,000)", "dqn:tuned's lower one (4,500)")
+    assert _says(lines[1], "3x apart already", "CI reaches down to 2.40")
+    # A censored baseline: its IQM is a lower bound, so is the ratio; the aim still reads its CI's lower bound.
+    summary["dqn:tuned"] = row(13_000, 11_000, 15_000, solved=7, ratio=(3.1, 3.5))
+    first = verdicts(summary, "foster_ac_population:tuned").splitlines()[0]
+    assert _says(first, "ratio of its IQM", "is > 3.10", "is met") and "IQM is a lower bound: 3 of" in first
+    # A censored reference can meet no aim: its own IQM is only a lower bound.
+    summary["dqn:tuned"] = row(13_000, 11_000, 15_000, ratio=(3.05, 3.6))
+    censored = {**summary, "foster_ac_population:tuned": {**row(4_000, 3_000, 5_000, solved=7), "ratio": None}}
+    censored["dqn:tuned"] = {**censored["dqn:tuned"], "ratio_bound": "upper"}
+    lines = verdicts(censored, "foster_ac_population:tuned").splitlines()
+    assert _says(lines[0], "is < 3.60", "is not met") and _says(lines[1], "only a lower bound", "no ratio to it")
     # Short of 3x: the IQM FosterAC would need, the best baseline's replay, and the tuning seed's room.
-    summary["dqn:tuned"] = {**row(9_000, 6_000, 12_000), "replay": 1024.0}
+    summary["dqn:tuned"] = {**row(9_000, 6_000, 12_000, ratio=(1.6, 3.0)), "replay": 1024.0}
     tuning = {"foster_ac_population:tuned": comparison.TuningSeed(1_000)}
     (gap,) = [line for line in verdicts(summary, "foster_ac_population:tuned", tuning).splitlines() if "gap" in line]
     assert _says(gap, "fall to 3,000", "(1.3x fewer", "its 4,000)")
     assert _says(gap, "dqn:tuned samples 1,024", "replay buffer per env step")
     assert _says(gap, "tuning seed (1000) in 1,000", "4.0x fewer than its IQM")
-    # A baseline ahead of FosterAC is said to be ahead, by its own factor, and its CIs apart are apart.
-    summary["dqn:tuned"] = row(1_000, 800, 1_200)
+    # A baseline ahead of FosterAC is said to be ahead, by its own factor, with the ratio's CI.
+    summary["dqn:tuned"] = row(1_000, 800, 1_200, ratio=(0.2, 0.3))
     first = verdicts(summary, "foster_ac_population:tuned").splitlines()[0]
     assert _says(first, "it needs 4.00x fewer env steps", "than foster_ac_population:tuned")
-    assert "with CIs that do not overlap" in first and "is not met" in first
+    assert "is 0.25 [0.20, 0.30]" in first and "is not met" in first
     assert _says(first, "In training CPU time", "solves in 2.0 s (IQM)", "dqn:tuned's 2.0 s.")
     assert not any("Of the FosterAC rows" in line for line in verdicts(summary, "foster_ac_population:tuned"))
     # Another FosterAC row ahead of the reference is shown against the best baseline; the aim stays the reference's.
-    summary["dqn:tuned"] = row(9_000, 6_000, 12_000)
+    summary["dqn:tuned"] = row(9_000, 6_000, 12_000, ratio=(1.6, 3.0))
     summary["foster_ac_population:defaults"] = row(2_500, 2_000, 3_000)
     lines = verdicts(summary, "foster_ac_population:tuned").splitlines()
     (fewest,) = [line for line in lines if "Of the FosterAC rows" in line]
@@ -376,10 +392,11 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     summary["dqn_placecells:tuned"] = {**row(1_000, 800, 1_200), "n": 5, "planned": 10}
     summary["a2c:defaults"] = {**row(50_000, 40_000, 60_000), "n": 4, "planned": 10}
     summary["foster_ac_population:tuned"] = {**row(4_000, 3_000, 5_000, solved=9), "planned": 12}
+    summary["dqn:tuned"] = row(9_000, 6_000, 12_000, ratio=(1.6, 3.0))
     lines = verdicts(summary, "foster_ac_population:tuned").splitlines()
     assert lines[0].startswith("- The best tuned baseline")
     assert _says(lines[0], "is dqn:tuned", "(steps-to-solve IQM 9,000)")
-    assert _says(lines[0], "tuned's IQM is a lower bound: 1 of", "did not solve")
+    assert _says(lines[0], "1 of foster_ac_population:tuned's runs", "did not solve", "so it is exact")
     assert _says(lines[0], "Provisional:", "has 10 of its 12 runs finished")
     (left_out,) = [line for line in lines if line.startswith("- dqn_placecells:tuned is left out")]
     assert "(5 of 10; IQM so far 1,000)" in left_out
@@ -401,11 +418,43 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
                 "final": Estimate(0, 0, 0),
                 "wall_median": 1.0,
                 "fps_median": 1.0,
+                "km_median": 1_000.0,
+                "restricted_mean": 1_000.0,
             }
         },
         "x",
     ).splitlines()[2]
     assert _says(shown, "| 1/1 [0.20, 1.00], of 10 planned", "| 1,000 (one run, no CI) |", "| 2.0 (one run, no CI) |")
+    assert "| 1,000 / 1,000 |" in shown  # the Kaplan-Meier median and the restricted mean
+
+
+def test_the_table_prints_a_censored_row_as_a_bound_with_its_kaplan_meier_median():
+    """Runs that never solved are censored at the budget: a row whose IQM they move prints "> x", and so does its
+    ratio to the reference (the lower bound of the ratio's CI); summarised from real run results."""
+    from sb3_mac.experiments.comparison import summarise
+    from sb3_mac.experiments.runner import RunResult
+
+    def runs(steps: list[int | None]) -> list[RunResult]:
+        spec = RunSpec(algo="foster_ac", env_id="CameraGrid-v0", env_kwargs={"grid": [5, 5]}, seed=0, n_timesteps=1_000)
+        return [
+            RunResult(spec, s, 0.1 if s else None, (1_000,), (0.0 if s else 1.0,), (1.0,), (0.5,), 1_000, 1.0,
+                      train_cpu_time=(1.0,), cpu_time_to_solve=0.5 if s else None)
+            for s in steps
+        ]  # fmt: skip
+
+    groups = {
+        "foster_ac_winner:defaults": runs([100, 120, 140, 160, 180, 200, 220, 240]),
+        "a2c:defaults": runs([300, 500, None, None, None, None, None, None]),
+    }
+    summary = summarise(groups, 1_000, "foster_ac_winner:defaults")
+    ours, a2c = summary["foster_ac_winner:defaults"], summary["a2c:defaults"]
+    assert not ours["steps_bound"] and a2c["steps_bound"] and a2c["ratio_bound"] == "lower"
+    assert a2c["km_median"] is None and a2c["restricted_mean"] == pytest.approx((300 + 500 + 6 * 1_000) / 8)
+    assert ours["km_median"] == 160 and ours["restricted_mean"] == pytest.approx(170.0)
+    shown = comparison_report.table(summary, "foster_ac_winner:defaults").splitlines()[3]
+    assert _says(shown, f"| > {a2c['steps'].value:,.0f} (censored) |", "| beyond the budget / 850 |")
+    assert f"| > {a2c['ratio'].low:.2f} |" in shown
+    assert not comparison_report.aim_met(a2c, 1_000.0) and comparison_report.aim_met(a2c, a2c["ratio"].low)
 
 
 @pytest.mark.integration

@@ -34,7 +34,16 @@ from sb3_mac.experiments.learners import (
 from sb3_mac.experiments.record import RunRecord
 from sb3_mac.experiments.runner import Outcome, RunResult, RunSpec, finished_results, run_all
 from sb3_mac.experiments.scaling import SCALING_GRIDS, scaling_specs
-from sb3_mac.experiments.statistics import iqm_ci, iqm_ratio_ci, solve_values, solved_fraction_ci
+from sb3_mac.experiments.statistics import (
+    iqm_ci,
+    iqm_is_bound,
+    iqm_ratio_ci,
+    km_median,
+    ratio_bound,
+    restricted_mean,
+    solve_values,
+    solved_fraction_ci,
+)
 from sb3_mac.experiments.traces import traces_specs
 from sb3_mac.experiments.tuning import choice
 from sb3_mac.experiments.widths import WIDER_CELLS, WIDTHS_ROW, widths_specs
@@ -198,7 +207,9 @@ def plan_comparison(settings: ComparisonSettings, root: Path = Path(".")) -> Pla
             for label, row in settings.pairs:
                 runs = [row_spec(LEARNERS[label], row, env_id, grid, seed, budget, root) for seed in range(seeds)]
                 if None in runs:
-                    plan.missing.append(f"{row_name(label, row)} on {env_id} (no tuned entry for the env)")
+                    plan.missing.append(
+                        f"{row_name(label, row)} on {env_id} {grid[0]}x{grid[1]} (no tuned entry for the env)"
+                    )
                 plan.specs += [s for s in runs if s is not None]
     elsewhere = settings.seeds_elsewhere
     if "scaling" in sections:
@@ -257,7 +268,9 @@ def summarise(
     groups: dict[str, list[RunResult]], budget: int, reference: str, planned: int | None = None
 ) -> dict[str, dict]:
     """Per row: its runs solved (with a Wilson interval), its IQMs with CIs, its ratio to ``reference`` and its
-    costs.
+    costs. An unsolved run is censored at the budget: ``steps_bound`` says whether that makes the steps-to-solve
+    IQM a lower bound, ``ratio_bound`` what the ratio then is (:func:`~sb3_mac.experiments.statistics.ratio_bound`),
+    and the Kaplan-Meier median (None: beyond the budget) and the restricted mean stand beside the IQM.
 
     :param groups: ``<learner>:<row>`` -> its runs.
     :param budget: the env-step budget (an unsolved run counts as it).
@@ -269,6 +282,7 @@ def summarise(
     seconds = iqm_ci({name: v[1] for name, v in values.items()})
     finals = iqm_ci({name: [r.final_error for r in runs] for name, runs in groups.items()})
     summary = {}
+    bound = {name: iqm_is_bound(sum(not r.solved for r in runs), len(runs)) for name, runs in groups.items()}
     for name, runs in groups.items():
         solved = sum(r.solved for r in runs)
         ratio = iqm_ratio_ci(values[name][0], values[reference][0]) if reference in values else None
@@ -278,7 +292,11 @@ def summarise(
             "solved": solved,
             "wilson": solved_fraction_ci(solved, len(runs)),
             "steps": steps[name],
+            "steps_bound": bound[name],
+            "km_median": km_median(values[name][0], [r.solved for r in runs]),
+            "restricted_mean": restricted_mean(values[name][0], budget),
             "ratio": ratio,
+            "ratio_bound": ratio_bound(bound[name], bound[reference]) if reference in values else None,
             "time_to_solve": seconds[name],
             "final": finals[name],
             "wall_median": float(np.median([r.wall_clock for r in runs])),

@@ -46,6 +46,10 @@ from sb3_mac.experiments.statistics import Estimate
 from sb3_mac.experiments.traces import TRACES_AIM, TRACES_GAMMAS, TRACES_LAMBDAS, traces_table
 from sb3_mac.experiments.widths import WIDER_CELLS, WIDTHS_ROW
 
+#: The comparison's aim: the best tuned baseline needs at least this many times FosterAC's env steps (the ratio of
+#: their steps-to-solve IQMs, read on its 95% CI's lower bound).
+AIM_FACTOR = 3.0
+
 
 def times(factor: float) -> str:
     """A factor to two decimals, rounded down: 2.996 reads 2.99x, not 3.00x beside an aim of 3x not met.
@@ -79,6 +83,52 @@ def _interval(estimate: Estimate, n: int, spec: str) -> str:
     return f"{estimate.value:{spec}} [{estimate.low:{spec}}, {estimate.high:{spec}}]"
 
 
+def steps_text(s: dict) -> str:
+    """A row's steps-to-solve IQM with its CI; where unsolved runs (censored at the budget) move the IQM, only
+    that it exceeds its value (``"> x"``: the runs that did not solve would have needed more).
+
+    :param s: a row of :func:`~sb3_mac.experiments.comparison.summarise`.
+    """
+    if s.get("steps_bound"):
+        return f"> {s['steps'].value:,.0f} (censored)"
+    return _interval(s["steps"], s["n"], ",.0f")
+
+
+def ratio_text(s: dict) -> str:
+    """A row's ratio to the reference, read as a test: the ratio with its CI where both IQMs are exact; where
+    only the row is censored the true ratio exceeds its CI's lower bound (``"> x"``), where only the reference is
+    it stays below the upper one (``"< x"``), and where both are it bounds nothing.
+
+    :param s: a row of :func:`~sb3_mac.experiments.comparison.summarise`.
+    """
+    ratio, n = s.get("ratio"), s["n"]
+    if ratio is None or n < 2:
+        return "-"
+    return {
+        "lower": f"> {ratio.low:.2f}",
+        "upper": f"< {ratio.high:.2f}",
+        "none": "n/a (both censored)",
+    }.get(s.get("ratio_bound"), _interval(ratio, n, ".2f"))
+
+
+def aim_met(s: dict, target: float) -> bool:
+    """Whether a row's ratio to the reference (its IQM over the reference's) is at least ``target``, read on the
+    ratio's 95% CI: its lower bound, which a censored row only makes more conservative; a censored reference
+    can meet no aim (its own IQM is only a lower bound).
+
+    :param s: a row of :func:`~sb3_mac.experiments.comparison.summarise`.
+    :param target: the factor the aim asks for.
+    """
+    ratio = s.get("ratio")
+    return ratio is not None and s.get("ratio_bound", "exact") in ("exact", "lower") and ratio.low >= target
+
+
+def _km(s: dict) -> str:
+    median = s.get("km_median", math.nan)
+    shown = "beyond the budget" if median is None else f"{median:,.0f}"
+    return f"{shown} / {s.get('restricted_mean', math.nan):,.0f}"
+
+
 def table(summary: dict[str, dict], reference: str) -> str:
     """The comparison table of one env: a row per learner and row of the summary.
 
@@ -87,18 +137,19 @@ def table(summary: dict[str, dict], reference: str) -> str:
     """
     rows = [
         "| learner | row | runs solved (Wilson 95%) | steps-to-solve IQM [95% CI] "
+        "| steps-to-solve Kaplan-Meier median / restricted mean "
         f"| ratio to {reference} [95% CI] | time-to-solve IQM [95% CI] (CPU s) | final error IQM [95% CI] "
         "| wall clock per run (median) | env-steps per CPU s (median, training only) |",
-        "|---|---|---|---|---|---|---|---:|---:|",
+        "|---|---|---|---|---|---|---|---|---:|---:|",
     ]
     for name, s in summary.items():
         label, row = name.split(":")
-        ratio, n = s["ratio"], s["n"]
-        ratio_text = "-" if ratio is None or name == reference or n < 2 else _interval(ratio, n, ".2f")
+        n = s["n"]
         finished = "" if complete(s) else f", of {s['planned']} planned: unfinished"
         rows.append(
             f"| {label} | {row} | {s['solved']}/{n} [{s['wilson'].low:.2f}, {s['wilson'].high:.2f}]{finished} "
-            f"| {_interval(s['steps'], n, ',.0f')} | {ratio_text} | {_interval(s['time_to_solve'], n, '.1f')} "
+            f"| {steps_text(s)} | {_km(s)} | {'-' if name == reference else ratio_text(s)} "
+            f"| {_interval(s['time_to_solve'], n, '.1f')} "
             f"| {_interval(s['final'], n, '.3f')} | {s['wall_median']:.1f} s | {s['fps_median']:,.0f} |"
         )
     return "\n".join(rows)
@@ -132,21 +183,24 @@ def verdicts(
         ours = summary[reference]
         best_name, best = min(baselines.items(), key=lambda item: item[1]["steps"].value)
         factor = best["steps"].value / ours["steps"].value
-        apart = cis_apart(ours["steps"], best["steps"])
-        met = factor >= 3 and ours["steps"].high < best["steps"].low
+        met = aim_met(best, AIM_FACTOR)
         if factor >= 1:
             lead = f"{reference} needs {times(factor)} fewer env steps (IQM {ours['steps'].value:,.0f})"
         else:
             lead = f"it needs {times(1 / factor)} fewer env steps than {reference} (IQM {ours['steps'].value:,.0f})"
         line = (
-            f"- The best tuned baseline is {best_name} (steps-to-solve IQM {best['steps'].value:,.0f}); {lead}, "
-            f"{'with CIs that do not overlap' if apart else 'with overlapping CIs'}. "
-            f"The aim of a >= 3x lower IQM with non-overlapping CIs is {'met' if met else 'not met'} here."
+            f"- The best tuned baseline is {best_name} (steps-to-solve IQM {best['steps'].value:,.0f}); {lead}; "
+            f"the ratio of its IQM to {reference}'s is {ratio_text(best)}. The aim (that ratio at least "
+            f"{AIM_FACTOR:g}x, read on its 95% CI's lower bound) is {'met' if met else 'not met'} here."
         )
-        if best["solved"] < best["n"]:
-            line += f" {best_name}'s IQM is a lower bound: {best['n'] - best['solved']} of its runs did not solve."
-        if ours["solved"] < ours["n"]:
-            line += f" {reference}'s IQM is a lower bound: {ours['n'] - ours['solved']} of its runs did not solve."
+        for name, s in ((best_name, best), (reference, ours)):
+            if s["solved"] < s["n"]:
+                line += (
+                    f" {name}'s IQM is a lower bound: {s['n'] - s['solved']} of its runs did not solve."
+                    if s.get("steps_bound", True)
+                    else f" {s['n'] - s['solved']} of {name}'s runs did not solve; they are among those the IQM "
+                    "trims, so it is exact."
+                )
         if not complete(ours):
             line += f" Provisional: {reference} has {ours['n']} of its {ours['planned']} runs finished."
         line += (
@@ -246,18 +300,23 @@ def gap(reference: str, ours: dict, best_name: str, best: dict, tuned: TuningSee
     :param best: its row of the summary.
     :param tuned: the reference's outcome on the tuning seed (None: not known).
     """
-    need = best["steps"].value / 3
-    if ours["steps"].value > need:
+    need = best["steps"].value / AIM_FACTOR
+    if ours.get("steps_bound"):
+        text = (
+            f"- What would close the gap: {reference} itself has runs that did not solve within the budget, so its "
+            "IQM is only a lower bound and no ratio to it can meet the aim; it would have to solve in more of its runs."
+        )
+    elif ours["steps"].value > need:
         text = (
             f"- What would close the gap: {reference}'s steps-to-solve IQM would have to fall to {need:,.0f} "
-            f"({ours['steps'].value / need:.1f}x fewer env steps than its {ours['steps'].value:,.0f}), with its CI "
-            f"below {best_name}'s ({best['steps'].low:,.0f} and up)."
+            f"({ours['steps'].value / need:.1f}x fewer env steps than its {ours['steps'].value:,.0f}), with the "
+            f"ratio's CI above {AIM_FACTOR:g}x."
         )
     else:
+        low = best["ratio"].low if best.get("ratio") is not None else math.nan
         text = (
-            f"- What would close the gap: the IQMs are 3x apart already, but the CIs overlap: {reference}'s upper "
-            f"bound ({ours['steps'].high:,.0f}) would have to fall below {best_name}'s lower one "
-            f"({best['steps'].low:,.0f}); more seeds narrow both."
+            f"- What would close the gap: the IQMs are {AIM_FACTOR:g}x apart already, but the ratio's 95% CI reaches "
+            f"down to {low:.2f}; more seeds narrow it."
         )
     if best.get("replay"):
         text += (
@@ -550,9 +609,12 @@ every {EVAL_FREQ:,} env steps below {COARSE_EVAL_FROM:,} and every {COARSE_EVAL_
 solved at the first check with error <= {SOLVED_MAX_ERROR} and every start reaching the goal that the next
 check confirms, and stops there; its steps-to-solve and time-to-solve are those of that first check.
 A check past the budget (PPO and A2C end their last rollout a little beyond it) neither solves nor confirms.
-An unsolved run counts as the budget (and its whole training time), so an IQM over unsolved runs is a
-lower bound; the "runs solved" column says how many. IQMs and their 95% CIs are rliable's (stratified
-bootstrap over seeds); the ratio column divides a row's steps-to-solve IQM by {settings.reference}'s.
+An unsolved run is censored at the budget: it counts as the budget (and its whole training time). Where
+censored runs fall inside the IQM's middle half, the IQM is only a lower bound and prints "> x", and a ratio
+over it prints "> x" (the lower bound of its CI) or, over a censored reference, "< x"; the Kaplan-Meier median
+and the restricted mean (steps capped at the budget) stand beside it. IQMs and their 95% CIs are rliable's
+(stratified bootstrap over seeds); the ratio column divides a row's steps-to-solve IQM by {settings.reference}'s,
+and an aim reads the ratio's CI, its lower bound.
 Seeds: {settings.seeds} on 20x20 and 21x21, {settings.seeds_elsewhere} elsewhere. Rows: `defaults` is the
 algorithm's constructor defaults (SB3's; the paper's for FosterAC) on one env, with only what defines the
 learner (the place-cell extractor; FosterAC's mode); `tuned` is its entry in `zoo_configs/`

@@ -8,6 +8,10 @@
 - :func:`scaling_exponent_ci`: the exponent of a power law fitted to the IQMs at several sizes, with its CI;
   :func:`scaling_exponent_difference_ci`: the difference of two such exponents, with its CI;
 - :func:`solve_values`: the per-run values all of them take, steps-to-solve and time-to-solve (training CPU seconds).
+- Censored runs (unsolved within the budget: their steps-to-solve is only known to exceed it):
+  :func:`iqm_is_bound` (whether they move the IQM, which then is a lower bound), :func:`km_median` (the
+  Kaplan-Meier median, scipy's ``ecdf``), :func:`restricted_mean` (the mean steps-to-solve capped at the budget)
+  and :func:`ratio_bound` (what a ratio of two IQMs then says: exact, a lower bound, an upper bound, or nothing).
 
 Each takes one-dimensional arrays of per-run values (one task: rliable's stratified bootstrap is
 then the bootstrap over runs). Bootstraps are seeded, so a regenerated document repeats its numbers.
@@ -256,3 +260,56 @@ def rate_difference_ci(hits_a: int, runs_a: int, hits_b: int, runs_b: int) -> Es
     low = d - float(np.hypot(a.value - a.low, b.high - b.value))
     high = d + float(np.hypot(a.high - a.value, b.value - b.low))
     return Estimate(d, low, high)
+
+
+def iqm_is_bound(unsolved: int, runs: int) -> bool:
+    """Whether the IQM of ``runs`` values, ``unsolved`` of them censored at the budget (counted as the budget, the
+    largest values), is only a lower bound: it is exact while the censored runs are all among those the IQM trims
+    from the top (rliable's ``aggregate_iqm`` is scipy's ``trim_mean(0.25)``: ``int(0.25 * runs)`` each side).
+
+    :param unsolved: the censored runs, ``0 <= unsolved <= runs``.
+    :param runs: all runs, >= 1.
+    """
+    if not (isinstance(runs, int) and isinstance(unsolved, int) and runs >= 1 and 0 <= unsolved <= runs):
+        raise ValueError(f"expected 0 <= unsolved <= runs and runs >= 1, got unsolved={unsolved!r}, runs={runs!r}")
+    return unsolved > int(0.25 * runs)
+
+
+def km_median(steps: Sequence[float], solved: Sequence[bool]) -> float | None:
+    """The Kaplan-Meier median steps-to-solve (scipy's ``ecdf`` of right-censored data): the fewest steps by which
+    half the runs are estimated to have solved; None where more than half never solved (the median lies beyond
+    the budget). An unsolved run is censored at its value (the budget).
+
+    :param steps: per run, its steps-to-solve, or the budget for an unsolved run.
+    :param solved: per run, whether it solved.
+    """
+    from scipy import stats
+
+    values = _runs(steps, "steps")[:, 0]
+    events = np.asarray(solved, dtype=bool)
+    if events.shape != values.shape:
+        raise ValueError(f"solved: expected one flag per run ({len(values)}), got {len(events)}")
+    if not events.any():
+        return None
+    curve = stats.ecdf(stats.CensoredData.right_censored(values, ~events)).sf
+    below = np.flatnonzero(curve.probabilities <= 0.5)
+    return float(curve.quantiles[below[0]]) if len(below) else None
+
+
+def restricted_mean(steps: Sequence[float], budget: float) -> float:
+    """The restricted mean steps-to-solve: the mean over runs of min(steps, budget), an unsolved run counting as
+    the budget (the area under the Kaplan-Meier curve up to the budget when every censoring is at the budget).
+
+    :param steps: per run, its steps-to-solve, or the budget for an unsolved run.
+    :param budget: the env-step budget.
+    """
+    return float(np.minimum(_runs(steps, "steps")[:, 0], budget).mean())
+
+
+def ratio_bound(numerator_is_bound: bool, denominator_is_bound: bool) -> str:
+    """What IQM(numerator) / IQM(denominator) says when either IQM is a lower bound (:func:`iqm_is_bound`):
+    ``"exact"``; ``"lower"`` (the true ratio is at least it: only the numerator is censored); ``"upper"`` (at most
+    it: only the denominator); ``"none"`` (both censored: it bounds nothing)."""
+    return {(False, False): "exact", (True, False): "lower", (False, True): "upper", (True, True): "none"}[
+        (bool(numerator_is_bound), bool(denominator_is_bound))
+    ]

@@ -1,0 +1,55 @@
+"""Runs that never solve within the budget are censored: their steps-to-solve is only known to exceed it. What the
+comparison may then say of an IQM, a median and a ratio (``sb3_mac.experiments.statistics``), against numbers
+worked by hand."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from rliable import metrics
+
+from sb3_mac.experiments.statistics import iqm_is_bound, km_median, ratio_bound, restricted_mean
+
+
+@pytest.mark.parametrize("runs", range(1, 13))
+def test_the_iqm_is_a_bound_exactly_when_a_censored_run_is_inside_the_middle_half(runs):
+    rng = np.random.default_rng(runs)
+    for unsolved in range(runs + 1):
+        solved = np.sort(rng.integers(100, 900, runs - unsolved)).astype(float)
+        at_budget = np.concatenate([solved, np.full(unsolved, 1000.0)])
+        beyond = np.concatenate([solved, np.full(unsolved, 10**6)])  # the same runs, had they gone on much longer
+        moved = metrics.aggregate_iqm(at_budget[:, None]) != metrics.aggregate_iqm(beyond[:, None])
+        assert iqm_is_bound(unsolved, runs) == moved, (runs, unsolved)
+
+
+def test_iqm_is_bound_by_hand_and_refuses_impossible_counts():
+    assert [iqm_is_bound(u, 10) for u in (0, 2, 3)] == [False, False, True]  # 10 runs: the IQM trims 2 each side
+    assert [iqm_is_bound(u, 5) for u in (1, 2)] == [False, True]
+    assert iqm_is_bound(1, 3)  # 3 runs trim nothing
+    with pytest.raises(ValueError, match="unsolved=4, runs=3"):
+        iqm_is_bound(4, 3)
+
+
+def test_the_kaplan_meier_median_by_hand():
+    # Every censoring at the budget: the curve is the empirical one; S = 0.8, 0.6, 0.4 after 100, 200, 300.
+    assert km_median([100, 200, 300, 1000, 1000], [True, True, True, False, False]) == 300
+    # 3 of 7 solved: S stays at 4/7 > 0.5, the median lies beyond the budget.
+    assert km_median([50, 80, 120, 1000, 1000, 1000, 1000], [True] * 3 + [False] * 4) is None
+    assert km_median([1000, 1000], [False, False]) is None
+    # A run censored early leaves the risk set: S(20) = 1 - 1/2 = 0.5, so the median is 20 (the plain median of
+    # the two solved runs, 25, would ignore it).
+    assert km_median([10, 20, 30], [False, True, True]) == 20
+    with pytest.raises(ValueError, match="one flag per run"):
+        km_median([1, 2], [True])
+
+
+def test_the_restricted_mean_caps_at_the_budget():
+    assert restricted_mean([100, 300, 1000, 1000], 1000) == pytest.approx(600.0)
+    assert restricted_mean([100, 1500], 1000) == pytest.approx(550.0)
+
+
+def test_a_ratio_of_censored_iqms_says_which_way_it_bounds():
+    assert ratio_bound(False, False) == "exact"
+    assert ratio_bound(True, False) == "lower"  # the numerator would only grow: the ratio is at least this
+    assert ratio_bound(False, True) == "upper"
+    assert ratio_bound(True, True) == "none"
