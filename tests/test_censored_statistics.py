@@ -53,3 +53,30 @@ def test_a_ratio_of_censored_iqms_says_which_way_it_bounds():
     assert ratio_bound(True, False) == "lower"  # the numerator would only grow: the ratio is at least this
     assert ratio_bound(False, True) == "upper"
     assert ratio_bound(True, True) == "none"
+
+
+def test_the_iqm_is_rlibles_and_scipys_to_the_last_bit():
+    """statistics.iqm is the fast path of rliable's aggregate_iqm (SciPy's trim_mean) inside every bootstrap: the same
+    floats on random values, ties, integer values and every size from 1 run up, along no axis and along one."""
+    from scipy import stats
+
+    from sb3_mac.experiments.statistics import iqm
+
+    rng = np.random.default_rng(0)
+    for n in range(1, 40):
+        for values in (rng.lognormal(8, 2, n), rng.integers(1, 6, n).astype(float) * 1000.0, rng.integers(0, 9, n)):
+            assert iqm(values[:, None]) == metrics.aggregate_iqm(values[:, None]), (n, values)
+        table = rng.lognormal(8, 2, (n, 5))
+        assert np.array_equal(iqm(table, axis=0), stats.trim_mean(table, 0.25, axis=0))
+    with pytest.raises(ValueError, match="no values"):
+        iqm(np.array([]))
+
+
+def test_the_performance_profiles_share_is_one_mean_per_tau():
+    from sb3_mac.experiments.statistics import _share_at_most
+
+    rng = np.random.default_rng(1)
+    for n in (1, 2, 7, 10, 33):
+        scores = np.where(rng.random((n, 1)) < 0.2, np.inf, rng.integers(1, 50, (n, 1)) * 1000.0)
+        taus = np.linspace(0, 60_000, 61)
+        assert np.array_equal(_share_at_most(scores, taus), np.array([np.mean(scores <= tau) for tau in taus]))

@@ -1,4 +1,6 @@
-"""Aggregate statistics over runs, from rliable (Agarwal et al., 2021): thin wrappers, no statistics of our own.
+"""Aggregate statistics over runs, from rliable (Agarwal et al., 2021) and SciPy: thin wrappers, no statistics of
+our own. Inside the bootstraps the IQM is :func:`iqm`, SciPy's ``trim_mean`` arithmetic without its argument
+handling (the same floats, held to rliable's by a test; a report regenerates 3.6x faster with it).
 
 - :func:`iqm_ci`: the interquartile mean of each group with its 95% stratified-bootstrap CI;
 - :func:`iqm_ratio_ci`, :func:`median_ratio_ci`: the ratio of two groups' IQMs (medians), with its CI;
@@ -82,12 +84,32 @@ def _estimate(scores, func, seed: int) -> Estimate:
     return Estimate(float(points["x"][0]), float(cis["x"][0, 0]), float(cis["x"][1, 0]))
 
 
+def iqm(scores: np.ndarray, axis: int | None = None) -> np.ndarray | float:
+    """rliable's ``metrics.aggregate_iqm`` (SciPy's ``trim_mean(scores, 0.25, axis=None)``), or SciPy's
+    ``trim_mean(scores, 0.25, axis=axis)``: the same partition, slice and mean as SciPy's own NumPy path, so the
+    same floats (``tests/test_censored_statistics.py`` holds it to both), without SciPy's argument-handling wrapper,
+    which costs ten times the mean itself inside a bootstrap of 2,000 resamples.
+
+    :param scores: the values (for ``axis=None`` any shape, raveled).
+    :param axis: the axis to trim along; None: all values.
+    """
+    a = np.asarray(scores)
+    if axis is None:
+        a, axis = a.reshape(-1), 0
+    n = a.shape[axis]
+    if n == 0:
+        raise ValueError("the IQM of no values is not defined")
+    low, high = int(0.25 * n), n - int(0.25 * n)
+    trimmed = np.take(np.partition(a, (low, high - 1), axis), np.arange(low, high), axis=axis)
+    if not np.issubdtype(trimmed.dtype, np.floating):
+        trimmed = trimmed.astype(np.float64)
+    return np.mean(trimmed, axis=axis)
+
+
 def iqm_ci(groups: Mapping[str, Sequence[float]], seed: int = 0) -> dict[str, Estimate]:
     """The IQM of each group's per-run values, with its 95% stratified-bootstrap CI."""
-    from rliable import metrics
-
     scores = {name: _runs(values, name) for name, values in groups.items()}
-    points, cis = _interval_estimates(scores, lambda x: np.array([metrics.aggregate_iqm(x)]), seed)
+    points, cis = _interval_estimates(scores, lambda x: np.array([iqm(x)]), seed)
     return {name: Estimate(float(points[name][0]), float(cis[name][0, 0]), float(cis[name][1, 0])) for name in scores}
 
 
@@ -98,9 +120,7 @@ def _ratio_ci(numerator: Sequence[float], denominator: Sequence[float], aggregat
 
 def iqm_ratio_ci(numerator: Sequence[float], denominator: Sequence[float], seed: int = 0) -> Estimate:
     """IQM(numerator) / IQM(denominator), with its 95% CI (both groups resampled)."""
-    from rliable import metrics
-
-    return _ratio_ci(numerator, denominator, metrics.aggregate_iqm, seed)
+    return _ratio_ci(numerator, denominator, iqm, seed)
 
 
 def median_ratio_ci(numerator: Sequence[float], denominator: Sequence[float], seed: int = 0) -> Estimate:
@@ -141,6 +161,12 @@ def iqm_curve_ci(
     return {name: single[name] if name in single else (points[name], cis[name]) for name in scores}
 
 
+def _share_at_most(scores: np.ndarray, taus: np.ndarray) -> np.ndarray:
+    """The share of ``scores`` (all runs and tasks) at most each tau, for every tau in one comparison (the share of
+    0/1 values is an exact count over the number of values, so the same floats as one mean per tau)."""
+    return (np.reshape(scores, (-1, 1)) <= np.asarray(taus)[None, :]).mean(axis=0)
+
+
 def performance_profile(
     groups: Mapping[str, Sequence[float | None]], taus: Sequence[float], seed: int = 0
 ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -155,9 +181,7 @@ def performance_profile(
         name: np.array([np.inf if v is None else float(v) for v in values])[:, None] for name, values in groups.items()
     }
     with _seeded_bootstrap(seed):
-        profiles, cis = rly.create_performance_profile(
-            scores, taus, custom_profile_func=lambda x, t: np.array([np.mean(x <= tau) for tau in t]), reps=REPS
-        )
+        profiles, cis = rly.create_performance_profile(scores, taus, custom_profile_func=_share_at_most, reps=REPS)
     return {name: (profiles[name], cis[name]) for name in scores}
 
 
@@ -185,10 +209,8 @@ def _log_sizes(values: np.ndarray, sizes: Sequence[float]) -> np.ndarray:
 
 
 def _slope(scores: np.ndarray, log_sizes: np.ndarray) -> float:
-    """The least-squares slope of log IQM (SciPy's ``trim_mean``, as rliable's IQM) against log size."""
-    from scipy import stats
-
-    return float(np.polyfit(log_sizes, np.log(stats.trim_mean(scores, 0.25, axis=0)), 1)[0])
+    """The least-squares slope of log IQM (SciPy's ``trim_mean``, as rliable's IQM: :func:`iqm`) against log size."""
+    return float(np.polyfit(log_sizes, np.log(iqm(scores, axis=0)), 1)[0])
 
 
 def scaling_exponent_ci(values: np.ndarray, sizes: Sequence[float], seed: int = 0) -> Estimate:
