@@ -4,6 +4,7 @@
     python scripts/tune.py --learners ppo dqn --envs CameraGrid-v0:20x20 --n-trials 30
     python scripts/tune.py --report-only            # regenerate docs/tuning_results.md from the storage
     python scripts/tune.py --report-only --write-configs   # and write the winners into zoo_configs/
+    python scripts/tune.py --report-only --rescore --write-configs   # rescore the finished studies, then write
     python scripts/tune.py --quick                  # a tiny end-to-end check in a throw-away storage
 
 One Optuna study per learner (``sb3_mac.experiments.learners``) and env, all in one SQLite storage
@@ -37,6 +38,12 @@ env of ``zoo_configs/<learner>.yml``: its best trial (the fastest to solve, or, 
 closest), or the defaults where they scored lower, so that no tuned config is one the tuning saw do
 worse than the defaults. DQN's ``exploration_fraction`` is rescaled there so that exploration ends at
 the same env step under the comparison's budget (``--budget``) as in the trial.
+
+``--rescore`` is the second stage (``sb3_mac.experiments.tuning_rescore``): each study's 3 best complete trials and
+its defaults, each as the config it would be written as, run on 3 fresh seeds (2000-2002: neither the comparison's
+nor the tuning seed) for ``--budget`` env steps; the study keeps the outcome and chooses the candidate of the lowest
+IQM of steps-to-solve (an unsolved run counting as the budget), so that a config is chosen for the env rather than
+for one seed. ``--write-configs`` then writes that choice.
 """
 
 from __future__ import annotations
@@ -60,7 +67,15 @@ from sb3_mac.experiments.learners import (
 from sb3_mac.experiments.runner import add_runner_arguments, display_path
 from sb3_mac.experiments.tuning_configs import write_configs
 from sb3_mac.experiments.tuning_report import tuning_document, tuning_table
-from sb3_mac.experiments.tuning_studies import TUNING_ENVS, TuningSettings, check_arguments, load_studies, tune
+from sb3_mac.experiments.tuning_rescore import rescore
+from sb3_mac.experiments.tuning_studies import (
+    TUNING_ENVS,
+    TuningSettings,
+    check_arguments,
+    finished,
+    load_studies,
+    tune,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -93,6 +108,12 @@ def main() -> None:
         help="--write-configs: only studies with this many finished trials (default --n-trials)",
     )
     parser.add_argument(
+        "--rescore",
+        action="store_true",
+        help="rescore each study with --min-trials finished trials: its 3 best trials and its defaults, each on 3 "
+        "fresh seeds at --budget, chosen by IQM (sb3_mac.experiments.tuning_rescore); runs under <log-folder>/rescore",
+    )
+    parser.add_argument(
         "--quick",
         action="store_true",
         help="2 trials of A2C on 5x5, 2,000 steps, temporary storage; it sets --learners, --envs, --n-trials, "
@@ -123,13 +144,23 @@ def main() -> None:
         f.name: getattr(args, f.name) for f in dataclasses.fields(TuningSettings) if hasattr(args, f.name)
         and f.name not in ("storage", "storage_path", "log_folder")
     })  # fmt: skip
-    if not args.report_only:
+    executor = None
+    if not args.report_only or args.rescore:
         try:
             executor = executor_from_args(args)
         except ValueError as error:
             parser.error(str(error))
+    if not args.report_only:
         tune(tasks, settings, executor)
     studies = load_studies(tasks, settings.storage)
+    if args.rescore:
+        ready = {key: study for key, study in studies.items() if finished(study) >= settings.configs_min_trials}
+        for (label, task), kept in rescore(ready, settings, log_folder / "rescore", executor).items():
+            best = kept["candidates"][kept["chosen"]]
+            name = "defaults" if best["source"] == "defaults" else f"trial {best['number']}"
+            print(
+                f"{label} {task}: rescored {len(kept['candidates'])} candidates; chose {name}, IQM {best['iqm']:,.0f}"
+            )
     if args.write_configs:
         for path in write_configs(studies, settings, ROOT):
             print(f"wrote {display_path(path, ROOT)}")

@@ -16,6 +16,10 @@ from typing import Any
 
 #: The study user attribute that holds the defaults' outcome: ``score``, ``steps_to_solve``, ``final_error``.
 DEFAULTS_ATTR = "defaults"
+#: The study user attribute that holds its rescoring (:mod:`~sb3_mac.experiments.tuning_rescore`): ``seeds``,
+#: ``budget``, ``candidates`` (each ``source``, ``number``, ``params``, ``tuning_value``, ``steps_to_solve``, ``iqm``,
+#: ``restricted_mean``, ``solved``) and ``chosen`` (the index of the chosen candidate).
+RESCORED_ATTR = "rescored"
 
 
 def score(steps_to_solve: int | None, final_error: float, cap: int) -> float:
@@ -50,10 +54,18 @@ class Choice:
     params: dict[str, Any] = field(default_factory=dict)
     best_trial: tuple[int, float] | None = None
     defaults: dict[str, Any] | None = None
+    rescored: dict[str, Any] | None = None
+
+    @property
+    def rescored_candidate(self) -> dict[str, Any] | None:
+        """The chosen candidate's rescoring (its runs' steps-to-solve, IQM, runs solved), or None."""
+        return None if self.rescored is None else self.rescored["candidates"][self.rescored["chosen"]]
 
 
 def choice(study: Any) -> Choice | None:
-    """The study's best complete trial, or its defaults where they scored strictly lower.
+    """The study's choice: where it has been rescored (:data:`RESCORED_ATTR`), the candidate the rescoring chose;
+    otherwise its best complete trial, or its defaults where they scored strictly lower on the tuning seed. The
+    choice's ``value``, ``steps_to_solve`` and ``final_error`` are always its outcome on the tuning seed.
 
     :param study: an ``optuna.Study``.
     :return: None when the study has neither a complete trial nor a defaults outcome.
@@ -64,6 +76,18 @@ def choice(study: Any) -> Choice | None:
     best = study.best_trial if complete else None
     defaults = study.user_attrs.get(DEFAULTS_ATTR)
     best_trial = (best.number, float(best.value)) if best else None
+    rescored = study.user_attrs.get(RESCORED_ATTR)
+    if rescored is not None:
+        chosen = rescored["candidates"][rescored["chosen"]]
+        if chosen["source"] == "defaults" and defaults is not None:
+            steps, error = defaults["steps_to_solve"], defaults["final_error"]
+            return Choice("defaults", float(defaults["score"]), steps, error, None, {}, best_trial, defaults, rescored)
+        trial = study.trials[chosen["number"]]
+        return Choice(
+            "trial", float(trial.value), trial.user_attrs.get("steps_to_solve"),
+            trial.user_attrs.get("final_error", float("nan")), trial.number, dict(trial.params), best_trial, defaults,
+            rescored,
+        )  # fmt: skip
     if defaults is not None and (best is None or defaults["score"] < best.value):
         steps, error = defaults["steps_to_solve"], defaults["final_error"]
         return Choice("defaults", float(defaults["score"]), steps, error, best_trial=best_trial, defaults=defaults)

@@ -111,6 +111,14 @@ def write_configs(
                     else "no trial completed"
                 )
                 what = f"the constructor's defaults, scored as a trial of study {study.study_name} ({trials}; {beaten})"
+            rescored = chosen.rescored_candidate
+            if rescored is not None:
+                seeds, n = chosen.rescored["seeds"], len(chosen.rescored["candidates"])
+                outcome += (
+                    f"; rescored on seeds {', '.join(map(str, seeds))} at {chosen.rescored['budget']:,} env steps: "
+                    f"IQM {rescored['iqm']:,.0f} ({rescored['solved']}/{len(seeds)} solved), the lowest of the {n} "
+                    "candidates (the study's best trials and the defaults)"
+                )
             notes.append(f"# {env_id}: {what}, score {chosen.value:,.0f}: {outcome}.")
         header = [
             f"# RL Baselines3 Zoo hyperparameters for {learner.label} (--algo {learner.algo}) on the paper's grids.",

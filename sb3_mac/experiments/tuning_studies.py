@@ -37,7 +37,7 @@ FINISHED = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED, op
 QUICK_FIXES = {
     "--learners": "a2c", "--envs": "CameraGrid-v0:5x5", "--n-trials": "2", "--n-timesteps": "2,000", "--chunk": "2",
     "--n-startup-trials": "1", "--storage": "a temporary file", "--output": "a temporary file",
-    "--log-folder": "a temporary folder", "--write-configs": "off",
+    "--log-folder": "a temporary folder", "--write-configs": "off", "--rescore": "off",
 }  # fmt: skip
 
 

@@ -1,0 +1,72 @@
+"""The tuning's second stage (``sb3_mac.experiments.tuning_rescore``): a study's best trials and its defaults, each run
+again on fresh seeds at the comparison's budget as the config it would be written as, the choice made by the IQM of
+those runs, kept in the study and written into the zoo config. A real FosterAC study on CameraGrid-v0 5x5."""
+
+from __future__ import annotations
+
+import optuna
+import pytest
+import yaml
+
+from sb3_mac.experiments.learners import LEARNERS
+from sb3_mac.experiments.runner import load_result
+from sb3_mac.experiments.tuning import RESCORED_ATTR, choice
+from sb3_mac.experiments.tuning_configs import write_configs
+from sb3_mac.experiments.tuning_rescore import candidate_spec, candidates, rescore, score_runs
+from sb3_mac.experiments.tuning_studies import TuningSettings, load_studies, tune
+
+TASK = ("foster_ac_winner", "CameraGrid-v0:5x5")
+
+
+def test_a_candidates_score_is_the_iqm_of_its_runs_with_unsolved_runs_at_the_budget():
+    assert score_runs([1_000, 2_000, 3_000], 10_000) == (2_000.0, 2_000.0, 3)  # 3 runs: the IQM trims none
+    assert score_runs([1_000, None, 3_000], 10_000) == pytest.approx((14_000 / 3, 14_000 / 3, 2))
+    with pytest.raises(ValueError, match="top must be a positive number"):
+        candidates(None, 0)
+
+
+def test_rescoring_runs_the_best_trials_and_the_defaults_on_fresh_seeds_and_chooses_by_iqm(tmp_path):
+    storage = tmp_path / "tuning.db"
+    settings = TuningSettings(
+        f"sqlite:///{storage}", storage, tmp_path, n_trials=3, n_timesteps=2_000, budget=4_000, chunk=3,
+        n_startup_trials=1, seed=1000,
+    )  # fmt: skip
+    tune([TASK], settings, 0)
+    study = load_studies([TASK], settings.storage)[TASK]
+    complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
+    found = candidates(study, top=2)
+    best_two = sorted(complete, key=lambda t: (t.value, t.number))[:2]
+    assert [c.number for c in found[:-1]] == [t.number for t in best_two] and found[-1].source == "defaults"
+
+    seeds = (2000, 2001)
+    kept = rescore({TASK: study}, settings, tmp_path / "rescore", workers=0, seeds=seeds, top=2)[TASK]
+    assert kept["seeds"] == list(seeds) and kept["budget"] == 4_000 and len(kept["candidates"]) == len(found)
+    for candidate, scored in zip(found, kept["candidates"]):
+        specs = [candidate_spec(*TASK, candidate, seed, settings) for seed in seeds]
+        assert {s.seed for s in specs} == set(seeds) and {s.n_timesteps for s in specs} == {4_000}
+        runs = [load_result(next((tmp_path / "rescore").glob(f"*{spec.key}*"))) for spec in specs]
+        assert scored["steps_to_solve"] == [r.steps_to_solve for r in runs]  # the kept numbers are the runs'
+        assert (scored["iqm"], scored["restricted_mean"], scored["solved"]) == score_runs(
+            scored["steps_to_solve"], 4_000
+        )
+    best = min(kept["candidates"], key=lambda c: (c["iqm"], c["restricted_mean"], c["source"] != "defaults"))
+    assert kept["candidates"][kept["chosen"]] == best
+
+    # The study keeps it, choice() takes it, and the zoo config written is the config that was rescored.
+    study = load_studies([TASK], settings.storage)[TASK]
+    assert study.user_attrs[RESCORED_ATTR] == kept
+    chosen = choice(study)
+    assert chosen.rescored_candidate == best and chosen.source == best["source"] and chosen.number == best["number"]
+    (tmp_path / "zoo_configs").mkdir()
+    (path,) = write_configs({TASK: study}, settings, tmp_path)
+    entry = yaml.safe_load(path.read_text())["CameraGrid-v0"]
+    winner = found[kept["chosen"]]
+    spec = candidate_spec(*TASK, winner, seeds[0], settings)
+    written = {k: v for k, v in entry.items() if k not in ("env_kwargs", "n_envs", "n_timesteps", "policy")}
+    assert {k: spec.hyperparams[k] for k in written if k != "policy_kwargs"} == {
+        k: v for k, v in written.items() if k != "policy_kwargs"
+    }
+    assert "rescored on seeds 2000, 2001 at 4,000 env steps" in path.read_text()
+    # A rescoring run again reuses every run: the outcome is the same.
+    assert rescore({TASK: study}, settings, tmp_path / "rescore", workers=0, seeds=seeds, top=2)[TASK] == kept
+    assert LEARNERS[TASK[0]].config_path(tmp_path) == path
