@@ -70,3 +70,22 @@ def test_rescoring_runs_the_best_trials_and_the_defaults_on_fresh_seeds_and_choo
     # A rescoring run again reuses every run: the outcome is the same.
     assert rescore({TASK: study}, settings, tmp_path / "rescore", workers=0, seeds=seeds, top=2)[TASK] == kept
     assert LEARNERS[TASK[0]].config_path(tmp_path) == path
+
+
+def test_a_trial_is_prunable_only_after_its_first_update():
+    """The pruner sees no check before a trial's first update (PPO/A2C: one rollout of n_steps x n_envs; DQN:
+    learning_starts), whatever the study's warm-up; before it the error is the initial policy's."""
+    from sb3_mac.experiments.tuning_studies import first_update, objective
+
+    assert first_update("ppo", {}, 8) == 2048 * 8 and first_update("ppo", {"n_steps": 64}, 8) == 512
+    assert first_update("a2c", {}, 8) == 40 and first_update("dqn", {}, 1) == 100
+    assert first_update("dqn", {"learning_starts": 0, "train_freq": 16}, 1) == 16
+    assert first_update("foster_ac", {}, 1) == 1 and first_update("q_learning", {"learning_rate": 0.5}, 1) == 1
+
+    settings = TuningSettings("sqlite:///:memory:", None, None, n_timesteps=3_000, n_warmup_steps=0)
+    study = optuna.create_study(direction="minimize", sampler=optuna.samplers.RandomSampler(seed=3))
+    study.enqueue_trial({"n_steps": 128})  # one rollout: 128 x 8 envs = 1,024 env steps, so checks at 1,000 and below
+    study.optimize(lambda trial: objective(trial, LEARNERS["a2c"], "CameraGrid-v0", (5, 5), settings), n_trials=1)
+    (trial,) = study.trials
+    assert trial.user_attrs["prunable_from"] == 1_024
+    assert trial.intermediate_values and min(trial.intermediate_values) > 1_024, trial.intermediate_values

@@ -12,7 +12,7 @@ import yaml
 
 from sb3_mac.experiments.learners import LEARNERS, Learner, parse_task
 from sb3_mac.experiments.tuning import Choice, choice
-from sb3_mac.experiments.tuning_studies import TuningSettings, finished, sampled_hyperparams
+from sb3_mac.experiments.tuning_studies import TuningSettings, constructor_defaults, finished, sampled_hyperparams
 
 
 def chosen_entry(
@@ -39,22 +39,6 @@ def chosen_entry(
     entry["policy"] = learner.policy
     entry.update(hyperparams)
     return entry
-
-
-def constructor_defaults(algo: str) -> dict[str, Any]:
-    """The keyword defaults of a zoo algorithm's constructor.
-
-    :param algo: a zoo algorithm name.
-    """
-    import inspect
-
-    from rl_zoo3 import ALGOS
-
-    from sb3_mac.zoo import register
-
-    register()
-    parameters = inspect.signature(ALGOS[algo].__init__).parameters.values()
-    return {p.name: p.default for p in parameters if p.default is not inspect.Parameter.empty}
 
 
 def write_configs(

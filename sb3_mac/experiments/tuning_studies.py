@@ -153,6 +153,41 @@ def fixed_params(learner: Learner) -> dict[str, Any]:
     return {k: v for k, v in learner.fixed.get("policy_kwargs", {}).items() if k == "mode"}
 
 
+def constructor_defaults(algo: str) -> dict[str, Any]:
+    """The keyword defaults of a zoo algorithm's constructor.
+
+    :param algo: a zoo algorithm name.
+    """
+    import inspect
+
+    from rl_zoo3 import ALGOS
+
+    from sb3_mac.zoo import register
+
+    register()
+    parameters = inspect.signature(ALGOS[algo].__init__).parameters.values()
+    return {p.name: p.default for p in parameters if p.default is not inspect.Parameter.empty}
+
+
+def first_update(algo: str, hyperparams: dict[str, Any], n_envs: int) -> int:
+    """The env steps a run of ``algo`` takes before its first update (so before its error can say anything of its
+    hyperparameters): PPO and A2C one rollout, ``n_steps * n_envs``; DQN ``max(learning_starts, train_freq)``
+    env steps (its ``train_freq`` in steps, per env); every other learner updates online, from its first step.
+
+    :param algo: the zoo algorithm.
+    :param hyperparams: the run's hyperparameters (over the constructor's defaults).
+    :param n_envs: its training envs.
+    """
+    if algo not in ("ppo", "a2c", "dqn"):
+        return 1
+    values = {**constructor_defaults(algo), **hyperparams}
+    if algo in ("ppo", "a2c"):
+        return int(values["n_steps"]) * n_envs
+    freq = values["train_freq"]
+    freq = freq[0] if isinstance(freq, (tuple, list)) else freq  # (n, "step")
+    return max(int(values["learning_starts"]), int(freq) * n_envs)
+
+
 def objective(
     trial: optuna.Trial, learner: Learner, env_id: str, grid: tuple[int, int], settings: TuningSettings
 ) -> float:
@@ -167,8 +202,14 @@ def objective(
     base = sampled_hyperparams(learner, None, trial)
     spec = learner_spec(learner, env_id, grid, settings.seed, settings.n_timesteps, base=base)
     pruned = []
+    # No check is reported (so none can prune) before the trial's first update: before it, its error is its
+    # initial policy's, whatever its hyperparameters.
+    report_from = max(settings.n_warmup_steps, first_update(learner.algo, dict(spec.hyperparams), spec.n_envs))
+    trial.set_user_attr("prunable_from", report_from)
 
     def on_check(steps: int, result) -> bool:
+        if steps <= report_from:
+            return True
         trial.report(result.error, steps)
         if trial.should_prune():
             pruned.append(steps)
