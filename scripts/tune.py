@@ -21,7 +21,8 @@ defines a learner (its ``n_envs``, the place-cell extractor, FosterAC's mode) is
 Each trial is a run of the experiment runner with the comparison's solve rule: the exhaustive error
 is checked every 1,000 env steps below 20,000 and every 5,000 after, and the run stops once solved
 (error <= 0.05 with every start reaching the goal) and confirmed at the next check. The error of
-every check after the trial's first update (and after ``--n-warmup-steps``) is reported to the median pruner. The objective, minimised, ranks every trial:
+every check after the trial's first update (and after ``--n-warmup-steps``) is reported to the median
+pruner. The objective, minimised, ranks every trial:
 
 - a solved trial scores its steps-to-solve;
 - an unsolved one scores ``cap * (1 + e / (1 + e))`` with ``e`` its final exhaustive error: above
