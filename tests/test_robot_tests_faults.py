@@ -172,3 +172,14 @@ def test_the_robot_tests_run_the_claims_first():
     assert {unit_of[s.navigation.digest].seed for _, _, s in first} == {0}
     assert [part for part, _, _ in ordered].index("paper") == 3 * 5 * 48  # after every held-out seed
     assert ordered[-1][0] == "finetune"
+
+
+def test_the_report_says_what_the_trials_cost_per_part():
+    from sb3_mac.experiments.robot_tests_report import cost_section
+
+    rows = [{"part": "held_out", "seconds": 2.0}] * 3 + [{"part": "camera", "seconds": 0.5}, {"part": "paper"}]
+    lines = cost_section(rows)
+    assert "| held_out | 3 | 0.1 | 2.00 |" in lines and "| camera | 1 | 0.0 | 0.50 |" in lines
+    assert "| all | 4 | 0.1 | 1.62 |" in lines  # 6.5 s over 4 timed trials
+    assert any("1 rows were made before" in line for line in lines) and not any("| paper |" in line for line in lines)
+    assert cost_section([{"part": "camera"}]) == []  # nothing timed: no section

@@ -78,7 +78,7 @@ def report_row(part: str, name: str, spec: Any, result: Any, unit_of: dict[str, 
     :param unit_of: each unit's key by its hash.
     """
     row = result.row(spec)
-    row.update(part=part, controller_name=name)
+    row.update(part=part, controller_name=name, seconds=result.seconds)
     for role in ("camera", "navigation"):
         key = unit_of.get(getattr(spec, role).digest)
         row[f"{role}_seed"] = None if key is None else key.seed

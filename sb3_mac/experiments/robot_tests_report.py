@@ -620,6 +620,39 @@ def other_learners_section(
     return lines
 
 
+def cost_section(rows: Sequence[dict]) -> list[str]:
+    """What the trials cost: per part, the trials and their summed time (each trial's own wall clock in its worker,
+    kept in its record), and the wall clock that total takes on 2 workers kept busy; rows made before their seconds
+    were kept are counted apart.
+
+    :param rows: the trials' rows.
+    """
+    timed = [r for r in rows if isinstance(r.get("seconds"), (int, float))]
+    if not timed:
+        return []
+    lines = [
+        "",
+        "## What the trials cost",
+        "",
+        "Each trial's own wall clock in its worker (its record's `seconds`: the robot, the controller and the units' "
+        "`predict`, not the units' training; it grows with the machine's load), summed per part. Two workers kept "
+        "busy take half the total; N workers of a cluster (`--executor ray`, docs/cluster.md) about the total over N.",
+        "",
+        "| part | trials | time in the workers (min) | per trial (s, mean) |",
+        "|---|---:|---:|---:|",
+    ]
+    for part in PARTS:
+        mine = [r["seconds"] for r in timed if r.get("part") == part]
+        if mine:
+            lines.append(f"| {part} | {len(mine)} | {sum(mine) / 60:,.1f} | {sum(mine) / len(mine):.2f} |")
+    total = sum(r["seconds"] for r in timed)
+    lines.append(f"| all | {len(timed)} | {total / 60:,.1f} | {total / len(timed):.2f} |")
+    lines += ["", f"On 2 workers kept busy these trials take {total / 120:,.0f} min of wall clock."]
+    if len(timed) < len(rows):
+        lines.append(f"{len(rows) - len(timed)} rows were made before their trials' seconds were kept: not counted.")
+    return lines
+
+
 # ------------------------------------------------------------------------------------------ the document
 def simulators_sentence(robots: Sequence[str]) -> str:
     """The document's sentence on where its robots ran: our ray-cast simulator, and MuJoCo for the robots labelled
@@ -680,6 +713,7 @@ def write_report(
         *baseline_section(rows, plan, summary),
         *fine_tuning_section(rows, summary),
         *other_learners_section(rows, plan, units, errors, summary),
+        *cost_section(rows),
     ]
     lines = [
         "# The paper's robot tests, our additions and held-out starts, on simulated robots",
