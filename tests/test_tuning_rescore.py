@@ -69,6 +69,11 @@ def test_rescoring_runs_the_best_trials_and_the_defaults_on_fresh_seeds_and_choo
     assert "rescored on seeds 2000, 2001 at 4,000 env steps" in path.read_text()
     # A rescoring run again reuses every run: the outcome is the same.
     assert rescore({TASK: study}, settings, tmp_path / "rescore", workers=0, seeds=seeds, top=2)[TASK] == kept
+    # A trial finished after the rescoring that beats one it rescored makes it stale: the first stage's choice holds.
+    first = complete[0]
+    study.add_trial(optuna.trial.create_trial(params=first.params, distributions=first.distributions, value=-1.0))
+    stale = choice(study)
+    assert stale.rescored is None and stale.number == len(study.trials) - 1  # the new best trial, unrescored
     assert LEARNERS[TASK[0]].config_path(tmp_path) == path
 
 

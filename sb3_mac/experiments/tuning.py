@@ -62,10 +62,21 @@ class Choice:
         return None if self.rescored is None else self.rescored["candidates"][self.rescored["chosen"]]
 
 
+def _rescoring_is_current(rescored: dict[str, Any], complete: list) -> bool:
+    """Whether a study's rescoring still covers its best complete trials: the trials it rescored are still the
+    study's best (by their objective, then their number), as many as it rescored."""
+    numbers = [c["number"] for c in rescored["candidates"] if c["source"] == "trial"]
+    best = sorted(complete, key=lambda t: (t.value, t.number))[: len(numbers)]
+    return numbers == [t.number for t in best]
+
+
 def choice(study: Any) -> Choice | None:
     """The study's choice: where it has been rescored (:data:`RESCORED_ATTR`), the candidate the rescoring chose;
     otherwise its best complete trial, or its defaults where they scored strictly lower on the tuning seed. The
     choice's ``value``, ``steps_to_solve`` and ``final_error`` are always its outcome on the tuning seed.
+
+    A rescoring is set aside once a trial finished after it beats one it rescored (it would have been a candidate):
+    the study's choice is then the first stage's until it is rescored again.
 
     :param study: an ``optuna.Study``.
     :return: None when the study has neither a complete trial nor a defaults outcome.
@@ -77,6 +88,8 @@ def choice(study: Any) -> Choice | None:
     defaults = study.user_attrs.get(DEFAULTS_ATTR)
     best_trial = (best.number, float(best.value)) if best else None
     rescored = study.user_attrs.get(RESCORED_ATTR)
+    if rescored is not None and not _rescoring_is_current(rescored, complete):
+        rescored = None  # trials finished since then may be better: the rescoring is stale until run again
     if rescored is not None:
         chosen = rescored["candidates"][rescored["chosen"]]
         if chosen["source"] == "defaults" and defaults is not None:
