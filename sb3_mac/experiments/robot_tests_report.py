@@ -667,7 +667,8 @@ def simulators_sentence(robots: Sequence[str]) -> str:
         f"Every robot here is simulated: {where}{', '.join(mujoco)} **simulated in MuJoCo** (`mac_envs.mujoco_robots`, "
         "a physics engine we did not write: wheel-ground contact, actuators with inertia, a rendered and shaded "
         f"camera), labelled so in every table. The robots in MuJoCo run parts {parts} with the same unit files; "
-        "the ablation, the baselines, fine-tuning and the PPO/DQN units run in our simulator."
+        "the ablation, the baselines, fine-tuning and the PPO/DQN units run in our simulator. Where the two "
+        "simulators differ for the same controller, measured on the robots: [simulator_gaps.md](simulator_gaps.md)."
     )
 
 
