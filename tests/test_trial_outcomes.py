@@ -74,6 +74,10 @@ def test_the_held_out_goal_is_95_percent_on_target_and_no_contact_before_the_goa
     assert goal_met(_held("aibo", (9, 7), 19, 1))  # 95% exactly
     assert not goal_met(_held("aibo", (9, 7), 18, 2))  # 90%
     assert not goal_met(_held("aibo", (9, 7), 40, 0, bad=1))  # 40/41 on target, but one contact before the goal
+    assert goal_met(_held("mujoco-minibot", (9, 7), 18, 2))  # 90%: the bar in MuJoCo
+    assert not goal_met(_held("mujoco-minibot", (9, 7), 17, 3)) and not goal_met(
+        _held("mujoco-minibot", (9, 7), 30, 0, 1)
+    )
     rows = _held("aibo", (9, 7), 20, 0) + _held("aibo", (21, 21), 18, 2) + _held("minibot", (9, 7), 30, 0, bad=1)
     line = held_out_goal_line(rows)
     failing = line.split("fails for ")[1].split(" (")[0]

@@ -48,6 +48,9 @@ from sb3_mac.mac.units import seed_draws
 #: Our controller's goal on the held-out starts: at least this share of runs per robot and navigation unit on
 #: target, and no contact where the goal-entry distance is not contact.
 GOAL_SHARE = 0.95
+#: The same goal's share for a robot in MuJoCo, lower on purpose: real dynamics (actuators, inertia, wheel-ground
+#: contact) add spread our simulator does not have.
+MUJOCO_GOAL_SHARE = 0.90
 #: What each addition is, in a few words (the ablation's rows).
 ADDITION_WORDS = {
     "goal_band": "camera goal node 1.5 steps wide (not the uniform cut)",
@@ -365,8 +368,8 @@ def held_out_section(
         f"navigation units of training seeds {', '.join(map(str, plan.unit_seeds))} (the documented rule, "
         "`mac_unit_training`), the starts alternating the 5x5 and 20x20 camera units of the same seed. "
         f"**Goal**: at least {GOAL_SHARE:.0%} of the runs of every robot and navigation unit on target (reached, "
-        f"|excess| <= {WITHIN_CM:g} cm), and no run ending by contact before its goal. Rates with their Wilson "
-        "95% interval."
+        f"|excess| <= {WITHIN_CM:g} cm; {MUJOCO_GOAL_SHARE:.0%} for a robot in MuJoCo, whose real dynamics add "
+        "spread), and no run ending by contact before its goal. Rates with their Wilson 95% interval."
         + (
             f" Units that did not solve their grid drive nothing: {', '.join(unsolved)}; the starts they would have "
             "driven are left out (hence fewer runs for those seeds)."
@@ -397,7 +400,7 @@ def held_out_section(
                 f"{_excess_range(trials)} | {_ends(trials)} | {'yes' if met else '**no**'} |"
             )
         summary.append(
-            f"{robot} held-out goal (ours, >= {GOAL_SHARE:.0%} on target, no contact before the goal): "
+            f"{robot} held-out goal (ours, >= {goal_share(robot):.0%} on target, no contact before the goal): "
             + ("met for every navigation unit" if not failing else f"NOT met for {', '.join(failing)}")
         )
     return lines
@@ -750,15 +753,21 @@ def write_report(
     return {"text": text, "summary": "\n".join(summary)}
 
 
+def goal_share(robot: str) -> float:
+    """The share of on-target runs our controller's goal asks of a robot: :data:`GOAL_SHARE` in our simulator,
+    :data:`MUJOCO_GOAL_SHARE` in MuJoCo."""
+    return MUJOCO_GOAL_SHARE if in_mujoco(robot) else GOAL_SHARE
+
+
 def goal_met(trials: Sequence[dict], ends: dict[str, int] | None = None) -> bool:
     """Whether one robot and navigation unit's held-out runs meet our controller's goal: at least
-    :data:`GOAL_SHARE` of them on target and none ending by contact before its goal.
+    :func:`goal_share` of its robot's runs on target and none ending by contact before its goal.
 
-    :param trials: the rows of those runs (not empty).
+    :param trials: the rows of those runs (not empty; one robot).
     :param ends: their :func:`~sb3_mac.experiments.trial_outcomes.counts`, where the caller has them already.
     """
     c = counts(trials) if ends is None else ends
-    return c["on_target"] >= GOAL_SHARE * c["runs"] and c["bad_contact"] == 0
+    return c["on_target"] >= goal_share(trials[0]["robot"]) * c["runs"] and c["bad_contact"] == 0
 
 
 def held_out_goal_line(rows: Sequence[dict]) -> str | None:
@@ -776,7 +785,8 @@ def held_out_goal_line(rows: Sequence[dict]) -> str | None:
     verdict = "met in every cell" if not failing else f"**not met**: it fails for {', '.join(failing)}"
     return (
         f"Our controller's goal on the held-out starts (at least {GOAL_SHARE:.0%} of the runs of every robot and "
-        f"navigation unit within {WITHIN_CM:g} cm of the goal-entry distance, none ending by contact before it) is "
+        f"navigation unit within {WITHIN_CM:g} cm of the goal-entry distance, {MUJOCO_GOAL_SHARE:.0%} in MuJoCo, "
+        "none ending by contact before it) is "
         f"{verdict} ({len(cells) - len(failing)} of {len(cells)} robot x navigation cells meet it)."
     )
 
