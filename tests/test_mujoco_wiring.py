@@ -336,6 +336,10 @@ def test_a_robot_in_mujoco_runs_the_camera_test_the_paper_starts_and_the_held_ou
     assert "The robots in MuJoCo run parts (a), (b), (c) with the same unit files" in text
     ablation = text.split("## (d) Ablation")[1].split("\n## ")[0]
     assert "### aibo (simulated)" in ablation and MINIBOT not in ablation
+    # A plan of MuJoCo robots alone has no section for the parts none of them runs.
+    alone = report.write_report(tmp_path, plan_from_args(parse_args(["--robots", MINIBOT])), [], {})["text"]
+    assert "## (c) Our controller on held-out" in alone
+    assert not any(f"## ({part})" in alone for part in "deg")
 
 
 # ------------------------------------------------------------------------------------------ pictures

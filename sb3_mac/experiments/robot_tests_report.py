@@ -407,7 +407,7 @@ def held_out_section(
 
 
 def ablation_section(rows: Sequence[dict], plan: RobotTestPlan, errors: dict, summary: list[str]) -> list[str]:
-    if not plan.held_out:
+    if not plan.held_out or not _running(plan, "ablation"):
         return []
     navs = plan.ablation_navigation
     lines = [
@@ -484,6 +484,8 @@ def _stats_line(trials: Sequence[dict]) -> str:
 
 
 def baseline_section(rows: Sequence[dict], plan: RobotTestPlan, summary: list[str]) -> list[str]:
+    if not _running(plan, "baseline"):
+        return []
     lines = [
         "",
         "## (e) Coupling and the hand-coded baseline, simulated robots",
@@ -571,7 +573,7 @@ def fine_tuning_section(rows: Sequence[dict], summary: list[str]) -> list[str]:
 def other_learners_section(
     rows: Sequence[dict], plan: RobotTestPlan, units: dict, errors: dict, summary: list[str]
 ) -> list[str]:
-    if not plan.other_algos:
+    if not plan.other_algos or not _running(plan, "other"):
         return []
     lines = [
         "",
