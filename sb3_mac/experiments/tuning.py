@@ -62,12 +62,20 @@ class Choice:
         return None if self.rescored is None else self.rescored["candidates"][self.rescored["chosen"]]
 
 
+def best_trials(complete: list, top: int) -> list:
+    """The ``top`` best of a study's complete trials: by their objective, then their number.
+
+    :param complete: the study's complete trials.
+    :param top: how many.
+    """
+    return sorted(complete, key=lambda t: (t.value, t.number))[:top]
+
+
 def _rescoring_is_current(rescored: dict[str, Any], complete: list) -> bool:
     """Whether a study's rescoring still covers its best complete trials: the trials it rescored are still the
-    study's best (by their objective, then their number), as many as it rescored."""
+    study's best (:func:`best_trials`), as many as it rescored."""
     numbers = [c["number"] for c in rescored["candidates"] if c["source"] == "trial"]
-    best = sorted(complete, key=lambda t: (t.value, t.number))[: len(numbers)]
-    return numbers == [t.number for t in best]
+    return numbers == [t.number for t in best_trials(complete, len(numbers))]
 
 
 def choice(study: Any) -> Choice | None:

@@ -26,7 +26,7 @@ from sb3_mac.experiments.learner_runs import learner_spec
 from sb3_mac.experiments.learners import LEARNERS, parse_task
 from sb3_mac.experiments.runner import RunSpec, run_all
 from sb3_mac.experiments.statistics import iqm, restricted_mean
-from sb3_mac.experiments.tuning import RESCORED_ATTR, Choice
+from sb3_mac.experiments.tuning import DEFAULTS_ATTR, RESCORED_ATTR, Choice, best_trials
 from sb3_mac.experiments.tuning_configs import chosen_entry
 from sb3_mac.experiments.tuning_studies import TuningSettings
 
@@ -53,10 +53,6 @@ class Candidate:
     params: dict[str, Any]
     value: float
 
-    @property
-    def name(self) -> str:
-        return "defaults" if self.source == "defaults" else f"trial {self.number}"
-
 
 def candidates(study: optuna.Study, top: int = RESCORE_TOP) -> list[Candidate]:
     """The study's ``top`` best complete trials (by their objective, then their number) and its defaults (where the
@@ -68,9 +64,8 @@ def candidates(study: optuna.Study, top: int = RESCORE_TOP) -> list[Candidate]:
     if isinstance(top, bool) or not isinstance(top, int) or top < 1:
         raise ValueError(f"top must be a positive number of trials, got {top!r}")
     complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
-    best = sorted(complete, key=lambda t: (t.value, t.number))[:top]
-    out = [Candidate("trial", t.number, dict(t.params), float(t.value)) for t in best]
-    defaults = study.user_attrs.get("defaults")
+    out = [Candidate("trial", t.number, dict(t.params), float(t.value)) for t in best_trials(complete, top)]
+    defaults = study.user_attrs.get(DEFAULTS_ATTR)
     if defaults is not None:
         out.append(Candidate("defaults", None, {}, float(defaults["score"])))
     return out
