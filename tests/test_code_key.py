@@ -165,6 +165,8 @@ def _keys() -> dict[str, str]:
 
     keys = {name: ck.run_code_key(algo, modules) for name, (algo, modules) in RUNS.items()}
     keys["trial_foster_ac"] = trial_code_key(("foster_ac",))
+    keys["finetune_foster_ac"] = trial_code_key(("foster_ac",), "finetune")
+    keys["trial_ppo"] = trial_code_key(("ppo",))
     return keys
 
 
@@ -198,23 +200,56 @@ def test_editing_the_tabular_machinery_moves_every_tabular_key_and_no_other(tree
 def test_editing_foster_ac_moves_its_runs_and_trials_and_no_other_learners_runs(tree):
     before = _keys()
     _edit(tree / "sb3_mac" / "foster_ac" / "foster_ac.py")
-    assert _moved(before) == {"foster_ac", "trial_foster_ac"}
+    assert _moved(before) == {"foster_ac", "trial_foster_ac", "finetune_foster_ac"}
 
 
 def test_editing_the_place_cells_moves_the_learners_over_them(tree):
     before = _keys()
     _edit(tree / "sb3_mac" / "place_cells.py")
-    # the tabular node index reads the place cells' grid geometry; plain PPO and DQN see no place cell
-    assert _moved(before) == set(before) - {"ppo", "dqn"}
+    # the tabular node index reads the place cells' grid geometry; plain PPO and DQN see no place cell, nor does a
+    # robot trial of their units
+    assert _moved(before) == set(before) - {"ppo", "dqn", "trial_ppo"}
+
+
+#: The robot trials that do not train (every kind but the fine-tuning's).
+DRIVING_TRIALS = {"trial_foster_ac", "trial_ppo"}
 
 
 @pytest.mark.parametrize(
-    "shared", ["sb3_mac/evaluation.py", "sb3_mac/callbacks.py", "sb3_mac/zoo/manager.py", "envs/grid_env.py"]
+    "shared",
+    ["sb3_mac/evaluation.py", "sb3_mac/callbacks.py", "sb3_mac/zoo/manager.py"],
 )
-def test_editing_a_shared_run_module_moves_every_key(tree, shared):
+def test_editing_how_units_train_moves_every_run_and_the_fine_tuning_but_no_driving_trial(tree, shared):
+    """A trial that drives a robot reads its units by their weights (the unit hash is part of its key), so how
+    they were trained is not its code; the fine-tuning trains, so its key moves."""
+    before = _keys()
+    _edit(tree / shared)
+    assert _moved(before) == set(before) - DRIVING_TRIALS
+
+
+@pytest.mark.parametrize("shared", ["envs/grid_env.py", "envs/contract.py"])
+def test_editing_a_module_runs_and_trials_share_moves_every_key(tree, shared):
     before = _keys()
     _edit(tree / shared)
     assert _moved(before) == set(before)
+
+
+@pytest.mark.parametrize(
+    ("edited", "moved"),
+    [
+        ("sb3_mac/mac/controller.py", DRIVING_TRIALS | {"finetune_foster_ac"}),
+        ("envs/robots/camera.py", DRIVING_TRIALS | {"finetune_foster_ac"}),
+        ("sb3_mac/mac/units.py", DRIVING_TRIALS | {"finetune_foster_ac"}),
+        ("sb3_mac/experiments/robot_fine_tune.py", {"finetune_foster_ac"}),
+        ("sb3_mac/experiments/runner.py", {"finetune_foster_ac"}),
+        ("sb3_mac/experiments/robot_trial_runs.py", set()),
+        ("sb3_mac/experiments/robot_tests.py", set()),
+    ],
+)
+def test_editing_the_robot_side_moves_the_trials_that_run_it_only(tree, edited, moved):
+    before = _keys()
+    _edit(tree / edited)
+    assert _moved(before) == moved
 
 
 def test_no_learner_is_in_the_shared_closure_of_the_runs():
@@ -232,20 +267,49 @@ def test_no_learner_is_in_the_shared_closure_of_the_runs():
 
 
 def test_the_trials_key_holds_what_a_trial_runs_and_no_tabular_learner():
+    from sb3_mac.experiments.robot_trials import KIND_MODULES
     from sb3_mac.zoo import algorithm_module
 
     closure = ck.import_closure(["sb3_mac.experiments.robot_trials"])
     assert not [m for m in closure if m.startswith("sb3_mac.tabular")], closure
     for module in (
-        "sb3_mac.foster_ac.foster_ac",  # the paper's units
-        "sb3_mac.experiments.runner",  # the fine-tuning's and the units' training
-        "sb3_mac.experiments.unit_training",
+        "sb3_mac.experiments.unit_files",  # the units' loading and checks
         "sb3_mac.mac.controller",
+        "sb3_mac.mac.baseline",
         "mac_envs.robots.simulated_robot",
+        "mac_envs.mujoco_robots.robot",
     ):
         assert module in closure, module
+    # how units are trained and how trials are scheduled are not what a trial runs
+    for module in (
+        "sb3_mac.experiments.runner",
+        "sb3_mac.experiments.spec",
+        "sb3_mac.experiments.learners",
+        "sb3_mac.experiments.unit_training",
+        "sb3_mac.evaluation",
+        "sb3_mac.experiments.robot_trial_runs",
+        "sb3_mac.experiments.robot_fine_tune",
+    ):
+        assert module not in closure, module
+    fine_tuning = ck.import_closure(["sb3_mac.experiments.robot_trials", KIND_MODULES["finetune"]])
+    assert "sb3_mac.experiments.runner" in fine_tuning and "sb3_mac.experiments.robot_envs" in fine_tuning
     with_rmax = ck.import_closure(["sb3_mac.experiments.robot_trials", algorithm_module("rmax")])
     assert "sb3_mac.tabular.rmax" in with_rmax and "sb3_mac.tabular.q_learning" not in with_rmax
+
+
+def test_a_kind_module_is_what_runs_that_kind():
+    """:data:`KIND_MODULES` is read both by ``run_trial`` (to run the kind) and by the key: each module it names
+    has the function ``run_trial`` calls, and a kind it does not name runs in ``robot_trials`` itself."""
+    import importlib
+
+    from sb3_mac.experiments.robot_trials import KIND_MODULES, KINDS, trial_code_key
+
+    assert set(KIND_MODULES) <= set(KINDS)
+    assert callable(importlib.import_module(KIND_MODULES["finetune"]).fine_tune)
+    assert trial_code_key(("foster_ac",), "camera") == trial_code_key(("foster_ac",), "mac")
+    assert trial_code_key(("foster_ac",), "finetune") != trial_code_key(("foster_ac",), "mac")
+    with pytest.raises(ValueError, match="kind must be one of"):
+        trial_code_key(("foster_ac",), "drive")
 
 
 def test_bad_algorithm_names_are_refused_by_name():

@@ -131,7 +131,7 @@ def test_trial_record_keeps_results_and_skips_cut_and_old_lines(tmp_path):
 
 
 def test_run_trials_reuses_the_record_and_starts_nothing_after_the_deadline(tmp_path):
-    from sb3_mac.experiments.robot_trials import run_trials
+    from sb3_mac.experiments.robot_trial_runs import run_trials
 
     record = TrialRecord(tmp_path / "trials.jsonl")
     kept, other = _spec(), _spec(max_steps=301)  # their unit files do not exist: running either would fail

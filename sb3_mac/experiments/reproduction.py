@@ -32,7 +32,8 @@ import numpy as np
 from mac_envs.contract import ROBOT_TEST_MAX_TICKS
 from sb3_mac.experiments import paper
 from sb3_mac.experiments.executor import Executor
-from sb3_mac.experiments.robot_trials import TrialRecord, TrialSpec, Unit, camera_budget, run_trials
+from sb3_mac.experiments.robot_trial_runs import run_trials
+from sb3_mac.experiments.robot_trials import TrialRecord, TrialSpec, Unit, camera_budget
 from sb3_mac.experiments.runner import RunResult, RunSpec
 from sb3_mac.experiments.unit_training import UNIT_ENVS, navigation_budget
 from sb3_mac.mac.options import PAPER, ControllerOptions
@@ -346,7 +347,7 @@ def robot_trial_specs(
 def run_robot_trials(specs: Sequence[TrialSpec], folder: str | Path, workers: int | Executor) -> list[dict]:
     """Every trial's row (:meth:`~sb3_mac.experiments.robot_trials.TrialResult.row`), in the order of ``specs``:
     those in the trial record ``<folder>/``:data:`TRIALS_FILE` reused, the rest run in ``workers`` processes
-    and added to it (:func:`~sb3_mac.experiments.robot_trials.run_trials`).
+    and added to it (:func:`~sb3_mac.experiments.robot_trial_runs.run_trials`).
 
     :param specs: the trials.
     :param folder: the log folder holding the trial record.

@@ -38,7 +38,8 @@ from sb3_mac.experiments.arguments import at_least
 from sb3_mac.experiments.executor_options import add_executor_arguments, executor_from_args
 from sb3_mac.experiments.formatting import size_name
 from sb3_mac.experiments.robot_test_plan import OTHER_ALGOS, UnitKey, plan_from_args, trial_specs, unit_jobs
-from sb3_mac.experiments.robot_trials import TrialRecord, Unit, load_unit, run_trials
+from sb3_mac.experiments.robot_trial_runs import run_trials
+from sb3_mac.experiments.robot_trials import TrialRecord, Unit, load_unit
 
 #: Where the trials, the units and (quick set) the report go by default: relative to the current directory.
 DEFAULT_RESULTS = Path("results") / "robot_tests"

@@ -1,6 +1,7 @@
 """One robot trial of the paper's robot tests, as data: what it runs (:class:`TrialSpec`), what it measured
 (:class:`TrialResult`), how it runs (:func:`run_trial`, against the :class:`~sb3_mac.mac.robot.Robot`
-protocol) and where finished trials are kept (:class:`TrialRecord`, one append-only JSON-lines file).
+protocol) and where finished trials are kept (:class:`TrialRecord`, one append-only JSON-lines file); many trials
+at once: :mod:`~sb3_mac.experiments.robot_trial_runs`; the fine-tuning: :mod:`~sb3_mac.experiments.robot_fine_tune`.
 
 A trial is one of four kinds (:data:`KINDS`):
 
@@ -30,11 +31,12 @@ from __future__ import annotations
 import dataclasses
 import functools
 import hashlib
+import importlib
 import json
 import math
 import os
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -42,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from mac_envs.contract import ROLES, camera_budget_ticks
-from sb3_mac.experiments.record import KeyedLines
+from sb3_mac.experiments.keyed_lines import KeyedLines
 from sb3_mac.mac.options import PAPER, ControllerOptions
 from sb3_mac.mac.robot import Robot, RobotFactory, Start, ground_truth
 from sb3_mac.mac.units import seed_draws
@@ -60,10 +62,12 @@ from sb3_mac.mac.units import seed_draws
 TRIALS_VERSION = "v10-options"
 #: The kinds of trial (see the module docstring).
 KINDS = ("camera", "mac", "baseline", "finetune")
+#: The modules that run a kind of trial outside this one, by name (imported when such a trial runs): a kind's
+#: trials hold that module's import closure in their code key (:func:`trial_code_key`); the others do not. Only
+#: the fine-tuning trains, so only its trials depend on the experiment runner.
+KIND_MODULES: dict[str, str] = {"finetune": "sb3_mac.experiments.robot_fine_tune"}
 #: How the two units are coupled in the MAC controller (see ``MACController(coupling=...)``).
 COUPLINGS = ("concurrent", "threshold")
-#: Trials fewer than this run in this process (starting worker processes would take longer).
-MIN_TRIALS_FOR_WORKERS = 8
 
 
 def camera_budget(profile: Any) -> int:
@@ -286,7 +290,7 @@ class TrialSpec:
             "max_steps": self.max_steps,
             "keep_poses": bool(self.keep_poses),
             "fine_tune": None if self.fine_tune is None else self.fine_tune.describe(),
-            "code": trial_code_key(tuple(sorted({self.camera.algo, self.navigation.algo}))),
+            "code": trial_code_key(tuple(sorted({self.camera.algo, self.navigation.algo})), self.kind),
         }
 
     @functools.cached_property
@@ -297,19 +301,24 @@ class TrialSpec:
 
 
 @functools.cache
-def trial_code_key(algos: tuple[str, ...] = ()) -> str:
-    """The code key of a robot trial whose units are of the zoo algorithms ``algos``: the import closure of this
-    module (the controller, the baseline, the simulator, the units' loading and the fine-tuning's runner) and of
-    the units' learners' modules (:func:`~sb3_mac.experiments.code_key.learner_module`: FosterAC's; SB3's PPO
-    and DQN have none of ours), and the library versions (:func:`~sb3_mac.experiments.code_key.code_key`), so a
-    trial made by other code is run again. The zoo imports our learners by name, so no other learner is in it.
+def trial_code_key(algos: tuple[str, ...] = (), kind: str = "mac") -> str:
+    """The code key of a robot trial of ``kind`` whose units are of the zoo algorithms ``algos``: the import
+    closure of this module (the controller, the baseline, both simulators, the units' loading and checks), of the
+    module that runs the kind (:data:`KIND_MODULES`: the fine-tuning's, which reaches the runner) and of the units'
+    learners' modules (:func:`~sb3_mac.experiments.code_key.learner_module`: FosterAC's; SB3's PPO and DQN have
+    none of ours), and the library versions (:func:`~sb3_mac.experiments.code_key.code_key`), so a trial made by
+    other code is run again. The zoo imports our learners by name, so no other learner is in it; nor is how units
+    are trained (a unit is keyed by its weights, :attr:`Unit.digest`) or how trials are scheduled
+    (:mod:`~sb3_mac.experiments.robot_trial_runs`).
 
     :param algos: the algorithms of the trial's camera and navigation units.
+    :param kind: one of :data:`KINDS`.
     """
     from sb3_mac.experiments.code_key import code_key, learner_module
 
     modules = [module for module in map(learner_module, algos) if module]
-    return code_key([__name__, *modules])
+    kind_module = KIND_MODULES.get(_choice(kind, KINDS, "kind"))
+    return code_key([__name__, *([kind_module] if kind_module else []), *modules])
 
 
 @dataclass(frozen=True)
@@ -454,14 +463,14 @@ _MODELS: dict[str, Any] = {}
 
 def load_unit(unit: Unit) -> Any:
     """The unit's model (loaded once per process, on the CPU), checked as every unit load is
-    (:func:`sb3_mac.experiments.unit_training.load_unit`: its record where it has one, its spaces, its own grid)
+    (:func:`sb3_mac.experiments.unit_files.load_unit`: its record where it has one, its spaces, its own grid)
     and against the trial's unit hash, so a file swapped since the trial was planned is refused.
 
     :param unit: the unit.
     :raises sb3_mac.mac.units.UnitMismatch: naming the file, what was expected and what was found.
     """
     if unit.path not in _MODELS:
-        from sb3_mac.experiments.unit_training import load_unit as load_checked
+        from sb3_mac.experiments.unit_files import load_unit as load_checked
         from sb3_mac.mac.units import UnitMismatch
 
         model = load_checked(unit.path, unit.algo, unit.role, tuple(unit.grid), recorded=None)
@@ -536,7 +545,11 @@ def run_trial(
     if spec.kind == "finetune":
         # A landmark the camera cannot see leaves nothing to fine-tune on: a failed trial, not the env's error.
         found = landmark_in_view(spec.profile, spec.start.seed)
-        values: dict[str, Any] = {"fine_tune": fine_tune(spec, make_robot)} if found else {"status": "not_found"}
+        if found:
+            run_fine_tune = importlib.import_module(KIND_MODULES["finetune"]).fine_tune
+            values: dict[str, Any] = {"fine_tune": run_fine_tune(spec, make_robot)}
+        else:
+            values = {"status": "not_found"}
     elif spec.kind == "camera":
         robot = make_robot(spec.start)
         try:
@@ -592,97 +605,17 @@ def landmark_in_view(profile: str, seed: int = 0) -> bool:
     return bool(LandmarkRecognizer.from_profile(loaded).detect(image).visible)
 
 
-def fine_tune(spec: TrialSpec, make_robot: RobotFactory | None = None) -> dict[str, Any]:
-    """The paper's remedy, measured: the navigation unit's wrong-move Error on RobotNavigation-v0 over its
-    start states, for the grid unit, the grid unit fine-tuned for ``steps`` on the robot env, and a unit
-    trained from scratch on the robot env for the same steps (seeded); then the grid and the tuned unit in the
-    MAC controller from the spec's orientations (greedy, the spec's seed).
-
-    :param spec: a ``"finetune"`` trial.
-    :param make_robot: makes the robot of each MAC run; default the profile's robot in its simulator. Every robot
-        and env made here is closed before it returns (a MuJoCo robot's renderer).
-    """
-    from sb3_mac.experiments.robot_envs import RobotNavigationEnv, robot_error
-    from sb3_mac.experiments.runner import RunSpec
-    from sb3_mac.experiments.simulators import close_robot
-    from sb3_mac.experiments.unit_training import ENV_IDS, algorithm
-    from sb3_mac.mac import MACController
-
-    settings = spec.fine_tune
-    if settings is None:
-        raise ValueError(f"expected a 'finetune' trial, got kind {spec.kind!r}")
-    make_robot = make_robot or default_factory(spec)
-    navigation = spec.navigation
-    cls = algorithm(navigation.algo)
-    grid, steps, seed = navigation.grid, settings.steps, int(spec.start.seed)
-    starts = None if settings.starts is None else [list(s) for s in settings.starts]
-    made: list[RobotNavigationEnv] = []
-
-    def env() -> RobotNavigationEnv:
-        made.append(
-            RobotNavigationEnv(
-                spec.profile,
-                grid=grid,
-                camera_grid=spec.camera.grid,
-                max_moves=settings.max_moves,
-                max_episode_steps=settings.max_episode_steps,
-            )
-        )
-        return made[-1]
-
-    out, started = {}, time.perf_counter()
-    try:
-        grid_unit = cls.load(navigation.path, device="cpu")
-        out["before"] = robot_error(grid_unit, env(), seed=seed, starts=starts).as_dict()
-        tuned = cls.load(navigation.path, device="cpu")
-        tuned.set_env(env())
-        tuned.set_random_seed(seed)  # after set_env: seeds the robot env too
-        tuned.learn(steps, reset_num_timesteps=False)
-        out["after"] = robot_error(tuned, env(), seed=seed, starts=starts).as_dict()
-        # The grid unit's own configuration (the class defaults), through the runner's one reading of configs.
-        policy = RunSpec(navigation.algo, ENV_IDS["navigation"], seed, steps, config="defaults")
-        scratch = cls(policy.base_hyperparams()["policy"], env(), seed=seed, device="cpu")
-        scratch.learn(steps)
-        out["scratch"] = robot_error(scratch, env(), seed=seed, starts=starts).as_dict()
-    finally:
-        for made_env in made:
-            made_env.close()  # its robot
-    camera = load_unit(spec.camera)
-    out["mac"] = {}
-    for name, unit in (("before", grid_unit), ("after", tuned)):
-        controller = MACController(camera, unit, navigation_grid=grid, options=spec.options)
-        records = []
-        for angle in settings.orientations:
-            robot = make_robot(Start(angle, None, seed))
-            try:
-                record = controller.run(robot, spec.max_steps)
-                values = _approach(record, robot)
-            finally:
-                close_robot(robot)
-            records.append(
-                {k: values[k] for k in ("status", "final_distance_cm", "goal_entry_cm", "ticks", "lost_events")}
-            )
-        out["mac"][name] = records
-    out["fine_tune_seconds"] = time.perf_counter() - started
-    return out
-
-
-def _run_job(job: tuple[TrialSpec, RobotFactory | None]) -> TrialResult:
-    """A worker's job: one trial (importable, for the executor)."""
-    spec, make_robot = job
-    return run_trial(spec, make_robot)
-
-
 # ------------------------------------------------------------------------------------------ the record
 class TrialRecord(KeyedLines[TrialResult]):
     """The finished trials, one JSON line each, keyed by :attr:`TrialSpec.key`::
 
         {"version": TRIALS_VERSION, "key": "<spec.key>", "spec": {<TrialSpec.describe()>}, "result": {...}}
 
-    Append-only and written by one process (the driver, :func:`run_trials`), a line per finished trial,
-    flushed at once, so an interrupted run loses at most the line it was writing. Lines that cannot be read
-    (a line cut by an interruption, or a line of older code: another version) are skipped and counted in
-    :attr:`skipped`. The line-file mechanics are the runs' record's (:class:`~sb3_mac.experiments.record.KeyedLines`).
+    Append-only and written by one process (the driver, :func:`~sb3_mac.experiments.robot_trial_runs.run_trials`), a
+    line per finished trial, flushed at once, so an interrupted run loses at most the line it was writing. Lines
+    that cannot be read (a line cut by an interruption, or a line of older code: another version) are skipped and
+    counted in :attr:`skipped`. The line-file mechanics are the runs' record's
+    (:class:`~sb3_mac.experiments.keyed_lines.KeyedLines`).
 
     :param path: the file; created (with its folder) on the first :meth:`append`.
     """
@@ -720,77 +653,3 @@ class TrialRecord(KeyedLines[TrialResult]):
         if result.key != spec.key:
             raise ValueError(f"result {result.key} is not the result of trial {spec.key}")
         self.append(spec.key, result, spec=spec.describe())
-
-
-def run_order(specs: Iterable[TrialSpec]) -> list[TrialSpec]:
-    """The order trials run in: a first seed of every table first (so a time-limited run covers every
-    table), fine-tuning last; otherwise as given.
-
-    :param specs: the trials.
-    """
-    return sorted(specs, key=lambda s: (s.start.seed > 0, s.kind == "finetune"))
-
-
-def run_trials(
-    specs: Sequence[TrialSpec],
-    record: TrialRecord,
-    workers: int | Any = 2,
-    deadline: float = math.inf,
-    make_robot: RobotFactory | None = None,
-    progress: bool = True,
-    on_result: Callable[[TrialSpec, TrialResult], None] | None = None,
-    keep_order: bool = False,
-) -> dict[TrialSpec, TrialResult]:
-    """Every trial's result: those in ``record`` reused, the rest run through the runner's one executor
-    (:func:`sb3_mac.experiments.runner.map_in_workers`) and appended to ``record`` by this process.
-
-    :param specs: the trials (duplicates run once).
-    :param record: the trial record.
-    :param workers: an :class:`~sb3_mac.experiments.executor.Executor`, or a number of local worker
-        processes; with ``workers <= 1`` or fewer than :data:`MIN_TRIALS_FOR_WORKERS` trials to run, they run
-        in this process.
-    :param deadline: a :func:`time.perf_counter` time after which no trial starts (those running then are
-        finished and kept); the result then lacks the trials not run.
-    :param make_robot: the robot factory of every trial; default each spec's :func:`default_factory`.
-        Must be picklable when trials run in workers.
-    :param progress: show a progress bar.
-    :param on_result: called with each newly finished trial.
-    :param keep_order: run the trials in the order given (the caller's priorities) instead of :func:`run_order`.
-    :raises RuntimeError: if trials failed (the finished ones are kept in the record), naming them.
-    """
-    from tqdm import tqdm
-
-    from sb3_mac.experiments.code_key import source_commit
-    from sb3_mac.experiments.runner import map_in_workers
-
-    specs = list(dict.fromkeys(specs))
-    commit = source_commit()
-    done = {spec: record.get(spec) for spec in specs if spec in record}
-    todo = [spec for spec in (specs if keep_order else run_order(specs)) if spec not in done]
-    if isinstance(workers, int) and not isinstance(workers, bool):
-        if workers < 0:
-            raise ValueError(f"workers must be an integer >= 0 or an Executor, got {workers!r}")
-        workers = 0 if workers <= 1 or len(todo) < MIN_TRIALS_FOR_WORKERS else workers
-    failures = []
-    if time.perf_counter() > deadline:
-        todo = []
-    with tqdm(total=len(specs), initial=len(done), desc="robot trials", disable=not progress) as bar:
-        jobs = map_in_workers(
-            _run_job, [(spec, make_robot) for spec in todo], workers, lambda: time.perf_counter() > deadline
-        )
-        try:
-            for (spec, _), output in jobs:
-                if isinstance(output, BaseException):
-                    failures.append(f"{spec.kind} {spec.profile} {spec.start}: {type(output).__name__}: {output}")
-                else:
-                    output = dataclasses.replace(output, commit=commit)
-                    record.add(spec, output)
-                    done[spec] = output
-                    if on_result is not None:
-                        on_result(spec, output)
-                bar.update()
-        finally:
-            jobs.close()  # start nothing more
-    if failures:
-        raise RuntimeError("robot trials failed (finished trials are kept):\n" + "\n".join(failures))
-    return {spec: done[spec] for spec in specs if spec in done}

@@ -80,6 +80,7 @@ from sb3_mac.evaluation import ExhaustiveResult, solved_at
 from sb3_mac.experiments.code_key import library_versions
 from sb3_mac.experiments.executor import Executor, executor_for
 from sb3_mac.experiments.executor_options import add_executor_arguments
+from sb3_mac.experiments.keyed_lines import atomic_write
 from sb3_mac.experiments.learners import LEARNERS, algorithm_property
 from sb3_mac.experiments.spec import (  # noqa: F401 (re-exported: the runner's names as before)
     CONFIG_SOURCES,
@@ -87,7 +88,6 @@ from sb3_mac.experiments.spec import (  # noqa: F401 (re-exported: the runner's 
     VEC_ENVS,
     RunResult,
     RunSpec,
-    atomic_write,
     code_version,
 )
 

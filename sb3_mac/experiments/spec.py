@@ -13,9 +13,7 @@ import dataclasses
 import functools
 import hashlib
 import json
-import os
 import subprocess
-import tempfile
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -409,29 +407,3 @@ class RunResult:
             data[name] = tuple(data[name])
         data["train_cpu_time"] = tuple(data.get("train_cpu_time", ()))  # absent from runs made before it was kept
         return cls(**data, reused=reused).with_solve_rule()
-
-
-def _new_file_mode(path: Path) -> int:
-    """The permissions ``path`` keeps: its own if it exists, else what ``open`` would give under the umask."""
-    try:
-        return path.stat().st_mode & 0o7777
-    except FileNotFoundError:
-        umask = os.umask(0o022)  # the only portable way to read the umask is to set it and put it back
-        os.umask(umask)
-        return 0o666 & ~umask
-
-
-def atomic_write(path: Path, text: str) -> None:
-    """Write ``text`` to a temporary file beside ``path``, then rename it onto ``path``.
-
-    A reader sees the old file or the new one, never half of one, and an interrupted write leaves the old file as
-    it was. The new file gets the permissions ``path`` had (or, if it is new, those of a plain ``open``), not the
-    owner-only ones of a temporary file.
-    """
-    mode = _new_file_mode(path)
-    with tempfile.NamedTemporaryFile("w", dir=path.parent, prefix=path.name, suffix=".tmp", delete=False) as f:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
-    os.chmod(f.name, mode)
-    os.replace(f.name, path)
