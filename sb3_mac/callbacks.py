@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-from sb3_mac.evaluation import SOLVED_MAX_ERROR, ExhaustiveResult, evaluate_exhaustive
+from sb3_mac.evaluation import SOLVED_MAX_ERROR, ExhaustiveResult, evaluate_exhaustive, next_check
 
 
 class ExhaustiveEvalCallback(BaseCallback):
@@ -24,7 +24,10 @@ class ExhaustiveEvalCallback(BaseCallback):
     :param eval_freq: evaluate every this many env steps (summed over envs).
     :param coarse_eval_freq: if given, evaluate every this many env steps once ``coarse_from`` env steps
         are reached (a long run needs fewer checks late, where steps-to-solve is resolved relatively finer).
-    :param coarse_from: the env step from which ``coarse_eval_freq`` applies.
+    :param coarse_from: the env step from which ``coarse_eval_freq`` and ``eval_growth`` apply.
+    :param eval_growth: from ``coarse_from`` on, each spacing is this times the one before, starting from
+        ``coarse_eval_freq`` (or ``eval_freq``) (1: a fixed spacing); the schedule of
+        :class:`~sb3_mac.evaluation.SolveRule` (:func:`~sb3_mac.evaluation.next_check`).
     :param max_error: the error at or below which (with every start succeeding) the grid counts as solved.
     :param stop_when_solved: stop training at the first solved evaluation.
     :param log_path: if given, the curve is (re)written after every evaluation to
@@ -40,6 +43,7 @@ class ExhaustiveEvalCallback(BaseCallback):
         eval_freq: int = 1000,
         coarse_eval_freq: int | None = None,
         coarse_from: int = 20_000,
+        eval_growth: float = 1.0,
         max_error: float = SOLVED_MAX_ERROR,
         stop_when_solved: bool = False,
         log_path: str | None = None,
@@ -54,6 +58,10 @@ class ExhaustiveEvalCallback(BaseCallback):
         self.eval_freq = int(eval_freq)
         self.coarse_eval_freq = coarse_eval_freq
         self.coarse_from = int(coarse_from)
+        if not (isinstance(eval_growth, (int, float)) and 1.0 <= eval_growth < 10.0):
+            raise ValueError(f"eval_growth must be a number in [1, 10), got {eval_growth!r}")
+        self.eval_growth = float(eval_growth)
+        self._spacing = 0.0
         self.max_error = max_error
         self.stop_when_solved = stop_when_solved
         self.log_path = log_path
@@ -96,7 +104,13 @@ class ExhaustiveEvalCallback(BaseCallback):
     def _on_step(self) -> bool:
         if self.num_timesteps < self._next_eval:
             return True
-        late = self.coarse_eval_freq is not None and self._next_eval >= self.coarse_from
-        self._next_eval += self.coarse_eval_freq if late else self.eval_freq
+        self._next_eval, self._spacing = next_check(
+            self._next_eval,
+            self._spacing,
+            self.eval_freq,
+            self.coarse_from,
+            self.coarse_eval_freq or 0,
+            self.eval_growth,
+        )
         self.evaluate()
         return not (self.stop_when_solved and self.solved_at is not None)

@@ -115,6 +115,130 @@ def first_solved_check(
     return None
 
 
+def _within(steps: Sequence[int], solved: Sequence[bool], budget: int | None) -> list[bool]:
+    if len(steps) != len(solved):
+        raise ValueError(f"expected one solved flag per check, got {len(solved)} flags for {len(steps)} checks")
+    return [bool(ok) for t, ok in zip(steps, solved) if budget is None or t <= budget]
+
+
+def checks_after_first_solve(steps: Sequence[int], solved: Sequence[bool], budget: int | None = None) -> int | None:
+    """How many checks followed the first solved check (within ``budget``, as :func:`first_solved_check` reads
+    them); None if no check was solved."""
+    flags = _within(steps, solved, budget)
+    return None if True not in flags else len(flags) - flags.index(True) - 1
+
+
+def unlearned_after_solve(
+    steps: Sequence[int], solved: Sequence[bool], post_solve_checks: int, budget: int | None = None
+) -> bool | None:
+    """Post-solve unlearning: whether one of the ``post_solve_checks`` checks after the first solved check (or
+    as many of them as the run made within ``budget``) is unsolved. None if no check was solved.
+
+    :param steps: each check's env steps.
+    :param solved: whether each check was solved (:func:`is_solved`).
+    :param post_solve_checks: how many checks after the first solve are read (> 0).
+    :param budget: checks after this many env steps count for nothing.
+    """
+    if isinstance(post_solve_checks, bool) or not isinstance(post_solve_checks, int) or post_solve_checks < 1:
+        raise ValueError(f"post_solve_checks must be an integer >= 1, got {post_solve_checks!r}")
+    flags = _within(steps, solved, budget)
+    if True not in flags:
+        return None
+    first = flags.index(True)
+    return not all(flags[first + 1 : first + 1 + post_solve_checks])
+
+
+def next_check(check: int, spacing: float, eval_freq: int, late_from: int, late_freq: int, late_growth: float):
+    """The check after the one at ``check`` env steps, on the schedule of :class:`SolveRule`: every ``eval_freq``
+    env steps before ``late_from``; from there on every ``late_freq`` (``eval_freq`` if 0), each spacing
+    ``late_growth`` times the one before (1: a fixed spacing).
+
+    :param check: the env steps this check was scheduled at.
+    :param spacing: the late spacing used last (0 before the first).
+    :return: ``(next check, the late spacing it used, or 0 before late_from)``.
+    """
+    if check < late_from:
+        return check + eval_freq, 0.0
+    spacing = spacing * late_growth if spacing else float(late_freq or eval_freq) * late_growth
+    return check + max(1, round(spacing)), spacing
+
+
+@dataclass(frozen=True)
+class SolveRule:
+    """The one solve rule's parameters: when a run is checked (every non-goal start, :func:`evaluate_exhaustive`)
+    and when it counts as solved.
+
+    Solved: the first check at or below ``max_error`` (every start reaching the goal) that the next
+    ``confirm_checks`` checks confirm (:func:`first_solved_check`). A run that stops once solved goes on for
+    ``post_solve_checks`` checks after its first solved check (:func:`unlearned_after_solve` reads them).
+
+    :param eval_freq: the spacing of the checks, in env steps, before ``late_from``.
+    :param late_from: the env step from which ``late_freq`` and ``late_growth`` apply.
+    :param late_freq: the first late spacing before growth (0: ``eval_freq``).
+    :param late_growth: each late spacing is this times the one before (1: every ``late_freq``).
+    :param confirm_checks: how many following checks must confirm a solve.
+    :param post_solve_checks: the checks a run makes after its first solve before it stops (0: it stops once
+        solved and confirmed).
+    :param max_error: the largest error that counts as solved.
+    """
+
+    eval_freq: int = 1_000
+    late_from: int = 20_000
+    late_freq: int = 0
+    late_growth: float = 1.0
+    confirm_checks: int = 0
+    post_solve_checks: int = 0
+    max_error: float = SOLVED_MAX_ERROR
+
+    def __post_init__(self) -> None:
+        for name in ("eval_freq", "late_from", "late_freq", "confirm_checks", "post_solve_checks"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < (1 if name == "eval_freq" else 0):
+                raise ValueError(
+                    f"SolveRule.{name} must be an integer >= {1 if name == 'eval_freq' else 0}, got {value!r}"
+                )
+        if not (isinstance(self.late_growth, (int, float)) and 1.0 <= self.late_growth < 10.0):
+            raise ValueError(f"SolveRule.late_growth must be a number in [1, 10), got {self.late_growth!r}")
+        if not 0 <= self.max_error:
+            raise ValueError(f"SolveRule.max_error must be >= 0, got {self.max_error!r}")
+
+    def describe(self) -> str:
+        """The rule in words, for documents."""
+        late = self.late_freq or self.eval_freq
+        if self.late_growth == 1.0:
+            schedule = f"a check every {self.eval_freq:,} env steps below {self.late_from:,} and every {late:,} after"
+        else:
+            first = "" if late == self.eval_freq else f" from {late:,}"
+            schedule = (
+                f"a check every {self.eval_freq:,} env steps up to {self.late_from:,}, then at spacings growing"
+                f"{first} by {self.late_growth:g}x per check"
+            )
+        solved = f"error <= {self.max_error:g}, every start reaching the goal"
+        if self.confirm_checks == 0:
+            rule = f"solved at the first solved check ({solved})"
+        elif self.confirm_checks == 1:
+            rule = f"solved at the first solved check ({solved}) that the next check confirms"
+        else:
+            rule = f"solved at the first of {self.confirm_checks + 1} consecutive solved checks ({solved})"
+        after = (
+            f"; a run goes on for {self.post_solve_checks} checks after its first solved check (post-solve unlearning:"
+            " one of them unsolved)"
+            if self.post_solve_checks
+            else ""
+        )
+        return f"{schedule}; {rule}{after}"
+
+    def checks(self, budget: int) -> list[int]:
+        """The env steps of every scheduled check up to ``budget`` (a run's last check is at its end anyway)."""
+        steps, check, spacing = [], self.eval_freq, 0.0
+        while check <= budget:
+            steps.append(check)
+            check, spacing = next_check(
+                check, spacing, self.eval_freq, self.late_from, self.late_freq, self.late_growth
+            )
+        return steps
+
+
 def manhattan(a: tuple[int, int], b: tuple[int, int]) -> int:
     """Manhattan distance between two grid nodes."""
     return abs(a[0] - b[0]) + abs(a[1] - b[1])

@@ -59,7 +59,6 @@ from sb3_mac.experiments.executor_options import executor_from_args
 from sb3_mac.experiments.learners import (
     BUDGET,
     LEARNERS,
-    TUNING_CAP,
     TUNING_ORDER,
     TUNING_SEED,
     TUNING_STORAGE,
@@ -86,7 +85,11 @@ def main() -> None:
     parser.add_argument("--learners", nargs="+", default=list(TUNING_ORDER), choices=list(LEARNERS))
     parser.add_argument("--envs", nargs="+", default=list(TUNING_ENVS), help="env:NXxNY entries")
     parser.add_argument("--n-trials", type=int, default=20, help="finished trials per study")
-    parser.add_argument("-n", "--n-timesteps", type=int, default=TUNING_CAP, help="env-step cap of every trial")
+    parser.add_argument(
+        "-n", "--n-timesteps", type=int, default=None,
+        help="env-step cap of every trial (default: each learner's protocol's, the comparison's budget for the "
+        "learners a verdict reads)",
+    )  # fmt: skip
     parser.add_argument("--budget", type=int, default=BUDGET, help="the comparison's env-step budget (configs)")
     parser.add_argument("--seed", type=int, default=TUNING_SEED, help="the seed of every trial")
     parser.add_argument("--n-startup-trials", type=int, default=5, help="random trials before TPE; pruner start-up")

@@ -84,7 +84,9 @@ def test_a_placecell_learner_follows_the_env_grid_and_keeps_the_tuned_network():
     kwargs = policy_kwargs_value(dict(spec.hyperparams)["policy_kwargs"])
     assert kwargs["net_arch"] == [8] and kwargs["features_extractor_kwargs"]["grid"] == (64, 48)
     assert "gamma" not in dict(spec.hyperparams)  # a config's own values come from the config file
-    assert spec.confirm_checks == 1 and spec.stop_when_solved and spec.eval_freq == 1000
+    # the comparison's rule unless another is asked for: 3 consecutive solved checks, 5 after the first solve
+    assert spec.confirm_checks == 2 and spec.post_solve_checks == 5 and spec.stop_when_solved
+    assert spec.eval_freq == 250 and spec.eval_growth == 1.1 and spec.coarse_eval_from == 5000
     population = learner_spec(LEARNERS["foster_ac_population"], "CameraGrid-v0", (5, 5), 0, 1000)
     assert policy_kwargs_value(dict(population.hyperparams)["policy_kwargs"]) == {"mode": "population"}
 
@@ -254,7 +256,9 @@ def test_a2c_tunes_over_a_space_that_holds_its_default_n_steps():
     assert 5 in seen and min(seen) == 5 and max(seen) <= 2048
     assert study.trials[0].distributions["n_steps"].choices[0] == 5
     assert LEARNERS["a2c"].study_name("CameraGrid-v0", (20, 20)).endswith("-steps-to-solve-widened")
-    assert LEARNERS["ppo"].study_name("CameraGrid-v0", (20, 20)).endswith("-steps-to-solve")
+    # a learner a verdict reads is tuned under the full-budget protocol, in studies of their own
+    assert LEARNERS["ppo"].study_name("CameraGrid-v0", (20, 20)).endswith("-steps-to-solve-full-budget")
+    assert LEARNERS["ppo_placecells"].study_name("CameraGrid-v0", (20, 20)).endswith("-steps-to-solve")
 
 
 def test_every_learner_has_a_sampler_whose_params_its_class_takes_and_converts_back():
@@ -297,8 +301,12 @@ def test_each_dyna_q_row_fixes_its_planning_steps_over_the_sampled_params():
 
 
 def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
-    from sb3_mac.experiments.learners import TUNING_CAP
     from sb3_mac.experiments.statistics import Estimate
+
+    # each learner's trials are capped by its tuning protocol: the comparison's budget for PPO (a verdict reads
+    # its tuned row), 100,000 as it was for A2C
+    ppo_cap, a2c_cap = (LEARNERS[label].tuning_protocol.cap for label in ("ppo", "a2c"))
+    assert (ppo_cap, a2c_cap) == (300_000, 100_000)
 
     verdicts = comparison_report.verdicts
 
@@ -319,8 +327,8 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
         "foster_ac_population:tuned": row(4_000, 3_000, 5_000),
         "dqn:tuned": row(13_000, 11_000, 15_000, ratio=(3.05, 3.6)),
         "dqn:defaults": row(40_000, 30_000, 50_000),
-        "ppo:tuned": row(2 * TUNING_CAP, TUNING_CAP, 3 * TUNING_CAP, solved=4),
-        "ppo:defaults": row(1.5 * TUNING_CAP, TUNING_CAP, 2 * TUNING_CAP),
+        "ppo:tuned": row(2 * ppo_cap, ppo_cap, 3 * ppo_cap, solved=4),
+        "ppo:defaults": row(1.5 * ppo_cap, ppo_cap, 2 * ppo_cap),
         "a2c:tuned": row(60_000, 50_000, 70_000),
         "a2c:defaults": row(50_000, 40_000, 60_000),
     }
@@ -332,7 +340,7 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     # A tuned row behind its defaults is named; the tuning cap is the reason only where the defaults need more.
     (ppo,) = [line for line in lines if line.startswith("- ppo:")]
     (a2c,) = [line for line in lines if line.startswith("- a2c:")]
-    assert f"({TUNING_CAP:,})" in ppo and "tuning trial" in ppo
+    assert f"({ppo_cap:,})" in ppo and "tuning trial" in ppo
     assert "60,000 against 50,000" in a2c and "tuning trial" not in a2c
     assert not any(line.startswith("- dqn:") for line in lines)
     assert "its tuning has not found a config" in a2c
@@ -346,7 +354,7 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     lines = verdicts(summary, "foster_ac_population:tuned", tuning).splitlines()
     (a2c,) = [line for line in lines if line.startswith("- a2c:")]
     assert _says(a2c, "tuning seed (1000)", "solved in 45,000", "(on its 8")
-    assert f"did not solve within {TUNING_CAP:,}" in a2c
+    assert f"did not solve within {a2c_cap:,}" in a2c
     (ppo,) = [line for line in lines if line.startswith("- ppo:")]
     assert "On the tuning seed" not in ppo  # its study never ran the defaults
     assert not any("close the gap" in line for line in lines)  # the aim is met
@@ -486,7 +494,7 @@ def test_tuned_rows_are_set_against_their_tuning_seed_from_the_study(tmp_path):
     summary = {name: {"steps": Estimate(v, v, v)} for name, v in (("dqn:tuned", 8_500), ("ppo:tuned", 20_000))}
     lines = comparison_report.tuning_seed_table(summary, steps).splitlines()
     assert "| dqn:tuned | 5,000 | 8,500 | 1.7x |" in lines
-    assert ["ppo:tuned", "unsolved within 100,000", "20,000", "-"] in _rows("\n".join(lines))
+    assert ["ppo:tuned", "unsolved within 300,000", "20,000", "-"] in _rows("\n".join(lines))  # its protocol's cap
     assert comparison_report.tuning_seed_table(summary, {}) == ""
     # The study's defaults outcome comes along with its choice.
     optuna.load_study(study_name=LEARNERS["dqn"].study_name("CameraGrid-v0", grid), storage=storage).set_user_attr(

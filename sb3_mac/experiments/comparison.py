@@ -25,8 +25,10 @@ from sb3_mac.experiments.learner_runs import row_spec
 from sb3_mac.experiments.learners import (
     BUDGET,
     COMPARED_ROWS,
+    COMPARISON_RULE,
     LEARNERS,
     is_foster_ac,
+    is_verdict_row,
     parse_row,
     parse_task,
     replay_samples_per_step,
@@ -203,8 +205,9 @@ def plan_comparison(settings: ComparisonSettings, root: Path = Path(".")) -> Pla
     budget, sections = settings.budget, settings.sections
     if "comparison" in sections:
         for env_id, grid in tasks:
-            seeds = settings.seeds if grid in MAIN_GRIDS else settings.seeds_elsewhere
             for label, row in settings.pairs:
+                verdict = is_verdict_row(label, row, grid) and not settings.quick
+                seeds = settings.seeds if grid in MAIN_GRIDS or verdict else settings.seeds_elsewhere
                 runs = [row_spec(LEARNERS[label], row, env_id, grid, seed, budget, root) for seed in range(seeds)]
                 if None in runs:
                     plan.missing.append(
@@ -302,8 +305,24 @@ def summarise(
             "wall_median": float(np.median([r.wall_clock for r in runs])),
             "fps_median": float(np.median([r.num_timesteps / r.train_cpu for r in runs])),
             "replay": replay_samples_per_step(runs[0].spec.algo, runs[0].hyperparams),
+            "legacy": any(r.spec.solve_rule != COMPARISON_RULE for r in runs),
+            "unlearned": unlearning(runs),
         }
     return summary
+
+
+def unlearning(runs: Sequence[RunResult]) -> tuple[int, int] | None:
+    """Post-solve unlearning of a row: ``(runs unsolved at one of the checks after their first solve, runs that
+    solved at some check)`` (:attr:`~sb3_mac.experiments.spec.RunResult.unlearned`); None where its runs make no
+    post-solve checks (the legacy rule).
+
+    :param runs: the row's runs.
+    """
+    seen = [r.unlearned for r in runs if r.spec.post_solve_checks]
+    if not seen:
+        return None
+    measured = [value for value in seen if value is not None]
+    return sum(measured), len(measured)
 
 
 class TuningSeed(NamedTuple):

@@ -10,7 +10,6 @@ from pathlib import Path
 
 import numpy as np
 
-from sb3_mac.evaluation import SOLVED_MAX_ERROR
 from sb3_mac.experiments.comparison import (
     ALL_SCALING_GRIDS,
     ENVS,
@@ -29,12 +28,11 @@ from sb3_mac.experiments.comparison import (
 )
 from sb3_mac.experiments.curves import learning_curve_bands, profile_bands
 from sb3_mac.experiments.learners import (
-    COARSE_EVAL_FREQ,
-    COARSE_EVAL_FROM,
     COMPARED_ROWS,
+    COMPARISON_RULE,
     EVAL_FREQ,
     LEARNERS,
-    TUNING_CAP,
+    LEGACY_RULE,
     TUNING_SEED,
     TUNING_STORAGE,
     is_foster_ac,
@@ -129,6 +127,18 @@ def _km(s: dict) -> str:
     return f"{shown} / {s.get('restricted_mean', math.nan):,.0f}"
 
 
+def rule_text(s: dict) -> str:
+    """A row's solve rule and, under the comparison's rule, its post-solve unlearning (runs unsolved at one of the
+    checks after their first solve, of those that solved at some check).
+
+    :param s: a row of :func:`~sb3_mac.experiments.comparison.summarise`.
+    """
+    if s.get("legacy", True):
+        return "legacy (1 confirming check)"
+    unlearned = s.get("unlearned")
+    return "3 consecutive" + ("" if not unlearned else f"; {unlearned[0]}/{unlearned[1]}")
+
+
 def table(summary: dict[str, dict], reference: str) -> str:
     """The comparison table of one env: a row per learner and row of the summary.
 
@@ -139,8 +149,9 @@ def table(summary: dict[str, dict], reference: str) -> str:
         "| learner | row | runs solved (Wilson 95%) | steps-to-solve IQM [95% CI] "
         "| steps-to-solve Kaplan-Meier median / restricted mean "
         f"| ratio to {reference} [95% CI] | time-to-solve IQM [95% CI] (CPU s) | final error IQM [95% CI] "
-        "| wall clock per run (median) | env-steps per CPU s (median, training only) |",
-        "|---|---|---|---|---|---|---|---|---:|---:|",
+        "| wall clock per run (median) | env-steps per CPU s (median, training only) "
+        "| solve rule; unlearned after solving |",
+        "|---|---|---|---|---|---|---|---|---:|---:|---|",
     ]
     for name, s in summary.items():
         label, row = name.split(":")
@@ -150,17 +161,19 @@ def table(summary: dict[str, dict], reference: str) -> str:
             f"| {label} | {row} | {s['solved']}/{n} [{s['wilson'].low:.2f}, {s['wilson'].high:.2f}]{finished} "
             f"| {steps_text(s)} | {_km(s)} | {'-' if name == reference else ratio_text(s)} "
             f"| {_interval(s['time_to_solve'], n, '.1f')} "
-            f"| {_interval(s['final'], n, '.3f')} | {s['wall_median']:.1f} s | {s['fps_median']:,.0f} |"
+            f"| {_interval(s['final'], n, '.3f')} | {s['wall_median']:.1f} s | {s['fps_median']:,.0f} "
+            f"| {rule_text(s)} |"
         )
     return "\n".join(rows)
 
 
-def solved_in(steps: int | None) -> str:
+def solved_in(steps: int | None, cap: int) -> str:
     """A tuning-seed outcome in words.
 
     :param steps: the steps-to-solve on the tuning seed (None: not solved within the cap).
+    :param cap: the env-step cap of the study's trials.
     """
-    return f"solved in {steps:,} env steps" if steps else f"did not solve within {TUNING_CAP:,}"
+    return f"solved in {steps:,} env steps" if steps else f"did not solve within {cap:,}"
 
 
 def verdicts(
@@ -223,11 +236,12 @@ def verdicts(
         if row != "tuned" or default is None:
             continue
         if s["steps"].value > default["steps"].value:
+            cap = LEARNERS[label].tuning_protocol.cap
             why = (
-                f" The defaults need more env steps than a tuning trial has ({TUNING_CAP:,}), so no trial could "
+                f" The defaults need more env steps than a tuning trial has ({cap:,}), so no trial could "
                 "show a config that solves as late as they do; where no trial solved, the tuned config is the trial "
                 "that came closest within the cap."
-                if default["steps"].value > TUNING_CAP
+                if default["steps"].value > cap
                 else ""
             )
             seen = (tuning or {}).get(name)
@@ -235,8 +249,8 @@ def verdicts(
                 envs = LEARNERS[label].n_envs
                 where = f" (on its {envs} envs; the defaults row has 1)" if envs > 1 else ""
                 why += (
-                    f" On the tuning seed ({TUNING_SEED}) the tuned config {solved_in(seen.chosen)} and the "
-                    f"defaults{where} {solved_in(seen.defaults)}; a config is chosen on that one seed, and the "
+                    f" On the tuning seed ({TUNING_SEED}) the tuned config {solved_in(seen.chosen, cap)} and the "
+                    f"defaults{where} {solved_in(seen.defaults, cap)}; a config is chosen on that one seed, and the "
                     "defaults replace the best trial only where they score lower there."
                 )
             cause = (
@@ -350,7 +364,8 @@ def tuning_seed_table(summary: dict[str, dict], tuning_steps: dict[str, TuningSe
         if name not in summary:
             continue
         steps, iqm = outcome.chosen, summary[name]["steps"].value
-        tuned = f"{steps:,}" if steps else f"unsolved within {TUNING_CAP:,}"
+        cap = LEARNERS[name.split(":")[0]].tuning_protocol.cap
+        tuned = f"{steps:,}" if steps else f"unsolved within {cap:,}"
         factor = f"{iqm / steps:.1f}x" if steps else "-"
         rows.append(f"| {name} | {tuned} | {iqm:,.0f} | {factor} |")
     return "\n".join(rows) if len(rows) > 2 else ""
@@ -531,10 +546,9 @@ def report_sections(settings: ComparisonSettings, plan: Plan, outcome: Outcome, 
             "slope of log IQM against log nodes, its CI rliable's stratified bootstrap over the runs of each size, "
             "fitted over the sizes whose runs have all finished, "
             f"at least {FIT_SOLVED_SHARE:.0%} of them solved (an unsolved run there "
-            f"counts as the budget). Steps-to-solve is resolved to the check schedule: a run solved at the first check "
-            f"({EVAL_FREQ:,} env steps) may have solved earlier, which flattens a fit that includes such sizes.\n\n"
-            + scaling_section(plan.scaling, outcome, budget, context.figures)
-            + "\n"
+            "counts as the budget). Steps-to-solve is resolved to the check schedule: a run solved at the first check "
+            f"({LEGACY_RULE.eval_freq:,} env steps under the legacy rule) may have solved earlier, which flattens a "
+            "fit that includes such sizes.\n\n" + scaling_section(plan.scaling, outcome, budget, context.figures) + "\n"
         )
     if "traces" in chosen and plan.traces:
         where = ", ".join(f"{env_id} {grid[0]}x{grid[1]}" for env_id, grid in plan.traced)
@@ -604,10 +618,11 @@ def comparison_report(settings: ComparisonSettings, plan: Plan, outcome: Outcome
 
 Generated by `{context.command}` (do not edit by hand).
 {partial}
-Every run: {settings.budget:,} env steps at most, the exhaustive error (every non-goal start, greedy)
-every {EVAL_FREQ:,} env steps below {COARSE_EVAL_FROM:,} and every {COARSE_EVAL_FREQ:,} after. A run is
-solved at the first check with error <= {SOLVED_MAX_ERROR} and every start reaching the goal that the next
-check confirms, and stops there; its steps-to-solve and time-to-solve are those of that first check.
+Every run: {settings.budget:,} env steps at most, the exhaustive error (every non-goal start, greedy) checked on
+its solve rule's schedule, stopping once solved; its steps-to-solve and time-to-solve are those of the solving
+check. The rows a verdict reads (FosterAC's, the tabular learners', tuned DQN and tuned PPO) run under the
+comparison's rule: {COMPARISON_RULE.describe()}. The other rows are legacy rows, as they were recorded (the
+table's last column says which): {LEGACY_RULE.describe()}.
 A check past the budget (PPO and A2C end their last rollout a little beyond it) neither solves nor confirms.
 An unsolved run is censored at the budget: it counts as the budget (and its whole training time). Where
 censored runs fall inside the IQM's middle half, the IQM is only a lower bound and prints "> x", and a ratio

@@ -12,8 +12,10 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from sb3_mac.experiments.learners import COARSE_EVAL_FREQ, COARSE_EVAL_FROM, EVAL_FREQ, ROWS, Learner
+from sb3_mac.evaluation import SolveRule
+from sb3_mac.experiments.learners import COMPARISON_RULE, ROWS, Learner, row_rule
 from sb3_mac.experiments.runner import RunSpec
+from sb3_mac.experiments.spec import rule_fields
 
 
 def learner_spec(
@@ -26,10 +28,12 @@ def learner_spec(
     base: Mapping[str, Any] | None = None,
     label: str = "",
     n_envs: int | None = None,
+    rule: SolveRule = COMPARISON_RULE,
 ) -> RunSpec:
-    """A run of ``learner`` under the comparison's solve rule: the exhaustive error on the schedule of
-    :mod:`~sb3_mac.experiments.learners`, stopping once solved (error <= 0.05, every start reaching the goal)
-    and confirmed at the next check.
+    """A run of ``learner`` under a solve rule (default the comparison's,
+    :data:`~sb3_mac.experiments.learners.COMPARISON_RULE`): the exhaustive error on the rule's schedule, stopping
+    once solved (error <= 0.05, every start reaching the goal), confirmed and followed by the rule's post-solve
+    checks.
 
     :param learner: the learner.
     :param env_id: the env.
@@ -41,6 +45,7 @@ def learner_spec(
         config's own entry, whose ``policy_kwargs`` the learner's own are merged into).
     :param label: the name its results are grouped under (default: the learner's).
     :param n_envs: the training envs (default: the learner's ``n_envs``).
+    :param rule: the solve rule.
     """
     base = dict(base or {})
     hyperparams = {k: v for k, v in base.items() if config == "defaults" and k != "policy_kwargs"}
@@ -54,10 +59,7 @@ def learner_spec(
         hyperparams=hyperparams,
         config=config,
         n_envs=n_envs or learner.n_envs,
-        eval_freq=EVAL_FREQ,
-        coarse_eval_freq=COARSE_EVAL_FREQ,
-        coarse_eval_from=COARSE_EVAL_FROM,
-        confirm_checks=1,
+        **rule_fields(rule),
         stop_when_solved=True,
         label=label or learner.label,
     )
@@ -88,15 +90,17 @@ def row_spec(
     :param root: the repository, whose ``zoo_configs/`` holds the configs.
     :param hyperparams: overrides on top of the row (the zoo's ``-params`` form); a run with any is
         labelled ``<learner>:<row>+<overrides>``, so it is never grouped with the row's own runs.
-    :return: the run; None for a tuned or shipped row whose config has no entry for ``env_id``.
+    :return: the run, under the row's solve rule (:func:`~sb3_mac.experiments.learners.row_rule`); None for a
+        tuned or shipped row whose config has no entry for ``env_id``.
     :raises ValueError: for a row not in ``ROWS``.
     """
     if row not in ROWS:
         raise ValueError(f"a learner's row is one of {ROWS}, got {row!r}")
     extra = dict(hyperparams or {})
     label = f"{learner.label}:{row}" + ("+" + ",".join(f"{k}={v}" for k, v in sorted(extra.items())) if extra else "")
+    rule = row_rule(learner.label, row, tuple(grid), extra)
     if row == "defaults":
-        return learner_spec(learner, env_id, grid, seed, n_timesteps, base=extra, label=label, n_envs=1)
+        return learner_spec(learner, env_id, grid, seed, n_timesteps, base=extra, label=label, n_envs=1, rule=rule)
     from sb3_mac.zoo.manager import find_config_entry
 
     path = learner.config_path(root) if row == "tuned" else root / "zoo_configs" / f"{learner.algo}.yml"
@@ -104,7 +108,10 @@ def row_spec(
     entry = found[1] if found is not None else None
     if entry is None:
         return None
-    spec = learner_spec(learner, env_id, grid, seed, n_timesteps, config=str(path), base=entry, label=label)
+    n_envs = entry.get("n_envs") if learner.n_envs_choices else None  # tuned: the entry's; else the learner's
+    spec = learner_spec(
+        learner, env_id, grid, seed, n_timesteps, config=str(path), base=entry, label=label, n_envs=n_envs, rule=rule
+    )
     if extra:
         spec = replace(spec, hyperparams={**dict(spec.hyperparams), **extra})
     return spec

@@ -29,16 +29,49 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from sb3_mac.evaluation import SolveRule
+
 #: The rows of every learner, and the two the comparison compares (see the module).
 ROWS = ("defaults", "tuned", "shipped")
 COMPARED_ROWS = ("defaults", "tuned")
-#: The evaluation schedule of every comparison run and tuning trial: every ``EVAL_FREQ`` env steps below
-#: ``COARSE_EVAL_FROM``, every ``COARSE_EVAL_FREQ`` from there on.
-EVAL_FREQ, COARSE_EVAL_FREQ, COARSE_EVAL_FROM = 1_000, 5_000, 20_000
+#: The comparison's solve rule (:class:`~sb3_mac.evaluation.SolveRule`), of its verdict rows and of every tuning
+#: trial: a check every 250 env steps up to 5,000, then at spacings growing by 1.1 per check; solved at the
+#: first of 3 consecutive solved checks; a run goes on for 5 checks after its first solved check, so that
+#: post-solve unlearning is seen (:attr:`~sb3_mac.experiments.spec.RunResult.unlearned`).
+COMPARISON_RULE = SolveRule(eval_freq=250, late_from=5_000, late_growth=1.1, confirm_checks=2, post_solve_checks=5)
+#: The solve rule the comparison's runs were recorded under before :data:`COMPARISON_RULE`: a check every 1,000
+#: env steps below 20,000 and every 5,000 after; solved when confirmed at the next check. The rows no verdict
+#: reads keep it (the report marks them legacy).
+LEGACY_RULE = SolveRule(eval_freq=1_000, late_from=20_000, late_freq=5_000, confirm_checks=1)
+#: The checks' spacing of the comparison's curves and plots below its rule's ``late_from`` (the first check).
+EVAL_FREQ = COMPARISON_RULE.eval_freq
 #: The env-step budget of every comparison run (and of the tuned configs' ``n_timesteps``).
 BUDGET = 300_000
-#: The env-step cap of every tuning trial (``scripts/tune.py --n-timesteps``).
-TUNING_CAP = 100_000
+
+
+@dataclass(frozen=True)
+class TuningProtocol:
+    """How a learner's studies score a config: each trial one run of at most ``cap`` env steps under ``rule``.
+
+    :param suffix: the end of its studies' names (:meth:`Learner.study_name`), so that studies tuned under two
+        protocols never share trials.
+    :param cap: the env-step cap of every trial (``scripts/tune.py --n-timesteps`` overrides it).
+    :param rule: the solve rule of every trial and of the rescoring.
+    """
+
+    suffix: str
+    cap: int
+    rule: SolveRule
+
+
+#: The tuning of the learners no verdict reads (A2C, the place-cell baselines), as their studies ran: trials capped
+#: at 100,000 env steps under :data:`LEGACY_RULE`.
+LEGACY_TUNING = TuningProtocol("", 100_000, LEGACY_RULE)
+#: The tuning of every learner whose rows a verdict reads (:attr:`Learner.verdict`): trials at the comparison's
+#: budget, so that a config that solves late is not scored as one that never solves, under its solve rule.
+TUNING = TuningProtocol("-full-budget", BUDGET, COMPARISON_RULE)
+#: The env-step cap of a tuning trial of a learner a verdict reads.
+TUNING_CAP = TUNING.cap
 #: The seed of every tuning trial (``scripts/tune.py --seed``); not one of the comparison's seeds.
 TUNING_SEED = 1000
 #: The Optuna storage of the tuning (``scripts/tune.py --storage``), relative to the repository.
@@ -74,6 +107,11 @@ class Learner:
         (:func:`sb3_mac.experiments.unit_training.mac_unit_training`); otherwise with our zoo config.
     :param cost: the relative cost of one of its env steps, to start the slowest runs first.
     :param tuning_order: its place in the tuning's round-robin (``scripts/tune.py``): the baselines first.
+    :param verdict_rows: its rows a verdict of the comparison reads (:func:`is_verdict_row`); a learner with any
+        is tuned under :data:`TUNING` (else :data:`LEGACY_TUNING`, as it was).
+    :param verdict_nodes: the largest grid (in nodes) its verdict rows are read at (0: every size).
+    :param n_envs_choices: its training envs as a tuned hyperparameter (an Optuna categorical ``n_envs``);
+        empty: :attr:`n_envs`, fixed.
     """
 
     label: str
@@ -89,16 +127,29 @@ class Learner:
     fixed: Mapping[str, Any] = field(default_factory=dict)
     config_name: str = ""
     choices: Mapping[str, tuple] = field(default_factory=dict)
+    verdict_rows: tuple[str, ...] = ()
+    verdict_nodes: int = 0
+    n_envs_choices: tuple[int, ...] = ()
+
+    @property
+    def verdict(self) -> bool:
+        """Whether a verdict of the comparison reads any of its rows."""
+        return bool(self.verdict_rows)
+
+    @property
+    def tuning_protocol(self) -> TuningProtocol:
+        """How its studies score a config: :data:`TUNING` if a verdict reads its rows, else :data:`LEGACY_TUNING`."""
+        return TUNING if self.verdict else LEGACY_TUNING
 
     def study_name(self, env_id: str, grid: tuple[int, int]) -> str:
-        """Its Optuna study on one env: ``<label>-<env>-<NX>x<NY>-steps-to-solve``, and ``-widened`` when it
-        widens the zoo's space (:attr:`choices`).
+        """Its Optuna study on one env: ``<label>-<env>-<NX>x<NY>-steps-to-solve``, then ``-widened`` when it
+        widens the zoo's space (:attr:`choices`) and its protocol's :attr:`TuningProtocol.suffix`.
 
         :param env_id: the env.
         :param grid: its grid.
         """
         widened = "-widened" if self.choices else ""
-        return f"{self.label}-{env_id}-{grid[0]}x{grid[1]}-steps-to-solve{widened}"
+        return f"{self.label}-{env_id}-{grid[0]}x{grid[1]}-steps-to-solve{widened}{self.tuning_protocol.suffix}"
 
     def config_path(self, root: Path) -> Path:
         """The file of its tuned config under the repository ``root``.
@@ -144,29 +195,68 @@ LEARNERS: dict[str, Learner] = {
     for learner in (
         Learner(
             "foster_ac_winner", "foster_ac", policy="PlaceCellPolicy", is_foster_ac=True, paper_unit_training=True,
-            tuning_order=11, fixed={"policy_kwargs": {"mode": "winner"}},
+            tuning_order=11, fixed={"policy_kwargs": {"mode": "winner"}}, verdict_rows=ROWS,
         ),
         Learner(
             "foster_ac_population", "foster_ac", policy="PlaceCellPolicy", is_foster_ac=True,
             paper_unit_training=True, tuning_order=10, fixed={"policy_kwargs": {"mode": "population"}},
+            verdict_rows=ROWS,
         ),
-        Learner("ppo", "ppo", n_envs=8, cost=2, tuning_order=0),
+        Learner(
+            "ppo", "ppo", n_envs=8, cost=2, tuning_order=0, verdict_rows=("tuned",), verdict_nodes=33 * 25,
+            n_envs_choices=(1, 4, 8),
+        ),
         Learner(
             "a2c", "a2c", n_envs=8, cost=1, tuning_order=1,
             choices={"n_steps": (5, 8, 16, 32, 64, 128, 256, 512, 1024, 2048)},
         ),
-        Learner("dqn", "dqn", cost=5, tuning_order=2),
+        Learner("dqn", "dqn", cost=5, tuning_order=2, verdict_rows=("tuned",)),
         Learner("ppo_placecells", "ppo", n_envs=8, placecells=True, cost=8, tuning_order=3),
         Learner("dqn_placecells", "dqn", placecells=True, cost=8, tuning_order=4),
-        Learner("q_learning", "q_learning", policy="TabularPolicy", cost=0.2, tuning_order=5),
-        Learner("q_lambda", "q_lambda", policy="TabularPolicy", cost=0.3, tuning_order=6),
-        Learner("dyna_q_10", "dyna_q", policy="TabularPolicy", cost=0.3, tuning_order=7, fixed={"planning_steps": 10}),
+        Learner("q_learning", "q_learning", policy="TabularPolicy", cost=0.2, tuning_order=5, verdict_rows=ROWS),
+        Learner("q_lambda", "q_lambda", policy="TabularPolicy", cost=0.3, tuning_order=6, verdict_rows=ROWS),
+        Learner(
+            "dyna_q_10", "dyna_q", policy="TabularPolicy", cost=0.3, tuning_order=7, fixed={"planning_steps": 10},
+            verdict_rows=ROWS,
+        ),
         Learner(
             "dyna_q_100", "dyna_q", policy="TabularPolicy", cost=0.5, tuning_order=8, fixed={"planning_steps": 100},
+            verdict_rows=ROWS,
         ),
-        Learner("rmax", "rmax", policy="TabularPolicy", cost=0.3, tuning_order=9),
+        Learner("rmax", "rmax", policy="TabularPolicy", cost=0.3, tuning_order=9, verdict_rows=ROWS),
     )
 }  # fmt: skip
+# The rows of the comparison's verdicts run under COMPARISON_RULE: FosterAC's and the tabular learners' rows, and
+# tuned DQN and PPO (PPO up to 33x25; Learner.verdict_rows and verdict_nodes). Every other row keeps LEGACY_RULE.
+
+
+def is_verdict_row(label: str, row: str, grid: tuple[int, int], overrides: Mapping[str, Any] | None = None) -> bool:
+    """Whether a verdict of the comparison reads the row ``row`` of learner ``label`` on ``grid``: one of its
+    :attr:`Learner.verdict_rows`, within its :attr:`Learner.verdict_nodes`, with no overrides (a traces or widths
+    study's variant is never a verdict row).
+
+    :param label: the learner.
+    :param row: one of :data:`ROWS`.
+    :param grid: the env's grid.
+    :param overrides: hyperparameters the run sets over the row.
+    """
+    learner = LEARNERS[label]
+    within = not learner.verdict_nodes or grid[0] * grid[1] <= learner.verdict_nodes
+    return row in learner.verdict_rows and within and not overrides
+
+
+def row_rule(label: str, row: str, grid: tuple[int, int], overrides: Mapping[str, Any] | None = None) -> SolveRule:
+    """The solve rule of a run of a row: :data:`COMPARISON_RULE` for a verdict row (:func:`is_verdict_row`), else
+    :data:`LEGACY_RULE`, the rule its runs were recorded under.
+
+    :param label: the learner.
+    :param row: one of :data:`ROWS`.
+    :param grid: the env's grid.
+    :param overrides: hyperparameters the run sets over the row.
+    """
+    return COMPARISON_RULE if is_verdict_row(label, row, grid, overrides) else LEGACY_RULE
+
+
 #: The order the learners are tuned in (:attr:`Learner.tuning_order`): the baselines first, FosterAC last.
 TUNING_ORDER = tuple(sorted(LEARNERS, key=lambda label: LEARNERS[label].tuning_order))
 

@@ -17,7 +17,9 @@ everywhere:
 - **One definition of solved**: :func:`sb3_mac.evaluation.solved_at` over the exhaustive
   evaluations that :class:`~sb3_mac.callbacks.ExhaustiveEvalCallback` makes every
   ``eval_freq`` env steps; a run can stop once solved (:attr:`RunSpec.stop_when_solved`),
-  optionally confirmed at the next check(s) (:attr:`RunSpec.confirm_checks`).
+  optionally confirmed at the next check(s) (:attr:`RunSpec.confirm_checks`) and followed by checks that show
+  whether it unlearns (:attr:`RunSpec.post_solve_checks`, :attr:`RunResult.unlearned`); the schedule and these
+  together are the spec's :class:`~sb3_mac.evaluation.SolveRule`.
 - **One writer.** A run trains in a scratch folder of its own (on the worker's machine, removed when
   it ends; one left by a killed attempt is removed by the next run on that machine) and its job returns the
   result and the folder's files (a :class:`TrainedRun`). Only the driver, the process that asked for the
@@ -76,7 +78,7 @@ from typing import TYPE_CHECKING, TypeVar
 import numpy as np
 import yaml
 
-from sb3_mac.evaluation import ExhaustiveResult, solved_at
+from sb3_mac.evaluation import ExhaustiveResult, checks_after_first_solve, solved_at
 from sb3_mac.experiments.code_key import library_versions
 from sb3_mac.experiments.executor import Executor, executor_for
 from sb3_mac.experiments.executor_options import add_executor_arguments
@@ -162,6 +164,15 @@ ProgressHook = Callable[[int], object]
 PROGRESS_STEPS = 1000
 
 
+def _done(history: Sequence[tuple[int, ExhaustiveResult]], spec: RunSpec) -> bool:
+    """Whether a run that stops once solved is done: solved by the spec's rule (:func:`solved_at`) and followed by
+    its ``post_solve_checks`` checks after the first solved check (:func:`checks_after_first_solve`)."""
+    if solved_at(history, spec.max_error, spec.confirm_checks, spec.n_timesteps) is None:
+        return False
+    steps, flags = [t for t, _ in history], [r.solved(spec.max_error) for _, r in history]
+    return checks_after_first_solve(steps, flags, spec.n_timesteps) >= spec.post_solve_checks
+
+
 def _make_recorder(evaluator, spec: RunSpec, on_check: CheckHook | None = None, on_steps: ProgressHook | None = None):
     """A callback that runs ``evaluator`` (the exhaustive evaluation), times training apart from it,
     and stops training once the spec's solve rule is met (when ``spec.stop_when_solved``) or
@@ -218,8 +229,7 @@ def _make_recorder(evaluator, spec: RunSpec, on_check: CheckHook | None = None, 
             if len(self.evaluator.history) == checks:
                 return True
             self._record(before)
-            solved = solved_at(self.evaluator.history, spec.max_error, spec.confirm_checks, spec.n_timesteps)
-            self.stopped = spec.stop_when_solved and solved is not None
+            self.stopped = spec.stop_when_solved and _done(self.evaluator.history, spec)
             if not self.stopped and on_check is not None:
                 self.stopped = not on_check(*self.evaluator.history[-1])
             return not self.stopped
@@ -277,6 +287,7 @@ def _train(
         eval_freq=spec.eval_freq,
         coarse_eval_freq=spec.coarse_eval_freq or None,
         coarse_from=spec.coarse_eval_from,
+        eval_growth=spec.eval_growth,
         max_error=spec.max_error,
         log_path=manager.save_path,
     )

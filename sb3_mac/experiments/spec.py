@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sb3_mac.evaluation import SOLVED_MAX_ERROR, first_solved_check, is_solved
+from sb3_mac.evaluation import SOLVED_MAX_ERROR, SolveRule, first_solved_check, is_solved, unlearned_after_solve
 from sb3_mac.experiments.learners import LEARNERS, algorithm_property, policy_kwargs_value
 
 #: Where a spec's hyperparameters can come from (or a path to a zoo-format ``.yml``).
@@ -127,6 +127,23 @@ def _plain(value: Any) -> Any:
     return value
 
 
+def rule_fields(rule: SolveRule) -> dict[str, Any]:
+    """The :class:`RunSpec` fields of a solve rule (the spec keeps them flat, so keys of runs recorded before the
+    rule had a name stay the same; :attr:`RunSpec.solve_rule` reads them back).
+
+    :param rule: the rule.
+    """
+    return {
+        "eval_freq": rule.eval_freq,
+        "coarse_eval_freq": rule.late_freq,
+        "coarse_eval_from": rule.late_from,
+        "eval_growth": rule.late_growth,
+        "confirm_checks": rule.confirm_checks,
+        "post_solve_checks": rule.post_solve_checks,
+        "max_error": rule.max_error,
+    }
+
+
 @dataclass(frozen=True)
 class RunSpec:
     """One training, small, hashable and serialisable.
@@ -147,9 +164,13 @@ class RunSpec:
     :param eval_freq: the exhaustive evaluation every this many env steps.
     :param coarse_eval_freq: if > 0, the evaluation every this many env steps from ``coarse_eval_from`` on
         (0: ``eval_freq`` throughout).
-    :param coarse_eval_from: the env step from which ``coarse_eval_freq`` applies.
+    :param coarse_eval_from: the env step from which ``coarse_eval_freq`` and ``eval_growth`` apply.
+    :param eval_growth: from ``coarse_eval_from`` on, each spacing of the checks is this times the one before
+        (1: a fixed spacing); see :class:`~sb3_mac.evaluation.SolveRule`.
     :param max_error: the largest exhaustive error that counts as solved (with success 1.0).
     :param confirm_checks: how many following checks must confirm a solve (0: the first solved check counts).
+    :param post_solve_checks: with ``stop_when_solved``, the checks a run makes after its first solved check
+        before it stops (0: it stops once solved and confirmed); :attr:`RunResult.unlearned` reads them.
     :param stop_when_solved: stop training once solved (and confirmed), instead of using the whole budget.
     :param label: the name results are grouped under (default: ``algo``), e.g. ``ppo_placecells``.
     """
@@ -166,8 +187,10 @@ class RunSpec:
     eval_freq: int = 1000
     coarse_eval_freq: int = 0
     coarse_eval_from: int = 20_000
+    eval_growth: float = 1.0
     max_error: float = SOLVED_MAX_ERROR
     confirm_checks: int = 0
+    post_solve_checks: int = 0
     stop_when_solved: bool = False
     label: str = ""
 
@@ -176,7 +199,8 @@ class RunSpec:
         set_(self, "env_kwargs", _items(self.env_kwargs, "env_kwargs"))
         set_(self, "hyperparams", _items(self.hyperparams, "hyperparams"))
         set_(self, "label", self.label or self.algo)
-        for name in ("seed", "n_timesteps", "eval_freq", "confirm_checks", "coarse_eval_freq", "coarse_eval_from"):
+        names = ("seed", "n_timesteps", "eval_freq", "confirm_checks", "post_solve_checks", "coarse_eval_freq")
+        for name in (*names, "coarse_eval_from"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ValueError(f"RunSpec.{name} must be an integer, got {value!r}")
@@ -184,8 +208,14 @@ class RunSpec:
             raise ValueError(
                 f"RunSpec needs n_timesteps >= 1 and eval_freq >= 1, got {self.n_timesteps} and {self.eval_freq}"
             )
-        if self.confirm_checks < 0:
-            raise ValueError(f"RunSpec.confirm_checks must be >= 0, got {self.confirm_checks}")
+        if self.confirm_checks < 0 or self.post_solve_checks < 0:
+            raise ValueError(
+                f"RunSpec.confirm_checks and post_solve_checks must be >= 0, got {self.confirm_checks} and "
+                f"{self.post_solve_checks}"
+            )
+        growth = self.eval_growth
+        if isinstance(growth, bool) or not isinstance(growth, (int, float)) or not 1.0 <= growth < 10.0:
+            raise ValueError(f"RunSpec.eval_growth must be a number in [1, 10), got {growth!r}")
         if self.coarse_eval_freq < 0:
             raise ValueError(f"RunSpec.coarse_eval_freq must be >= 0 (0: none), got {self.coarse_eval_freq}")
         if self.n_envs is not None and (not isinstance(self.n_envs, int) or self.n_envs < 1):
@@ -196,6 +226,19 @@ class RunSpec:
             raise ValueError(f"RunSpec.config must be one of {CONFIG_SOURCES} or a .yml path, got {self.config!r}")
         if not 0 <= self.max_error:
             raise ValueError(f"RunSpec.max_error must be >= 0, got {self.max_error!r}")
+
+    @property
+    def solve_rule(self) -> SolveRule:
+        """The spec's solve rule: its checks' schedule and what counts as solved."""
+        return SolveRule(
+            eval_freq=self.eval_freq,
+            late_from=self.coarse_eval_from,
+            late_freq=self.coarse_eval_freq,
+            late_growth=self.eval_growth,
+            confirm_checks=self.confirm_checks,
+            post_solve_checks=self.post_solve_checks,
+            max_error=self.max_error,
+        )
 
     @property
     def grid(self) -> tuple[int, int] | None:
@@ -211,12 +254,16 @@ class RunSpec:
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready fields (``env_kwargs`` and ``hyperparams`` as dicts); :meth:`from_dict` inverts it.
 
-        Without a coarse schedule its two fields are left out, so the keys of runs made before they
-        existed stay the same.
+        Fields added after runs were recorded are left out at their defaults (the coarse schedule's two, unless
+        one of them is used; ``eval_growth``; ``post_solve_checks``), so the keys of runs made before they existed
+        stay the same.
         """
         data = {f.name: _plain(getattr(self, f.name)) for f in dataclasses.fields(self)}
-        if not self.coarse_eval_freq:
+        if not self.coarse_eval_freq and self.eval_growth == 1.0:
             del data["coarse_eval_freq"], data["coarse_eval_from"]
+        for name, default in (("eval_growth", 1.0), ("post_solve_checks", 0)):
+            if data[name] == default:
+                del data[name]
         data["env_kwargs"] = {k: _plain(v) for k, v in self.env_kwargs}
         data["hyperparams"] = {k: _plain(v) for k, v in self.hyperparams}
         return data
@@ -352,6 +399,16 @@ class RunResult:
     @property
     def solved(self) -> bool:
         return self.steps_to_solve is not None
+
+    @property
+    def unlearned(self) -> bool | None:
+        """Post-solve unlearning: whether one of the spec's ``post_solve_checks`` checks after the first solved
+        check was unsolved (:func:`~sb3_mac.evaluation.unlearned_after_solve`); None where it is not measured (no
+        post-solve checks in the spec) or no check was solved."""
+        if not self.spec.post_solve_checks:
+            return None
+        solved = [is_solved(e, s, self.spec.max_error) for e, s in zip(self.error, self.success_rate)]
+        return unlearned_after_solve(self.timesteps, solved, self.spec.post_solve_checks, self.spec.n_timesteps)
 
     @property
     def final_error(self) -> float:

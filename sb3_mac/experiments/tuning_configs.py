@@ -12,7 +12,14 @@ import yaml
 
 from sb3_mac.experiments.learners import LEARNERS, Learner, parse_task
 from sb3_mac.experiments.tuning import Choice, choice
-from sb3_mac.experiments.tuning_studies import TuningSettings, constructor_defaults, finished, sampled_hyperparams
+from sb3_mac.experiments.tuning_studies import (
+    TuningSettings,
+    constructor_defaults,
+    defaults_n_envs,
+    finished,
+    sampled_hyperparams,
+    trial_n_envs,
+)
 
 
 def chosen_entry(
@@ -34,8 +41,9 @@ def chosen_entry(
     hyperparams.update(learner.overrides(grid, hyperparams))
     if "exploration_fraction" in hyperparams:  # a fraction of the budget: keep the env step at which it ends
         fraction = hyperparams["exploration_fraction"]
-        hyperparams["exploration_fraction"] = fraction * settings.n_timesteps / settings.budget
-    entry = {"env_kwargs": {"grid": list(grid)}, "n_envs": learner.n_envs, "n_timesteps": settings.budget}
+        hyperparams["exploration_fraction"] = fraction * settings.cap(learner) / settings.budget
+    n_envs = trial_n_envs(learner, chosen.params) if chosen.source == "trial" else defaults_n_envs(learner)
+    entry = {"env_kwargs": {"grid": list(grid)}, "n_envs": n_envs, "n_timesteps": settings.budget}
     entry["policy"] = learner.policy
     entry.update(hyperparams)
     return entry
@@ -82,7 +90,7 @@ def write_configs(
             outcome = (
                 f"solved in {steps:,} env steps"
                 if steps is not None
-                else f"no trial solved within {settings.n_timesteps:,} env steps; this one came closest "
+                else f"no trial solved within {settings.cap(learner):,} env steps; this one came closest "
                 f"(final error {chosen.final_error:.3f})"
             )
             trials = f"{finished(study)} finished trials, {len(complete)} complete"
@@ -109,7 +117,12 @@ def write_configs(
             "# Written by `python scripts/tune.py --write-configs` from the Optuna studies in "
             f"{settings.storage_label(root)}",
             "# (docs/tuning_results.md); the objective is steps-to-solve, see scripts/tune.py.",
-            "# n_envs and n_timesteps are not tuned; n_timesteps is the comparison's budget.",
+            (
+                "# n_envs is tuned (one of " + ", ".join(map(str, learner.n_envs_choices)) + "); n_timesteps is not:"
+                if learner.n_envs_choices
+                else "# n_envs and n_timesteps are not tuned;"
+            )
+            + " n_timesteps is the comparison's budget.",
             *notes,
         ]
         if learner.placecells:

@@ -84,7 +84,10 @@ def candidate_spec(label: str, task: str, candidate: Candidate, seed: int, setti
     as_choice = Choice(candidate.source, candidate.value, None, float("nan"), candidate.number, candidate.params)
     entry = chosen_entry(learner, as_choice, env_id, grid, settings)
     hyperparams = {k: v for k, v in entry.items() if k not in _ENTRY_KEYS}
-    return learner_spec(learner, env_id, grid, seed, settings.budget, base=hyperparams)
+    rule = learner.tuning_protocol.rule
+    return learner_spec(
+        learner, env_id, grid, seed, settings.budget, base=hyperparams, n_envs=entry["n_envs"], rule=rule
+    )
 
 
 def score_runs(steps: Sequence[int | None], budget: int) -> tuple[float, float, int]:

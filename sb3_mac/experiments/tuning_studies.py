@@ -23,7 +23,7 @@ import optuna
 from sb3_mac.experiments.arguments import at_least, existing_input, quick_fixes
 from sb3_mac.experiments.executor import Executor, executor_for
 from sb3_mac.experiments.learner_runs import learner_spec
-from sb3_mac.experiments.learners import BUDGET, LEARNERS, TUNING_CAP, TUNING_SEED, Learner, parse_task
+from sb3_mac.experiments.learners import BUDGET, LEARNERS, TUNING_SEED, Learner, parse_task
 from sb3_mac.experiments.runner import display_path, map_in_workers, run
 from sb3_mac.experiments.tuning import DEFAULTS_ATTR, score
 
@@ -70,7 +70,8 @@ class TuningSettings:
     :param storage_path: its SQLite file (unused with another RDB's URL).
     :param log_folder: where each study's log goes.
     :param n_trials: finished trials per study.
-    :param n_timesteps: the env-step cap of every trial.
+    :param n_timesteps: the env-step cap of every trial; None: each learner's protocol's
+        (:attr:`~sb3_mac.experiments.learners.Learner.tuning_protocol`, :meth:`cap`).
     :param budget: the comparison's env-step budget (the configs' ``n_timesteps``).
     :param seed: the seed of every trial.
     :param n_startup_trials: random trials before TPE, and the pruner's start-up trials.
@@ -83,7 +84,7 @@ class TuningSettings:
     storage_path: Path
     log_folder: Path
     n_trials: int = 20
-    n_timesteps: int = TUNING_CAP
+    n_timesteps: int | None = None
     budget: int = BUDGET
     seed: int = TUNING_SEED
     n_startup_trials: int = 5
@@ -102,6 +103,13 @@ class TuningSettings:
         from sqlalchemy.engine import make_url
 
         return make_url(self.storage).render_as_string(hide_password=True)
+
+    def cap(self, learner: Learner) -> int:
+        """The env-step cap of a trial of ``learner``: :attr:`n_timesteps`, or its tuning protocol's.
+
+        :param learner: the learner.
+        """
+        return self.n_timesteps if self.n_timesteps is not None else learner.tuning_protocol.cap
 
     @property
     def configs_min_trials(self) -> int:
@@ -136,13 +144,43 @@ def sampled_hyperparams(learner: Learner, params: dict[str, Any] | None, trial: 
 
     register()
     if trial is not None:
+        n_envs = trial_n_envs(learner, None, trial)
         trial = WidenedTrial(trial, dict(learner.choices)) if learner.choices else trial
         hyperparams = opt.HYPERPARAMS_SAMPLER[learner.algo](
-            trial, 4, learner.n_envs, {"using_her_replay_buffer": False, "her_kwargs": {}}
+            trial, 4, n_envs, {"using_her_replay_buffer": False, "her_kwargs": {}}
         )
     else:
-        hyperparams = opt.HYPERPARAMS_CONVERTER[learner.algo](dict(params or {}))
+        params = {k: v for k, v in (params or {}).items() if k != N_ENVS_PARAM}  # not a constructor argument
+        hyperparams = opt.HYPERPARAMS_CONVERTER[learner.algo](params)
     return dict(hyperparams)
+
+
+#: The Optuna param of a learner's training envs, where they are tuned (:attr:`Learner.n_envs_choices`).
+N_ENVS_PARAM = "n_envs"
+
+
+def trial_n_envs(learner: Learner, params: dict[str, Any] | None, trial: optuna.Trial | None = None) -> int:
+    """The training envs of a trial of ``learner``: sampled (``trial``) or read from a finished trial's ``params``
+    where it tunes them (:attr:`Learner.n_envs_choices`), else its fixed :attr:`Learner.n_envs`.
+
+    :param learner: the learner.
+    :param params: a finished trial's Optuna params (when ``trial`` is None).
+    :param trial: a trial being sampled, or None.
+    """
+    if not learner.n_envs_choices:
+        return learner.n_envs
+    if trial is not None:
+        return int(trial.suggest_categorical(N_ENVS_PARAM, list(learner.n_envs_choices)))
+    return int((params or {}).get(N_ENVS_PARAM, learner.n_envs))
+
+
+def defaults_n_envs(learner: Learner) -> int:
+    """The training envs the defaults are scored on in a study: 1 (SB3's default, the comparison's ``defaults``
+    row) where the learner tunes them, else its fixed :attr:`Learner.n_envs`.
+
+    :param learner: the learner.
+    """
+    return 1 if learner.n_envs_choices else learner.n_envs
 
 
 def fixed_params(learner: Learner) -> dict[str, Any]:
@@ -200,7 +238,8 @@ def objective(
     :param settings: the tuning.
     """
     base = sampled_hyperparams(learner, None, trial)
-    spec = learner_spec(learner, env_id, grid, settings.seed, settings.n_timesteps, base=base)
+    n_envs, protocol, cap = trial_n_envs(learner, trial.params), learner.tuning_protocol, settings.cap(learner)
+    spec = learner_spec(learner, env_id, grid, settings.seed, cap, base=base, n_envs=n_envs, rule=protocol.rule)
     pruned = []
     # No check is reported (so none can prune) before the trial's first update: before it, its error is its
     # initial policy's, whatever its hyperparameters.
@@ -231,22 +270,25 @@ def objective(
           f"final error {result.final_error:.3f}{stop}", flush=True)  # fmt: skip
     if pruned:
         raise optuna.TrialPruned(f"error {result.final_error:.3f} at {pruned[0]} env steps")
-    return score(result.steps_to_solve, result.final_error, settings.n_timesteps)
+    return score(result.steps_to_solve, result.final_error, cap)
 
 
 def defaults_outcome(learner: Learner, env_id: str, grid: tuple[int, int], settings: TuningSettings) -> dict[str, Any]:
-    """The learner's constructor defaults, on its training envs, run as a trial is (seed, cap, solve rule).
+    """The learner's constructor defaults, on :func:`defaults_n_envs` training envs, run as a trial is (seed, cap,
+    solve rule).
 
     :param learner: the learner.
     :param env_id: the env.
     :param grid: its grid.
     :param settings: the tuning.
     """
-    spec = learner_spec(learner, env_id, grid, settings.seed, settings.n_timesteps)
+    cap, n_envs, rule = settings.cap(learner), defaults_n_envs(learner), learner.tuning_protocol.rule
+    spec = learner_spec(learner, env_id, grid, settings.seed, cap, n_envs=n_envs, rule=rule)
     with tempfile.TemporaryDirectory(prefix="tune_defaults_") as results:
         result = run(spec, results)
     return {
-        "score": score(result.steps_to_solve, result.final_error, settings.n_timesteps),
+        "n_envs": n_envs,
+        "score": score(result.steps_to_solve, result.final_error, cap),
         "steps_to_solve": result.steps_to_solve,
         "final_error": result.final_error,
         "env_steps": result.num_timesteps,

@@ -1,0 +1,157 @@
+"""The one solve rule and its parameters (:class:`sb3_mac.evaluation.SolveRule`): the checks' schedule, 3
+consecutive solved checks, post-solve unlearning; the comparison's verdict rows under it, the other rows as they
+were recorded; and the tuning of the learners a verdict reads (the comparison's budget, PPO's training envs)."""
+
+from __future__ import annotations
+
+import itertools
+
+import optuna
+import pytest
+
+from sb3_mac.evaluation import SolveRule, checks_after_first_solve, first_solved_check, unlearned_after_solve
+from sb3_mac.experiments import RunSpec, comparison, run, tuning_configs, tuning_studies
+from sb3_mac.experiments.learner_runs import row_spec
+from sb3_mac.experiments.learners import (
+    BUDGET,
+    COMPARISON_RULE,
+    LEARNERS,
+    LEGACY_RULE,
+    is_verdict_row,
+    row_rule,
+)
+from sb3_mac.experiments.spec import rule_fields
+from sb3_mac.experiments.tuning import Choice
+
+
+def tiny(**changes) -> RunSpec:
+    fields = dict(
+        algo="foster_ac", env_id="CameraGrid-v0", seed=0, n_timesteps=1500, env_kwargs={"grid": [3, 3]},
+        config="defaults", eval_freq=100,
+    )  # fmt: skip
+    return RunSpec(**{**fields, **changes})
+
+
+def test_the_comparisons_schedule_is_every_250_steps_to_5000_then_spacings_growing_by_a_tenth():
+    checks = COMPARISON_RULE.checks(BUDGET)
+    assert checks[:20] == list(range(250, 5001, 250))
+    spacings = [b - a for a, b in itertools.pairwise(checks[19:])]
+    assert spacings[:4] == [275, 302, 333, 366]  # 250 * 1.1, * 1.1^2, ... rounded
+    assert all(1.05 < b / a < 1.15 for a, b in itertools.pairwise(spacings[5:]))
+    assert checks[-1] <= BUDGET < checks[-1] + round(spacings[-1] * 1.1) + 1
+    # the legacy rule, as the comparison's runs were recorded: every 1,000 below 20,000, every 5,000 after
+    legacy = LEGACY_RULE.checks(BUDGET)
+    assert legacy[:20] == list(range(1000, 20_001, 1000)) and legacy[20:23] == [25_000, 30_000, 35_000]
+    with pytest.raises(ValueError, match="late_growth must be a number in"):
+        SolveRule(late_growth=0.9)
+    with pytest.raises(ValueError, match="confirm_checks must be an integer >= 0, got -1"):
+        SolveRule(confirm_checks=-1)
+
+
+def test_a_run_is_checked_on_its_rules_schedule(tmp_path):
+    spec = tiny(coarse_eval_from=300, eval_growth=2.0)
+    result = run(spec, tmp_path)
+    # 100, 200, 300, then spacings 200, 400 (the next, 800, would pass the budget): the last check is the final model
+    assert result.timesteps == (100, 200, 300, 500, 900, 1500)
+    assert spec.solve_rule.checks(1500) == [100, 200, 300, 500, 900]
+    # a spec's rule and the rule's spec fields are one another's
+    assert RunSpec(**{**tiny().as_dict(), **rule_fields(COMPARISON_RULE)}).solve_rule == COMPARISON_RULE
+    # fields at their defaults are left out of the spec's dict, so runs recorded before them keep their keys
+    assert not {"eval_growth", "post_solve_checks", "coarse_eval_freq"} & set(tiny().as_dict())
+    assert spec.as_dict()["eval_growth"] == 2.0 and RunSpec.from_dict(spec.as_dict()) == spec
+    with pytest.raises(ValueError, match=r"RunSpec.eval_growth must be a number in \[1, 10\), got 0.5"):
+        tiny(eval_growth=0.5)
+
+
+def test_three_consecutive_checks_and_unlearning_after_the_first_solve():
+    steps = [1, 2, 3, 4, 5, 6, 7, 8, 9]
+    solved = [False, True, True, False, True, True, True, False, True]
+    # 3 consecutive: checks 5, 6, 7; the first solve (2) was not confirmed
+    assert first_solved_check(steps, solved, confirm_checks=2) == 5
+    assert first_solved_check(steps, solved, confirm_checks=1) == 2
+    assert checks_after_first_solve(steps, solved) == 7
+    assert checks_after_first_solve(steps, solved, budget=4) == 2
+    # unsolved at check 4, the second after the first solve (2): unlearned over 2 checks, not over 1
+    assert unlearned_after_solve(steps, solved, 2) is True
+    assert unlearned_after_solve(steps, solved, 1) is False
+    assert unlearned_after_solve(steps, [False] * 9, 5) is None  # never solved: nothing to unlearn
+    assert unlearned_after_solve([1, 2, 3], [True, True, True], 5) is False  # fewer checks than asked: those made
+    with pytest.raises(ValueError, match="post_solve_checks must be an integer >= 1, got 0"):
+        unlearned_after_solve(steps, solved, 0)
+
+
+def test_a_run_goes_on_for_its_post_solve_checks_then_stops(tmp_path):
+    spec = tiny(n_timesteps=30_000, eval_freq=250, confirm_checks=2, post_solve_checks=4, stop_when_solved=True)
+    result = run(spec, tmp_path)
+    assert result.solved and result.num_timesteps < 30_000
+    flags = [e <= 0.05 and s == 1.0 for e, s in zip(result.error, result.success_rate)]
+    first = flags.index(True)
+    # stopped at the first check where the rule had solved and 4 checks had followed the first solved check
+    assert len(result.timesteps) - 1 == max(first + 4, result.timesteps.index(result.steps_to_solve) + 2)
+    assert result.unlearned is (not all(flags[first + 1 :]))
+    legacy = run(tiny(n_timesteps=30_000, eval_freq=250, confirm_checks=1, stop_when_solved=True), tmp_path)
+    assert legacy.unlearned is None  # not measured without post-solve checks
+
+
+def test_the_verdict_rows_run_under_the_comparisons_rule_and_the_others_keep_theirs(tmp_path):
+    assert is_verdict_row("foster_ac_winner", "defaults", (20, 20)) and is_verdict_row("rmax", "tuned", (64, 48))
+    assert is_verdict_row("dqn", "tuned", (64, 48)) and not is_verdict_row("dqn", "defaults", (20, 20))
+    assert is_verdict_row("ppo", "tuned", (33, 25)) and not is_verdict_row("ppo", "tuned", (64, 48))
+    assert not is_verdict_row("a2c", "tuned", (20, 20)) and not is_verdict_row("ppo_placecells", "tuned", (20, 20))
+    assert not is_verdict_row("foster_ac_winner", "defaults", (20, 20), {"gamma": 0.9})  # a traces variant
+    assert row_rule("ppo", "defaults", (20, 20)) == LEGACY_RULE and row_rule("q_lambda", "defaults", (5, 5)) == (
+        COMPARISON_RULE
+    )
+    spec = row_spec(LEARNERS["a2c"], "defaults", "CameraGrid-v0", (20, 20), 0, BUDGET, tmp_path)
+    assert spec.solve_rule == LEGACY_RULE and spec.confirm_checks == 1 and spec.eval_freq == 1000
+    spec = row_spec(LEARNERS["q_learning"], "defaults", "CameraGrid-v0", (20, 20), 0, BUDGET, tmp_path)
+    assert spec.solve_rule == COMPARISON_RULE
+    # verdict rows get the main grids' seeds at 33x25 too; the others keep --seeds-elsewhere there
+    settings = comparison.ComparisonSettings(
+        sections=("comparison",), pairs=(("foster_ac_winner", "defaults"), ("a2c", "defaults")),
+        envs=("NavigationGrid-v0:33x25",), seeds=4, seeds_elsewhere=2,
+    )  # fmt: skip
+    plan = comparison.plan_comparison(settings, tmp_path)
+    seeds = {
+        label: sum(s.label == label for s in plan.specs) for label in ("foster_ac_winner:defaults", "a2c:defaults")
+    }
+    assert seeds == {"foster_ac_winner:defaults": 4, "a2c:defaults": 2}
+
+
+def test_the_summary_says_which_rule_a_row_ran_under_and_how_many_runs_unlearned(tmp_path):
+    ours = run(
+        tiny(n_timesteps=30_000, eval_freq=250, confirm_checks=2, post_solve_checks=4, stop_when_solved=True), tmp_path
+    )
+    old = run(tiny(n_timesteps=30_000, eval_freq=250, confirm_checks=1, stop_when_solved=True), tmp_path)
+    summary = comparison.summarise({"x:defaults": [ours], "y:defaults": [old]}, 30_000, "x:defaults")
+    assert summary["y:defaults"]["legacy"] and summary["y:defaults"]["unlearned"] is None
+    # tiny()'s other fields are not the comparison rule's, so it reads as legacy; its unlearning is still counted
+    assert summary["x:defaults"]["unlearned"] == (int(bool(ours.unlearned)), 1)
+    from sb3_mac.experiments.comparison_report import rule_text
+
+    assert rule_text({"legacy": True}) == "legacy (1 confirming check)"
+    assert rule_text({"legacy": False, "unlearned": (2, 9)}) == "3 consecutive; 2/9"
+
+
+def test_ppo_tunes_its_training_envs_and_its_config_keeps_the_chosen_ones():
+    ppo = LEARNERS["ppo"]
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=1))
+    seen = set()
+    for _ in range(30):
+        trial = study.ask()
+        hyperparams = tuning_studies.sampled_hyperparams(ppo, None, trial)
+        assert "n_envs" not in hyperparams  # not a constructor argument
+        seen.add(tuning_studies.trial_n_envs(ppo, trial.params))
+        study.tell(trial, 0.0)
+    assert seen == {1, 4, 8}
+    params = study.trials[0].params
+    assert "n_envs" not in tuning_studies.sampled_hyperparams(ppo, params, None)
+    settings = tuning_studies.TuningSettings(storage="sqlite://", storage_path=None, log_folder=None)
+    chosen = Choice("trial", 1.0, None, 0.0, 0, params)
+    entry = tuning_configs.chosen_entry(ppo, chosen, "CameraGrid-v0", (20, 20), settings)
+    assert entry["n_envs"] == params["n_envs"] and entry["n_timesteps"] == BUDGET
+    defaults = tuning_configs.chosen_entry(ppo, Choice("defaults", 1.0, None, 0.0), "CameraGrid-v0", (20, 20), settings)
+    assert defaults["n_envs"] == 1 == tuning_studies.defaults_n_envs(ppo)  # SB3's default, the defaults row's
+    assert tuning_studies.defaults_n_envs(LEARNERS["a2c"]) == 8  # A2C's envs are not tuned
+    # trials are capped at the comparison's budget for a learner a verdict reads, at 100,000 (as run) otherwise
+    assert settings.cap(ppo) == BUDGET and settings.cap(LEARNERS["a2c"]) == 100_000
