@@ -1,8 +1,17 @@
-"""Finished runs made up for the tests of the reports that read them."""
+"""Finished runs made up for the tests of the reports that read them, and the tiny run spec the runner's tests train."""
 
 from __future__ import annotations
 
-from sb3_mac.experiments import RunResult
+from sb3_mac.experiments import RunResult, RunSpec
+
+
+def tiny(**changes) -> RunSpec:
+    """A FosterAC run on CameraGrid-v0 3x3, 1,500 env steps, a check every 100 (seconds to train), with ``changes``."""
+    fields = dict(
+        algo="foster_ac", env_id="CameraGrid-v0", seed=0, n_timesteps=1500, env_kwargs={"grid": [3, 3]},
+        config="defaults", eval_freq=100,
+    )  # fmt: skip
+    return RunSpec(**{**fields, **changes})
 
 
 def fake_result(spec, steps: int | None, seconds: float = 1.0) -> RunResult:

@@ -15,6 +15,7 @@ import optuna
 import pytest
 import torch as th
 import yaml
+from fake_results import tiny
 from scipy import stats
 
 from sb3_mac.experiments import RunSpec, comparison, comparison_report, run, tuning_configs, tuning_studies
@@ -36,14 +37,6 @@ def _says(text: str, *facts: str) -> bool:
 def _rows(text: str) -> list[list[str]]:
     """The cells of each Markdown table row in ``text``: a row is checked by its cells, not as one long line."""
     return [[cell.strip() for cell in line.strip()[1:-1].split("|")] for line in text.splitlines() if line[:1] == "|"]
-
-
-def tiny(**changes) -> RunSpec:
-    fields = dict(
-        algo="foster_ac", env_id="CameraGrid-v0", seed=0, n_timesteps=1500, env_kwargs={"grid": [3, 3]},
-        config="defaults", eval_freq=100,
-    )  # fmt: skip
-    return RunSpec(**{**fields, **changes})
 
 
 def test_coarse_schedule_checks_every_eval_freq_then_every_coarse_freq(tmp_path):

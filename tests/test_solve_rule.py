@@ -8,6 +8,7 @@ import itertools
 
 import optuna
 import pytest
+from fake_results import tiny
 
 from sb3_mac.evaluation import SolveRule, checks_after_first_solve, first_solved_check, unlearned_after_solve
 from sb3_mac.experiments import RunSpec, comparison, run, tuning_configs, tuning_studies
@@ -22,14 +23,6 @@ from sb3_mac.experiments.learners import (
 )
 from sb3_mac.experiments.spec import rule_fields
 from sb3_mac.experiments.tuning import Choice
-
-
-def tiny(**changes) -> RunSpec:
-    fields = dict(
-        algo="foster_ac", env_id="CameraGrid-v0", seed=0, n_timesteps=1500, env_kwargs={"grid": [3, 3]},
-        config="defaults", eval_freq=100,
-    )  # fmt: skip
-    return RunSpec(**{**fields, **changes})
 
 
 def test_the_comparisons_schedule_is_every_250_steps_to_5000_then_spacings_growing_by_a_tenth():
