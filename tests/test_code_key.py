@@ -191,10 +191,22 @@ def test_editing_one_tabular_learner_moves_its_own_runs_keys_only(tree):
     assert _moved(before) == {"q_learning"}
 
 
-def test_editing_the_tabular_machinery_moves_every_tabular_key_and_no_other(tree):
+def test_editing_the_tabular_machinery_moves_every_tabular_key_and_foster_acs(tree):
     before = _keys()
     _edit(tree / "sb3_mac" / "tabular" / "updates.py")
-    assert _moved(before) == {"q_learning", "q_lambda", "dyna_q", "rmax"}
+    # FosterAC's planning keeps its model of the transitions and draws from it by the same functions
+    assert _moved(before) == {
+        "q_learning",
+        "q_lambda",
+        "dyna_q",
+        "rmax",
+        "foster_ac",
+        "trial_foster_ac",
+        "finetune_foster_ac",
+    }
+    before = _keys()
+    _edit(tree / "sb3_mac" / "tabular" / "base.py")
+    assert _moved(before) == {"q_learning", "q_lambda", "dyna_q", "rmax"}  # the tabular learners' own machinery
 
 
 def test_editing_foster_ac_moves_its_runs_and_trials_and_no_other_learners_runs(tree):

@@ -753,7 +753,7 @@ def test_training_statistics_are_running_sums_without_dumps(mode):
     # With log_interval=None nothing is ever dumped; the statistics are sums, so they take no more memory.
     model = FosterAC("PlaceCellPolicy", gym.make("CameraGrid-v0", grid=(5, 5)), seed=0, policy_kwargs=dict(mode=mode))
     model.learn(3000, log_interval=None).learn(2000, log_interval=None, reset_num_timesteps=False)
-    assert model._learn_state.stats.shape == (5,)
+    assert model._learn_state.stats.shape == (winner_step.N_STATS,)  # running sums, one per statistic
     assert model._learn_state.stats[STAT_STEPS] == 5000
 
 

@@ -224,6 +224,14 @@ LEARNERS: dict[str, Learner] = {
             verdict_rows=ROWS,
         ),
         Learner("rmax", "rmax", policy="TabularPolicy", cost=0.3, tuning_order=9, verdict_rows=ROWS),
+        *(
+            Learner(
+                f"foster_ac_planning_{n}", "foster_ac", policy="PlaceCellPolicy", is_foster_ac=True,
+                paper_unit_training=True, cost=cost, tuning_order=order, verdict_rows=ROWS,
+                fixed={"policy_kwargs": {"mode": "winner"}, "planning_steps": n},
+            )
+            for n, cost, order in ((10, 0.4, 12), (100, 1.5, 13))
+        ),
     )
 }  # fmt: skip
 # The rows of the comparison's verdicts run under COMPARISON_RULE: FosterAC's and the tabular learners' rows, and

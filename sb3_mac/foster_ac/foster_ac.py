@@ -44,7 +44,16 @@ from sb3_mac.foster_ac.equations import (
     trace_update,
 )
 from sb3_mac.foster_ac.policies import PlaceCellPolicy
-from sb3_mac.foster_ac.winner_step import STAT_ABS_TD_ERROR, STAT_CRITIC, STAT_ENTROPY, STAT_LOST, STAT_STEPS
+from sb3_mac.foster_ac.winner_step import (
+    STAT_ABS_TD_ERROR,
+    STAT_CRITIC,
+    STAT_ENTROPY,
+    STAT_LOST,
+    STAT_PLANNED,
+    STAT_STEPS,
+)
+from sb3_mac.tabular import updates as tabular_updates
+from sb3_mac.tabular.model import TransitionModel
 
 #: How many steps' roulette-wheel uniforms are drawn at once (one generator call instead of one per step).
 _UNIFORM_BLOCK = 256
@@ -137,6 +146,21 @@ class FosterAC(BaseAlgorithm):
       while ``(gamma lambda)^a >= 1e-8`` (:data:`~sb3_mac.foster_ac.winner_step.TRACE_CUTOFF`), population
       mode dense traces over every cell. ``trace_decay = 0`` is the paper's TD(0), run as before.
 
+    - **Planning** (``planning_steps`` n > 0; Dyna, Sutton 1990; Sutton & Barto, 2nd ed., section 8.2): after each
+      real step, ``n`` more TD(0) updates of critic and actor (Eq. 3, 4 and 7; no lost-landmark rule) per env, of
+      state-actions drawn as Dyna-Q draws them from a model of the transitions seen
+      (:class:`~sb3_mac.tabular.model.TransitionModel`, saved with the policy as ``policy.transition_model``). A
+      state of the model is the nearest place cell of an observation (the env's node where the cells are the env's
+      grid, the default); a planning update reads ``f`` at the cells' centres (one-hot in winner mode, the graded
+      firing in population mode). The draws come from a generator of their own, so the actions of a run with
+      planning are drawn as without it. ``planning_steps = 0`` (the default) is the paper's learner, unchanged.
+      Winner mode plans in the compiled :func:`~sb3_mac.foster_ac.winner_step.plan`, population mode by the
+      plain equations; ``1 + n`` updates per env step (:attr:`updates_per_step`). Replayed actor updates add up
+      while the critic is still wrong: in winner mode at the paper's ``eta_a = 0.5``, ten planning updates per step
+      drive the actor past what later TD errors undo (CameraGrid 9x7 unsolved in 6,000 steps, against 1,750
+      without), while at ``learning_rate = 0.05`` it solves in fewer steps than without planning
+      (``tests/test_foster_ac_planning.py``); population mode's normalised LMS keeps the paper's rates usable.
+
     **Choosing gamma and lambda for a grid.** What the actor learns at distance ``d`` from the goal is scaled
     by ``gamma^d``: with the paper's ``gamma = 0.7`` that is ``0.7^10 = 0.03`` ten moves out, but ``0.7^50 =
     2e-8`` across 64x48, where the actor then learns almost nothing far from the goal. Keep ``gamma^d_max``
@@ -189,6 +213,8 @@ class FosterAC(BaseAlgorithm):
         policy when the model is set up, and the policy owns it from then on (it is saved with
         the weights; ``model.beta`` reads and sets ``model.policy.beta``).
     :param lost_penalty: how much a not-executed action's weight is lowered (the paper's 0.1).
+    :param planning_steps: Dyna-style planning updates per env step and env (see above); 0, the default, is the
+        paper's learner.
     :param stats_window_size: window size for the rollout logging (episodes).
     :param tensorboard_log: the log location for TensorBoard (if None, no logging).
     :param policy_kwargs: ``grid``, ``sigma`` (in node spacings) and ``mode`` of the place cells (see
@@ -213,6 +239,7 @@ class FosterAC(BaseAlgorithm):
         trace_decay: float = 0.0,
         beta: float = PAPER_BETA,
         lost_penalty: float = 0.1,
+        planning_steps: int = 0,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -253,6 +280,9 @@ class FosterAC(BaseAlgorithm):
         if isinstance(trace_decay, bool) or not isinstance(trace_decay, numbers.Real) or not 0.0 <= trace_decay <= 1.0:
             raise ValueError(f"trace_decay (lambda) must be a number in [0, 1], got {trace_decay!r}")
         self.trace_decay = float(trace_decay)
+        if isinstance(planning_steps, bool) or not isinstance(planning_steps, numbers.Integral) or planning_steps < 0:
+            raise ValueError(f"planning_steps must be an integer >= 0, got {planning_steps!r}")
+        self.planning_steps = int(planning_steps)
         self.critic_learning_rate = critic_learning_rate
         self.gamma = float(gamma)
         self.lost_penalty = float(lost_penalty)
@@ -263,6 +293,11 @@ class FosterAC(BaseAlgorithm):
         if _init_setup_model:
             self._setup_model()
             self.policy.beta = beta
+
+    @property
+    def updates_per_step(self) -> int:
+        """Critic-and-actor updates per env step: the real one and ``planning_steps`` planned ones."""
+        return 1 + self.planning_steps
 
     @property
     def beta(self) -> float:
@@ -285,6 +320,9 @@ class FosterAC(BaseAlgorithm):
         self.policy_kwargs = policy_kwargs  # saved with the model, so load() rebuilds the same cells
         self.policy = self.policy_class(self.observation_space, self.action_space, self.lr_schedule, **policy_kwargs)
         self.policy = self.policy.to(self.device)
+        _add_transition_model(self.policy, self.planning_steps)
+        # The planning's draws, from a stream of their own: the roulette wheel's numbers are those of the paper's run.
+        self._planning_rng = np.random.default_rng(np.random.SeedSequence(self.seed).spawn(1)[0])
         if self.policy.mode == "winner":
             winner_step.trace_length(self.gamma * self.trace_decay)  # a clear error if the trace lists cannot hold it
         self._check_env_grid(self.env)
@@ -433,7 +471,7 @@ class FosterAC(BaseAlgorithm):
             spare_activity=np.empty_like(activity),
             lost=np.zeros(n_envs, dtype=bool),
             none_truncated=np.zeros(n_envs, dtype=bool),
-            stats=previous.stats if previous is not None else np.zeros(5),
+            stats=previous.stats if previous is not None else np.zeros(winner_step.N_STATS),
             traces=traces,
             rates=self._learning_rates() if self._constant_rates() else None,
             total_timesteps=total_timesteps,
@@ -455,12 +493,15 @@ class FosterAC(BaseAlgorithm):
         rates = state.rates or self._learning_rates()  # (eta_c, eta_a)
         actions = self._act(state)  # Eq. 5, Eq. 6 and the roulette wheel at p_t
 
+        states = self.policy.place_cells.geometry.nearest_cells(self._last_obs) if self.planning_steps else None
         new_obs, rewards, dones, infos = self.env.step(actions)
         self.num_timesteps += self.env.num_envs
 
         terminated, final_obs, truncated = self._end_episodes(dones, infos, new_obs, state.none_truncated)
         lost = self._landmark_lost(infos, state.lost)
         delta = self._update(state, actions, rewards, new_obs, final_obs, truncated, terminated, lost, *rates)
+        if self.planning_steps:
+            self._plan(state, states, actions, rewards, final_obs, terminated, *rates)
 
         self._last_obs = new_obs
         self._last_episode_starts = dones
@@ -561,6 +602,58 @@ class FosterAC(BaseAlgorithm):
         state.activity = f_next
         return delta
 
+    def _plan(
+        self,
+        state: LearnState,
+        states: np.ndarray,
+        actions: np.ndarray,
+        rewards: np.ndarray,
+        final_obs: np.ndarray,
+        terminated: np.ndarray,
+        critic_lr: float,
+        actor_lr: float,
+    ) -> None:
+        """Dyna-style planning after the real step: each env's transition into the model, then ``planning_steps``
+        TD(0) updates of state-actions drawn from it (the compiled :func:`~sb3_mac.foster_ac.winner_step.plan` in
+        winner mode, the plain equations in population mode)."""
+        cells, model = self.policy.place_cells, self.policy.transition_model.arrays()
+        next_states = cells.geometry.nearest_cells(final_obs)  # a truncated episode's true final observation
+        uniforms = self._planning_rng.random((len(actions), 2 * self.planning_steps))
+        for i in range(len(actions)):
+            tabular_updates.record(
+                *model, int(states[i]), int(actions[i]), float(rewards[i]), int(next_states[i]), bool(terminated[i]), 0
+            )
+            if state.winner:
+                code = winner_step.plan(state.w, state.z, *model[1:], uniforms[i], self.gamma, critic_lr, actor_lr)
+            else:
+                code = self._plan_dense(state, model, uniforms[i], critic_lr, actor_lr)
+            if code != winner_step.OK:
+                raise self._step_error(code, np.full(1, np.nan))
+        state.stats[STAT_PLANNED] += len(actions) * self.planning_steps
+
+    def _plan_dense(
+        self, state: LearnState, model: tuple[np.ndarray, ...], uniforms: np.ndarray, critic_lr: float, actor_lr: float
+    ) -> int:
+        """Population mode's planning updates by the plain equations: Eq. 1 at the cells' centres, Eq. 2-4 and 7."""
+        _, reward, next_state, terminal, seen_states, n_seen, actions_of, n_actions_of = model
+        cells, w, z = self.policy.place_cells, state.w, state.z
+        for k in range(len(uniforms) // 2):
+            s, a = tabular_updates.draw_planned(
+                seen_states, n_seen, actions_of, n_actions_of, uniforms[2 * k], uniforms[2 * k + 1]
+            )
+            f_now, f_next = cells(cells.centres[[s]]), cells(cells.centres[[next_state[s, a]]])
+            delta = td_error(reward[[s], a], self.gamma, critic(w, f_next), critic(w, f_now), terminal[[s], a])
+            if not np.all(np.isfinite(delta)):
+                return winner_step.NON_FINITE_TD_ERROR
+            before = w.copy(), z.copy()
+            x = normalised_lms(f_now)
+            critic_update(w, critic_lr, delta, x)  # Eq. 4
+            actor_update(z, actor_lr, delta, x, np.eye(len(z))[[a]])  # Eq. 7
+            if not (np.all(np.isfinite(w)) and np.all(np.isfinite(z))):
+                w[:], z[:] = before
+                return winner_step.NON_FINITE_WEIGHT
+        return winner_step.OK
+
     def _step_error(self, code: int, delta: np.ndarray, *observations: np.ndarray) -> ValueError:
         """The error for a step that :func:`~sb3_mac.foster_ac.winner_step.learn` (or population mode) refused."""
         if code == winner_step.BAD_OBSERVATION:
@@ -625,13 +718,15 @@ class FosterAC(BaseAlgorithm):
         self.logger.record("time/fps", fps)
         self.logger.record("time/time_elapsed", int(time_elapsed), exclude="tensorboard")
         self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
-        stats = self._learn_state.stats if self._learn_state is not None else np.zeros(5)
+        stats = self._learn_state.stats if self._learn_state is not None else np.zeros(winner_step.N_STATS)
         steps = stats[STAT_STEPS]
         if steps > 0:
             self.logger.record("train/abs_td_error", float(stats[STAT_ABS_TD_ERROR] / steps))
             self.logger.record("train/critic_value", float(stats[STAT_CRITIC] / steps))
             self.logger.record("train/entropy", float(stats[STAT_ENTROPY] / steps))
             self.logger.record("train/lost_actions", float(stats[STAT_LOST] / steps))
+            if self.planning_steps:
+                self.logger.record("train/planned_updates", float(stats[STAT_PLANNED] / steps))
         stats[:] = 0.0
         self.logger.record("train/learning_rate", self.lr_schedule(self._current_progress_remaining))
         self.logger.record("train/critic_learning_rate", self.critic_lr_schedule(self._current_progress_remaining))
@@ -720,6 +815,13 @@ def _read_zip(path: Any, device: th.device | str, custom_objects: dict[str, Any]
     return data, params
 
 
+def _add_transition_model(policy: PlaceCellPolicy, planning_steps: int) -> None:
+    """With planning, the model of the transitions seen, per place cell and action, as the policy's
+    ``transition_model``: saved and loaded with its weights."""
+    if planning_steps:
+        policy.transition_model = TransitionModel(policy.place_cells.n_cells, int(policy.action_space.n))
+
+
 def _check_saved_model(path: Any, custom_objects: dict[str, Any] | None) -> None:
     """A clear ValueError unless ``path`` holds a FosterAC model whose parameters fit its own policy."""
     data, params = _read_zip(path, "cpu", custom_objects)
@@ -735,6 +837,7 @@ def _check_saved_model(path: Any, custom_objects: dict[str, Any] | None) -> None
         raise ValueError(f"{path} has no policy.pth: the model's weights are missing")
     policy_kwargs = {k: v for k, v in data.get("policy_kwargs", {}).items() if k != "device"}
     policy = data["policy_class"](data["observation_space"], data["action_space"], None, **policy_kwargs)
+    _add_transition_model(policy, data.get("planning_steps", 0))
     _check_policy_state(params["policy"], policy, f"{path}: policy.pth", exact_match=True)
     policy.load_state_dict(params["policy"])  # the place cells refuse a sigma saved in observation units
 

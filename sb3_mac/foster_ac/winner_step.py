@@ -25,6 +25,10 @@ same Python functions run as they are. Each step of ``FosterAC.learn()`` calls:
     from a short list per env (:func:`new_traces`); an episode's end empties its env's list. That is
     :func:`learn_with_traces`; :func:`learn` (lambda = 0) touches no trace.
 
+:func:`plan`, after :func:`learn` when ``planning_steps`` > 0 (beyond the paper) -- Dyna-style planning:
+    ``planning_steps`` more TD(0) updates (Eq. 3, 4 and 7 at one cell each), of state-actions drawn from the model
+    of the transitions seen (:class:`sb3_mac.tabular.model.TransitionModel`, by Dyna-Q's draw), one after the other.
+
 These are Eq. 1-7 of :mod:`sb3_mac.foster_ac.equations` with a one-hot ``f``, written out so
 that each line can be held against the paper; ``tests/test_winner_step.py`` holds them
 against those dense functions, bit for bit.
@@ -42,14 +46,17 @@ import numpy as np
 
 from sb3_mac.jit import jit
 from sb3_mac.place_cells import nearest_cell
+from sb3_mac.tabular.updates import draw_planned
 
-__all__ = ["act", "learn", "learn_with_traces", "new_traces", "trace_length"]
+__all__ = ["act", "learn", "learn_with_traces", "new_traces", "plan", "trace_length"]
 
 #: Return codes of :func:`learn`.
 OK, BAD_OBSERVATION, NON_FINITE_TD_ERROR, NON_FINITE_WEIGHT = 0, 1, 2, 3
 #: Indices into the ``stats`` array that :func:`act` and :func:`learn` add to: env steps, |delta|,
 #: C(p_t), the entropy of each action's distribution, and not-executed actions.
 STAT_STEPS, STAT_ABS_TD_ERROR, STAT_CRITIC, STAT_ENTROPY, STAT_LOST = range(5)
+#: And the planning updates FosterAC made (:func:`plan`'s, counted by the learner); the size of the ``stats`` array.
+STAT_PLANNED, N_STATS = 5, 6
 
 
 @jit
@@ -138,6 +145,56 @@ def learn(
     if code == OK:
         _add_stats(stats, sums[1], sums[2], lost)
     return code
+
+
+@jit
+def plan(
+    w: np.ndarray,
+    z: np.ndarray,
+    reward: np.ndarray,
+    next_state: np.ndarray,
+    terminal: np.ndarray,
+    seen_states: np.ndarray,
+    n_seen: np.ndarray,
+    actions_of: np.ndarray,
+    n_actions_of: np.ndarray,
+    uniforms: np.ndarray,
+    gamma: float,
+    critic_lr: float,
+    actor_lr: float,
+) -> int:
+    """Dyna-style planning in winner mode: one TD(0) update (Eq. 3, 4 and 7, as :func:`learn` makes them) per pair
+    of ``uniforms``, each of a cell and action drawn from the model (:func:`~sb3_mac.tabular.updates.draw_planned`),
+    with the model's reward, next cell and termination, one after the other (each with the weights the last left).
+
+    :param w: critic weights, ``(n_cells,)``; updated in place.
+    :param z: actor weights, ``(n_actions, n_cells)``; updated in place.
+    :param reward: the model's mean reward per cell and action (:class:`~sb3_mac.tabular.model.TransitionModel`).
+    :param next_state: the next cell each cell and action last led to.
+    :param terminal: whether that transition terminated the episode.
+    :param seen_states: the cells seen, in the order first seen; ``n_seen[0]`` of them.
+    :param n_seen: ``(1,)``.
+    :param actions_of: per cell, the actions taken there in the order first taken.
+    :param n_actions_of: per cell, how many.
+    :param uniforms: ``(2 planning_steps,)`` uniform numbers, a pair per update.
+    :param gamma: the discount factor.
+    :param critic_lr: ``eta_c``.
+    :param actor_lr: ``eta_a``.
+    :return: :data:`OK`, or why the last update was not made (the earlier ones are kept).
+    """
+    for k in range(uniforms.shape[0] // 2):
+        cell, action = draw_planned(seen_states, n_seen, actions_of, n_actions_of, uniforms[2 * k], uniforms[2 * k + 1])
+        critic_next = 0.0 if terminal[cell, action] else np.float64(w[next_state[cell, action]])
+        delta = np.float64(reward[cell, action]) + gamma * critic_next - np.float64(w[cell])
+        if not math.isfinite(delta):
+            return NON_FINITE_TD_ERROR
+        old_w, old_z = w[cell], z[action, cell]
+        w[cell] = np.float64(w[cell]) + critic_lr * delta  # Eq. 4, stored in the weights' dtype as in learn
+        z[action, cell] = np.float64(z[action, cell]) + actor_lr * delta  # Eq. 7
+        if not (math.isfinite(w[cell]) and math.isfinite(z[action, cell])):
+            w[cell], z[action, cell] = old_w, old_z
+            return NON_FINITE_WEIGHT
+    return OK
 
 
 @jit

@@ -134,6 +134,19 @@ def record(counts: np.ndarray, reward: np.ndarray, next_state: np.ndarray, termi
     return tries + 1
 
 
+@jit(inline=True)
+def draw_planned(seen_states: np.ndarray, n_seen: np.ndarray, actions_of: np.ndarray, n_actions_of: np.ndarray,
+                 u_state: float, u_action: float) -> tuple[int, int]:  # fmt: skip
+    """The state-action of one Dyna planning update (S&B section 8.2, step (f)), from two uniform numbers: the
+    state ``seen_states[floor(u_state * n_seen)]`` (of those seen, in the order first seen) and, of the actions
+    taken there in the order first taken, the ``floor(u_action * n_taken)``-th. Dyna-Q and FosterAC's planning
+    (:func:`sb3_mac.foster_ac.winner_step.plan`) both draw by it.
+    """
+    s = seen_states[min(int(u_state * n_seen[0]), n_seen[0] - 1)]
+    n_taken = n_actions_of[s]
+    return s, actions_of[s, min(int(u_action * n_taken), n_taken - 1)]
+
+
 @jit
 def q_learning_step(q: np.ndarray, counts: np.ndarray, reward: np.ndarray, next_state: np.ndarray,
                     terminal: np.ndarray, seen_states: np.ndarray, n_seen: np.ndarray, actions_of: np.ndarray,
@@ -174,9 +187,9 @@ def dyna_q_step(q: np.ndarray, counts: np.ndarray, reward: np.ndarray, next_stat
         stats[STAT_STEPS] += 1
         stats[STAT_ABS_TD_ERROR] += abs(delta)
         for k in range(planning_steps):
-            ps = seen_states[min(int(uniforms[i, 2 * k] * n_seen[0]), n_seen[0] - 1)]
-            n_taken = n_actions_of[ps]
-            pa = actions_of[ps, min(int(uniforms[i, 2 * k + 1] * n_taken), n_taken - 1)]
+            ps, pa = draw_planned(
+                seen_states, n_seen, actions_of, n_actions_of, uniforms[i, 2 * k], uniforms[i, 2 * k + 1]
+            )
             q_backup(q, ps, pa, reward[ps, pa], next_state[ps, pa], terminal[ps, pa], alpha, gamma)
         stats[STAT_BACKUPS] += 1 + planning_steps
 
