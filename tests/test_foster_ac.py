@@ -14,6 +14,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
+from dense_reference import train_by_the_equations
 from gymnasium import spaces
 from rl_zoo3.utils import linear_schedule
 from stable_baselines3 import PPO
@@ -34,21 +35,6 @@ from sb3_mac import place_cells as place_cells_module
 from sb3_mac.callbacks import ExhaustiveEvalCallback
 from sb3_mac.evaluation import evaluate_exhaustive
 from sb3_mac.foster_ac import FosterAC, winner_step
-from sb3_mac.foster_ac.equations import (
-    action_probabilities,
-    actor_activations,
-    actor_trace,
-    actor_update,
-    critic,
-    critic_trace,
-    critic_update,
-    lost_landmark_update,
-    place_cell_firing,
-    sample_action,
-    td_error,
-    trace_update,
-    winner_take_all,
-)
 from sb3_mac.foster_ac.policies import PlaceCellPolicy
 from sb3_mac.foster_ac.winner_step import STAT_STEPS
 
@@ -842,46 +828,6 @@ def test_two_learn_calls_are_one_run(mode):
     assert episodes_once == episodes_split
     np.testing.assert_array_equal(w_once, w_split)
     np.testing.assert_array_equal(z_once, z_split)
-
-
-def train_by_the_equations(n_envs, steps, seed, grid=(9, 7), trace_decay=0.0):
-    """FosterAC's defaults in winner mode, written with the dense reference equations: f = winner_take_all(Eq. 1).
-
-    With ``trace_decay`` > 0, Eq. 4 and 7 run with the dense replacing traces (Sutton & Barto 13.5) instead.
-    """
-    env = make_vec_env("CameraGrid-v0", n_envs=n_envs, seed=seed, env_kwargs={"grid": grid})
-    space = env.observation_space
-    centres = np.stack(np.meshgrid(np.linspace(0, 1, grid[0]), np.linspace(0, 1, grid[1])), axis=-1).reshape(-1, 2)
-    sigma = (space.high - space.low).astype(np.float64) / (np.array(grid) - 1)
-
-    def f_of(p):
-        return winner_take_all(place_cell_firing(np.asarray(p, np.float64), centres, sigma))  # Eq. 1, Table 1
-
-    w, z = np.zeros(len(centres), np.float32), np.zeros((4, len(centres)), np.float32)
-    e_w, e_z = np.zeros((n_envs, len(centres))), np.zeros((n_envs, 4, len(centres)))
-    rng = np.random.default_rng(seed)
-    env.seed(seed)  # as FosterAC's set_random_seed
-    f = f_of(env.reset())
-    for _ in range(steps // n_envs):
-        actions = sample_action(action_probabilities(actor_activations(z, f), 2.0), rng.random(n_envs))  # Eq. 5, 6
-        obs, rewards, dones, infos = env.step(actions)
-        truncated = np.array([info.get("TimeLimit.truncated", False) for info in infos])
-        final = np.stack([info["terminal_observation"] if t else o for o, t, info in zip(obs, truncated, infos)])
-        delta = td_error(rewards, 0.7, critic(w, f_of(final)), critic(w, f), dones & ~truncated)  # Eq. 2, 3
-        g = np.eye(4)[actions]
-        for i in range(n_envs):  # env after env, as the winner step adds them
-            one = slice(i, i + 1)
-            if trace_decay == 0.0:  # the paper's TD(0)
-                critic_update(w, 0.5, delta[one], f[one])  # Eq. 4
-                actor_update(z, 0.5, delta[one], f[one], g[one])  # Eq. 7
-            else:
-                trace_update(w, 0.5, delta[one], critic_trace(e_w[one], 0.7 * trace_decay, f[one], f[one]))
-                trace_update(z, 0.5, delta[one], actor_trace(e_z[one], 0.7 * trace_decay, f[one], f[one], g[one]))
-            if infos[i]["landmark_lost"]:
-                lost_landmark_update(z, 0.1, f[one], actions[one])
-        e_w[dones], e_z[dones] = 0.0, 0.0  # an episode's end, terminated or truncated
-        f = f_of(obs)
-    return w, z
 
 
 @pytest.mark.parametrize("n_envs", [1, 3])

@@ -6,99 +6,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from dense_reference import train_by_the_equations
 from stable_baselines3.common.env_util import make_vec_env
 
 import mac_envs  # noqa: F401  (registers the envs)
 from sb3_mac.foster_ac import FosterAC
-from sb3_mac.foster_ac.equations import (
-    action_probabilities,
-    actor_activations,
-    actor_update,
-    critic,
-    critic_update,
-    lost_landmark_update,
-    sample_action,
-    td_error,
-    winner_take_all,
-)
-from sb3_mac.place_cells import place_cell_firing
-
-
-class PlainModel:
-    """The transitions seen, written plainly: per (cell, action) the last next cell, the mean reward and whether it
-    terminated; the cells in the order first seen, and per cell the actions in the order first taken."""
-
-    def __init__(self) -> None:
-        self.outcome: dict[tuple[int, int], tuple[float, int, bool, int]] = {}
-        self.cells: list[int] = []
-        self.actions: dict[int, list[int]] = {}
-
-    def record(self, s: int, a: int, r: float, s2: int, terminated: bool) -> None:
-        reward, _, _, tries = self.outcome.get((s, a), (0.0, -1, False, 0))
-        self.outcome[(s, a)] = (reward + (r - reward) / (tries + 1), s2, terminated, tries + 1)
-        if s not in self.actions:
-            self.cells.append(s)
-            self.actions[s] = []
-        if a not in self.actions[s]:
-            self.actions[s].append(a)
-
-    def draw(self, u_state: float, u_action: float) -> tuple[int, int]:
-        s = self.cells[min(int(u_state * len(self.cells)), len(self.cells) - 1)]
-        taken = self.actions[s]
-        return s, taken[min(int(u_action * len(taken)), len(taken) - 1)]
-
-
-def train_with_planning_by_the_equations(n_envs: int, steps: int, seed: int, planning_steps: int, grid=(9, 7)):
-    """FosterAC's defaults in winner mode with ``planning_steps``, by the dense equations and :class:`PlainModel`:
-    after each real step (as the paper's), env after env, the transition into the model and then
-    ``planning_steps`` TD(0) updates of drawn (cell, action) pairs, each with the weights the last one left."""
-    env = make_vec_env("CameraGrid-v0", n_envs=n_envs, seed=seed, env_kwargs={"grid": grid})
-    space = env.observation_space
-    centres = np.stack(np.meshgrid(np.linspace(0, 1, grid[0]), np.linspace(0, 1, grid[1])), axis=-1).reshape(-1, 2)
-    sigma = (space.high - space.low).astype(np.float64) / (np.array(grid) - 1)
-
-    def f_of(p):
-        return winner_take_all(place_cell_firing(np.asarray(p, np.float64), centres, sigma))  # Eq. 1, Table 1
-
-    w, z = np.zeros(len(centres), np.float32), np.zeros((4, len(centres)), np.float32)
-    rng = np.random.default_rng(seed)
-    planning_rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
-    model = PlainModel()
-    env.seed(seed)
-    f = f_of(env.reset())
-    for _ in range(steps // n_envs):
-        actions = sample_action(action_probabilities(actor_activations(z, f), 2.0), rng.random(n_envs))  # Eq. 5, 6
-        obs, rewards, dones, infos = env.step(actions)
-        truncated = np.array([info.get("TimeLimit.truncated", False) for info in infos])
-        final = np.stack([info["terminal_observation"] if t else o for o, t, info in zip(obs, truncated, infos)])
-        terminated = dones & ~truncated
-        f_final = f_of(final)
-        delta = td_error(rewards, 0.7, critic(w, f_final), critic(w, f), terminated)  # Eq. 2, 3
-        g = np.eye(4)[actions]
-        for i in range(n_envs):
-            one = slice(i, i + 1)
-            critic_update(w, 0.5, delta[one], f[one])  # Eq. 4
-            actor_update(z, 0.5, delta[one], f[one], g[one])  # Eq. 7
-            if infos[i]["landmark_lost"]:
-                lost_landmark_update(z, 0.1, f[one], actions[one])
-        uniforms = planning_rng.random((n_envs, 2 * planning_steps))
-        for i in range(n_envs):
-            model.record(
-                int(np.argmax(f[i])),
-                int(actions[i]),
-                float(rewards[i]),
-                int(np.argmax(f_final[i])),
-                bool(terminated[i]),
-            )
-            for k in range(planning_steps):
-                s, a = model.draw(uniforms[i, 2 * k], uniforms[i, 2 * k + 1])
-                r, s2, ends, _ = model.outcome[(s, a)]
-                f_s, f_s2 = np.eye(len(centres))[[s]], np.eye(len(centres))[[s2]]
-                planned = td_error(np.array([r]), 0.7, critic(w, f_s2), critic(w, f_s), np.array([ends]))  # Eq. 3
-                critic_update(w, 0.5, planned, f_s)  # Eq. 4
-                actor_update(z, 0.5, planned, f_s, np.eye(4)[[a]])  # Eq. 7
-        f = f_of(obs)
-    return w, z
 
 
 @pytest.mark.parametrize("n_envs", [1, 3])
@@ -106,7 +18,7 @@ def test_winner_mode_with_planning_trains_exactly_what_the_dense_equations_with_
     steps, n = 2100, 5  # a multiple of 3: the reference runs whole steps of every env
     env = make_vec_env("CameraGrid-v0", n_envs=n_envs, seed=5, env_kwargs={"grid": (9, 7)})
     model = FosterAC("PlaceCellPolicy", env, seed=5, planning_steps=n).learn(steps)
-    w_reference, z_reference = train_with_planning_by_the_equations(n_envs, steps, 5, n)
+    w_reference, z_reference = train_by_the_equations(n_envs, steps, 5, planning_steps=n)
     w, z = (t.detach().numpy() for t in (model.policy.critic_weights, model.policy.actor_weights))
     paper = FosterAC(
         "PlaceCellPolicy", make_vec_env("CameraGrid-v0", n_envs=n_envs, seed=5, env_kwargs={"grid": (9, 7)}), seed=5
