@@ -11,26 +11,32 @@ One Optuna study per learner (``sb3_mac.experiments.learners``) and env, all in 
 (``zoo_configs/optuna/tuning.db`` by default, a path relative to the repository, committed with the
 configs). Every study gets the same budget: ``--n-trials`` finished trials (complete, pruned or
 failed; a study that has them already gets no more, so an interrupted tuning resumes where it
-stopped), each trial one training of at most ``--n-timesteps`` env steps on seed ``--seed`` (not one
-of the comparison's seeds), the TPE sampler and the median pruner. The search spaces are the zoo's
-own samplers (``rl_zoo3.hyperparams_opt``; FosterAC's is ``sb3_mac/zoo/hyperparams_opt.py``) over
-the learner's defaults, widened where they leave out SB3's default (A2C's ``n_steps``, which the zoo
-starts at 32, goes down to 5: ``Learner.choices``; such a study's name ends in ``-widened``); what
-defines a learner (its ``n_envs``, the place-cell extractor, FosterAC's mode) is fixed.
+stopped), each trial one training on seed ``--seed`` (not one of the comparison's seeds), the TPE
+sampler and the median pruner. The search spaces are the zoo's own samplers
+(``rl_zoo3.hyperparams_opt``; FosterAC's is ``sb3_mac/zoo/hyperparams_opt.py``) over the learner's
+defaults, widened where they leave out SB3's default (A2C's ``n_steps``, which the zoo starts at 32,
+goes down to 5: ``Learner.choices``; such a study's name ends in ``-widened``); PPO's training envs
+are searched too (1, 4 or 8: ``Learner.n_envs_choices``); what defines a learner (the place-cell
+extractor, FosterAC's mode, Dyna-Q's and FosterAC's planning steps) is fixed.
 
-Each trial is a run of the experiment runner with the comparison's solve rule: the exhaustive error
-is checked every 1,000 env steps below 20,000 and every 5,000 after, and the run stops once solved
-(error <= 0.05 with every start reaching the goal) and confirmed at the next check. The error of
-every check after the trial's first update (and after ``--n-warmup-steps``) is reported to the median
+Each trial is a run of the experiment runner under its learner's tuning protocol
+(``Learner.tuning_protocol``): the learners a verdict of the comparison reads (FosterAC's, the
+tabular learners, PPO and DQN) are tuned under ``learners.TUNING``, at most the comparison's budget
+per trial (``-n`` overrides it) and the comparison's solve rule (a check every 250 env steps up to
+5,000, then at spacings growing by 1.1x; solved at the first of 3 consecutive solved checks), in
+studies whose names end in ``-full-budget``; the others keep ``learners.LEGACY_TUNING``, as their
+studies ran (100,000 env steps; a check every 1,000 env steps below 20,000 and every 5,000 after;
+solved when confirmed at the next check). The error of every check after the trial's first update
+(and after ``--n-warmup-steps``) is reported to the median
 pruner. The objective, minimised, ranks every trial:
 
 - a solved trial scores its steps-to-solve;
 - an unsolved one scores ``cap * (1 + e / (1 + e))`` with ``e`` its final exhaustive error: above
   every solved trial, and lower the closer it came.
 
-Each study also scores the learner's constructor defaults, on its training envs, under the same
-protocol (once, before its first chunk of trials, or on the next invocation for a study that has its
-trials already); the outcome is kept in the study (``sb3_mac.experiments.tuning``).
+Each study also scores the learner's constructor defaults, on its training envs (on one where they are
+searched), under the same protocol (once, before its first chunk of trials, or on the next invocation for
+a study that has its trials already); the outcome is kept in the study (``sb3_mac.experiments.tuning``).
 
 Studies run one after another in chunks of ``--chunk`` trials, round-robin over the studies (so an
 interrupted tuning has tried every learner), each study in a worker process of the experiment
