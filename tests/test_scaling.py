@@ -169,7 +169,7 @@ def test_the_exponent_is_fitted_over_the_sizes_most_runs_solved_and_seed_table_s
 def test_exponent_verdicts_compare_each_pair_over_the_sizes_both_rows_resolve():
     """FosterAC grows as nodes**1.0 from 10x10 to 33x25, the baseline as nodes**0.5 up to 33x25. A pair is
     refitted over the sizes both resolve: not 64x48, which the baseline does not solve (and where FosterAC's
-    point lies off its line), nor 5x5, which FosterAC solves at the first check (1,000 env steps)."""
+    point lies off its line), nor 5x5, which FosterAC solves at the first check (its rule's first check)."""
     grids = [(5, 5), (10, 10), (20, 20), (33, 25), (64, 48)]
     specs = scaling_specs(["foster_ac_winner:defaults", "dqn:tuned"], {"CameraGrid-v0": grids}, range(5), 10**8, ROOT)
     specs += scaling_specs(["ppo:tuned"], {"CameraGrid-v0": [(5, 5), (10, 10)]}, range(5), 10**8, ROOT)
@@ -178,7 +178,11 @@ def test_exponent_verdicts_compare_each_pair_over_the_sizes_both_rows_resolve():
     def steps(spec, exponent):
         nodes = spec.grid[0] * spec.grid[1]
         if spec.label == "foster_ac_winner:defaults":
-            return 1_000 if spec.grid == (5, 5) else int(500 * nodes**exponent) * (10 if spec.grid == (64, 48) else 1)
+            return (
+                spec.eval_freq
+                if spec.grid == (5, 5)
+                else int(500 * nodes**exponent) * (10 if spec.grid == (64, 48) else 1)
+            )
         return int(1000 * nodes**0.5) if spec.grid != (64, 48) else None
 
     def verdicts(exponent):
@@ -238,15 +242,17 @@ def test_a_size_with_runs_still_to_finish_is_shown_but_left_out_of_the_fits():
 
 
 def test_a_pair_is_refitted_over_an_unbroken_range_of_sizes():
-    """FosterAC is above the first check at 5x5, at it at 10x10 (1,000) and above it again from 20x20: the pair is
+    """FosterAC is above the first check at 5x5, at it at 10x10 and above it again from 20x20: the pair is
     fitted from 20x20 up, not over 5x5 and 20x20 with the size between left out."""
     grids = [(5, 5), (10, 10), (20, 20), (33, 25)]
     specs = scaling_specs(["foster_ac_winner:defaults", "dqn:tuned"], {"CameraGrid-v0": grids}, range(5), 10**8, ROOT)
-    ours = {(5, 5): 2_000, (10, 10): 1_000, (20, 20): 3_000, (33, 25): 6_000}
+    ours = {(5, 5): 2_000, (10, 10): None, (20, 20): 3_000, (33, 25): 6_000}  # None: at its rule's first check
 
     def steps(spec):
         nodes = spec.grid[0] * spec.grid[1]
-        return ours[spec.grid] if spec.label == "foster_ac_winner:defaults" else int(1000 * nodes**0.5)
+        if spec.label == "foster_ac_winner:defaults":
+            return ours[spec.grid] or spec.eval_freq
+        return int(1000 * nodes**0.5)
 
     results = [fake_result(spec, steps(spec), seconds=0.01) for spec in specs]
     verdict = exponent_verdicts(specs, Outcome(results, [], 0, 0.0), 10**8).splitlines()

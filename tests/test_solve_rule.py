@@ -148,3 +148,41 @@ def test_ppo_tunes_its_training_envs_and_its_config_keeps_the_chosen_ones():
     assert tuning_studies.defaults_n_envs(LEARNERS["a2c"]) == 8  # A2C's envs are not tuned
     # trials are capped at the comparison's budget for a learner a verdict reads, at 100,000 (as run) otherwise
     assert settings.cap(ppo) == BUDGET and settings.cap(LEARNERS["a2c"]) == 100_000
+
+
+def test_the_aims_are_read_on_the_ratio_cis_lower_bound_of_rows_under_the_comparisons_rule(tmp_path):
+    from fake_results import fake_result
+
+    from sb3_mac.experiments.comparison_report import AIMS, aim_outcome, aims_text
+    from sb3_mac.experiments.learner_runs import learner_spec
+
+    def runs(label, steps, seconds=1.0, rule=COMPARISON_RULE):
+        specs = [
+            learner_spec(LEARNERS[label], "CameraGrid-v0", (20, 20), seed, BUDGET, rule=rule) for seed in range(10)
+        ]
+        return [fake_result(spec, value, seconds) for spec, value in zip(specs, steps)]
+
+    fast, slow = [1_000 + 10 * i for i in range(10)], [3_000 + 10 * i for i in range(10)]
+    groups = {
+        "foster_ac_winner:defaults": runs("foster_ac_winner", fast),
+        "q_learning:tuned": runs("q_learning", slow),
+        "q_lambda:tuned": runs("q_lambda", fast),  # as fast as ours: not "fewer" steps
+        "foster_ac_planning_10:tuned": runs("foster_ac_planning_10", fast, seconds=5.0),
+        "dqn:tuned": runs("dqn", slow, seconds=2.0, rule=LEGACY_RULE),
+    }
+    summary = comparison.summarise(groups, BUDGET, "foster_ac_winner:defaults")
+    outcomes = {(aim.ours, aim.baseline): aim_outcome(summary, aim) for aim in AIMS}
+    met, line = outcomes[("foster_ac_winner:defaults", "q_learning:tuned")]
+    assert met is True and "IQM(q_learning:tuned) / IQM(foster_ac_winner:defaults) = 2.9" in line
+    met, line = outcomes[("foster_ac_winner:defaults", "q_lambda:tuned")]
+    assert met is False and "= 1.00 [" in line  # a ratio of 1: its lower bound is not above 1
+    met, line = outcomes[("foster_ac_planning_10:tuned", "dqn:tuned")]
+    assert met is None and "legacy rule" in line  # not read on a row recorded under the legacy rule
+    met, line = outcomes[("foster_ac_planning_10:tuned", "dyna_q_10:tuned")]
+    assert met is None and "dyna_q_10:tuned not run" in line
+    assert aims_text(summary).count("- Aim:") == len(AIMS)
+    # 3x fewer steps than tuned DQN, but more CPU per run: the aim with the CPU clause is not met
+    groups["dqn:tuned"] = runs("dqn", slow, seconds=2.0)
+    summary = comparison.summarise(groups, BUDGET, "foster_ac_winner:defaults")
+    met, line = aim_outcome(summary, next(a for a in AIMS if a.cpu and a.ours == "foster_ac_planning_10:tuned"))
+    assert met is False and "CPU per run (median) 5.0 s against 2.0 s" in line and "= 2.9" in line

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
@@ -67,6 +67,20 @@ ALL_SCALING_GRIDS = tuple(f"{env_id}:{nx}x{ny}" for env_id, grids in SCALING_GRI
 SECTIONS = ("comparison", "scaling", "traces", "widths")
 #: The rows of ``--quick``: the cheap rows, and the tuned path through FosterAC's shipped config.
 QUICK_PAIRS = (("foster_ac_winner", "defaults"), ("foster_ac_population", "tuned"), ("a2c", "defaults"))
+
+
+def row_seeds(settings: ComparisonSettings, label: str, row: str, grid: tuple[int, int]) -> int:
+    """The seeds of a row on a grid: ``settings.seeds`` on 20x20 and 21x21 and for a verdict row
+    (:func:`~sb3_mac.experiments.learners.is_verdict_row`) everywhere, ``settings.seeds_elsewhere`` otherwise (and
+    in the quick check).
+
+    :param settings: the comparison.
+    :param label: the learner.
+    :param row: its row.
+    :param grid: the env's grid.
+    """
+    verdict = is_verdict_row(label, row, tuple(grid)) and not settings.quick
+    return settings.seeds if tuple(grid) in MAIN_GRIDS or verdict else settings.seeds_elsewhere
 
 
 def row_name(label: str, row: str) -> str:
@@ -206,8 +220,7 @@ def plan_comparison(settings: ComparisonSettings, root: Path = Path(".")) -> Pla
     if "comparison" in sections:
         for env_id, grid in tasks:
             for label, row in settings.pairs:
-                verdict = is_verdict_row(label, row, grid) and not settings.quick
-                seeds = settings.seeds if grid in MAIN_GRIDS or verdict else settings.seeds_elsewhere
+                seeds = row_seeds(settings, label, row, grid)
                 runs = [row_spec(LEARNERS[label], row, env_id, grid, seed, budget, root) for seed in range(seeds)]
                 if None in runs:
                     plan.missing.append(
@@ -268,7 +281,7 @@ def run_planned(
 
 
 def summarise(
-    groups: dict[str, list[RunResult]], budget: int, reference: str, planned: int | None = None
+    groups: dict[str, list[RunResult]], budget: int, reference: str, planned: int | Mapping[str, int] | None = None
 ) -> dict[str, dict]:
     """Per row: its runs solved (with a Wilson interval), its IQMs with CIs, its ratio to ``reference`` and its
     costs. An unsolved run is censored at the budget: ``steps_bound`` says whether that makes the steps-to-solve
@@ -278,7 +291,7 @@ def summarise(
     :param groups: ``<learner>:<row>`` -> its runs.
     :param budget: the env-step budget (an unsolved run counts as it).
     :param reference: the row every ratio is taken to.
-    :param planned: the runs planned for every row (default: those it has), to tell an unfinished row.
+    :param planned: the runs planned for every row, or per row (default: those it has), to tell an unfinished row.
     """
     values = {name: solve_values(runs, budget) for name, runs in groups.items()}
     steps = iqm_ci({name: v[0] for name, v in values.items()})
@@ -291,7 +304,7 @@ def summarise(
         ratio = iqm_ratio_ci(values[name][0], values[reference][0]) if reference in values else None
         summary[name] = {
             "n": len(runs),
-            "planned": max(planned or 0, len(runs)),
+            "planned": max((planned.get(name, 0) if isinstance(planned, Mapping) else planned) or 0, len(runs)),
             "solved": solved,
             "wilson": solved_fraction_ci(solved, len(runs)),
             "steps": steps[name],
@@ -305,6 +318,8 @@ def summarise(
             "wall_median": float(np.median([r.wall_clock for r in runs])),
             "fps_median": float(np.median([r.num_timesteps / r.train_cpu for r in runs])),
             "replay": replay_samples_per_step(runs[0].spec.algo, runs[0].hyperparams),
+            "steps_values": values[name][0],
+            "cpu_median": float(np.median([r.train_cpu for r in runs])),
             "legacy": any(r.spec.solve_rule != COMPARISON_RULE for r in runs),
             "unlearned": unlearning(runs),
         }

@@ -23,6 +23,7 @@ from sb3_mac.experiments.comparison import (
     extended_curves,
     full_run_time,
     row_name,
+    row_seeds,
     summarise,
     tuning_seed_steps,
 )
@@ -40,7 +41,7 @@ from sb3_mac.experiments.learners import (
 from sb3_mac.experiments.record import RunRecord
 from sb3_mac.experiments.runner import Outcome, RunResult, RunSpec, display_path
 from sb3_mac.experiments.scaling import FIT_SOLVED_SHARE, exponent_table, exponent_verdicts, size_table
-from sb3_mac.experiments.statistics import Estimate
+from sb3_mac.experiments.statistics import Estimate, iqm_ratio_ci, ratio_bound
 from sb3_mac.experiments.traces import TRACES_AIM, TRACES_GAMMAS, TRACES_LAMBDAS, traces_table
 from sb3_mac.experiments.widths import WIDER_CELLS, WIDTHS_ROW
 
@@ -165,6 +166,81 @@ def table(summary: dict[str, dict], reference: str) -> str:
             f"| {rule_text(s)} |"
         )
     return "\n".join(rows)
+
+
+@dataclass(frozen=True)
+class Aim:
+    """An aim for the learners we ship: ``ours`` needs ``factor`` times fewer env steps than ``baseline``, read on
+    the 95% CI of IQM(baseline) / IQM(ours), its lower bound (above ``factor`` where ``strict``, else at least it);
+    with ``cpu``, also at less training CPU per run (median) than ``baseline``.
+
+    :param ours: our row, ``<learner>:<row>``.
+    :param baseline: the row it is set against.
+    :param factor: the factor.
+    :param strict: whether the lower bound must exceed ``factor`` (else reach it).
+    :param cpu: whether ours must also take less CPU per run.
+    """
+
+    ours: str
+    baseline: str
+    factor: float
+    strict: bool = False
+    cpu: bool = False
+
+
+#: The aims read at 20x20 and 21x21: FosterAC with the paper's settings against one-step Q-learning and Q(lambda)
+#: (fewer env steps: the lower bound above 1), and FosterAC with planning against tuned DQN and against Dyna-Q at
+#: the same n (at least 2x fewer, and less CPU per run than tuned DQN).
+AIMS = (
+    Aim("foster_ac_winner:defaults", "q_learning:tuned", 1.0, strict=True),
+    Aim("foster_ac_winner:defaults", "q_lambda:tuned", 1.0, strict=True),
+    *(
+        Aim(f"foster_ac_planning_{n}:tuned", baseline, 2.0, cpu=baseline == "dqn:tuned")
+        for n in (10, 100)
+        for baseline in ("dqn:tuned", f"dyna_q_{n}:tuned")
+    ),
+)
+
+
+def aim_outcome(summary: dict[str, dict], aim: Aim) -> tuple[bool | None, str]:
+    """Whether ``aim`` is met on this env's rows (None: not readable here), and the line that says so.
+
+    :param summary: :func:`~sb3_mac.experiments.comparison.summarise`.
+    :param aim: the aim.
+    """
+    than = "more than" if aim.strict else "at least"
+    head = f"{aim.ours} needs {than} {aim.factor:g}x fewer env steps than {aim.baseline}"
+    head += " at less CPU per run" if aim.cpu else ""
+    ours, base = summary.get(aim.ours), summary.get(aim.baseline)
+    missing = [name for name, row in ((aim.ours, ours), (aim.baseline, base)) if row is None or not complete(row)]
+    if missing:
+        return None, f"- Aim: {head}: not read here ({', '.join(missing)} not run, or unfinished)."
+    if ours.get("legacy", True) or base.get("legacy", True):
+        why = "a row ran under the legacy rule; the aims are read on rows rerun under the comparison's rule"
+        return None, f"- Aim: {head}: not read here ({why})."
+    ratio = iqm_ratio_ci(base["steps_values"], ours["steps_values"])
+    bound = ratio_bound(base["steps_bound"], ours["steps_bound"])
+    shown = {"lower": f"> {ratio.low:.2f}", "upper": f"< {ratio.high:.2f}", "none": "n/a (both censored)"}.get(
+        bound, _interval(ratio, min(base["n"], ours["n"]), ".2f")
+    )
+    low_ok = ratio.low > aim.factor if aim.strict else ratio.low >= aim.factor
+    met = bound in ("exact", "lower") and low_ok
+    cpu = ""
+    if aim.cpu:
+        met = met and ours["cpu_median"] < base["cpu_median"]
+        cpu = f"; CPU per run (median) {ours['cpu_median']:,.1f} s against {base['cpu_median']:,.1f} s"
+    return (
+        met,
+        f"- Aim: {head}: IQM({aim.baseline}) / IQM({aim.ours}) = {shown}{cpu}: **{'met' if met else 'not met'}**.",
+    )
+
+
+def aims_text(summary: dict[str, dict]) -> str:
+    """The aims (:data:`AIMS`) on this env's rows, a line each.
+
+    :param summary: :func:`~sb3_mac.experiments.comparison.summarise`.
+    """
+    return "\n".join(aim_outcome(summary, aim)[1] for aim in AIMS)
 
 
 def solved_in(steps: int | None, cap: int) -> str:
@@ -496,9 +572,8 @@ def env_section(
     """
     reference, budget = settings.reference, settings.budget
     results = [r for r in outcome.results if r.spec.env_id == env_id and r.spec.grid == grid]
-    seeds = settings.seeds if grid in MAIN_GRIDS else settings.seeds_elsewhere
-    names = [row_name(label, row) for label, row in settings.pairs]
-    groups = {n: [r for r in results if r.spec.label == n and r.spec.seed < seeds] for n in names}
+    seeds = {row_name(label, row): row_seeds(settings, label, row, grid) for label, row in settings.pairs}
+    groups = {n: [r for r in results if r.spec.label == n and r.spec.seed < seeds[n]] for n in seeds}
     groups = {n: runs for n, runs in groups.items() if runs}
     if not groups:
         return None
@@ -506,6 +581,7 @@ def env_section(
     text = f"## {env_id} {grid[0]}x{grid[1]}\n\n{table(summary, reference)}\n\n"
     tuning = tuning_seed_steps(list(groups), env_id, grid, context.root / TUNING_STORAGE)
     text += verdicts(summary, reference, tuning, tuned_here=grid in MAIN_GRIDS) + "\n"
+    text += "\n" + aims_text(summary) + "\n"
     seed_gap = tuning_seed_table(summary, tuning)
     if seed_gap:
         text += (
