@@ -288,3 +288,30 @@ def test_post_hoc_rows_are_said_to_be_at_most_the_baselines_not_to_meet_the_aim(
     above = exponent_verdicts(specs, outcome, 10**8, rows=["foster_ac_population:shipped"], post_hoc=True)
     first = above.splitlines()[0]
     assert _says(first, "foster_ac_population:shipped", "above a baseline's", "post hoc", "1 of 1")
+
+
+def test_local_slopes_and_the_ratio_at_the_largest_grid():
+    """FosterAC grows as nodes**1.0, tuned DQN as nodes**0.5 and does not solve 64x48 in 3 of 5 runs: the local
+    slopes read 1.00 and 0.50 between each pair of sizes, and into 64x48, where DQN's IQM is only a lower bound,
+    its slope is ">=" and the ratio over it "> x" (at least that many times fewer env steps for FosterAC)."""
+    from sb3_mac.experiments.scaling import largest_size_ratios, local_slopes_table
+
+    grids = [(10, 10), (20, 20), (64, 48)]
+    specs = scaling_specs(["foster_ac_winner:defaults", "dqn:tuned"], {"CameraGrid-v0": grids}, range(5), 10**6, ROOT)
+
+    def steps(spec):
+        nodes = spec.grid[0] * spec.grid[1]
+        if spec.label == "foster_ac_winner:defaults":
+            return 100 * nodes
+        return None if spec.grid == (64, 48) and spec.seed < 3 else int(1000 * nodes**0.5)
+
+    outcome = Outcome([fake_result(spec, steps(spec), seconds=0.01) for spec in specs], [], 0, 0.0)
+    lines = local_slopes_table(specs, outcome, 10**6).splitlines()
+    ours = next(line for line in lines if line.startswith("| foster_ac_winner:defaults"))
+    dqn = next(line for line in lines if line.startswith("| dqn:tuned"))
+    assert _says(ours, "10x10 to 20x20: 1.00", "20x20 to 64x48: 1.00")
+    assert _says(dqn, "10x10 to 20x20: 0.50", "20x20 to 64x48: >= ")
+    (ratio,) = largest_size_ratios(specs, outcome, 10**6)
+    assert _says(ratio, "CameraGrid-v0 64x48", "IQM(dqn:tuned) /", "foster_ac_winner:defaults", "= > ")
+    low = float(ratio.split("= > ")[1].rstrip("."))
+    assert 0 < low <= 10**6 / (100 * 3072) + 1e-9  # at most the budget over FosterAC's steps there

@@ -14,6 +14,8 @@ Both build their runs with :func:`scaling_specs`, into the same log folder by de
 
 from __future__ import annotations
 
+import itertools
+import math
 import statistics
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
@@ -27,7 +29,10 @@ from sb3_mac.experiments.runner import Outcome, RunResult, RunSpec
 from sb3_mac.experiments.statistics import (
     Estimate,
     iqm_ci,
+    iqm_is_bound,
     iqm_per_point,
+    iqm_ratio_ci,
+    ratio_bound,
     scaling_exponent_ci,
     scaling_exponent_difference_ci,
     solve_values,
@@ -255,6 +260,71 @@ def size_table(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -> str:
             lines.append(f"| {name} | " + " | ".join(cells) + " |")
         tables.append("\n".join(lines))
     return "\n\n".join(tables)
+
+
+def local_slopes_table(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -> str:
+    """Per env, each row's local slope between adjacent sizes: ``log(IQM_b / IQM_a) / log(nodes_b / nodes_a)``
+    of the steps-to-solve IQMs (over the sizes whose runs have all finished), so that where a row's growth bends
+    reads off without a fit over a chosen range of sizes. A slope into a size where the IQM is a lower bound (its
+    censored runs inside the IQM's middle half) prints ">= x"; out of one, "<= x"; between two, "n/a".
+
+    :param specs: the scaling runs.
+    :param outcome: the finished runs.
+    :param budget: the env-step budget (an unsolved run counts as it).
+    """
+    sized = _per_size(specs, outcome, complete=True)
+    tables = []
+    for env_id in sorted({env for _, env in sized}):
+        rows = {name: per_size for (name, env), per_size in sized.items() if env == env_id}
+        lines = [f"| {env_id}: local slope | between adjacent sizes |", "|---|---|"]
+        for name in sorted(rows):
+            cells = []
+            for (grid_a, runs_a), (grid_b, runs_b) in itertools.pairwise(rows[name]):
+                bound_a, bound_b = (
+                    iqm_is_bound(sum(not r.solved for r in runs), len(runs)) for runs in (runs_a, runs_b)
+                )
+                slope = math.log(_steps_iqm(runs_b, budget) / _steps_iqm(runs_a, budget)) / math.log(
+                    (grid_b[0] * grid_b[1]) / (grid_a[0] * grid_a[1])
+                )
+                shown = "n/a" if bound_a and bound_b else f"{'>= ' if bound_b else '<= ' if bound_a else ''}{slope:.2f}"
+                cells.append(f"{grid_a[0]}x{grid_a[1]} to {grid_b[0]}x{grid_b[1]}: {shown}")
+            lines.append(f"| {name} | {'; '.join(cells) or '-'} |")
+        tables.append("\n".join(lines))
+    return "\n\n".join(tables)
+
+
+def largest_size_ratios(
+    specs: Sequence[RunSpec], outcome: Outcome, budget: int, baseline: str = "dqn:tuned"
+) -> list[str]:
+    """At each env's largest grid, IQM(``baseline``) / IQM(row) of every FosterAC row with its 95% CI: how many
+    times fewer env steps the row needs there than the baseline (tuned DQN, the best baseline at 20x20 and 21x21);
+    "> x" where only the baseline's IQM is a lower bound, "< x" where only the row's is.
+
+    :param specs: the scaling runs.
+    :param outcome: the finished runs.
+    :param budget: the env-step budget.
+    :param baseline: the row the ratios are taken over.
+    """
+    sized = _per_size(specs, outcome, complete=True)
+    lines = []
+    for env_id in sorted({env for _, env in sized}):
+        grids = {g for (_, env), per_size in sized.items() if env == env_id for g, _ in per_size}
+        largest = max(grids, key=lambda g: g[0] * g[1])
+        at = {name: dict(per_size).get(largest) for (name, env), per_size in sized.items() if env == env_id}
+        base = at.get(baseline)
+        if not base:
+            lines.append(f"- {env_id} {largest[0]}x{largest[1]}: {baseline} has no finished runs there; no ratio.")
+            continue
+        for name, runs in sorted(at.items()):
+            if not runs or name == baseline or not is_foster_ac(name):
+                continue
+            ratio = iqm_ratio_ci(solve_values(base, budget)[0], solve_values(runs, budget)[0])
+            bound = ratio_bound(*(iqm_is_bound(sum(not r.solved for r in x), len(x)) for x in (base, runs)))
+            shown = {"lower": f"> {ratio.low:.2f}", "upper": f"< {ratio.high:.2f}", "none": "n/a (both censored)"}.get(
+                bound, f"{ratio.value:.2f} [{ratio.low:.2f}, {ratio.high:.2f}]"
+            )
+            lines.append(f"- {env_id} {largest[0]}x{largest[1]}: IQM({baseline}) / IQM({name}) = {shown}.")
+    return lines
 
 
 def exponent_verdicts(
