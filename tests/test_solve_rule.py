@@ -186,3 +186,15 @@ def test_the_aims_are_read_on_the_ratio_cis_lower_bound_of_rows_under_the_compar
     summary = comparison.summarise(groups, BUDGET, "foster_ac_winner:defaults")
     met, line = aim_outcome(summary, next(a for a in AIMS if a.cpu and a.ours == "foster_ac_planning_10:tuned"))
     assert met is False and "CPU per run (median) 5.0 s against 2.0 s" in line and "= 2.9" in line
+
+
+def test_at_64x48_only_the_verdict_rows_run_with_ten_seeds(tmp_path):
+    assert "CameraGrid-v0:64x48" in comparison.ENVS and "NavigationGrid-v0:64x48" in comparison.ENVS
+    settings = comparison.ComparisonSettings(
+        sections=("comparison",), envs=("CameraGrid-v0:64x48",), seeds=3, seeds_elsewhere=1,
+        pairs=(("foster_ac_winner", "defaults"), ("rmax", "defaults"), ("ppo", "defaults"), ("a2c", "defaults")),
+    )  # fmt: skip
+    plan = comparison.plan_comparison(settings, tmp_path)
+    counts = {label: sum(s.label == label for s in plan.specs) for label in {s.label for s in plan.specs}}
+    assert counts == {"foster_ac_winner:defaults": 3, "rmax:defaults": 3}  # no legacy row, nor PPO, at 64x48
+    assert all(s.solve_rule == COMPARISON_RULE for s in plan.specs)

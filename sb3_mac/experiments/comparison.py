@@ -55,7 +55,14 @@ from sb3_mac.experiments.widths import WIDER_CELLS, WIDTHS_ROW, widths_specs
 RECORD = Path("docs") / "data" / "comparison_runs.jsonl"
 #: The report, relative to the repository.
 REPORT = Path("docs") / "comparison.md"
-ENVS = ("CameraGrid-v0:20x20", "NavigationGrid-v0:21x21", "CameraGrid-v0:33x25", "NavigationGrid-v0:33x25")
+ENVS = (
+    "CameraGrid-v0:20x20", "NavigationGrid-v0:21x21", "CameraGrid-v0:33x25", "NavigationGrid-v0:33x25",
+    "CameraGrid-v0:64x48", "NavigationGrid-v0:64x48",
+)  # fmt: skip
+#: Grids of the comparison section where only the verdict rows run
+#: (:func:`~sb3_mac.experiments.learners.is_verdict_row`): the largest, where every other row would cost most and
+#: no verdict reads it.
+VERDICT_ONLY_GRIDS = ((64, 48),)
 #: Seeds on the paper's main grids; every other size gets ``--seeds-elsewhere``.
 MAIN_GRIDS = ((20, 20), (21, 21))
 #: FosterAC with the paper's settings and with its shipped config (set for every grid size), and the tuned
@@ -220,6 +227,8 @@ def plan_comparison(settings: ComparisonSettings, root: Path = Path(".")) -> Pla
     if "comparison" in sections:
         for env_id, grid in tasks:
             for label, row in settings.pairs:
+                if grid in VERDICT_ONLY_GRIDS and not is_verdict_row(label, row, grid):
+                    continue
                 seeds = row_seeds(settings, label, row, grid)
                 runs = [row_spec(LEARNERS[label], row, env_id, grid, seed, budget, root) for seed in range(seeds)]
                 if None in runs:
