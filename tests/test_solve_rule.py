@@ -198,3 +198,17 @@ def test_at_64x48_only_the_verdict_rows_run_with_ten_seeds(tmp_path):
     counts = {label: sum(s.label == label for s in plan.specs) for label in {s.label for s in plan.specs}}
     assert counts == {"foster_ac_winner:defaults": 3, "rmax:defaults": 3}  # no legacy row, nor PPO, at 64x48
     assert all(s.solve_rule == COMPARISON_RULE for s in plan.specs)
+
+
+def test_a_run_records_the_learners_own_updates_per_env_step_and_the_table_shows_them(tmp_path):
+    from sb3_mac.experiments.comparison_report import table
+
+    planning = run(tiny(n_timesteps=600, hyperparams={"planning_steps": 3}), tmp_path)
+    dyna = run(tiny(algo="dyna_q", n_timesteps=600, hyperparams={"planning_steps": 4}), tmp_path)
+    assert planning.updates_per_step == 4.0 and dyna.updates_per_step == 5.0  # 1 + n, counted by each learner
+    assert RunSpec.from_dict(planning.spec.as_dict()) == planning.spec
+    summary = comparison.summarise({"a:defaults": [planning], "b:defaults": [dyna]}, 600, "a:defaults")
+    rows = [
+        line for line in table(summary, "a:defaults").splitlines() if line.startswith("| a ") or line.startswith("| b ")
+    ]
+    assert [row.split("|")[-3].strip() for row in rows] == ["4.0", "5.0"]

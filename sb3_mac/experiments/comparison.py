@@ -327,12 +327,18 @@ def summarise(
             "wall_median": float(np.median([r.wall_clock for r in runs])),
             "fps_median": float(np.median([r.num_timesteps / r.train_cpu for r in runs])),
             "replay": replay_samples_per_step(runs[0].spec.algo, runs[0].hyperparams),
+            "updates": _median_or_none([r.updates_per_step for r in runs]),
             "steps_values": values[name][0],
             "cpu_median": float(np.median([r.train_cpu for r in runs])),
             "legacy": any(r.spec.solve_rule != COMPARISON_RULE for r in runs),
             "unlearned": unlearning(runs),
         }
     return summary
+
+
+def _median_or_none(values: Sequence[float | None]) -> float | None:
+    known = [v for v in values if v is not None]
+    return float(np.median(known)) if known else None
 
 
 def unlearning(runs: Sequence[RunResult]) -> tuple[int, int] | None:

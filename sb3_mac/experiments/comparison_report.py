@@ -135,6 +135,17 @@ def _km(s: dict) -> str:
     return f"{shown} / {s.get('restricted_mean', math.nan):,.0f}"
 
 
+def updates_text(s: dict) -> str:
+    """A row's updates per env step: the learner's own count where it keeps one (the tabular learners, FosterAC),
+    else the stored transitions an off-policy learner samples per env step ("replay x"), else "-".
+
+    :param s: a row of :func:`~sb3_mac.experiments.comparison.summarise`.
+    """
+    if s.get("updates") is not None:
+        return f"{s['updates']:,.1f}"
+    return f"replay {s['replay']:,.0f}" if s.get("replay") else "-"
+
+
 def rule_text(s: dict) -> str:
     """A row's solve rule and, under the comparison's rule, its post-solve unlearning (runs unsolved at one of the
     checks after their first solve, of those that solved at some check).
@@ -157,9 +168,10 @@ def table(summary: dict[str, dict], reference: str) -> str:
         "| learner | row | runs solved (Wilson 95%) | steps-to-solve IQM [95% CI] "
         "| steps-to-solve Kaplan-Meier median / restricted mean "
         f"| ratio to {reference} [95% CI] | time-to-solve IQM [95% CI] (CPU s) | final error IQM [95% CI] "
-        "| wall clock per run (median) | env-steps per CPU s (median, training only) "
+        "| wall clock per run (median) | CPU per run (median, training only) "
+        "| env-steps per CPU s (median, training only) | updates per env step (median) "
         "| solve rule; unlearned after solving |",
-        "|---|---|---|---|---|---|---|---|---:|---:|---|",
+        "|---|---|---|---|---|---|---|---|---:|---:|---:|---:|---|",
     ]
     for name, s in summary.items():
         label, row = name.split(":")
@@ -169,8 +181,8 @@ def table(summary: dict[str, dict], reference: str) -> str:
             f"| {label} | {row} | {s['solved']}/{n} [{s['wilson'].low:.2f}, {s['wilson'].high:.2f}]{finished} "
             f"| {steps_text(s)} | {_km(s)} | {'-' if name == reference else ratio_text(s)} "
             f"| {_interval(s['time_to_solve'], n, '.1f')} "
-            f"| {_interval(s['final'], n, '.3f')} | {s['wall_median']:.1f} s | {s['fps_median']:,.0f} "
-            f"| {rule_text(s)} |"
+            f"| {_interval(s['final'], n, '.3f')} | {s['wall_median']:.1f} s | {s.get('cpu_median', math.nan):.1f} s "
+            f"| {s['fps_median']:,.0f} | {updates_text(s)} | {rule_text(s)} |"
         )
     return "\n".join(rows)
 

@@ -61,6 +61,7 @@ import contextlib
 import dataclasses
 import io
 import json
+import math
 import os
 import shutil
 import socket
@@ -73,7 +74,7 @@ import uuid
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 import yaml
@@ -323,7 +324,15 @@ def _train(
         code_key=spec.code_key,
         host=socket.gethostname(),
         libraries=library_versions(),
+        updates_per_step=_updates_per_step(model),
     ).with_solve_rule()
+
+
+def _updates_per_step(model: Any) -> float | None:
+    """The learner's own count of its updates per env step (``updates_per_step``: the tabular learners' Q-table
+    changes, FosterAC's critic-and-actor updates), None for a learner that keeps none (SB3's)."""
+    value = getattr(model, "updates_per_step", None)
+    return None if value is None or not math.isfinite(float(value)) else float(value)
 
 
 def run(

@@ -374,6 +374,8 @@ class RunResult:
     :param host: the machine that trained it (its host name); empty for runs made before it was kept.
     :param libraries: the versions of the libraries in its code key (:data:`~sb3_mac.experiments.code_key.LIBRARIES`)
         where it trained; empty for runs made before they were kept.
+    :param updates_per_step: the learner's own count of its updates per env step over the run (the tabular
+        learners' Q-table changes, FosterAC's critic-and-actor updates); None for SB3's learners and older runs.
     :param reused: True when this invocation found the run finished and did not run it again.
     """
 
@@ -394,6 +396,7 @@ class RunResult:
     code_key: str = ""
     host: str = ""
     libraries: Mapping[str, str] = field(default_factory=dict)
+    updates_per_step: float | None = None
     reused: bool = False
 
     @property
