@@ -89,6 +89,9 @@ LEARNER_STYLES: dict[str, tuple[str, int, str]] = {
     "foster_ac": (HIGHLIGHT_COLOURS[0], 0, "o"),
     "foster_ac_winner": (HIGHLIGHT_COLOURS[0], 0, "o"),
     "foster_ac_population": (HIGHLIGHT_COLOURS[1], 0, "s"),
+    # FosterAC with planning (its own family's panel): the two colours again, from the fourth line style on
+    "foster_ac_planning_10": (HIGHLIGHT_COLOURS[0], 3, "^"),
+    "foster_ac_planning_100": (HIGHLIGHT_COLOURS[1], 3, "v"),
     "ppo": (MUTED_COLOURS[0], 0, "^"),
     "a2c": (MUTED_COLOURS[1], 0, "D"),
     "dqn": (MUTED_COLOURS[2], 0, "v"),
@@ -147,11 +150,11 @@ def is_highlighted(learner: str) -> bool:
 
 
 def learner_family(learner: str) -> str:
-    """The family of a learner name or label, the panel it goes to: ``"FosterAC"`` for FosterAC's learners, else
-    the algorithm before any ``_variant``, ``:row`` or `` env`` suffix, upper-cased (``"ppo_placecells:tuned"`` ->
-    ``"PPO"``)."""
+    """The family of a learner name or label, the panel it goes to: ``"FosterAC"`` for FosterAC's learners
+    (``"FosterAC planning"`` for those with planning, beyond the paper), else the algorithm before any ``_variant``,
+    ``:row`` or `` env`` suffix, upper-cased (``"ppo_placecells:tuned"`` -> ``"PPO"``)."""
     if is_highlighted(learner):
-        return "FosterAC"
+        return "FosterAC planning" if "planning" in learner.lower() else "FosterAC"
     name = learner.strip().split(":")[0].split()[0] if learner.strip() else learner
     return name.split("_")[0].upper()
 

@@ -226,11 +226,14 @@ def test_enjoy_grid_error_is_one_line_on_the_command_line(trained, monkeypatch, 
 @pytest.mark.integration
 def test_zoo_plots_read_our_logs(trained, monkeypatch, capsys):
     """The zoo's plot_train (monitor files) and all_plots (evaluations.npz), in-process to keep it fast."""
+    from matplotlib import pyplot as plt
+
     from sb3_mac.zoo.plots import main
 
     cwd, _ = trained
     monkeypatch.chdir(cwd)
     monkeypatch.setattr(sys, "argv", ["plots.py"])
+    open_before = plt.figure("a caller's figure")  # an in-process caller's open figure is neither saved nor closed
     main(["plot_train", "-a", "foster_ac", "-e", "CameraGrid-v0", "-f", "tmp", "-y", "length", "-w", "10",
           "--save-figures", "plots"])  # fmt: skip
     main(["all_plots", "-a", "foster_ac", "-e", "CameraGrid-v0", "-f", "tmp", "--no-million",
@@ -239,6 +242,8 @@ def test_zoo_plots_read_our_logs(trained, monkeypatch, capsys):
     figures = sorted(p.name for p in (cwd / "plots").glob("*.png"))
     assert figures == ["all_plots-Results_CameraGrid-v0.png", "plot_train-Training_Episode_Length.png"]
     assert all((cwd / "plots" / name).stat().st_size > 1000 for name in figures)
+    assert plt.fignum_exists(open_before.number)
+    plt.close(open_before)
 
 
 @pytest.mark.slow

@@ -53,17 +53,21 @@ def _pop_save_dir(argv: list[str]) -> str | None:
 
 
 def _figure_saver(script: str, folder: Path):
+    """A ``plt.show`` that saves, then closes, the figures the script made: not those open before it started (an
+    in-process caller's, which are neither saved nor closed)."""
     from matplotlib import pyplot as plt
+
+    before = set(plt.get_fignums())
 
     def save_all(*_args, **_kwargs) -> None:
         folder.mkdir(parents=True, exist_ok=True)
-        for number in plt.get_fignums():
+        for number in [n for n in plt.get_fignums() if n not in before]:
             figure = plt.figure(number)
             name = re.sub(r"[^A-Za-z0-9_.-]+", "_", figure.get_label() or f"figure{number}").strip("_")
             path = folder / f"{script}-{name}.png"
             figure.savefig(path, dpi=100, bbox_inches="tight")  # the shared style: nothing clipped
             print(f"Saved {path}")
-        plt.close("all")  # as after a blocking show(): the next script starts with no figure
+            plt.close(figure)  # as after a blocking show(): the next script starts with none of its figures
 
     return save_all
 
