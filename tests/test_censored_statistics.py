@@ -80,3 +80,47 @@ def test_the_performance_profiles_share_is_one_mean_per_tau():
         scores = np.where(rng.random((n, 1)) < 0.2, np.inf, rng.integers(1, 50, (n, 1)) * 1000.0)
         taus = np.linspace(0, 60_000, 61)
         assert np.array_equal(_share_at_most(scores, taus), np.array([np.mean(scores <= tau) for tau in taus]))
+
+
+def test_the_bootstrap_cache_gives_the_same_floats_and_resamples_nothing_it_holds(tmp_path, monkeypatch):
+    import json
+
+    from rliable import library as rly
+
+    from sb3_mac.experiments import statistics as st
+
+    rng = np.random.default_rng(3)
+    steps, other = rng.integers(1_000, 9_000, 10).astype(float), rng.integers(2_000, 9_000, 8).astype(float)
+    sizes, curves = [25, 100, 400], rng.random((6, 3)) * 1e4 + 1.0
+
+    def every_estimate():
+        return (
+            st.iqm_ci({"a": steps, "b": other}),
+            st.iqm_ratio_ci(steps, other),
+            st.median_ratio_ci(steps, other),
+            st.scaling_exponent_ci(curves, sizes),
+            st.scaling_exponent_difference_ci(curves, curves[::-1] + 5.0, sizes),
+            {k: tuple(map(np.ndarray.tolist, v)) for k, v in st.iqm_curve_ci({"c": curves}).items()},
+        )
+
+    plain = every_estimate()
+    cache = tmp_path / "bootstrap.json"
+    with st.bootstrap_cache(cache):
+        first = every_estimate()
+    assert first == plain and len(json.loads(cache.read_text())) == 7  # one per group and estimate
+    calls = []
+    monkeypatch.setattr(rly, "get_interval_estimates", lambda *a, **k: calls.append(a) or 1 / 0)
+    with st.bootstrap_cache(cache):
+        assert every_estimate() == plain  # read back, bit for bit, with rliable never called
+    assert calls == []
+    with st.bootstrap_cache(cache), pytest.raises(ZeroDivisionError):
+        st.iqm_ci({"a": steps + 1.0})  # other values: another key, so it resamples
+    # a block keeps only the keys it used
+    monkeypatch.undo()
+    with st.bootstrap_cache(cache):
+        st.iqm_ci({"a": steps})
+    assert len(json.loads(cache.read_text())) == 1
+    cache.write_text("[1, 2]")
+    with pytest.raises(ValueError, match=r"bootstrap.json: not a bootstrap cache \(a list, not an object\)"):
+        with st.bootstrap_cache(cache):
+            pass

@@ -48,10 +48,13 @@ from sb3_mac.experiments.scaling import (
     local_slopes_table,
     size_table,
 )
-from sb3_mac.experiments.statistics import Estimate, iqm_ratio_ci, ratio_bound
+from sb3_mac.experiments.statistics import Estimate, bootstrap_cache, iqm_ratio_ci, ratio_bound
 from sb3_mac.experiments.traces import TRACES_AIM, TRACES_GAMMAS, TRACES_LAMBDAS, traces_table
 from sb3_mac.experiments.widths import WIDER_CELLS, WIDTHS_ROW
 
+#: The bootstrap cache of the report (:func:`~sb3_mac.experiments.statistics.bootstrap_cache`), beside the record:
+#: a report regenerated from unchanged runs reads its CIs back instead of resampling them.
+BOOTSTRAP_CACHE = "comparison_bootstrap.json"
 #: The comparison's aim: the best tuned baseline needs at least this many times FosterAC's env steps (the ratio of
 #: their steps-to-solve IQMs, read on its 95% CI's lower bound).
 AIM_FACTOR = 3.0
@@ -707,7 +710,8 @@ def comparison_report(settings: ComparisonSettings, plan: Plan, outcome: Outcome
     :param context: the invocation, and where the figures go.
     """
     root, record = context.root, context.record
-    sections = report_sections(settings, plan, outcome, context)
+    with bootstrap_cache(None if record is None else record.path.parent / BOOTSTRAP_CACHE):  # CIs read back
+        sections = report_sections(settings, plan, outcome, context)
     omitted = left_out(settings)
     partial = (
         f"**A partial run**, which leaves out {'; '.join(omitted)}. The whole comparison is "

@@ -16,14 +16,20 @@ handling (the same floats, held to rliable's by a test; a report regenerates 3.6
   and :func:`ratio_bound` (what a ratio of two IQMs then says: exact, a lower bound, an upper bound, or nothing).
 
 Each takes one-dimensional arrays of per-run values (one task: rliable's stratified bootstrap is
-then the bootstrap over runs). Bootstraps are seeded, so a regenerated document repeats its numbers.
+then the bootstrap over runs). Bootstraps are seeded, so a regenerated document repeats its numbers; inside
+:func:`bootstrap_cache` each bootstrap is read from, or added to, a file keyed on what it depends on (the estimate,
+the per-run values, the seed and the resamples), so a document regenerated from unchanged runs reads its CIs back.
 """
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
+import json
+import os
 import warnings
 from collections.abc import Iterator, Mapping, Sequence
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
@@ -55,18 +61,87 @@ def _seeded_bootstrap(seed: int) -> Iterator[None]:
         np.random.set_state(state)  # noqa: NPY002
 
 
-def _interval_estimates(score_dict, func, seed: int, reps: int = REPS):
+#: The bootstrap cache in use (:func:`bootstrap_cache`): key -> ``[point, ci]`` as nested lists; None: no cache.
+_CACHE: dict[str, list] | None = None
+
+
+@contextlib.contextmanager
+def bootstrap_cache(path: str | os.PathLike | None) -> Iterator[None]:
+    """Within the block, every bootstrap of this module is read from the JSON file ``path`` where it holds one with
+    the same key (the estimate's name and parameters, the per-run values' bytes and shapes, the seed and the
+    resamples: :func:`_cache_key`), and added to it otherwise; the file is written once, atomically, at the end of
+    the block, with only the keys the block used (an estimate no longer made leaves it). The same floats either way:
+    JSON keeps every float64 exactly. ``path`` None: no cache.
+
+    :param path: the cache file (created if missing).
+    :raises ValueError: for a file that is not such a cache, naming it.
+    """
+    global _CACHE
+    if path is None:
+        yield
+        return
+    path = Path(path)
+    try:
+        original = json.loads(path.read_text()) if path.is_file() else {}
+        if not isinstance(original, dict):
+            raise TypeError(f"a {type(original).__name__}, not an object")
+    except (OSError, ValueError, TypeError) as error:
+        raise ValueError(f"{path}: not a bootstrap cache ({error}); delete it to rebuild it") from None
+    stored: dict[str, list] = dict(original)
+    previous, _CACHE, used = _CACHE, stored, set()
+    _CACHE_USED.append(used)
+    try:
+        yield
+    finally:
+        _CACHE_USED.pop()
+        kept = {key: stored[key] for key in sorted(used) if key in stored}
+        _CACHE = previous
+    if kept != original or not path.is_file():  # an interrupted block raised above and writes nothing
+        from sb3_mac.experiments.keyed_lines import atomic_write
+
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write(path, json.dumps(kept, sort_keys=True) + "\n")
+
+
+#: The keys each open :func:`bootstrap_cache` block has read or added.
+_CACHE_USED: list[set[str]] = []
+
+
+def _cache_key(kind: Sequence, scores, seed: int, reps: int) -> str:
+    """A bootstrap's key: SHA-256 of its estimate's name and parameters (``kind``: strings and arrays), the
+    per-run values (an array, or a list of arrays resampled each on its own), the seed and the resamples."""
+    digest = hashlib.sha256(repr((seed, reps)).encode())
+    for part in (*kind, *(scores if isinstance(scores, list) else [scores])):
+        if isinstance(part, str):
+            digest.update(b"s" + part.encode())
+        else:
+            array = np.ascontiguousarray(part, dtype=np.float64)
+            digest.update(b"a" + repr(array.shape).encode() + array.tobytes())
+    return digest.hexdigest()[:32]
+
+
+def _interval_estimates(score_dict, func, seed: int, reps: int = REPS, kind: Sequence | None = None):
     """rliable's point estimates and bootstrap CIs, one group at a time, each from a generator seeded with
-    ``seed``: a group's CI depends on its own runs only, not on which other groups share the table."""
+    ``seed``: a group's CI depends on its own runs only, not on which other groups share the table. With ``kind``
+    (the estimate's name and parameters) and a :func:`bootstrap_cache` open, each group's is read from it."""
     from rliable import library as rly
 
     points, cis = {}, {}
     for name, scores in score_dict.items():
+        key = None if kind is None or _CACHE is None else _cache_key(kind, scores, seed, reps)
+        if key is not None and key in _CACHE:
+            point, ci = _CACHE[key]
+            points[name], cis[name] = np.asarray(point, dtype=np.float64), np.asarray(ci, dtype=np.float64)
+            _CACHE_USED[-1].add(key)
+            continue
         with _seeded_bootstrap(seed):
             point, ci = rly.get_interval_estimates(
                 {name: scores}, func, reps=reps, random_state=np.random.RandomState(seed)
             )
         points[name], cis[name] = point[name], ci[name]
+        if key is not None:
+            _CACHE[key] = [np.asarray(point[name]).tolist(), np.asarray(ci[name]).tolist()]
+            _CACHE_USED[-1].add(key)
     return points, cis
 
 
@@ -77,10 +152,10 @@ def _runs(values: Sequence[float] | np.ndarray, name: str) -> np.ndarray:
     return array[:, None]  # (runs, 1 task), rliable's layout
 
 
-def _estimate(scores, func, seed: int) -> Estimate:
+def _estimate(scores, func, seed: int, kind: Sequence | None = None) -> Estimate:
     """One estimate ``func(*scores)`` (``scores``: one array of per-run values, or a list of them, each resampled
-    on its own) with its 95% CI, from :func:`_interval_estimates`."""
-    points, cis = _interval_estimates({"x": scores}, func, seed)
+    on its own) with its 95% CI, from :func:`_interval_estimates` (``kind``: its cache key's name and parameters)."""
+    points, cis = _interval_estimates({"x": scores}, func, seed, kind=kind)
     return Estimate(float(points["x"][0]), float(cis["x"][0, 0]), float(cis["x"][1, 0]))
 
 
@@ -109,13 +184,14 @@ def iqm(scores: np.ndarray, axis: int | None = None) -> np.ndarray | float:
 def iqm_ci(groups: Mapping[str, Sequence[float]], seed: int = 0) -> dict[str, Estimate]:
     """The IQM of each group's per-run values, with its 95% stratified-bootstrap CI."""
     scores = {name: _runs(values, name) for name, values in groups.items()}
-    points, cis = _interval_estimates(scores, lambda x: np.array([iqm(x)]), seed)
+    points, cis = _interval_estimates(scores, lambda x: np.array([iqm(x)]), seed, kind=("iqm",))
     return {name: Estimate(float(points[name][0]), float(cis[name][0, 0]), float(cis[name][1, 0])) for name in scores}
 
 
 def _ratio_ci(numerator: Sequence[float], denominator: Sequence[float], aggregate, seed: int) -> Estimate:
     scores = [_runs(numerator, "numerator"), _runs(denominator, "denominator")]
-    return _estimate(scores, lambda a, b: np.array([aggregate(a) / aggregate(b)]), seed)
+    kind = ("ratio", f"{aggregate.__module__}.{aggregate.__qualname__}")
+    return _estimate(scores, lambda a, b: np.array([aggregate(a) / aggregate(b)]), seed, kind)
 
 
 def iqm_ratio_ci(numerator: Sequence[float], denominator: Sequence[float], seed: int = 0) -> Estimate:
@@ -157,7 +233,7 @@ def iqm_curve_ci(
         scores[name] = curve[:, None, :]  # (runs, 1 task, points)
     single = {name: (c[0, 0].copy(), np.vstack([c[0, 0], c[0, 0]])) for name, c in scores.items() if len(c) < 2}
     several = {name: c for name, c in scores.items() if len(c) >= 2}
-    points, cis = _interval_estimates(several, iqm_per_point, seed, reps) if several else ({}, {})
+    points, cis = _interval_estimates(several, iqm_per_point, seed, reps, ("iqm_per_point",)) if several else ({}, {})
     return {name: single[name] if name in single else (points[name], cis[name]) for name in scores}
 
 
@@ -224,7 +300,7 @@ def scaling_exponent_ci(values: np.ndarray, sizes: Sequence[float], seed: int = 
     """
     values = np.asarray(values, dtype=float)
     log_sizes = _log_sizes(values, sizes)
-    return _estimate(values, lambda x: np.array([_slope(x, log_sizes)]), seed)
+    return _estimate(values, lambda x: np.array([_slope(x, log_sizes)]), seed, ("slope", log_sizes))
 
 
 def scaling_exponent_difference_ci(
@@ -247,7 +323,7 @@ def scaling_exponent_difference_ci(
     def difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return np.array([_slope(a, log_sizes) - _slope(b, log_sizes)])
 
-    return _estimate([values, others], difference, seed)
+    return _estimate([values, others], difference, seed, ("slope_difference", log_sizes))
 
 
 def solve_values(runs: Sequence, budget: int) -> tuple[np.ndarray, np.ndarray]:
