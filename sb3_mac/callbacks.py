@@ -70,7 +70,7 @@ class ExhaustiveEvalCallback(BaseCallback):
         self._next_eval = 0
 
     def _on_training_start(self) -> None:
-        self._next_eval = self.num_timesteps + self.eval_freq
+        self._next_eval, self._spacing = self.num_timesteps + self.eval_freq, 0.0  # a schedule of its own per learn()
 
     def evaluate(self) -> ExhaustiveResult:
         """Evaluate now, log and record the result."""
