@@ -212,3 +212,27 @@ def test_a_run_records_the_learners_own_updates_per_env_step_and_the_table_shows
         line for line in table(summary, "a:defaults").splitlines() if line.startswith("| a ") or line.startswith("| b ")
     ]
     assert [row.split("|")[-3].strip() for row in rows] == ["4.0", "5.0"]
+
+
+def test_the_tiered_run_reuses_a_legacy_row_made_by_other_code_and_reruns_a_verdict_row(tmp_path, monkeypatch):
+    import dataclasses
+
+    from fake_results import fake_result
+
+    from sb3_mac.experiments.record import RunRecord
+
+    legacy = RunSpec(**{**tiny().as_dict(), **rule_fields(LEGACY_RULE), "stop_when_solved": True})
+    verdict = RunSpec(
+        **{**tiny(seed=1, n_timesteps=500).as_dict(), **rule_fields(COMPARISON_RULE), "stop_when_solved": True}
+    )
+    record = RunRecord(tmp_path / "runs.jsonl")
+    for spec in (legacy, verdict):  # both recorded by other code
+        record.add([dataclasses.replace(fake_result(spec, 700), code_key="made-by-older-code")])
+    ran = []
+    real = comparison.run_all
+    monkeypatch.setattr(comparison, "run_all", lambda specs, *a, **k: ran.extend(specs) or real(specs, *a, **k))
+    outcome = comparison.run_planned(comparison.Plan([legacy, verdict], []), tmp_path / "runs", record, 0, False)
+    assert ran == [verdict]  # the verdict row reruns under today's code; the legacy row runs once, ever
+    by_spec = {r.spec: r for r in outcome.results}
+    assert by_spec[legacy].code_key == "made-by-older-code" and by_spec[verdict].code_key == verdict.code_key
+    assert outcome.reused == 1 and not outcome.failures

@@ -266,9 +266,10 @@ def run_planned(
     tensorboard: bool = True,
     report_only: bool = False,
 ) -> Outcome:
-    """Run the plan's runs (those finished already are reused), or with ``report_only`` only gather the finished
-    ones: runs finished in ``log_folder`` but not yet in ``record`` are added to it, and the runs not finished
-    are named in :attr:`Plan.missing`.
+    """Run the plan's runs (those finished already are reused; a legacy row's, under
+    :data:`~sb3_mac.experiments.learners.LEGACY_RULE`, whatever code recorded it: it runs once), or with
+    ``report_only`` only gather the finished ones: runs finished in ``log_folder`` but not yet in ``record`` are
+    added to it, and the runs not finished are named in :attr:`Plan.missing`.
 
     :param plan: the runs.
     :param log_folder: the runs' folders.
@@ -280,7 +281,18 @@ def run_planned(
     """
     specs = plan.specs
     if not report_only:
-        return run_all(specs, log_folder, workers=workers, tensorboard=tensorboard, record=record)
+        # The tiered run: a row no verdict reads (the legacy rule) runs once and is cached, whatever code recorded
+        # it; the verdict rows rerun where their learner's code or config changed (the runner's run key).
+        legacy = [spec for spec in specs if spec.solve_rule != COMPARISON_RULE]
+        found = finished_results(legacy, log_folder, record, any_code=True)
+        cached = {spec: result for spec, result in zip(legacy, found) if result is not None}
+        outcome = run_all(
+            [spec for spec in specs if spec not in cached], log_folder, workers=workers, tensorboard=tensorboard,
+            record=record,
+        )  # fmt: skip
+        return Outcome(
+            [*outcome.results, *cached.values()], outcome.failures, outcome.reused + len(cached), outcome.wall_clock
+        )
     results = [r for r in finished_results(specs, log_folder, record, any_code=True) if r is not None]
     if record is not None:  # runs finished in the folder but not yet recorded
         record.add(results)
