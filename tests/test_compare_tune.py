@@ -481,7 +481,10 @@ def test_tuned_rows_are_set_against_their_tuning_seed_from_the_study(tmp_path):
     names = ["dqn:tuned", "dqn:defaults", "ppo:tuned", "a2c:tuned"]
     steps = comparison.tuning_seed_steps(names, "CameraGrid-v0", grid, tmp_path / "tuning.db")
     # the best trial; a2c has no study; defaults aren't tuned
-    assert steps == {"dqn:tuned": comparison.TuningSeed(5_000), "ppo:tuned": comparison.TuningSeed(None)}
+    assert steps == {
+        "dqn:tuned": comparison.TuningSeed(5_000, trials=((1, 5_000.0), (0, 7_000.0))),  # its best trials, best first
+        "ppo:tuned": comparison.TuningSeed(None, trials=((0, 140_000.0),)),
+    }
     assert comparison.tuning_seed_steps(names, "CameraGrid-v0", grid, tmp_path / "missing.db") == {}
     assert not (tmp_path / "missing.db").exists()
     summary = {name: {"steps": Estimate(v, v, v)} for name, v in (("dqn:tuned", 8_500), ("ppo:tuned", 20_000))}
@@ -489,12 +492,18 @@ def test_tuned_rows_are_set_against_their_tuning_seed_from_the_study(tmp_path):
     assert "| dqn:tuned | 5,000 | 8,500 | 1.7x |" in lines
     assert ["ppo:tuned", "unsolved within 300,000", "20,000", "-"] in _rows("\n".join(lines))  # its protocol's cap
     assert comparison_report.tuning_seed_table(summary, {}) == ""
+    assert "best trials" not in "\n".join(lines)  # 1.7x: within 2x of the tuning score, no trials listed
+    summary["dqn:tuned"] = {"steps": Estimate(12_000, 12_000, 12_000)}  # 2.4x: the study's trials are shown
+    far = comparison_report.tuning_seed_table(summary, steps).splitlines()[-1]
+    assert (
+        far == "- dqn:tuned: its IQM is 2.4x its tuning score; its study's best trials: trial 1: 5,000, trial 0: 7,000."
+    )
     # The study's defaults outcome comes along with its choice.
     optuna.load_study(study_name=LEARNERS["dqn"].study_name("CameraGrid-v0", grid), storage=storage).set_user_attr(
         DEFAULTS_ATTR, {"score": 150_000.0, "steps_to_solve": None, "final_error": 0.6}
     )
     again = comparison.tuning_seed_steps(names, "CameraGrid-v0", grid, tmp_path / "tuning.db")
-    assert again["dqn:tuned"] == comparison.TuningSeed(5_000, None, True)
+    assert again["dqn:tuned"] == comparison.TuningSeed(5_000, None, True, ((1, 5_000.0), (0, 7_000.0)))
 
 
 def test_a_study_chooses_its_defaults_only_where_they_scored_lower():

@@ -47,7 +47,7 @@ from sb3_mac.experiments.statistics import (
     solved_fraction_ci,
 )
 from sb3_mac.experiments.traces import traces_specs
-from sb3_mac.experiments.tuning import choice
+from sb3_mac.experiments.tuning import best_trials, choice
 from sb3_mac.experiments.widths import WIDER_CELLS, WIDTHS_ROW, widths_specs
 
 #: The record of every finished run of the comparison, committed (``sb3_mac.experiments.record``), relative to
@@ -367,14 +367,19 @@ def unlearning(runs: Sequence[RunResult]) -> tuple[int, int] | None:
     return sum(measured), len(measured)
 
 
+#: The best trials of a study the report shows where a tuned row's IQM is far above its tuning score.
+SHOWN_TRIALS = 5
+
+
 class TuningSeed(NamedTuple):
     """A tuned row's outcome on the tuning seed: the steps-to-solve of its config (the study's choice) and of
     the learner's defaults under the same protocol (None: not solved within the cap; ``defaults_run`` False:
-    the study never ran them)."""
+    the study never ran them), and the study's best complete trials ``(number, score)``, best first."""
 
     chosen: int | None
     defaults: int | None = None
     defaults_run: bool = False
+    trials: tuple[tuple[int, float], ...] = ()
 
 
 def tuning_seed_steps(
@@ -408,7 +413,11 @@ def tuning_seed_steps(
         chosen = choice(study)
         if chosen is not None:
             ran = chosen.defaults is not None
-            found[name] = TuningSeed(chosen.steps_to_solve, chosen.defaults["steps_to_solve"] if ran else None, ran)
+            complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
+            best = tuple((t.number, float(t.value)) for t in best_trials(complete, SHOWN_TRIALS))
+            found[name] = TuningSeed(
+                chosen.steps_to_solve, chosen.defaults["steps_to_solve"] if ran else None, ran, best
+            )
     return found
 
 

@@ -52,6 +52,8 @@ from sb3_mac.experiments.statistics import Estimate, bootstrap_cache, iqm_ratio_
 from sb3_mac.experiments.traces import TRACES_AIM, TRACES_GAMMAS, TRACES_LAMBDAS, traces_table
 from sb3_mac.experiments.widths import WIDER_CELLS, WIDTHS_ROW
 
+#: A tuned row whose IQM is more than this many times its tuning score has its study's best trials shown.
+SEED_GAP_SHOWN = 2.0
 #: The bootstrap cache of the report (:func:`~sb3_mac.experiments.statistics.bootstrap_cache`), beside the record:
 #: a report regenerated from unchanged runs reads its CIs back instead of resampling them.
 BOOTSTRAP_CACHE = "comparison_bootstrap.json"
@@ -450,11 +452,13 @@ def gap(reference: str, ours: dict, best_name: str, best: dict, tuned: TuningSee
 
 def tuning_seed_table(summary: dict[str, dict], tuning_steps: dict[str, TuningSeed]) -> str:
     """The tuned rows' steps-to-solve on the tuning seed beside their IQM on the comparison's seeds, and how
-    many times the one the other is: a large factor means the config fits its tuning seed, not the env.
+    many times the one the other is: a large factor means the config fits its tuning seed, not the env. Above
+    :data:`SEED_GAP_SHOWN`, the study's best trials are listed under the table.
 
     :param summary: :func:`~sb3_mac.experiments.comparison.summarise`.
     :param tuning_steps: :func:`~sb3_mac.experiments.comparison.tuning_seed_steps`.
     """
+    far: list[str] = []
     rows = [
         f"| tuned row | steps-to-solve on the tuning seed ({TUNING_SEED}) | IQM on these seeds | IQM / tuning seed |",
         "|---|---:|---:|---:|",
@@ -467,7 +471,12 @@ def tuning_seed_table(summary: dict[str, dict], tuning_steps: dict[str, TuningSe
         tuned = f"{steps:,}" if steps else f"unsolved within {cap:,}"
         factor = f"{iqm / steps:.1f}x" if steps else "-"
         rows.append(f"| {name} | {tuned} | {iqm:,.0f} | {factor} |")
-    return "\n".join(rows) if len(rows) > 2 else ""
+        if steps and iqm / steps > SEED_GAP_SHOWN and outcome.trials:
+            shown = ", ".join(f"trial {number}: {score:,.0f}" for number, score in outcome.trials)
+            far.append(f"- {name}: its IQM is {iqm / steps:.1f}x its tuning score; its study's best trials: {shown}.")
+    if len(rows) <= 2:
+        return ""
+    return "\n".join(rows) + ("\n\n" + "\n".join(far) if far else "")
 
 
 def plot_section(groups: dict[str, list[RunResult]], budget: int, tag: str, title: str, folder: Path) -> list[Path]:
