@@ -24,6 +24,9 @@ def test_our_simulator_moves_as_commanded_and_mujocos_first_action_from_rest_lag
     forward, rotate = first_action_share(mujoco)
     assert 0.3 < forward < 0.9 and 0.3 < rotate < 0.9  # inertia: short of the step, yet moving
     assert abs(mujoco.forward_m[:, 1:].mean() / mujoco.step_m - 1) < 0.1  # the next actions catch up
+    # with no more base actions, ours stands still and MuJoCo's base rolls on towards its last setpoint
+    assert ours.coast_m.shape == (3,) and np.all(ours.coast_m == 0.0)
+    assert np.all((0.001 < mujoco.coast_m) & (mujoco.coast_m < mujoco.step_m))
     with pytest.raises(ValueError, match="actions must be a positive number"):
         base_motion("peoplebot", range(1), 0)
 

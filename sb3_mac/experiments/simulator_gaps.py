@@ -14,13 +14,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from mac_envs.contract import FORWARD, ROTATE_LEFT
+from mac_envs.contract import FORWARD, PAN_LEFT, PAN_RIGHT, ROTATE_LEFT
 from sb3_mac.experiments.simulators import close_robot, load_robot_profile, make_robot, robot_label
 
 #: Our simulator's robot and its MuJoCo counterpart (the same base steps and camera sizes in both profiles).
@@ -28,6 +28,8 @@ PAIRS = (("peoplebot", "mujoco-peoplebot"), ("minibot", "mujoco-minibot"))
 #: The landmark's distances (m, pose to centre) and bearings (deg) at which recognition is measured.
 RECOGNITION_DISTANCES = (0.8, 1.2, 1.8, 2.5)
 RECOGNITION_BEARINGS = (-10.0, 0.0, 10.0)
+#: Head-only ticks after the last forward action over which the base's further motion is measured.
+COAST_TICKS = 10
 
 
 @dataclass(frozen=True)
@@ -40,6 +42,9 @@ class Motion:
     :param rotate_deg: each rotate-left action's heading change, ``(seeds, actions)``.
     :param step_m: the profile's commanded step.
     :param rotate_step_deg: the profile's commanded rotation.
+    :param coast_m: how far the base moves on along its heading after the last forward action, while only the head
+        acts (:data:`COAST_TICKS` ticks, pan left and back), ``(seeds,)``: what a controller that stops the base
+        when the goal is seen does not command.
     """
 
     robot: str
@@ -47,6 +52,7 @@ class Motion:
     rotate_deg: np.ndarray
     step_m: float
     rotate_step_deg: float
+    coast_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 def _heading_change(before: float, after: float) -> float:
@@ -64,7 +70,7 @@ def base_motion(robot: str, seeds: Sequence[int] = range(8), actions: int = 10) 
     if isinstance(actions, bool) or not isinstance(actions, int) or actions < 1:
         raise ValueError(f"actions must be a positive number of actions, got {actions!r}")
     profile = load_robot_profile(robot)
-    forward, rotate = [], []
+    forward, rotate, coast = [], [], []
     for seed in seeds:
         for action, runs in ((FORWARD, forward), (ROTATE_LEFT, rotate)):
             body, out = make_robot(profile, 0.0, 4.0, seed), []
@@ -75,13 +81,25 @@ def base_motion(robot: str, seeds: Sequence[int] = range(8), actions: int = 10) 
                     body.command_base(action)
                     x1, y1, h1 = body.pose
                     if action == FORWARD:
-                        h = math.radians(h0)
-                        out.append((x1 - x0) * math.cos(h) + (y1 - y0) * math.sin(h))
+                        out.append(_along(h0, x1 - x0, y1 - y0))
                     else:
                         out.append(_heading_change(h0, h1))
+                if action == FORWARD:  # the base stops being commanded; the head goes on (left, back, ...)
+                    x0, y0, h0 = body.pose
+                    for tick in range(COAST_TICKS):
+                        body.command_pan_tilt(PAN_LEFT if tick % 2 == 0 else PAN_RIGHT)
+                    x1, y1, _ = body.pose
+                    coast.append(_along(h0, x1 - x0, y1 - y0))
             finally:
                 close_robot(body)
-    return Motion(robot, np.array(forward), np.array(rotate), profile.base.step_m, profile.base.rotate_step_deg)
+    base = profile.base
+    return Motion(robot, np.array(forward), np.array(rotate), base.step_m, base.rotate_step_deg, np.array(coast))
+
+
+def _along(heading_deg: float, dx: float, dy: float) -> float:
+    """A displacement's component along a heading (m)."""
+    h = math.radians(heading_deg)
+    return dx * math.cos(h) + dy * math.sin(h)
 
 
 def recognition_errors(
@@ -150,14 +168,16 @@ def gaps_document(motions: Sequence[Motion], recognition: dict[str, list[dict]],
         "on its own, as a share of what was commanded: where MuJoCo's actuators and the base's inertia show.",
         "",
         "| robot | simulator | commanded step (cm) | forward action: displacement (cm) | first from rest | "
+        f"after the last, {COAST_TICKS} head-only ticks: it rolls on (cm) | "
         "commanded turn (deg) | rotate action: heading change (deg) | first from rest |",
-        "|---|---|---:|---|---:|---:|---|---:|",
+        "|---|---|---:|---|---:|---|---:|---|---:|",
     ]
     for m in motions:
         first_forward, first_rotate = first_action_share(m)
         lines.append(
             f"| {m.robot} | {robot_label(m.robot)} | {100 * m.step_m:.1f} | {_spread(m.forward_m, 100)} | "
-            f"{first_forward:.0%} | {m.rotate_step_deg:.1f} | {_spread(m.rotate_deg)} | {first_rotate:.0%} |"
+            f"{first_forward:.0%} | {_spread(m.coast_m, 100)} | {m.rotate_step_deg:.1f} | {_spread(m.rotate_deg)} "
+            f"| {first_rotate:.0%} |"
         )
     lines += [
         "",
@@ -189,7 +209,10 @@ def gaps_document(motions: Sequence[Motion], recognition: dict[str, list[dict]],
             f"- {theirs} against {ours}: the first forward action from rest covers {f_mj:.0%} of its step in MuJoCo "
             f"({f_ours:.0%} in ours) and the first turn {r_mj:.0%} ({r_ours:.0%}): the actuators and the base's "
             "inertia lag the first command, the next ones catch up. A controller that stops and starts (a search, "
-            "a veto, a centred landmark) moves less per command in MuJoCo. The recognised centre is within "
+            "a veto, a centred landmark) moves less per command in MuJoCo. Once no more base actions come, the base "
+            f"rolls on by {100 * by_robot[theirs].coast_m.mean():.2f} cm in MuJoCo "
+            f"({100 * by_robot[ours].coast_m.mean():.2f} in ours): the step it lagged behind. The recognised centre "
+            "is within "
             f"{worst:.1f} px of the true projection: "
             + (
                 "the ball's shading moves it by less than a pixel here."
