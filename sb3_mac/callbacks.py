@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-from sb3_mac.evaluation import SOLVED_MAX_ERROR, ExhaustiveResult, evaluate_exhaustive, next_check
+from sb3_mac.evaluation import SOLVED_MAX_ERROR, ExhaustiveResult, check_growth, evaluate_exhaustive, next_check
 
 
 class ExhaustiveEvalCallback(BaseCallback):
@@ -58,9 +58,7 @@ class ExhaustiveEvalCallback(BaseCallback):
         self.eval_freq = int(eval_freq)
         self.coarse_eval_freq = coarse_eval_freq
         self.coarse_from = int(coarse_from)
-        if not (isinstance(eval_growth, (int, float)) and 1.0 <= eval_growth < 10.0):
-            raise ValueError(f"eval_growth must be a number in [1, 10), got {eval_growth!r}")
-        self.eval_growth = float(eval_growth)
+        self.eval_growth = check_growth(eval_growth, "eval_growth")
         self._spacing = 0.0
         self.max_error = max_error
         self.stop_when_solved = stop_when_solved

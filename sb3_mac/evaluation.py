@@ -106,12 +106,10 @@ def first_solved_check(
     """
     if confirm_checks < 0:
         raise ValueError(f"confirm_checks must be >= 0, got {confirm_checks}")
-    if len(steps) != len(solved):
-        raise ValueError(f"expected one solved flag per check, got {len(solved)} flags for {len(steps)} checks")
-    checks = [(t, ok) for t, ok in zip(steps, solved) if budget is None or t <= budget]
-    for i in range(len(checks) - confirm_checks):
-        if all(ok for _, ok in checks[i : i + confirm_checks + 1]):
-            return checks[i][0]
+    flags = _within(steps, solved, budget)  # the checks within the budget are the first len(flags)
+    for i in range(len(flags) - confirm_checks):
+        if all(flags[i : i + confirm_checks + 1]):
+            return steps[i]
     return None
 
 
@@ -146,6 +144,13 @@ def unlearned_after_solve(
         return None
     first = flags.index(True)
     return not all(flags[first + 1 : first + 1 + post_solve_checks])
+
+
+def check_growth(value: object, what: str) -> float:
+    """``value`` as a schedule's growth factor, a number in ``[1, 10)``; a ValueError naming ``what`` otherwise."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 1.0 <= value < 10.0:
+        raise ValueError(f"{what} must be a number in [1, 10), got {value!r}")
+    return float(value)
 
 
 def next_check(check: int, spacing: float, eval_freq: int, late_from: int, late_freq: int, late_growth: float):
@@ -197,8 +202,7 @@ class SolveRule:
                 raise ValueError(
                     f"SolveRule.{name} must be an integer >= {1 if name == 'eval_freq' else 0}, got {value!r}"
                 )
-        if not (isinstance(self.late_growth, (int, float)) and 1.0 <= self.late_growth < 10.0):
-            raise ValueError(f"SolveRule.late_growth must be a number in [1, 10), got {self.late_growth!r}")
+        check_growth(self.late_growth, "SolveRule.late_growth")
         if not 0 <= self.max_error:
             raise ValueError(f"SolveRule.max_error must be >= 0, got {self.max_error!r}")
 

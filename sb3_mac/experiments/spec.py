@@ -19,7 +19,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sb3_mac.evaluation import SOLVED_MAX_ERROR, SolveRule, first_solved_check, is_solved, unlearned_after_solve
+from sb3_mac.evaluation import (
+    SOLVED_MAX_ERROR,
+    SolveRule,
+    check_growth,
+    first_solved_check,
+    is_solved,
+    unlearned_after_solve,
+)
 from sb3_mac.experiments.learners import LEARNERS, algorithm_property, policy_kwargs_value
 
 #: Where a spec's hyperparameters can come from (or a path to a zoo-format ``.yml``).
@@ -213,9 +220,7 @@ class RunSpec:
                 f"RunSpec.confirm_checks and post_solve_checks must be >= 0, got {self.confirm_checks} and "
                 f"{self.post_solve_checks}"
             )
-        growth = self.eval_growth
-        if isinstance(growth, bool) or not isinstance(growth, (int, float)) or not 1.0 <= growth < 10.0:
-            raise ValueError(f"RunSpec.eval_growth must be a number in [1, 10), got {growth!r}")
+        check_growth(self.eval_growth, "RunSpec.eval_growth")
         if self.coarse_eval_freq < 0:
             raise ValueError(f"RunSpec.coarse_eval_freq must be >= 0 (0: none), got {self.coarse_eval_freq}")
         if self.n_envs is not None and (not isinstance(self.n_envs, int) or self.n_envs < 1):
@@ -404,14 +409,18 @@ class RunResult:
         return self.steps_to_solve is not None
 
     @property
+    def _solved(self) -> list[bool]:
+        """Whether each check of the curve was solved (:func:`~sb3_mac.evaluation.is_solved`, the spec's bound)."""
+        return [is_solved(e, s, self.spec.max_error) for e, s in zip(self.error, self.success_rate)]
+
+    @property
     def unlearned(self) -> bool | None:
         """Post-solve unlearning: whether one of the spec's ``post_solve_checks`` checks after the first solved
         check was unsolved (:func:`~sb3_mac.evaluation.unlearned_after_solve`); None where it is not measured (no
         post-solve checks in the spec) or no check was solved."""
         if not self.spec.post_solve_checks:
             return None
-        solved = [is_solved(e, s, self.spec.max_error) for e, s in zip(self.error, self.success_rate)]
-        return unlearned_after_solve(self.timesteps, solved, self.spec.post_solve_checks, self.spec.n_timesteps)
+        return unlearned_after_solve(self.timesteps, self._solved, self.spec.post_solve_checks, self.spec.n_timesteps)
 
     @property
     def final_error(self) -> float:
@@ -438,8 +447,7 @@ class RunResult:
         ``result.json`` or the record alike, so a run kept under an earlier reading of the same curve reads as
         one trained today. (A run that stopped once solved cannot be given the checks it did not make: this holds
         for rules that solve no earlier than the rule it stopped under.)"""
-        solved = [is_solved(e, s, self.spec.max_error) for e, s in zip(self.error, self.success_rate)]
-        steps = first_solved_check(self.timesteps, solved, self.spec.confirm_checks, self.spec.n_timesteps)
+        steps = first_solved_check(self.timesteps, self._solved, self.spec.confirm_checks, self.spec.n_timesteps)
         if steps == self.steps_to_solve:
             return self
         index = self.timesteps.index(steps) if steps is not None else None
