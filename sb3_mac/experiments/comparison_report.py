@@ -28,6 +28,7 @@ from sb3_mac.experiments.comparison import (
     tuning_seed_steps,
 )
 from sb3_mac.experiments.curves import learning_curve_bands, profile_bands
+from sb3_mac.experiments.formatting import bounded_ratio
 from sb3_mac.experiments.learners import (
     COMPARED_ROWS,
     COMPARISON_RULE,
@@ -115,11 +116,7 @@ def ratio_text(s: dict) -> str:
     ratio, n = s.get("ratio"), s["n"]
     if ratio is None or n < 2:
         return "-"
-    return {
-        "lower": f"> {ratio.low:.2f}",
-        "upper": f"< {ratio.high:.2f}",
-        "none": "n/a (both censored)",
-    }.get(s.get("ratio_bound"), _interval(ratio, n, ".2f"))
+    return bounded_ratio(ratio, s.get("ratio_bound"), _interval(ratio, n, ".2f"))
 
 
 def aim_met(s: dict, target: float) -> bool:
@@ -244,9 +241,7 @@ def aim_outcome(summary: dict[str, dict], aim: Aim) -> tuple[bool | None, str]:
         return None, f"- Aim: {head}: not read here ({why})."
     ratio = iqm_ratio_ci(base["steps_values"], ours["steps_values"])
     bound = ratio_bound(base["steps_bound"], ours["steps_bound"])
-    shown = {"lower": f"> {ratio.low:.2f}", "upper": f"< {ratio.high:.2f}", "none": "n/a (both censored)"}.get(
-        bound, _interval(ratio, min(base["n"], ours["n"]), ".2f")
-    )
+    shown = bounded_ratio(ratio, bound, _interval(ratio, min(base["n"], ours["n"]), ".2f"))
     low_ok = ratio.low > aim.factor if aim.strict else ratio.low >= aim.factor
     met = bound in ("exact", "lower") and low_ok
     cpu = ""

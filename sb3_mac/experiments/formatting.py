@@ -86,3 +86,18 @@ def count(values: Sequence[object], predicate) -> str:
     :param predicate: a function of one value.
     """
     return f"{sum(v is not None and bool(predicate(v)) for v in values)}/{len(values)}"
+
+
+def bounded_ratio(ratio, bound: str, exact: str) -> str:
+    """A ratio of two IQMs as its censoring lets it be read (``bound``, :func:`~sb3_mac.experiments.statistics.
+    ratio_bound`): "> x" (its CI's lower bound) where only the numerator is censored, "< x" (the upper) where only
+    the denominator is, "n/a (both censored)" where both are, else ``exact`` (the ratio with its CI, as the caller
+    prints it).
+
+    :param ratio: the ratio's estimate, with ``low`` and ``high``.
+    :param bound: ``"exact"``, ``"lower"``, ``"upper"`` or ``"none"``.
+    :param exact: the text of an exact ratio.
+    """
+    return {"lower": f"> {ratio.low:.2f}", "upper": f"< {ratio.high:.2f}", "none": "n/a (both censored)"}.get(
+        bound, exact
+    )

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from sb3_mac.experiments.formatting import bounded_ratio
 from sb3_mac.experiments.learner_runs import row_spec
 from sb3_mac.experiments.learners import LEARNERS, is_foster_ac, parse_row
 from sb3_mac.experiments.runner import Outcome, RunResult, RunSpec
@@ -320,9 +321,7 @@ def largest_size_ratios(
                 continue
             ratio = iqm_ratio_ci(solve_values(base, budget)[0], solve_values(runs, budget)[0])
             bound = ratio_bound(*(iqm_is_bound(sum(not r.solved for r in x), len(x)) for x in (base, runs)))
-            shown = {"lower": f"> {ratio.low:.2f}", "upper": f"< {ratio.high:.2f}", "none": "n/a (both censored)"}.get(
-                bound, f"{ratio.value:.2f} [{ratio.low:.2f}, {ratio.high:.2f}]"
-            )
+            shown = bounded_ratio(ratio, bound, f"{ratio.value:.2f} [{ratio.low:.2f}, {ratio.high:.2f}]")
             lines.append(f"- {env_id} {largest[0]}x{largest[1]}: IQM({baseline}) / IQM({name}) = {shown}.")
     return lines
 
