@@ -1,7 +1,7 @@
 """Where our simulator and MuJoCo differ for the same controller, measured on the robots before any unit drives
 them: a command line over :func:`sb3_mac.experiments.simulator_gaps.write_gaps`.
 
-    python scripts/simulator_gaps.py                  # docs/simulator_gaps.md and docs/simulator_gaps.png
+    python scripts/simulator_gaps.py                  # docs/simulator_gaps.md, .png and _near_goal.png
     python scripts/simulator_gaps.py --docs /tmp/gaps # elsewhere
 """
 

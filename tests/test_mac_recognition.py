@@ -231,3 +231,75 @@ def test_the_profiles_thresholds_find_the_simulated_ball_at_its_projected_centre
     u, v = robot.landmark_pixel()  # continuous coordinates: pixel index + 0.5
     assert detection.visible
     assert abs(detection.x_px + 0.5 - u) <= 1 and abs(detection.y_px + 0.5 - v) <= 1
+
+
+# --- a landmark cut off by the frame's edge (circle_fit, ours) ------------------------------------------------
+
+
+def _fitting():
+    return LandmarkRecognizer((0, 150, 100), (10, 255, 255), circle_fit=True)
+
+
+@pytest.mark.parametrize(
+    "centre, radius",
+    [
+        ((-10, 45), 30),  # two thirds cut off at the left edge: centre outside the frame
+        ((60, 95), 25),  # the lower part below the bottom edge
+        ((60, 50), 52),  # taller than the frame: cut at the top and (more) at the bottom
+        ((118, 2), 20),  # a corner: cut at the right and at the top
+    ],
+)
+def test_a_cropped_disc_is_centred_by_its_circle_and_its_centroid_is_pulled_inward(centre, radius):
+    image = _image()
+    cv2.circle(image, centre, radius, RED, thickness=-1)
+    plain, fitted = _red().detect(image), _fitting().detect(image)
+    assert plain.cropped and fitted.cropped
+    assert (plain.area_px, plain.bbox) == (fitted.area_px, fitted.bbox)  # the same blob, only its centre differs
+    expected = (min(max(centre[0], 0), W - 1), min(max(centre[1], 0), H - 1))  # clamped into the frame
+    # to a pixel and a half: the fit reads the rasterised outline's pixel centres
+    assert abs(fitted.x_px - expected[0]) <= 1.5 and abs(fitted.y_px - expected[1]) <= 1.5
+    # the centroid of what is left lies inside the true centre, more than two pixels off
+    assert math.hypot(plain.x_px - centre[0], plain.y_px - centre[1]) > 2.0
+    assert math.hypot(plain.x_px - expected[0], plain.y_px - expected[1]) > math.hypot(
+        fitted.x_px - expected[0], fitted.y_px - expected[1]
+    )
+
+
+@pytest.mark.parametrize("centre, radius", [((40, 30), 8), ((61, 45), 20), ((30, 30), 29)])
+def test_a_disc_inside_the_frame_keeps_its_centroid_exactly_with_circle_fit(centre, radius):
+    image = _image()
+    cv2.circle(image, centre, radius, RED, thickness=-1)
+    plain, fitted = _red().detect(image), _fitting().detect(image)
+    assert not plain.cropped and plain == fitted  # the paper's centroid, bit for bit
+
+
+def test_a_sliver_at_the_edge_keeps_its_centroid_too_few_points_fix_no_circle():
+    image = _image()
+    image[40:44, 0:2] = RED  # 8 pixels at the left edge: an outline of fewer than CIRCLE_FIT_MIN_POINTS inside
+    plain, fitted = _red().detect(image), _fitting().detect(image)
+    assert plain.cropped and (fitted.x_px, fitted.y_px) == (plain.x_px, plain.y_px)
+
+
+def test_circle_fit_takes_the_largest_blob_only_and_both_labelling_paths_agree():
+    image = _image()
+    cv2.circle(image, (-5, 45), 30, RED, thickness=-1)  # the largest, cropped
+    cv2.circle(image, (90, 20), 6, RED, thickness=-1)  # a smaller one elsewhere, whose outline must not count
+    fitted = _fitting().detect(image)
+    assert abs(fitted.x_px - 0) <= 1.0 and abs(fitted.y_px - 45) <= 1.0
+    whole = _fitting()._detect_in_frame(_fitting().mask(image))  # the path that labels the whole frame
+    assert (whole.x_px, whole.y_px) == pytest.approx((fitted.x_px, fitted.y_px), abs=1e-9)
+    assert (whole.bbox, whole.cropped) == (fitted.bbox, fitted.cropped)
+
+
+def test_fit_circle_is_exact_on_a_circle_and_refuses_points_that_fix_none():
+    from sb3_mac.mac.recognition import fit_circle
+
+    angles = np.linspace(0.3, 2.0, 9)  # a short arc only
+    x, y, r = fit_circle(np.column_stack([3.0 + 7.5 * np.cos(angles), -2.0 + 7.5 * np.sin(angles)]))
+    assert (x, y, r) == pytest.approx((3.0, -2.0, 7.5), abs=1e-9)
+    assert fit_circle(np.array([[0.0, 0.0], [1.0, 1.0]])) is None  # two points
+    assert fit_circle(np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0], [3.0, 3.0]])) is None  # a line
+    with pytest.raises(ValueError, match=r"points must be an \(n, 2\) array, got shape \(3,\)"):
+        fit_circle(np.zeros(3))
+    with pytest.raises(ValueError, match="circle_fit must be True or False, got 1"):
+        LandmarkRecognizer((0, 150, 100), (10, 255, 255), circle_fit=1)

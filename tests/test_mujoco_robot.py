@@ -517,6 +517,32 @@ def test_the_rendered_landmark_is_recognised_where_it_projects_and_the_near_hue_
     robot.close()
 
 
+@pytest.mark.parametrize("name", ROBOTS)
+def test_the_landmark_at_the_robots_front_is_rendered_whole_not_cut_by_the_near_clipping_plane(name, mujoco):
+    import cv2
+
+    from sb3_mac.mac import LandmarkRecognizer
+
+    profile = load_mujoco_profile(name)
+    robot = MujocoRobot(name, 0.0, 1.0, seed=0)
+    front_offset_m = 1.0 - robot.distance_cm() / 100.0  # pose to landmark centre, less the front's gap
+    robot.close()
+    # The ball 5 mm from the front, the head aimed at it, in a large room: its nearest point is about as close to
+    # the lens as any landmark gets. A near plane beyond it (MuJoCo's default, 1 % of the room's extent: 20 cm
+    # here) cuts the low camera's view of its near side away and leaves a ring.
+    ball = dataclasses.replace(Scene.around(1.0, 0.0).landmark, x=front_offset_m + 0.005)
+    robot = MujocoRobot(name, scene=Scene(ball, (), 5.0), seed=0)
+    near = robot.model.vis.map.znear * robot.model.stat.extent
+    assert near == pytest.approx(0.005, rel=1e-3)
+    mask = (LandmarkRecognizer.from_profile(profile).mask(robot.read_image()) > 0).astype(np.uint8)
+    far, room = robot.model.vis.map.zfar * robot.model.stat.extent, robot.world.room_half_m
+    robot.close()
+    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    filled = cv2.drawContours(np.zeros_like(mask), contours, -1, 1, thickness=-1)
+    assert mask.sum() > 1000 and mask.sum() >= 0.98 * filled.sum()  # a filled disc (what the frame shows), no ring
+    assert far > 2 * math.sqrt(2) * room  # and the far corner of the room is drawn
+
+
 def test_the_rendering_benchmark_measures_ours_and_mujocos_robots_side_by_side(mujoco):
     from sb3_mac.experiments.rendering_benchmark import measure, rendering_document, results_table, simulator_of
 

@@ -51,5 +51,34 @@ def test_the_document_reads_each_pair_from_its_numbers(tmp_path, monkeypatch):
     assert "| mujoco-minibot | simulated in MuJoCo | 1/2 | 0.2 | 0.2 | 0.2 |" in text
     assert text.count("- mujoco-") == 2 and "within 0.2 px" in text  # 0.25 shown to one decimal
     monkeypatch.setattr(simulator_gaps, "recognition_errors", lambda robot: recognition[robot])
+    near = {robot: simulator_gaps.near_goal_recognition(robot, (2.0,), (0.0, 6.0)) for robot in robots}
+    monkeypatch.setattr(simulator_gaps, "near_goal_recognition", lambda robot: near[robot])
     written = write_gaps(tmp_path, "cmd", range(1))
     assert written["picture"].stat().st_size > 10_000 and "cmd" in written["document"].read_text()
+    assert written["near_goal_picture"].stat().st_size > 10_000
+    text = written["document"].read_text()
+    assert "## Near the goal" in text and "(simulator_gaps_near_goal.png)" in text
+    row = next(line for line in text.splitlines() if line.startswith("| mujoco-minibot | simulated in MuJoCo | 3.6 |"))
+    centroid, circle = (float(v) for v in row.split("|")[4].split(":")[1].split("/"))
+    assert centroid == pytest.approx(max(r["centroid_px"] for r in near["mujoco-minibot"]["rows"]), abs=0.05)
+    assert circle < centroid
+
+
+def test_near_the_goal_the_cropped_balls_centroid_is_off_and_its_circle_is_not():
+    from sb3_mac.experiments.simulator_gaps import clipped_frame, near_goal_recognition
+
+    near = near_goal_recognition("mujoco-minibot", (2.0,), (0.0, 6.0))
+    assert near["goal_entry_cm"] == pytest.approx(3.6, abs=0.05)  # tests/test_mujoco_robot.py pins it too
+    aimed, above = near["rows"]
+    assert abs(aimed["front_cm"] - 2.0) < 0.01 and aimed["rows_share"] > 0.9  # the ball fills the frame
+    assert above["cropped"] and above["centroid_px"] > 5.0 and above["circle_px"] < 2.5
+    assert aimed["centroid_px"] < 1.5  # aimed, the frame cuts it about evenly: the centroid is near the centre
+    ours = near_goal_recognition("minibot", (4.0,), (6.0,))["rows"][0]
+    assert not ours["cropped"] and ours["circle_px"] == ours["centroid_px"]  # nothing to fit: the paper's centre
+    frames = clipped_frame("mujoco-minibot", 6.0, 2.3)
+    assert 0.15 < frames["default_near_m"] < 0.25  # 1 % of the room's extent
+    ring, whole = (
+        np.all(np.abs(f.astype(int) - f[0, 0].astype(int)) < 40, axis=2) for f in (frames["default"], frames["ours"])
+    )
+    assert ring[frames["default"].shape[0] // 2, frames["default"].shape[1] // 2]  # the ball's middle shows the wall
+    assert not whole[whole.shape[0] // 2, whole.shape[1] // 2]  # with our plane it shows the ball

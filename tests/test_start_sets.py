@@ -9,9 +9,12 @@ import pytest
 
 from mac_envs.contract import NAVIGATION_GRIDS
 from sb3_mac.experiments.start_sets import (
+    DEVELOPMENT_SEEDS,
     HELD_OUT_COUNT,
     HELD_OUT_DIGEST,
+    HELD_OUT_SEEDS,
     HELD_OUT_STARTS,
+    development_starts,
     digest,
     draw_held_out,
     held_out_starts,
@@ -44,6 +47,20 @@ def test_the_held_out_starts_are_the_frozen_draw():
     assert all(-110 <= s.bearing_deg <= 110 and 0.8 <= s.distance_m <= 2.5 for s in starts)
     with pytest.raises(ValueError, match="trials must be a positive integer, got 0"):
         paper_starts(0)
+
+
+def test_the_development_starts_are_like_the_held_out_ones_and_share_none_of_their_starts_or_noise_seeds():
+    starts = development_starts(200)
+    assert starts[:24] == development_starts(24) == development_starts()  # a larger set extends a smaller one
+    assert all(-110 <= s.bearing_deg <= 110 and 0.8 <= s.distance_m <= 2.5 for s in starts)  # the same ranges
+    assert min(s.distance_m for s in starts) < 1.0 and max(s.distance_m for s in starts) > 2.3
+    assert all(DEVELOPMENT_SEEDS[0] <= s.seed < DEVELOPMENT_SEEDS[1] for s in starts)
+    assert DEVELOPMENT_SEEDS[1] <= HELD_OUT_SEEDS[0]  # no development noise seed can be a held-out one
+    held_out = {(s.bearing_deg, s.distance_m) for s in held_out_starts()}
+    assert not held_out & {(s.bearing_deg, s.distance_m) for s in starts}
+    for bad in (0, 1001, True, 2.5):
+        with pytest.raises(ValueError, match=f"count must be an integer in 1..1000, got {bad!r}"):
+            development_starts(bad)
 
 
 @pytest.mark.parametrize("robot", sorted(GOAL_ENTRY_CM))

@@ -50,6 +50,12 @@ WALL_HEIGHT_M = 3.0
 #: The room reaches this far beyond the farthest object, and is at least ``MIN_ROOM_HALF_M`` from the origin.
 ROOM_MARGIN_M = 1.0
 MIN_ROOM_HALF_M = 3.0
+#: The camera's clipping planes, metres. MuJoCo sets them relative to the model's extent (``visual/map`` znear and
+#: zfar times ``statistic/extent``); by default, 1 % of the extent computed from the room, about 15 cm for a 6 m
+#: room, which cuts away the near side of a landmark closer than that to the lens (a low camera at its goal sees
+#: the ball as a ring). The extent is set here to the room's diagonal, and the near plane to 5 mm: nothing the
+#: camera must see is nearer, and the depth buffer still resolves the far wall to millimetres.
+NEAR_CLIP_M = 0.005
 #: The geom group that the robot's camera (and MuJoCo's default render) leaves out: the mast and the head.
 HIDDEN_GROUP = 3
 #: The group of the bumpers' sites (never rendered).
@@ -208,8 +214,12 @@ def scene_mjcf(profile: MujocoProfile, scene: Scene) -> str:
     root = ET.Element("mujoco", model=profile.name)
     _sub(root, "compiler", angle="radian", autolimits="true")
     _sub(root, "option", timestep=_num(mj.timestep_s), integrator="implicitfast", cone=CONE, impratio=_num(IMPRATIO))
+    # The room's diagonal (floor to ceiling corner to corner): the far clipping plane lies just beyond it.
+    extent = math.sqrt(2.0 * (2.0 * scene.room_half_m) ** 2 + WALL_HEIGHT_M**2)
+    _sub(root, "statistic", extent=_num(extent))
     visual = _sub(root, "visual")
     _sub(visual, "quality", shadowsize=str(mj.visual.shadowsize), offsamples=str(mj.visual.offsamples))
+    _sub(visual, "map", znear=_num(NEAR_CLIP_M / extent), zfar="1.1")
     _sub(visual, "global", offwidth=str(max(width, 640)), offheight=str(max(height, 480)))
     _sub(visual, "headlight", ambient="0.3 0.3 0.3", diffuse="0.4 0.4 0.4", specular="0.1 0.1 0.1")
     asset = _sub(root, "asset")

@@ -2,12 +2,14 @@
 unit drives them: how far one base action moves the robot and how far it turns it (ours: the commanded step with
 the profile's stated noise; MuJoCo: wheels driven through actuators, with inertia and wheel-ground friction), and
 how far the recognised landmark centre falls from the landmark's true projection (ours: flat colours; MuJoCo: a
-lit and shaded ball, whose shaded side the colour threshold may cut off).
+lit and shaded ball, whose shaded side the colour threshold may cut off), at a distance and near the goal, where
+the ball can fill the frame of a low camera and MuJoCo's near clipping plane can cut it.
 
-    python scripts/simulator_gaps.py    # docs/simulator_gaps.md and docs/simulator_gaps.png
+    python scripts/simulator_gaps.py    # docs/simulator_gaps.md, docs/simulator_gaps.png and _near_goal.png
 
-Each robot of a pair has the same motion steps in its profile (:data:`PAIRS`): a difference in the tables is the
-simulator's, not the profile's.
+Each robot of a pair has the same motion steps in its profile (:data:`PAIRS`): a difference in the base actions is
+the simulator's, not the profile's. Their cameras differ (the MuJoCo minibot's is higher and narrower), so the
+near-goal section reads each robot on its own.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import numpy as np
 
 from mac_envs.contract import FORWARD, PAN_LEFT, PAN_RIGHT, ROTATE_LEFT
 from sb3_mac.experiments.simulators import close_robot, load_robot_profile, make_robot, robot_label
+from sb3_mac.plotting import save_figure
 
 #: Our simulator's robot and its MuJoCo counterpart (the same base steps and camera sizes in both profiles).
 PAIRS = (("peoplebot", "mujoco-peoplebot"), ("minibot", "mujoco-minibot"))
@@ -30,6 +33,12 @@ RECOGNITION_DISTANCES = (0.8, 1.2, 1.8, 2.5)
 RECOGNITION_BEARINGS = (-10.0, 0.0, 10.0)
 #: Head-only ticks after the last forward action over which the base's further motion is measured.
 COAST_TICKS = 10
+#: Near the goal: the robot's front to the landmark (cm), the head off the landmark's centre by these tilts (deg,
+#: positive: above it, as a head lagging a closing base is), and the navigation grid whose goal-entry distance is
+#: shown beside them.
+NEAR_GOAL_FRONT_CM = (1.0, 2.0, 3.0, 4.0, 6.0, 10.0)
+NEAR_GOAL_TILT_OFFSETS_DEG = (-3.0, 0.0, 3.0, 6.0)
+NEAR_GOAL_GRID = (21, 21)
 
 
 @dataclass(frozen=True)
@@ -131,16 +140,197 @@ def recognition_errors(
                     true = body.landmark_pixel()
                 finally:
                     close_robot(body)
-                # The blob's centroid is in pixel indices (a pixel's centre at its index); the projection is
-                # continuous (pixel j spans [j, j + 1)): both simulators' landmark_pixel.
-                error = (
-                    math.hypot(found.x_px + 0.5 - true[0], found.y_px + 0.5 - true[1])
-                    if found.visible and true
-                    else math.nan
-                )
                 out.append({"distance_m": distance, "bearing_deg": bearing, "seed": seed, "found": found.visible,
-                            "error_px": error})  # fmt: skip
+                            "error_px": _centre_error(found, true)})  # fmt: skip
     return out
+
+
+def _near_goal_view(profile: Any, front_cm: float, offset_deg: float) -> tuple[np.ndarray, Any, float]:
+    """The frame of ``profile``'s robot with the landmark straight ahead and its front ``front_cm`` from it, the
+    head at pan 0 and ``offset_deg`` above the tilt that aims at the landmark's centre (clamped to the tilt range):
+    ``(image, the landmark centre's true projection, the front's distance as the robot measures it)``."""
+    body = make_robot(profile, 0.0, 1.0, 0)
+    try:  # the body's own offset from its pose to its front, plus the landmark's radius
+        offset_m = 1.0 - body.distance_cm() / 100.0
+    finally:
+        close_robot(body)
+    body = make_robot(profile, 0.0, offset_m + front_cm / 100.0, 0)
+    try:
+        aim = body.read_pan_tilt()[1]
+    finally:
+        close_robot(body)
+    low, high = profile.camera.tilt_range_deg
+    body = make_robot(profile, 0.0, offset_m + front_cm / 100.0, 0, tilt_deg=min(max(aim + offset_deg, low), high))
+    try:
+        return body.read_image(), body.landmark_pixel(), float(body.distance_cm())
+    finally:
+        close_robot(body)
+
+
+def _centre_error(found: Any, true: Any) -> float:
+    """A detection's centre to the true projection, px; NaN if either is missing. The blob's centre is in pixel
+    indices (a pixel's centre at its index); the projection is continuous (pixel j spans [j, j + 1)): both
+    simulators' ``landmark_pixel``."""
+    if not (found.visible and true):
+        return math.nan
+    return math.hypot(found.x_px + 0.5 - true[0], found.y_px + 0.5 - true[1])
+
+
+def near_goal_recognition(
+    robot: str,
+    fronts_cm: Sequence[float] = NEAR_GOAL_FRONT_CM,
+    offsets_deg: Sequence[float] = NEAR_GOAL_TILT_OFFSETS_DEG,
+) -> dict[str, Any]:
+    """The recognised centre near the goal, where the landmark can fill the frame: the landmark straight ahead,
+    the robot's front ``fronts_cm`` from it, the head at pan 0 and the tilt that aims at its centre plus each
+    offset (clamped to the tilt range). Per pose: the front distance as the robot measures it, the share of the
+    frame's rows the blob spans, whether it touches the frame's edge, and the distance (px) from the true
+    projection of the centroid (the paper's centre) and of the circle fit (``circle_fit``, ours).
+
+    :param robot: a profile of either simulator.
+    :param fronts_cm: front-to-landmark distances (cm).
+    :param offsets_deg: tilt offsets from the aim (deg).
+    :return: ``{"goal_entry_cm": ..., "rows": [...]}``, the goal entry for :data:`NEAR_GOAL_GRID`.
+    """
+    from sb3_mac.mac import LandmarkRecognizer
+    from sb3_mac.mac.mappings import NavigationMapping
+
+    profile = load_robot_profile(robot)
+    centroid, fitted = LandmarkRecognizer.from_profile(profile), LandmarkRecognizer.from_profile(profile, True)
+    body = make_robot(profile, 0.0, 1.0, 0)
+    try:
+        boundary = NavigationMapping.from_profile(profile, NEAR_GOAL_GRID).goal_tilt_boundary_deg
+        goal_entry = float(body.goal_entry_distance_cm(boundary))
+    finally:
+        close_robot(body)
+    rows = []
+    for front in fronts_cm:
+        for offset in offsets_deg:
+            image, true, measured = _near_goal_view(profile, front, offset)
+            plain, circle = centroid.detect(image), fitted.detect(image)
+            rows.append({"front_cm": measured, "offset_deg": offset, "found": plain.visible,
+                         "rows_share": plain.bbox[3] / image.shape[0] if plain.visible else 0.0,
+                         "cropped": plain.cropped, "centroid_px": _centre_error(plain, true),
+                         "circle_px": _centre_error(circle, true)})  # fmt: skip
+    return {"goal_entry_cm": goal_entry, "rows": rows}
+
+
+#: The near-goal frame the picture shows: the robot, its front's distance (cm) and the head's tilt above the aim (deg).
+NEAR_GOAL_FRAME = ("mujoco-minibot", 2.0, 6.0)
+#: The frame that shows MuJoCo's default near clipping plane: the robot, its front's distance (cm), and the
+#: distance (m) of a start whose room it stands in (the room, and with it the default plane, grows with the start).
+CLIPPED_FRAME = ("mujoco-minibot", 6.0, 2.3)
+
+
+def near_goal_frame(robot: str, front_cm: float, offset_deg: float) -> dict[str, Any]:
+    """One near-goal frame (posed as :func:`near_goal_recognition` poses it) with its three centres, for the
+    picture: ``image``, ``true`` (the projection, continuous pixels), ``centroid`` and ``circle`` (pixel
+    centres + 0.5)."""
+    from sb3_mac.mac import LandmarkRecognizer
+
+    profile = load_robot_profile(robot)
+    image, true, _ = _near_goal_view(profile, front_cm, offset_deg)
+    plain = LandmarkRecognizer.from_profile(profile).detect(image)
+    circle = LandmarkRecognizer.from_profile(profile, circle_fit=True).detect(image)
+    return {"image": image, "true": true, "centroid": (plain.x_px + 0.5, plain.y_px + 0.5),
+            "circle": (circle.x_px + 0.5, circle.y_px + 0.5), "robot": robot, "front_cm": front_cm,
+            "offset_deg": offset_deg}  # fmt: skip
+
+
+def clipped_frame(robot: str, front_cm: float, start_m: float) -> dict[str, Any]:
+    """The MuJoCo robot's frame with the landmark straight ahead, ``front_cm`` from its front, the head aimed at
+    it, in the room of a start ``start_m`` from the landmark, rendered twice: with MuJoCo's default clipping planes
+    (``visual/map`` and ``statistic`` left to MuJoCo: 1 % of the room's extent) and with ours
+    (:data:`mac_envs.mujoco_robots.mjcf.NEAR_CLIP_M`): ``{"default": image, "ours": image, "default_near_m": ...}``.
+    """
+    import dataclasses
+    import re
+
+    from mac_envs.mujoco_robots import MujocoRobot, Scene, load_mujoco
+
+    mujoco = load_mujoco()
+    body = MujocoRobot(robot, 0.0, 1.0, seed=0)
+    offset_m = 1.0 - body.distance_cm() / 100.0
+    body.close()
+    room = Scene.around(start_m, 0.0)
+    scene = Scene(dataclasses.replace(room.landmark, x=offset_m + front_cm / 100.0), (), room.room_half_m)
+    frames: dict[str, Any] = {}
+    for which in ("ours", "default"):
+        body = MujocoRobot(robot, scene=scene, seed=0)
+        try:
+            if which == "default":  # the same model compiled without our clipping: MuJoCo's own planes
+                bare = re.sub(r"<map [^>]*/>", "", re.sub(r"<statistic [^>]*/>", "", body.mjcf))
+                default = mujoco.MjModel.from_xml_string(bare)
+                frames["default_near_m"] = float(default.vis.map.znear * default.stat.extent)
+                body.model.vis.map.znear = frames["default_near_m"] / body.model.stat.extent
+            frames[which] = body.read_image()
+        finally:
+            body.close()
+    return {**frames, "robot": robot, "front_cm": front_cm, "start_m": start_m}
+
+
+def near_goal_figure(near: dict[str, dict[str, Any]], frame: dict[str, Any], clipped: dict[str, Any]) -> Any:
+    """Three panels: the MuJoCo robot's near-goal frame with MuJoCo's default near clipping plane (a ring) and with
+    ours; one near-goal frame with the landmark's true centre, its centroid and its circle fit marked; and each
+    robot's centroid and circle-fit errors against the front's distance with the head
+    :data:`NEAR_GOAL_TILT_OFFSETS_DEG`'s largest offset above the aim.
+
+    :param near: each robot's :func:`near_goal_recognition`.
+    :param frame: :func:`near_goal_frame`.
+    :param clipped: :func:`clipped_frame`.
+    """
+    from matplotlib.figure import Figure
+
+    from sb3_mac.plotting import MARKERS, MUTED_COLOURS, legend_right
+
+    fig = Figure(figsize=(17, 4.6), layout="constrained")
+    first, middle, right = fig.subplots(1, 3, width_ratios=(1.6, 1, 1.4))
+    height, width = clipped["ours"].shape[:2]
+    first.imshow(np.concatenate([clipped["default"], np.full((height, 6, 3), 255, np.uint8), clipped["ours"]], 1))
+    first.set_title(
+        f"{clipped['robot']}, its front {clipped['front_cm']:g} cm from the ball, head aimed at it",
+        loc="left",
+        fontsize=10,
+    )
+    first.set_xticks([width / 2, width * 1.5 + 6])
+    first.set_xticklabels(
+        [f"near plane {100 * clipped['default_near_m']:.1f} cm (MuJoCo's default)", "near plane 0.5 cm (ours)"]
+    )
+    first.set_yticks([])
+    height, width = frame["image"].shape[:2]
+    middle.imshow(frame["image"], extent=(0, width, height, 0))
+    for key, marker, colour, label in (
+        ("true", "x", "black", "true centre (projection)"),
+        ("centroid", "o", "#D55E00", "centroid (the paper's)"),
+        ("circle", "+", "#0072B2", "circle fit (ours)"),
+    ):
+        x, y = frame[key]
+        middle.plot([x], [y], linestyle="none", marker=marker, markersize=12, markeredgewidth=2.5,
+                    markerfacecolor="none", color=colour, label=label)  # fmt: skip
+    middle.set_xlim(0, width)
+    middle.set_ylim(height, 0)
+    middle.set_title(
+        f"front {frame['front_cm']:g} cm, head {frame['offset_deg']:g} deg above the ball", loc="left", fontsize=10
+    )
+    middle.set_xlabel("column (px)")
+    middle.set_ylabel("row (px)")
+    middle.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, fontsize=8, frameon=False)
+    offset = max(NEAR_GOAL_TILT_OFFSETS_DEG)
+    for i, (robot, result) in enumerate(near.items()):
+        rows = sorted((r for r in result["rows"] if r["offset_deg"] == offset and r["found"]),
+                      key=lambda r: r["front_cm"])  # fmt: skip
+        colour, marker = MUTED_COLOURS[i % len(MUTED_COLOURS)], MARKERS[i % len(MARKERS)]
+        fronts = [r["front_cm"] for r in rows]
+        right.plot(fronts, [r["centroid_px"] for r in rows], color=colour, marker=marker,
+                   label=f"{robot} ({robot_label(robot)}): centroid")  # fmt: skip
+        right.plot(fronts, [r["circle_px"] for r in rows], color=colour, marker=marker, linestyle="--",
+                   markerfacecolor="none", label=f"{robot}: circle fit")  # fmt: skip
+    right.set_xlabel("the robot's front to the landmark (cm)")
+    right.set_ylabel("recognised centre to true projection (px)")
+    right.set_title(f"the head {offset:g} deg above the landmark's centre", loc="left", fontsize=10)
+    right.grid(True, alpha=0.3)
+    legend_right(right)
+    return fig
 
 
 def _spread(values: np.ndarray, scale: float = 1.0) -> str:
@@ -148,13 +338,79 @@ def _spread(values: np.ndarray, scale: float = 1.0) -> str:
     return f"{v.mean():.2f} ± {v.std():.2f} [{v.min():.2f}, {v.max():.2f}]"
 
 
-def gaps_document(motions: Sequence[Motion], recognition: dict[str, list[dict]], command: str, picture: str) -> str:
+def near_goal_lines(near: dict[str, dict[str, Any]], default_near_m: float, picture: str) -> list[str]:
+    """The document's section on the recognised centre near the goal (:func:`near_goal_recognition`).
+
+    :param near: each robot's :func:`near_goal_recognition`.
+    :param default_near_m: MuJoCo's default near clipping plane in the picture's room (:func:`clipped_frame`).
+    :param picture: the near-goal picture's file name.
+    """
+    fronts = sorted({round(r["front_cm"]) for result in near.values() for r in result["rows"]})
+    offsets = ", ".join(f"{o:+g}" for o in NEAR_GOAL_TILT_OFFSETS_DEG)
+    lines = [
+        "",
+        "## Near the goal: a landmark that fills the frame",
+        "",
+        f"The landmark straight ahead, the robot's front {', '.join(f'{f:g}' for f in fronts)} cm from it, the head at "
+        f"pan 0 and {offsets} deg from the tilt that aims at the landmark's centre (positive: above it, as a head "
+        "lagging a closing base is). Per distance: the share of the frame's rows the blob spans with the head aimed, "
+        "then the largest distance (px) over those tilts from the true projection to the blob's centroid (the "
+        "paper's centre) / to the circle fit's centre (`circle_fit`, ours: only a blob that touches the frame's "
+        f"edge is fitted). The goal-entry distance is the {NEAR_GOAL_GRID[0]}x{NEAR_GOAL_GRID[1]} navigation "
+        "grid's.",
+        "",
+        "| robot | simulator | goal entry (cm) | " + " | ".join(f"{f:g} cm" for f in fronts) + " |",
+        "|---|---|---:|" + "---|" * len(fronts),
+    ]
+    for robot, result in near.items():
+        cells = []
+        for front in fronts:
+            rows = [r for r in result["rows"] if round(r["front_cm"]) == front and r["found"]]
+            if not rows:
+                cells.append("-")
+                continue
+            aimed = [r["rows_share"] for r in rows if r["offset_deg"] == 0.0] or [rows[0]["rows_share"]]
+            worst = max(r["centroid_px"] for r in rows), max(r["circle_px"] for r in rows)
+            cells.append(f"{aimed[0]:.0%}: {worst[0]:.1f} / {worst[1]:.1f}")
+        lines.append(f"| {robot} | {robot_label(robot)} | {result['goal_entry_cm']:.1f} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "Two effects at the MuJoCo minibot's goal, where its low camera's narrow lens sees the ball fill most of "
+        "the frame: one MuJoCo's, one the robot's.",
+        "",
+        "- **MuJoCo's near clipping plane.** MuJoCo places it at 1 % of the model's extent, which grows with the "
+        f"room: {100 * default_near_m:.1f} cm in the room of a start {CLIPPED_FRAME[2]:g} m from the landmark. A "
+        "landmark nearer the lens than that loses its near side and is seen as a ring (picture, left), then as "
+        "fragments that recognition takes for the landmark, then not at all: a robot closing in loses the "
+        "landmark at its goal and searches. The generated model sets the plane to 0.5 cm "
+        "(`mac_envs.mujoco_robots.mjcf.NEAR_CLIP_M`); our simulator has no such plane.",
+        "- **The frame's edge.** Where the ball is larger than the frame, any offset of the head cuts it off, and "
+        "the centroid of what is left lies toward the frame's middle (the table's first number): with the head "
+        "above the ball, the frame's lower edge cuts it and the centroid reads it higher than it is, so a camera "
+        "that centres it stops short of the ball's centre (picture, middle). The circle fit reads the centre from "
+        "the outline inside the frame (the second number). Our simulator's minibot has a wider lens and its ball "
+        "never fills its frame; its errors at 1-2 cm come from its deck hiding the ball's lower part, which the "
+        "fit leaves alone.",
+        "",
+        f"![near the goal: the clipping plane, the cropped ball and the centre's error]({picture})",
+    ]
+    return lines
+
+
+def gaps_document(
+    motions: Sequence[Motion],
+    recognition: dict[str, list[dict]],
+    command: str,
+    picture: str,
+    near: Sequence[str] | None = None,
+) -> str:
     """The document: the base actions and the recognition error of every robot, pair by pair.
 
     :param motions: each robot's :func:`base_motion`.
     :param recognition: each robot's :func:`recognition_errors`.
     :param command: the command that made it.
     :param picture: the picture's file name.
+    :param near: the near-goal section's lines (:func:`near_goal_lines`), placed before the reading.
     """
     lines = [
         "# Where the two simulators differ, for the same controller",
@@ -198,6 +454,7 @@ def gaps_document(motions: Sequence[Motion], recognition: dict[str, list[dict]],
             lines.append(f"| {robot} | {robot_label(robot)} | {found} | {q[0]:.1f} | {q[1]:.1f} | {q[2]:.1f} |")
         else:
             lines.append(f"| {robot} | {robot_label(robot)} | {found} | - | - | - |")
+    lines += list(near or [])
     lines += ["", "## Reading", ""]
     by_robot = {m.robot: m for m in motions}
     for ours, theirs in PAIRS:
@@ -231,14 +488,12 @@ def gaps_figure(motions: Sequence[Motion], recognition: dict[str, list[dict]]) -
     :param motions: each robot's :func:`base_motion`.
     :param recognition: each robot's :func:`recognition_errors`.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     from sb3_mac.plotting import MARKERS, MUTED_COLOURS, legend_right
 
-    fig, axes = plt.subplots(1, 3, figsize=(16, 4.2), layout="constrained")
+    fig = Figure(figsize=(16, 4.2), layout="constrained")
+    axes = fig.subplots(1, 3)
     for ax, key, unit, title in (
         (axes[0], "forward", "displacement / commanded step", "forward actions from rest (band: min-max, 8 seeds)"),
         (axes[1], "rotate", "heading change / commanded turn", "rotate actions from rest (band: min-max, 8 seeds)"),
@@ -290,9 +545,12 @@ def write_gaps(docs: str | Path, command: str, seeds: Sequence[int] = range(8)) 
     robots = [robot for pair in PAIRS for robot in pair]
     motions = [base_motion(robot, seeds) for robot in robots]
     recognition = {robot: recognition_errors(robot) for robot in robots}
-    picture = docs / "simulator_gaps.png"
-    figure = gaps_figure(motions, recognition)
-    figure.savefig(picture, dpi=100)
+    near = {robot: near_goal_recognition(robot) for robot in robots}
+    clipped = clipped_frame(*CLIPPED_FRAME)
+    picture, near_picture = docs / "simulator_gaps.png", docs / "simulator_gaps_near_goal.png"
+    save_figure(gaps_figure(motions, recognition), picture)
+    save_figure(near_goal_figure(near, near_goal_frame(*NEAR_GOAL_FRAME), clipped), near_picture)
     document = docs / "simulator_gaps.md"
-    document.write_text(gaps_document(motions, recognition, command, picture.name))
-    return {"document": document, "picture": picture}
+    section = near_goal_lines(near, clipped["default_near_m"], near_picture.name)
+    document.write_text(gaps_document(motions, recognition, command, picture.name, section))
+    return {"document": document, "picture": picture, "near_goal_picture": near_picture}

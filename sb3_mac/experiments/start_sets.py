@@ -1,5 +1,6 @@
-"""The start sets of the robot tests: the paper's starts (the development set: every choice of ours was made on
-them) and a held-out set that no decision reads (:data:`HELD_OUT_STARTS`).
+"""The start sets of the robot tests: the development starts, on which every choice of ours is made (the paper's
+starts, :func:`paper_starts`, and draws like the held-out set's but from their own seed and noise seeds,
+:func:`development_starts`), and a held-out set that no decision reads (:data:`HELD_OUT_STARTS`).
 
 The held-out starts were drawn once, with :func:`draw_held_out` (``numpy.random.default_rng``
 :data:`HELD_OUT_SEED`: a bearing uniform in [-110, 110] deg, a pose-to-landmark distance uniform in
@@ -27,6 +28,11 @@ HELD_OUT_BEARINGS_DEG = (-110.0, 110.0)
 HELD_OUT_DISTANCES_M = (0.8, 2.5)
 HELD_OUT_SEEDS = (100_000, 1_000_000)
 
+#: The seed of the development draws (:func:`development_starts`), and their noise seeds' range: below the
+#: held-out set's, so that no development start shares a noise seed with a held-out one.
+DEVELOPMENT_SEED = 20261221
+DEVELOPMENT_SEEDS = (10_000, 100_000)
+
 #: The held-out starts, ``(bearing_deg, distance_m, seed)``, as :func:`draw_held_out` drew them.
 HELD_OUT_STARTS: tuple[tuple[float, float, int], ...] = (
     (-99.8, 1.4, 235770), (-46.8, 1.48, 153917), (107.8, 1.75, 678538), (-83.1, 1.78, 777840),
@@ -46,13 +52,31 @@ HELD_OUT_STARTS: tuple[tuple[float, float, int], ...] = (
 HELD_OUT_DIGEST = "060c8093709e3a2d"
 
 
+def _draw(seed: int, count: int, noise_seeds: tuple[int, int]) -> tuple[tuple[float, float, int], ...]:
+    """``count`` starts of the held-out set's ranges (bearings to 0.1 deg, distances to 1 cm), from ``seed``."""
+    rng = np.random.default_rng(seed)
+    bearings = np.round(rng.uniform(*HELD_OUT_BEARINGS_DEG, count), 1)
+    distances = np.round(rng.uniform(*HELD_OUT_DISTANCES_M, count), 2)
+    seeds = rng.integers(*noise_seeds, count)
+    return tuple((float(b), float(d), int(s)) for b, d, s in zip(bearings, distances, seeds))
+
+
 def draw_held_out() -> tuple[tuple[float, float, int], ...]:
     """The one draw the held-out starts come from (bearings to 0.1 deg, distances to 1 cm)."""
-    rng = np.random.default_rng(HELD_OUT_SEED)
-    bearings = np.round(rng.uniform(*HELD_OUT_BEARINGS_DEG, HELD_OUT_COUNT), 1)
-    distances = np.round(rng.uniform(*HELD_OUT_DISTANCES_M, HELD_OUT_COUNT), 2)
-    seeds = rng.integers(*HELD_OUT_SEEDS, HELD_OUT_COUNT)
-    return tuple((float(b), float(d), int(s)) for b, d, s in zip(bearings, distances, seeds))
+    return _draw(HELD_OUT_SEED, HELD_OUT_COUNT, HELD_OUT_SEEDS)
+
+
+def development_starts(count: int = 24) -> list[Start]:
+    """Development starts: drawn as the held-out set is (the same ranges of bearing and distance) but from
+    :data:`DEVELOPMENT_SEED`, with noise seeds in :data:`DEVELOPMENT_SEEDS`, so that a choice of ours can be tried
+    on starts like the held-out ones without reading them. The first ``count`` of one draw of 1,000 (a larger
+    set extends a smaller one).
+
+    :param count: how many, 1 to 1,000.
+    """
+    if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= 1000:
+        raise ValueError(f"count must be an integer in 1..1000, got {count!r}")
+    return [Start(b, d, s) for b, d, s in _draw(DEVELOPMENT_SEED, 1000, DEVELOPMENT_SEEDS)[:count]]
 
 
 def digest(starts: tuple[tuple[float, float, int], ...]) -> str:

@@ -30,7 +30,8 @@ One tick of :meth:`MACController.run`:
    (``"threshold"``, option ii); with ``base_waits_for_camera`` (ours), only once the camera has caught up
    with the landmark (in its goal node, or its last action refused or vetoed);
 6. with ``veto`` (ours), an action that the recognition's prediction says would move the landmark out of
-   the image is not executed (counted in the record).
+   the image is not executed (counted in the record); with ``circle_fit`` (ours), recognition centres a landmark
+   cut off by the image's edge by a fitted circle (:class:`~sb3_mac.mac.recognition.LandmarkRecognizer`).
 
 Which of our additions are on is a :class:`~sb3_mac.mac.options.ControllerOptions` (default
 :data:`~sb3_mac.mac.options.PAPER`: none, both units' moves drawn by Eq. 6, the paper's cuts).
@@ -316,7 +317,7 @@ class MACController:
         limit = self._limit(max_steps)
         camera_map, _ = self.mappings(robot.platform)
         camera_policy = self._policy(self.camera_model, camera_map, self.options.camera_greedy)
-        recognizer = LandmarkRecognizer.from_profile(robot.platform)
+        recognizer = LandmarkRecognizer.from_profile(robot.platform, circle_fit=self.options.circle_fit)
         predictor = LossPredictor(robot.platform)
         trajectory = Trajectory()
         detection = recognizer.detect(robot.read_image())
@@ -360,7 +361,7 @@ class MACController:
         camera_map, navigation_map = self.mappings(robot.platform)
         camera_policy = self._policy(self.camera_model, camera_map, self.options.camera_greedy)
         navigation_policy = self._policy(self.navigation_model, navigation_map, self.options.navigation_greedy)
-        recognizer = LandmarkRecognizer.from_profile(robot.platform)
+        recognizer = LandmarkRecognizer.from_profile(robot.platform, circle_fit=self.options.circle_fit)
         predictor = LossPredictor(robot.platform)
         record = MACRecord("step_limit", 0, math.nan, self.goal_entry_cm(robot), Trajectory())
         trajectory = record.trajectory

@@ -28,12 +28,19 @@ off there:
   floor model: the camera's height and the base's step from the platform spec) to carry the landmark's direction
   farther past the goal row's edge than it is now short of it: the run ends at the step nearest the goal-entry
   distance rather than the first step past it (a base step longer than the tolerance, the Aibo's 3 cm, would
-  otherwise end up to a whole step inside it).
+  otherwise end up to a whole step inside it);
+- ``circle_fit``: a landmark blob that touches the frame's edge is centred by the circle fitted to its outline
+  inside the frame (:func:`~sb3_mac.mac.recognition.fit_circle`) instead of by its centroid, which the crop pulls
+  toward the image's middle. At its goal the ball fills the frame of a low camera with a narrow field of view
+  (the MuJoCo minibot's 30 deg at 20 cm), so every offset crops it: the centroid then reads the ball above its
+  centre, the camera tilts up as the robot closes in, the goal row is never read and the robot drives into the
+  landmark.
 
 :data:`OURS` has every addition on except ``navigation_greedy`` (:data:`OURS_ADDITIONS`): greedy navigation moves
 repeat Table 2's tie of "backward" with the rotation for as long as a node lasts, and a robot backs away for
-metres; they are measured in the ablation and left off. ``base_waits_for_camera`` and ``goal_step_rounding`` were
-chosen on development starts only (the paper's orientations and draws of our own), never on the held-out set.
+metres; they are measured in the ablation and left off. ``base_waits_for_camera``, ``goal_step_rounding`` and
+``circle_fit`` were chosen on development starts only (the paper's orientations and draws of our own,
+:func:`~sb3_mac.experiments.start_sets.development_starts`), never on the held-out set.
 The navigation mapping's tilt cut (``tilt_cut``) is not an addition: it is
 the paper's, calibrated (:data:`~sb3_mac.mac.mappings.PAPER_TILT_CUT_EXPONENT`), in both; ``"uniform"`` is the
 equal-rows cut this project used before, kept for comparison.
@@ -55,6 +62,7 @@ ADDITIONS = (
     "navigation_greedy",
     "base_waits_for_camera",
     "goal_step_rounding",
+    "circle_fit",
 )
 #: The additions our controller (:data:`OURS`) has on: all but greedy navigation moves.
 OURS_ADDITIONS = tuple(name for name in ADDITIONS if name != "navigation_greedy")
@@ -76,6 +84,7 @@ class ControllerOptions:
     :param base_waits_for_camera: the navigation unit's move waits until the camera has caught up.
     :param goal_step_rounding: end one forward step early where that step would overshoot the goal row's edge
         by more than the landmark is short of it.
+    :param circle_fit: centre a landmark cut off by the frame's edge by a fitted circle instead of its centroid.
     :param tilt_cut: the navigation mapping's cut of the tilt range into rows, one of :data:`TILT_CUTS`.
     """
 
@@ -87,6 +96,7 @@ class ControllerOptions:
     navigation_greedy: bool = False
     base_waits_for_camera: bool = False
     goal_step_rounding: bool = False
+    circle_fit: bool = False
     tilt_cut: str = "paper"
 
     def __post_init__(self) -> None:

@@ -2,6 +2,15 @@
 
 As the paper constrains it, the segmentation code is the same on every robot and only the
 threshold values, given at construction, are per camera.
+
+The landmark's centre is the largest blob's centroid (the paper's "centre point of the landmark"). Where the blob
+touches the frame's edge, the frame cuts the landmark off and the centroid of what is left lies inside the true
+centre, toward the middle of the image: a camera that centres it stops short, and a camera that is already past
+the landmark's centre turns back. Near the landmark, where the ball fills the image (a low, narrow camera at its
+goal-entry distance), every offset crops it and the camera tracks the wrong way. With ``circle_fit`` (ours,
+:class:`~sb3_mac.mac.options.ControllerOptions`), a cropped blob's centre is the centre of the circle fitted to its
+outline's points inside the frame (:func:`fit_circle`), as the landmark is a ball; an uncropped blob keeps its
+centroid exactly.
 """
 
 from __future__ import annotations
@@ -23,6 +32,7 @@ class Detection:
     :param area_px: the blob's area in pixels (0 when not visible).
     :param image_size: ``(width, height)`` of the frame.
     :param bbox: ``(left, top, width, height)`` of the blob, or None.
+    :param cropped: whether the blob touches the frame's edge (the landmark may be cut off there).
     """
 
     visible: bool
@@ -31,6 +41,7 @@ class Detection:
     area_px: int
     image_size: tuple[int, int]
     bbox: tuple[int, int, int, int] | None = None
+    cropped: bool = False
 
     @property
     def normalised(self) -> tuple[float, float]:
@@ -47,6 +58,44 @@ class Detection:
         return math.hypot(self.x_px - (width - 1) / 2, self.y_px - (height - 1) / 2)
 
 
+#: The fewest outline points inside the frame that :func:`fit_circle` is given for a cropped blob; with fewer, the
+#: blob keeps its centroid (a few pixels of arc do not fix a circle).
+CIRCLE_FIT_MIN_POINTS = 12
+
+
+def fit_circle(points: np.ndarray) -> tuple[float, float, float] | None:
+    """The least-squares circle through 2-D points: Kåsa's algebraic fit, ``x² + y² = 2 a x + 2 b y + c`` solved
+    for ``(a, b, c)`` by linear least squares, centre ``(a, b)``, radius ``sqrt(c + a² + b²)``. It needs no starting
+    guess and is exact for points on a circle; on an arc it is unbiased for noise that is small against the
+    radius.
+
+    :param points: ``(n, 2)`` array of ``(x, y)``.
+    :return: ``(x_centre, y_centre, radius)``, or None if the points do not fix a circle (fewer than 3, all on a
+        line, or a non-finite solution).
+    """
+    points = np.asarray(points, dtype=float)
+    if points.ndim != 2 or points.shape[1] != 2:
+        raise ValueError(f"points must be an (n, 2) array, got shape {points.shape}")
+    if len(points) < 3:
+        return None
+    # Centred on the mean for conditioning; the solution is shifted back.
+    mean = points.mean(axis=0)
+    x, y = (points - mean).T
+    design = np.column_stack([2.0 * x, 2.0 * y, np.ones(len(x))])
+    solution, _, rank, _ = np.linalg.lstsq(design, x * x + y * y, rcond=None)
+    if rank < 3:
+        return None
+    a, b, c = (float(v) for v in solution)
+    squared = c + a * a + b * b
+    if not (math.isfinite(squared) and squared > 0.0):
+        return None
+    return (a + float(mean[0]), b + float(mean[1]), math.sqrt(squared))
+
+
+def _touches_edge(left: int, top: int, w: int, h: int, width: int, height: int) -> bool:
+    return left == 0 or top == 0 or left + w == width or top + h == height
+
+
 def _check_hsv(name: str, value: tuple[int, int, int]) -> np.ndarray:
     array = np.asarray(value)
     if array.shape != (3,) or not np.all((array >= 0) & (array <= np.array([179, 255, 255]))):
@@ -61,9 +110,17 @@ class LandmarkRecognizer:
     :param hsv_high: upper bound. If ``hsv_low`` has the larger hue, the hue range wraps
         through 0 (for reds: e.g. low H 170, high H 10).
     :param min_area_px: blobs smaller than this are noise ("not visible").
+    :param circle_fit: a blob cut off by the frame's edge is centred by :func:`fit_circle` on its outline inside
+        the frame instead of by its centroid (ours; see the module docstring).
     """
 
-    def __init__(self, hsv_low: tuple[int, int, int], hsv_high: tuple[int, int, int], min_area_px: int = 3) -> None:
+    def __init__(
+        self,
+        hsv_low: tuple[int, int, int],
+        hsv_high: tuple[int, int, int],
+        min_area_px: int = 3,
+        circle_fit: bool = False,
+    ) -> None:
         self.hsv_low = _check_hsv("hsv_low", hsv_low)
         self.hsv_high = _check_hsv("hsv_high", hsv_high)
         for channel, name in ((1, "saturation"), (2, "value")):
@@ -75,13 +132,20 @@ class LandmarkRecognizer:
         if min_area_px < 1:
             raise ValueError(f"min_area_px must be >= 1, got {min_area_px}")
         self.min_area_px = int(min_area_px)
+        if not isinstance(circle_fit, bool):
+            raise ValueError(f"circle_fit must be True or False, got {circle_fit!r}")
+        self.circle_fit = circle_fit
         self._bounds_key: tuple | None = None
         self._bounds: list[tuple[np.ndarray, np.ndarray]] = []
 
     @classmethod
-    def from_profile(cls, profile) -> LandmarkRecognizer:
-        """The recognizer with the thresholds of ``profile.landmark``."""
-        return cls(tuple(profile.landmark.hsv_low), tuple(profile.landmark.hsv_high))
+    def from_profile(cls, profile, circle_fit: bool = False) -> LandmarkRecognizer:
+        """The recognizer with the thresholds of ``profile.landmark``.
+
+        :param profile: a platform spec or profile.
+        :param circle_fit: see the class.
+        """
+        return cls(tuple(profile.landmark.hsv_low), tuple(profile.landmark.hsv_high), circle_fit=circle_fit)
 
     def mask(self, image: np.ndarray) -> np.ndarray:
         """The binary landmark mask (uint8, 255 = landmark colour) of an RGB image."""
@@ -144,7 +208,9 @@ class LandmarkRecognizer:
         left, top, w, h = cv2.boundingRect(mask)
         if w == 0 or h == 0:
             return Detection(False, math.nan, math.nan, 0, (width, height))
-        _, _, stats, centroids = cv2.connectedComponentsWithStats(mask[top : top + h, left : left + w], connectivity=8)
+        _, labels, stats, centroids = cv2.connectedComponentsWithStats(
+            mask[top : top + h, left : left + w], connectivity=8
+        )
         areas = stats[1:, cv2.CC_STAT_AREA]
         best = int(np.argmax(areas)) + 1
         area = int(stats[best, cv2.CC_STAT_AREA])
@@ -156,12 +222,40 @@ class LandmarkRecognizer:
         # The rectangle's centroid is sum / area, correctly rounded: sum is recovered exactly (far below 2^52).
         sum_x = round(float(centroids[best, 0]) * area) + left * area
         sum_y = round(float(centroids[best, 1]) * area) + top * area
-        return Detection(True, sum_x / area, sum_y / area, area, (width, height), (x0 + left, y0 + top, bw, bh))
+        box = (x0 + left, y0 + top, bw, bh)
+        if not _touches_edge(*box, width, height):
+            return Detection(True, sum_x / area, sum_y / area, area, (width, height), box)
+        centre = (sum_x / area, sum_y / area)
+        if self.circle_fit:
+            centre = self._circle_centre(labels == best, (left, top), (width, height), centre)
+        return Detection(True, centre[0], centre[1], area, (width, height), box, cropped=True)
+
+    @staticmethod
+    def _circle_centre(
+        blob: np.ndarray, corner: tuple[int, int], size: tuple[int, int], centroid: tuple[float, float]
+    ) -> tuple[float, float]:
+        """A cropped blob's centre: :func:`fit_circle` on its outline's pixels that are not on the frame's edge
+        (in frame pixel indices), clamped into the frame; the centroid where fewer than
+        :data:`CIRCLE_FIT_MIN_POINTS` such pixels remain or they fix no circle.
+
+        :param blob: the blob's pixels (bool) in a rectangle of the frame whose top-left pixel is ``corner``.
+        :param size: the frame's ``(width, height)``.
+        :param centroid: the blob's centroid (frame pixel indices).
+        """
+        contours, _ = cv2.findContours(blob.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+        outline = np.concatenate([c[:, 0, :] for c in contours]).astype(float) + corner
+        width, height = size
+        x, y = outline[:, 0], outline[:, 1]
+        inside = outline[(x > 0) & (x < width - 1) & (y > 0) & (y < height - 1)]
+        circle = fit_circle(inside) if len(inside) >= CIRCLE_FIT_MIN_POINTS else None
+        if circle is None:
+            return centroid
+        return (min(max(circle[0], 0.0), width - 1.0), min(max(circle[1], 0.0), height - 1.0))
 
     def _detect_in_frame(self, mask: np.ndarray) -> Detection:
         """:meth:`detect` on the whole frame's mask (the components labelled in the frame's order)."""
         height, width = mask.shape
-        count, _, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        count, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
         if count <= 1:
             return Detection(False, math.nan, math.nan, 0, (width, height))
         areas = stats[1:, cv2.CC_STAT_AREA]
@@ -169,6 +263,10 @@ class LandmarkRecognizer:
         area = int(stats[best, cv2.CC_STAT_AREA])
         if area < self.min_area_px:
             return Detection(False, math.nan, math.nan, 0, (width, height))
-        left, top, w, h = (int(v) for v in stats[best, :4])
-        x, y = centroids[best]
-        return Detection(True, float(x), float(y), area, (width, height), (left, top, w, h))
+        box = tuple(int(v) for v in stats[best, :4])
+        centre = (float(centroids[best, 0]), float(centroids[best, 1]))
+        if not _touches_edge(*box, width, height):
+            return Detection(True, centre[0], centre[1], area, (width, height), box)
+        if self.circle_fit:
+            centre = self._circle_centre(labels == best, (0, 0), (width, height), centre)
+        return Detection(True, centre[0], centre[1], area, (width, height), box, cropped=True)
