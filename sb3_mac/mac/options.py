@@ -33,8 +33,9 @@ off there:
   inside the frame (:func:`~sb3_mac.mac.recognition.fit_circle`) instead of by its centroid, which the crop pulls
   toward the image's middle. At its goal the ball fills the frame of a low camera with a narrow field of view
   (the MuJoCo minibot's 30 deg at 20 cm), so every offset crops it: the centroid then reads the ball above its
-  centre, the camera tilts up as the robot closes in, the goal row is never read and the robot drives into the
-  landmark.
+  centre with the head above it, and a camera that centres it stops short (docs/simulator_gaps.md, "Near the
+  goal"). Ours with and without it on development starts: docs/development_reading.md
+  (``python scripts/development_reading.py``).
 
 :data:`OURS` has every addition on except ``navigation_greedy`` (:data:`OURS_ADDITIONS`): greedy navigation moves
 repeat Table 2's tie of "backward" with the rotation for as long as a node lasts, and a robot backs away for
