@@ -223,3 +223,20 @@ def test_sticky_node_has_no_hysteresis_at_the_goal():
     pan, tilt = 0.0, goal_edge + 0.05 * tilt_cell
     assert mapping.node(pan, tilt) == above_goal
     assert mapping.sticky_node(pan, tilt, beside_goal, 0.3) == above_goal
+
+
+def test_sticky_node_has_no_hysteresis_in_the_goals_row():
+    """Near the landmark its direction drifts out of the goal column (parallax): a direction in the goal's row is
+    its own node, so the unit turns to it, instead of the centre column and the row above being kept (and the
+    unit driving forward into the landmark)."""
+    mapping = NavigationMapping((-100.0, 100.0), (-90.0, 30.0), (11, 11))
+    pan_cell, tilt_cell = mapping.cell_deg
+    above_goal = (mapping.goal[0], mapping.goal[1] - 1)
+    # just past the centre column's edge (within the margin) and just into the goal row (within the margin)
+    pan, tilt = -(0.5 + 0.15) * pan_cell, mapping.goal_tilt_boundary_deg - 0.02 * tilt_cell
+    beside_goal = mapping.node(pan, tilt)
+    assert beside_goal[1] == mapping.goal[1] and beside_goal != mapping.goal
+    assert mapping.sticky_node(pan, tilt, above_goal, 0.3) == beside_goal
+    # one row higher, the same pan offset is still held in the centre column (the hysteresis elsewhere)
+    higher = mapping.goal_tilt_boundary_deg + 0.5 * tilt_cell
+    assert mapping.sticky_node(pan, higher, above_goal, 0.3) == above_goal

@@ -16,7 +16,9 @@ One tick of :meth:`MACController.run`:
    head's angle is corrected by the landmark's pixel offset (a camera slewing a step per tick lags a
    turning base; uncorrected, a unit keeps turning past the landmark). With ``hysteresis`` (ours), the
    unit's node changes only :data:`NAVIGATION_HYSTERESIS` node widths past a node's edge, so that it does
-   not flip back and forth while the direction hovers at a node's edge;
+   not flip back and forth while the direction hovers at a node's edge; not in the goal's row, where a
+   landmark drifting out of the goal column is turned to at once
+   (:meth:`~sb3_mac.mac.mappings.NavigationMapping.sticky_node`);
 3. the run ends ``"reached"`` when the landmark's direction is in the navigation unit's goal
    node (straight ahead at the lowest tilt; no hysteresis here, so the robot's goal-entry distance
    is that node's edge), with ``goal_step_rounding`` (ours) also one forward step before it where that step

@@ -259,10 +259,13 @@ class NavigationMapping:
         within ``margin`` node widths beyond that node's edges (a Schmitt trigger), so that the node does not
         flip back and forth while the angle hovers at an edge. The goal node has no hysteresis: the result is
         the goal exactly when :meth:`node` is (so the robot's goal-entry distance stays the goal node's edge).
+        Nor has the goal's row: a direction in it is its own node, so that a landmark that has drifted out of the
+        goal column by the time the robot is that close (parallax grows the nearer it gets) is turned to, where
+        keeping the row above and the centre column would drive the robot on into the landmark.
         ``previous=None`` or ``margin=0``: :meth:`node`.
         """
         node = self.node(pan_deg, tilt_deg)
-        if previous is None or margin <= 0 or node == self.goal:
+        if previous is None or margin <= 0 or node[1] == self.goal[1]:
             return node
         # column p spans [p - 0.5, p + 0.5) of the continuous node, row t spans [t, t + 1)
         pan_pos, tilt_pos = self.continuous_node(pan_deg, tilt_deg)

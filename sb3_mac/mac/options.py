@@ -13,7 +13,9 @@ off there:
   direction is the head's angle corrected by its pixel offset (a head slewing a step per tick lags a turning
   base), instead of the head's angles alone;
 - ``hysteresis``: the navigation node changes only once the direction is
-  :data:`~sb3_mac.mac.controller.NAVIGATION_HYSTERESIS` node widths past its edge;
+  :data:`~sb3_mac.mac.controller.NAVIGATION_HYSTERESIS` node widths past its edge, except into the goal node and
+  in the goal's row (a landmark that drifts out of the goal column as the robot closes in is turned to, instead
+  of the centre column being kept and the robot driven on into the landmark; chosen on development starts);
 - ``veto``: an action the recognition predicts would lose the landmark is not executed;
 - ``camera_greedy`` / ``navigation_greedy``: a unit's moves are its greedy ones
   (``predict(deterministic=True)``) instead of drawn by Eq. 6;
