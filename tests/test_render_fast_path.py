@@ -90,18 +90,29 @@ def test_masks_equal_the_reference_for_any_thresholds_sizes_and_views():
         assert _same_detection(fast.detect(image), plain.detect(image))
 
 
-def test_detections_equal_the_reference_on_scattered_blobs_and_ties():
-    """Many blobs of few pixels (ties for the largest are common), anywhere in frames of any size."""
+@pytest.mark.parametrize("circle_fit", [False, True])
+def test_detections_equal_the_reference_on_scattered_blobs_and_ties(circle_fit):
+    """Many blobs of few pixels (ties for the largest are common), anywhere in frames of any size; with
+    ``circle_fit``, discs cut off by the frame's edge among them."""
+    import cv2
+
     rng = np.random.default_rng(3)
     orange = (240, 110, 20)
+    cropped = 0
     for _ in range(1500):
         h, w = (int(v) for v in rng.integers(1, 70, 2))
         image = np.zeros((h, w, 3), np.uint8)
         image[rng.random((h, w)) < rng.uniform(0, 0.3)] = orange
+        if circle_fit and rng.random() < 0.5:  # a disc somewhere near or across the frame's edge
+            centre = (int(rng.integers(-10, w + 10)), int(rng.integers(-10, h + 10)))
+            cv2.circle(image, centre, int(rng.integers(3, 40)), orange, thickness=-1)
         min_area = int(rng.integers(1, 4))
-        fast = LandmarkRecognizer((4, 150, 70), (20, 255, 255), min_area)
-        plain = ReferenceRecognizer((4, 150, 70), (20, 255, 255), min_area)
-        assert _same_detection(fast.detect(image), plain.detect(image))
+        fast = LandmarkRecognizer((4, 150, 70), (20, 255, 255), min_area, circle_fit=circle_fit)
+        plain = ReferenceRecognizer((4, 150, 70), (20, 255, 255), min_area, circle_fit=circle_fit)
+        detection = fast.detect(image)
+        assert _same_detection(detection, plain.detect(image))
+        cropped += detection.cropped
+    assert cropped > 100  # the edge case is exercised
 
 
 def test_the_grey_of_three_in_range_flags_is_255_only_when_all_three_are():

@@ -176,7 +176,7 @@ class ReferenceRecognizer(LandmarkRecognizer):
         """The landmark's centre in ``image`` (the largest blob of the landmark colour), or not visible."""
         mask = self.mask(image)
         height, width = mask.shape
-        count, _, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        count, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
         if count <= 1:
             return Detection(False, math.nan, math.nan, 0, (width, height))
         areas = stats[1:, cv2.CC_STAT_AREA]
@@ -185,8 +185,13 @@ class ReferenceRecognizer(LandmarkRecognizer):
         if area < self.min_area_px:
             return Detection(False, math.nan, math.nan, 0, (width, height))
         left, top, w, h = (int(v) for v in stats[best, :4])
-        x, y = centroids[best]
-        return Detection(True, float(x), float(y), area, (width, height), (left, top, w, h))
+        x, y = float(centroids[best, 0]), float(centroids[best, 1])
+        # the blob touches the frame's edge: its centre is the fitted circle's with circle_fit (the fit itself is the
+        # one implementation; only the labelling is the reference's)
+        cropped = left == 0 or top == 0 or left + w == width or top + h == height
+        if cropped and self.circle_fit:
+            x, y = self._circle_centre(labels == best, (0, 0), (width, height), (x, y))
+        return Detection(True, x, y, area, (width, height), (left, top, w, h), cropped=cropped)
 
 
 def reference_robot(*args, **kwargs) -> SimulatedRobot:
