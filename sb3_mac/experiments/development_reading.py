@@ -101,8 +101,8 @@ def reading_document(rows: Sequence[dict[str, Any]], command: str, starts: int, 
         f"with {', '.join(without)} switched off, on the first {starts} development starts "
         "(`sb3_mac.experiments.start_sets.development_starts`: drawn as the held-out set is, bearings -110 ... 110 "
         "deg and distances 0.8 ... 2.5 m, from their own seed and noise seeds; none is a held-out start), with the "
-        "units of the held-out runs of training seed 0. The choices of ours that were made by measurement were made "
-        "here, never on the held-out set. Of the additions of ours, "
+        "units of the held-out runs of training seed 0. Every choice of ours made by measurement was made on "
+        "development starts (these, or the paper's starts), never on the held-out set. Of the additions of ours, "
         f"{', '.join(a for a in ADDITIONS if a not in OURS_ADDITIONS)} is off in `ours`.",
         "",
         "Each cell: on target (reached, |excess over the goal-entry distance| <= 2 cm) / runs; then how the others "
