@@ -145,26 +145,41 @@ def recognition_errors(
     return out
 
 
-def _near_goal_view(profile: Any, front_cm: float, offset_deg: float) -> tuple[np.ndarray, Any, float]:
-    """The frame of ``profile``'s robot with the landmark straight ahead and its front ``front_cm`` from it, the
-    head at pan 0 and ``offset_deg`` above the tilt that aims at the landmark's centre (clamped to the tilt range):
-    ``(image, the landmark centre's true projection, the front's distance as the robot measures it)``."""
+def _front_gap_m(profile: Any) -> float:
+    """How much farther the landmark's centre is from the robot's pose than from its front (m): the body's own
+    offset from its pose to its front, plus the landmark's radius, as the robot measures them."""
     body = make_robot(profile, 0.0, 1.0, 0)
-    try:  # the body's own offset from its pose to its front, plus the landmark's radius
-        offset_m = 1.0 - body.distance_cm() / 100.0
+    try:
+        return 1.0 - body.distance_cm() / 100.0
     finally:
         close_robot(body)
-    body = make_robot(profile, 0.0, offset_m + front_cm / 100.0, 0)
+
+
+def _near_goal_views(
+    profile: Any, front_cm: float, offsets_deg: Sequence[float], gap_m: float
+) -> list[tuple[np.ndarray, Any, float]]:
+    """The frames of ``profile``'s robot with the landmark straight ahead and its front ``front_cm`` from it, the
+    head at pan 0 and each of ``offsets_deg`` above the tilt that aims at the landmark's centre (clamped to the tilt
+    range): per offset ``(image, the landmark centre's true projection, the front's distance as the robot measures
+    it)``.
+
+    :param gap_m: :func:`_front_gap_m` of the profile.
+    """
+    body = make_robot(profile, 0.0, gap_m + front_cm / 100.0, 0)
     try:
         aim = body.read_pan_tilt()[1]
     finally:
         close_robot(body)
     low, high = profile.camera.tilt_range_deg
-    body = make_robot(profile, 0.0, offset_m + front_cm / 100.0, 0, tilt_deg=min(max(aim + offset_deg, low), high))
-    try:
-        return body.read_image(), body.landmark_pixel(), float(body.distance_cm())
-    finally:
-        close_robot(body)
+    views = []
+    for offset in offsets_deg:
+        tilt = min(max(aim + offset, low), high)
+        body = make_robot(profile, 0.0, gap_m + front_cm / 100.0, 0, tilt_deg=tilt)
+        try:
+            views.append((body.read_image(), body.landmark_pixel(), float(body.distance_cm())))
+        finally:
+            close_robot(body)
+    return views
 
 
 def _centre_error(found: Any, true: Any) -> float:
@@ -197,6 +212,7 @@ def near_goal_recognition(
 
     profile = load_robot_profile(robot)
     centroid, fitted = LandmarkRecognizer.from_profile(profile), LandmarkRecognizer.from_profile(profile, True)
+    gap_m = _front_gap_m(profile)
     body = make_robot(profile, 0.0, 1.0, 0)
     try:
         boundary = NavigationMapping.from_profile(profile, NEAR_GOAL_GRID).goal_tilt_boundary_deg
@@ -205,8 +221,7 @@ def near_goal_recognition(
         close_robot(body)
     rows = []
     for front in fronts_cm:
-        for offset in offsets_deg:
-            image, true, measured = _near_goal_view(profile, front, offset)
+        for offset, (image, true, measured) in zip(offsets_deg, _near_goal_views(profile, front, offsets_deg, gap_m)):
             plain, circle = centroid.detect(image), fitted.detect(image)
             rows.append({"front_cm": measured, "offset_deg": offset, "found": plain.visible,
                          "rows_share": plain.bbox[3] / image.shape[0] if plain.visible else 0.0,
@@ -229,7 +244,7 @@ def near_goal_frame(robot: str, front_cm: float, offset_deg: float) -> dict[str,
     from sb3_mac.mac import LandmarkRecognizer
 
     profile = load_robot_profile(robot)
-    image, true, _ = _near_goal_view(profile, front_cm, offset_deg)
+    ((image, true, _),) = _near_goal_views(profile, front_cm, (offset_deg,), _front_gap_m(profile))
     plain = LandmarkRecognizer.from_profile(profile).detect(image)
     circle = LandmarkRecognizer.from_profile(profile, circle_fit=True).detect(image)
     return {"image": image, "true": true, "centroid": (plain.x_px + 0.5, plain.y_px + 0.5),
@@ -249,11 +264,9 @@ def clipped_frame(robot: str, front_cm: float, start_m: float) -> dict[str, Any]
     from mac_envs.mujoco_robots import MujocoRobot, Scene, load_mujoco
 
     mujoco = load_mujoco()
-    body = MujocoRobot(robot, 0.0, 1.0, seed=0)
-    offset_m = 1.0 - body.distance_cm() / 100.0
-    body.close()
     room = Scene.around(start_m, 0.0)
-    scene = Scene(dataclasses.replace(room.landmark, x=offset_m + front_cm / 100.0), (), room.room_half_m)
+    gap_m = _front_gap_m(load_robot_profile(robot))
+    scene = Scene(dataclasses.replace(room.landmark, x=gap_m + front_cm / 100.0), (), room.room_half_m)
     frames: dict[str, Any] = {}
     for which in ("ours", "default"):
         body = MujocoRobot(robot, scene=scene, seed=0)
