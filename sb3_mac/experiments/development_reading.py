@@ -71,11 +71,11 @@ def development_specs(
     """
     from sb3_mac.experiments.unit_training import NAVIGATION_GAMMA
 
-    out = []
+    out, compared = [], controllers(without)
     for robot in robots:
         for grid in navigation:
             nav = units[UnitKey("foster_ac", "navigation", tuple(grid), 0, NAVIGATION_GAMMA)]
-            for name, options in controllers(without):
+            for name, options in compared:
                 for i, start in enumerate(starts):
                     camera = units[UnitKey("foster_ac", "camera", MAC_CAMERAS[i % len(MAC_CAMERAS)], 0)]
                     out.append((name, TrialSpec("mac", robot, start, camera, nav, max_steps, options=options)))
