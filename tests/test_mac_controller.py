@@ -192,6 +192,41 @@ def test_head_lag_correction_gives_the_landmarks_direction_and_the_paper_the_hea
         assert record.trajectory.pan_tilt[-1] == (0.0, -20.0)  # the head never moved
 
 
+def test_pixel_direction_reads_a_goal_row_narrower_than_a_tilt_step():
+    """The PeopleBot's goal row at navigation 17x13 is narrower than its 0.7 deg tilt step (contact lies within one
+    step below the row's edge), so the head's angles can step from the row above past it. The head rests 0.3 deg
+    above the edge and the landmark, inside the camera's goal band, is 0.2 deg below it: with ``pixel_direction``
+    the landmark's direction is read from its pixel and is the goal node; with the head-lag correction alone (no
+    lag inside the band) and in the paper's reading it is the head's, one row above."""
+    from mac_envs.platform import goal_entry_distance_cm
+    from mac_envs.robots.profile import load_profile
+    from sb3_mac.mac.mappings import goal_band_px
+    from sb3_mac.mac.recognition import Detection
+
+    profile = load_profile("peoplebot")
+    width, height = profile.camera.image_size
+    fy = (height / 2) / math.tan(math.radians(profile.camera.vfov_deg) / 2)
+    edge = controller(navigation_grid=(17, 13)).mappings(profile)[1].goal_tilt_boundary_deg
+    assert goal_entry_distance_cm(profile, edge - profile.camera.tilt_step_deg, 0.05, 0.05) == 0.0  # contact
+    head, target = edge + 0.3, edge - 0.2
+    y = height / 2 - 0.5 - fy * math.tan(math.radians(target - head))
+    assert abs(y + 0.5 - height / 2) < goal_band_px(profile)[1] / 2  # inside the camera's goal band
+    detection = Detection(True, width / 2 - 0.5, y, 500, (width, height))
+    for options, expected in (
+        (OURS, "goal"),
+        (OURS.with_(pixel_direction=False), "above"),
+        (PAPER, "above"),
+        (PAPER.with_(pixel_direction=True), "goal"),
+    ):
+        ctl = controller(navigation_grid=(17, 13), options=options)
+        mapping = ctl.mappings(profile)[1]
+        pan, tilt = ctl._landmark_direction(profile, mapping, 0.0, head, detection)
+        assert pan == pytest.approx(0.0, abs=1e-9)
+        assert tilt == pytest.approx(target if expected == "goal" else head, abs=1e-9)
+        goal = mapping.goal
+        assert mapping.node(pan, tilt) == (goal if expected == "goal" else (goal[0], goal[1] - 1)), options.name
+
+
 class RecordingUnit(OracleUnit):
     """A navigation unit that records the nodes it is asked at and always drives forward."""
 

@@ -28,7 +28,7 @@ from sb3_mac.mac.robot import Start
 
 #: The additions our controller has on that were chosen on development starts, whose absence the reading shows by
 #: default.
-CHOSEN = ("circle_fit",)
+CHOSEN = ("circle_fit", "pixel_direction")
 #: How many development starts (the first of the one draw).
 DEVELOPMENT_COUNT = 24
 #: The trial record's file name in ``--results`` (beside the robot tests' own).

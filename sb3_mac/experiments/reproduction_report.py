@@ -302,7 +302,9 @@ def options_text(options) -> str:
         "image 40x40 pixels')"
     )
     direction = (
-        "the head's angles, corrected by the landmark's pixel offset where the head lags (ours)"
+        "the head's angles corrected by the landmark's pixel offset everywhere (ours)"
+        if options.pixel_direction
+        else "the head's angles, corrected by the landmark's pixel offset where the head lags (ours)"
         if options.head_lag_correction
         else "the head's pan and tilt as they are"
     )

@@ -14,8 +14,9 @@ One tick of :meth:`MACController.run`:
    pan/tilt (the paper's). With ``head_lag_correction`` (ours), on an axis where the landmark is more
    than :data:`~sb3_mac.mac.mappings.GOAL_BAND_STEPS` steps' image shift from the image centre, the
    head's angle is corrected by the landmark's pixel offset (a camera slewing a step per tick lags a
-   turning base; uncorrected, a unit keeps turning past the landmark). With ``hysteresis`` (ours), the
-   unit's node changes only :data:`NAVIGATION_HYSTERESIS` node widths past a node's edge, so that it does
+   turning base; uncorrected, a unit keeps turning past the landmark); with ``pixel_direction`` (ours), on both
+   axes everywhere, so that the direction is continuous rather than the head's whole steps. With ``hysteresis``
+   (ours), the unit's node changes only :data:`NAVIGATION_HYSTERESIS` node widths past a node's edge, so that it does
    not flip back and forth while the direction hovers at a node's edge; not in the goal's row, where a
    landmark drifting out of the goal column is turned to at once
    (:meth:`~sb3_mac.mac.mappings.NavigationMapping.sticky_node`);
@@ -282,8 +283,12 @@ class MACController:
         tick), the head lags (a turning base outruns a head slewing one step per tick), and that axis's angle is
         corrected by the landmark's pixel offset (:meth:`NavigationMapping.landmark_angles`). Near the centre
         the head's angles are used as they are: they change only when the camera moves, so the node does not
-        flicker with each tick's pixel noise and parallax at a cell edge.
+        flicker with each tick's pixel noise and parallax at a cell edge. With ``pixel_direction``, both axes are
+        corrected everywhere, inside the band too: the direction is then continuous, not the head's whole steps
+        (a goal row narrower than a tilt step is not stepped over; hysteresis, where it is on, damps the flicker).
         """
+        if self.options.pixel_direction:
+            return navigation_map.landmark_angles(pan, tilt, detection.x_px, detection.y_px)
         if not self.options.head_lag_correction:
             return pan, tilt
         (width, height), (band_x, band_y) = profile.camera.image_size, goal_band_px(profile)

@@ -12,6 +12,13 @@ off there:
 - ``head_lag_correction``: where the landmark is more than that many steps' image shift off-centre, its
   direction is the head's angle corrected by its pixel offset (a head slewing a step per tick lags a turning
   base), instead of the head's angles alone;
+- ``pixel_direction``: the landmark's direction is always the head's angles corrected by the landmark's pixel
+  offset (the pinhole back-projection, on both axes, also inside the goal band), instead of the head's angles
+  (the paper's) or the correction only beyond the band (``head_lag_correction``). The head's angles move in whole
+  steps and rest up to half a goal band off the landmark; where the goal row is narrower than a tilt step (the
+  PeopleBot's at 17x13: 0.60 deg of tilt against a 0.7 deg step) they can step from the row above it past it, and
+  the robot drives on into the landmark, and ``goal_step_rounding``'s estimate of how far it is short of the
+  goal row errs by up to half a band (about 0.9 cm there). Chosen on development starts;
 - ``hysteresis``: the navigation node changes only once the direction is
   :data:`~sb3_mac.mac.controller.NAVIGATION_HYSTERESIS` node widths past its edge, except into the goal node and
   in the goal's row (a landmark that drifts out of the goal column as the robot closes in is turned to, instead
@@ -41,9 +48,9 @@ off there:
 
 :data:`OURS` has every addition on except ``navigation_greedy`` (:data:`OURS_ADDITIONS`): greedy navigation moves
 repeat Table 2's tie of "backward" with the rotation for as long as a node lasts, and a robot backs away for
-metres; they are measured in the ablation and left off. ``base_waits_for_camera``, ``goal_step_rounding`` and
-``circle_fit`` were chosen on development starts only (the paper's orientations and draws of our own,
-:func:`~sb3_mac.experiments.start_sets.development_starts`), never on the held-out set.
+metres; they are measured in the ablation and left off. ``base_waits_for_camera``, ``goal_step_rounding``,
+``circle_fit`` and ``pixel_direction`` were chosen on development starts only (the paper's orientations and
+draws of our own, :func:`~sb3_mac.experiments.start_sets.development_starts`), never on the held-out set.
 The navigation mapping's tilt cut (``tilt_cut``) is not an addition: it is
 the paper's, calibrated (:data:`~sb3_mac.mac.mappings.PAPER_TILT_CUT_EXPONENT`), in both; ``"uniform"`` is the
 equal-rows cut this project used before, kept for comparison.
@@ -59,6 +66,7 @@ from typing import Any
 ADDITIONS = (
     "goal_band",
     "head_lag_correction",
+    "pixel_direction",
     "hysteresis",
     "veto",
     "camera_greedy",
@@ -80,6 +88,8 @@ class ControllerOptions:
     :param goal_band: the camera goal node a band of fixed width in camera steps (ours) instead of the uniform
         cut's cell (the paper's).
     :param head_lag_correction: correct the landmark's direction by its pixel offset where the head lags.
+    :param pixel_direction: the landmark's direction always from its pixel (the head's angles corrected by its
+        offset), not only where the head lags.
     :param hysteresis: keep the navigation node for a margin past its edges.
     :param veto: do not execute an action predicted to lose the landmark.
     :param camera_greedy: the camera unit's greedy moves instead of Eq. 6's draws.
@@ -93,6 +103,7 @@ class ControllerOptions:
 
     goal_band: bool = False
     head_lag_correction: bool = False
+    pixel_direction: bool = False
     hysteresis: bool = False
     veto: bool = False
     camera_greedy: bool = False

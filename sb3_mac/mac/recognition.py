@@ -7,7 +7,8 @@ The landmark's centre is the largest blob's centroid (the paper's "centre point 
 touches the frame's edge, the frame cuts the landmark off and the centroid of what is left lies inside the true
 centre, toward the middle of the image: a camera that centres it stops short, and a camera that is already past
 the landmark's centre turns back. Near the landmark, where the ball fills the image (a low, narrow camera at its
-goal-entry distance), every offset crops it and the camera tracks the wrong way. With ``circle_fit`` (ours,
+goal-entry distance), every offset crops it and pulls the centroid off the ball's centre (measured in
+docs/simulator_gaps.md, "Near the goal"). With ``circle_fit`` (ours,
 :class:`~sb3_mac.mac.options.ControllerOptions`), a cropped blob's centre is the centre of the circle fitted to its
 outline's points inside the frame (:func:`fit_circle`), as the landmark is a ball; an uncropped blob keeps its
 centroid exactly.
