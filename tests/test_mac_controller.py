@@ -195,9 +195,10 @@ def test_head_lag_correction_gives_the_landmarks_direction_and_the_paper_the_hea
 def test_pixel_direction_reads_a_goal_row_narrower_than_a_tilt_step():
     """The PeopleBot's goal row at navigation 17x13 is narrower than its 0.7 deg tilt step (contact lies within one
     step below the row's edge), so the head's angles can step from the row above past it. The head rests 0.3 deg
-    above the edge and the landmark, inside the camera's goal band, is 0.2 deg below it: with ``pixel_direction``
-    the landmark's direction is read from its pixel and is the goal node; with the head-lag correction alone (no
-    lag inside the band) and in the paper's reading it is the head's, one row above."""
+    above the edge and the landmark, inside the camera's goal band, is 0.2 deg below it and a little to the side:
+    with ``pixel_direction`` the landmark's tilt is read from its pixel and the node is the goal; the pan stays the
+    head's inside the band. With the head-lag correction alone (no lag inside the band) and in the paper's reading
+    the direction is the head's, one row above."""
     from mac_envs.platform import goal_entry_distance_cm
     from mac_envs.robots.profile import load_profile
     from sb3_mac.mac.mappings import goal_band_px
@@ -208,23 +209,26 @@ def test_pixel_direction_reads_a_goal_row_narrower_than_a_tilt_step():
     fy = (height / 2) / math.tan(math.radians(profile.camera.vfov_deg) / 2)
     edge = controller(navigation_grid=(17, 13)).mappings(profile)[1].goal_tilt_boundary_deg
     assert goal_entry_distance_cm(profile, edge - profile.camera.tilt_step_deg, 0.05, 0.05) == 0.0  # contact
-    head, target = edge + 0.3, edge - 0.2
-    y = height / 2 - 0.5 - fy * math.tan(math.radians(target - head))
+    head = edge + 0.3
+    y = height / 2 - 0.5 - fy * math.tan(math.radians(-0.5))  # 0.5 deg below the head's axis
+    x = width / 2 - 0.5 + 0.3 * goal_band_px(profile)[0] / 2  # a little right, inside the band
     assert abs(y + 0.5 - height / 2) < goal_band_px(profile)[1] / 2  # inside the camera's goal band
-    detection = Detection(True, width / 2 - 0.5, y, 500, (width, height))
-    for options, expected in (
-        (OURS, "goal"),
-        (OURS.with_(pixel_direction=False), "above"),
-        (PAPER, "above"),
-        (PAPER.with_(pixel_direction=True), "goal"),
+    detection = Detection(True, x, y, 500, (width, height))
+    for options, from_pixel in (
+        (OURS, True),
+        (OURS.with_(pixel_direction=False), False),
+        (PAPER, False),
+        (PAPER.with_(pixel_direction=True), True),
     ):
         ctl = controller(navigation_grid=(17, 13), options=options)
         mapping = ctl.mappings(profile)[1]
+        landmark_tilt = mapping.landmark_angles(0.0, head, x, y)[1]
+        assert landmark_tilt == pytest.approx(edge - 0.2, abs=0.01)
         pan, tilt = ctl._landmark_direction(profile, mapping, 0.0, head, detection)
-        assert pan == pytest.approx(0.0, abs=1e-9)
-        assert tilt == pytest.approx(target if expected == "goal" else head, abs=1e-9)
+        assert pan == 0.0  # the head's pan, inside the band
+        assert tilt == (landmark_tilt if from_pixel else head)
         goal = mapping.goal
-        assert mapping.node(pan, tilt) == (goal if expected == "goal" else (goal[0], goal[1] - 1)), options.name
+        assert mapping.node(pan, tilt) == (goal if from_pixel else (goal[0], goal[1] - 1)), options.name
 
 
 class RecordingUnit(OracleUnit):
@@ -358,8 +362,16 @@ def test_goal_step_rounding_ends_one_step_early_only_where_that_step_overshoots_
     def depression(short_m: float) -> float:  # the depression at which the landmark is short_m short of the edge
         return math.degrees(math.atan(height / (at_edge + short_m)))
 
+    def pixel_m(short_m: float) -> float:  # one pixel of tilt's floor distance there (ties go to stopping)
+        fy = (profile.camera.image_size[1] / 2) / math.tan(math.radians(profile.camera.vfov_deg) / 2)
+        return height / math.sin(math.radians(depression(short_m))) ** 2 * math.atan(1 / fy)
+
     rounds = MACController._rounds_into_goal
     assert rounds(mapping, profile, (0.0, -depression(0.4 * step)), node)  # the step overshoots by 0.6: stop
-    assert not rounds(mapping, profile, (0.0, -depression(0.6 * step)), node)  # it overshoots by 0.4: drive on
+    tie = 0.5 * step + 0.9 * pixel_m(0.5 * step)  # the step is nearer, but by less than a pixel's worth: stop
+    assert rounds(mapping, profile, (0.0, -depression(tie)), node)
+    far = 0.5 * step + 1.1 * pixel_m(0.5 * step)  # nearer by more than that: drive on
+    assert not rounds(mapping, profile, (0.0, -depression(far)), node)
+    assert not rounds(mapping, profile, (0.0, -depression(0.8 * step)), node)  # it overshoots by 0.2: drive on
     assert not rounds(mapping, profile, (0.0, -depression(0.1 * step)), (node[0] + 1, node[1]))  # another column
     assert not rounds(mapping, profile, (0.0, -depression(0.1 * step)), (node[0], node[1] - 1))  # two rows above

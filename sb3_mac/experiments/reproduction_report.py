@@ -301,11 +301,13 @@ def options_text(options) -> str:
         else "the uniform cut (each node an equal share of the image, the paper's 'each node covers a region of the "
         "image 40x40 pixels')"
     )
+    corrected = [
+        *(["corrected by the landmark's pixel offset where the head lags"] if options.head_lag_correction else []),
+        *(["the tilt read from the landmark's pixel everywhere"] if options.pixel_direction else []),
+    ]
     direction = (
-        "the head's angles corrected by the landmark's pixel offset everywhere (ours)"
-        if options.pixel_direction
-        else "the head's angles, corrected by the landmark's pixel offset where the head lags (ours)"
-        if options.head_lag_correction
+        f"the head's pan and tilt, {' and '.join(corrected)} (ours)"
+        if corrected
         else "the head's pan and tilt as they are"
     )
     return (

@@ -55,7 +55,7 @@ MUJOCO_GOAL_SHARE = 0.90
 ADDITION_WORDS = {
     "goal_band": "camera goal node 1.5 steps wide (not the uniform cut)",
     "head_lag_correction": "direction corrected by the landmark's pixel offset where the head lags",
-    "pixel_direction": "direction always from the landmark's pixel (not the head's steps)",
+    "pixel_direction": "tilt always from the landmark's pixel (not the head's steps)",
     "hysteresis": "navigation node hysteresis (0.3 node widths)",
     "veto": "lost-landmark veto",
     "camera_greedy": "greedy camera moves (not Eq. 6)",

@@ -14,8 +14,8 @@ One tick of :meth:`MACController.run`:
    pan/tilt (the paper's). With ``head_lag_correction`` (ours), on an axis where the landmark is more
    than :data:`~sb3_mac.mac.mappings.GOAL_BAND_STEPS` steps' image shift from the image centre, the
    head's angle is corrected by the landmark's pixel offset (a camera slewing a step per tick lags a
-   turning base; uncorrected, a unit keeps turning past the landmark); with ``pixel_direction`` (ours), on both
-   axes everywhere, so that the direction is continuous rather than the head's whole steps. With ``hysteresis``
+   turning base; uncorrected, a unit keeps turning past the landmark); with ``pixel_direction`` (ours), the tilt
+   everywhere, so that it is continuous rather than the head's whole steps. With ``hysteresis``
    (ours), the unit's node changes only :data:`NAVIGATION_HYSTERESIS` node widths past a node's edge, so that it does
    not flip back and forth while the direction hovers at a node's edge; not in the goal's row, where a
    landmark drifting out of the goal column is turned to at once
@@ -277,41 +277,50 @@ class MACController:
         """The landmark's direction ``(pan, tilt)`` for the navigation unit: the orientation at which the camera
         has the landmark centred (Table 2's).
 
-        That is the head's own angles (the paper's reading, and ours while the camera keeps up with the
-        landmark). With ``head_lag_correction``, on an axis where the landmark is farther from the image centre
-        than :data:`~sb3_mac.mac.mappings.GOAL_BAND_STEPS` steps' image shift (more than the head takes back in a
-        tick), the head lags (a turning base outruns a head slewing one step per tick), and that axis's angle is
-        corrected by the landmark's pixel offset (:meth:`NavigationMapping.landmark_angles`). Near the centre
-        the head's angles are used as they are: they change only when the camera moves, so the node does not
-        flicker with each tick's pixel noise and parallax at a cell edge. With ``pixel_direction``, both axes are
-        corrected everywhere, inside the band too: the direction is then continuous, not the head's whole steps
-        (a goal row narrower than a tilt step is not stepped over; hysteresis, where it is on, damps the flicker).
+        That is the head's own angles (the paper's reading). With ``head_lag_correction``, on an axis where the
+        landmark is farther from the image centre than :data:`~sb3_mac.mac.mappings.GOAL_BAND_STEPS` steps' image
+        shift (more than the head takes back in a tick), the head lags (a turning base outruns a head slewing one
+        step per tick), and that axis's angle is corrected by the landmark's pixel offset
+        (:meth:`NavigationMapping.landmark_angles`); nearer the centre the head's angles are used as they are.
+        With ``pixel_direction``, the tilt is corrected everywhere, inside the band too: it is then continuous,
+        not the head's whole steps, so a goal row narrower than a tilt step is not stepped over. The pan keeps the
+        head's steps inside the band: near the landmark one rotation of the base turns its direction by more than a
+        fine grid's column (the camera sits ahead of the axis the base turns about), and a continuous pan would
+        turn the robot back and forth across the goal column.
         """
-        if self.options.pixel_direction:
-            return navigation_map.landmark_angles(pan, tilt, detection.x_px, detection.y_px)
-        if not self.options.head_lag_correction:
-            return pan, tilt
-        (width, height), (band_x, band_y) = profile.camera.image_size, goal_band_px(profile)
-        lag_x = abs(detection.x_px + 0.5 - width / 2) > band_x
-        lag_y = abs(detection.y_px + 0.5 - height / 2) > band_y
-        if lag_x or lag_y:
+        lag_x = lag_y = False
+        if self.options.head_lag_correction:
+            (width, height), (band_x, band_y) = profile.camera.image_size, goal_band_px(profile)
+            lag_x = abs(detection.x_px + 0.5 - width / 2) > band_x
+            lag_y = abs(detection.y_px + 0.5 - height / 2) > band_y
+        correct_tilt = lag_y or self.options.pixel_direction
+        if lag_x or correct_tilt:
             landmark_pan, landmark_tilt = navigation_map.landmark_angles(pan, tilt, detection.x_px, detection.y_px)
-            pan, tilt = (landmark_pan if lag_x else pan), (landmark_tilt if lag_y else tilt)
+            pan, tilt = (landmark_pan if lag_x else pan), (landmark_tilt if correct_tilt else tilt)
         return pan, tilt
 
     @staticmethod
     def _rounds_into_goal(navigation_map: NavigationMapping, profile, direction, node) -> bool:
         """Whether one forward step would carry the landmark's direction farther past the goal row's edge than it
         is now short of it (``goal_step_rounding``), by the veto's floor model (a landmark on the floor seen from
-        the camera's height); only at the goal column's node one row above the goal row."""
+        the camera's height); only at the goal column's node one row above the goal row.
+
+        Ties go to stopping: the step is taken only where it is nearer by more than one pixel of tilt's worth of
+        floor distance at this depression (the estimate's resolution). Stopping short costs at most that much
+        excess; a step too far can end in contact where the goal row is shallow, and the floor model's own error
+        lies on the side of stepping (it reads a landmark whose centre is above the floor as farther than it is).
+        """
         if node != (navigation_map.goal[0], navigation_map.goal[1] - 1):
             return False
         depression, edge = -direction[1], -navigation_map.goal_tilt_boundary_deg
         if not 0 < depression < edge:
             return False
-        height, step = float(profile.camera.height_m), float(profile.base.step_m)
+        camera = profile.camera
+        height, step = float(camera.height_m), float(profile.base.step_m)
         short_m = height / math.tan(math.radians(depression)) - height / math.tan(math.radians(edge))
-        return short_m < step / 2
+        fy = (camera.image_size[1] / 2) / math.tan(math.radians(camera.vfov_deg) / 2)
+        pixel_m = height / math.sin(math.radians(depression)) ** 2 * math.atan(1.0 / fy)
+        return short_m < step / 2 + pixel_m
 
     # --------------------------------------------------------------- the tests
     def align_camera(self, robot, max_steps: int | None = None) -> AlignRecord:

@@ -12,13 +12,15 @@ off there:
 - ``head_lag_correction``: where the landmark is more than that many steps' image shift off-centre, its
   direction is the head's angle corrected by its pixel offset (a head slewing a step per tick lags a turning
   base), instead of the head's angles alone;
-- ``pixel_direction``: the landmark's direction is always the head's angles corrected by the landmark's pixel
-  offset (the pinhole back-projection, on both axes, also inside the goal band), instead of the head's angles
-  (the paper's) or the correction only beyond the band (``head_lag_correction``). The head's angles move in whole
-  steps and rest up to half a goal band off the landmark; where the goal row is narrower than a tilt step (the
-  PeopleBot's at 17x13: 0.60 deg of tilt against a 0.7 deg step) they can step from the row above it past it, and
-  the robot drives on into the landmark, and ``goal_step_rounding``'s estimate of how far it is short of the
-  goal row errs by up to half a band (about 0.9 cm there). Chosen on development starts;
+- ``pixel_direction``: the landmark's tilt is always the head's tilt corrected by the landmark's pixel offset (the
+  pinhole back-projection, also inside the goal band), instead of the head's tilt (the paper's) or the correction
+  only beyond the band (``head_lag_correction``). The head's angles move in whole steps and rest up to half a goal
+  band off the landmark; where the goal row is narrower than a tilt step (the PeopleBot's at 17x13) the head's tilt
+  can step from the row above it past it, and the robot drives on into the landmark, and ``goal_step_rounding``'s
+  estimate of how far it is short of the goal row errs by up to half a band. Only the tilt: near the landmark a
+  rotation of the base turns its direction by more than a fine grid's column, and a continuous pan turns the
+  robot back and forth across the goal column (measured on development starts at 33x25). Chosen on development
+  starts;
 - ``hysteresis``: the navigation node changes only once the direction is
   :data:`~sb3_mac.mac.controller.NAVIGATION_HYSTERESIS` node widths past its edge, except into the goal node and
   in the goal's row (a landmark that drifts out of the goal column as the robot closes in is turned to, instead
@@ -37,7 +39,9 @@ off there:
   floor model: the camera's height and the base's step from the platform spec) to carry the landmark's direction
   farther past the goal row's edge than it is now short of it: the run ends at the step nearest the goal-entry
   distance rather than the first step past it (a base step longer than the tolerance, the Aibo's 3 cm, would
-  otherwise end up to a whole step inside it);
+  otherwise end up to a whole step inside it). Ties go to stopping: the step is taken only where it is nearer by
+  more than one pixel of tilt's worth of distance, as a step too far can end in contact where the goal row is
+  shallow (a development start of the PeopleBot at 17x13: 0.98 cm short, read as 1.06 cm, stepped into the ball);
 - ``circle_fit``: a landmark blob that touches the frame's edge is centred by the circle fitted to its outline
   inside the frame (:func:`~sb3_mac.mac.recognition.fit_circle`) instead of by its centroid, which the crop pulls
   toward the image's middle. At its goal the ball fills the frame of a low camera with a narrow field of view
@@ -88,8 +92,8 @@ class ControllerOptions:
     :param goal_band: the camera goal node a band of fixed width in camera steps (ours) instead of the uniform
         cut's cell (the paper's).
     :param head_lag_correction: correct the landmark's direction by its pixel offset where the head lags.
-    :param pixel_direction: the landmark's direction always from its pixel (the head's angles corrected by its
-        offset), not only where the head lags.
+    :param pixel_direction: the landmark's tilt always from its pixel (the head's tilt corrected by its offset),
+        not only where the head lags.
     :param hysteresis: keep the navigation node for a margin past its edges.
     :param veto: do not execute an action predicted to lose the landmark.
     :param camera_greedy: the camera unit's greedy moves instead of Eq. 6's draws.
