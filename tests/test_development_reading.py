@@ -44,7 +44,7 @@ def test_the_document_counts_each_controllers_runs_by_the_robot_tests_definition
 
     rows = [row("ours", "reached", 3.5), row("ours", "reached", 6.0), row("ours", "contact", 0.0)]
     rows += [row("ours without circle_fit", "step_limit", 40.0), row("ours without circle_fit", "reached", 2.0)]
-    text = reading_document(rows, "cmd", 24)
+    text = reading_document(rows, "cmd", 24, ("circle_fit",))
     line = next(t for t in text.splitlines() if t.startswith("| minibot"))
     assert line == "| minibot | 9x7 | 1/3 (1 contact before the goal) | 1/2 (1 step limit) |"
     assert "In all: ours 1/3 on target; ours without circle_fit 1/2 on target." in text
