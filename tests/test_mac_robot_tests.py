@@ -197,3 +197,15 @@ def test_robot_tests_quick_from_the_library_without_scripts(tmp_path):
     assert again.returncode == 0, again.stderr[-3000:]
     assert (results / "trials.jsonl").read_text().splitlines() == trials
     assert (docs / "robot_tests_quick.md").read_text() == report
+
+
+def test_every_ablation_row_is_described_by_words_of_its_own():
+    """Each row of the ablation (every addition, the gamma-0.9 units, the tie-break) has its own description, so
+    no row can be printed with another's words (circle_fit once showed the tie-break's)."""
+    from sb3_mac.experiments.robot_test_plan import ablation_controllers
+    from sb3_mac.experiments.robot_tests_report import ADDITION_WORDS
+
+    added = [name.removeprefix("paper+") for name, _, _ in ablation_controllers() if name.startswith("paper+")]
+    added.append("drawn_move_tie_break")
+    assert sorted(ADDITION_WORDS) == sorted(added)
+    assert len(set(ADDITION_WORDS.values())) == len(ADDITION_WORDS)

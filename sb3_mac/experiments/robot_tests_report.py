@@ -62,7 +62,9 @@ ADDITION_WORDS = {
     "navigation_greedy": "greedy navigation moves (not Eq. 6; not in ours)",
     "base_waits_for_camera": "the base waits until the camera has caught up",
     "goal_step_rounding": "stop one step early where that step overshoots more",
+    "circle_fit": "a landmark cut off by the frame's edge centred by a fitted circle (not its centroid)",
     GAMMA_ADDITION: "gamma-0.9 navigation units (not 0.7)",
+    "drawn_move_tie_break": "the seed of lowest drawn-move error per size",
 }
 
 
@@ -461,9 +463,7 @@ def ablation_section(rows: Sequence[dict], plan: RobotTestPlan, errors: dict, su
         for name, trials in entries:
             hits = sum(map(on_target, trials))
             added = name.removeprefix("paper+") if name.startswith("paper+") else None
-            what = {None: "none" if name == "paper" else "all of the above"}.get(added) or ADDITION_WORDS.get(
-                added, "the seed of lowest drawn-move error per size"
-            )
+            what = {None: "none" if name == "paper" else "all of the above"}.get(added) or ADDITION_WORDS[added]
             if name == "paper" or not trials or not base:
                 effect = "-"
             else:
