@@ -52,6 +52,7 @@ from sb3_mac.experiments.comparison import (
     check_arguments,
     plan_comparison,
     quick_settings,
+    reusable_results,
     run_planned,
     status_table,
 )
@@ -59,7 +60,7 @@ from sb3_mac.experiments.comparison_report import ReportContext, comparison_repo
 from sb3_mac.experiments.executor_options import executor_from_args
 from sb3_mac.experiments.learners import BUDGET, COMPARED_ROWS, LEARNERS, ROWS
 from sb3_mac.experiments.record import RunRecord
-from sb3_mac.experiments.runner import add_runner_arguments, display_path, finished_results
+from sb3_mac.experiments.runner import add_runner_arguments, display_path
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -127,11 +128,8 @@ def main() -> None:
     except ValueError as error:
         parser.error(str(error))
     record = None if args.quick else RunRecord(args.record, root=ROOT)
-    if args.status:
-        reusable = finished_results(plan.specs, args.log_folder, record)
-        print(status_table(plan.specs, reusable))
-        recorded = finished_results(plan.specs, args.log_folder, record, any_code=True)
-        print(f"{sum(a is None and b is not None for a, b in zip(reusable, recorded))} more are recorded by other code")
+    if args.status:  # what a round would reuse (the tiered run) and what it would run
+        print(status_table(plan.specs, reusable_results(plan.specs, args.log_folder, record)))
         return
     try:
         executor = executor_from_args(args)

@@ -231,6 +231,11 @@ def test_the_tiered_run_reuses_a_legacy_row_made_by_other_code_and_reruns_a_verd
     ran = []
     real = comparison.run_all
     monkeypatch.setattr(comparison, "run_all", lambda specs, *a, **k: ran.extend(specs) or real(specs, *a, **k))
+    reusable = comparison.reusable_results([legacy, verdict], tmp_path / "runs", record)
+    assert [r is not None for r in reusable] == [True, False]  # what --status reports is what the round does
+    assert "To run: 1 runs of verdict rows (the comparison's solve rule) and 0 of legacy rows." in (
+        comparison.status_table([legacy, verdict], reusable)
+    )
     outcome = comparison.run_planned(comparison.Plan([legacy, verdict], []), tmp_path / "runs", record, 0, False)
     assert ran == [verdict]  # the verdict row reruns under today's code; the legacy row runs once, ever
     by_spec = {r.spec: r for r in outcome.results}

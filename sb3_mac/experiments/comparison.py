@@ -258,6 +258,23 @@ def plan_comparison(settings: ComparisonSettings, root: Path = Path(".")) -> Pla
     return plan
 
 
+def reusable_results(specs: Sequence[RunSpec], log_folder: Path, record: RunRecord | None) -> list[RunResult | None]:
+    """Each planned run's result that a round reuses, None where the round runs it: the tiered run. A row no
+    verdict reads (under :data:`~sb3_mac.experiments.learners.LEGACY_RULE`) runs once and is cached, whatever code
+    recorded it; a verdict row's run is reused only where its run key matches (the learner's code, its config and
+    the library versions), so it reruns after a change to any of them.
+
+    :param specs: the planned runs.
+    :param log_folder: the runs' folders.
+    :param record: the committed record of finished runs, or None.
+    """
+    strict = finished_results(specs, log_folder, record)
+    legacy = [i for i, spec in enumerate(specs) if spec.solve_rule != COMPARISON_RULE and strict[i] is None]
+    for i, result in zip(legacy, finished_results([specs[i] for i in legacy], log_folder, record, any_code=True)):
+        strict[i] = result
+    return strict
+
+
 def run_planned(
     plan: Plan,
     log_folder: Path,
@@ -281,11 +298,13 @@ def run_planned(
     """
     specs = plan.specs
     if not report_only:
-        # The tiered run: a row no verdict reads (the legacy rule) runs once and is cached, whatever code recorded
-        # it; the verdict rows rerun where their learner's code or config changed (the runner's run key).
-        legacy = [spec for spec in specs if spec.solve_rule != COMPARISON_RULE]
-        found = finished_results(legacy, log_folder, record, any_code=True)
-        cached = {spec: result for spec, result in zip(legacy, found) if result is not None}
+        # The tiered run (reusable_results): a legacy row's recorded run is kept whatever code made it; the runner
+        # reuses the rest by their run keys.
+        cached = {
+            spec: result
+            for spec, result in zip(specs, reusable_results(specs, log_folder, record))
+            if result is not None and spec.solve_rule != COMPARISON_RULE
+        }
         outcome = run_all(
             [spec for spec in specs if spec not in cached], log_folder, workers=workers, tensorboard=tensorboard,
             record=record,
@@ -440,7 +459,7 @@ def extended_curves(runs: Sequence[RunResult], end: int) -> list[tuple[list, lis
 def status_table(specs: Sequence[RunSpec], found: Sequence[RunResult | None]) -> str:
     """How far the planned runs are: per env, grid and row, the runs finished (in the folder or the record) of
     those planned, the worker-minutes they took, and the minutes the rest would take at their mean (unknown
-    for a row with none finished yet).
+    for a row with none finished yet); and how many of the runs to go are of verdict rows.
 
     :param specs: the planned runs.
     :param found: each one's result, or None where it has not finished.
@@ -468,8 +487,12 @@ def status_table(specs: Sequence[RunSpec], found: Sequence[RunResult | None]) ->
             f"| {'?' if left is None else f'{left:.1f}'} |"
         )
     finished = sum(r is not None for r in found)
+    left = [spec for spec, result in zip(specs, found) if result is None]
+    verdict_left = sum(spec.solve_rule == COMPARISON_RULE for spec in left)
     return "\n".join(rows) + (
-        f"\n\n{finished} of {len(specs)} runs finished, {total_taken:.0f} worker-minutes taken; the rest: about "
+        f"\n\nTo run: {verdict_left} runs of verdict rows (the comparison's solve rule) and "
+        f"{len(left) - verdict_left} of legacy rows."
+        f"\n{finished} of {len(specs)} runs finished, {total_taken:.0f} worker-minutes taken; the rest: about "
         f"{total_left:.0f} worker-minutes{f' and {unknown} runs of rows with none finished yet' if unknown else ''}."
         f"\nThe code of the finished runs: {code_versions([r for r in found if r is not None])}."
     )
