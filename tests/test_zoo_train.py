@@ -618,3 +618,18 @@ def test_shipped_navigation_config_resolves_the_centre_column(tmp_path, monkeypa
     assert set(forward) <= {centre}, f"greedy forward in pan columns {forward.tolist()}, expected only {centre}"
     result = evaluate_exhaustive(model, env)
     assert result.solved(), result
+
+
+def test_a_config_entry_is_read_fresh_after_an_edit_and_each_reader_gets_its_own_copy(tmp_path):
+    """The parse is cached by content: a caller that changes its entry changes no one else's, and an edit of the
+    file (same size, at once) is seen by the next read."""
+    from sb3_mac.zoo.manager import find_config_entry
+
+    path = tmp_path / "ppo.yml"
+    path.write_text("CameraGrid-v0:\n  n_envs: 4\n  policy_kwargs: {net_arch: [64]}\n")
+    name, entry = find_config_entry(path, "CameraGrid-v0", "ppo")
+    assert name == "CameraGrid-v0" and entry == {"n_envs": 4, "policy_kwargs": {"net_arch": [64]}}
+    entry["policy_kwargs"]["net_arch"].append(8)
+    assert find_config_entry(path, "CameraGrid-v0", "ppo")[1]["policy_kwargs"] == {"net_arch": [64]}
+    path.write_text("CameraGrid-v0:\n  n_envs: 8\n  policy_kwargs: {net_arch: [64]}\n")
+    assert find_config_entry(path, "CameraGrid-v0", "ppo")[1]["n_envs"] == 8

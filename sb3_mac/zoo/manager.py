@@ -24,7 +24,9 @@ and overrides only public methods:
 
 from __future__ import annotations
 
+import copy
 import difflib
+import functools
 import inspect
 import os
 import random
@@ -103,6 +105,29 @@ def _is_atari(env_id: str) -> bool:
         return False
 
 
+def _read_yaml(path: str | os.PathLike) -> Any:
+    """The parsed content of the YAML file ``path``, a copy of its own for the caller to change. Each distinct
+    content is parsed once (a plan's specs read the same few configs thousands of times); the file itself is read
+    every time, so an edit is always seen.
+
+    :raises ZooConfigError: the file cannot be read or is not YAML.
+    """
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise ZooConfigError(f"hyperparameter file {path} cannot be read: {exc.strerror}") from exc
+    try:
+        return copy.deepcopy(_parsed_yaml(text))
+    except yaml.YAMLError as exc:
+        raise ZooConfigError(f"hyperparameter file {path} is not valid YAML: {exc}") from exc
+
+
+@functools.lru_cache(maxsize=64)
+def _parsed_yaml(text: str) -> Any:
+    """:func:`_read_yaml`'s cache: ``text`` parsed (safely; by libyaml where PyYAML has it)."""
+    return yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+
+
 def find_config_entry(path: str | os.PathLike, env_id: str, algo: str) -> tuple[str, dict[str, Any]] | None:
     """The entry of a YAML hyperparameter file that the zoo will use for ``env_id``, or None if it has none.
 
@@ -116,13 +141,7 @@ def find_config_entry(path: str | os.PathLike, env_id: str, algo: str) -> tuple[
     :return: ``(entry name, entry)``, or None.
     :raises ZooConfigError: the file is missing, is not YAML, is not a mapping, or its entry is not a mapping.
     """
-    try:
-        with open(path) as f:
-            data = yaml.safe_load(f)
-    except OSError as exc:
-        raise ZooConfigError(f"hyperparameter file {path} cannot be read: {exc.strerror}") from exc
-    except yaml.YAMLError as exc:
-        raise ZooConfigError(f"hyperparameter file {path} is not valid YAML: {exc}") from exc
+    data = _read_yaml(path)
     if data is None:
         return None
     if not isinstance(data, dict):
@@ -152,8 +171,7 @@ def read_config_entry(path: str | os.PathLike, env_id: str, algo: str) -> tuple[
     """
     found = find_config_entry(path, env_id, algo)
     if found is None:
-        with open(path) as f:
-            keys = sorted(map(str, yaml.safe_load(f) or {}))
+        keys = sorted(map(str, _read_yaml(path) or {}))
         raise ZooConfigError(
             f"hyperparameter file {path} has no entry for --algo {algo} --env {env_id}: expected a key "
             f"'{env_id}' or 'default', found {keys}"
