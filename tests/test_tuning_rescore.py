@@ -94,3 +94,21 @@ def test_a_trial_is_prunable_only_after_its_first_update():
     (trial,) = study.trials
     assert trial.user_attrs["prunable_from"] == 1_024
     assert trial.intermediate_values and min(trial.intermediate_values) > 1_024, trial.intermediate_values
+
+
+def test_the_tuning_plans_every_chunk_at_once_so_no_worker_waits_for_another_studys_slow_chunk(tmp_path):
+    """Round-robin over the studies, every round planned up front from the storage: an existing study's shares sum
+    to the trials it lacks, a new study gets one job (it runs the defaults first) and is planned again after, and
+    a study's jobs have indices of their own (samplers seeded apart where two run at once)."""
+    from sb3_mac.experiments.tuning_studies import DEFAULTS_ATTR, chunk_jobs
+
+    settings = TuningSettings(f"sqlite:///{tmp_path / 's.db'}", tmp_path / "s.db", tmp_path, n_trials=8, chunk=2)
+    old, new = ("a2c", "CameraGrid-v0:5x5"), ("ppo", "CameraGrid-v0:5x5")
+    study = optuna.create_study(study_name=LEARNERS["a2c"].study_name("CameraGrid-v0", (5, 5)),
+                                storage=settings.storage)  # fmt: skip
+    study.set_user_attr(DEFAULTS_ATTR, {"score": 1.0})
+    study.add_trial(optuna.trial.create_trial(value=3.0))  # 1 of 8 finished: 7 lacking
+    jobs = [(label, share, index) for label, _, share, _, index in chunk_jobs([old, new], settings, 2, None)]
+    assert jobs == [("a2c", 2, 0), ("ppo", 2, 0), ("a2c", 2, 1), ("a2c", 2, 2), ("a2c", 1, 3)]
+    next_round = chunk_jobs([old, new], settings, 2)  # the next round alone: as a round was planned before
+    assert [(label, share) for label, _, share, *_ in next_round] == [("a2c", 2), ("ppo", 2)]

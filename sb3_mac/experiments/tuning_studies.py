@@ -380,34 +380,57 @@ def run_chunk(job: tuple) -> int:
 SEED_STRIDE = 1_000_003
 
 
-def chunk_jobs(pending: Sequence[tuple[str, str]], settings: TuningSettings, capacity: int) -> list[tuple]:
-    """One round's jobs: for each unfinished study, ``capacity // len(pending)`` workers (at least one; one for a
-    study whose defaults have not run yet), each with a share of at most ``settings.chunk`` of the trials the study
-    still lacks, the shares summing to no more than those (read from the storage now).
+def chunk_jobs(
+    pending: Sequence[tuple[str, str]], settings: TuningSettings, capacity: int, rounds: int | None = 1
+) -> list[tuple]:
+    """The jobs of the next ``rounds`` rounds (None: as many as it takes every study to its trials), planned now
+    from the storage as if each round's trials finished. A round gives each unfinished study ``capacity //
+    len(unfinished)`` workers (at least one), each with a share of at most ``settings.chunk`` of the trials the
+    study still lacks, the shares summing to no more than those; a study whose defaults have not run yet gets one
+    job only (one worker, which runs them first) and is planned again once they have. Each job of a study has an
+    index of its own (its place among the study's jobs), so that two of its jobs running at once seed their
+    samplers apart (:func:`run_chunk`).
 
     :param pending: the unfinished studies, ``(learner, env:NXxNY)``.
     :param settings: the tuning.
     :param capacity: how many jobs the executor runs at once.
+    :param rounds: how many rounds to plan (1: the next one).
     """
-    per_study = max(1, capacity // max(len(pending), 1))
-    jobs = []
-    for label, task in pending:
-        missing, workers = settings.n_trials, 1  # a new study: one worker, which runs the defaults first
+    missing, new = {}, set()
+    for study in pending:
+        lacking, has_defaults = settings.n_trials, False
         with contextlib.suppress(KeyError):
-            name = LEARNERS[label].study_name(*parse_task(task))
-            study = optuna.load_study(study_name=name, storage=settings.storage)
-            missing -= finished(study)
-            workers = per_study if DEFAULTS_ATTR in study.user_attrs else 1
-        base, extra = divmod(max(missing, 1), workers)
-        shares = [min(settings.chunk, base + (index < extra)) for index in range(workers)]
-        jobs += [(label, task, share, settings, index) for index, share in enumerate(shares) if share > 0]
+            stored = optuna.load_study(study_name=LEARNERS[study[0]].study_name(*parse_task(study[1])),
+                                       storage=settings.storage)  # fmt: skip
+            lacking -= finished(stored)
+            has_defaults = DEFAULTS_ATTR in stored.user_attrs
+        missing[study] = max(lacking, 1)  # a finished study still gets one job: it runs missing defaults
+        if not has_defaults:
+            new.add(study)
+    jobs, planned, done_rounds = [], dict.fromkeys(pending, 0), 0
+    while rounds is None or done_rounds < rounds:
+        active = [study for study in pending if missing[study] > 0]
+        if not active:
+            break
+        per_study = max(1, capacity // len(active))
+        for study in active:
+            workers = 1 if study in new else per_study
+            base, extra = divmod(missing[study], workers)
+            shares = [min(settings.chunk, base + (index < extra)) for index in range(workers)]
+            for share in filter(None, shares):
+                jobs.append((*study, share, settings, planned[study]))
+                planned[study] += 1
+            missing[study] = 0 if study in new else missing[study] - sum(shares)
+        done_rounds += 1
     return jobs
 
 
 def tune(tasks: Sequence[tuple[str, str]], settings: TuningSettings, workers: int | Executor) -> None:
-    """Run every study to ``settings.n_trials`` finished trials, round-robin, a chunk of every unfinished study
-    per round, each chunk in a worker (:func:`chunk_jobs`: with more workers than studies, several workers share a
-    study, against its storage). A study whose chunk fails is reported and left.
+    """Run every study to ``settings.n_trials`` finished trials: every chunk planned at once, round-robin over the
+    studies (:func:`chunk_jobs`; with more workers than studies, several workers share a study, against its
+    storage), and handed to the executor as workers free up, so that no worker waits for another study's slow
+    chunk. A study whose defaults had not run is planned again once they have; a study whose chunk fails is
+    reported and left.
 
     :param tasks: ``(learner, env:NXxNY)`` pairs.
     :param settings: the tuning.
@@ -419,18 +442,18 @@ def tune(tasks: Sequence[tuple[str, str]], settings: TuningSettings, workers: in
     executor = executor_for(workers)
     capacity = executor.capacity() if hasattr(executor, "capacity") else 1
     pending = list(tasks)
-    while pending:  # round-robin, a chunk of every unfinished study per round
-        jobs = chunk_jobs(pending, settings, capacity)
-        pending, failed = [], set()
-        for (label, task, *_), output in map_in_workers(run_chunk, jobs, executor):
+    while pending:
+        reached: dict[tuple[str, str], int] = {}
+        failed = set()
+        for (label, task, *_), output in map_in_workers(run_chunk, chunk_jobs(pending, settings, capacity, None),
+                                                         executor):  # fmt: skip
             if isinstance(output, BaseException):
                 print(f"{label} {task}: {type(output).__name__}: {output}", flush=True)
                 failed.add((label, task))
                 continue
             print(f"{time.strftime('%H:%M:%S')} {label} {task}: {output} finished trials", flush=True)
-            if output < settings.n_trials and (label, task) not in pending:
-                pending.append((label, task))
-        pending = [study for study in pending if study not in failed]
+            reached[(label, task)] = max(output, reached.get((label, task), 0))
+        pending = [study for study in pending if study not in failed and reached.get(study, 0) < settings.n_trials]
 
 
 def load_studies(tasks: Sequence[tuple[str, str]], storage: str) -> dict[tuple[str, str], optuna.Study]:
