@@ -241,3 +241,28 @@ def test_the_tiered_run_reuses_a_legacy_row_made_by_other_code_and_reruns_a_verd
     by_spec = {r.spec: r for r in outcome.results}
     assert by_spec[legacy].code_key == "made-by-older-code" and by_spec[verdict].code_key == verdict.code_key
     assert outcome.reused == 1 and not outcome.failures
+
+
+def test_the_round_costs_read_the_verdict_runs_a_change_to_one_learner_reruns_from_the_record():
+    """Summed from the record: the verdict rows' worker-hours against 12, and per learner module the runs a change
+    to it reruns (by the import closure the run key hashes), their minutes on 2 cores against 90. Legacy rows are in
+    neither; until every verdict run is recorded, no aim is read."""
+    from fake_results import fake_result
+
+    def verdict(algo, seed, minutes):
+        spec = RunSpec(**{**tiny(algo=algo, seed=seed).as_dict(), **rule_fields(COMPARISON_RULE)})
+        return fake_result(spec, 500, seconds=60 * minutes)
+
+    q = [verdict("q_learning", seed, 50) for seed in range(3)]  # 150 worker-min: 75 min on 2 cores
+    f = [verdict("foster_ac", seed, 200) for seed in range(2)]  # 400 worker-min: 200 min on 2 cores
+    legacy = fake_result(RunSpec(**{**tiny(seed=9).as_dict(), **rule_fields(LEGACY_RULE)}), 500, seconds=36_000)
+    results = [*q, *f, legacy]
+    assert comparison.reruns_after([r.spec for r in results], "sb3_mac.tabular.q_learning") == [True] * 3 + [False] * 3
+    text = comparison.round_costs(results, [r.spec for r in results])
+    assert "9.2 worker-hours over 5 of their 5 planned runs (aim <= 12 worker-hours: met)" in text
+    assert "`sb3_mac.tabular.q_learning` reruns 3 runs: 75 min on 2 cores (aim <= 90 min: met)" in text
+    assert "`sb3_mac.foster_ac.foster_ac` reruns 2 runs: 200 min on 2 cores (aim <= 90 min: not met)" in text
+    unfinished = comparison.round_costs(results[1:], [r.spec for r in results])
+    assert (
+        "over 4 of their 5 planned runs (aim <= 12 worker-hours: not read yet; the rest are still to run)" in unfinished
+    )

@@ -1,6 +1,6 @@
 """The comparison of FosterAC with SB3 baselines (``scripts/compare.py``): its settings, the runs it plans
 (:func:`plan_comparison`), running them (:func:`run_planned`), and the numbers the report is read from
-(:func:`summarise`, :func:`tuning_seed_steps`, :func:`status_table`, :func:`full_run_time`).
+(:func:`summarise`, :func:`tuning_seed_steps`, :func:`status_table`, :func:`full_run_time`, :func:`round_costs`).
 
 The markdown is built by :mod:`~sb3_mac.experiments.comparison_report`. Paths are the caller's: ``root`` is the
 repository whose ``zoo_configs/`` hold the tuned and shipped configs (``Path(".")``, the working directory, by
@@ -523,6 +523,73 @@ def full_run_time(results: Sequence[RunResult], planned: int) -> str:
         f"of {planned} planned runs finished so far alone take {need:.0f} min on {cores} cores, one run per core"
         f"{'' if len(results) == planned else ', and the rest take more'}. What costs most: {named}."
     )
+
+
+#: The tiered run's aims: the verdict rows (the comparison's solve rule) from scratch within this many worker-hours,
+#: and a round after a change to one learner's own code within ``(minutes, cores)``.
+VERDICT_COST_AIM_HOURS = 12.0
+ROUND_AIM = (90, 2)
+#: The learners' own modules whose change a round is measured for: FosterAC's, and each tabular learner's.
+ROUND_MODULES = (
+    "sb3_mac.foster_ac.foster_ac",
+    "sb3_mac.tabular.q_learning",
+    "sb3_mac.tabular.q_lambda",
+    "sb3_mac.tabular.dyna_q",
+    "sb3_mac.tabular.rmax",
+)
+
+
+def reruns_after(specs: Sequence[RunSpec], module: str) -> list[bool]:
+    """For each run, whether a change to ``module`` reruns it: ``module`` is in the import closure its run key
+    hashes (:func:`~sb3_mac.experiments.code_key.run_roots`), the same closure that decides the rerun.
+
+    :param specs: the runs.
+    :param module: one of our modules, e.g. ``"sb3_mac.tabular.q_learning"``.
+    """
+    from sb3_mac.experiments.code_key import import_closure, run_roots
+
+    closures: dict[tuple, tuple[str, ...]] = {}
+    out = []
+    for spec in specs:
+        roots = run_roots(spec.algo, spec.code_modules())
+        if roots not in closures:
+            closures[roots] = import_closure(roots)
+        out.append(module in closures[roots])
+    return out
+
+
+def round_costs(results: Sequence[RunResult], specs: Sequence[RunSpec]) -> str:
+    """The tiered run's costs, summed from the record: the verdict rows' runs from scratch against
+    :data:`VERDICT_COST_AIM_HOURS`, and, per module of :data:`ROUND_MODULES`, the round a change to it would take
+    (the verdict runs it reruns, their worker time spread over the cores, or their longest run where that is
+    longer) against :data:`ROUND_AIM`. Legacy rows run once and are in neither.
+
+    :param results: the finished runs.
+    :param specs: the planned runs.
+    """
+    verdict = [r for r in results if r.spec.solve_rule == COMPARISON_RULE]
+    planned = sum(spec.solve_rule == COMPARISON_RULE for spec in specs)
+    hours = sum(r.wall_clock for r in verdict) / 3600
+    complete = len(verdict) == planned
+    met = "met" if complete and hours <= VERDICT_COST_AIM_HOURS else "not met" if complete else "not read yet"
+    lines = [
+        f"The verdict rows from scratch, summed from the record: {hours:.1f} worker-hours over {len(verdict)} of their "
+        f"{planned} planned runs (aim <= {VERDICT_COST_AIM_HOURS:g} worker-hours: {met}"
+        f"{'' if complete else '; the rest are still to run'})."
+    ]
+    minutes_aim, cores = ROUND_AIM
+    for module in ROUND_MODULES:
+        runs = [r for r, rerun in zip(verdict, reruns_after([r.spec for r in verdict], module)) if rerun]
+        if not runs:
+            continue
+        seconds = [r.wall_clock for r in runs]
+        minutes = max(sum(seconds) / cores, max(seconds)) / 60
+        ok = "met" if complete and minutes <= minutes_aim else "not met" if complete else "not read yet"
+        lines.append(
+            f"- A round after a change to `{module}` reruns {len(runs)} runs: {minutes:.0f} min on {cores} cores "
+            f"(aim <= {minutes_aim} min: {ok})."
+        )
+    return "\n".join(lines)
 
 
 def code_versions(results: Sequence[RunResult]) -> str:

@@ -22,6 +22,7 @@ from sb3_mac.experiments.comparison import (
     code_versions,
     extended_curves,
     full_run_time,
+    round_costs,
     row_name,
     row_seeds,
     summarise,
@@ -768,6 +769,7 @@ CPU time far less). Logs and models: `{display_path(context.log_folder, root)}`,
 {kept}
 The code they were made with (the commit, `+dirty` if it had uncommitted changes): {made_with}.
 {full_run_time(outcome.results, len(plan.specs)) if not omitted and not settings.quick else ""}
+{round_costs(outcome.results, plan.specs) if not settings.quick else ""}
 {"Not in this document: " + "; ".join(missing) + "." if missing else ""}
 
 {chr(10).join(sections)}
