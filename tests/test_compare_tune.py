@@ -152,17 +152,19 @@ def test_compare_quick_runs_end_to_end(tmp_path):
     made_with = re.findall(rf"({version}): (\d+)", report)
     assert len(made_with) == 1 and int(made_with[0][1]) > 0 and "not kept" not in report, made_with
 
-    # The same comparison on a local Ray instance of 2 CPUs: every run's result equal to the local pool's, bit for bit.
-    command = [sys.executable, str(ROOT / "scripts" / "compare.py"), "--quick", "--no-tensorboard", "--executor", "ray"]
+    # Its comparison section on a local Ray instance of 2 CPUs: every run's result equal to the local pool's, bit for
+    # bit (one section: test_ray_executor.py holds the executor itself to the local pool on its own runs).
+    command = [sys.executable, str(ROOT / "scripts" / "compare.py"), "--quick", "--no-tensorboard", "--executor", "ray",
+               "--sections", "comparison"]  # fmt: skip
     on_ray = subprocess.run(
         [*command, "--workers", "2", "--log-folder", str(tmp_path / "ray")], capture_output=True, text=True, timeout=400
     )
     assert on_ray.returncode == 0, on_ray.stderr[-3000:]
     assert "on RayExecutor(a local instance of 2 CPU(s))" in on_ray.stdout
     local, ray = _results(tmp_path / "quick"), _results(tmp_path / "ray" / "quick")
-    assert len(local) >= 20 and local.keys() == ray.keys()
-    for key, result in local.items():
-        assert [ray[key][name] for name in CURVE] == [result[name] for name in CURVE], key
+    assert len(local) >= 20 and len(ray) >= 6 and ray.keys() < local.keys()
+    for key, result in ray.items():
+        assert [result[name] for name in CURVE] == [local[key][name] for name in CURVE], key
 
 
 #: What a run's result holds that the executor must not change: steps-to-solve and the whole curve.
