@@ -258,21 +258,34 @@ def plan_comparison(settings: ComparisonSettings, root: Path = Path(".")) -> Pla
     return plan
 
 
-def reusable_results(specs: Sequence[RunSpec], log_folder: Path, record: RunRecord | None) -> list[RunResult | None]:
-    """Each planned run's result that a round reuses, None where the round runs it: the tiered run. A row no
-    verdict reads (under :data:`~sb3_mac.experiments.learners.LEGACY_RULE`) runs once and is cached, whatever code
-    recorded it; a verdict row's run is reused only where its run key matches (the learner's code, its config and
-    the library versions), so it reruns after a change to any of them.
+def cached_legacy_results(
+    specs: Sequence[RunSpec], log_folder: Path, record: RunRecord | None
+) -> dict[RunSpec, RunResult]:
+    """The tiered run's cache: each recorded run of a row no verdict reads (under
+    :data:`~sb3_mac.experiments.learners.LEGACY_RULE`), whatever code recorded it; such a row runs once.
 
     :param specs: the planned runs.
     :param log_folder: the runs' folders.
     :param record: the committed record of finished runs, or None.
     """
-    strict = finished_results(specs, log_folder, record)
-    legacy = [i for i, spec in enumerate(specs) if spec.solve_rule != COMPARISON_RULE and strict[i] is None]
-    for i, result in zip(legacy, finished_results([specs[i] for i in legacy], log_folder, record, any_code=True)):
-        strict[i] = result
-    return strict
+    legacy = [spec for spec in specs if spec.solve_rule != COMPARISON_RULE]
+    found = finished_results(legacy, log_folder, record, any_code=True)
+    return {spec: result for spec, result in zip(legacy, found) if result is not None}
+
+
+def reusable_results(specs: Sequence[RunSpec], log_folder: Path, record: RunRecord | None) -> list[RunResult | None]:
+    """Each planned run's result that a round reuses, None where the round runs it: a legacy row's from
+    :func:`cached_legacy_results`; a verdict row's only where its run key matches (the learner's code, its config
+    and the library versions), so it reruns after a change to any of them.
+
+    :param specs: the planned runs.
+    :param log_folder: the runs' folders.
+    :param record: the committed record of finished runs, or None.
+    """
+    cached = cached_legacy_results(specs, log_folder, record)
+    rest = [spec for spec in specs if spec not in cached]
+    found = dict(zip(rest, finished_results(rest, log_folder, record)))
+    return [cached[spec] if spec in cached else found[spec] for spec in specs]
 
 
 def run_planned(
@@ -298,13 +311,9 @@ def run_planned(
     """
     specs = plan.specs
     if not report_only:
-        # The tiered run (reusable_results): a legacy row's recorded run is kept whatever code made it; the runner
-        # reuses the rest by their run keys.
-        cached = {
-            spec: result
-            for spec, result in zip(specs, reusable_results(specs, log_folder, record))
-            if result is not None and spec.solve_rule != COMPARISON_RULE
-        }
+        # The tiered run: a legacy row's recorded run is kept whatever code made it; the runner reuses the rest by
+        # their run keys (as reusable_results reads them for --status).
+        cached = cached_legacy_results(specs, log_folder, record)
         outcome = run_all(
             [spec for spec in specs if spec not in cached], log_folder, workers=workers, tensorboard=tensorboard,
             record=record,
@@ -539,23 +548,31 @@ ROUND_MODULES = (
 )
 
 
-def reruns_after(specs: Sequence[RunSpec], module: str) -> list[bool]:
-    """For each run, whether a change to ``module`` reruns it: ``module`` is in the import closure its run key
-    hashes (:func:`~sb3_mac.experiments.code_key.run_roots`), the same closure that decides the rerun.
+def run_closures(specs: Sequence[RunSpec]) -> list[frozenset[str]]:
+    """Each run's code closure: the modules of ours its run key hashes
+    (:func:`~sb3_mac.experiments.code_key.run_roots`), so a change to any of them reruns it.
 
     :param specs: the runs.
-    :param module: one of our modules, e.g. ``"sb3_mac.tabular.q_learning"``.
     """
     from sb3_mac.experiments.code_key import import_closure, run_roots
 
-    closures: dict[tuple, tuple[str, ...]] = {}
+    closures: dict[tuple[str, ...], frozenset[str]] = {}
     out = []
     for spec in specs:
         roots = run_roots(spec.algo, spec.code_modules())
         if roots not in closures:
-            closures[roots] = import_closure(roots)
-        out.append(module in closures[roots])
+            closures[roots] = frozenset(import_closure(roots))
+        out.append(closures[roots])
     return out
+
+
+def reruns_after(specs: Sequence[RunSpec], module: str) -> list[bool]:
+    """For each run, whether a change to ``module`` reruns it (``module`` is in its :func:`run_closures`).
+
+    :param specs: the runs.
+    :param module: one of our modules, e.g. ``"sb3_mac.tabular.q_learning"``.
+    """
+    return [module in closure for closure in run_closures(specs)]
 
 
 def round_costs(results: Sequence[RunResult], specs: Sequence[RunSpec]) -> str:
@@ -578,8 +595,9 @@ def round_costs(results: Sequence[RunResult], specs: Sequence[RunSpec]) -> str:
         f"{'' if complete else '; the rest are still to run'})."
     ]
     minutes_aim, cores = ROUND_AIM
+    closures = run_closures([r.spec for r in verdict])
     for module in ROUND_MODULES:
-        runs = [r for r, rerun in zip(verdict, reruns_after([r.spec for r in verdict], module)) if rerun]
+        runs = [r for r, closure in zip(verdict, closures) if module in closure]
         if not runs:
             continue
         seconds = [r.wall_clock for r in runs]
