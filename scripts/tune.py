@@ -50,7 +50,9 @@ the same env step under the comparison's budget (``--budget``) as in the trial.
 its defaults, each as the config it would be written as, run on 3 fresh seeds (2000-2002: neither the comparison's
 nor the tuning seed) for ``--budget`` env steps; the study keeps the outcome and chooses the candidate of the lowest
 IQM of steps-to-solve (an unsolved run counting as the budget), so that a config is chosen for the env rather than
-for one seed. ``--write-configs`` then writes that choice.
+for one seed. ``--write-configs`` then writes that choice. Its finished runs are kept in ``--rescore-record``
+(``zoo_configs/optuna/rescore_runs.jsonl``, committed with the storage), so that a rescoring longer than one sitting
+resumes on another machine.
 """
 
 from __future__ import annotations
@@ -70,6 +72,7 @@ from sb3_mac.experiments.learners import (
     TUNING_STORAGE,
     parse_task,
 )
+from sb3_mac.experiments.record import RunRecord
 from sb3_mac.experiments.runner import add_runner_arguments, display_path
 from sb3_mac.experiments.tuning_configs import write_configs
 from sb3_mac.experiments.tuning_report import tuning_document, tuning_table
@@ -124,6 +127,13 @@ def main() -> None:
         "fresh seeds at --budget, chosen by IQM (sb3_mac.experiments.tuning_rescore); runs under <log-folder>/rescore",
     )
     parser.add_argument(
+        "--rescore-record",
+        type=Path,
+        default=Path("zoo_configs") / "optuna" / "rescore_runs.jsonl",
+        help="--rescore: the committed record of its finished runs (results, no models), so that a rescoring "
+        "resumes on another machine (a path relative to the repository)",
+    )
+    parser.add_argument(
         "--quick",
         action="store_true",
         help="2 trials of A2C on 5x5, 2,000 steps, temporary storage; it sets --learners, --envs, --n-trials, "
@@ -165,7 +175,12 @@ def main() -> None:
     studies = load_studies(tasks, settings.storage)
     if args.rescore:
         ready = {key: study for key, study in studies.items() if finished(study) >= settings.configs_min_trials}
-        for (label, task), kept in rescore(ready, settings, log_folder / "rescore", executor).items():
+        rescore_record = RunRecord(
+            args.rescore_record if args.rescore_record.is_absolute() else ROOT / args.rescore_record, root=ROOT
+        )
+        for (label, task), kept in rescore(
+            ready, settings, log_folder / "rescore", executor, record=rescore_record
+        ).items():
             best = kept["candidates"][kept["chosen"]]
             name = "defaults" if best["source"] == "defaults" else f"trial {best['number']}"
             print(

@@ -9,6 +9,7 @@ import pytest
 import yaml
 
 from sb3_mac.experiments.learners import LEARNERS
+from sb3_mac.experiments.record import RunRecord
 from sb3_mac.experiments.runner import load_result
 from sb3_mac.experiments.tuning import RESCORED_ATTR, choice
 from sb3_mac.experiments.tuning_configs import write_configs
@@ -39,7 +40,8 @@ def test_rescoring_runs_the_best_trials_and_the_defaults_on_fresh_seeds_and_choo
     assert [c.number for c in found[:-1]] == [t.number for t in best_two] and found[-1].source == "defaults"
 
     seeds = (2000, 2001)
-    kept = rescore({TASK: study}, settings, tmp_path / "rescore", workers=0, seeds=seeds, top=2)[TASK]
+    record = RunRecord(tmp_path / "rescore_runs.jsonl")
+    kept = rescore({TASK: study}, settings, tmp_path / "rescore", workers=0, seeds=seeds, top=2, record=record)[TASK]
     assert kept["seeds"] == list(seeds) and kept["budget"] == 4_000 and len(kept["candidates"]) == len(found)
     for candidate, scored in zip(found, kept["candidates"]):
         specs = [candidate_spec(*TASK, candidate, seed, settings) for seed in seeds]
@@ -69,6 +71,12 @@ def test_rescoring_runs_the_best_trials_and_the_defaults_on_fresh_seeds_and_choo
     assert "rescored on seeds 2000, 2001 at 4,000 env steps" in path.read_text()
     # A rescoring run again reuses every run: the outcome is the same.
     assert rescore({TASK: study}, settings, tmp_path / "rescore", workers=0, seeds=seeds, top=2)[TASK] == kept
+    # So does one on another machine (a fresh folder) from the committed record alone: nothing is trained.
+    elsewhere = tmp_path / "elsewhere"
+    again = RunRecord(tmp_path / "rescore_runs.jsonl")
+    assert len(again) == len(found) * len(seeds)
+    assert rescore({TASK: study}, settings, elsewhere, workers=0, seeds=seeds, top=2, record=again)[TASK] == kept
+    assert not [p for p in elsewhere.iterdir() if p.is_dir()]  # no run folder: every run came from the record
     # A trial finished after the rescoring that beats one it rescored makes it stale: the first stage's choice holds.
     first = complete[0]
     study.add_trial(optuna.trial.create_trial(params=first.params, distributions=first.distributions, value=-1.0))

@@ -7,7 +7,9 @@ objective) and its defaults are rescored alike: every candidate is the zoo confi
 (:func:`~sb3_mac.experiments.tuning_configs.chosen_entry`: DQN's exploration rescaled, the learner's overrides), run
 on :data:`RESCORE_SEEDS` (neither the comparison's seeds nor the tuning seed) for the comparison's budget under the
 comparison's solve rule, through the experiment runner (so the runs resume and are shared with any other command that
-makes the same spec). A candidate's score is the IQM of its runs' steps-to-solve, an unsolved run counting as the
+makes the same spec), and kept in a committed record of runs (``scripts/tune.py --rescore-record``,
+:class:`~sb3_mac.experiments.record.RunRecord`), so that a rescoring longer than one sitting resumes on another
+machine. A candidate's score is the IQM of its runs' steps-to-solve, an unsolved run counting as the
 budget; ties go to the lower restricted mean, then to the defaults, then to the better trial. The outcome is kept in
 the study (:data:`RESCORED_ATTR`), and :func:`~sb3_mac.experiments.tuning.choice` takes it over the tuning seed's.
 """
@@ -24,6 +26,7 @@ import optuna
 from sb3_mac.experiments.executor import Executor
 from sb3_mac.experiments.learner_runs import learner_spec
 from sb3_mac.experiments.learners import LEARNERS, parse_task
+from sb3_mac.experiments.record import RunRecord
 from sb3_mac.experiments.runner import RunSpec, run_all
 from sb3_mac.experiments.statistics import iqm, restricted_mean
 from sb3_mac.experiments.tuning import DEFAULTS_ATTR, RESCORED_ATTR, Choice, best_trials
@@ -108,6 +111,7 @@ def rescore(
     workers: int | Executor = 2,
     seeds: Sequence[int] = RESCORE_SEEDS,
     top: int = RESCORE_TOP,
+    record: RunRecord | None = None,
 ) -> dict[tuple[str, str], dict[str, Any]]:
     """Rescore every study's candidates (:func:`candidates`) on ``seeds`` at the comparison's budget, in one round of
     the runner over all studies (``folder``: the runs, reused when an interrupted rescoring runs again), and keep each
@@ -119,6 +123,8 @@ def rescore(
     :param workers: worker processes, or an executor.
     :param seeds: the rescoring seeds.
     :param top: trials rescored per study.
+    :param record: a record of finished runs: the runs it holds (made by the same code) are reused, and every run
+        that finishes is added to it (saved as the runner saves a record: every few minutes and at the end).
     :return: per study, the outcome it now keeps.
     """
     if not seeds or len(set(seeds)) != len(seeds):
@@ -128,7 +134,7 @@ def rescore(
         for key, study in studies.items()
     }
     specs = [spec for rows in plan.values() for _, specs in rows for spec in specs]
-    outcome = run_all(specs, folder, workers=workers, progress=False)
+    outcome = run_all(specs, folder, workers=workers, progress=False, record=record)
     results = {result.spec: result for result in outcome.results}
     out = {}
     for key, rows in plan.items():
