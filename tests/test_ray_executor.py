@@ -281,3 +281,24 @@ def test_without_ray_the_error_names_the_extra_and_bad_options_are_refused():
     with pytest.raises(ValueError, match="a Ray job must be an importable module-level function"):
         list(RayExecutor(1).map(lambda x: x, [1]))
     assert isinstance(LocalPool(0), Executor)
+
+
+def test_the_local_instance_has_a_token_of_its_own_which_the_driver_holds_only_while_it_is_connected(
+    ray_pool, monkeypatch
+):
+    """Ray 2.61 refuses to start a cluster without an authentication token: each local instance makes a random one,
+    in its processes' environment and the driver's while connected; the driver's environment is as it was after."""
+    auth = ray_pool._instance.auth
+    assert auth["RAY_AUTH_MODE"] == "token" and len(auth["RAY_AUTH_TOKEN"]) == 64
+    assert {name: os.environ.get(name) for name in ray_local.AUTH_ENV} == auth
+    keeper = ray_pool._instance.keeper
+    head = [pid for pid in ray_local.session_members(keeper.pid) if pid != keeper.pid]
+    assert any(f"RAY_AUTH_TOKEN={auth['RAY_AUTH_TOKEN']}".encode() in Path(f"/proc/{pid}/environ").read_bytes()
+               for pid in head)  # fmt: skip
+
+    monkeypatch.setenv("RAY_AUTH_TOKEN", "the user's own")
+    monkeypatch.delenv("RAY_AUTH_MODE", raising=False)
+    other = ray_local.LocalInstance("127.0.0.1:1", keeper, {"RAY_AUTH_MODE": "token", "RAY_AUTH_TOKEN": "x" * 64})
+    with ray_local.auth_environment(other):
+        assert os.environ["RAY_AUTH_TOKEN"] == "x" * 64 and os.environ["RAY_AUTH_MODE"] == "token"
+    assert os.environ["RAY_AUTH_TOKEN"] == "the user's own" and "RAY_AUTH_MODE" not in os.environ

@@ -7,7 +7,9 @@ returns its result (and, for a training, its run folder's files) to the driver; 
 own scratch folder.
 
 - **Where.** ``address=None`` starts a local Ray instance of ``workers`` CPUs on the loopback (node address
-  127.0.0.1, no dashboard, usage statistics off); ``"auto"`` or ``"ray://host:port"`` joins a cluster.
+  127.0.0.1, no dashboard, usage statistics off, token authentication with a random token of its own:
+  :data:`~sb3_mac.experiments.ray_local.AUTH_ENV`); ``"auto"`` or ``"ray://host:port"`` joins a cluster, with
+  the cluster's token where it has one (Ray reads it from ``RAY_AUTH_TOKEN`` or ``~/.ray/auth_token``).
 - **The code** reaches the workers through Ray's runtime environment: the checkout that holds ``sb3_mac`` is
   the job's ``working_dir`` (results, virtual environments and version control left out, :data:`EXCLUDES`),
   and each task imports this project from that copy (``mac_envs`` from its ``envs/``), so every node runs the
@@ -183,6 +185,7 @@ class RayExecutor:
         self.max_retries = max_retries
         self._started = False
         self._instance = None  # the local instance this started (ray_local.LocalInstance)
+        self._auth = contextlib.ExitStack()  # this process's environment holds its token while it runs
 
     def __repr__(self) -> str:
         where = f"address={self.address!r}" if self.address else f"a local instance of {self.workers} CPU(s)"
@@ -203,6 +206,7 @@ class RayExecutor:
             from sb3_mac.experiments import ray_local
 
             self._instance = ray_local.start(self.workers, LOCAL_OBJECT_STORE)
+            self._auth.enter_context(ray_local.auth_environment(self._instance))  # its token, until it stops
             address = self._instance.address
         try:
             ray.init(address=address, runtime_env=runtime_env, log_to_driver=False, configure_logging=False)
@@ -224,6 +228,7 @@ class RayExecutor:
         if self._instance is not None:
             self._instance.stop()
             self._instance = None
+        self._auth.close()
 
     def capacity(self) -> int:
         """How many tasks run at once: the local instance's CPUs, or the cluster's (joining it first)."""

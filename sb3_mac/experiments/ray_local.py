@@ -1,15 +1,16 @@
 """A local Ray instance that ends with the process that started it, however that process ends.
 
 ``ray.init()`` without an address starts Ray's processes as children of the driver; when the driver is killed
-(``kill -9``, which runs no clean-up), some of them (Ray's agents, workers that are busy) outlive it. So the
-Ray executor starts its local instance here instead: :func:`start` launches a small keeper process in a session
-of its own, which runs ``ray start --head --block`` on the loopback (127.0.0.1, no dashboard, no usage
-statistics) and watches the driver. When the driver is gone, or asks it to stop (:meth:`LocalInstance.stop`),
-the keeper kills its whole session (every Ray process of the instance, itself last). Terminal interrupts
-(Ctrl-C) reach only the driver, which cancels its tasks and then stops the instance.
+(``kill -9``, which runs no clean-up), some of them (Ray's agents, workers that are busy) outlive it. So the Ray
+executor starts its local instance here instead: :func:`start` launches a small keeper process in a session of its
+own, which runs ``ray start --head --block`` on the loopback (127.0.0.1, no dashboard, no usage statistics, token
+authentication with a token of its own: :data:`AUTH_ENV`) and watches the driver. When the driver is gone, or asks
+it to stop (:meth:`LocalInstance.stop`), the keeper kills its whole session (every Ray process of the instance,
+itself last). Terminal interrupts (Ctrl-C) reach only the driver, which cancels its tasks and then stops the
+instance.
 
-Run as a script, it is the keeper: ``python sb3_mac/experiments/ray_local.py --driver PID --num-cpus N
---port PORT --object-store-memory BYTES`` (it needs only the standard library and Ray's CLI).
+Run as a script, it is the keeper: ``python sb3_mac/experiments/ray_local.py --driver PID --num-cpus N --port PORT
+--object-store-memory BYTES`` (it needs only the standard library and Ray's CLI).
 """
 
 from __future__ import annotations
@@ -17,11 +18,13 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import secrets
 import signal
 import socket
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,6 +34,11 @@ POLL = 0.5
 START_TIMEOUT = 120.0
 #: What the keeper prints once ``ray start`` has come up.
 READY = "sb3-mac: ray head ready"
+#: The environment variables of Ray's token authentication (Ray 2.52 and later; on by default from 2.59 for a local
+#: instance and from 2.61 for every cluster, when ``ray start`` refuses to start without a token). Each local instance
+#: gets a random token of its own, in the environment of its processes and of its driver only; a Ray before 2.52
+#: ignores both variables.
+AUTH_ENV = ("RAY_AUTH_MODE", "RAY_AUTH_TOKEN")
 
 
 @dataclass
@@ -39,10 +47,13 @@ class LocalInstance:
 
     :param address: ``"127.0.0.1:<port>"``, for ``ray.init(address=...)``.
     :param keeper: the keeper process (the leader of the instance's session).
+    :param auth: the instance's token authentication, :data:`AUTH_ENV` -> value: the driver's environment while it
+        is connected (:func:`auth_environment`).
     """
 
     address: str
     keeper: subprocess.Popen
+    auth: dict[str, str]
 
     def stop(self) -> None:
         """End every process of the instance (the keeper kills its session) and wait for the keeper."""
@@ -82,7 +93,8 @@ def start(num_cpus: int, object_store_memory: int) -> LocalInstance:
         "--object-store-memory",
         str(object_store_memory),
     ]
-    env = dict(os.environ, RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0", RAY_USAGE_STATS_ENABLED="0")
+    auth = dict(zip(AUTH_ENV, ("token", secrets.token_hex(32))))
+    env = dict(os.environ, RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0", RAY_USAGE_STATS_ENABLED="0", **auth)
     keeper = subprocess.Popen(
         command, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env
     )
@@ -95,10 +107,29 @@ def start(num_cpus: int, object_store_memory: int) -> LocalInstance:
         lines.append(line)
         if line.strip() == READY:
             _drain(keeper)
-            return LocalInstance(f"127.0.0.1:{port}", keeper)
+            return LocalInstance(f"127.0.0.1:{port}", keeper, auth)
     keeper.kill()
     output = "".join(lines[-20:])
     raise RuntimeError(f"the local Ray instance did not start (port {port}):\n{output}")
+
+
+@contextlib.contextmanager
+def auth_environment(instance: LocalInstance) -> Iterator[None]:
+    """This process's environment holds the instance's token authentication (:data:`AUTH_ENV`) inside the block,
+    and what it held before after it.
+
+    :param instance: the local instance.
+    """
+    before = {name: os.environ.get(name) for name in AUTH_ENV}
+    os.environ.update(instance.auth)
+    try:
+        yield
+    finally:
+        for name, value in before.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
 
 
 def _drain(process: subprocess.Popen) -> None:
