@@ -25,15 +25,15 @@ EOF
 }
 
 if [ -n "${SB3_MAC_TORCH:-}" ]; then
-    python -m pip install --quiet --no-compile "$SB3_MAC_TORCH" || exit 1
+    python -m pip install --quiet "$SB3_MAC_TORCH" || exit 1
 elif reachable "$index"; then
-    if ! python -m pip install --quiet --no-compile --timeout 10 --retries 0 --index-url "$index" "torch==$torch_version"; then
+    if ! python -m pip install --quiet --timeout 10 --retries 0 --index-url "$index" "torch==$torch_version"; then
         echo "could not install torch==$torch_version from $index: installing it from pip's own index instead"
-        python -m pip install --quiet --no-compile "torch==$torch_version" || exit 1
+        python -m pip install --quiet "torch==$torch_version" || exit 1
     fi
 else
     echo "PyTorch's CPU index ($index) is unreachable: installing torch==$torch_version from pip's own index"
-    python -m pip install --quiet --no-compile "torch==$torch_version" || exit 1
+    python -m pip install --quiet "torch==$torch_version" || exit 1
 fi
 python - <<'EOF' || exit 1
 import warnings

@@ -4,9 +4,6 @@
 # from pip's own index where that one is unreachable; set SB3_MAC_TORCH to pick another, e.g. SB3_MAC_TORCH="torch"
 # on a GPU machine), then this project in editable mode with its test extra, its mujoco extra (the MuJoCo robots,
 # whose tests need it: they fail, not skip, without it) and its cluster extra (Ray, for --executor ray and its tests). Re-sourcing it is cheap.
-# pip runs with --no-compile: Python compiles each module the first time it is imported instead of pip compiling every
-# file of every package at install (most of Ray and of torch is never imported here); it halved the install of Ray,
-# MuJoCo and Optuna into a fresh venv, measured side by side (16.0 s against 33.6 s, downloads cached).
 _sb3_mac_root="$(cd "$(dirname "${BASH_SOURCE[0]:-$0}")/.." && pwd)"
 _sb3_mac_setup() {
     local venv="$_sb3_mac_root/.venv"
@@ -17,9 +14,9 @@ _sb3_mac_setup() {
     . "$venv/bin/activate" || return 1
     if [ ! -f "$venv/.sb3_mac_installed" ] || [ "$_sb3_mac_root/pyproject.toml" -nt "$venv/.sb3_mac_installed" ]; then
         echo "installing PyTorch (CPU) and sb3-mac into .venv: a few minutes"
-        python -m pip install --quiet --no-compile --upgrade pip || return 1
+        python -m pip install --quiet --upgrade pip || return 1
         bash "$_sb3_mac_root/scripts/install_torch.sh" || return 1
-        python -m pip install --quiet --no-compile -e "$_sb3_mac_root[test,mujoco,cluster]" || return 1
+        python -m pip install --quiet -e "$_sb3_mac_root[test,mujoco,cluster]" || return 1
         touch "$venv/.sb3_mac_installed"
     fi
 }

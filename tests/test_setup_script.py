@@ -71,7 +71,7 @@ def test_an_unreachable_cpu_index_falls_back_to_the_plain_name_and_says_so(fake_
     env["SB3_MAC_TORCH_INDEX"] = "http://127.0.0.1:9/whl/cpu"  # the discard port: refused at once
     proc = install(env)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert log.read_text().splitlines() == ["install --quiet --no-compile torch==2.13.0"]  # no --index-url
+    assert log.read_text().splitlines() == ["install --quiet torch==2.13.0"]  # no --index-url
     assert "PyTorch's CPU index (http://127.0.0.1:9/whl/cpu) is unreachable" in proc.stdout
     import torch
 
@@ -84,7 +84,7 @@ def test_a_reachable_cpu_index_is_asked_for_the_cpu_build_with_a_short_timeout_a
     proc = install(env)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     (line,) = log.read_text().splitlines()
-    assert line == f"install --quiet --no-compile --timeout 10 --retries 0 --index-url {local_index} torch==2.13.0"
+    assert line == f"install --quiet --timeout 10 --retries 0 --index-url {local_index} torch==2.13.0"
     assert "unreachable" not in proc.stdout and "installed torch " in proc.stdout
 
 
@@ -93,7 +93,7 @@ def test_a_failed_install_from_a_reachable_cpu_index_falls_back_too(fake_pip, lo
     env["SB3_MAC_TORCH_INDEX"], env["FAKE_PIP_REFUSES_THE_INDEX"] = local_index, "1"
     proc = install(env)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert log.read_text().splitlines()[1:] == ["install --quiet --no-compile torch==2.13.0"]
+    assert log.read_text().splitlines()[1:] == ["install --quiet torch==2.13.0"]
     assert f"could not install torch==2.13.0 from {local_index}" in proc.stdout
 
 
@@ -102,7 +102,7 @@ def test_a_torch_of_ones_own_is_installed_as_given(fake_pip):
     env["SB3_MAC_TORCH"] = "torch>=2.3"
     proc = install(env)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert log.read_text().splitlines() == ["install --quiet --no-compile torch>=2.3"]
+    assert log.read_text().splitlines() == ["install --quiet torch>=2.3"]
 
 
 def test_setup_says_what_it_installs_before_it_starts_and_runs_the_torch_step():
