@@ -470,7 +470,7 @@ def test_compare_refuses_a_seed_count_below_one_by_name():
 def test_tuned_rows_are_set_against_their_tuning_seed_from_the_study(tmp_path):
     """The tuning-seed table reads each tuned row's best trial from the storage: solved, unsolved, or absent."""
     from sb3_mac.experiments.statistics import Estimate
-    from sb3_mac.experiments.tuning import DEFAULTS_ATTR
+    from sb3_mac.experiments.tuning import DEFAULTS_ATTR, RESCORED_ATTR
 
     storage = f"sqlite:///{tmp_path / 'tuning.db'}"
     grid = (20, 20)
@@ -491,8 +491,8 @@ def test_tuned_rows_are_set_against_their_tuning_seed_from_the_study(tmp_path):
     assert not (tmp_path / "missing.db").exists()
     summary = {name: {"steps": Estimate(v, v, v)} for name, v in (("dqn:tuned", 8_500), ("ppo:tuned", 20_000))}
     lines = comparison_report.tuning_seed_table(summary, steps).splitlines()
-    assert "| dqn:tuned | 5,000 | 8,500 | 1.7x |" in lines
-    assert ["ppo:tuned", "unsolved within 300,000", "20,000", "-"] in _rows("\n".join(lines))  # its protocol's cap
+    assert "| dqn:tuned | 5,000 | not rescored | 8,500 | 1.7x |" in lines
+    assert ["ppo:tuned", "unsolved within 300,000", "not rescored", "20,000", "-"] in _rows("\n".join(lines))  # cap
     assert comparison_report.tuning_seed_table(summary, {}) == ""
     assert "best trials" not in "\n".join(lines)  # 1.7x: within 2x of the tuning score, no trials listed
     summary["dqn:tuned"] = {"steps": Estimate(12_000, 12_000, 12_000)}  # 2.4x: the study's trials are shown
@@ -506,6 +506,26 @@ def test_tuned_rows_are_set_against_their_tuning_seed_from_the_study(tmp_path):
     )
     again = comparison.tuning_seed_steps(names, "CameraGrid-v0", grid, tmp_path / "tuning.db")
     assert again["dqn:tuned"] == comparison.TuningSeed(5_000, None, True, ((1, 5_000.0), (0, 7_000.0)))
+    # Rescored, the choice's score is its rescoring IQM (it chose trial 0 there), and the factor is read against it.
+    candidates = [
+        {"source": "trial", "number": 1, "iqm": 9_000.0, "solved": 3, "steps_to_solve": [8_000, 9_000, 10_000]},
+        {"source": "trial", "number": 0, "iqm": 6_000.0, "solved": 3, "steps_to_solve": [5_000, 6_000, 7_000]},
+        {"source": "defaults", "number": None, "iqm": 300_000.0, "solved": 0, "steps_to_solve": [None] * 3},
+    ]
+    optuna.load_study(study_name=LEARNERS["dqn"].study_name("CameraGrid-v0", grid), storage=storage).set_user_attr(
+        RESCORED_ATTR, {"seeds": [2000, 2001, 2002], "budget": 300_000, "candidates": candidates, "chosen": 1}
+    )
+    rescored = comparison.tuning_seed_steps(names, "CameraGrid-v0", grid, tmp_path / "tuning.db")["dqn:tuned"]
+    assert rescored.chosen == 7_000 and rescored.rescored == (6_000.0, 3, 3) and rescored.score == 6_000.0
+    assert rescored.candidates == (("trial 1", 9_000.0), ("trial 0", 6_000.0), ("defaults", 300_000.0))
+    summary["dqn:tuned"] = {"steps": Estimate(9_000, 9_000, 9_000)}  # 1.5x its rescored IQM (1.3x its seed's 7,000)
+    text = comparison_report.tuning_seed_table(summary, {"dqn:tuned": rescored})
+    assert "| dqn:tuned | 7,000 | 6,000 (3/3) | 9,000 | 1.5x |" in text.splitlines() and "best trials" not in text
+    summary["dqn:tuned"] = {"steps": Estimate(15_000, 15_000, 15_000)}  # 2.5x: trials and candidates are shown
+    assert comparison_report.tuning_seed_table(summary, {"dqn:tuned": rescored}).splitlines()[-1] == (
+        "- dqn:tuned: its IQM is 2.5x its tuning score; its study's best trials: trial 1: 5,000, trial 0: 7,000; "
+        "rescored: trial 1: 9,000, trial 0: 6,000, defaults: 300,000."
+    )
 
 
 def test_a_study_chooses_its_defaults_only_where_they_scored_lower():
@@ -626,3 +646,21 @@ def test_one_table_entry_defines_a_learner_for_the_runner_the_tuning_and_the_com
     with pytest.raises(ValueError, match=r"'ppo' must agree on 'policy'"):
         learners.algorithm_property("ppo", "policy", "MlpPolicy")
     assert learners.algorithm_property("no_such_algo", "policy", "MlpPolicy") == "MlpPolicy"
+
+
+def test_the_gap_names_the_tuning_score_that_chose_the_reference_rows_config():
+    """Where FosterAC's tuned IQM is 2x or more the score that chose its config, the gap says so, against its
+    rescored IQM where its study was rescored (fresh seeds), else against the tuning seed's steps-to-solve."""
+    from sb3_mac.experiments.statistics import Estimate
+
+    ours = {"steps": Estimate(40_000, 30_000, 50_000)}
+    best = {"steps": Estimate(30_000, 25_000, 35_000), "ratio": Estimate(0.75, 0.5, 1.0)}
+    seed_only = comparison.TuningSeed(10_000)
+    text = comparison_report.gap("foster_ac_winner:tuned", ours, "dqn:tuned", best, seed_only)
+    assert "solved its tuning seed (1000) in 10,000 env steps, 4.0x fewer than its IQM here" in text
+    rescored = comparison.TuningSeed(10_000, rescored=(16_000.0, 3, 3))
+    text = comparison_report.gap("foster_ac_winner:tuned", ours, "dqn:tuned", best, rescored)
+    assert "an IQM of 16,000 env steps on the rescoring's fresh seeds, 2.5x fewer than here" in text
+    assert "tuning seed" not in text
+    close = comparison.TuningSeed(10_000, rescored=(25_000.0, 3, 3))  # 1.6x: the choice carries over
+    assert "leaves room" not in comparison_report.gap("foster_ac_winner:tuned", ours, "dqn:tuned", best, close)

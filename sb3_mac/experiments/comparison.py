@@ -400,21 +400,32 @@ SHOWN_TRIALS = 5
 
 
 class TuningSeed(NamedTuple):
-    """A tuned row's outcome on the tuning seed: the steps-to-solve of its config (the study's choice) and of
-    the learner's defaults under the same protocol (None: not solved within the cap; ``defaults_run`` False:
-    the study never ran them), and the study's best complete trials ``(number, score)``, best first."""
+    """A tuned row's outcome in its tuning: the steps-to-solve of its config (the study's choice) and of the
+    learner's defaults on the tuning seed under the same protocol (None: not solved within the cap;
+    ``defaults_run`` False: the study never ran them), the study's best complete trials ``(number, score)``, best
+    first, and, where the study was rescored (:mod:`~sb3_mac.experiments.tuning_rescore`), the choice's score
+    there, ``(IQM, runs solved, runs)`` on the rescoring seeds, and every rescored candidate ``(name, IQM)``."""
 
     chosen: int | None
     defaults: int | None = None
     defaults_run: bool = False
     trials: tuple[tuple[int, float], ...] = ()
+    rescored: tuple[float, int, int] | None = None
+    candidates: tuple[tuple[str, float], ...] = ()
+
+    @property
+    def score(self) -> int | float | None:
+        """The score the config was chosen by: its rescored IQM where it was rescored, else its steps-to-solve on
+        the tuning seed (None: unsolved there)."""
+        return self.rescored[0] if self.rescored is not None else self.chosen
 
 
 def tuning_seed_steps(
     names: Sequence[str], env_id: str, grid: tuple[int, int], storage_path: Path
 ) -> dict[str, TuningSeed]:
-    """Each tuned row's outcome on the tuning seed: its study's choice, the one its config holds
-    (``scripts/tune.py --write-configs``, :func:`~sb3_mac.experiments.tuning.choice`), and the defaults'.
+    """Each tuned row's outcome in its tuning: its study's choice, the one its config holds
+    (``scripts/tune.py --write-configs``, :func:`~sb3_mac.experiments.tuning.choice`), on the tuning seed and,
+    where the study was rescored, on the rescoring seeds; and the defaults' on the tuning seed.
     Rows whose study is not in the storage (or a storage that does not exist) are left out.
 
     :param names: ``<learner>:<row>`` names; only the ``tuned`` ones are looked up.
@@ -443,8 +454,15 @@ def tuning_seed_steps(
             ran = chosen.defaults is not None
             complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
             best = tuple((t.number, float(t.value)) for t in best_trials(complete, SHOWN_TRIALS))
+            rescored, scored = chosen.rescored_candidate, ()
+            if rescored is not None:
+                scored = tuple(
+                    ("defaults" if c["source"] == "defaults" else f"trial {c['number']}", float(c["iqm"]))
+                    for c in chosen.rescored["candidates"]
+                )
+                rescored = (float(rescored["iqm"]), int(rescored["solved"]), len(rescored["steps_to_solve"]))
             found[name] = TuningSeed(
-                chosen.steps_to_solve, chosen.defaults["steps_to_solve"] if ran else None, ran, best
+                chosen.steps_to_solve, chosen.defaults["steps_to_solve"] if ran else None, ran, best, rescored, scored
             )
     return found
 

@@ -408,7 +408,8 @@ def gap(reference: str, ours: dict, best_name: str, best: dict, tuned: TuningSee
     :param ours: its row of the summary.
     :param best_name: the best tuned baseline.
     :param best: its row of the summary.
-    :param tuned: the reference's outcome on the tuning seed (None: not known).
+    :param tuned: the reference's outcome in its tuning (None: not known): read against its rescored IQM where its
+        study was rescored, else against its steps-to-solve on the tuning seed.
     """
     need = best["steps"].value / AIM_FACTOR
     if ours.get("steps_bound"):
@@ -436,7 +437,13 @@ def gap(reference: str, ours: dict, best_name: str, best: dict, tuned: TuningSee
             "FosterAC's own planning option (its foster_ac_planning rows) is measured apart, as it is not the paper's "
             "learner."
         )
-    if tuned is not None and tuned.chosen and ours["steps"].value >= 2 * tuned.chosen:
+    if tuned is not None and tuned.rescored is not None and ours["steps"].value >= 2 * tuned.rescored[0]:
+        text += (
+            f" The tuning leaves room too: {reference}'s tuned config had an IQM of {tuned.rescored[0]:,.0f} env steps "
+            f"on the rescoring's fresh seeds, {ours['steps'].value / tuned.rescored[0]:.1f}x fewer than here: its "
+            "choice carries over poorly to these seeds."
+        )
+    elif tuned is not None and tuned.rescored is None and tuned.chosen and ours["steps"].value >= 2 * tuned.chosen:
         text += (
             f" The tuning leaves room too: {reference}'s tuned config solved its tuning seed ({TUNING_SEED}) in "
             f"{tuned.chosen:,} env steps, {ours['steps'].value / tuned.chosen:.1f}x fewer than its IQM here; scoring "
@@ -447,29 +454,39 @@ def gap(reference: str, ours: dict, best_name: str, best: dict, tuned: TuningSee
 
 
 def tuning_seed_table(summary: dict[str, dict], tuning_steps: dict[str, TuningSeed]) -> str:
-    """The tuned rows' steps-to-solve on the tuning seed beside their IQM on the comparison's seeds, and how
-    many times the one the other is: a large factor means the config fits its tuning seed, not the env. Above
-    :data:`SEED_GAP_SHOWN`, the study's best trials are listed under the table.
+    """The tuned rows' scores in their tuning beside their IQM on the comparison's seeds, and how many times the
+    one the other is: a large factor means the config fits the seeds it was chosen on, not the env. A row's
+    tuning score is what chose it: the IQM of its rescoring runs (fresh seeds, the full budget) where its study was
+    rescored, else its steps-to-solve on the tuning seed. Above :data:`SEED_GAP_SHOWN`, the study's best trials
+    (and its rescored candidates) are listed under the table.
 
     :param summary: :func:`~sb3_mac.experiments.comparison.summarise`.
     :param tuning_steps: :func:`~sb3_mac.experiments.comparison.tuning_seed_steps`.
     """
     far: list[str] = []
     rows = [
-        f"| tuned row | steps-to-solve on the tuning seed ({TUNING_SEED}) | IQM on these seeds | IQM / tuning seed |",
-        "|---|---:|---:|---:|",
+        f"| tuned row | steps-to-solve on the tuning seed ({TUNING_SEED}) | rescored IQM (fresh seeds, solved) "
+        "| IQM on these seeds | IQM / tuning score |",
+        "|---|---:|---:|---:|---:|",
     ]
     for name, outcome in tuning_steps.items():
         if name not in summary:
             continue
-        steps, iqm = outcome.chosen, summary[name]["steps"].value
+        steps, iqm, score = outcome.chosen, summary[name]["steps"].value, outcome.score
         cap = LEARNERS[name.split(":")[0]].tuning_protocol.cap
         tuned = f"{steps:,}" if steps else f"unsolved within {cap:,}"
-        factor = f"{iqm / steps:.1f}x" if steps else "-"
-        rows.append(f"| {name} | {tuned} | {iqm:,.0f} | {factor} |")
-        if steps and iqm / steps > SEED_GAP_SHOWN and outcome.trials:
-            shown = ", ".join(f"trial {number}: {score:,.0f}" for number, score in outcome.trials)
-            far.append(f"- {name}: its IQM is {iqm / steps:.1f}x its tuning score; its study's best trials: {shown}.")
+        rescored = "not rescored"
+        if outcome.rescored is not None:
+            value, solved, runs = outcome.rescored
+            rescored = f"{value:,.0f} ({solved}/{runs})"
+        factor = f"{iqm / score:.1f}x" if score else "-"
+        rows.append(f"| {name} | {tuned} | {rescored} | {iqm:,.0f} | {factor} |")
+        if score and iqm / score > SEED_GAP_SHOWN and (outcome.trials or outcome.candidates):
+            shown = ", ".join(f"trial {number}: {value:,.0f}" for number, value in outcome.trials)
+            text = f"- {name}: its IQM is {iqm / score:.1f}x its tuning score; its study's best trials: {shown}"
+            if outcome.candidates:
+                text += "; rescored: " + ", ".join(f"{which}: {value:,.0f}" for which, value in outcome.candidates)
+            far.append(text + ".")
     if len(rows) <= 2:
         return ""
     return "\n".join(rows) + ("\n\n" + "\n".join(far) if far else "")
@@ -628,10 +645,10 @@ def env_section(
     seed_gap = tuning_seed_table(summary, tuning)
     if seed_gap:
         text += (
-            f"\nEach tuned config was chosen by its steps-to-solve on one seed ({TUNING_SEED}, one "
-            "training per trial). Its IQM on the comparison's seeds, set against that, shows how well the "
-            "choice carries over to other seeds; a tuning that scored each trial over several seeds would "
-            "choose for the env rather than for one seed.\n\n" + seed_gap + "\n"
+            f"\nEach tuned config was chosen in its tuning: by its steps-to-solve on one seed ({TUNING_SEED}, one "
+            "training per trial) and, where its study was rescored, by the IQM of its runs on fresh seeds at the "
+            "full budget (docs/tuning.md). Its IQM on the comparison's seeds, set against the score that chose it, "
+            "shows how well the choice carries over to other seeds.\n\n" + seed_gap + "\n"
         )
     if context.figures is not None:
         tag = f"{env_id}_{grid[0]}x{grid[1]}"
