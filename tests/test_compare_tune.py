@@ -308,8 +308,11 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     def row(value, low, high, solved=10, ratio=None):
         """A summary row; ``ratio``: its IQM over the reference's (4,000) with that ratio's CI ``(low, high)``."""
         bound = solved < 8  # of 10 runs, the IQM trims 2 from the top: 3 unsolved make it a lower bound
+        runs = np.linspace(low, high, 10)
+        runs[solved:] = max(high, 300_000)  # the unsolved runs, at the budget
         return {
             "steps": Estimate(value, low, high),
+            "steps_values": runs,
             "steps_bound": bound,
             "n": 10,
             "solved": solved,
@@ -337,8 +340,15 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     (a2c,) = [line for line in lines if line.startswith("- a2c:")]
     assert f"({ppo_cap:,})" in ppo and "tuning trial" in ppo
     assert "60,000 against 50,000" in a2c and "tuning trial" not in a2c
-    assert not any(line.startswith("- dqn:") for line in lines)
     assert "its tuning has not found a config" in a2c
+    # Each tuned row against its defaults, read on the ratio's CI: DQN's tuned runs all solve before its defaults'.
+    (dqn,) = [line for line in lines if line.startswith("- dqn:")]
+    assert _says(dqn, "IQM(defaults) / IQM(tuned) = ", "is ahead of its defaults") and "needs more" not in dqn
+    assert _says(a2c, "= 0.83 [", "is behind its defaults")  # every tuned run 10,000 behind its defaults' run
+    spread = {**summary, "a2c:tuned": row(52_000, 20_000, 90_000)}  # far more spread: no longer told apart
+    (a2c_spread,) = [line for line in verdicts(spread, "x").splitlines() if line.startswith("- a2c:")]
+    assert _says(a2c_spread, "the CI holds 1", "needs more env steps")
+    assert _says(ppo, "= < 0.89", "is behind its defaults")  # 4 of 10 tuned runs solved: bounded above, below 1
     # On a size the configs were not tuned on, the tuned row behind its defaults is a config that does not carry over.
     elsewhere = verdicts(summary, "foster_ac_population:tuned", tuned_here=False).splitlines()
     (a2c_elsewhere,) = [line for line in elsewhere if line.startswith("- a2c:")]
@@ -352,6 +362,12 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     assert f"did not solve within {a2c_cap:,}" in a2c
     (ppo,) = [line for line in lines if line.startswith("- ppo:")]
     assert "On the tuning seed" not in ppo  # its study never ran the defaults
+    # Rescored, the evidence is the rescoring's, where the defaults were a candidate: not the tuning seed's.
+    tuning["a2c:tuned"] = comparison.TuningSeed(
+        45_000, None, True, rescored=(40_000.0, 3, 3), candidates=(("trial 4", 40_000.0), ("defaults", 41_000.0))
+    )
+    (a2c,) = [line for line in verdicts(summary, "x", tuning).splitlines() if line.startswith("- a2c:")]
+    assert _says(a2c, "In the rescoring", "trial 4: 40,000, defaults: 41,000") and "tuning seed" not in a2c
     assert not any("close the gap" in line for line in lines)  # the aim is met
     # A ratio whose CI reaches below 3x fails the aim whatever its point; the gap is then the CI alone.
     summary["dqn:tuned"] = row(13_000, 4_500, 15_000, ratio=(2.4, 3.9))
@@ -404,7 +420,7 @@ def test_verdicts_weigh_the_aim_and_say_why_a_tuned_row_trails_its_defaults():
     (left_out,) = [line for line in lines if line.startswith("- dqn_placecells:tuned is left out")]
     assert "(5 of 10; IQM so far 1,000)" in left_out
     (a2c,) = [line for line in lines if line.startswith("- a2c:")]
-    assert a2c.endswith("have finished.") and _says(a2c, "Provisional: 4 of 10 runs", "of a2c:defaults")
+    assert _says(a2c, "Provisional: 4 of 10 runs", "of a2c:defaults", "have finished.")
     assert any(_says(line, "Of the FosterAC rows", "foster_ac_population:defaults") for line in lines)
     summary["foster_ac_population:defaults"] = {**summary["foster_ac_population:defaults"], "planned": 11}
     lines = verdicts(summary, "foster_ac_population:tuned").splitlines()

@@ -224,6 +224,76 @@ AIMS = (
 )
 
 
+def against_defaults(name: str, s: dict, default: dict, seen: TuningSeed | None, tuned_here: bool) -> str:
+    """A tuned row set against its defaults, read on the 95% CI of IQM(defaults) / IQM(tuned): ahead (its lower
+    bound above 1), behind (its upper bound below 1) or not told apart (the CI holds 1), as far as censoring lets
+    the ratio be read (:func:`~sb3_mac.experiments.statistics.ratio_bound`). Behind, or behind on the IQMs, the
+    line says why, with the tuning's evidence (its rescoring, where the defaults were a candidate, or the tuning
+    seed's outcomes).
+
+    :param name: the tuned row, ``<learner>:tuned``.
+    :param s: its row of the summary.
+    :param default: the learner's defaults row.
+    :param seen: the tuned row's outcome in its tuning (None: not known).
+    :param tuned_here: whether its config was tuned on this grid.
+    """
+    label = name.split(":")[0]
+    if min(s["n"], default["n"]) < 2:
+        return f"- {label}: tuned against defaults: not read (a row has fewer than 2 runs, so no CI)."
+    head = f"- {label}: tuned against defaults, IQM(defaults) / IQM(tuned) = "
+    ratio = iqm_ratio_ci(default["steps_values"], s["steps_values"])
+    bound = ratio_bound(default["steps_bound"], s["steps_bound"])
+    shown = bounded_ratio(ratio, bound, _interval(ratio, min(s["n"], default["n"]), ".2f"))
+    if bound in ("exact", "lower") and ratio.low > 1:
+        verdict = "the tuned row is ahead of its defaults"
+    elif bound in ("exact", "upper") and ratio.high < 1:
+        verdict = "the tuned row is behind its defaults"
+    elif bound == "none":
+        verdict = "both rows have unsolved runs that move their IQMs, so the ratio tells them apart in neither way"
+    else:
+        verdict = "the CI holds 1: the tuned row is not told apart from its defaults"
+    text = f"{head}{shown}: {verdict}."
+    unfinished = [
+        f"{r['n']} of {r['planned']} runs of {label}:{which}"
+        for which, r in (("tuned", s), ("defaults", default))
+        if not complete(r)
+    ]
+    if unfinished:
+        text += f" Provisional: {' and '.join(unfinished)} have finished."
+    if s["steps"].value <= default["steps"].value:
+        return text
+    cause = (
+        "its tuning has not found a config that beats the defaults on this env (docs/tuning_results.md gives its "
+        "trials)"
+        if tuned_here
+        else "its config was tuned on another size of this env and does not carry over to this one (the section of "
+        "the tuning size compares the two rows there)"
+    )
+    text += f" It needs more env steps ({s['steps'].value:,.0f} against {default['steps'].value:,.0f}): {cause}."
+    cap = LEARNERS[label].tuning_protocol.cap
+    if default["steps"].value > cap:
+        text += (
+            f" The defaults need more env steps than a tuning trial has ({cap:,}), so no trial could show a config "
+            "that solves as late as they do; where no trial solved, the tuned config is the trial that came closest "
+            "within the cap."
+        )
+    if seen is not None and seen.rescored is not None:
+        scored = ", ".join(f"{which}: {value:,.0f}" for which, value in seen.candidates)
+        text += (
+            f" In the rescoring (fresh seeds, the full budget) the candidates' IQMs were {scored}; the lowest was "
+            "chosen."
+        )
+    elif seen is not None and seen.defaults_run:
+        envs = LEARNERS[label].n_envs
+        where = f" (on its {envs} envs; the defaults row has 1)" if envs > 1 else ""
+        text += (
+            f" On the tuning seed ({TUNING_SEED}) the tuned config {solved_in(seen.chosen, cap)} and the "
+            f"defaults{where} {solved_in(seen.defaults, cap)}; a config is chosen on that one seed, and the "
+            "defaults replace the best trial only where they score lower there."
+        )
+    return text
+
+
 def aim_outcome(summary: dict[str, dict], aim: Aim) -> tuple[bool | None, str]:
     """Whether ``aim`` is met on this env's rows (None: not readable here), and the line that says so.
 
@@ -329,44 +399,8 @@ def verdicts(
     for name, s in summary.items():
         label, row = name.split(":")
         default = summary.get(row_name(label, "defaults"))
-        if row != "tuned" or default is None:
-            continue
-        if s["steps"].value > default["steps"].value:
-            cap = LEARNERS[label].tuning_protocol.cap
-            why = (
-                f" The defaults need more env steps than a tuning trial has ({cap:,}), so no trial could "
-                "show a config that solves as late as they do; where no trial solved, the tuned config is the trial "
-                "that came closest within the cap."
-                if default["steps"].value > cap
-                else ""
-            )
-            seen = (tuning or {}).get(name)
-            if seen is not None and seen.defaults_run:
-                envs = LEARNERS[label].n_envs
-                where = f" (on its {envs} envs; the defaults row has 1)" if envs > 1 else ""
-                why += (
-                    f" On the tuning seed ({TUNING_SEED}) the tuned config {solved_in(seen.chosen, cap)} and the "
-                    f"defaults{where} {solved_in(seen.defaults, cap)}; a config is chosen on that one seed, and the "
-                    "defaults replace the best trial only where they score lower there."
-                )
-            cause = (
-                "its tuning has not found a config that beats the defaults on this env (docs/tuning_results.md "
-                "gives its trials)"
-                if tuned_here
-                else "its config was tuned on another size of this env and does not carry over to this one (the "
-                "section of the tuning size compares the two rows there)"
-            )
-            unfinished = [
-                f"{r['n']} of {r['planned']} runs of {label}:{which}"
-                for which, r in (("tuned", s), ("defaults", default))
-                if not complete(r)
-            ]
-            if unfinished:
-                why += f" Provisional: {' and '.join(unfinished)} have finished."
-            lines.append(
-                f"- {label}: the tuned row needs more env steps than the defaults "
-                f"({s['steps'].value:,.0f} against {default['steps'].value:,.0f}): {cause}.{why}"
-            )
+        if row == "tuned" and default is not None:
+            lines.append(against_defaults(name, s, default, (tuning or {}).get(name), tuned_here))
     return "\n".join(lines)
 
 
