@@ -75,7 +75,7 @@ from sb3_mac.experiments.learners import (
 from sb3_mac.experiments.record import RunRecord
 from sb3_mac.experiments.runner import add_runner_arguments, display_path
 from sb3_mac.experiments.tuning_configs import write_configs
-from sb3_mac.experiments.tuning_report import tuning_document, tuning_table
+from sb3_mac.experiments.tuning_report import rescoring_table, tuning_document, tuning_table
 from sb3_mac.experiments.tuning_rescore import rescore
 from sb3_mac.experiments.tuning_studies import (
     TUNING_ENVS,
@@ -189,11 +189,11 @@ def main() -> None:
     if args.write_configs:
         for path in write_configs(studies, settings, ROOT):
             print(f"wrote {display_path(path, ROOT)}")
-    table = tuning_table(tasks, studies)
+    table, rescoring = tuning_table(tasks, studies), rescoring_table(tasks, studies)
     print(table)
     quick_storage = f" --storage {display_path(storage_path, ROOT)}" if args.quick else ""
     continue_command = "python scripts/tune.py" + quick_storage
-    args.output.write_text(tuning_document(command, settings, table, continue_command, ROOT))
+    args.output.write_text(tuning_document(command, settings, table, continue_command, ROOT, rescoring))
     print(f"wrote {display_path(args.output, ROOT)}")
 
 

@@ -13,6 +13,7 @@ from sb3_mac.experiments.record import RunRecord
 from sb3_mac.experiments.runner import load_result
 from sb3_mac.experiments.tuning import RESCORED_ATTR, choice
 from sb3_mac.experiments.tuning_configs import write_configs
+from sb3_mac.experiments.tuning_report import rescoring_table, tuning_table
 from sb3_mac.experiments.tuning_rescore import candidate_spec, candidates, rescore, score_runs
 from sb3_mac.experiments.tuning_studies import TuningSettings, load_studies, tune
 
@@ -56,6 +57,19 @@ def test_rescoring_runs_the_best_trials_and_the_defaults_on_fresh_seeds_and_choo
 
     # The study keeps it, choice() takes it, and the zoo config written is the config that was rescored.
     study = load_studies([TASK], settings.storage)[TASK]
+    # The tuning's document shows every candidate's runs, and the choice, in a table of its own.
+    table = rescoring_table([TASK], {TASK: study}).splitlines()[2:]
+    assert len(table) == len(found) and sum("**chosen**" in line for line in table) == 1
+    for line, scored in zip(table, kept["candidates"]):
+        cells = [cell.strip() for cell in line.strip("|").split("|")]
+        runs = ", ".join("unsolved" if v is None else f"{v:,}" for v in scored["steps_to_solve"])
+        assert cells[4:8] == [
+            runs,
+            f"{scored['iqm']:,.0f}",
+            f"{scored['restricted_mean']:,.0f}",
+            f"{scored['solved']}/2",
+        ]
+    assert "**chosen**" in table[kept["chosen"]] and "by its rescoring" in tuning_table([TASK], {TASK: study})
     assert study.user_attrs[RESCORED_ATTR] == kept
     chosen = choice(study)
     assert chosen.rescored_candidate == best and chosen.source == best["source"] and chosen.number == best["number"]
@@ -82,6 +96,7 @@ def test_rescoring_runs_the_best_trials_and_the_defaults_on_fresh_seeds_and_choo
     study.add_trial(optuna.trial.create_trial(params=first.params, distributions=first.distributions, value=-1.0))
     stale = choice(study)
     assert stale.rescored is None and stale.number == len(study.trials) - 1  # the new best trial, unrescored
+    assert rescoring_table([TASK], {TASK: study}) == ""  # a stale rescoring is not shown as the choice
     assert LEARNERS[TASK[0]].config_path(tmp_path) == path
 
 
