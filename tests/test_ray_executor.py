@@ -6,6 +6,7 @@ and Optuna workers as Ray tasks on one study. (``compare --quick --executor ray`
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import os
@@ -292,9 +293,12 @@ def test_the_local_instance_has_a_token_of_its_own_which_the_driver_holds_only_w
     assert auth["RAY_AUTH_MODE"] == "token" and len(auth["RAY_AUTH_TOKEN"]) == 64
     assert {name: os.environ.get(name) for name in ray_local.AUTH_ENV} == auth
     keeper = ray_pool._instance.keeper
-    head = [pid for pid in ray_local.session_members(keeper.pid) if pid != keeper.pid]
-    assert any(f"RAY_AUTH_TOKEN={auth['RAY_AUTH_TOKEN']}".encode() in Path(f"/proc/{pid}/environ").read_bytes()
-               for pid in head)  # fmt: skip
+    environments = []
+    for pid in ray_local.session_members(keeper.pid):
+        if pid != keeper.pid:
+            with contextlib.suppress(OSError):  # a process of the instance that ended meanwhile
+                environments.append(Path(f"/proc/{pid}/environ").read_bytes())
+    assert any(f"RAY_AUTH_TOKEN={auth['RAY_AUTH_TOKEN']}".encode() in env for env in environments)
 
     monkeypatch.setenv("RAY_AUTH_TOKEN", "the user's own")
     monkeypatch.delenv("RAY_AUTH_MODE", raising=False)
