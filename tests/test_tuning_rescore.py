@@ -132,6 +132,17 @@ def test_the_tuning_plans_every_chunk_at_once_so_no_worker_waits_for_another_stu
     study.set_user_attr(DEFAULTS_ATTR, {"score": 1.0})
     study.add_trial(optuna.trial.create_trial(value=3.0))  # 1 of 8 finished: 7 lacking
     jobs = [(label, share, index) for label, _, share, _, index in chunk_jobs([old, new], settings, 2, None)]
-    assert jobs == [("a2c", 2, 0), ("ppo", 2, 0), ("a2c", 2, 1), ("a2c", 2, 2), ("a2c", 1, 3)]
+    assert jobs == [("a2c", 2, 0), ("ppo", 0, 0), ("a2c", 2, 1), ("a2c", 2, 2), ("a2c", 1, 3)]  # ppo: defaults only
     next_round = chunk_jobs([old, new], settings, 2)  # the next round alone: as a round was planned before
-    assert [(label, share) for label, _, share, *_ in next_round] == [("a2c", 2), ("ppo", 2)]
+    assert [(label, share) for label, _, share, *_ in next_round] == [("a2c", 2), ("ppo", 0)]
+    # Handed out lazily: once every planned chunk is out, a new study whose defaults ran since is planned in full.
+    from sb3_mac.experiments.tuning_studies import _jobs
+
+    lazy = _jobs([old, new], settings, 2)
+    first = [next(lazy) for _ in jobs]
+    assert [(label, share) for label, _, share, *_ in first] == [(label, share) for label, share, _ in jobs]
+    ppo = optuna.create_study(study_name=LEARNERS["ppo"].study_name("CameraGrid-v0", (5, 5)),
+                              storage=settings.storage)  # fmt: skip
+    ppo.set_user_attr(DEFAULTS_ATTR, {"score": 1.0})  # as its defaults-only job would have left it
+    rest = [(label, share, index) for label, _, share, _, index in lazy]
+    assert rest == [("ppo", 2, 0), ("ppo", 2, 1), ("ppo", 2, 2), ("ppo", 2, 3)]  # 8 trials, chunks of 2

@@ -13,7 +13,7 @@ import contextlib
 import tempfile
 import time
 import zlib
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -387,7 +387,8 @@ def chunk_jobs(
     from the storage as if each round's trials finished. A round gives each unfinished study ``capacity //
     len(unfinished)`` workers (at least one), each with a share of at most ``settings.chunk`` of the trials the
     study still lacks, the shares summing to no more than those; a study whose defaults have not run yet gets one
-    job only (one worker, which runs them first) and is planned again once they have. Each job of a study has an
+    job, of no trials (one worker runs the defaults alone, so that no chunk of trials waits behind them), and is
+    planned again once they have. Each job of a study has an
     index of its own (its place among the study's jobs), so that two of its jobs running at once seed their
     samplers apart (:func:`run_chunk`).
 
@@ -414,15 +415,40 @@ def chunk_jobs(
             break
         per_study = max(1, capacity // len(active))
         for study in active:
-            workers = 1 if study in new else per_study
+            if study in new:  # its defaults alone: share 0
+                jobs.append((*study, 0, settings, planned[study]))
+                planned[study] += 1
+                missing[study] = 0
+                continue
+            workers = per_study
             base, extra = divmod(missing[study], workers)
             shares = [min(settings.chunk, base + (index < extra)) for index in range(workers)]
             for share in filter(None, shares):
                 jobs.append((*study, share, settings, planned[study]))
                 planned[study] += 1
-            missing[study] = 0 if study in new else missing[study] - sum(shares)
+            missing[study] -= sum(shares)
         done_rounds += 1
     return jobs
+
+
+def _has_defaults(study: tuple[str, str], settings: TuningSettings) -> bool:
+    """Whether the storage holds ``study`` with its defaults' outcome."""
+    with contextlib.suppress(KeyError):
+        stored = optuna.load_study(study_name=LEARNERS[study[0]].study_name(*parse_task(study[1])),
+                                   storage=settings.storage)  # fmt: skip
+        return DEFAULTS_ATTR in stored.user_attrs
+    return False
+
+
+def _jobs(pending: Sequence[tuple[str, str]], settings: TuningSettings, capacity: int) -> Iterator[tuple]:
+    """Every chunk of :func:`chunk_jobs`, taken lazily by the executor; once they are all handed out, the chunks of
+    each study whose defaults have run since (its first job), so that its trials need not wait for the slowest
+    chunk of the others. A study whose defaults are still running is planned by ``tune``'s next pass."""
+    new = [study for study in pending if not _has_defaults(study, settings)]
+    yield from chunk_jobs(pending, settings, capacity, None)
+    ready = [study for study in new if _has_defaults(study, settings)]
+    if ready:
+        yield from chunk_jobs(ready, settings, capacity, None)
 
 
 def tune(tasks: Sequence[tuple[str, str]], settings: TuningSettings, workers: int | Executor) -> None:
@@ -445,8 +471,7 @@ def tune(tasks: Sequence[tuple[str, str]], settings: TuningSettings, workers: in
     while pending:
         reached: dict[tuple[str, str], int] = {}
         failed = set()
-        for (label, task, *_), output in map_in_workers(run_chunk, chunk_jobs(pending, settings, capacity, None),
-                                                         executor):  # fmt: skip
+        for (label, task, *_), output in map_in_workers(run_chunk, _jobs(pending, settings, capacity), executor):
             if isinstance(output, BaseException):
                 print(f"{label} {task}: {type(output).__name__}: {output}", flush=True)
                 failed.add((label, task))
