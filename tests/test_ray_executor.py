@@ -251,11 +251,11 @@ def test_two_optuna_workers_as_ray_tasks_on_one_sqlite_study_run_exactly_the_tri
         f"sqlite:///{storage}", storage, tmp_path, n_trials=4, n_timesteps=2000, chunk=2, n_startup_trials=1
     )
     task = ("a2c", "CameraGrid-v0:5x5")
-    assert [job[2] for job in chunk_jobs([task], settings, 2)] == [2]  # a new study: one worker runs its defaults
+    assert [job[2] for job in chunk_jobs([task], settings, 2)] == [0]  # a new study: one job runs its defaults alone
     tune([task], settings, ray_pool)
     study = optuna.load_study(study_name=LEARNERS["a2c"].study_name("CameraGrid-v0", (5, 5)), storage=settings.storage)
     trials = study.get_trials(deepcopy=False)
-    assert len(trials) == 4 and all(t.state in FINISHED for t in trials)  # the defaults' round ran 2, then 2 workers 1
+    assert len(trials) == 4 and all(t.state in FINISHED for t in trials)  # the defaults, then 2 workers 2 each
     assert sorted(t.number for t in trials) == list(range(4))  # none lost, none twice
     assert [job[2] for job in chunk_jobs([task], dataclasses.replace(settings, n_trials=8), 2)] == [2, 2]
     log = (tmp_path / f"{study.study_name}.log").read_text()
