@@ -74,6 +74,7 @@ from sb3_mac.experiments.learners import (
 )
 from sb3_mac.experiments.record import RunRecord
 from sb3_mac.experiments.runner import add_runner_arguments, display_path
+from sb3_mac.experiments.tuning import candidate_name
 from sb3_mac.experiments.tuning_configs import write_configs
 from sb3_mac.experiments.tuning_report import rescoring_table, tuning_document, tuning_table
 from sb3_mac.experiments.tuning_rescore import rescore
@@ -182,7 +183,7 @@ def main() -> None:
             ready, settings, log_folder / "rescore", executor, record=rescore_record
         ).items():
             best = kept["candidates"][kept["chosen"]]
-            name = "defaults" if best["source"] == "defaults" else f"trial {best['number']}"
+            name = candidate_name(best)
             print(
                 f"{label} {task}: rescored {len(kept['candidates'])} candidates; chose {name}, IQM {best['iqm']:,.0f}"
             )

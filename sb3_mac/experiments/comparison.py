@@ -47,7 +47,7 @@ from sb3_mac.experiments.statistics import (
     solved_fraction_ci,
 )
 from sb3_mac.experiments.traces import traces_specs
-from sb3_mac.experiments.tuning import best_trials, choice
+from sb3_mac.experiments.tuning import best_trials, candidate_name, choice
 from sb3_mac.experiments.widths import WIDER_CELLS, WIDTHS_ROW, widths_specs
 
 #: The record of every finished run of the comparison, committed (``sb3_mac.experiments.record``), relative to
@@ -456,10 +456,7 @@ def tuning_seed_steps(
             best = tuple((t.number, float(t.value)) for t in best_trials(complete, SHOWN_TRIALS))
             rescored, scored = chosen.rescored_candidate, ()
             if rescored is not None:
-                scored = tuple(
-                    ("defaults" if c["source"] == "defaults" else f"trial {c['number']}", float(c["iqm"]))
-                    for c in chosen.rescored["candidates"]
-                )
+                scored = tuple((candidate_name(c), float(c["iqm"])) for c in chosen.rescored["candidates"])
                 rescored = (float(rescored["iqm"]), int(rescored["solved"]), len(rescored["steps_to_solve"]))
             found[name] = TuningSeed(
                 chosen.steps_to_solve, chosen.defaults["steps_to_solve"] if ran else None, ran, best, rescored, scored

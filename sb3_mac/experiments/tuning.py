@@ -62,6 +62,14 @@ class Choice:
         return None if self.rescored is None else self.rescored["candidates"][self.rescored["chosen"]]
 
 
+def candidate_name(candidate: dict[str, Any]) -> str:
+    """A rescored candidate's name: ``"defaults"`` or ``"trial <number>"``.
+
+    :param candidate: one of a rescoring's candidates (:data:`RESCORED_ATTR`).
+    """
+    return "defaults" if candidate["source"] == "defaults" else f"trial {candidate['number']}"
+
+
 def best_trials(complete: list, top: int) -> list:
     """The ``top`` best of a study's complete trials: by their objective, then their number.
 

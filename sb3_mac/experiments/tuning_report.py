@@ -11,7 +11,7 @@ from pathlib import Path
 import optuna
 
 from sb3_mac.experiments.learners import LEARNERS, LEGACY_TUNING, TUNING
-from sb3_mac.experiments.tuning import choice
+from sb3_mac.experiments.tuning import candidate_name, choice
 from sb3_mac.experiments.tuning_rescore import RESCORE_SEEDS, RESCORE_TOP
 from sb3_mac.experiments.tuning_studies import FINISHED, TuningSettings, counted
 
@@ -87,7 +87,7 @@ def rescoring_table(tasks: Sequence[tuple[str, str]], studies: Mapping[tuple[str
             continue
         kept = chosen.rescored
         for index, candidate in enumerate(kept["candidates"]):
-            name = "defaults" if candidate["source"] == "defaults" else f"trial {candidate['number']}"
+            name = candidate_name(candidate)
             steps = ", ".join("unsolved" if v is None else f"{v:,}" for v in candidate["steps_to_solve"])
             rows.append(
                 f"| {label} | {task} | {name} | {candidate['tuning_value']:,.0f} | {steps} | {candidate['iqm']:,.0f} "
