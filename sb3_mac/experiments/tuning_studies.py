@@ -399,14 +399,10 @@ def chunk_jobs(
     """
     missing, new = {}, set()
     for study in pending:
-        lacking, has_defaults = settings.n_trials, False
-        with contextlib.suppress(KeyError):
-            stored = optuna.load_study(study_name=LEARNERS[study[0]].study_name(*parse_task(study[1])),
-                                       storage=settings.storage)  # fmt: skip
-            lacking -= finished(stored)
-            has_defaults = DEFAULTS_ATTR in stored.user_attrs
+        stored = _stored_study(study, settings.storage)
+        lacking = settings.n_trials - (finished(stored) if stored is not None else 0)
         missing[study] = max(lacking, 1)  # a finished study still gets one job: it runs missing defaults
-        if not has_defaults:
+        if not _has_defaults(stored):
             new.add(study)
     jobs, planned, done_rounds = [], dict.fromkeys(pending, 0), 0
     while rounds is None or done_rounds < rounds:
@@ -431,22 +427,26 @@ def chunk_jobs(
     return jobs
 
 
-def _has_defaults(study: tuple[str, str], settings: TuningSettings) -> bool:
-    """Whether the storage holds ``study`` with its defaults' outcome."""
-    with contextlib.suppress(KeyError):
-        stored = optuna.load_study(study_name=LEARNERS[study[0]].study_name(*parse_task(study[1])),
-                                   storage=settings.storage)  # fmt: skip
-        return DEFAULTS_ATTR in stored.user_attrs
-    return False
+def _stored_study(study: tuple[str, str], storage: str) -> optuna.Study | None:
+    """``study``, ``(learner, env:NXxNY)``, as the storage (its URL) holds it, or None where it holds no such study."""
+    try:
+        return optuna.load_study(study_name=LEARNERS[study[0]].study_name(*parse_task(study[1])), storage=storage)
+    except KeyError:
+        return None
+
+
+def _has_defaults(stored: optuna.Study | None) -> bool:
+    """Whether a stored study (None: not stored) holds its defaults' outcome."""
+    return stored is not None and DEFAULTS_ATTR in stored.user_attrs
 
 
 def _jobs(pending: Sequence[tuple[str, str]], settings: TuningSettings, capacity: int) -> Iterator[tuple]:
     """Every chunk of :func:`chunk_jobs`, taken lazily by the executor; once they are all handed out, the chunks of
     each study whose defaults have run since (its first job), so that its trials need not wait for the slowest
     chunk of the others. A study whose defaults are still running is planned by ``tune``'s next pass."""
-    new = [study for study in pending if not _has_defaults(study, settings)]
+    new = [study for study in pending if not _has_defaults(_stored_study(study, settings.storage))]
     yield from chunk_jobs(pending, settings, capacity, None)
-    ready = [study for study in new if _has_defaults(study, settings)]
+    ready = [study for study in new if _has_defaults(_stored_study(study, settings.storage))]
     if ready:
         yield from chunk_jobs(ready, settings, capacity, None)
 
@@ -487,10 +487,5 @@ def load_studies(tasks: Sequence[tuple[str, str]], storage: str) -> dict[tuple[s
     :param tasks: ``(learner, env:NXxNY)`` pairs.
     :param storage: the storage's URL.
     """
-    studies = {}
-    for label, task in tasks:
-        with contextlib.suppress(KeyError):
-            studies[(label, task)] = optuna.load_study(
-                study_name=LEARNERS[label].study_name(*parse_task(task)), storage=storage
-            )
-    return studies
+    stored = {task: _stored_study(task, storage) for task in tasks}
+    return {task: study for task, study in stored.items() if study is not None}
