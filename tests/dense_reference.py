@@ -1,6 +1,6 @@
 """FosterAC's winner mode written with the dense reference equations of :mod:`sb3_mac.foster_ac.equations`, with
 eligibility traces and with Dyna-style planning from a plainly written model: what the tests hold the compiled
-winner step to, bit for bit."""
+winner step to, bit for bit. (Population mode's dense step is :mod:`sb3_mac.foster_ac.dense_step`.)"""
 
 from __future__ import annotations
 

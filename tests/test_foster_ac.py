@@ -34,7 +34,7 @@ from mac_envs import CameraGridEnv
 from sb3_mac import place_cells as place_cells_module
 from sb3_mac.callbacks import ExhaustiveEvalCallback
 from sb3_mac.evaluation import evaluate_exhaustive
-from sb3_mac.foster_ac import FosterAC, winner_step
+from sb3_mac.foster_ac import FosterAC, population_step, winner_step
 from sb3_mac.foster_ac.policies import PlaceCellPolicy
 from sb3_mac.foster_ac.winner_step import STAT_STEPS
 
@@ -50,8 +50,9 @@ ACTOR_LR, CRITIC_LR, GAMMA = 0.3, 0.5, 0.9
 
 
 def use_plain_python(monkeypatch):
-    """Swap the numba-compiled functions (winner step, nearest-cell rule) for their plain Python originals."""
-    for module in (place_cells_module, winner_step):
+    """Swap the numba-compiled functions (winner and population steps, nearest-cell rule) for their plain Python
+    originals."""
+    for module in (place_cells_module, winner_step, population_step):
         for name, function in vars(module).copy().items():
             if hasattr(function, "py_func"):
                 monkeypatch.setattr(module, name, function.py_func)
@@ -59,8 +60,8 @@ def use_plain_python(monkeypatch):
 
 @pytest.fixture(autouse=True, params=["jitted", "python"])
 def step_implementation(request, monkeypatch):
-    """Every test runs twice: with winner mode's step compiled by numba, and as the same functions in plain Python
-    (what runs where numba is not installed)."""
+    """Every test runs twice: with the winner and population steps compiled by numba, and as the same functions in
+    plain Python (what runs where numba is not installed)."""
     if request.param == "python":
         use_plain_python(monkeypatch)
     return request.param
@@ -747,8 +748,6 @@ def test_the_earlier_tuned_population_config_no_longer_diverges_on_64x48(step_im
     # The camera config tuned on 20x20 (population, sigma 0.0818 in observation units) on 64x48 diverged at step
     # 1,069 of seed 0 (non-finite weights): sum f^2 grew to about 30 there. The same cells (0.0818 = 5.15 and
     # 3.84 node spacings on 64x48) with normalised LMS train on, with values bounded by the reward of 1.
-    if step_implementation == "python":
-        pytest.skip("population mode runs no compiled code: one run is enough")
     model = FosterAC(
         "PlaceCellPolicy",
         gym.make("CameraGrid-v0", grid=(64, 48)),
@@ -779,23 +778,28 @@ def test_non_finite_weights_raise_a_clear_error_and_keep_the_weights():
     np.testing.assert_array_equal(z_after, z.astype(np.float32))
 
 
-# ------------------------------------------------- one winner-mode implementation
+# ------------------------------------------------- one implementation per mode
 
 
-def test_winner_mode_runs_the_winner_step_and_population_mode_the_equations(monkeypatch):
-    calls = {"act": 0, "learn": 0}
-    for name in calls:
-        function = getattr(winner_step, name)
+def test_each_mode_runs_its_own_step_once_per_env_step(monkeypatch):
+    calls = {}
+    for module in (winner_step, population_step):
+        for name in ("act", "learn", "learn_with_traces"):
+            function, key = getattr(module, name), f"{module.__name__.rsplit('.', 1)[1]}.{name}"
+            calls[key] = 0
 
-        def counted(*args, _function=function, _name=name):
-            calls[_name] += 1
-            return _function(*args)
+            def counted(*args, _function=function, _key=key):
+                calls[_key] += 1
+                return _function(*args)
 
-        monkeypatch.setattr(winner_step, name, counted)
+            monkeypatch.setattr(module, name, counted)
     hand_model().learn(10)
-    assert calls == {"act": 10, "learn": 10}
-    hand_model(policy_kwargs=dict(mode="population")).learn(10)
-    assert calls == {"act": 10, "learn": 10}
+    hand_model(policy_kwargs=dict(mode="population")).learn(7)
+    hand_model(policy_kwargs=dict(mode="population"), trace_decay=0.5).learn(5)
+    assert calls == {
+        "winner_step.act": 10, "winner_step.learn": 10, "winner_step.learn_with_traces": 0,
+        "population_step.act": 12, "population_step.learn": 7, "population_step.learn_with_traces": 5,
+    }  # fmt: skip
 
 
 def train_9x7(n_envs, steps, split=False, **kwargs):

@@ -33,10 +33,12 @@ Two options beyond the paper, each the paper's rule at its default:
 - **Eligibility traces** (:func:`critic_trace`, :func:`actor_trace`, :func:`trace_update`): actor-critic
   with traces (Sutton & Barto, 2nd ed., section 13.5), with ``trace_decay`` (lambda) = 0 the paper's TD(0).
 
-These functions are the reference, dense and plain, with no speed tricks. FosterAC's
-population mode runs them as they are; its winner mode runs the same equations for a
-one-hot ``f``, written out per env in :mod:`sb3_mac.foster_ac.winner_step`, which the tests
-hold against these functions.
+These functions are the reference, dense and plain, with no speed tricks. FosterAC runs
+them compiled: in winner mode for a one-hot ``f``, written out per env in
+:mod:`sb3_mac.foster_ac.winner_step` (held against these functions bit for bit), and in
+population mode as one loop over the cells in :mod:`sb3_mac.foster_ac.population_step`
+(held against them, as :mod:`sb3_mac.foster_ac.dense_step` writes them, to rounding: its sums
+over the cells run in index order, numpy's matrix products in an order of their own).
 """
 
 from __future__ import annotations

@@ -27,21 +27,14 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import ConstantSchedule, FloatSchedule, safe_mean
 from stable_baselines3.common.vec_env import VecEnv
 
-from sb3_mac.foster_ac import winner_step
+from sb3_mac.foster_ac import population_step, winner_step
 from sb3_mac.foster_ac.equations import (
     PAPER_BETA,
-    action_probabilities,
-    actor_activations,
-    actor_trace,
     actor_update,
     critic,
-    critic_trace,
     critic_update,
-    lost_landmark_update,
     normalised_lms,
-    sample_action,
     td_error,
-    trace_update,
 )
 from sb3_mac.foster_ac.policies import PlaceCellPolicy
 from sb3_mac.foster_ac.winner_step import (
@@ -75,7 +68,9 @@ class LearnState:
     :param table: the place-cell geometry as the compiled step reads it (``PlaceCellGeometry.table``).
     :param activity: ``f(p_t)``: the winning cell of each env, ``(n_envs,)`` int64, in winner mode;
         the firing rates, ``(n_envs, n_cells)``, in population mode.
-    :param spare_activity: winner mode's second buffer, into which each step writes the cells of ``p_t+1``.
+    :param spare_activity: the second buffer of ``activity``, into which each step writes ``f(p_t+1)``.
+    :param eligibility: population mode's buffer of each env's normalised LMS eligibility ``x``, ``(n_envs, n_cells)``
+        (winner mode: empty).
     :param lost: a reused buffer: whether each env's action was not executed.
     :param none_truncated: ``(n_envs,)`` all False, for the steps where no episode was truncated.
     :param stats: the running sums since the last ``dump_logs`` (``winner_step.STAT_*``).
@@ -98,6 +93,7 @@ class LearnState:
     table: np.ndarray
     activity: np.ndarray
     spare_activity: np.ndarray
+    eligibility: np.ndarray
     lost: np.ndarray
     none_truncated: np.ndarray
     stats: np.ndarray
@@ -187,8 +183,10 @@ class FosterAC(BaseAlgorithm):
     as torch tensors (so save/load work as in SB3); the per-step update runs on numpy views
     of them. In winner mode each step is :func:`~sb3_mac.foster_ac.winner_step.act` and
     :func:`~sb3_mac.foster_ac.winner_step.learn`, compiled by numba when it is installed
-    (the same Python functions otherwise); in population mode, the plain functions of
-    :mod:`sb3_mac.foster_ac.equations`. Everything runs on the CPU.
+    (the same Python functions otherwise); in population mode,
+    :func:`~sb3_mac.foster_ac.population_step.act` and :func:`~sb3_mac.foster_ac.population_step.learn`, compiled
+    alike and held to the dense equations of :mod:`sb3_mac.foster_ac.equations` to rounding
+    (:mod:`sb3_mac.foster_ac.dense_step`). Everything runs on the CPU.
 
     Callbacks: every step picks its action first, then steps the envs, updates the weights
     and calls ``on_step``, in both modes; ``locals`` hold the same names either way
@@ -469,6 +467,7 @@ class FosterAC(BaseAlgorithm):
             table=cells.geometry.table,
             activity=activity,
             spare_activity=np.empty_like(activity),
+            eligibility=np.empty((0, 0)) if winner else np.empty_like(activity),
             lost=np.zeros(n_envs, dtype=bool),
             none_truncated=np.zeros(n_envs, dtype=bool),
             stats=previous.stats if previous is not None else np.zeros(winner_step.N_STATS),
@@ -526,13 +525,12 @@ class FosterAC(BaseAlgorithm):
     def _act(self, state: LearnState) -> np.ndarray:
         """Eq. 5, Eq. 6 and the roulette wheel at ``p_t``: each env's action, ``(n_envs,)`` int."""
         uniforms = self._uniforms(state)
+        actions = np.empty(len(uniforms), dtype=np.int64)
         if state.winner:
-            actions = np.empty(len(uniforms), dtype=np.int64)
             winner_step.act(state.z, state.activity, state.beta, uniforms, actions, state.stats)
-            return actions
-        probabilities = action_probabilities(actor_activations(state.z, state.activity), float(state.beta[0]))
-        state.stats[STAT_ENTROPY] -= np.sum(probabilities * np.log(np.maximum(probabilities, 1e-300)))
-        return sample_action(probabilities, uniforms)
+        else:
+            population_step.act(state.z, state.activity, state.beta, uniforms, actions, state.stats)
+        return actions
 
     def _uniforms(self, state: LearnState) -> np.ndarray:
         """This step's roulette-wheel numbers, one per env, from blocks of the model's generator.
@@ -573,33 +571,19 @@ class FosterAC(BaseAlgorithm):
                 raise self._step_error(code, delta, new_obs, final_obs[truncated])
             state.activity, state.spare_activity = state.spare_activity, state.activity
             return delta
-        cells, (w, z) = self.policy.place_cells, (state.w, state.z)
-        f_now, f_next = state.activity, cells(new_obs)  # Eq. 1 at p_t and p_t+1
-        critic_now, critic_next = critic(w, f_now), critic(w, f_next)  # Eq. 2, before the updates
-        if truncated.any():  # bootstrap from the true final observation, not the reset one
-            critic_next[truncated] = critic(w, cells(final_obs[truncated]))
-        delta[:] = td_error(rewards, self.gamma, critic_next, critic_now, terminated)  # Eq. 3
-        if not np.all(np.isfinite(delta)):
-            raise self._step_error(winner_step.NON_FINITE_TD_ERROR, delta)
-        before = w.copy(), z.copy()
-        x, g = normalised_lms(f_now), np.eye(len(z))[actions]  # f / sum f^2; g_j(t) one-hot
+        cells = self.policy.place_cells
         if state.traces:
-            decay, (critic_e, actor_e) = self.gamma * self.trace_decay, state.traces
-            trace_update(w, critic_lr, delta, critic_trace(critic_e, decay, f_now, x))  # Eq. 4 with traces
-            trace_update(z, actor_lr, delta, actor_trace(actor_e, decay, f_now, x, g))  # Eq. 7 with traces
-            ended = terminated | truncated
-            critic_e[ended], actor_e[ended] = 0.0, 0.0
+            step, traces = population_step.learn_with_traces, (self.gamma * self.trace_decay, *state.traces)
         else:
-            critic_update(w, critic_lr, delta, x)  # Eq. 4
-            actor_update(z, actor_lr, delta, x, g)  # Eq. 7
-        lost_landmark_update(z, self.lost_penalty, x[lost], actions[lost])
-        if not (np.all(np.isfinite(w)) and np.all(np.isfinite(z))):
-            w[:], z[:] = before
-            raise self._step_error(winner_step.NON_FINITE_WEIGHT, delta)
-        state.stats[[STAT_STEPS, STAT_ABS_TD_ERROR, STAT_CRITIC, STAT_LOST]] += (
-            len(delta), np.abs(delta).sum(), critic_now.sum(), lost.sum(),
+            step, traces = population_step.learn, ()
+        code = step(
+            state.w, state.z, state.activity, actions, rewards, new_obs, final_obs, truncated, terminated, lost,
+            self.gamma, critic_lr, actor_lr, self.lost_penalty, cells.centres, cells.sigma, state.table,
+            state.spare_activity, state.eligibility, delta, state.stats, *traces,
         )  # fmt: skip
-        state.activity = f_next
+        if code != winner_step.OK:
+            raise self._step_error(code, delta, new_obs, final_obs[truncated])
+        state.activity, state.spare_activity = state.spare_activity, state.activity
         return delta
 
     def _plan(
