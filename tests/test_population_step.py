@@ -20,6 +20,7 @@ from sb3_mac.place_cells import PlaceCells
 GAMMA, CRITIC_LR, ACTOR_LR, LOST_PENALTY, BETA = 0.9, 0.4, 0.3, 0.1, 2.0
 #: Float32 weights: the two sums may round to neighbouring float32 numbers.
 WEIGHT_TOLERANCE = dict(rtol=2e-6, atol=1e-9)
+NAMES = ("act", "learn", "learn_with_traces", "firing")
 
 
 @pytest.fixture(params=["jitted", "python"])
@@ -27,8 +28,8 @@ def step(request):
     """The compiled functions, and their plain Python originals (``.py_func``, what runs without numba)."""
     if request.param == "python" or not AVAILABLE:
         return {name: getattr(getattr(population_step, name), "py_func", getattr(population_step, name))
-                for name in ("act", "learn", "learn_with_traces")}  # fmt: skip
-    return {name: getattr(population_step, name) for name in ("act", "learn", "learn_with_traces")}
+                for name in NAMES}  # fmt: skip
+    return {name: getattr(population_step, name) for name in NAMES}
 
 
 def case(n_envs, seed, grid=(9, 7), sigma=(1.6, 1.2)):
@@ -78,9 +79,9 @@ def test_learn_is_the_dense_equations(step, n_envs, with_traces):
     fast = run(step["learn_with_traces" if with_traces else "learn"], cells, arrays, traces)
     dense = run(dense_step.learn, cells, arrays, traces)
     assert fast[0] == dense[0] == OK
-    np.testing.assert_allclose(fast[2]["f_next"], dense[2]["f_next"], rtol=1e-13, atol=0)
+    np.testing.assert_allclose(fast[2]["f_next"], dense[2]["f_next"], rtol=1e-13, atol=1e-300)
     np.testing.assert_allclose(fast[2]["delta"], dense[2]["delta"], rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(fast[2]["x"], dense[2]["x"], rtol=1e-12, atol=0)
+    np.testing.assert_allclose(fast[2]["x"], dense[2]["x"], rtol=1e-12, atol=1e-300)
     np.testing.assert_allclose(fast[2]["stats"], dense[2]["stats"], rtol=1e-12, atol=0)
     for name in ("w", "z"):
         assert fast[1][name].dtype == np.float32
@@ -147,3 +148,15 @@ def test_a_whole_run_takes_the_dense_runs_episodes_and_weights(monkeypatch, trac
     assert episodes_fast == episodes_dense > 20  # the same actions, episode after episode
     np.testing.assert_allclose(w_fast, w_dense, rtol=1e-4, atol=1e-6)
     np.testing.assert_allclose(z_fast, z_dense, rtol=1e-4, atol=1e-6)
+
+
+@pytest.mark.parametrize("grid, sigma", [((64, 48), (0.4, 4.0)), ((5, 7), 1.0), ((4, 3, 5), (1.0, 2.5, 0.7))])
+def test_eq1_as_a_product_over_the_axes_is_the_dense_firing(step, grid, sigma):
+    cells = PlaceCells(gym.spaces.Box(0.0, 1.0, (len(grid),), np.float32), grid, sigma=sigma, mode="population")
+    obs = np.random.default_rng(0).random((5, len(grid))).astype(np.float32)
+    obs[0] = cells.centres[7]
+    out = np.full((5, cells.n_cells), np.nan)
+    step["firing"](obs, cells.centres, cells.sigma, cells.geometry.table, out)
+    dense = cells(obs)
+    np.testing.assert_allclose(out, dense, rtol=1e-13, atol=1e-300)
+    assert out[0, 7] == pytest.approx(1.0, abs=1e-6) and np.count_nonzero(dense > 1e-3) > len(obs)

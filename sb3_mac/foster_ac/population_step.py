@@ -13,7 +13,8 @@ temporaries; here each half of the step is one loop over the cells, compiled wit
     uniform number (:func:`~sb3_mac.foster_ac.equations.sample_action`'s rule).
 
 :func:`learn`, after it -- for every env, all with the weights from before this step's updates:
-    1. Eq. 1 at ``p_t+1`` (and at the true final observation of a truncated episode), for every cell;
+    1. Eq. 1 at ``p_t+1`` (and at the true final observation of a truncated episode), for every cell, as the
+       product of one Gaussian factor per axis (the cells sit on a regular grid);
     2. Eq. 2 and 3: ``delta = R + gamma C(p_t+1) - C(p_t)``, ``C(p_t+1) = 0`` at termination;
     3. Eq. 4 and 7 with normalised LMS, ``x = f(p_t) / sum_k f_k(p_t)^2``: ``w += eta_c sum_envs delta x`` and
        ``z_j += eta_a sum_envs g_j delta x``; with eligibility traces (``trace_decay`` lambda > 0), the replacing
@@ -23,9 +24,10 @@ temporaries; here each half of the step is one loop over the cells, compiled wit
     4. the lost-landmark rule: ``z_j -= lost_penalty x`` where action ``j`` was not executed, env after env.
 
 The operations are those of the dense functions, in the same order where the order is the equation's (each update
-is summed over the envs first and then added, as the dense matrix products do); only the sums over the cells in
-Eq. 2, Eq. 5 and normalised LMS run in index order, where numpy's matrix products and ``einsum`` sum in an order of
-their own, so the two agree to rounding, not bit for bit. ``tests/test_population_step.py`` holds them together,
+is summed over the envs first and then added, as the dense matrix products do); Eq. 1 is a product of per-axis
+exponentials where the dense function takes the exponential of the sum, and the sums over the cells in Eq. 2, Eq. 5
+and normalised LMS run in index order, where numpy's matrix products and ``einsum`` sum in an order of their own, so
+the two agree to rounding, not bit for bit. ``tests/test_population_step.py`` holds them together,
 step by step and over whole runs.
 
 Like :mod:`~sb3_mac.foster_ac.winner_step`, :func:`learn` leaves the weights as they were and returns a code other
@@ -51,34 +53,59 @@ from sb3_mac.foster_ac.winner_step import (
     STAT_STEPS,
 )
 from sb3_mac.jit import jit
-from sb3_mac.place_cells import nearest_cell
+from sb3_mac.place_cells import LAST, STRIDE, nearest_cell
 
 __all__ = ["act", "firing", "learn", "learn_with_traces"]
 
 
 @jit(inline=True)
-def _firing_row(p: np.ndarray, centres: np.ndarray, sigma: np.ndarray, out: np.ndarray) -> None:
-    """Eq. 1 at one observation into ``out``, ``(n_cells,)``: ``exp(-0.5 sum_d ((p_d - s_id) / sigma_d)^2)``."""
-    for i in range(centres.shape[0]):
-        squared = 0.0
-        for d in range(centres.shape[1]):
-            scaled = (np.float64(p[d]) - centres[i, d]) / sigma[d]
-            squared += scaled * scaled
-        out[i] = math.exp(-0.5 * squared)
+def _firing_row(p: np.ndarray, centres: np.ndarray, sigma: np.ndarray, table: np.ndarray, out: np.ndarray) -> None:
+    """Eq. 1 at one observation into ``out``, ``(n_cells,)``: ``exp(-0.5 sum_d ((p_d - s_id) / sigma_d)^2)``, as the
+    product over the axes of ``exp(-0.5 ((p_d - s_id) / sigma_d)^2)`` (the cells sit on a regular grid, so each
+    axis has ``grid_d`` factors, and the product takes one multiplication per cell and axis in place of an exp).
+
+    The centres along axis ``d`` are those of the cells ``k * stride_d`` (``table``'s ``STRIDE`` and ``LAST``
+    rows); the cells are numbered with the first axis fastest, as :class:`~sb3_mac.place_cells.PlaceCellGeometry`
+    numbers them.
+    """
+    obs_dim = centres.shape[1]
+    longest = 0
+    for d in range(obs_dim):
+        longest = max(longest, int(table[LAST, d]) + 1)
+    factors = np.empty((obs_dim, longest))
+    for d in range(obs_dim):
+        stride = int(table[STRIDE, d])
+        for k in range(int(table[LAST, d]) + 1):
+            scaled = (np.float64(p[d]) - centres[k * stride, d]) / sigma[d]
+            factors[d, k] = math.exp(-0.5 * (scaled * scaled))
+    index = np.zeros(obs_dim, np.int64)  # each axis's position of the current cell, the first axis fastest
+    for i in range(out.shape[0]):
+        value = factors[0, index[0]]
+        for d in range(1, obs_dim):
+            value *= factors[d, index[d]]
+        out[i] = value
+        for d in range(obs_dim):
+            index[d] += 1
+            if index[d] <= int(table[LAST, d]):
+                break
+            index[d] = 0
 
 
 @jit
-def firing(observations: np.ndarray, centres: np.ndarray, sigma: np.ndarray, out: np.ndarray) -> None:
+def firing(
+    observations: np.ndarray, centres: np.ndarray, sigma: np.ndarray, table: np.ndarray, out: np.ndarray
+) -> None:
     """Eq. 1, every cell's firing rate at each observation, into ``out``
-    (:func:`~sb3_mac.place_cells.place_cell_firing`'s numbers).
+    (:func:`~sb3_mac.place_cells.place_cell_firing`'s numbers, to rounding).
 
     :param observations: ``(n_envs, obs_dim)``, inside the box (the caller checks).
     :param centres: the centres ``s_i``, ``(n_cells, obs_dim)``.
     :param sigma: the width in observation units, ``(obs_dim,)``.
+    :param table: the place-cell geometry, :attr:`sb3_mac.place_cells.PlaceCellGeometry.table`.
     :param out: ``(n_envs, n_cells)``.
     """
     for n in range(observations.shape[0]):
-        _firing_row(observations[n], centres, sigma, out[n])
+        _firing_row(observations[n], centres, sigma, table, out[n])
 
 
 @jit
@@ -154,12 +181,12 @@ def _td_errors(
     abs_delta, critic_now = 0.0, 0.0
     final = np.empty(n_cells)
     for i in range(n_envs):
-        _firing_row(next_obs[i], centres, sigma, f_next[i])  # 1. Eq. 1 at p_t+1
+        _firing_row(next_obs[i], centres, sigma, table, f_next[i])  # 1. Eq. 1 at p_t+1
         now = _critic(w, f_now[i])  # 2. Eq. 2 and 3
         critic_next = 0.0
         if not terminated[i]:
             if use_final_obs[i]:  # truncated: the true final observation, not the reset one
-                _firing_row(final_obs[i], centres, sigma, final)
+                _firing_row(final_obs[i], centres, sigma, table, final)
                 critic_next = _critic(w, final)
             else:
                 critic_next = _critic(w, f_next[i])
