@@ -27,8 +27,8 @@ The operations are those of the dense functions, in the same order where the ord
 is summed over the envs first and then added, as the dense matrix products do); Eq. 1 is a product of per-axis
 exponentials where the dense function takes the exponential of the sum, and the sums over the cells in Eq. 2, Eq. 5
 and normalised LMS run in index order, where numpy's matrix products and ``einsum`` sum in an order of their own, so
-the two agree to rounding, not bit for bit. ``tests/test_population_step.py`` holds them together,
-step by step and over whole runs.
+the two agree to rounding, not bit for bit. ``tests/test_population_step.py`` holds them together (the dense step
+as FosterAC ran it before, :mod:`sb3_mac.foster_ac.dense_step`), step by step and over whole runs.
 
 Like :mod:`~sb3_mac.foster_ac.winner_step`, :func:`learn` leaves the weights as they were and returns a code other
 than ``OK`` when an observation is refused (not finite, or outside the box), a TD error is not finite, or an update
