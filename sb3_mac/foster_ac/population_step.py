@@ -46,11 +46,8 @@ from sb3_mac.foster_ac.winner_step import (
     NON_FINITE_TD_ERROR,
     NON_FINITE_WEIGHT,
     OK,
-    STAT_ABS_TD_ERROR,
-    STAT_CRITIC,
-    STAT_ENTROPY,
-    STAT_LOST,
-    STAT_STEPS,
+    add_stats,
+    draw_action,
 )
 from sb3_mac.jit import jit
 from sb3_mac.place_cells import LAST, STRIDE, nearest_cell
@@ -127,21 +124,7 @@ def act(z: np.ndarray, f: np.ndarray, beta: np.ndarray, uniforms: np.ndarray, ac
             for k in range(n_cells):
                 total += f[i, k] * np.float64(z[j, k])
             activations[j] = total
-        highest = activations[0]
-        for j in range(1, n_actions):
-            highest = max(highest, activations[j])
-        total = 0.0
-        for j in range(n_actions):
-            numerators[j] = math.exp((activations[j] - highest) * beta[0])  # Eq. 6, numerator (stably shifted)
-            total += numerators[j]
-        action, cumulative = n_actions - 1, 0.0
-        for j in range(n_actions):
-            probability = numerators[j] / total  # Eq. 6
-            stats[STAT_ENTROPY] -= probability * math.log(max(probability, 1e-300))
-            cumulative += probability
-            if j < action and cumulative > uniforms[i]:  # the roulette wheel: the first to pass the number
-                action = j
-        actions[i] = action
+        actions[i] = draw_action(activations, beta, uniforms[i], numerators, stats)
 
 
 @jit(inline=True)
@@ -231,18 +214,6 @@ def _lost_and_check(
     return OK
 
 
-@jit(inline=True)
-def _add_stats(stats: np.ndarray, abs_delta: float, critic_now: float, lost: np.ndarray) -> None:
-    """Add a good step's numbers to the running sums: env steps, sum |delta|, sum C(p_t), not-executed actions."""
-    n_lost = 0
-    for i in range(lost.shape[0]):
-        n_lost += 1 if lost[i] else 0
-    stats[STAT_STEPS] += lost.shape[0]
-    stats[STAT_ABS_TD_ERROR] += abs_delta
-    stats[STAT_CRITIC] += critic_now
-    stats[STAT_LOST] += n_lost
-
-
 @jit
 def learn(
     w: np.ndarray,
@@ -317,7 +288,7 @@ def learn(
                 z[j, k] = np.float64(z[j, k]) + actor_step
     code = _lost_and_check(w, z, old_w, old_z, actions, lost, lost_penalty, x)
     if code == OK:
-        _add_stats(stats, sums[1], sums[2], lost)
+        add_stats(stats, sums[1], sums[2], lost)
     return code
 
 
@@ -369,5 +340,5 @@ def learn_with_traces(
             actor_e[i, :, :] = 0.0
     code = _lost_and_check(w, z, old_w, old_z, actions, lost, lost_penalty, x)
     if code == OK:
-        _add_stats(stats, sums[1], sums[2], lost)
+        add_stats(stats, sums[1], sums[2], lost)
     return code

@@ -48,7 +48,7 @@ from sb3_mac.jit import jit
 from sb3_mac.place_cells import nearest_cell
 from sb3_mac.tabular.updates import draw_planned
 
-__all__ = ["act", "learn", "learn_with_traces", "new_traces", "plan", "trace_length"]
+__all__ = ["act", "add_stats", "draw_action", "learn", "learn_with_traces", "new_traces", "plan", "trace_length"]
 
 #: Return codes of :func:`learn`.
 OK, BAD_OBSERVATION, NON_FINITE_TD_ERROR, NON_FINITE_WEIGHT = 0, 1, 2, 3
@@ -71,24 +71,43 @@ def act(z: np.ndarray, cells: np.ndarray, beta: np.ndarray, uniforms: np.ndarray
     :param stats: ``(5,)`` running sums; the entropy of each ``P`` is added at ``STAT_ENTROPY``.
     """
     n_actions = z.shape[0]
-    numerators = np.empty(n_actions)
+    activations, numerators = np.empty(n_actions), np.empty(n_actions)
     for i in range(cells.shape[0]):
-        cell = cells[i]
-        highest = np.float64(z[0, cell])
-        for j in range(1, n_actions):
-            highest = max(highest, np.float64(z[j, cell]))
-        total = 0.0
-        for j in range(n_actions):
-            numerators[j] = math.exp((np.float64(z[j, cell]) - highest) * beta[0])  # Eq. 6, numerator (stably shifted)
-            total += numerators[j]
-        action, cumulative = n_actions - 1, 0.0
-        for j in range(n_actions):
-            probability = numerators[j] / total  # Eq. 6
-            stats[STAT_ENTROPY] -= probability * math.log(max(probability, 1e-300))
-            cumulative += probability
-            if j < action and cumulative > uniforms[i]:  # the roulette wheel: the first to pass the number
-                action = j
-        actions[i] = action
+        for j in range(n_actions):  # Eq. 5 with a one-hot f: the winning cell's weights
+            activations[j] = np.float64(z[j, cells[i]])
+        actions[i] = draw_action(activations, beta, uniforms[i], numerators, stats)
+
+
+@jit(inline=True)
+def draw_action(
+    activations: np.ndarray, beta: np.ndarray, uniform: float, numerators: np.ndarray, stats: np.ndarray
+) -> int:
+    """Eq. 6 and Table 1's roulette wheel for one env's actor activations (both modes' ``act`` draw by it).
+
+    :param activations: ``a_j``, ``(n_actions,)`` float64.
+    :param beta: the softmax inverse temperature, ``(1,)``.
+    :param uniform: a number in ``[0, 1)``.
+    :param numerators: scratch, ``(n_actions,)``.
+    :param stats: the running sums; the entropy of ``P`` is added at ``STAT_ENTROPY``.
+    :return: the first action whose cumulative probability passes ``uniform`` (the last one if rounding leaves the
+        total below it).
+    """
+    n_actions = activations.shape[0]
+    highest = activations[0]
+    for j in range(1, n_actions):
+        highest = max(highest, activations[j])
+    total = 0.0
+    for j in range(n_actions):
+        numerators[j] = math.exp((activations[j] - highest) * beta[0])  # Eq. 6, numerator (stably shifted)
+        total += numerators[j]
+    action, cumulative = n_actions - 1, 0.0
+    for j in range(n_actions):
+        probability = numerators[j] / total  # Eq. 6
+        stats[STAT_ENTROPY] -= probability * math.log(max(probability, 1e-300))
+        cumulative += probability
+        if j < action and cumulative > uniform:  # the roulette wheel: the first to pass the number
+            action = j
+    return action
 
 
 @jit
@@ -143,7 +162,7 @@ def learn(
         return int(sums[0])
     code = _update_cells(w, z, cells, actions, lost, critic_lr, actor_lr, lost_penalty, delta)
     if code == OK:
-        _add_stats(stats, sums[1], sums[2], lost)
+        add_stats(stats, sums[1], sums[2], lost)
     return code
 
 
@@ -226,12 +245,12 @@ def learn_with_traces(
         for i in range(cells.shape[0]):  # an episode that ended leaves no trace in the next
             if terminated[i] or use_final_obs[i]:
                 trace_cells[i, :] = -1
-        _add_stats(stats, sums[1], sums[2], lost)
+        add_stats(stats, sums[1], sums[2], lost)
     return code
 
 
 @jit(inline=True)
-def _add_stats(stats: np.ndarray, abs_delta: float, critic_now: float, lost: np.ndarray) -> None:
+def add_stats(stats: np.ndarray, abs_delta: float, critic_now: float, lost: np.ndarray) -> None:
     """Add a good step's numbers to the running sums: env steps, sum |delta|, sum C(p_t), not-executed actions."""
     n_lost = 0
     for i in range(lost.shape[0]):
