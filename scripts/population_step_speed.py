@@ -51,9 +51,12 @@ def main() -> None:
     parser.add_argument("--budget", type=int, default=100_000, help="env steps per run at most")
     args = parser.parse_args()
     for task in args.tasks:
-        parse_task(task)  # a bad entry ends the command before any run, naming it
+        try:
+            parse_task(task)  # a bad entry ends the command before any run, naming it
+        except ValueError as error:
+            parser.error(f"--tasks: {error}")
     if args.budget < 1:
-        raise SystemExit(f"--budget must be a positive number of env steps, got {args.budget}")
+        parser.error(f"--budget must be a positive number of env steps, got {args.budget}")
     warnings.filterwarnings("ignore")
     one_run("CameraGrid-v0:5x5", 0, 2_000, dense=False)  # numba's compilation (or its cache) is not timed
     print(f"foster_ac_population:defaults, 1 env, at most {args.budget:,} env steps per run; CPU s of training only\n")
