@@ -52,12 +52,12 @@ def test_the_robot_tests_script_is_the_librarys_command(script):
     _refused(script("robot_tests.py", "--robots", "no-such-robot"), "no-such-robot")
 
 
-
 def test_the_population_step_speed_script_refuses_bad_input(script):
     """scripts/population_step_speed.py names a bad task or budget and stops before its first (timed) run."""
     _refused(script("population_step_speed.py", "--tasks", "CameraGrid-v0:20by20"), "--tasks", "20by20")
     _refused(script("population_step_speed.py", "--tasks", "NoSuchGrid-v0:5x5"), "--tasks", "NoSuchGrid-v0")
     _refused(script("population_step_speed.py", "--budget", "0"), "--budget", "got 0")
+
 
 # ------------------------------------------------------------------------------------------ data loss
 def test_compare_report_only_refuses_a_missing_record(script, tmp_path):
