@@ -77,6 +77,24 @@ HSV = "a list [H, S, V] of integers, H in 0..179, S and V in 0..255"
 GAIN = "a list [r, g, b] of three numbers > 0"
 
 
+def wrap_deg(angle_deg: float) -> float:
+    """An angle in degrees wrapped into ``[-180, 180)``: ``(angle + 180) % 360 - 180``, the one wrap of headings,
+    bearings and turns (also of hue differences) everywhere in the project.
+
+    :param angle_deg: any angle, degrees.
+    """
+    return (angle_deg + 180.0) % 360.0 - 180.0
+
+
+def focal_length_px(side_px: float, fov_deg: float) -> float:
+    """A pinhole camera's focal length in pixels along one image axis: ``(side / 2) / tan(fov / 2)``.
+
+    :param side_px: the image's width (for ``fx``) or height (for ``fy``), pixels.
+    :param fov_deg: the field of view along that axis, degrees.
+    """
+    return (side_px / 2) / math.tan(math.radians(fov_deg) / 2)
+
+
 def spec_field(kind: str) -> Any:
     """A dataclass field whose metadata names its kind (one of the module's kind constants)."""
     return field(metadata={"kind": kind})
@@ -130,18 +148,20 @@ class CameraSpec:
     forward_offset_m: float = spec_field(NUMBER)
 
     @property
+    def focal_px(self) -> tuple[float, float]:
+        """``(fx, fy)``: the focal lengths in pixels along the image's width and height
+        (:func:`focal_length_px`; pixels need not be square)."""
+        return focal_length_px(self.image_size[0], self.hfov_deg), focal_length_px(self.image_size[1], self.vfov_deg)
+
+    @property
     def pixels_per_pan_step(self) -> float:
         """The landmark's shift in the image (px, at the image centre) for one pan action."""
-        width = self.image_size[0]
-        focal = (width / 2) / math.tan(math.radians(self.hfov_deg) / 2)
-        return focal * math.tan(math.radians(self.pan_step_deg))
+        return self.focal_px[0] * math.tan(math.radians(self.pan_step_deg))
 
     @property
     def pixels_per_tilt_step(self) -> float:
         """The landmark's shift in the image (px, at the image centre) for one tilt action."""
-        height = self.image_size[1]
-        focal = (height / 2) / math.tan(math.radians(self.vfov_deg) / 2)
-        return focal * math.tan(math.radians(self.tilt_step_deg))
+        return self.focal_px[1] * math.tan(math.radians(self.tilt_step_deg))
 
 
 @dataclass(frozen=True)

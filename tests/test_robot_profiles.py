@@ -4,6 +4,7 @@ import dataclasses
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -53,6 +54,22 @@ def test_step_shifts_the_image_by_ten_pixels_at_640_wide(name):
     assert camera.tilt_step_deg == pytest.approx(paper_step, rel=0.1)
     # The same angle at this camera's width: 10 px scaled by width / 640.
     assert camera.pixels_per_pan_step == pytest.approx(10 * camera.image_size[0] / 640, rel=0.1)
+
+
+def test_focal_lengths_and_the_angle_wrap():
+    """The pinhole geometry every layer reads from the platform spec: a 90 degree field of view puts the focal
+    length at half the image side; ``wrap_deg`` maps every angle into [-180, 180)."""
+    from mac_envs.platform import focal_length_px, wrap_deg
+
+    assert focal_length_px(460, 90.0) == pytest.approx(230.0)
+    assert focal_length_px(350, 60.0) == pytest.approx(175.0 * 3**0.5)
+    camera = load_profile("peoplebot").camera
+    fx, fy = camera.focal_px
+    assert (fx, fy) == (focal_length_px(460, camera.hfov_deg), focal_length_px(350, camera.vfov_deg))
+    assert camera.pixels_per_tilt_step == pytest.approx(fy * np.tan(np.radians(camera.tilt_step_deg)))
+    for angle, wrapped in ((0.0, 0.0), (180.0, -180.0), (-180.0, -180.0), (190.0, -170.0), (-190.0, 170.0),
+                           (405.0, 45.0), (-725.0, -5.0), (179.5, 179.5)):  # fmt: skip
+        assert wrap_deg(angle) == pytest.approx(wrapped)
 
 
 def test_walking_robot_has_gait_noise_and_rolling_robots_do_not():

@@ -27,6 +27,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 
 from mac_envs.mujoco_robots.profile import LANDMARK_RADIUS_M, MujocoProfile
+from mac_envs.platform import wrap_deg
 
 RGB = tuple[int, int, int]
 
@@ -153,7 +154,7 @@ class Scene:
     def near_hue(self) -> tuple[Ball | Cylinder | Crate, ...]:
         """The distractors whose hue lies within 20 degrees of the landmark's."""
         target = hue_deg(self.landmark.rgb)
-        return tuple(d for d in self.distractors if abs((hue_deg(d.rgb) - target + 180) % 360 - 180) <= 20)
+        return tuple(d for d in self.distractors if abs(wrap_deg(hue_deg(d.rgb) - target)) <= 20)
 
     @classmethod
     def around(cls, landmark_x: float, landmark_y: float, distractors: bool = True) -> Scene:

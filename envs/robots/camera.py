@@ -21,6 +21,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from mac_envs.platform import focal_length_px
 from mac_envs.robots.world import Solid
 
 #: Points closer than this to the camera plane count as "behind" for projection.
@@ -87,8 +88,7 @@ class PinholeCamera:
         rng: np.random.Generator | None = None,
     ) -> None:
         self.width, self.height = (int(s) for s in image_size)
-        self.fx = (self.width / 2) / math.tan(math.radians(hfov_deg) / 2)
-        self.fy = (self.height / 2) / math.tan(math.radians(vfov_deg) / 2)
+        self.fx, self.fy = focal_length_px(self.width, hfov_deg), focal_length_px(self.height, vfov_deg)
         self.cx, self.cy = self.width / 2, self.height / 2
         self.gain = np.asarray(colour_gain_rgb, dtype=np.float64)
         # Per-pixel ray components in the camera frame (x component is 1).

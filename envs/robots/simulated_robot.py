@@ -26,7 +26,7 @@ from mac_envs.contract import (  # the grid envs' own action indices
     TILT_DOWN,
     TILT_UP,
 )
-from mac_envs.platform import PlatformSpec, goal_entry_distance_cm
+from mac_envs.platform import PlatformSpec, goal_entry_distance_cm, wrap_deg
 from mac_envs.robots.camera import PinholeCamera, camera_rotation
 from mac_envs.robots.profile import Profile, load_profile
 from mac_envs.robots.world import Box, World
@@ -179,7 +179,7 @@ class SimulatedRobot:
         else:
             sign = 1.0 if action == ROTATE_LEFT else -1.0
             heading += sign * base.rotate_step_deg * (1.0 + noise.rotation_frac * scale)
-        heading = (heading + 180.0) % 360.0 - 180.0
+        heading = wrap_deg(heading)
         if self._collides(x, y, heading):
             if action in (FORWARD, BACKWARD):
                 self._move_to_contact(x, y, heading)
@@ -191,7 +191,7 @@ class SimulatedRobot:
         """Move the body along a blocked translation up to where it touches: the largest free fraction of the
         way to ``(x, y, heading)``, by bisection (to 1e-6 of the step), as a driven base stops at its bumper."""
         x0, y0, h0 = self._x, self._y, self._heading
-        turn = (heading - h0 + 180.0) % 360.0 - 180.0
+        turn = wrap_deg(heading - h0)
         free, blocked = 0.0, 1.0
         for _ in range(CONTACT_BISECTIONS):
             middle = (free + blocked) / 2
@@ -201,7 +201,7 @@ class SimulatedRobot:
                 free = middle
         if free > 0.0:
             self._x, self._y = float(x0 + free * (x - x0)), float(y0 + free * (y - y0))
-            self._heading = float((h0 + free * turn + 180.0) % 360.0 - 180.0)
+            self._heading = float(wrap_deg(h0 + free * turn))
 
     # --- evaluation members (ground truth) ------------------------------------------------------
 
@@ -248,7 +248,7 @@ class SimulatedRobot:
         position, _ = self._camera_pose(shake=False)
         rel = np.asarray(self.world.landmark.centre) - position
         bearing = math.degrees(math.atan2(rel[1], rel[0])) - self._heading
-        bearing = (bearing + 180.0) % 360.0 - 180.0
+        bearing = wrap_deg(bearing)
         elevation = math.degrees(math.atan2(rel[2], math.hypot(rel[0], rel[1])))
         pan_ok = cam.pan_range_deg[0] - cam.hfov_deg / 2 < bearing < cam.pan_range_deg[1] + cam.hfov_deg / 2
         tilt_ok = cam.tilt_range_deg[0] - cam.vfov_deg / 2 < elevation < cam.tilt_range_deg[1] + cam.vfov_deg / 2

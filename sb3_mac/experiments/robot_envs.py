@@ -61,6 +61,7 @@ from gymnasium.envs.registration import register, registry
 from mac_envs import ROBOT_ENV_PLACEHOLDER, check_grid, default_max_episode_steps
 from mac_envs.contract import N_ACTIONS, camera_budget_ticks
 from mac_envs.grid_env import check_max_episode_steps
+from mac_envs.platform import wrap_deg
 from sb3_mac.experiments.simulators import (  # the camera test's robot and its distance, named here too
     CAMERA_TEST_DISTANCE_M,  # noqa: F401
     camera_test_robot,
@@ -355,7 +356,7 @@ class RobotNavigationEnv(_RobotGridEnv):
         (Table 2)."""
         x, y, heading = self.robot.pose
         lx, ly, _ = self.robot.world.landmark.footprint
-        bearing = (math.degrees(math.atan2(ly - y, lx - x)) - heading + 180.0) % 360.0 - 180.0
+        bearing = wrap_deg(math.degrees(math.atan2(ly - y, lx - x)) - heading)
         base = self.profile.base
         excess_cm = max(self.robot.distance_cm() - self._goal_entry_cm, 0.0)
         return abs(bearing) / base.rotate_step_deg + excess_cm / (100.0 * base.step_m)

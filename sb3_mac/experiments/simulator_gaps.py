@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from mac_envs.contract import FORWARD, PAN_LEFT, PAN_RIGHT, ROTATE_LEFT
+from mac_envs.platform import wrap_deg
 from sb3_mac.experiments.simulators import close_robot, load_robot_profile, make_robot, robot_label
 from sb3_mac.plotting import save_figure
 
@@ -65,7 +66,7 @@ class Motion:
 
 
 def _heading_change(before: float, after: float) -> float:
-    return (after - before + 180.0) % 360.0 - 180.0
+    return wrap_deg(after - before)
 
 
 def base_motion(robot: str, seeds: Sequence[int] = range(8), actions: int = 10) -> Motion:

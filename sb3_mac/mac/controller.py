@@ -318,8 +318,7 @@ class MACController:
         camera = profile.camera
         height, step = float(camera.height_m), float(profile.base.step_m)
         short_m = height / math.tan(math.radians(depression)) - height / math.tan(math.radians(edge))
-        fy = (camera.image_size[1] / 2) / math.tan(math.radians(camera.vfov_deg) / 2)
-        pixel_m = height / math.sin(math.radians(depression)) ** 2 * math.atan(1.0 / fy)
+        pixel_m = height / math.sin(math.radians(depression)) ** 2 * math.atan(1.0 / camera.focal_px[1])
         return short_m < step / 2 + pixel_m
 
     # --------------------------------------------------------------- the tests

@@ -32,8 +32,7 @@ class ProportionalTracker:
             raise ValueError(f"max_rounds must be >= 1, got {max_rounds}")
         camera = profile.camera
         self.width, self.height = (int(v) for v in camera.image_size)
-        self.fx = (self.width / 2) / math.tan(math.radians(camera.hfov_deg) / 2)
-        self.fy = (self.height / 2) / math.tan(math.radians(camera.vfov_deg) / 2)
+        self.fx, self.fy = camera.focal_px
         self.pan_step, self.tilt_step = float(camera.pan_step_deg), float(camera.tilt_step_deg)
         self.mapping, self.gain, self.max_rounds = mapping, float(gain), int(max_rounds)
         self.recognizer = LandmarkRecognizer.from_profile(profile)

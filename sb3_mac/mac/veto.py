@@ -32,8 +32,7 @@ class LossPredictor:
     def __init__(self, profile) -> None:
         camera, base = profile.camera, profile.base
         self.width, self.height = (int(v) for v in camera.image_size)
-        self.fx = (self.width / 2) / math.tan(math.radians(camera.hfov_deg) / 2)
-        self.fy = (self.height / 2) / math.tan(math.radians(camera.vfov_deg) / 2)
+        self.fx, self.fy = camera.focal_px
         self.pan_step = math.radians(camera.pan_step_deg)
         self.tilt_step = math.radians(camera.tilt_step_deg)
         self._camera_shift_px = (float(camera.pixels_per_pan_step), float(camera.pixels_per_tilt_step))
