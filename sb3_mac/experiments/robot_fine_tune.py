@@ -12,7 +12,7 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from sb3_mac.experiments.robot_trials import TrialSpec, _approach, default_factory, load_unit
+from sb3_mac.experiments.robot_trials import TrialSpec, approach_measurements, default_factory, load_unit
 from sb3_mac.mac.robot import RobotFactory, Start
 
 
@@ -80,7 +80,7 @@ def fine_tune(spec: TrialSpec, make_robot: RobotFactory | None = None) -> dict[s
             robot = make_robot(Start(angle, None, seed))
             try:
                 record = controller.run(robot, spec.max_steps)
-                values = _approach(record, robot)
+                values = approach_measurements(record, robot)
             finally:
                 close_robot(robot)
             records.append(

@@ -509,8 +509,13 @@ def _finite_or_none(value: float) -> float | None:
     return None if value is None or math.isnan(value) else float(value)
 
 
-def _approach(record: Any, robot: Robot) -> dict[str, Any]:
-    """A full run's measurements; the ground-truth ones None without :func:`ground_truth`."""
+def approach_measurements(record: Any, robot: Robot) -> dict[str, Any]:
+    """A full run's measurements, as a trial's record holds them (the navigation trials' and fine-tuning's); the
+    ground-truth ones None for a robot without :func:`ground_truth`.
+
+    :param record: the controller's :class:`~sb3_mac.mac.controller.MACRecord` of the run.
+    :param robot: the robot it drove.
+    """
     truth = ground_truth(robot)
     return {
         "status": record.status,
@@ -576,7 +581,7 @@ def run_trial(
                 seed_draws(spec.start.seed, (load_model(spec.camera), load_model(spec.navigation)))
                 controller = controller_for(spec.camera, spec.navigation, spec.coupling, spec.options, load_model)
                 record = controller.run(robot, max_steps=spec.max_steps)
-            values = _approach(record, robot)
+            values = approach_measurements(record, robot)
             if spec.keep_poses:
                 values["poses"] = [list(p) for p in record.trajectory.poses if p is not None]
                 world = getattr(robot, "world", None)
