@@ -656,6 +656,10 @@ def test_one_table_entry_defines_a_learner_for_the_runner_the_tuning_and_the_com
     specs = [learner_spec(learner, "CameraGrid-v0", (5, 5), 0, 1000, label=f"{learner.label}:defaults")
              for learner in (cheap, costly)]  # fmt: skip
     assert comparison.run_order(specs[1]) < comparison.run_order(specs[0])
+    # ... but the runs on the main grids, where the aims are read, come before every other size.
+    main = learner_spec(cheap, "NavigationGrid-v0", (21, 21), 0, 1000, label=f"{cheap.label}:defaults")
+    large = learner_spec(costly, "NavigationGrid-v0", (64, 48), 0, 1000, label=f"{costly.label}:defaults")
+    assert comparison.run_order(main) < comparison.run_order(large)
     # Learners of one algorithm must agree on what the runner reads per algorithm.
     odd = dataclasses.replace(table["ppo"], label="ppo_odd", policy="CnnPolicy")
     monkeypatch.setitem(learners.LEARNERS, "ppo_odd", odd)

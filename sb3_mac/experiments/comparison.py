@@ -183,7 +183,7 @@ def _task(entry: str, option: str) -> tuple[str, tuple[int, int]]:
 class Plan:
     """The runs of a comparison, by section.
 
-    :param specs: every run, each once, the costliest first (:func:`run_order`).
+    :param specs: every run, each once, in :func:`run_order` (the main grids' first, the costliest first in each).
     :param tasks: the comparison section's ``(env_id, grid)``.
     :param scaling: the scaling section's runs.
     :param traced: the traces section's ``(env_id, grid)``.
@@ -666,12 +666,14 @@ def rows_on_grids(
     return specs
 
 
-def run_order(spec: RunSpec) -> float:
-    """The expected cost of a run, to start the slowest first: its learner's cost per env step
-    (:attr:`~sb3_mac.experiments.learners.Learner.cost`) times its nodes.
+def run_order(spec: RunSpec) -> tuple[int, float]:
+    """The sort key that orders a comparison's runs: first every run on the paper's main grids
+    (:data:`MAIN_GRIDS`, where the aims are read), then the rest, so that a run spread over several sittings can
+    read its aims as soon as possible; within each, the slowest first (its learner's cost per env step,
+    :attr:`~sb3_mac.experiments.learners.Learner.cost`, times its nodes), so that no long run is left last.
 
     :param spec: the run.
     """
     learner = LEARNERS.get(spec.label.split(":")[0])
     nodes = spec.grid[0] * spec.grid[1] if spec.grid else 1
-    return -(learner.cost if learner is not None else 0.2) * nodes
+    return (0 if spec.grid in MAIN_GRIDS else 1), -(learner.cost if learner is not None else 0.2) * nodes
