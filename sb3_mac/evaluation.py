@@ -107,10 +107,8 @@ def first_solved_check(
     if confirm_checks < 0:
         raise ValueError(f"confirm_checks must be >= 0, got {confirm_checks}")
     flags = _within(steps, solved, budget)  # the checks within the budget are the first len(flags)
-    for i in range(len(flags) - confirm_checks):
-        if all(flags[i : i + confirm_checks + 1]):
-            return steps[i]
-    return None
+    start = _solve_index(flags, confirm_checks)
+    return None if start is None else steps[start]
 
 
 def _within(steps: Sequence[int], solved: Sequence[bool], budget: int | None) -> list[bool]:
@@ -119,31 +117,62 @@ def _within(steps: Sequence[int], solved: Sequence[bool], budget: int | None) ->
     return [bool(ok) for t, ok in zip(steps, solved) if budget is None or t <= budget]
 
 
-def checks_after_first_solve(steps: Sequence[int], solved: Sequence[bool], budget: int | None = None) -> int | None:
-    """How many checks followed the first solved check (within ``budget``, as :func:`first_solved_check` reads
-    them); None if no check was solved."""
-    flags = _within(steps, solved, budget)
-    return None if True not in flags else len(flags) - flags.index(True) - 1
+def _solve_index(flags: Sequence[bool], confirm_checks: int) -> int | None:
+    """The index of the first solved check that the next ``confirm_checks`` confirm (the rule of
+    :func:`first_solved_check`), or None."""
+    for i in range(len(flags) - confirm_checks):
+        if all(flags[i : i + confirm_checks + 1]):
+            return i
+    return None
 
 
-def unlearned_after_solve(
-    steps: Sequence[int], solved: Sequence[bool], post_solve_checks: int, budget: int | None = None
-) -> bool | None:
-    """Post-solve unlearning: whether one of the ``post_solve_checks`` checks after the first solved check (or
-    as many of them as the run made within ``budget``) is unsolved. None if no check was solved.
+def checks_after_solve(
+    steps: Sequence[int], solved: Sequence[bool], confirm_checks: int = 0, budget: int | None = None
+) -> int | None:
+    """How many checks followed the solve's last confirming check (within ``budget``, as
+    :func:`first_solved_check` reads them): the checks that can show post-solve unlearning. None if the run did not
+    solve by the rule.
 
     :param steps: each check's env steps.
     :param solved: whether each check was solved (:func:`is_solved`).
-    :param post_solve_checks: how many checks after the first solve are read (> 0).
+    :param confirm_checks: how many following checks confirm a solve.
     :param budget: checks after this many env steps count for nothing.
+    """
+    if confirm_checks < 0:
+        raise ValueError(f"confirm_checks must be >= 0, got {confirm_checks}")
+    flags = _within(steps, solved, budget)
+    start = _solve_index(flags, confirm_checks)
+    return None if start is None else len(flags) - (start + confirm_checks) - 1
+
+
+def unlearned_after_solve(
+    steps: Sequence[int],
+    solved: Sequence[bool],
+    post_solve_checks: int,
+    budget: int | None = None,
+    confirm_checks: int = 0,
+) -> bool | None:
+    """Post-solve unlearning: whether one of the ``post_solve_checks`` checks after the solve (the checks that
+    follow its last confirming check; as many of them as the run made within ``budget``) is unsolved. None where
+    there is nothing to read: the run did not solve by the rule, or no check followed its confirmation. A check
+    unsolved before the solve is not unlearning: the rule has already counted it (the solve comes later).
+
+    :param steps: each check's env steps.
+    :param solved: whether each check was solved (:func:`is_solved`).
+    :param post_solve_checks: how many checks after the solve are read (> 0).
+    :param budget: checks after this many env steps count for nothing.
+    :param confirm_checks: how many following checks confirm a solve (the rule's).
     """
     if isinstance(post_solve_checks, bool) or not isinstance(post_solve_checks, int) or post_solve_checks < 1:
         raise ValueError(f"post_solve_checks must be an integer >= 1, got {post_solve_checks!r}")
+    if confirm_checks < 0:
+        raise ValueError(f"confirm_checks must be >= 0, got {confirm_checks}")
     flags = _within(steps, solved, budget)
-    if True not in flags:
+    start = _solve_index(flags, confirm_checks)
+    if start is None:
         return None
-    first = flags.index(True)
-    return not all(flags[first + 1 : first + 1 + post_solve_checks])
+    after = flags[start + confirm_checks + 1 : start + confirm_checks + 1 + post_solve_checks]
+    return None if not after else not all(after)
 
 
 def check_growth(value: object, what: str) -> float:
@@ -175,15 +204,16 @@ class SolveRule:
 
     Solved: the first check at or below ``max_error`` (every start reaching the goal) that the next
     ``confirm_checks`` checks confirm (:func:`first_solved_check`). A run that stops once solved goes on for
-    ``post_solve_checks`` checks after its first solved check (:func:`unlearned_after_solve` reads them).
+    ``post_solve_checks`` checks after the solve's last confirming check (:func:`unlearned_after_solve` reads
+    them).
 
     :param eval_freq: the spacing of the checks, in env steps, before ``late_from``.
     :param late_from: the env step from which ``late_freq`` and ``late_growth`` apply.
     :param late_freq: the first late spacing before growth (0: ``eval_freq``).
     :param late_growth: each late spacing is this times the one before (1: every ``late_freq``).
     :param confirm_checks: how many following checks must confirm a solve.
-    :param post_solve_checks: the checks a run makes after its first solve before it stops (0: it stops once
-        solved and confirmed).
+    :param post_solve_checks: the checks a run makes after its solve is confirmed, before it stops (0: it stops
+        once solved and confirmed).
     :param max_error: the largest error that counts as solved.
     """
 
@@ -225,8 +255,8 @@ class SolveRule:
         else:
             rule = f"solved at the first of {self.confirm_checks + 1} consecutive solved checks ({solved})"
         after = (
-            f"; a run goes on for {self.post_solve_checks} checks after its first solved check (post-solve unlearning:"
-            " one of them unsolved)"
+            f"; a run goes on for {self.post_solve_checks} checks after the solve's last confirming check (post-solve"
+            " unlearning: one of them unsolved)"
             if self.post_solve_checks
             else ""
         )

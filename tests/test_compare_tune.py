@@ -77,7 +77,7 @@ def test_a_placecell_learner_follows_the_env_grid_and_keeps_the_tuned_network():
     kwargs = policy_kwargs_value(dict(spec.hyperparams)["policy_kwargs"])
     assert kwargs["net_arch"] == [8] and kwargs["features_extractor_kwargs"]["grid"] == (64, 48)
     assert "gamma" not in dict(spec.hyperparams)  # a config's own values come from the config file
-    # the comparison's rule unless another is asked for: 3 consecutive solved checks, 5 after the first solve
+    # the comparison's rule unless another is asked for: 3 consecutive solved checks, 5 after the solve
     assert spec.confirm_checks == 2 and spec.post_solve_checks == 5 and spec.stop_when_solved
     assert spec.eval_freq == 250 and spec.eval_growth == 1.1 and spec.coarse_eval_from == 5000
     population = learner_spec(LEARNERS["foster_ac_population"], "CameraGrid-v0", (5, 5), 0, 1000)

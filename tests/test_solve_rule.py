@@ -10,7 +10,7 @@ import optuna
 import pytest
 from fake_results import tiny
 
-from sb3_mac.evaluation import SolveRule, checks_after_first_solve, first_solved_check, unlearned_after_solve
+from sb3_mac.evaluation import SolveRule, checks_after_solve, first_solved_check, unlearned_after_solve
 from sb3_mac.experiments import RunSpec, comparison, run, tuning_configs, tuning_studies
 from sb3_mac.experiments.learner_runs import row_spec
 from sb3_mac.experiments.learners import (
@@ -56,21 +56,35 @@ def test_a_run_is_checked_on_its_rules_schedule(tmp_path):
         tiny(eval_growth=0.5)
 
 
-def test_three_consecutive_checks_and_unlearning_after_the_first_solve():
+def test_three_consecutive_checks_and_unlearning_after_the_solve():
     steps = [1, 2, 3, 4, 5, 6, 7, 8, 9]
     solved = [False, True, True, False, True, True, True, False, True]
-    # 3 consecutive: checks 5, 6, 7; the first solve (2) was not confirmed
+    # 3 consecutive: checks 5, 6, 7; the first solved check (2) was not confirmed
     assert first_solved_check(steps, solved, confirm_checks=2) == 5
     assert first_solved_check(steps, solved, confirm_checks=1) == 2
-    assert checks_after_first_solve(steps, solved) == 7
-    assert checks_after_first_solve(steps, solved, budget=4) == 2
-    # unsolved at check 4, the second after the first solve (2): unlearned over 2 checks, not over 1
+    # after the solve's last confirming check: check 7 for the 3-check rule, check 2 for the 1-check rule
+    assert checks_after_solve(steps, solved, confirm_checks=2) == 2
+    assert checks_after_solve(steps, solved) == 7
+    assert checks_after_solve(steps, solved, budget=4) == 2
+    assert checks_after_solve(steps, solved, confirm_checks=2, budget=6) is None  # not solved within the budget
+    # the 3-check rule: unsolved at check 8, the first check after the solve's confirmation
+    assert unlearned_after_solve(steps, solved, 1, confirm_checks=2) is True
+    # the bare rule: unsolved at check 4, the second after the solve (2): unlearned over 2 checks, not over 1
     assert unlearned_after_solve(steps, solved, 2) is True
     assert unlearned_after_solve(steps, solved, 1) is False
-    assert unlearned_after_solve(steps, [False] * 9, 5) is None  # never solved: nothing to unlearn
-    assert unlearned_after_solve([1, 2, 3], [True, True, True], 5) is False  # fewer checks than asked: those made
+    # a check unsolved before the solve is not unlearning (the rule already counted it: the solve came later) ...
+    early = [True, False, True, True, True, True, True]
+    assert unlearned_after_solve(steps[:7], early, 2, confirm_checks=2) is False
+    # ... a run that never solved by the rule has nothing to unlearn, solved checks or not ...
+    assert unlearned_after_solve(steps, [False] * 9, 5) is None
+    assert unlearned_after_solve(steps[:4], [True, True, False, True], 5, confirm_checks=2) is None
+    # ... and a solve confirmed at the last check shows nothing either; fewer checks than asked: those made
+    assert unlearned_after_solve(steps[:5], [False, False, True, True, True], 5, confirm_checks=2) is None
+    assert unlearned_after_solve([1, 2, 3], [True, True, True], 5) is False
     with pytest.raises(ValueError, match="post_solve_checks must be an integer >= 1, got 0"):
         unlearned_after_solve(steps, solved, 0)
+    with pytest.raises(ValueError, match="confirm_checks must be >= 0, got -1"):
+        checks_after_solve(steps, solved, confirm_checks=-1)
 
 
 def test_a_run_goes_on_for_its_post_solve_checks_then_stops(tmp_path):
@@ -78,10 +92,11 @@ def test_a_run_goes_on_for_its_post_solve_checks_then_stops(tmp_path):
     result = run(spec, tmp_path)
     assert result.solved and result.num_timesteps < 30_000
     flags = [e <= 0.05 and s == 1.0 for e, s in zip(result.error, result.success_rate)]
-    first = flags.index(True)
-    # stopped at the first check where the rule had solved and 4 checks had followed the first solved check
-    assert len(result.timesteps) - 1 == max(first + 4, result.timesteps.index(result.steps_to_solve) + 2)
-    assert result.unlearned is (not all(flags[first + 1 :]))
+    solve = result.timesteps.index(result.steps_to_solve)
+    assert all(flags[solve : solve + 3])
+    # stopped at the check where 4 checks had followed the solve's last confirming check (its second)
+    assert len(result.timesteps) - 1 == solve + 2 + 4
+    assert result.unlearned is (not all(flags[solve + 3 :]))
     legacy = run(tiny(n_timesteps=30_000, eval_freq=250, confirm_checks=1, stop_when_solved=True), tmp_path)
     assert legacy.unlearned is None  # not measured without post-solve checks
 

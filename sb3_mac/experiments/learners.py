@@ -36,8 +36,8 @@ ROWS = ("defaults", "tuned", "shipped")
 COMPARED_ROWS = ("defaults", "tuned")
 #: The comparison's solve rule (:class:`~sb3_mac.evaluation.SolveRule`), of its verdict rows and of every tuning
 #: trial: a check every 250 env steps up to 5,000, then at spacings growing by 1.1 per check; solved at the
-#: first of 3 consecutive solved checks; a run goes on for 5 checks after its first solved check, so that
-#: post-solve unlearning is seen (:attr:`~sb3_mac.experiments.spec.RunResult.unlearned`).
+#: first of 3 consecutive solved checks; a run goes on for 5 checks after the solve's last confirming check, so
+#: that post-solve unlearning is seen (:attr:`~sb3_mac.experiments.spec.RunResult.unlearned`).
 COMPARISON_RULE = SolveRule(eval_freq=250, late_from=5_000, late_growth=1.1, confirm_checks=2, post_solve_checks=5)
 #: The solve rule the comparison's runs were recorded under before :data:`COMPARISON_RULE`: a check every 1,000
 #: env steps below 20,000 and every 5,000 after; solved when confirmed at the next check. The rows no verdict

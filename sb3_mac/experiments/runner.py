@@ -79,7 +79,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 import numpy as np
 import yaml
 
-from sb3_mac.evaluation import ExhaustiveResult, checks_after_first_solve, solved_at
+from sb3_mac.evaluation import ExhaustiveResult, checks_after_solve, solved_at
 from sb3_mac.experiments.code_key import library_versions
 from sb3_mac.experiments.executor import Executor, executor_for
 from sb3_mac.experiments.executor_options import add_executor_arguments
@@ -167,11 +167,11 @@ PROGRESS_STEPS = 1000
 
 def _done(history: Sequence[tuple[int, ExhaustiveResult]], spec: RunSpec) -> bool:
     """Whether a run that stops once solved is done: solved by the spec's rule (:func:`solved_at`) and followed by
-    its ``post_solve_checks`` checks after the first solved check (:func:`checks_after_first_solve`)."""
+    its ``post_solve_checks`` checks after the solve's last confirming check (:func:`checks_after_solve`)."""
     if solved_at(history, spec.max_error, spec.confirm_checks, spec.n_timesteps) is None:
         return False
     steps, flags = [t for t, _ in history], [r.solved(spec.max_error) for _, r in history]
-    return checks_after_first_solve(steps, flags, spec.n_timesteps) >= spec.post_solve_checks
+    return checks_after_solve(steps, flags, spec.confirm_checks, spec.n_timesteps) >= spec.post_solve_checks
 
 
 def _make_recorder(evaluator, spec: RunSpec, on_check: CheckHook | None = None, on_steps: ProgressHook | None = None):

@@ -176,8 +176,8 @@ class RunSpec:
         (1: a fixed spacing); see :class:`~sb3_mac.evaluation.SolveRule`.
     :param max_error: the largest exhaustive error that counts as solved (with success 1.0).
     :param confirm_checks: how many following checks must confirm a solve (0: the first solved check counts).
-    :param post_solve_checks: with ``stop_when_solved``, the checks a run makes after its first solved check
-        before it stops (0: it stops once solved and confirmed); :attr:`RunResult.unlearned` reads them.
+    :param post_solve_checks: with ``stop_when_solved``, the checks a run makes after its solve's last confirming
+        check before it stops (0: it stops once solved and confirmed); :attr:`RunResult.unlearned` reads them.
     :param stop_when_solved: stop training once solved (and confirmed), instead of using the whole budget.
     :param label: the name results are grouped under (default: ``algo``), e.g. ``ppo_placecells``.
     """
@@ -415,12 +415,14 @@ class RunResult:
 
     @property
     def unlearned(self) -> bool | None:
-        """Post-solve unlearning: whether one of the spec's ``post_solve_checks`` checks after the first solved
-        check was unsolved (:func:`~sb3_mac.evaluation.unlearned_after_solve`); None where it is not measured (no
-        post-solve checks in the spec) or no check was solved."""
+        """Post-solve unlearning: whether one of the spec's ``post_solve_checks`` checks after the solve's last
+        confirming check was unsolved (:func:`~sb3_mac.evaluation.unlearned_after_solve`); None where it is not
+        measured (no post-solve checks in the spec), the run did not solve, or no check followed its solve."""
         if not self.spec.post_solve_checks:
             return None
-        return unlearned_after_solve(self.timesteps, self._solved, self.spec.post_solve_checks, self.spec.n_timesteps)
+        return unlearned_after_solve(
+            self.timesteps, self._solved, self.spec.post_solve_checks, self.spec.n_timesteps, self.spec.confirm_checks
+        )
 
     @property
     def final_error(self) -> float:
