@@ -17,7 +17,10 @@ class ExhaustiveEvalCallback(BaseCallback):
 
     It logs ``eval/exhaustive_error``, ``eval/exhaustive_success_rate`` and
     ``eval/exhaustive_excess_steps``, keeps the whole curve in :attr:`history`, and
-    records the first step at which the model solved the grid in :attr:`solved_at`.
+    records the env steps of the first solved check in :attr:`solved_at`: a marker for interactive use, with no
+    confirming checks. The experiments' one definition of solved (a solve confirmed by the following checks,
+    :class:`~sb3_mac.evaluation.SolveRule`) is :func:`sb3_mac.evaluation.solved_at` over :attr:`history`, which
+    the experiment runner (``sb3_mac.experiments.runner``) reads.
 
     :param env: the grid env to evaluate on (an instance or an id).
     :param env_kwargs: ``gym.make`` keyword arguments when ``env`` is an id.
@@ -29,7 +32,8 @@ class ExhaustiveEvalCallback(BaseCallback):
         ``coarse_eval_freq`` (or ``eval_freq``) (1: a fixed spacing); the schedule of
         :class:`~sb3_mac.evaluation.SolveRule` (:func:`~sb3_mac.evaluation.next_check`).
     :param max_error: the error at or below which (with every start succeeding) the grid counts as solved.
-    :param stop_when_solved: stop training at the first solved evaluation.
+    :param stop_when_solved: stop training at the first solved check (no confirmation; the experiment runner
+        stops by its solve rule instead).
     :param log_path: if given, the curve is (re)written after every evaluation to
         ``<log_path>/exhaustive_evaluations.npz`` (arrays ``timesteps``, ``error``,
         ``success_rate``, ``excess_steps``), like ``EvalCallback``'s ``evaluations.npz``.

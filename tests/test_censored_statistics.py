@@ -8,7 +8,15 @@ import numpy as np
 import pytest
 from rliable import metrics
 
-from sb3_mac.experiments.statistics import iqm_is_bound, km_median, ratio_bound, restricted_mean
+from sb3_mac.experiments.statistics import (
+    iqm_ci,
+    iqm_is_bound,
+    iqm_ratio_ci,
+    km_median,
+    median_ratio_ci,
+    ratio_bound,
+    restricted_mean,
+)
 
 
 @pytest.mark.parametrize("runs", range(1, 13))
@@ -124,3 +132,86 @@ def test_the_bootstrap_cache_gives_the_same_floats_and_resamples_nothing_it_hold
     with pytest.raises(ValueError, match=r"bootstrap.json: not a bootstrap cache \(a list, not an object\)"):
         with st.bootstrap_cache(cache):
             pass
+
+
+BUDGET = 300_000.0
+#: A baseline that solved every run, and a row of ours that solved 9 of 10 (its last run censored at the budget).
+BASELINE = [150e3, 160e3, 170e3, 180e3, 190e3, 200e3, 210e3, 220e3, 240e3, 260e3]
+OURS = [40e3, 45e3, 50e3, 55e3, 60e3, 65e3, 70e3, 80e3, 90e3]
+CENSORED_LAST = [False] * 9 + [True]
+
+
+def test_without_censored_runs_the_ratio_ci_is_the_plain_bootstrap():
+    plain = iqm_ratio_ci(BASELINE, [*OURS, 95000.0])
+    assert iqm_ratio_ci(BASELINE, [*OURS, 95000.0], 0, [False] * 10, [False] * 10) == plain
+    assert median_ratio_ci(BASELINE, [*OURS, 95000.0], 0, None, [False] * 10) == median_ratio_ci(
+        BASELINE, [*OURS, 95000.0]
+    )
+    with pytest.raises(ValueError, match=r"denominator_censored: expected one censored flag per run \(10\), got 9"):
+        iqm_ratio_ci(BASELINE, [*OURS, 95000.0], 0, None, [False] * 9)
+
+
+@pytest.mark.parametrize("ratio_ci", [iqm_ratio_ci, median_ratio_ci])
+def test_a_censored_run_cannot_narrow_the_ratio_ci_whatever_its_true_value(ratio_ci):
+    """An unsolved run's true steps-to-solve is anything above the budget. The CI with it flagged censored holds
+    for each such value: its lower bound is at most the plain bootstrap's with the run at that value (ours in the
+    denominator), its upper bound at least (ours in the numerator); so an aim read on the lower bound cannot pass
+    on where the budget happens to sit."""
+    censored_den = ratio_ci(BASELINE, [*OURS, BUDGET], 0, None, CENSORED_LAST)
+    censored_num = ratio_ci([*OURS, BUDGET], BASELINE, 0, CENSORED_LAST, None)
+    for true in (BUDGET, 2 * BUDGET, 4 * BUDGET, 100 * BUDGET):
+        assert censored_den.low <= ratio_ci(BASELINE, [*OURS, true]).low
+        assert censored_num.high >= ratio_ci([*OURS, true], BASELINE).high
+    # the point is the ratio with the run at the budget, as before
+    assert censored_den.value == ratio_ci(BASELINE, [*OURS, BUDGET]).value
+    if ratio_ci is iqm_ratio_ci:  # the plain IQM's lower bound falls as the true value grows: the budget decided it
+        assert ratio_ci(BASELINE, [*OURS, 4 * BUDGET]).low < ratio_ci(BASELINE, [*OURS, BUDGET]).low
+
+
+def test_a_ratio_against_a_row_that_never_solved_is_only_a_bound():
+    never = [BUDGET] * 10
+    # the baseline never solved: the ratio is at least its lower bound, and has no upper bound
+    ahead = iqm_ratio_ci(never, [*OURS, 95000.0], 0, [True] * 10, None)
+    assert ahead.high == np.inf and 0 < ahead.low <= ahead.value
+    # ours never solved: no lower bound, and the upper bound holds
+    behind = iqm_ratio_ci(BASELINE, never, 0, None, [True] * 10)
+    assert behind.low == 0.0 and behind.high >= iqm_ratio_ci(BASELINE, [10 * BUDGET] * 10).high
+
+
+def test_a_censored_rows_iqm_ci_has_an_upper_bound_that_holds():
+    rows = {"ours": [*OURS, BUDGET], "never": [BUDGET] * 6 + [1e3] * 4}
+    censored = iqm_ci(rows, censored={"ours": CENSORED_LAST, "never": [True] * 6 + [False] * 4})
+    plain = iqm_ci(rows)
+    assert censored["ours"][:2] == plain["ours"][:2]  # the point and the lower bound hold as they are
+    for true in (BUDGET, 10 * BUDGET):
+        assert censored["ours"].high >= iqm_ci({"x": [*OURS, true]})["x"].high
+    assert censored["never"].high == np.inf  # the censored runs fill the middle half: no upper bound
+
+
+def test_an_unsolved_run_is_censored_at_the_fewest_steps_it_could_still_solve_at():
+    from types import SimpleNamespace
+
+    from sb3_mac.evaluation import first_solved_check
+    from sb3_mac.experiments.learners import COMPARISON_RULE
+    from sb3_mac.experiments.statistics import censoring_steps
+
+    def run(timesteps, confirm):
+        return SimpleNamespace(timesteps=list(timesteps), spec=SimpleNamespace(confirm_checks=confirm))
+
+    schedule = COMPARISON_RULE.checks(300_000)
+    # a run checked once more at the budget: a solve starting at 295,726 would be confirmed only past it
+    assert censoring_steps(run([*schedule, 300_000], 2), 300_000) == 295_726
+    assert censoring_steps(run(schedule, 2), 300_000) == 269_046  # no check at the budget itself
+    assert censoring_steps(run([*schedule[:-1], 294_912, 300_032], 1), 300_000) == 294_912  # a check past it
+    assert censoring_steps(run(schedule, 0), 300_000) == 300_000  # no confirmation: the budget
+    assert censoring_steps(run([250, 500], 2), 300_000) == 300_000  # too few checks to place it
+    # it is a lower bound: however the run would have gone on, its solve cannot start earlier
+    rng = np.random.default_rng(0)
+    steps = [*schedule, 300_000]
+    for _ in range(200):
+        flags = list(rng.random(len(steps)) < 0.7)
+        if first_solved_check(steps, flags, 2, 300_000) is not None:
+            continue
+        later = [*steps, 330_000, 360_000]  # two more checks past the budget, both solved
+        solve = first_solved_check(later, [*flags, True, True], 2)
+        assert solve >= censoring_steps(run(steps, 2), 300_000)

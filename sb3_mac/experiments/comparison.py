@@ -333,9 +333,11 @@ def summarise(
     groups: dict[str, list[RunResult]], budget: int, reference: str, planned: int | Mapping[str, int] | None = None
 ) -> dict[str, dict]:
     """Per row: its runs solved (with a Wilson interval), its IQMs with CIs, its ratio to ``reference`` and its
-    costs. An unsolved run is censored at the budget: ``steps_bound`` says whether that makes the steps-to-solve
-    IQM a lower bound, ``ratio_bound`` what the ratio then is (:func:`~sb3_mac.experiments.statistics.ratio_bound`),
-    and the Kaplan-Meier median (None: beyond the budget) and the restricted mean stand beside the IQM.
+    costs. An unsolved run is censored at the budget (``steps_censored``, per run): ``steps_bound`` says whether that
+    makes the steps-to-solve IQM a lower bound, ``ratio_bound`` what the ratio then is
+    (:func:`~sb3_mac.experiments.statistics.ratio_bound`), and the Kaplan-Meier median (None: beyond the budget)
+    and the restricted mean stand beside the IQM. The CIs of the IQMs and of the ratio hold whatever the censored
+    runs' true values are (:func:`~sb3_mac.experiments.statistics.iqm_ratio_ci`).
 
     :param groups: ``<learner>:<row>`` -> its runs.
     :param budget: the env-step budget (an unsolved run counts as it).
@@ -343,14 +345,19 @@ def summarise(
     :param planned: the runs planned for every row, or per row (default: those it has), to tell an unfinished row.
     """
     values = {name: solve_values(runs, budget) for name, runs in groups.items()}
-    steps = iqm_ci({name: v[0] for name, v in values.items()})
-    seconds = iqm_ci({name: v[1] for name, v in values.items()})
+    censored = {name: np.array([not r.solved for r in runs]) for name, runs in groups.items()}
+    steps = iqm_ci({name: v[0] for name, v in values.items()}, censored=censored)
+    seconds = iqm_ci({name: v[1] for name, v in values.items()}, censored=censored)
     finals = iqm_ci({name: [r.final_error for r in runs] for name, runs in groups.items()})
     summary = {}
     bound = {name: iqm_is_bound(sum(not r.solved for r in runs), len(runs)) for name, runs in groups.items()}
     for name, runs in groups.items():
         solved = sum(r.solved for r in runs)
-        ratio = iqm_ratio_ci(values[name][0], values[reference][0]) if reference in values else None
+        ratio = (
+            iqm_ratio_ci(values[name][0], values[reference][0], 0, censored[name], censored[reference])
+            if reference in values
+            else None
+        )
         summary[name] = {
             "n": len(runs),
             "planned": max((planned.get(name, 0) if isinstance(planned, Mapping) else planned) or 0, len(runs)),
@@ -369,6 +376,7 @@ def summarise(
             "replay": replay_samples_per_step(runs[0].spec.algo, runs[0].hyperparams),
             "updates": _median_or_none([r.updates_per_step for r in runs]),
             "steps_values": values[name][0],
+            "steps_censored": censored[name],
             "cpu_median": float(np.median([r.train_cpu for r in runs])),
             "legacy": any(r.spec.solve_rule != COMPARISON_RULE for r in runs),
             "unlearned": unlearning(runs),
@@ -382,9 +390,9 @@ def _median_or_none(values: Sequence[float | None]) -> float | None:
 
 
 def unlearning(runs: Sequence[RunResult]) -> tuple[int, int] | None:
-    """Post-solve unlearning of a row: ``(runs unsolved at one of the checks after their first solve, runs that
-    solved at some check)`` (:attr:`~sb3_mac.experiments.spec.RunResult.unlearned`); None where its runs make no
-    post-solve checks (the legacy rule).
+    """Post-solve unlearning of a row: ``(runs unsolved at one of the checks after their solve was confirmed,
+    runs that solved with at least one check after it)`` (:attr:`~sb3_mac.experiments.spec.RunResult.unlearned`);
+    None where its runs make no post-solve checks (the legacy rule).
 
     :param runs: the row's runs.
     """

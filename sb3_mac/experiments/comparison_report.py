@@ -72,6 +72,38 @@ def times(factor: float) -> str:
     return f"{math.floor(factor * 100 + 1e-9) / 100:.2f}x"  # + 1e-9: 0.29 * 100 is 28.999...
 
 
+def iqm_phrase(s: dict) -> str:
+    """``"IQM x"``, or ``"IQM > x (censored)"`` where unsolved runs make the row's steps-to-solve IQM a lower bound.
+
+    :param s: a row of :func:`~sb3_mac.experiments.comparison.summarise`.
+    """
+    if s.get("steps_bound"):
+        return f"IQM > {s['steps'].value:,.0f} (censored)"
+    return f"IQM {s['steps'].value:,.0f}"
+
+
+def fewer_steps(ours: str, s_ours: dict, other: str, s_other: dict, other_as: str | None = None) -> str:
+    """Which of two rows needs fewer env steps, and how many times fewer, on their steps-to-solve IQMs, as far as
+    their unsolved runs let the factor be read: "at least" where only the slower row's IQM is a lower bound, "at
+    most" where only the faster one's is, and no factor where both are (it would depend only on the budget).
+
+    :param ours: one row's name.
+    :param s_ours: its row of :func:`~sb3_mac.experiments.comparison.summarise`.
+    :param other: the other row's name.
+    :param s_other: that row.
+    :param other_as: what to call ``other`` where it is the faster (default: its name).
+    """
+    factor = s_other["steps"].value / s_ours["steps"].value
+    bound = ratio_bound(s_other.get("steps_bound", False), s_ours.get("steps_bound", False))
+    if bound == "none":
+        return f"{ours} and {other} both have unsolved runs that their IQMs count at the budget, so no factor is read"
+    if factor >= 1:
+        qualifier = {"exact": "", "lower": "at least ", "upper": "at most "}[bound]
+        return f"{ours} needs {qualifier}{times(factor)} fewer env steps than {other}"
+    qualifier = {"exact": "", "lower": "at most ", "upper": "at least "}[bound]
+    return f"{other_as or other} needs {qualifier}{times(1 / factor)} fewer env steps than {ours}"
+
+
 def cis_apart(a: Estimate, b: Estimate) -> bool:
     """Whether two estimates' CIs do not overlap.
 
@@ -118,6 +150,23 @@ def ratio_text(s: dict) -> str:
     if ratio is None or n < 2:
         return "-"
     return bounded_ratio(ratio, s.get("ratio_bound"), _interval(ratio, n, ".2f"))
+
+
+def censored_ratio(numerator: dict, denominator: dict) -> Estimate:
+    """IQM(numerator) / IQM(denominator) of two rows of :func:`~sb3_mac.experiments.comparison.summarise`, with
+    the 95% CI that their unsolved runs cannot make too narrow (:func:`~sb3_mac.experiments.statistics.
+    iqm_ratio_ci` with each row's ``steps_censored``).
+
+    :param numerator: the numerator's row.
+    :param denominator: the denominator's row.
+    """
+    return iqm_ratio_ci(
+        numerator["steps_values"],
+        denominator["steps_values"],
+        0,
+        numerator.get("steps_censored"),
+        denominator.get("steps_censored"),
+    )
 
 
 def aim_met(s: dict, target: float) -> bool:
@@ -225,9 +274,9 @@ AIMS = (
 
 
 def against_defaults(name: str, s: dict, default: dict, seen: TuningSeed | None, tuned_here: bool) -> str:
-    """A tuned row set against its defaults, read on the 95% CI of IQM(defaults) / IQM(tuned): ahead (its lower
-    bound above 1), behind (its upper bound below 1) or not told apart (the CI holds 1), as far as censoring lets
-    the ratio be read (:func:`~sb3_mac.experiments.statistics.ratio_bound`). Behind, or behind on the IQMs, the
+    """A tuned row set against its defaults, read on the 95% CI of IQM(defaults) / IQM(tuned) that unsolved runs
+    cannot make too narrow (:func:`censored_ratio`): ahead (its lower bound above 1), behind (its upper bound below
+    1) or not told apart (the CI holds 1). Behind, or behind on the IQMs, the
     line says why, with the tuning's evidence (its rescoring, where the defaults were a candidate, or the tuning
     seed's outcomes).
 
@@ -241,17 +290,19 @@ def against_defaults(name: str, s: dict, default: dict, seen: TuningSeed | None,
     if min(s["n"], default["n"]) < 2:
         return f"- {label}: tuned against defaults: not read (a row has fewer than 2 runs, so no CI)."
     head = f"- {label}: tuned against defaults, IQM(defaults) / IQM(tuned) = "
-    ratio = iqm_ratio_ci(default["steps_values"], s["steps_values"])
+    ratio = censored_ratio(default, s)
     bound = ratio_bound(default["steps_bound"], s["steps_bound"])
     shown = bounded_ratio(ratio, bound, _interval(ratio, min(s["n"], default["n"]), ".2f"))
-    if bound in ("exact", "lower") and ratio.low > 1:
+    # the CI holds whatever the unsolved runs' true values are (censored_ratio), so it is read as it is
+    if ratio.low > 1:
         verdict = "the tuned row is ahead of its defaults"
-    elif bound in ("exact", "upper") and ratio.high < 1:
+    elif ratio.high < 1:
         verdict = "the tuned row is behind its defaults"
     elif bound == "none":
         verdict = "both rows have unsolved runs that move their IQMs, so the ratio tells them apart in neither way"
     else:
-        verdict = "the CI holds 1: the tuned row is not told apart from its defaults"
+        widened = " (the unsolved runs widen it)" if s["solved"] < s["n"] or default["solved"] < default["n"] else ""
+        verdict = f"the CI holds 1{widened}: the tuned row is not told apart from its defaults"
     text = f"{head}{shown}: {verdict}."
     unfinished = [
         f"{r['n']} of {r['planned']} runs of {label}:{which}"
@@ -310,7 +361,9 @@ def aim_outcome(summary: dict[str, dict], aim: Aim) -> tuple[bool | None, str]:
     if ours.get("legacy", True) or base.get("legacy", True):
         why = "a row ran under the legacy rule; the aims are read on rows rerun under the comparison's rule"
         return None, f"- Aim: {head}: not read here ({why})."
-    ratio = iqm_ratio_ci(base["steps_values"], ours["steps_values"])
+    if min(base["n"], ours["n"]) < 2:
+        return None, f"- Aim: {head}: not read here (a row has fewer than 2 runs, so no CI)."
+    ratio = censored_ratio(base, ours)
     bound = ratio_bound(base["steps_bound"], ours["steps_bound"])
     shown = bounded_ratio(ratio, bound, _interval(ratio, min(base["n"], ours["n"]), ".2f"))
     low_ok = ratio.low > aim.factor if aim.strict else ratio.low >= aim.factor
@@ -361,14 +414,10 @@ def verdicts(
     if reference in summary and baselines:
         ours = summary[reference]
         best_name, best = min(baselines.items(), key=lambda item: item[1]["steps"].value)
-        factor = best["steps"].value / ours["steps"].value
         met = aim_met(best, AIM_FACTOR)
-        if factor >= 1:
-            lead = f"{reference} needs {times(factor)} fewer env steps (IQM {ours['steps'].value:,.0f})"
-        else:
-            lead = f"it needs {times(1 / factor)} fewer env steps than {reference} (IQM {ours['steps'].value:,.0f})"
+        lead = f"{fewer_steps(reference, ours, best_name, best, other_as='it')} ({reference}'s {iqm_phrase(ours)})"
         line = (
-            f"- The best tuned baseline is {best_name} (steps-to-solve IQM {best['steps'].value:,.0f}); {lead}; "
+            f"- The best tuned baseline is {best_name} (steps-to-solve {iqm_phrase(best)}); {lead}; "
             f"the ratio of its IQM to {reference}'s is {ratio_text(best)}. The aim (that ratio at least "
             f"{AIM_FACTOR:g}x, read on its 95% CI's lower bound) is {'met' if met else 'not met'} here."
         )
@@ -419,15 +468,10 @@ def fewest_steps_line(summary: dict[str, dict], reference: str, best_name: str, 
     fewest_name, fewest = min(ours.items(), key=lambda item: item[1]["steps"].value)
     if fewest_name == reference or fewest["steps"].value >= summary[reference]["steps"].value:
         return []
-    factor = best["steps"].value / fewest["steps"].value
     apart = cis_apart(fewest["steps"], best["steps"])
-    against = (
-        f"{times(factor)} fewer env steps than {best_name}"
-        if factor >= 1
-        else f"{times(1 / factor)} more than {best_name}"
-    )
+    against = fewer_steps("it", fewest, best_name, best)
     return [
-        f"- Of the FosterAC rows, {fewest_name} needs the fewest env steps here (IQM {fewest['steps'].value:,.0f} "
+        f"- Of the FosterAC rows, {fewest_name} needs the fewest env steps here ({iqm_phrase(fewest)} "
         f"[{fewest['steps'].low:,.0f}, {fewest['steps'].high:,.0f}]): {against}, "
         f"{'with CIs that do not overlap' if apart else 'with overlapping CIs'}. The aim is read on {reference}, "
         "the row chosen before the runs; picking the best of the FosterAC rows after them would favour FosterAC."
@@ -716,7 +760,8 @@ def report_sections(settings: ComparisonSettings, plan: Plan, outcome: Outcome, 
             "slope of log IQM against log nodes, its CI rliable's stratified bootstrap over the runs of each size, "
             "fitted over the sizes whose runs have all finished, "
             f"at least {FIT_SOLVED_SHARE:.0%} of them solved (an unsolved run there "
-            "counts as the budget). Steps-to-solve is resolved to the check schedule: a run solved at the first check "
+            "counts as the fewest env steps it could still have solved at). Steps-to-solve is resolved to the check "
+            "schedule: a run solved at the first check "
             f"({LEGACY_RULE.eval_freq:,} env steps under the legacy rule) may have solved earlier, which flattens a "
             "fit that includes such sizes.\n\n" + scaling_section(plan.scaling, outcome, budget, context.figures) + "\n"
         )
@@ -727,7 +772,8 @@ def report_sections(settings: ComparisonSettings, plan: Plan, outcome: Outcome, 
             f"FosterAC in winner mode, the paper's settings with gamma set to {', '.join(map(str, TRACES_GAMMAS))} "
             f"and trace_decay (lambda) to 0 and {', '.join(map(str, TRACES_LAMBDAS))}, on {where}; "
             f"{settings.traces_seeds} seeds per pair, the comparison's budget and solve rule. The aim: at one gamma, "
-            f"traces cut the median steps-to-solve by >= {TRACES_AIM}x. An unsolved run counts as the budget. "
+            f"traces cut the median steps-to-solve by >= {TRACES_AIM}x. An unsolved run counts as the fewest env "
+            "steps it could still have solved at. "
             "The ratio's CI is rliable's bootstrap over the seeds of both rows.\n\n"
             + traces_table(plan.traces, outcome, budget)
             + "\n"
@@ -795,12 +841,16 @@ check. The rows a verdict reads (FosterAC's, the tabular learners', tuned DQN an
 comparison's rule: {COMPARISON_RULE.describe()}. The other rows are legacy rows, as they were recorded (the
 table's last column says which): {LEGACY_RULE.describe()}.
 A check past the budget (PPO and A2C end their last rollout a little beyond it) neither solves nor confirms.
-An unsolved run is censored at the budget: it counts as the budget (and its whole training time). Where
+An unsolved run is censored: it counts as the fewest env steps at which it could still have solved by its rule
+(its first check within the budget that too few checks follow to confirm a solve: 295,726 of a budget of 300,000
+under the comparison's rule), and its whole training time. Where
 censored runs fall inside the IQM's middle half, the IQM is only a lower bound and prints "> x", and a ratio
 over it prints "> x" (the lower bound of its CI) or, over a censored reference, "< x"; the Kaplan-Meier median
 and the restricted mean (steps capped at the budget) stand beside it. IQMs and their 95% CIs are rliable's
 (stratified bootstrap over seeds); the ratio column divides a row's steps-to-solve IQM by {settings.reference}'s,
-and an aim reads the ratio's CI, its lower bound.
+and an aim reads the ratio's CI, its lower bound. Every CI counts the censored runs of the row where they would
+widen it at +inf in each bootstrap resample, so it holds whatever their true values are (a row of ours with an
+unsolved run can meet an aim only where the resamples seldom put that run inside the IQM's middle half).
 Seeds: {settings.seeds} on 20x20 and 21x21, {settings.seeds_elsewhere} elsewhere. Rows: `defaults` is the
 algorithm's constructor defaults (SB3's; the paper's for FosterAC) on one env, with only what defines the
 learner (the place-cell extractor; FosterAC's mode); `tuned` is its entry in `zoo_configs/`

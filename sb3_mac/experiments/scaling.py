@@ -166,6 +166,11 @@ def _fit_difference(
     return scaling_exponent_difference_ci(values, other_values, [g[0] * g[1] for g, _ in sizes])
 
 
+def _unsolved(runs: Sequence[RunResult]) -> list[bool]:
+    """Per run, whether it is censored at the budget (unsolved)."""
+    return [not r.solved for r in runs]
+
+
 def _steps_iqm(runs: Sequence[RunResult], budget: int) -> float:
     """The IQM of the runs' steps-to-solve (an unsolved run counts as the budget)."""
     return float(iqm_per_point(solve_values(runs, budget)[0].reshape(-1, 1, 1))[0])
@@ -319,7 +324,9 @@ def largest_size_ratios(
         for name, runs in sorted(at.items()):
             if not runs or name == baseline or not is_foster_ac(name):
                 continue
-            ratio = iqm_ratio_ci(solve_values(base, budget)[0], solve_values(runs, budget)[0])
+            ratio = iqm_ratio_ci(
+                solve_values(base, budget)[0], solve_values(runs, budget)[0], 0, _unsolved(base), _unsolved(runs)
+            )
             bound = ratio_bound(*(iqm_is_bound(sum(not r.solved for r in x), len(x)) for x in (base, runs)))
             shown = bounded_ratio(ratio, bound, f"{ratio.value:.2f} [{ratio.low:.2f}, {ratio.high:.2f}]")
             lines.append(f"- {env_id} {largest[0]}x{largest[1]}: IQM({baseline}) / IQM({name}) = {shown}.")

@@ -26,6 +26,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import json
+import math
 import os
 import warnings
 from collections.abc import Iterator, Mapping, Sequence
@@ -36,6 +37,9 @@ import numpy as np
 
 #: Bootstrap resamples of every estimate.
 REPS = 2000
+#: How every bootstrap here is made, in the cache's keys (:func:`bootstrap_cache`): a change to the method, the
+#: interval or an estimator's definition must change this, so that no cached interval of the old one is served.
+BOOTSTRAP_METHOD = "rliable StratifiedIndependentBootstrap, percentile 95%, IQM trim_mean 0.25; censored v1"
 
 
 class Estimate(NamedTuple):
@@ -110,7 +114,7 @@ _CACHE_USED: list[set[str]] = []
 def _cache_key(kind: Sequence, scores, seed: int, reps: int) -> str:
     """A bootstrap's key: SHA-256 of its estimate's name and parameters (``kind``: strings and arrays), the
     per-run values (an array, or a list of arrays resampled each on its own), the seed and the resamples."""
-    digest = hashlib.sha256(repr((seed, reps)).encode())
+    digest = hashlib.sha256(repr((BOOTSTRAP_METHOD, seed, reps)).encode())
     for part in (*kind, *(scores if isinstance(scores, list) else [scores])):
         if isinstance(part, str):
             digest.update(b"s" + part.encode())
@@ -181,30 +185,119 @@ def iqm(scores: np.ndarray, axis: int | None = None) -> np.ndarray | float:
     return np.mean(trimmed, axis=axis)
 
 
-def iqm_ci(groups: Mapping[str, Sequence[float]], seed: int = 0) -> dict[str, Estimate]:
-    """The IQM of each group's per-run values, with its 95% stratified-bootstrap CI."""
+def iqm_ci(
+    groups: Mapping[str, Sequence[float]], seed: int = 0, censored: Mapping[str, Sequence[bool]] | None = None
+) -> dict[str, Estimate]:
+    """The IQM of each group's per-run values, with its 95% stratified-bootstrap CI.
+
+    :param groups: per group, its per-run values.
+    :param seed: the bootstrap's seed.
+    :param censored: per group, which of its runs are right-censored (their values lower bounds). For a group with
+        censored runs the CI's upper bound counts them at +inf in every resample (1 over the lower bound of
+        1 / IQM, :func:`_conservative_low`), so it holds whatever their true values are (inf where they decide
+        it); the lower bound, with them at their values, holds already.
+    """
     scores = {name: _runs(values, name) for name, values in groups.items()}
     points, cis = _interval_estimates(scores, lambda x: np.array([iqm(x)]), seed, kind=("iqm",))
-    return {name: Estimate(float(points[name][0]), float(cis[name][0, 0]), float(cis[name][1, 0])) for name in scores}
+    out = {name: Estimate(float(points[name][0]), float(cis[name][0, 0]), float(cis[name][1, 0])) for name in scores}
+    for name, flags in (censored or {}).items():
+        flags = _censored_flags(flags, scores[name], f"censored[{name!r}]")
+        if flags.any():
+            reciprocal_low = _conservative_low(np.ones((1, 1)), scores[name], flags, iqm, seed)
+            out[name] = out[name]._replace(high=math.inf if reciprocal_low <= 0 else 1.0 / reciprocal_low)
+    return out
 
 
-def _ratio_ci(numerator: Sequence[float], denominator: Sequence[float], aggregate, seed: int) -> Estimate:
-    scores = [_runs(numerator, "numerator"), _runs(denominator, "denominator")]
+def _censored_flags(censored: Sequence[bool] | None, runs: np.ndarray, name: str) -> np.ndarray:
+    """Per run, whether its value is right-censored (only a lower bound of the true value); none if None."""
+    if censored is None:
+        return np.zeros(len(runs), dtype=bool)
+    flags = np.asarray(censored, dtype=bool)
+    if flags.shape != (len(runs),):
+        raise ValueError(f"{name}: expected one censored flag per run ({len(runs)}), got {len(flags)}")
+    return flags
+
+
+def _censored_at_infinity(values: np.ndarray, flags: np.ndarray) -> np.ndarray:
+    """``values`` with each censored run encoded as ``-1 - value`` (the values are >= 0, so the code is < 0 and
+    travels with its run through a resample); :func:`_decoded_at_infinity` reads it back as +inf."""
+    return np.where(flags[:, None], -1.0 - values, values)
+
+
+def _decoded_at_infinity(values: np.ndarray) -> np.ndarray:
+    return np.where(values < 0, np.inf, values)
+
+
+def _conservative_low(numerator: np.ndarray, denominator: np.ndarray, flags: np.ndarray, aggregate, seed: int):
+    """The 95% CI's lower bound of ``aggregate(numerator) / aggregate(denominator)`` when the denominator's
+    censored runs (``flags``) may be any larger: each resample counts them at +inf (the resampled ratio is then
+    at most the one with their true values) and the numerator's runs at their values (at most their true values),
+    so the 2.5th percentile of the resampled ratios is at most the one the true values would give."""
+    kind = ("censored_ratio_low", f"{aggregate.__module__}.{aggregate.__qualname__}")
+    scores = [numerator, _censored_at_infinity(denominator, flags)]
+    low = _estimate(scores, lambda a, b: np.array([aggregate(a) / aggregate(_decoded_at_infinity(b))]), seed, kind)
+    return low.low
+
+
+def _ratio_ci(
+    numerator: Sequence[float],
+    denominator: Sequence[float],
+    aggregate,
+    seed: int,
+    numerator_censored: Sequence[bool] | None = None,
+    denominator_censored: Sequence[bool] | None = None,
+) -> Estimate:
+    num, den = _runs(numerator, "numerator"), _runs(denominator, "denominator")
+    num_flags = _censored_flags(numerator_censored, num, "numerator_censored")
+    den_flags = _censored_flags(denominator_censored, den, "denominator_censored")
     kind = ("ratio", f"{aggregate.__module__}.{aggregate.__qualname__}")
-    return _estimate(scores, lambda a, b: np.array([aggregate(a) / aggregate(b)]), seed, kind)
+    plain = _estimate([num, den], lambda a, b: np.array([aggregate(a) / aggregate(b)]), seed, kind)
+    if not (num_flags.any() or den_flags.any()):
+        return plain
+    low = _conservative_low(num, den, den_flags, aggregate, seed)
+    # the upper bound of a / b is 1 / the lower bound of b / a, with a's censored runs at +inf
+    reciprocal_low = _conservative_low(den, num, num_flags, aggregate, seed)
+    return Estimate(plain.value, low, math.inf if reciprocal_low <= 0 else 1.0 / reciprocal_low)
 
 
-def iqm_ratio_ci(numerator: Sequence[float], denominator: Sequence[float], seed: int = 0) -> Estimate:
-    """IQM(numerator) / IQM(denominator), with its 95% CI (both groups resampled)."""
-    return _ratio_ci(numerator, denominator, iqm, seed)
+def iqm_ratio_ci(
+    numerator: Sequence[float],
+    denominator: Sequence[float],
+    seed: int = 0,
+    numerator_censored: Sequence[bool] | None = None,
+    denominator_censored: Sequence[bool] | None = None,
+) -> Estimate:
+    """IQM(numerator) / IQM(denominator), with its 95% CI (each group resampled on its own).
+
+    Runs flagged censored (right-censored: unsolved within the budget, their value a lower bound of their true
+    one) cannot make the CI too narrow: its lower bound counts the denominator's censored runs at +inf in every
+    resample, its upper bound the numerator's (:func:`_conservative_low`), so each holds whatever the censored
+    runs' true values are; a bound that censored runs decide comes out 0 or inf. The point estimate counts every
+    run at its value (:func:`iqm_is_bound` tells where that makes it a bound). Without censored runs this is the
+    plain percentile bootstrap, the same floats.
+
+    :param numerator: the numerator row's per-run values.
+    :param denominator: the denominator row's.
+    :param seed: the bootstrap's seed.
+    :param numerator_censored: per numerator run, whether it is censored (None: none is).
+    :param denominator_censored: per denominator run, whether it is censored (None: none is).
+    """
+    return _ratio_ci(numerator, denominator, iqm, seed, numerator_censored, denominator_censored)
 
 
-def median_ratio_ci(numerator: Sequence[float], denominator: Sequence[float], seed: int = 0) -> Estimate:
-    """median(numerator) / median(denominator), with its 95% CI (both groups resampled).
+def median_ratio_ci(
+    numerator: Sequence[float],
+    denominator: Sequence[float],
+    seed: int = 0,
+    numerator_censored: Sequence[bool] | None = None,
+    denominator_censored: Sequence[bool] | None = None,
+) -> Estimate:
+    """median(numerator) / median(denominator), with its 95% CI (each group resampled on its own; censored runs
+    as in :func:`iqm_ratio_ci`).
 
     The median over runs (rliable's ``aggregate_median`` is the median over tasks of per-task means).
     """
-    return _ratio_ci(numerator, denominator, np.median, seed)
+    return _ratio_ci(numerator, denominator, np.median, seed, numerator_censored, denominator_censored)
 
 
 def iqm_per_point(scores: np.ndarray) -> np.ndarray:
@@ -326,10 +419,29 @@ def scaling_exponent_difference_ci(
     return _estimate([values, others], difference, seed, ("slope_difference", log_sizes))
 
 
+def censoring_steps(run, budget: int) -> int:
+    """The fewest env steps at which an unsolved run could still have solved by its rule: the first of its checks
+    within the budget that too few checks follow, within the budget, to confirm a solve (a solve that began there
+    would be confirmed past the budget; every earlier start was seen and failed); the budget where the rule needs no
+    confirmation or the run made too few checks. Its steps-to-solve is at least this, so it is the value the run
+    is censored at: with the comparison's rule (3 consecutive checks) the budget of 300,000 gives 295,726, where a
+    run that reached the budget without solving is counted.
+
+    :param run: a :class:`~sb3_mac.experiments.RunResult` (its checks' env steps and its spec's ``confirm_checks``).
+    :param budget: the env-step budget.
+    """
+    within = [int(t) for t in run.timesteps if t <= budget]
+    confirm = int(run.spec.confirm_checks)
+    if confirm == 0 or len(within) <= confirm:
+        return int(budget)
+    return min(within[len(within) - confirm], int(budget))
+
+
 def solve_values(runs: Sequence, budget: int) -> tuple[np.ndarray, np.ndarray]:
     """Steps-to-solve and time-to-solve (training CPU seconds, :attr:`~sb3_mac.experiments.RunResult.train_cpu_time`)
-    of each :class:`~sb3_mac.experiments.RunResult`; an unsolved run counts as the budget and its whole
-    training time, so an estimate over unsolved runs is a lower bound.
+    of each :class:`~sb3_mac.experiments.RunResult`; an unsolved run counts as the fewest env steps it could still
+    have solved at (:func:`censoring_steps`, at most the budget) and its whole training time, so an estimate over
+    unsolved runs is a lower bound.
 
     :raises ValueError: for a run recorded without CPU times (made by an older version), naming it.
     """
@@ -339,7 +451,7 @@ def solve_values(runs: Sequence, budget: int) -> tuple[np.ndarray, np.ndarray]:
                 f"run {r.spec.key} has no CPU times (it was recorded by an older version); "
                 "delete its folder to run it again"
             )
-    steps = np.array([r.steps_to_solve if r.solved else budget for r in runs], float)
+    steps = np.array([r.steps_to_solve if r.solved else censoring_steps(r, budget) for r in runs], float)
     seconds = np.array([r.cpu_time_to_solve if r.solved else r.train_cpu for r in runs], float)
     return steps, seconds
 

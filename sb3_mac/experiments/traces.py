@@ -106,7 +106,13 @@ def traces_table(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -> str
         without, with_traces = groups.get((env_id, grid, gamma, 0.0)), groups[(env_id, grid, gamma, trace_decay)]
         if trace_decay == 0.0 or not without:
             continue
-        ratio = median_ratio_ci(solve_values(without, budget)[0], solve_values(with_traces, budget)[0])
+        ratio = median_ratio_ci(
+            solve_values(without, budget)[0],
+            solve_values(with_traces, budget)[0],
+            0,
+            [not r.solved for r in without],
+            [not r.solved for r in with_traces],
+        )
         env = f"{env_id} {grid[0]}x{grid[1]}"
         cuts.setdefault(env, []).append((gamma, trace_decay, ratio))
         met = ("yes, CI above" if ratio.low >= TRACES_AIM else "yes") if ratio.value >= TRACES_AIM else "no"

@@ -239,11 +239,14 @@ class TabularAlgorithm(BaseAlgorithm):
     # ---------------------------------------------------------------- counts
     @property
     def updates_per_step(self) -> float:
-        """Q-table entries changed per env step, over every ``learn()`` so far (NaN before the first step).
+        """Backups per env step, over every ``learn()`` so far (NaN before the first step).
 
-        One update is one change of one ``Q(s, a)``: 1 per step for one-step Q-learning, ``1 + n`` for Dyna-Q with
-        ``n`` planning steps, the number of traced pairs (up to ``1 / (1 - gamma lambda)``-ish) for Q(lambda), and
-        the known pairs of every value-iteration sweep for R-max. Logged as ``train/updates_per_step``.
+        One backup is one computed update of one ``Q(s, a)``, whether or not it changes the entry (a TD error of 0
+        counts): 1 per step for one-step Q-learning, ``1 + n`` for Dyna-Q with ``n`` planning steps, the number of
+        traced pairs (up to ``1 / (1 - gamma lambda)``-ish) for Q(lambda), and the known pairs backed up in every
+        value-iteration sweep for R-max (its last sweep, which only confirms convergence, included; the unknown
+        pairs it resets to the optimistic value each sweep are not counted, so as compute it understates R-max).
+        Logged as ``train/updates_per_step``.
         """
         totals = self._totals + (self._learn_state.stats if self._learn_state is not None else 0.0)
         return float(totals[STAT_BACKUPS] / totals[STAT_STEPS]) if totals[STAT_STEPS] > 0 else math.nan

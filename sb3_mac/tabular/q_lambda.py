@@ -37,9 +37,11 @@ class QLambda(TabularAlgorithm):
 
     Each env has its own traces; they are empty at the start of each ``learn()``. A trace below
     :data:`~sb3_mac.tabular.updates.TRACE_CUTOFF` (1e-8) is dropped. With ``n_envs > 1``, every env's ``a'`` is
-    chosen before any env's update of that step. ``trace_decay = 0`` is one-step Q-learning. The table starts at the
-    optimistic ``initial_q`` = :data:`~sb3_mac.tabular.base.OPTIMISTIC_Q` = 1. Each step updates every traced
-    pair: :attr:`updates_per_step` is the mean number of traced pairs.
+    chosen before any env's update of that step. ``trace_decay = 0`` gives one-step Q-learning's update, with the
+    next action chosen before it (Fig. 7.14; Q-learning chooses after its update, which differs where a move does
+    not change the state). The table starts at the optimistic ``initial_q`` =
+    :data:`~sb3_mac.tabular.base.OPTIMISTIC_Q` = 1. Each step updates every traced pair: :attr:`updates_per_step`
+    is the mean number of traced pairs.
 
     :param trace_decay: ``lambda`` in ``[0, 1]``.
     :param replacing_traces: replacing traces (``e(s, a) = 1`` on a visit) or accumulating ones (``+= 1``).
