@@ -215,3 +215,22 @@ def test_an_unsolved_run_is_censored_at_the_fewest_steps_it_could_still_solve_at
         later = [*steps, 330_000, 360_000]  # two more checks past the budget, both solved
         solve = first_solved_check(later, [*flags, True, True], 2)
         assert solve >= censoring_steps(run(steps, 2), 300_000)
+
+
+def test_an_aim_is_read_only_on_a_ci_and_only_on_one_that_censoring_cannot_narrow():
+    from sb3_mac.experiments.comparison_report import Aim, aim_outcome
+
+    def row(values, censored):
+        return {"n": len(values), "planned": len(values), "legacy": False, "steps_values": np.asarray(values),
+                "steps_censored": np.asarray(censored), "steps_bound": iqm_is_bound(sum(censored), len(values)),
+                "cpu_median": 1.0, "steps": iqm_ci({"x": values})["x"]}  # fmt: skip
+
+    aim = Aim("ours", "base", 1.0, strict=True)
+    one = {"ours": row([1_000.0], [False]), "base": row([1_010.0], [False])}
+    met, line = aim_outcome(one, aim)
+    assert met is None and "fewer than 2 runs" in line  # one run each: no CI, so no verdict
+    # 9 of 10 of ours solved: at the budget its last run would let the aim pass; as a censored run it cannot
+    summary = {"ours": row([*OURS, BUDGET], CENSORED_LAST), "base": row(BASELINE, [False] * 10)}
+    assert aim_outcome({**summary, "ours": row([*OURS, BUDGET], [False] * 10)}, aim)[0] is True
+    met, line = aim_outcome(summary, aim)
+    assert met is False and "**not met**" in line
