@@ -123,6 +123,12 @@ def tuning_document(
         f"study names end in `-steps-to-solve{protocol.suffix}`."
         for protocol in (TUNING, LEGACY_TUNING)
     )
+    protocols += (
+        "\n\nThe full-budget trials ran before the post-solve checks were counted from a solve's last confirming "
+        "check: each went on for its 5 checks after its first solved check. A trial's score (its steps-to-solve, "
+        "or its final error where it did not solve) is the same under both readings; only how far a solved trial "
+        "trained past its solve differs, which no score reads."
+    )
     rescoring_text = (
         f"Each study's {RESCORE_TOP} best complete trials and its defaults, each as the config entry it would be "
         f"written as, trained on seeds {', '.join(map(str, RESCORE_SEEDS))} (neither the comparison's nor the tuning "
