@@ -201,6 +201,11 @@ def test_the_aims_are_read_on_the_ratio_cis_lower_bound_of_rows_under_the_compar
     summary = comparison.summarise(groups, BUDGET, "foster_ac_winner:defaults")
     met, line = aim_outcome(summary, next(a for a in AIMS if a.cpu and a.ours == "foster_ac_planning_10:tuned"))
     assert met is False and "CPU per run (median) 5.0 s against 2.0 s" in line and "= 2.9" in line
+    # ... and with half tuned DQN's CPU per run (read on the CI of the medians' ratio), it is met
+    groups["foster_ac_planning_10:tuned"] = runs("foster_ac_planning_10", fast, seconds=1.0)
+    summary = comparison.summarise(groups, BUDGET, "foster_ac_winner:defaults")
+    met, line = aim_outcome(summary, next(a for a in AIMS if a.cpu and a.ours == "foster_ac_planning_10:tuned"))
+    assert met is True and "a ratio of 0.50 [0.50, 0.50]" in line
 
 
 def test_at_64x48_only_the_verdict_rows_run_with_ten_seeds(tmp_path):

@@ -378,6 +378,7 @@ def summarise(
             "steps_values": values[name][0],
             "steps_censored": censored[name],
             "cpu_median": float(np.median([r.train_cpu for r in runs])),
+            "cpu_values": np.array([r.train_cpu for r in runs], float),
             "legacy": any(r.spec.solve_rule != COMPARISON_RULE for r in runs),
             "unlearned": unlearning(runs),
         }

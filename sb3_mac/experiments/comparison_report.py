@@ -50,7 +50,7 @@ from sb3_mac.experiments.scaling import (
     local_slopes_table,
     size_table,
 )
-from sb3_mac.experiments.statistics import Estimate, bootstrap_cache, iqm_ratio_ci, ratio_bound
+from sb3_mac.experiments.statistics import Estimate, bootstrap_cache, iqm_ratio_ci, median_ratio_ci, ratio_bound
 from sb3_mac.experiments.traces import TRACES_AIM, TRACES_GAMMAS, TRACES_LAMBDAS, traces_table
 from sb3_mac.experiments.widths import WIDER_CELLS, WIDTHS_ROW
 
@@ -370,8 +370,13 @@ def aim_outcome(summary: dict[str, dict], aim: Aim) -> tuple[bool | None, str]:
     met = bound in ("exact", "lower") and low_ok
     cpu = ""
     if aim.cpu:
-        met = met and ours["cpu_median"] < base["cpu_median"]
-        cpu = f"; CPU per run (median) {ours['cpu_median']:,.1f} s against {base['cpu_median']:,.1f} s"
+        # less CPU per run: the CI of median(ours) / median(baseline), its upper bound below 1
+        cpu_ratio = median_ratio_ci(ours["cpu_values"], base["cpu_values"])
+        met = met and cpu_ratio.high < 1
+        cpu = (
+            f"; CPU per run (median) {ours['cpu_median']:,.1f} s against {base['cpu_median']:,.1f} s, a ratio of "
+            f"{cpu_ratio.value:.2f} [{cpu_ratio.low:.2f}, {cpu_ratio.high:.2f}] (the aim: its CI's upper bound below 1)"
+        )
     return (
         met,
         f"- Aim: {head}: IQM({aim.baseline}) / IQM({aim.ours}) = {shown}{cpu}: **{'met' if met else 'not met'}**.",
