@@ -17,22 +17,23 @@ reused at every other size). The comparison does not tune.
 
 Every run has the same budget (``--budget``, 300,000 env steps) and stops once solved. The rows a verdict reads
 (FosterAC's, the tabular learners', tuned DQN, and tuned PPO up to 33x25: ``learners.is_verdict_row``) run under the
-comparison's solve rule (``learners.COMPARISON_RULE``): the exhaustive error is checked every 250 env steps up to
-5,000, then at spacings growing by 1.1x; a run is solved at the first of 3 consecutive checks with error <= 0.05 and
-every start reaching the goal, and goes on for 5 checks after it (post-solve unlearning). They get ``--seeds`` seeds at
+comparison's solve rule (``learners.COMPARISON_RULE``): the exhaustive error is checked every 250 env steps up to 5,000,
+then at spacings growing by 1.1x; a run is solved at the first of 3 consecutive checks with error <= 0.05 and every
+start reaching the goal, and goes on for 5 checks after the third (post-solve unlearning). They get ``--seeds`` seeds at
 every size. The other rows are legacy rows, recorded once under the earlier rule (a check every 1,000 env steps below
-20,000 and every 5,000 after; solved when the next check confirms) with ``--seeds-elsewhere`` seeds off 20x20 and
-21x21, and marked so. The report gives, per env and row, rliable's IQM with a 95% stratified-bootstrap CI of
-steps-to-solve and of time-to-solve (the training's CPU seconds, on one thread); an unsolved run counts as the budget,
-and where unsolved runs fall in the IQM's middle half it prints "> x", beside the Kaplan-Meier median and the
-restricted mean. Each row's ratio to ``--reference`` and every aim are read on the CI of the IQM ratio (its lower
-bound); with learning curves and performance profiles. The scaling section sets steps-to-solve against the number of
-nodes from 5x5 to 64x48, with local slopes between adjacent sizes and the ratio at 64x48 against tuned DQN; the traces
-section runs FosterAC in winner mode at the paper's gamma and at larger ones, without and with eligibility traces
-(``sb3_mac.experiments.traces``); the widths section, the shipped FosterAC config with wider place cells on the
-scaling grids, a sensitivity study chosen after the scaling runs were seen (``sb3_mac.experiments.widths``). The
-report ends with what a round costs: the verdict rows from scratch, and the rerun a change to FosterAC's module or to
-one tabular learner's would take (``comparison.round_costs``).
+20,000 and every 5,000 after; solved when the next check confirms) with ``--seeds-elsewhere`` seeds off 20x20 and 21x21,
+and marked so. The report gives, per env and row, rliable's IQM with a 95% stratified-bootstrap CI of steps-to-solve and
+of time-to-solve (the training's CPU seconds, on one thread); an unsolved run counts as the fewest env steps it could
+still have solved at (``statistics.censoring_steps``), and where unsolved runs fall in the IQM's middle half it prints
+"> x", beside the Kaplan-Meier median and the restricted mean. Each row's ratio to ``--reference`` and every aim are
+read on the CI of the IQM ratio (its lower bound), which counts the unsolved runs that would widen it at +inf in every
+resample, so that no aim passes on the budget's value; with learning curves and performance profiles. The scaling
+section sets steps-to-solve against the number of nodes from 5x5 to 64x48, with local slopes between adjacent sizes and
+the ratio at 64x48 against tuned DQN; the traces section runs FosterAC in winner mode at the paper's gamma and at larger
+ones, without and with eligibility traces (``sb3_mac.experiments.traces``); the widths section, the shipped FosterAC
+config with wider place cells on the scaling grids, a sensitivity study chosen after the scaling runs were seen
+(``sb3_mac.experiments.widths``). The report ends with what a round costs: the verdict rows from scratch, and the rerun
+a change to FosterAC's module or to one tabular learner's would take (``comparison.round_costs``).
 
 Runs execute in parallel (``--workers``) and are resumable: a finished run is reused, so the command can be
 interrupted and run again; ``--report-only`` writes the report from the runs finished so far. Each finished run's
