@@ -60,7 +60,7 @@ def test_traces_table_gives_each_pairs_medians_their_ratio_and_the_verdict():
     (slower,) = [line for line in lines if line.startswith(f"| CameraGrid-v0 20x20 | {g0} | {lam} |")]
     (faster,) = [line for line in lines if line.startswith(f"| CameraGrid-v0 20x20 | {g1} | {lam} |")]
     assert "| 3/3, 22,000 | 3/3, 26,000 | 0.85 [" in slower and slower.endswith("| no |")
-    # The unsolved run counts as the budget: the median of 60k, 62k and 300k is 62k.
+    # The unsolved run counts as (at most) the budget: the median of 60k, 62k and it is 62k.
     assert "| 2/3, 62,000 | 3/3, 32,000 | 1.94 [" in faster and "| yes" in faster
     assert len([line for line in lines if line.startswith("| CameraGrid")]) == 2  # pairs without runs are left out
     (verdict,) = [line for line in lines if line.startswith("- CameraGrid-v0 20x20")]

@@ -103,7 +103,7 @@ def _groups(specs: Sequence[RunSpec]) -> dict[tuple[str, str], dict[tuple[int, i
 def seed_table(specs: Sequence[RunSpec], outcome: Outcome) -> str:
     """A markdown table: per row, env and grid, each seed's steps-to-solve, their median and any failed run.
 
-    An unsolved run shows as ``>budget`` (and counts as the budget in the median, a lower bound then);
+    An unsolved run shows as ``>budget`` (and counts as its censoring value in the median, a lower bound then);
     a failed run (a divergence stops training with a ValueError) shows its error.
     """
     results = {r.spec: r for r in outcome.results}
@@ -172,7 +172,7 @@ def _unsolved(runs: Sequence[RunResult]) -> list[bool]:
 
 
 def _steps_iqm(runs: Sequence[RunResult], budget: int) -> float:
-    """The IQM of the runs' steps-to-solve (an unsolved run counts as the budget)."""
+    """The IQM of the runs' steps-to-solve (an unsolved run counts as its censoring value, at most the budget)."""
     return float(iqm_per_point(solve_values(runs, budget)[0].reshape(-1, 1, 1))[0])
 
 
@@ -210,7 +210,7 @@ def exponent_table(
     with their CIs (:func:`~sb3_mac.experiments.statistics.scaling_exponent_ci`) and the runs solved per size.
 
     A size is in the fit when all its planned runs have finished and at least :data:`FIT_SOLVED_SHARE` of them
-    solved (an unsolved run there counts as the budget); a fit needs two such sizes with as many runs.
+    solved (an unsolved run there counts as its censoring value); a fit needs two such sizes with as many runs.
 
     :return: the markdown table and the plot's panels (measure's y label, :data:`MEASURE_LABELS` -> ``"<row> <env>"``
         -> its points).
@@ -245,7 +245,8 @@ def exponent_table(
 
 def size_table(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -> str:
     """Per env, a markdown table of each row's steps-to-solve IQM per size, with its runs solved: the points
-    the exponents are fitted to, to read where a fit bends (an unsolved run counts as the budget)."""
+    the exponents are fitted to, to read where a fit bends (an unsolved run counts as its censoring value, at most
+    the budget)."""
     sized = _per_size(specs, outcome)
     tables = []
     for env_id in sorted({env for _, env in sized}):

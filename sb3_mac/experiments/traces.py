@@ -86,8 +86,9 @@ def _verdict(env: str, cuts: Sequence[tuple[float, float, Estimate]]) -> str:
 def traces_table(specs: Sequence[RunSpec], outcome: Outcome, budget: int) -> str:
     """A markdown table of the ablation, a row per env, gamma and lambda > 0, then one verdict line per env.
 
-    An unsolved run counts as the budget, so a median over unsolved runs is a lower bound (the
-    "solved" count says so); a pair with no finished run is left out.
+    An unsolved run counts as its censoring value (:func:`~sb3_mac.experiments.statistics.censoring_steps`, at most
+    the budget), so a median over unsolved runs is a lower bound (the "solved" count says so); a pair with no
+    finished run is left out.
     """
     results = {r.spec: r for r in outcome.results}
     groups: dict[tuple[str, tuple[int, int], float, float], list[RunResult]] = {}
