@@ -250,14 +250,14 @@ def _ratio_ci(
     num, den = _runs(numerator, "numerator"), _runs(denominator, "denominator")
     num_flags = _censored_flags(numerator_censored, num, "numerator_censored")
     den_flags = _censored_flags(denominator_censored, den, "denominator_censored")
-    kind = ("ratio", f"{aggregate.__module__}.{aggregate.__qualname__}")
-    plain = _estimate([num, den], lambda a, b: np.array([aggregate(a) / aggregate(b)]), seed, kind)
     if not (num_flags.any() or den_flags.any()):
-        return plain
+        kind = ("ratio", f"{aggregate.__module__}.{aggregate.__qualname__}")
+        return _estimate([num, den], lambda a, b: np.array([aggregate(a) / aggregate(b)]), seed, kind)
     low = _conservative_low(num, den, den_flags, aggregate, seed)
     # the upper bound of a / b is 1 / the lower bound of b / a, with a's censored runs at +inf
     reciprocal_low = _conservative_low(den, num, num_flags, aggregate, seed)
-    return Estimate(plain.value, low, math.inf if reciprocal_low <= 0 else 1.0 / reciprocal_low)
+    value = float(np.asarray(aggregate(num) / aggregate(den)))  # the point rliable's bootstrap reports
+    return Estimate(value, low, math.inf if reciprocal_low <= 0 else 1.0 / reciprocal_low)
 
 
 def iqm_ratio_ci(
