@@ -126,6 +126,25 @@ def _solve_index(flags: Sequence[bool], confirm_checks: int) -> int | None:
     return None
 
 
+def censoring_check(steps: Sequence[int], confirm_checks: int, budget: int) -> int:
+    """The fewest env steps at which a run that did not solve by the rule (:func:`first_solved_check`) could still
+    have solved: the first of its checks within ``budget`` that too few checks follow, within the budget, to confirm
+    a solve (a solve that began there would be confirmed past the budget; every earlier start was seen and failed);
+    the budget where the rule needs no confirmation or the run made too few checks. Its steps-to-solve under a larger
+    budget is at least this, so it is the value an unsolved run is censored at.
+
+    :param steps: each check's env steps, in order.
+    :param confirm_checks: how many following checks confirm a solve (the rule's).
+    :param budget: the env-step budget; checks after it count for nothing.
+    """
+    if confirm_checks < 0:
+        raise ValueError(f"confirm_checks must be >= 0, got {confirm_checks}")
+    within = [int(t) for t in steps if t <= budget]
+    if confirm_checks == 0 or len(within) <= confirm_checks:
+        return int(budget)
+    return within[len(within) - confirm_checks]  # the first start that _solve_index cannot try
+
+
 def checks_after_solve(
     steps: Sequence[int], solved: Sequence[bool], confirm_checks: int = 0, budget: int | None = None
 ) -> int | None:

@@ -215,6 +215,13 @@ def test_an_unsolved_run_is_censored_at_the_fewest_steps_it_could_still_solve_at
         later = [*steps, 330_000, 360_000]  # two more checks past the budget, both solved
         solve = first_solved_check(later, [*flags, True, True], 2)
         assert solve >= censoring_steps(run(steps, 2), 300_000)
+    # and the bound is tight: a run whose checks from there on are all solved solves exactly there
+    cut = steps.index(295_726)
+    flags = [False] * cut + [True] * (len(steps) - cut)
+    assert first_solved_check(steps, flags, 2, 300_000) is None
+    assert first_solved_check([*steps, 330_000], [*flags, True], 2) == censoring_steps(run(steps, 2), 300_000)
+    with pytest.raises(ValueError, match="confirm_checks must be >= 0, got -1"):
+        censoring_steps(run(steps, -1), 300_000)
 
 
 def test_an_aim_is_read_only_on_a_ci_and_only_on_one_that_censoring_cannot_narrow():

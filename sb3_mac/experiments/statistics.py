@@ -35,6 +35,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from sb3_mac.evaluation import censoring_check
+
 #: Bootstrap resamples of every estimate.
 REPS = 2000
 #: How every bootstrap here is made, in the cache's keys (:func:`bootstrap_cache`): a change to the method, the
@@ -420,21 +422,15 @@ def scaling_exponent_difference_ci(
 
 
 def censoring_steps(run, budget: int) -> int:
-    """The fewest env steps at which an unsolved run could still have solved by its rule: the first of its checks
-    within the budget that too few checks follow, within the budget, to confirm a solve (a solve that began there
-    would be confirmed past the budget; every earlier start was seen and failed); the budget where the rule needs no
-    confirmation or the run made too few checks. Its steps-to-solve is at least this, so it is the value the run
-    is censored at: with the comparison's rule (3 consecutive checks) the budget of 300,000 gives 295,726, where a
-    run that reached the budget without solving is counted.
+    """The fewest env steps at which an unsolved run could still have solved by its rule
+    (:func:`~sb3_mac.evaluation.censoring_check` on its checks and its spec's ``confirm_checks``): the value the run is
+    censored at. With the comparison's rule (3 consecutive checks) the budget of 300,000 gives 295,726, where a run
+    that reached the budget without solving is counted.
 
-    :param run: a :class:`~sb3_mac.experiments.RunResult` (its checks' env steps and its spec's ``confirm_checks``).
+    :param run: a :class:`~sb3_mac.experiments.RunResult`.
     :param budget: the env-step budget.
     """
-    within = [int(t) for t in run.timesteps if t <= budget]
-    confirm = int(run.spec.confirm_checks)
-    if confirm == 0 or len(within) <= confirm:
-        return int(budget)
-    return min(within[len(within) - confirm], int(budget))
+    return censoring_check(run.timesteps, int(run.spec.confirm_checks), budget)
 
 
 def solve_values(runs: Sequence, budget: int) -> tuple[np.ndarray, np.ndarray]:
