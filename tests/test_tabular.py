@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import collections
 import math
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -140,6 +141,40 @@ def test_watkins_cuts_the_traces_after_an_exploratory_action():
     np.testing.assert_allclose(q, expected_table(corner_right=0.615, next_down=0.523, next_up=0.85), atol=1e-12)
 
 
+@pytest.mark.parametrize(("replacing", "q_down"), [(True, 0.81225), (False, 0.78147)])
+def test_watkins_replacing_and_accumulating_traces_by_hand(replacing, q_down):
+    """A pair visited twice in a row: tilt down at (1,0) leaves the grid, is not executed, and stays greedy."""
+    model = QLambda("TabularPolicy", corner_env(), learning_rate=ALPHA, gamma=GAMMA, trace_decay=LAMBDA,
+                    replacing_traces=replacing, exploration_final_eps=0.0)  # fmt: skip
+    q = preset(model)
+    q[NEXT, TILT_DOWN] = 0.9
+    model.learn(3)
+    # step 1: pan left -> (1,0), a' = tilt down (0.9, greedy): delta1 = 0.9 * 0.9 - 0.6 = 0.21,
+    #         Q(0, pan left) = 0.6 + 0.5 * 0.21 = 0.705; e(0, pan left) = 0.72
+    # step 2: tilt down -> (1,0), r = 0, a' = tilt down: delta2 = 0.81 - 0.9 = -0.09; e(1, down) = 1
+    #         Q(1, down) = 0.9 - 0.045 = 0.855; Q(0, pan left) = 0.705 - 0.5 * 0.09 * 0.72 = 0.6726; decay: 0.5184, 0.72
+    # step 3: tilt down again: delta3 = 0.9 * 0.855 - 0.855 = -0.0855; e(1, down) = 1 (replacing) or 1.72
+    #         (accumulating): Q(1, down) = 0.855 - 0.04275 = 0.81225 or 0.855 - 0.073530 = 0.78147;
+    #         Q(0, pan left) = 0.6726 - 0.5 * 0.0855 * 0.5184 = 0.6504384 either way
+    np.testing.assert_allclose(q[NEXT, TILT_DOWN], q_down, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(q[CORNER, PAN_LEFT], 0.6504384, rtol=0, atol=1e-12)
+    others = [CORNER * 4 + PAN_LEFT, NEXT * 4 + TILT_DOWN]
+    np.testing.assert_array_equal(np.delete(q.ravel(), others), np.delete(expected_table().ravel(), others))
+
+
+def test_q_lambda_bootstraps_a_truncation_from_the_final_state_and_empties_the_traces():
+    """Every episode is cut after one step at (1,0). With accumulating traces a trace carried into the next
+    episode would raise the second update's step."""
+    model = QLambda("TabularPolicy", corner_env(max_episode_steps=1), learning_rate=ALPHA, gamma=GAMMA,
+                    trace_decay=LAMBDA, replacing_traces=False, exploration_final_eps=0.0)  # fmt: skip
+    q = preset(model)
+    model.learn(2)
+    # step 1: Q(0, pan left) = 0.6 + 0.5 * (0.9 * 0.7 - 0.6) = 0.615 (from the reset corner it would be 0.57)
+    # step 2, a new episode: delta = 0.63 - 0.615 = 0.015, e = 1: 0.615 + 0.0075 = 0.6225 (with the old trace
+    #         0.72 + 1 = 1.72 it would be 0.6279)
+    np.testing.assert_allclose(q, expected_table(corner_right=0.6225), rtol=0, atol=1e-12)
+
+
 def test_watkins_step_cut_and_decay_directly():
     """The update function alone: a greedy next action decays the traces, an exploratory one empties them."""
     for next_greedy, trace_after, listed in ((True, GAMMA * LAMBDA, 1), (False, 0.0, 0)):
@@ -207,10 +242,55 @@ def test_value_iteration_by_hand():
     reward[NEXT, TILT_UP], terminal[NEXT, TILT_UP] = 1.0, True
     next_state[NEXT] = [GOAL, NEXT, 2, 0]
     stats = np.zeros(N_STATS)
-    sweeps = updates.value_iteration(q, counts, reward, next_state, terminal, 1, 10.0, GAMMA, 1e-9, 100, stats)
+    start = q.copy()
+    sweeps, change = updates.value_iteration(q, counts, reward, next_state, terminal, 1, 10.0, GAMMA, 1e-9, 100, stats)
     np.testing.assert_allclose(q[NEXT], [1.0, 8.1, 9.0, 9.0])
     assert np.all(np.delete(q, NEXT, axis=0) == 10.0)  # set to v_max as given
-    assert sweeps == 3 and stats[updates.STAT_BACKUPS] == 3 * 4
+    assert sweeps == 3 and change == 0.0 and stats[updates.STAT_BACKUPS] == 3 * 4
+    # stopped after 2 sweeps: sweep 2 still moved down from 9 to 8.1, and the result says so
+    sweeps, change = updates.value_iteration(start, counts, reward, next_state, terminal, 1, 10.0, GAMMA, 1e-9, 2,
+                                             np.zeros(N_STATS))  # fmt: skip
+    assert sweeps == 2 and change == pytest.approx(0.9)
+    np.testing.assert_allclose(start[NEXT], [1.0, 8.1, 9.0, 9.0])
+
+
+def test_rmax_warns_when_value_iteration_stops_unconverged():
+    model = RMax("TabularPolicy", corner_env(), gamma=GAMMA, vi_max_sweeps=1)
+    # the first step's pair becomes known: its one sweep moves it from 10 to 0.9 * 10 = 9 and cannot confirm more
+    with pytest.warns(RuntimeWarning, match=r"stopped at vi_max_sweeps=1 \(step 1\) with a value still changing by 1 "
+                                            r"> vi_tolerance=1e-06"):  # fmt: skip
+        model.learn(1)
+    assert model.vi_unconverged == 1 and model.value_iterations == 2
+    quiet = RMax("TabularPolicy", corner_env(), gamma=GAMMA)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        quiet.learn(50)
+    assert quiet.vi_unconverged == 0
+
+
+def test_rmax_refuses_a_reward_above_its_r_max():
+    model = RMax("TabularPolicy", corner_env(), gamma=GAMMA, r_max=0.5)
+    with pytest.raises(ValueError, match=r"a reward of 1.0 at step \d+ is above r_max=0.5"):
+        model.learn(200)  # the goal's reward of 1
+
+
+def test_rmax_with_two_tries_to_know_a_pair_plans_only_at_the_second():
+    """``known_threshold=2``: one try leaves a pair unknown (worth v_max, no planning); the second makes it known.
+    Each episode is cut after one step (truncated at (1,0), not terminated), so both tries are (0, pan left)."""
+    model = RMax("TabularPolicy", corner_env(max_episode_steps=1), gamma=GAMMA, known_threshold=2)
+    q = model.policy.numpy_q()
+    pan_left = [0.0, 0.0, 0.5]  # the four actions tie at 10: floor(0.5 * 4) = 2, pan left
+    model._rng = ScriptedRng([pan_left], [pan_left])
+    model.learn(1)
+    assert np.all(q == model.v_max) and not model.known.any() and model.value_iterations == 1  # at learn() only
+    model._rng = ScriptedRng([pan_left], [pan_left])
+    model.learn(1, reset_num_timesteps=False)
+    # known now: 0 + 0.9 * max Q((1,0), .) = 9, bootstrapped (a truncation); the rest stays at 10
+    expected = np.full((9, 4), 10.0)
+    expected[CORNER, PAN_LEFT] = 9.0
+    np.testing.assert_allclose(q, expected, rtol=0, atol=1e-9)
+    assert model.known.sum() == 1 and model.transition_model.counts.numpy()[CORNER, PAN_LEFT] == 2
+    assert model.value_iterations == 3  # at each learn() and once the pair became known
 
 
 # --------------------------------------------------------------------------- planning count, R-max's bound
@@ -350,6 +430,25 @@ def test_seeding_reproduces_and_another_seed_differs(cls, kwargs):
     assert not np.array_equal(c1, c3)
 
 
+@pytest.mark.parametrize(("cls", "kwargs"), LEARNERS, ids=LEARNER_IDS)
+def test_set_random_seed_reseeds_the_learners_own_generator(cls, kwargs):
+    """Seeding a built model again (SB3's ``set_random_seed``) repeats a model built with that seed, its
+    exploration and planning draws included."""
+
+    def env():
+        return make_grid_vec_env("NavigationGrid-v0", n_envs=2, seed=3, env_kwargs={"grid": (5, 5)})
+
+    built = cls("TabularPolicy", env(), seed=3, **kwargs)
+    built.learn(300)
+    reseeded = cls("TabularPolicy", env(), seed=11, **kwargs)
+    reseeded.learn(100)  # the generator has moved on
+    reseeded = cls("TabularPolicy", env(), seed=11, **kwargs)
+    reseeded.set_random_seed(3)
+    reseeded.learn(300)
+    np.testing.assert_array_equal(built.policy.numpy_q(), reseeded.policy.numpy_q())
+    np.testing.assert_array_equal(built.transition_model.counts.numpy(), reseeded.transition_model.counts.numpy())
+
+
 def test_dyna_q_without_planning_is_q_learning_bit_for_bit():
     def train(cls, **kwargs):
         model = cls("TabularPolicy", make_grid_vec_env("CameraGrid-v0", n_envs=2, seed=1, env_kwargs={"grid": (5, 5)}),
@@ -426,7 +525,8 @@ def test_logger_keys(cls, kwargs):
     assert {"rollout/ep_rew_mean", "rollout/ep_len_mean", "time/fps", "time/total_timesteps",
             "train/updates_per_step", "train/n_updates", "train/tried_fraction"} <= writer.keys  # fmt: skip
     if cls is RMax:
-        assert {"train/known_fraction", "train/value_iterations"} <= writer.keys
+        rmax_keys = {"train/known_fraction", "train/value_iterations", "train/vi_sweeps", "train/vi_unconverged"}
+        assert rmax_keys <= writer.keys
     else:
         assert {"train/abs_td_error", "train/q_value", "train/learning_rate", "train/exploration_rate"} <= writer.keys
 

@@ -188,8 +188,8 @@ class TabularAlgorithm(BaseAlgorithm):
             )
         else:
             self.exploration_schedule = LinearSchedule(self.exploration_final_eps, self.exploration_final_eps, 1.0)
-        self.set_random_seed(self.seed)
-        if getattr(self, "_rng", None) is None:  # load() brings back the saved generator
+        super().set_random_seed(self.seed)  # the generator is set just below: load() brings back the saved one
+        if getattr(self, "_rng", None) is None:
             self._rng = np.random.default_rng(self.seed)
         policy_kwargs = dict(self.policy_kwargs)
         if isinstance(self.observation_space, spaces.Box) and policy_kwargs.get("grid") is None:
@@ -229,6 +229,16 @@ class TabularAlgorithm(BaseAlgorithm):
         self._check_env_grid(env)
         self.n_envs = env.num_envs
         super().set_env(env, force_reset=force_reset)
+
+    def set_random_seed(self, seed: int | None = None) -> None:
+        """As SB3's ``set_random_seed`` (python, numpy and torch, the action space and the env), and the learner's
+        own generator, from which its exploration and planning draw: a model seeded again repeats its learning.
+
+        :param seed: the seed; None leaves every generator as it is.
+        """
+        super().set_random_seed(seed)
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_learn_state", "exploration_schedule"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from typing import Any, ClassVar
 
 import numpy as np
@@ -41,7 +42,8 @@ class RMax(TabularAlgorithm):
     - **The cadence of planning**: value iteration on the learned model (Gauss-Seidel sweeps from the current
       table, :func:`~sb3_mac.tabular.updates.value_iteration`) after every env step at which a state-action became
       known (the model changes only then), until no value changes by more than ``vi_tolerance`` or after
-      ``vi_max_sweeps`` sweeps; and once at the start of each ``learn()``.
+      ``vi_max_sweeps`` sweeps (a ``RuntimeWarning`` then, counted in ``vi_unconverged``); and once at the start of
+      each ``learn()``.
     - **Acting**: greedy on the table, ties broken at random; no epsilon (optimism explores). ``predict`` with
       ``deterministic=True`` takes the first action of largest value.
 
@@ -52,7 +54,8 @@ class RMax(TabularAlgorithm):
 
     :param gamma: the discount factor in ``[0, 1)``.
     :param known_threshold: ``m``, the tries after which a state-action is known (:data:`KNOWN_THRESHOLD`).
-    :param r_max: the largest reward of one step (:data:`R_MAX`); ``v_max = r_max / (1 - gamma)``.
+    :param r_max: the largest reward of one step (:data:`R_MAX`); ``v_max = r_max / (1 - gamma)``. A larger reward
+        seen while learning is refused: the values would not be optimistic.
     :param vi_tolerance: value iteration stops once no value changes by more than this.
     :param vi_max_sweeps: and after at most this many sweeps.
 
@@ -84,8 +87,9 @@ class RMax(TabularAlgorithm):
         self.r_max = checked_number("r_max", r_max, 0.0, float("inf"))
         self.vi_tolerance = checked_number("vi_tolerance", vi_tolerance, 0.0, float("inf"), low_open=True)
         self.vi_max_sweeps = checked_integer("vi_max_sweeps", vi_max_sweeps, 1)
-        #: Value iterations run and their sweeps, over every ``learn()`` (saved).
-        self.value_iterations, self.vi_sweeps = 0, 0
+        #: Value iterations run, their sweeps, and those stopped at ``vi_max_sweeps`` unconverged, over every
+        #: ``learn()`` (saved).
+        self.value_iterations, self.vi_sweeps, self.vi_unconverged = 0, 0, 0
         super().__init__(
             **shared_arguments(locals()), learning_rate=1.0, initial_q=0.0, exploration_initial_eps=0.0,
             exploration_final_eps=0.0, exploration_fraction=0.0,
@@ -110,15 +114,32 @@ class RMax(TabularAlgorithm):
         return state
 
     def _plan(self, state: LearnState) -> None:
-        """Value iteration on the learned model (:func:`~sb3_mac.tabular.updates.value_iteration`)."""
+        """Value iteration on the learned model (:func:`~sb3_mac.tabular.updates.value_iteration`); a warning when
+        it stops at ``vi_max_sweeps`` before converging (counted in :attr:`vi_unconverged`)."""
         counts, reward, next_state, terminal = state.model[:4]
-        self.vi_sweeps += updates.value_iteration(
+        sweeps, change = updates.value_iteration(
             state.q, counts, reward, next_state, terminal, self.known_threshold, self.v_max, self.gamma,
             self.vi_tolerance, self.vi_max_sweeps, state.stats,
         )  # fmt: skip
+        self.vi_sweeps += sweeps
         self.value_iterations += 1
+        if change > self.vi_tolerance:
+            self.vi_unconverged += 1
+            warnings.warn(
+                f"R-max's value iteration stopped at vi_max_sweeps={self.vi_max_sweeps} (step {self.num_timesteps}) "
+                f"with a value still changing by {change:.3g} > vi_tolerance={self.vi_tolerance:g}: the table is not "
+                "converged on the model; raise vi_max_sweeps (or vi_tolerance)",
+                RuntimeWarning,
+                stacklevel=2,
+            )
 
     def _learn_step(self, state: LearnState, step: Transitions) -> None:
+        largest = float(step.rewards.max()) if step.rewards.size else -np.inf
+        if largest > self.r_max:
+            raise ValueError(
+                f"a reward of {largest!r} at step {self.num_timesteps} is above r_max={self.r_max!r}: R-max's "
+                "optimism needs r_max >= every one-step reward of the env (its largest reward)"
+            )
         became_known = updates.rmax_record(
             *state.model, step.states, step.actions, step.rewards, step.next_states, step.terminated,
             self.known_threshold, state.stats,
@@ -130,3 +151,4 @@ class RMax(TabularAlgorithm):
         self.logger.record("train/known_fraction", float(self.known.mean()))
         self.logger.record("train/value_iterations", self.value_iterations)
         self.logger.record("train/vi_sweeps", self.vi_sweeps)
+        self.logger.record("train/vi_unconverged", self.vi_unconverged)

@@ -279,7 +279,8 @@ def value_iteration(q: np.ndarray, counts: np.ndarray, reward: np.ndarray, next_
     ``r(s, a) + gamma max_b Q(s', b)`` (``r(s, a)`` if it ended the episode). Sweeps stop once no value changed by
     more than ``tolerance``, or after ``max_sweeps``.
 
-    :return: the sweeps run.
+    :return: the sweeps run and the largest change of a value in the last one (above ``tolerance``: the sweeps
+        stopped at ``max_sweeps`` before converging).
     """
     n_states, n_actions = q.shape
     sweeps = 0
@@ -303,4 +304,4 @@ def value_iteration(q: np.ndarray, counts: np.ndarray, reward: np.ndarray, next_
         stats[STAT_BACKUPS] += backups
         if change <= tolerance:
             break
-    return sweeps
+    return sweeps, change
