@@ -13,6 +13,7 @@ from sb3_mac.experiments.statistics import (
     iqm_is_bound,
     iqm_ratio_ci,
     km_median,
+    km_median_is_bound,
     median_ratio_ci,
     ratio_bound,
     restricted_mean,
@@ -47,6 +48,14 @@ def test_the_kaplan_meier_median_by_hand():
     # A run censored early leaves the risk set: S(20) = 1 - 1/2 = 0.5, so the median is 20 (the plain median of
     # the two solved runs, 25, would ignore it).
     assert km_median([10, 20, 30], [False, True, True]) == 20
+    # Exactly half solved and none after: S is 0.5 from the fifth solve to the budget; the median is at least 500
+    # (splitting the flat stretch would need a solve past the budget), and says so; a later solve makes it exact.
+    half = ([100, 200, 300, 400, 500] + [1000] * 5, [True] * 5 + [False] * 5)
+    assert km_median(*half) == 500 and km_median_is_bound(*half)
+    assert km_median([100, 200, 1000, 1500], [True, True, False, True]) == 200
+    assert not km_median_is_bound([100, 200, 1000, 1500], [True, True, False, True])
+    assert not km_median_is_bound([100, 200, 300, 1000, 1000], [True, True, True, False, False])
+    assert not km_median_is_bound([1000, 1000], [False, False])
     with pytest.raises(ValueError, match="one flag per run"):
         km_median([1, 2], [True])
 
@@ -123,6 +132,10 @@ def test_the_bootstrap_cache_gives_the_same_floats_and_resamples_nothing_it_hold
     assert calls == []
     with st.bootstrap_cache(cache), pytest.raises(ZeroDivisionError):
         st.iqm_ci({"a": steps + 1.0})  # other values: another key, so it resamples
+    # other estimator code (this module's source, or a library version) is another key too
+    monkeypatch.setattr(st, "estimator_key", lambda: "another version of the estimators")
+    with st.bootstrap_cache(cache), pytest.raises(ZeroDivisionError):
+        st.iqm_ci({"a": steps})
     # a block keeps only the keys it used
     monkeypatch.undo()
     with st.bootstrap_cache(cache):

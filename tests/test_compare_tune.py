@@ -464,6 +464,7 @@ def test_the_table_prints_a_censored_row_as_a_bound_with_its_kaplan_meier_median
     groups = {
         "foster_ac_winner:defaults": runs([100, 120, 140, 160, 180, 200, 220, 240]),
         "a2c:defaults": runs([300, 500, None, None, None, None, None, None]),
+        "dqn:defaults": runs([100, 200, 300, 400, None, None, None, None]),  # half: the median is only a bound
     }
     summary = summarise(groups, 1_000, "foster_ac_winner:defaults")
     ours, a2c = summary["foster_ac_winner:defaults"], summary["a2c:defaults"]
@@ -474,6 +475,10 @@ def test_the_table_prints_a_censored_row_as_a_bound_with_its_kaplan_meier_median
     assert _says(shown, f"| > {a2c['steps'].value:,.0f} (censored) |", "| beyond the budget / 850 |")
     assert f"| > {a2c['ratio'].low:.2f} |" in shown
     assert not comparison_report.aim_met(a2c, 1_000.0) and comparison_report.aim_met(a2c, a2c["ratio"].low)
+    half = next(line for line in comparison_report.table(summary, "foster_ac_winner:defaults").splitlines()
+                if line.startswith("| dqn "))  # fmt: skip
+    assert summary["dqn:defaults"]["km_bound"] and "| ≥ 400 / 625 |" in half, half
+    assert not ours["km_bound"] and not a2c["km_bound"]
 
 
 @pytest.mark.integration

@@ -183,7 +183,7 @@ def aim_met(s: dict, target: float) -> bool:
 
 def _km(s: dict) -> str:
     median = s.get("km_median", math.nan)
-    shown = "beyond the budget" if median is None else f"{median:,.0f}"
+    shown = "beyond the budget" if median is None else ("≥ " if s.get("km_bound") else "") + f"{median:,.0f}"
     return f"{shown} / {s.get('restricted_mean', math.nan):,.0f}"
 
 
@@ -851,7 +851,9 @@ An unsolved run is censored: it counts as the fewest env steps at which it could
 under the comparison's rule), and its whole training time. Where
 censored runs fall inside the IQM's middle half, the IQM is only a lower bound and prints "> x", and a ratio
 over it prints "> x" (the lower bound of its CI) or, over a censored reference, "< x"; the Kaplan-Meier median
-and the restricted mean (steps capped at the budget) stand beside it. IQMs and their 95% CIs are rliable's
+(the fewest steps at which its curve is at most one half; "≥ x" where exactly half the runs solved and none after,
+so that the median is bounded only from below) and the restricted mean (steps capped at the budget) stand
+beside it. IQMs and their 95% CIs are rliable's
 (stratified bootstrap over seeds); the ratio column divides a row's steps-to-solve IQM by {settings.reference}'s,
 and an aim reads the ratio's CI, its lower bound. Every CI counts the censored runs of the row where they would
 widen it at +inf in each bootstrap resample, so it holds whatever their true values are (a row of ours with an

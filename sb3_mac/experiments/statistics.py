@@ -18,12 +18,14 @@ handling (the same floats, held to rliable's by a test; a report regenerates 3.6
 Each takes one-dimensional arrays of per-run values (one task: rliable's stratified bootstrap is
 then the bootstrap over runs). Bootstraps are seeded, so a regenerated document repeats its numbers; inside
 :func:`bootstrap_cache` each bootstrap is read from, or added to, a file keyed on what it depends on (the estimate,
-the per-run values, the seed and the resamples), so a document regenerated from unchanged runs reads its CIs back.
+the per-run values, the seed, the resamples, and the estimators' code and libraries: :func:`estimator_key`), so a
+document regenerated from unchanged runs and code reads its CIs back.
 """
 
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import json
 import math
@@ -39,8 +41,8 @@ from sb3_mac.evaluation import censoring_check
 
 #: Bootstrap resamples of every estimate.
 REPS = 2000
-#: How every bootstrap here is made, in the cache's keys (:func:`bootstrap_cache`): a change to the method, the
-#: interval or an estimator's definition must change this, so that no cached interval of the old one is served.
+#: How every bootstrap here is made, in the cache's keys (:func:`bootstrap_cache`, with this module's source and the
+#: libraries' versions: :func:`estimator_key`).
 BOOTSTRAP_METHOD = "rliable StratifiedIndependentBootstrap, percentile 95%, IQM trim_mean 0.25; censored v1"
 
 
@@ -113,10 +115,27 @@ def bootstrap_cache(path: str | os.PathLike | None) -> Iterator[None]:
 _CACHE_USED: list[set[str]] = []
 
 
+@functools.cache
+def estimator_key() -> str:
+    """What makes the estimates besides their inputs: :data:`BOOTSTRAP_METHOD`, this module's source (every
+    estimator and the bootstrap around it) and the versions of the libraries that resample and estimate (rliable,
+    arch, numpy, scipy). A change to any of them changes every bootstrap's key (:func:`_cache_key`)."""
+    from importlib import metadata
+
+    digest = hashlib.sha256(BOOTSTRAP_METHOD.encode() + Path(__file__).read_bytes())
+    for name in ("rliable", "arch", "numpy", "scipy"):
+        try:
+            digest.update(f"{name}=={metadata.version(name)}".encode())
+        except metadata.PackageNotFoundError:
+            digest.update(f"{name} missing".encode())
+    return digest.hexdigest()
+
+
 def _cache_key(kind: Sequence, scores, seed: int, reps: int) -> str:
-    """A bootstrap's key: SHA-256 of its estimate's name and parameters (``kind``: strings and arrays), the
-    per-run values (an array, or a list of arrays resampled each on its own), the seed and the resamples."""
-    digest = hashlib.sha256(repr((BOOTSTRAP_METHOD, seed, reps)).encode())
+    """A bootstrap's key: SHA-256 of the estimators (:func:`estimator_key`), its estimate's name and parameters
+    (``kind``: strings and arrays), the per-run values (an array, or a list of arrays resampled each on its own),
+    the seed and the resamples."""
+    digest = hashlib.sha256(repr((estimator_key(), seed, reps)).encode())
     for part in (*kind, *(scores if isinstance(scores, list) else [scores])):
         if isinstance(part, str):
             digest.update(b"s" + part.encode())
@@ -483,12 +502,38 @@ def iqm_is_bound(unsolved: int, runs: int) -> bool:
 
 def km_median(steps: Sequence[float], solved: Sequence[bool]) -> float | None:
     """The Kaplan-Meier median steps-to-solve (scipy's ``ecdf`` of right-censored data): the fewest steps by which
-    half the runs are estimated to have solved; None where more than half never solved (the median lies beyond
-    the budget). An unsolved run is censored at its value (the budget).
+    half the runs are estimated to have solved, the smallest ``t`` with ``S(t) <= 0.5`` (lifelines' convention);
+    None where more than half never solved (the median lies beyond the budget). An unsolved run is censored at its
+    value (the budget). Where ``S`` stays at exactly 0.5 to the last run (half the runs solved, no solve after),
+    the median is only bounded below by it: :func:`km_median_is_bound`.
 
     :param steps: per run, its steps-to-solve, or the budget for an unsolved run.
     :param solved: per run, whether it solved.
     """
+    curve = _km_curve(steps, solved)
+    if curve is None:
+        return None
+    below = np.flatnonzero(curve.probabilities <= 0.5)
+    return float(curve.quantiles[below[0]]) if len(below) else None
+
+
+def km_median_is_bound(steps: Sequence[float], solved: Sequence[bool]) -> bool:
+    """Whether :func:`km_median` is only a lower bound: the curve reaches exactly 0.5 and no run solves after that
+    (e.g. 5 of 10 runs solved, the rest censored at the budget). A median that splits the flat stretch (R's
+    midpoint rule, or the sample median were every run solved) would need a solve past it, which was not seen.
+
+    :param steps: per run, its steps-to-solve, or the budget for an unsolved run.
+    :param solved: per run, whether it solved.
+    """
+    curve = _km_curve(steps, solved)
+    if curve is None:
+        return False
+    lowest = float(curve.probabilities.min())  # the curve after its last solve (later censorings keep it)
+    return bool(np.isclose(lowest, 0.5, rtol=0, atol=1e-12))
+
+
+def _km_curve(steps: Sequence[float], solved: Sequence[bool]):
+    """scipy's Kaplan-Meier survival curve of the runs (None where none solved)."""
     from scipy import stats
 
     values = _runs(steps, "steps")[:, 0]
@@ -497,9 +542,7 @@ def km_median(steps: Sequence[float], solved: Sequence[bool]) -> float | None:
         raise ValueError(f"solved: expected one flag per run ({len(values)}), got {len(events)}")
     if not events.any():
         return None
-    curve = stats.ecdf(stats.CensoredData.right_censored(values, ~events)).sf
-    below = np.flatnonzero(curve.probabilities <= 0.5)
-    return float(curve.quantiles[below[0]]) if len(below) else None
+    return stats.ecdf(stats.CensoredData.right_censored(values, ~events)).sf
 
 
 def restricted_mean(steps: Sequence[float], budget: float) -> float:
