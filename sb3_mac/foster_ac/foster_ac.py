@@ -47,6 +47,7 @@ from sb3_mac.foster_ac.winner_step import (
 )
 from sb3_mac.tabular import updates as tabular_updates
 from sb3_mac.tabular.model import TransitionModel
+from sb3_mac.tabular.states import env_grid
 
 #: How many steps' roulette-wheel uniforms are drawn at once (one generator call instead of one per step).
 _UNIFORM_BLOCK = 256
@@ -286,7 +287,7 @@ class FosterAC(BaseAlgorithm):
         self.lost_penalty = float(lost_penalty)
         #: The ``grid`` attribute of the env the model was built for (None if it had none); saved, so that
         #: ``load(path, env=...)`` and ``set_env`` refuse an env with another grid.
-        self.env_grid = _env_grid(self.env)
+        self.env_grid = env_grid(self.env)
         self._learn_state: LearnState | None = None
         if _init_setup_model:
             self._setup_model()
@@ -329,7 +330,7 @@ class FosterAC(BaseAlgorithm):
     def _default_grid(self) -> tuple[int, ...]:
         """The env's ``grid`` attribute when it has a usable one, else 10 cells per dimension."""
         obs_dim = int(np.prod(self.observation_space.shape))
-        grid = _env_grid(self.env) or ()
+        grid = env_grid(self.env) or ()
         if len(grid) == obs_dim and all(g >= 2 for g in grid):
             return grid
         return (10,) * obs_dim
@@ -748,16 +749,6 @@ def _checked_rate(name: str, rate: Any) -> float | Schedule:
     return float(rate)
 
 
-def _env_grid(env: VecEnv | None) -> tuple[int, ...] | None:
-    """The ``grid`` attribute of the (first) env, or None if it has none."""
-    if env is None:
-        return None
-    try:
-        return tuple(int(g) for g in env.get_attr("grid")[0])
-    except (AttributeError, TypeError, ValueError):
-        return None
-
-
 def env_grid_mismatch(built_for: Sequence[int] | None, env: VecEnv | None) -> str | None:
     """Why a model built for an env with grid ``built_for`` cannot run on ``env``, or None if it can.
 
@@ -769,7 +760,7 @@ def env_grid_mismatch(built_for: Sequence[int] | None, env: VecEnv | None) -> st
     :param env: the (vectorized) env it is asked to run on.
     :return: a sentence naming both grids, or None.
     """
-    grid = _env_grid(env)
+    grid = env_grid(env)
     if grid is None or built_for is None or grid == tuple(built_for):
         return None
     built_for = tuple(int(g) for g in built_for)
