@@ -1,15 +1,33 @@
-"""SB3 callbacks built on the exhaustive evaluation."""
+"""SB3 callbacks built on the exhaustive evaluation: :class:`ExhaustiveEvalCallback` checks a model on every start
+node; :class:`RunRecorder` runs it for a training run, times training apart from the checks (and from the
+TensorBoard pictures) and stops the run by the solve rule."""
 
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-from sb3_mac.evaluation import SOLVED_MAX_ERROR, ExhaustiveResult, check_growth, evaluate_exhaustive, next_check
+from sb3_mac.drawing_clock import drawing_clock, now
+from sb3_mac.evaluation import (
+    SOLVED_MAX_ERROR,
+    ExhaustiveResult,
+    check_growth,
+    done_after_solve,
+    evaluate_exhaustive,
+    next_check,
+)
+
+#: Called after every exhaustive check with ``(env steps, result)``; returning False stops training.
+CheckHook = Callable[[int, ExhaustiveResult], bool]
+#: Called with the env steps trained so far, as training goes (e.g. to move a progress bar); its result is ignored.
+ProgressHook = Callable[[int], object]
+#: A :data:`ProgressHook` is called once at least this many env steps have passed since its last call.
+PROGRESS_STEPS = 1000
 
 
 class ExhaustiveEvalCallback(BaseCallback):
@@ -116,3 +134,96 @@ class ExhaustiveEvalCallback(BaseCallback):
         )
         self.evaluate()
         return not (self.stop_when_solved and self.solved_at is not None)
+
+
+class RunRecorder(BaseCallback):
+    """A training run's callback: it runs ``evaluator`` (its checks), notes the training time at every check on the
+    wall clock and the process's CPU clock, leaving out the checks' own time and the model's TensorBoard pictures
+    (:func:`~sb3_mac.drawing_clock.drawing_clock`), and stops training once the run is done by the solve rule
+    (:func:`~sb3_mac.evaluation.done_after_solve`, when ``stop_when_solved``) or ``on_check`` returns False.
+
+    :param evaluator: the run's :class:`ExhaustiveEvalCallback` (its schedule; it must not stop training itself).
+    :param stop_when_solved: stop once solved, confirmed and followed by ``post_solve_checks`` checks.
+    :param max_error: the largest error that counts as solved.
+    :param confirm_checks: how many following checks confirm a solve.
+    :param post_solve_checks: the checks after the confirmed solve before the run stops.
+    :param budget: the run's env-step budget: checks past it neither solve nor confirm.
+    :param on_check: called after every check with ``(env steps, result)``; False stops training.
+    :param on_steps: told the env steps trained every :data:`PROGRESS_STEPS` or so.
+    """
+
+    def __init__(
+        self,
+        evaluator: ExhaustiveEvalCallback,
+        stop_when_solved: bool,
+        max_error: float,
+        confirm_checks: int,
+        post_solve_checks: int,
+        budget: int,
+        on_check: CheckHook | None = None,
+        on_steps: ProgressHook | None = None,
+    ) -> None:
+        super().__init__()
+        if evaluator.stop_when_solved:
+            raise ValueError("the evaluator must not stop training itself: the recorder stops by the solve rule")
+        self.evaluator = evaluator
+        self.stop_when_solved, self.max_error, self.budget = bool(stop_when_solved), float(max_error), int(budget)
+        self.confirm_checks, self.post_solve_checks = int(confirm_checks), int(post_solve_checks)
+        self.on_check, self.on_steps = on_check, on_steps
+        #: Seconds of training at each check, ``(wall clock, CPU)``.
+        self.trained: list[np.ndarray] = []
+        self._start = self._evaluating = np.zeros(2)
+        #: True once the solve rule (or ``on_check``) stopped training.
+        self.stopped = False
+        self._told = 0  # the env steps on_steps was last told
+
+    @property
+    def train_clock(self) -> list[float]:
+        """Wall-clock seconds of training at each check."""
+        return [float(t[0]) for t in self.trained]
+
+    @property
+    def train_cpu(self) -> list[float]:
+        """CPU seconds of training at each check."""
+        return [float(t[1]) for t in self.trained]
+
+    def _init_callback(self) -> None:
+        self.evaluator.init_callback(self.model)
+
+    def _on_training_start(self) -> None:
+        self.evaluator.on_training_start(self.locals, self.globals)
+        self._start, self._evaluating = now() - drawing_clock(self.model), np.zeros(2)
+
+    def evaluate_now(self) -> None:
+        """One more check, outside the schedule (at the end of training)."""
+        before = now()
+        self.evaluator.num_timesteps = self.model.num_timesteps
+        self.evaluator.evaluate()
+        self._record(before)
+
+    def _record(self, before: np.ndarray) -> None:
+        """Note the training time up to the check begun at ``before`` (:func:`~sb3_mac.drawing_clock.now`), and the
+        check's own."""
+        self.trained.append(before - self._start - self._evaluating - drawing_clock(self.model))
+        self._evaluating = self._evaluating + now() - before
+
+    def done(self) -> bool:
+        """Whether the run is done by the solve rule (:func:`~sb3_mac.evaluation.done_after_solve`)."""
+        history = self.evaluator.history
+        steps, flags = [t for t, _ in history], [r.solved(self.max_error) for _, r in history]
+        return done_after_solve(steps, flags, self.confirm_checks, self.post_solve_checks, self.budget)
+
+    def _on_step(self) -> bool:
+        if self.on_steps is not None and self.model.num_timesteps - self._told >= PROGRESS_STEPS:
+            self._told = self.model.num_timesteps
+            self.on_steps(self._told)
+        self.evaluator.update_locals(self.locals)
+        checks, before = len(self.evaluator.history), now()
+        self.evaluator.on_step()
+        if len(self.evaluator.history) == checks:
+            return True
+        self._record(before)
+        self.stopped = self.stop_when_solved and self.done()
+        if not self.stopped and self.on_check is not None:
+            self.stopped = not self.on_check(*self.evaluator.history[-1])
+        return not self.stopped

@@ -164,6 +164,25 @@ def checks_after_solve(
     return None if start is None else len(flags) - (start + confirm_checks) - 1
 
 
+def done_after_solve(
+    steps: Sequence[int], solved: Sequence[bool], confirm_checks: int, post_solve_checks: int, budget: int | None
+) -> bool:
+    """Whether a run that stops once solved is done: solved by the rule (:func:`first_solved_check`) and followed,
+    within ``budget``, by ``post_solve_checks`` checks after the solve's last confirming check
+    (:func:`checks_after_solve`).
+
+    :param steps: each check's env steps.
+    :param solved: whether each check was solved (:func:`is_solved`).
+    :param confirm_checks: how many following checks confirm a solve.
+    :param post_solve_checks: the checks after the confirmed solve that the run makes before it stops (>= 0).
+    :param budget: checks after this many env steps count for nothing.
+    """
+    if isinstance(post_solve_checks, bool) or not isinstance(post_solve_checks, int) or post_solve_checks < 0:
+        raise ValueError(f"post_solve_checks must be an integer >= 0, got {post_solve_checks!r}")
+    after = checks_after_solve(steps, solved, confirm_checks, budget)
+    return after is not None and after >= post_solve_checks
+
+
 def unlearned_after_solve(
     steps: Sequence[int],
     solved: Sequence[bool],

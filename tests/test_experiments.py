@@ -328,3 +328,30 @@ def test_atomic_write_gives_a_new_file_plain_permissions_and_keeps_an_old_files(
         assert sorted(p.name for p in tmp_path.iterdir()) == ["kept.json", "new.json"]  # no temporary file left
     finally:
         os.umask(old_umask)
+
+
+@pytest.mark.parametrize("algo", ["foster_ac", "q_learning"])
+def test_a_runs_training_time_leaves_out_its_tensorboard_pictures(tmp_path, monkeypatch, algo):
+    """The clocks stand still except while a picture is drawn (100 s a picture): a run with TensorBoard on records
+    no training time at all, so the pictures are left out of it as the checks are (FosterAC and the tabular
+    learners draw a value map at every TensorBoard dump; SB3's learners log numbers only)."""
+    from sb3_mac import callbacks, drawing_clock, plotting
+
+    clock = [0.0]
+
+    def now():
+        return np.array((clock[0], clock[0]))
+
+    def picture(model, env, title=None):
+        clock[0] += 100.0
+        return None
+
+    monkeypatch.setattr(drawing_clock, "now", now)
+    monkeypatch.setattr(callbacks, "now", now)
+    monkeypatch.setattr(plotting, "throttled_policy_map_image", picture)
+    spec = tiny(algo=algo, n_timesteps=3000, seed=3)
+    outcome = run_all([spec], tmp_path, workers=0, progress=False, tensorboard=True)
+    (result,) = outcome.results
+    assert clock[0] >= 100.0, "no picture was drawn: the test would show nothing"
+    assert result.train_cpu_time and set(result.train_cpu_time) == {0.0}
+    assert set(result.train_wall_clock) == {0.0}

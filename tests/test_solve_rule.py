@@ -10,7 +10,13 @@ import optuna
 import pytest
 from fake_results import tiny
 
-from sb3_mac.evaluation import SolveRule, checks_after_solve, first_solved_check, unlearned_after_solve
+from sb3_mac.evaluation import (
+    SolveRule,
+    checks_after_solve,
+    done_after_solve,
+    first_solved_check,
+    unlearned_after_solve,
+)
 from sb3_mac.experiments import RunSpec, comparison, run, tuning_configs, tuning_studies
 from sb3_mac.experiments.learner_runs import row_spec
 from sb3_mac.experiments.learners import (
@@ -286,3 +292,19 @@ def test_the_round_costs_read_the_verdict_runs_a_change_to_one_learner_reruns_fr
     assert (
         "over 4 of their 5 planned runs (aim <= 12 worker-hours: not read yet; the rest are still to run)" in unfinished
     )
+
+
+def test_a_run_is_done_after_its_confirmed_solve_and_its_post_solve_checks_within_the_budget():
+    steps = [100 * (i + 1) for i in range(10)]
+    solved = [False, True, False, True, True, True, True, True, False, True]  # solved at 400 (3 in a row)
+    # the confirming checks are 500 and 600; after them 700, 800, 900, 1000
+    assert [done_after_solve(steps[:n], solved[:n], 2, 2, None) for n in range(6, 11)] == [
+        False, False, True, True, True
+    ]  # fmt: skip
+    assert not done_after_solve(steps, solved, 2, 5, None)  # only 4 checks follow the confirmation
+    assert done_after_solve(steps, solved, 2, 4, None)
+    assert not done_after_solve(steps, solved, 2, 4, 900)  # the check at 1,000 is past the budget
+    assert done_after_solve(steps[:6], solved[:6], 2, 0, None)  # no post-solve checks: done once confirmed
+    assert not done_after_solve(steps[:5], solved[:5], 2, 0, None)  # not yet confirmed
+    with pytest.raises(ValueError, match="post_solve_checks must be an integer >= 0, got -1"):
+        done_after_solve(steps, solved, 2, -1, None)

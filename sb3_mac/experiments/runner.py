@@ -76,10 +76,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
 
-import numpy as np
 import yaml
 
-from sb3_mac.evaluation import ExhaustiveResult, checks_after_solve, solved_at
+from sb3_mac.callbacks import PROGRESS_STEPS, CheckHook, ProgressHook  # noqa: F401 (the runner's names as before)
+from sb3_mac.evaluation import ExhaustiveResult
 from sb3_mac.experiments.code_key import library_versions
 from sb3_mac.experiments.executor import Executor, executor_for
 from sb3_mac.experiments.executor_options import add_executor_arguments
@@ -157,87 +157,6 @@ def load_result(run_dir: Path) -> RunResult | None:
         return None
 
 
-#: Called after every exhaustive check with ``(env steps, result)``; returning False stops training.
-CheckHook = Callable[[int, ExhaustiveResult], bool]
-#: Called with the env steps trained so far, as training goes (e.g. to move a progress bar); its result is ignored.
-ProgressHook = Callable[[int], object]
-#: A :data:`ProgressHook` is called once at least this many env steps have passed since its last call.
-PROGRESS_STEPS = 1000
-
-
-def _done(history: Sequence[tuple[int, ExhaustiveResult]], spec: RunSpec) -> bool:
-    """Whether a run that stops once solved is done: solved by the spec's rule (:func:`solved_at`) and followed by
-    its ``post_solve_checks`` checks after the solve's last confirming check (:func:`checks_after_solve`)."""
-    if solved_at(history, spec.max_error, spec.confirm_checks, spec.n_timesteps) is None:
-        return False
-    steps, flags = [t for t, _ in history], [r.solved(spec.max_error) for _, r in history]
-    return checks_after_solve(steps, flags, spec.confirm_checks, spec.n_timesteps) >= spec.post_solve_checks
-
-
-def _make_recorder(evaluator, spec: RunSpec, on_check: CheckHook | None = None, on_steps: ProgressHook | None = None):
-    """A callback that runs ``evaluator`` (the exhaustive evaluation), times training apart from it,
-    and stops training once the spec's solve rule is met (when ``spec.stop_when_solved``) or
-    ``on_check`` returns False; it tells ``on_steps`` the env steps every :data:`PROGRESS_STEPS` or so."""
-    from stable_baselines3.common.callbacks import BaseCallback
-
-    def clocks() -> np.ndarray:
-        """Now, on the wall clock and on the process's CPU clock."""
-        return np.array((time.perf_counter(), time.process_time()))
-
-    class _Recorder(BaseCallback):
-        def __init__(self) -> None:
-            super().__init__()
-            self.evaluator = evaluator
-            self.trained: list[np.ndarray] = []  # seconds of training at each check, wall clock and CPU
-            self._start = self._evaluating = np.zeros(2)
-            self.stopped = False  # True once the solve rule stopped training
-            self._told = 0  # the env steps on_steps was last told
-
-        @property
-        def train_clock(self) -> list[float]:
-            return [float(t[0]) for t in self.trained]
-
-        @property
-        def train_cpu(self) -> list[float]:
-            return [float(t[1]) for t in self.trained]
-
-        def _init_callback(self) -> None:
-            self.evaluator.init_callback(self.model)
-
-        def _on_training_start(self) -> None:
-            self.evaluator.on_training_start(self.locals, self.globals)
-            self._start, self._evaluating = clocks(), np.zeros(2)
-
-        def evaluate_now(self) -> None:
-            """One more check, outside the schedule (at the end of training)."""
-            before = clocks()
-            self.evaluator.num_timesteps = self.model.num_timesteps
-            self.evaluator.evaluate()
-            self._record(before)
-
-        def _record(self, before: np.ndarray) -> None:
-            """Note the training time up to the check begun at ``before`` (:func:`clocks`), and the check's own."""
-            self.trained.append(before - self._start - self._evaluating)
-            self._evaluating = self._evaluating + clocks() - before
-
-        def _on_step(self) -> bool:
-            if on_steps is not None and self.model.num_timesteps - self._told >= PROGRESS_STEPS:
-                self._told = self.model.num_timesteps
-                on_steps(self._told)
-            self.evaluator.update_locals(self.locals)
-            checks, before = len(self.evaluator.history), clocks()
-            self.evaluator.on_step()
-            if len(self.evaluator.history) == checks:
-                return True
-            self._record(before)
-            self.stopped = spec.stop_when_solved and _done(self.evaluator.history, spec)
-            if not self.stopped and on_check is not None:
-                self.stopped = not on_check(*self.evaluator.history[-1])
-            return not self.stopped
-
-    return _Recorder()
-
-
 def _train(
     spec: RunSpec,
     run_dir: Path,
@@ -249,7 +168,7 @@ def _train(
     import torch as th
     from stable_baselines3.common.utils import set_random_seed
 
-    from sb3_mac.callbacks import ExhaustiveEvalCallback
+    from sb3_mac.callbacks import ExhaustiveEvalCallback, RunRecorder
     from sb3_mac.zoo import register
     from sb3_mac.zoo.manager import MacExperimentManager
 
@@ -292,7 +211,10 @@ def _train(
         max_error=spec.max_error,
         log_path=manager.save_path,
     )
-    recorder = _make_recorder(evaluator, spec, on_check, on_steps)
+    recorder = RunRecorder(
+        evaluator, spec.stop_when_solved, spec.max_error, spec.confirm_checks, spec.post_solve_checks,
+        spec.n_timesteps, on_check, on_steps,
+    )  # fmt: skip
     manager.callbacks.append(recorder)
     manager.learn(model)  # the zoo swallows KeyboardInterrupt here: a short run is caught just below
     if model.num_timesteps < spec.n_timesteps and not recorder.stopped:

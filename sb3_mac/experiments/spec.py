@@ -362,13 +362,14 @@ class RunResult:
     :param timesteps: env steps of each exhaustive check (the last one at the end of training).
     :param error: the exhaustive error at each check.
     :param success_rate: the exhaustive success rate at each check.
-    :param train_wall_clock: seconds of training (evaluations excluded) at each check.
+    :param train_wall_clock: seconds of training (the checks and the TensorBoard pictures excluded:
+        :class:`~sb3_mac.callbacks.RunRecorder`) at each check.
     :param num_timesteps: env steps trained.
     :param wall_clock: seconds of the whole run (set-up, training, evaluations, saving).
     :param hyperparams: the hyperparameters the run used, as the zoo saved them (``config.yml``).
     :param model_path: the saved model, relative to the run folder.
-    :param train_cpu_time: CPU seconds of the run's process in training (evaluations excluded) at each
-        check. A run trains on one thread, so on an idle core this is its wall clock; unlike the wall
+    :param train_cpu_time: CPU seconds of the run's process in training (the checks and the TensorBoard
+        pictures excluded) at each check. A run trains on one thread, so on an idle core this is its wall clock; unlike the wall
         clock, it does not grow when other jobs share the machine, so runs made at different times and
         loads compare.
     :param cpu_time_to_solve: ``train_cpu_time`` at the solving check, None if unsolved.
