@@ -21,6 +21,7 @@ from pathlib import Path
 import pytest
 
 from sb3_mac.experiments import ray_local
+from sb3_mac.experiments.code_key import LIBRARIES
 from sb3_mac.experiments.executor import Executor, LocalPool
 from sb3_mac.experiments.executor_options import executor_from_args
 from sb3_mac.experiments.ray_executor import RayExecutor
@@ -78,7 +79,7 @@ def test_runs_on_ray_equal_the_local_pools_bit_for_bit_and_only_the_driver_write
             b.success_rate,
         )
         assert b.code_key == b.spec.code_key and b.code_version == a.code_version  # the driver's code, checked
-        assert b.host and set(b.libraries) == {"stable-baselines3", "torch", "numpy", "gymnasium"}
+        assert b.host and set(b.libraries) == set(LIBRARIES)
         folder = tmp_path / "ray" / b.spec.key
         assert (folder / RESULT_FILE).is_file() and (folder / b.model_path).is_file()
         assert "Traceback" not in (folder / "train.log").read_text()

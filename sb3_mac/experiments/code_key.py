@@ -3,7 +3,7 @@
 A cached result (a training run, a trained unit, a robot trial) may be reused only if it was made by the same
 code. :func:`code_key` hashes, for a set of root modules, every module of this project (``sb3_mac`` and
 ``mac_envs``) that they import, directly or through each other, at module level or inside functions (their
-import closure), together with the versions of stable-baselines3, torch, numpy and gymnasium.
+import closure), together with the versions of the libraries they run on (:data:`LIBRARIES`).
 
 A package that is only the parent of an imported module (``sb3_mac`` and ``sb3_mac.tabular`` for
 ``from sb3_mac.tabular.base import TabularAlgorithm``, or for ``from sb3_mac.tabular import updates``) is hashed,
@@ -36,8 +36,9 @@ from pathlib import Path
 
 #: The packages whose modules are followed and hashed; other imports are covered by :data:`LIBRARIES`.
 OWN_PACKAGES = ("sb3_mac", "mac_envs")
-#: The libraries whose versions are part of every code key.
-LIBRARIES = ("stable-baselines3", "torch", "numpy", "gymnasium")
+#: The libraries whose versions are part of every code key: the learners' (SB3, torch, numpy), the envs'
+#: (gymnasium), the zoo's that builds every run (rl_zoo3) and numba's, which compiles the hot loops.
+LIBRARIES = ("stable-baselines3", "torch", "numpy", "gymnasium", "rl_zoo3", "numba")
 #: The modules every training run depends on besides its learner: the grid envs (and their batched VecEnv),
 #: the exhaustive evaluation that decides "solved", and the callback that runs it.
 RUN_MODULES = ("mac_envs", "mac_envs.grid_vec_env", "sb3_mac.evaluation", "sb3_mac.callbacks")

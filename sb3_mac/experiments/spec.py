@@ -339,8 +339,9 @@ class RunSpec:
     def code_key(self) -> str:
         """The hash of the code the run is made by (:func:`~sb3_mac.experiments.code_key.run_code_key`): the import
         closure of its learner's module, of the modules every run shares (the zoo manager, the grid envs, the
-        evaluation, the callbacks) and of :meth:`code_modules`, and the SB3, torch, numpy and gymnasium versions.
-        Runs of other learners do not share it: editing one learner retrains its own runs only."""
+        evaluation, the callbacks) and of :meth:`code_modules`, and the versions of
+        :data:`~sb3_mac.experiments.code_key.LIBRARIES`. Runs of other learners do not share it: editing one learner
+        retrains its own runs only."""
         from sb3_mac.experiments.code_key import run_code_key
 
         return run_code_key(self.algo, self.code_modules())
@@ -369,9 +370,9 @@ class RunResult:
     :param hyperparams: the hyperparameters the run used, as the zoo saved them (``config.yml``).
     :param model_path: the saved model, relative to the run folder.
     :param train_cpu_time: CPU seconds of the run's process in training (the checks and the TensorBoard
-        pictures excluded) at each check. A run trains on one thread, so on an idle core this is its wall clock; unlike the wall
-        clock, it does not grow when other jobs share the machine, so runs made at different times and
-        loads compare.
+        pictures excluded) at each check. A run trains on one thread, so on an idle core this is its wall
+        clock; unlike the wall clock, it does not grow when other jobs share the machine, so runs made at
+        different times and loads compare.
     :param cpu_time_to_solve: ``train_cpu_time`` at the solving check, None if unsolved.
     :param code_version: the code the run was made with (:func:`code_version`); empty for runs made before
         it was kept.
