@@ -133,6 +133,12 @@ def main() -> None:
         if args.quick:
             settings, args.log_folder = quick_settings(settings), args.log_folder / "quick"
         plan = plan_comparison(settings, ROOT)
+        if plan.missing_verdict_rows and not (args.quick or args.status or args.report_only):
+            raise ValueError(
+                f"{len(plan.missing_verdict_rows)} verdict row(s) have no tuned entry in zoo_configs/: "
+                f"{'; '.join(plan.missing_verdict_rows)}. Write them first (python scripts/tune.py --rescore "
+                "--write-configs), or leave those learners or rows out (--learners, --rows)"
+            )
     except ValueError as error:
         parser.error(str(error))
     record = None if args.quick else RunRecord(args.record, root=ROOT)

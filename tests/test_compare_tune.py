@@ -689,3 +689,18 @@ def test_the_gap_names_the_tuning_score_that_chose_the_reference_rows_config():
     assert "tuning seed" not in text
     close = comparison.TuningSeed(10_000, rescored=(25_000.0, 3, 3))  # 1.6x: the choice carries over
     assert "leaves room" not in comparison_report.gap("foster_ac_winner:tuned", ours, "dqn:tuned", best, close)
+
+
+def test_a_verdict_row_without_its_tuned_entry_is_named_apart(tmp_path):
+    """A checkout without tuned configs: every tuned row is missing, and the verdict rows among them are named
+    apart, which a full run refuses to start without (scripts/compare.py); A2C's tuned row reads no verdict."""
+    from sb3_mac.experiments.comparison import ComparisonSettings, plan_comparison
+
+    settings = ComparisonSettings(sections=("comparison",), envs=("CameraGrid-v0:20x20",))
+    plan = plan_comparison(settings, tmp_path)
+    assert "dyna_q_10:tuned on CameraGrid-v0 20x20" in plan.missing_verdict_rows
+    assert "dqn:tuned on CameraGrid-v0 20x20" in plan.missing_verdict_rows
+    assert not any(entry.startswith("a2c:") for entry in plan.missing_verdict_rows)
+    assert any(entry.startswith("a2c:tuned on CameraGrid-v0 20x20") for entry in plan.missing)
+    complete = plan_comparison(settings, ROOT)
+    assert set(complete.missing_verdict_rows) < set(plan.missing_verdict_rows)

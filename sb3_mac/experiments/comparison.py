@@ -192,6 +192,8 @@ class Plan:
     :param widths: the widths study's runs.
     :param widths_reference: the shipped and baseline rows the widths study is read with.
     :param missing: what the report cannot show, in words (a row without a config for an env, runs unfinished).
+    :param missing_verdict_rows: the verdict rows among them (:func:`~sb3_mac.experiments.learners.is_verdict_row`)
+        without a tuned entry for an env: a full run refuses to start without them (``scripts/compare.py``).
     """
 
     specs: list[RunSpec]
@@ -202,6 +204,7 @@ class Plan:
     widths: list[RunSpec] = field(default_factory=list)
     widths_reference: list[RunSpec] = field(default_factory=list)
     missing: list[str] = field(default_factory=list)
+    missing_verdict_rows: list[str] = field(default_factory=list)
 
 
 def plan_comparison(settings: ComparisonSettings, root: Path = Path(".")) -> Plan:
@@ -233,9 +236,10 @@ def plan_comparison(settings: ComparisonSettings, root: Path = Path(".")) -> Pla
                 seeds = row_seeds(settings, label, row, grid)
                 runs = [row_spec(LEARNERS[label], row, env_id, grid, seed, budget, root) for seed in range(seeds)]
                 if None in runs:
-                    plan.missing.append(
-                        f"{row_name(label, row)} on {env_id} {grid[0]}x{grid[1]} (no tuned entry for the env)"
-                    )
+                    what = f"{row_name(label, row)} on {env_id} {grid[0]}x{grid[1]}"
+                    plan.missing.append(f"{what} (no tuned entry for the env)")
+                    if is_verdict_row(label, row, grid):
+                        plan.missing_verdict_rows.append(what)
                 plan.specs += [s for s in runs if s is not None]
     elsewhere = settings.seeds_elsewhere
     if "scaling" in sections:
