@@ -109,13 +109,19 @@ def test_a_run_goes_on_for_its_post_solve_checks_then_stops(tmp_path):
 
 def test_the_verdict_rows_run_under_the_comparisons_rule_and_the_others_keep_theirs(tmp_path):
     assert is_verdict_row("foster_ac_winner", "defaults", (20, 20)) and is_verdict_row("rmax", "tuned", (64, 48))
-    assert is_verdict_row("dqn", "tuned", (64, 48)) and not is_verdict_row("dqn", "defaults", (20, 20))
-    assert is_verdict_row("ppo", "tuned", (33, 25)) and not is_verdict_row("ppo", "tuned", (64, 48))
+    assert is_verdict_row("dqn", "tuned", (64, 48)) and is_verdict_row("ppo", "tuned", (33, 25))
+    assert not is_verdict_row("ppo", "tuned", (64, 48))
+    # a tuned row is read against its defaults on the tuning grids, under the same rule; nowhere else
+    for label in ("dqn", "ppo"):
+        assert is_verdict_row(label, "defaults", (20, 20)) and is_verdict_row(label, "defaults", (21, 21))
+        assert not is_verdict_row(label, "defaults", (33, 25)) and not is_verdict_row(label, "defaults", (64, 48))
     assert not is_verdict_row("a2c", "tuned", (20, 20)) and not is_verdict_row("ppo_placecells", "tuned", (20, 20))
+    assert not is_verdict_row("a2c", "defaults", (20, 20))
     assert not is_verdict_row("foster_ac_winner", "defaults", (20, 20), {"gamma": 0.9})  # a traces variant
-    assert row_rule("ppo", "defaults", (20, 20)) == LEGACY_RULE and row_rule("q_lambda", "defaults", (5, 5)) == (
+    assert row_rule("ppo", "defaults", (33, 25)) == LEGACY_RULE and row_rule("q_lambda", "defaults", (5, 5)) == (
         COMPARISON_RULE
     )
+    assert row_rule("ppo", "defaults", (20, 20)) == COMPARISON_RULE
     spec = row_spec(LEARNERS["a2c"], "defaults", "CameraGrid-v0", (20, 20), 0, BUDGET, tmp_path)
     assert spec.solve_rule == LEGACY_RULE and spec.confirm_checks == 1 and spec.eval_freq == 1000
     spec = row_spec(LEARNERS["q_learning"], "defaults", "CameraGrid-v0", (20, 20), 0, BUDGET, tmp_path)

@@ -235,13 +235,20 @@ LEARNERS: dict[str, Learner] = {
     )
 }  # fmt: skip
 # The rows of the comparison's verdicts run under COMPARISON_RULE: FosterAC's and the tabular learners' rows, and
-# tuned DQN and PPO (PPO up to 33x25; Learner.verdict_rows and verdict_nodes). Every other row keeps LEGACY_RULE.
+# tuned DQN and PPO (PPO up to 33x25; Learner.verdict_rows and verdict_nodes) with their defaults on the tuning
+# grids (TUNING_GRIDS). Every other row keeps LEGACY_RULE.
+
+
+#: The grids the learners are tuned on (CameraGrid-v0 20x20, NavigationGrid-v0 21x21). A tuned row is read against
+#: its defaults there, under one rule: where a learner's tuned row is a verdict row, so are its defaults there.
+TUNING_GRIDS = ((20, 20), (21, 21))
 
 
 def is_verdict_row(label: str, row: str, grid: tuple[int, int], overrides: Mapping[str, Any] | None = None) -> bool:
     """Whether a verdict of the comparison reads the row ``row`` of learner ``label`` on ``grid``: one of its
-    :attr:`Learner.verdict_rows`, within its :attr:`Learner.verdict_nodes`, with no overrides (a traces or widths
-    study's variant is never a verdict row).
+    :attr:`Learner.verdict_rows` (and, on :data:`TUNING_GRIDS`, the defaults of a learner whose tuned row is one),
+    within its :attr:`Learner.verdict_nodes`, with no overrides (a traces or widths study's variant is never a
+    verdict row).
 
     :param label: the learner.
     :param row: one of :data:`ROWS`.
@@ -250,7 +257,10 @@ def is_verdict_row(label: str, row: str, grid: tuple[int, int], overrides: Mappi
     """
     learner = LEARNERS[label]
     within = not learner.verdict_nodes or grid[0] * grid[1] <= learner.verdict_nodes
-    return row in learner.verdict_rows and within and not overrides
+    rows = learner.verdict_rows
+    if "tuned" in rows and tuple(grid) in TUNING_GRIDS:
+        rows = (*rows, "defaults")
+    return row in rows and within and not overrides
 
 
 def row_rule(label: str, row: str, grid: tuple[int, int], overrides: Mapping[str, Any] | None = None) -> SolveRule:
