@@ -665,6 +665,14 @@ def test_one_table_entry_defines_a_learner_for_the_runner_the_tuning_and_the_com
     main = learner_spec(cheap, "NavigationGrid-v0", (21, 21), 0, 1000, label=f"{cheap.label}:defaults")
     large = learner_spec(costly, "NavigationGrid-v0", (64, 48), 0, 1000, label=f"{costly.label}:defaults")
     assert comparison.run_order(main) < comparison.run_order(large)
+    # ... and the verdict rows' runs (the comparison's rule) before every legacy row's, its main grids first
+    legacy_main, legacy_large = (
+        learner_spec(costly, "NavigationGrid-v0", grid, 0, 1000, label=f"{costly.label}:defaults",
+                     rule=learners.LEGACY_RULE)
+        for grid in ((21, 21), (64, 48))
+    )  # fmt: skip
+    assert large.solve_rule == learners.COMPARISON_RULE and legacy_main.solve_rule == learners.LEGACY_RULE
+    assert comparison.run_order(large) < comparison.run_order(legacy_main) < comparison.run_order(legacy_large)
     # Learners of one algorithm must agree on what the runner reads per algorithm.
     odd = dataclasses.replace(table["ppo"], label="ppo_odd", policy="CnnPolicy")
     monkeypatch.setitem(learners.LEARNERS, "ppo_odd", odd)

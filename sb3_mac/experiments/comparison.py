@@ -682,13 +682,17 @@ def rows_on_grids(
 
 
 def run_order(spec: RunSpec) -> tuple[int, float]:
-    """The sort key that orders a comparison's runs: first every run on the paper's main grids
-    (:data:`MAIN_GRIDS`, where the aims are read), then the rest, so that a run spread over several sittings can
-    read its aims as soon as possible; within each, the slowest first (its learner's cost per env step,
-    :attr:`~sb3_mac.experiments.learners.Learner.cost`, times its nodes), so that no long run is left last.
+    """The sort key that orders a comparison's runs: first the verdict rows' runs (under
+    :data:`~sb3_mac.experiments.learners.COMPARISON_RULE`) on the paper's main grids (:data:`MAIN_GRIDS`, where the
+    aims are read), then the verdict rows' other runs, then the legacy rows' (which no verdict reads; theirs on the
+    main grids first), so that a
+    run spread over several sittings can read its aims as soon as possible; within each, the slowest first (its
+    learner's cost per env step, :attr:`~sb3_mac.experiments.learners.Learner.cost`, times its nodes), so that no
+    long run is left last.
 
     :param spec: the run.
     """
     learner = LEARNERS.get(spec.label.split(":")[0])
     nodes = spec.grid[0] * spec.grid[1] if spec.grid else 1
-    return (0 if spec.grid in MAIN_GRIDS else 1), -(learner.cost if learner is not None else 0.2) * nodes
+    tier = (0 if spec.solve_rule == COMPARISON_RULE else 2) + (0 if spec.grid in MAIN_GRIDS else 1)
+    return tier, -(learner.cost if learner is not None else 0.2) * nodes
