@@ -423,8 +423,9 @@ def verdicts(
         lead = f"{fewer_steps(reference, ours, best_name, best, other_as='it')} ({reference}'s {iqm_phrase(ours)})"
         line = (
             f"- The best tuned baseline is {best_name} (steps-to-solve {iqm_phrase(best)}); {lead}; "
-            f"the ratio of its IQM to {reference}'s is {ratio_text(best)}. The aim (that ratio at least "
-            f"{AIM_FACTOR:g}x, read on its 95% CI's lower bound) is {'met' if met else 'not met'} here."
+            f"the ratio of its IQM to {reference}'s is {ratio_text(best)}. The earlier documents' aim (that ratio at "
+            f"least {AIM_FACTOR:g}x, read on its 95% CI's lower bound; the aims now read are listed below) is "
+            f"{'met' if met else 'not met'} here."
         )
         for name, s in ((best_name, best), (reference, ours)):
             if s["solved"] < s["n"]:
@@ -724,7 +725,8 @@ def env_section(
     text = f"## {env_id} {grid[0]}x{grid[1]}\n\n{table(summary, reference)}\n\n"
     tuning = tuning_seed_steps(list(groups), env_id, grid, context.root / TUNING_STORAGE)
     text += verdicts(summary, reference, tuning, tuned_here=grid in MAIN_GRIDS) + "\n"
-    text += "\n" + aims_text(summary) + "\n"
+    if grid in MAIN_GRIDS:  # the aims are read at 20x20 and 21x21 only
+        text += "\n" + aims_text(summary) + "\n"
     seed_gap = tuning_seed_table(summary, tuning)
     if seed_gap:
         text += (
@@ -776,9 +778,9 @@ def report_sections(settings: ComparisonSettings, plan: Plan, outcome: Outcome, 
             "## Eligibility traces\n\n"
             f"FosterAC in winner mode, the paper's settings with gamma set to {', '.join(map(str, TRACES_GAMMAS))} "
             f"and trace_decay (lambda) to 0 and {', '.join(map(str, TRACES_LAMBDAS))}, on {where}; "
-            f"{settings.traces_seeds} seeds per pair, the comparison's budget and solve rule. The aim: at one gamma, "
-            f"traces cut the median steps-to-solve by >= {TRACES_AIM}x. An unsolved run counts as the fewest env "
-            "steps it could still have solved at. "
+            f"{settings.traces_seeds} seeds per pair, the comparison's budget and the legacy solve rule. The aim: "
+            f"at one gamma, traces cut the median steps-to-solve by >= {TRACES_AIM}x. An unsolved run counts as the "
+            "fewest env steps it could still have solved at. "
             "The ratio's CI is rliable's bootstrap over the seeds of both rows.\n\n"
             + traces_table(plan.traces, outcome, budget)
             + "\n"

@@ -546,8 +546,9 @@ def _km_curve(steps: Sequence[float], solved: Sequence[bool]):
 
 
 def restricted_mean(steps: Sequence[float], budget: float) -> float:
-    """The restricted mean steps-to-solve: the mean over runs of min(steps, budget), an unsolved run counting as
-    the budget (the area under the Kaplan-Meier curve up to the budget when every censoring is at the budget).
+    """The restricted mean steps-to-solve: the mean over runs of min(steps, budget), an unsolved run counting as its
+    value (its censoring value, :func:`censoring_steps`, at most the budget: the area under the Kaplan-Meier curve
+    up to the budget when every censoring is there).
 
     :param steps: per run, its steps-to-solve, or the budget for an unsolved run.
     :param budget: the env-step budget.

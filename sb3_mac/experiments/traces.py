@@ -2,7 +2,8 @@
 
 The runs are the comparison's ``foster_ac_winner:defaults`` row (the paper's settings, one env) with
 ``gamma`` and ``trace_decay`` (lambda) set over it (:func:`~sb3_mac.experiments.learner_runs.row_spec`),
-under the comparison's budget and solve rule; each (gamma, lambda) pair is a row of its own. The gammas
+under the comparison's budget and the legacy solve rule (a variant is never a verdict row:
+:data:`~sb3_mac.experiments.learners.LEGACY_RULE`); each (gamma, lambda) pair is a row of its own. The gammas
 run from the paper's 0.7, at which the critic's reach is short (0.7**10 is 0.03) and a trace has little
 to carry, to 0.97, at which the value of the goal reaches across the grid and a one-step update spends
 many episodes carrying each TD error back along the path, which a trace does in one.
