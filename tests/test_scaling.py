@@ -315,3 +315,30 @@ def test_local_slopes_and_the_ratio_at_the_largest_grid():
     assert _says(ratio, "CameraGrid-v0 64x48", "IQM(dqn:tuned) /", "foster_ac_winner:defaults", "= > ")
     low = float(ratio.split("= > ")[1].rstrip("."))
     assert 0 < low <= 10**6 / (100 * 3072) + 1e-9  # at most the budget over FosterAC's steps there
+
+
+def test_the_ratio_at_the_largest_grid_reads_the_comparisons_ten_seeds_there():
+    """The scaling rows have 5 seeds at 64x48; the comparison's verdict rows there have 10 (and rows the scaling
+    section leaves out, as FosterAC with planning): the ratios read both, each spec once. Tuned DQN solves seeds
+    0-4 only, so with its 10 runs its IQM is a lower bound and every ratio over it "> x"; with 5, an exact one."""
+    from sb3_mac.experiments.comparison_report import scaling_section
+
+    grids = {"CameraGrid-v0": [(20, 20), (64, 48)]}
+    five = scaling_specs(["foster_ac_winner:defaults", "dqn:tuned"], grids, range(5), 10**6, ROOT)
+    ten = scaling_specs(
+        ["foster_ac_winner:defaults", "foster_ac_planning_10:defaults", "dqn:tuned"],
+        {"CameraGrid-v0": [(64, 48)]}, range(10), 10**6, ROOT,
+    )  # fmt: skip
+
+    def steps(spec):
+        if spec.label == "dqn:tuned":
+            return None if spec.grid == (64, 48) and spec.seed >= 5 else 50_000
+        return 10_000
+
+    everything = list(dict.fromkeys([*five, *ten]))
+    outcome = Outcome([fake_result(spec, steps(spec), seconds=0.01) for spec in everything], [], 0, 0.0)
+    alone = scaling_section(five, outcome, 10**6, None)
+    assert "IQM(dqn:tuned) / IQM(foster_ac_winner:defaults) = 5.00" in alone and "planning" not in alone
+    both = scaling_section(five, outcome, 10**6, None, largest=[s for s in ten if s not in five])
+    assert "IQM(dqn:tuned) / IQM(foster_ac_winner:defaults) = > " in both
+    assert "IQM(dqn:tuned) / IQM(foster_ac_planning_10:defaults) = > " in both

@@ -5,6 +5,7 @@ the whole document (:func:`comparison_report`), from the runs of :mod:`~sb3_mac.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,6 +17,7 @@ from sb3_mac.experiments.comparison import (
     MAIN_GRIDS,
     SCALING_ROWS,
     SECTIONS,
+    VERDICT_ONLY_GRIDS,
     ComparisonSettings,
     Plan,
     TuningSeed,
@@ -598,13 +600,21 @@ def plot_section(groups: dict[str, list[RunResult]], budget: int, tag: str, titl
     return [curves_path, profile_path]
 
 
-def scaling_section(specs: list[RunSpec], outcome: Outcome, budget: int, figure_folder: Path | None) -> str:
+def scaling_section(
+    specs: list[RunSpec],
+    outcome: Outcome,
+    budget: int,
+    figure_folder: Path | None,
+    largest: Sequence[RunSpec] = (),
+) -> str:
     """The scaling table of exponents and its log-log plot (:mod:`sb3_mac.experiments.scaling`).
 
     :param specs: the scaling section's runs.
     :param outcome: the finished runs.
     :param budget: the env-step budget.
     :param figure_folder: where its plot goes (None: no plot).
+    :param largest: the comparison section's runs at the largest grids (its verdict rows' 10 seeds there): the
+        ratios at the largest grid read them with the scaling runs, every FosterAC row against tuned DQN.
     """
     table_text, panels = exponent_table(specs, outcome, budget)
     lines = [
@@ -617,7 +627,7 @@ def scaling_section(specs: list[RunSpec], outcome: Outcome, budget: int, figure_
         "where a row's growth bends reads off without choosing the sizes a fit takes:\n\n"
         + local_slopes_table(specs, outcome, budget)
     )
-    ratios = largest_size_ratios(specs, outcome, budget)
+    ratios = largest_size_ratios(list(dict.fromkeys([*specs, *largest])), outcome, budget)
     if ratios:
         lines.append(
             "The aim at the largest grid: FosterAC's rows against tuned DQN (the best baseline at 20x20 and 21x21), "
@@ -770,7 +780,15 @@ def report_sections(settings: ComparisonSettings, plan: Plan, outcome: Outcome, 
             "counts as the fewest env steps it could still have solved at). Steps-to-solve is resolved to the check "
             "schedule: a run solved at the first check "
             f"({LEGACY_RULE.eval_freq:,} env steps under the legacy rule) may have solved earlier, which flattens a "
-            "fit that includes such sizes.\n\n" + scaling_section(plan.scaling, outcome, budget, context.figures) + "\n"
+            "fit that includes such sizes.\n\n"
+            + scaling_section(
+                plan.scaling,
+                outcome,
+                budget,
+                context.figures,
+                [spec for spec in plan.specs if spec.grid in VERDICT_ONLY_GRIDS and spec not in plan.scaling],
+            )
+            + "\n"
         )
     if "traces" in chosen and plan.traces:
         where = ", ".join(f"{env_id} {grid[0]}x{grid[1]}" for env_id, grid in plan.traced)
