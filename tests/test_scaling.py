@@ -342,3 +342,17 @@ def test_the_ratio_at_the_largest_grid_reads_the_comparisons_ten_seeds_there():
     both = scaling_section(five, outcome, 10**6, None, largest=[s for s in ten if s not in five])
     assert "IQM(dqn:tuned) / IQM(foster_ac_winner:defaults) = > " in both
     assert "IQM(dqn:tuned) / IQM(foster_ac_planning_10:defaults) = > " in both
+
+
+def test_a_local_slope_between_sizes_under_different_solve_rules_says_so():
+    """Tuned PPO is a verdict row (the comparison's rule) up to 33x25 and a legacy row above: the slope from
+    33x25 to 48x36 mixes the two rules, and the table says so; the slopes within one rule do not."""
+    from sb3_mac.experiments.scaling import local_slopes_table
+
+    grids = {"CameraGrid-v0": [(20, 20), (33, 25), (48, 36)]}
+    specs = scaling_specs(["ppo:tuned"], grids, range(3), 10**6, ROOT)
+    assert len({s.solve_rule for s in specs if s.grid != (48, 36)}) == 1
+    assert {s.solve_rule for s in specs if s.grid == (48, 36)} != {s.solve_rule for s in specs if s.grid == (33, 25)}
+    outcome = Outcome([fake_result(spec, 100 * spec.grid[0] * spec.grid[1], seconds=0.01) for spec in specs], [], 0, 0)
+    (line,) = [row for row in local_slopes_table(specs, outcome, 10**6).splitlines() if row.startswith("| ppo")]
+    assert "20x20 to 33x25: 1.00;" in line and "33x25 to 48x36: 1.00 (the two sizes' solve rules differ)" in line

@@ -273,7 +273,8 @@ def local_slopes_table(specs: Sequence[RunSpec], outcome: Outcome, budget: int) 
     """Per env, each row's local slope between adjacent sizes: ``log(IQM_b / IQM_a) / log(nodes_b / nodes_a)``
     of the steps-to-solve IQMs (over the sizes whose runs have all finished), so that where a row's growth bends
     reads off without a fit over a chosen range of sizes. A slope into a size where the IQM is a lower bound (its
-    censored runs inside the IQM's middle half) prints ">= x"; out of one, "<= x"; between two, "n/a".
+    censored runs inside the IQM's middle half) prints ">= x"; out of one, "<= x"; between two, "n/a"; a slope
+    between sizes run under different solve rules says so.
 
     :param specs: the scaling runs.
     :param outcome: the finished runs.
@@ -294,6 +295,8 @@ def local_slopes_table(specs: Sequence[RunSpec], outcome: Outcome, budget: int) 
                     (grid_b[0] * grid_b[1]) / (grid_a[0] * grid_a[1])
                 )
                 shown = "n/a" if bound_a and bound_b else f"{'>= ' if bound_b else '<= ' if bound_a else ''}{slope:.2f}"
+                if {r.spec.solve_rule for r in runs_a} != {r.spec.solve_rule for r in runs_b}:
+                    shown += " (the two sizes' solve rules differ)"  # PPO: a verdict row up to 33x25 only
                 cells.append(f"{grid_a[0]}x{grid_a[1]} to {grid_b[0]}x{grid_b[1]}: {shown}")
             lines.append(f"| {name} | {'; '.join(cells) or '-'} |")
         tables.append("\n".join(lines))
