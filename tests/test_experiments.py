@@ -355,3 +355,14 @@ def test_a_runs_training_time_leaves_out_its_tensorboard_pictures(tmp_path, monk
     assert clock[0] >= 100.0, "no picture was drawn: the test would show nothing"
     assert result.train_cpu_time and set(result.train_cpu_time) == {0.0}
     assert set(result.train_wall_clock) == {0.0}
+
+
+def test_the_run_recorder_refuses_an_evaluator_that_stops_training_itself():
+    """Only the recorder stops a run (by the solve rule): an evaluator that stops at its first solved check would
+    cut the confirming and post-solve checks short."""
+    from sb3_mac.callbacks import ExhaustiveEvalCallback, RunRecorder
+
+    evaluator = ExhaustiveEvalCallback("CameraGrid-v0", {"grid": (3, 3)}, stop_when_solved=True)
+    with pytest.raises(ValueError, match="the evaluator must not stop training itself"):
+        RunRecorder(evaluator, True, 0.05, 2, 5, 1000)
+    assert RunRecorder(ExhaustiveEvalCallback("CameraGrid-v0", {"grid": (3, 3)}), True, 0.05, 2, 5, 1000).budget == 1000
