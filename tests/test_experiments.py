@@ -360,9 +360,10 @@ def test_a_runs_training_time_leaves_out_its_tensorboard_pictures(tmp_path, monk
 def test_the_run_recorder_refuses_an_evaluator_that_stops_training_itself():
     """Only the recorder stops a run (by the solve rule): an evaluator that stops at its first solved check would
     cut the confirming and post-solve checks short."""
+    from mac_envs import CameraGridEnv
     from sb3_mac.callbacks import ExhaustiveEvalCallback, RunRecorder
 
-    evaluator = ExhaustiveEvalCallback("CameraGrid-v0", {"grid": (3, 3)}, stop_when_solved=True)
+    evaluator = ExhaustiveEvalCallback(CameraGridEnv(grid=(3, 3)), stop_when_solved=True)
     with pytest.raises(ValueError, match="the evaluator must not stop training itself"):
         RunRecorder(evaluator, True, 0.05, 2, 5, 1000)
-    assert RunRecorder(ExhaustiveEvalCallback("CameraGrid-v0", {"grid": (3, 3)}), True, 0.05, 2, 5, 1000).budget == 1000
+    assert RunRecorder(ExhaustiveEvalCallback(CameraGridEnv(grid=(3, 3))), True, 0.05, 2, 5, 1000).budget == 1000
