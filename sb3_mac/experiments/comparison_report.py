@@ -884,7 +884,8 @@ algorithm's constructor defaults (SB3's; the paper's for FosterAC) on one env, w
 learner (the place-cell extractor; FosterAC's mode); `tuned` is its entry in `zoo_configs/`
 (docs/tuning_results.md), tuned on CameraGrid-v0 20x20 and NavigationGrid-v0 21x21 with 8 envs for PPO
 and A2C (1 otherwise) and reused at the other sizes. Time-to-solve and env-steps per second count training only, not
-the evaluations, in CPU seconds of the run's process: every run trains on one thread, so on an idle
+the evaluations nor the TensorBoard pictures FosterAC and the tabular learners draw (runs made before that was
+left out count them), in CPU seconds of the run's process: every run trains on one thread, so on an idle
 core that is its wall clock. It grows far less than the wall clock when runs share the machine, but it
 does grow with the contention for caches and memory: the same runs, with the same steps-to-solve, can take
 several times as long in CPU time on a busier machine. Steps-to-solve are exact and repeat bit for bit;
