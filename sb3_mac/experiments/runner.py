@@ -78,7 +78,6 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import yaml
 
-from sb3_mac.callbacks import PROGRESS_STEPS, CheckHook, ProgressHook  # noqa: F401 (the runner's names as before)
 from sb3_mac.evaluation import ExhaustiveResult
 from sb3_mac.experiments.code_key import library_versions
 from sb3_mac.experiments.executor import Executor, executor_for
@@ -95,6 +94,7 @@ from sb3_mac.experiments.spec import (  # noqa: F401 (re-exported: the runner's 
 )
 
 if TYPE_CHECKING:
+    from sb3_mac.callbacks import CheckHook, ProgressHook
     from sb3_mac.experiments.record import RunRecord
 
 #: Algorithms whose training env can be the batched ``GridVecEnv`` (``vec_env="auto"``): those of the learners
@@ -275,9 +275,9 @@ def run(
     :param on_check: called after every exhaustive check with ``(env steps, result)``; when it returns
         False training stops there (an Optuna pruner's hook). The run is then recorded as finished,
         short of its budget.
-    :param on_steps: called with the env steps trained so far, every :data:`PROGRESS_STEPS` or so and once at the
-        end (a progress bar's hook; not called for a run found finished). It runs while the run's output goes to
-        its ``train.log``: a bar must hold its own stream (tqdm's ``file=``), made before the call.
+    :param on_steps: called with the env steps trained so far, every :data:`~sb3_mac.callbacks.PROGRESS_STEPS` or
+        so and once at the end (a progress bar's hook; not called for a run found finished). It runs while the run's
+        output goes to its ``train.log``: a bar must hold its own stream (tqdm's ``file=``), made before the call.
     :return: the result (``reused=True`` if it was found finished).
     :raises Exception: whatever the training raised; its traceback is also in the run's ``train.log``,
         and nothing is left that looks finished.
