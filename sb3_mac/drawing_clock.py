@@ -45,18 +45,3 @@ def drawing_clock(model: Any) -> np.ndarray:
     :param model: the model.
     """
     return _CLOCKS.get(model, np.zeros(2)).copy()
-
-
-def tensorboard_picture(model: Any, env: Any, title: str) -> np.ndarray | None:
-    """A learner's TensorBoard value and policy map (:func:`sb3_mac.plotting.throttled_policy_map_image`), drawn
-    on its drawing clock, matplotlib's import included (it is imported on the first call); None where ``env`` is
-    not one of our grid envs or the throttle skips this dump.
-
-    :param model: the learner.
-    :param env: its env.
-    :param title: the picture's title.
-    """
-    with drawing(model):
-        from sb3_mac.plotting import is_grid_env, throttled_policy_map_image
-
-        return throttled_policy_map_image(model, env, title) if is_grid_env(env) else None

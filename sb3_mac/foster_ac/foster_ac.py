@@ -27,7 +27,7 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import ConstantSchedule, FloatSchedule, safe_mean
 from stable_baselines3.common.vec_env import VecEnv
 
-from sb3_mac.drawing_clock import tensorboard_picture
+from sb3_mac.drawing_clock import drawing
 from sb3_mac.foster_ac import population_step, winner_step
 from sb3_mac.foster_ac.equations import (
     PAPER_BETA,
@@ -726,7 +726,12 @@ class FosterAC(BaseAlgorithm):
         Only on our grid envs, and drawn lazily: matplotlib is imported on the first TensorBoard dump. The time it
         takes is the model's drawing clock (:mod:`sb3_mac.drawing_clock`), not training time.
         """
-        image = tensorboard_picture(self, self.env, f"FosterAC after {self.num_timesteps:,} env steps")
+        with drawing(self):
+            from sb3_mac.plotting import is_grid_env, throttled_policy_map_image
+
+            if not is_grid_env(self.env):
+                return
+            image = throttled_policy_map_image(self, self.env, f"FosterAC after {self.num_timesteps:,} env steps")
         if image is not None:  # at most 10% of the time goes into drawing it
             self.logger.record("train/value_and_policy", Image(image, "HWC"), exclude=("stdout", "log", "json", "csv"))
 

@@ -30,7 +30,7 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import LinearSchedule, safe_mean
 from stable_baselines3.common.vec_env import VecEnv
 
-from sb3_mac.drawing_clock import tensorboard_picture
+from sb3_mac.drawing_clock import drawing
 from sb3_mac.tabular import updates
 from sb3_mac.tabular.model import TransitionModel
 from sb3_mac.tabular.policies import TabularPolicy
@@ -484,7 +484,14 @@ class TabularAlgorithm(BaseAlgorithm):
         """The value and policy map (:mod:`sb3_mac.plotting`) as the TensorBoard image ``train/value_and_policy``,
         on our grid envs only, drawn lazily and at most 10% of the time (as FosterAC's); its time is the model's
         drawing clock (:mod:`sb3_mac.drawing_clock`), not training time."""
-        image = tensorboard_picture(self, self.env, f"{type(self).__name__} after {self.num_timesteps:,} env steps")
+        with drawing(self):
+            from sb3_mac.plotting import is_grid_env, throttled_policy_map_image
+
+            if not is_grid_env(self.env):
+                return
+            image = throttled_policy_map_image(
+                self, self.env, f"{type(self).__name__} after {self.num_timesteps:,} env steps"
+            )
         if image is not None:
             self.logger.record("train/value_and_policy", Image(image, "HWC"), exclude=("stdout", "log", "json", "csv"))
 
